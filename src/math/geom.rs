@@ -1,0 +1,264 @@
+//! Small exact-enough geometry: convex polygons in the light plane, and the receiver volume
+//! (view frustum clipped to scene bounds) as a point set.
+
+use glam::{DVec2, DVec3};
+
+use super::types::{Aabb, Camera};
+
+/// 2D cross product (z of the 3D cross product).
+pub fn cross2(a: DVec2, b: DVec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Convex hull, counter-clockwise, without collinear points (Andrew's monotone chain).
+pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
+    let mut pts: Vec<DVec2> = points.iter().copied().filter(|p| p.is_finite()).collect();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut hull: Vec<DVec2> = Vec::with_capacity(pts.len() * 2);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2 {
+                let a = hull[hull.len() - 2];
+                let b = hull[hull.len() - 1];
+                if cross2(b - a, p - a) <= 0.0 {
+                    hull.pop();
+                } else {
+                    break;
+                }
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Signed area of a polygon (positive when counter-clockwise).
+pub fn polygon_area(poly: &[DVec2]) -> f64 {
+    let n = poly.len();
+    (0..n)
+        .map(|i| cross2(poly[i], poly[(i + 1) % n]))
+        .sum::<f64>()
+        * 0.5
+}
+
+/// Keeps the part of a convex polygon where `dot(normal, p) + offset >= 0` (Sutherland-Hodgman).
+pub fn clip_polygon(poly: &[DVec2], normal: DVec2, offset: f64) -> Vec<DVec2> {
+    let n = poly.len();
+    let mut out = Vec::with_capacity(n + 1);
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[(i + 1) % n];
+        let da = normal.dot(a) + offset;
+        let db = normal.dot(b) + offset;
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            let t = da / (da - db);
+            out.push(a + (b - a) * t);
+        }
+    }
+    out
+}
+
+/// Whether two convex polygons (any orientation) overlap, by the separating axis theorem.
+/// Touching counts as overlapping.
+pub fn convex_polygons_overlap(a: &[DVec2], b: &[DVec2]) -> bool {
+    if a.is_empty() || b.is_empty() {
+        return false;
+    }
+    for poly in [a, b] {
+        let n = poly.len();
+        for i in 0..n {
+            let edge = poly[(i + 1) % n] - poly[i];
+            let axis = DVec2::new(-edge.y, edge.x);
+            if axis.length_squared() == 0.0 {
+                continue;
+            }
+            let range = |p: &[DVec2]| {
+                p.iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                        let d = axis.dot(*q);
+                        (lo.min(d), hi.max(d))
+                    })
+            };
+            let (alo, ahi) = range(a);
+            let (blo, bhi) = range(b);
+            if ahi < blo || bhi < alo {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The edges of the frustum as index pairs into `[near corners, far corners]` (0..4 near,
+/// 4..8 far, each in [`Camera::corners_at`] order).
+const FRUSTUM_EDGES: [(usize, usize); 12] = [
+    (0, 1),
+    (1, 2),
+    (2, 3),
+    (3, 0),
+    (4, 5),
+    (5, 6),
+    (6, 7),
+    (7, 4),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+];
+
+/// The twelve edges of a box as index pairs into [`Aabb::corners`].
+const BOX_EDGES: [(usize, usize); 12] = [
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+];
+
+/// The frustum's six planes between depths `near` and `far`, as `(normal, offset)` with the
+/// inside where `dot(normal, p) + offset >= 0`.
+pub fn frustum_planes(camera: &Camera, near: f64, far: f64) -> [(DVec3, f64); 6] {
+    let e = camera.position;
+    let [bl, br, tr, tl] = camera.corners_at(1.0);
+    // Each side plane contains the eye and two corner directions; orient it toward the axis.
+    let side = |a: DVec3, b: DVec3| {
+        let n = (a - e).cross(b - e).normalize();
+        let d = -n.dot(e);
+        if n.dot(e + camera.forward) + d < 0.0 {
+            (-n, -d)
+        } else {
+            (n, d)
+        }
+    };
+    let f = camera.forward;
+    [
+        side(bl, br),
+        side(br, tr),
+        side(tr, tl),
+        side(tl, bl),
+        (f, -f.dot(e) - near),
+        (-f, f.dot(e) + far),
+    ]
+}
+
+/// The vertices of the receiver volume: the view frustum between `near` and `far`, clipped to
+/// `bounds` when given. Without bounds these are the eight frustum corners. With bounds, the
+/// candidates are the corners of either solid inside the other and the crossings of each solid's
+/// edges with the other's planes; their convex hull is the intersection. Returns an empty list
+/// when the frustum misses the bounds.
+pub fn receiver_points(camera: &Camera, near: f64, far: f64, bounds: Option<&Aabb>) -> Vec<DVec3> {
+    let mut fr = Vec::with_capacity(8);
+    fr.extend(camera.corners_at(near));
+    fr.extend(camera.corners_at(far));
+    let Some(bounds) = bounds else {
+        return fr;
+    };
+    let scale = bounds.diagonal().max((far - near).abs()).max(1e-30);
+    let eps = 1e-9 * scale;
+    let planes = frustum_planes(camera, near, far);
+    let in_frustum = |p: DVec3| planes.iter().all(|(n, d)| n.dot(p) + d >= -eps);
+    let box_planes: [(DVec3, f64); 6] = [
+        (DVec3::X, -bounds.min.x),
+        (DVec3::NEG_X, bounds.max.x),
+        (DVec3::Y, -bounds.min.y),
+        (DVec3::NEG_Y, bounds.max.y),
+        (DVec3::Z, -bounds.min.z),
+        (DVec3::NEG_Z, bounds.max.z),
+    ];
+    let bc = bounds.corners();
+    let mut out = Vec::new();
+    out.extend(fr.iter().copied().filter(|&p| bounds.contains(p, eps)));
+    out.extend(bc.iter().copied().filter(|&p| in_frustum(p)));
+    let mut crossings =
+        |a: DVec3, b: DVec3, planes: &[(DVec3, f64)], keep: &dyn Fn(DVec3) -> bool| {
+            for (n, d) in planes {
+                let da = n.dot(a) + d;
+                let db = n.dot(b) + d;
+                if (da < 0.0) != (db < 0.0) {
+                    let p = a + (b - a) * (da / (da - db));
+                    if keep(p) {
+                        out.push(p);
+                    }
+                }
+            }
+        };
+    for (i, j) in FRUSTUM_EDGES {
+        crossings(fr[i], fr[j], &box_planes, &|p| bounds.contains(p, eps));
+    }
+    for (i, j) in BOX_EDGES {
+        crossings(bc[i], bc[j], &planes, &|p| in_frustum(p));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_of_square_with_inner_points() {
+        let pts = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+            DVec2::new(0.5, 0.5),
+            DVec2::new(0.5, 0.0),
+        ];
+        let h = convex_hull(&pts);
+        assert_eq!(h.len(), 4);
+        assert!((polygon_area(&h) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clip_halves_a_square() {
+        let sq = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let c = clip_polygon(&sq, DVec2::new(1.0, 0.0), -0.5);
+        assert!((polygon_area(&c) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sat_separates_and_touches() {
+        let a = [DVec2::ZERO, DVec2::X, DVec2::Y];
+        let b: Vec<DVec2> = a.iter().map(|p| *p + DVec2::new(2.0, 0.0)).collect();
+        assert!(!convex_polygons_overlap(&a, &b));
+        let c: Vec<DVec2> = a.iter().map(|p| *p + DVec2::new(0.5, 0.0)).collect();
+        assert!(convex_polygons_overlap(&a, &c));
+    }
+
+    #[test]
+    fn receiver_points_of_a_box_inside_the_frustum_are_its_corners() {
+        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        let b = Aabb::new(DVec3::new(-0.1, -0.1, -10.0), DVec3::new(0.1, 0.1, -9.0));
+        let pts = receiver_points(&cam, cam.near, cam.far, Some(&b));
+        assert_eq!(pts.len(), 8);
+        let miss = Aabb::new(DVec3::new(-1.0, -1.0, 5.0), DVec3::new(1.0, 1.0, 6.0));
+        assert!(receiver_points(&cam, cam.near, cam.far, Some(&miss)).is_empty());
+    }
+}

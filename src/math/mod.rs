@@ -1,0 +1,28 @@
+//! Pure shadow-map math: glam only, f64 inside, no GPU, no I/O. This is where the paper lives.
+//!
+//! Input: a [`Camera`], a [`Light`], optional scene bounds ([`Aabb`]) and [`MethodSettings`].
+//! Output: a [`ShadowPlan`] from [`build_plan`]: one [`Subdivision`] per region of the view
+//! frustum, each with its `clip_from_world`, atlas rectangle, selection planes and predicted
+//! maximum error.
+//!
+//! - [`analysis`]: section 3, the error functions in the paper's canonical 2D setting.
+//! - [`warp`]: the light basis and the 2D perspective warps every method is built from.
+//! - [`ssm`]: section 4, frustum and face subdivision in 3D, with the derivations.
+//! - [`single`], [`cascades`]: the methods SSM is compared with.
+//! - [`layout`]: atlas rectangles (Eq. 6).
+//! - [`error`]: the error `m` measured from the matrices.
+
+pub mod analysis;
+pub mod cascades;
+pub mod error;
+pub mod geom;
+pub mod layout;
+pub mod plan;
+pub mod single;
+pub mod ssm;
+pub mod types;
+pub mod warp;
+
+pub use layout::AtlasRect;
+pub use plan::{Face, PlanError, PredictedError, Region, ShadowPlan, Subdivision, build_plan};
+pub use types::{Aabb, Camera, Light, Method, MethodSettings};

@@ -1,0 +1,472 @@
+//! The shadow plan: what every method produces, and the one entry point [`build_plan`].
+
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+use serde::Serialize;
+
+use super::geom;
+use super::layout::AtlasRect;
+use super::types::{Aabb, Camera, Light, Method, MethodSettings};
+use super::warp::{self, LightBasis};
+use super::{cascades, error, single, ssm};
+
+/// A face of the view frustum's side, as seen from the camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Face {
+    /// The face through the bottom edge of the image.
+    Bottom,
+    /// The face through the right edge of the image.
+    Right,
+    /// The face through the top edge of the image.
+    Top,
+    /// The face through the left edge of the image.
+    Left,
+}
+
+impl Face {
+    /// All four, in the order of [`Camera::corners_at`] edges.
+    pub const ALL: [Face; 4] = [Face::Bottom, Face::Right, Face::Top, Face::Left];
+
+    /// A short label for the atlas view.
+    pub fn name(self) -> &'static str {
+        match self {
+            Face::Bottom => "bottom",
+            Face::Right => "right",
+            Face::Top => "top",
+            Face::Left => "left",
+        }
+    }
+}
+
+/// What part of the view frustum a subdivision covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Region {
+    /// The whole frustum (uniform, lispsm, tsm).
+    Whole,
+    /// A z-partition of the frustum (cascades), 0 nearest.
+    Cascade {
+        /// Index, 0 nearest.
+        index: u32,
+    },
+    /// Face subdivision `split` (0 nearest the eye) of the frustum subdivision of `face`.
+    Face {
+        /// Which side face.
+        face: Face,
+        /// Face subdivision index, 0 nearest the eye.
+        split: u32,
+    },
+}
+
+impl Region {
+    /// A short label, e.g. `top.1`.
+    pub fn label(&self) -> String {
+        match self {
+            Region::Whole => "whole".into(),
+            Region::Cascade { index } => format!("cascade.{index}"),
+            Region::Face { face, split } => format!("{}.{split}", face.name()),
+        }
+    }
+}
+
+/// Errors predicted for a subdivision, in the paper's units (`m = texel width / pixel width`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PredictedError {
+    /// Along the atlas x axis (the paper's `t`, Eq. 8-9 for SSM faces).
+    pub m_x: f64,
+    /// Along the atlas y axis (the paper's `s`, Eq. 2-7 for SSM faces).
+    pub m_y: f64,
+    /// `max(m_x, m_y)`.
+    pub m_max: f64,
+    /// True when the value is a closed form (SSM), false when it was found by sampling the
+    /// frustum faces that hold the narrowest pixel beams.
+    pub analytic: bool,
+}
+
+/// One subdivision: a region of the view frustum with its own warp and atlas rectangle.
+#[derive(Clone, Debug, Serialize)]
+pub struct Subdivision {
+    /// Which part of the frustum.
+    pub region: Region,
+    /// World to atlas clip space: light view, warp, then the atlas-rect transform. Clip x, y
+    /// cover the whole atlas (`[-1, 1]`, y up, row 0 at the top); this subdivision's receivers
+    /// land inside `rect`, with depth in `[0, 1]`.
+    pub clip_from_world: DMat4,
+    /// The atlas rectangle, in texels.
+    pub rect: AtlasRect,
+    /// Selection half-spaces `(n, d)`: a world point `p` is inside when `dot(n, p) + d >= 0` for
+    /// all four. Unused entries are `(0, 0, 0, 1e30)`. Normals are unit length, so the smallest
+    /// value is a distance; see [`ShadowPlan::select`].
+    pub planes: [DVec4; 4],
+    /// The receiver region in light-plane coordinates (a convex polygon): what casters
+    /// must overlap to be drawn into this subdivision.
+    pub ls_region: Vec<DVec2>,
+    /// Far/near ratio of the subdivision (SSM faces: `alpha^(1/k)`), for the teaching views.
+    pub alpha: f64,
+    /// The warp's `n` (Eq. 4) in the subdivision's canonical units; `None` when uniform.
+    pub n: Option<f64>,
+    /// The predicted maximum error.
+    pub predicted: PredictedError,
+}
+
+/// The plan for one frame: every subdivision, plus totals.
+#[derive(Clone, Debug, Serialize)]
+pub struct ShadowPlan {
+    /// The settings the plan was built with.
+    pub settings: MethodSettings,
+    /// The world-to-light rotation shared by all subdivisions.
+    pub light_from_world: DMat4,
+    /// Unit light direction (where light travels).
+    pub light_dir: DVec3,
+    /// Angle between light and view direction, degrees.
+    pub light_view_angle_deg: f64,
+    /// Near distance used after fitting to the scene bounds.
+    pub near: f64,
+    /// Far distance used after fitting to the scene bounds.
+    pub far: f64,
+    /// Side of the square atlas, texels.
+    pub atlas_size: u32,
+    /// The subdivisions; empty when the view frustum holds no receivers.
+    pub subdivisions: Vec<Subdivision>,
+    /// Largest predicted error over the subdivisions (0 when there are none).
+    pub predicted_max_m: f64,
+    /// Fraction of the atlas texels used by rectangles.
+    pub atlas_used: f64,
+    /// Light-space depth range mapped to `[0, 1]`: casters (scene bounds) to farthest receiver.
+    pub ls_depth_range: (f64, f64),
+}
+
+/// Why a plan could not be built.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanError(pub String);
+
+impl std::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for PlanError {}
+
+/// An unused selection plane: always inside, never the smallest value.
+pub const UNUSED_PLANE: DVec4 = DVec4::new(0.0, 0.0, 0.0, 1e30);
+
+/// What the method builders share: the validated inputs and derived frame.
+pub(crate) struct Context<'a> {
+    pub settings: &'a MethodSettings,
+    pub basis: LightBasis,
+    /// The light direction flipped, if needed, so that view depth grows along it (`d'` in
+    /// [`super::ssm`]).
+    pub d_view: DVec3,
+    /// The camera with near/far fitted to the bounds.
+    pub fitted: Camera,
+    /// World-space vertices of the receiver volume.
+    pub receivers: Vec<DVec3>,
+    /// Their convex hull in the light plane.
+    pub receivers_hull: Vec<DVec2>,
+    /// Smallest light depth of any caster (scene bounds) or receiver.
+    pub w_min: f64,
+    /// Largest light depth of any receiver.
+    pub w_max: f64,
+    /// The scene bounds, if given.
+    pub bounds: Option<Aabb>,
+}
+
+/// A subdivision before layout: its region and warp to the unit square.
+pub(crate) struct Draft {
+    pub region: Region,
+    /// Light plane -> unit square `(a, s)`, with `W >= 1` over the region.
+    pub h: DMat3,
+    pub planes: [DVec4; 4],
+    pub ls_region: Vec<DVec2>,
+    pub alpha: f64,
+    pub n: Option<f64>,
+    /// For SSM: the analytic errors at unit resolution (`m * rect side`), x then y.
+    pub unit_error: Option<(f64, f64)>,
+}
+
+/// Builds the plan for one frame. `bounds` (the scene's casters and receivers) tightens the
+/// fit; without it the whole view frustum is covered.
+pub fn build_plan(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    settings: &MethodSettings,
+) -> Result<ShadowPlan, PlanError> {
+    camera.validate().map_err(PlanError)?;
+    settings.validate().map_err(PlanError)?;
+    let d = light
+        .direction
+        .try_normalize()
+        .filter(|d| d.is_finite())
+        .ok_or_else(|| PlanError("light direction must be a finite, non-zero vector".into()))?;
+    if let Some(b) = bounds
+        && !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all())
+    {
+        return Err(PlanError(
+            "scene bounds must be finite with min <= max".into(),
+        ));
+    }
+    let basis = LightBasis::new(d, camera);
+    let d_view = if d.dot(camera.forward) >= 0.0 { d } else { -d };
+    let angle = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
+    let empty = |near: f64, far: f64| ShadowPlan {
+        settings: *settings,
+        light_from_world: basis.light_from_world(),
+        light_dir: d,
+        light_view_angle_deg: angle,
+        near,
+        far,
+        atlas_size: settings.atlas_size,
+        subdivisions: Vec::new(),
+        predicted_max_m: 0.0,
+        atlas_used: 0.0,
+        ls_depth_range: (0.0, 0.0),
+    };
+
+    // Fit near and far to the receivers: a smaller far/near ratio helps every method.
+    let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
+    if all.is_empty() {
+        return Ok(empty(camera.near, camera.far));
+    }
+    let (zmin, zmax) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let z = camera.view_depth(*p);
+            (lo.min(z), hi.max(z))
+        });
+    let mut fitted = *camera;
+    fitted.near = zmin.max(camera.near);
+    fitted.far = zmax.min(camera.far).max(fitted.near * (1.0 + 1e-6));
+    let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
+    let receivers = if receivers.len() >= 3 { receivers } else { all };
+    let receivers_hull = geom::convex_hull(
+        &receivers
+            .iter()
+            .map(|p| basis.project(*p))
+            .collect::<Vec<_>>(),
+    );
+    let (mut w_min, w_max) =
+        receivers
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let w = basis.depth(*p);
+                (lo.min(w), hi.max(w))
+            });
+    if let Some(b) = bounds {
+        for c in b.corners() {
+            w_min = w_min.min(basis.depth(c));
+        }
+    }
+    let ctx = Context {
+        settings,
+        basis,
+        d_view,
+        fitted,
+        receivers,
+        receivers_hull,
+        w_min,
+        w_max,
+        bounds: bounds.copied(),
+    };
+
+    let (drafts, rects) = match settings.method {
+        Method::Uniform | Method::Lispsm | Method::Tsm => {
+            let draft = single::build(&ctx);
+            let r = settings.atlas_size;
+            (
+                vec![draft],
+                vec![AtlasRect {
+                    x: 0,
+                    y: 0,
+                    w: r,
+                    h: r,
+                }],
+            )
+        }
+        Method::Cascades => cascades::build(&ctx),
+        Method::Ssm => ssm::build(&ctx),
+    };
+    if drafts.is_empty() {
+        return Ok(empty(fitted.near, fitted.far));
+    }
+
+    let mut subdivisions: Vec<Subdivision> = drafts
+        .into_iter()
+        .zip(rects)
+        .map(|(draft, rect)| assemble(&ctx, draft, rect))
+        .collect();
+    error::predict(&ctx, &mut subdivisions);
+    let predicted_max_m = subdivisions
+        .iter()
+        .map(|s| s.predicted.m_max)
+        .fold(0.0, f64::max);
+    let r2 = f64::from(settings.atlas_size).powi(2);
+    let atlas_used = subdivisions
+        .iter()
+        .map(|s| s.rect.area() as f64)
+        .sum::<f64>()
+        / r2;
+    let plan = ShadowPlan {
+        subdivisions,
+        predicted_max_m,
+        atlas_used,
+        ls_depth_range: (ctx.w_min, ctx.w_max),
+        ..empty(fitted.near, fitted.far)
+    };
+    debug_assert!(plan.is_finite(), "non-finite value in shadow plan");
+    if !plan.is_finite() {
+        return Err(PlanError(
+            "internal error: the shadow plan has a non-finite value".into(),
+        ));
+    }
+    Ok(plan)
+}
+
+/// Turns a draft into a subdivision: atlas-rect transform and the depth row.
+fn assemble(ctx: &Context, draft: Draft, rect: AtlasRect) -> Subdivision {
+    let r = f64::from(ctx.settings.atlas_size);
+    // Unit square (a, s) -> atlas NDC: x = 2 (x0 + a w) / R - 1, y = 1 - 2 (y0 + s h) / R.
+    let to_ndc = DMat3::from_cols(
+        DVec3::new(2.0 * f64::from(rect.w) / r, 0.0, 0.0),
+        DVec3::new(0.0, -2.0 * f64::from(rect.h) / r, 0.0),
+        DVec3::new(
+            2.0 * f64::from(rect.x) / r - 1.0,
+            1.0 - 2.0 * f64::from(rect.y) / r,
+            1.0,
+        ),
+    );
+    let h = to_ndc * draft.h;
+    // W is affine on the light plane: its minimum over the region is at a vertex.
+    let w_floor = draft
+        .ls_region
+        .iter()
+        .map(|p| warp::apply(&draft.h, *p).1)
+        .fold(f64::INFINITY, f64::min);
+    let w_floor = if w_floor.is_finite() && w_floor > 0.0 {
+        w_floor
+    } else {
+        1.0
+    };
+    let depth_span = (ctx.w_max - ctx.w_min).max(1e-9 * ctx.fitted.far);
+    let kappa = w_floor / depth_span;
+    // Rows of the light-space matrix (u, v, w, 1) -> clip.
+    let rows = [
+        DVec4::new(h.x_axis.x, h.y_axis.x, 0.0, h.z_axis.x),
+        DVec4::new(h.x_axis.y, h.y_axis.y, 0.0, h.z_axis.y),
+        DVec4::new(0.0, 0.0, kappa, -kappa * ctx.w_min),
+        DVec4::new(h.x_axis.z, h.y_axis.z, 0.0, h.z_axis.z),
+    ];
+    let clip_from_light = DMat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose();
+    let unit = draft.unit_error;
+    Subdivision {
+        region: draft.region,
+        clip_from_world: clip_from_light * ctx.basis.light_from_world(),
+        rect,
+        planes: draft.planes,
+        ls_region: draft.ls_region,
+        alpha: draft.alpha,
+        n: draft.n,
+        predicted: match unit {
+            Some((ex, ey)) => {
+                let m_x = ex / f64::from(rect.w);
+                let m_y = ey / f64::from(rect.h);
+                PredictedError {
+                    m_x,
+                    m_y,
+                    m_max: m_x.max(m_y),
+                    analytic: true,
+                }
+            }
+            None => PredictedError {
+                m_x: 0.0,
+                m_y: 0.0,
+                m_max: 0.0,
+                analytic: false,
+            },
+        },
+    }
+}
+
+/// A world-space plane parallel to nothing in particular: `(n, -dot(n, p0))` with `n` unit, or
+/// [`UNUSED_PLANE`] when `n` is degenerate.
+pub(crate) fn plane_through(normal: DVec3, p0: DVec3) -> DVec4 {
+    match normal.try_normalize() {
+        Some(n) => n.extend(-n.dot(p0)),
+        None => UNUSED_PLANE,
+    }
+}
+
+/// The selection score of a point for a subdivision: its smallest plane value.
+pub fn selection_score(s: &Subdivision, p: DVec3) -> f64 {
+    s.planes
+        .iter()
+        .map(|pl| pl.truncate().dot(p) + pl.w)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// [`ShadowPlan::select`] over a slice of subdivisions.
+pub fn select(subdivisions: &[Subdivision], p: DVec3) -> Option<usize> {
+    let mut best = None;
+    let mut best_score = f64::NEG_INFINITY;
+    for (i, s) in subdivisions.iter().enumerate() {
+        let score = selection_score(s, p);
+        if score > best_score {
+            best_score = score;
+            best = Some(i);
+        }
+    }
+    best
+}
+
+impl ShadowPlan {
+    /// The subdivision a world point belongs to, by the rule the fragment shader uses: the one
+    /// whose smallest selection-plane value is largest (ties: the lowest index). A point inside
+    /// one region scores `>= 0` there and `<= 0` in every other, so this is that region; a point
+    /// a rounding error outside every region goes to the nearest. `None` when there are no
+    /// subdivisions.
+    pub fn select(&self, p: DVec3) -> Option<usize> {
+        select(&self.subdivisions, p)
+    }
+
+    /// Whether every number in the plan is finite.
+    pub fn is_finite(&self) -> bool {
+        self.predicted_max_m.is_finite()
+            && self.light_from_world.is_finite()
+            && self.subdivisions.iter().all(|s| {
+                s.clip_from_world.is_finite()
+                    && s.planes.iter().all(|p| p.is_finite())
+                    && s.ls_region.iter().all(|p| p.is_finite())
+                    && s.predicted.m_max.is_finite()
+                    && s.alpha.is_finite()
+                    && s.n.is_none_or(f64::is_finite)
+            })
+    }
+
+    /// Atlas texel coordinates (x right, y down) and depth of a world point in subdivision `i`.
+    pub fn atlas_coords(&self, i: usize, p: DVec3) -> (DVec2, f64) {
+        let c = self.subdivisions[i].clip_from_world * p.extend(1.0);
+        let ndc = c.truncate() / c.w;
+        let r = f64::from(self.atlas_size);
+        (
+            DVec2::new((ndc.x + 1.0) * 0.5 * r, (1.0 - ndc.y) * 0.5 * r),
+            ndc.z,
+        )
+    }
+
+    /// Whether a caster's world-space box can throw a shadow into subdivision `i`: its light-plane
+    /// footprint overlaps the subdivision's receiver region and it is not entirely beyond the
+    /// receivers along the light.
+    pub fn may_cast_into(&self, i: usize, caster: &Aabb) -> bool {
+        let s = &self.subdivisions[i];
+        let mut ls = Vec::with_capacity(8);
+        let mut w_lo = f64::INFINITY;
+        for c in caster.corners() {
+            let q = self.light_from_world.transform_point3(c);
+            ls.push(DVec2::new(q.x, q.y));
+            w_lo = w_lo.min(q.z);
+        }
+        w_lo <= self.ls_depth_range.1
+            && geom::convex_polygons_overlap(&geom::convex_hull(&ls), &s.ls_region)
+    }
+}

@@ -1,0 +1,261 @@
+//! Subdivided shadow maps in 3D (Sec. 4 and 4.1 of the paper), derived where the paper is terse.
+//!
+//! # Which faces
+//! Let `d` be the light direction and `f` the view direction. A light ray meets the frustum in
+//! a segment along which view depth `z` changes linearly at the rate `dot(d, f)`; the narrowest
+//! pixel beam on the segment (`w_p ~ z`) is therefore at the end of smaller `z`. Put
+//! `d' = sign(dot(d, f)) d`, the light direction flipped if needed so that `z` grows along it.
+//! The end of smaller `z` is where the ray *enters* the frustum along `d'`: on a face whose
+//! outward normal `n` has `dot(n, d') < 0`. Projected along the light, these faces tile the
+//! frustum's silhouette, so they are the frustum subdivisions, whatever the light direction:
+//!
+//! - the far plane has `n = f`, `dot(f, d') >= 0`: it is never used (the paper's "near (or
+//!   far) plane" is the near plane after the flip);
+//! - the near plane has `n = -f`: used whenever `dot(f, d') > 0`; extending the side faces to the
+//!   eye point (Sec. 4.1) folds it into the tips of the side faces, so at most the 4 side faces;
+//! - light from behind (`gamma < 90`) and light from the front (`gamma > 90`) are the same case
+//!   after the flip: a directional shadow map looks the same from `d` and `-d`, only depth order
+//!   differs, and depth always uses the true `d`;
+//! - `gamma = 90`: the near and far planes are edge-on; in the paper's 2D setting (light in the
+//!   camera's vertical plane) the left and right faces are edge-on too and one face remains;
+//! - a face with `|dot(n, d)| <= EDGE_ON` is edge-on: its projection has no area and it is left
+//!   out; so is a face (or face subdivision) whose region holds no receivers.
+//!
+//! ```text
+//!    light plane, light along the view (gamma = 0)     gamma = 45 (light from above-behind)
+//!          tl +---------+ tr                               tl +---------+ tr
+//!             | \  top / |                                    |   top   |
+//!             |  \    /  |                                    |         |
+//!        left |    e     | right                              +----e----+
+//!             |  /    \  |                                   bl  (near tip)  br
+//!             | / bottom \|                           e is on the silhouette: only the faces
+//!          bl +---------+ br                           that face d' (here: top) are used
+//! ```
+//!
+//! # The canonical transform
+//! A side face is the triangle `E F_a F_b` (eye, two far corners). On it view depth is affine
+//! and zero at `E`; projected on the light plane (`e, a, b`), view depth is still affine on the
+//! triangle and constant along lines parallel to `ab`. The affine map (shear + scale) with
+//! `e -> (0, 0)`, `a -> (-alpha, alpha)`, `b -> (alpha, alpha)` therefore sends every point of the
+//! face to `(x_c, z_c)` with `z_c = z / near` exactly: the paper's canonical frustum
+//! `|x_c| <= z_c`, near plane `z_c = 1`, far plane `z_c = alpha`, where Sec. 3 applies.
+//!
+//! # The tip
+//! With the side faces extended to the eye, points of the near plane project into the tips
+//! `z_c < 1` of the faces (down to `z_c = 0` when the light is along the view). Their pixel beams
+//! are those of depth `near`. The warp's near plane is moved down to `z_lo`, the smallest `z_c`
+//! of any receiver in the face (found by clipping the receivers' hull to the face's wedge), and
+//! its centre of projection stays at `1 - n`, so the texels of the tip are finer than those at
+//! `z_c = 1` and the tip never has the maximum error. The price is the longer range in `s`, a
+//! factor `n (f - n_lo) / (n_lo (alpha - 1))` on the z error with `n_lo = z_lo - 1 + n` and
+//! `f = alpha - 1 + n` (1 when `z_lo = 1`, e.g. in the paper's 2D setting). It diverges when
+//! the centre of projection reaches the tip (`n -> 1 - z_lo`, PSM with the light along the view),
+//! so there `n` is raised to at least `2 (1 - z_lo)`, which bounds the factor by about 2.
+//!
+//! # Face subdivisions, warps, layout and error
+//! Split `z_c` at `alpha^(i/k)`; subdivision `i` rescaled by `1 / alpha^(i/k)` is the canonical
+//! frustum with ratio `alpha^(1/k)`. Each gets the warp `W = 1 + b v'`, `s = (1 + b) v' / W` with
+//! `v' = (zeta - zeta_lo) / (alpha_k - zeta_lo)` and `b = (alpha_k - zeta_lo) / (zeta_lo - 1 + n)`,
+//! `t = x_c / W` spanning the warp frustum through the far corners (`|t| <= alpha_k / (1 + b)`).
+//! With `L` the half-length of the projected far edge and `h` the distance from `e` to it in the
+//! light plane, the errors at unit resolution are, for subdivision `i` of a face:
+//!
+//! - `e_s = H h / (alpha near 2 tan(theta_y)) * max over zeta in {1, alpha_k} of
+//!   (alpha_k - zeta_lo) W(zeta)^2 / ((1 + b) zeta)` (exact: the iso-`s` lines are parallel to
+//!   `ab`); in the 2D setting `h = far`, `zeta_lo = 1` and this is `H (alpha_k - 1) g_max / (2
+//!   tan(theta))`, Eq. 2-5;
+//! - `e_t = H L / (alpha near tan(theta_y)) * alpha_k W(1) / (1 + b)` (an upper bound: the shear
+//!   only narrows the beams across iso-`t` lines; exact for symmetric faces); in the 2D setting
+//!   `L = far tan(theta_x)` and this is Eq. 8 at `z = 1`, i.e. Eq. 9 with `r_p` the image width.
+//!
+//! The atlas is split across (t) into one column per pair of opposite faces (bottom/top,
+//! left/right), widths proportional to the pair's largest `e_t`, then each column down (s) into
+//! its subdivisions, heights proportional to `e_s` (Eq. 6). A subdivision's predicted maximum
+//! error is `max(e_t / width, e_s / height)`.
+//!
+//! # Selection
+//! Planes parallel to the light through the face's two lateral edges `E F_a`, `E F_b` (the
+//! wedge) and through the split lines `z_c = alpha^(i/k)` (Sec. 5.1).
+
+use glam::{DMat2, DMat3, DVec2, DVec3};
+
+use super::analysis;
+use super::geom;
+use super::layout::{self, AtlasRect};
+use super::plan::{Context, Draft, Face, Region, UNUSED_PLANE, plane_through};
+use super::single::B_MAX;
+use super::warp;
+
+/// Faces with `|dot(n, d)|` at most this are edge-on and left out.
+pub const EDGE_ON: f64 = 1e-9;
+
+/// Builds the SSM subdivisions and lays them out.
+pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
+    let cam = &ctx.fitted;
+    let eye = cam.position;
+    let (near, far) = (cam.near, cam.far);
+    let alpha = far / near;
+    let k = ctx.settings.k.max(1);
+    let xi = ctx.settings.xi;
+    let basis = &ctx.basis;
+    let d = basis.d;
+    let corners = cam.corners_at(far);
+    let splits: Vec<f64> = (0..=k)
+        .map(|i| alpha.powf(f64::from(i) / f64::from(k)))
+        .collect();
+
+    // Drafts for the pair bottom/top (column 0) and left/right (column 1).
+    let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
+    for (j, face) in Face::ALL.into_iter().enumerate() {
+        let fa = corners[j];
+        let fb = corners[(j + 1) % 4];
+        let mut normal = (fa - eye).cross(fb - eye).normalize();
+        if normal.dot(cam.forward) > 0.0 {
+            normal = -normal;
+        }
+        if normal.dot(ctx.d_view) >= -EDGE_ON {
+            continue; // back-facing or edge-on
+        }
+        let e = basis.project(eye);
+        let a = basis.project(fa);
+        let b = basis.project(fb);
+        let tri = DMat2::from_cols(a - e, b - e);
+        if tri.determinant().abs() <= f64::MIN_POSITIVE {
+            continue;
+        }
+        // Light plane -> canonical (x_c, z_c).
+        let lin =
+            DMat2::from_cols(DVec2::new(-alpha, alpha), DVec2::new(alpha, alpha)) * tri.inverse();
+        let canon = |p: DVec2| lin * (p - e);
+        let lin_inv = lin.inverse();
+        let uncanon = |q: DVec2| e + lin_inv * q;
+
+        // The receivers inside this face's wedge |x_c| <= z_c.
+        let hull: Vec<DVec2> = ctx.receivers_hull.iter().map(|p| canon(*p)).collect();
+        let wedge = geom::clip_polygon(
+            &geom::clip_polygon(&hull, DVec2::new(-1.0, 1.0), 0.0),
+            DVec2::new(1.0, 1.0),
+            0.0,
+        );
+        let min_area = 1e-12 * alpha * alpha;
+        if wedge.len() < 3 || geom::polygon_area(&wedge).abs() <= min_area {
+            continue; // no receivers
+        }
+        let z_lo = wedge
+            .iter()
+            .map(|q| q.y)
+            .fold(f64::INFINITY, f64::min)
+            .clamp(0.0, 1.0);
+        let half_far_edge = 0.5 * (b - a).length();
+        let height = geom::cross2(b - a, e - a).abs() / (b - a).length();
+
+        let orient = |n: DVec3, p0: DVec3, inside: DVec3| {
+            let pl = plane_through(n, p0);
+            if pl.truncate().dot(inside) + pl.w < 0.0 {
+                -pl
+            } else {
+                pl
+            }
+        };
+        let wedge_a = orient(d.cross(fa - eye), eye, fb);
+        let wedge_b = orient(d.cross(fb - eye), eye, fa);
+        let split_plane = |z: f64| orient(d.cross(fb - fa), eye + (fa - eye) * (z / alpha), fa);
+
+        for i in 0..k as usize {
+            let (z0, z1) = (splits[i], splits[i + 1]);
+            let mut region = wedge.clone();
+            if i > 0 {
+                region = geom::clip_polygon(&region, DVec2::Y, -z0);
+            }
+            if i + 1 < k as usize {
+                region = geom::clip_polygon(&region, DVec2::NEG_Y, z1);
+            }
+            if region.len() < 3 || geom::polygon_area(&region).abs() <= min_area {
+                continue;
+            }
+            let alpha_k = z1 / z0;
+            let zeta_lo = if i == 0 { z_lo } else { 1.0 };
+            let n = analysis::n_of_xi(xi, alpha_k);
+            let n = if zeta_lo < 1.0 {
+                n.max(2.0 * (1.0 - zeta_lo))
+            } else {
+                n
+            };
+            let range = alpha_k - zeta_lo;
+            let bw = if n.is_finite() {
+                (range / (zeta_lo - 1.0 + n)).min(B_MAX)
+            } else {
+                0.0
+            };
+            // Light plane -> (x = x_c / z0, v'), then the perspective and the lateral fit.
+            let scale = DMat3::from_cols(
+                DVec3::new(1.0 / z0, 0.0, 0.0),
+                DVec3::new(0.0, 1.0 / (z0 * range), 0.0),
+                DVec3::new(0.0, -zeta_lo / range, 1.0),
+            );
+            let to_canon = DMat3::from_cols(
+                lin.x_axis.extend(0.0),
+                lin.y_axis.extend(0.0),
+                (-(lin * e)).extend(1.0),
+            );
+            let t_max = alpha_k / (1.0 + bw) * (1.0 + 1e-9);
+            let h = warp::perspective_warp(scale * to_canon, bw, -t_max, t_max);
+
+            let w_at = |zeta: f64| 1.0 + bw * (zeta - zeta_lo) / range;
+            let tan_y = cam.tan_half_fov_y();
+            let e_s = cam.height_px * height / (alpha * near * 2.0 * tan_y)
+                * [1.0, alpha_k]
+                    .iter()
+                    .map(|&zeta| range * w_at(zeta).powi(2) / ((1.0 + bw) * zeta))
+                    .fold(0.0, f64::max);
+            let e_t = cam.height_px * half_far_edge / (alpha * near * tan_y) * alpha_k * w_at(1.0)
+                / (1.0 + bw);
+
+            let mut planes = [UNUSED_PLANE; 4];
+            planes[0] = wedge_a;
+            planes[1] = wedge_b;
+            if i > 0 {
+                planes[2] = split_plane(z0);
+            }
+            if i + 1 < k as usize {
+                planes[3] = -split_plane(z1);
+            }
+            let column = match face {
+                Face::Bottom | Face::Top => 0,
+                Face::Left | Face::Right => 1,
+            };
+            columns[column].push(Draft {
+                region: Region::Face {
+                    face,
+                    split: i as u32,
+                },
+                h,
+                planes,
+                ls_region: region.iter().map(|q| uncanon(*q)).collect(),
+                alpha: alpha_k,
+                n: n.is_finite().then_some(n),
+                unit_error: Some((e_t, e_s)),
+            });
+        }
+    }
+
+    let columns: Vec<Vec<Draft>> = columns.into_iter().filter(|c| !c.is_empty()).collect();
+    let unit = |dr: &Draft| dr.unit_error.unwrap_or((1.0, 1.0));
+    let widths: Vec<f64> = columns
+        .iter()
+        .map(|c| c.iter().map(|dr| unit(dr).0).fold(0.0, f64::max))
+        .collect();
+    let heights: Vec<Vec<f64>> = columns
+        .iter()
+        .map(|c| c.iter().map(|dr| unit(dr).1).collect())
+        .collect();
+    let rects = layout::columns(
+        ctx.settings.atlas_size,
+        ctx.settings.gutter,
+        &widths,
+        &heights,
+    );
+    let drafts: Vec<Draft> = columns.into_iter().flatten().collect();
+    let rects: Vec<AtlasRect> = rects.into_iter().flatten().collect();
+    (drafts, rects)
+}

@@ -1,0 +1,250 @@
+//! The command line: `ssm analyze`, `ssm plan`.
+//!
+//! Every failure is one line on stderr and a non-zero exit code; nothing panics on user input.
+
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use glam::DVec3;
+
+use crate::math::analysis::Analysis;
+use crate::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
+
+/// Subdivided shadow maps: analysis, plans, rendering.
+#[derive(Parser, Debug)]
+#[command(name = "ssm", version, about, allow_negative_numbers = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print the section 3 quantities for a frustum of far/near ratio ALPHA as one JSON object.
+    #[command(allow_negative_numbers = true)]
+    Analyze {
+        /// Far/near ratio of the view frustum (> 1).
+        #[arg(long)]
+        alpha: f64,
+        /// Warp parameter in [-1, 1] (Eq. 4).
+        #[arg(long, default_value_t = 0.0)]
+        xi: f64,
+        /// Number of face subdivisions (>= 1).
+        #[arg(long, default_value_t = 1)]
+        k: i64,
+    },
+    /// Build the shadow plan of one method for one camera and light, and print it.
+    #[command(allow_negative_numbers = true)]
+    Plan {
+        #[command(flatten)]
+        view: ViewArgs,
+        /// Print the whole plan as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Camera, light and method options shared by the commands that build a plan.
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// uniform, lispsm, tsm, cascades or ssm.
+    #[arg(long, default_value = "ssm")]
+    pub method: String,
+    /// Warp parameter in [-1, 1] (lispsm, ssm).
+    #[arg(long, default_value_t = 0.0)]
+    pub xi: f64,
+    /// Face subdivisions (ssm) or cascades (cascades), 1..=8.
+    #[arg(long, default_value_t = 1)]
+    pub k: i64,
+    /// Practical split scheme blend (cascades), [0, 1].
+    #[arg(long, default_value_t = 0.7)]
+    pub lambda: f64,
+    /// TSM focus as a fraction of the depth range, (0, 1).
+    #[arg(long, default_value_t = 0.3)]
+    pub tsm_focus: f64,
+    /// Atlas side in texels.
+    #[arg(long, default_value_t = 2048)]
+    pub atlas: i64,
+    /// Texels between atlas rectangles.
+    #[arg(long, default_value_t = 2)]
+    pub gutter: i64,
+    /// Camera near plane.
+    #[arg(long, default_value_t = 0.1)]
+    pub near: f64,
+    /// Camera far plane.
+    #[arg(long, default_value_t = 100.0)]
+    pub far: f64,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 60.0)]
+    pub fov_deg: f64,
+    /// Image width / height.
+    #[arg(long, default_value_t = 4.0 / 3.0)]
+    pub aspect: f64,
+    /// Image height in pixels (r_p for the predicted errors).
+    #[arg(long, default_value_t = 768.0)]
+    pub height_px: f64,
+    /// Angle between light and view direction, degrees (0: from behind the camera, 90:
+    /// perpendicular, 180: shining at the camera).
+    #[arg(long, default_value_t = 45.0)]
+    pub light_view_angle_deg: f64,
+    /// Turn of the light around the view direction, degrees; 0 tilts it toward the camera's down.
+    #[arg(long, default_value_t = 0.0)]
+    pub light_azimuth_deg: f64,
+    /// Scene bounds as minx,miny,minz,maxx,maxy,maxz (world units).
+    #[arg(long)]
+    pub bounds: Option<String>,
+}
+
+impl ViewArgs {
+    /// The method settings, validated.
+    pub fn settings(&self) -> Result<MethodSettings, String> {
+        let method: Method = self.method.parse()?;
+        let k =
+            u32::try_from(self.k).map_err(|_| format!("--k must be in 1..=8 (got {})", self.k))?;
+        let atlas = u32::try_from(self.atlas)
+            .map_err(|_| format!("--atlas must be positive (got {})", self.atlas))?;
+        let gutter = u32::try_from(self.gutter)
+            .map_err(|_| format!("--gutter must be >= 0 (got {})", self.gutter))?;
+        let s = MethodSettings {
+            method,
+            xi: self.xi,
+            k,
+            lambda: self.lambda,
+            tsm_focus: self.tsm_focus,
+            atlas_size: atlas,
+            gutter,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// A camera at the origin looking down -z, with the given frustum.
+    pub fn camera(&self) -> Result<Camera, String> {
+        let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        c.near = self.near;
+        c.far = self.far;
+        c.fov_y = self.fov_deg.to_radians();
+        c.aspect = self.aspect;
+        c.height_px = self.height_px;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The light for `camera`.
+    pub fn light(&self, camera: &Camera) -> Result<Light, String> {
+        let (g, a) = (self.light_view_angle_deg, self.light_azimuth_deg);
+        if !(g.is_finite() && (0.0..=180.0).contains(&g)) {
+            return Err(format!(
+                "--light-view-angle-deg must be in [0, 180] (got {g})"
+            ));
+        }
+        if !a.is_finite() {
+            return Err(format!("--light-azimuth-deg must be finite (got {a})"));
+        }
+        Ok(Light::from_view_angle(
+            camera,
+            g.to_radians(),
+            a.to_radians(),
+        ))
+    }
+
+    /// The scene bounds, if given.
+    pub fn bounds(&self) -> Result<Option<Aabb>, String> {
+        let Some(text) = &self.bounds else {
+            return Ok(None);
+        };
+        let v: Vec<f64> = text
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| {
+                format!("--bounds must be six numbers minx,miny,minz,maxx,maxy,maxz (got '{text}')")
+            })?;
+        if v.len() != 6 || v.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "--bounds must be six finite numbers (got '{text}')"
+            ));
+        }
+        Ok(Some(Aabb::new(
+            DVec3::new(v[0], v[1], v[2]),
+            DVec3::new(v[3], v[4], v[5]),
+        )))
+    }
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            // One line: clap's first line, without its usage block.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("error: bad arguments");
+            eprintln!("{first}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli.command) {
+        Ok(out) => {
+            println!("{out}");
+            ExitCode::SUCCESS
+        }
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> Result<String, String> {
+    match command {
+        Command::Analyze { alpha, xi, k } => {
+            let a = Analysis::new(alpha, xi, k).map_err(|e| e.to_string())?;
+            serde_json::to_string(&a).map_err(|e| e.to_string())
+        }
+        Command::Plan { view, json } => {
+            let settings = view.settings()?;
+            let camera = view.camera()?;
+            let light = view.light(&camera)?;
+            let bounds = view.bounds()?;
+            let plan = build_plan(&camera, &light, bounds.as_ref(), &settings)
+                .map_err(|e| e.to_string())?;
+            if json {
+                return serde_json::to_string_pretty(&plan).map_err(|e| e.to_string());
+            }
+            let mut out = format!(
+                "{} at light-view angle {:.2} deg, near {:.4}, far {:.4}: {} subdivisions, predicted max m {:.4}, atlas used {:.1}%\n",
+                settings.method.name(),
+                plan.light_view_angle_deg,
+                plan.near,
+                plan.far,
+                plan.subdivisions.len(),
+                plan.predicted_max_m,
+                100.0 * plan.atlas_used
+            );
+            for s in &plan.subdivisions {
+                out += &format!(
+                    "  {:<10} rect {:>5},{:>5} {:>5}x{:<5} m_x {:>9.4} m_y {:>9.4}{}\n",
+                    s.region.label(),
+                    s.rect.x,
+                    s.rect.y,
+                    s.rect.w,
+                    s.rect.h,
+                    s.predicted.m_x,
+                    s.predicted.m_y,
+                    if s.predicted.analytic {
+                        ""
+                    } else {
+                        " (sampled)"
+                    }
+                );
+            }
+            Ok(out.trim_end().to_string())
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! Thin shells around the library: the command line (headless) for now.
+
+pub mod cli;
