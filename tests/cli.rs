@@ -1,0 +1,122 @@
+//! The command line, run as a process.
+
+use std::process::Command;
+
+fn ssm(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args(args)
+        .output()
+        .expect("run ssm");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn analyze_prints_the_fields_with_the_paper_values() {
+    let (code, out, err) = ssm(&["analyze", "--alpha", "100", "--xi", "0", "--k", "2"]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    for f in [
+        "alpha",
+        "xi",
+        "k",
+        "n",
+        "n_opt",
+        "g0",
+        "m_max_z",
+        "m_max_x",
+        "log_limit",
+    ] {
+        assert!(v.get(f).is_some(), "missing field {f}");
+    }
+    // alpha = 100, k = 2: one face subdivision has alpha_k = 10.
+    let num = |f: &str| v[f].as_f64().expect("number");
+    assert!((num("n_opt") - (1.0 + 10f64.sqrt())).abs() < 1e-12);
+    assert!((num("n") - num("n_opt")).abs() < 1e-12, "xi = 0 is n_opt");
+    assert!((num("g0") - 1.0 / 10f64.sqrt()).abs() < 1e-12);
+    // Eq. 7: 2 (10 - 1) / sqrt(10).
+    assert!((num("m_max_z") - 18.0 / 10f64.sqrt()).abs() < 1e-9);
+    // Eq. 9 at xi = 0: alpha_k / sqrt(alpha_k) = sqrt(10).
+    assert!((num("m_max_x") - 10f64.sqrt()).abs() < 1e-9);
+    assert!((num("log_limit") - 100f64.ln()).abs() < 1e-12);
+}
+
+#[test]
+fn analyze_prints_null_for_infinite_n() {
+    let (code, out, _) = ssm(&["analyze", "--alpha", "10", "--xi", "-1"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    assert!(v["n"].is_null());
+}
+
+#[test]
+fn analyze_refuses_bad_arguments_in_one_line() {
+    for args in [
+        &["analyze", "--alpha", "1"][..],
+        &["analyze", "--alpha", "0.5"],
+        &["analyze", "--alpha", "NaN"],
+        &["analyze", "--alpha", "10", "--xi", "1.5"],
+        &["analyze", "--alpha", "10", "--xi", "-2"],
+        &["analyze", "--alpha", "10", "--xi", "nan"],
+        &["analyze", "--alpha", "10", "--k", "0"],
+        &["analyze", "--alpha", "10", "--k", "-1"],
+        &["analyze", "--alpha", "abc"],
+        &["analyze"],
+    ] {
+        let (code, out, err) = ssm(args);
+        assert_ne!(code, 0, "{args:?} should fail");
+        assert!(out.is_empty(), "{args:?} printed {out}");
+        assert_eq!(
+            err.trim().lines().count(),
+            1,
+            "{args:?}: not one line: {err}"
+        );
+    }
+}
+
+#[test]
+fn plan_json_has_subdivisions_with_rectangles_and_errors() {
+    let (code, out, err) = ssm(&[
+        "plan",
+        "--method",
+        "ssm",
+        "--k",
+        "2",
+        "--light-view-angle-deg",
+        "5",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let subs = v["subdivisions"].as_array().expect("subdivisions");
+    // Light 5 degrees from the view direction: all four side faces, two splits each.
+    assert_eq!(subs.len(), 8);
+    for s in subs {
+        assert!(s["rect"]["w"].as_u64().expect("w") >= 1);
+        assert!(s["predicted"]["m_max"].as_f64().expect("m").is_finite());
+        assert_eq!(s["clip_from_world"].as_array().map(|a| a.len()), Some(16));
+    }
+    assert!(v["predicted_max_m"].as_f64().expect("total") > 0.0);
+}
+
+#[test]
+fn plan_refuses_bad_settings() {
+    for args in [
+        &["plan", "--method", "nope"][..],
+        &["plan", "--near", "0"],
+        &["plan", "--near", "10", "--far", "1"],
+        &["plan", "--fov-deg", "180"],
+        &["plan", "--atlas", "32"],
+        &["plan", "--atlas", "100000"],
+        &["plan", "--light-view-angle-deg", "NaN"],
+        &["plan", "--xi", "2"],
+        &["plan", "--bounds", "1,2,3"],
+    ] {
+        let (code, _, err) = ssm(args);
+        assert_ne!(code, 0, "{args:?} should fail");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    }
+}

@@ -1,0 +1,153 @@
+//! Helpers shared by the math integration tests.
+#![allow(dead_code)]
+
+use glam::DVec3;
+use ssm::math::plan::selection_score;
+use ssm::math::{Aabb, Camera, ShadowPlan};
+
+/// A tiny deterministic generator (splitmix64), so failures reproduce.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// Points of the view frustum: the 8 corners, the near and far centres, edge midpoints, and
+/// `random` points spread over depth both linearly and logarithmically.
+pub fn frustum_points(camera: &Camera, random: usize, rng: &mut Rng) -> Vec<DVec3> {
+    let (n, f) = (camera.near, camera.far);
+    let mut pts = Vec::new();
+    for z in [n, f, 0.5 * (n + f), (n * f).sqrt()] {
+        pts.extend(camera.corners_at(z));
+        pts.push(camera.point_at(0.0, 0.0, z));
+        for (x, y) in [(0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)] {
+            pts.push(camera.point_at(x, y, z));
+        }
+    }
+    for i in 0..random {
+        let t = rng.unit();
+        let z = if i % 2 == 0 {
+            n * (f / n).powf(t)
+        } else {
+            n + (f - n) * t
+        };
+        let x = rng.range(-1.0, 1.0);
+        let y = rng.range(-1.0, 1.0);
+        pts.push(camera.point_at(x, y, z));
+    }
+    pts
+}
+
+/// Checks coverage for one point: it selects a subdivision, at most one subdivision holds it
+/// strictly inside, and the selected subdivision maps it into its own rectangle with depth in
+/// [0, 1]. Returns a description of the failure.
+pub fn check_point(plan: &ShadowPlan, p: DVec3, scale: f64) -> Result<(), String> {
+    let Some(i) = plan.select(p) else {
+        return Err(format!("no subdivision for {p}"));
+    };
+    let tol_plane = 1e-9 * scale;
+    let strictly_inside = plan
+        .subdivisions
+        .iter()
+        .filter(|s| selection_score(s, p) > tol_plane)
+        .count();
+    if strictly_inside > 1 {
+        return Err(format!(
+            "{p} is strictly inside {strictly_inside} subdivisions"
+        ));
+    }
+    let s = &plan.subdivisions[i];
+    let clip = s.clip_from_world * p.extend(1.0);
+    if clip.w.is_nan() || clip.w <= 0.0 {
+        return Err(format!("{p}: w = {} in {}", clip.w, s.region.label()));
+    }
+    let (texel, depth) = plan.atlas_coords(i, p);
+    let tol = 1e-3;
+    let r = s.rect;
+    let inside = texel.x >= f64::from(r.x) - tol
+        && texel.x <= f64::from(r.x + r.w) + tol
+        && texel.y >= f64::from(r.y) - tol
+        && texel.y <= f64::from(r.y + r.h) + tol;
+    if !inside {
+        return Err(format!(
+            "{p} selects {} but maps to texel {texel} outside {r:?}",
+            s.region.label()
+        ));
+    }
+    if !(-1e-9..=1.0 + 1e-9).contains(&depth) {
+        return Err(format!("{p} in {}: depth {depth}", s.region.label()));
+    }
+    Ok(())
+}
+
+/// Rectangles are disjoint and inside the atlas.
+pub fn check_rects(plan: &ShadowPlan) -> Result<(), String> {
+    let subs = &plan.subdivisions;
+    for (i, a) in subs.iter().enumerate() {
+        let r = a.rect;
+        if r.w == 0 || r.h == 0 || r.x + r.w > plan.atlas_size || r.y + r.h > plan.atlas_size {
+            return Err(format!("rect {r:?} not inside atlas {}", plan.atlas_size));
+        }
+        for b in &subs[i + 1..] {
+            if r.overlaps(&b.rect) {
+                return Err(format!("rects {r:?} and {:?} overlap", b.rect));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Everything in the plan is finite and every error finite and non-negative.
+pub fn check_finite(plan: &ShadowPlan) -> Result<(), String> {
+    if !plan.is_finite() {
+        return Err("non-finite value in plan".into());
+    }
+    for s in &plan.subdivisions {
+        let m = s.predicted.m_max;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(format!("{}: predicted m {m}", s.region.label()));
+        }
+    }
+    Ok(())
+}
+
+/// Coverage of the frustum (clipped to `bounds`) by `plan`.
+pub fn check_coverage(
+    plan: &ShadowPlan,
+    camera: &Camera,
+    bounds: Option<&Aabb>,
+    random: usize,
+    rng: &mut Rng,
+) -> Result<(), String> {
+    check_finite(plan)?;
+    check_rects(plan)?;
+    let scale =
+        bounds.map_or(camera.far, |b| b.diagonal().max(camera.far)) + camera.position.length();
+    let pts: Vec<DVec3> = frustum_points(camera, random, rng)
+        .into_iter()
+        .filter(|p| bounds.is_none_or(|b| b.contains(*p, 0.0)))
+        .collect();
+    if plan.subdivisions.is_empty() {
+        return if pts.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("no subdivisions but {} receivers", pts.len()))
+        };
+    }
+    for p in pts {
+        check_point(plan, p, scale)?;
+    }
+    Ok(())
+}

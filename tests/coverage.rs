@@ -1,0 +1,193 @@
+//! Coverage, as property tests over random cameras, lights and settings: every point of the
+//! view frustum (clipped to the scene bounds) belongs to exactly one subdivision by the shader's
+//! selection rule, and that subdivision maps it inside its own rectangle with depth in [0, 1];
+//! rectangles are disjoint and inside the atlas. Also: the SSM closed-form errors bound the
+//! errors measured from the matrices, in any configuration.
+
+mod common;
+
+use common::{Rng, check_coverage};
+use glam::DVec3;
+use proptest::prelude::*;
+use ssm::math::error::{m_at, narrowest_beam_samples};
+use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
+
+fn unit_vector(rng: &mut Rng) -> DVec3 {
+    loop {
+        let v = DVec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        );
+        if let Some(u) = v.try_normalize()
+            && v.length() <= 1.0
+        {
+            return u;
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Case {
+    camera: Camera,
+    light: Light,
+    bounds: Option<Aabb>,
+    settings: MethodSettings,
+}
+
+fn case_from_seed(seed: u64) -> Case {
+    let mut rng = Rng(seed);
+    let pos = DVec3::new(
+        rng.range(-50.0, 50.0),
+        rng.range(-50.0, 50.0),
+        rng.range(-50.0, 50.0),
+    );
+    let fwd = unit_vector(&mut rng);
+    let mut camera = Camera::look_at(pos, pos + fwd, unit_vector(&mut rng));
+    camera.fov_y = rng.range(1.0, 170.0).to_radians();
+    camera.aspect = rng.range(0.3, 3.0);
+    camera.near = 10f64.powf(rng.range(-2.0, 1.0));
+    camera.far = camera.near * 10f64.powf(rng.range(1e-4, 6.0));
+    camera.height_px = rng.range(64.0, 2160.0).round();
+    // A third of the lights within a few degrees of the view direction (or its opposite).
+    let direction = match rng.next_u64() % 3 {
+        0 => unit_vector(&mut rng),
+        1 => {
+            let tilt = rng.range(0.0, 5.0).to_radians();
+            Light::from_view_angle(&camera, tilt, rng.range(0.0, 6.3)).direction
+        }
+        _ => {
+            let tilt = rng.range(175.0, 180.0).to_radians();
+            Light::from_view_angle(&camera, tilt, rng.range(0.0, 6.3)).direction
+        }
+    };
+    let bounds = rng.next_u64().is_multiple_of(2).then(|| {
+        let c = camera.point_at(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            camera.near + rng.unit() * (camera.far - camera.near),
+        );
+        let half =
+            DVec3::new(rng.unit(), rng.unit(), rng.unit()) * camera.far * rng.range(0.05, 1.0);
+        Aabb::new(c - half, c + half)
+    });
+    let method = Method::ALL[(rng.next_u64() % 5) as usize];
+    let settings = MethodSettings {
+        method,
+        xi: rng.range(-1.0, 1.0),
+        k: 1 + (rng.next_u64() % 8) as u32,
+        lambda: rng.unit(),
+        tsm_focus: rng.range(0.05, 0.95),
+        atlas_size: 64 << (rng.next_u64() % 9),
+        gutter: (rng.next_u64() % 4) as u32,
+    };
+    Case {
+        camera,
+        light: Light { direction },
+        bounds,
+        settings,
+    }
+}
+
+fn run_case(case: &Case, seed: u64) -> Result<(), String> {
+    let plan = build_plan(
+        &case.camera,
+        &case.light,
+        case.bounds.as_ref(),
+        &case.settings,
+    )
+    .map_err(|e| format!("plan failed: {e}"))?;
+    let mut rng = Rng(seed ^ 0xABCD);
+    check_coverage(&plan, &case.camera, case.bounds.as_ref(), 600, &mut rng)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_frustum_point_is_covered_exactly_once(seed in any::<u64>()) {
+        let case = case_from_seed(seed);
+        if let Err(e) = run_case(&case, seed) {
+            prop_assert!(false, "{e}\n{case:#?}");
+        }
+    }
+
+    #[test]
+    fn ssm_closed_form_bounds_the_measured_error(seed in any::<u64>()) {
+        let mut case = case_from_seed(seed);
+        case.settings.method = Method::Ssm;
+        case.bounds = None;
+        let plan = build_plan(&case.camera, &case.light, None, &case.settings).expect("plan");
+        let d = case.light.direction;
+        let d_view = if d.dot(case.camera.forward) >= 0.0 { d } else { -d };
+        for p in narrowest_beam_samples(&case.camera, d_view, 40, 9) {
+            let i = plan.select(p).expect("selected");
+            let s = &plan.subdivisions[i];
+            let m = m_at(s, plan.atlas_size, &case.camera, p);
+            let bound = s.predicted;
+            prop_assert!(
+                m.x <= bound.m_x * (1.0 + 1e-6) + 1e-12 && m.y <= bound.m_y * (1.0 + 1e-6) + 1e-12,
+                "{}: measured {m} above predicted ({}, {}) at {p}\n{case:#?}",
+                s.region.label(), bound.m_x, bound.m_y
+            );
+        }
+    }
+}
+
+#[test]
+fn a_frustum_that_misses_the_scene_has_no_subdivisions() {
+    let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+    let light = Light::from_view_angle(&cam, 0.5, 0.0);
+    let behind = Aabb::new(DVec3::new(-1.0, -1.0, 5.0), DVec3::new(1.0, 1.0, 6.0));
+    for method in Method::ALL {
+        let s = MethodSettings {
+            method,
+            ..Default::default()
+        };
+        let plan = build_plan(&cam, &light, Some(&behind), &s).expect("plan");
+        assert!(plan.subdivisions.is_empty(), "{method:?}");
+    }
+}
+
+#[test]
+fn faces_without_receivers_get_no_atlas_space() {
+    // Light along the view: in the light plane the four faces are the triangles around the
+    // view axis. Receivers only below and left of the axis (x < 0, y < 0 in view space) leave
+    // the top and right faces empty.
+    let mut cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+    cam.far = 50.0;
+    let light = Light {
+        direction: cam.forward,
+    };
+    let corner = Aabb::new(
+        DVec3::new(-20.0, -20.0, -45.0),
+        DVec3::new(-1.0, -1.0, -5.0),
+    );
+    let s = MethodSettings {
+        method: Method::Ssm,
+        k: 2,
+        ..Default::default()
+    };
+    let all = build_plan(&cam, &light, None, &s).expect("plan");
+    let clipped = build_plan(&cam, &light, Some(&corner), &s).expect("plan");
+    assert_eq!(all.subdivisions.len(), 8);
+    let faces: Vec<_> = clipped
+        .subdivisions
+        .iter()
+        .filter_map(|s| match s.region {
+            ssm::math::Region::Face { face, .. } => Some(face),
+            _ => None,
+        })
+        .collect();
+    assert!(!faces.is_empty());
+    assert!(
+        faces
+            .iter()
+            .all(|f| matches!(f, ssm::math::Face::Bottom | ssm::math::Face::Left)),
+        "{faces:?}"
+    );
+    // The two remaining faces share the atlas: more texels each than with all four.
+    assert!(clipped.subdivisions[0].rect.area() > all.subdivisions[0].rect.area());
+    let mut rng = Rng(7);
+    check_coverage(&clipped, &cam, Some(&corner), 4000, &mut rng).expect("coverage");
+}
