@@ -13,6 +13,8 @@
 //! - CPU math is f64; conversion to f32 happens only at the GPU boundary.
 
 pub mod math;
+pub mod render;
+pub mod scene;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod platform;

@@ -6,7 +6,7 @@ use serde::Serialize;
 use super::geom;
 use super::layout::AtlasRect;
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
-use super::warp::{self, LightBasis};
+use super::warp::LightBasis;
 use super::{cascades, error, single, ssm};
 
 /// A face of the view frustum's side, as seen from the camera.
@@ -89,8 +89,15 @@ pub struct Subdivision {
     /// Which part of the frustum.
     pub region: Region,
     /// World to atlas clip space: light view, warp, then the atlas-rect transform. Clip x, y
-    /// cover the whole atlas (`[-1, 1]`, y up, row 0 at the top); this subdivision's receivers
-    /// land inside `rect`, with depth in `[0, 1]`.
+    /// (divided by w) cover the whole atlas (`[-1, 1]`, y up, row 0 at the top); this
+    /// subdivision's receivers land inside `rect`.
+    ///
+    /// Depth is `clip.z` itself, *not* `clip.z / clip.w`: the light depth `w` mapped linearly to
+    /// `[0, 1]` from the nearest caster to the farthest receiver. A perspective warp's `W` varies
+    /// quickly across the light plane (most of all in thin, sheared subdivisions), and `z / W`
+    /// would make a flat receiver's stored depth vary with `W` across one texel by more than any
+    /// bias in world units can cover. The shadow pass writes this linear depth itself (frag_depth),
+    /// which also keeps casters in front of the near plane (they clamp to 0).
     pub clip_from_world: DMat4,
     /// The atlas rectangle, in texels.
     pub rect: AtlasRect,
@@ -337,19 +344,9 @@ fn assemble(ctx: &Context, draft: Draft, rect: AtlasRect) -> Subdivision {
         ),
     );
     let h = to_ndc * draft.h;
-    // W is affine on the light plane: its minimum over the region is at a vertex.
-    let w_floor = draft
-        .ls_region
-        .iter()
-        .map(|p| warp::apply(&draft.h, *p).1)
-        .fold(f64::INFINITY, f64::min);
-    let w_floor = if w_floor.is_finite() && w_floor > 0.0 {
-        w_floor
-    } else {
-        1.0
-    };
+    // Linear light depth, *not* divided by W (see `Subdivision::clip_from_world`).
     let depth_span = (ctx.w_max - ctx.w_min).max(1e-9 * ctx.fitted.far);
-    let kappa = w_floor / depth_span;
+    let kappa = 1.0 / depth_span;
     // Rows of the light-space matrix (u, v, w, 1) -> clip.
     let rows = [
         DVec4::new(h.x_axis.x, h.y_axis.x, 0.0, h.z_axis.x),
@@ -443,15 +440,13 @@ impl ShadowPlan {
             })
     }
 
-    /// Atlas texel coordinates (x right, y down) and depth of a world point in subdivision `i`.
+    /// Atlas texel coordinates (x right, y down) and linear depth (`clip.z`, not divided by
+    /// `clip.w`) of a world point in subdivision `i`.
     pub fn atlas_coords(&self, i: usize, p: DVec3) -> (DVec2, f64) {
         let c = self.subdivisions[i].clip_from_world * p.extend(1.0);
-        let ndc = c.truncate() / c.w;
+        let (x, y) = (c.x / c.w, c.y / c.w);
         let r = f64::from(self.atlas_size);
-        (
-            DVec2::new((ndc.x + 1.0) * 0.5 * r, (1.0 - ndc.y) * 0.5 * r),
-            ndc.z,
-        )
+        (DVec2::new((x + 1.0) * 0.5 * r, (1.0 - y) * 0.5 * r), c.z)
     }
 
     /// Whether a caster's world-space box can throw a shadow into subdivision `i`: its light-plane

@@ -42,11 +42,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render one frame headless (lavapipe or any adapter) and write a PNG.
+    #[command(allow_negative_numbers = true)]
+    Render(super::render_cmd::RenderArgs),
 }
 
-/// Camera, light and method options shared by the commands that build a plan.
+/// Method options shared by the commands that build a plan.
 #[derive(Args, Debug, Clone)]
-pub struct ViewArgs {
+pub struct MethodArgs {
     /// uniform, lispsm, tsm, cascades or ssm.
     #[arg(long, default_value = "ssm")]
     pub method: String,
@@ -68,6 +71,14 @@ pub struct ViewArgs {
     /// Texels between atlas rectangles.
     #[arg(long, default_value_t = 2)]
     pub gutter: i64,
+}
+
+/// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// Method options.
+    #[command(flatten)]
+    pub method: MethodArgs,
     /// Camera near plane.
     #[arg(long, default_value_t = 0.1)]
     pub near: f64,
@@ -95,7 +106,7 @@ pub struct ViewArgs {
     pub bounds: Option<String>,
 }
 
-impl ViewArgs {
+impl MethodArgs {
     /// The method settings, validated.
     pub fn settings(&self) -> Result<MethodSettings, String> {
         let method: Method = self.method.parse()?;
@@ -117,7 +128,9 @@ impl ViewArgs {
         s.validate()?;
         Ok(s)
     }
+}
 
+impl ViewArgs {
     /// A camera at the origin looking down -z, with the given frustum.
     pub fn camera(&self) -> Result<Camera, String> {
         let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
@@ -132,20 +145,7 @@ impl ViewArgs {
 
     /// The light for `camera`.
     pub fn light(&self, camera: &Camera) -> Result<Light, String> {
-        let (g, a) = (self.light_view_angle_deg, self.light_azimuth_deg);
-        if !(g.is_finite() && (0.0..=180.0).contains(&g)) {
-            return Err(format!(
-                "--light-view-angle-deg must be in [0, 180] (got {g})"
-            ));
-        }
-        if !a.is_finite() {
-            return Err(format!("--light-azimuth-deg must be finite (got {a})"));
-        }
-        Ok(Light::from_view_angle(
-            camera,
-            g.to_radians(),
-            a.to_radians(),
-        ))
+        light_from_angles(camera, self.light_view_angle_deg, self.light_azimuth_deg)
     }
 
     /// The scene bounds, if given.
@@ -170,6 +170,29 @@ impl ViewArgs {
             DVec3::new(v[3], v[4], v[5]),
         )))
     }
+}
+
+/// The light at `gamma_deg` from the view direction, turned by `azimuth_deg`, validated.
+pub fn light_from_angles(
+    camera: &Camera,
+    gamma_deg: f64,
+    azimuth_deg: f64,
+) -> Result<Light, String> {
+    if !(gamma_deg.is_finite() && (0.0..=180.0).contains(&gamma_deg)) {
+        return Err(format!(
+            "--light-view-angle-deg must be in [0, 180] (got {gamma_deg})"
+        ));
+    }
+    if !azimuth_deg.is_finite() {
+        return Err(format!(
+            "--light-azimuth-deg must be finite (got {azimuth_deg})"
+        ));
+    }
+    Ok(Light::from_view_angle(
+        camera,
+        gamma_deg.to_radians(),
+        azimuth_deg.to_radians(),
+    ))
 }
 
 /// Runs the command line and returns the process exit code.
@@ -203,12 +226,13 @@ pub fn main() -> ExitCode {
 
 fn run(command: Command) -> Result<String, String> {
     match command {
+        Command::Render(args) => super::render_cmd::run(&args),
         Command::Analyze { alpha, xi, k } => {
             let a = Analysis::new(alpha, xi, k).map_err(|e| e.to_string())?;
             serde_json::to_string(&a).map_err(|e| e.to_string())
         }
         Command::Plan { view, json } => {
-            let settings = view.settings()?;
+            let settings = view.method.settings()?;
             let camera = view.camera()?;
             let light = view.light(&camera)?;
             let bounds = view.bounds()?;

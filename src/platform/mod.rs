@@ -1,3 +1,6 @@
-//! Thin shells around the library: the command line (headless) for now.
+//! Thin shells around the library: the command line and headless rendering.
 
 pub mod cli;
+pub mod headless;
+pub mod label;
+pub mod render_cmd;

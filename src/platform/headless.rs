@@ -1,0 +1,210 @@
+//! Headless rendering (tests, `ssm render`, `ssm bench`): a device without a window, an
+//! off-screen target and PNG readback. On CI machines this is Mesa's lavapipe.
+
+use std::time::Instant;
+
+use image::RgbaImage;
+
+use crate::math::{Camera, ShadowPlan};
+use crate::render::{FrameStats, GpuScene, PassTimes, RenderSettings, Renderer};
+
+/// A headless GPU: adapter, device and queue.
+pub struct Gpu {
+    /// The adapter's name (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)").
+    pub adapter_name: String,
+    /// The adapter's backend.
+    pub backend: String,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+}
+
+/// Format of the off-screen colour target.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+impl Gpu {
+    /// Finds an adapter (Vulkan or GL; `WGPU_BACKEND` selects) and opens a device with the
+    /// adapter's own limits (so large atlases are allowed where the hardware allows them).
+    pub fn new() -> Result<Self, String> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        if std::env::var_os("WGPU_BACKEND").is_none() {
+            desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+        }
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|e| {
+            format!("no GPU adapter found ({e}); on Debian install mesa-vulkan-drivers")
+        })?;
+        let info = adapter.get_info();
+        let features = adapter.features() & Renderer::wanted_features();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("ssm headless device"),
+            required_features: features,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| format!("could not open the GPU device: {e}"))?;
+        Ok(Self {
+            adapter_name: info.name,
+            backend: format!("{:?}", info.backend),
+            device,
+            queue,
+        })
+    }
+}
+
+/// An off-screen colour target and its readback buffer.
+pub struct Target {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    size: (u32, u32),
+    padded_row: u32,
+}
+
+impl Target {
+    /// A `width` x `height` target.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("off-screen colour"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let padded_row = (width * 4).div_ceil(256) * 256;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("off-screen readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            texture,
+            view,
+            readback,
+            size: (width, height),
+            padded_row,
+        }
+    }
+
+    /// The view to render into.
+    pub fn view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
+    /// Copies the target to the CPU (blocking).
+    pub fn read(&self, gpu: &Gpu) -> Result<RgbaImage, String> {
+        let (w, h) = self.size;
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        gpu.queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| format!("GPU poll failed: {e}"))?;
+        rx.recv()
+            .map_err(|e| e.to_string())?
+            .map_err(|e| format!("readback failed: {e}"))?;
+        let mut pixels = Vec::with_capacity((w * h * 4) as usize);
+        {
+            let data = slice.get_mapped_range().map_err(|e| e.to_string())?;
+            for row in 0..h as usize {
+                let start = row * self.padded_row as usize;
+                pixels.extend_from_slice(&data[start..start + (w * 4) as usize]);
+            }
+        }
+        self.readback.unmap();
+        RgbaImage::from_raw(w, h, pixels).ok_or_else(|| "readback size mismatch".to_string())
+    }
+}
+
+/// One rendered frame: the image and its figures.
+pub struct Frame {
+    /// The picture.
+    pub image: RgbaImage,
+    /// Culling and layout figures.
+    pub stats: FrameStats,
+    /// GPU pass times, where the adapter has timestamps.
+    pub pass_times: Option<PassTimes>,
+    /// CPU wall time of encoding, submitting and waiting for the frame (without readback), ms.
+    pub frame_ms: f64,
+}
+
+/// Renders one frame and reads it back.
+#[allow(clippy::too_many_arguments)]
+pub fn render_frame(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    scene: &GpuScene,
+    plan: &ShadowPlan,
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> Result<Frame, String> {
+    let start = Instant::now();
+    let stats = renderer.render(
+        &gpu.device,
+        &gpu.queue,
+        target.view(),
+        target.size,
+        scene,
+        plan,
+        camera,
+        settings,
+    );
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| format!("GPU poll failed: {e}"))?;
+    let frame_ms = start.elapsed().as_secs_f64() * 1e3;
+    let pass_times = renderer.read_pass_times(&gpu.device);
+    let image = target.read(gpu)?;
+    Ok(Frame {
+        image,
+        stats,
+        pass_times,
+        frame_ms,
+    })
+}

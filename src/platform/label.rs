@@ -1,0 +1,98 @@
+//! Labels burnt into headless atlas-view images (the browser draws them with egui instead):
+//! a 3x5 pixel font, just the glyphs that region labels need.
+
+use image::{Rgba, RgbaImage};
+
+use crate::math::{Region, ShadowPlan};
+
+/// 3x5 glyphs, one row per u8 (3 low bits, MSB left).
+fn glyph(c: char) -> Option<[u8; 5]> {
+    Some(match c {
+        '0' => [7, 5, 5, 5, 7],
+        '1' => [2, 6, 2, 2, 7],
+        '2' => [7, 1, 7, 4, 7],
+        '3' => [7, 1, 3, 1, 7],
+        '4' => [5, 5, 7, 1, 1],
+        '5' => [7, 4, 7, 1, 7],
+        '6' => [7, 4, 7, 5, 7],
+        '7' => [7, 1, 1, 2, 2],
+        '8' => [7, 5, 7, 5, 7],
+        '9' => [7, 5, 7, 1, 7],
+        'B' => [6, 5, 6, 5, 6],
+        'R' => [6, 5, 6, 5, 5],
+        'T' => [7, 2, 2, 2, 2],
+        'L' => [4, 4, 4, 4, 7],
+        'C' => [7, 4, 4, 4, 7],
+        'W' => [5, 5, 5, 7, 5],
+        '.' => [0, 0, 0, 0, 2],
+        _ => return None,
+    })
+}
+
+/// A short label: face initial and split (`T.1`), `C.0` for a cascade, `W` for a whole map.
+pub fn short_label(region: &Region) -> String {
+    match region {
+        Region::Whole => "W".into(),
+        Region::Cascade { index } => format!("C.{index}"),
+        Region::Face { face, split } => {
+            let initial = face
+                .name()
+                .chars()
+                .next()
+                .unwrap_or('?')
+                .to_ascii_uppercase();
+            format!("{initial}.{split}")
+        }
+    }
+}
+
+/// Draws `text` with its top-left corner at `(x, y)`, each font pixel `scale` image pixels,
+/// white on a black outline.
+pub fn draw_text(img: &mut RgbaImage, x: i64, y: i64, scale: i64, text: &str) {
+    let (w, h) = (i64::from(img.width()), i64::from(img.height()));
+    let mut put = |px: i64, py: i64, c: Rgba<u8>| {
+        if (0..w).contains(&px) && (0..h).contains(&py) {
+            img.put_pixel(px as u32, py as u32, c);
+        }
+    };
+    for pass in 0..2 {
+        for (i, ch) in text.chars().enumerate() {
+            let Some(g) = glyph(ch) else { continue };
+            let gx = x + i as i64 * 4 * scale;
+            for (row, bits) in g.iter().enumerate() {
+                for col in 0..3 {
+                    if bits & (4 >> col) == 0 {
+                        continue;
+                    }
+                    let (ox, oy) = (gx + col * scale, y + row as i64 * scale);
+                    for dy in 0..scale {
+                        for dx in 0..scale {
+                            if pass == 0 {
+                                for (ex, ey) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                                    put(ox + dx + ex, oy + dy + ey, Rgba([0, 0, 0, 255]));
+                                }
+                            } else {
+                                put(ox + dx, oy + dy, Rgba([255, 255, 255, 255]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Labels each rectangle of an atlas-view image (letterboxed square, as `wgsl/atlas.wgsl`
+/// draws it) with its region.
+pub fn label_atlas(img: &mut RgbaImage, plan: &ShadowPlan) {
+    let (w, h) = (f64::from(img.width()), f64::from(img.height()));
+    let side = w.min(h);
+    let (ox, oy) = (0.5 * (w - side), 0.5 * (h - side));
+    let k = side / f64::from(plan.atlas_size);
+    let scale = if side >= 300.0 { 2 } else { 1 };
+    for s in &plan.subdivisions {
+        let x = ox + f64::from(s.rect.x) * k + 3.0;
+        let y = oy + f64::from(s.rect.y) * k + 3.0;
+        draw_text(img, x as i64, y as i64, scale, &short_label(&s.region));
+    }
+}

@@ -1,0 +1,271 @@
+//! `ssm render`: one headless frame of a procedural scene to a PNG, with its figures as JSON.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use serde::Serialize;
+
+use super::cli::{MethodArgs, light_from_angles};
+use super::headless::{Gpu, Target, render_frame};
+use super::label;
+use crate::math::{MethodSettings, ShadowPlan, build_plan};
+use crate::render::{GpuScene, Pcf, RenderSettings, Renderer, ViewMode};
+use crate::scene::{Scene, SceneKind};
+
+/// Options of `ssm render`.
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// Method options.
+    #[command(flatten)]
+    pub method: MethodArgs,
+    /// boxes, city, plant, statue or forest.
+    #[arg(long, default_value = "boxes")]
+    pub scene: String,
+    /// Scene detail, 0..=10 (plant and statue reach 1M triangles at 10).
+    #[arg(long, default_value_t = 0)]
+    pub detail: u32,
+    /// final, subdivisions, texels, error or atlas.
+    #[arg(long, default_value = "final")]
+    pub view: String,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 512)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 384)]
+    pub height: u32,
+    /// Angle between light and view direction, degrees (default: the scene's).
+    #[arg(long)]
+    pub light_view_angle_deg: Option<f64>,
+    /// Turn of the light around the view direction, degrees (default: the scene's).
+    #[arg(long)]
+    pub light_azimuth_deg: Option<f64>,
+    /// Position on the scene's camera path in [0, 1) instead of the default camera.
+    #[arg(long)]
+    pub path_t: Option<f64>,
+    /// off, 3x3 or 5x5.
+    #[arg(long, default_value = "3x3")]
+    pub pcf: String,
+    /// Constant bias, texels.
+    #[arg(long, default_value_t = 1.0)]
+    pub bias_constant: f32,
+    /// Slope-scaled bias, texels.
+    #[arg(long, default_value_t = 1.0)]
+    pub bias_slope: f32,
+    /// Normal-offset bias, texels.
+    #[arg(long, default_value_t = 1.0)]
+    pub bias_normal: f32,
+    /// Output PNG.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print the frame's figures as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses a PCF name.
+pub fn parse_pcf(s: &str) -> Result<Pcf, String> {
+    match s {
+        "off" => Ok(Pcf::Off),
+        "3x3" => Ok(Pcf::X3),
+        "5x5" => Ok(Pcf::X5),
+        _ => Err(format!("unknown pcf '{s}' (expected off, 3x3 or 5x5)")),
+    }
+}
+
+/// One rectangle of the JSON report.
+#[derive(Serialize)]
+struct RectReport {
+    label: String,
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+    predicted_max_m: f64,
+    objects: u32,
+}
+
+/// The JSON report of `ssm render --json`.
+#[derive(Serialize)]
+struct Report {
+    adapter: String,
+    backend: String,
+    scene: &'static str,
+    triangles: usize,
+    objects: usize,
+    method: &'static str,
+    view: &'static str,
+    width: u32,
+    height: u32,
+    atlas: u32,
+    light_view_angle_deg: f64,
+    subdivisions: usize,
+    subdivisions_drawn: usize,
+    rects: Vec<RectReport>,
+    objects_per_subdivision: Vec<u32>,
+    overdraw: f64,
+    predicted_max_m: f64,
+    shadow_ms: Option<f64>,
+    main_ms: Option<f64>,
+    frame_ms: f64,
+    plan_us: f64,
+    warnings: Vec<String>,
+}
+
+/// A scene's camera, light and plan for one frame, with the atlas clamped to the device.
+pub struct Setup {
+    /// The camera.
+    pub camera: crate::math::Camera,
+    /// The plan.
+    pub plan: ShadowPlan,
+    /// Microseconds spent building the plan.
+    pub plan_us: f64,
+    /// Warnings for the user (clamped settings).
+    pub warnings: Vec<String>,
+}
+
+/// Builds camera, light and plan for `scene` with the given settings, clamping the atlas to
+/// `max_atlas` with a warning.
+pub fn setup(
+    scene: &Scene,
+    size: (u32, u32),
+    path_t: Option<f64>,
+    light_angles: (Option<f64>, Option<f64>),
+    mut settings: MethodSettings,
+    max_atlas: u32,
+) -> Result<Setup, String> {
+    let mut warnings = Vec::new();
+    if settings.atlas_size > max_atlas {
+        warnings.push(format!(
+            "atlas {} is larger than the device allows; clamped to {max_atlas}",
+            settings.atlas_size
+        ));
+        settings.atlas_size = max_atlas;
+    }
+    let pose = match path_t {
+        Some(t) if !t.is_finite() => return Err(format!("--path-t must be finite (got {t})")),
+        Some(t) => scene.path.sample(t),
+        None => scene.camera,
+    };
+    let camera = pose.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
+    let light = light_from_angles(
+        &camera,
+        light_angles.0.unwrap_or(scene.light_view_angle_deg),
+        light_angles.1.unwrap_or(scene.light_azimuth_deg),
+    )?;
+    let start = Instant::now();
+    let plan =
+        build_plan(&camera, &light, Some(&scene.bounds), &settings).map_err(|e| e.to_string())?;
+    let plan_us = start.elapsed().as_secs_f64() * 1e6;
+    Ok(Setup {
+        camera,
+        plan,
+        plan_us,
+        warnings,
+    })
+}
+
+/// Runs `ssm render`.
+pub fn run(args: &RenderArgs) -> Result<String, String> {
+    let settings = args.method.settings()?;
+    let kind: SceneKind = args.scene.parse()?;
+    let view: ViewMode = args.view.parse()?;
+    let render_settings = RenderSettings {
+        view,
+        pcf: parse_pcf(&args.pcf)?,
+        bias_constant: args.bias_constant,
+        bias_slope: args.bias_slope,
+        bias_normal: args.bias_normal,
+        ..Default::default()
+    };
+    render_settings.validate()?;
+    if !(16..=8192).contains(&args.width) || !(16..=8192).contains(&args.height) {
+        return Err(format!(
+            "--width and --height must be in 16..=8192 (got {}x{})",
+            args.width, args.height
+        ));
+    }
+    if args.detail > 10 {
+        return Err(format!("--detail must be in 0..=10 (got {})", args.detail));
+    }
+    let scene = Scene::build(kind, args.detail);
+    let gpu = Gpu::new()?;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
+    let size = (args.width, args.height);
+    let s = setup(
+        &scene,
+        size,
+        args.path_t,
+        (args.light_view_angle_deg, args.light_azimuth_deg),
+        settings,
+        renderer.max_atlas(),
+    )?;
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
+    let gpu_scene = GpuScene::new(&gpu.device, &scene);
+    let target = Target::new(&gpu.device, size.0, size.1);
+    let mut frame = render_frame(
+        &gpu,
+        &mut renderer,
+        &target,
+        &gpu_scene,
+        &s.plan,
+        &s.camera,
+        &render_settings,
+    )?;
+    if view == ViewMode::Atlas {
+        label::label_atlas(&mut frame.image, &s.plan);
+    }
+    frame
+        .image
+        .save(&args.out)
+        .map_err(|e| format!("could not write {}: {e}", args.out.display()))?;
+    if !args.json {
+        return Ok(format!(
+            "wrote {} ({} subdivisions, predicted max m {:.3})",
+            args.out.display(),
+            s.plan.subdivisions.len(),
+            s.plan.predicted_max_m
+        ));
+    }
+    let report = Report {
+        adapter: gpu.adapter_name.clone(),
+        backend: gpu.backend.clone(),
+        scene: kind.name(),
+        triangles: scene.triangle_count(),
+        objects: scene.objects.len(),
+        method: s.plan.settings.method.name(),
+        view: view.name(),
+        width: size.0,
+        height: size.1,
+        atlas: frame.stats.atlas_size,
+        light_view_angle_deg: s.plan.light_view_angle_deg,
+        subdivisions: s.plan.subdivisions.len(),
+        subdivisions_drawn: frame.stats.subdivisions_drawn,
+        rects: s
+            .plan
+            .subdivisions
+            .iter()
+            .zip(&frame.stats.objects_per_subdivision)
+            .map(|(sub, &objects)| RectReport {
+                label: sub.region.label(),
+                x: sub.rect.x,
+                y: sub.rect.y,
+                w: sub.rect.w,
+                h: sub.rect.h,
+                predicted_max_m: sub.predicted.m_max,
+                objects,
+            })
+            .collect(),
+        objects_per_subdivision: frame.stats.objects_per_subdivision.clone(),
+        overdraw: frame.stats.overdraw,
+        predicted_max_m: s.plan.predicted_max_m,
+        shadow_ms: frame.pass_times.map(|t| t.shadow_ms),
+        main_ms: frame.pass_times.map(|t| t.main_ms),
+        frame_ms: frame.frame_ms,
+        plan_us: s.plan_us,
+        warnings: s.warnings,
+    };
+    serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
+}

@@ -1,0 +1,28 @@
+//! The WGSL sources of every pass, exactly as the renderer loads them.
+
+/// Declarations shared by the main and atlas passes.
+pub const COMMON: &str = include_str!("../../wgsl/common.wgsl");
+
+/// The shadow pass (self-contained).
+pub fn shadow() -> String {
+    include_str!("../../wgsl/shadow.wgsl").to_string()
+}
+
+/// The main pass: common declarations + `main.wgsl`.
+pub fn main_pass() -> String {
+    format!("{COMMON}\n{}", include_str!("../../wgsl/main.wgsl"))
+}
+
+/// The atlas debug view: common declarations + `atlas.wgsl`.
+pub fn atlas_view() -> String {
+    format!("{COMMON}\n{}", include_str!("../../wgsl/atlas.wgsl"))
+}
+
+/// Every module the renderer creates, with its name: what the validation test checks.
+pub fn all() -> Vec<(&'static str, String)> {
+    vec![
+        ("shadow", shadow()),
+        ("main", main_pass()),
+        ("atlas", atlas_view()),
+    ]
+}

@@ -1,0 +1,463 @@
+//! Screenshot tests, rendered headless (lavapipe in CI) and compared with committed references
+//! in `tests/snapshots/` using a per-pixel threshold plus a small budget of failing pixels.
+//!
+//! - A missing reference fails and prints the command that blesses it.
+//! - A failure writes `NAME.new.png` and `NAME.diff.png` next to the reference.
+//! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test screenshots`.
+//! - With `CI=true` a missing GPU adapter fails; elsewhere the tests skip loudly.
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use image::{Rgba, RgbaImage};
+use ssm::math::{Aabb, Light, Method, MethodSettings, build_plan};
+use ssm::platform::headless::{Gpu, Target, render_frame};
+use ssm::platform::label;
+use ssm::platform::render_cmd::setup;
+use ssm::render::{GpuScene, RenderSettings, Renderer, ViewMode};
+use ssm::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
+
+const WIDTH: u32 = 320;
+const HEIGHT: u32 = 240;
+/// A pixel fails when a channel differs by more than this.
+const PIXEL_THRESHOLD: u8 = 24;
+/// At most this fraction of pixels may fail.
+const FAILING_BUDGET: f64 = 0.003;
+
+fn snapshot_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("snapshots")
+}
+
+/// The GPU, or `None` (after saying so) where there is none and this is not CI.
+fn gpu_or_skip(test: &str) -> Option<Gpu> {
+    match Gpu::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("CI").is_ok_and(|v| v == "true") {
+                panic!("{test}: no GPU adapter in CI: {e}");
+            }
+            eprintln!("SKIPPED {test}: no GPU adapter ({e}); install mesa-vulkan-drivers");
+            None
+        }
+    }
+}
+
+/// Compares with the reference; returns a description of the failure.
+fn compare(name: &str, image: &RgbaImage) -> Result<(), String> {
+    let dir = snapshot_dir();
+    let reference = dir.join(format!("{name}.png"));
+    let new = dir.join(format!("{name}.new.png"));
+    let _ = std::fs::create_dir_all(&dir);
+    let diff_path = dir.join(format!("{name}.diff.png"));
+    if std::env::var("UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1") {
+        std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+        image.save(&reference).map_err(|e| e.to_string())?;
+        let _ = std::fs::remove_file(&new);
+        let _ = std::fs::remove_file(&diff_path);
+        eprintln!("blessed {}", reference.display());
+        return Ok(());
+    }
+    let Ok(old) = image::open(&reference).map(|i| i.to_rgba8()) else {
+        let _ = image.save(&new);
+        return Err(format!(
+            "{name}: missing reference {} (new image at {}); bless it with: UPDATE_SNAPSHOTS=1 cargo test --test screenshots",
+            reference.display(),
+            new.display()
+        ));
+    };
+    if old.dimensions() != image.dimensions() {
+        let _ = image.save(&new);
+        return Err(format!(
+            "{name}: size {:?} differs from the reference's {:?}; new image at {}",
+            image.dimensions(),
+            old.dimensions(),
+            new.display()
+        ));
+    }
+    let mut diff = RgbaImage::new(image.width(), image.height());
+    let mut failing = 0usize;
+    for (x, y, p) in image.enumerate_pixels() {
+        let q = old.get_pixel(x, y);
+        let worst = (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0);
+        if worst > PIXEL_THRESHOLD {
+            failing += 1;
+            diff.put_pixel(x, y, Rgba([255, 0, 0, 255]));
+        } else {
+            let g = (u16::from(q[0]) + u16::from(q[1]) + u16::from(q[2])) / 9;
+            diff.put_pixel(x, y, Rgba([g as u8, g as u8, g as u8, 255]));
+        }
+    }
+    let total = (image.width() * image.height()) as usize;
+    if failing as f64 > FAILING_BUDGET * total as f64 {
+        let _ = image.save(&new);
+        let _ = diff.save(&diff_path);
+        return Err(format!(
+            "{name}: {failing} of {total} pixels differ by more than {PIXEL_THRESHOLD}; see {} and {}",
+            new.display(),
+            diff_path.display()
+        ));
+    }
+    let _ = std::fs::remove_file(&new);
+    let _ = std::fs::remove_file(&diff_path);
+    Ok(())
+}
+
+struct Case {
+    name: String,
+    kind: SceneKind,
+    method: Method,
+    view: ViewMode,
+    angle: Option<f64>,
+}
+
+fn cases() -> Vec<Case> {
+    let mut v = Vec::new();
+    for kind in SceneKind::ALL {
+        for method in [Method::Uniform, Method::Lispsm, Method::Ssm] {
+            v.push(Case {
+                name: format!("{}_{}_final", kind.name(), method.name()),
+                kind,
+                method,
+                view: ViewMode::Final,
+                angle: None,
+            });
+        }
+    }
+    for angle in [5.0, 45.0, 90.0] {
+        for view in [ViewMode::Atlas, ViewMode::Subdivisions] {
+            v.push(Case {
+                name: format!("boxes_ssm_{}_{angle}", view.name()),
+                kind: SceneKind::Boxes,
+                method: Method::Ssm,
+                view,
+                angle: Some(angle),
+            });
+        }
+    }
+    for method in [Method::Cascades, Method::Tsm] {
+        v.push(Case {
+            name: format!("boxes_{}_final", method.name()),
+            kind: SceneKind::Boxes,
+            method,
+            view: ViewMode::Final,
+            angle: None,
+        });
+    }
+    v
+}
+
+#[test]
+fn screenshots_match_references() {
+    let Some(gpu) = gpu_or_skip("screenshots_match_references") else {
+        return;
+    };
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let mut failures = Vec::new();
+    let mut scenes: Vec<(SceneKind, Scene, GpuScene)> = Vec::new();
+    for case in cases() {
+        if !scenes.iter().any(|(k, _, _)| *k == case.kind) {
+            let s = Scene::build(case.kind, 0);
+            let g = GpuScene::new(&gpu.device, &s);
+            scenes.push((case.kind, s, g));
+        }
+        let Some((_, scene, gpu_scene)) = scenes.iter().find(|(k, _, _)| *k == case.kind) else {
+            continue;
+        };
+        let settings = MethodSettings {
+            method: case.method,
+            k: if case.method == Method::Cascades {
+                3
+            } else {
+                2
+            },
+            atlas_size: 1024,
+            ..Default::default()
+        };
+        let s = setup(
+            scene,
+            (WIDTH, HEIGHT),
+            None,
+            (case.angle, None),
+            settings,
+            renderer.max_atlas(),
+        )
+        .unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        let rs = RenderSettings {
+            view: case.view,
+            ..Default::default()
+        };
+        let mut frame = render_frame(
+            &gpu,
+            &mut renderer,
+            &target,
+            gpu_scene,
+            &s.plan,
+            &s.camera,
+            &rs,
+        )
+        .unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        if case.view == ViewMode::Atlas {
+            label::label_atlas(&mut frame.image, &s.plan);
+        }
+        // Not blank and not one colour, whatever the reference says.
+        let first = *frame.image.get_pixel(0, 0);
+        let distinct = frame.image.pixels().filter(|p| **p != first).count();
+        if distinct < (WIDTH * HEIGHT / 20) as usize {
+            failures.push(format!("{}: the image is (nearly) one colour", case.name));
+        }
+        if let Err(e) = compare(&case.name, &frame.image) {
+            failures.push(e);
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} screenshot failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// A box on a plane, built here so the geometry is known exactly.
+fn box_on_plane() -> (Scene, Aabb) {
+    let mut vertices = Vec::new();
+    let mut indices = Vec::new();
+    let mut objects = Vec::new();
+    let quad = |vertices: &mut Vec<Vertex>,
+                indices: &mut Vec<u32>,
+                c: [DVec3; 4],
+                n: DVec3,
+                color: [f32; 3]| {
+        let base = vertices.len() as u32;
+        for p in c {
+            vertices.push(Vertex {
+                position: p.as_vec3().to_array(),
+                normal: n.as_vec3().to_array(),
+                color,
+            });
+        }
+        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    };
+    let ground = 20.0;
+    quad(
+        &mut vertices,
+        &mut indices,
+        [
+            DVec3::new(-ground, 0.0, ground),
+            DVec3::new(ground, 0.0, ground),
+            DVec3::new(ground, 0.0, -ground),
+            DVec3::new(-ground, 0.0, -ground),
+        ],
+        DVec3::Y,
+        [0.9, 0.9, 0.9],
+    );
+    objects.push(Object {
+        first_index: 0,
+        index_count: 6,
+        bounds: Aabb::new(
+            DVec3::new(-ground, 0.0, -ground),
+            DVec3::new(ground, 0.0, ground),
+        ),
+    });
+    let b = Aabb::new(DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 4.0, 1.0));
+    let (lo, hi) = (b.min, b.max);
+    let start = indices.len() as u32;
+    for axis in 0..3 {
+        for side in [-1.0, 1.0] {
+            let mut n = DVec3::ZERO;
+            n[axis] = side;
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let corner = |a: f64, c: f64| {
+                let mut p = DVec3::ZERO;
+                p[axis] = if side > 0.0 { hi[axis] } else { lo[axis] };
+                p[u] = if a > 0.0 { hi[u] } else { lo[u] };
+                p[v] = if c > 0.0 { hi[v] } else { lo[v] };
+                p
+            };
+            quad(
+                &mut vertices,
+                &mut indices,
+                [
+                    corner(-1.0, -1.0),
+                    corner(1.0, -1.0),
+                    corner(1.0, 1.0),
+                    corner(-1.0, 1.0),
+                ],
+                n,
+                [0.8, 0.4, 0.3],
+            );
+        }
+    }
+    objects.push(Object {
+        first_index: start,
+        index_count: indices.len() as u32 - start,
+        bounds: b,
+    });
+    let pose = CameraPose {
+        position: DVec3::new(0.0, 9.0, 14.0),
+        target: DVec3::new(0.0, 0.0, -2.0),
+        fov_y_deg: 50.0,
+        near: 0.1,
+        far: 80.0,
+    };
+    let scene = Scene {
+        kind: SceneKind::Boxes,
+        vertices,
+        indices,
+        objects,
+        bounds: Aabb::new(
+            DVec3::new(-ground, 0.0, -ground),
+            DVec3::new(ground, 3.0, ground),
+        ),
+        camera: pose,
+        path: CameraPath { keys: vec![pose] },
+        light_view_angle_deg: 45.0,
+        light_azimuth_deg: 0.0,
+    };
+    (scene, b)
+}
+
+/// Whether the ray from `p` toward the light (against `d`) hits the box.
+fn in_shadow(p: DVec3, d: DVec3, b: &Aabb) -> bool {
+    let dir = -d;
+    let (mut t0, mut t1) = (1e-6, f64::INFINITY);
+    for a in 0..3 {
+        if dir[a].abs() < 1e-12 {
+            if p[a] < b.min[a] || p[a] > b.max[a] {
+                return false;
+            }
+            continue;
+        }
+        let (mut ta, mut tb) = ((b.min[a] - p[a]) / dir[a], (b.max[a] - p[a]) / dir[a]);
+        if ta > tb {
+            std::mem::swap(&mut ta, &mut tb);
+        }
+        t0 = f64::max(t0, ta);
+        t1 = f64::min(t1, tb);
+    }
+    t0 <= t1
+}
+
+#[test]
+fn shadow_of_a_box_lies_where_geometry_says() {
+    let Some(gpu) = gpu_or_skip("shadow_of_a_box_lies_where_geometry_says") else {
+        return;
+    };
+    let (scene, b) = box_on_plane();
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let gpu_scene = GpuScene::new(&gpu.device, &scene);
+    let camera = scene
+        .camera
+        .camera(f64::from(WIDTH) / f64::from(HEIGHT), f64::from(HEIGHT));
+    let light = Light {
+        direction: DVec3::new(1.0, -0.7, -0.4).normalize(),
+    };
+    for method in [
+        Method::Uniform,
+        Method::Lispsm,
+        Method::Tsm,
+        Method::Cascades,
+        Method::Ssm,
+    ] {
+        let settings = MethodSettings {
+            method,
+            k: 2,
+            atlas_size: 2048,
+            ..Default::default()
+        };
+        let plan = build_plan(&camera, &light, Some(&scene.bounds), &settings).expect("plan");
+        let rs = RenderSettings {
+            ambient: 0.2,
+            ..Default::default()
+        };
+        let frame = render_frame(
+            &gpu,
+            &mut renderer,
+            &target,
+            &gpu_scene,
+            &plan,
+            &camera,
+            &rs,
+        )
+        .expect("frame");
+        // Lit ground: 0.9 * (0.2 + 0.8 cos); shadowed: 0.9 * 0.2 (in linear; compare in sRGB).
+        let cos = (-light.direction).dot(DVec3::Y);
+        let lit = 0.9 * (0.2 + 0.8 * cos);
+        let dark = 0.9 * 0.2;
+        let to_srgb = |l: f64| if l <= 0.0031308 { 12.92 * l } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 } * 255.0;
+        let threshold = 0.5 * (to_srgb(lit) + to_srgb(dark));
+        let (mut agree, mut total, mut shadowed) = (0usize, 0usize, 0usize);
+        let ray = |px: f64, py: f64| {
+            let x = 2.0 * px / f64::from(WIDTH) - 1.0;
+            let y = 1.0 - 2.0 * py / f64::from(HEIGHT);
+            (camera.point_at(x, y, 1.0) - camera.position).normalize()
+        };
+        let ground_hit = |px: f64, py: f64| -> Option<DVec3> {
+            let dir = ray(px, py);
+            if dir.y >= -1e-9 {
+                return None;
+            }
+            let t = -camera.position.y / dir.y;
+            let p = camera.position + dir * t;
+            // Hidden by the box? (The box stands on the ground, so any hit is in front.)
+            if in_shadow(camera.position, -dir, &b) {
+                return None;
+            }
+            (p.x.abs() < 19.0 && p.z.abs() < 19.0).then_some(p)
+        };
+        for py in 0..HEIGHT {
+            for px in 0..WIDTH {
+                let c = (f64::from(px) + 0.5, f64::from(py) + 0.5);
+                let Some(p) = ground_hit(c.0, c.1) else {
+                    continue;
+                };
+                let expected = in_shadow(p, light.direction, &b);
+                // Skip pixels within 2 pixels of the shadow boundary.
+                let near_edge = [(-2.0, 0.0), (2.0, 0.0), (0.0, -2.0), (0.0, 2.0)]
+                    .iter()
+                    .any(|(dx, dy)| {
+                        ground_hit(c.0 + dx, c.1 + dy)
+                            .is_none_or(|q| in_shadow(q, light.direction, &b) != expected)
+                    });
+                if near_edge {
+                    continue;
+                }
+                let v = f64::from(frame.image.get_pixel(px, py)[0]);
+                let rendered_shadow = v < threshold;
+                total += 1;
+                shadowed += usize::from(expected);
+                agree += usize::from(rendered_shadow == expected);
+            }
+        }
+        let rate = agree as f64 / total.max(1) as f64;
+        if let Ok(dir) = std::env::var("SSM_TEST_OUT") {
+            let _ = frame
+                .image
+                .save(Path::new(&dir).join(format!("box_{}.png", method.name())));
+        }
+        assert!(
+            total > 10_000,
+            "{method:?}: only {total} ground pixels checked"
+        );
+        assert!(
+            shadowed > 500,
+            "{method:?}: the box should cast a visible shadow ({shadowed} pixels)"
+        );
+        assert!(
+            rate >= 0.995,
+            "{method:?}: {agree} of {total} ground pixels agree with the geometric shadow ({:.2}%)",
+            100.0 * rate
+        );
+    }
+}

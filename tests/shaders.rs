@@ -1,0 +1,127 @@
+//! Validates with naga exactly the WGSL the renderer loads, and checks that the structs shared
+//! with Rust have the same layout on both sides.
+
+use std::mem::{offset_of, size_of};
+
+use ssm::render::gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
+use ssm::render::shaders;
+
+fn parse(name: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    (module, info)
+}
+
+#[test]
+fn every_shader_the_renderer_loads_validates() {
+    let all = shaders::all();
+    assert!(
+        !all.is_empty(),
+        "no shaders found: the validation must not pass vacuously"
+    );
+    for (name, src) in &all {
+        let (module, _) = parse(name, src);
+        assert!(!module.entry_points.is_empty(), "{name}: no entry points");
+    }
+}
+
+#[test]
+fn every_wgsl_file_is_loaded_by_the_renderer() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("wgsl");
+    let sources: Vec<String> = shaders::all().into_iter().map(|(_, s)| s).collect();
+    let mut files = 0;
+    for entry in std::fs::read_dir(&dir).expect("wgsl/") {
+        let path = entry.expect("entry").path();
+        if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
+            continue;
+        }
+        files += 1;
+        let text = std::fs::read_to_string(&path).expect("read");
+        assert!(
+            sources.iter().any(|s| s.contains(&text)),
+            "{} is not used by the renderer",
+            path.display()
+        );
+    }
+    assert!(
+        files >= 3,
+        "expected the shadow, main and atlas shaders in wgsl/, found {files}"
+    );
+}
+
+/// Size and member offsets of a WGSL struct as naga lays it out.
+fn layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    for (handle, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name)
+            && let naga::TypeInner::Struct { members, .. } = &ty.inner
+        {
+            let size = layouter[handle].size;
+            let offsets = members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect();
+            return (size, offsets);
+        }
+    }
+    panic!("struct {name} not found");
+}
+
+#[test]
+fn frame_and_subdivision_structs_match_rust() {
+    let src = shaders::main_pass();
+    let (module, _) = parse("main", &src);
+    let (size, members) = layout(&module, "Frame");
+    assert_eq!(size as usize, size_of::<FrameUniform>(), "Frame size");
+    let rust = [
+        ("clip_from_world", offset_of!(FrameUniform, clip_from_world)),
+        ("camera_pos", offset_of!(FrameUniform, camera_pos)),
+        ("camera_fwd", offset_of!(FrameUniform, camera_fwd)),
+        ("light_dir", offset_of!(FrameUniform, light_dir)),
+        ("bias", offset_of!(FrameUniform, bias)),
+        ("atlas", offset_of!(FrameUniform, atlas)),
+        ("counts", offset_of!(FrameUniform, counts)),
+    ];
+    assert_eq!(members.len(), rust.len());
+    for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "Frame member");
+    }
+
+    let (size, members) = layout(&module, "Subdivision");
+    assert_eq!(
+        size as usize,
+        size_of::<SubdivisionUniform>(),
+        "Subdivision size"
+    );
+    let rust = [
+        (
+            "clip_from_world",
+            offset_of!(SubdivisionUniform, clip_from_world),
+        ),
+        ("planes", offset_of!(SubdivisionUniform, planes)),
+        ("rect", offset_of!(SubdivisionUniform, rect)),
+        ("color", offset_of!(SubdivisionUniform, color)),
+    ];
+    for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "Subdivision member");
+    }
+    assert!(src.contains(&format!(
+        "const MAX_SUBDIVISIONS: u32 = {MAX_SUBDIVISIONS}u;"
+    )));
+
+    let src = shaders::shadow();
+    let (module, _) = parse("shadow", &src);
+    let (size, _) = layout(&module, "ShadowDraw");
+    assert_eq!(
+        size as usize,
+        size_of::<ShadowDrawUniform>(),
+        "ShadowDraw size"
+    );
+}

@@ -1,0 +1,39 @@
+// Atlas debug view: the depth atlas as an image, letterboxed into the viewport, with each
+// subdivision's rectangle outlined in its colour.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
+@group(0) @binding(2) var atlas_depth: texture_depth_2d;
+
+@vertex
+fn vs_atlas(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // One triangle covering the viewport.
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+@fragment
+fn fs_atlas(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let viewport = frame.atlas.zw;
+    let side = min(viewport.x, viewport.y);
+    let origin = 0.5 * (viewport - vec2<f32>(side));
+    let uv = (frag.xy - origin) / side;
+    if (any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0))) {
+        return vec4<f32>(0.12, 0.12, 0.14, 1.0);
+    }
+    let size = frame.atlas.x;
+    let texel = uv * size;
+    let d = textureLoad(atlas_depth, vec2<i32>(texel), 0);
+    var color = vec3<f32>(pow(clamp(d, 0.0, 1.0), 4.0));
+    // Outline each rectangle: within 1.5 screen pixels of its border.
+    let px = size / side;
+    for (var i = 0u; i < frame.counts.x; i = i + 1u) {
+        let r = subdivisions[i].rect;
+        let inside = all(texel >= r.xy) && all(texel <= r.xy + r.zw);
+        let edge = min(min(texel.x - r.x, r.x + r.z - texel.x), min(texel.y - r.y, r.y + r.w - texel.y));
+        if (inside && edge < 1.5 * px) {
+            color = subdivisions[i].color.rgb;
+        }
+    }
+    return vec4<f32>(color, 1.0);
+}

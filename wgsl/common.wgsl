@@ -1,0 +1,84 @@
+// Shared declarations, prepended to every pass's shader by src/render/shaders.rs.
+// The structs must match src/render/gpu.rs (a test checks the layout with naga).
+
+const MAX_SUBDIVISIONS: u32 = 32u;
+
+// All positions on the GPU are relative to the eye ("eye-relative" space: world translated so
+// that the eye is at the origin). The matrices get very large entries for faces seen nearly
+// edge-on; in f32, applying them to absolute world positions loses the low digits that hold the
+// shadow-map coordinates (acne near the camera), while eye-relative positions near the camera,
+// where precision matters most, are small. Matrices and planes are translated in f64 on the CPU.
+
+// Per frame. Must match `FrameUniform` in src/render/gpu.rs.
+struct Frame {
+    // Camera clip from eye-relative space.
+    clip_from_world: mat4x4<f32>,
+    // xyz: eye position in world space (subtracted from vertex positions); w: pixel beam width
+    // per unit of view depth, 2 tan(fov_y / 2) / height.
+    camera_pos: vec4<f32>,
+    // xyz: view direction; w: ambient light.
+    camera_fwd: vec4<f32>,
+    // xyz: direction the light travels; w: unused.
+    light_dir: vec4<f32>,
+    // x: constant, y: slope-scaled, z: normal-offset bias, all in texels of the local shadow map.
+    bias: vec4<f32>,
+    // x: atlas side in texels, y: its inverse, z, w: viewport width, height in pixels.
+    atlas: vec4<f32>,
+    // x: number of subdivisions; y, z, w: unused.
+    counts: vec4<u32>,
+}
+
+// One subdivision of the shadow plan. Must match `SubdivisionUniform` in src/render/gpu.rs.
+struct Subdivision {
+    // Atlas clip from eye-relative space.
+    clip_from_world: mat4x4<f32>,
+    // Selection half-spaces in eye-relative space: inside where dot(n, p) + d >= 0 for all four.
+    planes: array<vec4<f32>, 4>,
+    // Atlas rectangle in texels: x, y, width, height.
+    rect: vec4<f32>,
+    // Tint for the subdivisions view.
+    color: vec4<f32>,
+}
+
+// The subdivision a world point belongs to: the largest smallest-plane value (ties: lowest
+// index). The same rule as ShadowPlan::select in src/math/plan.rs.
+fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
+    var best = 0u;
+    var best_score = -3.0e38;
+    for (var i = 0u; i < count; i = i + 1u) {
+        var score = 3.0e38;
+        for (var j = 0u; j < 4u; j = j + 1u) {
+            let pl = subdivisions[i].planes[j];
+            score = min(score, dot(pl.xyz, p) + pl.w);
+        }
+        if (score > best_score) {
+            best_score = score;
+            best = i;
+        }
+    }
+    return best;
+}
+
+// Gradients (world units) of the atlas texel coordinates x and y at p.
+struct TexelGradients {
+    gx: vec3<f32>,
+    gy: vec3<f32>,
+}
+
+fn texel_gradients(m: mat4x4<f32>, p: vec3<f32>, atlas_size: f32) -> TexelGradients {
+    let r0 = vec4<f32>(m[0].x, m[1].x, m[2].x, m[3].x);
+    let r1 = vec4<f32>(m[0].y, m[1].y, m[2].y, m[3].y);
+    let r3 = vec4<f32>(m[0].w, m[1].w, m[2].w, m[3].w);
+    let h = vec4<f32>(p, 1.0);
+    let w = dot(r3, h);
+    let nx = dot(r0, h) / w;
+    let ny = dot(r1, h) / w;
+    let s = 0.5 * atlas_size / w;
+    return TexelGradients((r0.xyz - nx * r3.xyz) * s, (r1.xyz - ny * r3.xyz) * s);
+}
+
+// Widths of the texel beam across atlas x and y, in world units (src/math/error.rs): the
+// paper's beam widths, used for the error m.
+fn texel_widths(g: TexelGradients) -> vec2<f32> {
+    return vec2<f32>(1.0 / max(length(g.gx), 1e-30), 1.0 / max(length(g.gy), 1e-30));
+}

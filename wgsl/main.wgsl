@@ -1,0 +1,130 @@
+// Main pass: diffuse + ambient shading with the shadow lookup, and the debug views.
+
+// 0 final, 1 subdivisions, 2 texels, 3 error. Pipeline constants: the branches of views that
+// are off are compiled out.
+override VIEW: u32 = 0u;
+// PCF kernel radius in texels: 0 (one comparison), 1 (3x3), 2 (5x5).
+override PCF_RADIUS: i32 = 0;
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
+@group(0) @binding(2) var atlas_depth: texture_depth_2d;
+@group(0) @binding(3) var atlas_compare: sampler_comparison;
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    // Eye-relative position.
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+}
+
+@vertex
+fn vs_main(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+) -> VertexOut {
+    var out: VertexOut;
+    // Eye-relative position (see wgsl/common.wgsl).
+    out.world = position - frame.camera_pos.xyz;
+    out.clip = frame.clip_from_world * vec4<f32>(out.world, 1.0);
+    out.normal = normal;
+    out.color = color;
+    return out;
+}
+
+// Fraction of light reaching p (1 lit, 0 shadowed) through subdivision i, whose texel
+// coordinate gradients at p are g.
+//
+// Biases, all measured in texels of the local map, so they hold on every method however its
+// texels are scaled or sheared:
+// - slope-scaled: the change of the receiver's light depth across one texel footprint, from
+//   the footprint's two edge vectors v_x, v_y (light-plane steps of one texel): a plane with
+//   normal n changes depth by dot(n, v) / dot(n, l) along v;
+// - constant: a multiple of the narrower texel width;
+// - normal offset: along n, by the distance that crosses that many texel lines.
+fn visibility(i: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGradients) -> f32 {
+    let d = -to_light;
+    let det = dot(d, cross(g.gx, g.gy));
+    let safe_det = select(det, 1e-30, abs(det) < 1e-30);
+    let vx = cross(g.gy, d) / safe_det;
+    let vy = cross(d, g.gx) / safe_det;
+    let ndl = max(dot(n, to_light), 0.05);
+    let slope_depth = (abs(dot(n, vx)) + abs(dot(n, vy))) / ndl;
+    let widths = texel_widths(g);
+    let toward = frame.bias.x * min(widths.x, widths.y) + frame.bias.y * slope_depth;
+    let crossing = max(abs(dot(g.gx, n)), abs(dot(g.gy, n)));
+    let along_n = min(frame.bias.z / max(crossing, 1e-30), frame.bias.z * (length(vx) + length(vy)));
+    let q = p + to_light * toward + n * along_n;
+    let sub = subdivisions[i];
+    // Never read outside the rectangle: the neighbours hold other warps.
+    let lo = sub.rect.xy + vec2<f32>(0.5);
+    let hi = max(lo, sub.rect.xy + sub.rect.zw - vec2<f32>(0.5));
+    // Receiver-plane PCF: each tap is the point of the receiver's tangent plane that lies one
+    // texel step away in the light plane, so its depth is the plane's depth there, not the
+    // centre's. Exact for planar receivers however sheared the texels are.
+    let along_light = -1.0 / min(dot(n, d), -0.05);
+    var sum = 0.0;
+    var taps = 0.0;
+    for (var dy = -PCF_RADIUS; dy <= PCF_RADIUS; dy = dy + 1) {
+        for (var dx = -PCF_RADIUS; dx <= PCF_RADIUS; dx = dx + 1) {
+            let step = vx * f32(dx) + vy * f32(dy);
+            let r = q + step + d * (dot(n, step) * along_light);
+            let clip = sub.clip_from_world * vec4<f32>(r, 1.0);
+            let ndc = clip.xy / clip.w;
+            let texel_xy = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - 0.5 * ndc.y) * frame.atlas.x;
+            // A tap that leaves the rectangle (a long sheared texel step out of a thin
+            // subdivision) would read another warp's texels: leave it out, but keep the centre.
+            let inside = all(texel_xy >= lo - vec2<f32>(0.5)) && all(texel_xy <= hi + vec2<f32>(0.5));
+            if (inside || (dx == 0 && dy == 0)) {
+                let t = clamp(texel_xy, lo, hi);
+                sum = sum + textureSampleCompareLevel(atlas_depth, atlas_compare, t * frame.atlas.y, clip.z);
+                taps = taps + 1.0;
+            }
+        }
+    }
+    return sum / taps;
+}
+
+fn heat(m: f32) -> vec3<f32> {
+    // log scale: m <= 1 green, m >= 10 red.
+    let t = clamp(log2(max(m, 1e-6)) / log2(10.0), 0.0, 1.0);
+    return mix(vec3<f32>(0.1, 0.8, 0.2), vec3<f32>(0.95, 0.1, 0.05), t)
+        + vec3<f32>(0.6, 0.5, 0.0) * (1.0 - abs(2.0 * t - 1.0));
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    let n = normalize(in.normal);
+    let to_light = -frame.light_dir.xyz;
+    let ambient = frame.camera_fwd.w;
+    let diffuse = max(dot(n, to_light), 0.0);
+    let count = frame.counts.x;
+    var vis = 1.0;
+    var albedo = in.color;
+    if (count > 0u) {
+        let i = select_subdivision(in.world, count);
+        let grads = texel_gradients(subdivisions[i].clip_from_world, in.world, frame.atlas.x);
+        if (diffuse > 0.0) {
+            vis = visibility(i, in.world, n, to_light, grads);
+        }
+        if (VIEW == 1u) {
+            albedo = mix(albedo, subdivisions[i].color.rgb, 0.6);
+        }
+        if (VIEW == 2u) {
+            let c = subdivisions[i].clip_from_world * vec4<f32>(in.world, 1.0);
+            let t = floor(vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x);
+            let odd = (i32(t.x) + i32(t.y)) & 1;
+            albedo = albedo * select(1.0, 0.45, odd == 1);
+        }
+        if (VIEW == 3u) {
+            let depth = dot(in.world, frame.camera_fwd.xyz);
+            let widths = texel_widths(grads);
+            let m = max(widths.x, widths.y) / max(depth * frame.camera_pos.w, 1e-30);
+            return vec4<f32>(heat(m) * (0.55 + 0.45 * (ambient + (1.0 - ambient) * diffuse * vis)), 1.0);
+        }
+    }
+    let lit = ambient + (1.0 - ambient) * diffuse * vis;
+    return vec4<f32>(albedo * lit, 1.0);
+}

@@ -1,0 +1,37 @@
+// Shadow pass: one draw list per subdivision, each into its own atlas rectangle (the clip
+// matrix covers the whole atlas; the scissor keeps the rectangle).
+//
+// The depth written is the *linear* light depth clip.z (see Subdivision::clip_from_world in
+// src/math/plan.rs), not clip.z / clip.w: a flat receiver's depth must not vary with the warp's
+// W. The rasterised z is a constant inside the clip volume, so nothing is clipped by depth;
+// casters in front of the near plane clamp to depth 0 and still cast.
+
+// Must match `ShadowDrawUniform` in src/render/gpu.rs.
+struct ShadowDraw {
+    // Atlas clip from eye-relative space (see wgsl/common.wgsl).
+    clip_from_world: mat4x4<f32>,
+    // xyz: the eye position subtracted from vertex positions.
+    origin: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> draw: ShadowDraw;
+
+struct ShadowOut {
+    @builtin(position) clip: vec4<f32>,
+    // Linear light depth; affine in space, so perspective-correct interpolation is exact.
+    @location(0) depth: f32,
+}
+
+@vertex
+fn vs_shadow(@location(0) position: vec3<f32>) -> ShadowOut {
+    let clip = draw.clip_from_world * vec4<f32>(position - draw.origin.xyz, 1.0);
+    var out: ShadowOut;
+    out.clip = vec4<f32>(clip.xy, 0.5 * clip.w, clip.w);
+    out.depth = clip.z;
+    return out;
+}
+
+@fragment
+fn fs_shadow(in: ShadowOut) -> @builtin(frag_depth) f32 {
+    return clamp(in.depth, 0.0, 1.0);
+}
