@@ -461,3 +461,99 @@ fn shadow_of_a_box_lies_where_geometry_says() {
         );
     }
 }
+
+#[test]
+fn an_atlas_larger_than_the_device_allows_is_clamped_with_a_warning() {
+    let scene = Scene::build(SceneKind::Boxes, 0);
+    let settings = MethodSettings {
+        atlas_size: 16384,
+        ..Default::default()
+    };
+    let s = setup(&scene, (WIDTH, HEIGHT), None, (None, None), settings, 4096).expect("setup");
+    assert_eq!(s.plan.atlas_size, 4096);
+    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+    assert!(s.warnings[0].contains("clamped to 4096"));
+    // Bad input is an error, not a panic.
+    assert!(
+        setup(
+            &scene,
+            (WIDTH, HEIGHT),
+            Some(f64::NAN),
+            (None, None),
+            settings,
+            4096
+        )
+        .is_err()
+    );
+    assert!(
+        setup(
+            &scene,
+            (WIDTH, HEIGHT),
+            None,
+            (Some(f64::NAN), None),
+            settings,
+            4096
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn render_command_writes_a_png_and_reports_the_frame() {
+    if gpu_or_skip("render_command_writes_a_png_and_reports_the_frame").is_none() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("ssm-render-test-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let out = dir.join("frame.png");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args([
+            "render", "--scene", "boxes", "--method", "ssm", "--k", "2", "--view", "final",
+        ])
+        .args(["--width", "160", "--height", "120", "--json", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run ssm render");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON report");
+    for f in [
+        "adapter",
+        "subdivisions_drawn",
+        "rects",
+        "objects_per_subdivision",
+        "overdraw",
+        "shadow_ms",
+        "main_ms",
+        "frame_ms",
+    ] {
+        assert!(v.get(f).is_some(), "missing {f}");
+    }
+    let subs = v["subdivisions"].as_u64().expect("count");
+    assert!(subs >= 1 && v["rects"].as_array().map(Vec::len) == Some(subs as usize));
+    assert!(v["overdraw"].as_f64().expect("overdraw") >= 1.0);
+    let img = image::open(&out).expect("png written").to_rgba8();
+    assert_eq!(img.dimensions(), (160, 120));
+    // Bad input: a clear one-line error, no panic.
+    for bad in [
+        &["--scene", "nope"][..],
+        &["--view", "x"],
+        &["--pcf", "9x9"],
+        &["--width", "0"],
+    ] {
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+            .arg("render")
+            .args(bad)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .expect("run");
+        assert!(!run.status.success(), "{bad:?} should fail");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{bad:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
