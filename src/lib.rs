@@ -15,6 +15,6 @@
 pub mod math;
 pub mod render;
 pub mod scene;
+pub mod ui;
 
-#[cfg(not(target_arch = "wasm32"))]
 pub mod platform;

@@ -1,9 +1,14 @@
 // Atlas debug view: the depth atlas as an image, letterboxed into the viewport, with each
 // subdivision's rectangle outlined in its colour.
 
+// Set when the target is not an sRGB format (see main.wgsl).
+override ENCODE_SRGB: bool = false;
+
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
-@group(0) @binding(2) var atlas_depth: texture_depth_2d;
+// The depth atlas read as unfilterable float (allowed for depth formats): textureLoad of a
+// texture_depth_2d has no GLSL equivalent, so WebGL2 could not show this view otherwise.
+@group(0) @binding(2) var atlas_depth: texture_2d<f32>;
 
 @vertex
 fn vs_atlas(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -21,9 +26,13 @@ fn fs_atlas(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     if (any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0))) {
         return vec4<f32>(0.12, 0.12, 0.14, 1.0);
     }
+    if (frame.counts.x == 0u) {
+        // No subdivisions: the atlas holds nothing this frame.
+        return vec4<f32>(0.3, 0.3, 0.32, 1.0);
+    }
     let size = frame.atlas.x;
     let texel = uv * size;
-    let d = textureLoad(atlas_depth, vec2<i32>(texel), 0);
+    let d = textureLoad(atlas_depth, vec2<i32>(texel), 0).x;
     var color = vec3<f32>(pow(clamp(d, 0.0, 1.0), 4.0));
     // Outline each rectangle: within 1.5 screen pixels of its border.
     let px = size / side;
@@ -34,6 +43,9 @@ fn fs_atlas(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         if (inside && edge < 1.5 * px) {
             color = subdivisions[i].color.rgb;
         }
+    }
+    if (ENCODE_SRGB) {
+        return vec4<f32>(srgb_encode(color), 1.0);
     }
     return vec4<f32>(color, 1.0);
 }

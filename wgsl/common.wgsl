@@ -82,3 +82,10 @@ fn texel_gradients(m: mat4x4<f32>, p: vec3<f32>, atlas_size: f32) -> TexelGradie
 fn texel_widths(g: TexelGradients) -> vec2<f32> {
     return vec2<f32>(1.0 / max(length(g.gx), 1e-30), 1.0 / max(length(g.gy), 1e-30));
 }
+
+// Linear to sRGB (IEC 61966-2-1), for targets that do not encode themselves.
+fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
+    let lo = c * 12.92;
+    let hi = 1.055 * pow(max(c, vec3<f32>(0.0)), vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, c <= vec3<f32>(0.0031308));
+}

@@ -5,6 +5,11 @@
 override VIEW: u32 = 0u;
 // PCF kernel radius in texels: 0 (one comparison), 1 (3x3), 2 (5x5).
 override PCF_RADIUS: i32 = 0;
+// Set when the target is not an sRGB format (egui's user textures in the browser): the shader
+// then encodes to sRGB itself.
+override ENCODE_SRGB: bool = false;
+// False: no shadow lookup at all (the "shadows off" setting).
+override SHADOWS: bool = true;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
@@ -87,6 +92,13 @@ fn visibility(i: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelG
     return sum / taps;
 }
 
+fn output(linear: vec3<f32>) -> vec4<f32> {
+    if (ENCODE_SRGB) {
+        return vec4<f32>(srgb_encode(linear), 1.0);
+    }
+    return vec4<f32>(linear, 1.0);
+}
+
 fn heat(m: f32) -> vec3<f32> {
     // log scale: m <= 1 green, m >= 10 red.
     let t = clamp(log2(max(m, 1e-6)) / log2(10.0), 0.0, 1.0);
@@ -106,7 +118,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     if (count > 0u) {
         let i = select_subdivision(in.world, count);
         let grads = texel_gradients(subdivisions[i].clip_from_world, in.world, frame.atlas.x);
-        if (diffuse > 0.0) {
+        if (SHADOWS && diffuse > 0.0) {
             vis = visibility(i, in.world, n, to_light, grads);
         }
         if (VIEW == 1u) {
@@ -122,9 +134,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
             let depth = dot(in.world, frame.camera_fwd.xyz);
             let widths = texel_widths(grads);
             let m = max(widths.x, widths.y) / max(depth * frame.camera_pos.w, 1e-30);
-            return vec4<f32>(heat(m) * (0.55 + 0.45 * (ambient + (1.0 - ambient) * diffuse * vis)), 1.0);
+            return output(heat(m) * (0.55 + 0.45 * (ambient + (1.0 - ambient) * diffuse * vis)));
         }
     }
     let lit = ambient + (1.0 - ambient) * diffuse * vis;
-    return vec4<f32>(albedo * lit, 1.0);
+    return output(albedo * lit);
 }

@@ -67,6 +67,23 @@ impl Region {
             Region::Face { face, split } => format!("{}.{split}", face.name()),
         }
     }
+
+    /// A short label for drawing inside atlas rectangles: `T.1`, `C.0`, `W`.
+    pub fn short_label(&self) -> String {
+        match self {
+            Region::Whole => "W".into(),
+            Region::Cascade { index } => format!("C.{index}"),
+            Region::Face { face, split } => {
+                let initial = face
+                    .name()
+                    .chars()
+                    .next()
+                    .unwrap_or('?')
+                    .to_ascii_uppercase();
+                format!("{initial}.{split}")
+            }
+        }
+    }
 }
 
 /// Errors predicted for a subdivision, in the paper's units (`m = texel width / pixel width`).

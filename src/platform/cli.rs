@@ -42,6 +42,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Build the browser bundle if it is missing or stale, and serve the demo page.
+    Serve {
+        /// Port to listen on.
+        #[arg(long, default_value_t = 8080)]
+        port: u16,
+        /// Address to bind (127.0.0.1 unless you mean to expose it).
+        #[arg(long, default_value = "127.0.0.1")]
+        host: String,
+        /// Rebuild the bundle even if it is up to date.
+        #[arg(long)]
+        rebuild: bool,
+    },
     /// Render one frame headless (lavapipe or any adapter) and write a PNG.
     #[command(allow_negative_numbers = true)]
     Render(super::render_cmd::RenderArgs),
@@ -214,7 +226,9 @@ pub fn main() -> ExitCode {
     };
     match run(cli.command) {
         Ok(out) => {
-            println!("{out}");
+            if !out.is_empty() {
+                println!("{out}");
+            }
             ExitCode::SUCCESS
         }
         Err(msg) => {
@@ -227,6 +241,11 @@ pub fn main() -> ExitCode {
 fn run(command: Command) -> Result<String, String> {
     match command {
         Command::Render(args) => super::render_cmd::run(&args),
+        Command::Serve {
+            port,
+            host,
+            rebuild,
+        } => super::serve::serve(&super::serve::repo_root(), &host, port, rebuild),
         Command::Analyze { alpha, xi, k } => {
             let a = Analysis::new(alpha, xi, k).map_err(|e| e.to_string())?;
             serde_json::to_string(&a).map_err(|e| e.to_string())

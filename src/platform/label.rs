@@ -3,7 +3,7 @@
 
 use image::{Rgba, RgbaImage};
 
-use crate::math::{Region, ShadowPlan};
+use crate::math::ShadowPlan;
 
 /// 3x5 glyphs, one row per u8 (3 low bits, MSB left).
 fn glyph(c: char) -> Option<[u8; 5]> {
@@ -27,23 +27,6 @@ fn glyph(c: char) -> Option<[u8; 5]> {
         '.' => [0, 0, 0, 0, 2],
         _ => return None,
     })
-}
-
-/// A short label: face initial and split (`T.1`), `C.0` for a cascade, `W` for a whole map.
-pub fn short_label(region: &Region) -> String {
-    match region {
-        Region::Whole => "W".into(),
-        Region::Cascade { index } => format!("C.{index}"),
-        Region::Face { face, split } => {
-            let initial = face
-                .name()
-                .chars()
-                .next()
-                .unwrap_or('?')
-                .to_ascii_uppercase();
-            format!("{initial}.{split}")
-        }
-    }
 }
 
 /// Draws `text` with its top-left corner at `(x, y)`, each font pixel `scale` image pixels,
@@ -93,6 +76,6 @@ pub fn label_atlas(img: &mut RgbaImage, plan: &ShadowPlan) {
     for s in &plan.subdivisions {
         let x = ox + f64::from(s.rect.x) * k + 3.0;
         let y = oy + f64::from(s.rect.y) * k + 3.0;
-        draw_text(img, x as i64, y as i64, scale, &short_label(&s.region));
+        draw_text(img, x as i64, y as i64, scale, &s.region.short_label());
     }
 }

@@ -1,6 +1,15 @@
-//! Thin shells around the library: the command line and headless rendering.
+//! Thin shells around the library: the command line and headless rendering (native), the
+//! browser entry point (wasm32).
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod label;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod render_cmd;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod serve;
+#[cfg(target_arch = "wasm32")]
+pub mod web;

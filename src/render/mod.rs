@@ -121,6 +121,8 @@ pub struct RenderSettings {
     pub bias_normal: f32,
     /// Ambient light in [0, 1].
     pub ambient: f32,
+    /// Whether shadows are looked up at all (off: the shader skips the lookup entirely).
+    pub shadows: bool,
 }
 
 impl Default for RenderSettings {
@@ -132,6 +134,7 @@ impl Default for RenderSettings {
             bias_slope: 1.0,
             bias_normal: 1.0,
             ambient: 0.25,
+            shadows: true,
         }
     }
 }
@@ -206,10 +209,18 @@ struct Timestamps {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     readback: wgpu::Buffer,
-    // Read by the blocking native readback; the browser build reads timings asynchronously.
-    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+    /// [`READBACK_IDLE`], [`READBACK_PENDING`] or [`READBACK_MAPPED`]: the readback buffer may
+    /// only be copied into while idle.
+    state: std::sync::Arc<std::sync::atomic::AtomicU8>,
+    /// The last times read asynchronously.
+    last: Option<PassTimes>,
     period_ns: f32,
 }
+
+const READBACK_IDLE: u8 = 0;
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+const READBACK_PENDING: u8 = 1;
+const READBACK_MAPPED: u8 = 2;
 
 /// Pass times read back from GPU timestamps, milliseconds.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -226,7 +237,7 @@ pub struct Renderer {
     shadow_pipeline: wgpu::RenderPipeline,
     main_module: wgpu::ShaderModule,
     main_layout: wgpu::PipelineLayout,
-    main_pipelines: HashMap<(u32, i32), wgpu::RenderPipeline>,
+    main_pipelines: HashMap<(u32, i32, bool), wgpu::RenderPipeline>,
     atlas_pipeline: wgpu::RenderPipeline,
     main_bgl: wgpu::BindGroupLayout,
     atlas_bgl: wgpu::BindGroupLayout,
@@ -239,6 +250,8 @@ pub struct Renderer {
     depth: Option<(wgpu::Texture, wgpu::TextureView, (u32, u32))>,
     timestamps: Option<Timestamps>,
     max_atlas: u32,
+    /// The last frame uniform, reused by [`Renderer::draw_atlas_view`].
+    last_frame: FrameUniform,
 }
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
@@ -262,6 +275,7 @@ impl Renderer {
         color_format: wgpu::TextureFormat,
     ) -> Self {
         let features = device.features();
+        let encode_srgb = if color_format.is_srgb() { 0.0 } else { 1.0 };
         let uniform = |binding, dynamic: bool, size: u64| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
@@ -303,7 +317,16 @@ impl Renderer {
             entries: &[
                 uniform(0, false, frame_size),
                 uniform(1, false, subs_size),
-                depth_tex(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
             ],
         });
         let shadow_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -379,19 +402,15 @@ impl Renderer {
                 buffers: &[],
             },
             primitive: wgpu::PrimitiveState::default(),
-            // The main pass's depth buffer is attached; the atlas view ignores it.
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: Self::DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            }),
+            depth_stencil: None,
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &atlas_module,
                 entry_point: Some("fs_atlas"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("ENCODE_SRGB", encode_srgb)],
+                    ..Default::default()
+                },
                 targets: &[Some(color_format.into())],
             }),
             multiview_mask: None,
@@ -433,6 +452,8 @@ impl Renderer {
                     mapped_at_creation: false,
                 }),
                 period_ns: queue.get_timestamp_period(),
+                state: Default::default(),
+                last: None,
             });
         Self {
             color_format,
@@ -455,6 +476,7 @@ impl Renderer {
             depth: None,
             timestamps,
             max_atlas: device.limits().max_texture_dimension_2d,
+            last_frame: FrameUniform::zeroed(),
         }
     }
 
@@ -468,10 +490,17 @@ impl Renderer {
         device: &wgpu::Device,
         view: u32,
         pcf: i32,
+        shadows: bool,
     ) -> &wgpu::RenderPipeline {
         let (module, layout, format) = (&self.main_module, &self.main_layout, self.color_format);
-        self.main_pipelines.entry((view, pcf)).or_insert_with(|| {
-            let constants = [("VIEW", f64::from(view)), ("PCF_RADIUS", f64::from(pcf))];
+        self.main_pipelines.entry((view, pcf, shadows)).or_insert_with(|| {
+            let encode = if format.is_srgb() { 0.0 } else { 1.0 };
+            let constants = [
+                ("VIEW", f64::from(view)),
+                ("PCF_RADIUS", f64::from(pcf)),
+                ("ENCODE_SRGB", encode),
+                ("SHADOWS", if shadows { 1.0 } else { 0.0 }),
+            ];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("main pipeline"),
                 layout: Some(layout),
@@ -615,6 +644,8 @@ impl Renderer {
             counts: [subs.len() as u32, 0, 0, 0],
         };
         queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
+        self.last_frame = frame;
+        self.collect_pass_times();
         let mut sub_data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
         for (i, s) in subs.iter().enumerate() {
             // n . (p_rel + eye) + d = n . p_rel + (d + n . eye); the unused planes' 1e30 is
@@ -705,8 +736,13 @@ impl Renderer {
             None
         } else {
             Some(
-                self.main_pipeline(device, view.shader_index(), settings.pcf.radius())
-                    .clone(),
+                self.main_pipeline(
+                    device,
+                    view.shader_index(),
+                    settings.pcf.radius(),
+                    settings.shadows,
+                )
+                .clone(),
             )
         };
         let Some((_, atlas_view, _)) = self.atlas.as_ref() else {
@@ -829,13 +865,15 @@ impl Renderer {
                         store: wgpu::StoreOp::Store,
                     },
                 })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+                depth_stencil_attachment: main_pipeline.as_ref().map(|_| {
+                    wgpu::RenderPassDepthStencilAttachment {
+                        view: depth_view,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Discard,
+                        }),
+                        stencil_ops: None,
+                    }
                 }),
                 timestamp_writes: ts.map(|t| wgpu::RenderPassTimestampWrites {
                     query_set: &t.set,
@@ -863,11 +901,32 @@ impl Renderer {
                 }
             }
         }
-        if let Some(t) = ts {
+        let readback =
+            ts.filter(|t| t.state.load(std::sync::atomic::Ordering::Acquire) == READBACK_IDLE);
+        if let Some(t) = readback {
             encoder.resolve_query_set(&t.set, 0..4, &t.resolve, 0);
             encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 32);
         }
         queue.submit([encoder.finish()]);
+        #[cfg(target_arch = "wasm32")]
+        if let Some(t) = readback {
+            // The browser cannot block: map now, read at a later frame (collect_pass_times).
+            t.state
+                .store(READBACK_PENDING, std::sync::atomic::Ordering::Release);
+            let state = t.state.clone();
+            t.readback
+                .slice(..)
+                .map_async(wgpu::MapMode::Read, move |r| {
+                    let next = if r.is_ok() {
+                        READBACK_MAPPED
+                    } else {
+                        READBACK_IDLE
+                    };
+                    state.store(next, std::sync::atomic::Ordering::Release);
+                });
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        let _ = readback;
 
         FrameStats {
             subdivisions_drawn: lists.iter().filter(|l| !l.is_empty()).count(),
@@ -882,6 +941,99 @@ impl Renderer {
             main_objects: visible.len() as u32,
             atlas_size,
         }
+    }
+
+    /// Reads an asynchronously mapped timestamp buffer, if one is ready (browser path).
+    fn collect_pass_times(&mut self) {
+        let Some(t) = self.timestamps.as_mut() else {
+            return;
+        };
+        if t.state.load(std::sync::atomic::Ordering::Acquire) != READBACK_MAPPED {
+            return;
+        }
+        let ticks: Option<Vec<u64>> = t
+            .readback
+            .slice(..)
+            .get_mapped_range()
+            .ok()
+            .map(|data| bytemuck::cast_slice::<u8, u64>(&data).to_vec());
+        t.readback.unmap();
+        t.state
+            .store(READBACK_IDLE, std::sync::atomic::Ordering::Release);
+        if let Some(ticks) = ticks {
+            t.last = Some(pass_times(&ticks, t.period_ns));
+        }
+    }
+
+    /// The most recent GPU pass times read asynchronously (a few frames old), if any.
+    pub fn last_pass_times(&self) -> Option<PassTimes> {
+        self.timestamps.as_ref().and_then(|t| t.last)
+    }
+
+    /// Whether the device has timestamp queries.
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps.is_some()
+    }
+
+    /// Draws the atlas debug view alone into `target` (of `size` pixels), from the atlas of the
+    /// last [`Renderer::render`].
+    pub fn draw_atlas_view(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        size: (u32, u32),
+    ) {
+        let Some((_, atlas_view, _)) = self.atlas.as_ref() else {
+            return;
+        };
+        let mut frame = self.last_frame;
+        frame.atlas[2] = size.0.max(1) as f32;
+        frame.atlas[3] = size.1.max(1) as f32;
+        queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("atlas view bind group"),
+            layout: &self.atlas_bgl,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.subs_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(atlas_view),
+                },
+            ],
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("atlas view"),
+        });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("atlas view pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.atlas_pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        queue.submit([encoder.finish()]);
     }
 
     /// Reads the GPU pass times of the last submitted frame, blocking until it finished.
@@ -901,11 +1053,19 @@ impl Renderer {
             bytemuck::cast_slice::<u8, u64>(&data).to_vec()
         };
         t.readback.unmap();
-        let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * f64::from(t.period_ns) * 1e-6;
-        Some(PassTimes {
-            shadow_ms: ms(ticks[0], ticks[1]),
-            main_ms: ms(ticks[2], ticks[3]),
-        })
+        Some(pass_times(&ticks, t.period_ns))
+    }
+}
+
+/// Pass times from the four resolved timestamps.
+fn pass_times(ticks: &[u64], period_ns: f32) -> PassTimes {
+    let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * f64::from(period_ns) * 1e-6;
+    match ticks {
+        [a, b, c, d, ..] => PassTimes {
+            shadow_ms: ms(*a, *b),
+            main_ms: ms(*c, *d),
+        },
+        _ => PassTimes::default(),
     }
 }
 

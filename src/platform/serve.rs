@@ -1,0 +1,299 @@
+//! `ssm serve`: builds the browser bundle when it is missing or stale, then serves the page.
+//!
+//! The bundle (`web/pkg/`, never committed) is: the crate built for `wasm32-unknown-unknown`
+//! with the size-optimised `wasm-release` profile (opt-level "s", LTO, one codegen unit), then
+//! `wasm-bindgen --target web` at exactly the version in Cargo.lock, dropping the name and
+//! producers sections. That meets the size budget (README) without wasm-opt: npm's binaryen,
+//! the one that produces loadable modules, is a JS build that took over 5 minutes on this 9 MB
+//! module on 2 cores, for about 1 MB more. Missing tools are brought in: the rustup target and
+//! the pinned wasm-bindgen-cli (`cargo install`); where that fails the error names the command.
+//!
+//! The server binds 127.0.0.1 by default and serves only `index.html`, files under `web/`
+//! (not `web/node_modules`) and the bundle.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The wasm-bindgen version pinned in Cargo.lock.
+pub fn locked_wasm_bindgen_version(root: &Path) -> Result<String, String> {
+    let lock =
+        std::fs::read_to_string(root.join("Cargo.lock")).map_err(|e| format!("Cargo.lock: {e}"))?;
+    let mut lines = lock.lines();
+    while let Some(l) = lines.next() {
+        if l.trim() == "name = \"wasm-bindgen\""
+            && let Some(v) = lines.next()
+        {
+            return v
+                .trim()
+                .strip_prefix("version = \"")
+                .and_then(|v| v.strip_suffix('"'))
+                .map(str::to_string)
+                .ok_or_else(|| "malformed Cargo.lock".to_string());
+        }
+    }
+    Err("wasm-bindgen is not in Cargo.lock".into())
+}
+
+fn run(cmd: &mut Command, what: &str) -> Result<(), String> {
+    eprintln!("ssm: {what}");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("could not run {:?}: {e}", cmd.get_program()))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({status})"))
+    }
+}
+
+fn output(cmd: &mut Command) -> Option<String> {
+    let out = cmd.output().ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// A fingerprint of everything the bundle is built from (paths, sizes, modification times).
+fn fingerprint(root: &Path) -> String {
+    let mut items = Vec::new();
+    let mut stack = vec![root.join("src"), root.join("wgsl")];
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if let Ok(m) = e.metadata() {
+                let t = m
+                    .modified()
+                    .ok()
+                    .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                    .map_or(0, |d| d.as_nanos());
+                items.push(format!("{}:{}:{t}", p.display(), m.len()));
+            }
+        }
+    }
+    for f in ["Cargo.toml", "Cargo.lock"] {
+        if let Ok(text) = std::fs::read_to_string(root.join(f)) {
+            items.push(format!("{f}:{}", text.len()));
+            items.push(text);
+        }
+    }
+    items.sort();
+    // FNV-1a: a stamp, not security.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in items.join("\n").bytes() {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The bundle directory.
+pub fn bundle_dir(root: &Path) -> PathBuf {
+    root.join("web").join("pkg")
+}
+
+/// Builds the bundle unless it is up to date. Returns the bundle directory.
+pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
+    let out = bundle_dir(root);
+    let stamp_path = out.join(".ssm-stamp");
+    let stamp = fingerprint(root);
+    let fresh = std::fs::read_to_string(&stamp_path).is_ok_and(|s| s.trim() == stamp)
+        && out.join("ssm_bg.wasm").exists()
+        && out.join("ssm.js").exists();
+    if fresh && !force {
+        return Ok(out);
+    }
+
+    // 1. The wasm target.
+    let targets =
+        output(Command::new("rustup").args(["target", "list", "--installed"])).unwrap_or_default();
+    if !targets
+        .lines()
+        .any(|l| l.trim() == "wasm32-unknown-unknown")
+    {
+        run(
+            Command::new("rustup").args(["target", "add", "wasm32-unknown-unknown"]),
+            "installing the wasm32 target (rustup target add wasm32-unknown-unknown)",
+        )?;
+    }
+    // 2. The module.
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    run(
+        Command::new(&cargo).current_dir(root).args([
+            "build",
+            "--lib",
+            "--target",
+            "wasm32-unknown-unknown",
+            "--profile",
+            "wasm-release",
+        ]),
+        "building the wasm module (cargo build --lib --target wasm32-unknown-unknown --profile wasm-release)",
+    )?;
+    let target_dir =
+        std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);
+    let wasm = target_dir
+        .join("wasm32-unknown-unknown")
+        .join("wasm-release")
+        .join("ssm.wasm");
+    // 3. wasm-bindgen at exactly the locked version.
+    let want = locked_wasm_bindgen_version(root)?;
+    let have = output(Command::new("wasm-bindgen").arg("--version")).unwrap_or_default();
+    if !have.ends_with(&want) {
+        run(
+            Command::new(&cargo).args(["install", "wasm-bindgen-cli", "--version", &want]),
+            &format!(
+                "installing wasm-bindgen-cli {want} (cargo install wasm-bindgen-cli --version {want})"
+            ),
+        )?;
+    }
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    run(
+        Command::new("wasm-bindgen")
+            .args(["--target", "web", "--no-typescript", "--out-name", "ssm"])
+            .args([
+                "--remove-name-section",
+                "--remove-producers-section",
+                "--out-dir",
+            ])
+            .arg(&out)
+            .arg(&wasm),
+        "generating the JS bindings (wasm-bindgen)",
+    )?;
+    let bg = out.join("ssm_bg.wasm");
+    std::fs::write(&stamp_path, &stamp).map_err(|e| e.to_string())?;
+    if let Ok(m) = std::fs::metadata(&bg) {
+        eprintln!("ssm: bundle ready ({:.2} MB wasm)", m.len() as f64 / 1e6);
+    }
+    Ok(out)
+}
+
+/// Maps a request path to a file, or `None` when it is not one of the served files.
+pub fn resolve(root: &Path, url: &str) -> Option<PathBuf> {
+    let path = url.split(['?', '#']).next().unwrap_or("/");
+    if path
+        .split('/')
+        .any(|seg| seg == ".." || seg.starts_with('.') && !seg.is_empty())
+    {
+        return None;
+    }
+    let rel = path.trim_start_matches('/');
+    let file = if rel.is_empty() || rel == "index.html" {
+        root.join("index.html")
+    } else if let Some(rest) = rel.strip_prefix("pkg/") {
+        bundle_dir(root).join(rest)
+    } else if let Some(rest) = rel.strip_prefix("web/") {
+        if rest.starts_with("node_modules") || rest.starts_with("pkg") {
+            return None;
+        }
+        root.join("web").join(rest)
+    } else {
+        return None;
+    };
+    file.is_file().then_some(file)
+}
+
+fn content_type(p: &Path) -> &'static str {
+    match p.extension().and_then(|e| e.to_str()) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js" | "mjs") => "text/javascript; charset=utf-8",
+        Some("wasm") => "application/wasm",
+        Some("css") => "text/css; charset=utf-8",
+        Some("json") => "application/json",
+        Some("png") => "image/png",
+        _ => "application/octet-stream",
+    }
+}
+
+/// A running server; dropping it does not stop it, [`Server::stop`] does.
+pub struct Server {
+    /// The bound address.
+    pub addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Server {
+    /// Stops the server and waits for its thread.
+    pub fn stop(mut self) {
+        self.stop.store(true, Ordering::Release);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Starts serving `root` on `host:port` (port 0: any free port) in a background thread.
+pub fn spawn(root: &Path, host: &str, port: u16) -> Result<Server, String> {
+    let server = tiny_http::Server::http((host, port))
+        .map_err(|e| format!("cannot listen on {host}:{port}: {e}"))?;
+    let addr = server
+        .server_addr()
+        .to_ip()
+        .ok_or_else(|| "not an IP listener".to_string())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let root = root.to_path_buf();
+    let flag = stop.clone();
+    let thread = std::thread::spawn(move || {
+        while !flag.load(Ordering::Acquire) {
+            let Ok(Some(req)) = server.recv_timeout(std::time::Duration::from_millis(100)) else {
+                continue;
+            };
+            let response = if *req.method() != tiny_http::Method::Get
+                && *req.method() != tiny_http::Method::Head
+            {
+                tiny_http::Response::from_string("method not allowed").with_status_code(405)
+            } else if let Some(file) = resolve(&root, req.url()) {
+                match std::fs::read(&file) {
+                    Ok(bytes) => {
+                        let ct = tiny_http::Header::from_bytes(
+                            &b"Content-Type"[..],
+                            content_type(&file).as_bytes(),
+                        );
+                        let nc =
+                            tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-cache"[..]);
+                        let mut r = tiny_http::Response::from_data(bytes);
+                        for h in [ct, nc].into_iter().flatten() {
+                            r.add_header(h);
+                        }
+                        r
+                    }
+                    Err(_) => tiny_http::Response::from_string("not found").with_status_code(404),
+                }
+            } else {
+                tiny_http::Response::from_string("not found").with_status_code(404)
+            };
+            let _ = req.respond(response);
+        }
+    });
+    Ok(Server {
+        addr,
+        stop,
+        thread: Some(thread),
+    })
+}
+
+/// `ssm serve`: build if needed, then serve until killed.
+pub fn serve(root: &Path, host: &str, port: u16, rebuild: bool) -> Result<String, String> {
+    ensure_bundle(root, rebuild)?;
+    let server = spawn(root, host, port)?;
+    println!("ssm: serving http://{}/", server.addr);
+    if let Some(t) = server.thread {
+        let _ = t.join();
+    }
+    Ok(String::new())
+}
+
+/// The repository root: the directory with Cargo.toml and index.html, from the build or cwd.
+pub fn repo_root() -> PathBuf {
+    let built = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    if built.join("index.html").exists() {
+        return built;
+    }
+    std::env::current_dir().unwrap_or(built)
+}

@@ -1,0 +1,282 @@
+//! egui only: the control panel edits plain [`AppSettings`], and the atlas window shows a
+//! texture the platform shell registered. Never calls wgpu.
+
+pub mod settings;
+
+pub use settings::{AppSettings, CameraMode};
+
+use crate::math::{AtlasRect, Method, MethodSettings};
+use crate::render::{Pcf, ViewMode};
+use crate::scene::SceneKind;
+
+/// One atlas rectangle as the atlas window labels it.
+#[derive(Clone, Debug)]
+pub struct RectInfo {
+    /// Region label, e.g. `top.1`.
+    pub label: String,
+    /// Short label drawn in the rectangle, e.g. `T.1`.
+    pub short: String,
+    /// The rectangle.
+    pub rect: AtlasRect,
+    /// Its share of the atlas texels.
+    pub share: f64,
+    /// Its predicted maximum error.
+    pub predicted_max_m: f64,
+}
+
+/// Figures the shell measured, shown live in the panel.
+#[derive(Clone, Debug, Default)]
+pub struct LiveFigures {
+    /// GPU adapter name.
+    pub adapter: String,
+    /// "WebGPU", "WebGL2", "Vulkan", ...
+    pub backend: String,
+    /// Features this backend cannot do, said plainly.
+    pub degraded: Vec<String>,
+    /// Subdivisions in the plan.
+    pub subdivisions: usize,
+    /// Subdivisions that received casters.
+    pub subdivisions_drawn: usize,
+    /// The paper's overdraw factor.
+    pub overdraw: f64,
+    /// CPU time of the last frame, ms.
+    pub frame_ms: f64,
+    /// CPU time of building the plan, µs.
+    pub plan_us: f64,
+    /// GPU shadow and main pass times, ms, where timestamps exist.
+    pub pass_ms: Option<(f64, f64)>,
+    /// The plan's predicted maximum error.
+    pub predicted_max_m: f64,
+    /// Measured max and p95 of m, where the error measurement runs.
+    pub measured_m: Option<(f64, f64)>,
+    /// Atlas side used.
+    pub atlas_size: u32,
+    /// The atlas rectangles.
+    pub rects: Vec<RectInfo>,
+    /// Messages for the user (bad URL values, clamped settings, a lost device).
+    pub messages: Vec<String>,
+}
+
+/// What the panel changed that the shell must act on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PanelChanges {
+    /// The scene or its detail changed: rebuild and upload it.
+    pub scene: bool,
+    /// The camera should go back to the scene's default.
+    pub reset_camera: bool,
+}
+
+/// Builds the atlas window's rectangle list from a plan.
+pub fn rect_infos(plan: &crate::math::ShadowPlan) -> Vec<RectInfo> {
+    let total = f64::from(plan.atlas_size).powi(2);
+    plan.subdivisions
+        .iter()
+        .map(|s| RectInfo {
+            label: s.region.label(),
+            short: s.region.short_label(),
+            rect: s.rect,
+            share: s.rect.area() as f64 / total,
+            predicted_max_m: s.predicted.m_max,
+        })
+        .collect()
+}
+
+/// The control panel. Returns what the shell must rebuild.
+pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelChanges {
+    let mut changes = PanelChanges::default();
+    ui.heading("Subdivided shadow maps");
+    ui.label(format!("{} ({})", f.adapter, f.backend));
+    for d in &f.degraded {
+        ui.colored_label(
+            egui::Color32::from_rgb(230, 170, 60),
+            format!("Degraded: {d}"),
+        );
+    }
+    for m in &f.messages {
+        ui.colored_label(egui::Color32::from_rgb(230, 110, 90), m);
+    }
+    ui.separator();
+
+    egui::CollapsingHeader::new("Scene and camera")
+        .default_open(true)
+        .show(ui, |ui| {
+            egui::ComboBox::from_label("scene")
+                .selected_text(s.scene.name())
+                .show_ui(ui, |ui| {
+                    for k in SceneKind::ALL {
+                        if ui.selectable_value(&mut s.scene, k, k.name()).changed() {
+                            changes.scene = true;
+                            changes.reset_camera = true;
+                        }
+                    }
+                });
+            if ui
+                .add(egui::Slider::new(&mut s.detail, 0..=10).text("detail"))
+                .changed()
+            {
+                changes.scene = true;
+            }
+            ui.horizontal(|ui| {
+                for c in CameraMode::ALL {
+                    ui.selectable_value(&mut s.camera, c, c.name());
+                }
+            });
+            if s.camera == CameraMode::Path {
+                ui.horizontal(|ui| {
+                    let label = if s.playing { "pause" } else { "play" };
+                    if ui.button(label).clicked() {
+                        s.playing = !s.playing;
+                    }
+                    ui.add(egui::Slider::new(&mut s.path_t, 0.0..=1.0).text("t"));
+                });
+            }
+            if ui.button("reset camera").clicked() {
+                changes.reset_camera = true;
+            }
+        });
+
+    egui::CollapsingHeader::new("Light")
+        .default_open(true)
+        .show(ui, |ui| {
+            ui.add(
+                egui::Slider::new(&mut s.light_view_angle_deg, 0.0..=180.0)
+                    .text("light-view angle (deg)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut s.light_azimuth_deg, -180.0..=180.0).text("azimuth (deg)"),
+            );
+        });
+
+    egui::CollapsingHeader::new("Method")
+        .default_open(true)
+        .show(ui, |ui| {
+            let m = &mut s.method;
+            ui.horizontal_wrapped(|ui| {
+                for method in Method::ALL {
+                    ui.selectable_value(&mut m.method, method, method.name());
+                }
+            });
+            match m.method {
+                Method::Ssm => {
+                    ui.add(egui::Slider::new(&mut m.xi, -1.0..=1.0).text("xi"));
+                    ui.add(
+                        egui::Slider::new(&mut m.k, 1..=MethodSettings::MAX_K)
+                            .text("k (face subdivisions)"),
+                    );
+                }
+                Method::Lispsm => {
+                    ui.add(egui::Slider::new(&mut m.xi, -1.0..=1.0).text("xi"));
+                }
+                Method::Cascades => {
+                    ui.add(egui::Slider::new(&mut m.k, 1..=MethodSettings::MAX_K).text("cascades"));
+                    ui.add(egui::Slider::new(&mut m.lambda, 0.0..=1.0).text("lambda"));
+                }
+                Method::Tsm => {
+                    ui.add(egui::Slider::new(&mut m.tsm_focus, 0.01..=0.99).text("focus"));
+                }
+                Method::Uniform => {}
+            }
+            egui::ComboBox::from_label("atlas")
+                .selected_text(format!("{0} x {0}", m.atlas_size))
+                .show_ui(ui, |ui| {
+                    for size in [256, 512, 1024, 2048, 4096, 8192] {
+                        ui.selectable_value(&mut m.atlas_size, size, format!("{size}"));
+                    }
+                });
+        });
+
+    egui::CollapsingHeader::new("Shading and view")
+        .default_open(true)
+        .show(ui, |ui| {
+            let r = &mut s.render;
+            ui.horizontal_wrapped(|ui| {
+                for v in ViewMode::ALL {
+                    ui.selectable_value(&mut r.view, v, v.name());
+                }
+            });
+            ui.horizontal(|ui| {
+                ui.label("PCF");
+                ui.selectable_value(&mut r.pcf, Pcf::Off, "off");
+                ui.selectable_value(&mut r.pcf, Pcf::X3, "3x3");
+                ui.selectable_value(&mut r.pcf, Pcf::X5, "5x5");
+            });
+            ui.add(
+                egui::Slider::new(&mut r.bias_constant, 0.0..=8.0).text("constant bias (texels)"),
+            );
+            ui.add(egui::Slider::new(&mut r.bias_slope, 0.0..=8.0).text("slope bias (texels)"));
+            ui.add(egui::Slider::new(&mut r.bias_normal, 0.0..=8.0).text("normal offset (texels)"));
+            ui.checkbox(&mut r.shadows, "shadows");
+            ui.checkbox(&mut s.atlas_window, "atlas window");
+        });
+
+    ui.separator();
+    egui::Grid::new("figures").num_columns(2).show(ui, |ui| {
+        let mut row = |k: &str, v: String| {
+            ui.label(k);
+            ui.monospace(v);
+            ui.end_row();
+        };
+        row(
+            "subdivisions",
+            format!("{} ({} drawn)", f.subdivisions, f.subdivisions_drawn),
+        );
+        row("overdraw", format!("{:.2}", f.overdraw));
+        row("frame (CPU)", format!("{:.1} ms", f.frame_ms));
+        row("plan (CPU)", format!("{:.0} us", f.plan_us));
+        match f.pass_ms {
+            Some((shadow, main)) => row(
+                "GPU passes",
+                format!("shadow {shadow:.2} ms, main {main:.2} ms"),
+            ),
+            None => row("GPU passes", "no timestamps here".into()),
+        }
+        row("predicted max m", format!("{:.3}", f.predicted_max_m));
+        if let Some((max, p95)) = f.measured_m {
+            row("measured m", format!("max {max:.3}, p95 {p95:.3}"));
+        }
+    });
+    changes
+}
+
+/// The atlas debug window: the atlas image with each rectangle labelled with its region, its
+/// share of texels and its predicted maximum error.
+pub fn atlas_window(
+    ctx: &egui::Context,
+    open: &mut bool,
+    texture: egui::TextureId,
+    f: &LiveFigures,
+) {
+    let right = ctx.content_rect().right();
+    egui::Window::new("Shadow atlas")
+        .open(open)
+        .default_pos([right - 380.0, 10.0])
+        .default_size([360.0, 400.0])
+        .resizable(true)
+        .show(ctx, |ui| {
+            let side = ui
+                .available_width()
+                .min(ui.available_height() - 20.0)
+                .max(64.0);
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(side, side), egui::Sense::hover());
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            ui.painter().image(texture, rect, uv, egui::Color32::WHITE);
+            let k = side / f.atlas_size.max(1) as f32;
+            for r in &f.rects {
+                let min = rect.min + egui::vec2(r.rect.x as f32 * k, r.rect.y as f32 * k);
+                let text = format!(
+                    "{}\n{:.1}%\nm {:.2}",
+                    r.label,
+                    100.0 * r.share,
+                    r.predicted_max_m
+                );
+                ui.painter().text(
+                    min + egui::vec2(4.0, 3.0),
+                    egui::Align2::LEFT_TOP,
+                    text,
+                    egui::FontId::monospace(10.0),
+                    egui::Color32::from_rgb(255, 230, 120),
+                );
+            }
+            ui.label(format!("{} x {} texels", f.atlas_size, f.atlas_size));
+        });
+}

@@ -1,0 +1,254 @@
+//! The demo's settings as plain data, and their round trip through the URL fragment, so a view
+//! can be shared. A bad value in the URL is ignored with a message, never a panic.
+
+use crate::math::{Method, MethodSettings};
+use crate::render::{Pcf, RenderSettings, ViewMode};
+use crate::scene::SceneKind;
+
+/// How the camera moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CameraMode {
+    /// Drag to orbit around the scene's focus, scroll to zoom.
+    Orbit,
+    /// Drag to look, W/A/S/D (and Q/E) to move.
+    Fly,
+    /// Follow the scene's camera path.
+    Path,
+}
+
+impl CameraMode {
+    /// Every mode, in menu order.
+    pub const ALL: [CameraMode; 3] = [CameraMode::Orbit, CameraMode::Fly, CameraMode::Path];
+
+    /// Lower-case name (URL).
+    pub fn name(self) -> &'static str {
+        match self {
+            CameraMode::Orbit => "orbit",
+            CameraMode::Fly => "fly",
+            CameraMode::Path => "path",
+        }
+    }
+}
+
+/// Everything the control panel edits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AppSettings {
+    /// Which procedural scene.
+    pub scene: SceneKind,
+    /// Its detail level, 0..=10.
+    pub detail: u32,
+    /// The shadow method and its parameters.
+    pub method: MethodSettings,
+    /// View, PCF, biases.
+    pub render: RenderSettings,
+    /// Light direction as the angle from the view direction, degrees in [0, 180].
+    pub light_view_angle_deg: f64,
+    /// Light turn around the view direction, degrees.
+    pub light_azimuth_deg: f64,
+    /// Camera mode.
+    pub camera: CameraMode,
+    /// Whether the camera path plays (in path mode).
+    pub playing: bool,
+    /// Position on the camera path, [0, 1).
+    pub path_t: f64,
+    /// Whether the atlas debug window is open.
+    pub atlas_window: bool,
+}
+
+impl Default for AppSettings {
+    fn default() -> Self {
+        Self {
+            scene: SceneKind::Boxes,
+            detail: 0,
+            method: MethodSettings {
+                k: 2,
+                ..Default::default()
+            },
+            render: RenderSettings::default(),
+            light_view_angle_deg: 45.0,
+            light_azimuth_deg: 60.0,
+            camera: CameraMode::Orbit,
+            playing: false,
+            path_t: 0.0,
+            atlas_window: true,
+        }
+    }
+}
+
+fn parse_f64(key: &str, value: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    match value.parse::<f64>() {
+        Ok(v) if v.is_finite() && (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "ignored {key}={value}: expected a number in [{lo}, {hi}]"
+        )),
+    }
+}
+
+fn parse_u32(key: &str, value: &str, lo: u32, hi: u32) -> Result<u32, String> {
+    match value.parse::<u32>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "ignored {key}={value}: expected an integer in {lo}..={hi}"
+        )),
+    }
+}
+
+impl AppSettings {
+    /// Applies `key=value&...` (a URL fragment or query, with or without the leading `#`/`?`).
+    /// Returns one message per ignored entry; the valid ones are applied.
+    pub fn apply_fragment(&mut self, fragment: &str) -> Vec<String> {
+        let mut messages = Vec::new();
+        let text = fragment.trim_start_matches(['#', '?']);
+        for pair in text.split('&').filter(|p| !p.is_empty()) {
+            let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+            if let Err(e) = self.apply(key, value) {
+                messages.push(e);
+            }
+        }
+        messages
+    }
+
+    fn apply(&mut self, key: &str, value: &str) -> Result<(), String> {
+        let m = &mut self.method;
+        let r = &mut self.render;
+        match key {
+            "scene" => {
+                self.scene = value
+                    .parse()
+                    .map_err(|e: String| format!("ignored scene: {e}"))?
+            }
+            "detail" => self.detail = parse_u32(key, value, 0, 10)?,
+            "method" => {
+                m.method = value
+                    .parse::<Method>()
+                    .map_err(|e| format!("ignored method: {e}"))?
+            }
+            "xi" => m.xi = parse_f64(key, value, -1.0, 1.0)?,
+            "k" => m.k = parse_u32(key, value, 1, MethodSettings::MAX_K)?,
+            "lambda" => m.lambda = parse_f64(key, value, 0.0, 1.0)?,
+            "focus" => m.tsm_focus = parse_f64(key, value, 0.01, 0.99)?,
+            "atlas" => {
+                m.atlas_size = parse_u32(
+                    key,
+                    value,
+                    MethodSettings::MIN_ATLAS,
+                    MethodSettings::MAX_ATLAS,
+                )?
+            }
+            "view" => {
+                r.view = value
+                    .parse::<ViewMode>()
+                    .map_err(|e| format!("ignored view: {e}"))?
+            }
+            "pcf" => {
+                r.pcf = match value {
+                    "off" => Pcf::Off,
+                    "3x3" => Pcf::X3,
+                    "5x5" => Pcf::X5,
+                    _ => return Err(format!("ignored pcf={value}: expected off, 3x3 or 5x5")),
+                }
+            }
+            "bias" => r.bias_constant = parse_f64(key, value, 0.0, 100.0)? as f32,
+            "slope" => r.bias_slope = parse_f64(key, value, 0.0, 100.0)? as f32,
+            "normal" => r.bias_normal = parse_f64(key, value, 0.0, 100.0)? as f32,
+            "angle" => self.light_view_angle_deg = parse_f64(key, value, 0.0, 180.0)?,
+            "azimuth" => self.light_azimuth_deg = parse_f64(key, value, -360.0, 360.0)?,
+            "camera" => {
+                self.camera = CameraMode::ALL
+                    .into_iter()
+                    .find(|c| c.name() == value)
+                    .ok_or_else(|| format!("ignored camera={value}: expected orbit, fly or path"))?
+            }
+            "t" => self.path_t = parse_f64(key, value, 0.0, 1.0)?,
+            "play" => self.playing = value == "1",
+            "atlaswin" => self.atlas_window = value != "0",
+            "shadows" => self.render.shadows = value != "0",
+            _ => return Err(format!("ignored unknown setting '{key}'")),
+        }
+        Ok(())
+    }
+
+    /// The settings as a URL fragment (without `#`).
+    pub fn to_fragment(&self) -> String {
+        let m = &self.method;
+        let r = &self.render;
+        let pcf = match r.pcf {
+            Pcf::Off => "off",
+            Pcf::X3 => "3x3",
+            Pcf::X5 => "5x5",
+        };
+        format!(
+            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}",
+            self.scene.name(),
+            self.detail,
+            m.method.name(),
+            m.xi,
+            m.k,
+            m.lambda,
+            m.tsm_focus,
+            m.atlas_size,
+            r.view.name(),
+            r.bias_constant,
+            r.bias_slope,
+            r.bias_normal,
+            self.light_view_angle_deg,
+            self.light_azimuth_deg,
+            self.camera.name(),
+            self.path_t,
+            u8::from(self.playing),
+            u8::from(self.atlas_window),
+            u8::from(self.render.shadows),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fragment_round_trips() {
+        let mut s = AppSettings {
+            scene: SceneKind::City,
+            camera: CameraMode::Path,
+            ..Default::default()
+        };
+        s.method.method = Method::Cascades;
+        s.method.k = 4;
+        s.render.view = ViewMode::Atlas;
+        s.render.pcf = Pcf::X5;
+        s.light_view_angle_deg = 12.5;
+        let mut t = AppSettings::default();
+        let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
+        assert!(msgs.is_empty(), "{msgs:?}");
+        assert_eq!(t, s);
+    }
+
+    #[test]
+    fn bad_values_are_ignored_with_a_message() {
+        let mut s = AppSettings::default();
+        let before = s.clone();
+        let msgs = s.apply_fragment(
+            "scene=nope&xi=NaN&k=99&atlas=1000000&angle=-5&view=x&pcf=7x7&bogus=1&method=ssm&k=3",
+        );
+        assert_eq!(msgs.len(), 8, "{msgs:?}");
+        assert_eq!(s.method.k, 3, "valid entries still apply");
+        assert_eq!(s.scene, before.scene);
+        assert_eq!(s.method.xi, before.method.xi);
+        assert_eq!(s.method.atlas_size, before.method.atlas_size);
+        // Garbage never panics.
+        for junk in [
+            "",
+            "#",
+            "&&&",
+            "=",
+            "k=",
+            "k",
+            "%%%",
+            "angle=1e999",
+            "t=inf",
+        ] {
+            let _ = AppSettings::default().apply_fragment(junk);
+        }
+    }
+}

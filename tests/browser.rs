@@ -1,0 +1,217 @@
+//! The browser demo in a real browser: builds the bundle, starts the Rust server, drives
+//! Debian's headless Chromium with playwright-core (web/test/browser.mjs), once with WebGPU
+//! (SwiftShader) and once with WebGPU disabled (WebGL2), and checks what the page shows.
+//! Screenshots are written to `target/browser-artifacts/`.
+//!
+//! With `CI=true`, missing prerequisites (node, chromium, web/node_modules) fail the test;
+//! elsewhere it skips loudly.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use image::RgbaImage;
+use ssm::platform::serve;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
+}
+
+fn http_get(addr: std::net::SocketAddr, path: &str) -> (u16, Vec<u8>) {
+    let mut s = std::net::TcpStream::connect(addr).expect("connect");
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+    )
+    .expect("send");
+    let mut buf = Vec::new();
+    s.read_to_end(&mut buf).expect("read");
+    let text = String::from_utf8_lossy(&buf);
+    let code = text
+        .split_whitespace()
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    (code, buf)
+}
+
+#[test]
+fn server_serves_only_the_web_build() {
+    let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
+    assert!(server.addr.ip().is_loopback(), "binds loopback by default");
+    assert_eq!(http_get(server.addr, "/").0, 200);
+    assert_eq!(http_get(server.addr, "/web/main.js").0, 200);
+    for forbidden in [
+        "/Cargo.toml",
+        "/src/lib.rs",
+        "/../Cargo.toml",
+        "/web/../Cargo.toml",
+        "/web/node_modules/playwright-core/package.json",
+        "/pkg/.ssm-stamp",
+        "/web/%2e%2e/Cargo.toml",
+        "/.git/config",
+    ] {
+        assert_eq!(
+            http_get(server.addr, forbidden).0,
+            404,
+            "{forbidden} must not be served"
+        );
+    }
+    server.stop();
+}
+
+fn prerequisites() -> Result<(), String> {
+    let node = Command::new("node").arg("--version").output();
+    if !node.is_ok_and(|o| o.status.success()) {
+        return Err("node is not installed".into());
+    }
+    if !Path::new("/usr/bin/chromium").exists() && std::env::var_os("CHROMIUM").is_none() {
+        return Err("chromium is not installed (apt-get install chromium)".into());
+    }
+    if !root().join("web/node_modules/playwright-core").exists() {
+        return Err("web/node_modules is missing (cd web && npm ci)".into());
+    }
+    Ok(())
+}
+
+fn load(path: &str) -> RgbaImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("{path}: {e}"))
+        .to_rgba8()
+}
+
+/// Fraction of pixels whose colour differs by more than `t` in some channel.
+fn differing(a: &RgbaImage, b: &RgbaImage, t: u8) -> f64 {
+    let n = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > t))
+        .count();
+    n as f64 / f64::from(a.width() * a.height())
+}
+
+fn distinct_colours(img: &RgbaImage) -> usize {
+    let mut v: Vec<[u8; 3]> = img
+        .pixels()
+        .map(|p| [p[0] & 0xf0, p[1] & 0xf0, p[2] & 0xf0])
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v.len()
+}
+
+fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Value {
+    let run = Command::new("node")
+        .arg(root().join("web/test/browser.mjs"))
+        .args(["--url", &format!("http://{addr}/"), "--mode", mode, "--out"])
+        .arg(out)
+        .output()
+        .expect("run node");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "driver failed: {stdout}\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_str(stdout.lines().last().unwrap_or(""))
+        .unwrap_or_else(|e| panic!("{e}: {stdout}"))
+}
+
+#[test]
+fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
+    if let Err(e) = prerequisites() {
+        if in_ci() {
+            panic!("browser test prerequisites missing in CI: {e}");
+        }
+        eprintln!("SKIPPED demo_renders_in_headless_chromium: {e}");
+        return;
+    }
+    serve::ensure_bundle(&root(), false).expect("web bundle");
+    let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
+    let out = root().join("target/browser-artifacts");
+    let _ = std::fs::create_dir_all(&out);
+    for (mode, backend) in [("webgpu", "WebGPU"), ("webgl", "WebGL2")] {
+        let r = drive(server.addr, mode, &out);
+        let report = serde_json::to_string_pretty(&r).unwrap_or_default();
+        let _ = std::fs::write(out.join(format!("{mode}.json")), &report);
+        assert_eq!(
+            r["state"], "running",
+            "{mode}: the app did not start: {report}"
+        );
+        assert_eq!(r["backend"], backend, "{mode}: wrong backend: {report}");
+        let errors = r["errors"].as_array().cloned().unwrap_or_default();
+        assert!(
+            errors.is_empty(),
+            "{mode}: errors in the console: {errors:#?}"
+        );
+        let first = r["first_frame_ms"].as_f64().unwrap_or(f64::INFINITY);
+        assert!(first < 5000.0, "{mode}: first frames took {first} ms");
+        let file = |name: &str| {
+            r["states"]
+                .as_array()
+                .and_then(|s| s.iter().find(|x| x["name"] == name))
+                .and_then(|x| x["file"].as_str())
+                .map(load)
+                .unwrap_or_else(|| panic!("{mode}: no state {name}: {report}"))
+        };
+        let status = |name: &str| {
+            r["states"]
+                .as_array()
+                .and_then(|s| s.iter().find(|x| x["name"] == name))
+                .map(|x| x["status"].clone())
+                .unwrap_or_default()
+        };
+        let final_img = file("final");
+        assert!(
+            distinct_colours(&final_img) > 40,
+            "{mode}: the canvas is (nearly) one colour"
+        );
+        // Shadows: turning them off brightens part of the picture.
+        let lit = file("no_shadows");
+        let shadowed_fraction = differing(&final_img, &lit, 12);
+        assert!(
+            shadowed_fraction > 0.01,
+            "{mode}: no visible shadows ({shadowed_fraction})"
+        );
+        // Changing the method and the view through the URL changes the picture.
+        assert!(
+            differing(&final_img, &file("uniform"), 12) > 0.002,
+            "{mode}: method change invisible"
+        );
+        assert_eq!(status("uniform")["method"], "uniform");
+        assert!(
+            differing(&final_img, &file("subdivisions"), 12) > 0.05,
+            "{mode}: subdivisions view"
+        );
+        assert!(
+            differing(&final_img, &file("atlas"), 12) > 0.2,
+            "{mode}: atlas view"
+        );
+        assert!(
+            differing(&final_img, &file("atlas_window"), 12) > 0.02,
+            "{mode}: atlas window"
+        );
+        let subs: u32 = status("atlas")["subdivisions"]
+            .as_str()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0);
+        assert!(
+            subs >= 2,
+            "{mode}: the atlas view should show the subdivisions ({subs})"
+        );
+        for st in r["states"].as_array().cloned().unwrap_or_default() {
+            assert_eq!(
+                st["status"]["errors"], "0",
+                "{mode}: GPU errors in state {}: {report}",
+                st["name"]
+            );
+        }
+        // A bad URL is ignored with a message, the app keeps running.
+        assert_eq!(status("bad_url")["state"], "running");
+    }
+    server.stop();
+}

@@ -1,0 +1,99 @@
+// Headless Chromium driver for the browser test (tests/browser.rs runs it).
+//
+//   node web/test/browser.mjs --url http://127.0.0.1:PORT/ --out DIR --mode webgpu|webgl
+//
+// Opens the page, waits for the app to draw, walks through states by changing the URL
+// fragment (the app follows it), takes a screenshot of each, and prints one JSON object:
+// { mode, backend, adapter, first_frame_ms, states: [{ name, fragment, frames, file }],
+//   errors: [...] }. Exit code 0 unless the browser could not be driven at all.
+import { chromium } from 'playwright-core';
+import { mkdirSync } from 'node:fs';
+import { join } from 'node:path';
+import { tmpdir } from 'node:os';
+import { mkdtempSync } from 'node:fs';
+
+const args = Object.fromEntries(
+  process.argv.slice(2).reduce((acc, a, i, all) => (a.startsWith('--') ? [...acc, [a.slice(2), all[i + 1]]] : acc), []),
+);
+const url = args.url;
+const out = args.out;
+const mode = args.mode || 'webgpu';
+mkdirSync(out, { recursive: true });
+
+const common = [
+  '--headless=new', '--no-sandbox', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync',
+];
+// The exact flags with which Debian's Chromium gives headless WebGPU on SwiftShader.
+const webgpu = ['--enable-unsafe-webgpu', '--enable-features=Vulkan', '--use-vulkan=swiftshader', '--use-angle=swiftshader'];
+// The "browser without WebGPU" case: ANGLE's WebGL2 on SwiftShader only.
+const webgl = ['--disable-features=WebGPU', '--use-angle=swiftshader'];
+
+// A fresh profile every run.
+const browser = await chromium.launchPersistentContext(mkdtempSync(join(tmpdir(), 'ssm-chromium-')), {
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  ignoreDefaultArgs: ['--headless'],
+  args: [...common, ...(mode === 'webgpu' ? webgpu : webgl)],
+  viewport: { width: 1100, height: 640 },
+});
+const errors = [];
+const result = { mode, states: [], errors };
+try {
+  const page = browser.pages()[0] || (await browser.newPage());
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push(`console: ${m.text()}`);
+  });
+  page.on('pageerror', (e) => errors.push(`page: ${e.message}`));
+
+  const frames = () => page.evaluate(() => Number(document.getElementById('status').dataset.frames || 0));
+  const waitFrames = async (n, timeout) => {
+    await page.waitForFunction(
+      (n) => {
+        const s = document.getElementById('status').dataset;
+        return s.state === 'error' || Number(s.frames || 0) >= n;
+      },
+      n,
+      { timeout },
+    );
+  };
+
+  const base = 'scene=boxes&method=ssm&k=2&view=final&angle=30&azimuth=60&atlaswin=0&camera=orbit';
+  const t0 = Date.now();
+  await page.goto(`${url}#${base}`);
+  await waitFrames(3, 20000);
+  result.first_frame_ms = Date.now() - t0;
+  const st = await page.evaluate(() => ({ ...document.getElementById('status').dataset }));
+  result.backend = st.backend;
+  result.adapter = st.adapter;
+  result.state = st.state;
+  result.webgpu = st.webgpu;
+  if (st.state === 'error') {
+    result.error = st.error;
+  } else {
+    const states = [
+      ['final', base],
+      ['no_shadows', `${base}&shadows=0`],
+      ['uniform', base.replace('method=ssm', 'method=uniform')],
+      ['subdivisions', base.replace('view=final', 'view=subdivisions')],
+      ['atlas', base.replace('view=final', 'view=atlas')],
+      ['atlas_window', base.replace('atlaswin=0', 'atlaswin=1')],
+      ['bad_url', `${base}&k=999&xi=NaN&scene=nope`],
+    ];
+    for (const [name, fragment] of states) {
+      await page.evaluate((f) => { window.location.hash = f; }, fragment);
+      const start = await frames();
+      await waitFrames(start + 4, 20000);
+      const file = join(out, `${mode}_${name}.png`);
+      await page.screenshot({ path: file });
+      result.states.push({
+        name, fragment, frames: await frames(), file,
+        status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
+      });
+    }
+  }
+} catch (e) {
+  errors.push(`driver: ${e.message}`);
+} finally {
+  await browser.close();
+}
+console.log(JSON.stringify(result));
