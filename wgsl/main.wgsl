@@ -106,37 +106,80 @@ fn heat(m: f32) -> vec3<f32> {
         + vec3<f32>(0.6, 0.5, 0.0) * (1.0 - abs(2.0 * t - 1.0));
 }
 
-@fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+struct Shaded {
+    color: vec4<f32>,
+    // x: perspective aliasing error m (texel beam width / pixel beam width, worse axis),
+    // y: image-space texel footprint in pixels (worse axis, includes projective aliasing),
+    // z: shadow visibility in [0, 1], w: 1 (0 where nothing was drawn).
+    measure: vec4<f32>,
+}
+
+fn shade(in: VertexOut) -> Shaded {
     let n = normalize(in.normal);
     let to_light = -frame.light_dir.xyz;
     let ambient = frame.camera_fwd.w;
     let diffuse = max(dot(n, to_light), 0.0);
     let count = frame.counts.x;
+    // Texel coordinates and their screen derivatives, in uniform control flow.
+    let i = select_subdivision(in.world, count);
+    let m_sub = subdivisions[i].clip_from_world;
+    let c = m_sub * vec4<f32>(in.world, 1.0);
+    let texel_xy = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
+    let dx = dpdx(texel_xy);
+    let dy = dpdy(texel_xy);
     var vis = 1.0;
     var albedo = in.color;
+    var m = 0.0;
+    var m_image = 0.0;
     if (count > 0u) {
-        let i = select_subdivision(in.world, count);
-        let grads = texel_gradients(subdivisions[i].clip_from_world, in.world, frame.atlas.x);
+        let grads = texel_gradients(m_sub, in.world, frame.atlas.x);
         if (SHADOWS && diffuse > 0.0) {
             vis = visibility(i, in.world, n, to_light, grads);
         }
+        let depth = dot(in.world, frame.camera_fwd.xyz);
+        let widths = texel_widths(grads);
+        m = max(widths.x, widths.y) / max(depth * frame.camera_pos.w, 1e-30);
+        // Pixels between adjacent iso-texel lines on screen: 1 / |screen gradient|.
+        let gx = length(vec2<f32>(dx.x, dy.x));
+        let gy = length(vec2<f32>(dx.y, dy.y));
+        // Capped at 1e4 (the histogram's top): a surface parallel to the light has an
+        // unbounded footprint.
+        m_image = min(1.0 / max(min(gx, gy), 1e-30), 1e4);
         if (VIEW == 1u) {
             albedo = mix(albedo, subdivisions[i].color.rgb, 0.6);
         }
         if (VIEW == 2u) {
-            let c = subdivisions[i].clip_from_world * vec4<f32>(in.world, 1.0);
-            let t = floor(vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x);
+            let t = floor(texel_xy);
             let odd = (i32(t.x) + i32(t.y)) & 1;
             albedo = albedo * select(1.0, 0.45, odd == 1);
         }
-        if (VIEW == 3u) {
-            let depth = dot(in.world, frame.camera_fwd.xyz);
-            let widths = texel_widths(grads);
-            let m = max(widths.x, widths.y) / max(depth * frame.camera_pos.w, 1e-30);
-            return output(heat(m) * (0.55 + 0.45 * (ambient + (1.0 - ambient) * diffuse * vis)));
-        }
     }
     let lit = ambient + (1.0 - ambient) * diffuse * vis;
-    return output(albedo * lit);
+    var out: Shaded;
+    out.color = output(albedo * lit);
+    if (VIEW == 3u && count > 0u) {
+        out.color = output(heat(m) * (0.55 + 0.45 * lit));
+    }
+    out.measure = vec4<f32>(m, m_image, vis, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    return shade(in).color;
+}
+
+struct MeasuredOut {
+    @location(0) color: vec4<f32>,
+    @location(1) measure: vec4<f32>,
+}
+
+// The same shading plus the per-pixel measurement target (error statistics, ground truth).
+@fragment
+fn fs_measure(in: VertexOut) -> MeasuredOut {
+    let s = shade(in);
+    var out: MeasuredOut;
+    out.color = s.color;
+    out.measure = s.measure;
+    return out;
 }

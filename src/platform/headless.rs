@@ -6,6 +6,7 @@ use std::time::Instant;
 use image::RgbaImage;
 
 use crate::math::{Camera, ShadowPlan};
+use crate::render::error::ErrorStats;
 use crate::render::{FrameStats, GpuScene, PassTimes, RenderSettings, Renderer};
 
 /// A headless GPU: adapter, device and queue.
@@ -171,6 +172,8 @@ pub struct Frame {
     pub pass_times: Option<PassTimes>,
     /// CPU wall time of encoding, submitting and waiting for the frame (without readback), ms.
     pub frame_ms: f64,
+    /// Error statistics, when `settings.measure` was on and the device can measure.
+    pub error: Option<ErrorStats>,
 }
 
 /// Renders one frame and reads it back.
@@ -200,11 +203,85 @@ pub fn render_frame(
         .map_err(|e| format!("GPU poll failed: {e}"))?;
     let frame_ms = start.elapsed().as_secs_f64() * 1e3;
     let pass_times = renderer.read_pass_times(&gpu.device);
+    let error = if settings.measure {
+        renderer.read_error_stats(&gpu.device)
+    } else {
+        None
+    };
     let image = target.read(gpu)?;
     Ok(Frame {
         image,
         stats,
         pass_times,
         frame_ms,
+        error,
     })
+}
+
+/// Reads the per-pixel measurement target of the last measured frame (m, image-space m,
+/// visibility, coverage), row by row.
+pub fn read_measure_image(
+    gpu: &Gpu,
+    renderer: &Renderer,
+) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
+    let tex = renderer
+        .measure_texture()
+        .ok_or("no measured frame yet (RenderSettings::measure)")?;
+    let (w, h) = (tex.width(), tex.height());
+    let row = (w * 16).div_ceil(256) * 256;
+    let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("measure readback"),
+        size: u64::from(row) * u64::from(h),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("measure readback"),
+        });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: tex,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buf,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let slice = buf.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| e.to_string())?;
+    rx.recv()
+        .map_err(|e| e.to_string())?
+        .map_err(|e| e.to_string())?;
+    let mut out = Vec::with_capacity((w * h) as usize);
+    {
+        let data = slice.get_mapped_range().map_err(|e| e.to_string())?;
+        for y in 0..h as usize {
+            let start = y * row as usize;
+            let px: &[[f32; 4]] = bytemuck::cast_slice(&data[start..start + (w * 16) as usize]);
+            out.extend_from_slice(px);
+        }
+    }
+    buf.unmap();
+    Ok((w, h, out))
 }

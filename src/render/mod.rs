@@ -13,6 +13,7 @@
 //!    View and PCF are pipeline constants: what is off costs nothing.
 //! 3. **atlas** (only in [`ViewMode::Atlas`]): the depth atlas with the rectangles outlined.
 
+pub mod error;
 pub mod gpu;
 pub mod shaders;
 
@@ -123,6 +124,9 @@ pub struct RenderSettings {
     pub ambient: f32,
     /// Whether shadows are looked up at all (off: the shader skips the lookup entirely).
     pub shadows: bool,
+    /// Whether to measure the error m per pixel and reduce it on the GPU (off: no extra
+    /// target, no compute pass).
+    pub measure: bool,
 }
 
 impl Default for RenderSettings {
@@ -135,6 +139,7 @@ impl Default for RenderSettings {
             bias_normal: 1.0,
             ambient: 0.25,
             shadows: true,
+            measure: false,
         }
     }
 }
@@ -237,7 +242,7 @@ pub struct Renderer {
     shadow_pipeline: wgpu::RenderPipeline,
     main_module: wgpu::ShaderModule,
     main_layout: wgpu::PipelineLayout,
-    main_pipelines: HashMap<(u32, i32, bool), wgpu::RenderPipeline>,
+    main_pipelines: HashMap<(u32, i32, bool, bool), wgpu::RenderPipeline>,
     atlas_pipeline: wgpu::RenderPipeline,
     main_bgl: wgpu::BindGroupLayout,
     atlas_bgl: wgpu::BindGroupLayout,
@@ -252,6 +257,9 @@ pub struct Renderer {
     max_atlas: u32,
     /// The last frame uniform, reused by [`Renderer::draw_atlas_view`].
     last_frame: FrameUniform,
+    /// The error measurement, created on first use.
+    measure: Option<error::ErrorMeasure>,
+    measure_supported: bool,
 }
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
@@ -477,7 +485,25 @@ impl Renderer {
             timestamps,
             max_atlas: device.limits().max_texture_dimension_2d,
             last_frame: FrameUniform::zeroed(),
+            measure: None,
+            measure_supported: error::ErrorMeasure::supported(device),
         }
+    }
+
+    /// Whether the device can measure the error on the GPU (WebGL2 cannot: no compute).
+    pub fn can_measure(&self) -> bool {
+        self.measure_supported
+    }
+
+    /// The measurement target of the last measured frame (m, image-space m, visibility, 1).
+    pub fn measure_texture(&self) -> Option<&wgpu::Texture> {
+        self.measure.as_ref().map(|m| &m.texture)
+    }
+
+    /// Reads the error statistics of the last measured frame, blocking.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read_error_stats(&self, device: &wgpu::Device) -> Option<error::ErrorStats> {
+        self.measure.as_ref()?.read(device)
     }
 
     /// The largest atlas side the device allows.
@@ -491,10 +517,16 @@ impl Renderer {
         view: u32,
         pcf: i32,
         shadows: bool,
+        measure: bool,
     ) -> &wgpu::RenderPipeline {
         let (module, layout, format) = (&self.main_module, &self.main_layout, self.color_format);
-        self.main_pipelines.entry((view, pcf, shadows)).or_insert_with(|| {
+        self.main_pipelines.entry((view, pcf, shadows, measure)).or_insert_with(|| {
             let encode = if format.is_srgb() { 0.0 } else { 1.0 };
+            let targets_plain = [Some(format.into())];
+            let targets_measured = [
+                Some(format.into()),
+                Some(error::ErrorMeasure::FORMAT.into()),
+            ];
             let constants = [
                 ("VIEW", f64::from(view)),
                 ("PCF_RADIUS", f64::from(pcf)),
@@ -528,12 +560,16 @@ impl Renderer {
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
                     module,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(if measure { "fs_measure" } else { "fs_main" }),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
                         ..Default::default()
                     },
-                    targets: &[Some(format.into())],
+                    targets: if measure {
+                        &targets_measured
+                    } else {
+                        &targets_plain
+                    },
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -732,6 +768,10 @@ impl Renderer {
             .collect();
 
         let view = settings.view;
+        let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
+        if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
+            self.measure = Some(error::ErrorMeasure::new(device, size));
+        }
         let main_pipeline = if view == ViewMode::Atlas {
             None
         } else {
@@ -741,6 +781,7 @@ impl Renderer {
                     view.shader_index(),
                     settings.pcf.radius(),
                     settings.shadows,
+                    measure,
                 )
                 .clone(),
             )
@@ -848,23 +889,41 @@ impl Renderer {
             }
         }
         let ts = self.timestamps.as_ref();
+        let measure_view = self.measure.as_ref().filter(|_| measure).map(|m| &m.view);
+        let color = Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color {
+                    r: 0.55,
+                    g: 0.68,
+                    b: 0.85,
+                    a: 1.0,
+                }),
+                store: wgpu::StoreOp::Store,
+            },
+        });
+        let measured = measure_view.map(|view| wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                store: wgpu::StoreOp::Store,
+            },
+        });
+        let with_measure = measured.is_some();
+        let attachments = [color, measured];
+        let attachments = if with_measure {
+            &attachments[..]
+        } else {
+            &attachments[..1]
+        };
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("main pass"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: 0.55,
-                            g: 0.68,
-                            b: 0.85,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: attachments,
                 depth_stencil_attachment: main_pipeline.as_ref().map(|_| {
                     wgpu::RenderPassDepthStencilAttachment {
                         view: depth_view,
@@ -900,6 +959,9 @@ impl Renderer {
                     pass.draw(0..3, 0..1);
                 }
             }
+        }
+        if let Some(m) = self.measure.as_ref().filter(|_| measure) {
+            m.encode(device, &mut encoder);
         }
         let readback =
             ts.filter(|t| t.state.load(std::sync::atomic::Ordering::Acquire) == READBACK_IDLE);

@@ -18,11 +18,17 @@ pub fn atlas_view() -> String {
     format!("{COMMON}\n{}", include_str!("../../wgsl/atlas.wgsl"))
 }
 
+/// The error statistics reduction (compute, self-contained).
+pub fn error_stats() -> String {
+    include_str!("../../wgsl/error.wgsl").to_string()
+}
+
 /// Every module the renderer creates, with its name: what the validation test checks.
 pub fn all() -> Vec<(&'static str, String)> {
     vec![
         ("shadow", shadow()),
         ("main", main_pass()),
         ("atlas", atlas_view()),
+        ("error", error_stats()),
     ]
 }

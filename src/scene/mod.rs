@@ -18,6 +18,8 @@ mod city;
 mod forest;
 pub mod mesh;
 mod plant;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod raycast;
 pub mod rng;
 mod statue;
 

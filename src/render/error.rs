@@ -1,0 +1,306 @@
+//! Error measurement on the GPU: the main pass writes, per pixel, the perspective aliasing error
+//! m (the paper's definition, src/math/error.rs), the image-space texel footprint and the
+//! shadow visibility into [`ErrorMeasure::FORMAT`]; a compute pass (`wgsl/error.wgsl`) reduces
+//! it to a histogram of log10(m), exact maxima and per-workgroup sums. Only ~4 KB come back to
+//! the CPU per frame, never the image (except for the CPU ground truth of `ssm bench`).
+//!
+//! Percentiles come from the histogram: 64 bins per decade, so a percentile is reported as the
+//! upper edge of its bin, at most 3.7% above the true value. Max and mean are exact.
+
+use serde::Serialize;
+
+/// Histogram bins. Must match `BINS` in `wgsl/error.wgsl`.
+pub const BINS: usize = 512;
+/// Bins per decade of m. Must match `PER_DECADE`.
+pub const PER_DECADE: f64 = 64.0;
+/// log10 of the lower edge of bin 0. Must match `LOG_MIN`.
+pub const LOG_MIN: f64 = -4.0;
+
+/// Statistics of m over the visible pixels of one frame.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct ErrorStats {
+    /// Pixels measured (visible geometry).
+    pub pixels: u64,
+    /// Maximum of m (exact).
+    pub max_m: f64,
+    /// Mean of m (exact up to f32 sums).
+    pub mean_m: f64,
+    /// 95th percentile of m (upper edge of its histogram bin).
+    pub p95_m: f64,
+    /// 99th percentile of m (upper edge of its histogram bin).
+    pub p99_m: f64,
+    /// Fraction of pixels with m > 1 (exact: bin edges fall on m = 1).
+    pub frac_m_gt_1: f64,
+    /// Maximum of the image-space footprint (texel size in pixels).
+    pub max_m_image: f64,
+    /// Mean of the image-space footprint.
+    pub mean_m_image: f64,
+    /// 95th percentile of the image-space footprint.
+    pub p95_m_image: f64,
+}
+
+/// Upper edge of histogram bin `b`.
+pub fn bin_upper_edge(b: usize) -> f64 {
+    10f64.powf((b as f64 + 1.0) / PER_DECADE + LOG_MIN)
+}
+
+fn percentile(hist: &[u32], total: u64, q: f64) -> f64 {
+    if total == 0 {
+        return 0.0;
+    }
+    let want = (q * total as f64).ceil().max(1.0) as u64;
+    let mut acc = 0u64;
+    for (b, &c) in hist.iter().enumerate() {
+        acc += u64::from(c);
+        if acc >= want {
+            return bin_upper_edge(b);
+        }
+    }
+    bin_upper_edge(hist.len().saturating_sub(1))
+}
+
+impl ErrorStats {
+    /// Reduces the read-back histogram (`2 BINS + 2` words) and partial sums.
+    pub fn from_readback(words: &[u32], partials: &[[f32; 2]]) -> Self {
+        if words.len() < 2 * BINS + 2 {
+            return Self::default();
+        }
+        let (hm, rest) = words.split_at(BINS);
+        let (hi, maxes) = rest.split_at(BINS);
+        let pixels: u64 = hm.iter().map(|&c| u64::from(c)).sum();
+        if pixels == 0 {
+            return Self::default();
+        }
+        let (sum_m, sum_i) = partials.iter().fold((0.0f64, 0.0f64), |(a, b), p| {
+            (a + f64::from(p[0]), b + f64::from(p[1]))
+        });
+        // Bin 256 starts exactly at log10(m) = 0.
+        let one = ((0.0 - LOG_MIN) * PER_DECADE) as usize;
+        let above: u64 = hm[one..].iter().map(|&c| u64::from(c)).sum();
+        Self {
+            pixels,
+            max_m: f64::from(f32::from_bits(maxes[0])),
+            mean_m: sum_m / pixels as f64,
+            p95_m: percentile(hm, pixels, 0.95),
+            p99_m: percentile(hm, pixels, 0.99),
+            frac_m_gt_1: above as f64 / pixels as f64,
+            max_m_image: f64::from(f32::from_bits(maxes[1])),
+            mean_m_image: sum_i / pixels as f64,
+            p95_m_image: percentile(hi, pixels, 0.95),
+        }
+    }
+}
+
+/// GPU resources of the measurement.
+pub struct ErrorMeasure {
+    /// The per-pixel measurement target.
+    pub texture: wgpu::Texture,
+    /// Its view.
+    pub view: wgpu::TextureView,
+    /// Its size.
+    pub size: (u32, u32),
+    pipeline: wgpu::ComputePipeline,
+    bgl: wgpu::BindGroupLayout,
+    hist: wgpu::Buffer,
+    partial: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    workgroups: (u32, u32),
+}
+
+impl ErrorMeasure {
+    /// Format of the measurement target: m, image-space m, visibility, coverage.
+    pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+    const HIST_BYTES: u64 = ((2 * BINS + 2) * 4) as u64;
+
+    /// Whether the device can run the reduction (WebGL2 has no compute shaders).
+    pub fn supported(device: &wgpu::Device) -> bool {
+        device.limits().max_storage_buffers_per_shader_stage >= 2
+            && device.limits().max_compute_workgroups_per_dimension > 0
+    }
+
+    /// Creates the target and the reduction for frames of `size`.
+    pub fn new(device: &wgpu::Device, size: (u32, u32)) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("error measurement target"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: Self::FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("error statistics shader"),
+            source: wgpu::ShaderSource::Wgsl(super::shaders::error_stats().into()),
+        });
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("error statistics layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                storage(1),
+                storage(2),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("error statistics pipeline layout"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("error statistics pipeline"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("cs_error"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let workgroups = (size.0.div_ceil(16), size.1.div_ceil(16));
+        let partial_bytes = u64::from(workgroups.0 * workgroups.1) * 8;
+        let buf = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        Self {
+            texture,
+            view,
+            size,
+            pipeline,
+            bgl,
+            hist: buf(
+                "error histogram",
+                Self::HIST_BYTES,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            ),
+            partial: buf(
+                "error partial sums",
+                partial_bytes,
+                U::STORAGE | U::COPY_SRC,
+            ),
+            readback: buf(
+                "error readback",
+                Self::HIST_BYTES + partial_bytes,
+                U::MAP_READ | U::COPY_DST,
+            ),
+            workgroups,
+        }
+    }
+
+    /// Encodes the reduction of the measurement target and the copy to the readback buffer.
+    pub fn encode(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("error statistics bind group"),
+            layout: &self.bgl,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&self.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.hist.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: self.partial.as_entire_binding(),
+                },
+            ],
+        });
+        encoder.clear_buffer(&self.hist, 0, None);
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("error statistics pass"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.dispatch_workgroups(self.workgroups.0, self.workgroups.1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&self.hist, 0, &self.readback, 0, Self::HIST_BYTES);
+        encoder.copy_buffer_to_buffer(
+            &self.partial,
+            0,
+            &self.readback,
+            Self::HIST_BYTES,
+            self.partial.size(),
+        );
+    }
+
+    /// Reads the statistics of the last frame, blocking.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read(&self, device: &wgpu::Device) -> Option<ErrorStats> {
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
+        rx.recv().ok()?.ok()?;
+        let stats = {
+            let data = slice.get_mapped_range().ok()?;
+            let (h, p) = data.split_at(Self::HIST_BYTES as usize);
+            let words: Vec<u32> = bytemuck::cast_slice(h).to_vec();
+            let partials: Vec<[f32; 2]> = bytemuck::cast_slice(p).to_vec();
+            ErrorStats::from_readback(&words, &partials)
+        };
+        self.readback.unmap();
+        Some(stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_from_a_known_histogram() {
+        let mut words = vec![0u32; 2 * BINS + 2];
+        // 90 pixels at m in bin of 0.5, 10 pixels in the bin of 2.0.
+        let bin = |m: f64| ((m.log10() - LOG_MIN) * PER_DECADE).floor() as usize;
+        words[bin(0.5)] = 90;
+        words[bin(2.0)] = 10;
+        words[BINS + bin(1.0)] = 100;
+        words[2 * BINS] = 2.0f32.to_bits();
+        words[2 * BINS + 1] = 1.0f32.to_bits();
+        let s = ErrorStats::from_readback(&words, &[[65.0, 100.0]]);
+        assert_eq!(s.pixels, 100);
+        assert_eq!(s.max_m, 2.0);
+        assert!((s.mean_m - 0.65).abs() < 1e-12);
+        assert!((s.frac_m_gt_1 - 0.1).abs() < 1e-12);
+        assert!((2.0..2.0 * 1.04).contains(&s.p95_m), "{}", s.p95_m);
+        assert!(s.p99_m >= 2.0);
+        let p90 = percentile(&words[..BINS], 100, 0.9);
+        assert!((0.5..0.5 * 1.04).contains(&p90));
+    }
+}

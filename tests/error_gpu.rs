@@ -1,0 +1,233 @@
+//! The error m measured on the GPU, per pixel, against the analysis: in the paper's 2D
+//! configuration (light perpendicular to the view, from above) the measured maximum must agree
+//! with the plan's prediction (Eq. 5/7/9) within 10%. Receivers: a wall facing the camera just
+//! beyond the near plane (where, for xi <= 0, both the z and the x error peak) or just before
+//! the far plane. Also: the ground truth by ray casting agrees with the shadow map where m is small.
+
+use glam::DVec3;
+use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
+use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame};
+use ssm::render::{GpuScene, RenderSettings, Renderer};
+use ssm::scene::raycast::Raycaster;
+use ssm::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
+
+const W: u32 = 320;
+const H: u32 = 240;
+
+fn gpu_or_skip(test: &str) -> Option<Gpu> {
+    match Gpu::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            assert!(
+                !std::env::var("CI").is_ok_and(|v| v == "true"),
+                "{test}: no GPU adapter in CI: {e}"
+            );
+            eprintln!("SKIPPED {test}: no GPU adapter ({e})");
+            None
+        }
+    }
+}
+
+/// A square wall in the plane z = -depth, large enough to fill the view.
+fn wall(depth: f64) -> Scene {
+    let half = depth * 2.0;
+    let corners = [
+        DVec3::new(-half, -half, -depth),
+        DVec3::new(half, -half, -depth),
+        DVec3::new(half, half, -depth),
+        DVec3::new(-half, half, -depth),
+    ];
+    let vertices: Vec<Vertex> = corners
+        .iter()
+        .map(|p| Vertex {
+            position: p.as_vec3().to_array(),
+            normal: [0.0, 0.0, 1.0],
+            color: [0.8, 0.8, 0.8],
+        })
+        .collect();
+    let pose = CameraPose {
+        position: DVec3::ZERO,
+        target: DVec3::NEG_Z,
+        fov_y_deg: 60.0,
+        near: 1.0,
+        far: 100.0,
+    };
+    Scene {
+        kind: SceneKind::Boxes,
+        vertices,
+        indices: vec![0, 1, 2, 0, 2, 3],
+        objects: vec![Object {
+            first_index: 0,
+            index_count: 6,
+            bounds: Aabb::new(corners[0], corners[2]),
+        }],
+        bounds: Aabb::new(corners[0], corners[2]),
+        camera: pose,
+        path: CameraPath { keys: vec![pose] },
+        light_view_angle_deg: 90.0,
+        light_azimuth_deg: 0.0,
+    }
+}
+
+fn camera() -> Camera {
+    let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+    c.near = 1.0;
+    c.far = 100.0;
+    c.fov_y = 60f64.to_radians();
+    c.aspect = f64::from(W) / f64::from(H);
+    c.height_px = f64::from(H);
+    c
+}
+
+#[test]
+fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
+    let Some(gpu) = gpu_or_skip("measured_max_m_matches_the_prediction_in_the_2d_setting") else {
+        return;
+    };
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    assert!(renderer.can_measure(), "lavapipe has compute shaders");
+    let target = Target::new(&gpu.device, W, H);
+    let cam = camera();
+    // Straight down, in the camera's vertical plane: the paper's Fig. 3.
+    let light = Light {
+        direction: DVec3::NEG_Y,
+    };
+    let rs = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    for (method, k, xi) in [
+        (Method::Ssm, 1, 0.0),
+        (Method::Ssm, 3, 0.0),
+        (Method::Ssm, 2, -0.5),
+        (Method::Lispsm, 1, 0.0),
+        (Method::Uniform, 1, 0.0),
+    ] {
+        let settings = MethodSettings {
+            method,
+            k,
+            xi,
+            atlas_size: 1024,
+            gutter: 0,
+            ..Default::default()
+        };
+        // The whole frustum (no bounds): the analysis is for alpha = far / near = 100.
+        let plan = build_plan(&cam, &light, None, &settings).expect("plan");
+        let near_scene = wall(1.0005);
+        let gs = GpuScene::new(&gpu.device, &near_scene);
+        let f = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
+        let e = f.error.expect("error statistics");
+        if e.pixels == 0 {
+            let (_, _, px) = read_measure_image(&gpu, &renderer).expect("img");
+            let cov = px.iter().filter(|p| p[3] > 0.5).count();
+            let c = px[(H / 2 * W + W / 2) as usize];
+            panic!("coverage {cov}, centre {c:?}, stats {e:?}");
+        }
+        assert!(
+            e.pixels as f64 > 0.95 * f64::from(W * H),
+            "the wall fills the view: {}",
+            e.pixels
+        );
+        let predicted = plan.predicted_max_m;
+        let rel = (e.max_m - predicted).abs() / predicted;
+        assert!(
+            rel <= 0.10,
+            "{method:?} k {k} xi {xi}: measured max m {:.4}, predicted {predicted:.4} ({:.1}% off)",
+            e.max_m,
+            100.0 * rel
+        );
+        // Statistics are consistent.
+        assert!(e.mean_m <= e.max_m && e.p95_m <= e.p99_m && e.p99_m <= e.max_m * 1.04);
+        assert!((0.0..=1.0).contains(&e.frac_m_gt_1));
+        if method != Method::Uniform {
+            // Near the far plane the z error (Eq. 2 at z = alpha) peaks too for xi = 0.
+            let far_scene = wall(99.0);
+            let gs = GpuScene::new(&gpu.device, &far_scene);
+            let f =
+                render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
+            let e = f.error.expect("stats");
+            let m_y = plan
+                .subdivisions
+                .iter()
+                .map(|s| s.predicted.m_y)
+                .fold(0.0, f64::max);
+            if xi == 0.0 {
+                let rel = (e.max_m - m_y).abs() / m_y;
+                assert!(
+                    rel <= 0.10,
+                    "{method:?} k {k}: far wall max m {:.4} vs m_y {m_y:.4}",
+                    e.max_m
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn ray_cast_ground_truth_agrees_where_the_error_is_small() {
+    let Some(gpu) = gpu_or_skip("ray_cast_ground_truth_agrees_where_the_error_is_small") else {
+        return;
+    };
+    let scene = Scene::build(SceneKind::Boxes, 0);
+    let rc = Raycaster::new(&scene);
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, W, H);
+    let cam = scene
+        .camera
+        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    let light = Light::from_view_angle(&cam, 45f64.to_radians(), 60f64.to_radians());
+    let rs = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    let mut rates = Vec::new();
+    for atlas in [256, 4096] {
+        let settings = MethodSettings {
+            method: Method::Ssm,
+            k: 2,
+            atlas_size: atlas,
+            ..Default::default()
+        };
+        let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
+        let gs = GpuScene::new(&gpu.device, &scene);
+        render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
+        let (w, h, px) = read_measure_image(&gpu, &renderer).expect("measure image");
+        let (mut wrong, mut total) = (0usize, 0usize);
+        for y in 0..h {
+            for x in 0..w {
+                let s = px[(y * w + x) as usize];
+                if s[3] < 0.5 {
+                    continue;
+                }
+                let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+                let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
+                let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
+                let Some(hit) = rc.primary(cam.position, dir) else {
+                    continue;
+                };
+                if hit.normal.dot(-light.direction) <= 0.05 {
+                    continue; // facing away: dark either way
+                }
+                let truth = rc.shadowed(hit.position, hit.normal, light.direction, 1.0);
+                total += 1;
+                wrong += usize::from((s[2] < 0.5) != truth);
+            }
+        }
+        assert!(total > 10_000, "{total} pixels classified");
+        rates.push(wrong as f64 / total as f64);
+    }
+    // A 4096 atlas: nearly every pixel right; a 256 atlas (higher m): more wrong.
+    assert!(rates[1] < 0.02, "misclassified at 4096: {:.4}", rates[1]);
+    assert!(
+        rates[0] > rates[1],
+        "lower m must mean fewer misclassified pixels: {rates:?}"
+    );
+}

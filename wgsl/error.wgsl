@@ -1,0 +1,53 @@
+// Error statistics on the GPU: a histogram of log10(m) (and of the image-space footprint), the
+// exact maxima, and per-workgroup sums for the means, from the main pass's measurement target.
+// Must match src/render/error.rs.
+
+const BINS: u32 = 512u;
+// Bins per decade; bin b covers log10(m) in [b / 64 - 4, (b + 1) / 64 - 4).
+const PER_DECADE: f32 = 64.0;
+const LOG_MIN: f32 = -4.0;
+
+@group(0) @binding(0) var measure: texture_2d<f32>;
+// [0, BINS): m; [BINS, 2 BINS): image-space m; 2 BINS, 2 BINS + 1: max bits of each.
+@group(0) @binding(1) var<storage, read_write> hist: array<atomic<u32>>;
+// One (sum m, sum image m) per workgroup.
+@group(0) @binding(2) var<storage, read_write> partial: array<vec2<f32>>;
+
+var<workgroup> sums: array<vec2<f32>, 256>;
+
+fn bin_of(m: f32) -> u32 {
+    let b = floor((log2(max(m, 1e-30)) * 0.30103 - LOG_MIN) * PER_DECADE);
+    return u32(clamp(b, 0.0, f32(BINS - 1u)));
+}
+
+@compute @workgroup_size(16, 16)
+fn cs_error(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+) {
+    let dims = textureDimensions(measure);
+    var v = vec2<f32>(0.0);
+    if (gid.x < dims.x && gid.y < dims.y) {
+        let s = textureLoad(measure, vec2<i32>(gid.xy), 0);
+        if (s.w > 0.5 && s.x > 0.0) {
+            atomicAdd(&hist[bin_of(s.x)], 1u);
+            atomicAdd(&hist[BINS + bin_of(s.y)], 1u);
+            atomicMax(&hist[2u * BINS], bitcast<u32>(s.x));
+            atomicMax(&hist[2u * BINS + 1u], bitcast<u32>(s.y));
+            v = s.xy;
+        }
+    }
+    sums[li] = v;
+    workgroupBarrier();
+    for (var stride = 128u; stride > 0u; stride = stride >> 1u) {
+        if (li < stride) {
+            sums[li] = sums[li] + sums[li + stride];
+        }
+        workgroupBarrier();
+    }
+    if (li == 0u) {
+        partial[wid.y * nwg.x + wid.x] = sums[0];
+    }
+}
