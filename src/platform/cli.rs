@@ -54,6 +54,9 @@ enum Command {
         #[arg(long)]
         rebuild: bool,
     },
+    /// Sweep methods, atlas sizes, light angles and scenes: error against run time, with a
+    /// ray-cast ground truth; writes bench.json, bench.md and plots.
+    Bench(super::bench::BenchArgs),
     /// Render one frame headless (lavapipe or any adapter) and write a PNG.
     #[command(allow_negative_numbers = true)]
     Render(super::render_cmd::RenderArgs),
@@ -241,6 +244,7 @@ pub fn main() -> ExitCode {
 fn run(command: Command) -> Result<String, String> {
     match command {
         Command::Render(args) => super::render_cmd::run(&args),
+        Command::Bench(args) => super::bench::run(&args),
         Command::Serve {
             port,
             host,

@@ -2,11 +2,15 @@
 //! browser entry point (wasm32).
 
 #[cfg(not(target_arch = "wasm32"))]
+pub mod bench;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod label;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod plots;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod render_cmd;
 #[cfg(not(target_arch = "wasm32"))]

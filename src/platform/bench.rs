@@ -1,0 +1,635 @@
+//! `ssm bench`: error against run time for every method, with a ray-cast ground truth, and the
+//! stiff cases rendered end to end. Writes `bench.json`, `bench.md` and plots into `--out`.
+//!
+//! Per configuration: the plan (CPU time), `frames` timed frames after `warmup` (GPU pass times
+//! from timestamps, CPU frame time: median, min, max), one measured frame (the GPU error
+//! statistics), and the misclassification rate against exact ray-cast shadows at every pixel.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use serde::Serialize;
+
+use super::headless::{Gpu, Target, read_measure_image, render_frame};
+use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
+use crate::render::{GpuScene, RenderSettings, Renderer};
+use crate::scene::raycast::Raycaster;
+use crate::scene::{Scene, SceneKind};
+
+/// Options of `ssm bench`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// A small sweep that finishes in well under 3 minutes on 2 cores (used by the tests).
+    #[arg(long)]
+    pub quick: bool,
+    /// Output directory.
+    #[arg(long, default_value = "bench-out")]
+    pub out: PathBuf,
+}
+
+/// One method configuration of the sweep.
+#[derive(Clone, Copy, Debug)]
+struct MethodConfig {
+    method: Method,
+    k: u32,
+    xi: f64,
+}
+
+/// One record of bench.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct Record {
+    /// Scene name.
+    pub scene: &'static str,
+    /// Method name.
+    pub method: &'static str,
+    /// Face subdivisions (ssm) or cascades; null for single-map methods.
+    pub k: Option<u32>,
+    /// Warp parameter; null where the method has none.
+    pub xi: Option<f64>,
+    /// Atlas side in texels.
+    pub atlas: u32,
+    /// Light-view angle, degrees.
+    pub light_view_angle_deg: f64,
+    /// Measured error statistics over visible pixels.
+    pub max_m: f64,
+    /// Mean m.
+    pub mean_m: f64,
+    /// 95th percentile of m.
+    pub p95_m: f64,
+    /// 99th percentile of m.
+    pub p99_m: f64,
+    /// Fraction of pixels with m > 1.
+    pub frac_m_gt_1: f64,
+    /// Plan's predicted maximum error.
+    pub predicted_max_m: f64,
+    /// Fraction of lit-facing pixels whose lit/shadowed class differs from ray casting.
+    pub misclassified: f64,
+    /// GPU shadow pass, median ms (null without timestamps).
+    pub shadow_ms: Option<f64>,
+    /// GPU main pass, median ms.
+    pub main_ms: Option<f64>,
+    /// CPU frame time (encode, submit, wait), median ms.
+    pub frame_ms: f64,
+    /// Spread of the frame time: (min, max) ms.
+    pub frame_ms_range: (f64, f64),
+    /// Spread of the shadow pass: (min, max) ms.
+    pub shadow_ms_range: Option<(f64, f64)>,
+    /// CPU time of building the plan, median µs.
+    pub plan_us: f64,
+    /// Subdivisions in the plan.
+    pub subdivisions: usize,
+    /// Overdraw factor of the shadow pass.
+    pub overdraw: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
+}
+
+fn range(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        })
+}
+
+struct Sweep {
+    scenes: Vec<SceneKind>,
+    methods: Vec<MethodConfig>,
+    atlases: Vec<u32>,
+    angles: Vec<f64>,
+    size: (u32, u32),
+    warmup: usize,
+    frames: usize,
+}
+
+fn sweep(quick: bool) -> Sweep {
+    let mc = |method, k, xi| MethodConfig { method, k, xi };
+    if quick {
+        return Sweep {
+            scenes: vec![SceneKind::City, SceneKind::Forest],
+            methods: vec![
+                mc(Method::Uniform, 1, 0.0),
+                mc(Method::Lispsm, 1, 0.0),
+                mc(Method::Tsm, 1, 0.0),
+                mc(Method::Cascades, 3, 0.0),
+                mc(Method::Ssm, 1, 0.0),
+                mc(Method::Ssm, 3, 0.0),
+            ],
+            atlases: vec![1024],
+            angles: vec![5.0, 45.0, 90.0],
+            size: (256, 192),
+            warmup: 1,
+            frames: 3,
+        };
+    }
+    let mut methods = vec![
+        mc(Method::Uniform, 1, 0.0),
+        mc(Method::Lispsm, 1, 0.0),
+        mc(Method::Tsm, 1, 0.0),
+    ];
+    methods.extend((2..=4).map(|k| mc(Method::Cascades, k, 0.0)));
+    for k in 1..=4 {
+        for xi in [-0.5, 0.0, 0.5] {
+            methods.push(mc(Method::Ssm, k, xi));
+        }
+    }
+    Sweep {
+        scenes: SceneKind::ALL.to_vec(),
+        methods,
+        atlases: vec![512, 1024, 2048, 4096],
+        angles: vec![0.0, 5.0, 15.0, 45.0, 90.0, 135.0, 180.0],
+        size: (512, 384),
+        warmup: 2,
+        frames: 5,
+    }
+}
+
+/// Misclassified fraction of the lit-facing pixels of the last measured frame.
+fn misclassified(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    rc: &Raycaster,
+    cam: &Camera,
+    light: &Light,
+    scale: f64,
+) -> Result<f64, String> {
+    let (w, h, px) = read_measure_image(gpu, renderer)?;
+    let (mut wrong, mut total) = (0usize, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            let s = px[(y * w + x) as usize];
+            if s[3] < 0.5 {
+                continue;
+            }
+            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
+            let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
+            let Some(hit) = rc.primary(cam.position, dir) else {
+                continue;
+            };
+            if hit.normal.dot(-light.direction) <= 0.05 {
+                continue;
+            }
+            total += 1;
+            wrong += usize::from(
+                (s[2] < 0.5) != rc.shadowed(hit.position, hit.normal, light.direction, scale),
+            );
+        }
+    }
+    Ok(if total == 0 {
+        0.0
+    } else {
+        wrong as f64 / total as f64
+    })
+}
+
+/// Runs the bench and writes its outputs. Returns a one-line summary.
+pub fn run(args: &BenchArgs) -> Result<String, String> {
+    let start = Instant::now();
+    let sw = sweep(args.quick);
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let gpu = Gpu::new()?;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
+    let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
+    let mut records = Vec::new();
+    for &kind in &sw.scenes {
+        let scene = Scene::build(kind, 0);
+        let gpu_scene = GpuScene::new(&gpu.device, &scene);
+        let rc = Raycaster::new(&scene);
+        let scale = scene.bounds.diagonal() * 1e-3;
+        let cam = scene.camera.camera(
+            f64::from(sw.size.0) / f64::from(sw.size.1),
+            f64::from(sw.size.1),
+        );
+        for &angle in &sw.angles {
+            let light = Light::from_view_angle(
+                &cam,
+                angle.to_radians(),
+                scene.light_azimuth_deg.to_radians(),
+            );
+            for &atlas in &sw.atlases {
+                for mc in &sw.methods {
+                    let settings = MethodSettings {
+                        method: mc.method,
+                        k: mc.k,
+                        xi: mc.xi,
+                        atlas_size: atlas.min(renderer.max_atlas()),
+                        ..Default::default()
+                    };
+                    records.push(measure_one(
+                        &gpu,
+                        &mut renderer,
+                        &target,
+                        &scene,
+                        &gpu_scene,
+                        &rc,
+                        scale,
+                        &cam,
+                        &light,
+                        angle,
+                        settings,
+                        &sw,
+                    )?);
+                }
+            }
+        }
+    }
+    let stability = stability(&gpu, &mut renderer)?;
+    let json = serde_json::to_string_pretty(&records).map_err(|e| e.to_string())?;
+    std::fs::write(args.out.join("bench.json"), json).map_err(|e| e.to_string())?;
+    let md = report(
+        &records,
+        &stability,
+        &sw,
+        &gpu.adapter_name,
+        start.elapsed().as_secs_f64(),
+    );
+    std::fs::write(args.out.join("bench.md"), md).map_err(|e| e.to_string())?;
+    super::plots::write_all(&args.out, &records).map_err(|e| format!("plots: {e}"))?;
+    Ok(format!(
+        "{} configurations in {:.1} s; wrote {}",
+        records.len(),
+        start.elapsed().as_secs_f64(),
+        args.out.display()
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn measure_one(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    scene: &Scene,
+    gpu_scene: &GpuScene,
+    rc: &Raycaster,
+    scale: f64,
+    cam: &Camera,
+    light: &Light,
+    angle: f64,
+    settings: MethodSettings,
+    sw: &Sweep,
+) -> Result<Record, String> {
+    let mut plan_us = Vec::new();
+    let mut plan = None;
+    for _ in 0..sw.frames.max(1) {
+        let t = Instant::now();
+        plan = Some(
+            build_plan(cam, light, Some(&scene.bounds), &settings).map_err(|e| e.to_string())?,
+        );
+        plan_us.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    let Some(plan) = plan else {
+        return Err("no plan".into());
+    };
+    let rs = RenderSettings::default();
+    let (mut frame_ms, mut shadow_ms, mut main_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut stats = None;
+    for i in 0..sw.warmup + sw.frames {
+        let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &rs)?;
+        if i >= sw.warmup {
+            frame_ms.push(f.frame_ms);
+            if let Some(t) = f.pass_times {
+                shadow_ms.push(t.shadow_ms);
+                main_ms.push(t.main_ms);
+            }
+        }
+        stats = Some(f.stats);
+    }
+    let measured = RenderSettings {
+        measure: true,
+        ..rs
+    };
+    let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &measured)?;
+    let e = f.error.unwrap_or_default();
+    let mis = misclassified(gpu, renderer, rc, cam, light, scale)?;
+    let stats = stats.unwrap_or_default();
+    let (k, xi) = match settings.method {
+        Method::Ssm => (Some(settings.k), Some(settings.xi)),
+        Method::Cascades => (Some(settings.k), None),
+        Method::Lispsm => (None, Some(settings.xi)),
+        _ => (None, None),
+    };
+    Ok(Record {
+        scene: scene.kind.name(),
+        method: settings.method.name(),
+        k,
+        xi,
+        atlas: settings.atlas_size,
+        light_view_angle_deg: angle,
+        max_m: e.max_m,
+        mean_m: e.mean_m,
+        p95_m: e.p95_m,
+        p99_m: e.p99_m,
+        frac_m_gt_1: e.frac_m_gt_1,
+        predicted_max_m: plan.predicted_max_m,
+        misclassified: mis,
+        shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
+        main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),
+        frame_ms: median(&mut frame_ms.clone()),
+        frame_ms_range: range(&frame_ms),
+        shadow_ms_range: (!shadow_ms.is_empty()).then(|| range(&shadow_ms)),
+        plan_us: median(&mut plan_us),
+        subdivisions: plan.subdivisions.len(),
+        overdraw: stats.overdraw,
+    })
+}
+
+/// One stiff case rendered end to end.
+#[derive(Clone, Debug, Serialize)]
+pub struct StabilityCase {
+    /// Name of the case.
+    pub name: String,
+    /// Method.
+    pub method: &'static str,
+    /// Every plan number finite, and every error statistic finite.
+    pub finite: bool,
+    /// Sampled frustum points all select a subdivision that maps them inside its rectangle.
+    pub coverage: bool,
+    /// The frame is neither one colour nor fully shadowed.
+    pub not_blank: bool,
+    /// Measured max m.
+    pub max_m: f64,
+    /// Predicted max m.
+    pub predicted_max_m: f64,
+}
+
+fn stability(gpu: &Gpu, renderer: &mut Renderer) -> Result<Vec<StabilityCase>, String> {
+    let scene = Scene::build(SceneKind::Boxes, 0);
+    let gs = GpuScene::new(&gpu.device, &scene);
+    let (w, h) = (256u32, 192u32);
+    let base = scene
+        .camera
+        .camera(f64::from(w) / f64::from(h), f64::from(h));
+    let mut cases: Vec<(String, Camera, Light)> = Vec::new();
+    for ratio in [1e3, 1e4, 1e6] {
+        let mut c = base;
+        c.near = 0.05;
+        c.far = 0.05 * ratio;
+        cases.push((
+            format!("far/near = {ratio:e}"),
+            c,
+            Light::from_view_angle(&c, 0.5, 1.0),
+        ));
+    }
+    cases.push((
+        "light parallel to view".into(),
+        base,
+        Light {
+            direction: base.forward,
+        },
+    ));
+    cases.push((
+        "light anti-parallel to view".into(),
+        base,
+        Light {
+            direction: -base.forward,
+        },
+    ));
+    cases.push((
+        "light within 1e-7 rad of the view".into(),
+        base,
+        Light::from_view_angle(&base, 1e-7, 0.3),
+    ));
+    let edge = (base.corners_at(1.0)[2] - base.position).normalize();
+    cases.push((
+        "light along a frustum edge (faces edge-on)".into(),
+        base,
+        Light { direction: edge },
+    ));
+    let mut out = Vec::new();
+    let target_small = Target::new(&gpu.device, w, h);
+    for (name, cam, light) in cases {
+        for method in Method::ALL {
+            let settings = MethodSettings {
+                method,
+                k: 3,
+                atlas_size: 1024,
+                ..Default::default()
+            };
+            let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings)
+                .map_err(|e| e.to_string())?;
+            let rs = RenderSettings {
+                measure: true,
+                ..Default::default()
+            };
+            let f = render_frame(gpu, renderer, &target_small, &gs, &plan, &cam, &rs)?;
+            let e = f.error.unwrap_or_default();
+            let finite = plan.is_finite() && e.max_m.is_finite() && e.mean_m.is_finite();
+            let coverage = covered(&plan, &cam, &scene);
+            let first = *f.image.get_pixel(0, 0);
+            let distinct = f.image.pixels().filter(|p| **p != first).count();
+            let (_, _, px) = read_measure_image(gpu, renderer)?;
+            let lit = px.iter().filter(|p| p[3] > 0.5 && p[2] > 0.5).count();
+            out.push(StabilityCase {
+                name: name.clone(),
+                method: method.name(),
+                finite,
+                coverage,
+                not_blank: distinct > (w * h / 20) as usize && lit > 0,
+                max_m: e.max_m,
+                predicted_max_m: plan.predicted_max_m,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Coverage on a grid of frustum points inside the scene bounds.
+fn covered(plan: &crate::math::ShadowPlan, cam: &Camera, scene: &Scene) -> bool {
+    if plan.subdivisions.is_empty() {
+        return true;
+    }
+    for iz in 0..24 {
+        let z = cam.near * (cam.far / cam.near).powf(f64::from(iz) / 23.0);
+        for ix in 0..9 {
+            for iy in 0..9 {
+                let p = cam.point_at(f64::from(ix) / 4.0 - 1.0, f64::from(iy) / 4.0 - 1.0, z);
+                if !scene.bounds.contains(p, 0.0) {
+                    continue;
+                }
+                let Some(i) = plan.select(p) else {
+                    return false;
+                };
+                let r = plan.subdivisions[i].rect;
+                let (t, d) = plan.atlas_coords(i, p);
+                let tol = 1e-3;
+                if !(t.x >= f64::from(r.x) - tol
+                    && t.x <= f64::from(r.x + r.w) + tol
+                    && t.y >= f64::from(r.y) - tol
+                    && t.y <= f64::from(r.y + r.h) + tol
+                    && (-1e-6..=1.0 + 1e-6).contains(&d))
+                {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+fn label(r: &Record) -> String {
+    match (r.k, r.xi) {
+        (Some(k), Some(xi)) => format!("{} k={k} xi={xi}", r.method),
+        (Some(k), None) => format!("{} k={k}", r.method),
+        (None, Some(xi)) => format!("{} xi={xi}", r.method),
+        _ => r.method.to_string(),
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), |x| format!("{x:.2}"))
+}
+
+/// The markdown report.
+fn report(
+    records: &[Record],
+    stability: &[StabilityCase],
+    sw: &Sweep,
+    adapter: &str,
+    seconds: f64,
+) -> String {
+    let mut md = String::new();
+    md += "# ssm bench\n\n";
+    md += &format!(
+        "Adapter: {adapter}. Image {}x{}, {} warm-up + {} timed frames per configuration, {} configurations in {seconds:.0} s.\n",
+        sw.size.0,
+        sw.size.1,
+        sw.warmup,
+        sw.frames,
+        records.len()
+    );
+    md += "m = shadow texel beam width / pixel beam width (worse atlas axis), measured per visible pixel on the GPU; percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median).\n\n";
+
+    md += "## Targets\n\n";
+    md += &targets(records);
+
+    md += "\n## Methods ranked by max m\n";
+    let mut keys: Vec<(&str, u64, u32)> = records
+        .iter()
+        .map(|r| (r.scene, r.light_view_angle_deg.to_bits(), r.atlas))
+        .collect();
+    keys.dedup();
+    keys.sort();
+    keys.dedup();
+    for (scene, angle_bits, atlas) in keys {
+        let angle = f64::from_bits(angle_bits);
+        let mut rs: Vec<&Record> = records
+            .iter()
+            .filter(|r| {
+                r.scene == scene
+                    && r.light_view_angle_deg.to_bits() == angle_bits
+                    && r.atlas == atlas
+            })
+            .collect();
+        rs.sort_by(|a, b| a.max_m.total_cmp(&b.max_m));
+        md += &format!("\n### {scene}, light-view angle {angle} deg, atlas {atlas}\n\n");
+        md += "| method | max m | p95 m | mean m | m>1 | predicted | misclassified | shadow ms | main ms | frame ms | plan us | subdivisions | overdraw |\n";
+        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        for r in rs {
+            md += &format!(
+                "| {} | {:.3} | {:.3} | {:.3} | {:.1}% | {:.3} | {:.2}% | {} | {} | {:.2} | {:.0} | {} | {:.2} |\n",
+                label(r),
+                r.max_m,
+                r.p95_m,
+                r.mean_m,
+                100.0 * r.frac_m_gt_1,
+                r.predicted_max_m,
+                100.0 * r.misclassified,
+                opt(r.shadow_ms),
+                opt(r.main_ms),
+                r.frame_ms,
+                r.plan_us,
+                r.subdivisions,
+                r.overdraw
+            );
+        }
+    }
+
+    md += "\n## Stability\n\nEvery stiff case rendered end to end on `boxes` (k = 3, atlas 1024).\n\n";
+    md += "| case | method | finite | coverage | not blank | max m | predicted |\n|---|---|---|---|---|---|---|\n";
+    for c in stability {
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} |\n",
+            c.name, c.method, c.finite, c.coverage, c.not_blank, c.max_m, c.predicted_max_m
+        );
+    }
+    let held = stability
+        .iter()
+        .all(|c| c.finite && c.coverage && c.not_blank);
+    md += &format!(
+        "\n{}\n",
+        if held {
+            "Held in every case: finite output, coverage, no blank or fully shadowed frame."
+                .to_string()
+        } else {
+            let bad: Vec<String> = stability
+                .iter()
+                .filter(|c| !(c.finite && c.coverage && c.not_blank))
+                .map(|c| format!("{} / {}", c.name, c.method))
+                .collect();
+            format!("Did not hold in: {}.", bad.join("; "))
+        }
+    );
+    md
+}
+
+/// The targets, with the honest figures.
+fn targets(records: &[Record]) -> String {
+    let mut md = String::new();
+    let best = |scene: &str, angle: f64, atlas: u32, f: &dyn Fn(&Record) -> bool| {
+        records
+            .iter()
+            .filter(|r| {
+                r.scene == scene && r.light_view_angle_deg == angle && r.atlas == atlas && f(r)
+            })
+            .map(|r| r.max_m)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let atlases: Vec<u32> = {
+        let mut a: Vec<u32> = records.iter().map(|r| r.atlas).collect();
+        a.sort_unstable();
+        a.dedup();
+        a
+    };
+    for scene in ["city", "forest"] {
+        for &atlas in &atlases {
+            let ssm5 = best(scene, 5.0, atlas, &|r| r.method == "ssm");
+            let warp5 = best(scene, 5.0, atlas, &|r| {
+                r.method == "lispsm" || r.method == "tsm"
+            });
+            let ssm90 = best(scene, 90.0, atlas, &|r| r.method == "ssm" && r.k == Some(3));
+            let lis90 = best(scene, 90.0, atlas, &|r| r.method == "lispsm");
+            let casc5 = best(scene, 5.0, atlas, &|r| r.method == "cascades");
+            if !ssm5.is_finite() {
+                continue;
+            }
+            md += &format!(
+                "- {scene}, atlas {atlas}: at 5 deg ssm max m {ssm5:.3} vs best of lispsm/tsm {warp5:.3} ({:.1}x, target 5x); at 90 deg ssm k=3 {ssm90:.3} vs lispsm {lis90:.3} ({:.2}x, target 1.5x); cascades at 5 deg {casc5:.3}\n",
+                warp5 / ssm5,
+                lis90 / ssm90
+            );
+        }
+        let frame = |m: &str| {
+            let v: Vec<f64> = records
+                .iter()
+                .filter(|r| r.scene == scene && r.method == m)
+                .map(|r| r.frame_ms)
+                .collect();
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        md += &format!(
+            "- {scene}: mean frame time ssm {:.2} ms vs uniform {:.2} ms ({:.2}x, target <= 1.5x)\n",
+            frame("ssm"),
+            frame("uniform"),
+            frame("ssm") / frame("uniform")
+        );
+    }
+    md
+}

@@ -1,0 +1,242 @@
+//! The bench plots (PNG, plotters with egui's bundled Ubuntu font).
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::bench::Record;
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(220, 60, 50),
+    RGBColor(50, 120, 220),
+    RGBColor(60, 170, 70),
+    RGBColor(230, 160, 30),
+    RGBColor(150, 80, 200),
+    RGBColor(40, 180, 180),
+    RGBColor(230, 90, 170),
+    RGBColor(110, 110, 110),
+];
+
+const METHODS: [&str; 5] = ["uniform", "lispsm", "tsm", "cascades", "ssm"];
+
+fn color(method: &str) -> RGBColor {
+    let i = METHODS.iter().position(|m| *m == method).unwrap_or(7);
+    COLORS[i]
+}
+
+fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    if lo.is_finite() {
+        (lo * 0.8, hi * 1.25)
+    } else {
+        (0.1, 10.0)
+    }
+}
+
+type DynError = Box<dyn std::error::Error>;
+
+/// Writes the four plots into `dir`.
+pub fn write_all(dir: &Path, records: &[Record]) -> Result<(), DynError> {
+    let _ = plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        epaint_default_fonts::UBUNTU_LIGHT,
+    );
+    error_vs_time(&dir.join("error_vs_time.png"), records)?;
+    max_m_vs_angle(&dir.join("max_m_vs_angle.png"), records)?;
+    measured_vs_predicted(&dir.join("measured_vs_predicted.png"), records)?;
+    misclassified_vs_max_m(&dir.join("misclassified_vs_max_m.png"), records)?;
+    Ok(())
+}
+
+fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1) = bounds(records.iter().map(|r| r.frame_ms));
+    let (y0, y1) = bounds(records.iter().flat_map(|r| [r.max_m, r.p95_m]));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Error against frame time (filled: max m, cross: p95 m)",
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("CPU frame time (ms)")
+        .y_desc("m")
+        .draw()?;
+    for m in METHODS {
+        let c = color(m);
+        let pts: Vec<&Record> = records.iter().filter(|r| r.method == m).collect();
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|r| Circle::new((r.frame_ms, r.max_m), 4, c.filled())),
+            )?
+            .label(m)
+            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+        chart.draw_series(pts.iter().map(|r| Cross::new((r.frame_ms, r.p95_m), 4, c)))?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn max_m_vs_angle(path: &Path, records: &[Record]) -> Result<(), DynError> {
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let atlas = records.iter().map(|r| r.atlas).max().unwrap_or(0);
+    let (y0, y1) = bounds(records.iter().filter(|r| r.atlas == atlas).map(|r| r.max_m));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Max m against light-view angle (atlas {atlas}, geometric mean over scenes, best setting per method)"),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..180f64, (y0..y1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("light-view angle (deg)")
+        .y_desc("max m")
+        .draw()?;
+    let mut angles: Vec<f64> = records.iter().map(|r| r.light_view_angle_deg).collect();
+    angles.sort_by(f64::total_cmp);
+    angles.dedup();
+    let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
+    scenes.sort_unstable();
+    scenes.dedup();
+    for m in METHODS {
+        let c = color(m);
+        let line: Vec<(f64, f64)> = angles
+            .iter()
+            .filter_map(|&a| {
+                let per_scene: Vec<f64> = scenes
+                    .iter()
+                    .filter_map(|s| {
+                        records
+                            .iter()
+                            .filter(|r| {
+                                r.method == m
+                                    && r.atlas == atlas
+                                    && r.scene == *s
+                                    && r.light_view_angle_deg == a
+                            })
+                            .map(|r| r.max_m)
+                            .filter(|x| *x > 0.0)
+                            .reduce(f64::min)
+                    })
+                    .collect();
+                (!per_scene.is_empty()).then(|| {
+                    let g = per_scene.iter().map(|x| x.ln()).sum::<f64>() / per_scene.len() as f64;
+                    (a, g.exp())
+                })
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
+            .label(m)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn measured_vs_predicted(path: &Path, records: &[Record]) -> Result<(), DynError> {
+    let root = BitMapBackend::new(path, (800, 700)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (lo, hi) = bounds(records.iter().flat_map(|r| [r.max_m, r.predicted_max_m]));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Measured against predicted max m (line: equal)",
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("predicted max m")
+        .y_desc("measured max m")
+        .draw()?;
+    chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.5)))?;
+    for m in METHODS {
+        let c = color(m);
+        chart
+            .draw_series(
+                records
+                    .iter()
+                    .filter(|r| r.method == m && r.max_m > 0.0)
+                    .map(|r| Circle::new((r.predicted_max_m, r.max_m), 4, c.filled())),
+            )?
+            .label(m)
+            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynError> {
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1) = bounds(records.iter().map(|r| r.max_m));
+    let y1 = records
+        .iter()
+        .map(|r| 100.0 * r.misclassified)
+        .fold(1.0, f64::max)
+        * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Misclassified pixels against max m", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), 0f64..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("max m")
+        .y_desc("misclassified (% of lit-facing pixels)")
+        .draw()?;
+    for m in METHODS {
+        let c = color(m);
+        chart
+            .draw_series(
+                records
+                    .iter()
+                    .filter(|r| r.method == m && r.max_m > 0.0)
+                    .map(|r| Circle::new((r.max_m, 100.0 * r.misclassified), 4, c.filled())),
+            )?
+            .label(m)
+            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

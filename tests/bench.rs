@@ -1,0 +1,86 @@
+//! `ssm bench --quick`: runs end to end (lavapipe in CI) and writes the report it promises.
+
+use std::process::Command;
+
+#[test]
+fn quick_bench_writes_json_markdown_and_plots() {
+    let out = std::env::temp_dir().join(format!("ssm-bench-test-{}", std::process::id()));
+    let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args(["bench", "--quick", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run ssm bench");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    if !run.status.success()
+        && stderr.contains("no GPU adapter")
+        && !std::env::var("CI").is_ok_and(|v| v == "true")
+    {
+        eprintln!("SKIPPED quick_bench: {stderr}");
+        return;
+    }
+    assert!(run.status.success(), "{stderr}");
+    let json = std::fs::read_to_string(out.join("bench.json")).expect("bench.json");
+    let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
+    assert!(records.len() >= 30, "{} records", records.len());
+    for f in [
+        "scene",
+        "method",
+        "k",
+        "xi",
+        "atlas",
+        "light_view_angle_deg",
+        "max_m",
+        "mean_m",
+        "p95_m",
+        "p99_m",
+        "frac_m_gt_1",
+        "predicted_max_m",
+        "misclassified",
+        "shadow_ms",
+        "main_ms",
+        "frame_ms",
+        "plan_us",
+        "subdivisions",
+        "overdraw",
+    ] {
+        assert!(
+            records.iter().all(|r| r.get(f).is_some()),
+            "field {f} missing"
+        );
+    }
+    for r in &records {
+        let max = r["max_m"].as_f64().expect("max_m");
+        let p95 = r["p95_m"].as_f64().expect("p95");
+        let predicted = r["predicted_max_m"].as_f64().expect("predicted");
+        assert!(max > 0.0 && max.is_finite(), "{r}");
+        assert!(p95 <= max * 1.04, "{r}");
+        // The prediction bounds the frustum; the measurement sees only some of it.
+        assert!(max <= predicted * 1.10, "measured above predicted: {r}");
+        let mis = r["misclassified"].as_f64().expect("misclassified");
+        assert!((0.0..0.5).contains(&mis), "{r}");
+        // Single-map methods have no k: null, never a made-up number.
+        if r["method"] == "uniform" || r["method"] == "tsm" {
+            assert!(r["k"].is_null() && r["xi"].is_null());
+        }
+    }
+    let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
+    assert!(
+        md.contains("## Targets") && md.contains("## Stability") && md.contains("ranked by max m")
+    );
+    assert!(
+        md.contains("Held in every case"),
+        "a stiff case did not hold:\n{md}"
+    );
+    for png in [
+        "error_vs_time",
+        "max_m_vs_angle",
+        "measured_vs_predicted",
+        "misclassified_vs_max_m",
+    ] {
+        let img = image::open(out.join(format!("{png}.png")))
+            .expect(png)
+            .to_rgba8();
+        assert!(img.width() >= 600);
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
