@@ -79,3 +79,23 @@ pub fn label_atlas(img: &mut RgbaImage, plan: &ShadowPlan) {
         draw_text(img, x as i64, y as i64, scale, &s.region.short_label());
     }
 }
+
+/// Burns the error view's legend into the bottom-right corner: the heat scale from m <= 1 to
+/// m >= 10 (the same colours as `heat()` in `wgsl/main.wgsl`), labelled 1 and 10.
+pub fn error_legend(img: &mut RgbaImage) {
+    let (w, h) = (i64::from(img.width()), i64::from(img.height()));
+    let bar_w = (w / 3).clamp(40, 200);
+    let (x0, y0) = (w - bar_w - 8, h - 22);
+    for x in 0..bar_w {
+        let t = x as f32 / (bar_w - 1).max(1) as f32;
+        let c = crate::ui::heat_color(t);
+        for y in 0..8 {
+            let (px, py) = (x0 + x, y0 + y);
+            if (0..w).contains(&px) && (0..h).contains(&py) {
+                img.put_pixel(px as u32, py as u32, Rgba([c.r(), c.g(), c.b(), 255]));
+            }
+        }
+    }
+    draw_text(img, x0, y0 + 10, 1, "1");
+    draw_text(img, x0 + bar_w - 8, y0 + 10, 1, "10");
+}

@@ -108,6 +108,7 @@ struct Report {
     shadow_ms: Option<f64>,
     main_ms: Option<f64>,
     frame_ms: f64,
+    error: Option<crate::render::error::ErrorStats>,
     plan_us: f64,
     warnings: Vec<String>,
 }
@@ -172,6 +173,8 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let view: ViewMode = args.view.parse()?;
     let render_settings = RenderSettings {
         view,
+        // Measure too: the figures go into the JSON report.
+        measure: true,
         pcf: parse_pcf(&args.pcf)?,
         bias_constant: args.bias_constant,
         bias_slope: args.bias_slope,
@@ -216,6 +219,9 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     )?;
     if view == ViewMode::Atlas {
         label::label_atlas(&mut frame.image, &s.plan);
+    }
+    if view == ViewMode::Error {
+        label::error_legend(&mut frame.image);
     }
     frame
         .image
@@ -264,6 +270,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         shadow_ms: frame.pass_times.map(|t| t.shadow_ms),
         main_ms: frame.pass_times.map(|t| t.main_ms),
         frame_ms: frame.frame_ms,
+        error: frame.error,
         plan_us: s.plan_us,
         warnings: s.warnings,
     };

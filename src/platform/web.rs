@@ -165,6 +165,12 @@ impl WebApp {
         }
         let renderer = Renderer::new(&rs.device, &rs.queue, wgpu::TextureFormat::Rgba8Unorm);
         let mut degraded = Vec::new();
+        if !renderer.can_measure() {
+            degraded.push(
+                "no compute shaders: the error m is not measured (the error view still shows it)"
+                    .into(),
+            );
+        }
         if !renderer.has_timestamps() {
             degraded.push("no GPU timestamp queries: pass times are not measured".into());
         }
@@ -182,6 +188,7 @@ impl WebApp {
             );
         }
         let mut settings = AppSettings::default();
+        settings.render.measure = renderer.can_measure();
         let hash = location_hash();
         let url_messages = settings.apply_fragment(&hash);
         for m in &url_messages {
@@ -360,6 +367,7 @@ impl eframe::App for WebApp {
         if hash != self.last_hash {
             // The URL describes the whole view: start from the defaults.
             self.settings = AppSettings::default();
+            self.settings.render.measure = self.renderer.can_measure();
             self.url_messages = self.settings.apply_fragment(&hash);
             self.last_hash = hash;
             self.scene = Scene::build(self.settings.scene, self.settings.detail);

@@ -105,6 +105,10 @@ pub struct ErrorMeasure {
     partial: wgpu::Buffer,
     readback: wgpu::Buffer,
     workgroups: (u32, u32),
+    /// Browser path: 0 idle, 1 mapping, 2 mapped (the readback may only be copied into idle).
+    state: std::sync::Arc<std::sync::atomic::AtomicU8>,
+    /// Browser path: the statistics read at an earlier frame.
+    pub last: Option<ErrorStats>,
 }
 
 impl ErrorMeasure {
@@ -214,11 +218,14 @@ impl ErrorMeasure {
                 U::MAP_READ | U::COPY_DST,
             ),
             workgroups,
+            state: Default::default(),
+            last: None,
         }
     }
 
-    /// Encodes the reduction of the measurement target and the copy to the readback buffer.
-    pub fn encode(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
+    /// Encodes the reduction of the measurement target and, when the readback buffer is free,
+    /// the copy into it. Returns whether it copied.
+    pub fn encode(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) -> bool {
         let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("error statistics bind group"),
             layout: &self.bgl,
@@ -247,6 +254,9 @@ impl ErrorMeasure {
             pass.set_bind_group(0, &bg, &[]);
             pass.dispatch_workgroups(self.workgroups.0, self.workgroups.1, 1);
         }
+        if self.state.load(std::sync::atomic::Ordering::Acquire) != 0 {
+            return false;
+        }
         encoder.copy_buffer_to_buffer(&self.hist, 0, &self.readback, 0, Self::HIST_BYTES);
         encoder.copy_buffer_to_buffer(
             &self.partial,
@@ -255,6 +265,36 @@ impl ErrorMeasure {
             Self::HIST_BYTES,
             self.partial.size(),
         );
+        true
+    }
+
+    /// Browser path: starts mapping the readback after the submit that copied into it.
+    pub fn begin_map(&self) {
+        use std::sync::atomic::Ordering;
+        self.state.store(1, Ordering::Release);
+        let state = self.state.clone();
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                state.store(if r.is_ok() { 2 } else { 0 }, Ordering::Release);
+            });
+    }
+
+    /// Browser path: reads a mapped readback into [`ErrorMeasure::last`].
+    pub fn collect(&mut self) {
+        use std::sync::atomic::Ordering;
+        if self.state.load(Ordering::Acquire) != 2 {
+            return;
+        }
+        let stats = self.readback.slice(..).get_mapped_range().ok().map(|data| {
+            let (h, p) = data.split_at(Self::HIST_BYTES as usize);
+            ErrorStats::from_readback(bytemuck::cast_slice(h), bytemuck::cast_slice(p))
+        });
+        self.readback.unmap();
+        self.state.store(0, Ordering::Release);
+        if stats.is_some() {
+            self.last = stats;
+        }
     }
 
     /// Reads the statistics of the last frame, blocking.

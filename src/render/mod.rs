@@ -500,6 +500,11 @@ impl Renderer {
         self.measure.as_ref().map(|m| &m.texture)
     }
 
+    /// The error statistics read asynchronously (browser), a few frames old.
+    pub fn last_error_stats(&self) -> Option<error::ErrorStats> {
+        self.measure.as_ref().and_then(|m| m.last)
+    }
+
     /// Reads the error statistics of the last measured frame, blocking.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read_error_stats(&self, device: &wgpu::Device) -> Option<error::ErrorStats> {
@@ -682,6 +687,9 @@ impl Renderer {
         queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
         self.last_frame = frame;
         self.collect_pass_times();
+        if let Some(m) = self.measure.as_mut() {
+            m.collect();
+        }
         let mut sub_data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
         for (i, s) in subs.iter().enumerate() {
             // n . (p_rel + eye) + d = n . p_rel + (d + n . eye); the unused planes' 1e30 is
@@ -960,9 +968,11 @@ impl Renderer {
                 }
             }
         }
-        if let Some(m) = self.measure.as_ref().filter(|_| measure) {
-            m.encode(device, &mut encoder);
-        }
+        let measured_copy = self
+            .measure
+            .as_ref()
+            .filter(|_| measure)
+            .is_some_and(|m| m.encode(device, &mut encoder));
         let readback =
             ts.filter(|t| t.state.load(std::sync::atomic::Ordering::Acquire) == READBACK_IDLE);
         if let Some(t) = readback {
@@ -987,8 +997,12 @@ impl Renderer {
                     state.store(next, std::sync::atomic::Ordering::Release);
                 });
         }
+        #[cfg(target_arch = "wasm32")]
+        if let Some(m) = self.measure.as_ref().filter(|_| measured_copy) {
+            m.begin_map();
+        }
         #[cfg(not(target_arch = "wasm32"))]
-        let _ = readback;
+        let _ = (readback, measured_copy);
 
         FrameStats {
             subdivisions_drawn: lists.iter().filter(|l| !l.is_empty()).count(),

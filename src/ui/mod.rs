@@ -206,6 +206,7 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             ui.add(egui::Slider::new(&mut r.bias_slope, 0.0..=8.0).text("slope bias (texels)"));
             ui.add(egui::Slider::new(&mut r.bias_normal, 0.0..=8.0).text("normal offset (texels)"));
             ui.checkbox(&mut r.shadows, "shadows");
+            ui.checkbox(&mut r.measure, "measure m on the GPU");
             ui.checkbox(&mut s.atlas_window, "atlas window");
         });
 
@@ -279,4 +280,63 @@ pub fn atlas_window(
             }
             ui.label(format!("{} x {} texels", f.atlas_size, f.atlas_size));
         });
+}
+
+/// The legend of the error view (same scale as `heat()` in `wgsl/main.wgsl`): log scale from
+/// m <= 1 (green) to m >= 10 (red).
+pub fn error_legend(painter: &egui::Painter, view: egui::Rect) {
+    let w = 180.0;
+    let bar = egui::Rect::from_min_size(
+        view.right_bottom() - egui::vec2(w + 16.0, 40.0),
+        egui::vec2(w, 12.0),
+    );
+    painter.rect_filled(bar.expand(18.0), 4.0, egui::Color32::from_black_alpha(160));
+    let steps = 32;
+    for i in 0..steps {
+        let t = i as f32 / (steps - 1) as f32;
+        let c = heat_color(t);
+        let x0 = bar.left() + w * i as f32 / steps as f32;
+        let r = egui::Rect::from_min_max(
+            egui::pos2(x0, bar.top()),
+            egui::pos2(x0 + w / steps as f32 + 0.5, bar.bottom()),
+        );
+        painter.rect_filled(r, 0.0, c);
+    }
+    let font = egui::FontId::proportional(11.0);
+    let white = egui::Color32::WHITE;
+    painter.text(
+        bar.left_bottom() + egui::vec2(0.0, 3.0),
+        egui::Align2::LEFT_TOP,
+        "m <= 1",
+        font.clone(),
+        white,
+    );
+    painter.text(
+        bar.center_bottom() + egui::vec2(0.0, 3.0),
+        egui::Align2::CENTER_TOP,
+        "3",
+        font.clone(),
+        white,
+    );
+    painter.text(
+        bar.right_bottom() + egui::vec2(0.0, 3.0),
+        egui::Align2::RIGHT_TOP,
+        ">= 10",
+        font,
+        white,
+    );
+}
+
+/// The heat colour at `t = log10(m)` clamped to [0, 1], as `heat()` in `wgsl/main.wgsl`.
+pub fn heat_color(t: f32) -> egui::Color32 {
+    let t = t.clamp(0.0, 1.0);
+    let mix = |a: f32, b: f32| a + (b - a) * t;
+    let bump = 1.0 - (2.0 * t - 1.0).abs();
+    let c = [
+        mix(0.1, 0.95) + 0.6 * bump,
+        mix(0.8, 0.1) + 0.5 * bump,
+        mix(0.2, 0.05),
+    ];
+    let to8 = |x: f32| (x.clamp(0.0, 1.0) * 255.0) as u8;
+    egui::Color32::from_rgb(to8(c[0]), to8(c[1]), to8(c[2]))
 }
