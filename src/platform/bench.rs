@@ -26,6 +26,32 @@ pub struct BenchArgs {
     /// Output directory.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
+    /// Only these scenes (comma-separated), e.g. city,forest.
+    #[arg(long)]
+    pub scenes: Option<String>,
+    /// Only these light-view angles in degrees (comma-separated).
+    #[arg(long)]
+    pub angles: Option<String>,
+    /// Only these atlas sizes (comma-separated).
+    #[arg(long)]
+    pub atlases: Option<String>,
+}
+
+fn parse_list<T: std::str::FromStr>(
+    flag: &str,
+    text: &Option<String>,
+) -> Result<Option<Vec<T>>, String> {
+    let Some(text) = text else {
+        return Ok(None);
+    };
+    text.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<T>()
+                .map_err(|_| format!("--{flag}: cannot parse '{x}'"))
+        })
+        .collect::<Result<Vec<T>, String>>()
+        .map(Some)
 }
 
 /// One method configuration of the sweep.
@@ -69,6 +95,8 @@ pub struct Record {
     pub shadow_ms: Option<f64>,
     /// GPU main pass, median ms.
     pub main_ms: Option<f64>,
+    /// GPU error statistics pass (compute) of the measured frame, ms.
+    pub error_ms: Option<f64>,
     /// CPU frame time (encode, submit, wait), median ms.
     pub frame_ms: f64,
     /// Spread of the frame time: (min, max) ms.
@@ -189,7 +217,24 @@ fn misclassified(
 /// Runs the bench and writes its outputs. Returns a one-line summary.
 pub fn run(args: &BenchArgs) -> Result<String, String> {
     let start = Instant::now();
-    let sw = sweep(args.quick);
+    let mut sw = sweep(args.quick);
+    if let Some(v) = parse_list::<SceneKind>("scenes", &args.scenes)? {
+        sw.scenes = v;
+    }
+    if let Some(v) = parse_list::<f64>("angles", &args.angles)? {
+        if v.iter().any(|a| !(0.0..=180.0).contains(a)) {
+            return Err("--angles must be in [0, 180]".into());
+        }
+        sw.angles = v;
+    }
+    if let Some(v) = parse_list::<u32>("atlases", &args.atlases)? {
+        if v.iter()
+            .any(|a| !(MethodSettings::MIN_ATLAS..=MethodSettings::MAX_ATLAS).contains(a))
+        {
+            return Err("--atlases must be in 64..=16384".into());
+        }
+        sw.atlases = v;
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
@@ -304,6 +349,7 @@ fn measure_one(
     };
     let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &measured)?;
     let e = f.error.unwrap_or_default();
+    let error_ms = f.pass_times.and_then(|t| t.error_ms);
     let mis = misclassified(gpu, renderer, rc, cam, light, scale)?;
     let stats = stats.unwrap_or_default();
     let (k, xi) = match settings.method {
@@ -328,6 +374,7 @@ fn measure_one(
         misclassified: mis,
         shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
         main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),
+        error_ms,
         frame_ms: median(&mut frame_ms.clone()),
         frame_ms_range: range(&frame_ms),
         shadow_ms_range: (!shadow_ms.is_empty()).then(|| range(&shadow_ms)),
@@ -526,11 +573,11 @@ fn report(
             .collect();
         rs.sort_by(|a, b| a.max_m.total_cmp(&b.max_m));
         md += &format!("\n### {scene}, light-view angle {angle} deg, atlas {atlas}\n\n");
-        md += "| method | max m | p95 m | mean m | m>1 | predicted | misclassified | shadow ms | main ms | frame ms | plan us | subdivisions | overdraw |\n";
-        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        md += "| method | max m | p95 m | mean m | m>1 | predicted | misclassified | shadow ms | main ms | error ms | frame ms | plan us | subdivisions | overdraw |\n";
+        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for r in rs {
             md += &format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {:.1}% | {:.3} | {:.2}% | {} | {} | {:.2} | {:.0} | {} | {:.2} |\n",
+                "| {} | {:.3} | {:.3} | {:.3} | {:.1}% | {:.3} | {:.2}% | {} | {} | {} | {:.2} | {:.0} | {} | {:.2} |\n",
                 label(r),
                 r.max_m,
                 r.p95_m,
@@ -540,6 +587,7 @@ fn report(
                 100.0 * r.misclassified,
                 opt(r.shadow_ms),
                 opt(r.main_ms),
+                opt(r.error_ms),
                 r.frame_ms,
                 r.plan_us,
                 r.subdivisions,

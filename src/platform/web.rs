@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use glam::DVec3;
 use wasm_bindgen::prelude::*;
 
-use crate::math::{Camera, Light, MethodSettings, build_plan};
+use crate::math::{Camera, MethodSettings, build_plan};
 use crate::render::{GpuScene, Renderer, ViewMode};
 use crate::scene::Scene;
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
@@ -420,11 +420,7 @@ impl eframe::App for WebApp {
             let (rect, response) = ui.allocate_exact_size(avail, egui::Sense::click_and_drag());
             self.handle_input(ui, &response);
             let camera = self.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
-            let light = Light::from_view_angle(
-                &camera,
-                self.settings.light_view_angle_deg.to_radians(),
-                self.settings.light_azimuth_deg.to_radians(),
-            );
+            let light = self.settings.light(&camera);
             let t0 = web_time_ms();
             let plan = build_plan(&camera, &light, Some(&self.scene.bounds), &settings);
             let plan_us = (web_time_ms() - t0) * 1e3;

@@ -225,7 +225,12 @@ impl ErrorMeasure {
 
     /// Encodes the reduction of the measurement target and, when the readback buffer is free,
     /// the copy into it. Returns whether it copied.
-    pub fn encode(&self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) -> bool {
+    pub fn encode(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) -> bool {
         let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("error statistics bind group"),
             layout: &self.bgl,
@@ -248,7 +253,7 @@ impl ErrorMeasure {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("error statistics pass"),
-                timestamp_writes: None,
+                timestamp_writes: timestamps,
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bg, &[]);

@@ -219,6 +219,8 @@ struct Timestamps {
     state: std::sync::Arc<std::sync::atomic::AtomicU8>,
     /// The last times read asynchronously.
     last: Option<PassTimes>,
+    /// Whether the copied timestamps include the error pass.
+    measured: std::sync::atomic::AtomicBool,
     period_ns: f32,
 }
 
@@ -234,6 +236,8 @@ pub struct PassTimes {
     pub shadow_ms: f64,
     /// Main (or atlas view) pass.
     pub main_ms: f64,
+    /// Error statistics pass (compute), when the frame was measured.
+    pub error_ms: Option<f64>,
 }
 
 /// The renderer: pipelines, the atlas and the per-frame buffers.
@@ -445,23 +449,24 @@ impl Renderer {
                 set: device.create_query_set(&wgpu::QuerySetDescriptor {
                     label: Some("pass timestamps"),
                     ty: wgpu::QueryType::Timestamp,
-                    count: 4,
+                    count: 6,
                 }),
                 resolve: device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("timestamp resolve"),
-                    size: 32,
+                    size: 48,
                     usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: false,
                 }),
                 readback: device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("timestamp readback"),
-                    size: 32,
+                    size: 48,
                     usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 }),
                 period_ns: queue.get_timestamp_period(),
                 state: Default::default(),
                 last: None,
+                measured: Default::default(),
             });
         Self {
             color_format,
@@ -968,16 +973,25 @@ impl Renderer {
                 }
             }
         }
+        let error_ts = ts.map(|t| wgpu::ComputePassTimestampWrites {
+            query_set: &t.set,
+            beginning_of_pass_write_index: Some(4),
+            end_of_pass_write_index: Some(5),
+        });
         let measured_copy = self
             .measure
             .as_ref()
             .filter(|_| measure)
-            .is_some_and(|m| m.encode(device, &mut encoder));
+            .is_some_and(|m| m.encode(device, &mut encoder, error_ts));
         let readback =
             ts.filter(|t| t.state.load(std::sync::atomic::Ordering::Acquire) == READBACK_IDLE);
         if let Some(t) = readback {
-            encoder.resolve_query_set(&t.set, 0..4, &t.resolve, 0);
-            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, 32);
+            // The error pass's two timestamps exist only in measured frames.
+            let n = if measure { 6 } else { 4 };
+            encoder.resolve_query_set(&t.set, 0..n, &t.resolve, 0);
+            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, u64::from(n) * 8);
+            t.measured
+                .store(measure, std::sync::atomic::Ordering::Release);
         }
         queue.submit([encoder.finish()]);
         #[cfg(target_arch = "wasm32")]
@@ -1037,7 +1051,11 @@ impl Renderer {
         t.state
             .store(READBACK_IDLE, std::sync::atomic::Ordering::Release);
         if let Some(ticks) = ticks {
-            t.last = Some(pass_times(&ticks, t.period_ns));
+            t.last = Some(pass_times(
+                &ticks,
+                t.period_ns,
+                t.measured.load(std::sync::atomic::Ordering::Acquire),
+            ));
         }
     }
 
@@ -1129,17 +1147,22 @@ impl Renderer {
             bytemuck::cast_slice::<u8, u64>(&data).to_vec()
         };
         t.readback.unmap();
-        Some(pass_times(&ticks, t.period_ns))
+        Some(pass_times(
+            &ticks,
+            t.period_ns,
+            t.measured.load(std::sync::atomic::Ordering::Acquire),
+        ))
     }
 }
 
-/// Pass times from the four resolved timestamps.
-fn pass_times(ticks: &[u64], period_ns: f32) -> PassTimes {
+/// Pass times from the resolved timestamps (shadow, main, and the error pass if measured).
+fn pass_times(ticks: &[u64], period_ns: f32, measured: bool) -> PassTimes {
     let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * f64::from(period_ns) * 1e-6;
     match ticks {
-        [a, b, c, d, ..] => PassTimes {
+        [a, b, c, d, e, f, ..] => PassTimes {
             shadow_ms: ms(*a, *b),
             main_ms: ms(*c, *d),
+            error_ms: measured.then(|| ms(*e, *f)),
         },
         _ => PassTimes::default(),
     }

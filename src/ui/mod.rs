@@ -138,13 +138,29 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
     egui::CollapsingHeader::new("Light")
         .default_open(true)
         .show(ui, |ui| {
-            ui.add(
-                egui::Slider::new(&mut s.light_view_angle_deg, 0.0..=180.0)
-                    .text("light-view angle (deg)"),
-            );
-            ui.add(
-                egui::Slider::new(&mut s.light_azimuth_deg, -180.0..=180.0).text("azimuth (deg)"),
-            );
+            ui.horizontal(|ui| {
+                ui.selectable_value(&mut s.light_in_world, false, "relative to view");
+                ui.selectable_value(&mut s.light_in_world, true, "fixed in world");
+            });
+            if s.light_in_world {
+                ui.add(
+                    egui::Slider::new(&mut s.light_world_azimuth_deg, -180.0..=180.0)
+                        .text("azimuth (deg)"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut s.light_world_elevation_deg, 0.0..=90.0)
+                        .text("elevation (deg)"),
+                );
+            } else {
+                ui.add(
+                    egui::Slider::new(&mut s.light_view_angle_deg, 0.0..=180.0)
+                        .text("light-view angle (deg)"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut s.light_azimuth_deg, -180.0..=180.0)
+                        .text("turn around view (deg)"),
+                );
+            }
         });
 
     egui::CollapsingHeader::new("Method")

@@ -45,6 +45,12 @@ pub struct AppSettings {
     pub light_view_angle_deg: f64,
     /// Light turn around the view direction, degrees.
     pub light_azimuth_deg: f64,
+    /// Whether the light is fixed in the world (azimuth/elevation) instead of to the view.
+    pub light_in_world: bool,
+    /// World azimuth of the light (where it comes from), degrees, 0 = from +z, 90 = from +x.
+    pub light_world_azimuth_deg: f64,
+    /// World elevation of the light above the horizon, degrees.
+    pub light_world_elevation_deg: f64,
     /// Camera mode.
     pub camera: CameraMode,
     /// Whether the camera path plays (in path mode).
@@ -67,6 +73,9 @@ impl Default for AppSettings {
             render: RenderSettings::default(),
             light_view_angle_deg: 45.0,
             light_azimuth_deg: 60.0,
+            light_in_world: false,
+            light_world_azimuth_deg: 30.0,
+            light_world_elevation_deg: 45.0,
             camera: CameraMode::Orbit,
             playing: false,
             path_t: 0.0,
@@ -94,6 +103,25 @@ fn parse_u32(key: &str, value: &str, lo: u32, hi: u32) -> Result<u32, String> {
 }
 
 impl AppSettings {
+    /// The light for `camera`: relative to the view (angle from the view direction and turn
+    /// around it) or fixed in the world (azimuth and elevation).
+    pub fn light(&self, camera: &crate::math::Camera) -> crate::math::Light {
+        if self.light_in_world {
+            let (az, el) = (
+                self.light_world_azimuth_deg.to_radians(),
+                self.light_world_elevation_deg.to_radians(),
+            );
+            let from = glam::DVec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos());
+            crate::math::Light { direction: -from }
+        } else {
+            crate::math::Light::from_view_angle(
+                camera,
+                self.light_view_angle_deg.to_radians(),
+                self.light_azimuth_deg.to_radians(),
+            )
+        }
+    }
+
     /// Applies `key=value&...` (a URL fragment or query, with or without the leading `#`/`?`).
     /// Returns one message per ignored entry; the valid ones are applied.
     pub fn apply_fragment(&mut self, fragment: &str) -> Vec<String> {
@@ -153,6 +181,15 @@ impl AppSettings {
             "normal" => r.bias_normal = parse_f64(key, value, 0.0, 100.0)? as f32,
             "angle" => self.light_view_angle_deg = parse_f64(key, value, 0.0, 180.0)?,
             "azimuth" => self.light_azimuth_deg = parse_f64(key, value, -360.0, 360.0)?,
+            "light" => {
+                self.light_in_world = match value {
+                    "world" => true,
+                    "view" => false,
+                    _ => return Err(format!("ignored light={value}: expected view or world")),
+                }
+            }
+            "waz" => self.light_world_azimuth_deg = parse_f64(key, value, -360.0, 360.0)?,
+            "wel" => self.light_world_elevation_deg = parse_f64(key, value, 0.0, 90.0)?,
             "camera" => {
                 self.camera = CameraMode::ALL
                     .into_iter()
@@ -178,7 +215,7 @@ impl AppSettings {
             Pcf::X5 => "5x5",
         };
         format!(
-            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}",
+            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}",
             self.scene.name(),
             self.detail,
             m.method.name(),
@@ -198,6 +235,9 @@ impl AppSettings {
             u8::from(self.playing),
             u8::from(self.atlas_window),
             u8::from(self.render.shadows),
+            if self.light_in_world { "world" } else { "view" },
+            self.light_world_azimuth_deg,
+            self.light_world_elevation_deg,
         )
     }
 }
@@ -218,10 +258,31 @@ mod tests {
         s.render.view = ViewMode::Atlas;
         s.render.pcf = Pcf::X5;
         s.light_view_angle_deg = 12.5;
+        s.light_in_world = true;
+        s.light_world_elevation_deg = 20.0;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
         assert_eq!(t, s);
+    }
+
+    #[test]
+    fn world_light_from_azimuth_and_elevation() {
+        let cam =
+            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
+        let mut s = AppSettings::default();
+        let msgs = s.apply_fragment("light=world&waz=90&wel=90");
+        assert!(msgs.is_empty(), "{msgs:?}");
+        let d = s.light(&cam).direction;
+        assert!((d - glam::DVec3::NEG_Y).length() < 1e-9, "{d}");
+        s.light_world_elevation_deg = 0.0;
+        // From +x (azimuth 90) at the horizon: travelling along -x.
+        assert!((s.light(&cam).direction - glam::DVec3::NEG_X).length() < 1e-9);
+        // Relative to the view: 0 degrees is along the view direction.
+        s.light_in_world = false;
+        s.light_view_angle_deg = 0.0;
+        assert!((s.light(&cam).direction - cam.forward).length() < 1e-9);
+        assert!(!s.apply_fragment("light=sideways").is_empty());
     }
 
     #[test]
