@@ -6,6 +6,7 @@
 
 use glam::DVec3;
 use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
+use ssm::platform::bench::misclassified;
 use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame};
 use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
@@ -199,30 +200,8 @@ fn ray_cast_ground_truth_agrees_where_the_error_is_small() {
         let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
         let gs = GpuScene::new(&gpu.device, &scene);
         render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
-        let (w, h, px) = read_measure_image(&gpu, &renderer).expect("measure image");
-        let (mut wrong, mut total) = (0usize, 0usize);
-        for y in 0..h {
-            for x in 0..w {
-                let s = px[(y * w + x) as usize];
-                if s[3] < 0.5 {
-                    continue;
-                }
-                let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
-                let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
-                let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
-                let Some(hit) = rc.primary(cam.position, dir) else {
-                    continue;
-                };
-                if hit.normal.dot(-light.direction) <= 0.05 {
-                    continue; // facing away: dark either way
-                }
-                let truth = rc.shadowed(hit.position, hit.normal, light.direction, 1.0);
-                total += 1;
-                wrong += usize::from((s[2] < 0.5) != truth);
-            }
-        }
-        assert!(total > 10_000, "{total} pixels classified");
-        rates.push(wrong as f64 / total as f64);
+        let rate = misclassified(&gpu, &renderer, &rc, &cam, &light, 1.0).expect("ground truth");
+        rates.push(rate);
     }
     // A 4096 atlas: nearly every pixel right; a 256 atlas (higher m): more wrong.
     assert!(rates[1] < 0.02, "misclassified at 4096: {:.4}", rates[1]);

@@ -175,8 +175,10 @@ fn sweep(quick: bool) -> Sweep {
     }
 }
 
-/// Misclassified fraction of the lit-facing pixels of the last measured frame.
-fn misclassified(
+/// Misclassified fraction of the lit-facing pixels of the last measured frame: pixels whose
+/// shadow-map visibility (< 0.5 = shadowed) differs from exact ray casting. `scale` is the ray
+/// offset's length scale (world units).
+pub fn misclassified(
     gpu: &Gpu,
     renderer: &Renderer,
     rc: &Raycaster,

@@ -138,26 +138,7 @@ impl Target {
             },
         );
         gpu.queue.submit([encoder.finish()]);
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        gpu.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| format!("GPU poll failed: {e}"))?;
-        rx.recv()
-            .map_err(|e| e.to_string())?
-            .map_err(|e| format!("readback failed: {e}"))?;
-        let mut pixels = Vec::with_capacity((w * h * 4) as usize);
-        {
-            let data = slice.get_mapped_range().map_err(|e| e.to_string())?;
-            for row in 0..h as usize {
-                let start = row * self.padded_row as usize;
-                pixels.extend_from_slice(&data[start..start + (w * 4) as usize]);
-            }
-        }
-        self.readback.unmap();
+        let pixels = read_rows(gpu, &self.readback, h, self.padded_row, w * 4)?;
         RgbaImage::from_raw(w, h, pixels).ok_or_else(|| "readback size mismatch".to_string())
     }
 }
@@ -262,6 +243,20 @@ pub fn read_measure_image(
         },
     );
     gpu.queue.submit([encoder.finish()]);
+    let bytes = read_rows(gpu, &buf, h, row, w * 16)?;
+    let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+    Ok((w, h, out))
+}
+
+/// Maps a readback buffer (blocking) and returns `rows` rows of `row_bytes` each, dropping the
+/// padding of `padded_row` bytes per row.
+fn read_rows(
+    gpu: &Gpu,
+    buf: &wgpu::Buffer,
+    rows: u32,
+    padded_row: u32,
+    row_bytes: u32,
+) -> Result<Vec<u8>, String> {
     let slice = buf.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -269,19 +264,18 @@ pub fn read_measure_image(
     });
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| format!("GPU poll failed: {e}"))?;
     rx.recv()
         .map_err(|e| e.to_string())?
-        .map_err(|e| e.to_string())?;
-    let mut out = Vec::with_capacity((w * h) as usize);
+        .map_err(|e| format!("readback failed: {e}"))?;
+    let mut out = Vec::with_capacity((rows * row_bytes) as usize);
     {
         let data = slice.get_mapped_range().map_err(|e| e.to_string())?;
-        for y in 0..h as usize {
-            let start = y * row as usize;
-            let px: &[[f32; 4]] = bytemuck::cast_slice(&data[start..start + (w * 16) as usize]);
-            out.extend_from_slice(px);
+        for row in 0..rows as usize {
+            let start = row * padded_row as usize;
+            out.extend_from_slice(&data[start..start + row_bytes as usize]);
         }
     }
     buf.unmap();
-    Ok((w, h, out))
+    Ok(out)
 }

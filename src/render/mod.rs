@@ -839,24 +839,7 @@ impl Renderer {
                 },
             ],
         });
-        let atlas_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("atlas view bind group"),
-            layout: &self.atlas_bgl,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.frame_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: self.subs_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(atlas_view),
-                },
-            ],
-        });
+        let atlas_bg = self.atlas_bind_group(device, atlas_view);
 
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("frame"),
@@ -1069,23 +1052,12 @@ impl Renderer {
         self.timestamps.is_some()
     }
 
-    /// Draws the atlas debug view alone into `target` (of `size` pixels), from the atlas of the
-    /// last [`Renderer::render`].
-    pub fn draw_atlas_view(
-        &mut self,
+    fn atlas_bind_group(
+        &self,
         device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        target: &wgpu::TextureView,
-        size: (u32, u32),
-    ) {
-        let Some((_, atlas_view, _)) = self.atlas.as_ref() else {
-            return;
-        };
-        let mut frame = self.last_frame;
-        frame.atlas[2] = size.0.max(1) as f32;
-        frame.atlas[3] = size.1.max(1) as f32;
-        queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
-        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        atlas_view: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("atlas view bind group"),
             layout: &self.atlas_bgl,
             entries: &[
@@ -1102,7 +1074,26 @@ impl Renderer {
                     resource: wgpu::BindingResource::TextureView(atlas_view),
                 },
             ],
-        });
+        })
+    }
+
+    /// Draws the atlas debug view alone into `target` (of `size` pixels), from the atlas of the
+    /// last [`Renderer::render`].
+    pub fn draw_atlas_view(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        size: (u32, u32),
+    ) {
+        let Some((_, atlas_view, _)) = self.atlas.as_ref() else {
+            return;
+        };
+        let mut frame = self.last_frame;
+        frame.atlas[2] = size.0.max(1) as f32;
+        frame.atlas[3] = size.1.max(1) as f32;
+        queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
+        let bg = self.atlas_bind_group(device, atlas_view);
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("atlas view"),
         });
