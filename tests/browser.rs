@@ -210,6 +210,11 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
                 st["name"]
             );
         }
+        // The error view with the GPU measurement on (compute on WebGPU; WebGL2 has none).
+        assert!(
+            differing(&final_img, &file("measured"), 12) > 0.2,
+            "{mode}: error view"
+        );
         // A bad URL is ignored with a message, the app keeps running.
         assert_eq!(status("bad_url")["state"], "running");
     }

@@ -196,6 +196,15 @@ pub(crate) struct Context<'a> {
     pub bounds: Option<Aabb>,
 }
 
+/// A caster's footprint in the light plane, see [`ShadowPlan::caster_footprint`].
+#[derive(Clone, Debug)]
+pub struct CasterFootprint {
+    /// Convex hull of the projected box corners.
+    pub hull: Vec<DVec2>,
+    /// Smallest light depth of the box.
+    pub w_lo: f64,
+}
+
 /// A subdivision before layout: its region and warp to the unit square.
 pub(crate) struct Draft {
     pub region: Region,
@@ -470,7 +479,12 @@ impl ShadowPlan {
     /// footprint overlaps the subdivision's receiver region and it is not entirely beyond the
     /// receivers along the light.
     pub fn may_cast_into(&self, i: usize, caster: &Aabb) -> bool {
-        let s = &self.subdivisions[i];
+        self.may_cast_footprint_into(i, &self.caster_footprint(caster))
+    }
+
+    /// A caster's light-plane footprint (convex hull of its projected box) and its smallest
+    /// light depth: computed once per caster and frame, then tested against every subdivision.
+    pub fn caster_footprint(&self, caster: &Aabb) -> CasterFootprint {
         let mut ls = Vec::with_capacity(8);
         let mut w_lo = f64::INFINITY;
         for c in caster.corners() {
@@ -478,7 +492,15 @@ impl ShadowPlan {
             ls.push(DVec2::new(q.x, q.y));
             w_lo = w_lo.min(q.z);
         }
-        w_lo <= self.ls_depth_range.1
-            && geom::convex_polygons_overlap(&geom::convex_hull(&ls), &s.ls_region)
+        CasterFootprint {
+            hull: geom::convex_hull(&ls),
+            w_lo,
+        }
+    }
+
+    /// [`ShadowPlan::may_cast_into`] for a precomputed footprint.
+    pub fn may_cast_footprint_into(&self, i: usize, f: &CasterFootprint) -> bool {
+        f.w_lo <= self.ls_depth_range.1
+            && geom::convex_polygons_overlap(&f.hull, &self.subdivisions[i].ls_region)
     }
 }

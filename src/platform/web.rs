@@ -188,7 +188,6 @@ impl WebApp {
             );
         }
         let mut settings = AppSettings::default();
-        settings.render.measure = renderer.can_measure();
         let hash = location_hash();
         let url_messages = settings.apply_fragment(&hash);
         for m in &url_messages {
@@ -367,7 +366,6 @@ impl eframe::App for WebApp {
         if hash != self.last_hash {
             // The URL describes the whole view: start from the defaults.
             self.settings = AppSettings::default();
-            self.settings.render.measure = self.renderer.can_measure();
             self.url_messages = self.settings.apply_fragment(&hash);
             self.last_hash = hash;
             self.scene = Scene::build(self.settings.scene, self.settings.detail);

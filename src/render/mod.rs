@@ -727,15 +727,16 @@ impl Renderer {
         }
         queue.write_buffer(&self.subs_buf, 0, bytemuck::cast_slice(&sub_data));
 
-        // Per-subdivision caster culling.
+        // Per-subdivision caster culling; each caster's footprint is projected once.
+        let footprints: Vec<_> = scene
+            .objects
+            .iter()
+            .map(|o| plan.caster_footprint(&o.bounds))
+            .collect();
         let lists: Vec<Vec<usize>> = (0..subs.len())
             .map(|i| {
-                scene
-                    .objects
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, o)| plan.may_cast_into(i, &o.bounds))
-                    .map(|(j, _)| j)
+                (0..footprints.len())
+                    .filter(|&j| plan.may_cast_footprint_into(i, &footprints[j]))
                     .collect()
             })
             .collect();

@@ -200,6 +200,9 @@ impl AppSettings {
             "play" => self.playing = value == "1",
             "atlaswin" => self.atlas_window = value != "0",
             "shadows" => self.render.shadows = value != "0",
+            // Off by default: the measured pipeline and the compute pass take seconds to compile
+            // on software WebGPU, which would delay the first frame.
+            "measure" => self.render.measure = value == "1",
             _ => return Err(format!("ignored unknown setting '{key}'")),
         }
         Ok(())
@@ -215,7 +218,7 @@ impl AppSettings {
             Pcf::X5 => "5x5",
         };
         format!(
-            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}",
+            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}",
             self.scene.name(),
             self.detail,
             m.method.name(),
@@ -238,6 +241,7 @@ impl AppSettings {
             if self.light_in_world { "world" } else { "view" },
             self.light_world_azimuth_deg,
             self.light_world_elevation_deg,
+            u8::from(self.render.measure),
         )
     }
 }
@@ -260,6 +264,7 @@ mod tests {
         s.light_view_angle_deg = 12.5;
         s.light_in_world = true;
         s.light_world_elevation_deg = 20.0;
+        s.render.measure = true;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");

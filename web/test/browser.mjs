@@ -78,6 +78,7 @@ try {
       ['atlas', base.replace('view=final', 'view=atlas')],
       ['atlas_window', base.replace('atlaswin=0', 'atlaswin=1')],
       ['bad_url', `${base}&k=999&xi=NaN&scene=nope`],
+      ['measured', `${base}&measure=1&view=error`],
     ];
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
