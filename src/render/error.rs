@@ -124,23 +124,15 @@ impl ErrorMeasure {
 
     /// Creates the target and the reduction for frames of `size`.
     pub fn new(device: &wgpu::Device, size: (u32, u32)) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("error measurement target"),
-            size: wgpu::Extent3d {
-                width: size.0,
-                height: size.1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: Self::FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        let (texture, view) = super::texture_2d(
+            device,
+            "error measurement target",
+            size,
+            Self::FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&Default::default());
+        );
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("error statistics shader"),
             source: wgpu::ShaderSource::Wgsl(super::shaders::error_stats().into()),

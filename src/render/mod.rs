@@ -589,40 +589,23 @@ impl Renderer {
 
     fn ensure_targets(&mut self, device: &wgpu::Device, atlas: u32, size: (u32, u32)) {
         if self.atlas.as_ref().is_none_or(|a| a.2 != atlas) {
-            let tex = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("shadow atlas"),
-                size: wgpu::Extent3d {
-                    width: atlas,
-                    height: atlas,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: Self::ATLAS_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
-            let view = tex.create_view(&Default::default());
+            let (tex, view) = texture_2d(
+                device,
+                "shadow atlas",
+                (atlas, atlas),
+                Self::ATLAS_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            );
             self.atlas = Some((tex, view, atlas));
         }
         if self.depth.as_ref().is_none_or(|d| d.2 != size) {
-            let tex = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("main depth"),
-                size: wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: Self::DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            });
-            let view = tex.create_view(&Default::default());
+            let (tex, view) = texture_2d(
+                device,
+                "main depth",
+                size,
+                Self::DEPTH_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            );
             self.depth = Some((tex, view, size));
         }
     }
@@ -1145,6 +1128,32 @@ impl Renderer {
             t.measured.load(std::sync::atomic::Ordering::Acquire),
         ))
     }
+}
+
+/// A 2D texture with one mip level and one sample, and its default view.
+pub fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size.0,
+            height: size.1,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    (texture, view)
 }
 
 /// Pass times from the resolved timestamps (shadow, main, and the error pass if measured).
