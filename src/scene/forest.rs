@@ -1,6 +1,13 @@
 //! `forest`: uneven terrain 300 m square (a height field in 6 x 6 tiles, each an object)
 //! covered with thin trees, conifers (a trunk and two stacked cones) and broadleaves (a trunk
 //! and a rounded crown), each tree an object: fine shadow detail at every distance.
+//!
+//! A trail loops through the forest, kept clear of trees; the default camera and the camera path
+//! walk it 1.5 m to a few metres above the ground, looking down the trail. From there the receivers
+//! reach from about 2 m (the ground at the bottom of the image) to the far edge of the terrain,
+//! the far/near range where perspective aliasing is strongest. (A camera above the canopy sees
+//! every receiver between about 40 m and 250 m, a far/near ratio of about 6: there even a uniform
+//! shadow map is within a few times of the best any method can do, and the methods differ little.)
 
 use glam::{DVec3, Vec2, Vec3};
 
@@ -11,11 +18,20 @@ use super::{CameraPath, CameraPose, Scene, SceneKind};
 /// Half the side of the terrain, metres.
 const HALF: f32 = 150.0;
 const TILES: u32 = 6;
+/// The terrain tiles are the first objects of the scene.
+#[cfg(test)]
+pub(super) const TERRAIN_OBJECTS: usize = (TILES * TILES) as usize;
 /// Tallest tree, metres; the terrain stays below `MAX_GROUND`.
 const MAX_TREE: f32 = 22.0;
 const MAX_GROUND: f32 = 10.0;
-/// Height of the default camera and of the camera path: above every tree.
-const FLY_HEIGHT: f64 = 42.0;
+/// Height of the camera above the ground at the trail's keys, metres.
+const EYE: f64 = 2.0;
+/// The least height of the camera above the ground anywhere on the trail, metres.
+const EYE_MIN: f64 = 1.5;
+/// Trees keep at least their crown radius plus this from the trail, metres.
+const TRAIL_CLEARANCE: f32 = 1.0;
+/// Pitch of the trail camera, degrees.
+const TRAIL_PITCH: f64 = -10.0;
 
 /// Terrain height: broad hills, smaller bumps, within about -7..+9 m.
 pub(super) fn ground_height(x: f32, z: f32) -> f32 {
@@ -31,6 +47,71 @@ fn ground_color(p: Vec3, n: Vec3) -> Vec3 {
     let grass = Vec3::new(0.22, 0.36, 0.14);
     let earth = Vec3::new(0.40, 0.32, 0.22);
     earth.lerp(grass, flat) * (0.9 + 0.02 * p.y)
+}
+
+/// The trail: a wobbly loop around the centre, as camera path keys walking it anticlockwise
+/// (seen from above), each looking along the trail.
+fn trail() -> CameraPath {
+    const KEYS: usize = 8;
+    let keys = (0..KEYS)
+        .map(|i| {
+            // Offset so that the first key (the default camera) sees tree shadows up close.
+            let theta = std::f64::consts::TAU * (i as f64 + 2.4) / KEYS as f64;
+            let radius = 80.0 + 18.0 * (3.0 * theta + 0.7).sin();
+            let (x, z) = (radius * theta.cos(), radius * theta.sin());
+            let y = f64::from(ground_height(x as f32, z as f32)) + EYE;
+            // Anticlockwise in (x, z) the tangent is (-sin, cos); yaw 180 - theta looks along it,
+            // turned a little inwards so the trail stays in view on the bends.
+            let yaw = 180.0 - theta.to_degrees() + 12.0;
+            CameraPose::from_angles(
+                DVec3::new(x, y, z),
+                yaw,
+                TRAIL_PITCH,
+                40.0,
+                60.0,
+                0.3,
+                600.0,
+            )
+        })
+        .collect();
+    let mut path = CameraPath { keys };
+    // The spline between keys does not follow the hills: lift each key (and its target) by what
+    // the spline around it lacks of EYE_MIN above the ground. A few rounds settle it, since
+    // lifting one key lifts the spline near its neighbours too.
+    const STEPS: usize = 64;
+    for _ in 0..4 {
+        let lifts: Vec<f64> = (0..KEYS)
+            .map(|k| {
+                (0..STEPS)
+                    .map(|j| {
+                        let t = (k as f64 + j as f64 / STEPS as f64 - 0.5) / KEYS as f64;
+                        let p = path.sample(t).position;
+                        EYE_MIN - (p.y - f64::from(ground_height(p.x as f32, p.z as f32)))
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        for (key, lift) in path.keys.iter_mut().zip(lifts) {
+            key.position.y += lift;
+            key.target.y += lift;
+        }
+    }
+    path
+}
+
+/// The trail as points about 1 m apart in the ground plane, bucketed in square cells of side
+/// `cell` over `[-HALF, HALF]^2`.
+fn trail_points(path: &CameraPath, cell: f32, side: usize) -> Vec<Vec<Vec2>> {
+    let mut buckets = vec![Vec::new(); side * side];
+    let samples = 800;
+    for i in 0..samples {
+        let p = path.sample(i as f64 / samples as f64).position;
+        let q = Vec2::new(p.x as f32, p.z as f32);
+        let gi = (((q.x + HALF) / cell).max(0.0) as usize).min(side - 1);
+        let gj = (((q.y + HALF) / cell).max(0.0) as usize).min(side - 1);
+        buckets[gj * side + gi].push(q);
+    }
+    buckets
 }
 
 pub(super) fn build(detail: u32) -> Scene {
@@ -63,6 +144,8 @@ pub(super) fn build(detail: u32) -> Scene {
     let cell = 5.0f32;
     let side = (2.0 * HALF / cell) as usize;
     let mut grid: Vec<Vec<Vec2>> = vec![Vec::new(); side * side];
+    let path = trail();
+    let trail = trail_points(&path, cell, side);
     while placed < trees && tries < trees * 20 {
         tries += 1;
         let p = Vec2::new(
@@ -80,12 +163,23 @@ pub(super) fn build(detail: u32) -> Scene {
         if crowded || glade < -0.45 && rng.chance(0.85) {
             continue;
         }
+        let height = rng.range(7.0, MAX_TREE);
+        let conifer_tree = rng.chance(0.6);
+        // The crown's largest radius (see `conifer` and `broadleaf`) plus the clearance.
+        let reach = if conifer_tree { 0.22 } else { 0.32 } * height + TRAIL_CLEARANCE;
+        let cells = (reach / cell).ceil() as usize;
+        let on_trail = (gj.saturating_sub(cells)..=(gj + cells).min(side - 1)).any(|j| {
+            (gi.saturating_sub(cells)..=(gi + cells).min(side - 1))
+                .any(|i| trail[j * side + i].iter().any(|q| q.distance(p) < reach))
+        });
+        if on_trail {
+            continue;
+        }
         grid[gj * side + gi].push(p);
         placed += 1;
         let y = ground_height(p.x, p.y) - 0.3;
         let base = Vec3::new(p.x, y, p.y);
-        let height = rng.range(7.0, MAX_TREE);
-        if rng.chance(0.6) {
+        if conifer_tree {
             conifer(&mut mesh, &mut rng, base, height, trunk_seg, crown_seg);
         } else {
             broadleaf(&mut mesh, &mut rng, base, height, trunk_seg, crown_seg);
@@ -93,37 +187,15 @@ pub(super) fn build(detail: u32) -> Scene {
         mesh.finish_object();
     }
 
-    // Default: above the trees near the +z edge, looking down 30 degrees into the forest.
-    let from_angles = |x: f64, z: f64, yaw: f64, pitch: f64| {
-        CameraPose::from_angles(
-            DVec3::new(x, FLY_HEIGHT, z),
-            yaw,
-            pitch,
-            60.0,
-            60.0,
-            0.3,
-            600.0,
-        )
-    };
-    let camera = from_angles(0.0, 120.0, 0.0, -30.0);
-    // A loop over the canopy, turning by at most 90 degrees between keys.
-    let keys = vec![
-        camera,
-        from_angles(-60.0, 40.0, 45.0, -28.0),
-        from_angles(-110.0, -60.0, 90.0, -32.0),
-        from_angles(-20.0, -120.0, 180.0, -26.0),
-        from_angles(80.0, -80.0, 225.0, -35.0),
-        from_angles(120.0, 30.0, 270.0, -30.0),
-        from_angles(60.0, 110.0, 315.0, -25.0),
-    ];
+    let camera = path.keys[0];
     Scene::assemble(
         SceneKind::Forest,
         mesh,
         camera,
-        CameraPath { keys },
+        path,
         50.0,
-        // Azimuth 60: light from the side, so shadows fall where the camera sees them.
-        60.0,
+        // Azimuth 45: light from above and to the side, so the trees' shadows cross the trail.
+        45.0,
     )
 }
 

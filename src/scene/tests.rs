@@ -19,6 +19,33 @@ fn build_timed(kind: SceneKind, detail: u32) -> Scene {
     s
 }
 
+/// The ground height under `(x, z)`: the forest's terrain, the plane `y = 0` elsewhere.
+fn ground_y(kind: SceneKind, x: f64, z: f64) -> f64 {
+    match kind {
+        SceneKind::Forest => f64::from(forest::ground_height(x as f32, z as f32)),
+        _ => 0.0,
+    }
+}
+
+/// Why a camera at `p` would be inside the scene's geometry, if it is: inside an object's box, or
+/// (the forest's terrain tiles, whose boxes span their hills) less than 1 m above the terrain.
+fn inside_geometry(s: &Scene, p: DVec3) -> Option<String> {
+    let terrain = match s.kind {
+        SceneKind::Forest => forest::TERRAIN_OBJECTS,
+        _ => 0,
+    };
+    let above = p.y - ground_y(s.kind, p.x, p.z);
+    if terrain > 0 && above < 1.0 {
+        return Some(format!("{above} m above the terrain"));
+    }
+    s.objects
+        .iter()
+        .enumerate()
+        .skip(terrain)
+        .find(|(_, o)| o.bounds.contains(p, 1e-6))
+        .map(|(k, o)| format!("inside object {k} {:?}", o.bounds))
+}
+
 #[test]
 fn every_scene_builds_and_is_well_formed() {
     for kind in SceneKind::ALL {
@@ -253,24 +280,21 @@ fn default_cameras_look_down_on_the_scene() {
         let s = Scene::build(kind, 0);
         let pose = s.camera;
         let pitch = pose.pitch_deg();
-        assert!((-40.0..=-20.0).contains(&pitch), "{kind}: pitch {pitch}");
+        assert!((-40.0..=-5.0).contains(&pitch), "{kind}: pitch {pitch}");
         assert!(pose.near > 0.0 && pose.far > pose.near);
         let cam = s.default_camera(16.0 / 9.0, 720.0);
         assert_eq!(cam.validate(), Ok(()), "{kind}");
         // Not inside any object.
-        for (k, o) in s.objects.iter().enumerate() {
-            assert!(
-                !o.bounds.contains(pose.position, 1e-6),
-                "{kind}: camera inside object {k} {:?}",
-                o.bounds
-            );
+        if let Some(why) = inside_geometry(&s, pose.position) {
+            panic!("{kind}: camera {why}");
         }
         // The frustum meets the scene bounds.
         let pts = crate::math::geom::receiver_points(&cam, cam.near, cam.far, Some(&s.bounds));
         assert!(!pts.is_empty(), "{kind}: the camera sees nothing");
-        // The view centre ray hits the ground plane inside the scene, within the depth range.
+        // The view centre ray hits the ground plane (at the height of the ground under the
+        // camera) inside the scene, within the depth range.
         let f = cam.forward;
-        let dist = -cam.position.y / f.y;
+        let dist = (ground_y(kind, cam.position.x, cam.position.z) - cam.position.y) / f.y;
         let hit = cam.position + f * dist;
         assert!(
             dist > cam.near && dist < 0.5 * cam.far,
@@ -324,6 +348,7 @@ fn camera_paths_loop_smoothly_and_stay_finite() {
         let size = s.bounds.diagonal();
         let steps = 2000;
         let mut prev = path.sample(0.0);
+        let mut max_above = 0.0f64;
         for i in 0..=steps {
             let t = i as f64 / steps as f64 * 1.5 - 0.25;
             let p = path.sample(t);
@@ -347,12 +372,19 @@ fn camera_paths_loop_smoothly_and_stay_finite() {
             prev = p;
             // Looking down, and not inside an object.
             assert!(p.pitch_deg() < 0.0, "{kind}: t {t}: looks up");
+            if let Some(why) = inside_geometry(&s, p.position) {
+                panic!("{kind}: t {t}: path at {} {why}", p.position);
+            }
+            if kind == SceneKind::Forest {
+                // The trail is walked near the ground, where the far/near range is widest.
+                let above = p.position.y - ground_y(kind, p.position.x, p.position.z);
+                max_above = max_above.max(above);
+            }
+        }
+        if kind == SceneKind::Forest {
             assert!(
-                s.objects
-                    .iter()
-                    .all(|o| !o.bounds.contains(p.position, 1e-6)),
-                "{kind}: t {t}: path inside an object at {}",
-                p.position
+                max_above < 6.0,
+                "{kind}: path {max_above} m above the terrain"
             );
         }
     }
