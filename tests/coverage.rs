@@ -80,6 +80,7 @@ fn case_from_seed(seed: u64) -> Case {
         tsm_focus: rng.range(0.05, 0.95),
         atlas_size: 64 << (rng.next_u64() % 9),
         gutter: (rng.next_u64() % 4) as u32,
+        packed_layout: rng.next_u64() % 4 != 0,
     };
     Case {
         camera,
@@ -116,11 +117,16 @@ proptest! {
     fn ssm_closed_form_bounds_the_measured_error(seed in any::<u64>()) {
         let mut case = case_from_seed(seed);
         case.settings.method = Method::Ssm;
-        case.bounds = None;
-        let plan = build_plan(&case.camera, &case.light, None, &case.settings).expect("plan");
+        // With bounds the warps are fitted to the receivers: the bound must hold at every
+        // receiver on the faces (where the pixel beams along each light ray are narrowest).
+        let plan = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &case.settings)
+            .expect("plan");
         let d = case.light.direction;
         let d_view = if d.dot(case.camera.forward) >= 0.0 { d } else { -d };
-        for p in narrowest_beam_samples(&case.camera, d_view, 40, 9) {
+        let receivers = narrowest_beam_samples(&case.camera, d_view, 40, 9)
+            .into_iter()
+            .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)));
+        for p in receivers {
             let i = plan.select(p).expect("selected");
             let s = &plan.subdivisions[i];
             let m = m_at(s, plan.atlas_size, &case.camera, p);

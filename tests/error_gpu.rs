@@ -154,7 +154,14 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
             let m_y = plan
                 .subdivisions
                 .iter()
-                .map(|s| s.predicted.m_y)
+                // The z error lies along the warp's s axis: atlas y, or x in a turned rect.
+                .map(|s| {
+                    if s.transposed {
+                        s.predicted.m_x
+                    } else {
+                        s.predicted.m_y
+                    }
+                })
                 .fold(0.0, f64::max);
             if xi == 0.0 {
                 let rel = (e.max_m - m_y).abs() / m_y;

@@ -32,6 +32,8 @@ fn plan(cam: &Camera, light: &Light, method: Method, xi: f64, k: u32) -> ShadowP
         k,
         atlas_size: ATLAS,
         gutter: 0,
+        // The paper's layout (one column, heights by Eq. 6), which its equations assume.
+        packed_layout: false,
         ..Default::default()
     };
     build_plan(cam, light, None, &settings).expect("plan")

@@ -67,6 +67,7 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
             alpha: z1 / z0,
             n: None,
             unit_error: None,
+            transposed: false,
         });
     }
     let rects = layout::grid(ctx.settings.atlas_size, ctx.settings.gutter, drafts.len());

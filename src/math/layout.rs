@@ -103,6 +103,117 @@ pub fn columns(
         .collect()
 }
 
+/// Packs one rectangle per subdivision at the smallest common error it can find.
+///
+/// `demands[i] = (e_t, e_s)` are subdivision `i`'s errors at unit resolution along its `t` and
+/// `s` axes (the error times the rectangle's side along that axis). At error `m` it needs
+/// `ceil(e_t / m) x ceil(e_s / m)` texels, `t` across and `s` down, or the same turned by a
+/// quarter (`transposed`: `s` across, `t` down). The area bound `m >= sqrt(sum e_t e_s) / atlas`
+/// is where a perfect packing would be; the smallest feasible `m` is found by bisection, each
+/// try packing the rectangles (in three orders: largest side, area or smallest side first;
+/// in three orientation policies: as given, all lying, all standing) with the guillotine allocator of `guillotiere` (WebRender's atlas
+/// allocator). Rectangles are `gutter` texels apart. Returns `(rect, transposed)` per demand,
+/// or `None` if nothing fits (more rectangles than texels).
+pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(AtlasRect, bool)>> {
+    if demands.is_empty() || atlas == 0 {
+        return Some(Vec::new());
+    }
+    let clean = |x: f64| if x.is_finite() && x > 0.0 { x } else { 1e-12 };
+    let d: Vec<(f64, f64)> = demands.iter().map(|e| (clean(e.0), clean(e.1))).collect();
+    let r = f64::from(atlas);
+    let area: f64 = d.iter().map(|e| e.0 * e.1).sum();
+    let lower = (area.sqrt() / r).max(d.iter().map(|e| e.0.max(e.1)).fold(0.0, f64::max) / r);
+    let try_m = |m: f64| -> Option<Vec<(AtlasRect, bool)>> {
+        let sizes: Vec<(u32, u32)> = d
+            .iter()
+            .map(|e| {
+                let side = |x: f64| (x / m).ceil().clamp(1.0, r) as u32;
+                (side(e.0), side(e.1))
+            })
+            .collect();
+        for (policy, sort) in (0..3).flat_map(|p| (0..3).map(move |o| (p, o))) {
+            let mut order: Vec<usize> = (0..d.len()).collect();
+            let key = |i: usize| {
+                let (w, h) = sizes[i];
+                match sort {
+                    0 => w.max(h),
+                    1 => w * h,
+                    _ => w.min(h),
+                }
+            };
+            order.sort_by_key(|&i| std::cmp::Reverse(key(i)));
+            let side = i32::try_from(atlas + gutter).ok()?;
+            let mut alloc = guillotiere::SimpleAtlasAllocator::new(guillotiere::size2(side, side));
+            let mut out = vec![None; d.len()];
+            let placed = order.iter().all(|&i| {
+                let (w, h) = sizes[i];
+                let turn = match policy {
+                    0 => false,
+                    1 => h > w,
+                    _ => w > h,
+                };
+                let (aw, ah) = if turn { (h, w) } else { (w, h) };
+                let size = guillotiere::size2((aw + gutter) as i32, (ah + gutter) as i32);
+                match alloc.allocate(size) {
+                    Some(rect) => {
+                        out[i] = Some((
+                            AtlasRect {
+                                x: rect.min.x as u32,
+                                y: rect.min.y as u32,
+                                w: aw,
+                                h: ah,
+                            },
+                            turn,
+                        ));
+                        true
+                    }
+                    None => false,
+                }
+            });
+            if placed {
+                return out.into_iter().collect();
+            }
+        }
+        None
+    };
+    // Grow the upper end until it packs, then bisect in log space.
+    let mut hi = lower * 1.25;
+    let mut best = None;
+    for _ in 0..40 {
+        if let Some(p) = try_m(hi) {
+            best = Some(p);
+            break;
+        }
+        hi *= 1.5;
+    }
+    let mut best = best?;
+    let mut lo = lower;
+    for _ in 0..16 {
+        let mid = (lo * hi).sqrt();
+        match try_m(mid) {
+            Some(p) => {
+                best = p;
+                hi = mid;
+            }
+            None => lo = mid,
+        }
+        if hi <= lo * 1.002 {
+            break;
+        }
+    }
+    Some(best)
+}
+
+/// The error a rectangle gives a subdivision of unit errors `(e_t, e_s)`: the worse axis.
+pub fn rect_error(demand: (f64, f64), rect: &AtlasRect, transposed: bool) -> f64 {
+    let (across, along) = if transposed {
+        (rect.h, rect.w)
+    } else {
+        (rect.w, rect.h)
+    };
+    (demand.0 / f64::from(across)).max(demand.1 / f64::from(along))
+}
+
 /// `count` equal cells in a near-square grid, row by row.
 pub fn grid(atlas: u32, gutter: u32, count: usize) -> Vec<AtlasRect> {
     let cols = (count as f64).sqrt().ceil().max(1.0) as usize;
@@ -137,6 +248,121 @@ mod tests {
         let s = split(64, 2, &[1e-12, 1.0, 0.0, f64::NAN]);
         assert!(s.iter().all(|r| r.1 >= 1));
         assert!(s.last().map(|r| r.0 + r.1 <= 64).unwrap_or(false));
+    }
+
+    fn disjoint_inside(rects: &[AtlasRect], atlas: u32, gutter: u32) {
+        for (i, a) in rects.iter().enumerate() {
+            assert!(
+                a.w >= 1 && a.h >= 1 && a.x + a.w <= atlas && a.y + a.h <= atlas,
+                "{a:?}"
+            );
+            for b in &rects[i + 1..] {
+                // Apart by the gutter: grown by it, they still do not overlap.
+                let grown = AtlasRect {
+                    w: a.w + gutter,
+                    h: a.h + gutter,
+                    ..*a
+                };
+                let other = AtlasRect {
+                    w: b.w + gutter,
+                    h: b.h + gutter,
+                    ..*b
+                };
+                assert!(!grown.overlaps(b) && !other.overlaps(a), "{a:?} {b:?}");
+            }
+        }
+    }
+
+    fn worst(demands: &[(f64, f64)], packed: &[(AtlasRect, bool)]) -> f64 {
+        demands
+            .iter()
+            .zip(packed)
+            .map(|(d, (r, t))| rect_error(*d, r, *t))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn pack_beats_the_papers_columns_on_a_wide_image() {
+        // Light near the view axis of a 4:3 image, k = 4: bottom and top are wide in t and
+        // short in s, left and right the other way round (the first subdivision of each, with
+        // the near tip, is the longest in s). The paper's columns (opposite faces together, t
+        // across) leave the left/right column much worse than the other.
+        let wide = [
+            (1433.0, 560.0),
+            (1433.0, 245.0),
+            (1433.0, 242.0),
+            (1433.0, 242.0),
+        ];
+        let long = [
+            (1146.0, 900.0),
+            (1146.0, 400.0),
+            (1100.0, 400.0),
+            (600.0, 400.0),
+        ];
+        let d: Vec<(f64, f64)> = [wide, long, wide, long].concat();
+        let r = 1024;
+        let col = |face: &[(f64, f64)]| face.iter().map(|e| e.1).collect::<Vec<_>>();
+        let heights = vec![
+            [col(&wide), col(&wide)].concat(),
+            [col(&long), col(&long)].concat(),
+        ];
+        let paper = columns(r, 2, &[1433.0, 1146.0], &heights);
+        let order = [
+            (0, 0),
+            (0, 1),
+            (0, 2),
+            (0, 3),
+            (1, 0),
+            (1, 1),
+            (1, 2),
+            (1, 3),
+        ];
+        let paper_worst = order
+            .iter()
+            .enumerate()
+            .map(|(i, &(c, j))| {
+                let e = if c == 0 { wide[i % 4] } else { long[i % 4] };
+                rect_error(e, &paper[c][j], false)
+            })
+            .fold(0.0, f64::max);
+        let packed = pack(r, 2, &d).expect("packs");
+        disjoint_inside(&packed.iter().map(|p| p.0).collect::<Vec<_>>(), r, 2);
+        let m = worst(&d, &packed);
+        assert!(m < 0.8 * paper_worst, "{m} vs the paper's {paper_worst}");
+        // Within 25% of the area bound.
+        let ideal = d.iter().map(|e| e.0 * e.1).sum::<f64>().sqrt() / f64::from(r);
+        eprintln!("packed {m:.3}, paper {paper_worst:.3}, area bound {ideal:.3}");
+        assert!(m <= 1.25 * ideal, "{m} vs ideal {ideal}: {packed:?}");
+    }
+
+    #[test]
+    fn pack_handles_many_uneven_and_bad_demands() {
+        // 32 subdivisions of very different shapes (the most a plan has).
+        let d: Vec<(f64, f64)> = (0..32)
+            .map(|i| (1.0 + (i % 5) as f64 * 3.0, 1.0 + (i % 7) as f64 * 0.5))
+            .collect();
+        for (atlas, gutter) in [(64, 2), (512, 2), (4096, 0), (16384, 3)] {
+            let packed = pack(atlas, gutter, &d).expect("packs");
+            assert_eq!(packed.len(), d.len());
+            disjoint_inside(
+                &packed.iter().map(|p| p.0).collect::<Vec<_>>(),
+                atlas,
+                gutter,
+            );
+            let area: f64 = d.iter().map(|e| e.0 * e.1).sum();
+            let ideal = area.sqrt() / f64::from(atlas);
+            let m = worst(&d, &packed);
+            assert!(
+                m <= 1.6 * ideal || atlas == 64,
+                "atlas {atlas}: {m} vs {ideal}"
+            );
+        }
+        let bad = [(f64::NAN, f64::INFINITY), (0.0, -1.0), (1.0, 1.0)];
+        let packed = pack(64, 2, &bad).expect("packs");
+        disjoint_inside(&packed.iter().map(|p| p.0).collect::<Vec<_>>(), 64, 2);
+        assert_eq!(pack(64, 2, &[]), Some(Vec::new()));
+        // More rectangles than fit.
+        assert_eq!(pack(2, 2, &[(1.0, 1.0); 9]), None);
     }
 
     #[test]

@@ -89,9 +89,10 @@ impl Region {
 /// Errors predicted for a subdivision, in the paper's units (`m = texel width / pixel width`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PredictedError {
-    /// Along the atlas x axis (the paper's `t`, Eq. 8-9 for SSM faces).
+    /// Along the atlas x axis (for SSM faces the paper's `t`, Eq. 8-9, or `s` when the
+    /// rectangle is turned, see [`Subdivision::transposed`]).
     pub m_x: f64,
-    /// Along the atlas y axis (the paper's `s`, Eq. 2-7 for SSM faces).
+    /// Along the atlas y axis (for SSM faces the paper's `s`, Eq. 2-7, or `t` when turned).
     pub m_y: f64,
     /// `max(m_x, m_y)`.
     pub m_max: f64,
@@ -118,6 +119,10 @@ pub struct Subdivision {
     pub clip_from_world: DMat4,
     /// The atlas rectangle, in texels.
     pub rect: AtlasRect,
+    /// Whether the warp lies turned in its rectangle: the warp's `s` axis (across the
+    /// iso-depth lines of an SSM face) along the atlas x axis instead of y. The SSM layout turns
+    /// rectangles where that packs the atlas tighter (see [`crate::math::layout::pack`]).
+    pub transposed: bool,
     /// Selection half-spaces `(n, d)`: a world point `p` is inside when `dot(n, p) + d >= 0` for
     /// all four. Unused entries are `(0, 0, 0, 1e30)`. Normals are unit length, so the smallest
     /// value is a distance; see [`ShadowPlan::select`].
@@ -214,8 +219,11 @@ pub(crate) struct Draft {
     pub ls_region: Vec<DVec2>,
     pub alpha: f64,
     pub n: Option<f64>,
-    /// For SSM: the analytic errors at unit resolution (`m * rect side`), x then y.
+    /// For SSM: the analytic errors at unit resolution (`m * rect side`) along `t` (the unit
+    /// square's `a`) and `s`.
     pub unit_error: Option<(f64, f64)>,
+    /// Whether the layout turned the rectangle: `s` along the atlas x axis, `a` along y.
+    pub transposed: bool,
 }
 
 /// Builds the plan for one frame. `bounds` (the scene's casters and receivers) tightens the
@@ -360,9 +368,21 @@ pub fn build_plan(
 fn assemble(ctx: &Context, draft: Draft, rect: AtlasRect) -> Subdivision {
     let r = f64::from(ctx.settings.atlas_size);
     // Unit square (a, s) -> atlas NDC: x = 2 (x0 + a w) / R - 1, y = 1 - 2 (y0 + s h) / R.
+    // Turned: x = 2 (x0 + s w) / R - 1, y = 1 - 2 (y0 + a h) / R.
+    let (a_col, s_col) = if draft.transposed {
+        (
+            DVec3::new(0.0, -2.0 * f64::from(rect.h) / r, 0.0),
+            DVec3::new(2.0 * f64::from(rect.w) / r, 0.0, 0.0),
+        )
+    } else {
+        (
+            DVec3::new(2.0 * f64::from(rect.w) / r, 0.0, 0.0),
+            DVec3::new(0.0, -2.0 * f64::from(rect.h) / r, 0.0),
+        )
+    };
     let to_ndc = DMat3::from_cols(
-        DVec3::new(2.0 * f64::from(rect.w) / r, 0.0, 0.0),
-        DVec3::new(0.0, -2.0 * f64::from(rect.h) / r, 0.0),
+        a_col,
+        s_col,
         DVec3::new(
             2.0 * f64::from(rect.x) / r - 1.0,
             1.0 - 2.0 * f64::from(rect.y) / r,
@@ -386,12 +406,14 @@ fn assemble(ctx: &Context, draft: Draft, rect: AtlasRect) -> Subdivision {
         region: draft.region,
         clip_from_world: clip_from_light * ctx.basis.light_from_world(),
         rect,
+        transposed: draft.transposed,
         planes: draft.planes,
         ls_region: draft.ls_region,
         alpha: draft.alpha,
         n: draft.n,
         predicted: match unit {
-            Some((ex, ey)) => {
+            Some((et, es)) => {
+                let (ex, ey) = if draft.transposed { (es, et) } else { (et, es) };
                 let m_x = ex / f64::from(rect.w);
                 let m_y = ey / f64::from(rect.h);
                 PredictedError {

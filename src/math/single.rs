@@ -87,6 +87,7 @@ pub(crate) fn build(ctx: &Context) -> Draft {
         alpha,
         n,
         unit_error: None,
+        transposed: false,
     }
 }
 

@@ -53,29 +53,42 @@
 //! so there `n` is raised to at least `2 (1 - z_lo)`, which bounds the factor by about 2.
 //!
 //! # Face subdivisions, warps, layout and error
-//! Split `z_c` at `alpha^(i/k)`; subdivision `i` rescaled by `1 / alpha^(i/k)` is the canonical
-//! frustum with ratio `alpha^(1/k)`. Each gets the warp `W = 1 + b v'`, `s = (1 + b) v' / W` with
-//! `v' = (zeta - zeta_lo) / (alpha_k - zeta_lo)` and `b = (alpha_k - zeta_lo) / (zeta_lo - 1 + n)`,
-//! `t = x_c / W` spanning the warp frustum through the far corners (`|t| <= alpha_k / (1 + b)`).
-//! With `L` the half-length of the projected far edge and `h` the distance from `e` to it in the
-//! light plane, the errors at unit resolution are, for subdivision `i` of a face:
+//! The paper splits `z_c` at `alpha^(i/k)`, which covers the whole face. With scene bounds a
+//! face's receivers often span less: `z_c` in `[z_min, z_max]` (the extremes of the receivers'
+//! hull clipped to the wedge). So the face is split geometrically over `[z_start, z_max]` with
+//! `z_start = max(z_min, 1)`, at `z_i = z_start (z_max / z_start)^(i / k)`, and the tip below 1
+//! joins the first subdivision as above. (Without bounds, or with receivers filling the face,
+//! `z_min <= 1` and `z_max = alpha`: the paper's splits.) Subdivision `i` rescaled by `1 / z_i`
+//! is the canonical frustum with ratio `alpha_k = z_(i+1) / z_i`. Each gets the warp
+//! `W = 1 + b v'`, `s = (1 + b) v' / W` with `v' = (zeta - zeta_lo) / (alpha_k - zeta_lo)` and
+//! `b = (alpha_k - zeta_lo) / (zeta_lo - 1 + n)`, and `t = x_c / W`. The paper's warp frustum
+//! runs through the far corners (`|t| <= t_max = alpha_k / (1 + b)`); here `t` spans only
+//! `[t_lo, t_hi]`, the range of the subdivision's receivers (`t` is projective, so its extremes
+//! over the convex region are at its vertices). With `L` the half-length of the projected far
+//! edge and `h` the distance from `e` to it in the light plane, the errors at unit resolution are,
+//! for subdivision `i` of a face:
 //!
 //! - `e_s = H h / (alpha near 2 tan(theta_y)) * max over zeta in {1, alpha_k} of
 //!   (alpha_k - zeta_lo) W(zeta)^2 / ((1 + b) zeta)` (exact: the iso-`s` lines are parallel to
 //!   `ab`); in the 2D setting `h = far`, `zeta_lo = 1` and this is `H (alpha_k - 1) g_max / (2
 //!   tan(theta))`, Eq. 2-5;
-//! - `e_t = H L / (alpha near tan(theta_y)) * alpha_k W(1) / (1 + b)` (an upper bound: the shear
-//!   only narrows the beams across iso-`t` lines; exact for symmetric faces); in the 2D setting
-//!   `L = far tan(theta_x)` and this is Eq. 8 at `z = 1`, i.e. Eq. 9 with `r_p` the image width.
+//! - `e_t = H L / (alpha near tan(theta_y)) * alpha_k W(1) / (1 + b) * (t_hi - t_lo) / (2 t_max)`
+//!   (an upper bound: the shear only narrows the beams across iso-`t` lines; exact for symmetric
+//!   faces); in the 2D setting `L = far tan(theta_x)`, the fit is the whole range, and this is
+//!   Eq. 8 at `z = 1`, i.e. Eq. 9 with `r_p` the image width.
 //!
-//! The atlas is split across (t) into one column per pair of opposite faces (bottom/top,
-//! left/right), widths proportional to the pair's largest `e_t`, then each column down (s) into
-//! its subdivisions, heights proportional to `e_s` (Eq. 6). A subdivision's predicted maximum
-//! error is `max(e_t / width, e_s / height)`.
+//! The paper's layout splits the atlas across (t) into one column per pair of opposite faces
+//! (bottom/top, left/right), widths proportional to the pair's largest `e_t`, then each column
+//! down (s) into its subdivisions, heights proportional to `e_s` (Eq. 6). That is optimal when all
+//! faces have one shape; they do not (a 4:3 image's left and right faces are long in `s`, its top
+//! and bottom faces wide in `t`), so by default the rectangles are also packed at the smallest
+//! common error (each `ceil(e_t / m) x ceil(e_s / m)`, possibly turned a quarter,
+//! [`layout::pack`]) and the packing is used where its worst error is lower. A subdivision's
+//! predicted maximum error is `max(e_t / t side, e_s / s side)` of its rectangle.
 //!
 //! # Selection
 //! Planes parallel to the light through the face's two lateral edges `E F_a`, `E F_b` (the
-//! wedge) and through the split lines `z_c = alpha^(i/k)` (Sec. 5.1).
+//! wedge) and through the split lines `z_c = z_i` (Sec. 5.1).
 
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
@@ -89,6 +102,10 @@ use super::warp;
 /// Faces with `|dot(n, d)|` at most this are edge-on and left out.
 pub const EDGE_ON: f64 = 1e-9;
 
+/// Relative margin of the fits to the receivers (far end of a face, lateral range of a
+/// subdivision): rounding in the canonical transform must not push a receiver off its rectangle.
+const FIT_PAD: f64 = 1e-7;
+
 /// Builds the SSM subdivisions and lays them out.
 pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
     let cam = &ctx.fitted;
@@ -100,9 +117,6 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
     let basis = &ctx.basis;
     let d = basis.d;
     let corners = cam.corners_at(far);
-    let splits: Vec<f64> = (0..=k)
-        .map(|i| alpha.powf(f64::from(i) / f64::from(k)))
-        .collect();
 
     // Drafts for the pair bottom/top (column 0) and left/right (column 1).
     let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
@@ -141,11 +155,22 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
         if wedge.len() < 3 || geom::polygon_area(&wedge).abs() <= min_area {
             continue; // no receivers
         }
-        let z_lo = wedge
+        // The face's receivers span z_c in [z_min, z_max]; the face is split over that range
+        // only (below 1 it is the tip, see above), so no atlas space goes to depths where the
+        // face holds nothing.
+        let (z_min, z_max) = wedge
             .iter()
-            .map(|q| q.y)
-            .fold(f64::INFINITY, f64::min)
-            .clamp(0.0, 1.0);
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(q.y), hi.max(q.y))
+            });
+        let z_lo = z_min.clamp(0.0, 1.0);
+        let z_start = z_min.clamp(1.0, alpha);
+        let z_end = (z_max * (1.0 + FIT_PAD))
+            .min(alpha)
+            .max(z_start * (1.0 + 1e-6));
+        let splits: Vec<f64> = (0..=k)
+            .map(|i| z_start * (z_end / z_start).powf(f64::from(i) / f64::from(k)))
+            .collect();
         let half_far_edge = 0.5 * (b - a).length();
         let height = geom::cross2(b - a, e - a).abs() / (b - a).length();
 
@@ -198,8 +223,23 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
                 lin.y_axis.extend(0.0),
                 (-(lin * e)).extend(1.0),
             );
-            let t_max = alpha_k / (1.0 + bw) * (1.0 + 1e-9);
-            let h = warp::perspective_warp(scale * to_canon, bw, -t_max, t_max);
+            // The warp frustum through the far corners spans |t| <= t_max; the receivers of the
+            // region may need less, and t = x / W is projective, so its extremes over the convex
+            // region are at its vertices.
+            let t_max = alpha_k / (1.0 + bw);
+            let frame = scale * to_canon;
+            let (t_lo, t_hi) =
+                region
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                        let p = frame * uncanon(*q).extend(1.0);
+                        let t = p.x / (1.0 + bw * p.y.clamp(0.0, 1.0));
+                        (lo.min(t), hi.max(t))
+                    });
+            let pad = FIT_PAD * t_max;
+            let (t_lo, t_hi) = ((t_lo - pad).max(-t_max), (t_hi + pad).min(t_max));
+            let t_fit = ((t_hi - t_lo) / (2.0 * t_max)).clamp(1e-9, 1.0);
+            let h = warp::perspective_warp(frame, bw, t_lo, t_hi);
 
             let w_at = |zeta: f64| 1.0 + bw * (zeta - zeta_lo) / range;
             let tan_y = cam.tan_half_fov_y();
@@ -209,7 +249,8 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
                     .map(|&zeta| range * w_at(zeta).powi(2) / ((1.0 + bw) * zeta))
                     .fold(0.0, f64::max);
             let e_t = cam.height_px * half_far_edge / (alpha * near * tan_y) * alpha_k * w_at(1.0)
-                / (1.0 + bw);
+                / (1.0 + bw)
+                * t_fit;
 
             let mut planes = [UNUSED_PLANE; 4];
             planes[0] = wedge_a;
@@ -235,6 +276,7 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
                 alpha: alpha_k,
                 n: n.is_finite().then_some(n),
                 unit_error: Some((e_t, e_s)),
+                transposed: false,
             });
         }
     }
@@ -249,13 +291,38 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
         .iter()
         .map(|c| c.iter().map(|dr| unit(dr).1).collect())
         .collect();
-    let rects = layout::columns(
+    let paper = layout::columns(
         ctx.settings.atlas_size,
         ctx.settings.gutter,
         &widths,
         &heights,
     );
-    let drafts: Vec<Draft> = columns.into_iter().flatten().collect();
-    let rects: Vec<AtlasRect> = rects.into_iter().flatten().collect();
+    let mut drafts: Vec<Draft> = columns.into_iter().flatten().collect();
+    let paper: Vec<AtlasRect> = paper.into_iter().flatten().collect();
+    let demands: Vec<(f64, f64)> = drafts.iter().map(unit).collect();
+    let worst = |placed: &mut dyn Iterator<Item = (AtlasRect, bool)>| {
+        placed
+            .zip(&demands)
+            .map(|((r, t), d)| layout::rect_error(*d, &r, t))
+            .fold(0.0, f64::max)
+    };
+    let paper_worst = worst(&mut paper.iter().map(|r| (*r, false)));
+    let packed = ctx
+        .settings
+        .packed_layout
+        .then(|| layout::pack(ctx.settings.atlas_size, ctx.settings.gutter, &demands))
+        .flatten()
+        .filter(|p| worst(&mut p.iter().copied()) < paper_worst);
+    let rects = match packed {
+        Some(p) => p
+            .into_iter()
+            .zip(drafts.iter_mut())
+            .map(|((rect, transposed), dr)| {
+                dr.transposed = transposed;
+                rect
+            })
+            .collect(),
+        None => paper,
+    };
     (drafts, rects)
 }

@@ -287,6 +287,10 @@ pub struct MethodSettings {
     pub atlas_size: u32,
     /// Texels left empty between atlas rectangles, so PCF never reads a neighbour.
     pub gutter: u32,
+    /// SSM: pack the subdivisions' rectangles at the smallest common error (turning them where
+    /// that fits better), instead of the paper's layout (a column per pair of opposite faces);
+    /// the packing is only used where it beats the paper's. See [`super::layout::pack`].
+    pub packed_layout: bool,
 }
 
 impl Default for MethodSettings {
@@ -299,6 +303,7 @@ impl Default for MethodSettings {
             tsm_focus: 0.3,
             atlas_size: 2048,
             gutter: 2,
+            packed_layout: true,
         }
     }
 }

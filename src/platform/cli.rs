@@ -86,6 +86,10 @@ pub struct MethodArgs {
     /// Texels between atlas rectangles.
     #[arg(long, default_value_t = 2)]
     pub gutter: i64,
+    /// SSM atlas layout: packed (the rectangles packed at the smallest common error) or paper
+    /// (a column per pair of opposite faces, as in the paper).
+    #[arg(long, default_value = "packed")]
+    pub layout: String,
 }
 
 /// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
@@ -131,6 +135,11 @@ impl MethodArgs {
             .map_err(|_| format!("--atlas must be positive (got {})", self.atlas))?;
         let gutter = u32::try_from(self.gutter)
             .map_err(|_| format!("--gutter must be >= 0 (got {})", self.gutter))?;
+        let packed_layout = match self.layout.as_str() {
+            "packed" => true,
+            "paper" => false,
+            other => return Err(format!("--layout must be packed or paper (got {other:?})")),
+        };
         let s = MethodSettings {
             method,
             xi: self.xi,
@@ -139,6 +148,7 @@ impl MethodArgs {
             tsm_focus: self.tsm_focus,
             atlas_size: atlas,
             gutter,
+            packed_layout,
         };
         s.validate()?;
         Ok(s)

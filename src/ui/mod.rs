@@ -179,6 +179,12 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                         egui::Slider::new(&mut m.k, 1..=MethodSettings::MAX_K)
                             .text("k (face subdivisions)"),
                     );
+                    ui.checkbox(&mut m.packed_layout, "packed atlas")
+                        .on_hover_text(
+                            "Pack the rectangles at the smallest common error, turning them \
+                             where that fits better. Off: the paper's layout, a column per \
+                             pair of opposite faces.",
+                        );
                 }
                 Method::Lispsm => {
                     ui.add(egui::Slider::new(&mut m.xi, -1.0..=1.0).text("xi"));

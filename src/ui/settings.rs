@@ -155,6 +155,13 @@ impl AppSettings {
             "k" => m.k = parse_u32(key, value, 1, MethodSettings::MAX_K)?,
             "lambda" => m.lambda = parse_f64(key, value, 0.0, 1.0)?,
             "focus" => m.tsm_focus = parse_f64(key, value, 0.01, 0.99)?,
+            "layout" => {
+                m.packed_layout = match value {
+                    "packed" => true,
+                    "paper" => false,
+                    _ => return Err(format!("ignored layout={value}: expected packed or paper")),
+                }
+            }
             "atlas" => {
                 m.atlas_size = parse_u32(
                     key,
@@ -218,7 +225,7 @@ impl AppSettings {
             Pcf::X5 => "5x5",
         };
         format!(
-            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}",
+            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}",
             self.scene.name(),
             self.detail,
             m.method.name(),
@@ -242,6 +249,7 @@ impl AppSettings {
             self.light_world_azimuth_deg,
             self.light_world_elevation_deg,
             u8::from(self.render.measure),
+            if m.packed_layout { "packed" } else { "paper" },
         )
     }
 }
@@ -265,6 +273,7 @@ mod tests {
         s.light_in_world = true;
         s.light_world_elevation_deg = 20.0;
         s.render.measure = true;
+        s.method.packed_layout = false;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
@@ -295,9 +304,9 @@ mod tests {
         let mut s = AppSettings::default();
         let before = s.clone();
         let msgs = s.apply_fragment(
-            "scene=nope&xi=NaN&k=99&atlas=1000000&angle=-5&view=x&pcf=7x7&bogus=1&method=ssm&k=3",
+            "scene=nope&xi=NaN&k=99&atlas=1000000&angle=-5&view=x&pcf=7x7&bogus=1&layout=x&method=ssm&k=3",
         );
-        assert_eq!(msgs.len(), 8, "{msgs:?}");
+        assert_eq!(msgs.len(), 9, "{msgs:?}");
         assert_eq!(s.method.k, 3, "valid entries still apply");
         assert_eq!(s.scene, before.scene);
         assert_eq!(s.method.xi, before.method.xi);
