@@ -217,3 +217,107 @@ fn ray_cast_ground_truth_agrees_where_the_error_is_small() {
         "lower m must mean fewer misclassified pixels: {rates:?}"
     );
 }
+
+#[test]
+fn visible_depth_range_matches_ray_casting_and_tightens_the_plan() {
+    let Some(gpu) = gpu_or_skip("visible_depth_range_matches_ray_casting_and_tightens_the_plan")
+    else {
+        return;
+    };
+    // The forest's trail camera stands inside the scene bounds: bounds alone fit near to the
+    // near plane, the drawn pixels start metres away.
+    let scene = Scene::build(SceneKind::Forest, 0);
+    let rc = Raycaster::new(&scene);
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, W, H);
+    let cam = scene
+        .camera
+        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    let light = scene.default_light(&cam);
+    let settings = MethodSettings {
+        method: Method::Ssm,
+        k: 3,
+        atlas_size: 1024,
+        ..Default::default()
+    };
+    let bounds_plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
+    let gs = GpuScene::new(&gpu.device, &scene);
+    let rs = RenderSettings {
+        depth_range: true,
+        ..Default::default()
+    };
+    let f =
+        render_frame(&gpu, &mut renderer, &target, &gs, &bounds_plan, &cam, &rs).expect("frame");
+    let (lo, hi) = f.visible_depth.expect("a visible depth range");
+    // Ray-cast view depths of the pixel centres.
+    let (mut rlo, mut rhi) = (f64::INFINITY, 0.0f64);
+    for y in 0..H {
+        for x in 0..W {
+            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(W) - 1.0;
+            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(H);
+            let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
+            if let Some(hit) = rc.primary(cam.position, dir) {
+                let z = cam.view_depth(hit.position);
+                if z <= cam.far {
+                    rlo = rlo.min(z);
+                    rhi = rhi.max(z);
+                }
+            }
+        }
+    }
+    assert!(
+        (lo - rlo).abs() <= 0.01 * rlo && (hi - rhi).abs() <= 0.01 * rhi,
+        "GPU range ({lo}, {hi}) vs ray cast ({rlo}, {rhi})"
+    );
+    assert!(
+        bounds_plan.near < 0.5 * lo,
+        "bounds plan near {}",
+        bounds_plan.near
+    );
+    let plan =
+        ssm::math::build_plan_visible(&cam, &light, Some(&scene.bounds), Some((lo, hi)), &settings)
+            .expect("plan");
+    let margin = ssm::math::VISIBLE_MARGIN;
+    assert!(
+        (plan.near - lo * (1.0 - margin)).abs() < 1e-9 * lo,
+        "near {}",
+        plan.near
+    );
+    assert!(plan.far <= hi * (1.0 + margin) + 1e-9, "far {}", plan.far);
+    // A tighter fit must lower the error bound and the measured error.
+    assert!(
+        plan.predicted_max_m < 0.8 * bounds_plan.predicted_max_m,
+        "{} vs {}",
+        plan.predicted_max_m,
+        bounds_plan.predicted_max_m
+    );
+    let measured = |p: &ssm::math::ShadowPlan, r: &mut Renderer| {
+        let rs = RenderSettings {
+            measure: true,
+            ..Default::default()
+        };
+        render_frame(&gpu, r, &target, &gs, p, &cam, &rs)
+            .expect("frame")
+            .error
+            .expect("stats")
+            .max_m
+    };
+    let (m_bounds, m_visible) = (
+        measured(&bounds_plan, &mut renderer),
+        measured(&plan, &mut renderer),
+    );
+    assert!(m_visible < 0.8 * m_bounds, "{m_visible} vs {m_bounds}");
+    // Nothing drawn: no range.
+    let empty = Scene {
+        objects: Vec::new(),
+        ..wall(50.0)
+    };
+    let gs = GpuScene::new(&gpu.device, &empty);
+    let f =
+        render_frame(&gpu, &mut renderer, &target, &gs, &bounds_plan, &cam, &rs).expect("frame");
+    assert_eq!(f.visible_depth, None);
+}

@@ -40,8 +40,11 @@ struct Subdivision {
     color: vec4<f32>,
 }
 
-// The subdivision a world point belongs to: the largest smallest-plane value (ties: lowest
-// index). The same rule as ShadowPlan::select in src/math/plan.rs.
+// The subdivision a world point belongs to: the first whose smallest plane value is >= 0 (the
+// point is inside it; regions are disjoint, so no later one scores more), else the largest
+// smallest-plane value (ties: lowest index). The same rule as ShadowPlan::select in
+// src/math/plan.rs. Stopping at the first region that holds the point halves the loop on
+// average, which matters with 16 subdivisions on a CPU rasterizer.
 fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
     var best = 0u;
     var best_score = -3.0e38;
@@ -50,6 +53,9 @@ fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
         for (var j = 0u; j < 4u; j = j + 1u) {
             let pl = subdivisions[i].planes[j];
             score = min(score, dot(pl.xyz, p) + pl.w);
+        }
+        if (score >= 0.0) {
+            return i;
         }
         if (score > best_score) {
             best_score = score;

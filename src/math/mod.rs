@@ -24,5 +24,8 @@ pub mod types;
 pub mod warp;
 
 pub use layout::AtlasRect;
-pub use plan::{Face, PlanError, PredictedError, Region, ShadowPlan, Subdivision, build_plan};
+pub use plan::{
+    Face, PlanError, PredictedError, Region, ShadowPlan, Subdivision, VISIBLE_MARGIN, build_plan,
+    build_plan_visible,
+};
 pub use types::{Aabb, Camera, Light, Method, MethodSettings};

@@ -234,6 +234,26 @@ pub fn build_plan(
     bounds: Option<&Aabb>,
     settings: &MethodSettings,
 ) -> Result<ShadowPlan, PlanError> {
+    build_plan_visible(camera, light, bounds, None, settings)
+}
+
+/// Relative margin put around a visible depth range (see [`build_plan_visible`]): the range is
+/// a frame old, so a moving camera may see a little nearer or farther than it says.
+pub const VISIBLE_MARGIN: f64 = 0.1;
+
+/// [`build_plan`], with the near and far distances also fitted to `visible_depth`: the smallest
+/// and largest view depth of any visible pixel, read from the depth buffer of the previous
+/// frame (as sample distribution shadow maps do, Lauritzen et al. 2011). Scene bounds are
+/// conservative: a camera inside them (a walk through a forest) counts the air between it and
+/// the ground as receivers, down to the near plane. The range is widened by [`VISIBLE_MARGIN`]
+/// and ignored when it is not a finite, positive, ordered pair. Every method gets the same fit.
+pub fn build_plan_visible(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    settings: &MethodSettings,
+) -> Result<ShadowPlan, PlanError> {
     camera.validate().map_err(PlanError)?;
     settings.validate().map_err(PlanError)?;
     let d = light
@@ -276,8 +296,15 @@ pub fn build_plan(
             let z = camera.view_depth(*p);
             (lo.min(z), hi.max(z))
         });
+    let (zmin, zmax) = match visible_depth {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (
+            zmin.max(lo * (1.0 - VISIBLE_MARGIN)),
+            zmax.min(hi * (1.0 + VISIBLE_MARGIN)),
+        ),
+        _ => (zmin, zmax),
+    };
     let mut fitted = *camera;
-    fitted.near = zmin.max(camera.near);
+    fitted.near = zmin.max(camera.near).min(camera.far);
     fitted.far = zmax.min(camera.far).max(fitted.near * (1.0 + 1e-6));
     let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
     let receivers = if receivers.len() >= 3 { receivers } else { all };
@@ -456,6 +483,11 @@ pub fn select(subdivisions: &[Subdivision], p: DVec3) -> Option<usize> {
     let mut best_score = f64::NEG_INFINITY;
     for (i, s) in subdivisions.iter().enumerate() {
         let score = selection_score(s, p);
+        if score >= 0.0 {
+            // Inside: regions are disjoint, so no later one scores more (ties at 0 go to the
+            // lowest index either way). The shader stops here too.
+            return Some(i);
+        }
         if score > best_score {
             best_score = score;
             best = Some(i);
@@ -465,8 +497,9 @@ pub fn select(subdivisions: &[Subdivision], p: DVec3) -> Option<usize> {
 }
 
 impl ShadowPlan {
-    /// The subdivision a world point belongs to, by the rule the fragment shader uses: the one
-    /// whose smallest selection-plane value is largest (ties: the lowest index). A point inside
+    /// The subdivision a world point belongs to, by the rule the fragment shader uses: the first
+    /// whose smallest selection-plane value is `>= 0`, else the one where it is largest (ties:
+    /// the lowest index); both are the argmax, since regions are disjoint. A point inside
     /// one region scores `>= 0` there and `<= 0` in every other, so this is that region; a point
     /// a rounding error outside every region goes to the nearest. `None` when there are no
     /// subdivisions.

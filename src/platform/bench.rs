@@ -12,7 +12,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::headless::{Gpu, Target, read_measure_image, render_frame};
-use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
+use crate::math::{Camera, Light, Method, MethodSettings, build_plan, build_plan_visible};
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
 use crate::scene::{Scene, SceneKind};
@@ -35,6 +35,10 @@ pub struct BenchArgs {
     /// Only these atlas sizes (comma-separated).
     #[arg(long)]
     pub atlases: Option<String>,
+    /// Near/far fit of every method's plan: visible (to the depth range of the pixels drawn,
+    /// within the scene bounds) or bounds (to the scene bounds only).
+    #[arg(long, default_value = "visible")]
+    pub fit: String,
 }
 
 fn parse_list<T: std::str::FromStr>(
@@ -77,6 +81,12 @@ pub struct Record {
     pub atlas: u32,
     /// Light-view angle, degrees.
     pub light_view_angle_deg: f64,
+    /// How near and far were fitted: `visible` (depth range of the drawn pixels) or `bounds`.
+    pub fit: &'static str,
+    /// Near distance of the plan after fitting.
+    pub near: f64,
+    /// Far distance of the plan after fitting.
+    pub far: f64,
     /// Measured error statistics over visible pixels.
     pub max_m: f64,
     /// Mean m.
@@ -131,6 +141,8 @@ struct Sweep {
     size: (u32, u32),
     warmup: usize,
     frames: usize,
+    /// Fit near and far to the visible depth range (else to the scene bounds only).
+    fit_visible: bool,
 }
 
 fn sweep(quick: bool) -> Sweep {
@@ -151,6 +163,7 @@ fn sweep(quick: bool) -> Sweep {
             size: (256, 192),
             warmup: 1,
             frames: 3,
+            fit_visible: true,
         };
     }
     let mut methods = vec![
@@ -172,6 +185,7 @@ fn sweep(quick: bool) -> Sweep {
         size: (512, 384),
         warmup: 2,
         frames: 5,
+        fit_visible: true,
     }
 }
 
@@ -237,6 +251,11 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         }
         sw.atlases = v;
     }
+    sw.fit_visible = match args.fit.as_str() {
+        "visible" => true,
+        "bounds" => false,
+        other => return Err(format!("--fit must be visible or bounds (got {other:?})")),
+    };
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
@@ -251,6 +270,23 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
             f64::from(sw.size.0) / f64::from(sw.size.1),
             f64::from(sw.size.1),
         );
+        // The depth buffer does not depend on the shadow method: one range per camera.
+        let visible = if sw.fit_visible {
+            let plan = build_plan(
+                &cam,
+                &scene.default_light(&cam),
+                Some(&scene.bounds),
+                &MethodSettings::default(),
+            )
+            .map_err(|e| e.to_string())?;
+            let rs = RenderSettings {
+                depth_range: true,
+                ..Default::default()
+            };
+            render_frame(&gpu, &mut renderer, &target, &gpu_scene, &plan, &cam, &rs)?.visible_depth
+        } else {
+            None
+        };
         for &angle in &sw.angles {
             let light = Light::from_view_angle(
                 &cam,
@@ -276,6 +312,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
                         scale,
                         &cam,
                         &light,
+                        visible,
                         angle,
                         settings,
                         &sw,
@@ -315,6 +352,7 @@ fn measure_one(
     scale: f64,
     cam: &Camera,
     light: &Light,
+    visible: Option<(f64, f64)>,
     angle: f64,
     settings: MethodSettings,
     sw: &Sweep,
@@ -324,7 +362,8 @@ fn measure_one(
     for _ in 0..sw.frames.max(1) {
         let t = Instant::now();
         plan = Some(
-            build_plan(cam, light, Some(&scene.bounds), &settings).map_err(|e| e.to_string())?,
+            build_plan_visible(cam, light, Some(&scene.bounds), visible, &settings)
+                .map_err(|e| e.to_string())?,
         );
         plan_us.push(t.elapsed().as_secs_f64() * 1e6);
     }
@@ -367,6 +406,13 @@ fn measure_one(
         xi,
         atlas: settings.atlas_size,
         light_view_angle_deg: angle,
+        fit: if visible.is_some() {
+            "visible"
+        } else {
+            "bounds"
+        },
+        near: plan.near,
+        far: plan.far,
         max_m: e.max_m,
         mean_m: e.mean_m,
         p95_m: e.p95_m,
@@ -550,6 +596,11 @@ fn report(
         sw.frames,
         records.len()
     );
+    md += if sw.fit_visible {
+        "Every method's near and far are fitted to the scene bounds and to the depth range of the drawn pixels (widened by 10%, as sample distribution shadow maps do); `--fit bounds` fits to the bounds only.\n"
+    } else {
+        "Every method's near and far are fitted to the scene bounds only (`--fit bounds`).\n"
+    };
     md += "m = shadow texel beam width / pixel beam width (worse atlas axis), measured per visible pixel on the GPU; percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median).\n\n";
 
     md += "## Targets\n\n";

@@ -147,6 +147,9 @@ pub struct Frame {
     pub frame_ms: f64,
     /// Error statistics, when `settings.measure` was on and the device can measure.
     pub error: Option<ErrorStats>,
+    /// The visible depth range, when `settings.depth_range` was on and the device has compute
+    /// shaders (`None` too when no pixel was drawn).
+    pub visible_depth: Option<(f64, f64)>,
 }
 
 /// Renders one frame and reads it back.
@@ -181,6 +184,11 @@ pub fn render_frame(
     } else {
         None
     };
+    let visible_depth = if settings.depth_range {
+        renderer.read_visible_depth(&gpu.device)
+    } else {
+        None
+    };
     let image = target.read(gpu)?;
     Ok(Frame {
         image,
@@ -188,6 +196,7 @@ pub fn render_frame(
         pass_times,
         frame_ms,
         error,
+        visible_depth,
     })
 }
 

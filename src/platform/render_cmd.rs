@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::cli::{MethodArgs, light_from_angles};
 use super::headless::{Gpu, Target, render_frame};
 use super::label;
-use crate::math::{MethodSettings, ShadowPlan, build_plan};
+use crate::math::{MethodSettings, ShadowPlan, build_plan, build_plan_visible};
 use crate::render::{GpuScene, Pcf, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 
@@ -61,6 +61,10 @@ pub struct RenderArgs {
     /// Print the frame's figures as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Near/far fit: visible (a first frame measures the depth range of the drawn pixels, the
+    /// picture is the second) or bounds (the scene bounds only).
+    #[arg(long, default_value = "visible")]
+    pub fit: String,
 }
 
 /// Parses a PCF name.
@@ -99,6 +103,9 @@ struct Report {
     height: u32,
     atlas: u32,
     light_view_angle_deg: f64,
+    fit: &'static str,
+    near: f64,
+    far: f64,
     subdivisions: usize,
     subdivisions_drawn: usize,
     rects: Vec<RectReport>,
@@ -117,6 +124,8 @@ struct Report {
 pub struct Setup {
     /// The camera.
     pub camera: crate::math::Camera,
+    /// The light.
+    pub light: crate::math::Light,
     /// The plan.
     pub plan: ShadowPlan,
     /// Microseconds spent building the plan.
@@ -160,6 +169,7 @@ pub fn setup(
     let plan_us = start.elapsed().as_secs_f64() * 1e6;
     Ok(Setup {
         camera,
+        light,
         plan,
         plan_us,
         warnings,
@@ -171,6 +181,11 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let settings = args.method.settings()?;
     let kind: SceneKind = args.scene.parse()?;
     let view: ViewMode = args.view.parse()?;
+    let fit_visible = match args.fit.as_str() {
+        "visible" => true,
+        "bounds" => false,
+        other => return Err(format!("--fit must be visible or bounds (got {other:?})")),
+    };
     let render_settings = RenderSettings {
         view,
         // Measure too: the figures go into the JSON report.
@@ -195,7 +210,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
     let size = (args.width, args.height);
-    let s = setup(
+    let mut s = setup(
         &scene,
         size,
         args.path_t,
@@ -208,6 +223,34 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     }
     let gpu_scene = GpuScene::new(&gpu.device, &scene);
     let target = Target::new(&gpu.device, size.0, size.1);
+    let mut visible = None;
+    if fit_visible {
+        let probe = RenderSettings {
+            depth_range: true,
+            measure: false,
+            ..render_settings
+        };
+        visible = render_frame(
+            &gpu,
+            &mut renderer,
+            &target,
+            &gpu_scene,
+            &s.plan,
+            &s.camera,
+            &probe,
+        )?
+        .visible_depth;
+        let start = Instant::now();
+        s.plan = build_plan_visible(
+            &s.camera,
+            &s.light,
+            Some(&scene.bounds),
+            visible,
+            &s.plan.settings,
+        )
+        .map_err(|e| e.to_string())?;
+        s.plan_us = start.elapsed().as_secs_f64() * 1e6;
+    }
     let mut frame = render_frame(
         &gpu,
         &mut renderer,
@@ -247,6 +290,13 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         height: size.1,
         atlas: frame.stats.atlas_size,
         light_view_angle_deg: s.plan.light_view_angle_deg,
+        fit: if visible.is_some() {
+            "visible"
+        } else {
+            "bounds"
+        },
+        near: s.plan.near,
+        far: s.plan.far,
         subdivisions: s.plan.subdivisions.len(),
         subdivisions_drawn: frame.stats.subdivisions_drawn,
         rects: s

@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use glam::DVec3;
 use wasm_bindgen::prelude::*;
 
-use crate::math::{Camera, MethodSettings, build_plan};
+use crate::math::{Camera, MethodSettings, build_plan_visible};
 use crate::render::{GpuScene, Renderer, ViewMode};
 use crate::scene::Scene;
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
@@ -167,7 +167,8 @@ impl WebApp {
         let mut degraded = Vec::new();
         if !renderer.can_measure() {
             degraded.push(
-                "no compute shaders: the error m is not measured (the error view still shows it)"
+                "no compute shaders: the error m is not measured (the error view still shows it), \
+                 and near/far are fitted to the scene bounds only (no visible depth range)"
                     .into(),
             );
         }
@@ -412,7 +413,17 @@ impl eframe::App for WebApp {
             let camera = self.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
             let light = self.settings.light(&camera);
             let t0 = web_time_ms();
-            let plan = build_plan(&camera, &light, Some(&self.scene.bounds), &settings);
+            let visible = self
+                .renderer
+                .visible_depth()
+                .filter(|_| self.settings.render.depth_range);
+            let plan = build_plan_visible(
+                &camera,
+                &light,
+                Some(&self.scene.bounds),
+                visible,
+                &settings,
+            );
             let plan_us = (web_time_ms() - t0) * 1e3;
             match plan {
                 Ok(plan) => {
@@ -439,6 +450,7 @@ impl eframe::App for WebApp {
                         f.overdraw = stats.overdraw;
                         f.plan_us = plan_us;
                         f.predicted_max_m = plan.predicted_max_m;
+                        f.fit = Some((plan.near, plan.far, visible.is_some()));
                         f.atlas_size = stats.atlas_size;
                         f.rects = ui::rect_infos(&plan);
                         f.pass_ms = self

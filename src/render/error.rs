@@ -103,10 +103,8 @@ pub struct ErrorMeasure {
     bgl: wgpu::BindGroupLayout,
     hist: wgpu::Buffer,
     partial: wgpu::Buffer,
-    readback: wgpu::Buffer,
+    readback: super::readback::Readback,
     workgroups: (u32, u32),
-    /// Browser path: 0 idle, 1 mapping, 2 mapped (the readback may only be copied into idle).
-    state: std::sync::Arc<std::sync::atomic::AtomicU8>,
     /// Browser path: the statistics read at an earlier frame.
     pub last: Option<ErrorStats>,
 }
@@ -204,13 +202,12 @@ impl ErrorMeasure {
                 partial_bytes,
                 U::STORAGE | U::COPY_SRC,
             ),
-            readback: buf(
+            readback: super::readback::Readback::new(
+                device,
                 "error readback",
                 Self::HIST_BYTES + partial_bytes,
-                U::MAP_READ | U::COPY_DST,
             ),
             workgroups,
-            state: Default::default(),
             last: None,
         }
     }
@@ -251,14 +248,15 @@ impl ErrorMeasure {
             pass.set_bind_group(0, &bg, &[]);
             pass.dispatch_workgroups(self.workgroups.0, self.workgroups.1, 1);
         }
-        if self.state.load(std::sync::atomic::Ordering::Acquire) != 0 {
+        if !self.readback.is_idle() {
             return false;
         }
-        encoder.copy_buffer_to_buffer(&self.hist, 0, &self.readback, 0, Self::HIST_BYTES);
+        let readback = &self.readback.buffer;
+        encoder.copy_buffer_to_buffer(&self.hist, 0, readback, 0, Self::HIST_BYTES);
         encoder.copy_buffer_to_buffer(
             &self.partial,
             0,
-            &self.readback,
+            readback,
             Self::HIST_BYTES,
             self.partial.size(),
         );
@@ -267,52 +265,27 @@ impl ErrorMeasure {
 
     /// Browser path: starts mapping the readback after the submit that copied into it.
     pub fn begin_map(&self) {
-        use std::sync::atomic::Ordering;
-        self.state.store(1, Ordering::Release);
-        let state = self.state.clone();
-        self.readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |r| {
-                state.store(if r.is_ok() { 2 } else { 0 }, Ordering::Release);
-            });
+        self.readback.begin_map();
     }
 
     /// Browser path: reads a mapped readback into [`ErrorMeasure::last`].
     pub fn collect(&mut self) {
-        use std::sync::atomic::Ordering;
-        if self.state.load(Ordering::Acquire) != 2 {
-            return;
-        }
-        let stats = self.readback.slice(..).get_mapped_range().ok().map(|data| {
-            let (h, p) = data.split_at(Self::HIST_BYTES as usize);
-            ErrorStats::from_readback(bytemuck::cast_slice(h), bytemuck::cast_slice(p))
-        });
-        self.readback.unmap();
-        self.state.store(0, Ordering::Release);
-        if stats.is_some() {
-            self.last = stats;
+        if let Some(stats) = self.readback.take(Self::parse) {
+            self.last = Some(stats);
         }
     }
 
     /// Reads the statistics of the last frame, blocking.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read(&self, device: &wgpu::Device) -> Option<ErrorStats> {
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
-        rx.recv().ok()?.ok()?;
-        let stats = {
-            let data = slice.get_mapped_range().ok()?;
-            let (h, p) = data.split_at(Self::HIST_BYTES as usize);
-            let words: Vec<u32> = bytemuck::cast_slice(h).to_vec();
-            let partials: Vec<[f32; 2]> = bytemuck::cast_slice(p).to_vec();
-            ErrorStats::from_readback(&words, &partials)
-        };
-        self.readback.unmap();
-        Some(stats)
+        self.readback.read_blocking(device, Self::parse)
+    }
+
+    fn parse(data: &[u8]) -> ErrorStats {
+        let (h, p) = data.split_at(Self::HIST_BYTES as usize);
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(h);
+        let partials: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(p);
+        ErrorStats::from_readback(&words, &partials)
     }
 }
 

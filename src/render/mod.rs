@@ -13,8 +13,10 @@
 //!    View and PCF are pipeline constants: what is off costs nothing.
 //! 3. **atlas** (only in [`ViewMode::Atlas`]): the depth atlas with the rectangles outlined.
 
+pub mod depth_range;
 pub mod error;
 pub mod gpu;
+pub mod readback;
 pub mod shaders;
 
 use std::collections::HashMap;
@@ -127,6 +129,9 @@ pub struct RenderSettings {
     /// Whether to measure the error m per pixel and reduce it on the GPU (off: no extra
     /// target, no compute pass).
     pub measure: bool,
+    /// Whether to reduce the depth buffer to the visible depth range (for
+    /// [`crate::math::build_plan_visible`]; off: no compute pass). Needs compute shaders.
+    pub depth_range: bool,
 }
 
 impl Default for RenderSettings {
@@ -140,6 +145,7 @@ impl Default for RenderSettings {
             ambient: 0.25,
             shadows: true,
             measure: false,
+            depth_range: false,
         }
     }
 }
@@ -264,6 +270,8 @@ pub struct Renderer {
     /// The error measurement, created on first use.
     measure: Option<error::ErrorMeasure>,
     measure_supported: bool,
+    /// The visible depth range reduction, created on first use.
+    depth_range: Option<depth_range::DepthRange>,
 }
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
@@ -492,7 +500,21 @@ impl Renderer {
             last_frame: FrameUniform::zeroed(),
             measure: None,
             measure_supported: error::ErrorMeasure::supported(device),
+            depth_range: None,
         }
+    }
+
+    /// The visible depth range (smallest and largest view depth of a drawn pixel) read
+    /// asynchronously (browser), a few frames old; `None` before the first or without compute.
+    pub fn visible_depth(&self) -> Option<(f64, f64)> {
+        self.depth_range.as_ref().and_then(|d| d.last)
+    }
+
+    /// Reads the visible depth range of the last frame rendered with
+    /// [`RenderSettings::depth_range`], blocking.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read_visible_depth(&self, device: &wgpu::Device) -> Option<(f64, f64)> {
+        self.depth_range.as_ref()?.read(device)
     }
 
     /// Whether the device can measure the error on the GPU (WebGL2 cannot: no compute).
@@ -604,7 +626,7 @@ impl Renderer {
                 "main depth",
                 size,
                 Self::DEPTH_FORMAT,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             );
             self.depth = Some((tex, view, size));
         }
@@ -677,6 +699,9 @@ impl Renderer {
         self.collect_pass_times();
         if let Some(m) = self.measure.as_mut() {
             m.collect();
+        }
+        if let Some(d) = self.depth_range.as_mut() {
+            d.collect();
         }
         let mut sub_data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
         for (i, s) in subs.iter().enumerate() {
@@ -766,6 +791,8 @@ impl Renderer {
 
         let view = settings.view;
         let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
+        // The depth range needs compute shaders too, and a main pass that writes depth.
+        let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
         if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
             self.measure = Some(error::ErrorMeasure::new(device, size));
         }
@@ -909,7 +936,11 @@ impl Renderer {
                         view: depth_view,
                         depth_ops: Some(wgpu::Operations {
                             load: wgpu::LoadOp::Clear(1.0),
-                            store: wgpu::StoreOp::Discard,
+                            store: if fit_depth {
+                                wgpu::StoreOp::Store
+                            } else {
+                                wgpu::StoreOp::Discard
+                            },
                         }),
                         stencil_ops: None,
                     }
@@ -940,6 +971,21 @@ impl Renderer {
                 }
             }
         }
+        if fit_depth && self.depth_range.is_none() {
+            self.depth_range = Some(depth_range::DepthRange::new(device));
+        }
+        let depth_copy = match self.depth_range.as_mut().filter(|_| fit_depth) {
+            Some(d) => d.encode(
+                device,
+                queue,
+                &mut encoder,
+                depth_view,
+                size,
+                cam.near,
+                cam.far,
+            ),
+            None => false,
+        };
         let error_ts = ts.map(|t| wgpu::ComputePassTimestampWrites {
             query_set: &t.set,
             beginning_of_pass_write_index: Some(4),
@@ -982,8 +1028,12 @@ impl Renderer {
         if let Some(m) = self.measure.as_ref().filter(|_| measured_copy) {
             m.begin_map();
         }
+        #[cfg(target_arch = "wasm32")]
+        if let Some(d) = self.depth_range.as_ref().filter(|_| depth_copy) {
+            d.begin_map();
+        }
         #[cfg(not(target_arch = "wasm32"))]
-        let _ = (readback, measured_copy);
+        let _ = (readback, measured_copy, depth_copy);
 
         FrameStats {
             subdivisions_drawn: lists.iter().filter(|l| !l.is_empty()).count(),

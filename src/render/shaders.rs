@@ -23,6 +23,11 @@ pub fn error_stats() -> String {
     include_str!("../../wgsl/error.wgsl").to_string()
 }
 
+/// The visible depth range reduction (compute, self-contained).
+pub fn depth_range() -> String {
+    include_str!("../../wgsl/depth_range.wgsl").to_string()
+}
+
 /// Every module the renderer creates, with its name: what the validation test checks.
 pub fn all() -> Vec<(&'static str, String)> {
     vec![
@@ -30,5 +35,6 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("main", main_pass()),
         ("atlas", atlas_view()),
         ("error", error_stats()),
+        ("depth_range", depth_range()),
     ]
 }

@@ -47,6 +47,8 @@ pub struct LiveFigures {
     pub pass_ms: Option<(f64, f64)>,
     /// The plan's predicted maximum error.
     pub predicted_max_m: f64,
+    /// The plan's near and far after fitting, and whether a visible depth range took part.
+    pub fit: Option<(f64, f64, bool)>,
     /// Measured max and p95 of m, where the error measurement runs.
     pub measured_m: Option<(f64, f64)>,
     /// Atlas side used.
@@ -229,6 +231,13 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             ui.add(egui::Slider::new(&mut r.bias_normal, 0.0..=8.0).text("normal offset (texels)"));
             ui.checkbox(&mut r.shadows, "shadows");
             ui.checkbox(&mut r.measure, "measure m on the GPU");
+            ui.checkbox(&mut r.depth_range, "fit near/far to the visible depth")
+                .on_hover_text(
+                    "Reduce the depth buffer to the nearest and farthest drawn pixel and fit \
+                     every method's near and far to them (a frame late, widened by 10%), as \
+                     sample distribution shadow maps do. Off: the scene bounds only. Needs \
+                     compute shaders (not on WebGL2).",
+                );
             ui.checkbox(&mut s.atlas_window, "atlas window");
         });
 
@@ -254,6 +263,14 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             None => row("GPU passes", "no timestamps here".into()),
         }
         row("predicted max m", format!("{:.3}", f.predicted_max_m));
+        if let Some((near, far, visible)) = f.fit {
+            let how = if visible {
+                "visible depth"
+            } else {
+                "scene bounds"
+            };
+            row("near / far", format!("{near:.2} / {far:.1} ({how})"));
+        }
         if let Some((max, p95)) = f.measured_m {
             row("measured m", format!("max {max:.3}, p95 {p95:.3}"));
         }

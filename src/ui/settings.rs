@@ -70,7 +70,11 @@ impl Default for AppSettings {
                 k: 2,
                 ..Default::default()
             },
-            render: RenderSettings::default(),
+            // Near and far fitted to the depth range of the drawn pixels (a frame late).
+            render: RenderSettings {
+                depth_range: true,
+                ..Default::default()
+            },
             light_view_angle_deg: 45.0,
             light_azimuth_deg: 60.0,
             light_in_world: false,
@@ -210,6 +214,13 @@ impl AppSettings {
             // Off by default: the measured pipeline and the compute pass take seconds to compile
             // on software WebGPU, which would delay the first frame.
             "measure" => self.render.measure = value == "1",
+            "fit" => {
+                self.render.depth_range = match value {
+                    "visible" => true,
+                    "bounds" => false,
+                    _ => return Err(format!("ignored fit={value}: expected visible or bounds")),
+                }
+            }
             _ => return Err(format!("ignored unknown setting '{key}'")),
         }
         Ok(())
@@ -225,7 +236,7 @@ impl AppSettings {
             Pcf::X5 => "5x5",
         };
         format!(
-            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}",
+            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}",
             self.scene.name(),
             self.detail,
             m.method.name(),
@@ -250,6 +261,7 @@ impl AppSettings {
             self.light_world_elevation_deg,
             u8::from(self.render.measure),
             if m.packed_layout { "packed" } else { "paper" },
+            if r.depth_range { "visible" } else { "bounds" },
         )
     }
 }
@@ -274,6 +286,7 @@ mod tests {
         s.light_world_elevation_deg = 20.0;
         s.render.measure = true;
         s.method.packed_layout = false;
+        s.render.depth_range = false;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
