@@ -80,7 +80,7 @@ fn case_from_seed(seed: u64) -> Case {
         tsm_focus: rng.range(0.05, 0.95),
         atlas_size: 64 << (rng.next_u64() % 9),
         gutter: (rng.next_u64() % 4) as u32,
-        packed_layout: rng.next_u64() % 4 != 0,
+        packed_layout: !rng.next_u64().is_multiple_of(4),
     };
     Case {
         camera,
