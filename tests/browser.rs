@@ -183,6 +183,9 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             "{mode}: method change invisible"
         );
         assert_eq!(status("uniform")["method"], "uniform");
+        // The visible depth range needs compute: WebGPU fits to it, WebGL2 to the bounds.
+        let fit = if mode == "webgpu" { "visible" } else { "bounds" };
+        assert_eq!(status("final")["fit"], fit, "{mode}: near/far fit");
         assert!(
             differing(&final_img, &file("subdivisions"), 12) > 0.05,
             "{mode}: subdivisions view"

@@ -5,7 +5,8 @@
 //!
 //! The page (index.html) reads `#status` for the state of the app: `data-state` (`running`,
 //! `error`), `data-backend`, `data-adapter`, `data-frames`, `data-method`, `data-view`,
-//! `data-subdivisions`, `data-errors`. The browser test relies on them.
+//! `data-subdivisions`, `data-errors`, `data-fit` (`visible` when the plan was fitted to the
+//! visible depth range, else `bounds`). The browser test relies on them.
 
 use std::sync::{Arc, Mutex};
 
@@ -498,6 +499,10 @@ impl eframe::App for WebApp {
             self.settings.render.view,
             self.figures.subdivisions,
         );
+        let fit = match self.figures.fit {
+            Some((_, _, true)) => "visible",
+            _ => "bounds",
+        };
         status(|el| {
             let _ = el.set_attribute("data-state", "running");
             let _ = el.set_attribute("data-frames", &frames.to_string());
@@ -505,6 +510,7 @@ impl eframe::App for WebApp {
             let _ = el.set_attribute("data-view", view_name(view));
             let _ = el.set_attribute("data-subdivisions", &subs.to_string());
             let _ = el.set_attribute("data-errors", &errors.to_string());
+            let _ = el.set_attribute("data-fit", fit);
         });
         ui.ctx().request_repaint();
     }
