@@ -184,7 +184,11 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         );
         assert_eq!(status("uniform")["method"], "uniform");
         // The visible depth range needs compute: WebGPU fits to it, WebGL2 to the bounds.
-        let fit = if mode == "webgpu" { "visible" } else { "bounds" };
+        let fit = if mode == "webgpu" {
+            "visible"
+        } else {
+            "bounds"
+        };
         assert_eq!(status("final")["fit"], fit, "{mode}: near/far fit");
         assert!(
             differing(&final_img, &file("subdivisions"), 12) > 0.05,

@@ -120,3 +120,31 @@ fn plan_refuses_bad_settings() {
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
     }
 }
+
+#[test]
+fn render_and_bench_refuse_a_broken_gltf_in_one_line() {
+    let dir = std::env::temp_dir().join(format!("ssm-cli-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let broken = dir.join("broken.glb");
+    std::fs::write(&broken, b"glTF\x02\x00\x00\x00garbage").expect("write");
+    let missing = dir.join("missing.glb");
+    let out = dir.join("out.png");
+    for file in [&broken, &missing] {
+        let file = file.to_str().expect("utf-8 path");
+        let out = out.to_str().expect("utf-8 path");
+        for args in [
+            &["render", "--gltf", file, "--out", out][..],
+            &["bench", "--gltf", file, "--out", out],
+        ] {
+            let (code, _, err) = ssm(args);
+            assert_ne!(code, 0, "{args:?} should fail");
+            assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+            assert!(
+                err.contains(file),
+                "{args:?}: the message names the file: {err}"
+            );
+        }
+    }
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

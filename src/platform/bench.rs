@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// within the scene bounds) or bounds (to the scene bounds only).
     #[arg(long, default_value = "visible")]
     pub fit: String,
+    /// Sweep this glTF file (with a ground plane, camera and light added) instead of the
+    /// procedural scenes.
+    #[arg(long)]
+    pub gltf: Option<PathBuf>,
 }
 
 fn parse_list<T: std::str::FromStr>(
@@ -256,13 +260,17 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         "bounds" => false,
         other => return Err(format!("--fit must be visible or bounds (got {other:?})")),
     };
+    // The scenes first: a broken glTF is reported before anything is created.
+    let scenes: Vec<Scene> = match &args.gltf {
+        Some(path) => vec![crate::scene::gltf_import::load_file(path)?],
+        None => sw.scenes.iter().map(|&k| Scene::build(k, 0)).collect(),
+    };
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     let mut records = Vec::new();
-    for &kind in &sw.scenes {
-        let scene = Scene::build(kind, 0);
+    for scene in &scenes {
         let gpu_scene = GpuScene::new(&gpu.device, &scene);
         let rc = Raycaster::new(&scene);
         let scale = scene.bounds.diagonal() * 1e-3;
@@ -725,12 +733,18 @@ fn targets(records: &[Record]) -> String {
                 v.iter().sum::<f64>() / v.len() as f64
             }
         };
+        if !(frame("ssm").is_finite() && frame("uniform").is_finite()) {
+            continue; // the scene was not in this sweep
+        }
         md += &format!(
             "- {scene}: mean frame time ssm {:.2} ms vs uniform {:.2} ms ({:.2}x, target <= 1.5x)\n",
             frame("ssm"),
             frame("uniform"),
             frame("ssm") / frame("uniform")
         );
+    }
+    if md.is_empty() {
+        md += "- (the targets are stated for city and forest, which this sweep left out)\n";
     }
     md
 }

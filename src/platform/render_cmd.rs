@@ -22,6 +22,10 @@ pub struct RenderArgs {
     /// boxes, city, plant, statue or forest.
     #[arg(long, default_value = "boxes")]
     pub scene: String,
+    /// A glTF file (.glb, or .gltf with embedded or neighbouring buffers) instead of --scene;
+    /// a ground plane, camera and light are added.
+    #[arg(long)]
+    pub gltf: Option<PathBuf>,
     /// Scene detail, 0..=10 (plant and statue reach 1M triangles at 10).
     #[arg(long, default_value_t = 0)]
     pub detail: u32,
@@ -206,7 +210,10 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     if args.detail > 10 {
         return Err(format!("--detail must be in 0..=10 (got {})", args.detail));
     }
-    let scene = Scene::build(kind, args.detail);
+    let scene = match &args.gltf {
+        Some(path) => crate::scene::gltf_import::load_file(path)?,
+        None => Scene::build(kind, args.detail),
+    };
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
     let size = (args.width, args.height);
@@ -281,7 +288,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let report = Report {
         adapter: gpu.adapter_name.clone(),
         backend: gpu.backend.clone(),
-        scene: kind.name(),
+        scene: scene.kind.name(),
         triangles: scene.triangle_count(),
         objects: scene.objects.len(),
         method: s.plan.settings.method.name(),

@@ -16,6 +16,7 @@
 mod boxes;
 mod city;
 mod forest;
+pub mod gltf_import;
 pub mod mesh;
 mod plant;
 #[cfg(not(target_arch = "wasm32"))]
@@ -144,7 +145,7 @@ impl CameraPose {
 }
 
 /// A closed loop of camera poses, sampled smoothly.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CameraPath {
     /// The key poses, visited in order; the last one leads back to the first.
     pub keys: Vec<CameraPose>,
@@ -211,6 +212,9 @@ pub enum SceneKind {
     Statue,
     /// Thin trees on uneven terrain.
     Forest,
+    /// A scene read from a glTF file ([`gltf_import`]); not procedural, so not in
+    /// [`SceneKind::ALL`] and not parsed from a name.
+    Gltf,
 }
 
 impl SceneKind {
@@ -231,6 +235,7 @@ impl SceneKind {
             SceneKind::Plant => "plant",
             SceneKind::Statue => "statue",
             SceneKind::Forest => "forest",
+            SceneKind::Gltf => "gltf",
         }
     }
 }
@@ -304,6 +309,8 @@ impl Scene {
             SceneKind::Plant => plant::build(detail),
             SceneKind::Statue => statue::build(detail),
             SceneKind::Forest => forest::build(detail),
+            // Read from a file with `gltf_import`; built here it is the teaching scene.
+            SceneKind::Gltf => boxes::build(detail),
         }
     }
 

@@ -235,9 +235,13 @@ impl AppSettings {
             Pcf::X3 => "3x3",
             Pcf::X5 => "5x5",
         };
+        // A scene loaded from a file cannot be named in a URL: leave the scene out.
+        let scene = match self.scene {
+            SceneKind::Gltf => String::new(),
+            k => format!("scene={}&", k.name()),
+        };
         format!(
-            "scene={}&detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}",
-            self.scene.name(),
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -310,6 +314,24 @@ mod tests {
         s.light_view_angle_deg = 0.0;
         assert!((s.light(&cam).direction - cam.forward).length() < 1e-9);
         assert!(!s.apply_fragment("light=sideways").is_empty());
+    }
+
+    #[test]
+    fn a_loaded_scene_is_left_out_of_the_url() {
+        let s = AppSettings {
+            scene: SceneKind::Gltf,
+            ..Default::default()
+        };
+        let f = s.to_fragment();
+        assert!(!f.contains("scene="), "{f}");
+        let mut t = AppSettings::default();
+        assert!(t.apply_fragment(&f).is_empty());
+        assert_eq!(t.scene, AppSettings::default().scene);
+        assert!(
+            !AppSettings::default()
+                .apply_fragment("scene=gltf")
+                .is_empty()
+        );
     }
 
     #[test]

@@ -1,0 +1,400 @@
+//! glTF 2.0 scenes (`.glb`, or `.gltf` with embedded or external buffers), read with the `gltf`
+//! crate into the same [`Scene`] the procedural generators build.
+//!
+//! What is taken: the default scene (else the first), every node's mesh with the node's world
+//! transform (negative scale flips the winding, so front faces stay front faces), triangle
+//! primitives (strips and fans are turned into lists; points and lines are left out), positions,
+//! normals (computed per face where a primitive has none) and the base colour (the material's
+//! factor times `COLOR_0`; textures are not read). Every primitive instance is an [`Object`],
+//! split into runs of at most [`MAX_OBJECT_TRIANGLES`] so that culling per subdivision has
+//! something to cull. A ground plane is added under the model (a shadow needs a receiver) and a
+//! camera looks at it from above and in front; the camera path orbits it.
+//!
+//! Every way a file can be wrong ends in an `Err` with a message that names the file's part
+//! (not a panic): not glTF at all, failed validation, a buffer missing or shorter than declared,
+//! an external buffer in the browser, a required extension (Draco, ...), quantized or non-float
+//! positions, indices out of range, NaN or infinite positions, nothing to draw.
+
+use base64::Engine;
+use glam::{DMat3, DMat4, DVec3, Vec3};
+
+use super::mesh::MeshBuilder;
+use super::{CameraPath, CameraPose, Scene, SceneKind};
+
+/// The most triangles one object gets before a primitive is split into several.
+pub const MAX_OBJECT_TRIANGLES: usize = 4096;
+
+/// Where external buffers (`"uri": "model.bin"`) are read from.
+pub enum BufferSource<'a> {
+    /// The directory of the `.gltf` file (native).
+    Directory(&'a std::path::Path),
+    /// None: only `.glb` and embedded (`data:`) buffers work (the browser, dropped files).
+    None,
+}
+
+/// Reads a glTF file from disk (native).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn load_file(path: &std::path::Path) -> Result<Scene, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    load(&bytes, BufferSource::Directory(dir)).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Reads a glTF document from its bytes (`.glb` or `.gltf`).
+pub fn load(bytes: &[u8], external: BufferSource) -> Result<Scene, String> {
+    let raw = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| format!("not a valid glTF file: {e}"))?;
+    // Required extensions first: a Draco file, say, also fails validation, but this says why.
+    if let Some(ext) = raw.document.extensions_required().next() {
+        return Err(format!(
+            "the file requires the extension {ext}, which this importer does not support"
+        ));
+    }
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(raw.document.into_json())
+            .map_err(|e| format!("not a valid glTF file: {e}"))?,
+        blob: raw.blob,
+    };
+    let buffers = resolve_buffers(&gltf, &external)?;
+    let scene = gltf
+        .document
+        .default_scene()
+        .or_else(|| gltf.document.scenes().next())
+        .ok_or("the file has no scene")?;
+    let mut mesh = MeshBuilder::new();
+    let mut skipped = Vec::new();
+    for node in scene.nodes() {
+        visit(&node, DMat4::IDENTITY, &buffers, &mut mesh, &mut skipped, 0)?;
+    }
+    if mesh.triangle_count() == 0 {
+        return Err(match skipped.first() {
+            Some(why) => format!("nothing to draw: {why}"),
+            None => "nothing to draw: the scene has no triangle meshes".into(),
+        });
+    }
+    let scene = stage(mesh);
+    scene
+        .validate()
+        .map_err(|e| format!("internal error: the imported scene is inconsistent: {e}"))?;
+    Ok(scene)
+}
+
+/// The data of every buffer, checked against its declared length.
+fn resolve_buffers(gltf: &gltf::Gltf, external: &BufferSource) -> Result<Vec<Vec<u8>>, String> {
+    gltf.document
+        .buffers()
+        .map(|b| {
+            let data = match b.source() {
+                gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| {
+                    format!("buffer {} refers to a GLB chunk that is missing", b.index())
+                })?,
+                gltf::buffer::Source::Uri(uri) => read_uri(uri, external)
+                    .map_err(|e| format!("buffer {} ({}): {e}", b.index(), short(uri)))?,
+            };
+            if data.len() < b.length() {
+                return Err(format!(
+                    "buffer {} holds {} bytes but declares {}",
+                    b.index(),
+                    data.len(),
+                    b.length()
+                ));
+            }
+            Ok(data)
+        })
+        .collect()
+}
+
+fn short(uri: &str) -> String {
+    if uri.len() > 40 {
+        format!(
+            "{}...",
+            &uri[..uri.char_indices().nth(37).map_or(uri.len(), |c| c.0)]
+        )
+    } else {
+        uri.to_string()
+    }
+}
+
+fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, data) = rest
+            .split_once(";base64,")
+            .ok_or("a data: URI that is not base64")?;
+        return base64::engine::general_purpose::STANDARD
+            .decode(data.trim())
+            .map_err(|e| format!("bad base64: {e}"));
+    }
+    match external {
+        BufferSource::None => Err(
+            "an external file, which cannot be read here: use a .glb or a .gltf with embedded buffers"
+                .into(),
+        ),
+        #[cfg(not(target_arch = "wasm32"))]
+        BufferSource::Directory(dir) => {
+            let name = percent_decode(uri);
+            if name.contains("..") || name.starts_with('/') || name.contains(':') {
+                return Err("a file outside the model's directory".into());
+            }
+            let path = dir.join(&name);
+            std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+        }
+        #[cfg(target_arch = "wasm32")]
+        BufferSource::Directory(_) => Err("an external file, which cannot be read here".into()),
+    }
+}
+
+/// `%20` and friends in relative URIs.
+#[cfg(not(target_arch = "wasm32"))]
+fn percent_decode(s: &str) -> String {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = bytes
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
+        match (bytes[i], hex) {
+            (b'%', Some(v)) => {
+                out.push(v);
+                i += 3;
+            }
+            (b, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Depth of node hierarchy accepted (a cycle or a pathological file ends here).
+const MAX_DEPTH: usize = 256;
+
+fn visit(
+    node: &gltf::Node,
+    parent: DMat4,
+    buffers: &[Vec<u8>],
+    mesh: &mut MeshBuilder,
+    skipped: &mut Vec<String>,
+    depth: usize,
+) -> Result<(), String> {
+    if depth > MAX_DEPTH {
+        return Err(format!("node hierarchy deeper than {MAX_DEPTH}"));
+    }
+    let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+    let world = parent * local;
+    if !world.is_finite() {
+        return Err(format!("node {} has a non-finite transform", node.index()));
+    }
+    if let Some(m) = node.mesh() {
+        for p in m.primitives() {
+            if let Err(why) = primitive(&p, &world, buffers, mesh) {
+                let what = format!("mesh {} primitive {}: {why}", m.index(), p.index());
+                if why.starts_with("skipped") {
+                    skipped.push(what);
+                } else {
+                    return Err(what);
+                }
+            }
+        }
+    }
+    for child in node.children() {
+        visit(&child, world, buffers, mesh, skipped, depth + 1)?;
+    }
+    Ok(())
+}
+
+fn float_vec3(a: &gltf::Accessor) -> bool {
+    a.data_type() == gltf::accessor::DataType::F32
+        && a.dimensions() == gltf::accessor::Dimensions::Vec3
+        && !a.normalized()
+        && a.count() > 0
+}
+
+fn primitive(
+    p: &gltf::Primitive,
+    world: &DMat4,
+    buffers: &[Vec<u8>],
+    mesh: &mut MeshBuilder,
+) -> Result<(), String> {
+    use gltf::mesh::Mode;
+    let mode = p.mode();
+    if !matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    ) {
+        return Err(format!("skipped: {mode:?} are not triangles"));
+    }
+    let pos_acc = p
+        .get(&gltf::Semantic::Positions)
+        .ok_or("skipped: no positions")?;
+    if !float_vec3(&pos_acc) {
+        return Err(format!(
+            "positions are {:?} {:?}{}; only float vec3 positions are supported (no mesh quantization)",
+            pos_acc.data_type(),
+            pos_acc.dimensions(),
+            if pos_acc.normalized() {
+                " normalized"
+            } else {
+                ""
+            }
+        ));
+    }
+    let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+    let positions: Vec<[f32; 3]> = reader
+        .read_positions()
+        .ok_or("positions could not be read from their buffer (an accessor past its view?)")?
+        .collect();
+    if positions.len() != pos_acc.count() {
+        return Err("positions could not be read in full".into());
+    }
+    if let Some(k) = positions
+        .iter()
+        .position(|q| !q.iter().all(|x| x.is_finite()))
+    {
+        return Err(format!("position {k} is NaN or infinite"));
+    }
+    let normals: Option<Vec<[f32; 3]>> = match p.get(&gltf::Semantic::Normals) {
+        Some(acc) if float_vec3(&acc) && acc.count() == positions.len() => {
+            reader.read_normals().map(|n| n.collect())
+        }
+        _ => None,
+    };
+    let colors: Option<Vec<[f32; 3]>> = p
+        .get(&gltf::Semantic::Colors(0))
+        .filter(|a| a.count() == positions.len())
+        .and_then(|_| reader.read_colors(0))
+        .map(|c| c.into_rgb_f32().collect());
+    let indices: Vec<u32> = match p.indices() {
+        Some(acc) if acc.count() == 0 => Vec::new(),
+        Some(_) => reader
+            .read_indices()
+            .ok_or("indices could not be read from their buffer")?
+            .into_u32()
+            .collect(),
+        None => (0..positions.len() as u32).collect(),
+    };
+    if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+        return Err(format!(
+            "index {i} is out of range ({} vertices)",
+            positions.len()
+        ));
+    }
+    let triangles = triangle_list(mode, &indices);
+    if triangles.is_empty() {
+        return Err("skipped: no triangles".into());
+    }
+    let base = p.material().pbr_metallic_roughness().base_color_factor();
+    let base = Vec3::new(base[0], base[1], base[2]);
+
+    // Positions by the world matrix, normals by its inverse transpose; a mirroring transform
+    // turns counter-clockwise triangles clockwise, so flip them back.
+    let normal_matrix = DMat3::from_mat4(*world).inverse().transpose();
+    let flip = DMat3::from_mat4(*world).determinant() < 0.0;
+    let to_world = |q: [f32; 3]| {
+        world
+            .transform_point3(DVec3::from(q.map(f64::from)))
+            .as_vec3()
+    };
+    let world_pos: Vec<Vec3> = positions.iter().map(|q| to_world(*q)).collect();
+    if world_pos.iter().any(|q| !q.is_finite()) {
+        return Err("a position is not finite after the node transform".into());
+    }
+    let color_of = |i: usize| match &colors {
+        Some(c) => base * Vec3::from(c[i]),
+        None => base,
+    };
+    for chunk in triangles.chunks(MAX_OBJECT_TRIANGLES) {
+        for t in chunk {
+            let t = if flip { [t[0], t[2], t[1]] } else { *t };
+            let [a, b, c] = t.map(|i| i as usize);
+            let face = (world_pos[b] - world_pos[a]).cross(world_pos[c] - world_pos[a]);
+            if !face.is_finite() || face.length_squared() <= 0.0 {
+                continue; // degenerate: no area, no normal
+            }
+            let ids = [a, b, c].map(|i| {
+                let n = match &normals {
+                    Some(n) => {
+                        let w = (normal_matrix * DVec3::from(n[i].map(f64::from))).as_vec3();
+                        if w.is_finite() && w.length_squared() > 0.0 {
+                            w
+                        } else {
+                            face
+                        }
+                    }
+                    None => face,
+                };
+                mesh.vertex(world_pos[i], n, color_of(i))
+            });
+            mesh.triangle(ids[0], ids[1], ids[2]);
+        }
+        mesh.finish_object();
+    }
+    Ok(())
+}
+
+/// Triangle strips and fans as lists; a list as it is (a trailing partial triangle dropped).
+fn triangle_list(mode: gltf::mesh::Mode, idx: &[u32]) -> Vec<[u32; 3]> {
+    use gltf::mesh::Mode;
+    match mode {
+        Mode::TriangleStrip => (2..idx.len())
+            .map(|i| {
+                if i % 2 == 0 {
+                    [idx[i - 2], idx[i - 1], idx[i]]
+                } else {
+                    [idx[i - 1], idx[i - 2], idx[i]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..idx.len())
+            .map(|i| [idx[0], idx[i - 1], idx[i]])
+            .collect(),
+        _ => idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+    }
+}
+
+/// Adds the ground under the model and a camera, light and path that frame it.
+fn stage(mut mesh: MeshBuilder) -> Scene {
+    let Some(bounds) = super::vertex_bounds(&mesh.vertices) else {
+        return Scene::assemble(
+            SceneKind::Gltf,
+            mesh,
+            CameraPose::default(),
+            CameraPath::default(),
+            45.0,
+            60.0,
+        );
+    };
+    let center = 0.5 * (bounds.min + bounds.max);
+    let radius = (0.5 * (bounds.max - bounds.min).length()).max(1e-3);
+    // The ground: a square three radii around the model, a hair below its lowest point.
+    let y = (bounds.min.y - 1e-3 * radius) as f32;
+    let r = (3.0 * radius) as f32;
+    let (cx, cz) = (center.x as f32, center.z as f32);
+    let corners = [
+        Vec3::new(cx - r, y, cz - r),
+        Vec3::new(cx - r, y, cz + r),
+        Vec3::new(cx + r, y, cz + r),
+        Vec3::new(cx + r, y, cz - r),
+    ];
+    mesh.quad_facing(corners, Vec3::Y, Vec3::new(0.62, 0.62, 0.6));
+    mesh.finish_object();
+
+    let pose = |yaw: f64| {
+        let (s, c) = yaw.to_radians().sin_cos();
+        let dir = DVec3::new(s, 0.45, c).normalize();
+        CameraPose {
+            position: center + dir * (2.4 * radius),
+            target: center,
+            fov_y_deg: 50.0,
+            near: 0.02 * radius,
+            far: 12.0 * radius,
+        }
+    };
+    let camera = pose(20.0);
+    let path = CameraPath {
+        keys: (0..6).map(|i| pose(20.0 + 60.0 * f64::from(i))).collect(),
+    };
+    Scene::assemble(SceneKind::Gltf, mesh, camera, path, 45.0, 60.0)
+}

@@ -1,0 +1,457 @@
+//! The glTF importer against files this test writes itself: a box as .glb and as embedded
+//! .gltf, transforms (mirroring included), strips and fans, and broken files of every kind,
+//! which must give a clear error and never a panic. Then a box rendered headless with shadows.
+
+use base64::Engine;
+use glam::{DVec3, Vec3};
+use serde_json::{Value, json};
+use ssm::math::{Method, MethodSettings, build_plan};
+use ssm::platform::headless::{Gpu, Target, render_frame};
+use ssm::render::{GpuScene, RenderSettings, Renderer};
+use ssm::scene::gltf_import::{BufferSource, load, load_file};
+use ssm::scene::{Scene, SceneKind};
+
+/// A unit cube centred on the origin: 24 vertices (positions then normals, f32) and 36 u16
+/// indices, counter-clockwise seen from outside.
+fn cube() -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u16>) {
+    let mut pos = Vec::new();
+    let mut nor = Vec::new();
+    let mut idx = Vec::new();
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let mut n = [0.0f32; 3];
+            n[axis] = sign;
+            let n3 = Vec3::from(n);
+            let u = Vec3::from([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]][axis]);
+            let v = n3.cross(u);
+            let base = pos.len() as u16;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                pos.push((0.5 * (n3 + u * a + v * b)).to_array());
+                nor.push(n);
+            }
+            idx.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+        }
+    }
+    (pos, nor, idx)
+}
+
+fn bytes_of<T: bytemuck::Pod>(v: &[T]) -> Vec<u8> {
+    bytemuck::cast_slice(v).to_vec()
+}
+
+/// The cube's binary buffer and a document using it through `buffer` (its JSON object).
+fn cube_document(buffer: Value, node: Value) -> (Value, Vec<u8>) {
+    let (pos, nor, idx) = cube();
+    let mut bin = bytes_of(&pos);
+    let nor_off = bin.len();
+    bin.extend(bytes_of(&nor));
+    let idx_off = bin.len();
+    bin.extend(bytes_of(&idx));
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let mut buffer = buffer;
+    buffer["byteLength"] = json!(bin.len());
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [node],
+        "meshes": [{"primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1},
+            "indices": 2,
+            "material": 0
+        }]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.2, 0.1, 1.0]}}],
+        "buffers": [buffer],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": nor_off},
+            {"buffer": 0, "byteOffset": nor_off, "byteLength": idx_off - nor_off},
+            {"buffer": 0, "byteOffset": idx_off, "byteLength": idx.len() * 2}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": pos.len(), "type": "VEC3",
+             "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]},
+            {"bufferView": 1, "componentType": 5126, "count": nor.len(), "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5123, "count": idx.len(), "type": "SCALAR"}
+        ]
+    });
+    (doc, bin)
+}
+
+/// A GLB container: header, JSON chunk (space padded), BIN chunk (zero padded).
+fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut json = serde_json::to_vec(doc).expect("json");
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(0x4E4F_534Au32.to_le_bytes());
+    out.extend(json);
+    out.extend((bin.len() as u32).to_le_bytes());
+    out.extend(0x004E_4942u32.to_le_bytes());
+    out.extend(bin);
+    out
+}
+
+fn cube_glb(node: Value) -> Vec<u8> {
+    let (doc, bin) = cube_document(json!({}), node);
+    glb(&doc, &bin)
+}
+
+fn embedded(doc: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut doc = doc.clone();
+    let b64 = base64::engine::general_purpose::STANDARD.encode(bin);
+    doc["buffers"][0]["uri"] = json!(format!("data:application/octet-stream;base64,{b64}"));
+    serde_json::to_vec(&doc).expect("json")
+}
+
+/// Every triangle's winding agrees with its vertex normals, which point away from `centre`.
+fn faces_outward(s: &Scene, model_triangles: usize, centre: DVec3) {
+    for t in s.indices.chunks_exact(3).take(model_triangles) {
+        let p = [t[0], t[1], t[2]].map(|i| Vec3::from(s.vertices[i as usize].position));
+        let n = Vec3::from(s.vertices[t[0] as usize].normal);
+        let face = (p[1] - p[0]).cross(p[2] - p[0]);
+        assert!(face.dot(n) > 0.0, "winding against the normal: {p:?} {n}");
+        let mid = (p[0] + p[1] + p[2]) / 3.0;
+        assert!(
+            n.dot(mid - centre.as_vec3()) > 0.0,
+            "normal {n} points inwards at {mid}"
+        );
+    }
+}
+
+#[test]
+fn a_glb_box_with_a_transform_loads_with_ground_camera_and_objects() {
+    let bytes =
+        cube_glb(json!({"mesh": 0, "translation": [0.0, 1.0, 0.0], "scale": [2.0, 2.0, 2.0]}));
+    let s = load(&bytes, BufferSource::None).expect("loads");
+    assert_eq!(s.kind, SceneKind::Gltf);
+    s.validate().expect("a valid scene");
+    // 12 cube triangles and the ground's 2, as two objects.
+    assert_eq!(s.triangle_count(), 14);
+    assert_eq!(s.objects.len(), 2);
+    let cube_box = s.objects[0].bounds;
+    assert!(
+        (cube_box.min - DVec3::new(-1.0, 0.0, -1.0)).length() < 1e-6,
+        "{cube_box:?}"
+    );
+    assert!(
+        (cube_box.max - DVec3::new(1.0, 2.0, 1.0)).length() < 1e-6,
+        "{cube_box:?}"
+    );
+    // The ground lies just under the cube and reaches well beyond it.
+    let ground = s.objects[1].bounds;
+    assert!(ground.max.y <= 0.0 && ground.max.y > -0.01, "{ground:?}");
+    assert!(ground.max.x > 4.0 && ground.min.z < -4.0);
+    // The base colour factor.
+    let c = s.vertices[0].color;
+    assert!((c[0] - 0.8).abs() < 1e-6 && (c[1] - 0.2).abs() < 1e-6);
+    faces_outward(&s, 12, DVec3::new(0.0, 1.0, 0.0));
+    // The camera frames it.
+    let cam = s.default_camera(4.0 / 3.0, 480.0);
+    assert_eq!(cam.validate(), Ok(()));
+    let seen = ssm::math::geom::receiver_points(&cam, cam.near, cam.far, Some(&cube_box));
+    assert!(!seen.is_empty(), "the camera does not see the model");
+    assert!(s.path.keys.len() >= 4);
+}
+
+#[test]
+fn an_embedded_gltf_without_normals_or_indices_gets_flat_normals() {
+    let (pos, _, idx) = cube();
+    // Unindexed: the 36 corners in triangle order, positions only.
+    let flat: Vec<[f32; 3]> = idx.iter().map(|&i| pos[i as usize]).collect();
+    let bin = bytes_of(&flat);
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "buffers": [{"byteLength": bin.len()}],
+        "bufferViews": [{"buffer": 0, "byteLength": bin.len()}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": flat.len(), "type": "VEC3",
+                       "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]}]
+    });
+    let s = load(&embedded(&doc, &bin), BufferSource::None).expect("loads");
+    s.validate().expect("valid");
+    assert_eq!(s.triangle_count(), 14);
+    faces_outward(&s, 12, DVec3::ZERO);
+    // Flat: each triangle's three normals are equal.
+    for t in s.indices.chunks_exact(3).take(12) {
+        let n = [t[0], t[1], t[2]].map(|i| Vec3::from(s.vertices[i as usize].normal));
+        assert!(n[0].distance(n[1]) < 1e-6 && n[0].distance(n[2]) < 1e-6);
+    }
+    // No material: white.
+    assert_eq!(s.vertices[0].color, [1.0, 1.0, 1.0]);
+}
+
+#[test]
+fn a_mirroring_node_keeps_front_faces_outward() {
+    for scale in [[-1.0, 1.0, 1.0], [1.0, -2.0, 1.0], [-1.0, -1.0, -1.0]] {
+        let bytes = cube_glb(json!({"mesh": 0, "scale": scale}));
+        let s = load(&bytes, BufferSource::None).expect("loads");
+        faces_outward(&s, 12, DVec3::ZERO);
+    }
+    // Nested transforms multiply: parent translation, child rotation about y by 90 degrees.
+    let (mut doc, bin) = cube_document(
+        json!({}),
+        json!({"translation": [5.0, 0.0, 0.0], "children": [1]}),
+    );
+    doc["nodes"]
+        .as_array_mut()
+        .expect("nodes")
+        .push(json!({"mesh": 0, "rotation": [0.0, std::f32::consts::FRAC_1_SQRT_2, 0.0, std::f32::consts::FRAC_1_SQRT_2]}));
+    let s = load(&glb(&doc, &bin), BufferSource::None).expect("loads");
+    let b = s.objects[0].bounds;
+    assert!(
+        (0.5 * (b.min + b.max) - DVec3::new(5.0, 0.0, 0.0)).length() < 1e-5,
+        "{b:?}"
+    );
+}
+
+#[test]
+fn strips_and_fans_become_triangles_and_points_are_left_out() {
+    let quad: [[f32; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 0.0, -1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let bin = bytes_of(&quad);
+    let doc = |mode: u32| {
+        json!({
+            "asset": {"version": "2.0"},
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "mode": mode}]}],
+            "buffers": [{"byteLength": bin.len()}],
+            "bufferViews": [{"buffer": 0, "byteLength": bin.len()}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                           "min": [0.0, 0.0, -1.0], "max": [1.0, 0.0, 0.0]}]
+        })
+    };
+    // Fan 0-1-2, 0-2-3; strip 0-1-2, 2-1-3 (a bow tie here, still two triangles).
+    for mode in [5, 6] {
+        let s = load(&glb(&doc(mode), &bin), BufferSource::None).expect("loads");
+        assert_eq!(s.triangle_count(), 2 + 2, "mode {mode}");
+        s.validate().expect("valid");
+    }
+    // Points only: nothing to draw, said so.
+    let e = load(&glb(&doc(0), &bin), BufferSource::None).expect_err("points");
+    assert!(e.contains("nothing to draw"), "{e}");
+}
+
+#[test]
+fn external_buffers_load_from_the_directory_and_not_from_bytes() {
+    let dir = std::env::temp_dir().join(format!("ssm-gltf-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let (doc, bin) = cube_document(json!({"uri": "cube%20data.bin"}), json!({"mesh": 0}));
+    std::fs::write(dir.join("cube data.bin"), &bin).expect("bin");
+    let path = dir.join("cube.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).expect("json")).expect("gltf");
+    let s = load_file(&path).expect("loads with its .bin");
+    assert_eq!(s.triangle_count(), 14);
+    let bytes = std::fs::read(&path).expect("read");
+    let e = load(&bytes, BufferSource::None).expect_err("no directory");
+    assert!(e.contains("external file"), "{e}");
+    std::fs::remove_file(dir.join("cube data.bin")).expect("rm");
+    let e = load_file(&path).expect_err("missing .bin");
+    assert!(e.contains("cannot read"), "{e}");
+    // A URI that climbs out of the directory is refused.
+    let (doc, _) = cube_document(json!({"uri": "../secret.bin"}), json!({"mesh": 0}));
+    std::fs::write(&path, serde_json::to_vec(&doc).expect("json")).expect("gltf");
+    let e = load_file(&path).expect_err("outside");
+    assert!(e.contains("outside"), "{e}");
+    let e = load_file(&dir.join("nope.glb")).expect_err("no file");
+    assert!(e.contains("cannot read"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn broken_files_give_clear_errors() {
+    let good = cube_glb(json!({"mesh": 0}));
+    let (doc, bin) = cube_document(json!({}), json!({"mesh": 0}));
+    let edit = |f: &dyn Fn(&mut Value)| {
+        let mut d = doc.clone();
+        f(&mut d);
+        glb(&d, &bin)
+    };
+    let mut nan_bin = bin.clone();
+    nan_bin[..4].copy_from_slice(&f32::NAN.to_le_bytes());
+    let mut bad_index = bin.clone();
+    let idx_off = bin.len() - 72;
+    bad_index[idx_off..idx_off + 2].copy_from_slice(&999u16.to_le_bytes());
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("empty", Vec::new(), "not a valid glTF"),
+        ("text", b"hello, world".to_vec(), "not a valid glTF"),
+        (
+            "truncated glb",
+            good[..good.len() / 2].to_vec(),
+            "not a valid glTF",
+        ),
+        (
+            "bin shorter than declared",
+            {
+                let mut d = doc.clone();
+                d["buffers"][0]["byteLength"] = json!(bin.len() + 64);
+                d["bufferViews"][2]["byteLength"] = json!(72 + 64);
+                glb(&d, &bin)
+            },
+            "declares",
+        ),
+        ("NaN position", glb(&doc, &nan_bin), "NaN"),
+        ("index out of range", glb(&doc, &bad_index), "out of range"),
+        (
+            "required extension",
+            edit(&|d| {
+                d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+                d["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+            }),
+            "KHR_draco_mesh_compression",
+        ),
+        (
+            "accessor past its view",
+            edit(&|d| d["accessors"][0]["count"] = json!(1000)),
+            "could not be read",
+        ),
+        (
+            "quantized positions",
+            edit(&|d| {
+                d["accessors"][0]["componentType"] = json!(5122);
+                d["accessors"][0]["count"] = json!(24);
+            }),
+            "float vec3",
+        ),
+        (
+            "no scenes",
+            edit(&|d| {
+                d.as_object_mut().expect("obj").remove("scene");
+                d["scenes"] = json!([]);
+            }),
+            "no scene",
+        ),
+        (
+            "mesh without positions",
+            edit(&|d| {
+                d["meshes"][0]["primitives"][0]["attributes"] = json!({"NORMAL": 1});
+            }),
+            "POSITION",
+        ),
+        (
+            "overflowing transform",
+            edit(&|d| {
+                d["nodes"][0]["matrix"] = json!([
+                    1e308, 0, 0, 0, 0, 1e308, 0, 0, 0, 0, 1e308, 0, 1e308, 0, 0, 1
+                ])
+            }),
+            "non-finite",
+        ),
+        (
+            "bad base64",
+            {
+                let mut e: Value = serde_json::from_slice(&embedded(&doc, &bin)).expect("json");
+                e["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@@");
+                serde_json::to_vec(&e).expect("json")
+            },
+            "base64",
+        ),
+    ];
+    for (name, bytes, expect) in cases {
+        match load(&bytes, BufferSource::None) {
+            Ok(_) => panic!("{name}: loaded"),
+            Err(e) => assert!(
+                e.contains(expect),
+                "{name}: the message should say '{expect}': {e}"
+            ),
+        }
+    }
+}
+
+#[test]
+fn no_corruption_of_a_good_file_panics() {
+    let good = cube_glb(json!({"mesh": 0, "scale": [1.0, 2.0, 3.0]}));
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut loaded = 0;
+    for round in 0..600 {
+        let mut b = good.clone();
+        if round % 3 == 0 {
+            b.truncate((next() as usize) % good.len());
+        } else {
+            for _ in 0..1 + next() % 8 {
+                let i = (next() as usize) % b.len();
+                b[i] = next() as u8;
+            }
+        }
+        if let Ok(s) = load(&b, BufferSource::None) {
+            // Whatever loads is a valid scene.
+            s.validate().expect("valid");
+            loaded += 1;
+        }
+    }
+    // Flipping a byte of the vertex data usually still loads; of the JSON, usually not.
+    assert!(loaded > 0 && loaded < 600, "{loaded} of 600 loaded");
+}
+
+#[test]
+fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
+    let gpu = match Gpu::new() {
+        Ok(g) => g,
+        Err(e) => {
+            assert!(
+                !std::env::var("CI").is_ok_and(|v| v == "true"),
+                "no GPU adapter in CI: {e}"
+            );
+            eprintln!("SKIPPED: no GPU adapter ({e})");
+            return;
+        }
+    };
+    let s = load(&cube_glb(json!({"mesh": 0})), BufferSource::None).expect("loads");
+    let (w, h) = (256, 192);
+    let cam = s.default_camera(f64::from(w) / f64::from(h), f64::from(h));
+    let light = s.default_light(&cam);
+    let settings = MethodSettings {
+        method: Method::Ssm,
+        k: 2,
+        atlas_size: 1024,
+        ..Default::default()
+    };
+    let plan = build_plan(&cam, &light, Some(&s.bounds), &settings).expect("plan");
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, w, h);
+    let gs = GpuScene::new(&gpu.device, &s);
+    let lit = RenderSettings::default();
+    let on = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &lit).expect("frame");
+    let off = RenderSettings {
+        shadows: false,
+        ..lit
+    };
+    let off = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &off).expect("frame");
+    let differ = on
+        .image
+        .pixels()
+        .zip(off.image.pixels())
+        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+        .count();
+    let frac = differ as f64 / f64::from(w * h);
+    assert!(frac > 0.01, "the shadow covers {frac} of the image");
+    assert!(frac < 0.5, "the shadow covers {frac} of the image");
+}
