@@ -4,6 +4,8 @@
 //! beyond the near plane (where, for xi <= 0, both the z and the x error peak) or just before
 //! the far plane. Also: the ground truth by ray casting agrees with the shadow map where m is small.
 
+mod common;
+use common::gpu_or_skip;
 use glam::DVec3;
 use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
 use ssm::platform::bench::misclassified;
@@ -15,18 +17,18 @@ use ssm::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
 const W: u32 = 320;
 const H: u32 = 240;
 
-fn gpu_or_skip(test: &str) -> Option<Gpu> {
-    match Gpu::new() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            assert!(
-                !std::env::var("CI").is_ok_and(|v| v == "true"),
-                "{test}: no GPU adapter in CI: {e}"
-            );
-            eprintln!("SKIPPED {test}: no GPU adapter ({e})");
-            None
-        }
-    }
+/// A renderer, a W x H target and the scene's default camera for it.
+fn renderer_target_camera(gpu: &Gpu, scene: &Scene) -> (Renderer, Target, Camera) {
+    let renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, W, H);
+    let cam = scene
+        .camera
+        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    (renderer, target, cam)
 }
 
 /// A square wall in the plane z = -depth, large enough to fill the view.
@@ -182,15 +184,7 @@ fn ray_cast_ground_truth_agrees_where_the_error_is_small() {
     };
     let scene = Scene::build(SceneKind::Boxes, 0);
     let rc = Raycaster::new(&scene);
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        ssm::platform::headless::COLOR_FORMAT,
-    );
-    let target = Target::new(&gpu.device, W, H);
-    let cam = scene
-        .camera
-        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    let (mut renderer, target, cam) = renderer_target_camera(&gpu, &scene);
     let light = Light::from_view_angle(&cam, 45f64.to_radians(), 60f64.to_radians());
     let rs = RenderSettings {
         measure: true,
@@ -228,15 +222,7 @@ fn visible_depth_range_matches_ray_casting_and_tightens_the_plan() {
     // near plane, the drawn pixels start metres away.
     let scene = Scene::build(SceneKind::Forest, 0);
     let rc = Raycaster::new(&scene);
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        ssm::platform::headless::COLOR_FORMAT,
-    );
-    let target = Target::new(&gpu.device, W, H);
-    let cam = scene
-        .camera
-        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    let (mut renderer, target, cam) = renderer_target_camera(&gpu, &scene);
     let light = scene.default_light(&cam);
     let settings = MethodSettings {
         method: Method::Ssm,

@@ -2,11 +2,13 @@
 //! .gltf, transforms (mirroring included), strips and fans, and broken files of every kind,
 //! which must give a clear error and never a panic. Then a box rendered headless with shadows.
 
+mod common;
 use base64::Engine;
+use common::gpu_or_skip;
 use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
 use ssm::math::{Method, MethodSettings, build_plan};
-use ssm::platform::headless::{Gpu, Target, render_frame};
+use ssm::platform::headless::{Target, render_frame};
 use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::gltf_import::{BufferSource, load, load_file};
 use ssm::scene::{Scene, SceneKind};
@@ -409,16 +411,8 @@ fn no_corruption_of_a_good_file_panics() {
 
 #[test]
 fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
-    let gpu = match Gpu::new() {
-        Ok(g) => g,
-        Err(e) => {
-            assert!(
-                !std::env::var("CI").is_ok_and(|v| v == "true"),
-                "no GPU adapter in CI: {e}"
-            );
-            eprintln!("SKIPPED: no GPU adapter ({e})");
-            return;
-        }
+    let Some(gpu) = gpu_or_skip("a_loaded_box_renders_with_its_shadow_on_the_ground") else {
+        return;
     };
     let s = load(&cube_glb(json!({"mesh": 0})), BufferSource::None).expect("loads");
     let (w, h) = (256, 192);

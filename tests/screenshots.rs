@@ -6,12 +6,14 @@
 //! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test screenshots`.
 //! - With `CI=true` a missing GPU adapter fails; elsewhere the tests skip loudly.
 
+mod common;
+use common::gpu_or_skip;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use image::{Rgba, RgbaImage};
 use ssm::math::{Aabb, Light, Method, MethodSettings, build_plan};
-use ssm::platform::headless::{Gpu, Target, render_frame};
+use ssm::platform::headless::{Target, render_frame};
 use ssm::platform::label;
 use ssm::platform::render_cmd::setup;
 use ssm::render::{GpuScene, RenderSettings, Renderer, ViewMode};
@@ -28,20 +30,6 @@ fn snapshot_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests")
         .join("snapshots")
-}
-
-/// The GPU, or `None` (after saying so) where there is none and this is not CI.
-fn gpu_or_skip(test: &str) -> Option<Gpu> {
-    match Gpu::new() {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("CI").is_ok_and(|v| v == "true") {
-                panic!("{test}: no GPU adapter in CI: {e}");
-            }
-            eprintln!("SKIPPED {test}: no GPU adapter ({e}); install mesa-vulkan-drivers");
-            None
-        }
-    }
 }
 
 /// Compares with the reference; returns a description of the failure.

@@ -36,48 +36,14 @@ pub fn from_words(words: [u32; 2], near: f64, far: f64) -> Option<(f64, f64)> {
 impl DepthRange {
     /// Creates the pipeline and buffers.
     pub fn new(device: &wgpu::Device) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("depth range shader"),
-            source: wgpu::ShaderSource::Wgsl(super::shaders::depth_range().into()),
-        });
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("depth range layout"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: false },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("depth range pipeline layout"),
-            bind_group_layouts: &[Some(&bgl)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("depth range pipeline"),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some("cs_depth_range"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let (pipeline, bgl) = super::compute_pipeline(
+            device,
+            "depth range",
+            super::shaders::depth_range(),
+            "cs_depth_range",
+            wgpu::TextureSampleType::Depth,
+            1,
+        );
         let range = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("depth range"),
             size: 8,

@@ -131,50 +131,14 @@ impl ErrorMeasure {
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
         );
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("error statistics shader"),
-            source: wgpu::ShaderSource::Wgsl(super::shaders::error_stats().into()),
-        });
-        let storage = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: false },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("error statistics layout"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                storage(1),
-                storage(2),
-            ],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("error statistics pipeline layout"),
-            bind_group_layouts: &[Some(&bgl)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("error statistics pipeline"),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some("cs_error"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let (pipeline, bgl) = super::compute_pipeline(
+            device,
+            "error statistics",
+            super::shaders::error_stats(),
+            "cs_error",
+            wgpu::TextureSampleType::Float { filterable: false },
+            2,
+        );
         let workgroups = (size.0.div_ceil(16), size.1.div_ceil(16));
         let partial_bytes = u64::from(workgroups.0 * workgroups.1) * 8;
         let buf = |label, size, usage| {

@@ -219,21 +219,13 @@ impl GpuScene {
 struct Timestamps {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    /// [`READBACK_IDLE`], [`READBACK_PENDING`] or [`READBACK_MAPPED`]: the readback buffer may
-    /// only be copied into while idle.
-    state: std::sync::Arc<std::sync::atomic::AtomicU8>,
+    readback: readback::Readback,
     /// The last times read asynchronously.
     last: Option<PassTimes>,
     /// Whether the copied timestamps include the error pass.
     measured: std::sync::atomic::AtomicBool,
     period_ns: f32,
 }
-
-const READBACK_IDLE: u8 = 0;
-#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
-const READBACK_PENDING: u8 = 1;
-const READBACK_MAPPED: u8 = 2;
 
 /// Pass times read back from GPU timestamps, milliseconds.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -465,14 +457,8 @@ impl Renderer {
                     usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: false,
                 }),
-                readback: device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("timestamp readback"),
-                    size: 48,
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }),
+                readback: readback::Readback::new(device, "timestamp readback", 48),
                 period_ns: queue.get_timestamp_period(),
-                state: Default::default(),
                 last: None,
                 measured: Default::default(),
             });
@@ -996,13 +982,12 @@ impl Renderer {
             .as_ref()
             .filter(|_| measure)
             .is_some_and(|m| m.encode(device, &mut encoder, error_ts));
-        let readback =
-            ts.filter(|t| t.state.load(std::sync::atomic::Ordering::Acquire) == READBACK_IDLE);
+        let readback = ts.filter(|t| t.readback.is_idle());
         if let Some(t) = readback {
             // The error pass's two timestamps exist only in measured frames.
             let n = if measure { 6 } else { 4 };
             encoder.resolve_query_set(&t.set, 0..n, &t.resolve, 0);
-            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback, 0, u64::from(n) * 8);
+            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback.buffer, 0, u64::from(n) * 8);
             t.measured
                 .store(measure, std::sync::atomic::Ordering::Release);
         }
@@ -1010,19 +995,7 @@ impl Renderer {
         #[cfg(target_arch = "wasm32")]
         if let Some(t) = readback {
             // The browser cannot block: map now, read at a later frame (collect_pass_times).
-            t.state
-                .store(READBACK_PENDING, std::sync::atomic::Ordering::Release);
-            let state = t.state.clone();
-            t.readback
-                .slice(..)
-                .map_async(wgpu::MapMode::Read, move |r| {
-                    let next = if r.is_ok() {
-                        READBACK_MAPPED
-                    } else {
-                        READBACK_IDLE
-                    };
-                    state.store(next, std::sync::atomic::Ordering::Release);
-                });
+            t.readback.begin_map();
         }
         #[cfg(target_arch = "wasm32")]
         if let Some(m) = self.measure.as_ref().filter(|_| measured_copy) {
@@ -1055,19 +1028,7 @@ impl Renderer {
         let Some(t) = self.timestamps.as_mut() else {
             return;
         };
-        if t.state.load(std::sync::atomic::Ordering::Acquire) != READBACK_MAPPED {
-            return;
-        }
-        let ticks: Option<Vec<u64>> = t
-            .readback
-            .slice(..)
-            .get_mapped_range()
-            .ok()
-            .map(|data| bytemuck::cast_slice::<u8, u64>(&data).to_vec());
-        t.readback.unmap();
-        t.state
-            .store(READBACK_IDLE, std::sync::atomic::Ordering::Release);
-        if let Some(ticks) = ticks {
+        if let Some(ticks) = t.readback.take(bytemuck::pod_collect_to_vec::<u8, u64>) {
             t.last = Some(pass_times(
                 &ticks,
                 t.period_ns,
@@ -1160,24 +1121,71 @@ impl Renderer {
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read_pass_times(&self, device: &wgpu::Device) -> Option<PassTimes> {
         let t = self.timestamps.as_ref()?;
-        let slice = t.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).ok()?;
-        rx.recv().ok()?.ok()?;
-        let ticks: Vec<u64> = {
-            let data = slice.get_mapped_range().ok()?;
-            bytemuck::cast_slice::<u8, u64>(&data).to_vec()
-        };
-        t.readback.unmap();
+        let ticks = t
+            .readback
+            .read_blocking(device, bytemuck::pod_collect_to_vec::<u8, u64>)?;
         Some(pass_times(
             &ticks,
             t.period_ns,
             t.measured.load(std::sync::atomic::Ordering::Acquire),
         ))
     }
+}
+
+/// A compute pipeline of one WGSL module with one bind group: binding 0 a 2D texture of
+/// `texture` sample type, bindings `1..=storage_buffers` read-write storage buffers.
+pub(crate) fn compute_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+    entry_point: &str,
+    texture: wgpu::TextureSampleType,
+    storage_buffers: u32,
+) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let mut entries = vec![wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: texture,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }];
+    entries.extend(
+        (1..=storage_buffers).map(|binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    );
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &entries,
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some(entry_point),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (pipeline, bgl)
 }
 
 /// A 2D texture with one mip level and one sample, and its default view.

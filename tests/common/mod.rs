@@ -1,4 +1,4 @@
-//! Helpers shared by the math integration tests.
+//! Helpers shared by the integration tests: the math checks, and the GPU (or a skip).
 #![allow(dead_code)]
 
 use glam::DVec3;
@@ -150,4 +150,20 @@ pub fn check_coverage(
         check_point(plan, p, scale)?;
     }
     Ok(())
+}
+
+/// The GPU, or `None` (after saying so) where there is none and this is not CI; in CI
+/// (`CI=true`) a missing adapter fails the test.
+pub fn gpu_or_skip(test: &str) -> Option<ssm::platform::headless::Gpu> {
+    match ssm::platform::headless::Gpu::new() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            assert!(
+                !std::env::var("CI").is_ok_and(|v| v == "true"),
+                "{test}: no GPU adapter in CI: {e}"
+            );
+            eprintln!("SKIPPED {test}: no GPU adapter ({e}); install mesa-vulkan-drivers");
+            None
+        }
+    }
 }
