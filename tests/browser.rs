@@ -94,6 +94,20 @@ fn differing(a: &RgbaImage, b: &RgbaImage, t: u8) -> f64 {
     n as f64 / f64::from(a.width() * a.height())
 }
 
+/// Distinct levels among the grey pixels (r = g = b) brighter than black, right of the panel
+/// (whose text is grey too).
+fn grey_levels(img: &RgbaImage) -> usize {
+    let left = img.width() * 2 / 5;
+    let mut v: Vec<u8> = img
+        .enumerate_pixels()
+        .filter(|(x, _, p)| *x > left && p[0] == p[1] && p[1] == p[2] && p[0] > 40)
+        .map(|(_, _, p)| p[0])
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v.len()
+}
+
 fn distinct_colours(img: &RgbaImage) -> usize {
     let mut v: Vec<[u8; 3]> = img
         .pixels()
@@ -194,9 +208,16 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             differing(&final_img, &file("subdivisions"), 12) > 0.05,
             "{mode}: subdivisions view"
         );
+        let atlas = file("atlas");
         assert!(
-            differing(&final_img, &file("atlas"), 12) > 0.2,
+            differing(&final_img, &atlas, 12) > 0.2,
             "{mode}: atlas view"
+        );
+        // The depths show as greys (was black on WebGL2): many grey levels in the atlas.
+        assert!(
+            grey_levels(&atlas) > 40,
+            "{mode}: the atlas view shows {} grey levels",
+            grey_levels(&atlas)
         );
         assert!(
             differing(&final_img, &file("atlas_window"), 12) > 0.02,

@@ -6,9 +6,12 @@ override ENCODE_SRGB: bool = false;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
-// The depth atlas read as unfilterable float (allowed for depth formats): textureLoad of a
-// texture_depth_2d has no GLSL equivalent, so WebGL2 could not show this view otherwise.
+// The depth atlas read as unfilterable float (allowed for depth formats) through a nearest,
+// non-comparing sampler. Not textureLoad: on WebGL2 a texel fetch uses the texture's own
+// sampling state, whose default minification filter wants mipmaps the atlas does not have, so
+// it read as incomplete (black); a sampler object makes the texture complete.
 @group(0) @binding(2) var atlas_depth: texture_2d<f32>;
+@group(0) @binding(3) var atlas_nearest: sampler;
 
 @vertex
 fn vs_atlas(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -32,7 +35,7 @@ fn fs_atlas(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     }
     let size = frame.atlas.x;
     let texel = uv * size;
-    let d = textureLoad(atlas_depth, vec2<i32>(texel), 0).x;
+    let d = textureSampleLevel(atlas_depth, atlas_nearest, (floor(texel) + 0.5) / size, 0.0).x;
     var color = vec3<f32>(pow(clamp(d, 0.0, 1.0), 4.0));
     // Outline each rectangle: within 1.5 screen pixels of its border.
     let px = size / side;

@@ -189,10 +189,6 @@ impl WebApp {
         }
         if info.backend == wgpu::Backend::Gl {
             degraded.push("WebGL2 fallback: this browser has no WebGPU".into());
-            degraded.push(
-                "the atlas window's depth image reads black on WebGL2 (rectangles and labels are right)"
-                    .into(),
-            );
         }
         let mut settings = AppSettings::default();
         let hash = location_hash();

@@ -253,6 +253,8 @@ pub struct Renderer {
     subs_buf: wgpu::Buffer,
     shadow_draw_buf: wgpu::Buffer,
     compare_sampler: wgpu::Sampler,
+    /// Nearest, no comparison: the atlas debug view reads depths through it.
+    nearest_sampler: wgpu::Sampler,
     atlas: Option<(wgpu::Texture, wgpu::TextureView, u32)>,
     depth: Option<(wgpu::Texture, wgpu::TextureView, (u32, u32))>,
     timestamps: Option<Timestamps>,
@@ -337,6 +339,12 @@ impl Renderer {
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
                     count: None,
                 },
             ],
@@ -443,6 +451,10 @@ impl Renderer {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
+        let nearest_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("atlas view sampler"),
+            ..Default::default()
+        });
         let timestamps = features
             .contains(wgpu::Features::TIMESTAMP_QUERY)
             .then(|| Timestamps {
@@ -479,6 +491,7 @@ impl Renderer {
                 SHADOW_DRAW_STRIDE * MAX_SUBDIVISIONS as u64,
             ),
             compare_sampler,
+            nearest_sampler,
             atlas: None,
             depth: None,
             timestamps,
@@ -1067,6 +1080,10 @@ impl Renderer {
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: wgpu::BindingResource::TextureView(atlas_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&self.nearest_sampler),
                 },
             ],
         })
