@@ -108,6 +108,7 @@ fn frame_and_subdivision_structs_match_rust() {
         ("planes", offset_of!(SubdivisionUniform, planes)),
         ("rect", offset_of!(SubdivisionUniform, rect)),
         ("color", offset_of!(SubdivisionUniform, color)),
+        ("group", offset_of!(SubdivisionUniform, group)),
     ];
     for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
         assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "Subdivision member");

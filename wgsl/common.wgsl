@@ -38,28 +38,56 @@ struct Subdivision {
     rect: vec4<f32>,
     // Tint for the subdivisions view.
     color: vec4<f32>,
+    // x: one past the last subdivision of this one's group, the run that shares its first two
+    // planes (an SSM face's wedge); y, z, w: unused.
+    group: vec4<u32>,
+}
+
+// The smallest of subdivision i's four plane values at p (>= 0: inside).
+fn selection_score(i: u32, p: vec3<f32>) -> f32 {
+    var score = 3.0e38;
+    for (var j = 0u; j < 4u; j = j + 1u) {
+        let pl = subdivisions[i].planes[j];
+        score = min(score, dot(pl.xyz, p) + pl.w);
+    }
+    return score;
 }
 
 // The subdivision a world point belongs to: the first whose smallest plane value is >= 0 (the
-// point is inside it; regions are disjoint, so no later one scores more), else the largest
-// smallest-plane value (ties: lowest index). The same rule as ShadowPlan::select in
-// src/math/plan.rs. Stopping at the first region that holds the point halves the loop on
-// average, which matters with 16 subdivisions on a CPU rasterizer.
+// point is inside it; regions are disjoint), else the largest smallest-plane value (ties:
+// lowest index). The same rule as ShadowPlan::select in src/math/plan.rs.
+//
+// Fast path: subdivisions come in groups that share their first two planes (the k face
+// subdivisions of an SSM face share its wedge; every other subdivision is a group of one). A
+// group whose shared planes put the point outside holds no region containing it, so its members
+// are not scored: with 16 subdivisions about 4 + k are scored instead of up to 16, which is most
+// of the main pass's extra cost on a CPU rasterizer. The result is the same as scoring all.
 fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
+    var i = 0u;
+    loop {
+        if (i >= count) {
+            break;
+        }
+        let end = clamp(subdivisions[i].group.x, i + 1u, count);
+        let p0 = subdivisions[i].planes[0];
+        let p1 = subdivisions[i].planes[1];
+        if (min(dot(p0.xyz, p) + p0.w, dot(p1.xyz, p) + p1.w) >= 0.0) {
+            for (var j = i; j < end; j = j + 1u) {
+                if (selection_score(j, p) >= 0.0) {
+                    return j;
+                }
+            }
+        }
+        i = end;
+    }
+    // A point a rounding error outside every region: the nearest.
     var best = 0u;
     var best_score = -3.0e38;
-    for (var i = 0u; i < count; i = i + 1u) {
-        var score = 3.0e38;
-        for (var j = 0u; j < 4u; j = j + 1u) {
-            let pl = subdivisions[i].planes[j];
-            score = min(score, dot(pl.xyz, p) + pl.w);
-        }
-        if (score >= 0.0) {
-            return i;
-        }
+    for (var k = 0u; k < count; k = k + 1u) {
+        let score = selection_score(k, p);
         if (score > best_score) {
             best_score = score;
-            best = i;
+            best = k;
         }
     }
     return best;

@@ -39,6 +39,9 @@ pub struct SubdivisionUniform {
     pub rect: [f32; 4],
     /// Tint for the subdivisions view.
     pub color: [f32; 4],
+    /// x: one past the last subdivision of this one's group, the run that shares its first two
+    /// selection planes (an SSM face's wedge); y, z, w: unused.
+    pub group: [u32; 4],
 }
 
 /// Per-draw uniform of the shadow pass. Must match `ShadowDraw` in `wgsl/shadow.wgsl`.

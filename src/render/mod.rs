@@ -721,6 +721,7 @@ impl Renderer {
                     s.rect.h as f32,
                 ],
                 color: gpu::palette(i),
+                group: [group_end(subs, i) as u32, 0, 0, 0],
             };
             let draw = ShadowDrawUniform {
                 clip_from_world: gpu::mat4_f32(&clip_from_rel),
@@ -1149,6 +1150,16 @@ impl Renderer {
     }
 }
 
+/// One past the last subdivision of the run starting at `i` that shares its first two
+/// selection planes (see `select_subdivision` in `wgsl/common.wgsl`).
+fn group_end(subs: &[crate::math::Subdivision], i: usize) -> usize {
+    let shared = |s: &crate::math::Subdivision| s.planes[..2] == subs[i].planes[..2];
+    subs[i + 1..]
+        .iter()
+        .position(|s| !shared(s))
+        .map_or(subs.len(), |n| i + 1 + n)
+}
+
 /// A compute pipeline of one WGSL module with one bind group: binding 0 a 2D texture of
 /// `texture` sample type, bindings `1..=storage_buffers` read-write storage buffers.
 pub(crate) fn compute_pipeline(
@@ -1245,3 +1256,38 @@ fn pass_times(ticks: &[u64], period_ns: f32, measured: bool) -> PassTimes {
 }
 
 use bytemuck::Zeroable;
+
+#[cfg(test)]
+mod tests {
+    use super::group_end;
+    use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
+    use glam::DVec3;
+
+    #[test]
+    fn groups_are_the_face_runs_of_ssm_and_single_otherwise() {
+        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        let light = Light::from_view_angle(&cam, 0.1, 0.3);
+        let plan = |method, k| {
+            let s = MethodSettings {
+                method,
+                k,
+                ..Default::default()
+            };
+            build_plan(&cam, &light, None, &s)
+                .expect("plan")
+                .subdivisions
+        };
+        let ssm = plan(Method::Ssm, 3);
+        assert_eq!(ssm.len(), 12, "four faces of three");
+        let starts: Vec<usize> = (0..ssm.len()).step_by(3).collect();
+        for &i in &starts {
+            assert_eq!(group_end(&ssm, i), i + 3, "face starting at {i}");
+        }
+        let cascades = plan(Method::Cascades, 4);
+        for i in 0..cascades.len() {
+            assert_eq!(group_end(&cascades, i), i + 1);
+        }
+        let uniform = plan(Method::Uniform, 1);
+        assert_eq!(group_end(&uniform, 0), 1);
+    }
+}
