@@ -208,6 +208,19 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             differing(&final_img, &file("subdivisions"), 12) > 0.05,
             "{mode}: subdivisions view"
         );
+        // The teaching window's three pages: each changes the picture, each differently.
+        let pages = ["teach_light", "teach_canonical", "teach_curves"].map(file);
+        for (i, page) in pages.iter().enumerate() {
+            assert!(
+                differing(&final_img, page, 12) > 0.02,
+                "{mode}: teaching page {i} does not show"
+            );
+            assert!(
+                differing(page, &pages[(i + 1) % 3], 12) > 0.005,
+                "{mode}: teaching pages {i} and {} look the same",
+                (i + 1) % 3
+            );
+        }
         let atlas = file("atlas");
         assert!(
             differing(&final_img, &atlas, 12) > 0.2,

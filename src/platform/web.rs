@@ -115,6 +115,8 @@ struct WebApp {
     problems: Arc<Mutex<Vec<String>>>,
     /// Dropped files read so far (the browser reads them asynchronously).
     dropped: Arc<Mutex<Vec<DroppedRead>>>,
+    /// The subdivision of the teaching window's canonical view.
+    teach_selected: usize,
 }
 
 /// A dropped file's name and its bytes, or why they could not be read.
@@ -223,6 +225,7 @@ impl WebApp {
             frames: 0,
             problems,
             dropped: Arc::default(),
+            teach_selected: 0,
         })
     }
 
@@ -489,6 +492,10 @@ impl eframe::App for WebApp {
                         f.plan_us = plan_us;
                         f.predicted_max_m = plan.predicted_max_m;
                         f.fit = Some((plan.near, plan.far, visible.is_some()));
+                        f.teach = self
+                            .settings
+                            .teach_window
+                            .then(|| ui::teach::teaching_data(&plan, &camera));
                         f.atlas_size = stats.atlas_size;
                         f.rects = ui::rect_infos(&plan);
                         f.pass_ms = self
@@ -508,6 +515,19 @@ impl eframe::App for WebApp {
             self.figures.messages.push(m);
         }
 
+        if self.settings.teach_window
+            && let Some(data) = self.figures.teach.clone()
+        {
+            let mut open = true;
+            ui::teach::teaching_window(
+                ui.ctx(),
+                &mut open,
+                &mut self.settings.teach_page,
+                &mut self.teach_selected,
+                &data,
+            );
+            self.settings.teach_window = open;
+        }
         if self.settings.atlas_window {
             Self::offscreen(&mut self.atlas, &rs, (512, 512), "atlas view");
             if let Some(a) = &self.atlas {

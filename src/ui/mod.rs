@@ -2,6 +2,7 @@
 //! texture the platform shell registered. Never calls wgpu.
 
 pub mod settings;
+pub mod teach;
 
 pub use settings::{AppSettings, CameraMode};
 
@@ -49,6 +50,8 @@ pub struct LiveFigures {
     pub predicted_max_m: f64,
     /// The plan's near and far after fitting, and whether a visible depth range took part.
     pub fit: Option<(f64, f64, bool)>,
+    /// What the teaching window draws (computed while it is open).
+    pub teach: Option<teach::TeachingData>,
     /// Measured max and p95 of m, where the error measurement runs.
     pub measured_m: Option<(f64, f64)>,
     /// Atlas side used.
@@ -245,6 +248,8 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                      compute shaders (not on WebGL2).",
                 );
             ui.checkbox(&mut s.atlas_window, "atlas window");
+            ui.checkbox(&mut s.teach_window, "teaching window")
+                .on_hover_text("The light's view of the frustum, a subdivision in canonical space with its warp, the paper's error curves.");
         });
 
     ui.separator();

@@ -59,6 +59,10 @@ pub struct AppSettings {
     pub path_t: f64,
     /// Whether the atlas debug window is open.
     pub atlas_window: bool,
+    /// Whether the teaching window (light's view, canonical space, error curves) is open.
+    pub teach_window: bool,
+    /// Its page.
+    pub teach_page: super::teach::Page,
 }
 
 impl Default for AppSettings {
@@ -84,6 +88,8 @@ impl Default for AppSettings {
             playing: false,
             path_t: 0.0,
             atlas_window: true,
+            teach_window: false,
+            teach_page: super::teach::Page::LightView,
         }
     }
 }
@@ -210,6 +216,15 @@ impl AppSettings {
             "t" => self.path_t = parse_f64(key, value, 0.0, 1.0)?,
             "play" => self.playing = value == "1",
             "atlaswin" => self.atlas_window = value != "0",
+            "teach" => self.teach_window = value == "1",
+            "teachpage" => {
+                self.teach_page = super::teach::Page::ALL
+                    .into_iter()
+                    .find(|p| p.name() == value)
+                    .ok_or_else(|| {
+                        format!("ignored teachpage={value}: expected light, canonical or curves")
+                    })?
+            }
             "shadows" => self.render.shadows = value != "0",
             // Off by default: the measured pipeline and the compute pass take seconds to compile
             // on software WebGPU, which would delay the first frame.
@@ -241,7 +256,7 @@ impl AppSettings {
             k => format!("scene={}&", k.name()),
         };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -266,6 +281,8 @@ impl AppSettings {
             u8::from(self.render.measure),
             if m.packed_layout { "packed" } else { "paper" },
             if r.depth_range { "visible" } else { "bounds" },
+            u8::from(self.teach_window),
+            self.teach_page.name(),
         )
     }
 }
@@ -291,6 +308,8 @@ mod tests {
         s.render.measure = true;
         s.method.packed_layout = false;
         s.render.depth_range = false;
+        s.teach_window = true;
+        s.teach_page = crate::ui::teach::Page::Curves;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");

@@ -79,6 +79,9 @@ try {
       ['atlas_window', base.replace('atlaswin=0', 'atlaswin=1')],
       ['bad_url', `${base}&k=999&xi=NaN&scene=nope`],
       ['measured', `${base}&measure=1&view=error`],
+      ['teach_light', `${base}&teach=1&teachpage=light`],
+      ['teach_canonical', `${base}&teach=1&teachpage=canonical`],
+      ['teach_curves', `${base}&teach=1&teachpage=curves`],
     ];
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
