@@ -15,7 +15,7 @@ use wasm_bindgen::prelude::*;
 
 use crate::math::{Camera, MethodSettings, build_plan_visible};
 use crate::render::{GpuScene, Renderer, ViewMode};
-use crate::scene::{Scene, SceneKind, gltf_import};
+use crate::scene::Scene;
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
 /// Starts the app on the canvas with id `canvas_id`.
@@ -113,14 +113,9 @@ struct WebApp {
     last_fragment: String,
     frames: u64,
     problems: Arc<Mutex<Vec<String>>>,
-    /// Dropped files read so far (the browser reads them asynchronously).
-    dropped: Arc<Mutex<Vec<DroppedRead>>>,
     /// The subdivision of the teaching window's canonical view.
     teach_selected: usize,
 }
-
-/// A dropped file's name and its bytes, or why they could not be read.
-type DroppedRead = (String, Result<Vec<u8>, String>);
 
 fn status(f: impl FnOnce(&web_sys::Element)) {
     if let Some(el) = web_sys::window()
@@ -224,7 +219,6 @@ impl WebApp {
             last_fragment: String::new(),
             frames: 0,
             problems,
-            dropped: Arc::default(),
             teach_selected: 0,
         })
     }
@@ -377,38 +371,14 @@ impl eframe::App for WebApp {
             messages.extend(p.iter().cloned());
         }
         self.figures.messages = messages;
-        // A glTF file dropped on the page replaces the scene. The browser reads it
-        // asynchronously; what has been read is loaded here.
+        // The glTF importer is native only (it would push the bundle over its size budget):
+        // say so instead of ignoring a dropped file.
         for file in ui.input(|i| i.raw.dropped_files.clone()) {
-            let slot = self.dropped.clone();
-            wasm_bindgen_futures::spawn_local(async move {
-                let name = file.path().display().to_string();
-                let bytes = file.bytes_async().await;
-                if let Ok(mut s) = slot.lock() {
-                    s.push((name, bytes));
-                }
-            });
-        }
-        let read: Vec<_> = self
-            .dropped
-            .lock()
-            .map(|mut d| std::mem::take(&mut *d))
-            .unwrap_or_default();
-        for (name, bytes) in read {
-            let loaded = bytes.and_then(|b| gltf_import::load(&b, gltf_import::BufferSource::None));
-            match loaded {
-                Ok(scene) => {
-                    self.scene = scene;
-                    self.gpu_scene = GpuScene::new(&rs.device, &self.scene);
-                    self.rig = CameraRig::from_scene(&self.scene);
-                    self.settings.scene = SceneKind::Gltf;
-                    self.url_messages
-                        .retain(|m| !m.starts_with("could not load"));
-                }
-                Err(e) => self
-                    .url_messages
-                    .push(format!("could not load {name}: {e}")),
-            }
+            self.url_messages.push(format!(
+                "{}: glTF files load with `ssm render --gltf` and `ssm bench --gltf`; the \
+                 browser build leaves the importer out to stay within its size budget",
+                file.path().display()
+            ));
         }
         let before = (self.settings.scene, self.settings.detail);
         let changes = egui::Panel::left("controls")
@@ -420,9 +390,7 @@ impl eframe::App for WebApp {
                     .inner
             })
             .inner;
-        // A loaded glTF scene stays until another scene is picked (it has no detail levels).
-        let procedural = self.settings.scene != SceneKind::Gltf;
-        if procedural && (changes.scene || before != (self.settings.scene, self.settings.detail)) {
+        if changes.scene || before != (self.settings.scene, self.settings.detail) {
             self.scene = Scene::build(self.settings.scene, self.settings.detail);
             self.gpu_scene = GpuScene::new(&rs.device, &self.scene);
         }

@@ -121,12 +121,7 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             {
                 changes.scene = true;
             }
-            ui.label("Drop a .glb (or a .gltf with embedded buffers) on the page to load it.")
-                .on_hover_text(
-                    "Triangle meshes with their node transforms and base colours; a ground \
-                     plane, camera and light are added. Textures, skins and morph targets \
-                     are not read.",
-                );
+
             ui.horizontal(|ui| {
                 for c in CameraMode::ALL {
                     ui.selectable_value(&mut s.camera, c, c.name());
