@@ -145,6 +145,20 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         return;
     }
     serve::ensure_bundle(&root(), false).expect("web bundle");
+    // The size budget of the browser demo: 8 MB raw, 3 MB gzip -9.
+    let wasm = root().join("web/pkg/ssm_bg.wasm");
+    let raw = std::fs::metadata(&wasm).expect("wasm").len();
+    assert!(
+        raw <= 8_000_000,
+        "the wasm module is {raw} bytes (budget 8 MB)"
+    );
+    if let Ok(out) = Command::new("gzip").args(["-9", "-c"]).arg(&wasm).output() {
+        let gz = out.stdout.len();
+        assert!(
+            gz <= 3_000_000,
+            "the wasm module is {gz} bytes gzipped (budget 3 MB)"
+        );
+    }
     let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
     let out = root().join("target/browser-artifacts");
     let _ = std::fs::create_dir_all(&out);
