@@ -232,7 +232,8 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
                 region
                     .iter()
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                        let p = frame * uncanon(*q).extend(1.0);
+                        // The region is in canonical coordinates already: only `scale` is left.
+                        let p = scale * q.extend(1.0);
                         let t = p.x / (1.0 + bw * p.y.clamp(0.0, 1.0));
                         (lo.min(t), hi.max(t))
                     });

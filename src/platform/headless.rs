@@ -103,34 +103,7 @@ impl Target {
     /// Copies the target to the CPU (blocking).
     pub fn read(&self, gpu: &Gpu) -> Result<RgbaImage, String> {
         let (w, h) = self.size;
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("readback"),
-            });
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(h),
-                },
-            },
-            wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-        );
-        gpu.queue.submit([encoder.finish()]);
-        let pixels = read_rows(gpu, &self.readback, h, self.padded_row, w * 4)?;
+        let pixels = read_texture(gpu, &self.texture, &self.readback, self.padded_row, 4)?;
         RgbaImage::from_raw(w, h, pixels).ok_or_else(|| "readback size mismatch".to_string())
     }
 }
@@ -217,23 +190,38 @@ pub fn read_measure_image(
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
+    let bytes = read_texture(gpu, tex, &buf, row, 16)?;
+    let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+    Ok((w, h, out))
+}
+
+/// Copies a whole 2D texture of `bytes_per_pixel` into `buffer` (rows padded to `padded_row`
+/// bytes) and reads it back without the padding (blocking).
+fn read_texture(
+    gpu: &Gpu,
+    texture: &wgpu::Texture,
+    buffer: &wgpu::Buffer,
+    padded_row: u32,
+    bytes_per_pixel: u32,
+) -> Result<Vec<u8>, String> {
+    let (w, h) = (texture.width(), texture.height());
     let mut encoder = gpu
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("measure readback"),
+            label: Some("readback"),
         });
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
-            texture: tex,
+            texture,
             mip_level: 0,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },
         wgpu::TexelCopyBufferInfo {
-            buffer: &buf,
+            buffer,
             layout: wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(row),
+                bytes_per_row: Some(padded_row),
                 rows_per_image: Some(h),
             },
         },
@@ -244,9 +232,7 @@ pub fn read_measure_image(
         },
     );
     gpu.queue.submit([encoder.finish()]);
-    let bytes = read_rows(gpu, &buf, h, row, w * 16)?;
-    let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
-    Ok((w, h, out))
+    read_rows(gpu, buffer, h, padded_row, w * bytes_per_pixel)
 }
 
 /// Maps a readback buffer (blocking) and returns `rows` rows of `row_bytes` each, dropping the

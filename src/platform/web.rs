@@ -484,7 +484,7 @@ impl eframe::App for WebApp {
         }
 
         if self.settings.teach_window
-            && let Some(data) = self.figures.teach.clone()
+            && let Some(data) = &self.figures.teach
         {
             let mut open = true;
             ui::teach::teaching_window(
@@ -492,7 +492,7 @@ impl eframe::App for WebApp {
                 &mut open,
                 &mut self.settings.teach_page,
                 &mut self.teach_selected,
-                &data,
+                data,
             );
             self.settings.teach_window = open;
         }

@@ -828,28 +828,13 @@ impl Renderer {
                 }),
             }],
         });
-        let main_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("main bind group"),
-            layout: &self.main_bgl,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.frame_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: self.subs_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(atlas_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&self.compare_sampler),
-                },
-            ],
-        });
+        let main_bg = self.frame_bind_group(
+            device,
+            "main bind group",
+            &self.main_bgl,
+            atlas_view,
+            &self.compare_sampler,
+        );
         let atlas_bg = self.atlas_bind_group(device, atlas_view);
 
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -1066,9 +1051,28 @@ impl Renderer {
         device: &wgpu::Device,
         atlas_view: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
+        self.frame_bind_group(
+            device,
+            "atlas view bind group",
+            &self.atlas_bgl,
+            atlas_view,
+            &self.nearest_sampler,
+        )
+    }
+
+    /// The bind group the main and atlas passes share the shape of: frame uniform, subdivision
+    /// uniforms, the atlas and a sampler of it.
+    fn frame_bind_group(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+        layout: &wgpu::BindGroupLayout,
+        atlas_view: &wgpu::TextureView,
+        sampler: &wgpu::Sampler,
+    ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("atlas view bind group"),
-            layout: &self.atlas_bgl,
+            label: Some(label),
+            layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -1084,7 +1088,7 @@ impl Renderer {
                 },
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&self.nearest_sampler),
+                    resource: wgpu::BindingResource::Sampler(sampler),
                 },
             ],
         })

@@ -131,7 +131,9 @@ fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
         ),
         #[cfg(not(target_arch = "wasm32"))]
         BufferSource::Directory(dir) => {
-            let name = percent_decode(uri);
+            let name = percent_encoding::percent_decode_str(uri)
+                .decode_utf8_lossy()
+                .into_owned();
             if name.contains("..") || name.starts_with('/') || name.contains(':') {
                 return Err("a file outside the model's directory".into());
             }
@@ -141,31 +143,6 @@ fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
         #[cfg(target_arch = "wasm32")]
         BufferSource::Directory(_) => Err("an external file, which cannot be read here".into()),
     }
-}
-
-/// `%20` and friends in relative URIs.
-#[cfg(not(target_arch = "wasm32"))]
-fn percent_decode(s: &str) -> String {
-    let bytes = s.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = bytes
-            .get(i + 1..i + 3)
-            .and_then(|h| std::str::from_utf8(h).ok())
-            .and_then(|h| u8::from_str_radix(h, 16).ok());
-        match (bytes[i], hex) {
-            (b'%', Some(v)) => {
-                out.push(v);
-                i += 3;
-            }
-            (b, _) => {
-                out.push(b);
-                i += 1;
-            }
-        }
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// Depth of node hierarchy accepted (a cycle or a pathological file ends here).
@@ -189,13 +166,11 @@ fn visit(
     }
     if let Some(m) = node.mesh() {
         for p in m.primitives() {
-            if let Err(why) = primitive(&p, &world, buffers, mesh) {
-                let what = format!("mesh {} primitive {}: {why}", m.index(), p.index());
-                if why.starts_with("skipped") {
-                    skipped.push(what);
-                } else {
-                    return Err(what);
-                }
+            let what = |why: &str| format!("mesh {} primitive {}: {why}", m.index(), p.index());
+            match primitive(&p, &world, buffers, mesh) {
+                Ok(Outcome::Drawn) => {}
+                Ok(Outcome::Skipped(why)) => skipped.push(what(&format!("skipped: {why}"))),
+                Err(why) => return Err(what(&why)),
             }
         }
     }
@@ -203,6 +178,14 @@ fn visit(
         visit(&child, world, buffers, mesh, skipped, depth + 1)?;
     }
     Ok(())
+}
+
+/// What became of a primitive that is not broken.
+enum Outcome {
+    /// Its triangles are in the mesh.
+    Drawn,
+    /// Nothing to draw in it (points, lines, no positions, no triangles), and why.
+    Skipped(String),
 }
 
 fn float_vec3(a: &gltf::Accessor) -> bool {
@@ -217,18 +200,18 @@ fn primitive(
     world: &DMat4,
     buffers: &[Vec<u8>],
     mesh: &mut MeshBuilder,
-) -> Result<(), String> {
+) -> Result<Outcome, String> {
     use gltf::mesh::Mode;
     let mode = p.mode();
     if !matches!(
         mode,
         Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
     ) {
-        return Err(format!("skipped: {mode:?} are not triangles"));
+        return Ok(Outcome::Skipped(format!("{mode:?} are not triangles")));
     }
-    let pos_acc = p
-        .get(&gltf::Semantic::Positions)
-        .ok_or("skipped: no positions")?;
+    let Some(pos_acc) = p.get(&gltf::Semantic::Positions) else {
+        return Ok(Outcome::Skipped("no positions".into()));
+    };
     if !float_vec3(&pos_acc) {
         return Err(format!(
             "positions are {:?} {:?}{}; only float vec3 positions are supported (no mesh quantization)",
@@ -283,7 +266,7 @@ fn primitive(
     }
     let triangles = triangle_list(mode, &indices);
     if triangles.is_empty() {
-        return Err("skipped: no triangles".into());
+        return Ok(Outcome::Skipped("no triangles".into()));
     }
     let base = p.material().pbr_metallic_roughness().base_color_factor();
     let base = Vec3::new(base[0], base[1], base[2]);
@@ -331,7 +314,7 @@ fn primitive(
         }
         mesh.finish_object();
     }
-    Ok(())
+    Ok(Outcome::Drawn)
 }
 
 /// Triangle strips and fans as lists; a list as it is (a trailing partial triangle dropped).

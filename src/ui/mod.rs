@@ -348,28 +348,19 @@ pub fn error_legend(painter: &egui::Painter, view: egui::Rect) {
         painter.rect_filled(r, 0.0, c);
     }
     let font = egui::FontId::proportional(11.0);
-    let white = egui::Color32::WHITE;
-    painter.text(
-        bar.left_bottom() + egui::vec2(0.0, 3.0),
-        egui::Align2::LEFT_TOP,
-        "m <= 1",
-        font.clone(),
-        white,
-    );
-    painter.text(
-        bar.center_bottom() + egui::vec2(0.0, 3.0),
-        egui::Align2::CENTER_TOP,
-        "3",
-        font.clone(),
-        white,
-    );
-    painter.text(
-        bar.right_bottom() + egui::vec2(0.0, 3.0),
-        egui::Align2::RIGHT_TOP,
-        ">= 10",
-        font,
-        white,
-    );
+    for (at, align, text) in [
+        (bar.left_bottom(), egui::Align2::LEFT_TOP, "m <= 1"),
+        (bar.center_bottom(), egui::Align2::CENTER_TOP, "3"),
+        (bar.right_bottom(), egui::Align2::RIGHT_TOP, ">= 10"),
+    ] {
+        painter.text(
+            at + egui::vec2(0.0, 3.0),
+            align,
+            text,
+            font.clone(),
+            egui::Color32::WHITE,
+        );
+    }
 }
 
 /// The heat colour at `t = log10(m)` clamped to [0, 1], as `heat()` in `wgsl/main.wgsl`.
