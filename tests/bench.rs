@@ -2,6 +2,8 @@
 
 use std::process::Command;
 
+mod common;
+
 #[test]
 fn quick_bench_writes_json_markdown_and_plots() {
     let out = std::env::temp_dir().join(format!("ssm-bench-test-{}", std::process::id()));
@@ -11,11 +13,8 @@ fn quick_bench_writes_json_markdown_and_plots() {
         .output()
         .expect("run ssm bench");
     let stderr = String::from_utf8_lossy(&run.stderr);
-    if !run.status.success()
-        && stderr.contains("no GPU adapter")
-        && !std::env::var("CI").is_ok_and(|v| v == "true")
-    {
-        eprintln!("SKIPPED quick_bench: {stderr}");
+    if !run.status.success() && stderr.contains("no GPU adapter") {
+        common::skip("quick_bench", &stderr);
         return;
     }
     assert!(run.status.success(), "{stderr}");

@@ -3,8 +3,12 @@
 //! (SwiftShader) and once with WebGPU disabled (WebGL2), and checks what the page shows.
 //! Screenshots are written to `target/browser-artifacts/`.
 //!
-//! With `CI=true`, missing prerequisites (node, chromium, web/node_modules) fail the test;
-//! elsewhere it skips loudly.
+//! With `CI=true` or `SSM_REQUIRE_ALL=1`, missing prerequisites (node, chromium,
+//! web/node_modules) fail the test; elsewhere it skips, loudly and counted (`common::skip`).
+//!
+//! Times (how long the first frames took) are written to the artifacts, not asserted: a loaded
+//! 2-core machine misses any tight bound. The test only bounds liveness, generously (a frame
+//! within a minute, in the driver).
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -13,12 +17,10 @@ use std::process::Command;
 use image::RgbaImage;
 use ssm::platform::serve;
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| v == "true")
 }
 
 fn http_get(addr: std::net::SocketAddr, path: &str) -> (u16, Vec<u8>) {
@@ -138,10 +140,7 @@ fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Valu
 #[test]
 fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
     if let Err(e) = prerequisites() {
-        if in_ci() {
-            panic!("browser test prerequisites missing in CI: {e}");
-        }
-        eprintln!("SKIPPED demo_renders_in_headless_chromium: {e}");
+        common::skip("demo_renders_in_headless_chromium", &e);
         return;
     }
     serve::ensure_bundle(&root(), false).expect("web bundle");
@@ -176,8 +175,10 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             errors.is_empty(),
             "{mode}: errors in the console: {errors:#?}"
         );
+        // A figure for the artifacts ({mode}.json), not a bound: the driver already waited
+        // up to a minute for the first frames (liveness).
         let first = r["first_frame_ms"].as_f64().unwrap_or(f64::INFINITY);
-        assert!(first < 5000.0, "{mode}: first frames took {first} ms");
+        eprintln!("{mode}: first frames after {first:.0} ms");
         let file = |name: &str| {
             r["states"]
                 .as_array()

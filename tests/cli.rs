@@ -148,3 +148,22 @@ fn render_and_bench_refuse_a_broken_gltf_in_one_line() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_headless_command_without_a_session_prints_no_window_system_error() {
+    // On a machine without a desktop session (no XDG_RUNTIME_DIR), nothing about the window
+    // system may reach the user: every command here renders off-screen.
+    let out_png = std::env::temp_dir().join(format!("ssm-xdg-{}.png", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args([
+            "render", "--scene", "boxes", "--width", "64", "--height", "48", "--out",
+        ])
+        .arg(&out_png)
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
+        .output()
+        .expect("run ssm");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "stderr: {err}");
+    let _ = std::fs::remove_file(&out_png);
+}

@@ -378,6 +378,129 @@ fn broken_files_give_clear_errors() {
     }
 }
 
+/// The cube with every kind of index the format has: cameras, skins, animations, morph targets,
+/// a sparse accessor, textures with samplers and an image in a buffer view, every texture slot
+/// of a material, child nodes. It loads (the importer reads none of the extras).
+fn document_with_every_index() -> (Value, Vec<u8>) {
+    let (mut d, bin) = cube_document(json!({}), json!({"mesh": 0}));
+    let f32s = |count: usize, kind: &str| json!({"bufferView": 0, "componentType": 5126, "count": count, "type": kind});
+    let accessors = d["accessors"].as_array_mut().expect("accessors");
+    accessors.push(
+        json!({"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR",
+                          "min": [-0.5], "max": [0.5]}),
+    );
+    accessors.push(f32s(2, "VEC3"));
+    accessors.push(f32s(1, "MAT4"));
+    let mut sparse = f32s(24, "VEC3");
+    sparse["sparse"] = json!({"count": 1,
+        "indices": {"bufferView": 2, "componentType": 5123},
+        "values": {"bufferView": 1}});
+    accessors.push(sparse);
+    d["bufferViews"]
+        .as_array_mut()
+        .expect("views")
+        .push(json!({"buffer": 0, "byteOffset": 0, "byteLength": 16}));
+    d["images"] = json!([{"bufferView": 3, "mimeType": "image/png"}]);
+    d["samplers"] = json!([{}]);
+    d["textures"] = json!([{"sampler": 0, "source": 0}]);
+    let tex = json!({"index": 0});
+    d["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = tex.clone();
+    d["materials"][0]["pbrMetallicRoughness"]["metallicRoughnessTexture"] = tex.clone();
+    for slot in ["normalTexture", "occlusionTexture", "emissiveTexture"] {
+        d["materials"][0][slot] = tex.clone();
+    }
+    d["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": 6}]);
+    d["cameras"] = json!([{"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}}]);
+    d["nodes"] = json!([
+        {"mesh": 0, "camera": 0, "children": [1]},
+        {"skin": 0},
+    ]);
+    d["skins"] = json!([{"inverseBindMatrices": 5, "skeleton": 1, "joints": [1]}]);
+    d["animations"] = json!([{
+        "channels": [{"sampler": 0, "target": {"node": 1, "path": "scale"}}],
+        "samplers": [{"input": 3, "output": 4}]
+    }]);
+    (d, bin)
+}
+
+/// The first value at a reference path (`*`: any element, `~`: any value), if present.
+fn place_mut<'a>(v: &'a mut Value, path: &str) -> Option<&'a mut Value> {
+    let steps: Vec<&str> = path.split('/').collect();
+    place_in(v, &steps)
+}
+
+fn place_in<'a>(v: &'a mut Value, steps: &[&str]) -> Option<&'a mut Value> {
+    let Some((step, rest)) = steps.split_first() else {
+        return Some(v);
+    };
+    match *step {
+        "*" => v
+            .as_array_mut()?
+            .iter_mut()
+            .find_map(|item| place_in(item, rest)),
+        "~" => v
+            .as_object_mut()?
+            .values_mut()
+            .find_map(|item| place_in(item, rest)),
+        key => place_in(v.get_mut(key)?, rest),
+    }
+}
+
+#[test]
+fn every_index_out_of_range_is_refused_in_one_line() {
+    let (doc, bin) = document_with_every_index();
+    load(&glb(&doc, &bin), BufferSource::None).expect("the full document loads");
+    load(&embedded(&doc, &bin), BufferSource::None).expect("the full document loads embedded");
+    let mut tried = 0;
+    for (path, target) in ssm::scene::gltf_check::reference_paths() {
+        for bad in [
+            json!(99),
+            json!(1_000_000_000_000u64),
+            json!(-1),
+            json!("0"),
+        ] {
+            let mut d = doc.clone();
+            let place = place_mut(&mut d, path)
+                .unwrap_or_else(|| panic!("the test document has no {path}"));
+            *place = bad.clone();
+            for bytes in [glb(&d, &bin), embedded(&d, &bin)] {
+                let e = match load(&bytes, BufferSource::None) {
+                    Ok(_) => panic!("{path} = {bad} (into {target}) loaded"),
+                    Err(e) => e,
+                };
+                assert!(!e.contains('\n'), "{path} = {bad}: more than one line: {e}");
+                if bad == json!(99) {
+                    let name = target.rsplit('/').next().unwrap_or(target);
+                    assert!(
+                        e.contains("does not exist") && e.contains(name),
+                        "{path} = {bad}: the message should name {name}: {e}"
+                    );
+                }
+                tried += 1;
+            }
+        }
+    }
+    assert_eq!(
+        tried,
+        2 * 4 * ssm::scene::gltf_check::reference_paths().count()
+    );
+}
+
+#[test]
+fn a_primitive_naming_a_missing_accessor_is_an_error_not_a_panic() {
+    // The case that panicked inside gltf-json's validation (mesh.rs:151).
+    let (mut doc, bin) = cube_document(json!({}), json!({"mesh": 0}));
+    doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(3);
+    let e = match load(&glb(&doc, &bin), BufferSource::None) {
+        Ok(_) => panic!("loaded"),
+        Err(e) => e,
+    };
+    assert_eq!(
+        e,
+        "meshes[0].primitives[0].attributes.POSITION = 3 does not exist: accessors has 3 entries"
+    );
+}
+
 #[test]
 fn no_corruption_of_a_good_file_panics() {
     let good = cube_glb(json!({"mesh": 0, "scale": [1.0, 2.0, 3.0]}));

@@ -25,20 +25,21 @@ pub struct Gpu {
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
 impl Gpu {
-    /// Finds an adapter (Vulkan or GL; `WGPU_BACKEND` selects) and opens a device with the
+    /// Finds an adapter (Vulkan, else GL; `WGPU_BACKEND` selects) and opens a device with the
     /// adapter's own limits (so large atlases are allowed where the hardware allows them).
+    ///
+    /// Vulkan is asked alone first (lavapipe in CI, the adapter the references were blessed
+    /// on), GL only where there is no Vulkan adapter: asked together, a GL adapter could be
+    /// picked where both exist, and initialising GL's EGL probes the window systems for
+    /// nothing. (The "XDG_RUNTIME_DIR is invalid" line that headless commands used to print
+    /// came from Mesa's Vulkan device-select layer; `main` turns it off without a session.)
     pub fn new() -> Result<Self, String> {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        if std::env::var_os("WGPU_BACKEND").is_none() {
-            desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::GL;
+        let adapter = if std::env::var_os("WGPU_BACKEND").is_some() {
+            request_adapter(None)
+        } else {
+            request_adapter(Some(wgpu::Backends::VULKAN))
+                .or_else(|_| request_adapter(Some(wgpu::Backends::GL)))
         }
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            ..Default::default()
-        }))
         .map_err(|e| {
             format!("no GPU adapter found ({e}); on Debian install mesa-vulkan-drivers")
         })?;
@@ -58,6 +59,22 @@ impl Gpu {
             queue,
         })
     }
+}
+
+/// An adapter of `backends` (or of `WGPU_BACKEND`'s choice when `None`).
+fn request_adapter(backends: Option<wgpu::Backends>) -> Result<wgpu::Adapter, String> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if let Some(b) = backends {
+        desc.backends = b;
+    }
+    let instance = wgpu::Instance::new(desc);
+    pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        ..Default::default()
+    }))
+    .map_err(|e| e.to_string())
 }
 
 /// An off-screen colour target and its readback buffer.

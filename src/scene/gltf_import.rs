@@ -13,7 +13,8 @@
 //! Every way a file can be wrong ends in an `Err` with a message that names the file's part
 //! (not a panic): not glTF at all, failed validation, a buffer missing or shorter than declared,
 //! an external buffer in the browser, a required extension (Draco, ...), quantized or non-float
-//! positions, indices out of range, NaN or infinite positions, nothing to draw.
+//! positions, indices out of range, NaN or infinite positions, nothing to draw, an index of the
+//! document that points past its array, and anything that makes the `gltf` crate panic.
 
 use base64::Engine;
 use glam::{DMat3, DMat4, DVec3, Vec3};
@@ -40,8 +41,14 @@ pub fn load_file(path: &std::path::Path) -> Result<Scene, String> {
     load(&bytes, BufferSource::Directory(dir)).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Reads a glTF document from its bytes (`.glb` or `.gltf`).
+/// Reads a glTF document from its bytes (`.glb` or `.gltf`). Every index in the document is
+/// checked first ([`super::gltf_check`]), and every call into the `gltf` crate is guarded: a
+/// panic there is an `Err` like any other.
 pub fn load(bytes: &[u8], external: BufferSource) -> Result<Scene, String> {
+    super::gltf_check::guarded(|| load_unguarded(bytes, &external))
+}
+
+fn load_unguarded(bytes: &[u8], external: &BufferSource) -> Result<Scene, String> {
     let raw = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| format!("not a valid glTF file: {e}"))?;
     // Required extensions first: a Draco file, say, also fails validation, but this says why.
@@ -50,12 +57,13 @@ pub fn load(bytes: &[u8], external: BufferSource) -> Result<Scene, String> {
             "the file requires the extension {ext}, which this importer does not support"
         ));
     }
+    super::gltf_check::check_indices(&super::gltf_check::document_json(bytes)?)?;
     let gltf = gltf::Gltf {
         document: gltf::Document::from_json(raw.document.into_json())
             .map_err(|e| format!("not a valid glTF file: {e}"))?,
         blob: raw.blob,
     };
-    let buffers = resolve_buffers(&gltf, &external)?;
+    let buffers = resolve_buffers(&gltf, external)?;
     let scene = gltf
         .document
         .default_scene()

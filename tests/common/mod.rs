@@ -152,17 +152,42 @@ pub fn check_coverage(
     Ok(())
 }
 
-/// The GPU, or `None` (after saying so) where there is none and this is not CI; in CI
-/// (`CI=true`) a missing adapter fails the test.
+/// Whether a missing prerequisite must fail the test instead of skipping it: in CI
+/// (`CI=true`) and under `SSM_REQUIRE_ALL=1` (what `.ci/run`, the README's test command, sets).
+pub fn skipping_forbidden() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
+        || std::env::var("SSM_REQUIRE_ALL").is_ok_and(|v| v == "1")
+}
+
+/// Skips `test` for `why` (a missing prerequisite): fails where skipping is forbidden, else says
+/// so on standard error and appends a line to the file `SSM_SKIP_LOG` names, so that the gate's
+/// last line counts the skipped tests (see `.ci/check`).
+pub fn skip(test: &str, why: &str) {
+    assert!(
+        !skipping_forbidden(),
+        "{test}: prerequisite missing ({why}), and skipping is not allowed here"
+    );
+    eprintln!("SKIPPED {test}: {why}");
+    if let Some(log) = std::env::var_os("SSM_SKIP_LOG") {
+        use std::io::Write;
+        let line = format!("{test}: {}\n", why.lines().next().unwrap_or(why));
+        let _ = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(log)
+            .and_then(|mut f| f.write_all(line.as_bytes()));
+    }
+}
+
+/// The GPU, or `None` (after [`skip`]ping) where there is none and skipping is allowed.
 pub fn gpu_or_skip(test: &str) -> Option<ssm::platform::headless::Gpu> {
     match ssm::platform::headless::Gpu::new() {
         Ok(g) => Some(g),
         Err(e) => {
-            assert!(
-                !std::env::var("CI").is_ok_and(|v| v == "true"),
-                "{test}: no GPU adapter in CI: {e}"
+            skip(
+                test,
+                &format!("no GPU adapter ({e}); install mesa-vulkan-drivers"),
             );
-            eprintln!("SKIPPED {test}: no GPU adapter ({e}); install mesa-vulkan-drivers");
             None
         }
     }

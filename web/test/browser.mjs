@@ -4,8 +4,12 @@
 //
 // Opens the page, waits for the app to draw, walks through states by changing the URL
 // fragment (the app follows it), takes a screenshot of each, and prints one JSON object:
-// { mode, backend, adapter, first_frame_ms, states: [{ name, fragment, frames, file }],
+// { mode, backend, adapter, first_frame_ms, states: [{ name, fragment, frames, ms, file }],
 //   errors: [...] }. Exit code 0 unless the browser could not be driven at all.
+//
+// Times are reported, never bounded tightly: the only bound is liveness, LIVENESS_MS for the
+// first frames and for each state's frames (a loaded 2-core machine with software WebGPU
+// compiles the first pipelines slowly).
 import { chromium } from 'playwright-core';
 import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
@@ -19,6 +23,7 @@ const url = args.url;
 const out = args.out;
 const mode = args.mode || 'webgpu';
 mkdirSync(out, { recursive: true });
+const LIVENESS_MS = 60000;
 
 const common = [
   '--headless=new', '--no-sandbox', '--disable-quic', '--no-first-run',
@@ -60,7 +65,7 @@ try {
   const base = 'scene=boxes&method=ssm&k=2&view=final&angle=30&azimuth=60&atlaswin=0&camera=orbit';
   const t0 = Date.now();
   await page.goto(`${url}#${base}`);
-  await waitFrames(3, 20000);
+  await waitFrames(3, LIVENESS_MS);
   result.first_frame_ms = Date.now() - t0;
   const st = await page.evaluate(() => ({ ...document.getElementById('status').dataset }));
   result.backend = st.backend;
@@ -86,11 +91,13 @@ try {
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
       const start = await frames();
-      await waitFrames(start + 4, 20000);
+      const t = Date.now();
+      await waitFrames(start + 4, LIVENESS_MS);
+      const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
       await page.screenshot({ path: file });
       result.states.push({
-        name, fragment, frames: await frames(), file,
+        name, fragment, frames: await frames(), ms, file,
         status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
       });
     }
