@@ -34,6 +34,17 @@ fn quick_bench_writes_json_markdown_and_plots() {
         "p99_m",
         "frac_m_gt_1",
         "predicted_max_m",
+        "max_m_paper",
+        "mean_m_paper",
+        "p95_m_paper",
+        "p99_m_paper",
+        "frac_m_gt_1_paper",
+        "predicted_max_m_paper",
+        "kept_k",
+        "uniform_fallback",
+        "default",
+        "lambda",
+        "tsm_focus",
         "misclassified",
         "shadow_ms",
         "main_ms",
@@ -57,6 +68,13 @@ fn quick_bench_writes_json_markdown_and_plots() {
         assert!(max <= predicted * 1.10, "measured above predicted: {r}");
         let mis = r["misclassified"].as_f64().expect("misclassified");
         assert!((0.0..0.5).contains(&mis), "{r}");
+        // The largest extent is never below the per-axis width (same pixels, f32 rounding).
+        let paper = r["max_m_paper"].as_f64().expect("paper");
+        assert!(paper > 0.0 && max >= paper * (1.0 - 1e-5), "{r}");
+        assert!(
+            predicted >= r["predicted_max_m_paper"].as_f64().expect("pp") * (1.0 - 1e-9),
+            "{r}"
+        );
         // Single-map methods have no k: null, never a made-up number.
         if r["method"] == "uniform" || r["method"] == "tsm" {
             assert!(r["k"].is_null() && r["xi"].is_null());
@@ -64,8 +82,56 @@ fn quick_bench_writes_json_markdown_and_plots() {
     }
     let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
     assert!(
-        md.contains("## Targets") && md.contains("## Stability") && md.contains("ranked by max m")
+        md.contains("## Headline") && md.contains("## Stability") && md.contains("ranked by max m")
     );
+    // The headline agrees with bench.json: per cell, SSM's default against the best of every
+    // other method (uniform and cascades included), and every method has its default.
+    let mut cells = 0;
+    for angle in [5.0, 45.0, 90.0] {
+        for scene in ["city", "forest"] {
+            let cell: Vec<&serde_json::Value> = records
+                .iter()
+                .filter(|r| {
+                    r["scene"] == scene && r["light_view_angle_deg"].as_f64() == Some(angle)
+                })
+                .collect();
+            for m in ["uniform", "lispsm", "tsm", "cascades", "ssm"] {
+                assert_eq!(
+                    cell.iter()
+                        .filter(|r| r["method"] == m && r["default"] == true)
+                        .count(),
+                    1,
+                    "{scene} {angle}: one default {m}"
+                );
+            }
+            let max = |r: &&serde_json::Value| r["max_m"].as_f64().expect("max");
+            let ssm_default = cell
+                .iter()
+                .filter(|r| r["method"] == "ssm" && r["default"] == true)
+                .map(max)
+                .fold(f64::INFINITY, f64::min);
+            let best_other = cell
+                .iter()
+                .filter(|r| r["method"] != "ssm")
+                .map(max)
+                .fold(f64::INFINITY, f64::min);
+            let row = format!("| {scene} | {angle} | 1024 | {ssm_default:.3} ");
+            let line = md
+                .lines()
+                .find(|l| l.starts_with(&row))
+                .unwrap_or_else(|| panic!("no headline row {row}\n{md}"));
+            assert!(
+                line.contains(&format!("| {best_other:.3} (")),
+                "best other {best_other:.3} not in {line}"
+            );
+            assert!(
+                line.contains(&format!("| {:.2}x (", best_other / ssm_default)),
+                "{line}"
+            );
+            cells += 1;
+        }
+    }
+    assert_eq!(cells, 6);
     assert!(
         md.contains("Held in every case"),
         "a stiff case did not hold:\n{md}"

@@ -271,6 +271,15 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             differing(&final_img, &file("measured"), 12) > 0.2,
             "{mode}: error view"
         );
+        // The adaptive default on this view keeps the uniform map, and says so in the panel
+        // (wrapped below the figures, so the panel does not cover the picture).
+        assert_eq!(status("adaptive")["subdivisions"], "1", "{mode}: adaptive");
+        assert_eq!(status("adaptive")["leftOut"], "1", "{mode}: adaptive");
+        assert_eq!(status("final")["leftOut"], "0", "{mode}: adaptive=0");
+        assert!(
+            differing(&file("adaptive"), &lit, 12) > 0.01,
+            "{mode}: no visible shadows with the adaptive default"
+        );
         // A bad URL is ignored with a message, the app keeps running.
         assert_eq!(status("bad_url")["state"], "running");
     }

@@ -85,6 +85,7 @@ fn plan_json_has_subdivisions_with_rectangles_and_errors() {
         "ssm",
         "--k",
         "2",
+        "--exact",
         "--light-view-angle-deg",
         "5",
         "--json",

@@ -10,7 +10,7 @@ use common::{Rng, check_coverage};
 use glam::DVec3;
 use proptest::prelude::*;
 use ssm::math::error::{m_at, narrowest_beam_samples};
-use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
+use ssm::math::{Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings, build_plan};
 
 fn unit_vector(rng: &mut Rng) -> DVec3 {
     loop {
@@ -81,6 +81,12 @@ fn case_from_seed(seed: u64) -> Case {
         atlas_size: 64 << (rng.next_u64() % 9),
         gutter: (rng.next_u64() % 4) as u32,
         packed_layout: !rng.next_u64().is_multiple_of(4),
+        adaptive: rng.next_u64().is_multiple_of(2),
+        frame: if rng.next_u64().is_multiple_of(2) {
+            CanonicalFrame::Median
+        } else {
+            CanonicalFrame::Altitude
+        },
     };
     Case {
         camera,
@@ -117,6 +123,8 @@ proptest! {
     fn ssm_closed_form_bounds_the_measured_error(seed in any::<u64>()) {
         let mut case = case_from_seed(seed);
         case.settings.method = Method::Ssm;
+        // The closed form of the splits asked for, not the adaptive choice.
+        case.settings.adaptive = false;
         // With bounds the warps are fitted to the receivers: the bound must hold at every
         // receiver on the faces (where the pixel beams along each light ray are narrowest).
         let plan = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &case.settings)
@@ -172,6 +180,7 @@ fn faces_without_receivers_get_no_atlas_space() {
     let s = MethodSettings {
         method: Method::Ssm,
         k: 2,
+        adaptive: false,
         ..Default::default()
     };
     let all = build_plan(&cam, &light, None, &s).expect("plan");

@@ -116,6 +116,8 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
             xi,
             atlas_size: 1024,
             gutter: 0,
+            // The plan asked for, as the analysis has it.
+            adaptive: false,
             ..Default::default()
         };
         // The whole frustum (no bounds): the analysis is for alpha = far / near = 100.
@@ -126,7 +128,7 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
         let e = f.error.expect("error statistics");
         if e.pixels == 0 {
             let (_, _, px) = read_measure_image(&gpu, &renderer).expect("img");
-            let cov = px.iter().filter(|p| p[3] > 0.5).count();
+            let cov = px.iter().filter(|p| p.drawn).count();
             let c = px[(H / 2 * W + W / 2) as usize];
             panic!("coverage {cov}, centre {c:?}, stats {e:?}");
         }
@@ -166,12 +168,14 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
                 })
                 .fold(0.0, f64::max);
             if xi == 0.0 {
-                let rel = (e.max_m - m_y).abs() / m_y;
+                // m_y is the paper's per-axis measure: compare with its measured twin.
+                let rel = (e.max_m_paper - m_y).abs() / m_y;
                 assert!(
                     rel <= 0.10,
-                    "{method:?} k {k}: far wall max m {:.4} vs m_y {m_y:.4}",
-                    e.max_m
+                    "{method:?} k {k}: far wall max m (paper's measure) {:.4} vs m_y {m_y:.4}",
+                    e.max_m_paper
                 );
+                assert!(e.max_m >= e.max_m_paper * (1.0 - 1e-5));
             }
         }
     }
@@ -306,4 +310,90 @@ fn visible_depth_range_matches_ray_casting_and_tightens_the_plan() {
     let f =
         render_frame(&gpu, &mut renderer, &target, &gs, &bounds_plan, &cam, &rs).expect("frame");
     assert_eq!(f.visible_depth, None);
+}
+
+#[test]
+fn no_default_is_measured_worse_than_the_uniform_map() {
+    // The property test in tests/fairness.rs holds for the predictions; here the measured max m
+    // on the GPU, for the default settings of each method, on the city street and the forest
+    // trail at a few light-view angles (the visible pixels only; near and far fitted to the
+    // visible depth range, as the bench and the app do).
+    let Some(gpu) = gpu_or_skip("no_default_is_measured_worse_than_the_uniform_map") else {
+        return;
+    };
+    let mut report = Vec::new();
+    for kind in [SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        let gs = GpuScene::new(&gpu.device, &scene);
+        let (mut renderer, target, cam) = renderer_target_camera(&gpu, &scene);
+        let probe = build_plan(
+            &cam,
+            &scene.default_light(&cam),
+            Some(&scene.bounds),
+            &MethodSettings::default(),
+        )
+        .expect("plan");
+        let depth = RenderSettings {
+            depth_range: true,
+            ..Default::default()
+        };
+        let visible = render_frame(&gpu, &mut renderer, &target, &gs, &probe, &cam, &depth)
+            .expect("frame")
+            .visible_depth;
+        assert!(
+            visible.is_some(),
+            "lavapipe has compute: a visible depth range"
+        );
+        for angle in [5.0f64, 45.0, 90.0] {
+            let light = Light::from_view_angle(
+                &cam,
+                angle.to_radians(),
+                scene.light_azimuth_deg.to_radians(),
+            );
+            let mut measure = |method, k| {
+                let settings = MethodSettings {
+                    method,
+                    k,
+                    atlas_size: 1024,
+                    ..Default::default()
+                };
+                let plan = ssm::math::build_plan_visible(
+                    &cam,
+                    &light,
+                    Some(&scene.bounds),
+                    visible,
+                    &settings,
+                )
+                .expect("plan");
+                let rs = RenderSettings {
+                    measure: true,
+                    ..Default::default()
+                };
+                render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs)
+                    .expect("frame")
+                    .error
+                    .expect("stats")
+                    .max_m
+            };
+            let uniform = measure(Method::Uniform, 1);
+            for (method, k) in [
+                (Method::Lispsm, 1),
+                (Method::Tsm, 1),
+                (Method::Cascades, 4),
+                (Method::Ssm, 3),
+            ] {
+                let m = measure(method, k);
+                report.push(format!(
+                    "{} {angle} {method:?}: {m:.3} vs uniform {uniform:.3}",
+                    kind.name()
+                ));
+                assert!(
+                    m <= 1.05 * uniform,
+                    "{} at {angle} deg: {method:?} measured max m {m:.3} vs uniform {uniform:.3}",
+                    kind.name()
+                );
+            }
+        }
+    }
+    eprintln!("{}", report.join("\n"));
 }

@@ -34,6 +34,8 @@ fn plan(cam: &Camera, light: &Light, method: Method, xi: f64, k: u32) -> ShadowP
         gutter: 0,
         // The paper's layout (one column, heights by Eq. 6), which its equations assume.
         packed_layout: false,
+        // Exactly the k and the warp asked for: the equations are of those.
+        adaptive: false,
         ..Default::default()
     };
     build_plan(cam, light, None, &settings).expect("plan")
@@ -86,13 +88,16 @@ fn ssm_matches_eq7_and_eq9() {
                 let alpha_k = alpha.powf(1.0 / f64::from(k));
                 let eq9 = analysis::m_max_x(xi, alpha_k, rp_x);
                 assert_within(mx, eq9, 0.01, &format!("{what}: m_x vs Eq. 9"));
-                // The plan's own prediction is the same closed form.
+                // The plan's own per-axis prediction is the same closed form; by the texel's
+                // largest extent (the iso-t lines fan out from the centre of projection, so
+                // texels off the centre line are sheared even here) it is never less.
                 assert_within(
-                    p.predicted_max_m,
+                    p.predicted_max_m_paper,
                     eq7.max(eq9),
                     0.01,
                     &format!("{what}: plan"),
                 );
+                assert!(p.predicted_max_m >= p.predicted_max_m_paper, "{what}");
             }
         }
     }

@@ -166,6 +166,9 @@ fn screenshots_match_references() {
                 2
             },
             atlas_size: 1024,
+            // The atlas and subdivision views show the subdivisions asked for; the final
+            // pictures are what a user gets by default.
+            adaptive: case.view == ViewMode::Final,
             ..Default::default()
         };
         let s = setup(

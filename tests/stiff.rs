@@ -183,3 +183,81 @@ fn ssm_error_grows_gracefully_near_parallel() {
         );
     }
 }
+
+#[test]
+fn faces_nearly_edge_on_map_texels_in_f32_where_the_cpu_says() {
+    // Light perpendicular to the view in its vertical plane, tilted by eps toward the side: the
+    // left and right faces are within eps of edge-on. The GPU evaluates each subdivision's map
+    // in f32, eye-relative (src/render: clip_from_world times the f32 eye's translation, applied
+    // to the f32 position minus the f32 eye); texels must land where the f64 plan says.
+    let cam = camera(0.1, 100.0, 60.0);
+    let atlas = 16384;
+    let mut worst = 0.0f64;
+    for eps in [1e-9, 1e-8, 1e-7] {
+        let d = (-cam.up + cam.right() * eps).normalize();
+        let light = Light { direction: d };
+        for k in [1, 3] {
+            let s = MethodSettings {
+                method: Method::Ssm,
+                k,
+                atlas_size: atlas,
+                adaptive: false,
+                ..Default::default()
+            };
+            let plan = build_plan(&cam, &light, None, &s).expect("plan");
+            let eye32 = cam.position.as_vec3();
+            let eye = eye32.as_dvec3();
+            let mut rng = Rng(7);
+            for _ in 0..4000 {
+                let z = cam.near * (cam.far / cam.near).powf(rng.unit());
+                let p32 = cam
+                    .point_at(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), z)
+                    .as_vec3();
+                let p = p32.as_dvec3();
+                let Some(i) = plan.select(p) else { continue };
+                let (cpu, _) = plan.atlas_coords(i, p);
+                let m = (plan.subdivisions[i].clip_from_world * glam::DMat4::from_translation(eye))
+                    .as_mat4();
+                let c = m * (p32 - eye32).extend(1.0);
+                let r = atlas as f32;
+                let gpu = glam::Vec2::new((c.x / c.w + 1.0) * 0.5 * r, (1.0 - c.y / c.w) * 0.5 * r);
+                worst = worst.max((gpu.as_dvec2() - cpu).abs().max_element());
+            }
+        }
+    }
+    eprintln!("nearly edge-on faces, atlas {atlas}: worst f32 texel error {worst:.2e}");
+    // One f32 ulp of a texel coordinate near 16384 is 2^-9 = 1.95e-3 texel: the error can be no
+    // smaller than that, and measured here it is 2.0e-3 (two ulps allowed).
+    assert!(worst < 4e-3, "worst f32 texel error {worst}");
+}
+
+#[test]
+fn far_near_1e6_with_receivers_only_near_the_eye() {
+    // far/near 1e6 where every receiver lies within 20 near distances of the eye: the faces'
+    // splits cover only what the receivers span, and no point falls into a neighbour that
+    // maps it outside its rectangle.
+    let cam = camera(0.01, 1e4, 60.0);
+    let c = cam.point_at(0.0, 0.0, 0.1);
+    let bounds = ssm::math::Aabb::new(c - DVec3::splat(0.1), c + DVec3::splat(0.1));
+    let mut rng = Rng(3);
+    for g in [0.0, 5.0, 45.0, 90.0, 170.0] {
+        let light = light_at(&cam, g);
+        for method in Method::ALL {
+            for k in [1, 3, 8] {
+                for adaptive in [false, true] {
+                    let s = MethodSettings {
+                        method,
+                        k,
+                        adaptive,
+                        ..Default::default()
+                    };
+                    let plan = build_plan(&cam, &light, Some(&bounds), &s).expect("plan");
+                    assert!(plan.far / plan.near < 1e3, "fitted far/near");
+                    if let Err(e) = check_coverage(&plan, &cam, Some(&bounds), 400, &mut rng) {
+                        panic!("{g} deg {s:?}: {e}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -112,9 +112,20 @@ fn texel_gradients(m: mat4x4<f32>, p: vec3<f32>, atlas_size: f32) -> TexelGradie
 }
 
 // Widths of the texel beam across atlas x and y, in world units (src/math/error.rs): the
-// paper's beam widths, used for the error m.
+// paper's per-axis beam widths (the texel parallelogram's heights).
 fn texel_widths(g: TexelGradients) -> vec2<f32> {
     return vec2<f32>(1.0 / max(length(g.gx), 1e-30), 1.0 / max(length(g.gy), 1e-30));
+}
+
+// The texel's largest extent, in world units (src/math/error.rs, extent_from_gradients): the
+// longest one-texel step, 1 / sigma_min(J) = sqrt(lambda_max(J J^T)) / |gx x gy|; the headline
+// error measure. Equal to the larger width where gx and gy are perpendicular.
+fn texel_extent(g: TexelGradients) -> f32 {
+    let a = dot(g.gx, g.gx);
+    let b = dot(g.gy, g.gy);
+    let c = dot(g.gx, g.gy);
+    let big = 0.5 * (a + b + sqrt((a - b) * (a - b) + 4.0 * c * c));
+    return sqrt(big) / max(length(cross(g.gx, g.gy)), 1e-30);
 }
 
 // Linear to sRGB (IEC 61966-2-1), for targets that do not encode themselves.

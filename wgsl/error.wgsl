@@ -7,13 +7,16 @@ const BINS: u32 = 512u;
 const PER_DECADE: f32 = 64.0;
 const LOG_MIN: f32 = -4.0;
 
+// The main pass's measurement target: (m, image-space m, the paper's per-axis m,
+// 1 + visibility), zero where nothing is drawn.
 @group(0) @binding(0) var measure: texture_2d<f32>;
-// [0, BINS): m; [BINS, 2 BINS): image-space m; 2 BINS, 2 BINS + 1: max bits of each.
+// [0, BINS): m; [BINS, 2 BINS): image-space m; [2 BINS, 3 BINS): the paper's m;
+// 3 BINS + 0, 1, 2: max bits of each.
 @group(0) @binding(1) var<storage, read_write> hist: array<atomic<u32>>;
-// One (sum m, sum image m) per workgroup.
-@group(0) @binding(2) var<storage, read_write> partial: array<vec2<f32>>;
+// One (sum m, sum image m, sum paper m, 0) per workgroup.
+@group(0) @binding(2) var<storage, read_write> partial: array<vec4<f32>>;
 
-var<workgroup> sums: array<vec2<f32>, 256>;
+var<workgroup> sums: array<vec4<f32>, 256>;
 
 fn bin_of(m: f32) -> u32 {
     let b = floor((log2(max(m, 1e-30)) * 0.30103 - LOG_MIN) * PER_DECADE);
@@ -28,15 +31,17 @@ fn cs_error(
     @builtin(num_workgroups) nwg: vec3<u32>,
 ) {
     let dims = textureDimensions(measure);
-    var v = vec2<f32>(0.0);
+    var v = vec4<f32>(0.0);
     if (gid.x < dims.x && gid.y < dims.y) {
         let s = textureLoad(measure, vec2<i32>(gid.xy), 0);
         if (s.w > 0.5 && s.x > 0.0) {
             atomicAdd(&hist[bin_of(s.x)], 1u);
             atomicAdd(&hist[BINS + bin_of(s.y)], 1u);
-            atomicMax(&hist[2u * BINS], bitcast<u32>(s.x));
-            atomicMax(&hist[2u * BINS + 1u], bitcast<u32>(s.y));
-            v = s.xy;
+            atomicAdd(&hist[2u * BINS + bin_of(s.z)], 1u);
+            atomicMax(&hist[3u * BINS], bitcast<u32>(s.x));
+            atomicMax(&hist[3u * BINS + 1u], bitcast<u32>(s.y));
+            atomicMax(&hist[3u * BINS + 2u], bitcast<u32>(s.z));
+            v = vec4<f32>(s.xyz, 0.0);
         }
     }
     sums[li] = v;

@@ -130,6 +130,7 @@ fn shade(in: VertexOut) -> Shaded {
     var vis = 1.0;
     var albedo = in.color;
     var m = 0.0;
+    var m_paper = 0.0;
     var m_image = 0.0;
     if (count > 0u) {
         let grads = texel_gradients(m_sub, in.world, frame.atlas.x);
@@ -138,7 +139,9 @@ fn shade(in: VertexOut) -> Shaded {
         }
         let depth = dot(in.world, frame.camera_fwd.xyz);
         let widths = texel_widths(grads);
-        m = max(widths.x, widths.y) / max(depth * frame.camera_pos.w, 1e-30);
+        let pixel = max(depth * frame.camera_pos.w, 1e-30);
+        m = texel_extent(grads) / pixel;
+        m_paper = max(widths.x, widths.y) / pixel;
         // Pixels between adjacent iso-texel lines on screen: 1 / |screen gradient|.
         let gx = length(vec2<f32>(dx.x, dy.x));
         let gy = length(vec2<f32>(dx.y, dy.y));
@@ -160,7 +163,9 @@ fn shade(in: VertexOut) -> Shaded {
     if (VIEW == 3u && count > 0u) {
         out.color = output(heat(m) * (0.55 + 0.45 * lit));
     }
-    out.measure = vec4<f32>(m, m_image, vis, 1.0);
+    // m (largest extent), image-space m, m (the paper's per-axis), 1 + visibility (0 where
+    // nothing is drawn: the target's clear value). Must match src/render/error.rs.
+    out.measure = vec4<f32>(m, m_image, m_paper, 1.0 + vis);
     return out;
 }
 

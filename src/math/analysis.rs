@@ -12,8 +12,10 @@
 //!
 //! Two places where the paper's text and its equations disagree, resolved by the equations:
 //! - Below Eq. 4 the text says the maximum of `g` is taken "with z = alpha for xi <= 0 and z = 1 for
-//!   xi > 0". It is the other way round (for `n >= n_opt` the maximum is on the near plane), and
-//!   Eq. 5 is what one gets either way because `max_z g` is symmetric in `|xi|`.
+//!   xi > 0". It is the other way round: for `n >= n_opt` (`xi <= 0`) the maximum is on the near
+//!   plane, `z = 1`, and for `xi > 0` on the far plane. At the ends the text names, `g` takes the
+//!   *smaller* of its two end values, not Eq. 5 (for `xi = -0.5`, `alpha = 100`: 0.018 against
+//!   Eq. 5's 0.55); Eq. 5 is `g` at the ends named here (tested below).
 //! - Section 4.1 says the x error is optimal "when xi = -1 ... as in PSMs". Eq. 9 gives `alpha` at
 //!   `xi = -1` (uniform) and `1` at `xi = 1` (PSM): the optimum is at `xi = 1`. We follow Eq. 9.
 
@@ -207,6 +209,27 @@ impl Analysis {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn eq5_is_g_at_the_near_plane_for_xi_below_0_and_not_at_the_ends_the_text_names() {
+        for alpha in [10.0, 100.0, 1000.0] {
+            for xi in [-0.9, -0.5, -0.1, 0.1, 0.5, 0.9] {
+                let n = n_of_xi(xi, alpha);
+                let (ours, text) = if xi <= 0.0 {
+                    (1.0, alpha)
+                } else {
+                    (alpha, 1.0)
+                };
+                let eq5 = g_max_of_xi(xi, alpha);
+                assert!(
+                    (g(n, alpha, ours) - eq5).abs() <= 1e-12 * eq5,
+                    "{xi} {alpha}"
+                );
+                assert!(g(n, alpha, text) < eq5 * (1.0 - 1e-3), "{xi} {alpha}");
+            }
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -1,8 +1,9 @@
 //! Cascaded shadow maps: `k` z-partitions with the practical split scheme (Zhang et al. 2006),
 //! `z_i = lambda near (far / near)^(i / k) + (1 - lambda) (near + (far - near) i / k)`, each an
 //! orthographic map fitted to its slab of the view frustum (clipped to the scene bounds), laid
-//! out as equal cells of a near-square grid. A point selects its cascade by view depth: the
-//! selection planes are perpendicular to the view direction.
+//! out as equal cells of a near-square grid, or packed at the smallest common error where that
+//! predicts less (`super::plan`, as SSM's rectangles are packed). A point selects its cascade
+//! by view depth: the selection planes are perpendicular to the view direction.
 
 use glam::DVec2;
 

@@ -1,24 +1,53 @@
-//! Perspective aliasing error `m` measured from the matrices of a plan (Sec. 3.1).
+//! Perspective aliasing error `m` measured from the matrices of a plan (Sec. 3.1), by two
+//! measures of the shadow texel's size.
 //!
-//! At a world point, the shadow texel beam is the set of light rays through one texel. Its
-//! *width across atlas axis x* is the distance, perpendicular to the light, between two adjacent
-//! lines of constant texel x: `1 / |grad texel_x|`, and likewise for y. (In the paper's canonical
-//! setting these are exactly `dz/ds / r_s` and `w_t` of Eq. 8; for a sheared map they are the true
-//! widths, not the lengths of the texel's slanted edges.) The pixel beam width is
-//! `z 2 tan(theta_y) / r_p`. `m` takes the worse axis; it is independent of surface orientation.
+//! At a world point, the shadow texel beam is the set of light rays through one texel; its cross
+//! section, perpendicular to the light, is a parallelogram. Let `J` be the 2x2 derivative of the
+//! texel coordinates `(x, y)` with respect to the light plane at the point (its rows are the
+//! gradients `grad x`, `grad y`, which lie in the light plane since the map does not depend on
+//! light depth). The parallelogram is spanned by the columns of `J^-1`.
+//!
+//! - **The texel's largest extent** (our measure, the headline figures): the longest one-texel
+//!   step in any direction, `sigma_max(J^-1) = 1 / sigma_min(J)`, computed without cancellation as
+//!   `sqrt(lambda_max(J J^T)) / |grad x cross grad y|`.
+//! - **The paper's per-axis measure** (`*_paper` figures): the widths of the parallelogram across
+//!   the atlas axes, i.e. the distances between adjacent lines of constant texel x (and y),
+//!   `1 / |grad x|` and `1 / |grad y|`, the worse of the two. In the paper's canonical setting
+//!   these are exactly `dz/ds / r_s` and `w_t` of Eq. 8. They are the parallelogram's heights,
+//!   its *smallest* measure: a sheared texel (SSM's canonical transform shears every face that
+//!   is not symmetric about the light) is longer along its slanted edges than either height.
+//!
+//! The two agree where texels are not sheared (`grad x` perpendicular to `grad y`); otherwise
+//! the largest extent is larger, by at most `1 / sin(phi)` with `phi` the angle between the
+//! iso-texel lines. Either is divided by the pixel beam width `z 2 tan(theta_y) / r_p` to give
+//! `m`; both are independent of surface orientation.
 //!
 //! The gradient comes straight from `clip_from_world`: with `(X, Y, Z, W) = M p`,
 //! `grad (X / W) = (grad X - (X / W) grad W) / W`, where the gradients are the first three entries
-//! of M's rows. The GPU error view uses the same formula (see `wgsl/`).
+//! of M's rows. The GPU measurement uses the same formulas (`wgsl/common.wgsl`).
+//!
+//! # Predicted maxima
+//! A light ray's texel is the same all along it, and the pixel beam is narrowest where the ray's
+//! view depth is smallest, so the maximum of `m` over a subdivision is the maximum, over the
+//! light-plane points `q` of its region, of the texel size at `q` over the pixel width at the
+//! nearest point of the ray through `q` that lies in the receiver volume (frustum, scene bounds)
+//! and in the subdivision (its selection half-spaces). [`predict`] evaluates exactly that on the
+//! region's vertices, on points along its edges and on a grid inside it, and at the light-plane
+//! positions of points of the faces of narrowest pixel beams (log-spaced in depth, so dense
+//! near the eye, where the maximum often is) and of the receiver volume's vertices: a sampled
+//! maximum, for every method and both measures, except SSM's per-axis maximum, which is the
+//! closed form of `super::ssm`. The predicted largest extent is never below the predicted
+//! per-axis maximum.
 
 use glam::{DVec2, DVec3};
 
-use super::plan::{Context, Subdivision, select};
+use super::geom;
+use super::plan::{Context, Subdivision};
 use super::ssm::EDGE_ON;
 use super::types::Camera;
 
-/// Widths of the texel beam at `p` across atlas x and y, in world units.
-pub fn texel_widths(sub: &Subdivision, atlas_size: u32, p: DVec3) -> DVec2 {
+/// Gradients (world units, in the light plane) of the atlas texel coordinates x and y at `p`.
+pub fn texel_gradients(sub: &Subdivision, atlas_size: u32, p: DVec3) -> (DVec3, DVec3) {
     let m = sub.clip_from_world;
     let r = m.transpose(); // columns of r are the rows of m
     let (rx, ry, rw) = (r.x_axis, r.y_axis, r.w_axis);
@@ -28,12 +57,42 @@ pub fn texel_widths(sub: &Subdivision, atlas_size: u32, p: DVec3) -> DVec2 {
     let half = 0.5 * f64::from(atlas_size);
     let gx = (rx.truncate() - ndc_x * rw.truncate()) * (half / w);
     let gy = (ry.truncate() - ndc_y * rw.truncate()) * (half / w);
+    (gx, gy)
+}
+
+/// Widths of the texel beam at `p` across atlas x and y, in world units (the paper's measure).
+pub fn texel_widths(sub: &Subdivision, atlas_size: u32, p: DVec3) -> DVec2 {
+    let (gx, gy) = texel_gradients(sub, atlas_size, p);
     DVec2::new(1.0 / gx.length(), 1.0 / gy.length())
 }
 
-/// `(m_x, m_y)` at a world point for subdivision `sub`.
+/// The largest extent of the texel at `p` (world units): `1 / sigma_min(J)` for `J` with rows
+/// `gx`, `gy`. Infinite where the map is singular.
+pub fn extent_from_gradients(gx: DVec3, gy: DVec3) -> f64 {
+    let (a, b, c) = (gx.length_squared(), gy.length_squared(), gx.dot(gy));
+    let big = 0.5 * (a + b + ((a - b) * (a - b) + 4.0 * c * c).sqrt());
+    let det = gx.cross(gy).length();
+    if det > 0.0 {
+        big.sqrt() / det
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The largest extent of the texel beam at `p`, in world units (our measure).
+pub fn texel_extent(sub: &Subdivision, atlas_size: u32, p: DVec3) -> f64 {
+    let (gx, gy) = texel_gradients(sub, atlas_size, p);
+    extent_from_gradients(gx, gy)
+}
+
+/// `(m_x, m_y)` at a world point for subdivision `sub`: the paper's per-axis measure.
 pub fn m_at(sub: &Subdivision, atlas_size: u32, camera: &Camera, p: DVec3) -> DVec2 {
     texel_widths(sub, atlas_size, p) / camera.pixel_width_at(p)
+}
+
+/// `m` at a world point by the texel's largest extent (the headline measure).
+pub fn m_full_at(sub: &Subdivision, atlas_size: u32, camera: &Camera, p: DVec3) -> f64 {
+    texel_extent(sub, atlas_size, p) / camera.pixel_width_at(p)
 }
 
 /// Points on the frustum faces that hold the narrowest pixel beam of every light ray (the faces
@@ -76,36 +135,140 @@ pub fn narrowest_beam_samples(
     out
 }
 
-/// Fills the predicted error of every subdivision that has no closed form, by sampling the
-/// faces of narrowest pixel beams (clipped to the bounds) and each subdivision's receivers.
-pub(crate) fn predict(ctx: &Context, subs: &mut [Subdivision]) {
-    if subs.iter().all(|s| s.predicted.analytic) {
-        return;
+/// Points of a convex light-plane polygon to evaluate a maximum on: its vertices, `per_edge`
+/// points along each edge and a `grid` x `grid` lattice of its bounding box inside it.
+pub fn region_samples(poly: &[DVec2], per_edge: usize, grid: usize) -> Vec<DVec2> {
+    let mut out = Vec::with_capacity(poly.len() * (per_edge + 1) + grid * grid);
+    for (i, a) in poly.iter().enumerate() {
+        let b = poly[(i + 1) % poly.len()];
+        for j in 0..=per_edge {
+            out.push(*a + (b - *a) * (j as f64 / (per_edge + 1) as f64));
+        }
     }
-    let cam = &ctx.fitted;
-    let scale = ctx.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far));
-    let mut samples: Vec<DVec3> = narrowest_beam_samples(cam, ctx.d_view, 48, 17)
-        .into_iter()
-        .filter(|p| ctx.bounds.is_none_or(|b| b.contains(*p, 1e-9 * scale)))
-        .collect();
-    samples.extend(ctx.receivers.iter().copied());
-    let atlas = ctx.settings.atlas_size;
-    let mut max = vec![DVec2::ZERO; subs.len()];
-    for p in samples {
-        if let Some(i) = select(subs, p)
-            && !subs[i].predicted.analytic
-        {
-            let m = m_at(&subs[i], atlas, cam, p);
-            if m.is_finite() {
-                max[i] = max[i].max(m);
+    if poly.len() >= 3 && grid > 0 {
+        let (lo, hi) = poly.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let orient = geom::polygon_area(poly).signum();
+        for i in 0..grid {
+            for j in 0..grid {
+                let f = DVec2::new(
+                    (i as f64 + 0.5) / grid as f64,
+                    (j as f64 + 0.5) / grid as f64,
+                );
+                let q = lo + (hi - lo) * f;
+                let inside = (0..poly.len()).all(|k| {
+                    let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+                    orient * geom::cross2(b - a, q - a) >= 0.0
+                });
+                if inside {
+                    out.push(q);
+                }
             }
         }
     }
-    for (s, m) in subs.iter_mut().zip(max) {
-        if !s.predicted.analytic {
-            s.predicted.m_x = m.x;
-            s.predicted.m_y = m.y;
-            s.predicted.m_max = m.x.max(m.y);
+    out
+}
+
+/// The point of smallest view depth on the light ray through light-plane point `q` that lies
+/// in every half-space `(n, o)` (`dot(n, p) + o >= -tol`), if the ray meets their intersection.
+fn nearest_on_ray(ctx: &Context, q: DVec2, halfspaces: &[(DVec3, f64)], tol: f64) -> Option<DVec3> {
+    let d = ctx.basis.d;
+    let base = ctx.basis.unproject_dir(q);
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (n, o) in halfspaces {
+        let a = n.dot(base) + o + tol;
+        let rate = n.dot(d);
+        if rate.abs() <= 1e-15 {
+            if a < 0.0 {
+                return None;
+            }
+        } else if rate > 0.0 {
+            lo = lo.max(-a / rate);
+        } else {
+            hi = hi.min(-a / rate);
         }
+    }
+    if !(lo <= hi && lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let (p_lo, p_hi) = (base + d * lo, base + d * hi);
+    let cam = &ctx.fitted;
+    Some(if cam.view_depth(p_lo) <= cam.view_depth(p_hi) {
+        p_lo
+    } else {
+        p_hi
+    })
+}
+
+/// Light-plane samples per region edge and grid side of [`predict`].
+const PREDICT_PER_EDGE: usize = 24;
+const PREDICT_GRID: usize = 12;
+
+/// Fills the predicted maxima of every subdivision (see the module docs): the largest extent
+/// for all, and the per-axis measure where there is no closed form.
+pub(crate) fn predict(ctx: &Context, subs: &mut [Subdivision]) {
+    let cam = &ctx.fitted;
+    let scale = ctx.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
+    let tol = 1e-9 * scale;
+    let mut volume: Vec<(DVec3, f64)> = geom::frustum_planes(cam, cam.near, cam.far).to_vec();
+    if let Some(b) = ctx.bounds {
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+            volume.push((axis, -axis.dot(b.min)));
+            volume.push((-axis, axis.dot(b.max)));
+        }
+    }
+    let atlas = ctx.settings.atlas_size;
+    // Light-plane samples of each subdivision: its region's vertices, edges and a grid, and the
+    // light-plane positions of the points of narrowest pixel beams (the frustum faces facing
+    // the light, log-spaced in depth, dense where the eye is) and of the receiver volume's
+    // vertices, each given to the subdivision that holds it.
+    let mut samples: Vec<Vec<DVec2>> = subs
+        .iter()
+        .map(|s| region_samples(&s.ls_region, PREDICT_PER_EDGE, PREDICT_GRID))
+        .collect();
+    let faces = narrowest_beam_samples(cam, ctx.d_view, 48, 17);
+    for p in faces.iter().chain(&ctx.receivers) {
+        if ctx.bounds.is_some_and(|b| !b.contains(*p, tol)) {
+            continue;
+        }
+        if let Some(i) = super::plan::select(subs, *p) {
+            samples[i].push(ctx.basis.project(*p));
+        }
+    }
+    for (s, qs) in subs.iter_mut().zip(samples) {
+        let mut halfspaces = volume.clone();
+        halfspaces.extend(
+            s.planes
+                .iter()
+                .filter(|p| p.w < 1e29)
+                .map(|p| (p.truncate(), p.w)),
+        );
+        let (mut full, mut paper) = (0.0f64, DVec2::ZERO);
+        for q in qs {
+            let Some(p) = nearest_on_ray(ctx, q, &halfspaces, tol) else {
+                continue;
+            };
+            if cam.view_depth(p) <= 0.0 {
+                continue;
+            }
+            let m = m_full_at(s, atlas, cam, p);
+            if m.is_finite() {
+                full = full.max(m);
+            }
+            if !s.predicted.analytic {
+                let m = m_at(s, atlas, cam, p);
+                if m.is_finite() {
+                    paper = paper.max(m);
+                }
+            }
+        }
+        if !s.predicted.analytic {
+            s.predicted.m_x = paper.x;
+            s.predicted.m_y = paper.y;
+            s.predicted.m_max_paper = paper.x.max(paper.y);
+        }
+        s.predicted.m_max = full.max(s.predicted.m_max_paper);
     }
 }

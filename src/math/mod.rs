@@ -25,7 +25,7 @@ pub mod warp;
 
 pub use layout::AtlasRect;
 pub use plan::{
-    Face, PlanError, PredictedError, Region, ShadowPlan, Subdivision, VISIBLE_MARGIN, build_plan,
-    build_plan_visible,
+    Face, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,
+    VISIBLE_MARGIN, build_plan, build_plan_visible,
 };
-pub use types::{Aabb, Camera, Light, Method, MethodSettings};
+pub use types::{Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings};

@@ -4,7 +4,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 use serde::Serialize;
 
 use super::geom;
-use super::layout::AtlasRect;
+use super::layout::{self, AtlasRect};
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
 use super::warp::LightBasis;
 use super::{cascades, error, single, ssm};
@@ -86,18 +86,23 @@ impl Region {
     }
 }
 
-/// Errors predicted for a subdivision, in the paper's units (`m = texel width / pixel width`).
+/// Errors predicted for a subdivision, `m = texel size / pixel width` (see [`super::error`] for
+/// the two measures of the texel's size).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct PredictedError {
-    /// Along the atlas x axis (for SSM faces the paper's `t`, Eq. 8-9, or `s` when the
-    /// rectangle is turned, see [`Subdivision::transposed`]).
+    /// The paper's measure along the atlas x axis (for SSM faces the paper's `t`, Eq. 8-9, or
+    /// `s` when the rectangle is turned, see [`Subdivision::transposed`]).
     pub m_x: f64,
-    /// Along the atlas y axis (for SSM faces the paper's `s`, Eq. 2-7, or `t` when turned).
+    /// The paper's measure along the atlas y axis (for SSM faces the paper's `s`, Eq. 2-7, or
+    /// `t` when turned).
     pub m_y: f64,
-    /// `max(m_x, m_y)`.
+    /// The paper's per-axis maximum, `max(m_x, m_y)`.
+    pub m_max_paper: f64,
+    /// The maximum of the texel's largest extent over the pixel width (the headline measure):
+    /// sampled over the subdivision's region (see [`super::error::predict`]), never below
+    /// `m_max_paper`.
     pub m_max: f64,
-    /// True when the value is a closed form (SSM), false when it was found by sampling the
-    /// frustum faces that hold the narrowest pixel beams.
+    /// True when the per-axis values are a closed form (SSM), false when they were sampled too.
     pub analytic: bool,
 }
 
@@ -157,8 +162,14 @@ pub struct ShadowPlan {
     pub atlas_size: u32,
     /// The subdivisions; empty when the view frustum holds no receivers.
     pub subdivisions: Vec<Subdivision>,
-    /// Largest predicted error over the subdivisions (0 when there are none).
+    /// Largest predicted error over the subdivisions, by the texel's largest extent (0 when
+    /// there are none).
     pub predicted_max_m: f64,
+    /// Largest predicted error by the paper's per-axis measure.
+    pub predicted_max_m_paper: f64,
+    /// What was built of what was asked: the splits kept and whether the uniform map replaced
+    /// the method (see [`PlanChoice`]).
+    pub choice: PlanChoice,
     /// Fraction of the atlas texels used by rectangles.
     pub atlas_used: f64,
     /// Light-space depth range mapped to `[0, 1]`: casters (scene bounds) to farthest receiver.
@@ -211,6 +222,7 @@ pub struct CasterFootprint {
 }
 
 /// A subdivision before layout: its region and warp to the unit square.
+#[derive(Clone)]
 pub(crate) struct Draft {
     pub region: Region,
     /// Light plane -> unit square `(a, s)`, with `W >= 1` over the region.
@@ -281,6 +293,8 @@ pub fn build_plan_visible(
         atlas_size: settings.atlas_size,
         subdivisions: Vec::new(),
         predicted_max_m: 0.0,
+        predicted_max_m_paper: 0.0,
+        choice: PlanChoice::as_asked(settings),
         atlas_used: 0.0,
         ls_depth_range: (0.0, 0.0),
     };
@@ -338,36 +352,14 @@ pub fn build_plan_visible(
         bounds: bounds.copied(),
     };
 
-    let (drafts, rects) = match settings.method {
-        Method::Uniform | Method::Lispsm | Method::Tsm => {
-            let draft = single::build(&ctx);
-            let r = settings.atlas_size;
-            (
-                vec![draft],
-                vec![AtlasRect {
-                    x: 0,
-                    y: 0,
-                    w: r,
-                    h: r,
-                }],
-            )
-        }
-        Method::Cascades => cascades::build(&ctx),
-        Method::Ssm => ssm::build(&ctx),
-    };
-    if drafts.is_empty() {
+    let (subdivisions, choice) = choose(&ctx);
+    if subdivisions.is_empty() {
         return Ok(empty(fitted.near, fitted.far));
     }
-
-    let mut subdivisions: Vec<Subdivision> = drafts
-        .into_iter()
-        .zip(rects)
-        .map(|(draft, rect)| assemble(&ctx, draft, rect))
-        .collect();
-    error::predict(&ctx, &mut subdivisions);
-    let predicted_max_m = subdivisions
+    let predicted_max_m = max_m(&subdivisions);
+    let predicted_max_m_paper = subdivisions
         .iter()
-        .map(|s| s.predicted.m_max)
+        .map(|s| s.predicted.m_max_paper)
         .fold(0.0, f64::max);
     let r2 = f64::from(settings.atlas_size).powi(2);
     let atlas_used = subdivisions
@@ -378,6 +370,8 @@ pub fn build_plan_visible(
     let plan = ShadowPlan {
         subdivisions,
         predicted_max_m,
+        predicted_max_m_paper,
+        choice,
         atlas_used,
         ls_depth_range: (ctx.w_min, ctx.w_max),
         ..empty(fitted.near, fitted.far)
@@ -389,6 +383,176 @@ pub fn build_plan_visible(
         ));
     }
     Ok(plan)
+}
+
+/// What a plan kept of the settings it was asked for.
+///
+/// Every method leaves out what does not pay, by its predicted maximum `m` (the texel's
+/// largest extent): SSM and cascades make a split (`k` up to the `k` asked) only where it lowers
+/// the predicted maximum by at least [`MIN_SPLIT_GAIN`], and every method other than uniform is
+/// replaced by the uniform map where that predicts a lower maximum (the practitioners' fallback:
+/// robust LiSPSM and TSM turn uniform where their warp cannot help). So in its default setting
+/// no method is predicted worse than the uniform map.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PlanChoice {
+    /// The `k` asked for (1 for the single-map methods).
+    pub asked_k: u32,
+    /// The `k` built (0 when the uniform map replaced the method).
+    pub kept_k: u32,
+    /// Whether the uniform map replaced the method.
+    pub uniform_fallback: bool,
+    /// Why, in one line (empty when everything asked was kept).
+    pub why: String,
+}
+
+impl PlanChoice {
+    fn as_asked(settings: &MethodSettings) -> Self {
+        let k = splits_asked(settings);
+        Self {
+            asked_k: k,
+            kept_k: k,
+            uniform_fallback: false,
+            why: String::new(),
+        }
+    }
+}
+
+/// The smallest relative drop of the predicted maximum that justifies one more split.
+pub const MIN_SPLIT_GAIN: f64 = 0.01;
+
+fn splits_asked(settings: &MethodSettings) -> u32 {
+    match settings.method {
+        Method::Ssm | Method::Cascades => settings.k,
+        _ => 1,
+    }
+}
+
+fn max_m(subs: &[Subdivision]) -> f64 {
+    subs.iter().map(|s| s.predicted.m_max).fold(0.0, f64::max)
+}
+
+/// The subdivisions of `ctx.settings` as they are: drafts, layout, predicted errors.
+fn build_method(ctx: &Context) -> Vec<Subdivision> {
+    let settings = ctx.settings;
+    let (drafts, rects) = match settings.method {
+        Method::Uniform | Method::Lispsm | Method::Tsm => {
+            let r = settings.atlas_size;
+            (
+                vec![single::build(ctx)],
+                vec![AtlasRect {
+                    x: 0,
+                    y: 0,
+                    w: r,
+                    h: r,
+                }],
+            )
+        }
+        Method::Cascades => {
+            let (drafts, rects) = cascades::build(ctx);
+            return packed_cascades(ctx, drafts, rects);
+        }
+        Method::Ssm => ssm::build(ctx),
+    };
+    assemble_all(ctx, drafts, rects)
+}
+
+fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec<Subdivision> {
+    let mut subdivisions: Vec<Subdivision> = drafts
+        .into_iter()
+        .zip(rects)
+        .map(|(draft, rect)| assemble(ctx, draft, rect))
+        .collect();
+    error::predict(ctx, &mut subdivisions);
+    subdivisions
+}
+
+/// Cascades in equal grid cells, or packed at the smallest common error as SSM's rectangles
+/// are ([`super::layout::pack`]), whichever predicts the lower maximum. A cascade is an
+/// orthographic map (texels unsheared), so its demand at unit resolution along each atlas
+/// axis is its sampled error there times the cell's side.
+fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> Vec<Subdivision> {
+    let on_grid = assemble_all(ctx, drafts.clone(), grid);
+    let demands: Vec<(f64, f64)> = on_grid
+        .iter()
+        .map(|s| {
+            (
+                s.predicted.m_x * f64::from(s.rect.w),
+                s.predicted.m_y * f64::from(s.rect.h),
+            )
+        })
+        .collect();
+    let Some(placed) = layout::pack(ctx.settings.atlas_size, ctx.settings.gutter, &demands) else {
+        return on_grid;
+    };
+    let (rects, drafts): (Vec<AtlasRect>, Vec<Draft>) = placed
+        .into_iter()
+        .zip(drafts)
+        .map(|((rect, transposed), d)| (rect, Draft { transposed, ..d }))
+        .unzip();
+    let packed = assemble_all(ctx, drafts, rects);
+    if max_m(&packed) < max_m(&on_grid) {
+        packed
+    } else {
+        on_grid
+    }
+}
+
+/// The method with the splits that pay, or the uniform map where it predicts less (see
+/// [`PlanChoice`]).
+fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
+    let asked = *ctx.settings;
+    let mut choice = PlanChoice::as_asked(&asked);
+    if asked.method == Method::Uniform || !asked.adaptive {
+        return (build_method(ctx), choice);
+    }
+    let with = |settings: MethodSettings| build_method(&ctx.with_settings(&settings));
+    let mut best = with(MethodSettings { k: 1, ..asked });
+    choice.kept_k = 1;
+    let mut why = Vec::new();
+    for k in 2..=splits_asked(&asked) {
+        let next = with(MethodSettings { k, ..asked });
+        let (was, now) = (max_m(&best), max_m(&next));
+        if next.is_empty() || now.is_nan() || now >= was * (1.0 - MIN_SPLIT_GAIN) {
+            why.push(format!(
+                "k = {k} would change the predicted max m {was:.4} to {now:.4}"
+            ));
+            break;
+        }
+        best = next;
+        choice.kept_k = k;
+    }
+    let uniform = with(MethodSettings {
+        method: Method::Uniform,
+        ..asked
+    });
+    let (m, mu) = (max_m(&best), max_m(&uniform));
+    if !uniform.is_empty() && (best.is_empty() || mu < m) {
+        why.push(format!(
+            "uniform map: its predicted max m {mu:.4} is below the method's {m:.4}"
+        ));
+        best = uniform;
+        choice.kept_k = 0;
+        choice.uniform_fallback = true;
+    }
+    choice.why = why.join("; ");
+    (best, choice)
+}
+
+impl<'a> Context<'a> {
+    /// The same frame and receivers with other settings.
+    fn with_settings<'b>(&self, settings: &'b MethodSettings) -> Context<'b> {
+        Context {
+            settings,
+            basis: self.basis,
+            d_view: self.d_view,
+            fitted: self.fitted,
+            receivers: self.receivers.clone(),
+            receivers_hull: self.receivers_hull.clone(),
+            w_min: self.w_min,
+            w_max: self.w_max,
+            bounds: self.bounds,
+        }
+    }
 }
 
 /// Turns a draft into a subdivision: atlas-rect transform and the depth row.
@@ -446,6 +610,7 @@ fn assemble(ctx: &Context, draft: Draft, rect: AtlasRect) -> Subdivision {
                 PredictedError {
                     m_x,
                     m_y,
+                    m_max_paper: m_x.max(m_y),
                     m_max: m_x.max(m_y),
                     analytic: true,
                 }
@@ -453,6 +618,7 @@ fn assemble(ctx: &Context, draft: Draft, rect: AtlasRect) -> Subdivision {
             None => PredictedError {
                 m_x: 0.0,
                 m_y: 0.0,
+                m_max_paper: 0.0,
                 m_max: 0.0,
                 analytic: false,
             },

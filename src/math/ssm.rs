@@ -40,6 +40,21 @@
 //! face to `(x_c, z_c)` with `z_c = z / near` exactly: the paper's canonical frustum
 //! `|x_c| <= z_c`, near plane `z_c = 1`, far plane `z_c = alpha`, where Sec. 3 applies.
 //!
+//! That map ([`CanonicalFrame::Median`]) sends the face's median (from `e` to the middle of
+//! `ab`) to the `z_c` axis. Where the projected face is not symmetric, the median is not
+//! perpendicular to `ab`, the map shears, and so does every texel: iso-`s` lines stay parallel
+//! to `ab` but iso-`t` lines run along the median, at an angle `phi` to them, and the texel's
+//! largest extent exceeds its per-axis widths by up to `1 / sin(phi)` (see [`super::error`]).
+//! Any affine map with `e -> 0` and `ab -> z_c = alpha` keeps `z_c = z / near`; the freedom is
+//! where `x_c = 0` lies on `ab`. [`CanonicalFrame::Altitude`] (the default) puts it at the foot
+//! `f` of the altitude from `e`, with the same scale along `ab` (`x_b - x_a = 2 alpha`): `a ->
+//! (x_a, alpha)`, `b -> (x_b, alpha)` with `x = alpha ((p - f) . u) / L`, `u` the unit vector
+//! along `ab`, `L = |ab| / 2`. The face becomes the asymmetric wedge `k_a z_c <= x_c <= k_b
+//! z_c` (`k = x / alpha`), the map is a rotation with two scales along perpendicular axes (no
+//! shear), and the warp's centre line (`t = 0`) is perpendicular to the iso-`s` lines. Sec. 3's
+//! z analysis is unchanged (it only involves `z_c`); the warp frustum through the far corners
+//! spans `k_a t_max <= t <= k_b t_max`, and every formula below holds with that range.
+//!
 //! # The tip
 //! With the side faces extended to the eye, points of the near plane project into the tips
 //! `z_c < 1` of the faces (down to `z_c = 0` when the light is along the view). Their pixel beams
@@ -97,6 +112,7 @@ use super::geom;
 use super::layout::{self, AtlasRect};
 use super::plan::{Context, Draft, Face, Region, UNUSED_PLANE, plane_through};
 use super::single::B_MAX;
+use super::types::CanonicalFrame;
 use super::warp;
 
 /// Faces with `|dot(n, d)|` at most this are edge-on and left out.
@@ -134,27 +150,47 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
         let a = basis.project(fa);
         let b = basis.project(fb);
         let tri = DMat2::from_cols(a - e, b - e);
-        if tri.determinant().abs() <= f64::MIN_POSITIVE {
+        // Degenerate only relative to the face's size: a face 1e-9 from edge-on is thin but
+        // still a face (the faces' projections tile the silhouette; dropping one leaves a gap).
+        if tri.determinant().abs() <= 1e-15 * (a - e).length() * (b - e).length() {
             continue;
         }
-        // Light plane -> canonical (x_c, z_c).
-        let lin =
-            DMat2::from_cols(DVec2::new(-alpha, alpha), DVec2::new(alpha, alpha)) * tri.inverse();
+        // Light plane -> canonical (x_c, z_c): a -> (x_a, alpha), b -> (x_b, alpha), with
+        // x_b - x_a = 2 alpha; the wedge is k_a z_c <= x_c <= k_b z_c.
+        let (x_a, x_b) = match ctx.settings.frame {
+            CanonicalFrame::Median => (-alpha, alpha),
+            CanonicalFrame::Altitude => {
+                // x_c = 0 on the altitude from e: its foot f on ab.
+                let along = (b - a).normalize();
+                let foot = a + along * (e - a).dot(along);
+                let l = 0.5 * (b - a).length();
+                (
+                    alpha * (a - foot).dot(along) / l,
+                    alpha * (b - foot).dot(along) / l,
+                )
+            }
+        };
+        let (k_a, k_b) = (x_a / alpha, x_b / alpha);
+        let lin = DMat2::from_cols(DVec2::new(x_a, alpha), DVec2::new(x_b, alpha)) * tri.inverse();
         let canon = |p: DVec2| lin * (p - e);
         let lin_inv = lin.inverse();
         let uncanon = |q: DVec2| e + lin_inv * q;
 
-        // The receivers inside this face's wedge |x_c| <= z_c.
+        // The receivers inside this face's wedge k_a z_c <= x_c <= k_b z_c.
         let hull: Vec<DVec2> = ctx.receivers_hull.iter().map(|p| canon(*p)).collect();
         let wedge = geom::clip_polygon(
-            &geom::clip_polygon(&hull, DVec2::new(-1.0, 1.0), 0.0),
-            DVec2::new(1.0, 1.0),
+            &geom::clip_polygon(&hull, DVec2::new(-1.0, k_b), 0.0),
+            DVec2::new(1.0, -k_a),
             0.0,
         );
-        let min_area = 1e-12 * alpha * alpha;
-        if wedge.len() < 3 || geom::polygon_area(&wedge).abs() <= min_area {
-            continue; // no receivers
+        // No receivers, or a sliver that is none up to rounding. Relative to what the receivers
+        // span, not to the face (alpha^2 would be a whole canonical unit at far/near 1e6).
+        let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
+        let wedge_area = geom::polygon_area(&wedge).abs();
+        if wedge.len() < 3 || wedge_area <= 1e-12 * z_far * z_far {
+            continue;
         }
+        let min_area = 1e-12 * wedge_area;
         // The face's receivers span z_c in [z_min, z_max]; the face is split over that range
         // only (below 1 it is the tip, see above), so no atlas space goes to depths where the
         // face holds nothing.
@@ -223,9 +259,8 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
                 lin.y_axis.extend(0.0),
                 (-(lin * e)).extend(1.0),
             );
-            // The warp frustum through the far corners spans |t| <= t_max; the receivers of the
-            // region may need less, and t = x / W is projective, so its extremes over the convex
-            // region are at its vertices.
+            // The receivers of the region span [t_lo, t_hi]: t = x / W is projective, so its
+            // extremes over the convex region are at its vertices.
             let t_max = alpha_k / (1.0 + bw);
             let frame = scale * to_canon;
             let (t_lo, t_hi) =
@@ -238,8 +273,15 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
                         (lo.min(t), hi.max(t))
                     });
             let pad = FIT_PAD * t_max;
-            let (t_lo, t_hi) = ((t_lo - pad).max(-t_max), (t_hi + pad).min(t_max));
-            let t_fit = ((t_hi - t_lo) / (2.0 * t_max)).clamp(1e-9, 1.0);
+            // t is monotone in zeta along each edge of the wedge, so over the warp frustum it
+            // spans the extremes of its two ends: x in [k_a, k_b] zeta_lo at W = 1, and
+            // [k_a, k_b] t_max at the far end.
+            let (frustum_lo, frustum_hi) = (
+                (k_a * zeta_lo).min(k_a * t_max),
+                (k_b * zeta_lo).max(k_b * t_max),
+            );
+            let (t_lo, t_hi) = ((t_lo - pad).max(frustum_lo), (t_hi + pad).min(frustum_hi));
+            let t_fit = ((t_hi - t_lo) / (2.0 * t_max)).max(1e-9);
             let h = warp::perspective_warp(frame, bw, t_lo, t_hi);
 
             let w_at = |zeta: f64| 1.0 + bw * (zeta - zeta_lo) / range;

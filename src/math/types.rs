@@ -270,6 +270,43 @@ impl std::str::FromStr for Method {
     }
 }
 
+/// The canonical frame of an SSM face (see [`super::ssm`], "The canonical transform").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CanonicalFrame {
+    /// The paper's: the face mapped onto the symmetric frustum `|x_c| <= z_c`, its depth axis
+    /// along the face's median. A face that is not symmetric about the light is sheared, and so
+    /// are its texels.
+    Median,
+    /// The depth axis along the face's altitude (perpendicular to its far edge), the face mapped
+    /// onto `k_a z_c <= x_c <= k_b z_c`: the lateral axis keeps the light plane's right angle
+    /// to the depth axis, so the skew stays out of the texel axes.
+    Altitude,
+}
+
+impl CanonicalFrame {
+    /// Both, in the order of the name table.
+    pub const ALL: [CanonicalFrame; 2] = [CanonicalFrame::Median, CanonicalFrame::Altitude];
+
+    /// The name used on the command line and in URLs.
+    pub fn name(self) -> &'static str {
+        match self {
+            CanonicalFrame::Median => "median",
+            CanonicalFrame::Altitude => "altitude",
+        }
+    }
+}
+
+impl std::str::FromStr for CanonicalFrame {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        CanonicalFrame::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| format!("unknown canonical frame '{s}' (expected median or altitude)"))
+    }
+}
+
 /// Settings shared by all methods; each method reads the ones it uses.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MethodSettings {
@@ -281,7 +318,8 @@ pub struct MethodSettings {
     pub k: u32,
     /// Practical split scheme blend between uniform (0) and logarithmic (1) splits (cascades).
     pub lambda: f64,
-    /// TSM focus point, as a fraction of the view depth range from the near plane.
+    /// TSM focus point's view depth, as a fraction of log depth: `near (far / near)^tsm_focus`
+    /// (see [`super::single`] for the default).
     pub tsm_focus: f64,
     /// Side of the square atlas in texels.
     pub atlas_size: u32,
@@ -291,6 +329,12 @@ pub struct MethodSettings {
     /// that fits better), instead of the paper's layout (a column per pair of opposite faces);
     /// the packing is only used where it beats the paper's. See [`super::layout::pack`].
     pub packed_layout: bool,
+    /// Leave out what does not pay: make a split (SSM, cascades) only where it lowers the
+    /// predicted maximum, and use the uniform map where it is predicted better than the
+    /// method (see [`super::plan::PlanChoice`]). Off: exactly the `k` asked, the method as is.
+    pub adaptive: bool,
+    /// SSM: the canonical frame of each face.
+    pub frame: CanonicalFrame,
 }
 
 impl Default for MethodSettings {
@@ -300,10 +344,12 @@ impl Default for MethodSettings {
             xi: 0.0,
             k: 1,
             lambda: 0.7,
-            tsm_focus: 0.3,
+            tsm_focus: 0.7,
             atlas_size: 2048,
             gutter: 2,
             packed_layout: true,
+            adaptive: true,
+            frame: CanonicalFrame::Altitude,
         }
     }
 }

@@ -62,12 +62,115 @@ fn parse_list<T: std::str::FromStr>(
         .map(Some)
 }
 
-/// One method configuration of the sweep.
+/// One method configuration of the sweep: a method with one value of each of its parameters
+/// (the others at their defaults), and whether it is the method's default setting.
 #[derive(Clone, Copy, Debug)]
 struct MethodConfig {
     method: Method,
     k: u32,
     xi: f64,
+    lambda: f64,
+    tsm_focus: f64,
+    default: bool,
+}
+
+impl MethodConfig {
+    /// The default settings of each method, as a user gets them: LiSPSM xi 0 (Wimmer's
+    /// n_opt), TSM focus 0.7 (of log depth), cascades up to k 4 with lambda 0.7, SSM up to k 3
+    /// with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
+    /// map where that is predicted better (`MethodSettings::adaptive`).
+    fn default_of(method: Method) -> Self {
+        let d = MethodSettings::default();
+        Self {
+            method,
+            k: match method {
+                Method::Cascades => 4,
+                Method::Ssm => 3,
+                _ => 1,
+            },
+            xi: 0.0,
+            lambda: d.lambda,
+            tsm_focus: d.tsm_focus,
+            default: true,
+        }
+    }
+
+    /// The settings a fair sweep tries for each method: each method's parameters over a range
+    /// of comparable size (uniform has none). `quick`: the defaults and a few more.
+    fn tuned(quick: bool) -> Vec<Self> {
+        let mut out: Vec<Self> = Method::ALL.iter().map(|&m| Self::default_of(m)).collect();
+        let other = |m: Method| Self {
+            default: false,
+            ..Self::default_of(m)
+        };
+        let push = |out: &mut Vec<Self>, c: Self| {
+            let same = |a: &Self| {
+                a.method == c.method
+                    && a.k == c.k
+                    && a.xi == c.xi
+                    && a.lambda == c.lambda
+                    && a.tsm_focus == c.tsm_focus
+            };
+            if !out.iter().any(same) {
+                out.push(c);
+            }
+        };
+        let (xis, focuses, cascade_k, ssm_k): (&[f64], &[f64], &[u32], &[u32]) = if quick {
+            (&[0.5], &[0.6], &[8], &[1])
+        } else {
+            (
+                &[-0.5, -0.25, 0.0, 0.25, 0.5],
+                &[0.5, 0.6, 0.65, 0.75, 0.8],
+                &[2, 3, 4, 8],
+                &[1, 2, 3, 4],
+            )
+        };
+        for &xi in xis {
+            push(
+                &mut out,
+                Self {
+                    xi,
+                    ..other(Method::Lispsm)
+                },
+            );
+        }
+        for &tsm_focus in focuses {
+            push(
+                &mut out,
+                Self {
+                    tsm_focus,
+                    ..other(Method::Tsm)
+                },
+            );
+        }
+        let lambdas: &[f64] = if quick { &[0.9] } else { &[0.5, 0.75, 0.95] };
+        for &k in cascade_k {
+            for &lambda in lambdas {
+                push(
+                    &mut out,
+                    Self {
+                        k,
+                        lambda,
+                        ..other(Method::Cascades)
+                    },
+                );
+            }
+        }
+        let ssm_xi: &[f64] = if quick { &[0.0] } else { &[-0.5, 0.0, 0.5] };
+        for &k in ssm_k {
+            for &xi in ssm_xi {
+                push(
+                    &mut out,
+                    Self {
+                        k,
+                        xi,
+                        ..other(Method::Ssm)
+                    },
+                );
+            }
+        }
+        out
+    }
 }
 
 /// One record of bench.json.
@@ -81,6 +184,12 @@ pub struct Record {
     pub k: Option<u32>,
     /// Warp parameter; null where the method has none.
     pub xi: Option<f64>,
+    /// Split scheme blend (cascades); null elsewhere.
+    pub lambda: Option<f64>,
+    /// TSM focus (fraction of log depth); null elsewhere.
+    pub tsm_focus: Option<f64>,
+    /// Whether these are the method's default settings (see `MethodConfig::default_of`).
+    pub default: bool,
     /// Atlas side in texels.
     pub atlas: u32,
     /// Light-view angle, degrees.
@@ -91,7 +200,8 @@ pub struct Record {
     pub near: f64,
     /// Far distance of the plan after fitting.
     pub far: f64,
-    /// Measured error statistics over visible pixels.
+    /// Measured maximum of m over the visible pixels, by the texel's largest extent (the
+    /// headline measure; see `src/math/error.rs`).
     pub max_m: f64,
     /// Mean m.
     pub mean_m: f64,
@@ -101,8 +211,24 @@ pub struct Record {
     pub p99_m: f64,
     /// Fraction of pixels with m > 1.
     pub frac_m_gt_1: f64,
-    /// Plan's predicted maximum error.
+    /// Plan's predicted maximum of m (largest extent).
     pub predicted_max_m: f64,
+    /// The same five statistics by the paper's per-axis measure.
+    pub max_m_paper: f64,
+    /// Mean of the paper's m.
+    pub mean_m_paper: f64,
+    /// 95th percentile of the paper's m.
+    pub p95_m_paper: f64,
+    /// 99th percentile of the paper's m.
+    pub p99_m_paper: f64,
+    /// Fraction of pixels with the paper's m > 1.
+    pub frac_m_gt_1_paper: f64,
+    /// Plan's predicted maximum by the paper's measure.
+    pub predicted_max_m_paper: f64,
+    /// Splits the plan kept of the `k` asked (0: the uniform map replaced the method).
+    pub kept_k: u32,
+    /// Whether the plan fell back to the uniform map.
+    pub uniform_fallback: bool,
     /// Fraction of lit-facing pixels whose lit/shadowed class differs from ray casting.
     pub misclassified: f64,
     /// GPU shadow pass, median ms (null without timestamps).
@@ -150,18 +276,11 @@ struct Sweep {
 }
 
 fn sweep(quick: bool) -> Sweep {
-    let mc = |method, k, xi| MethodConfig { method, k, xi };
+    let methods = MethodConfig::tuned(quick);
     if quick {
         return Sweep {
             scenes: vec![SceneKind::City, SceneKind::Forest],
-            methods: vec![
-                mc(Method::Uniform, 1, 0.0),
-                mc(Method::Lispsm, 1, 0.0),
-                mc(Method::Tsm, 1, 0.0),
-                mc(Method::Cascades, 3, 0.0),
-                mc(Method::Ssm, 1, 0.0),
-                mc(Method::Ssm, 3, 0.0),
-            ],
+            methods,
             atlases: vec![1024],
             angles: vec![5.0, 45.0, 90.0],
             size: (256, 192),
@@ -169,17 +288,6 @@ fn sweep(quick: bool) -> Sweep {
             frames: 3,
             fit_visible: true,
         };
-    }
-    let mut methods = vec![
-        mc(Method::Uniform, 1, 0.0),
-        mc(Method::Lispsm, 1, 0.0),
-        mc(Method::Tsm, 1, 0.0),
-    ];
-    methods.extend((2..=4).map(|k| mc(Method::Cascades, k, 0.0)));
-    for k in 1..=4 {
-        for xi in [-0.5, 0.0, 0.5] {
-            methods.push(mc(Method::Ssm, k, xi));
-        }
     }
     Sweep {
         scenes: SceneKind::ALL.to_vec(),
@@ -209,7 +317,7 @@ pub fn misclassified(
     for y in 0..h {
         for x in 0..w {
             let s = px[(y * w + x) as usize];
-            if s[3] < 0.5 {
+            if !s.drawn {
                 continue;
             }
             let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
@@ -223,7 +331,8 @@ pub fn misclassified(
             }
             total += 1;
             wrong += usize::from(
-                (s[2] < 0.5) != rc.shadowed(hit.position, hit.normal, light.direction, scale),
+                (s.visibility < 0.5)
+                    != rc.shadowed(hit.position, hit.normal, light.direction, scale),
             );
         }
     }
@@ -307,10 +416,12 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
                         method: mc.method,
                         k: mc.k,
                         xi: mc.xi,
+                        lambda: mc.lambda,
+                        tsm_focus: mc.tsm_focus,
                         atlas_size: atlas.min(renderer.max_atlas()),
                         ..Default::default()
                     };
-                    records.push(measure_one(
+                    let mut record = measure_one(
                         &gpu,
                         &mut renderer,
                         &target,
@@ -324,7 +435,9 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
                         angle,
                         settings,
                         &sw,
-                    )?);
+                    )?;
+                    record.default = mc.default;
+                    records.push(record);
                 }
             }
         }
@@ -412,6 +525,9 @@ fn measure_one(
         method: settings.method.name(),
         k,
         xi,
+        lambda: (settings.method == Method::Cascades).then_some(settings.lambda),
+        tsm_focus: (settings.method == Method::Tsm).then_some(settings.tsm_focus),
+        default: false,
         atlas: settings.atlas_size,
         light_view_angle_deg: angle,
         fit: if visible.is_some() {
@@ -427,6 +543,14 @@ fn measure_one(
         p99_m: e.p99_m,
         frac_m_gt_1: e.frac_m_gt_1,
         predicted_max_m: plan.predicted_max_m,
+        max_m_paper: e.max_m_paper,
+        mean_m_paper: e.mean_m_paper,
+        p95_m_paper: e.p95_m_paper,
+        p99_m_paper: e.p99_m_paper,
+        frac_m_gt_1_paper: e.frac_m_gt_1_paper,
+        predicted_max_m_paper: plan.predicted_max_m_paper,
+        kept_k: plan.choice.kept_k,
+        uniform_fallback: plan.choice.uniform_fallback,
         misclassified: mis,
         shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
         main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),
@@ -525,7 +649,7 @@ fn stability(gpu: &Gpu, renderer: &mut Renderer) -> Result<Vec<StabilityCase>, S
             let first = *f.image.get_pixel(0, 0);
             let distinct = f.image.pixels().filter(|p| **p != first).count();
             let (_, _, px) = read_measure_image(gpu, renderer)?;
-            let lit = px.iter().filter(|p| p[3] > 0.5 && p[2] > 0.5).count();
+            let lit = px.iter().filter(|p| p.drawn && p.visibility > 0.5).count();
             out.push(StabilityCase {
                 name: name.clone(),
                 method: method.name(),
@@ -574,12 +698,23 @@ fn covered(plan: &crate::math::ShadowPlan, cam: &Camera, scene: &Scene) -> bool 
 }
 
 fn label(r: &Record) -> String {
-    match (r.k, r.xi) {
-        (Some(k), Some(xi)) => format!("{} k={k} xi={xi}", r.method),
-        (Some(k), None) => format!("{} k={k}", r.method),
-        (None, Some(xi)) => format!("{} xi={xi}", r.method),
-        _ => r.method.to_string(),
+    let mut s = r.method.to_string();
+    if let Some(k) = r.k {
+        s += &format!(" k<={k}");
     }
+    if let Some(xi) = r.xi {
+        s += &format!(" xi={xi}");
+    }
+    if let Some(l) = r.lambda {
+        s += &format!(" lambda={l}");
+    }
+    if let Some(f) = r.tsm_focus {
+        s += &format!(" focus={f}");
+    }
+    if r.default {
+        s += " (default)";
+    }
+    s
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -609,10 +744,12 @@ fn report(
     } else {
         "Every method's near and far are fitted to the scene bounds only (`--fit bounds`).\n"
     };
-    md += "m = shadow texel beam width / pixel beam width (worse atlas axis), measured per visible pixel on the GPU; percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median).\n\n";
+    md += "m = shadow texel size / pixel beam width, measured per visible pixel on the GPU. The texel's size is its largest extent: the longest one-texel step in any direction in the plane perpendicular to the light (the largest singular value of the texel parallelogram; `src/math/error.rs`). The paper's measure, the texel beam's width across each atlas axis (the parallelogram's heights, the worse of the two), equals it where texels are not sheared and is reported beside it (`*_paper` in bench.json). Percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median). Every method runs with `adaptive` on: splits that do not lower the predicted maximum are left out, and the uniform map replaces a method where it is predicted better; `k` is the most splits allowed and `kept` what was built.\n\n";
 
-    md += "## Targets\n\n";
-    md += &targets(records);
+    md += "## Headline: SSM against the best of all other methods\n\n";
+    md += &headline(records);
+    md += "\n## Each method at its default and at its best\n\n";
+    md += &defaults_and_best(records);
 
     md += "\n## Methods ranked by max m\n";
     let mut keys: Vec<(&str, u64, u32)> = records
@@ -634,17 +771,23 @@ fn report(
             .collect();
         rs.sort_by(|a, b| a.max_m.total_cmp(&b.max_m));
         md += &format!("\n### {scene}, light-view angle {angle} deg, atlas {atlas}\n\n");
-        md += "| method | max m | p95 m | mean m | m>1 | predicted | misclassified | shadow ms | main ms | error ms | frame ms | plan us | subdivisions | overdraw |\n";
-        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        md += "| method | max m | max m paper | p95 m | mean m | m>1 | predicted | kept | misclassified | shadow ms | main ms | error ms | frame ms | plan us | subdivisions | overdraw |\n";
+        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for r in rs {
             md += &format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {:.1}% | {:.3} | {:.2}% | {} | {} | {} | {:.2} | {:.0} | {} | {:.2} |\n",
+                "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}% | {:.3} | {} | {:.2}% | {} | {} | {} | {:.2} | {:.0} | {} | {:.2} |\n",
                 label(r),
                 r.max_m,
+                r.max_m_paper,
                 r.p95_m,
                 r.mean_m,
                 100.0 * r.frac_m_gt_1,
                 r.predicted_max_m,
+                if r.uniform_fallback {
+                    "uniform".to_string()
+                } else {
+                    r.kept_k.to_string()
+                },
                 100.0 * r.misclassified,
                 opt(r.shadow_ms),
                 opt(r.main_ms),
@@ -685,66 +828,150 @@ fn report(
     md
 }
 
-/// The targets, with the honest figures.
-fn targets(records: &[Record]) -> String {
-    let mut md = String::new();
-    let best = |scene: &str, angle: f64, atlas: u32, f: &dyn Fn(&Record) -> bool| {
-        records
-            .iter()
-            .filter(|r| {
-                r.scene == scene && r.light_view_angle_deg == angle && r.atlas == atlas && f(r)
-            })
-            .map(|r| r.max_m)
-            .fold(f64::INFINITY, f64::min)
-    };
-    let atlases: Vec<u32> = {
-        let mut a: Vec<u32> = records.iter().map(|r| r.atlas).collect();
-        a.sort_unstable();
-        a.dedup();
-        a
-    };
-    for scene in ["city", "forest"] {
-        for &atlas in &atlases {
-            let ssm5 = best(scene, 5.0, atlas, &|r| r.method == "ssm");
-            let warp5 = best(scene, 5.0, atlas, &|r| {
-                r.method == "lispsm" || r.method == "tsm"
-            });
-            let ssm90 = best(scene, 90.0, atlas, &|r| r.method == "ssm" && r.k == Some(3));
-            let lis90 = best(scene, 90.0, atlas, &|r| r.method == "lispsm");
-            let casc5 = best(scene, 5.0, atlas, &|r| r.method == "cascades");
-            if !ssm5.is_finite() {
-                continue;
-            }
-            md += &format!(
-                "- {scene}, atlas {atlas}: at 5 deg ssm max m {ssm5:.3} vs best of lispsm/tsm {warp5:.3} ({:.1}x, target 5x); at 90 deg ssm k=3 {ssm90:.3} vs lispsm {lis90:.3} ({:.2}x, target 1.5x); cascades at 5 deg {casc5:.3}\n",
-                warp5 / ssm5,
-                lis90 / ssm90
-            );
+/// Records of one (scene, light-view angle, atlas) cell of the sweep, in order of appearance.
+fn cells(records: &[Record]) -> Vec<(&'static str, f64, u32)> {
+    let mut keys: Vec<(&'static str, f64, u32)> = Vec::new();
+    for r in records {
+        let key = (r.scene, r.light_view_angle_deg, r.atlas);
+        if !keys.contains(&key) {
+            keys.push(key);
         }
+    }
+    keys
+}
+
+/// The record of `method` with the lowest `measure` among those `keep` accepts.
+fn best_by<'a>(
+    rs: &[&'a Record],
+    keep: &dyn Fn(&Record) -> bool,
+    measure: &dyn Fn(&Record) -> f64,
+) -> Option<&'a Record> {
+    rs.iter()
+        .copied()
+        .filter(|r| keep(r))
+        .min_by(|a, b| measure(a).total_cmp(&measure(b)))
+}
+
+/// The headline: SSM at its default and at its best against the best of *all* other methods at
+/// their best (uniform and cascades included), at equal atlas texels, by the texel's largest
+/// extent and, beside it, by the paper's per-axis measure; then every method at its default and
+/// its best.
+fn headline(records: &[Record]) -> String {
+    let mut md = String::from(
+        "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep) over SSM's, at SSM's default (k <= 3, xi 0) and at its best setting. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure.\n\n",
+    );
+    md += "| scene | angle | atlas | ssm default | ssm best | best other (setting) | ratio default | ratio best |\n|---|---|---|---|---|---|---|---|\n";
+    let full = |r: &Record| r.max_m;
+    let paper = |r: &Record| r.max_m_paper;
+    let mut ratios = Vec::new();
+    for (scene, angle, atlas) in cells(records) {
+        let rs: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.scene == scene && r.light_view_angle_deg == angle && r.atlas == atlas)
+            .collect();
+        let is_ssm = |r: &Record| r.method == "ssm";
+        let ssm_default = |r: &Record| r.method == "ssm" && r.default;
+        let other = |r: &Record| r.method != "ssm";
+        let (Some(sd), Some(sb), Some(ob)) = (
+            best_by(&rs, &ssm_default, &full),
+            best_by(&rs, &is_ssm, &full),
+            best_by(&rs, &other, &full),
+        ) else {
+            continue;
+        };
+        let (sdp, sbp, obp) = (
+            best_by(&rs, &ssm_default, &paper).map_or(f64::NAN, paper),
+            best_by(&rs, &is_ssm, &paper).map_or(f64::NAN, paper),
+            best_by(&rs, &other, &paper).map_or(f64::NAN, paper),
+        );
+        ratios.push((scene, angle, ob.max_m / sd.max_m, ob.max_m / sb.max_m));
+        md += &format!(
+            "| {scene} | {angle} | {atlas} | {:.3} (k kept {}) | {:.3} ({}) | {:.3} ({}) | {:.2}x ({:.2}x) | {:.2}x ({:.2}x) |\n",
+            sd.max_m,
+            sd.kept_k,
+            sb.max_m,
+            label(sb),
+            ob.max_m,
+            label(ob),
+            ob.max_m / sd.max_m,
+            obp / sdp,
+            ob.max_m / sb.max_m,
+            obp / sbp,
+        );
+    }
+    let losses: Vec<String> = ratios
+        .iter()
+        .filter(|r| r.2 < 1.0)
+        .map(|(s, a, d, _)| format!("{s} at {a} deg ({d:.2}x)"))
+        .collect();
+    md += &format!(
+        "\nSSM at its default loses to the best other method in {} of {} cells{}.\n",
+        losses.len(),
+        ratios.len(),
+        if losses.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", losses.join(", "))
+        }
+    );
+    md += &frame_ratios(records);
+    md
+}
+
+/// Mean frame time of each method's default against the uniform map's, per scene.
+fn frame_ratios(records: &[Record]) -> String {
+    let mut md = String::new();
+    let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
+    scenes.dedup();
+    scenes.sort_unstable();
+    scenes.dedup();
+    for scene in scenes {
         let frame = |m: &str| {
             let v: Vec<f64> = records
                 .iter()
-                .filter(|r| r.scene == scene && r.method == m)
+                .filter(|r| r.scene == scene && r.method == m && r.default)
                 .map(|r| r.frame_ms)
                 .collect();
-            if v.is_empty() {
-                f64::NAN
-            } else {
-                v.iter().sum::<f64>() / v.len() as f64
-            }
+            v.iter().sum::<f64>() / v.len().max(1) as f64
         };
-        if !(frame("ssm").is_finite() && frame("uniform").is_finite()) {
-            continue; // the scene was not in this sweep
-        }
+        let u = frame("uniform");
+        let parts: Vec<String> = ["lispsm", "tsm", "cascades", "ssm"]
+            .iter()
+            .map(|m| format!("{m} {:.2}x", frame(m) / u))
+            .collect();
         md += &format!(
-            "- {scene}: mean frame time ssm {:.2} ms vs uniform {:.2} ms ({:.2}x, target <= 1.5x)\n",
-            frame("ssm"),
-            frame("uniform"),
-            frame("ssm") / frame("uniform")
+            "- {scene}: mean frame time at the default settings, against uniform's {u:.2} ms: {}\n",
+            parts.join(", ")
         );
     }
-    if md.is_empty() {
-        md += "- (the targets are stated for city and forest, which this sweep left out)\n";
+    md
+}
+
+/// Each method at its default and at its best setting, per cell.
+fn defaults_and_best(records: &[Record]) -> String {
+    let mut md = String::from(
+        "| scene | angle | atlas | method | default max m | default frame ms | best max m | best setting | best frame ms |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (scene, angle, atlas) in cells(records) {
+        let rs: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.scene == scene && r.light_view_angle_deg == angle && r.atlas == atlas)
+            .collect();
+        for m in Method::ALL {
+            let name = m.name();
+            let d = best_by(&rs, &|r| r.method == name && r.default, &|r| r.max_m);
+            let b = best_by(&rs, &|r| r.method == name, &|r| r.max_m);
+            if let (Some(d), Some(b)) = (d, b) {
+                md += &format!(
+                    "| {scene} | {angle} | {atlas} | {name} | {:.3} | {:.2} | {:.3} | {} | {:.2} |\n",
+                    d.max_m,
+                    d.frame_ms,
+                    b.max_m,
+                    label(b),
+                    b.frame_ms
+                );
+            }
+        }
     }
     md
 }

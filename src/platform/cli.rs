@@ -77,8 +77,8 @@ pub struct MethodArgs {
     /// Practical split scheme blend (cascades), [0, 1].
     #[arg(long, default_value_t = 0.7)]
     pub lambda: f64,
-    /// TSM focus as a fraction of the depth range, (0, 1).
-    #[arg(long, default_value_t = 0.3)]
+    /// TSM focus depth as a fraction of log depth, near (far/near)^f, (0, 1).
+    #[arg(long, default_value_t = 0.7)]
     pub tsm_focus: f64,
     /// Atlas side in texels.
     #[arg(long, default_value_t = 2048)]
@@ -90,6 +90,13 @@ pub struct MethodArgs {
     /// (a column per pair of opposite faces, as in the paper).
     #[arg(long, default_value = "packed")]
     pub layout: String,
+    /// Exactly the k and the method asked for: no split left out for not paying, no fallback
+    /// to the uniform map where it is predicted better.
+    #[arg(long)]
+    pub exact: bool,
+    /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
+    #[arg(long, default_value = "altitude")]
+    pub frame: String,
 }
 
 /// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
@@ -149,6 +156,8 @@ impl MethodArgs {
             atlas_size: atlas,
             gutter,
             packed_layout,
+            adaptive: !self.exact,
+            frame: self.frame.parse()?,
         };
         s.validate()?;
         Ok(s)
@@ -240,7 +249,9 @@ pub fn main() -> ExitCode {
     match run(cli.command) {
         Ok(out) => {
             if !out.is_empty() {
-                println!("{out}");
+                // Not println!: a closed pipe (`ssm plan | head -1`) is not an error to panic on.
+                use std::io::Write;
+                let _ = writeln!(std::io::stdout(), "{out}");
             }
             ExitCode::SUCCESS
         }
@@ -275,23 +286,31 @@ fn run(command: Command) -> Result<String, String> {
                 return serde_json::to_string_pretty(&plan).map_err(|e| e.to_string());
             }
             let mut out = format!(
-                "{} at light-view angle {:.2} deg, near {:.4}, far {:.4}: {} subdivisions, predicted max m {:.4}, atlas used {:.1}%\n",
+                "{} at light-view angle {:.2} deg, near {:.4}, far {:.4}: {} subdivisions, predicted max m {:.4} (paper's per-axis {:.4}), atlas used {:.1}%\n",
                 settings.method.name(),
                 plan.light_view_angle_deg,
                 plan.near,
                 plan.far,
                 plan.subdivisions.len(),
                 plan.predicted_max_m,
+                plan.predicted_max_m_paper,
                 100.0 * plan.atlas_used
             );
+            if !plan.choice.why.is_empty() {
+                out += &format!(
+                    "  kept k = {} of {}: {}\n",
+                    plan.choice.kept_k, plan.choice.asked_k, plan.choice.why
+                );
+            }
             for s in &plan.subdivisions {
                 out += &format!(
-                    "  {:<10} rect {:>5},{:>5} {:>5}x{:<5} m_x {:>9.4} m_y {:>9.4}{}\n",
+                    "  {:<10} rect {:>5},{:>5} {:>5}x{:<5} m {:>9.4}  m_x {:>9.4} m_y {:>9.4}{}\n",
                     s.region.label(),
                     s.rect.x,
                     s.rect.y,
                     s.rect.w,
                     s.rect.h,
+                    s.predicted.m_max,
                     s.predicted.m_x,
                     s.predicted.m_y,
                     if s.predicted.analytic {

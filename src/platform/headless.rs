@@ -190,12 +190,40 @@ pub fn render_frame(
     })
 }
 
-/// Reads the per-pixel measurement target of the last measured frame (m, image-space m,
-/// visibility, coverage), row by row.
+/// One pixel of the measurement target (`wgsl/main.wgsl`, `fs_measure`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasuredPixel {
+    /// Whether geometry was drawn there.
+    pub drawn: bool,
+    /// m by the texel's largest extent (the headline measure; 0 without subdivisions).
+    pub m: f32,
+    /// The image-space footprint: texel size in pixels.
+    pub m_image: f32,
+    /// m by the paper's per-axis measure.
+    pub m_paper: f32,
+    /// Shadow visibility in [0, 1] (1: lit).
+    pub visibility: f32,
+}
+
+impl MeasuredPixel {
+    /// Decodes the target's texel: `(m, m_image, m_paper, 1 + visibility)`, all 0 where
+    /// nothing was drawn.
+    pub fn decode(t: [f32; 4]) -> Self {
+        Self {
+            drawn: t[3] > 0.5,
+            m: t[0],
+            m_image: t[1],
+            m_paper: t[2],
+            visibility: (t[3] - 1.0).clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// Reads the per-pixel measurement target of the last measured frame, row by row.
 pub fn read_measure_image(
     gpu: &Gpu,
     renderer: &Renderer,
-) -> Result<(u32, u32, Vec<[f32; 4]>), String> {
+) -> Result<(u32, u32, Vec<MeasuredPixel>), String> {
     let tex = renderer
         .measure_texture()
         .ok_or("no measured frame yet (RenderSettings::measure)")?;
@@ -208,8 +236,8 @@ pub fn read_measure_image(
         mapped_at_creation: false,
     });
     let bytes = read_texture(gpu, tex, &buf, row, 16)?;
-    let out: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
-    Ok((w, h, out))
+    let raw: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+    Ok((w, h, raw.into_iter().map(MeasuredPixel::decode).collect()))
 }
 
 /// Copies a whole 2D texture of `bytes_per_pixel` into `buffer` (rows padded to `padded_row`

@@ -53,42 +53,117 @@ pub fn write_all(dir: &Path, records: &[Record]) -> Result<(), DynError> {
     Ok(())
 }
 
-fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (x0, x1) = bounds(records.iter().map(|r| r.frame_ms));
-    let (y0, y1) = bounds(records.iter().flat_map(|r| [r.max_m, r.p95_m]));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Error against frame time (filled: max m, cross: p95 m)",
-            ("sans-serif", 22),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("CPU frame time (ms)")
-        .y_desc("m")
-        .draw()?;
-    for m in METHODS {
-        let c = color(m);
-        let pts: Vec<&Record> = records.iter().filter(|r| r.method == m).collect();
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|r| Circle::new((r.frame_ms, r.max_m), 4, c.filled())),
-            )?
-            .label(m)
-            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
-        chart.draw_series(pts.iter().map(|r| Cross::new((r.frame_ms, r.p95_m), 4, c)))?;
+/// Linear bounds with a margin (for axes whose range is too narrow for a log scale's ticks).
+fn linear_bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    if lo.is_finite() {
+        let pad = 0.08 * (hi - lo).max(0.05 * hi.abs()).max(1e-3);
+        ((lo - pad).max(0.0), hi + pad)
+    } else {
+        (0.0, 1.0)
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+}
+
+/// The points of `pts` (frame time, max m) that no other point beats in both: sorted by time,
+/// each lower in m than every faster one.
+pub fn pareto_front(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = pts.to_vec();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for p in v {
+        if front.last().is_none_or(|last| p.1 < last.1) {
+            front.push(p);
+        }
+    }
+    front
+}
+
+/// The atlas the per-cell plots show: 1024 where the sweep has it, else its largest.
+fn plot_atlas(records: &[Record]) -> u32 {
+    if records.iter().any(|r| r.atlas == 1024) {
+        1024
+    } else {
+        records.iter().map(|r| r.atlas).max().unwrap_or(0)
+    }
+}
+
+/// Max m against frame time, one panel per scene and light-view angle, one point per method
+/// setting, with each method's Pareto front (the settings no other setting of the same method
+/// beats in both).
+fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
+    let atlas = plot_atlas(records);
+    let rs: Vec<&Record> = records.iter().filter(|r| r.atlas == atlas).collect();
+    let mut scenes: Vec<&str> = rs.iter().map(|r| r.scene).collect();
+    scenes.sort_unstable();
+    scenes.dedup();
+    let mut angles: Vec<f64> = rs.iter().map(|r| r.light_view_angle_deg).collect();
+    angles.sort_by(f64::total_cmp);
+    angles.dedup();
+    let (rows, cols) = (scenes.len().max(1), angles.len().max(1));
+    let root = BitMapBackend::new(path, (360 * cols as u32 + 20, 300 * rows as u32 + 60))
+        .into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        &format!("Max m against CPU frame time, atlas {atlas}: a point per setting, lines: each method's Pareto front"),
+        ("sans-serif", 20),
+    )?;
+    let panels = root.split_evenly((rows, cols));
+    for (i, scene) in scenes.iter().enumerate() {
+        for (j, &angle) in angles.iter().enumerate() {
+            let cell: Vec<&&Record> = rs
+                .iter()
+                .filter(|r| r.scene == *scene && r.light_view_angle_deg == angle)
+                .collect();
+            let (x0, x1) = linear_bounds(cell.iter().map(|r| r.frame_ms));
+            let (y0, y1) = bounds(cell.iter().map(|r| r.max_m));
+            let mut chart = ChartBuilder::on(&panels[i * cols + j])
+                .caption(format!("{scene}, {angle} deg"), ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(34)
+                .y_label_area_size(48)
+                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
+            chart
+                .configure_mesh()
+                .x_labels(5)
+                .y_labels(6)
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .y_label_formatter(&|y| format!("{y:.2}"))
+                .x_desc("frame ms")
+                .y_desc("max m")
+                .draw()?;
+            for m in METHODS {
+                let c = color(m);
+                let pts: Vec<(f64, f64)> = cell
+                    .iter()
+                    .filter(|r| r.method == m)
+                    .map(|r| (r.frame_ms, r.max_m))
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let series =
+                    chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
+                if i == 0 && j == 0 {
+                    series
+                        .label(m)
+                        .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+                }
+                chart.draw_series(LineSeries::new(pareto_front(&pts), c.stroke_width(1)))?;
+            }
+            if i == 0 && j == 0 {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 12))
+                    .draw()?;
+            }
+        }
+    }
     root.present()?;
     Ok(())
 }

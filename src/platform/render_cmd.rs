@@ -90,6 +90,7 @@ struct RectReport {
     w: u32,
     h: u32,
     predicted_max_m: f64,
+    predicted_max_m_paper: f64,
     objects: u32,
 }
 
@@ -116,6 +117,8 @@ struct Report {
     objects_per_subdivision: Vec<u32>,
     overdraw: f64,
     predicted_max_m: f64,
+    predicted_max_m_paper: f64,
+    choice: crate::math::PlanChoice,
     shadow_ms: Option<f64>,
     main_ms: Option<f64>,
     frame_ms: f64,
@@ -318,12 +321,15 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
                 w: sub.rect.w,
                 h: sub.rect.h,
                 predicted_max_m: sub.predicted.m_max,
+                predicted_max_m_paper: sub.predicted.m_max_paper,
                 objects,
             })
             .collect(),
         objects_per_subdivision: frame.stats.objects_per_subdivision.clone(),
         overdraw: frame.stats.overdraw,
         predicted_max_m: s.plan.predicted_max_m,
+        predicted_max_m_paper: s.plan.predicted_max_m_paper,
+        choice: s.plan.choice.clone(),
         shadow_ms: frame.pass_times.map(|t| t.shadow_ms),
         main_ms: frame.pass_times.map(|t| t.main_ms),
         frame_ms: frame.frame_ms,

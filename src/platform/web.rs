@@ -5,7 +5,8 @@
 //!
 //! The page (index.html) reads `#status` for the state of the app: `data-state` (`running`,
 //! `error`), `data-backend`, `data-adapter`, `data-frames`, `data-method`, `data-view`,
-//! `data-subdivisions`, `data-errors`, `data-fit` (`visible` when the plan was fitted to the
+//! `data-subdivisions`, `data-errors`, `data-left-out` (`1` when the plan left out splits or
+//! fell back to the uniform map), `data-fit` (`visible` when the plan was fitted to the
 //! visible depth range, else `bounds`). The browser test relies on them.
 
 use std::sync::{Arc, Mutex};
@@ -459,6 +460,8 @@ impl eframe::App for WebApp {
                         f.overdraw = stats.overdraw;
                         f.plan_us = plan_us;
                         f.predicted_max_m = plan.predicted_max_m;
+                        f.predicted_max_m_paper = plan.predicted_max_m_paper;
+                        f.choice = plan.choice.why.clone();
                         f.fit = Some((plan.near, plan.far, visible.is_some()));
                         f.teach = self
                             .settings
@@ -528,6 +531,11 @@ impl eframe::App for WebApp {
             Some((_, _, true)) => "visible",
             _ => "bounds",
         };
+        let left_out = if self.figures.choice.is_empty() {
+            "0"
+        } else {
+            "1"
+        };
         status(|el| {
             let _ = el.set_attribute("data-state", "running");
             let _ = el.set_attribute("data-frames", &frames.to_string());
@@ -536,6 +544,7 @@ impl eframe::App for WebApp {
             let _ = el.set_attribute("data-subdivisions", &subs.to_string());
             let _ = el.set_attribute("data-errors", &errors.to_string());
             let _ = el.set_attribute("data-fit", fit);
+            let _ = el.set_attribute("data-left-out", left_out);
         });
         ui.ctx().request_repaint();
     }

@@ -1,6 +1,7 @@
 //! Error measurement on the GPU: the main pass writes, per pixel, the perspective aliasing error
-//! m (the paper's definition, src/math/error.rs), the image-space texel footprint and the
-//! shadow visibility into [`ErrorMeasure::FORMAT`]; a compute pass (`wgsl/error.wgsl`) reduces
+//! m by both measures of src/math/error.rs (the texel's largest extent, the headline, and the
+//! paper's per-axis widths), the image-space texel footprint and the shadow visibility into
+//! [`ErrorMeasure::FORMAT`]; a compute pass (`wgsl/error.wgsl`) reduces
 //! it to a histogram of log10(m), exact maxima and per-workgroup sums. Only ~4 KB come back to
 //! the CPU per frame, never the image (except for the CPU ground truth of `ssm bench`).
 //!
@@ -37,6 +38,16 @@ pub struct ErrorStats {
     pub mean_m_image: f64,
     /// 95th percentile of the image-space footprint.
     pub p95_m_image: f64,
+    /// Maximum of m by the paper's per-axis measure (exact).
+    pub max_m_paper: f64,
+    /// Mean of the paper's m.
+    pub mean_m_paper: f64,
+    /// 95th percentile of the paper's m.
+    pub p95_m_paper: f64,
+    /// 99th percentile of the paper's m.
+    pub p99_m_paper: f64,
+    /// Fraction of pixels with the paper's m > 1.
+    pub frac_m_gt_1_paper: f64,
 }
 
 /// Upper edge of histogram bin `b`.
@@ -60,36 +71,47 @@ fn percentile(hist: &[u32], total: u64, q: f64) -> f64 {
 }
 
 impl ErrorStats {
-    /// Reduces the read-back histogram (`2 BINS + 2` words) and partial sums.
-    pub fn from_readback(words: &[u32], partials: &[[f32; 2]]) -> Self {
-        if words.len() < 2 * BINS + 2 {
+    /// Reduces the read-back histograms (`3 BINS + 3` words: m, image-space m, the paper's m,
+    /// then their maxima) and the per-workgroup sums.
+    pub fn from_readback(words: &[u32], partials: &[[f32; 4]]) -> Self {
+        if words.len() < HIST_WORDS {
             return Self::default();
         }
-        let (hm, rest) = words.split_at(BINS);
-        let (hi, maxes) = rest.split_at(BINS);
+        let hm = &words[..BINS];
+        let hi = &words[BINS..2 * BINS];
+        let hp = &words[2 * BINS..3 * BINS];
+        let maxes = &words[3 * BINS..];
         let pixels: u64 = hm.iter().map(|&c| u64::from(c)).sum();
         if pixels == 0 {
             return Self::default();
         }
-        let (sum_m, sum_i) = partials.iter().fold((0.0f64, 0.0f64), |(a, b), p| {
-            (a + f64::from(p[0]), b + f64::from(p[1]))
-        });
+        let sum = |c: usize| partials.iter().map(|p| f64::from(p[c])).sum::<f64>();
         // Bin 256 starts exactly at log10(m) = 0.
         let one = ((0.0 - LOG_MIN) * PER_DECADE) as usize;
-        let above: u64 = hm[one..].iter().map(|&c| u64::from(c)).sum();
+        let above = |h: &[u32]| h[one..].iter().map(|&c| u64::from(c)).sum::<u64>() as f64;
+        let n = pixels as f64;
+        let max_of = |i: usize| f64::from(f32::from_bits(maxes[i]));
         Self {
             pixels,
-            max_m: f64::from(f32::from_bits(maxes[0])),
-            mean_m: sum_m / pixels as f64,
+            max_m: max_of(0),
+            mean_m: sum(0) / n,
             p95_m: percentile(hm, pixels, 0.95),
             p99_m: percentile(hm, pixels, 0.99),
-            frac_m_gt_1: above as f64 / pixels as f64,
-            max_m_image: f64::from(f32::from_bits(maxes[1])),
-            mean_m_image: sum_i / pixels as f64,
+            frac_m_gt_1: above(hm) / n,
+            max_m_image: max_of(1),
+            mean_m_image: sum(1) / n,
             p95_m_image: percentile(hi, pixels, 0.95),
+            max_m_paper: max_of(2),
+            mean_m_paper: sum(2) / n,
+            p95_m_paper: percentile(hp, pixels, 0.95),
+            p99_m_paper: percentile(hp, pixels, 0.99),
+            frac_m_gt_1_paper: above(hp) / n,
         }
     }
 }
+
+/// Words of the histogram buffer: three histograms and three maxima.
+const HIST_WORDS: usize = 3 * BINS + 3;
 
 /// GPU resources of the measurement.
 pub struct ErrorMeasure {
@@ -110,9 +132,9 @@ pub struct ErrorMeasure {
 }
 
 impl ErrorMeasure {
-    /// Format of the measurement target: m, image-space m, visibility, coverage.
+    /// Format of the measurement target: m, image-space m, the paper's m, 1 + visibility.
     pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
-    const HIST_BYTES: u64 = ((2 * BINS + 2) * 4) as u64;
+    const HIST_BYTES: u64 = (HIST_WORDS * 4) as u64;
 
     /// Whether the device can run the reduction (WebGL2 has no compute shaders).
     pub fn supported(device: &wgpu::Device) -> bool {
@@ -140,7 +162,7 @@ impl ErrorMeasure {
             2,
         );
         let workgroups = (size.0.div_ceil(16), size.1.div_ceil(16));
-        let partial_bytes = u64::from(workgroups.0 * workgroups.1) * 8;
+        let partial_bytes = u64::from(workgroups.0 * workgroups.1) * 16;
         let buf = |label, size, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -248,7 +270,7 @@ impl ErrorMeasure {
     fn parse(data: &[u8]) -> ErrorStats {
         let (h, p) = data.split_at(Self::HIST_BYTES as usize);
         let words: Vec<u32> = bytemuck::pod_collect_to_vec(h);
-        let partials: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(p);
+        let partials: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(p);
         ErrorStats::from_readback(&words, &partials)
     }
 }
@@ -259,15 +281,22 @@ mod tests {
 
     #[test]
     fn stats_from_a_known_histogram() {
-        let mut words = vec![0u32; 2 * BINS + 2];
-        // 90 pixels at m in bin of 0.5, 10 pixels in the bin of 2.0.
+        let mut words = vec![0u32; HIST_WORDS];
+        // 90 pixels at m in bin of 0.5, 10 pixels in the bin of 2.0; by the paper's measure
+        // all 100 at 0.5.
         let bin = |m: f64| ((m.log10() - LOG_MIN) * PER_DECADE).floor() as usize;
         words[bin(0.5)] = 90;
         words[bin(2.0)] = 10;
         words[BINS + bin(1.0)] = 100;
-        words[2 * BINS] = 2.0f32.to_bits();
-        words[2 * BINS + 1] = 1.0f32.to_bits();
-        let s = ErrorStats::from_readback(&words, &[[65.0, 100.0]]);
+        words[2 * BINS + bin(0.5)] = 100;
+        words[3 * BINS] = 2.0f32.to_bits();
+        words[3 * BINS + 1] = 1.0f32.to_bits();
+        words[3 * BINS + 2] = 0.5f32.to_bits();
+        let s = ErrorStats::from_readback(&words, &[[65.0, 100.0, 50.0, 0.0]]);
+        assert_eq!(s.max_m_paper, 0.5);
+        assert!((s.mean_m_paper - 0.5).abs() < 1e-12);
+        assert_eq!(s.frac_m_gt_1_paper, 0.0);
+        assert!((0.5..0.5 * 1.04).contains(&s.p99_m_paper));
         assert_eq!(s.pixels, 100);
         assert_eq!(s.max_m, 2.0);
         assert!((s.mean_m - 0.65).abs() < 1e-12);

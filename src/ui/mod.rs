@@ -6,7 +6,7 @@ pub mod teach;
 
 pub use settings::{AppSettings, CameraMode};
 
-use crate::math::{AtlasRect, Method, MethodSettings};
+use crate::math::{AtlasRect, CanonicalFrame, Method, MethodSettings};
 use crate::render::{Pcf, ViewMode};
 use crate::scene::SceneKind;
 
@@ -46,8 +46,12 @@ pub struct LiveFigures {
     pub plan_us: f64,
     /// GPU shadow and main pass times, ms, where timestamps exist.
     pub pass_ms: Option<(f64, f64)>,
-    /// The plan's predicted maximum error.
+    /// The plan's predicted maximum error (the texel's largest extent).
     pub predicted_max_m: f64,
+    /// The same by the paper's per-axis measure.
+    pub predicted_max_m_paper: f64,
+    /// What the plan left out of the settings, in one line (empty: nothing).
+    pub choice: String,
     /// The plan's near and far after fitting, and whether a visible depth range took part.
     pub fit: Option<(f64, f64, bool)>,
     /// What the teaching window draws (computed while it is open).
@@ -185,6 +189,18 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                         egui::Slider::new(&mut m.k, 1..=MethodSettings::MAX_K)
                             .text("k (face subdivisions)"),
                     );
+                    ui.horizontal(|ui| {
+                        ui.label("canonical frame");
+                        for f in CanonicalFrame::ALL {
+                            ui.selectable_value(&mut m.frame, f, f.name());
+                        }
+                    })
+                    .response
+                    .on_hover_text(
+                        "altitude: each face's depth axis perpendicular to its far edge (no \
+                         shear). median: the paper's symmetric frame, which shears the texels of \
+                         a face that is not symmetric about the light.",
+                    );
                     ui.checkbox(&mut m.packed_layout, "packed atlas")
                         .on_hover_text(
                             "Pack the rectangles at the smallest common error, turning them \
@@ -203,6 +219,14 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                     ui.add(egui::Slider::new(&mut m.tsm_focus, 0.01..=0.99).text("focus"));
                 }
                 Method::Uniform => {}
+            }
+            if m.method != Method::Uniform {
+                ui.checkbox(&mut m.adaptive, "leave out what does not pay")
+                    .on_hover_text(
+                        "Split only where a split lowers the predicted maximum error, and use \
+                         the uniform map where it is predicted better than the method. Off: \
+                         exactly the k and the warp asked for.",
+                    );
             }
             egui::ComboBox::from_label("atlas")
                 .selected_text(format!("{0} x {0}", m.atlas_size))
@@ -268,7 +292,13 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             ),
             None => row("GPU passes", "no timestamps here".into()),
         }
-        row("predicted max m", format!("{:.3}", f.predicted_max_m));
+        row(
+            "predicted max m",
+            format!(
+                "{:.3} (paper {:.3})",
+                f.predicted_max_m, f.predicted_max_m_paper
+            ),
+        );
         if let Some((near, far, visible)) = f.fit {
             let how = if visible {
                 "visible depth"
@@ -281,6 +311,10 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             row("measured m", format!("max {max:.3}, p95 {p95:.3}"));
         }
     });
+    if !f.choice.is_empty() {
+        // Wrapped below the grid: a long line in a grid cell would widen the whole panel.
+        ui.add(egui::Label::new(format!("Left out: {}.", f.choice)).wrap());
+    }
     changes
 }
 

@@ -172,6 +172,12 @@ impl AppSettings {
                     _ => return Err(format!("ignored layout={value}: expected packed or paper")),
                 }
             }
+            "adaptive" => m.adaptive = parse_u32(key, value, 0, 1)? == 1,
+            "frame" => {
+                m.frame = value
+                    .parse()
+                    .map_err(|e: String| format!("ignored frame: {e}"))?
+            }
             "atlas" => {
                 m.atlas_size = parse_u32(
                     key,
@@ -256,7 +262,7 @@ impl AppSettings {
             k => format!("scene={}&", k.name()),
         };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}&adaptive={}&frame={}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -283,6 +289,8 @@ impl AppSettings {
             if r.depth_range { "visible" } else { "bounds" },
             u8::from(self.teach_window),
             self.teach_page.name(),
+            u8::from(m.adaptive),
+            m.frame.name(),
         )
     }
 }
@@ -307,6 +315,8 @@ mod tests {
         s.light_world_elevation_deg = 20.0;
         s.render.measure = true;
         s.method.packed_layout = false;
+        s.method.adaptive = false;
+        s.method.frame = crate::math::CanonicalFrame::Median;
         s.render.depth_range = false;
         s.teach_window = true;
         s.teach_page = crate::ui::teach::Page::Curves;

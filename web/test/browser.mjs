@@ -62,7 +62,9 @@ try {
     );
   };
 
-  const base = 'scene=boxes&method=ssm&k=2&view=final&angle=30&azimuth=60&atlaswin=0&camera=orbit';
+  // adaptive=0: exactly the subdivisions asked for (on this view the adaptive default keeps the
+  // uniform map, which predicts less); the state 'adaptive' checks that default.
+  const base = 'scene=boxes&method=ssm&k=2&view=final&angle=30&azimuth=60&atlaswin=0&camera=orbit&adaptive=0';
   const t0 = Date.now();
   await page.goto(`${url}#${base}`);
   await waitFrames(3, LIVENESS_MS);
@@ -83,6 +85,7 @@ try {
       ['atlas', base.replace('view=final', 'view=atlas')],
       ['atlas_window', base.replace('atlaswin=0', 'atlaswin=1')],
       ['bad_url', `${base}&k=999&xi=NaN&scene=nope`],
+      ['adaptive', base.replace('adaptive=0', 'adaptive=1')],
       ['measured', `${base}&measure=1&view=error`],
       ['teach_light', `${base}&teach=1&teachpage=light`],
       ['teach_canonical', `${base}&teach=1&teachpage=canonical`],

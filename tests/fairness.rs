@@ -1,0 +1,255 @@
+//! Every method as its practitioners run it, and none worse than the uniform map by default:
+//! property tests over random cameras (fov 1..170 degrees, far/near 1.0001..1e6), lights and
+//! bounds; the LiSPSM formula against its classic special case; the adaptive split count; and
+//! the two error measures against each other.
+
+mod common;
+
+use common::Rng;
+use glam::DVec3;
+use proptest::prelude::*;
+use ssm::math::error::{m_at, m_full_at};
+use ssm::math::{Aabb, Camera, Light, MIN_SPLIT_GAIN, Method, MethodSettings, build_plan};
+
+fn random_case(seed: u64) -> (Camera, Light, Option<Aabb>) {
+    let mut rng = Rng(seed);
+    let unit = |rng: &mut Rng| loop {
+        let v = DVec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        );
+        if v.length() <= 1.0
+            && let Some(u) = v.try_normalize()
+        {
+            return u;
+        }
+    };
+    let pos = DVec3::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), 0.0);
+    let fwd = unit(&mut rng);
+    let mut camera = Camera::look_at(pos, pos + fwd, unit(&mut rng));
+    camera.fov_y = rng.range(1.0, 170.0).to_radians();
+    camera.aspect = rng.range(0.5, 2.5);
+    camera.near = 10f64.powf(rng.range(-2.0, 0.5));
+    camera.far = camera.near * 10f64.powf(rng.range(0.0, 6.0)).max(1.0001);
+    camera.height_px = rng.range(128.0, 1440.0).round();
+    let light = match rng.next_u64() % 3 {
+        0 => Light {
+            direction: unit(&mut rng),
+        },
+        1 => Light::from_view_angle(
+            &camera,
+            rng.range(0.0, 30.0).to_radians(),
+            rng.range(0.0, 6.3),
+        ),
+        _ => Light::from_view_angle(
+            &camera,
+            rng.range(150.0, 180.0).to_radians(),
+            rng.range(0.0, 6.3),
+        ),
+    };
+    let bounds = rng.next_u64().is_multiple_of(2).then(|| {
+        let c = camera.point_at(
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+            camera.near + rng.unit() * (camera.far - camera.near),
+        );
+        let half =
+            DVec3::new(rng.unit(), rng.unit(), rng.unit()) * camera.far * rng.range(0.05, 1.0);
+        Aabb::new(c - half, c + half)
+    });
+    (camera, light, bounds)
+}
+
+fn defaults(method: Method, k: u32) -> MethodSettings {
+    MethodSettings {
+        method,
+        k,
+        atlas_size: 1024,
+        ..Default::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 160, ..ProptestConfig::default() })]
+
+    #[test]
+    fn no_method_is_predicted_worse_than_uniform_by_default(seed in any::<u64>()) {
+        let (camera, light, bounds) = random_case(seed);
+        let uniform = build_plan(&camera, &light, bounds.as_ref(), &defaults(Method::Uniform, 1))
+            .expect("uniform plan");
+        for (method, k) in [
+            (Method::Lispsm, 1),
+            (Method::Tsm, 1),
+            (Method::Cascades, 4),
+            (Method::Ssm, 1),
+            (Method::Ssm, 3),
+            (Method::Ssm, 8),
+        ] {
+            let plan = build_plan(&camera, &light, bounds.as_ref(), &defaults(method, k))
+                .expect("plan");
+            prop_assert!(
+                plan.predicted_max_m <= 1.05 * uniform.predicted_max_m + 1e-12,
+                "{method:?} k {k}: predicted max m {} vs uniform {} ({:?})\n{camera:?}\n{light:?}\n{bounds:?}",
+                plan.predicted_max_m, uniform.predicted_max_m, plan.choice
+            );
+            prop_assert!(plan.choice.kept_k <= k);
+        }
+    }
+
+    #[test]
+    fn the_largest_extent_is_never_below_the_per_axis_width(seed in any::<u64>()) {
+        let (camera, light, bounds) = random_case(seed);
+        let plan = build_plan(&camera, &light, bounds.as_ref(), &defaults(Method::Ssm, 3))
+            .expect("plan");
+        prop_assert!(plan.predicted_max_m >= plan.predicted_max_m_paper);
+        let mut rng = Rng(seed ^ 0x5EED);
+        for _ in 0..40 {
+            let z = camera.near * (camera.far / camera.near).powf(rng.unit());
+            let p = camera.point_at(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), z);
+            if bounds.is_some_and(|b| !b.contains(p, 0.0)) {
+                continue;
+            }
+            let Some(i) = plan.select(p) else { continue };
+            let s = &plan.subdivisions[i];
+            let full = m_full_at(s, plan.atlas_size, &camera, p);
+            let axis = m_at(s, plan.atlas_size, &camera, p);
+            prop_assert!(full >= axis.x.max(axis.y) * (1.0 - 1e-9), "{full} < {axis}");
+        }
+    }
+}
+
+/// A street-like camera: at the origin looking down -z, near 0.1, far 100, fov 60, 4:3.
+fn street() -> Camera {
+    let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+    c.height_px = 384.0;
+    c
+}
+
+#[test]
+fn lispsm_at_90_degrees_is_the_classic_n_opt() {
+    // Light perpendicular to the view in its vertical plane, no bounds: the receivers span the
+    // frustum, the warp's near side is the near plane at view depth `near`, and Wimmer and
+    // Scherzer's n = d / (sqrt(z1 / z0) - 1) is n_opt = near + sqrt(near far) (Eq. 4, xi = 0).
+    let cam = street();
+    let light = Light {
+        direction: DVec3::NEG_Y,
+    };
+    let plan = build_plan(
+        &cam,
+        &light,
+        None,
+        &MethodSettings {
+            adaptive: false,
+            ..defaults(Method::Lispsm, 1)
+        },
+    )
+    .expect("plan");
+    let n = plan.subdivisions[0].n.expect("a warp");
+    let alpha = plan.subdivisions[0].alpha;
+    assert!(
+        (alpha - cam.far / cam.near).abs() < 1e-6 * alpha,
+        "alpha_L {alpha}"
+    );
+    assert!(
+        (n - (1.0 + alpha.sqrt())).abs() < 1e-9 * n,
+        "n {n} vs n_opt {}",
+        1.0 + alpha.sqrt()
+    );
+}
+
+#[test]
+fn lispsm_is_uniform_when_the_frustum_surrounds_the_eye_in_the_light_plane() {
+    // Light 5 degrees from the view: the frustum's projection surrounds the eye, z0 <= 0.
+    let cam = street();
+    let light = Light::from_view_angle(&cam, 5f64.to_radians(), 0.3);
+    let plan = build_plan(
+        &cam,
+        &light,
+        None,
+        &MethodSettings {
+            adaptive: false,
+            ..defaults(Method::Lispsm, 1)
+        },
+    )
+    .expect("plan");
+    assert_eq!(plan.subdivisions[0].n, None, "no warp");
+}
+
+#[test]
+fn splits_are_kept_only_where_they_lower_the_predicted_maximum() {
+    let cam = street();
+    let mut cases = 0;
+    for angle in [2.0f64, 20.0, 45.0, 90.0, 135.0] {
+        let light = Light::from_view_angle(&cam, angle.to_radians(), 0.3);
+        for method in [Method::Ssm, Method::Cascades] {
+            let plan = build_plan(&cam, &light, None, &defaults(method, 8)).expect("plan");
+            let c = &plan.choice;
+            if c.uniform_fallback {
+                continue;
+            }
+            let exact = |k| {
+                build_plan(
+                    &cam,
+                    &light,
+                    None,
+                    &MethodSettings {
+                        adaptive: false,
+                        ..defaults(method, k)
+                    },
+                )
+                .expect("plan")
+                .predicted_max_m
+            };
+            // The kept k is the exact plan of that k, and one split more would not have paid.
+            assert_eq!(exact(c.kept_k), plan.predicted_max_m, "{method:?} {angle}");
+            if c.kept_k < 8 {
+                assert!(
+                    exact(c.kept_k + 1) >= plan.predicted_max_m * (1.0 - MIN_SPLIT_GAIN),
+                    "{method:?} {angle}: {c:?}"
+                );
+                assert!(!c.why.is_empty());
+            }
+            if c.kept_k > 1 {
+                assert!(
+                    exact(c.kept_k - 1) > plan.predicted_max_m,
+                    "{method:?} {angle}"
+                );
+            }
+            cases += 1;
+        }
+    }
+    assert!(cases >= 5, "{cases} cases without the fallback");
+}
+
+#[test]
+fn extreme_views_are_no_worse_than_uniform() {
+    // The cases: fov 170 degrees, and far/near 1.0001 where one map is best.
+    let mut wide = street();
+    wide.fov_y = 170f64.to_radians();
+    let mut thin = street();
+    thin.far = thin.near * 1.0001;
+    for cam in [wide, thin] {
+        for angle in [0.0f64, 5.0, 30.0, 90.0] {
+            let light = Light::from_view_angle(&cam, angle.to_radians(), 0.3);
+            let u = build_plan(&cam, &light, None, &defaults(Method::Uniform, 1))
+                .expect("plan")
+                .predicted_max_m;
+            for (method, k) in [
+                (Method::Lispsm, 1),
+                (Method::Tsm, 1),
+                (Method::Cascades, 3),
+                (Method::Ssm, 8),
+            ] {
+                let p = build_plan(&cam, &light, None, &defaults(method, k)).expect("plan");
+                assert!(
+                    p.predicted_max_m <= 1.05 * u,
+                    "fov {} far/near {}: {method:?} {} vs uniform {u}",
+                    cam.fov_y.to_degrees(),
+                    cam.far / cam.near,
+                    p.predicted_max_m
+                );
+            }
+        }
+    }
+}
