@@ -168,3 +168,33 @@ fn a_headless_command_without_a_session_prints_no_window_system_error() {
     assert!(!err.contains("XDG_RUNTIME_DIR"), "stderr: {err}");
     let _ = std::fs::remove_file(&out_png);
 }
+
+#[test]
+fn plan_json_shows_no_default_above_uniform_at_small_angles_and_extreme_views() {
+    // The check, through the command line: light-view angles 0..30 degrees on the
+    // default camera, a 170 degree field of view, and far/near 1.0001.
+    let predicted = |method: &str, extra: &[&str]| {
+        let mut args = vec!["plan", "--json", "--method", method];
+        if method == "ssm" || method == "cascades" {
+            args.extend(["--k", "8"]);
+        }
+        args.extend_from_slice(extra);
+        let (code, out, err) = ssm(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+        v["predicted_max_m"].as_f64().expect("predicted_max_m")
+    };
+    let mut views: Vec<Vec<String>> = (0..=6)
+        .map(|i| vec!["--light-view-angle-deg".into(), format!("{}", 5 * i)])
+        .collect();
+    views.push(vec!["--fov-deg".into(), "170".into()]);
+    views.push(vec!["--far".into(), "0.10001".into()]);
+    for view in &views {
+        let view: Vec<&str> = view.iter().map(String::as_str).collect();
+        let u = predicted("uniform", &view);
+        for m in ["lispsm", "tsm", "cascades", "ssm"] {
+            let p = predicted(m, &view);
+            assert!(p <= 1.05 * u, "{view:?}: {m} {p} vs uniform {u}");
+        }
+    }
+}

@@ -119,6 +119,15 @@ proptest! {
     }
 }
 
+/// The plan of `method` exactly as asked (no split or warp left out), no bounds.
+fn exact_plan(cam: &Camera, light: &Light, method: Method) -> ssm::math::ShadowPlan {
+    let s = MethodSettings {
+        adaptive: false,
+        ..defaults(method, 1)
+    };
+    build_plan(cam, light, None, &s).expect("plan")
+}
+
 /// A street-like camera: at the origin looking down -z, near 0.1, far 100, fov 60, 4:3.
 fn street() -> Camera {
     let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
@@ -135,16 +144,7 @@ fn lispsm_at_90_degrees_is_the_classic_n_opt() {
     let light = Light {
         direction: DVec3::NEG_Y,
     };
-    let plan = build_plan(
-        &cam,
-        &light,
-        None,
-        &MethodSettings {
-            adaptive: false,
-            ..defaults(Method::Lispsm, 1)
-        },
-    )
-    .expect("plan");
+    let plan = exact_plan(&cam, &light, Method::Lispsm);
     let n = plan.subdivisions[0].n.expect("a warp");
     let alpha = plan.subdivisions[0].alpha;
     assert!(
@@ -163,16 +163,7 @@ fn lispsm_is_uniform_when_the_frustum_surrounds_the_eye_in_the_light_plane() {
     // Light 5 degrees from the view: the frustum's projection surrounds the eye, z0 <= 0.
     let cam = street();
     let light = Light::from_view_angle(&cam, 5f64.to_radians(), 0.3);
-    let plan = build_plan(
-        &cam,
-        &light,
-        None,
-        &MethodSettings {
-            adaptive: false,
-            ..defaults(Method::Lispsm, 1)
-        },
-    )
-    .expect("plan");
+    let plan = exact_plan(&cam, &light, Method::Lispsm);
     assert_eq!(plan.subdivisions[0].n, None, "no warp");
 }
 
@@ -201,18 +192,31 @@ fn splits_are_kept_only_where_they_lower_the_predicted_maximum() {
                 .expect("plan")
                 .predicted_max_m
             };
-            // The kept k is the exact plan of that k, and one split more would not have paid.
-            assert_eq!(exact(c.kept_k), plan.predicted_max_m, "{method:?} {angle}");
-            if c.kept_k < 8 {
+            let capped = |k| build_plan(&cam, &light, None, &defaults(method, k)).expect("plan");
+            // Capping k at what was kept builds the same plan.
+            assert_eq!(capped(c.kept_k).predicted_max_m, plan.predicted_max_m);
+            if method == Method::Cascades {
+                // Nothing else is chosen for cascades: it is the exact plan of that k.
+                assert_eq!(exact(c.kept_k), plan.predicted_max_m, "{method:?} {angle}");
+                if c.kept_k < 8 {
+                    assert!(
+                        exact(c.kept_k + 1) >= plan.predicted_max_m * (1.0 - MIN_SPLIT_GAIN),
+                        "{method:?} {angle}: {c:?}"
+                    );
+                }
+            } else {
+                // SSM may also unshear faces; never to its loss against the exact plan.
                 assert!(
-                    exact(c.kept_k + 1) >= plan.predicted_max_m * (1.0 - MIN_SPLIT_GAIN),
-                    "{method:?} {angle}: {c:?}"
+                    plan.predicted_max_m <= exact(c.kept_k),
+                    "{method:?} {angle}"
                 );
+            }
+            if c.kept_k < 8 {
                 assert!(!c.why.is_empty());
             }
             if c.kept_k > 1 {
                 assert!(
-                    exact(c.kept_k - 1) > plan.predicted_max_m,
+                    capped(c.kept_k - 1).predicted_max_m > plan.predicted_max_m,
                     "{method:?} {angle}"
                 );
             }
@@ -252,4 +256,55 @@ fn extreme_views_are_no_worse_than_uniform() {
             }
         }
     }
+}
+
+#[test]
+fn faces_nearly_along_the_light_lose_their_warp_where_its_shear_costs_more() {
+    // The street box: camera at the origin down -z, far 300, receivers in
+    // x -12..12, y -2..25, z -300..0, light azimuth 30 degrees.
+    let mut cam = street();
+    cam.far = 300.0;
+    let bounds = Aabb::new(DVec3::new(-12.0, -2.0, -300.0), DVec3::new(12.0, 25.0, 0.0));
+    let mut unsheared = 0;
+    for angle in [5.0f64, 30.0, 45.0, 90.0] {
+        let light = Light::from_view_angle(&cam, angle.to_radians(), 30f64.to_radians());
+        let exact = MethodSettings {
+            adaptive: false,
+            ..defaults(Method::Ssm, 3)
+        };
+        let fixed = build_plan(&cam, &light, Some(&bounds), &exact).expect("plan");
+        let plan =
+            build_plan(&cam, &light, Some(&bounds), &defaults(Method::Ssm, 3)).expect("plan");
+        assert!(
+            plan.predicted_max_m <= fixed.predicted_max_m,
+            "{angle}: {} vs {}",
+            plan.predicted_max_m,
+            fixed.predicted_max_m
+        );
+        for s in &plan.subdivisions {
+            if let ssm::math::Region::Face { face, .. } = s.region {
+                // A face without its warp has rectangular texels (the altitude frame).
+                if plan.choice.unsheared.contains(&face) {
+                    assert_eq!(s.n, None, "{angle}: {face:?}");
+                    assert!(
+                        s.predicted.m_max <= s.predicted.m_max_paper * (1.0 + 1e-3),
+                        "{angle}: {face:?} still sheared: {} vs {}",
+                        s.predicted.m_max,
+                        s.predicted.m_max_paper
+                    );
+                }
+            }
+        }
+        if !plan.choice.unsheared.is_empty() {
+            unsheared += 1;
+            // Where faces were unsheared, it paid: by more than a third here.
+            assert!(
+                plan.predicted_max_m < 0.67 * fixed.predicted_max_m,
+                "{angle}: {} vs {}",
+                plan.predicted_max_m,
+                fixed.predicted_max_m
+            );
+        }
+    }
+    assert!(unsheared >= 2, "30 and 45 degrees unshear a face");
 }

@@ -210,6 +210,9 @@ pub(crate) struct Context<'a> {
     pub w_max: f64,
     /// The scene bounds, if given.
     pub bounds: Option<Aabb>,
+    /// SSM: a warp parameter per face ([`Face::ALL`] order) that replaces `settings.xi`, where
+    /// the plan chose one (see [`PlanChoice::unsheared`]).
+    pub face_xi: [Option<f64>; 4],
 }
 
 /// A caster's footprint in the light plane, see [`ShadowPlan::caster_footprint`].
@@ -350,6 +353,7 @@ pub fn build_plan_visible(
         w_min,
         w_max,
         bounds: bounds.copied(),
+        face_xi: [None; 4],
     };
 
     let (subdivisions, choice) = choose(&ctx);
@@ -401,6 +405,11 @@ pub struct PlanChoice {
     pub kept_k: u32,
     /// Whether the uniform map replaced the method.
     pub uniform_fallback: bool,
+    /// SSM faces given a warp uniform along their depth (`xi = -1`): where a face lies nearly
+    /// along the light, its perspective's iso-`t` lines fan out almost parallel to its iso-`s`
+    /// lines and shear its texels more than the warp gains; without the warp (and in the
+    /// altitude frame) the texels are rectangles.
+    pub unsheared: Vec<Face>,
     /// Why, in one line (empty when everything asked was kept).
     pub why: String,
 }
@@ -412,6 +421,7 @@ impl PlanChoice {
             asked_k: k,
             kept_k: k,
             uniform_fallback: false,
+            unsheared: Vec::new(),
             why: String::new(),
         }
     }
@@ -505,7 +515,11 @@ fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
     if asked.method == Method::Uniform || !asked.adaptive {
         return (build_method(ctx), choice);
     }
-    let with = |settings: MethodSettings| build_method(&ctx.with_settings(&settings));
+    let with = |settings: MethodSettings| {
+        let c = ctx.with_settings(&settings);
+        let subs = build_method(&c);
+        unshear(&c, subs)
+    };
     let mut best = with(MethodSettings { k: 1, ..asked });
     choice.kept_k = 1;
     let mut why = Vec::new();
@@ -534,8 +548,64 @@ fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
         choice.kept_k = 0;
         choice.uniform_fallback = true;
     }
+    choice.unsheared = best
+        .iter()
+        .filter(|s| s.n.is_none())
+        .filter_map(|s| match s.region {
+            Region::Face { face, .. } => Some(face),
+            _ => None,
+        })
+        .fold(Vec::new(), |mut v, f| {
+            if !v.contains(&f) && asked.xi > -1.0 {
+                v.push(f);
+            }
+            v
+        });
+    if !choice.unsheared.is_empty() {
+        let names: Vec<&str> = choice.unsheared.iter().map(|f| f.name()).collect();
+        why.push(format!(
+            "faces {} without a warp along their depth (sheared texels cost more than the warp gained)",
+            names.join(", ")
+        ));
+    }
     choice.why = why.join("; ");
     (best, choice)
+}
+
+/// The ratio of the largest extent to the per-axis width above which an SSM face is tried
+/// without its warp (see [`PlanChoice::unsheared`]).
+pub const SHEAR_LIMIT: f64 = 1.5;
+
+/// SSM in the altitude frame: the faces whose texels are sheared beyond [`SHEAR_LIMIT`] are
+/// rebuilt with `xi = -1` (no warp along their depth, so no fan of iso-`t` lines), and the plan
+/// with the lower predicted maximum is kept.
+fn unshear(ctx: &Context, subs: Vec<Subdivision>) -> Vec<Subdivision> {
+    if ctx.settings.method != Method::Ssm
+        || ctx.settings.frame != super::types::CanonicalFrame::Altitude
+        || ctx.settings.xi <= -1.0
+    {
+        return subs;
+    }
+    let mut face_xi = ctx.face_xi;
+    for s in &subs {
+        if let Region::Face { face, .. } = s.region
+            && s.predicted.m_max > SHEAR_LIMIT * s.predicted.m_max_paper
+            && let Some(j) = Face::ALL.iter().position(|f| *f == face)
+        {
+            face_xi[j] = Some(-1.0);
+        }
+    }
+    if face_xi == ctx.face_xi {
+        return subs;
+    }
+    let mut c = ctx.with_settings(ctx.settings);
+    c.face_xi = face_xi;
+    let other = build_method(&c);
+    if !other.is_empty() && max_m(&other) < max_m(&subs) {
+        other
+    } else {
+        subs
+    }
 }
 
 impl<'a> Context<'a> {
@@ -551,6 +621,7 @@ impl<'a> Context<'a> {
             w_min: self.w_min,
             w_max: self.w_max,
             bounds: self.bounds,
+            face_xi: self.face_xi,
         }
     }
 }

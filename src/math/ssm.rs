@@ -101,6 +101,22 @@
 //! [`layout::pack`]) and the packing is used where its worst error is lower. A subdivision's
 //! predicted maximum error is `max(e_t / t side, e_s / s side)` of its rectangle.
 //!
+//! # Faces nearly along the light
+//! The altitude frame removes the canonical map's shear, not the warp's: iso-`t` lines are
+//! the lines through the centre of projection, at an angle `phi` to the altitude with `tan(phi)
+//! = (x L / alpha) / ((zeta - zeta_lo + n') h / alpha)` in world units (lateral offset over the
+//! distance to the centre, `L` the half far edge, `h` the face's height in the light plane). A
+//! face that lies nearly along the light projects to a sliver, `h << L`, and its texels near the
+//! wedge's edges are sheared by up to `~ L / h`: measured on the street box at 30
+//! degrees, the largest extent of `bottom.0`'s texels is 9.4x their per-axis width. Without a
+//! warp along its depth (`xi = -1`, `b = 0`), `t = x` and the iso-`t` lines are parallel to
+//! the altitude, perpendicular to the iso-`s` lines: rectangles, at the price of the z error of
+//! a uniform warp (`sqrt(alpha_k)` times that of `xi = 0`, Eq. 5). The adaptive plan
+//! ([`super::plan::PlanChoice::unsheared`]) tries that for every face whose predicted largest
+//! extent exceeds [`super::plan::SHEAR_LIMIT`] times its per-axis width, and keeps it where the
+//! plan's predicted maximum falls (street box, k = 3: 29.8 -> 4.6 at 30 degrees, 11.2 -> 4.1 at
+//! 45).
+//!
 //! # Selection
 //! Planes parallel to the light through the face's two lateral edges `E F_a`, `E F_b` (the
 //! wedge) and through the split lines `z_c = z_i` (Sec. 5.1).
@@ -129,7 +145,6 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
     let (near, far) = (cam.near, cam.far);
     let alpha = far / near;
     let k = ctx.settings.k.max(1);
-    let xi = ctx.settings.xi;
     let basis = &ctx.basis;
     let d = basis.d;
     let corners = cam.corners_at(far);
@@ -137,6 +152,8 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
     // Drafts for the pair bottom/top (column 0) and left/right (column 1).
     let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
     for (j, face) in Face::ALL.into_iter().enumerate() {
+        // The face's warp parameter: the setting's, or its own where the plan chose one.
+        let xi = ctx.face_xi[j].unwrap_or(ctx.settings.xi);
         let fa = corners[j];
         let fb = corners[(j + 1) % 4];
         let mut normal = (fa - eye).cross(fb - eye).normalize();

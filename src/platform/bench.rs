@@ -121,8 +121,8 @@ impl MethodConfig {
             (
                 &[-0.5, -0.25, 0.0, 0.25, 0.5],
                 &[0.5, 0.6, 0.65, 0.75, 0.8],
-                &[2, 3, 4, 8],
-                &[1, 2, 3, 4],
+                &[2, 3, 4, 6, 8],
+                &[1, 2, 3, 4, 8],
             )
         };
         for &xi in xis {
@@ -860,7 +860,7 @@ fn headline(records: &[Record]) -> String {
     let mut md = String::from(
         "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep) over SSM's, at SSM's default (k <= 3, xi 0) and at its best setting. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure.\n\n",
     );
-    md += "| scene | angle | atlas | ssm default | ssm best | best other (setting) | ratio default | ratio best |\n|---|---|---|---|---|---|---|---|\n";
+    md += "| scene | angle | atlas | ssm default (subdivisions) | ssm best (setting, subdivisions) | best other (setting, subdivisions) | ratio default | ratio best |\n|---|---|---|---|---|---|---|---|\n";
     let full = |r: &Record| r.max_m;
     let paper = |r: &Record| r.max_m_paper;
     let mut ratios = Vec::new();
@@ -886,13 +886,15 @@ fn headline(records: &[Record]) -> String {
         );
         ratios.push((scene, angle, ob.max_m / sd.max_m, ob.max_m / sb.max_m));
         md += &format!(
-            "| {scene} | {angle} | {atlas} | {:.3} (k kept {}) | {:.3} ({}) | {:.3} ({}) | {:.2}x ({:.2}x) | {:.2}x ({:.2}x) |\n",
+            "| {scene} | {angle} | {atlas} | {:.3} ({}) | {:.3} ({}, {}) | {:.3} ({}, {}) | {:.2}x ({:.2}x) | {:.2}x ({:.2}x) |\n",
             sd.max_m,
-            sd.kept_k,
+            sd.subdivisions,
             sb.max_m,
             label(sb),
+            sb.subdivisions,
             ob.max_m,
             label(ob),
+            ob.subdivisions,
             ob.max_m / sd.max_m,
             obp / sdp,
             ob.max_m / sb.max_m,
