@@ -12,21 +12,6 @@ use proptest::prelude::*;
 use ssm::math::error::{m_at, narrowest_beam_samples};
 use ssm::math::{Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings, build_plan};
 
-fn unit_vector(rng: &mut Rng) -> DVec3 {
-    loop {
-        let v = DVec3::new(
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-        );
-        if let Some(u) = v.try_normalize()
-            && v.length() <= 1.0
-        {
-            return u;
-        }
-    }
-}
-
 #[derive(Debug, Clone)]
 struct Case {
     camera: Camera,
@@ -42,8 +27,8 @@ fn case_from_seed(seed: u64) -> Case {
         rng.range(-50.0, 50.0),
         rng.range(-50.0, 50.0),
     );
-    let fwd = unit_vector(&mut rng);
-    let mut camera = Camera::look_at(pos, pos + fwd, unit_vector(&mut rng));
+    let fwd = rng.unit_vector();
+    let mut camera = Camera::look_at(pos, pos + fwd, rng.unit_vector());
     camera.fov_y = rng.range(1.0, 170.0).to_radians();
     camera.aspect = rng.range(0.3, 3.0);
     camera.near = 10f64.powf(rng.range(-2.0, 1.0));
@@ -51,7 +36,7 @@ fn case_from_seed(seed: u64) -> Case {
     camera.height_px = rng.range(64.0, 2160.0).round();
     // A third of the lights within a few degrees of the view direction (or its opposite).
     let direction = match rng.next_u64() % 3 {
-        0 => unit_vector(&mut rng),
+        0 => rng.unit_vector(),
         1 => {
             let tilt = rng.range(0.0, 5.0).to_radians();
             Light::from_view_angle(&camera, tilt, rng.range(0.0, 6.3)).direction

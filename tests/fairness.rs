@@ -13,21 +13,9 @@ use ssm::math::{Aabb, Camera, Light, MIN_SPLIT_GAIN, Method, MethodSettings, bui
 
 fn random_case(seed: u64) -> (Camera, Light, Option<Aabb>) {
     let mut rng = Rng(seed);
-    let unit = |rng: &mut Rng| loop {
-        let v = DVec3::new(
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-        );
-        if v.length() <= 1.0
-            && let Some(u) = v.try_normalize()
-        {
-            return u;
-        }
-    };
     let pos = DVec3::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), 0.0);
-    let fwd = unit(&mut rng);
-    let mut camera = Camera::look_at(pos, pos + fwd, unit(&mut rng));
+    let fwd = rng.unit_vector();
+    let mut camera = Camera::look_at(pos, pos + fwd, rng.unit_vector());
     camera.fov_y = rng.range(1.0, 170.0).to_radians();
     camera.aspect = rng.range(0.5, 2.5);
     camera.near = 10f64.powf(rng.range(-2.0, 0.5));
@@ -35,7 +23,7 @@ fn random_case(seed: u64) -> (Camera, Light, Option<Aabb>) {
     camera.height_px = rng.range(128.0, 1440.0).round();
     let light = match rng.next_u64() % 3 {
         0 => Light {
-            direction: unit(&mut rng),
+            direction: rng.unit_vector(),
         },
         1 => Light::from_view_angle(
             &camera,

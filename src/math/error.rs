@@ -42,7 +42,7 @@
 use glam::{DVec2, DVec3};
 
 use super::geom;
-use super::plan::{Context, Subdivision};
+use super::plan::{Context, Subdivision, UNUSED_PLANE};
 use super::ssm::EDGE_ON;
 use super::types::Camera;
 
@@ -206,59 +206,88 @@ fn nearest_on_ray(ctx: &Context, q: DVec2, halfspaces: &[(DVec3, f64)], tol: f64
 const PREDICT_PER_EDGE: usize = 24;
 const PREDICT_GRID: usize = 12;
 
+/// What [`predict`] needs of a frame, whatever the method: the receiver volume's half-spaces
+/// (frustum, scene bounds), the rounding tolerance of the clips, and the world points of
+/// narrowest pixel beams (the frustum faces facing the light, log-spaced in depth, dense where
+/// the eye is, within the bounds) and the receiver volume's vertices. Built once per plan; the
+/// adaptive choice predicts many candidates with it.
+pub(crate) struct PredictionFrame {
+    volume: Vec<(DVec3, f64)>,
+    tol: f64,
+    points: Vec<DVec3>,
+}
+
+impl PredictionFrame {
+    pub(crate) fn new(
+        cam: &Camera,
+        d_view: DVec3,
+        bounds: Option<&super::types::Aabb>,
+        receivers: &[DVec3],
+    ) -> Self {
+        let scale = bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
+        let tol = 1e-9 * scale;
+        let mut volume: Vec<(DVec3, f64)> = geom::frustum_planes(cam, cam.near, cam.far).to_vec();
+        if let Some(b) = bounds {
+            for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+                volume.push((axis, -axis.dot(b.min)));
+                volume.push((-axis, axis.dot(b.max)));
+            }
+        }
+        let points = narrowest_beam_samples(cam, d_view, 48, 17)
+            .into_iter()
+            .chain(receivers.iter().copied())
+            .filter(|p| bounds.is_none_or(|b| b.contains(*p, tol)))
+            .collect();
+        Self {
+            volume,
+            tol,
+            points,
+        }
+    }
+}
+
 /// Fills the predicted maxima of every subdivision (see the module docs): the largest extent
 /// for all, and the per-axis measure where there is no closed form.
 pub(crate) fn predict(ctx: &Context, subs: &mut [Subdivision]) {
     let cam = &ctx.fitted;
-    let scale = ctx.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
-    let tol = 1e-9 * scale;
-    let mut volume: Vec<(DVec3, f64)> = geom::frustum_planes(cam, cam.near, cam.far).to_vec();
-    if let Some(b) = ctx.bounds {
-        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
-            volume.push((axis, -axis.dot(b.min)));
-            volume.push((-axis, axis.dot(b.max)));
-        }
-    }
+    let frame = &ctx.prediction;
     let atlas = ctx.settings.atlas_size;
     // Light-plane samples of each subdivision: its region's vertices, edges and a grid, and the
-    // light-plane positions of the points of narrowest pixel beams (the frustum faces facing
-    // the light, log-spaced in depth, dense where the eye is) and of the receiver volume's
-    // vertices, each given to the subdivision that holds it.
+    // frame's points, each given to the subdivision that holds it.
     let mut samples: Vec<Vec<DVec2>> = subs
         .iter()
         .map(|s| region_samples(&s.ls_region, PREDICT_PER_EDGE, PREDICT_GRID))
         .collect();
-    let faces = narrowest_beam_samples(cam, ctx.d_view, 48, 17);
-    for p in faces.iter().chain(&ctx.receivers) {
-        if ctx.bounds.is_some_and(|b| !b.contains(*p, tol)) {
-            continue;
-        }
+    for p in &frame.points {
         if let Some(i) = super::plan::select(subs, *p) {
             samples[i].push(ctx.basis.project(*p));
         }
     }
     for (s, qs) in subs.iter_mut().zip(samples) {
-        let mut halfspaces = volume.clone();
+        let mut halfspaces = frame.volume.clone();
         halfspaces.extend(
             s.planes
                 .iter()
-                .filter(|p| p.w < 1e29)
+                .filter(|p| **p != UNUSED_PLANE)
                 .map(|p| (p.truncate(), p.w)),
         );
         let (mut full, mut paper) = (0.0f64, DVec2::ZERO);
         for q in qs {
-            let Some(p) = nearest_on_ray(ctx, q, &halfspaces, tol) else {
+            let Some(p) = nearest_on_ray(ctx, q, &halfspaces, frame.tol) else {
                 continue;
             };
             if cam.view_depth(p) <= 0.0 {
                 continue;
             }
-            let m = m_full_at(s, atlas, cam, p);
+            // Both measures from one gradient evaluation.
+            let (gx, gy) = texel_gradients(s, atlas, p);
+            let pixel = cam.pixel_width_at(p);
+            let m = extent_from_gradients(gx, gy) / pixel;
             if m.is_finite() {
                 full = full.max(m);
             }
             if !s.predicted.analytic {
-                let m = m_at(s, atlas, cam, p);
+                let m = DVec2::new(1.0 / gx.length(), 1.0 / gy.length()) / pixel;
                 if m.is_finite() {
                     paper = paper.max(m);
                 }

@@ -191,9 +191,11 @@ impl std::error::Error for PlanError {}
 /// An unused selection plane: always inside, never the smallest value.
 pub const UNUSED_PLANE: DVec4 = DVec4::new(0.0, 0.0, 0.0, 1e30);
 
-/// What the method builders share: the validated inputs and derived frame.
-pub(crate) struct Context<'a> {
-    pub settings: &'a MethodSettings,
+/// What the method builders share: the validated inputs and derived frame. The adaptive choice
+/// ([`choose`]) builds its candidates by changing `settings` and `face_xi` in place; everything
+/// else is the frame's, computed once.
+pub(crate) struct Context {
+    pub settings: MethodSettings,
     pub basis: LightBasis,
     /// The light direction flipped, if needed, so that view depth grows along it (`d'` in
     /// [`super::ssm`]).
@@ -213,6 +215,8 @@ pub(crate) struct Context<'a> {
     /// SSM: a warp parameter per face ([`Face::ALL`] order) that replaces `settings.xi`, where
     /// the plan chose one (see [`PlanChoice::unsheared`]).
     pub face_xi: [Option<f64>; 4],
+    /// What [`error::predict`] samples, the same for every candidate of a frame.
+    pub prediction: error::PredictionFrame,
 }
 
 /// A caster's footprint in the light plane, see [`ShadowPlan::caster_footprint`].
@@ -343,8 +347,9 @@ pub fn build_plan_visible(
             w_min = w_min.min(basis.depth(c));
         }
     }
-    let ctx = Context {
-        settings,
+    let prediction = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
+    let mut ctx = Context {
+        settings: *settings,
         basis,
         d_view,
         fitted,
@@ -354,17 +359,15 @@ pub fn build_plan_visible(
         w_max,
         bounds: bounds.copied(),
         face_xi: [None; 4],
+        prediction,
     };
 
-    let (subdivisions, choice) = choose(&ctx);
+    let (subdivisions, choice) = choose(&mut ctx);
     if subdivisions.is_empty() {
         return Ok(empty(fitted.near, fitted.far));
     }
     let predicted_max_m = max_m(&subdivisions);
-    let predicted_max_m_paper = subdivisions
-        .iter()
-        .map(|s| s.predicted.m_max_paper)
-        .fold(0.0, f64::max);
+    let predicted_max_m_paper = max_of(&subdivisions, |p| p.m_max_paper);
     let r2 = f64::from(settings.atlas_size).powi(2);
     let atlas_used = subdivisions
         .iter()
@@ -437,13 +440,18 @@ fn splits_asked(settings: &MethodSettings) -> u32 {
     }
 }
 
+/// The largest of one predicted figure over the subdivisions (0 when there are none).
+fn max_of(subs: &[Subdivision], f: impl Fn(&PredictedError) -> f64) -> f64 {
+    subs.iter().map(|s| f(&s.predicted)).fold(0.0, f64::max)
+}
+
 fn max_m(subs: &[Subdivision]) -> f64 {
-    subs.iter().map(|s| s.predicted.m_max).fold(0.0, f64::max)
+    max_of(subs, |p| p.m_max)
 }
 
 /// The subdivisions of `ctx.settings` as they are: drafts, layout, predicted errors.
 fn build_method(ctx: &Context) -> Vec<Subdivision> {
-    let settings = ctx.settings;
+    let settings = &ctx.settings;
     let (drafts, rects) = match settings.method {
         Method::Uniform | Method::Lispsm | Method::Tsm => {
             let r = settings.atlas_size;
@@ -508,23 +516,18 @@ fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> V
 }
 
 /// The method with the splits that pay, or the uniform map where it predicts less (see
-/// [`PlanChoice`]).
-fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
-    let asked = *ctx.settings;
+/// [`PlanChoice`]). Leaves `ctx` with the settings it was given.
+fn choose(ctx: &mut Context) -> (Vec<Subdivision>, PlanChoice) {
+    let asked = ctx.settings;
     let mut choice = PlanChoice::as_asked(&asked);
     if asked.method == Method::Uniform || !asked.adaptive {
         return (build_method(ctx), choice);
     }
-    let with = |settings: MethodSettings| {
-        let c = ctx.with_settings(&settings);
-        let subs = build_method(&c);
-        unshear(&c, subs)
-    };
-    let mut best = with(MethodSettings { k: 1, ..asked });
+    let mut best = candidate(ctx, MethodSettings { k: 1, ..asked });
     choice.kept_k = 1;
     let mut why = Vec::new();
     for k in 2..=splits_asked(&asked) {
-        let next = with(MethodSettings { k, ..asked });
+        let next = candidate(ctx, MethodSettings { k, ..asked });
         let (was, now) = (max_m(&best), max_m(&next));
         if next.is_empty() || now.is_nan() || now >= was * (1.0 - MIN_SPLIT_GAIN) {
             why.push(format!(
@@ -535,10 +538,14 @@ fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
         best = next;
         choice.kept_k = k;
     }
-    let uniform = with(MethodSettings {
-        method: Method::Uniform,
-        ..asked
-    });
+    let uniform = candidate(
+        ctx,
+        MethodSettings {
+            method: Method::Uniform,
+            ..asked
+        },
+    );
+    ctx.settings = asked;
     let (m, mu) = (max_m(&best), max_m(&uniform));
     if !uniform.is_empty() && (best.is_empty() || mu < m) {
         why.push(format!(
@@ -548,19 +555,11 @@ fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
         choice.kept_k = 0;
         choice.uniform_fallback = true;
     }
-    choice.unsheared = best
-        .iter()
-        .filter(|s| s.n.is_none())
-        .filter_map(|s| match s.region {
-            Region::Face { face, .. } => Some(face),
-            _ => None,
-        })
-        .fold(Vec::new(), |mut v, f| {
-            if !v.contains(&f) && asked.xi > -1.0 {
-                v.push(f);
-            }
-            v
-        });
+    choice.unsheared = if asked.xi > -1.0 {
+        unwarped_faces(&best)
+    } else {
+        Vec::new()
+    };
     if !choice.unsheared.is_empty() {
         let names: Vec<&str> = choice.unsheared.iter().map(|f| f.name()).collect();
         why.push(format!(
@@ -572,57 +571,60 @@ fn choose(ctx: &Context) -> (Vec<Subdivision>, PlanChoice) {
     (best, choice)
 }
 
+/// One candidate of the adaptive choice: `settings` built in `ctx`, its sheared faces unwarped
+/// where that pays.
+fn candidate(ctx: &mut Context, settings: MethodSettings) -> Vec<Subdivision> {
+    ctx.settings = settings;
+    ctx.face_xi = [None; 4];
+    let subs = build_method(ctx);
+    unshear(ctx, subs)
+}
+
+/// The SSM faces, in plan order, whose subdivisions have no warp (`n` is `None`).
+fn unwarped_faces(subs: &[Subdivision]) -> Vec<Face> {
+    let mut faces = Vec::new();
+    for s in subs.iter().filter(|s| s.n.is_none()) {
+        if let Region::Face { face, .. } = s.region
+            && !faces.contains(&face)
+        {
+            faces.push(face);
+        }
+    }
+    faces
+}
+
 /// The ratio of the largest extent to the per-axis width above which an SSM face is tried
 /// without its warp (see [`PlanChoice::unsheared`]).
 pub const SHEAR_LIMIT: f64 = 1.5;
 
 /// SSM in the altitude frame: the faces whose texels are sheared beyond [`SHEAR_LIMIT`] are
 /// rebuilt with `xi = -1` (no warp along their depth, so no fan of iso-`t` lines), and the plan
-/// with the lower predicted maximum is kept.
-fn unshear(ctx: &Context, subs: Vec<Subdivision>) -> Vec<Subdivision> {
+/// with the lower predicted maximum is kept. Leaves `ctx.face_xi` as it found it.
+fn unshear(ctx: &mut Context, subs: Vec<Subdivision>) -> Vec<Subdivision> {
     if ctx.settings.method != Method::Ssm
         || ctx.settings.frame != super::types::CanonicalFrame::Altitude
         || ctx.settings.xi <= -1.0
     {
         return subs;
     }
-    let mut face_xi = ctx.face_xi;
+    let before = ctx.face_xi;
     for s in &subs {
         if let Region::Face { face, .. } = s.region
             && s.predicted.m_max > SHEAR_LIMIT * s.predicted.m_max_paper
             && let Some(j) = Face::ALL.iter().position(|f| *f == face)
         {
-            face_xi[j] = Some(-1.0);
+            ctx.face_xi[j] = Some(-1.0);
         }
     }
-    if face_xi == ctx.face_xi {
+    if ctx.face_xi == before {
         return subs;
     }
-    let mut c = ctx.with_settings(ctx.settings);
-    c.face_xi = face_xi;
-    let other = build_method(&c);
+    let other = build_method(ctx);
+    ctx.face_xi = before;
     if !other.is_empty() && max_m(&other) < max_m(&subs) {
         other
     } else {
         subs
-    }
-}
-
-impl<'a> Context<'a> {
-    /// The same frame and receivers with other settings.
-    fn with_settings<'b>(&self, settings: &'b MethodSettings) -> Context<'b> {
-        Context {
-            settings,
-            basis: self.basis,
-            d_view: self.d_view,
-            fitted: self.fitted,
-            receivers: self.receivers.clone(),
-            receivers_hull: self.receivers_hull.clone(),
-            w_min: self.w_min,
-            w_max: self.w_max,
-            bounds: self.bounds,
-            face_xi: self.face_xi,
-        }
     }
 }
 

@@ -828,16 +828,20 @@ fn report(
     md
 }
 
-/// Records of one (scene, light-view angle, atlas) cell of the sweep, in order of appearance.
-fn cells(records: &[Record]) -> Vec<(&'static str, f64, u32)> {
-    let mut keys: Vec<(&'static str, f64, u32)> = Vec::new();
+/// One (scene, light-view angle, atlas) cell of the sweep and its records.
+type Cell<'a> = ((&'static str, f64, u32), Vec<&'a Record>);
+
+/// The sweep's cells, in order of first appearance.
+fn cells(records: &[Record]) -> Vec<Cell<'_>> {
+    let mut out: Vec<Cell<'_>> = Vec::new();
     for r in records {
         let key = (r.scene, r.light_view_angle_deg, r.atlas);
-        if !keys.contains(&key) {
-            keys.push(key);
+        match out.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, rs)) => rs.push(r),
+            None => out.push((key, vec![r])),
         }
     }
-    keys
+    out
 }
 
 /// The record of `method` with the lowest `measure` among those `keep` accepts.
@@ -864,11 +868,7 @@ fn headline(records: &[Record]) -> String {
     let full = |r: &Record| r.max_m;
     let paper = |r: &Record| r.max_m_paper;
     let mut ratios = Vec::new();
-    for (scene, angle, atlas) in cells(records) {
-        let rs: Vec<&Record> = records
-            .iter()
-            .filter(|r| r.scene == scene && r.light_view_angle_deg == angle && r.atlas == atlas)
-            .collect();
+    for ((scene, angle, atlas), rs) in cells(records) {
         let is_ssm = |r: &Record| r.method == "ssm";
         let ssm_default = |r: &Record| r.method == "ssm" && r.default;
         let other = |r: &Record| r.method != "ssm";
@@ -954,11 +954,7 @@ fn defaults_and_best(records: &[Record]) -> String {
     let mut md = String::from(
         "| scene | angle | atlas | method | default max m | default frame ms | best max m | best setting | best frame ms |\n|---|---|---|---|---|---|---|---|---|\n",
     );
-    for (scene, angle, atlas) in cells(records) {
-        let rs: Vec<&Record> = records
-            .iter()
-            .filter(|r| r.scene == scene && r.light_view_angle_deg == angle && r.atlas == atlas)
-            .collect();
+    for ((scene, angle, atlas), rs) in cells(records) {
         for m in Method::ALL {
             let name = m.name();
             let d = best_by(&rs, &|r| r.method == name && r.default, &|r| r.max_m);

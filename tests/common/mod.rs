@@ -22,6 +22,21 @@ impl Rng {
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
     }
+    /// A uniformly distributed unit vector (rejection sampling in the unit ball).
+    pub fn unit_vector(&mut self) -> DVec3 {
+        loop {
+            let v = DVec3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
+            if v.length() <= 1.0
+                && let Some(u) = v.try_normalize()
+            {
+                return u;
+            }
+        }
+    }
 }
 
 /// Points of the view frustum: the 8 corners, the near and far centres, edge midpoints, and
