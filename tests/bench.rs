@@ -149,3 +149,75 @@ fn quick_bench_writes_json_markdown_and_plots() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
+    let out = std::env::temp_dir().join(format!("ssm-motion-test-{}", std::process::id()));
+    let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args(["bench", "--motion", "--quick", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run ssm bench --motion");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    if !run.status.success() && stderr.contains("no GPU adapter") {
+        common::skip("quick_motion_bench", &stderr);
+        return;
+    }
+    assert!(run.status.success(), "{stderr}");
+    let json = std::fs::read_to_string(out.join("motion.json")).expect("motion.json");
+    let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
+    // Two scenes, a camera and a light path, five methods, each stable or not.
+    assert_eq!(records.len(), 2 * 2 * 5 * 2, "{} records", records.len());
+    for f in [
+        "scene",
+        "method",
+        "k",
+        "xi",
+        "atlas",
+        "stable",
+        "path",
+        "frames",
+        "flip_mean",
+        "flip_p99",
+        "pcf_delta_mean",
+        "max_m_mean",
+        "max_m_worst",
+        "frame_ms",
+    ] {
+        assert!(
+            records.iter().all(|r| r.get(f).is_some()),
+            "field {f} missing"
+        );
+    }
+    let num = |r: &serde_json::Value, f: &str| r[f].as_f64().unwrap_or(f64::NAN);
+    for r in &records {
+        let (mean, p99) = (num(r, "flip_mean"), num(r, "flip_p99"));
+        assert!((0.0..=1.0).contains(&mean) && p99 >= mean - 1e-12, "{r}");
+        assert!(num(r, "max_m_worst") >= num(r, "max_m_mean") - 1e-12, "{r}");
+        assert!(num(r, "max_m_mean") > 0.0, "{r}");
+        assert!(
+            num(r, "seen_mean") > 0.3,
+            "most first-frame probes stay seen: {r}"
+        );
+    }
+    // The standard stable uniform map does not shimmer along a camera path, and holds its
+    // range for most frames.
+    for r in records
+        .iter()
+        .filter(|r| r["method"] == "uniform" && r["stable"] == true && r["path"] == "camera")
+    {
+        assert!(num(r, "flip_mean") < 1e-4, "{r}");
+        assert!(num(r, "rebuilds") < num(r, "frames") / 2.0, "{r}");
+    }
+    let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
+    assert!(md.contains(ssm::platform::bench::motion::SECTION), "{md}");
+    assert!(md.contains("Stable SSM against stable cascades"), "{md}");
+    let rows = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && (l.contains(" camera |") || l.contains(" light |")))
+        .count();
+    assert_eq!(rows, records.len(), "one table row per record");
+    let png = std::fs::read(out.join("motion.png")).expect("motion.png");
+    assert!(png.starts_with(b"\x89PNG"), "a PNG");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -72,6 +72,7 @@ fn case_from_seed(seed: u64) -> Case {
         } else {
             CanonicalFrame::Altitude
         },
+        stable: rng.next_u64().is_multiple_of(3),
     };
     Case {
         camera,

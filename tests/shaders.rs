@@ -126,3 +126,27 @@ fn frame_and_subdivision_structs_match_rust() {
         "ShadowDraw size"
     );
 }
+
+#[test]
+fn the_probe_uniform_matches_rust() {
+    use ssm::render::shimmer::ProbeFrameUniform;
+    let src = shaders::probe();
+    let (module, _) = parse("probe", &src);
+    let (size, members) = layout(&module, "ProbeFrame");
+    assert_eq!(
+        size as usize,
+        size_of::<ProbeFrameUniform>(),
+        "ProbeFrame size"
+    );
+    let rust = [
+        ("counts", offset_of!(ProbeFrameUniform, counts)),
+        ("depth", offset_of!(ProbeFrameUniform, depth)),
+    ];
+    assert_eq!(members.len(), rust.len());
+    for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "ProbeFrame member");
+    }
+    // The main pass and the probes share one lookup.
+    assert!(shaders::main_pass().contains(shaders::LOOKUP));
+    assert!(src.contains(shaders::LOOKUP));
+}

@@ -40,56 +40,9 @@ fn vs_main(
 }
 
 // Fraction of light reaching p (1 lit, 0 shadowed) through subdivision i, whose texel
-// coordinate gradients at p are g.
-//
-// Biases, all measured in texels of the local map, so they hold on every method however its
-// texels are scaled or sheared:
-// - slope-scaled: the change of the receiver's light depth across one texel footprint, from
-//   the footprint's two edge vectors v_x, v_y (light-plane steps of one texel): a plane with
-//   normal n changes depth by dot(n, v) / dot(n, l) along v;
-// - constant: a multiple of the narrower texel width;
-// - normal offset: along n, by the distance that crosses that many texel lines.
+// coordinate gradients at p are g: wgsl/lookup.wgsl, with the pipeline's PCF kernel.
 fn visibility(i: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGradients) -> f32 {
-    let d = -to_light;
-    let det = dot(d, cross(g.gx, g.gy));
-    let safe_det = select(det, 1e-30, abs(det) < 1e-30);
-    let vx = cross(g.gy, d) / safe_det;
-    let vy = cross(d, g.gx) / safe_det;
-    let ndl = max(dot(n, to_light), 0.05);
-    let slope_depth = (abs(dot(n, vx)) + abs(dot(n, vy))) / ndl;
-    let widths = texel_widths(g);
-    let toward = frame.bias.x * min(widths.x, widths.y) + frame.bias.y * slope_depth;
-    let crossing = max(abs(dot(g.gx, n)), abs(dot(g.gy, n)));
-    let along_n = min(frame.bias.z / max(crossing, 1e-30), frame.bias.z * (length(vx) + length(vy)));
-    let q = p + to_light * toward + n * along_n;
-    let sub = subdivisions[i];
-    // Never read outside the rectangle: the neighbours hold other warps.
-    let lo = sub.rect.xy + vec2<f32>(0.5);
-    let hi = max(lo, sub.rect.xy + sub.rect.zw - vec2<f32>(0.5));
-    // Receiver-plane PCF: each tap is the point of the receiver's tangent plane that lies one
-    // texel step away in the light plane, so its depth is the plane's depth there, not the
-    // centre's. Exact for planar receivers however sheared the texels are.
-    let along_light = -1.0 / min(dot(n, d), -0.05);
-    var sum = 0.0;
-    var taps = 0.0;
-    for (var dy = -PCF_RADIUS; dy <= PCF_RADIUS; dy = dy + 1) {
-        for (var dx = -PCF_RADIUS; dx <= PCF_RADIUS; dx = dx + 1) {
-            let step = vx * f32(dx) + vy * f32(dy);
-            let r = q + step + d * (dot(n, step) * along_light);
-            let clip = sub.clip_from_world * vec4<f32>(r, 1.0);
-            let ndc = clip.xy / clip.w;
-            let texel_xy = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - 0.5 * ndc.y) * frame.atlas.x;
-            // A tap that leaves the rectangle (a long sheared texel step out of a thin
-            // subdivision) would read another warp's texels: leave it out, but keep the centre.
-            let inside = all(texel_xy >= lo - vec2<f32>(0.5)) && all(texel_xy <= hi + vec2<f32>(0.5));
-            if (inside || (dx == 0 && dy == 0)) {
-                let t = clamp(texel_xy, lo, hi);
-                sum = sum + textureSampleCompareLevel(atlas_depth, atlas_compare, t * frame.atlas.y, clip.z);
-                taps = taps + 1.0;
-            }
-        }
-    }
-    return sum / taps;
+    return pcf(i, lookup_at(i, p, n, to_light, g), PCF_RADIUS);
 }
 
 fn output(linear: vec3<f32>) -> vec4<f32> {

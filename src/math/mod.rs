@@ -11,6 +11,7 @@
 //! - [`single`], [`cascades`]: the methods SSM is compared with.
 //! - [`layout`]: atlas rectangles (Eq. 6).
 //! - [`error`]: the error `m` measured from the matrices.
+//! - [`stable`]: plans that hold still while the camera moves (shimmer).
 
 pub mod analysis;
 pub mod cascades;
@@ -20,6 +21,7 @@ pub mod layout;
 pub mod plan;
 pub mod single;
 pub mod ssm;
+pub mod stable;
 pub mod types;
 pub mod warp;
 
@@ -28,4 +30,5 @@ pub use plan::{
     Face, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,
     VISIBLE_MARGIN, build_plan, build_plan_visible,
 };
+pub use stable::{Stabilizer, StableParams};
 pub use types::{Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings};

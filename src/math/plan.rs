@@ -200,6 +200,8 @@ pub(crate) struct Context {
     /// The light direction flipped, if needed, so that view depth grows along it (`d'` in
     /// [`super::ssm`]).
     pub d_view: DVec3,
+    /// Angle between the light and the view direction, degrees.
+    pub angle_deg: f64,
     /// The camera with near/far fitted to the bounds.
     pub fitted: Camera,
     /// World-space vertices of the receiver volume.
@@ -273,98 +275,43 @@ pub fn build_plan_visible(
     visible_depth: Option<(f64, f64)>,
     settings: &MethodSettings,
 ) -> Result<ShadowPlan, PlanError> {
-    camera.validate().map_err(PlanError)?;
-    settings.validate().map_err(PlanError)?;
-    let d = light
-        .direction
-        .try_normalize()
-        .filter(|d| d.is_finite())
-        .ok_or_else(|| PlanError("light direction must be a finite, non-zero vector".into()))?;
-    if let Some(b) = bounds
-        && !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all())
-    {
-        return Err(PlanError(
-            "scene bounds must be finite with min <= max".into(),
-        ));
-    }
-    let basis = LightBasis::new(d, camera);
-    let d_view = if d.dot(camera.forward) >= 0.0 { d } else { -d };
-    let angle = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
-    let empty = |near: f64, far: f64| ShadowPlan {
-        settings: *settings,
-        light_from_world: basis.light_from_world(),
-        light_dir: d,
-        light_view_angle_deg: angle,
-        near,
-        far,
-        atlas_size: settings.atlas_size,
-        subdivisions: Vec::new(),
-        predicted_max_m: 0.0,
-        predicted_max_m_paper: 0.0,
-        choice: PlanChoice::as_asked(settings),
-        atlas_used: 0.0,
-        ls_depth_range: (0.0, 0.0),
-    };
+    build_plan_with(
+        camera,
+        light,
+        bounds,
+        visible_depth,
+        settings,
+        &Overrides::default(),
+    )
+}
 
-    // Fit near and far to the receivers: a smaller far/near ratio helps every method.
-    let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
-    if all.is_empty() {
-        return Ok(empty(camera.near, camera.far));
-    }
-    let (zmin, zmax) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            let z = camera.view_depth(*p);
-            (lo.min(z), hi.max(z))
-        });
-    let (zmin, zmax) = match visible_depth {
-        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (
-            zmin.max(lo * (1.0 - VISIBLE_MARGIN)),
-            zmax.min(hi * (1.0 + VISIBLE_MARGIN)),
-        ),
-        _ => (zmin, zmax),
-    };
-    let mut fitted = *camera;
-    fitted.near = zmin.max(camera.near).min(camera.far);
-    fitted.far = zmax.min(camera.far).max(fitted.near * (1.0 + 1e-6));
-    let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
-    let receivers = if receivers.len() >= 3 { receivers } else { all };
-    let receivers_hull = geom::convex_hull(
-        &receivers
-            .iter()
-            .map(|p| basis.project(*p))
-            .collect::<Vec<_>>(),
-    );
-    let (mut w_min, w_max) =
-        receivers
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                let w = basis.depth(*p);
-                (lo.min(w), hi.max(w))
-            });
-    if let Some(b) = bounds {
-        for c in b.corners() {
-            w_min = w_min.min(basis.depth(c));
-        }
-    }
-    let prediction = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
-    let mut ctx = Context {
-        settings: *settings,
-        basis,
-        d_view,
-        fitted,
-        receivers,
-        receivers_hull,
-        w_min,
-        w_max,
-        bounds: bounds.copied(),
-        face_xi: [None; 4],
-        prediction,
-    };
+/// What the stable planner ([`super::stable`]) changes of a frame's inputs.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Overrides {
+    /// The light basis to use instead of the camera's ([`LightBasis::new`]).
+    pub basis: Option<LightBasis>,
+    /// Near and far as given: not fitted to the bounds or the visible depth; the light depth
+    /// range is then the scene bounds' (constant for a static scene and light).
+    pub range: Option<(f64, f64)>,
+}
 
+/// [`build_plan_visible`] with the stable planner's overrides.
+pub(crate) fn build_plan_with(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    settings: &MethodSettings,
+    overrides: &Overrides,
+) -> Result<ShadowPlan, PlanError> {
+    let mut ctx = match context(camera, light, bounds, visible_depth, settings, overrides)? {
+        Ok(ctx) => ctx,
+        Err(empty) => return Ok(empty),
+    };
     let (subdivisions, choice) = choose(&mut ctx);
+    let empty = empty_plan(&ctx);
     if subdivisions.is_empty() {
-        return Ok(empty(fitted.near, fitted.far));
+        return Ok(empty);
     }
     let predicted_max_m = max_m(&subdivisions);
     let predicted_max_m_paper = max_of(&subdivisions, |p| p.m_max_paper);
@@ -381,7 +328,7 @@ pub fn build_plan_visible(
         choice,
         atlas_used,
         ls_depth_range: (ctx.w_min, ctx.w_max),
-        ..empty(fitted.near, fitted.far)
+        ..empty
     };
     debug_assert!(plan.is_finite(), "non-finite value in shadow plan");
     if !plan.is_finite() {
@@ -390,6 +337,136 @@ pub fn build_plan_visible(
         ));
     }
     Ok(plan)
+}
+
+/// A plan without subdivisions for the context's frame.
+fn empty_plan(ctx: &Context) -> ShadowPlan {
+    let settings = &ctx.settings;
+    ShadowPlan {
+        settings: *settings,
+        light_from_world: ctx.basis.light_from_world(),
+        light_dir: ctx.basis.d,
+        light_view_angle_deg: ctx.angle_deg,
+        near: ctx.fitted.near,
+        far: ctx.fitted.far,
+        atlas_size: settings.atlas_size,
+        subdivisions: Vec::new(),
+        predicted_max_m: 0.0,
+        predicted_max_m_paper: 0.0,
+        choice: PlanChoice::as_asked(settings),
+        atlas_used: 0.0,
+        ls_depth_range: (0.0, 0.0),
+    }
+}
+
+/// The validated inputs and derived frame of one plan: `Err` holds the empty plan of a view
+/// frustum without receivers.
+pub(crate) fn context(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    settings: &MethodSettings,
+    overrides: &Overrides,
+) -> Result<Result<Context, ShadowPlan>, PlanError> {
+    camera.validate().map_err(PlanError)?;
+    settings.validate().map_err(PlanError)?;
+    let d = light
+        .direction
+        .try_normalize()
+        .filter(|d| d.is_finite())
+        .ok_or_else(|| PlanError("light direction must be a finite, non-zero vector".into()))?;
+    if let Some(b) = bounds
+        && !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all())
+    {
+        return Err(PlanError(
+            "scene bounds must be finite with min <= max".into(),
+        ));
+    }
+    let basis = overrides
+        .basis
+        .unwrap_or_else(|| LightBasis::new(d, camera));
+    let d_view = if d.dot(camera.forward) >= 0.0 { d } else { -d };
+    let angle_deg = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
+    let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range);
+    let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
+    let receivers = if receivers.len() >= 3 { receivers } else { all };
+    let receivers_hull = geom::convex_hull(
+        &receivers
+            .iter()
+            .map(|p| basis.project(*p))
+            .collect::<Vec<_>>(),
+    );
+    let depths = |pts: &mut dyn Iterator<Item = DVec3>| {
+        pts.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let w = basis.depth(p);
+            (lo.min(w), hi.max(w))
+        })
+    };
+    let (mut w_min, mut w_max) = depths(&mut receivers.iter().copied());
+    if let Some(b) = bounds {
+        let (lo, hi) = depths(&mut b.corners().into_iter());
+        w_min = w_min.min(lo);
+        if overrides.range.is_some() {
+            // Stable: the bounds' range, whatever the receivers of this frame are.
+            (w_min, w_max) = (lo, hi);
+        }
+    }
+    let prediction = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
+    let ctx = Context {
+        settings: *settings,
+        basis,
+        d_view,
+        angle_deg,
+        fitted,
+        receivers,
+        receivers_hull,
+        w_min,
+        w_max,
+        bounds: bounds.copied(),
+        face_xi: [None; 4],
+        prediction,
+    };
+    if ctx.receivers.is_empty() {
+        return Ok(Err(empty_plan(&ctx)));
+    }
+    Ok(Ok(ctx))
+}
+
+/// The camera with near and far fitted to the receivers (a smaller far/near ratio helps every
+/// method), and the receiver volume's vertices before the fit. `range` replaces the fit.
+fn fit_depth(
+    camera: &Camera,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    range: Option<(f64, f64)>,
+) -> (Camera, Vec<DVec3>) {
+    let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
+    let mut fitted = *camera;
+    if let Some((near, far)) = range {
+        fitted.near = near.max(camera.near).min(camera.far);
+        fitted.far = far.min(camera.far).max(fitted.near * (1.0 + 1e-6));
+        return (fitted, all);
+    }
+    if all.is_empty() {
+        return (fitted, all);
+    }
+    let (zmin, zmax) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let z = camera.view_depth(*p);
+            (lo.min(z), hi.max(z))
+        });
+    let (zmin, zmax) = match visible_depth {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (
+            zmin.max(lo * (1.0 - VISIBLE_MARGIN)),
+            zmax.min(hi * (1.0 + VISIBLE_MARGIN)),
+        ),
+        _ => (zmin, zmax),
+    };
+    fitted.near = zmin.max(camera.near).min(camera.far);
+    fitted.far = zmax.min(camera.far).max(fitted.near * (1.0 + 1e-6));
+    (fitted, all)
 }
 
 /// What a plan kept of the settings it was asked for.
@@ -452,6 +529,10 @@ fn max_m(subs: &[Subdivision]) -> f64 {
 /// The subdivisions of `ctx.settings` as they are: drafts, layout, predicted errors.
 fn build_method(ctx: &Context) -> Vec<Subdivision> {
     let settings = &ctx.settings;
+    if settings.stable && matches!(settings.method, Method::Uniform | Method::Cascades) {
+        let (drafts, rects) = super::stable::snapped_maps(ctx);
+        return assemble_all(ctx, drafts, rects);
+    }
     let (drafts, rects) = match settings.method {
         Method::Uniform | Method::Lispsm | Method::Tsm => {
             let r = settings.atlas_size;
@@ -520,7 +601,9 @@ fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> V
 fn choose(ctx: &mut Context) -> (Vec<Subdivision>, PlanChoice) {
     let asked = ctx.settings;
     let mut choice = PlanChoice::as_asked(&asked);
-    if asked.method == Method::Uniform || !asked.adaptive {
+    let standard_stable =
+        asked.stable && matches!(asked.method, Method::Uniform | Method::Cascades);
+    if asked.method == Method::Uniform || !asked.adaptive || standard_stable {
         return (build_method(ctx), choice);
     }
     let mut best = candidate(ctx, MethodSettings { k: 1, ..asked });

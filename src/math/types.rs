@@ -335,6 +335,11 @@ pub struct MethodSettings {
     pub adaptive: bool,
     /// SSM: the canonical frame of each face.
     pub frame: CanonicalFrame,
+    /// Temporally stable plans for a moving camera (see [`super::stable`]): read by
+    /// [`super::stable::Stabilizer`], which holds state from frame to frame; a plan built alone
+    /// with `stable` set is the stable plan of a first frame.
+    #[serde(default)]
+    pub stable: bool,
 }
 
 impl Default for MethodSettings {
@@ -350,6 +355,7 @@ impl Default for MethodSettings {
             packed_layout: true,
             adaptive: true,
             frame: CanonicalFrame::Altitude,
+            stable: false,
         }
     }
 }

@@ -47,6 +47,21 @@ impl LightBasis {
         Self { u, v, d }
     }
 
+    /// A basis that depends on the light alone, not on the camera: `v` is the world's `-z`
+    /// projected on the light plane (its `x` where the light runs nearly along `z`). The
+    /// stable maps of [`super::stable`] use it, so that a turning camera does not turn the
+    /// texel grid.
+    pub fn world_fixed(d: DVec3) -> Self {
+        let d = d.normalize();
+        let project = |x: DVec3| (x - d * x.dot(d)).try_normalize();
+        let v = project(DVec3::NEG_Z)
+            .filter(|_| d.cross(DVec3::Z).length() > 0.25)
+            .or_else(|| project(DVec3::X))
+            .unwrap_or_else(|| d.any_orthonormal_vector());
+        let u = v.cross(d);
+        Self { u, v, d }
+    }
+
     /// Light-plane coordinates of a world point.
     pub fn project(&self, p: DVec3) -> DVec2 {
         DVec2::new(p.dot(self.u), p.dot(self.v))

@@ -97,6 +97,10 @@ pub struct MethodArgs {
     /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
     #[arg(long, default_value = "altitude")]
     pub frame: String,
+    /// Temporally stable plans for a moving camera (texel-snapped, fixed-size maps for uniform
+    /// and cascades; held, widened plans for the others): see `ssm::math::stable`.
+    #[arg(long)]
+    pub stable: bool,
 }
 
 /// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
@@ -158,6 +162,7 @@ impl MethodArgs {
             packed_layout,
             adaptive: !self.exact,
             frame: self.frame.parse()?,
+            stable: self.stable,
         };
         s.validate()?;
         Ok(s)

@@ -315,3 +315,80 @@ fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynErro
     root.present()?;
     Ok(())
 }
+
+/// Shimmer against sharpness, one panel per path: each run's mean flip rate (percent of the
+/// probes) against its mean measured max m, a filled disc for a stable variant and a ring for
+/// the method as it refits every frame, one colour per method.
+pub fn motion(path: &Path, records: &[super::bench::motion::MotionRecord]) -> Result<(), DynError> {
+    let _ = plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        epaint_default_fonts::UBUNTU_LIGHT,
+    );
+    let root = BitMapBackend::new(path, (1200, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((1, 2));
+    for (area, which) in panels.iter().zip(["camera", "light"]) {
+        let rs: Vec<_> = records.iter().filter(|r| r.path == which).collect();
+        let (x0, x1) = bounds(rs.iter().map(|r| r.max_m_mean));
+        let (_, y1) = linear_bounds(rs.iter().map(|r| 100.0 * r.flip_mean));
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("{which} path: flips against max m"),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((x0..x1).log_scale(), 0.0..y1.max(1e-3))?;
+        chart
+            .configure_mesh()
+            .x_desc("max m, mean over frames (log)")
+            .y_desc("probes flipped per frame, %")
+            .draw()?;
+        for method in METHODS {
+            for stable in [false, true] {
+                let pts: Vec<(f64, f64)> = rs
+                    .iter()
+                    .filter(|r| r.method.name() == method && r.stable == stable)
+                    .map(|r| (r.max_m_mean, 100.0 * r.flip_mean))
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let c = color(method);
+                let series = chart.draw_series(pts.into_iter().map(|p| {
+                    Circle::new(
+                        p,
+                        5,
+                        if stable {
+                            c.filled()
+                        } else {
+                            c.stroke_width(2)
+                        },
+                    )
+                }))?;
+                series
+                    .label(format!("{method}{}", if stable { " stable" } else { "" }))
+                    .legend(move |(x, y)| {
+                        Circle::new(
+                            (x, y),
+                            5,
+                            if stable {
+                                c.filled()
+                            } else {
+                                c.stroke_width(2)
+                            },
+                        )
+                    });
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    root.present()?;
+    Ok(())
+}

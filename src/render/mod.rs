@@ -18,6 +18,7 @@ pub mod error;
 pub mod gpu;
 pub mod readback;
 pub mod shaders;
+pub mod shimmer;
 
 use std::collections::HashMap;
 
@@ -100,7 +101,7 @@ pub enum Pcf {
 }
 
 impl Pcf {
-    fn radius(self) -> i32 {
+    pub(crate) fn radius(self) -> i32 {
         match self {
             Pcf::Off => 0,
             Pcf::X3 => 1,
@@ -266,6 +267,8 @@ pub struct Renderer {
     measure_supported: bool,
     /// The visible depth range reduction, created on first use.
     depth_range: Option<depth_range::DepthRange>,
+    /// The shimmer probes, when a probe set is attached ([`Renderer::set_probes`]).
+    shimmer: Option<shimmer::Shimmer>,
 }
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
@@ -500,7 +503,32 @@ impl Renderer {
             measure: None,
             measure_supported: error::ErrorMeasure::supported(device),
             depth_range: None,
+            shimmer: None,
         }
+    }
+
+    /// Attaches a probe set (or detaches with `None`): every later frame is followed by the
+    /// probe pass of [`shimmer`]. Needs compute shaders ([`Renderer::can_measure`]).
+    pub fn set_probes(
+        &mut self,
+        device: &wgpu::Device,
+        probes: Option<&[shimmer::Probe]>,
+        pcf: Pcf,
+    ) {
+        self.shimmer = probes
+            .filter(|_| self.measure_supported)
+            .map(|p| shimmer::Shimmer::new(device, p, pcf));
+    }
+
+    /// The attached probe set.
+    pub fn probes_mut(&mut self) -> Option<&mut shimmer::Shimmer> {
+        self.shimmer.as_mut()
+    }
+
+    /// Reads the shimmer counts of the last frame, blocking.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read_shimmer(&self, device: &wgpu::Device) -> Option<shimmer::ShimmerCounts> {
+        self.shimmer.as_ref()?.read(device)
     }
 
     /// The visible depth range (smallest and largest view depth of a drawn pixel) read
@@ -702,6 +730,9 @@ impl Renderer {
         if let Some(d) = self.depth_range.as_mut() {
             d.collect();
         }
+        if let Some(sh) = self.shimmer.as_mut() {
+            sh.collect();
+        }
         let mut sub_data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
         for (i, s) in subs.iter().enumerate() {
             // n . (p_rel + eye) + d = n . p_rel + (d + n . eye); the unused planes' 1e30 is
@@ -791,6 +822,7 @@ impl Renderer {
 
         let view = settings.view;
         let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
+        let probing = self.shimmer.is_some() && view != ViewMode::Atlas;
         // The depth range needs compute shaders too, and a main pass that writes depth.
         let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
         if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
@@ -921,7 +953,7 @@ impl Renderer {
                         view: depth_view,
                         depth_ops: Some(wgpu::Operations {
                             load: wgpu::LoadOp::Clear(1.0),
-                            store: if fit_depth {
+                            store: if fit_depth || probing {
                                 wgpu::StoreOp::Store
                             } else {
                                 wgpu::StoreOp::Discard
@@ -971,6 +1003,20 @@ impl Renderer {
             ),
             None => false,
         };
+        let probe_copy = match self.shimmer.as_mut().filter(|_| probing) {
+            Some(sh) => sh.encode(
+                device,
+                queue,
+                &mut encoder,
+                &self.frame_buf,
+                &self.subs_buf,
+                atlas_view,
+                &self.compare_sampler,
+                depth_view,
+                (cam.near, cam.far),
+            ),
+            None => false,
+        };
         let error_ts = ts.map(|t| wgpu::ComputePassTimestampWrites {
             query_set: &t.set,
             beginning_of_pass_write_index: Some(4),
@@ -1004,8 +1050,12 @@ impl Renderer {
         if let Some(d) = self.depth_range.as_ref().filter(|_| depth_copy) {
             d.begin_map();
         }
+        #[cfg(target_arch = "wasm32")]
+        if let Some(sh) = self.shimmer.as_ref().filter(|_| probe_copy) {
+            sh.begin_map();
+        }
         #[cfg(not(target_arch = "wasm32"))]
-        let _ = (readback, measured_copy, depth_copy);
+        let _ = (readback, measured_copy, depth_copy, probe_copy);
 
         FrameStats {
             subdivisions_drawn: lists.iter().filter(|l| !l.is_empty()).count(),

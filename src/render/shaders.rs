@@ -3,14 +3,28 @@
 /// Declarations shared by the main and atlas passes.
 pub const COMMON: &str = include_str!("../../wgsl/common.wgsl");
 
+/// The shadow lookup shared by the main pass and the shimmer probes.
+pub const LOOKUP: &str = include_str!("../../wgsl/lookup.wgsl");
+
 /// The shadow pass (self-contained).
 pub fn shadow() -> String {
     include_str!("../../wgsl/shadow.wgsl").to_string()
 }
 
-/// The main pass: common declarations + `main.wgsl`.
+/// The main pass: common declarations + the lookup + `main.wgsl`.
 pub fn main_pass() -> String {
-    format!("{COMMON}\n{}", include_str!("../../wgsl/main.wgsl"))
+    format!(
+        "{COMMON}\n{LOOKUP}\n{}",
+        include_str!("../../wgsl/main.wgsl")
+    )
+}
+
+/// The shimmer probes (compute): common declarations + the lookup + `probe.wgsl`.
+pub fn probe() -> String {
+    format!(
+        "{COMMON}\n{LOOKUP}\n{}",
+        include_str!("../../wgsl/probe.wgsl")
+    )
 }
 
 /// The atlas debug view: common declarations + `atlas.wgsl`.
@@ -36,5 +50,6 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("atlas", atlas_view()),
         ("error", error_stats()),
         ("depth_range", depth_range()),
+        ("probe", probe()),
     ]
 }

@@ -5,6 +5,8 @@
 //! from timestamps, CPU frame time: median, min, max), one measured frame (the GPU error
 //! statistics), and the misclassification rate against exact ray-cast shadows at every pixel.
 
+pub mod motion;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -43,6 +45,11 @@ pub struct BenchArgs {
     /// procedural scenes.
     #[arg(long)]
     pub gltf: Option<PathBuf>,
+    /// Shimmer in motion instead of the still-frame sweep: every scene's camera path and a
+    /// turning light, every method and its stable variant; writes motion.json, motion.png and
+    /// the motion section of bench.md (see `motion`).
+    #[arg(long)]
+    pub motion: bool,
 }
 
 fn parse_list<T: std::str::FromStr>(
@@ -345,6 +352,10 @@ pub fn misclassified(
 
 /// Runs the bench and writes its outputs. Returns a one-line summary.
 pub fn run(args: &BenchArgs) -> Result<String, String> {
+    if args.motion {
+        let only = parse_list::<SceneKind>("scenes", &args.scenes)?;
+        return motion::run(args.quick, only, &args.out);
+    }
     let start = Instant::now();
     let mut sw = sweep(args.quick);
     if let Some(v) = parse_list::<SceneKind>("scenes", &args.scenes)? {

@@ -1,0 +1,524 @@
+//! `ssm bench --motion`: shimmer along camera paths and a moving light, for every method and
+//! its stable variant ([`crate::math::stable`]), measured on the GPU with a probe set
+//! ([`crate::render::shimmer`]).
+//!
+//! Paths:
+//! - `camera`: the scene's camera path from its start, at the demo's speed (the loop takes 60 s;
+//!   a frame is 1/60 s), the light fixed in the world at the given angle to the first frame's
+//!   view direction.
+//! - `light`: the camera still at the path's start, the light turning about the vertical at
+//!   [`LIGHT_DEG_PER_FRAME`] (a fast time of day); the exact visibility of every probe is ray
+//!   cast every frame, and only the flips where it did not change count.
+//!
+//! Figures per run (each frame against the one before): `flip_mean` and `flip_p99`, the mean and
+//! 99th percentile over frames of the fraction of probes seen in both frames whose hard
+//! classification flipped (beyond the exact visibility's changes); `pcf_delta_mean`, the mean
+//! absolute change of the PCF value; `max_m_mean` and `max_m_worst`, the mean and largest over
+//! frames of the measured max m; `frame_ms`, the median of plan + frame CPU time; `rebuilds`, the
+//! frames whose plan was new.
+
+use std::path::Path;
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::super::headless::{Gpu, Target, render_frame};
+use super::MethodConfig;
+use crate::math::{Camera, Light, Method, MethodSettings, Stabilizer};
+use crate::render::shimmer::Probe;
+use crate::render::{GpuScene, RenderSettings, Renderer};
+use crate::scene::raycast::Raycaster;
+use crate::scene::{Scene, SceneKind};
+
+/// How fast the light turns on the `light` path, degrees per frame.
+pub const LIGHT_DEG_PER_FRAME: f64 = 0.1;
+
+/// Path parameter per frame: the demo plays a loop in 60 s, at 60 frames a second.
+const PATH_T_PER_FRAME: f64 = 1.0 / 3600.0;
+
+/// One run of the motion bench.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionRecord {
+    /// Scene name.
+    pub scene: &'static str,
+    /// Method.
+    pub method: Method,
+    /// k asked (ssm, cascades); null elsewhere.
+    pub k: Option<u32>,
+    /// Warp parameter (ssm, lispsm); null elsewhere.
+    pub xi: Option<f64>,
+    /// Atlas side, texels.
+    pub atlas: u32,
+    /// The stable variant.
+    pub stable: bool,
+    /// `camera` or `light`.
+    pub path: &'static str,
+    /// Light-view angle of the first frame, degrees.
+    pub light_view_angle_deg: f64,
+    /// Frames rendered (flips are counted over `frames - 1` transitions).
+    pub frames: usize,
+    /// Probes in the set.
+    pub probes: usize,
+    /// Mean fraction of the probes that were seen in the first frame and still are.
+    pub seen_mean: f64,
+    /// Mean over transitions of the flip fraction (beyond the exact visibility's).
+    pub flip_mean: f64,
+    /// 99th percentile over transitions of the flip fraction.
+    pub flip_p99: f64,
+    /// Mean over transitions of the all flips fraction, the exact visibility's included.
+    pub flip_all_mean: f64,
+    /// Mean over transitions of the mean absolute PCF change.
+    pub pcf_delta_mean: f64,
+    /// Mean over frames of the measured max m.
+    pub max_m_mean: f64,
+    /// Largest measured max m of any frame.
+    pub max_m_worst: f64,
+    /// Median CPU time of plan + frame, ms.
+    pub frame_ms: f64,
+    /// Frames whose plan was rebuilt (not held from the frame before).
+    pub rebuilds: u64,
+}
+
+/// What the motion bench runs.
+struct MotionSweep {
+    scenes: Vec<SceneKind>,
+    frames: usize,
+    angles: Vec<f64>,
+    size: (u32, u32),
+    atlas: u32,
+}
+
+fn motion_sweep(quick: bool) -> MotionSweep {
+    if quick {
+        MotionSweep {
+            scenes: vec![SceneKind::Boxes, SceneKind::City],
+            frames: 24,
+            angles: vec![5.0],
+            size: (256, 192),
+            atlas: 1024,
+        }
+    } else {
+        MotionSweep {
+            scenes: SceneKind::ALL
+                .into_iter()
+                .filter(|k| *k != SceneKind::Gltf)
+                .collect(),
+            frames: 120,
+            angles: vec![5.0, 45.0],
+            size: (320, 240),
+            atlas: 1024,
+        }
+    }
+}
+
+/// The probe set of a first frame: the surface seen at every pixel, where it faces the light.
+pub fn probes_of(
+    rc: &Raycaster,
+    cam: &Camera,
+    size: (u32, u32),
+    light: &Light,
+    scale: f64,
+) -> Vec<Probe> {
+    let (w, h) = size;
+    let mut out = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
+            let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
+            let Some(hit) = rc.primary(cam.position, dir) else {
+                continue;
+            };
+            if hit.normal.dot(-light.direction) <= 0.0 {
+                continue;
+            }
+            out.push(Probe {
+                position: hit.position,
+                normal: hit.normal,
+                lit: !rc.shadowed(hit.position, hit.normal, light.direction, scale),
+            });
+        }
+    }
+    out
+}
+
+/// The probes' exact visibility under another light.
+fn relit(rc: &Raycaster, probes: &[Probe], light: &Light, scale: f64) -> Vec<Probe> {
+    probes
+        .iter()
+        .map(|p| Probe {
+            lit: p.normal.dot(-light.direction) > 0.0
+                && !rc.shadowed(p.position, p.normal, light.direction, scale),
+            ..*p
+        })
+        .collect()
+}
+
+/// The light turned about the world vertical by `deg`.
+fn turned(light: &Light, deg: f64) -> Light {
+    Light {
+        direction: glam::DQuat::from_axis_angle(DVec3::Y, deg.to_radians()) * light.direction,
+    }
+}
+
+/// One path's inputs.
+struct PathRun<'a> {
+    scene: &'a Scene,
+    gpu_scene: &'a GpuScene,
+    name: &'static str,
+    angle: f64,
+    /// Camera and light of each frame, and the probes' exact visibility where it changes.
+    frames: Vec<(Camera, Light, Option<Vec<Probe>>)>,
+    probes: &'a [Probe],
+}
+
+/// Runs the motion bench and writes `motion.json`, the motion section of `bench.md` and
+/// `motion.png` into `out`. Returns a one-line summary.
+pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<String, String> {
+    let start = Instant::now();
+    let mut sw = motion_sweep(quick);
+    if let Some(v) = only {
+        sw.scenes = v;
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let gpu = Gpu::new()?;
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        super::super::headless::COLOR_FORMAT,
+    );
+    if !renderer.can_measure() {
+        return Err(
+            "the motion bench needs compute shaders (the probes are counted on the GPU)".into(),
+        );
+    }
+    let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
+    let aspect = f64::from(sw.size.0) / f64::from(sw.size.1);
+    let height = f64::from(sw.size.1);
+    let mut records = Vec::new();
+    for &kind in &sw.scenes {
+        let scene = Scene::build(kind, 0);
+        let gpu_scene = GpuScene::new(&gpu.device, &scene);
+        let rc = Raycaster::new(&scene);
+        let scale = scene.bounds.diagonal() * 1e-3;
+        let cam_at = |f: usize| {
+            scene
+                .path
+                .sample(f as f64 * PATH_T_PER_FRAME)
+                .camera(aspect, height)
+        };
+        let first = cam_at(0);
+        warm_up(&gpu, &mut renderer, &target, &gpu_scene, &scene, &first)?;
+        let azimuth = scene.light_azimuth_deg.to_radians();
+        let mut paths = Vec::new();
+        for &angle in &sw.angles {
+            let light = Light::from_view_angle(&first, angle.to_radians(), azimuth);
+            let frames = (0..sw.frames).map(|f| (cam_at(f), light, None)).collect();
+            paths.push(("camera", angle, light, frames));
+        }
+        let angle: f64 = 45.0;
+        let light = Light::from_view_angle(&first, angle.to_radians(), azimuth);
+        let light_probes = probes_of(&rc, &first, sw.size, &light, scale);
+        let frames = (0..sw.frames)
+            .map(|f| {
+                let l = turned(&light, f as f64 * LIGHT_DEG_PER_FRAME);
+                (first, l, Some(relit(&rc, &light_probes, &l, scale)))
+            })
+            .collect();
+        paths.push(("light", angle, light, frames));
+        for (name, angle, light, frames) in paths {
+            let probes = match name {
+                "light" => light_probes.clone(),
+                _ => probes_of(&rc, &first, sw.size, &light, scale),
+            };
+            let run = PathRun {
+                scene: &scene,
+                gpu_scene: &gpu_scene,
+                name,
+                angle,
+                frames,
+                probes: &probes,
+            };
+            for method in Method::ALL {
+                for stable in [false, true] {
+                    let mc = MethodConfig::default_of(method);
+                    let settings = MethodSettings {
+                        method,
+                        k: mc.k,
+                        xi: mc.xi,
+                        lambda: mc.lambda,
+                        tsm_focus: mc.tsm_focus,
+                        atlas_size: sw.atlas.min(renderer.max_atlas()),
+                        stable,
+                        ..Default::default()
+                    };
+                    records.push(run_path(&gpu, &mut renderer, &target, &run, settings)?);
+                }
+            }
+        }
+    }
+    renderer.set_probes(&gpu.device, None, crate::render::Pcf::X3);
+    let json = serde_json::to_string_pretty(&records).map_err(|e| e.to_string())?;
+    std::fs::write(out.join("motion.json"), json).map_err(|e| e.to_string())?;
+    let section = report(
+        &records,
+        &sw,
+        &gpu.adapter_name,
+        start.elapsed().as_secs_f64(),
+    );
+    write_section(&out.join("bench.md"), &section)?;
+    super::super::plots::motion(&out.join("motion.png"), &records)
+        .map_err(|e| format!("plots: {e}"))?;
+    Ok(format!(
+        "{} motion runs in {:.1} s; wrote {}",
+        records.len(),
+        start.elapsed().as_secs_f64(),
+        out.display()
+    ))
+}
+
+/// A few untimed frames of a new scene (pipelines, buffers and the driver's caches warm up).
+fn warm_up(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    gpu_scene: &GpuScene,
+    scene: &Scene,
+    cam: &Camera,
+) -> Result<(), String> {
+    renderer.set_probes(&gpu.device, None, crate::render::Pcf::X3);
+    let light = scene.default_light(cam);
+    let plan =
+        crate::math::build_plan(cam, &light, Some(&scene.bounds), &MethodSettings::default())
+            .map_err(|e| e.to_string())?;
+    let rs = RenderSettings {
+        measure: true,
+        depth_range: true,
+        ..Default::default()
+    };
+    for _ in 0..3 {
+        render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &rs)?;
+    }
+    Ok(())
+}
+
+/// Renders one path with one method and returns its figures.
+fn run_path(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    run: &PathRun,
+    settings: MethodSettings,
+) -> Result<MotionRecord, String> {
+    let rs = RenderSettings {
+        measure: true,
+        depth_range: true,
+        ..Default::default()
+    };
+    renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
+    let mut stab = Stabilizer::default();
+    let mut visible = None;
+    let (mut flips, mut flips_all, mut pcf, mut seen) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut max_m, mut times) = (Vec::new(), Vec::new());
+    for (f, (cam, light, exact)) in run.frames.iter().enumerate() {
+        if let (Some(p), Some(sh)) = (exact, renderer.probes_mut()) {
+            sh.set_exact(&gpu.queue, p);
+        }
+        let t = Instant::now();
+        let plan = stab
+            .plan(cam, light, Some(&run.scene.bounds), visible, &settings)
+            .map_err(|e| e.to_string())?;
+        let plan_ms = t.elapsed().as_secs_f64() * 1e3;
+        let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
+        visible = frame.visible_depth;
+        times.push(plan_ms + frame.frame_ms);
+        max_m.push(frame.error.map_or(0.0, |e| e.max_m));
+        let counts = renderer
+            .read_shimmer(&gpu.device)
+            .ok_or("the probe counts could not be read")?;
+        seen.push(f64::from(counts.seen) / run.probes.len().max(1) as f64);
+        if f > 0 {
+            flips.push(counts.flip_rate_beyond_exact());
+            flips_all.push(counts.flip_rate());
+            pcf.push(counts.pcf_delta_mean());
+        }
+    }
+    let mean = |v: &[f64]| {
+        if v.is_empty() {
+            0.0
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    let (k, xi) = match settings.method {
+        Method::Ssm => (Some(settings.k), Some(settings.xi)),
+        Method::Cascades => (Some(settings.k), None),
+        Method::Lispsm => (None, Some(settings.xi)),
+        _ => (None, None),
+    };
+    Ok(MotionRecord {
+        scene: run.scene.kind.name(),
+        method: settings.method,
+        k,
+        xi,
+        atlas: settings.atlas_size,
+        stable: settings.stable,
+        path: run.name,
+        light_view_angle_deg: run.angle,
+        frames: run.frames.len(),
+        probes: run.probes.len(),
+        seen_mean: mean(&seen),
+        flip_mean: mean(&flips),
+        flip_p99: quantile(&flips, 0.99),
+        flip_all_mean: mean(&flips_all),
+        pcf_delta_mean: mean(&pcf),
+        max_m_mean: mean(&max_m),
+        max_m_worst: max_m.iter().copied().fold(0.0, f64::max),
+        frame_ms: super::median(&mut times),
+        rebuilds: stab.rebuilds,
+    })
+}
+
+/// The `q` quantile (nearest rank) of `v`; 0 for an empty slice.
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = (q * s.len() as f64).ceil().max(1.0) as usize;
+    s[rank.min(s.len()) - 1]
+}
+
+/// Heading of the motion section in `bench.md`.
+pub const SECTION: &str = "## Motion: shimmer against sharpness";
+
+/// Writes `section` into `bench.md`, replacing an earlier motion section (a sweep's report
+/// before it is kept).
+fn write_section(path: &Path, section: &str) -> Result<(), String> {
+    let before = std::fs::read_to_string(path).unwrap_or_default();
+    let kept = match before.find(SECTION) {
+        Some(i) => &before[..i],
+        None => &before,
+    };
+    let text = if kept.trim().is_empty() {
+        format!("# ssm bench\n\n{section}")
+    } else {
+        format!("{}\n\n{section}", kept.trim_end())
+    };
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) -> String {
+    let mut md = format!(
+        "{SECTION}\n\n{} runs on {adapter} in {secs:.0} s: {} frames per path at {}x{}, atlas \
+         {}, every method at its default and its stable variant. Probes: the surfaces seen at \
+         the first frame's pixels that face the light; a flip is a probe seen in two consecutive \
+         frames whose hard shadow test changed (beyond its exact visibility's change, on the \
+         light path). Camera paths at the demo's speed (a 60 s loop, 60 frames a second); the \
+         light path turns the light {LIGHT_DEG_PER_FRAME} degrees a frame. `frame ms` is plan + \
+         frame on the CPU.\n\n",
+        records.len(),
+        sw.frames,
+        sw.size.0,
+        sw.size.1,
+        sw.atlas
+    );
+    md.push_str(
+        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | frame ms | rebuilds | probes seen |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in records {
+        md.push_str(&format!(
+            "| {} | {} | {:.0} | {}{} | {} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {:.1} | {}/{} | {:.0}% |\n",
+            r.scene,
+            r.path,
+            r.light_view_angle_deg,
+            r.method.name(),
+            r.k.map(|k| format!(" k{k}")).unwrap_or_default(),
+            if r.stable { "yes" } else { "no" },
+            100.0 * r.flip_mean,
+            100.0 * r.flip_p99,
+            r.pcf_delta_mean,
+            r.max_m_mean,
+            r.max_m_worst,
+            r.frame_ms,
+            r.rebuilds,
+            r.frames,
+            100.0 * r.seen_mean,
+        ));
+    }
+    md.push_str(&goal(records));
+    md
+}
+
+/// The goal of the stable modes, per camera path at 5 degrees: stable SSM flickers no more than
+/// stable cascades while its max m stays at least 3x below theirs.
+pub fn goal(records: &[MotionRecord]) -> String {
+    let mut md = String::from(
+        "\n### Stable SSM against stable cascades (camera paths, 5 degrees)\n\n\
+         Goal: SSM's stable mode flips no more than stabilised cascades, with a max m (mean over \
+         frames) at least 3x below theirs.\n\n\
+         | scene | ssm flips % | cascades flips % | cascades / ssm max m | flips met | 3x met |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    let find = |scene: &str, method: Method| {
+        records.iter().find(|r| {
+            r.scene == scene
+                && r.method == method
+                && r.stable
+                && r.path == "camera"
+                && (r.light_view_angle_deg - 5.0).abs() < 1e-9
+        })
+    };
+    let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
+    scenes.dedup();
+    for scene in scenes {
+        let (Some(s), Some(c)) = (find(scene, Method::Ssm), find(scene, Method::Cascades)) else {
+            continue;
+        };
+        let ratio = c.max_m_mean / s.max_m_mean.max(1e-30);
+        md.push_str(&format!(
+            "| {scene} | {:.3} | {:.3} | {ratio:.2} | {} | {} |\n",
+            100.0 * s.flip_mean,
+            100.0 * c.flip_mean,
+            if s.flip_mean <= c.flip_mean {
+                "yes"
+            } else {
+                "no"
+            },
+            if ratio >= 3.0 { "yes" } else { "no" },
+        ));
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(quantile(&v, 0.99), 99.0);
+        assert_eq!(quantile(&v, 1.0), 100.0);
+        assert_eq!(quantile(&[], 0.5), 0.0);
+        assert_eq!(quantile(&[3.0], 0.01), 3.0);
+    }
+
+    #[test]
+    fn the_section_replaces_an_earlier_one_and_keeps_the_sweep() {
+        let dir = std::env::temp_dir().join(format!("ssm-motion-md-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("bench.md");
+        std::fs::write(&path, "# sweep\n\nfigures\n").expect("write");
+        write_section(&path, &format!("{SECTION}\n\nfirst\n")).expect("first");
+        write_section(&path, &format!("{SECTION}\n\nsecond\n")).expect("second");
+        let text = std::fs::read_to_string(&path).expect("read");
+        assert!(text.starts_with("# sweep\n\nfigures"));
+        assert!(text.contains("second") && !text.contains("first"));
+        assert_eq!(text.matches(SECTION).count(), 1);
+    }
+}

@@ -1,0 +1,363 @@
+//! The shimmer measure on the GPU: a fixed set of world-space probe points on the receivers
+//! (for `ssm bench --motion`, the surfaces seen at the pixels of a path's first frame, facing
+//! the light), classified each frame by the main pass's own shadow lookup (`wgsl/lookup.wgsl`):
+//! the hard test (one nearest texel) and the PCF value. For a static scene and light the exact
+//! visibility of a probe never changes, so every change between two consecutive frames is
+//! shimmer. A compute pass (`wgsl/probe.wgsl`) compares each probe with its state of the
+//! previous frame and counts, over the probes *seen* in both frames (inside the image and not
+//! hidden: their depth within a relative [`SEEN_TOLERANCE`] of the depth buffer's):
+//!
+//! - the hard flips (lit to shadowed or back),
+//! - the hard flips where the exact visibility did not change (with a moving light the exact
+//!   one changes too: these are the flips beyond it),
+//! - the sum of the PCF value's absolute change (in 1/1024 steps).
+//!
+//! Eight words come back per frame.
+
+use bytemuck::{Pod, Zeroable};
+use glam::DVec3;
+use wgpu::util::DeviceExt;
+
+use super::Pcf;
+
+/// A probe's depth may differ from the depth buffer's by this fraction and still count as
+/// seen (neighbouring pixels of a surface at 80 degrees differ by about 1.5% at 480 rows).
+pub const SEEN_TOLERANCE: f32 = 0.02;
+
+/// One probe point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    /// World position, on a receiver.
+    pub position: DVec3,
+    /// The receiver's unit normal (facing the camera that found it).
+    pub normal: DVec3,
+    /// The exact visibility (ray cast): whether the light reaches it.
+    pub lit: bool,
+}
+
+/// The uniform of the probe pass. Must match `ProbeFrame` in `wgsl/probe.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ProbeFrameUniform {
+    /// x probes, y 1 on the first frame.
+    pub counts: [u32; 4],
+    /// x near, y far, z relative depth tolerance.
+    pub depth: [f32; 4],
+}
+
+/// The counts of one frame against the previous one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ShimmerCounts {
+    /// Probes seen in this frame and the previous one.
+    pub seen_both: u32,
+    /// Of those, probes whose hard classification changed.
+    pub flips: u32,
+    /// Of those, the changes where the exact visibility did not change.
+    pub flips_beyond_exact: u32,
+    /// Probes seen in both frames whose exact visibility changed.
+    pub exact_changes: u32,
+    /// Sum over the probes seen in both frames of the PCF value's absolute change.
+    pub pcf_delta_sum: f64,
+    /// Probes seen in this frame.
+    pub seen: u32,
+}
+
+impl ShimmerCounts {
+    fn from_words(w: &[u32]) -> Self {
+        let at = |i: usize| w.get(i).copied().unwrap_or(0);
+        Self {
+            seen_both: at(0),
+            flips: at(1),
+            flips_beyond_exact: at(2),
+            exact_changes: at(3),
+            pcf_delta_sum: f64::from(at(4)) / 1024.0,
+            seen: at(5),
+        }
+    }
+
+    /// The fraction of the probes seen in both frames whose hard classification flipped
+    /// (0 when none was seen in both).
+    pub fn flip_rate(&self) -> f64 {
+        ratio(self.flips, self.seen_both)
+    }
+
+    /// The fraction that flipped while the exact visibility did not.
+    pub fn flip_rate_beyond_exact(&self) -> f64 {
+        ratio(self.flips_beyond_exact, self.seen_both)
+    }
+
+    /// The mean absolute change of the PCF value over the probes seen in both frames.
+    pub fn pcf_delta_mean(&self) -> f64 {
+        if self.seen_both == 0 {
+            0.0
+        } else {
+            self.pcf_delta_sum / f64::from(self.seen_both)
+        }
+    }
+}
+
+fn ratio(a: u32, b: u32) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        f64::from(a) / f64::from(b)
+    }
+}
+
+const COUNT_WORDS: u64 = 8;
+
+/// The GPU side of a probe set.
+pub struct Shimmer {
+    pipeline: wgpu::ComputePipeline,
+    bgl: wgpu::BindGroupLayout,
+    nearest: wgpu::Sampler,
+    uniform: wgpu::Buffer,
+    probes: wgpu::Buffer,
+    state: wgpu::Buffer,
+    counts: wgpu::Buffer,
+    readback: super::readback::Readback,
+    count: u32,
+    first: bool,
+    /// Browser path: the counts read at an earlier frame.
+    pub last: Option<ShimmerCounts>,
+}
+
+/// The probes as the shader reads them: two `vec4` each.
+fn probe_words(probes: &[Probe]) -> Vec<[f32; 4]> {
+    probes
+        .iter()
+        .flat_map(|p| {
+            let (x, n) = (p.position.as_vec3(), p.normal.as_vec3());
+            [
+                [x.x, x.y, x.z, if p.lit { 1.0 } else { 0.0 }],
+                [n.x, n.y, n.z, 0.0],
+            ]
+        })
+        .collect()
+}
+
+impl Shimmer {
+    /// Uploads a probe set; the PCF value uses `pcf`'s kernel.
+    pub fn new(device: &wgpu::Device, probes: &[Probe], pcf: Pcf) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shimmer probes"),
+            source: wgpu::ShaderSource::Wgsl(super::shaders::probe().into()),
+        });
+        let c = wgpu::ShaderStages::COMPUTE;
+        let uniform = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let depth = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let compare = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+            count: None,
+        };
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: c,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shimmer probes"),
+            entries: &[
+                uniform(0),
+                uniform(1),
+                depth(2),
+                compare(3),
+                compare(4),
+                depth(5),
+                uniform(6),
+                storage(7, true),
+                storage(8, false),
+                storage(9, false),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shimmer probes"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("shimmer probes"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("cs_probe"),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &[("PCF_RADIUS", f64::from(pcf.radius()))],
+                ..Default::default()
+            },
+            cache: None,
+        });
+        let nearest = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shimmer hard test"),
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        use wgpu::BufferUsages as U;
+        let words = probe_words(probes);
+        // A buffer is never empty: one unused probe where there are none.
+        let contents: &[u8] = if words.is_empty() {
+            &[0; 32]
+        } else {
+            bytemuck::cast_slice(&words)
+        };
+        let count = probes.len() as u32;
+        let buf = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Self {
+            pipeline,
+            bgl,
+            nearest,
+            uniform: buf(
+                "shimmer uniform",
+                std::mem::size_of::<ProbeFrameUniform>() as u64,
+                U::UNIFORM | U::COPY_DST,
+            ),
+            probes: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("shimmer probes"),
+                contents,
+                usage: U::STORAGE | U::COPY_DST,
+            }),
+            state: buf("shimmer state", u64::from(count.max(1)) * 8, U::STORAGE),
+            counts: buf(
+                "shimmer counts",
+                COUNT_WORDS * 4,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            ),
+            readback: super::readback::Readback::new(device, "shimmer readback", COUNT_WORDS * 4),
+            count,
+            first: true,
+            last: None,
+        }
+    }
+
+    /// Number of probes.
+    pub fn len(&self) -> usize {
+        self.count as usize
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Replaces the probes' exact visibility (a moving light); positions must be the same.
+    pub fn set_exact(&self, queue: &wgpu::Queue, probes: &[Probe]) {
+        if probes.len() == self.len() && !probes.is_empty() {
+            queue.write_buffer(&self.probes, 0, bytemuck::cast_slice(&probe_words(probes)));
+        }
+    }
+
+    /// Starts over: the next frame has no previous one.
+    pub fn restart(&mut self) {
+        self.first = true;
+    }
+
+    /// Encodes the probe pass after the main pass and, when the readback is free, the copy of
+    /// the counts. Returns whether it copied.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::Buffer,
+        subdivisions: &wgpu::Buffer,
+        atlas: &wgpu::TextureView,
+        compare: &wgpu::Sampler,
+        depth: &wgpu::TextureView,
+        near_far: (f64, f64),
+    ) -> bool {
+        let u = ProbeFrameUniform {
+            counts: [self.count, u32::from(self.first), 0, 0],
+            depth: [near_far.0 as f32, near_far.1 as f32, SEEN_TOLERANCE, 0.0],
+        };
+        self.first = false;
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        use wgpu::BindingResource as R;
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shimmer probes"),
+            layout: &self.bgl,
+            entries: &[
+                entry(0, frame.as_entire_binding()),
+                entry(1, subdivisions.as_entire_binding()),
+                entry(2, R::TextureView(atlas)),
+                entry(3, R::Sampler(compare)),
+                entry(4, R::Sampler(&self.nearest)),
+                entry(5, R::TextureView(depth)),
+                entry(6, self.uniform.as_entire_binding()),
+                entry(7, self.probes.as_entire_binding()),
+                entry(8, self.state.as_entire_binding()),
+                entry(9, self.counts.as_entire_binding()),
+            ],
+        });
+        encoder.clear_buffer(&self.counts, 0, None);
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("shimmer probe pass"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.dispatch_workgroups(self.count.div_ceil(64).max(1), 1, 1);
+        }
+        if !self.readback.is_idle() {
+            return false;
+        }
+        encoder.copy_buffer_to_buffer(&self.counts, 0, &self.readback.buffer, 0, COUNT_WORDS * 4);
+        true
+    }
+
+    /// Browser path: starts mapping the readback after the submit that copied into it.
+    pub fn begin_map(&self) {
+        self.readback.begin_map();
+    }
+
+    /// Browser path: reads a mapped readback into [`Shimmer::last`].
+    pub fn collect(&mut self) {
+        if let Some(c) = self
+            .readback
+            .take(|d| ShimmerCounts::from_words(&bytemuck::pod_collect_to_vec(d)))
+        {
+            self.last = Some(c);
+        }
+    }
+
+    /// Reads the counts of the last frame, blocking.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read(&self, device: &wgpu::Device) -> Option<ShimmerCounts> {
+        self.readback.read_blocking(device, |d| {
+            ShimmerCounts::from_words(&bytemuck::pod_collect_to_vec(d))
+        })
+    }
+}

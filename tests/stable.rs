@@ -1,0 +1,166 @@
+//! The stable plans (`ssm::math::stable`): the standard map's grid is fixed in the world, held
+//! plans cover every receiver of the frames that hold them, and they hold while the camera
+//! moves slowly.
+
+use glam::DVec3;
+use ssm::math::{Camera, Light, Method, MethodSettings, ShadowPlan, Stabilizer};
+use ssm::scene::{Scene, SceneKind};
+
+mod common;
+
+fn settings(method: Method, k: u32) -> MethodSettings {
+    MethodSettings {
+        method,
+        k,
+        atlas_size: 1024,
+        stable: true,
+        ..Default::default()
+    }
+}
+
+/// Every receiver point of `cam` (the frustum fitted as the plan's, in the bounds) selects a
+/// subdivision that maps it inside its rectangle.
+fn covers(plan: &ShadowPlan, cam: &Camera, scene: &Scene) -> Result<(), String> {
+    let mut rng = common::Rng(7);
+    let fitted = Camera {
+        near: cam.near.max(plan.near.min(cam.far)),
+        ..*cam
+    };
+    for p in common::frustum_points(&fitted, 400, &mut rng) {
+        if !scene.bounds.contains(p, 0.0) || cam.view_depth(p) > plan.far.min(cam.far) {
+            continue;
+        }
+        common::check_point(plan, p, scene.bounds.diagonal())?;
+    }
+    Ok(())
+}
+
+#[test]
+fn the_snapped_uniform_grid_is_fixed_in_the_world() {
+    let scene = Scene::build(SceneKind::Boxes, 0);
+    let base = scene.camera.camera(4.0 / 3.0, 480.0);
+    let light = Light::from_view_angle(&base, 0.6, 0.4);
+    for method in [Method::Uniform, Method::Cascades] {
+        let mut stab = Stabilizer::default();
+        let s = settings(method, 3);
+        // A ground point well inside the first view.
+        let seen = base.point_at(0.1, -0.4, 1.0) - base.position;
+        let probe = base.position + seen * (-base.position.y / seen.y);
+        let mut first: Option<(ssm::math::Region, glam::DVec2)> = None;
+        let mut compared = 0;
+        let mut rebuilds = 0;
+        for f in 0..12 {
+            let f = f64::from(f);
+            // Moving and turning a little: the map moves by whole texels.
+            let mut cam = Camera {
+                position: base.position + DVec3::new(0.31 * f, 0.05 * f, -0.17 * f),
+                ..base
+            };
+            cam.forward = (base.forward + base.right() * 0.01 * f).normalize();
+            cam.up = cam.right().cross(cam.forward).normalize();
+            let plan = stab
+                .plan(&cam, &light, Some(&scene.bounds), None, &s)
+                .expect("plan");
+            covers(&plan, &cam, &scene).unwrap_or_else(|e| panic!("{method:?} frame {f}: {e}"));
+            let i = plan.select(probe).expect("selected");
+            let (t, _) = plan.atlas_coords(i, probe);
+            let region = plan.subdivisions[i].region;
+            // A new held range resizes the maps: compare within one.
+            if stab.rebuilds != rebuilds {
+                rebuilds = stab.rebuilds;
+                first = None;
+            }
+            match &first {
+                None => first = Some((region, t)),
+                Some((r0, t0)) if *r0 == region => {
+                    let d = t - *t0;
+                    let off = (d - d.round()).abs();
+                    assert!(
+                        off.max_element() < 1e-6,
+                        "{method:?} frame {f}: moved by {d} texels"
+                    );
+                    compared += 1;
+                }
+                Some(_) => {}
+            }
+        }
+        assert!(compared >= 8, "{method:?}: {compared} frames compared");
+    }
+}
+
+#[test]
+fn held_plans_cover_every_receiver_and_hold_while_the_camera_moves_slowly() {
+    for kind in [SceneKind::Boxes, SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        for method in [Method::Ssm, Method::Lispsm, Method::Tsm] {
+            let mut stab = Stabilizer::default();
+            let s = settings(method, 3);
+            let cam0 = scene.path.sample(0.0).camera(4.0 / 3.0, 480.0);
+            let light = Light::from_view_angle(&cam0, 20f64.to_radians(), 0.5);
+            let mut previous: Option<ShadowPlan> = None;
+            let mut held = 0;
+            for f in 0..40 {
+                let cam = scene
+                    .path
+                    .sample(f64::from(f) / 3600.0)
+                    .camera(4.0 / 3.0, 480.0);
+                let plan = stab
+                    .plan(&cam, &light, Some(&scene.bounds), None, &s)
+                    .expect("plan");
+                covers(&plan, &cam, &scene)
+                    .unwrap_or_else(|e| panic!("{kind:?} {method:?} frame {f}: {e}"));
+                if let Some(p) = &previous
+                    && p.subdivisions.len() == plan.subdivisions.len()
+                    && p.subdivisions
+                        .iter()
+                        .zip(&plan.subdivisions)
+                        .all(|(a, b)| a.clip_from_world == b.clip_from_world)
+                {
+                    held += 1;
+                }
+                // The reported prediction is the held plan's for this camera: never below
+                // what a fresh plan predicts by more than rounding.
+                let fresh = ssm::math::build_plan(
+                    &cam,
+                    &light,
+                    Some(&scene.bounds),
+                    &MethodSettings { stable: false, ..s },
+                )
+                .expect("fresh");
+                assert!(
+                    plan.predicted_max_m <= 1.6 * fresh.predicted_max_m * (1.0 + 1e-9),
+                    "{kind:?} {method:?} frame {f}: held {} against fresh {}",
+                    plan.predicted_max_m,
+                    fresh.predicted_max_m
+                );
+                previous = Some(plan);
+            }
+            assert_eq!(stab.frames, 40);
+            assert!(
+                held >= 20,
+                "{kind:?} {method:?}: held in {held} of 39 transitions ({} rebuilds)",
+                stab.rebuilds
+            );
+        }
+    }
+}
+
+#[test]
+fn without_stable_every_frame_is_the_fresh_plan() {
+    let scene = Scene::build(SceneKind::Plant, 0);
+    let cam = scene.camera.camera(4.0 / 3.0, 480.0);
+    let light = scene.default_light(&cam);
+    let s = MethodSettings {
+        method: Method::Ssm,
+        k: 3,
+        ..Default::default()
+    };
+    let mut stab = Stabilizer::default();
+    let a = stab
+        .plan(&cam, &light, Some(&scene.bounds), None, &s)
+        .expect("plan");
+    let b = ssm::math::build_plan(&cam, &light, Some(&scene.bounds), &s).expect("plan");
+    assert_eq!(a.predicted_max_m, b.predicted_max_m);
+    assert_eq!(a.subdivisions.len(), b.subdivisions.len());
+    assert_eq!(stab.rebuilds, 1);
+}
