@@ -284,6 +284,30 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             differing(&file("adaptive"), &lit, 12) > 0.01,
             "{mode}: no visible shadows with the adaptive default"
         );
+        // The measured m shows in the panel where the GPU measures it (compute: WebGPU).
+        let measured: Option<f64> = status("measured")["measuredM"]
+            .as_str()
+            .and_then(|m| m.parse().ok());
+        if mode == "webgpu" {
+            assert!(
+                measured.is_some_and(|m| m > 0.0),
+                "{mode}: no measured m in the panel: {}",
+                status("measured")
+            );
+        }
+        // Stable plans on a playing path, in the shimmer view: the live flip rate (compute:
+        // WebGPU only).
+        let stable = status("stable_path");
+        assert_eq!(stable["stable"], "1", "{mode}: {stable}");
+        let flips: Option<f64> = stable["flips"].as_str().and_then(|m| m.parse().ok());
+        if mode == "webgpu" {
+            assert!(
+                flips.is_some_and(|f| (0.0..=1.0).contains(&f)),
+                "{mode}: no live flip rate: {stable}"
+            );
+        } else {
+            assert_eq!(stable["flips"], "none", "{mode}: {stable}");
+        }
         // A bad URL is ignored with a message, the app keeps running.
         assert_eq!(status("bad_url")["state"], "running");
     }

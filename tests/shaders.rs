@@ -139,6 +139,10 @@ fn the_probe_uniform_matches_rust() {
         "ProbeFrame size"
     );
     let rust = [
+        (
+            "rel_from_clip",
+            offset_of!(ProbeFrameUniform, rel_from_clip),
+        ),
         ("counts", offset_of!(ProbeFrameUniform, counts)),
         ("depth", offset_of!(ProbeFrameUniform, depth)),
     ];
@@ -146,6 +150,9 @@ fn the_probe_uniform_matches_rust() {
     for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
         assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "ProbeFrame member");
     }
+    // The overlay's uniform is written as four u32.
+    let (overlay, _) = parse("shimmer_view", &shaders::shimmer_view());
+    assert_eq!(layout(&overlay, "Overlay").0, 16, "Overlay size");
     // The main pass and the probes share one lookup.
     assert!(shaders::main_pass().contains(shaders::LOOKUP));
     assert!(src.contains(shaders::LOOKUP));

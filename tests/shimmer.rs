@@ -192,3 +192,61 @@ fn snapping_stops_the_uniform_map_shimmering_along_a_pure_translation() {
     assert!(rates[0] > 1e-4, "the refitted map shimmers: {rates:?}");
     assert_eq!(rates[1], 0.0, "the snapped map does not: {rates:?}");
 }
+
+#[test]
+fn live_probes_count_what_the_shimmer_view_marks() {
+    let Some(mut r) = rig("live_probes") else {
+        return;
+    };
+    let rs = RenderSettings {
+        view: ssm::render::ViewMode::Shimmer,
+        ..Default::default()
+    };
+    let light = r.light;
+    let settings = MethodSettings {
+        method: Method::Uniform,
+        atlas_size: 512,
+        ..Default::default()
+    };
+    let frame = |r: &mut Rig, cam: &Camera| {
+        let plan = build_plan(cam, &light, Some(&r.scene.bounds), &settings).expect("plan");
+        let f = render_frame(
+            &r.gpu,
+            &mut r.renderer,
+            &r.target,
+            &r.gpu_scene,
+            &plan,
+            cam,
+            &rs,
+        )
+        .expect("frame");
+        let counts = r.renderer.read_shimmer(&r.gpu.device).expect("live counts");
+        let magenta = f
+            .image
+            .pixels()
+            .filter(|p| p.0 == [255, 0, 255, 255])
+            .count();
+        (counts, magenta)
+    };
+    let cam = r.camera;
+    frame(&mut r, &cam);
+    let (still, marked) = frame(&mut r, &cam);
+    let pixels = (SIZE.0 * SIZE.1) as usize;
+    assert!(still.seen_both as usize > pixels / 2, "{still:?}");
+    assert_eq!((still.flips, marked), (0, 0), "a still frame: {still:?}");
+    let mut moved = 0;
+    for f in 1..6 {
+        let cam = Camera {
+            position: r.camera.position + r.camera.right() * (0.05 * f64::from(f)),
+            ..r.camera
+        };
+        let (c, marked) = frame(&mut r, &cam);
+        assert_eq!(
+            c.flips as usize, marked,
+            "every flip marks its pixel: {c:?}"
+        );
+        assert!(c.seen_both as usize > pixels / 2, "{c:?}");
+        moved += marked;
+    }
+    assert!(moved > 0, "a refitted map moving with the camera shimmers");
+}

@@ -1,6 +1,8 @@
-// Shimmer probes (compute): each probe is a fixed world point on a receiver, classified by the
-// shadow lookup of the main pass (wgsl/lookup.wgsl) each frame; the changes since the previous
-// frame are counted. Must match src/render/shimmer.rs.
+// Shimmer probes (compute): each probe is a world point on a receiver, classified by the shadow
+// lookup of the main pass (wgsl/lookup.wgsl) each frame; the changes since the previous frame
+// are counted. Fixed probes (the bench) are uploaded once; live probes (the browser's figure and
+// shimmer view) are captured from each frame's depth buffer by cs_capture, after cs_probe has
+// compared the previous frame's with this frame's map. Must match src/render/shimmer.rs.
 
 // The PCF kernel of the soft value (as the main pass's PCF_RADIUS).
 override PCF_RADIUS: i32 = 1;
@@ -16,16 +18,20 @@ override PCF_RADIUS: i32 = 1;
 @group(0) @binding(5) var main_depth: texture_depth_2d;
 
 struct ProbeFrame {
-    // x: probes, y: 1 on the first frame (no previous state), z, w: unused.
+    // Eye-relative position from camera clip space (cs_capture).
+    rel_from_clip: mat4x4<f32>,
+    // x: probes, y: 1 on the first frame (no previous state), z: width of the capture grid
+    // (live probes: the viewport), w: unused.
     counts: vec4<u32>,
     // x: camera near, y: camera far, z: relative depth tolerance of "seen", w: unused.
     depth: vec4<f32>,
 }
 @group(0) @binding(6) var<uniform> probe: ProbeFrame;
-// Two per probe: (world position, exact visibility 1 lit / 0 shadowed), (normal, 0).
-@group(0) @binding(7) var<storage, read> probes: array<vec4<f32>>;
-// Per probe, the previous frame's: x flags (bit 0 seen, 1 hard lit, 2 exactly lit), y the PCF
-// value's bits.
+// Two per probe: (world position, exact visibility 1 lit / 0 shadowed), (normal, 0; -1 where
+// there is no probe: a captured pixel without geometry).
+@group(0) @binding(7) var<storage, read_write> probes: array<vec4<f32>>;
+// Per probe, the previous frame's: x flags (bit 0 seen, 1 hard lit, 2 exactly lit, 3 flipped
+// in the last comparison), y the PCF value's bits.
 @group(0) @binding(8) var<storage, read_write> state: array<vec2<u32>>;
 // 0: probes seen in both frames, 1: of those, hard flips, 2: hard flips where the exact
 // visibility did not change, 3: exact changes, 4: sum of |PCF change| x 1024, 5: probes seen.
@@ -58,6 +64,31 @@ fn seen(p: vec3<f32>) -> bool {
     return abs(z - linear_depth(drawn)) <= probe.depth.z * z;
 }
 
+struct Class {
+    hard: u32,
+    soft: f32,
+}
+
+// The hard test and PCF value of world point `world` with normal `n` in this frame's map.
+fn classify(world: vec3<f32>, n: vec3<f32>) -> Class {
+    let p = world - frame.camera_pos.xyz;
+    let to_light = -frame.light_dir.xyz;
+    let count = frame.counts.x;
+    if (dot(n, to_light) <= 0.0) {
+        // Facing away from the light: in its own shadow, whatever the map says.
+        return Class(0u, 0.0);
+    }
+    if (count == 0u) {
+        return Class(1u, 1.0);
+    }
+    let i = select_subdivision(p, count);
+    let g = texel_gradients(subdivisions[i].clip_from_world, p, frame.atlas.x);
+    let l = lookup_at(i, p, n, to_light, g);
+    let t = tap(i, l, 0, 0);
+    let lit = textureSampleCompareLevel(atlas_depth, atlas_nearest, t.texel * frame.atlas.y, t.depth);
+    return Class(select(0u, 1u, lit > 0.5), pcf(i, l, PCF_RADIUS));
+}
+
 @compute @workgroup_size(64)
 fn cs_probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     let k = gid.x;
@@ -65,48 +96,75 @@ fn cs_probe(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let pw = probes[2u * k];
-    let p = pw.xyz - frame.camera_pos.xyz;
-    let n = normalize(probes[2u * k + 1u].xyz);
-    let to_light = -frame.light_dir.xyz;
-    let count = frame.counts.x;
-    var hard = 1u;
-    var soft = 1.0;
-    if (dot(n, to_light) <= 0.0) {
-        // Facing away from the light: in its own shadow, whatever the map says.
-        hard = 0u;
-        soft = 0.0;
-    } else if (count > 0u) {
-        let i = select_subdivision(p, count);
-        let g = texel_gradients(subdivisions[i].clip_from_world, p, frame.atlas.x);
-        let l = lookup_at(i, p, n, to_light, g);
-        soft = pcf(i, l, PCF_RADIUS);
-        let t = tap(i, l, 0, 0);
-        let lit = textureSampleCompareLevel(atlas_depth, atlas_nearest, t.texel * frame.atlas.y, t.depth);
-        hard = select(0u, 1u, lit > 0.5);
-    }
-    let visible = seen(p);
+    let nw = probes[2u * k + 1u];
+    let c = classify(pw.xyz, normalize(nw.xyz));
+    let visible = nw.w >= 0.0 && seen(pw.xyz - frame.camera_pos.xyz);
     let exact = select(0u, 1u, pw.w > 0.5);
-    let flags = select(0u, 1u, visible) | (hard << 1u) | (exact << 2u);
+    var flags = select(0u, 1u, visible) | (c.hard << 1u) | (exact << 2u);
     let prev = state[k];
-    state[k] = vec2<u32>(flags, bitcast<u32>(soft));
-    if (!visible) {
-        return;
+    if (visible) {
+        atomicAdd(&counts[5], 1u);
     }
-    atomicAdd(&counts[5], 1u);
-    if (probe.counts.y == 1u || (prev.x & 1u) == 0u) {
-        return;
-    }
-    atomicAdd(&counts[0], 1u);
-    let flip = ((prev.x >> 1u) & 1u) != hard;
-    let exact_flip = ((prev.x >> 2u) & 1u) != exact;
-    if (flip) {
-        atomicAdd(&counts[1], 1u);
-        if (!exact_flip) {
-            atomicAdd(&counts[2], 1u);
+    if (visible && probe.counts.y == 0u && (prev.x & 1u) == 1u) {
+        atomicAdd(&counts[0], 1u);
+        let flip = ((prev.x >> 1u) & 1u) != c.hard;
+        let exact_flip = ((prev.x >> 2u) & 1u) != exact;
+        if (flip) {
+            flags = flags | 8u;
+            atomicAdd(&counts[1], 1u);
+            if (!exact_flip) {
+                atomicAdd(&counts[2], 1u);
+            }
         }
+        if (exact_flip) {
+            atomicAdd(&counts[3], 1u);
+        }
+        atomicAdd(&counts[4], u32(round(abs(c.soft - bitcast<f32>(prev.y)) * 1024.0)));
     }
-    if (exact_flip) {
-        atomicAdd(&counts[3], 1u);
+    state[k] = vec2<u32>(flags, bitcast<u32>(c.soft));
+}
+
+// The eye-relative position drawn at pixel `px` (w < 0: nothing drawn there).
+fn drawn_at(px: vec2<i32>) -> vec4<f32> {
+    let size = vec2<i32>(i32(frame.atlas.z), i32(frame.atlas.w));
+    let q = clamp(px, vec2<i32>(0), size - vec2<i32>(1));
+    let d = textureLoad(main_depth, q, 0);
+    let uv = (vec2<f32>(q) + vec2<f32>(0.5)) / vec2<f32>(size);
+    let h = probe.rel_from_clip * vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, d, 1.0);
+    return vec4<f32>(h.xyz / h.w, select(1.0, -1.0, d >= 1.0));
+}
+
+// Live probes: the surface drawn at every pixel of this frame becomes a probe, its normal from
+// the neighbouring pixels' positions (the nearer in depth on each axis, so an edge does not
+// bend it), classified in this frame's map for the next frame to compare with.
+@compute @workgroup_size(8, 8)
+fn cs_capture(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let w = probe.counts.z;
+    if (gid.x >= w || gid.x + gid.y * w >= probe.counts.x) {
+        return;
     }
-    atomicAdd(&counts[4], u32(round(abs(soft - bitcast<f32>(prev.y)) * 1024.0)));
+    let k = gid.x + gid.y * w;
+    let px = vec2<i32>(gid.xy);
+    let c = drawn_at(px);
+    if (c.w < 0.0) {
+        probes[2u * k + 1u] = vec4<f32>(0.0, 1.0, 0.0, -1.0);
+        state[k] = vec2<u32>(0u, 0u);
+        return;
+    }
+    let r = drawn_at(px + vec2<i32>(1, 0));
+    let l = drawn_at(px - vec2<i32>(1, 0));
+    let u = drawn_at(px - vec2<i32>(0, 1));
+    let d = drawn_at(px + vec2<i32>(0, 1));
+    let z = length(c.xyz);
+    let ex = select(c.xyz - l.xyz, r.xyz - c.xyz, abs(length(r.xyz) - z) < abs(length(l.xyz) - z));
+    let ey = select(c.xyz - u.xyz, d.xyz - c.xyz, abs(length(d.xyz) - z) < abs(length(u.xyz) - z));
+    var n = normalize(cross(ex, ey));
+    if (dot(n, -c.xyz) < 0.0) {
+        n = -n;
+    }
+    let world = c.xyz + frame.camera_pos.xyz;
+    probes[2u * k] = vec4<f32>(world, 0.0);
+    probes[2u * k + 1u] = vec4<f32>(n, 0.0);
+    let cl = classify(world, n);
+    state[k] = vec2<u32>(1u | (cl.hard << 1u), bitcast<u32>(cl.soft));
 }

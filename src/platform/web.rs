@@ -14,8 +14,8 @@ use std::sync::{Arc, Mutex};
 use glam::DVec3;
 use wasm_bindgen::prelude::*;
 
-use crate::math::{Camera, MethodSettings, build_plan_visible};
-use crate::render::{GpuScene, Renderer, ViewMode};
+use crate::math::{Camera, MethodSettings, Stabilizer};
+use crate::render::{GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::Scene;
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
@@ -116,6 +116,8 @@ struct WebApp {
     problems: Arc<Mutex<Vec<String>>>,
     /// The subdivision of the teaching window's canonical view.
     teach_selected: usize,
+    /// Plans frame after frame (holds the stable plans' state).
+    stabilizer: Stabilizer,
 }
 
 fn status(f: impl FnOnce(&web_sys::Element)) {
@@ -176,6 +178,13 @@ impl WebApp {
                     .into(),
             );
         }
+        if !renderer.can_measure() {
+            degraded.push(
+                "no compute shaders: no live shimmer figure, and the shimmer view shows the \
+                 final image only"
+                    .into(),
+            );
+        }
         if !renderer.has_timestamps() {
             degraded.push("no GPU timestamp queries: pass times are not measured".into());
         }
@@ -221,6 +230,7 @@ impl WebApp {
             frames: 0,
             problems,
             teach_selected: 0,
+            stabilizer: Stabilizer::default(),
         })
     }
 
@@ -427,7 +437,7 @@ impl eframe::App for WebApp {
                 .renderer
                 .visible_depth()
                 .filter(|_| self.settings.render.depth_range);
-            let plan = build_plan_visible(
+            let plan = self.stabilizer.plan(
                 &camera,
                 &light,
                 Some(&self.scene.bounds),
@@ -438,6 +448,13 @@ impl eframe::App for WebApp {
             match plan {
                 Ok(plan) => {
                     if let Some(view) = &self.view {
+                        // Shimmer is measured live while a path plays (and in its view).
+                        let playing =
+                            self.settings.camera == CameraMode::Path && self.settings.playing;
+                        let render = RenderSettings {
+                            shimmer: self.settings.render.shimmer || playing,
+                            ..self.settings.render
+                        };
                         let stats = self.renderer.render(
                             &rs.device,
                             &rs.queue,
@@ -446,7 +463,7 @@ impl eframe::App for WebApp {
                             &self.gpu_scene,
                             &plan,
                             &camera,
-                            &self.settings.render,
+                            &render,
                         );
                         ui.painter().image(
                             view.id,
@@ -473,6 +490,20 @@ impl eframe::App for WebApp {
                             .renderer
                             .last_pass_times()
                             .map(|t| (t.shadow_ms, t.main_ms));
+                        let live = render.shimmer || render.view == ViewMode::Shimmer;
+                        f.shimmer = self
+                            .renderer
+                            .last_shimmer()
+                            .filter(|_| live)
+                            .map(|c| (c.flip_rate(), c.seen_both));
+                        f.measured_m = self
+                            .renderer
+                            .last_error_stats()
+                            .filter(|_| render.measure)
+                            .map(|e| (e.max_m, e.p95_m));
+                        f.stable_rebuilds = settings
+                            .stable
+                            .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
                     }
                 }
                 Err(e) => {
@@ -536,6 +567,19 @@ impl eframe::App for WebApp {
         } else {
             "1"
         };
+        let stable = if self.settings.method.stable {
+            "1"
+        } else {
+            "0"
+        };
+        let flips = self
+            .figures
+            .shimmer
+            .map_or_else(|| "none".to_string(), |(r, _)| format!("{r}"));
+        let measured_m = self
+            .figures
+            .measured_m
+            .map_or_else(|| "none".to_string(), |(m, _)| format!("{m}"));
         status(|el| {
             let _ = el.set_attribute("data-state", "running");
             let _ = el.set_attribute("data-frames", &frames.to_string());
@@ -545,6 +589,9 @@ impl eframe::App for WebApp {
             let _ = el.set_attribute("data-errors", &errors.to_string());
             let _ = el.set_attribute("data-fit", fit);
             let _ = el.set_attribute("data-left-out", left_out);
+            let _ = el.set_attribute("data-stable", stable);
+            let _ = el.set_attribute("data-flips", &flips);
+            let _ = el.set_attribute("data-measured-m", &measured_m);
         });
         ui.ctx().request_repaint();
     }

@@ -43,16 +43,20 @@ pub enum ViewMode {
     Error,
     /// The depth atlas with each subdivision's rectangle outlined.
     Atlas,
+    /// The final image with the pixels whose shadow changed since the previous frame marked
+    /// (live probes of [`shimmer`]; needs compute shaders).
+    Shimmer,
 }
 
 impl ViewMode {
     /// Every view, in menu order.
-    pub const ALL: [ViewMode; 5] = [
+    pub const ALL: [ViewMode; 6] = [
         ViewMode::Final,
         ViewMode::Subdivisions,
         ViewMode::Texels,
         ViewMode::Error,
         ViewMode::Atlas,
+        ViewMode::Shimmer,
     ];
 
     /// Lower-case name (command line, URL).
@@ -63,12 +67,13 @@ impl ViewMode {
             ViewMode::Texels => "texels",
             ViewMode::Error => "error",
             ViewMode::Atlas => "atlas",
+            ViewMode::Shimmer => "shimmer",
         }
     }
 
     fn shader_index(self) -> u32 {
         match self {
-            ViewMode::Final | ViewMode::Atlas => 0,
+            ViewMode::Final | ViewMode::Atlas | ViewMode::Shimmer => 0,
             ViewMode::Subdivisions => 1,
             ViewMode::Texels => 2,
             ViewMode::Error => 3,
@@ -83,7 +88,9 @@ impl std::str::FromStr for ViewMode {
             .into_iter()
             .find(|v| v.name() == s)
             .ok_or_else(|| {
-                format!("unknown view '{s}' (expected final, subdivisions, texels, error or atlas)")
+                format!(
+                    "unknown view '{s}' (expected final, subdivisions, texels, error, atlas or shimmer)"
+                )
             })
     }
 }
@@ -133,6 +140,10 @@ pub struct RenderSettings {
     /// Whether to reduce the depth buffer to the visible depth range (for
     /// [`crate::math::build_plan_visible`]; off: no compute pass). Needs compute shaders.
     pub depth_range: bool,
+    /// Whether to measure shimmer live ([`shimmer::Shimmer::live`]: this frame's map against
+    /// the previous frame's pixels), as the shimmer view always does. Needs compute shaders.
+    #[serde(default)]
+    pub shimmer: bool,
 }
 
 impl Default for RenderSettings {
@@ -147,6 +158,7 @@ impl Default for RenderSettings {
             shadows: true,
             measure: false,
             depth_range: false,
+            shimmer: false,
         }
     }
 }
@@ -525,6 +537,11 @@ impl Renderer {
         self.shimmer.as_mut()
     }
 
+    /// The shimmer counts read asynchronously (browser), a few frames old.
+    pub fn last_shimmer(&self) -> Option<shimmer::ShimmerCounts> {
+        self.shimmer.as_ref().and_then(|s| s.last)
+    }
+
     /// Reads the shimmer counts of the last frame, blocking.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read_shimmer(&self, device: &wgpu::Device) -> Option<shimmer::ShimmerCounts> {
@@ -822,6 +839,28 @@ impl Renderer {
 
         let view = settings.view;
         let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
+        let live = (settings.shimmer || view == ViewMode::Shimmer) && self.measure_supported;
+        if live
+            && self
+                .shimmer
+                .as_ref()
+                .is_none_or(|sh| sh.live_size().is_some_and(|s| s != size))
+        {
+            self.shimmer = Some(shimmer::Shimmer::live(
+                device,
+                size,
+                self.color_format,
+                settings.pcf,
+            ));
+        }
+        if !live
+            && self
+                .shimmer
+                .as_ref()
+                .is_some_and(|sh| sh.live_size().is_some())
+        {
+            self.shimmer = None;
+        }
         let probing = self.shimmer.is_some() && view != ViewMode::Atlas;
         // The depth range needs compute shaders too, and a main pass that writes depth.
         let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
@@ -1004,17 +1043,19 @@ impl Renderer {
             None => false,
         };
         let probe_copy = match self.shimmer.as_mut().filter(|_| probing) {
-            Some(sh) => sh.encode(
-                device,
-                queue,
-                &mut encoder,
-                &self.frame_buf,
-                &self.subs_buf,
-                atlas_view,
-                &self.compare_sampler,
-                depth_view,
-                (cam.near, cam.far),
-            ),
+            Some(sh) => {
+                let inputs = shimmer::ProbeInputs {
+                    frame: &self.frame_buf,
+                    subdivisions: &self.subs_buf,
+                    atlas: atlas_view,
+                    compare: &self.compare_sampler,
+                    depth: depth_view,
+                    near_far: (cam.near, cam.far),
+                    rel_from_clip: clip_from_world.inverse(),
+                };
+                let overlay = (view == ViewMode::Shimmer).then_some(target);
+                sh.encode(device, queue, &mut encoder, &inputs, overlay)
+            }
             None => false,
         };
         let error_ts = ts.map(|t| wgpu::ComputePassTimestampWrites {

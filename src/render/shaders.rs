@@ -32,6 +32,11 @@ pub fn atlas_view() -> String {
     format!("{COMMON}\n{}", include_str!("../../wgsl/atlas.wgsl"))
 }
 
+/// The shimmer view's overlay (self-contained).
+pub fn shimmer_view() -> String {
+    include_str!("../../wgsl/shimmer_view.wgsl").to_string()
+}
+
 /// The error statistics reduction (compute, self-contained).
 pub fn error_stats() -> String {
     include_str!("../../wgsl/error.wgsl").to_string()
@@ -51,5 +56,6 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("error", error_stats()),
         ("depth_range", depth_range()),
         ("probe", probe()),
+        ("shimmer_view", shimmer_view()),
     ]
 }

@@ -13,6 +13,14 @@
 //! - the sum of the PCF value's absolute change (in 1/1024 steps).
 //!
 //! Eight words come back per frame.
+//!
+//! **Live probes** ([`Shimmer::live`], the browser's figure and shimmer view): the probes are
+//! the surfaces drawn at the previous frame's pixels, captured from its depth buffer (position
+//! from the inverse projection, normal from the neighbouring pixels) and classified in its map;
+//! each frame compares them in its own map, then captures its own pixels for the next. The same
+//! measure as the bench's with the probe set renewed every frame, so it follows a camera that
+//! travels far; a flipped probe also marks its pixel for the shimmer view's overlay
+//! (`wgsl/shimmer_view.wgsl`).
 
 use bytemuck::{Pod, Zeroable};
 use glam::DVec3;
@@ -39,7 +47,9 @@ pub struct Probe {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ProbeFrameUniform {
-    /// x probes, y 1 on the first frame.
+    /// Eye-relative position from camera clip space (live capture).
+    pub rel_from_clip: [[f32; 4]; 4],
+    /// x probes, y 1 on the first frame, z width of the capture grid.
     pub counts: [u32; 4],
     /// x near, y far, z relative depth tolerance.
     pub depth: [f32; 4],
@@ -118,8 +128,19 @@ pub struct Shimmer {
     readback: super::readback::Readback,
     count: u32,
     first: bool,
+    /// Live probes: the capture grid (the viewport) and its passes.
+    live: Option<Live>,
     /// Browser path: the counts read at an earlier frame.
     pub last: Option<ShimmerCounts>,
+}
+
+/// What live probes add: the capture pass and the shimmer view's overlay.
+struct Live {
+    size: (u32, u32),
+    capture: wgpu::ComputePipeline,
+    overlay: wgpu::RenderPipeline,
+    overlay_bgl: wgpu::BindGroupLayout,
+    overlay_uniform: wgpu::Buffer,
 }
 
 /// The probes as the shader reads them: two `vec4` each.
@@ -137,8 +158,70 @@ fn probe_words(probes: &[Probe]) -> Vec<[f32; 4]> {
 }
 
 impl Shimmer {
-    /// Uploads a probe set; the PCF value uses `pcf`'s kernel.
+    /// Uploads a fixed probe set; the PCF value uses `pcf`'s kernel.
     pub fn new(device: &wgpu::Device, probes: &[Probe], pcf: Pcf) -> Self {
+        Self::with_probes(device, &probe_words(probes), probes.len() as u32, pcf)
+    }
+
+    /// Live probes over a viewport of `size` pixels drawn in `format` (see the module docs).
+    pub fn live(
+        device: &wgpu::Device,
+        size: (u32, u32),
+        format: wgpu::TextureFormat,
+        pcf: Pcf,
+    ) -> Self {
+        let count = size.0 * size.1;
+        let words = vec![[0.0f32; 4]; 2 * count as usize];
+        let mut out = Self::with_probes(device, &words, count, pcf);
+        let (module, layout) = (out.module(device), out.pipeline_layout(device));
+        let capture = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("shimmer capture"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("cs_capture"),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &[("PCF_RADIUS", f64::from(pcf.radius()))],
+                ..Default::default()
+            },
+            cache: None,
+        });
+        let (overlay, overlay_bgl) = overlay_pipeline(device, format);
+        out.live = Some(Live {
+            size,
+            capture,
+            overlay,
+            overlay_bgl,
+            overlay_uniform: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("shimmer overlay uniform"),
+                size: 16,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+        });
+        out
+    }
+
+    /// The viewport size of live probes (`None` for a fixed set).
+    pub fn live_size(&self) -> Option<(u32, u32)> {
+        self.live.as_ref().map(|l| l.size)
+    }
+
+    fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
+        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shimmer probes"),
+            source: wgpu::ShaderSource::Wgsl(super::shaders::probe().into()),
+        })
+    }
+
+    fn pipeline_layout(&self, device: &wgpu::Device) -> wgpu::PipelineLayout {
+        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shimmer probes"),
+            bind_group_layouts: &[Some(&self.bgl)],
+            immediate_size: 0,
+        })
+    }
+
+    fn with_probes(device: &wgpu::Device, words: &[[f32; 4]], count: u32, pcf: Pcf) -> Self {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("shimmer probes"),
             source: wgpu::ShaderSource::Wgsl(super::shaders::probe().into()),
@@ -190,7 +273,7 @@ impl Shimmer {
                 compare(4),
                 depth(5),
                 uniform(6),
-                storage(7, true),
+                storage(7, false),
                 storage(8, false),
                 storage(9, false),
             ],
@@ -217,14 +300,12 @@ impl Shimmer {
             ..Default::default()
         });
         use wgpu::BufferUsages as U;
-        let words = probe_words(probes);
         // A buffer is never empty: one unused probe where there are none.
         let contents: &[u8] = if words.is_empty() {
             &[0; 32]
         } else {
-            bytemuck::cast_slice(&words)
+            bytemuck::cast_slice(words)
         };
-        let count = probes.len() as u32;
         let buf = |label, size: u64, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -256,6 +337,7 @@ impl Shimmer {
             readback: super::readback::Readback::new(device, "shimmer readback", COUNT_WORDS * 4),
             count,
             first: true,
+            live: None,
             last: None,
         }
     }
@@ -282,45 +364,32 @@ impl Shimmer {
         self.first = true;
     }
 
-    /// Encodes the probe pass after the main pass and, when the readback is free, the copy of
-    /// the counts. Returns whether it copied.
-    #[allow(clippy::too_many_arguments)]
+    /// Encodes the probe pass after the main pass and, for live probes, the shimmer view's
+    /// overlay into `overlay` (when given) and the capture of this frame's pixels; then, when
+    /// the readback is free, the copy of the counts. Returns whether it copied.
     pub(crate) fn encode(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        frame: &wgpu::Buffer,
-        subdivisions: &wgpu::Buffer,
-        atlas: &wgpu::TextureView,
-        compare: &wgpu::Sampler,
-        depth: &wgpu::TextureView,
-        near_far: (f64, f64),
+        inputs: &ProbeInputs<'_>,
+        overlay: Option<&wgpu::TextureView>,
     ) -> bool {
+        let grid_width = self.live.as_ref().map_or(0, |l| l.size.0);
         let u = ProbeFrameUniform {
-            counts: [self.count, u32::from(self.first), 0, 0],
-            depth: [near_far.0 as f32, near_far.1 as f32, SEEN_TOLERANCE, 0.0],
+            rel_from_clip: super::gpu::mat4_f32(&inputs.rel_from_clip),
+            counts: [self.count, u32::from(self.first), grid_width, 0],
+            depth: [
+                inputs.near_far.0 as f32,
+                inputs.near_far.1 as f32,
+                SEEN_TOLERANCE,
+                0.0,
+            ],
         };
+        let compared = !self.first;
         self.first = false;
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
-        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
-        use wgpu::BindingResource as R;
-        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shimmer probes"),
-            layout: &self.bgl,
-            entries: &[
-                entry(0, frame.as_entire_binding()),
-                entry(1, subdivisions.as_entire_binding()),
-                entry(2, R::TextureView(atlas)),
-                entry(3, R::Sampler(compare)),
-                entry(4, R::Sampler(&self.nearest)),
-                entry(5, R::TextureView(depth)),
-                entry(6, self.uniform.as_entire_binding()),
-                entry(7, self.probes.as_entire_binding()),
-                entry(8, self.state.as_entire_binding()),
-                entry(9, self.counts.as_entire_binding()),
-            ],
-        });
+        let bg = self.bind_group(device, inputs);
         encoder.clear_buffer(&self.counts, 0, None);
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -331,11 +400,46 @@ impl Shimmer {
             pass.set_bind_group(0, &bg, &[]);
             pass.dispatch_workgroups(self.count.div_ceil(64).max(1), 1, 1);
         }
+        if let Some(live) = &self.live {
+            if let Some(target) = overlay {
+                let grid = [live.size.0, self.count, u32::from(compared), 0];
+                queue.write_buffer(&live.overlay_uniform, 0, bytemuck::cast_slice(&grid));
+                draw_overlay(device, encoder, live, &self.state, target);
+            }
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("shimmer capture pass"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&live.capture);
+            pass.set_bind_group(0, &bg, &[]);
+            pass.dispatch_workgroups(live.size.0.div_ceil(8), live.size.1.div_ceil(8), 1);
+        }
         if !self.readback.is_idle() {
             return false;
         }
         encoder.copy_buffer_to_buffer(&self.counts, 0, &self.readback.buffer, 0, COUNT_WORDS * 4);
         true
+    }
+
+    fn bind_group(&self, device: &wgpu::Device, inputs: &ProbeInputs<'_>) -> wgpu::BindGroup {
+        let entry = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        use wgpu::BindingResource as R;
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shimmer probes"),
+            layout: &self.bgl,
+            entries: &[
+                entry(0, inputs.frame.as_entire_binding()),
+                entry(1, inputs.subdivisions.as_entire_binding()),
+                entry(2, R::TextureView(inputs.atlas)),
+                entry(3, R::Sampler(inputs.compare)),
+                entry(4, R::Sampler(&self.nearest)),
+                entry(5, R::TextureView(inputs.depth)),
+                entry(6, self.uniform.as_entire_binding()),
+                entry(7, self.probes.as_entire_binding()),
+                entry(8, self.state.as_entire_binding()),
+                entry(9, self.counts.as_entire_binding()),
+            ],
+        })
     }
 
     /// Browser path: starts mapping the readback after the submit that copied into it.
@@ -360,4 +464,127 @@ impl Shimmer {
             ShimmerCounts::from_words(&bytemuck::pod_collect_to_vec(d))
         })
     }
+}
+
+/// What the probe passes read of the renderer's frame.
+pub(crate) struct ProbeInputs<'a> {
+    /// The frame uniform.
+    pub frame: &'a wgpu::Buffer,
+    /// The subdivision uniforms.
+    pub subdivisions: &'a wgpu::Buffer,
+    /// This frame's atlas.
+    pub atlas: &'a wgpu::TextureView,
+    /// The main pass's comparison sampler (PCF).
+    pub compare: &'a wgpu::Sampler,
+    /// The main pass's depth buffer.
+    pub depth: &'a wgpu::TextureView,
+    /// The camera's near and far.
+    pub near_far: (f64, f64),
+    /// Eye-relative position from camera clip space.
+    pub rel_from_clip: glam::DMat4,
+}
+
+fn overlay_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+) -> (wgpu::RenderPipeline, wgpu::BindGroupLayout) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("shimmer overlay"),
+        source: wgpu::ShaderSource::Wgsl(super::shaders::shimmer_view().into()),
+    });
+    let f = wgpu::ShaderStages::FRAGMENT;
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("shimmer overlay"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: f,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: f,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+        ],
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("shimmer overlay"),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shimmer overlay"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_overlay"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_overlay"),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    (pipeline, bgl)
+}
+
+fn draw_overlay(
+    device: &wgpu::Device,
+    encoder: &mut wgpu::CommandEncoder,
+    live: &Live,
+    state: &wgpu::Buffer,
+    target: &wgpu::TextureView,
+) {
+    let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shimmer overlay"),
+        layout: &live.overlay_bgl,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: live.overlay_uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: state.as_entire_binding(),
+            },
+        ],
+    });
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("shimmer overlay pass"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(&live.overlay);
+    pass.set_bind_group(0, &bg, &[]);
+    pass.draw(0..3, 0..1);
 }

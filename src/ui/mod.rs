@@ -58,6 +58,12 @@ pub struct LiveFigures {
     pub teach: Option<teach::TeachingData>,
     /// Measured max and p95 of m, where the error measurement runs.
     pub measured_m: Option<(f64, f64)>,
+    /// The live shimmer figure, where it runs (a path playing, or the shimmer view): the
+    /// fraction of the previous frame's pixels whose hard shadow test flipped, and how many
+    /// were seen in both frames.
+    pub shimmer: Option<(f64, u32)>,
+    /// Stable plans: frames planned and of those rebuilt.
+    pub stable_rebuilds: Option<(u64, u64)>,
     /// Atlas side used.
     pub atlas_size: u32,
     /// The atlas rectangles.
@@ -228,6 +234,13 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                          exactly the k and the warp asked for.",
                     );
             }
+            ui.checkbox(&mut m.stable, "stable (hold the maps still)")
+                .on_hover_text(
+                    "Uniform and cascades: fixed-size maps snapped to whole texels, near/far \
+                     held. SSM, LiSPSM, TSM: the plan is built for a slightly wider view and \
+                     held while it covers the view and its error stays within 1.6x of a fresh \
+                     plan's. See the shimmer view.",
+                );
             egui::ComboBox::from_label("atlas")
                 .selected_text(format!("{0} x {0}", m.atlas_size))
                 .show_ui(ui, |ui| {
@@ -306,6 +319,15 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                 "scene bounds"
             };
             row("near / far", format!("{near:.2} / {far:.1} ({how})"));
+        }
+        if let Some((rate, seen)) = f.shimmer {
+            row(
+                "shimmer",
+                format!("{:.3}% of {seen} pixels flipped", 100.0 * rate),
+            );
+        }
+        if let Some((frames, rebuilds)) = f.stable_rebuilds {
+            row("stable plans", format!("{rebuilds} rebuilt of {frames}"));
         }
         if let Some((max, p95)) = f.measured_m {
             row("measured m", format!("max {max:.3}, p95 {p95:.3}"));

@@ -173,6 +173,7 @@ impl AppSettings {
                 }
             }
             "adaptive" => m.adaptive = parse_u32(key, value, 0, 1)? == 1,
+            "stable" => m.stable = parse_u32(key, value, 0, 1)? == 1,
             "frame" => {
                 m.frame = value
                     .parse()
@@ -262,7 +263,7 @@ impl AppSettings {
             k => format!("scene={}&", k.name()),
         };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}&adaptive={}&frame={}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}&adaptive={}&frame={}&stable={}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -291,6 +292,7 @@ impl AppSettings {
             self.teach_page.name(),
             u8::from(m.adaptive),
             m.frame.name(),
+            u8::from(m.stable),
         )
     }
 }

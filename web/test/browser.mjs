@@ -90,12 +90,15 @@ try {
       ['teach_light', `${base}&teach=1&teachpage=light`],
       ['teach_canonical', `${base}&teach=1&teachpage=canonical`],
       ['teach_curves', `${base}&teach=1&teachpage=curves`],
+      // Stable plans on the playing camera path, in the shimmer view (live flips, a few frames
+      // late: it waits longer).
+      ['stable_path', `${base}&stable=1&camera=path&play=1&view=shimmer`],
     ];
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
       const start = await frames();
       const t = Date.now();
-      await waitFrames(start + 4, LIVENESS_MS);
+      await waitFrames(start + (name.startsWith('stable') ? 12 : 4), LIVENESS_MS);
       const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
       await page.screenshot({ path: file });
