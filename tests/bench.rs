@@ -4,20 +4,30 @@ use std::process::Command;
 
 mod common;
 
-#[test]
-fn quick_bench_writes_json_markdown_and_plots() {
-    let out = std::env::temp_dir().join(format!("ssm-bench-test-{}", std::process::id()));
+/// Runs `ssm bench ARGS --out OUT`; false when it skipped for want of a GPU adapter.
+fn bench(args: &[&str], out: &std::path::Path, test: &str) -> bool {
     let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
-        .args(["bench", "--quick", "--out"])
-        .arg(&out)
+        .arg("bench")
+        .args(args)
+        .arg("--out")
+        .arg(out)
         .output()
         .expect("run ssm bench");
     let stderr = String::from_utf8_lossy(&run.stderr);
     if !run.status.success() && stderr.contains("no GPU adapter") {
-        common::skip("quick_bench", &stderr);
-        return;
+        common::skip(test, &stderr);
+        return false;
     }
     assert!(run.status.success(), "{stderr}");
+    true
+}
+
+#[test]
+fn quick_bench_writes_json_markdown_and_plots() {
+    let out = std::env::temp_dir().join(format!("ssm-bench-test-{}", std::process::id()));
+    if !bench(&["--quick"], &out, "quick_bench") {
+        return;
+    }
     let json = std::fs::read_to_string(out.join("bench.json")).expect("bench.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
     assert!(records.len() >= 30, "{} records", records.len());
@@ -153,17 +163,9 @@ fn quick_bench_writes_json_markdown_and_plots() {
 #[test]
 fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let out = std::env::temp_dir().join(format!("ssm-motion-test-{}", std::process::id()));
-    let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
-        .args(["bench", "--motion", "--quick", "--out"])
-        .arg(&out)
-        .output()
-        .expect("run ssm bench --motion");
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    if !run.status.success() && stderr.contains("no GPU adapter") {
-        common::skip("quick_motion_bench", &stderr);
+    if !bench(&["--motion", "--quick"], &out, "quick_motion_bench") {
         return;
     }
-    assert!(run.status.success(), "{stderr}");
     let json = std::fs::read_to_string(out.join("motion.json")).expect("motion.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
     // Two scenes, a camera and a light path, five methods, each stable or not.

@@ -7,9 +7,10 @@
 
 use glam::DVec2;
 
+use super::context::{Context, Draft, plane_through};
 use super::geom;
 use super::layout::{self, AtlasRect};
-use super::plan::{Context, Draft, Region, UNUSED_PLANE, plane_through};
+use super::output::{Region, UNUSED_PLANE};
 use super::warp;
 
 /// The practical split depths `z_0 = near, ..., z_k = far`.

@@ -42,9 +42,10 @@
 use glam::{DVec2, DVec3};
 
 use super::geom;
-use super::plan::{Context, Subdivision, UNUSED_PLANE};
-use super::ssm::EDGE_ON;
+use super::geom::EDGE_ON;
+use super::output::{Subdivision, UNUSED_PLANE};
 use super::types::Camera;
+use super::warp::LightBasis;
 
 /// Gradients (world units, in the light plane) of the atlas texel coordinates x and y at `p`.
 pub fn texel_gradients(sub: &Subdivision, atlas_size: u32, p: DVec3) -> (DVec3, DVec3) {
@@ -108,16 +109,10 @@ pub fn narrowest_beam_samples(
     let mut out = Vec::new();
     let lerp_steps = |n: usize| (0..n).map(move |i| i as f64 / (n.max(2) - 1) as f64);
     let nc = camera.corners_at(1.0);
-    for j in 0..4 {
+    let lit = geom::lit_side_faces(camera, d_view);
+    for j in (0..4).filter(|&j| lit[j]) {
         let (a, b) = (nc[j], nc[(j + 1) % 4]);
         let e = camera.position;
-        let mut normal = (a - e).cross(b - e).normalize();
-        if normal.dot(camera.forward) > 0.0 {
-            normal = -normal;
-        }
-        if normal.dot(d_view) >= -EDGE_ON {
-            continue;
-        }
         for fz in lerp_steps(depth_steps) {
             let z = near * (far / near).powf(fz);
             for fl in lerp_steps(lateral_steps) {
@@ -173,9 +168,15 @@ pub fn region_samples(poly: &[DVec2], per_edge: usize, grid: usize) -> Vec<DVec2
 
 /// The point of smallest view depth on the light ray through light-plane point `q` that lies
 /// in every half-space `(n, o)` (`dot(n, p) + o >= -tol`), if the ray meets their intersection.
-fn nearest_on_ray(ctx: &Context, q: DVec2, halfspaces: &[(DVec3, f64)], tol: f64) -> Option<DVec3> {
-    let d = ctx.basis.d;
-    let base = ctx.basis.unproject_dir(q);
+fn nearest_on_ray(
+    basis: &LightBasis,
+    cam: &Camera,
+    q: DVec2,
+    halfspaces: &[(DVec3, f64)],
+    tol: f64,
+) -> Option<DVec3> {
+    let d = basis.d;
+    let base = basis.unproject_dir(q);
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     for (n, o) in halfspaces {
         let a = n.dot(base) + o + tol;
@@ -194,7 +195,6 @@ fn nearest_on_ray(ctx: &Context, q: DVec2, halfspaces: &[(DVec3, f64)], tol: f64
         return None;
     }
     let (p_lo, p_hi) = (base + d * lo, base + d * hi);
-    let cam = &ctx.fitted;
     Some(if cam.view_depth(p_lo) <= cam.view_depth(p_hi) {
         p_lo
     } else {
@@ -248,10 +248,13 @@ impl PredictionFrame {
 
 /// Fills the predicted maxima of every subdivision (see the module docs): the largest extent
 /// for all, and the per-axis measure where there is no closed form.
-pub(crate) fn predict(ctx: &Context, subs: &mut [Subdivision]) {
-    let cam = &ctx.fitted;
-    let frame = &ctx.prediction;
-    let atlas = ctx.settings.atlas_size;
+pub(crate) fn predict(
+    frame: &PredictionFrame,
+    basis: &LightBasis,
+    cam: &Camera,
+    atlas: u32,
+    subs: &mut [Subdivision],
+) {
     // Light-plane samples of each subdivision: its region's vertices, edges and a grid, and the
     // frame's points, each given to the subdivision that holds it.
     let mut samples: Vec<Vec<DVec2>> = subs
@@ -259,8 +262,8 @@ pub(crate) fn predict(ctx: &Context, subs: &mut [Subdivision]) {
         .map(|s| region_samples(&s.ls_region, PREDICT_PER_EDGE, PREDICT_GRID))
         .collect();
     for p in &frame.points {
-        if let Some(i) = super::plan::select(subs, *p) {
-            samples[i].push(ctx.basis.project(*p));
+        if let Some(i) = super::output::select(subs, *p) {
+            samples[i].push(basis.project(*p));
         }
     }
     for (s, qs) in subs.iter_mut().zip(samples) {
@@ -273,7 +276,7 @@ pub(crate) fn predict(ctx: &Context, subs: &mut [Subdivision]) {
         );
         let (mut full, mut paper) = (0.0f64, DVec2::ZERO);
         for q in qs {
-            let Some(p) = nearest_on_ray(ctx, q, &halfspaces, frame.tol) else {
+            let Some(p) = nearest_on_ray(basis, cam, q, &halfspaces, frame.tol) else {
                 continue;
             };
             if cam.view_depth(p) <= 0.0 {

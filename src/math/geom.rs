@@ -136,6 +136,26 @@ const BOX_EDGES: [(usize, usize); 12] = [
     (3, 7),
 ];
 
+/// Side faces with `|dot(n, d)|` at most this are edge-on: their projection along the light
+/// has no area, and they are left out.
+pub const EDGE_ON: f64 = 1e-9;
+
+/// Which side faces of the view frustum face the light (in [`super::output::Face::ALL`] order,
+/// the edges of [`Camera::corners_at`]): those whose outward normal `n` has `dot(n, d_view) <
+/// -EDGE_ON`, where `d_view` is the light direction flipped so that view depth grows along it.
+/// These hold the narrowest pixel beam of every light ray (see [`super::ssm`]).
+pub fn lit_side_faces(camera: &Camera, d_view: DVec3) -> [bool; 4] {
+    let e = camera.position;
+    let c = camera.corners_at(1.0);
+    std::array::from_fn(|j| {
+        let mut normal = (c[j] - e).cross(c[(j + 1) % 4] - e).normalize();
+        if normal.dot(camera.forward) > 0.0 {
+            normal = -normal;
+        }
+        normal.dot(d_view) < -EDGE_ON
+    })
+}
+
 /// The frustum's six planes between depths `near` and `far`, as `(normal, offset)` with the
 /// inside where `dot(normal, p) + offset >= 0`.
 pub fn frustum_planes(camera: &Camera, near: f64, far: f64) -> [(DVec3, f64); 6] {

@@ -15,11 +15,14 @@
 
 pub mod analysis;
 pub mod cascades;
+pub(crate) mod context;
 pub mod error;
 pub mod geom;
 pub mod layout;
+pub mod output;
 pub mod plan;
 pub mod single;
+pub mod snapped;
 pub mod ssm;
 pub mod stable;
 pub mod types;

@@ -39,12 +39,10 @@
 use glam::DVec2;
 
 use super::analysis;
-use super::plan::{Context, Draft, Region, UNUSED_PLANE};
+use super::context::{Context, Draft};
+use super::output::{Region, UNUSED_PLANE};
 use super::types::Method;
-use super::warp;
-
-/// Largest warp strength used; keeps `W` finite when a method asks for a near-singular warp.
-pub(crate) const B_MAX: f64 = 1e7;
+use super::warp::{self, B_MAX};
 
 /// Builds the one subdivision of a single-map method.
 pub(crate) fn build(ctx: &Context) -> Draft {

@@ -124,15 +124,14 @@
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
 use super::analysis;
+use super::context::{Context, Draft, plane_through};
 use super::geom;
 use super::layout::{self, AtlasRect};
-use super::plan::{Context, Draft, Face, Region, UNUSED_PLANE, plane_through};
-use super::single::B_MAX;
+use super::output::{Face, Region, UNUSED_PLANE};
 use super::types::CanonicalFrame;
-use super::warp;
+use super::warp::{self, B_MAX};
 
-/// Faces with `|dot(n, d)|` at most this are edge-on and left out.
-pub const EDGE_ON: f64 = 1e-9;
+pub use super::geom::EDGE_ON;
 
 /// Relative margin of the fits to the receivers (far end of a face, lateral range of a
 /// subdivision): rounding in the canonical transform must not push a receiver off its rectangle.
@@ -151,16 +150,13 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
 
     // Drafts for the pair bottom/top (column 0) and left/right (column 1).
     let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
+    let lit = geom::lit_side_faces(cam, ctx.d_view);
     for (j, face) in Face::ALL.into_iter().enumerate() {
         // The face's warp parameter: the setting's, or its own where the plan chose one.
         let xi = ctx.face_xi[j].unwrap_or(ctx.settings.xi);
         let fa = corners[j];
         let fb = corners[(j + 1) % 4];
-        let mut normal = (fa - eye).cross(fb - eye).normalize();
-        if normal.dot(cam.forward) > 0.0 {
-            normal = -normal;
-        }
-        if normal.dot(ctx.d_view) >= -EDGE_ON {
+        if !lit[j] {
             continue; // back-facing or edge-on
         }
         let e = basis.project(eye);

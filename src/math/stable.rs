@@ -13,7 +13,7 @@
 //! `zc = ((z1^2 + r1^2) - (z0^2 + r0^2)) / (2 (z1 - z0))` (equal distance to the near and far
 //! corners, `r = z sqrt(tan_x^2 + tan_y^2)` their distance from the axis), clamped to the slab;
 //! its radius depends on `z0`, `z1` and the field of view only, so a turning camera does not
-//! resize the map. The light basis is fixed in the world ([`LightBasis::world_fixed`]), so it
+//! resize the map (the maps themselves: [`super::snapped`]). The light basis is fixed in the world ([`LightBasis::world_fixed`]), so it
 //! does not turn the grid either; and the square's corner is snapped to a multiple of the texel
 //! size, so a moving camera moves the map by whole texels: the grid stays where it was in the
 //! world. (A square of side `S = 2 R w / (w - 1)` over `w` texels holds the disc whatever the
@@ -49,17 +49,18 @@
 //!   all; at a rebuild it changes as much as a refit would. The flip rate falls with the
 //!   number of frames a plan is held.
 //!
-//! A light that moves changes every plan (the light basis), stable or not.
+//! A light that moves changes every plan (the light basis), stable or not: while it moves, the
+//! held plans give way to the fresh plan of each frame (holding would only cost their margins).
 
-use glam::{DMat3, DVec2, DVec3};
+use glam::DVec3;
 
-use super::cascades;
+use super::context::{self, Overrides};
+use super::error;
 use super::geom;
-use super::layout::{self, AtlasRect};
-use super::plan::{self, Context, Draft, Overrides, PlanError, ShadowPlan};
+use super::output::{PlanError, ShadowPlan};
+use super::plan;
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
 use super::warp::LightBasis;
-use super::{error, single};
 
 /// Ratio of the geometric grid that stable near and far distances are quantised on.
 pub const RANGE_STEP: f64 = 1.189_207_115_002_721; // 2^(1/4)
@@ -109,6 +110,8 @@ pub struct Stabilizer {
     pub params: StableParams,
     range: Option<(f64, f64)>,
     held: Option<Held>,
+    /// The light of the previous frame.
+    last_light: Option<DVec3>,
     /// Frames planned since the last reset.
     pub frames: u64,
     /// Of those, the frames whose plan was new (not the previous frame's matrices).
@@ -183,6 +186,14 @@ impl Stabilizer {
         fresh: ShadowPlan,
     ) -> Result<ShadowPlan, PlanError> {
         if fresh.subdivisions.is_empty() {
+            self.held = None;
+            self.rebuilds += 1;
+            return Ok(fresh);
+        }
+        // A moving light changes every plan: holding one would only cost its margins.
+        let light_moved = self.last_light.is_some_and(|l| l != fresh.light_dir);
+        self.last_light = Some(fresh.light_dir);
+        if light_moved {
             self.held = None;
             self.rebuilds += 1;
             return Ok(fresh);
@@ -296,7 +307,7 @@ fn predict_for(
         range: None,
     };
     let settings = h.plan.settings;
-    let Ok(ctx) = plan::context(camera, light, bounds, visible_depth, &settings, &overrides)?
+    let Ok(ctx) = context::context(camera, light, bounds, visible_depth, &settings, &overrides)?
     else {
         return Ok(None);
     };
@@ -305,7 +316,13 @@ fn predict_for(
         s.predicted.analytic = false;
         s.predicted.m_max_paper = 0.0;
     }
-    error::predict(&ctx, &mut subs);
+    error::predict(
+        &ctx.prediction,
+        &ctx.basis,
+        &ctx.fitted,
+        ctx.settings.atlas_size,
+        &mut subs,
+    );
     let m = subs.iter().map(|s| s.predicted.m_max).fold(0.0, f64::max);
     let paper = subs
         .iter()
@@ -314,89 +331,9 @@ fn predict_for(
     Ok(Some((m, paper)))
 }
 
-/// The bounding sphere of the view frustum's slab `[z0, z1]`: its centre's view depth and its
-/// radius (see the module docs).
-pub fn slab_sphere(camera: &Camera, z0: f64, z1: f64) -> (f64, f64) {
-    let q = camera.tan_half_fov_x().hypot(camera.tan_half_fov_y());
-    let (r0, r1) = (z0 * q, z1 * q);
-    let zc = ((z1 * z1 + r1 * r1) - (z0 * z0 + r0 * r0)) / (2.0 * (z1 - z0).max(1e-300));
-    let zc = zc.clamp(z0, z1);
-    let radius = (z1 - zc).hypot(r1).max((zc - z0).hypot(r0));
-    (zc, radius)
-}
-
-/// The light plane to unit square map of the snapped square around the sphere of `[z0, z1]`
-/// over `rect` (see the module docs).
-fn snapped_square(ctx: &Context, z0: f64, z1: f64, rect: &AtlasRect) -> DMat3 {
-    let cam = &ctx.fitted;
-    let (zc, radius) = slab_sphere(cam, z0, z1);
-    let centre = ctx.basis.project(cam.position + cam.forward * zc);
-    let (w, h) = (f64::from(rect.w.max(2)), f64::from(rect.h.max(2)));
-    let side = DVec2::new(2.0 * radius * w / (w - 1.0), 2.0 * radius * h / (h - 1.0));
-    let texel = side / DVec2::new(w, h);
-    let low = centre - DVec2::splat(radius);
-    let corner = (low / texel).floor() * texel;
-    // a = (u - corner.x) / side.x, s = (v - corner.y) / side.y.
-    DMat3::from_cols(
-        DVec3::new(1.0 / side.x, 0.0, 0.0),
-        DVec3::new(0.0, 1.0 / side.y, 0.0),
-        DVec3::new(-corner.x / side.x, -corner.y / side.y, 1.0),
-    )
-}
-
-/// Uniform and cascades, stable: every map a snapped square (cascades in a fixed grid of `k`
-/// cells, one per cascade, whether or not it holds receivers this frame).
-pub(crate) fn snapped_maps(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
-    let cam = &ctx.fitted;
-    let s = &ctx.settings;
-    if s.method != Method::Cascades {
-        let rect = AtlasRect {
-            x: 0,
-            y: 0,
-            w: s.atlas_size,
-            h: s.atlas_size,
-        };
-        let mut draft = single::build(ctx);
-        draft.h = snapped_square(ctx, cam.near, cam.far, &rect);
-        return (vec![draft], vec![rect]);
-    }
-    let z = cascades::split_depths(cam.near, cam.far, s.k, s.lambda);
-    let cells = layout::grid(s.atlas_size, s.gutter, z.len() - 1);
-    let (drafts, _) = cascades::build(ctx);
-    drafts
-        .into_iter()
-        .filter_map(|mut d| {
-            let super::plan::Region::Cascade { index } = d.region else {
-                return None;
-            };
-            let i = index as usize;
-            let rect = *cells.get(i)?;
-            d.h = snapped_square(ctx, z[i], z[i + 1], &rect);
-            Some((d, rect))
-        })
-        .unzip()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_slab_sphere_holds_every_corner_and_is_tight() {
-        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
-        for (z0, z1) in [(0.1, 100.0), (1.0, 2.0), (5.0, 5.5)] {
-            let (zc, r) = slab_sphere(&cam, z0, z1);
-            let c = cam.position + cam.forward * zc;
-            let far = cam
-                .corners_at(z0)
-                .into_iter()
-                .chain(cam.corners_at(z1))
-                .map(|p| (p - c).length())
-                .fold(0.0, f64::max);
-            assert!(far <= r * (1.0 + 1e-12), "{far} > {r}");
-            assert!(far >= r * (1.0 - 1e-9), "sphere not tight: {far} < {r}");
-        }
-    }
 
     #[test]
     fn the_held_range_has_hysteresis() {

@@ -21,6 +21,9 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::types::Camera;
 
+/// Largest warp strength used; keeps `W` finite when a method asks for a near-singular warp.
+pub(crate) const B_MAX: f64 = 1e7;
+
 /// An orthonormal light basis: `u, v` span the light plane, `d` is the light direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightBasis {

@@ -25,7 +25,7 @@ use serde::Serialize;
 
 use super::super::headless::{Gpu, Target, render_frame};
 use super::MethodConfig;
-use crate::math::{Camera, Light, Method, MethodSettings, Stabilizer};
+use crate::math::{Camera, Light, Method, MethodSettings, Stabilizer, StableParams};
 use crate::render::shimmer::Probe;
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
@@ -33,6 +33,42 @@ use crate::scene::{Scene, SceneKind};
 
 /// How fast the light turns on the `light` path, degrees per frame.
 pub const LIGHT_DEG_PER_FRAME: f64 = 0.1;
+
+/// The margins a stable SSM run is measured with besides the default (full bench, camera paths
+/// only): what each idea of `crate::math::stable` is worth.
+pub fn variants() -> Vec<(&'static str, StableParams)> {
+    let d = StableParams::default();
+    vec![
+        ("default", d),
+        (
+            "no widening",
+            StableParams {
+                push_back: 0.0,
+                fov_margin_deg: 0.0,
+                depth_margin: 0.0,
+                ..d
+            },
+        ),
+        (
+            "tight",
+            StableParams {
+                push_back: 0.25,
+                fov_margin_deg: 2.0,
+                depth_margin: 0.1,
+                growth: 1.3,
+            },
+        ),
+        (
+            "wide",
+            StableParams {
+                push_back: 1.0,
+                fov_margin_deg: 8.0,
+                depth_margin: 0.5,
+                growth: 2.5,
+            },
+        ),
+    ]
+}
 
 /// Path parameter per frame: the demo plays a loop in 60 s, at 60 frames a second.
 const PATH_T_PER_FRAME: f64 = 1.0 / 3600.0;
@@ -52,6 +88,8 @@ pub struct MotionRecord {
     pub atlas: u32,
     /// The stable variant.
     pub stable: bool,
+    /// The held plans' margins of a stable SSM run ([`VARIANTS`]); `default` elsewhere.
+    pub variant: &'static str,
     /// `camera` or `light`.
     pub path: &'static str,
     /// Light-view angle of the first frame, degrees.
@@ -209,7 +247,16 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
                 .camera(aspect, height)
         };
         let first = cam_at(0);
-        warm_up(&gpu, &mut renderer, &target, &gpu_scene, &scene, &first)?;
+        let atlas = sw.atlas.min(renderer.max_atlas());
+        warm_up(
+            &gpu,
+            &mut renderer,
+            &target,
+            &gpu_scene,
+            &scene,
+            &first,
+            atlas,
+        )?;
         let azimuth = scene.light_azimuth_deg.to_radians();
         let mut paths = Vec::new();
         for &angle in &sw.angles {
@@ -253,7 +300,17 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
                         stable,
                         ..Default::default()
                     };
-                    records.push(run_path(&gpu, &mut renderer, &target, &run, settings)?);
+                    let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
+                        variants()
+                    } else {
+                        vec![("default", StableParams::default())]
+                    };
+                    for (variant, params) in tried {
+                        let stab = Stabilizer::new(params);
+                        let mut r = run_path(&gpu, &mut renderer, &target, &run, settings, stab)?;
+                        r.variant = variant;
+                        records.push(r);
+                    }
                 }
             }
         }
@@ -278,7 +335,9 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
     ))
 }
 
-/// A few untimed frames of a new scene (pipelines, buffers and the driver's caches warm up).
+/// A few untimed frames of a new scene (pipelines, buffers and the driver's caches warm up), at
+/// the atlas size the runs use: the first run after a change of the atlas size was measured at
+/// 10x its frame time on lavapipe with the probes on (not seen without them).
 fn warm_up(
     gpu: &Gpu,
     renderer: &mut Renderer,
@@ -286,12 +345,17 @@ fn warm_up(
     gpu_scene: &GpuScene,
     scene: &Scene,
     cam: &Camera,
+    atlas: u32,
 ) -> Result<(), String> {
     renderer.set_probes(&gpu.device, None, crate::render::Pcf::X3);
     let light = scene.default_light(cam);
-    let plan =
-        crate::math::build_plan(cam, &light, Some(&scene.bounds), &MethodSettings::default())
-            .map_err(|e| e.to_string())?;
+    let settings = MethodSettings {
+        method: Method::Uniform,
+        atlas_size: atlas,
+        ..Default::default()
+    };
+    let plan = crate::math::build_plan(cam, &light, Some(&scene.bounds), &settings)
+        .map_err(|e| e.to_string())?;
     let rs = RenderSettings {
         measure: true,
         depth_range: true,
@@ -310,6 +374,7 @@ fn run_path(
     target: &Target,
     run: &PathRun,
     settings: MethodSettings,
+    mut stab: Stabilizer,
 ) -> Result<MotionRecord, String> {
     let rs = RenderSettings {
         measure: true,
@@ -317,7 +382,6 @@ fn run_path(
         ..Default::default()
     };
     renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
-    let mut stab = Stabilizer::default();
     let mut visible = None;
     let (mut flips, mut flips_all, mut pcf, mut seen) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -365,6 +429,7 @@ fn run_path(
         xi,
         atlas: settings.atlas_size,
         stable: settings.stable,
+        variant: "default",
         path: run.name,
         light_view_angle_deg: run.angle,
         frames: run.frames.len(),
@@ -438,7 +503,11 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             r.light_view_angle_deg,
             r.method.name(),
             r.k.map(|k| format!(" k{k}")).unwrap_or_default(),
-            if r.stable { "yes" } else { "no" },
+            match (r.stable, r.variant) {
+                (false, _) => "no".to_string(),
+                (true, "default") => "yes".to_string(),
+                (true, v) => format!("yes ({v})"),
+            },
             100.0 * r.flip_mean,
             100.0 * r.flip_p99,
             r.pcf_delta_mean,
@@ -451,6 +520,56 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
         ));
     }
     md.push_str(&goal(records));
+    md.push_str(&variants_table(records));
+    md
+}
+
+/// Stable SSM's margins compared (camera paths): geometric means over scenes and angles of
+/// the flip rate (each floored at 1e-6, so a zero counts) and of the mean max m.
+fn variants_table(records: &[MotionRecord]) -> String {
+    let runs = |v: &str| -> Vec<&MotionRecord> {
+        records
+            .iter()
+            .filter(|r| r.method == Method::Ssm && r.stable && r.path == "camera" && r.variant == v)
+            .collect()
+    };
+    if runs("no widening").is_empty() {
+        return String::new();
+    }
+    let geo =
+        |v: &[f64]| (v.iter().map(|x| x.max(1e-6).ln()).sum::<f64>() / v.len().max(1) as f64).exp();
+    let mut md = String::from(
+        "\n### Stable SSM: what each idea is worth (camera paths)\n\n\
+         Geometric means over the scenes and angles (flip rates floored at 1e-6 %).\n\n\
+         | variant | push back | fov margin | growth | flips % | max m mean | rebuilt frames |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let unstable: Vec<&MotionRecord> = records
+        .iter()
+        .filter(|r| r.method == Method::Ssm && !r.stable && r.path == "camera")
+        .collect();
+    let mut row = |name: &str, p: Option<StableParams>, rs: &[&MotionRecord]| {
+        let flips: Vec<f64> = rs.iter().map(|r| 100.0 * r.flip_mean).collect();
+        let m: Vec<f64> = rs.iter().map(|r| r.max_m_mean).collect();
+        let rebuilt: u64 = rs.iter().map(|r| r.rebuilds).sum();
+        let frames: usize = rs.iter().map(|r| r.frames).sum();
+        let (pb, fov, g) = p.map_or(("-".into(), "-".into(), "-".into()), |p| {
+            (
+                format!("{}", p.push_back),
+                format!("{}", p.fov_margin_deg),
+                format!("{}", p.growth),
+            )
+        });
+        md.push_str(&format!(
+            "| {name} | {pb} | {fov} | {g} | {:.4} | {:.3} | {rebuilt}/{frames} |\n",
+            geo(&flips),
+            geo(&m)
+        ));
+    };
+    row("not stable", None, &unstable);
+    for (name, p) in variants() {
+        row(name, Some(p), &runs(name));
+    }
     md
 }
 
@@ -469,6 +588,7 @@ pub fn goal(records: &[MotionRecord]) -> String {
             r.scene == scene
                 && r.method == method
                 && r.stable
+                && r.variant == "default"
                 && r.path == "camera"
                 && (r.light_view_angle_deg - 5.0).abs() < 1e-9
         })

@@ -1,0 +1,211 @@
+//! What the method builders share: the validated inputs of one frame and what is derived from
+//! them once (the light basis, the fitted camera, the receiver volume, the light depth range,
+//! what the error prediction samples), and the draft a method makes of each subdivision.
+
+use glam::{DMat3, DVec2, DVec3, DVec4};
+
+use super::error;
+use super::geom;
+use super::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
+use super::types::{Aabb, Camera, Light, MethodSettings};
+use super::warp::LightBasis;
+
+/// What the method builders share: the validated inputs and derived frame. The adaptive choice
+/// ([`choose`]) builds its candidates by changing `settings` and `face_xi` in place; everything
+/// else is the frame's, computed once.
+pub(crate) struct Context {
+    pub settings: MethodSettings,
+    pub basis: LightBasis,
+    /// The light direction flipped, if needed, so that view depth grows along it (`d'` in
+    /// [`super::ssm`]).
+    pub d_view: DVec3,
+    /// Angle between the light and the view direction, degrees.
+    pub angle_deg: f64,
+    /// The camera with near/far fitted to the bounds.
+    pub fitted: Camera,
+    /// World-space vertices of the receiver volume.
+    pub receivers: Vec<DVec3>,
+    /// Their convex hull in the light plane.
+    pub receivers_hull: Vec<DVec2>,
+    /// Smallest light depth of any caster (scene bounds) or receiver.
+    pub w_min: f64,
+    /// Largest light depth of any receiver.
+    pub w_max: f64,
+    /// The scene bounds, if given.
+    pub bounds: Option<Aabb>,
+    /// SSM: a warp parameter per face ([`Face::ALL`] order) that replaces `settings.xi`, where
+    /// the plan chose one (see [`PlanChoice::unsheared`]).
+    pub face_xi: [Option<f64>; 4],
+    /// What [`error::predict`] samples, the same for every candidate of a frame.
+    pub prediction: error::PredictionFrame,
+}
+
+/// A subdivision before layout: its region and warp to the unit square.
+#[derive(Clone)]
+pub(crate) struct Draft {
+    pub region: Region,
+    /// Light plane -> unit square `(a, s)`, with `W >= 1` over the region.
+    pub h: DMat3,
+    pub planes: [DVec4; 4],
+    pub ls_region: Vec<DVec2>,
+    pub alpha: f64,
+    pub n: Option<f64>,
+    /// For SSM: the analytic errors at unit resolution (`m * rect side`) along `t` (the unit
+    /// square's `a`) and `s`.
+    pub unit_error: Option<(f64, f64)>,
+    /// Whether the layout turned the rectangle: `s` along the atlas x axis, `a` along y.
+    pub transposed: bool,
+}
+
+/// Relative margin put around a visible depth range (see [`build_plan_visible`]): the range is
+/// a frame old, so a moving camera may see a little nearer or farther than it says.
+pub const VISIBLE_MARGIN: f64 = 0.1;
+
+/// What the stable planner ([`super::stable`]) changes of a frame's inputs.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Overrides {
+    /// The light basis to use instead of the camera's ([`LightBasis::new`]).
+    pub basis: Option<LightBasis>,
+    /// Near and far as given: not fitted to the bounds or the visible depth; the light depth
+    /// range is then the scene bounds' (constant for a static scene and light).
+    pub range: Option<(f64, f64)>,
+}
+
+/// A plan without subdivisions for the context's frame.
+pub(crate) fn empty_plan(ctx: &Context) -> ShadowPlan {
+    let settings = &ctx.settings;
+    ShadowPlan {
+        settings: *settings,
+        light_from_world: ctx.basis.light_from_world(),
+        light_dir: ctx.basis.d,
+        light_view_angle_deg: ctx.angle_deg,
+        near: ctx.fitted.near,
+        far: ctx.fitted.far,
+        atlas_size: settings.atlas_size,
+        subdivisions: Vec::new(),
+        predicted_max_m: 0.0,
+        predicted_max_m_paper: 0.0,
+        choice: PlanChoice::as_asked(settings),
+        atlas_used: 0.0,
+        ls_depth_range: (0.0, 0.0),
+    }
+}
+
+/// The validated inputs and derived frame of one plan: `Err` holds the empty plan of a view
+/// frustum without receivers.
+pub(crate) fn context(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    settings: &MethodSettings,
+    overrides: &Overrides,
+) -> Result<Result<Context, ShadowPlan>, PlanError> {
+    camera.validate().map_err(PlanError)?;
+    settings.validate().map_err(PlanError)?;
+    let d = light
+        .direction
+        .try_normalize()
+        .filter(|d| d.is_finite())
+        .ok_or_else(|| PlanError("light direction must be a finite, non-zero vector".into()))?;
+    if let Some(b) = bounds
+        && !(b.min.is_finite() && b.max.is_finite() && b.min.cmple(b.max).all())
+    {
+        return Err(PlanError(
+            "scene bounds must be finite with min <= max".into(),
+        ));
+    }
+    let basis = overrides
+        .basis
+        .unwrap_or_else(|| LightBasis::new(d, camera));
+    let d_view = if d.dot(camera.forward) >= 0.0 { d } else { -d };
+    let angle_deg = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
+    let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range);
+    let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
+    let receivers = if receivers.len() >= 3 { receivers } else { all };
+    let receivers_hull = geom::convex_hull(
+        &receivers
+            .iter()
+            .map(|p| basis.project(*p))
+            .collect::<Vec<_>>(),
+    );
+    let depths = |pts: &mut dyn Iterator<Item = DVec3>| {
+        pts.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let w = basis.depth(p);
+            (lo.min(w), hi.max(w))
+        })
+    };
+    let (mut w_min, mut w_max) = depths(&mut receivers.iter().copied());
+    if let Some(b) = bounds {
+        let (lo, hi) = depths(&mut b.corners().into_iter());
+        w_min = w_min.min(lo);
+        if overrides.range.is_some() {
+            // Stable: the bounds' range, whatever the receivers of this frame are.
+            (w_min, w_max) = (lo, hi);
+        }
+    }
+    let prediction = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
+    let ctx = Context {
+        settings: *settings,
+        basis,
+        d_view,
+        angle_deg,
+        fitted,
+        receivers,
+        receivers_hull,
+        w_min,
+        w_max,
+        bounds: bounds.copied(),
+        face_xi: [None; 4],
+        prediction,
+    };
+    if ctx.receivers.is_empty() {
+        return Ok(Err(empty_plan(&ctx)));
+    }
+    Ok(Ok(ctx))
+}
+
+/// The camera with near and far fitted to the receivers (a smaller far/near ratio helps every
+/// method), and the receiver volume's vertices before the fit. `range` replaces the fit.
+fn fit_depth(
+    camera: &Camera,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    range: Option<(f64, f64)>,
+) -> (Camera, Vec<DVec3>) {
+    let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
+    let mut fitted = *camera;
+    if let Some((near, far)) = range {
+        fitted.near = near.max(camera.near).min(camera.far);
+        fitted.far = far.min(camera.far).max(fitted.near * (1.0 + 1e-6));
+        return (fitted, all);
+    }
+    if all.is_empty() {
+        return (fitted, all);
+    }
+    let (zmin, zmax) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let z = camera.view_depth(*p);
+            (lo.min(z), hi.max(z))
+        });
+    let (zmin, zmax) = match visible_depth {
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (
+            zmin.max(lo * (1.0 - VISIBLE_MARGIN)),
+            zmax.min(hi * (1.0 + VISIBLE_MARGIN)),
+        ),
+        _ => (zmin, zmax),
+    };
+    fitted.near = zmin.max(camera.near).min(camera.far);
+    fitted.far = zmax.min(camera.far).max(fitted.near * (1.0 + 1e-6));
+    (fitted, all)
+}
+
+/// A world-space plane parallel to nothing in particular: `(n, -dot(n, p0))` with `n` unit, or
+/// [`UNUSED_PLANE`] when `n` is degenerate.
+pub(crate) fn plane_through(normal: DVec3, p0: DVec3) -> DVec4 {
+    match normal.try_normalize() {
+        Some(n) => n.extend(-n.dot(p0)),
+        None => UNUSED_PLANE,
+    }
+}
