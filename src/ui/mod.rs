@@ -111,7 +111,16 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
         ui.colored_label(egui::Color32::from_rgb(230, 110, 90), m);
     }
     ui.separator();
+    scene_section(ui, s, &mut changes);
+    light_section(ui, s);
+    method_section(ui, s);
+    shading_section(ui, s);
+    ui.separator();
+    figures(ui, f);
+    changes
+}
 
+fn scene_section(ui: &mut egui::Ui, s: &mut AppSettings, changes: &mut PanelChanges) {
     egui::CollapsingHeader::new("Scene and camera")
         .default_open(true)
         .show(ui, |ui| {
@@ -150,7 +159,9 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                 changes.reset_camera = true;
             }
         });
+}
 
+fn light_section(ui: &mut egui::Ui, s: &mut AppSettings) {
     egui::CollapsingHeader::new("Light")
         .default_open(true)
         .show(ui, |ui| {
@@ -178,7 +189,9 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                 );
             }
         });
+}
 
+fn method_section(ui: &mut egui::Ui, s: &mut AppSettings) {
     egui::CollapsingHeader::new("Method")
         .default_open(true)
         .show(ui, |ui| {
@@ -249,7 +262,9 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
                     }
                 });
         });
+}
 
+fn shading_section(ui: &mut egui::Ui, s: &mut AppSettings) {
     egui::CollapsingHeader::new("Shading and view")
         .default_open(true)
         .show(ui, |ui| {
@@ -283,8 +298,10 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
             ui.checkbox(&mut s.teach_window, "teaching window")
                 .on_hover_text("The light's view of the frustum, a subdivision in canonical space with its warp, the paper's error curves.");
         });
+}
 
-    ui.separator();
+/// The live figures, in a grid, and what the plan left out below it.
+fn figures(ui: &mut egui::Ui, f: &LiveFigures) {
     egui::Grid::new("figures").num_columns(2).show(ui, |ui| {
         let mut row = |k: &str, v: String| {
             ui.label(k);
@@ -337,7 +354,6 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
         // Wrapped below the grid: a long line in a grid cell would widen the whole panel.
         ui.add(egui::Label::new(format!("Left out: {}.", f.choice)).wrap());
     }
-    changes
 }
 
 /// The atlas debug window: the atlas image with each rectangle labelled with its region, its
