@@ -36,7 +36,7 @@ pub fn from_words(words: [u32; 2], near: f64, far: f64) -> Option<(f64, f64)> {
 impl DepthRange {
     /// Creates the pipeline and buffers.
     pub fn new(device: &wgpu::Device) -> Self {
-        let (pipeline, bgl) = super::compute_pipeline(
+        let (pipeline, bgl) = super::resources::compute_pipeline(
             device,
             "depth range",
             super::shaders::depth_range(),

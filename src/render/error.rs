@@ -144,7 +144,7 @@ impl ErrorMeasure {
 
     /// Creates the target and the reduction for frames of `size`.
     pub fn new(device: &wgpu::Device, size: (u32, u32)) -> Self {
-        let (texture, view) = super::texture_2d(
+        let (texture, view) = super::resources::texture_2d(
             device,
             "error measurement target",
             size,
@@ -153,7 +153,7 @@ impl ErrorMeasure {
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
         );
-        let (pipeline, bgl) = super::compute_pipeline(
+        let (pipeline, bgl) = super::resources::compute_pipeline(
             device,
             "error statistics",
             super::shaders::error_stats(),

@@ -13,172 +13,28 @@
 //!    View and PCF are pipeline constants: what is off costs nothing.
 //! 3. **atlas** (only in [`ViewMode::Atlas`]): the depth atlas with the rectangles outlined.
 
+pub mod culling;
 pub mod depth_range;
 pub mod error;
 pub mod gpu;
 pub mod readback;
+pub mod resources;
+pub mod settings;
 pub mod shaders;
 pub mod shimmer;
+mod uniforms;
 
 use std::collections::HashMap;
 
 use serde::Serialize;
 use wgpu::util::DeviceExt;
 
-use crate::math::{AtlasRect, Camera, ShadowPlan, geom};
+use crate::math::{AtlasRect, Camera, ShadowPlan};
 use crate::scene::{Object, Scene, Vertex};
 use gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
-
-/// What the main pass shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ViewMode {
-    /// The lit, shadowed image.
-    Final,
-    /// Each subdivision tinted its own colour.
-    Subdivisions,
-    /// A checkerboard of shadow-map texels projected onto the scene.
-    Texels,
-    /// The perspective aliasing error m as a heat map (green m <= 1, red m >= 10, log scale).
-    Error,
-    /// The depth atlas with each subdivision's rectangle outlined.
-    Atlas,
-    /// The final image with the pixels whose shadow changed since the previous frame marked
-    /// (live probes of [`shimmer`]; needs compute shaders).
-    Shimmer,
-}
-
-impl ViewMode {
-    /// Every view, in menu order.
-    pub const ALL: [ViewMode; 6] = [
-        ViewMode::Final,
-        ViewMode::Subdivisions,
-        ViewMode::Texels,
-        ViewMode::Error,
-        ViewMode::Atlas,
-        ViewMode::Shimmer,
-    ];
-
-    /// Lower-case name (command line, URL).
-    pub fn name(self) -> &'static str {
-        match self {
-            ViewMode::Final => "final",
-            ViewMode::Subdivisions => "subdivisions",
-            ViewMode::Texels => "texels",
-            ViewMode::Error => "error",
-            ViewMode::Atlas => "atlas",
-            ViewMode::Shimmer => "shimmer",
-        }
-    }
-
-    fn shader_index(self) -> u32 {
-        match self {
-            ViewMode::Final | ViewMode::Atlas | ViewMode::Shimmer => 0,
-            ViewMode::Subdivisions => 1,
-            ViewMode::Texels => 2,
-            ViewMode::Error => 3,
-        }
-    }
-}
-
-impl std::str::FromStr for ViewMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        ViewMode::ALL
-            .into_iter()
-            .find(|v| v.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown view '{s}' (expected final, subdivisions, texels, error, atlas or shimmer)"
-                )
-            })
-    }
-}
-
-/// Percentage-closer filtering kernel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Pcf {
-    /// One (bilinear) comparison.
-    Off,
-    /// 3x3 comparisons.
-    X3,
-    /// 5x5 comparisons.
-    X5,
-}
-
-impl Pcf {
-    pub(crate) fn radius(self) -> i32 {
-        match self {
-            Pcf::Off => 0,
-            Pcf::X3 => 1,
-            Pcf::X5 => 2,
-        }
-    }
-}
-
-/// Plain render settings (edited by the UI, parsed from the command line).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
-pub struct RenderSettings {
-    /// What to show.
-    pub view: ViewMode,
-    /// PCF kernel.
-    pub pcf: Pcf,
-    /// Constant bias toward the light, in texels of the local shadow map.
-    pub bias_constant: f32,
-    /// Slope-scaled bias toward the light (times tan of the light incidence angle), in texels.
-    pub bias_slope: f32,
-    /// Normal-offset bias along the surface normal, in texels.
-    pub bias_normal: f32,
-    /// Ambient light in [0, 1].
-    pub ambient: f32,
-    /// Whether shadows are looked up at all (off: the shader skips the lookup entirely).
-    pub shadows: bool,
-    /// Whether to measure the error m per pixel and reduce it on the GPU (off: no extra
-    /// target, no compute pass).
-    pub measure: bool,
-    /// Whether to reduce the depth buffer to the visible depth range (for
-    /// [`crate::math::build_plan_visible`]; off: no compute pass). Needs compute shaders.
-    pub depth_range: bool,
-    /// Whether to measure shimmer live ([`shimmer::Shimmer::live`]: this frame's map against
-    /// the previous frame's pixels), as the shimmer view always does. Needs compute shaders.
-    #[serde(default)]
-    pub shimmer: bool,
-}
-
-impl Default for RenderSettings {
-    fn default() -> Self {
-        Self {
-            view: ViewMode::Final,
-            pcf: Pcf::X3,
-            bias_constant: 1.0,
-            bias_slope: 1.0,
-            bias_normal: 1.0,
-            ambient: 0.25,
-            shadows: true,
-            measure: false,
-            depth_range: false,
-            shimmer: false,
-        }
-    }
-}
-
-impl RenderSettings {
-    /// Checks that the numbers are finite and in range.
-    pub fn validate(&self) -> Result<(), String> {
-        let biases = [self.bias_constant, self.bias_slope, self.bias_normal];
-        if biases
-            .iter()
-            .any(|b| !b.is_finite() || *b < 0.0 || *b > 100.0)
-        {
-            return Err("biases must be finite numbers in [0, 100] texels".into());
-        }
-        if !(self.ambient.is_finite() && (0.0..=1.0).contains(&self.ambient)) {
-            return Err("ambient must be in [0, 1]".into());
-        }
-        Ok(())
-    }
-}
+pub use resources::texture_2d;
+pub use settings::{Pcf, RenderSettings, ViewMode};
+use uniforms::EyeFrame;
 
 /// Figures of one frame.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -228,6 +84,40 @@ impl GpuScene {
     }
 }
 
+/// The main pass's pipeline variants: its pipeline constants and whether it writes the
+/// measurement target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct MainKey {
+    /// `VIEW` ([`ViewMode`]'s shader index).
+    view: u32,
+    /// `PCF_RADIUS`.
+    pcf: i32,
+    /// `SHADOWS`.
+    shadows: bool,
+    /// The `fs_measure` entry point with the measurement target.
+    measure: bool,
+}
+
+/// Which passes a frame runs.
+struct Passes {
+    view: ViewMode,
+    measure: bool,
+    fit_depth: bool,
+    probing: bool,
+    /// The main pipeline; `None` draws the atlas view instead.
+    main: Option<wgpu::RenderPipeline>,
+}
+
+/// Which readbacks a frame copied into (the browser maps them after the submit).
+#[derive(Clone, Copy, Debug, Default)]
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+struct Copies {
+    timestamps: bool,
+    measured: bool,
+    depth: bool,
+    probes: bool,
+}
+
 /// GPU timestamp queries around the shadow and main passes.
 struct Timestamps {
     set: wgpu::QuerySet,
@@ -238,6 +128,17 @@ struct Timestamps {
     /// Whether the copied timestamps include the error pass.
     measured: std::sync::atomic::AtomicBool,
     period_ns: f32,
+}
+
+impl Timestamps {
+    /// Query slots: shadow pass, main pass, error pass (measured frames only), begin and end.
+    const SHADOW_BEGIN: u32 = 0;
+    const SHADOW_END: u32 = 1;
+    const MAIN_BEGIN: u32 = 2;
+    const MAIN_END: u32 = 3;
+    const ERROR_BEGIN: u32 = 4;
+    const ERROR_END: u32 = 5;
+    const COUNT: u32 = 6;
 }
 
 /// Pass times read back from GPU timestamps, milliseconds.
@@ -257,7 +158,7 @@ pub struct Renderer {
     shadow_pipeline: wgpu::RenderPipeline,
     main_module: wgpu::ShaderModule,
     main_layout: wgpu::PipelineLayout,
-    main_pipelines: HashMap<(u32, i32, bool, bool), wgpu::RenderPipeline>,
+    main_pipelines: HashMap<MainKey, wgpu::RenderPipeline>,
     atlas_pipeline: wgpu::RenderPipeline,
     main_bgl: wgpu::BindGroupLayout,
     atlas_bgl: wgpu::BindGroupLayout,
@@ -476,7 +377,7 @@ impl Renderer {
                 set: device.create_query_set(&wgpu::QuerySetDescriptor {
                     label: Some("pass timestamps"),
                     ty: wgpu::QueryType::Timestamp,
-                    count: 6,
+                    count: Timestamps::COUNT,
                 }),
                 resolve: device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("timestamp resolve"),
@@ -587,16 +488,15 @@ impl Renderer {
         self.max_atlas
     }
 
-    fn main_pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        view: u32,
-        pcf: i32,
-        shadows: bool,
-        measure: bool,
-    ) -> &wgpu::RenderPipeline {
+    fn main_pipeline(&mut self, device: &wgpu::Device, key: MainKey) -> &wgpu::RenderPipeline {
         let (module, layout, format) = (&self.main_module, &self.main_layout, self.color_format);
-        self.main_pipelines.entry((view, pcf, shadows, measure)).or_insert_with(|| {
+        let MainKey {
+            view,
+            pcf,
+            shadows,
+            measure,
+        } = key;
+        self.main_pipelines.entry(key).or_insert_with(|| {
             let encode = if format.is_srgb() { 0.0 } else { 1.0 };
             let targets_plain = [Some(format.into())];
             let targets_measured = [
@@ -694,52 +594,46 @@ impl Renderer {
         let atlas_size = plan.atlas_size.clamp(1, self.max_atlas);
         self.ensure_targets(device, atlas_size, size);
         let subs = &plan.subdivisions[..plan.subdivisions.len().min(MAX_SUBDIVISIONS)];
+        let eye = EyeFrame::new(camera, size);
+        self.write_uniforms(queue, plan, subs, &eye, settings, atlas_size);
+        self.collect_async();
+        let culled = culling::Culled::new(plan, subs.len(), &scene.objects, &eye.cam);
+        let passes = self.prepare_passes(device, settings, size);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("frame"),
+        });
+        self.encode_shadow_pass(
+            device,
+            &mut encoder,
+            scene,
+            subs,
+            &culled.casters,
+            atlas_size,
+        );
+        self.encode_main_pass(
+            device,
+            &mut encoder,
+            target,
+            scene,
+            &culled.visible,
+            &passes,
+        );
+        let copies = self.encode_compute(device, queue, &mut encoder, target, &eye, &passes);
+        queue.submit([encoder.finish()]);
+        self.begin_maps(copies);
+        FrameStats {
+            subdivisions_drawn: culled.casters.iter().filter(|l| !l.is_empty()).count(),
+            rects: subs.iter().map(|s| s.rect).collect(),
+            objects_per_subdivision: culled.casters.iter().map(|l| l.len() as u32).collect(),
+            shadow_objects: culled.shadow_objects(),
+            overdraw: culled.overdraw(),
+            main_objects: culled.visible.len() as u32,
+            atlas_size,
+        }
+    }
 
-        // Uniforms.
-        let mut cam = *camera;
-        cam.aspect = f64::from(size.0) / f64::from(size.1);
-        cam.height_px = f64::from(size.1);
-        // Eye-relative space: world translated by -eye (see wgsl/common.wgsl). The f32 eye is
-        // what the shaders subtract, so the f64 translation uses exactly that value.
-        let eye = cam.position.as_vec3().as_dvec3();
-        let world_from_rel = glam::DMat4::from_translation(eye);
-        let clip_from_world = cam.clip_from_view() * cam.view_from_world() * world_from_rel;
-        let frame = FrameUniform {
-            clip_from_world: gpu::mat4_f32(&clip_from_world),
-            camera_pos: [
-                eye.x as f32,
-                eye.y as f32,
-                eye.z as f32,
-                (2.0 * cam.tan_half_fov_y() / cam.height_px) as f32,
-            ],
-            camera_fwd: [
-                cam.forward.x as f32,
-                cam.forward.y as f32,
-                cam.forward.z as f32,
-                settings.ambient,
-            ],
-            light_dir: [
-                plan.light_dir.x as f32,
-                plan.light_dir.y as f32,
-                plan.light_dir.z as f32,
-                0.0,
-            ],
-            bias: [
-                settings.bias_constant,
-                settings.bias_slope,
-                settings.bias_normal,
-                0.0,
-            ],
-            atlas: [
-                atlas_size as f32,
-                1.0 / atlas_size as f32,
-                size.0 as f32,
-                size.1 as f32,
-            ],
-            counts: [subs.len() as u32, 0, 0, 0],
-        };
-        queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
-        self.last_frame = frame;
+    /// Reads what earlier frames' asynchronous readbacks brought (browser path).
+    fn collect_async(&mut self) {
         self.collect_pass_times();
         if let Some(m) = self.measure.as_mut() {
             m.collect();
@@ -750,95 +644,45 @@ impl Renderer {
         if let Some(sh) = self.shimmer.as_mut() {
             sh.collect();
         }
-        let mut sub_data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
-        for (i, s) in subs.iter().enumerate() {
-            // n . (p_rel + eye) + d = n . p_rel + (d + n . eye); the unused planes' 1e30 is
-            // clamped so that f32 sums stay finite.
-            let planes = s.planes.map(|p| {
-                let d = (p.w + p.truncate().dot(eye)).clamp(-1e30, 1e30);
-                [p.x as f32, p.y as f32, p.z as f32, d as f32]
-            });
-            let clip_from_rel = s.clip_from_world * world_from_rel;
-            sub_data[i] = SubdivisionUniform {
-                clip_from_world: gpu::mat4_f32(&clip_from_rel),
-                planes,
-                rect: [
-                    s.rect.x as f32,
-                    s.rect.y as f32,
-                    s.rect.w as f32,
-                    s.rect.h as f32,
-                ],
-                color: gpu::palette(i),
-                group: [group_end(subs, i) as u32, 0, 0, 0],
-            };
-            let draw = ShadowDrawUniform {
-                clip_from_world: gpu::mat4_f32(&clip_from_rel),
-                origin: [eye.x as f32, eye.y as f32, eye.z as f32, 0.0],
-            };
+    }
+
+    /// Writes the frame, subdivision and shadow-draw uniforms.
+    #[allow(clippy::too_many_arguments)]
+    fn write_uniforms(
+        &mut self,
+        queue: &wgpu::Queue,
+        plan: &ShadowPlan,
+        subs: &[crate::math::Subdivision],
+        eye: &EyeFrame,
+        settings: &RenderSettings,
+        atlas_size: u32,
+    ) {
+        let frame = FrameUniform::new(eye, plan, settings, atlas_size, subs.len());
+        queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&frame));
+        self.last_frame = frame;
+        let (sub_data, draws) = uniforms::subdivision_uniforms(subs, eye.origin);
+        for (i, draw) in draws.iter().enumerate() {
             queue.write_buffer(
                 &self.shadow_draw_buf,
                 i as u64 * SHADOW_DRAW_STRIDE,
-                bytemuck::bytes_of(&draw),
+                bytemuck::bytes_of(draw),
             );
         }
         queue.write_buffer(&self.subs_buf, 0, bytemuck::cast_slice(&sub_data));
+    }
 
-        // Per-subdivision caster culling; each caster's footprint is projected once.
-        let footprints: Vec<_> = scene
-            .objects
-            .iter()
-            .map(|o| plan.caster_footprint(&o.bounds))
-            .collect();
-        let lists: Vec<Vec<usize>> = (0..subs.len())
-            .map(|i| {
-                (0..footprints.len())
-                    .filter(|&j| plan.may_cast_footprint_into(i, &footprints[j]))
-                    .collect()
-            })
-            .collect();
-        let mut drawn = vec![false; scene.objects.len()];
-        for l in &lists {
-            for &j in l {
-                drawn[j] = true;
-            }
-        }
-        let distinct = drawn.iter().filter(|d| **d).count() as u32;
-        let renderings: usize = lists.iter().map(Vec::len).sum();
-
-        // Camera frustum culling for the main pass.
-        let planes = geom::frustum_planes(&cam, cam.near, cam.far);
-        let visible: Vec<usize> = scene
-            .objects
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| {
-                planes.iter().all(|(n, d)| {
-                    // The box corner farthest along the plane normal.
-                    let p = glam::DVec3::new(
-                        if n.x >= 0.0 {
-                            o.bounds.max.x
-                        } else {
-                            o.bounds.min.x
-                        },
-                        if n.y >= 0.0 {
-                            o.bounds.max.y
-                        } else {
-                            o.bounds.min.y
-                        },
-                        if n.z >= 0.0 {
-                            o.bounds.max.z
-                        } else {
-                            o.bounds.min.z
-                        },
-                    );
-                    n.dot(p) + d >= 0.0
-                })
-            })
-            .map(|(j, _)| j)
-            .collect();
-
+    /// What this frame's passes are: which run, with which main pipeline; creates the
+    /// measurement targets and live probes they need.
+    fn prepare_passes(
+        &mut self,
+        device: &wgpu::Device,
+        settings: &RenderSettings,
+        size: (u32, u32),
+    ) -> Passes {
         let view = settings.view;
         let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
+        // The depth range needs compute shaders too, and a main pass that writes depth.
+        let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
         let live = (settings.shimmer || view == ViewMode::Shimmer) && self.measure_supported;
         if live
             && self
@@ -862,30 +706,42 @@ impl Renderer {
             self.shimmer = None;
         }
         let probing = self.shimmer.is_some() && view != ViewMode::Atlas;
-        // The depth range needs compute shaders too, and a main pass that writes depth.
-        let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
         if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
             self.measure = Some(error::ErrorMeasure::new(device, size));
         }
-        let main_pipeline = if view == ViewMode::Atlas {
-            None
-        } else {
-            Some(
-                self.main_pipeline(
-                    device,
-                    view.shader_index(),
-                    settings.pcf.radius(),
-                    settings.shadows,
-                    measure,
-                )
-                .clone(),
-            )
-        };
+        if fit_depth && self.depth_range.is_none() {
+            self.depth_range = Some(depth_range::DepthRange::new(device));
+        }
+        let main = (view != ViewMode::Atlas).then(|| {
+            let key = MainKey {
+                view: view.shader_index(),
+                pcf: settings.pcf.radius(),
+                shadows: settings.shadows,
+                measure,
+            };
+            self.main_pipeline(device, key).clone()
+        });
+        Passes {
+            view,
+            measure,
+            fit_depth,
+            probing,
+            main,
+        }
+    }
+
+    /// The shadow pass: each subdivision's casters into its rectangle of the atlas.
+    fn encode_shadow_pass(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &GpuScene,
+        subs: &[crate::math::Subdivision],
+        casters: &[Vec<usize>],
+        atlas_size: u32,
+    ) {
         let Some((_, atlas_view, _)) = self.atlas.as_ref() else {
-            return FrameStats::default();
-        };
-        let Some((_, depth_view, _)) = self.depth.as_ref() else {
-            return FrameStats::default();
+            return;
         };
         let shadow_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow bind group"),
@@ -899,60 +755,67 @@ impl Renderer {
                 }),
             }],
         });
-        let main_bg = self.frame_bind_group(
-            device,
-            "main bind group",
-            &self.main_bgl,
-            atlas_view,
-            &self.compare_sampler,
-        );
-        let atlas_bg = self.atlas_bind_group(device, atlas_view);
-
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("frame"),
-        });
         let ts = self.timestamps.as_ref();
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow pass"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: atlas_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow pass"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: atlas_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
                 }),
-                timestamp_writes: ts.map(|t| wgpu::RenderPassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                }),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.shadow_pipeline);
-            pass.set_vertex_buffer(0, scene.vertices.slice(..));
-            pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
-            for (i, (s, list)) in subs.iter().zip(&lists).enumerate() {
-                let r = s.rect;
-                let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
-                let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
-                if list.is_empty() || w == 0 || h == 0 {
-                    continue;
-                }
-                pass.set_scissor_rect(x, y, w, h);
-                pass.set_bind_group(0, &shadow_bg, &[(i as u64 * SHADOW_DRAW_STRIDE) as u32]);
-                for &j in list {
-                    let o = &scene.objects[j];
-                    pass.draw_indexed(o.first_index..o.first_index + o.index_count, 0, 0..1);
-                }
+                stencil_ops: None,
+            }),
+            timestamp_writes: ts.map(|t| wgpu::RenderPassTimestampWrites {
+                query_set: &t.set,
+                beginning_of_pass_write_index: Some(Timestamps::SHADOW_BEGIN),
+                end_of_pass_write_index: Some(Timestamps::SHADOW_END),
+            }),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.shadow_pipeline);
+        pass.set_vertex_buffer(0, scene.vertices.slice(..));
+        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
+        for (i, (s, list)) in subs.iter().zip(casters).enumerate() {
+            let r = s.rect;
+            let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
+            let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
+            if list.is_empty() || w == 0 || h == 0 {
+                continue;
+            }
+            pass.set_scissor_rect(x, y, w, h);
+            pass.set_bind_group(0, &shadow_bg, &[(i as u64 * SHADOW_DRAW_STRIDE) as u32]);
+            for &j in list {
+                let o = &scene.objects[j];
+                pass.draw_indexed(o.first_index..o.first_index + o.index_count, 0, 0..1);
             }
         }
-        let ts = self.timestamps.as_ref();
-        let measure_view = self.measure.as_ref().filter(|_| measure).map(|m| &m.view);
+    }
+
+    /// The main pass (or the atlas view) into `target`, with the measurement target where the
+    /// frame is measured.
+    fn encode_main_pass(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        scene: &GpuScene,
+        visible: &[usize],
+        passes: &Passes,
+    ) {
+        let (Some((_, atlas_view, _)), Some((_, depth_view, _))) =
+            (self.atlas.as_ref(), self.depth.as_ref())
+        else {
+            return;
+        };
+        let measure_view = self
+            .measure
+            .as_ref()
+            .filter(|_| passes.measure)
+            .map(|m| &m.view);
         let color = Some(wgpu::RenderPassColorAttachment {
             view: target,
             depth_slice: None,
@@ -983,66 +846,84 @@ impl Renderer {
         } else {
             &attachments[..1]
         };
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("main pass"),
-                color_attachments: attachments,
-                depth_stencil_attachment: main_pipeline.as_ref().map(|_| {
-                    wgpu::RenderPassDepthStencilAttachment {
-                        view: depth_view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(1.0),
-                            store: if fit_depth || probing {
-                                wgpu::StoreOp::Store
-                            } else {
-                                wgpu::StoreOp::Discard
-                            },
-                        }),
-                        stencil_ops: None,
-                    }
-                }),
-                timestamp_writes: ts.map(|t| wgpu::RenderPassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: Some(2),
-                    end_of_pass_write_index: Some(3),
-                }),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            match &main_pipeline {
-                Some(p) => {
-                    pass.set_pipeline(p);
-                    pass.set_bind_group(0, &main_bg, &[]);
-                    pass.set_vertex_buffer(0, scene.vertices.slice(..));
-                    pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    for &j in &visible {
-                        let o = &scene.objects[j];
-                        pass.draw_indexed(o.first_index..o.first_index + o.index_count, 0, 0..1);
-                    }
+        let keep_depth = passes.fit_depth || passes.probing;
+        let ts = self.timestamps.as_ref();
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("main pass"),
+            color_attachments: attachments,
+            depth_stencil_attachment: passes.main.as_ref().map(|_| {
+                wgpu::RenderPassDepthStencilAttachment {
+                    view: depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: if keep_depth {
+                            wgpu::StoreOp::Store
+                        } else {
+                            wgpu::StoreOp::Discard
+                        },
+                    }),
+                    stencil_ops: None,
                 }
-                None => {
-                    pass.set_pipeline(&self.atlas_pipeline);
-                    pass.set_bind_group(0, &atlas_bg, &[]);
-                    pass.draw(0..3, 0..1);
+            }),
+            timestamp_writes: ts.map(|t| wgpu::RenderPassTimestampWrites {
+                query_set: &t.set,
+                beginning_of_pass_write_index: Some(Timestamps::MAIN_BEGIN),
+                end_of_pass_write_index: Some(Timestamps::MAIN_END),
+            }),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        match &passes.main {
+            Some(p) => {
+                let main_bg = self.frame_bind_group(
+                    device,
+                    "main bind group",
+                    &self.main_bgl,
+                    atlas_view,
+                    &self.compare_sampler,
+                );
+                pass.set_pipeline(p);
+                pass.set_bind_group(0, &main_bg, &[]);
+                pass.set_vertex_buffer(0, scene.vertices.slice(..));
+                pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+                for &j in visible {
+                    let o = &scene.objects[j];
+                    pass.draw_indexed(o.first_index..o.first_index + o.index_count, 0, 0..1);
                 }
             }
+            None => {
+                let atlas_bg = self.atlas_bind_group(device, atlas_view);
+                pass.set_pipeline(&self.atlas_pipeline);
+                pass.set_bind_group(0, &atlas_bg, &[]);
+                pass.draw(0..3, 0..1);
+            }
         }
-        if fit_depth && self.depth_range.is_none() {
-            self.depth_range = Some(depth_range::DepthRange::new(device));
-        }
-        let depth_copy = match self.depth_range.as_mut().filter(|_| fit_depth) {
+    }
+
+    /// The compute passes after the main pass (visible depth range, shimmer probes, error
+    /// statistics) and the timestamps' resolve, with the copies into their readbacks.
+    fn encode_compute(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        eye: &EyeFrame,
+        passes: &Passes,
+    ) -> Copies {
+        let (Some((_, atlas_view, _)), Some((_, depth_view, _))) =
+            (self.atlas.as_ref(), self.depth.as_ref())
+        else {
+            return Copies::default();
+        };
+        let cam = &eye.cam;
+        let depth = match self.depth_range.as_mut().filter(|_| passes.fit_depth) {
             Some(d) => d.encode(
-                device,
-                queue,
-                &mut encoder,
-                depth_view,
-                size,
-                cam.near,
-                cam.far,
+                device, queue, encoder, depth_view, eye.size, cam.near, cam.far,
             ),
             None => false,
         };
-        let probe_copy = match self.shimmer.as_mut().filter(|_| probing) {
+        let probes = match self.shimmer.as_mut().filter(|_| passes.probing) {
             Some(sh) => {
                 let inputs = shimmer::ProbeInputs {
                     frame: &self.frame_buf,
@@ -1051,66 +932,74 @@ impl Renderer {
                     compare: &self.compare_sampler,
                     depth: depth_view,
                     near_far: (cam.near, cam.far),
-                    rel_from_clip: clip_from_world.inverse(),
+                    rel_from_clip: eye.clip_from_rel.inverse(),
                 };
-                let overlay = (view == ViewMode::Shimmer).then_some(target);
-                sh.encode(device, queue, &mut encoder, &inputs, overlay)
+                let overlay = (passes.view == ViewMode::Shimmer).then_some(target);
+                sh.encode(device, queue, encoder, &inputs, overlay)
             }
             None => false,
         };
+        let ts = self.timestamps.as_ref();
         let error_ts = ts.map(|t| wgpu::ComputePassTimestampWrites {
             query_set: &t.set,
-            beginning_of_pass_write_index: Some(4),
-            end_of_pass_write_index: Some(5),
+            beginning_of_pass_write_index: Some(Timestamps::ERROR_BEGIN),
+            end_of_pass_write_index: Some(Timestamps::ERROR_END),
         });
-        let measured_copy = self
+        let measured = self
             .measure
             .as_ref()
-            .filter(|_| measure)
-            .is_some_and(|m| m.encode(device, &mut encoder, error_ts));
-        let readback = ts.filter(|t| t.readback.is_idle());
-        if let Some(t) = readback {
-            // The error pass's two timestamps exist only in measured frames.
-            let n = if measure { 6 } else { 4 };
-            encoder.resolve_query_set(&t.set, 0..n, &t.resolve, 0);
-            encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.readback.buffer, 0, u64::from(n) * 8);
-            t.measured
-                .store(measure, std::sync::atomic::Ordering::Release);
+            .filter(|_| passes.measure)
+            .is_some_and(|m| m.encode(device, encoder, error_ts));
+        let timestamps = match ts.filter(|t| t.readback.is_idle()) {
+            Some(t) => {
+                // The error pass's two timestamps exist only in measured frames.
+                let n = if passes.measure {
+                    Timestamps::COUNT
+                } else {
+                    Timestamps::ERROR_BEGIN
+                };
+                encoder.resolve_query_set(&t.set, 0..n, &t.resolve, 0);
+                encoder.copy_buffer_to_buffer(
+                    &t.resolve,
+                    0,
+                    &t.readback.buffer,
+                    0,
+                    u64::from(n) * 8,
+                );
+                t.measured
+                    .store(passes.measure, std::sync::atomic::Ordering::Release);
+                true
+            }
+            None => false,
+        };
+        Copies {
+            timestamps,
+            measured,
+            depth,
+            probes,
         }
-        queue.submit([encoder.finish()]);
+    }
+
+    /// Browser path: starts mapping the readbacks copied into by the frame just submitted (the
+    /// browser cannot block; they are read at a later frame). Native reads block instead.
+    fn begin_maps(&self, copies: Copies) {
         #[cfg(target_arch = "wasm32")]
-        if let Some(t) = readback {
-            // The browser cannot block: map now, read at a later frame (collect_pass_times).
-            t.readback.begin_map();
-        }
-        #[cfg(target_arch = "wasm32")]
-        if let Some(m) = self.measure.as_ref().filter(|_| measured_copy) {
-            m.begin_map();
-        }
-        #[cfg(target_arch = "wasm32")]
-        if let Some(d) = self.depth_range.as_ref().filter(|_| depth_copy) {
-            d.begin_map();
-        }
-        #[cfg(target_arch = "wasm32")]
-        if let Some(sh) = self.shimmer.as_ref().filter(|_| probe_copy) {
-            sh.begin_map();
+        {
+            if let Some(t) = self.timestamps.as_ref().filter(|_| copies.timestamps) {
+                t.readback.begin_map();
+            }
+            if let Some(m) = self.measure.as_ref().filter(|_| copies.measured) {
+                m.begin_map();
+            }
+            if let Some(d) = self.depth_range.as_ref().filter(|_| copies.depth) {
+                d.begin_map();
+            }
+            if let Some(sh) = self.shimmer.as_ref().filter(|_| copies.probes) {
+                sh.begin_map();
+            }
         }
         #[cfg(not(target_arch = "wasm32"))]
-        let _ = (readback, measured_copy, depth_copy, probe_copy);
-
-        FrameStats {
-            subdivisions_drawn: lists.iter().filter(|l| !l.is_empty()).count(),
-            rects: subs.iter().map(|s| s.rect).collect(),
-            objects_per_subdivision: lists.iter().map(|l| l.len() as u32).collect(),
-            shadow_objects: distinct,
-            overdraw: if distinct > 0 {
-                renderings as f64 / f64::from(distinct)
-            } else {
-                0.0
-            },
-            main_objects: visible.len() as u32,
-            atlas_size,
-        }
+        let _ = copies;
     }
 
     /// Reads an asynchronously mapped timestamp buffer, if one is ready (browser path).
@@ -1245,98 +1134,6 @@ impl Renderer {
     }
 }
 
-/// One past the last subdivision of the run starting at `i` that shares its first two
-/// selection planes (see `select_subdivision` in `wgsl/common.wgsl`).
-fn group_end(subs: &[crate::math::Subdivision], i: usize) -> usize {
-    let shared = |s: &crate::math::Subdivision| s.planes[..2] == subs[i].planes[..2];
-    subs[i + 1..]
-        .iter()
-        .position(|s| !shared(s))
-        .map_or(subs.len(), |n| i + 1 + n)
-}
-
-/// A compute pipeline of one WGSL module with one bind group: binding 0 a 2D texture of
-/// `texture` sample type, bindings `1..=storage_buffers` read-write storage buffers.
-pub(crate) fn compute_pipeline(
-    device: &wgpu::Device,
-    label: &str,
-    source: String,
-    entry_point: &str,
-    texture: wgpu::TextureSampleType,
-    storage_buffers: u32,
-) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let mut entries = vec![wgpu::BindGroupLayoutEntry {
-        binding: 0,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture {
-            sample_type: texture,
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }];
-    entries.extend(
-        (1..=storage_buffers).map(|binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only: false },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }),
-    );
-    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(label),
-        entries: &entries,
-    });
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(label),
-        bind_group_layouts: &[Some(&bgl)],
-        immediate_size: 0,
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: Some(&layout),
-        module: &module,
-        entry_point: Some(entry_point),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    (pipeline, bgl)
-}
-
-/// A 2D texture with one mip level and one sample, and its default view.
-pub fn texture_2d(
-    device: &wgpu::Device,
-    label: &str,
-    size: (u32, u32),
-    format: wgpu::TextureFormat,
-    usage: wgpu::TextureUsages,
-) -> (wgpu::Texture, wgpu::TextureView) {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: size.0,
-            height: size.1,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&Default::default());
-    (texture, view)
-}
-
 /// Pass times from the resolved timestamps (shadow, main, and the error pass if measured).
 fn pass_times(ticks: &[u64], period_ns: f32, measured: bool) -> PassTimes {
     let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * f64::from(period_ns) * 1e-6;
@@ -1351,38 +1148,3 @@ fn pass_times(ticks: &[u64], period_ns: f32, measured: bool) -> PassTimes {
 }
 
 use bytemuck::Zeroable;
-
-#[cfg(test)]
-mod tests {
-    use super::group_end;
-    use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
-    use glam::DVec3;
-
-    #[test]
-    fn groups_are_the_face_runs_of_ssm_and_single_otherwise() {
-        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
-        let light = Light::from_view_angle(&cam, 0.1, 0.3);
-        let plan = |method, k| {
-            let s = MethodSettings {
-                method,
-                k,
-                ..Default::default()
-            };
-            build_plan(&cam, &light, None, &s)
-                .expect("plan")
-                .subdivisions
-        };
-        let ssm = plan(Method::Ssm, 3);
-        assert_eq!(ssm.len(), 12, "four faces of three");
-        let starts: Vec<usize> = (0..ssm.len()).step_by(3).collect();
-        for &i in &starts {
-            assert_eq!(group_end(&ssm, i), i + 3, "face starting at {i}");
-        }
-        let cascades = plan(Method::Cascades, 4);
-        for i in 0..cascades.len() {
-            assert_eq!(group_end(&cascades, i), i + 1);
-        }
-        let uniform = plan(Method::Uniform, 1);
-        assert_eq!(group_end(&uniform, 0), 1);
-    }
-}

@@ -26,7 +26,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::DVec3;
 use wgpu::util::DeviceExt;
 
-use super::Pcf;
+use super::settings::Pcf;
 
 /// A probe's depth may differ from the depth buffer's by this fraction and still count as
 /// seen (neighbouring pixels of a surface at 80 degrees differ by about 1.5% at 480 rows).

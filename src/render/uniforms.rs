@@ -1,0 +1,155 @@
+//! The per-frame uniforms, each built by one constructor: the eye-relative frame of the camera
+//! (see `wgsl/common.wgsl`), the frame uniform and the per-subdivision uniforms.
+
+use glam::{DMat4, DVec3};
+
+use super::gpu::{self, FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
+use super::settings::RenderSettings;
+use crate::math::{Camera, ShadowPlan, Subdivision};
+
+/// The camera of a frame as the GPU sees it: fitted to the target's size, in eye-relative space
+/// (world translated by the eye).
+pub(crate) struct EyeFrame {
+    /// The camera, its aspect and pixel height those of the target.
+    pub cam: Camera,
+    /// The eye the shaders subtract: the f32 position, in f64, so that the f64 translations
+    /// use exactly that value.
+    pub origin: DVec3,
+    /// Camera clip from eye-relative space.
+    pub clip_from_rel: DMat4,
+    /// The target's size in pixels.
+    pub size: (u32, u32),
+}
+
+impl EyeFrame {
+    pub(crate) fn new(camera: &Camera, size: (u32, u32)) -> Self {
+        let mut cam = *camera;
+        cam.aspect = f64::from(size.0) / f64::from(size.1);
+        cam.height_px = f64::from(size.1);
+        let origin = cam.position.as_vec3().as_dvec3();
+        let world_from_rel = DMat4::from_translation(origin);
+        let clip_from_rel = cam.clip_from_view() * cam.view_from_world() * world_from_rel;
+        Self {
+            cam,
+            origin,
+            clip_from_rel,
+            size,
+        }
+    }
+}
+
+impl FrameUniform {
+    /// The frame uniform of `plan`'s first `count` subdivisions seen from `eye`.
+    pub(crate) fn new(
+        eye: &EyeFrame,
+        plan: &ShadowPlan,
+        settings: &RenderSettings,
+        atlas_size: u32,
+        count: usize,
+    ) -> Self {
+        let (e, cam) = (eye.origin, &eye.cam);
+        let v3 = |v: DVec3, w: f32| [v.x as f32, v.y as f32, v.z as f32, w];
+        Self {
+            clip_from_world: gpu::mat4_f32(&eye.clip_from_rel),
+            camera_pos: v3(e, (2.0 * cam.tan_half_fov_y() / cam.height_px) as f32),
+            camera_fwd: v3(cam.forward, settings.ambient),
+            light_dir: v3(plan.light_dir, 0.0),
+            bias: [
+                settings.bias_constant,
+                settings.bias_slope,
+                settings.bias_normal,
+                0.0,
+            ],
+            atlas: [
+                atlas_size as f32,
+                1.0 / atlas_size as f32,
+                eye.size.0 as f32,
+                eye.size.1 as f32,
+            ],
+            counts: [count as u32, 0, 0, 0],
+        }
+    }
+}
+
+/// The subdivision uniforms (all [`MAX_SUBDIVISIONS`], unused ones zero) and the shadow pass's
+/// per-draw uniforms of `subs`, eye-relative to `origin`.
+pub(crate) fn subdivision_uniforms(
+    subs: &[Subdivision],
+    origin: DVec3,
+) -> (Vec<SubdivisionUniform>, Vec<ShadowDrawUniform>) {
+    use bytemuck::Zeroable;
+    let world_from_rel = DMat4::from_translation(origin);
+    let mut data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
+    let mut draws = Vec::with_capacity(subs.len());
+    for (i, s) in subs.iter().take(MAX_SUBDIVISIONS).enumerate() {
+        // n . (p_rel + eye) + d = n . p_rel + (d + n . eye); the unused planes' 1e30 is
+        // clamped so that f32 sums stay finite.
+        let planes = s.planes.map(|p| {
+            let d = (p.w + p.truncate().dot(origin)).clamp(-1e30, 1e30);
+            [p.x as f32, p.y as f32, p.z as f32, d as f32]
+        });
+        let clip_from_rel = gpu::mat4_f32(&(s.clip_from_world * world_from_rel));
+        data[i] = SubdivisionUniform {
+            clip_from_world: clip_from_rel,
+            planes,
+            rect: [
+                s.rect.x as f32,
+                s.rect.y as f32,
+                s.rect.w as f32,
+                s.rect.h as f32,
+            ],
+            color: gpu::palette(i),
+            group: [group_end(subs, i) as u32, 0, 0, 0],
+        };
+        draws.push(ShadowDrawUniform {
+            clip_from_world: clip_from_rel,
+            origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
+        });
+    }
+    (data, draws)
+}
+
+/// One past the last subdivision of the run starting at `i` that shares its first two
+/// selection planes (see `select_subdivision` in `wgsl/common.wgsl`).
+pub(crate) fn group_end(subs: &[crate::math::Subdivision], i: usize) -> usize {
+    let shared = |s: &crate::math::Subdivision| s.planes[..2] == subs[i].planes[..2];
+    subs[i + 1..]
+        .iter()
+        .position(|s| !shared(s))
+        .map_or(subs.len(), |n| i + 1 + n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::group_end;
+    use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
+    use glam::DVec3;
+
+    #[test]
+    fn groups_are_the_face_runs_of_ssm_and_single_otherwise() {
+        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        let light = Light::from_view_angle(&cam, 0.1, 0.3);
+        let plan = |method, k| {
+            let s = MethodSettings {
+                method,
+                k,
+                ..Default::default()
+            };
+            build_plan(&cam, &light, None, &s)
+                .expect("plan")
+                .subdivisions
+        };
+        let ssm = plan(Method::Ssm, 3);
+        assert_eq!(ssm.len(), 12, "four faces of three");
+        let starts: Vec<usize> = (0..ssm.len()).step_by(3).collect();
+        for &i in &starts {
+            assert_eq!(group_end(&ssm, i), i + 3, "face starting at {i}");
+        }
+        let cascades = plan(Method::Cascades, 4);
+        for i in 0..cascades.len() {
+            assert_eq!(group_end(&cascades, i), i + 1);
+        }
+        let uniform = plan(Method::Uniform, 1);
+        assert_eq!(group_end(&uniform, 0), 1);
+    }
+}
