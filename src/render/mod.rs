@@ -17,6 +17,7 @@ pub mod culling;
 pub mod depth_range;
 pub mod error;
 pub mod gpu;
+mod pipelines;
 pub mod readback;
 pub mod resources;
 pub mod settings;
@@ -131,6 +132,30 @@ struct Timestamps {
 }
 
 impl Timestamps {
+    /// The queries, where the device has them.
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
+        device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+            .then(|| Timestamps {
+                set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("pass timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: Timestamps::COUNT,
+                }),
+                resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("timestamp resolve"),
+                    size: 48,
+                    usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                }),
+                readback: readback::Readback::new(device, "timestamp readback", 48),
+                period_ns: queue.get_timestamp_period(),
+                last: None,
+                measured: Default::default(),
+            })
+    }
+
     /// Query slots: shadow pass, main pass, error pass (measured frames only), begin and end.
     const SHADOW_BEGIN: u32 = 0;
     const SHADOW_END: u32 = 1;
@@ -189,7 +214,7 @@ const SHADOW_DRAW_STRIDE: u64 = 256;
 
 impl Renderer {
     /// Format of the shadow atlas.
-    pub const ATLAS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+    pub const ATLAS_FORMAT: wgpu::TextureFormat = pipelines::ATLAS_FORMAT;
     /// Format of the main pass's depth buffer.
     pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -204,154 +229,10 @@ impl Renderer {
         queue: &wgpu::Queue,
         color_format: wgpu::TextureFormat,
     ) -> Self {
-        let features = device.features();
-        let encode_srgb = if color_format.is_srgb() { 0.0 } else { 1.0 };
-        let uniform = |binding, dynamic: bool, size: u64| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: dynamic,
-                min_binding_size: wgpu::BufferSize::new(size),
-            },
-            count: None,
-        };
-        let depth_tex = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Depth,
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
+        let layouts = pipelines::Layouts::new(device);
+        let fixed = pipelines::Fixed::new(device, &layouts, color_format);
         let frame_size = std::mem::size_of::<FrameUniform>() as u64;
         let subs_size = (std::mem::size_of::<SubdivisionUniform>() * MAX_SUBDIVISIONS) as u64;
-        let main_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("main bind group layout"),
-            entries: &[
-                uniform(0, false, frame_size),
-                uniform(1, false, subs_size),
-                depth_tex(2),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                    count: None,
-                },
-            ],
-        });
-        let atlas_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("atlas view bind group layout"),
-            entries: &[
-                uniform(0, false, frame_size),
-                uniform(1, false, subs_size),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
-                    count: None,
-                },
-            ],
-        });
-        let shadow_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow bind group layout"),
-            entries: &[uniform(
-                0,
-                true,
-                std::mem::size_of::<ShadowDrawUniform>() as u64,
-            )],
-        });
-        let layout = |label, bgl: &wgpu::BindGroupLayout| {
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: &[Some(bgl)],
-                immediate_size: 0,
-            })
-        };
-        let module = |label, src: String| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(label),
-                source: wgpu::ShaderSource::Wgsl(src.into()),
-            })
-        };
-        let shadow_module = module("shadow shader", shaders::shadow());
-        let main_module = module("main shader", shaders::main_pass());
-        let atlas_module = module("atlas view shader", shaders::atlas_view());
-        let shadow_layout = layout("shadow pipeline layout", &shadow_bgl);
-        let main_layout = layout("main pipeline layout", &main_bgl);
-        let atlas_layout = layout("atlas view pipeline layout", &atlas_bgl);
-
-        let position_only = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-        };
-        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow pipeline"),
-            layout: Some(&shadow_layout),
-            vertex: wgpu::VertexState {
-                module: &shadow_module,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[Some(position_only)],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: Self::ATLAS_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            }),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shadow_module,
-                entry_point: Some("fs_shadow"),
-                compilation_options: Default::default(),
-                targets: &[],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let atlas_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("atlas view pipeline"),
-            layout: Some(&atlas_layout),
-            vertex: wgpu::VertexState {
-                module: &atlas_module,
-                entry_point: Some("vs_atlas"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &atlas_module,
-                entry_point: Some("fs_atlas"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("ENCODE_SRGB", encode_srgb)],
-                    ..Default::default()
-                },
-                targets: &[Some(color_format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
         let buffer = |label, size: u64| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -371,35 +252,17 @@ impl Renderer {
             label: Some("atlas view sampler"),
             ..Default::default()
         });
-        let timestamps = features
-            .contains(wgpu::Features::TIMESTAMP_QUERY)
-            .then(|| Timestamps {
-                set: device.create_query_set(&wgpu::QuerySetDescriptor {
-                    label: Some("pass timestamps"),
-                    ty: wgpu::QueryType::Timestamp,
-                    count: Timestamps::COUNT,
-                }),
-                resolve: device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("timestamp resolve"),
-                    size: 48,
-                    usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
-                }),
-                readback: readback::Readback::new(device, "timestamp readback", 48),
-                period_ns: queue.get_timestamp_period(),
-                last: None,
-                measured: Default::default(),
-            });
+        let timestamps = Timestamps::new(device, queue);
         Self {
             color_format,
-            shadow_pipeline,
-            main_module,
-            main_layout,
+            shadow_pipeline: fixed.shadow,
+            main_module: fixed.main_module,
+            main_layout: fixed.main_layout,
             main_pipelines: HashMap::new(),
-            atlas_pipeline,
-            main_bgl,
-            atlas_bgl,
-            shadow_bgl,
+            atlas_pipeline: fixed.atlas,
+            main_bgl: layouts.main,
+            atlas_bgl: layouts.atlas,
+            shadow_bgl: layouts.shadow,
             frame_buf: buffer("frame uniform", frame_size),
             subs_buf: buffer("subdivision uniforms", subs_size),
             shadow_draw_buf: buffer(

@@ -1,0 +1,198 @@
+//! The renderer's fixed pipelines and their bind group layouts: the shadow pass, the atlas
+//! view, and the main pass's module and layout (its variants are made on demand, see
+//! `Renderer::main_pipeline`).
+
+use super::gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
+use super::shaders;
+use crate::scene::Vertex;
+
+/// Format of the shadow atlas (`Renderer::ATLAS_FORMAT`).
+pub(crate) const ATLAS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The bind group layouts: main pass, atlas view, shadow pass.
+pub(crate) struct Layouts {
+    pub main: wgpu::BindGroupLayout,
+    pub atlas: wgpu::BindGroupLayout,
+    pub shadow: wgpu::BindGroupLayout,
+}
+
+impl Layouts {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let uniform = |binding, dynamic: bool, size: u64| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: dynamic,
+                min_binding_size: wgpu::BufferSize::new(size),
+            },
+            count: None,
+        };
+        let depth_tex = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let frame_size = std::mem::size_of::<FrameUniform>() as u64;
+        let subs_size = (std::mem::size_of::<SubdivisionUniform>() * MAX_SUBDIVISIONS) as u64;
+        let main_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("main bind group layout"),
+            entries: &[
+                uniform(0, false, frame_size),
+                uniform(1, false, subs_size),
+                depth_tex(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        let atlas_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("atlas view bind group layout"),
+            entries: &[
+                uniform(0, false, frame_size),
+                uniform(1, false, subs_size),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+                    count: None,
+                },
+            ],
+        });
+        let shadow_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow bind group layout"),
+            entries: &[uniform(
+                0,
+                true,
+                std::mem::size_of::<ShadowDrawUniform>() as u64,
+            )],
+        });
+        Self {
+            main: main_bgl,
+            atlas: atlas_bgl,
+            shadow: shadow_bgl,
+        }
+    }
+}
+
+/// The pipelines made once.
+pub(crate) struct Fixed {
+    pub shadow: wgpu::RenderPipeline,
+    pub atlas: wgpu::RenderPipeline,
+    pub main_module: wgpu::ShaderModule,
+    pub main_layout: wgpu::PipelineLayout,
+}
+
+impl Fixed {
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        layouts: &Layouts,
+        color_format: wgpu::TextureFormat,
+    ) -> Self {
+        let (main_bgl, atlas_bgl, shadow_bgl) = (&layouts.main, &layouts.atlas, &layouts.shadow);
+        let encode_srgb = if color_format.is_srgb() { 0.0 } else { 1.0 };
+        let layout = |label, bgl: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(bgl)],
+                immediate_size: 0,
+            })
+        };
+        let module = |label, src: String| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            })
+        };
+        let shadow_module = module("shadow shader", shaders::shadow());
+        let main_module = module("main shader", shaders::main_pass());
+        let atlas_module = module("atlas view shader", shaders::atlas_view());
+        let shadow_layout = layout("shadow pipeline layout", shadow_bgl);
+        let main_layout = layout("main pipeline layout", main_bgl);
+        let atlas_layout = layout("atlas view pipeline layout", atlas_bgl);
+
+        let position_only = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+        };
+        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow pipeline"),
+            layout: Some(&shadow_layout),
+            vertex: wgpu::VertexState {
+                module: &shadow_module,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &[Some(position_only)],
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: ATLAS_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shadow_module,
+                entry_point: Some("fs_shadow"),
+                compilation_options: Default::default(),
+                targets: &[],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let atlas_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("atlas view pipeline"),
+            layout: Some(&atlas_layout),
+            vertex: wgpu::VertexState {
+                module: &atlas_module,
+                entry_point: Some("vs_atlas"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &atlas_module,
+                entry_point: Some("fs_atlas"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("ENCODE_SRGB", encode_srgb)],
+                    ..Default::default()
+                },
+                targets: &[Some(color_format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Self {
+            shadow: shadow_pipeline,
+            atlas: atlas_pipeline,
+            main_module,
+            main_layout,
+        }
+    }
+}
