@@ -2,6 +2,8 @@
 //! browser entry point (wasm32).
 
 #[cfg(not(target_arch = "wasm32"))]
+pub mod args;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
@@ -9,8 +11,6 @@ pub mod cli;
 pub mod headless;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod label;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod plots;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod render_cmd;
 #[cfg(not(target_arch = "wasm32"))]

@@ -6,7 +6,7 @@ use std::time::Instant;
 use clap::Args;
 use serde::Serialize;
 
-use super::cli::{MethodArgs, light_from_angles};
+use super::args::{MethodArgs, light_from_angles};
 use super::headless::{Gpu, Target, render_frame};
 use super::label;
 use crate::math::{MethodSettings, ShadowPlan, build_plan, build_plan_visible};

@@ -5,7 +5,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use super::mesh::MeshBuilder;
 use super::rng::Rng;
-use super::{CameraPath, CameraPose, Scene, SceneKind};
+use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
 /// Half the side of the ground square, metres.
 const HALF: f32 = 30.0;

@@ -7,7 +7,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use super::mesh::{Caps, MeshBuilder};
 use super::rng::Rng;
-use super::{CameraPath, CameraPose, Scene, SceneKind};
+use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
 /// The street runs from `Z_START` (behind the camera) to `Z_END` (far ahead).
 const Z_START: f32 = 40.0;

@@ -13,7 +13,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use super::mesh::{Caps, MeshBuilder};
 use super::rng::{Rng, fbm3};
-use super::{CameraPath, CameraPose, Scene, SceneKind};
+use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
 /// Half the side of the terrain, metres.
 const HALF: f32 = 150.0;

@@ -20,7 +20,7 @@ use base64::Engine;
 use glam::{DMat3, DMat4, DVec3, Vec3};
 
 use super::mesh::MeshBuilder;
-use super::{CameraPath, CameraPose, Scene, SceneKind};
+use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
 /// The most triangles one object gets before a primitive is split into several.
 pub const MAX_OBJECT_TRIANGLES: usize = 4096;

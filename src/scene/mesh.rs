@@ -4,9 +4,12 @@
 //! Every primitive is wound counter-clockwise when seen from outside, and its vertex normals
 //! point outward: per face for flat faces, smooth across curved surfaces.
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
-use super::{Object, Vertex, vertex_bounds_of};
+use super::types::{
+    CameraPath, CameraPose, Object, Scene, SceneKind, Vertex, vertex_bounds, vertex_bounds_of,
+};
+use crate::math::Aabb;
 
 /// Which end caps a cylinder or frustum gets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -405,6 +408,35 @@ impl MeshBuilder {
                 self.triangle(a, b, c);
                 self.triangle(c, b, e);
             }
+        }
+    }
+}
+
+impl Scene {
+    /// Assembles a scene from a finished builder and computes the bounds of all vertices.
+    pub(crate) fn assemble(
+        kind: SceneKind,
+        mesh: MeshBuilder,
+        camera: CameraPose,
+        path: CameraPath,
+        light_view_angle_deg: f64,
+        light_azimuth_deg: f64,
+    ) -> Scene {
+        let (vertices, indices, objects) = mesh.finish();
+        let bounds = vertex_bounds(&vertices).unwrap_or(Aabb {
+            min: DVec3::ZERO,
+            max: DVec3::ZERO,
+        });
+        Scene {
+            kind,
+            vertices,
+            indices,
+            objects,
+            bounds,
+            camera,
+            path,
+            light_view_angle_deg,
+            light_azimuth_deg,
         }
     }
 }

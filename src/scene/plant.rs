@@ -9,7 +9,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use super::mesh::{Caps, MeshBuilder};
 use super::rng::Rng;
-use super::{CameraPath, CameraPose, Scene, SceneKind};
+use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
 /// Half the side of the site, metres.
 const HALF: f32 = 100.0;

@@ -9,7 +9,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 
-use super::Scene;
+use super::types::Scene;
 
 /// A BVH over a scene's triangles.
 pub struct Raycaster {

@@ -11,7 +11,7 @@ use glam::{DVec3, Vec2, Vec3};
 
 use super::mesh::MeshBuilder;
 use super::rng::{fbm3, value_noise3};
-use super::{CameraPath, CameraPose, Scene, SceneKind};
+use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
 /// Ellipsoid semi-axes, metres.
 const RADII: Vec3 = Vec3::new(3.2, 6.5, 2.6);

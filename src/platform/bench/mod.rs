@@ -6,6 +6,9 @@
 //! statistics), and the misclassification rate against exact ray-cast shadows at every pixel.
 
 pub mod motion;
+pub mod plots;
+pub mod record;
+mod sweep;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -18,6 +21,8 @@ use crate::math::{Camera, Light, Method, MethodSettings, build_plan, build_plan_
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
 use crate::scene::{Scene, SceneKind};
+pub use record::Record;
+use sweep::{Sweep, median, parse_list, range, sweep};
 
 /// Options of `ssm bench`.
 #[derive(Args, Debug, Clone)]
@@ -50,262 +55,6 @@ pub struct BenchArgs {
     /// the motion section of bench.md (see `motion`).
     #[arg(long)]
     pub motion: bool,
-}
-
-fn parse_list<T: std::str::FromStr>(
-    flag: &str,
-    text: &Option<String>,
-) -> Result<Option<Vec<T>>, String> {
-    let Some(text) = text else {
-        return Ok(None);
-    };
-    text.split(',')
-        .map(|x| {
-            x.trim()
-                .parse::<T>()
-                .map_err(|_| format!("--{flag}: cannot parse '{x}'"))
-        })
-        .collect::<Result<Vec<T>, String>>()
-        .map(Some)
-}
-
-/// One method configuration of the sweep: a method with one value of each of its parameters
-/// (the others at their defaults), and whether it is the method's default setting.
-#[derive(Clone, Copy, Debug)]
-struct MethodConfig {
-    method: Method,
-    k: u32,
-    xi: f64,
-    lambda: f64,
-    tsm_focus: f64,
-    default: bool,
-}
-
-impl MethodConfig {
-    /// The default settings of each method, as a user gets them: LiSPSM xi 0 (Wimmer's
-    /// n_opt), TSM focus 0.7 (of log depth), cascades up to k 4 with lambda 0.7, SSM up to k 3
-    /// with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
-    /// map where that is predicted better (`MethodSettings::adaptive`).
-    fn default_of(method: Method) -> Self {
-        let d = MethodSettings::default();
-        Self {
-            method,
-            k: match method {
-                Method::Cascades => 4,
-                Method::Ssm => 3,
-                _ => 1,
-            },
-            xi: 0.0,
-            lambda: d.lambda,
-            tsm_focus: d.tsm_focus,
-            default: true,
-        }
-    }
-
-    /// The settings a fair sweep tries for each method: each method's parameters over a range
-    /// of comparable size (uniform has none). `quick`: the defaults and a few more.
-    fn tuned(quick: bool) -> Vec<Self> {
-        let mut out: Vec<Self> = Method::ALL.iter().map(|&m| Self::default_of(m)).collect();
-        let other = |m: Method| Self {
-            default: false,
-            ..Self::default_of(m)
-        };
-        let push = |out: &mut Vec<Self>, c: Self| {
-            let same = |a: &Self| {
-                a.method == c.method
-                    && a.k == c.k
-                    && a.xi == c.xi
-                    && a.lambda == c.lambda
-                    && a.tsm_focus == c.tsm_focus
-            };
-            if !out.iter().any(same) {
-                out.push(c);
-            }
-        };
-        let (xis, focuses, cascade_k, ssm_k): (&[f64], &[f64], &[u32], &[u32]) = if quick {
-            (&[0.5], &[0.6], &[8], &[1])
-        } else {
-            (
-                &[-0.5, -0.25, 0.0, 0.25, 0.5],
-                &[0.5, 0.6, 0.65, 0.75, 0.8],
-                &[2, 3, 4, 6, 8],
-                &[1, 2, 3, 4, 8],
-            )
-        };
-        for &xi in xis {
-            push(
-                &mut out,
-                Self {
-                    xi,
-                    ..other(Method::Lispsm)
-                },
-            );
-        }
-        for &tsm_focus in focuses {
-            push(
-                &mut out,
-                Self {
-                    tsm_focus,
-                    ..other(Method::Tsm)
-                },
-            );
-        }
-        let lambdas: &[f64] = if quick { &[0.9] } else { &[0.5, 0.75, 0.95] };
-        for &k in cascade_k {
-            for &lambda in lambdas {
-                push(
-                    &mut out,
-                    Self {
-                        k,
-                        lambda,
-                        ..other(Method::Cascades)
-                    },
-                );
-            }
-        }
-        let ssm_xi: &[f64] = if quick { &[0.0] } else { &[-0.5, 0.0, 0.5] };
-        for &k in ssm_k {
-            for &xi in ssm_xi {
-                push(
-                    &mut out,
-                    Self {
-                        k,
-                        xi,
-                        ..other(Method::Ssm)
-                    },
-                );
-            }
-        }
-        out
-    }
-}
-
-/// One record of bench.json.
-#[derive(Clone, Debug, Serialize)]
-pub struct Record {
-    /// Scene name.
-    pub scene: &'static str,
-    /// Method name.
-    pub method: &'static str,
-    /// Face subdivisions (ssm) or cascades; null for single-map methods.
-    pub k: Option<u32>,
-    /// Warp parameter; null where the method has none.
-    pub xi: Option<f64>,
-    /// Split scheme blend (cascades); null elsewhere.
-    pub lambda: Option<f64>,
-    /// TSM focus (fraction of log depth); null elsewhere.
-    pub tsm_focus: Option<f64>,
-    /// Whether these are the method's default settings (see `MethodConfig::default_of`).
-    pub default: bool,
-    /// Atlas side in texels.
-    pub atlas: u32,
-    /// Light-view angle, degrees.
-    pub light_view_angle_deg: f64,
-    /// How near and far were fitted: `visible` (depth range of the drawn pixels) or `bounds`.
-    pub fit: &'static str,
-    /// Near distance of the plan after fitting.
-    pub near: f64,
-    /// Far distance of the plan after fitting.
-    pub far: f64,
-    /// Measured maximum of m over the visible pixels, by the texel's largest extent (the
-    /// headline measure; see `src/math/error.rs`).
-    pub max_m: f64,
-    /// Mean m.
-    pub mean_m: f64,
-    /// 95th percentile of m.
-    pub p95_m: f64,
-    /// 99th percentile of m.
-    pub p99_m: f64,
-    /// Fraction of pixels with m > 1.
-    pub frac_m_gt_1: f64,
-    /// Plan's predicted maximum of m (largest extent).
-    pub predicted_max_m: f64,
-    /// The same five statistics by the paper's per-axis measure.
-    pub max_m_paper: f64,
-    /// Mean of the paper's m.
-    pub mean_m_paper: f64,
-    /// 95th percentile of the paper's m.
-    pub p95_m_paper: f64,
-    /// 99th percentile of the paper's m.
-    pub p99_m_paper: f64,
-    /// Fraction of pixels with the paper's m > 1.
-    pub frac_m_gt_1_paper: f64,
-    /// Plan's predicted maximum by the paper's measure.
-    pub predicted_max_m_paper: f64,
-    /// Splits the plan kept of the `k` asked (0: the uniform map replaced the method).
-    pub kept_k: u32,
-    /// Whether the plan fell back to the uniform map.
-    pub uniform_fallback: bool,
-    /// Fraction of lit-facing pixels whose lit/shadowed class differs from ray casting.
-    pub misclassified: f64,
-    /// GPU shadow pass, median ms (null without timestamps).
-    pub shadow_ms: Option<f64>,
-    /// GPU main pass, median ms.
-    pub main_ms: Option<f64>,
-    /// GPU error statistics pass (compute) of the measured frame, ms.
-    pub error_ms: Option<f64>,
-    /// CPU frame time (encode, submit, wait), median ms.
-    pub frame_ms: f64,
-    /// Spread of the frame time: (min, max) ms.
-    pub frame_ms_range: (f64, f64),
-    /// Spread of the shadow pass: (min, max) ms.
-    pub shadow_ms_range: Option<(f64, f64)>,
-    /// CPU time of building the plan, median µs.
-    pub plan_us: f64,
-    /// Subdivisions in the plan.
-    pub subdivisions: usize,
-    /// Overdraw factor of the shadow pass.
-    pub overdraw: f64,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
-}
-
-fn range(v: &[f64]) -> (f64, f64) {
-    v.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(*x), b.max(*x))
-        })
-}
-
-struct Sweep {
-    scenes: Vec<SceneKind>,
-    methods: Vec<MethodConfig>,
-    atlases: Vec<u32>,
-    angles: Vec<f64>,
-    size: (u32, u32),
-    warmup: usize,
-    frames: usize,
-    /// Fit near and far to the visible depth range (else to the scene bounds only).
-    fit_visible: bool,
-}
-
-fn sweep(quick: bool) -> Sweep {
-    let methods = MethodConfig::tuned(quick);
-    if quick {
-        return Sweep {
-            scenes: vec![SceneKind::City, SceneKind::Forest],
-            methods,
-            atlases: vec![1024],
-            angles: vec![5.0, 45.0, 90.0],
-            size: (256, 192),
-            warmup: 1,
-            frames: 3,
-            fit_visible: true,
-        };
-    }
-    Sweep {
-        scenes: SceneKind::ALL.to_vec(),
-        methods,
-        atlases: vec![512, 1024, 2048, 4096],
-        angles: vec![0.0, 5.0, 15.0, 45.0, 90.0, 135.0, 180.0],
-        size: (512, 384),
-        warmup: 2,
-        frames: 5,
-        fit_visible: true,
-    }
 }
 
 /// Misclassified fraction of the lit-facing pixels of the last measured frame: pixels whose
@@ -464,7 +213,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         start.elapsed().as_secs_f64(),
     );
     std::fs::write(args.out.join("bench.md"), md).map_err(|e| e.to_string())?;
-    super::plots::write_all(&args.out, &records).map_err(|e| format!("plots: {e}"))?;
+    plots::write_all(&args.out, &records).map_err(|e| format!("plots: {e}"))?;
     Ok(format!(
         "{} configurations in {:.1} s; wrote {}",
         records.len(),

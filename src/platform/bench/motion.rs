@@ -21,10 +21,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use glam::DVec3;
-use serde::Serialize;
 
 use super::super::headless::{Gpu, Target, render_frame};
-use super::MethodConfig;
+use super::record::MotionRecord;
+use super::sweep::MethodConfig;
 use crate::math::{Camera, Light, Method, MethodSettings, Stabilizer, StableParams};
 use crate::render::shimmer::Probe;
 use crate::render::{GpuScene, RenderSettings, Renderer};
@@ -72,51 +72,6 @@ pub fn variants() -> Vec<(&'static str, StableParams)> {
 
 /// Path parameter per frame: the demo plays a loop in 60 s, at 60 frames a second.
 const PATH_T_PER_FRAME: f64 = 1.0 / 3600.0;
-
-/// One run of the motion bench.
-#[derive(Clone, Debug, Serialize)]
-pub struct MotionRecord {
-    /// Scene name.
-    pub scene: &'static str,
-    /// Method.
-    pub method: Method,
-    /// k asked (ssm, cascades); null elsewhere.
-    pub k: Option<u32>,
-    /// Warp parameter (ssm, lispsm); null elsewhere.
-    pub xi: Option<f64>,
-    /// Atlas side, texels.
-    pub atlas: u32,
-    /// The stable variant.
-    pub stable: bool,
-    /// The held plans' margins of a stable SSM run ([`VARIANTS`]); `default` elsewhere.
-    pub variant: &'static str,
-    /// `camera` or `light`.
-    pub path: &'static str,
-    /// Light-view angle of the first frame, degrees.
-    pub light_view_angle_deg: f64,
-    /// Frames rendered (flips are counted over `frames - 1` transitions).
-    pub frames: usize,
-    /// Probes in the set.
-    pub probes: usize,
-    /// Mean fraction of the probes that were seen in the first frame and still are.
-    pub seen_mean: f64,
-    /// Mean over transitions of the flip fraction (beyond the exact visibility's).
-    pub flip_mean: f64,
-    /// 99th percentile over transitions of the flip fraction.
-    pub flip_p99: f64,
-    /// Mean over transitions of the all flips fraction, the exact visibility's included.
-    pub flip_all_mean: f64,
-    /// Mean over transitions of the mean absolute PCF change.
-    pub pcf_delta_mean: f64,
-    /// Mean over frames of the measured max m.
-    pub max_m_mean: f64,
-    /// Largest measured max m of any frame.
-    pub max_m_worst: f64,
-    /// Median CPU time of plan + frame, ms.
-    pub frame_ms: f64,
-    /// Frames whose plan was rebuilt (not held from the frame before).
-    pub rebuilds: u64,
-}
 
 /// What the motion bench runs.
 struct MotionSweep {
@@ -325,8 +280,7 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
         start.elapsed().as_secs_f64(),
     );
     write_section(&out.join("bench.md"), &section)?;
-    super::super::plots::motion(&out.join("motion.png"), &records)
-        .map_err(|e| format!("plots: {e}"))?;
+    super::plots::motion(&out.join("motion.png"), &records).map_err(|e| format!("plots: {e}"))?;
     Ok(format!(
         "{} motion runs in {:.1} s; wrote {}",
         records.len(),
@@ -441,7 +395,7 @@ fn run_path(
         pcf_delta_mean: mean(&pcf),
         max_m_mean: mean(&max_m),
         max_m_worst: max_m.iter().copied().fold(0.0, f64::max),
-        frame_ms: super::median(&mut times),
+        frame_ms: super::sweep::median(&mut times),
         rebuilds: stab.rebuilds,
     })
 }

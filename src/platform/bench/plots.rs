@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::bench::Record;
+use super::record::{MotionRecord, Record};
 
 const COLORS: [RGBColor; 8] = [
     RGBColor(220, 60, 50),
@@ -319,7 +319,7 @@ fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynErro
 /// Shimmer against sharpness, one panel per path: each run's mean flip rate (percent of the
 /// probes) against its mean measured max m, a filled disc for a stable variant and a ring for
 /// the method as it refits every frame, one colour per method.
-pub fn motion(path: &Path, records: &[super::bench::motion::MotionRecord]) -> Result<(), DynError> {
+pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
     let _ = plotters::style::register_font(
         "sans-serif",
         FontStyle::Normal,

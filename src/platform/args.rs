@@ -1,0 +1,179 @@
+//! The command-line options shared by the commands that build a plan (`ssm plan`, `ssm render`):
+//! the method's settings, a camera and a light, each parsed and validated into the math's types.
+
+use clap::Args;
+use glam::DVec3;
+
+use crate::math::{Aabb, Camera, Light, Method, MethodSettings};
+
+/// Method options shared by the commands that build a plan.
+#[derive(Args, Debug, Clone)]
+pub struct MethodArgs {
+    /// uniform, lispsm, tsm, cascades or ssm.
+    #[arg(long, default_value = "ssm")]
+    pub method: String,
+    /// Warp parameter in [-1, 1] (lispsm, ssm).
+    #[arg(long, default_value_t = 0.0)]
+    pub xi: f64,
+    /// Face subdivisions (ssm) or cascades (cascades), 1..=8.
+    #[arg(long, default_value_t = 1)]
+    pub k: i64,
+    /// Practical split scheme blend (cascades), [0, 1].
+    #[arg(long, default_value_t = 0.7)]
+    pub lambda: f64,
+    /// TSM focus depth as a fraction of log depth, near (far/near)^f, (0, 1).
+    #[arg(long, default_value_t = 0.7)]
+    pub tsm_focus: f64,
+    /// Atlas side in texels.
+    #[arg(long, default_value_t = 2048)]
+    pub atlas: i64,
+    /// Texels between atlas rectangles.
+    #[arg(long, default_value_t = 2)]
+    pub gutter: i64,
+    /// SSM atlas layout: packed (the rectangles packed at the smallest common error) or paper
+    /// (a column per pair of opposite faces, as in the paper).
+    #[arg(long, default_value = "packed")]
+    pub layout: String,
+    /// Exactly the k and the method asked for: no split left out for not paying, no fallback
+    /// to the uniform map where it is predicted better.
+    #[arg(long)]
+    pub exact: bool,
+    /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
+    #[arg(long, default_value = "altitude")]
+    pub frame: String,
+    /// Temporally stable plans for a moving camera (texel-snapped, fixed-size maps for uniform
+    /// and cascades; held, widened plans for the others): see `ssm::math::stable`.
+    #[arg(long)]
+    pub stable: bool,
+}
+
+/// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// Method options.
+    #[command(flatten)]
+    pub method: MethodArgs,
+    /// Camera near plane.
+    #[arg(long, default_value_t = 0.1)]
+    pub near: f64,
+    /// Camera far plane.
+    #[arg(long, default_value_t = 100.0)]
+    pub far: f64,
+    /// Vertical field of view, degrees.
+    #[arg(long, default_value_t = 60.0)]
+    pub fov_deg: f64,
+    /// Image width / height.
+    #[arg(long, default_value_t = 4.0 / 3.0)]
+    pub aspect: f64,
+    /// Image height in pixels (r_p for the predicted errors).
+    #[arg(long, default_value_t = 768.0)]
+    pub height_px: f64,
+    /// Angle between light and view direction, degrees (0: from behind the camera, 90:
+    /// perpendicular, 180: shining at the camera).
+    #[arg(long, default_value_t = 45.0)]
+    pub light_view_angle_deg: f64,
+    /// Turn of the light around the view direction, degrees; 0 tilts it toward the camera's down.
+    #[arg(long, default_value_t = 0.0)]
+    pub light_azimuth_deg: f64,
+    /// Scene bounds as minx,miny,minz,maxx,maxy,maxz (world units).
+    #[arg(long)]
+    pub bounds: Option<String>,
+}
+
+impl MethodArgs {
+    /// The method settings, validated.
+    pub fn settings(&self) -> Result<MethodSettings, String> {
+        let method: Method = self.method.parse()?;
+        let k =
+            u32::try_from(self.k).map_err(|_| format!("--k must be in 1..=8 (got {})", self.k))?;
+        let atlas = u32::try_from(self.atlas)
+            .map_err(|_| format!("--atlas must be positive (got {})", self.atlas))?;
+        let gutter = u32::try_from(self.gutter)
+            .map_err(|_| format!("--gutter must be >= 0 (got {})", self.gutter))?;
+        let packed_layout = match self.layout.as_str() {
+            "packed" => true,
+            "paper" => false,
+            other => return Err(format!("--layout must be packed or paper (got {other:?})")),
+        };
+        let s = MethodSettings {
+            method,
+            xi: self.xi,
+            k,
+            lambda: self.lambda,
+            tsm_focus: self.tsm_focus,
+            atlas_size: atlas,
+            gutter,
+            packed_layout,
+            adaptive: !self.exact,
+            frame: self.frame.parse()?,
+            stable: self.stable,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+}
+
+impl ViewArgs {
+    /// A camera at the origin looking down -z, with the given frustum.
+    pub fn camera(&self) -> Result<Camera, String> {
+        let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        c.near = self.near;
+        c.far = self.far;
+        c.fov_y = self.fov_deg.to_radians();
+        c.aspect = self.aspect;
+        c.height_px = self.height_px;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The light for `camera`.
+    pub fn light(&self, camera: &Camera) -> Result<Light, String> {
+        light_from_angles(camera, self.light_view_angle_deg, self.light_azimuth_deg)
+    }
+
+    /// The scene bounds, if given.
+    pub fn bounds(&self) -> Result<Option<Aabb>, String> {
+        let Some(text) = &self.bounds else {
+            return Ok(None);
+        };
+        let v: Vec<f64> = text
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| {
+                format!("--bounds must be six numbers minx,miny,minz,maxx,maxy,maxz (got '{text}')")
+            })?;
+        if v.len() != 6 || v.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "--bounds must be six finite numbers (got '{text}')"
+            ));
+        }
+        Ok(Some(Aabb::new(
+            DVec3::new(v[0], v[1], v[2]),
+            DVec3::new(v[3], v[4], v[5]),
+        )))
+    }
+}
+
+/// The light at `gamma_deg` from the view direction, turned by `azimuth_deg`, validated.
+pub fn light_from_angles(
+    camera: &Camera,
+    gamma_deg: f64,
+    azimuth_deg: f64,
+) -> Result<Light, String> {
+    if !(gamma_deg.is_finite() && (0.0..=180.0).contains(&gamma_deg)) {
+        return Err(format!(
+            "--light-view-angle-deg must be in [0, 180] (got {gamma_deg})"
+        ));
+    }
+    if !azimuth_deg.is_finite() {
+        return Err(format!(
+            "--light-azimuth-deg must be finite (got {azimuth_deg})"
+        ));
+    }
+    Ok(Light::from_view_angle(
+        camera,
+        gamma_deg.to_radians(),
+        azimuth_deg.to_radians(),
+    ))
+}

@@ -1,0 +1,129 @@
+//! The bench's records: one per configuration of the still-frame sweep, one per run of the
+//! motion bench. What the reports and plots read; they import nothing else of the bench.
+
+use serde::Serialize;
+
+use crate::math::Method;
+
+/// One record of bench.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct Record {
+    /// Scene name.
+    pub scene: &'static str,
+    /// Method name.
+    pub method: &'static str,
+    /// Face subdivisions (ssm) or cascades; null for single-map methods.
+    pub k: Option<u32>,
+    /// Warp parameter; null where the method has none.
+    pub xi: Option<f64>,
+    /// Split scheme blend (cascades); null elsewhere.
+    pub lambda: Option<f64>,
+    /// TSM focus (fraction of log depth); null elsewhere.
+    pub tsm_focus: Option<f64>,
+    /// Whether these are the method's default settings (see `MethodConfig::default_of`).
+    pub default: bool,
+    /// Atlas side in texels.
+    pub atlas: u32,
+    /// Light-view angle, degrees.
+    pub light_view_angle_deg: f64,
+    /// How near and far were fitted: `visible` (depth range of the drawn pixels) or `bounds`.
+    pub fit: &'static str,
+    /// Near distance of the plan after fitting.
+    pub near: f64,
+    /// Far distance of the plan after fitting.
+    pub far: f64,
+    /// Measured maximum of m over the visible pixels, by the texel's largest extent (the
+    /// headline measure; see `src/math/error.rs`).
+    pub max_m: f64,
+    /// Mean m.
+    pub mean_m: f64,
+    /// 95th percentile of m.
+    pub p95_m: f64,
+    /// 99th percentile of m.
+    pub p99_m: f64,
+    /// Fraction of pixels with m > 1.
+    pub frac_m_gt_1: f64,
+    /// Plan's predicted maximum of m (largest extent).
+    pub predicted_max_m: f64,
+    /// The same five statistics by the paper's per-axis measure.
+    pub max_m_paper: f64,
+    /// Mean of the paper's m.
+    pub mean_m_paper: f64,
+    /// 95th percentile of the paper's m.
+    pub p95_m_paper: f64,
+    /// 99th percentile of the paper's m.
+    pub p99_m_paper: f64,
+    /// Fraction of pixels with the paper's m > 1.
+    pub frac_m_gt_1_paper: f64,
+    /// Plan's predicted maximum by the paper's measure.
+    pub predicted_max_m_paper: f64,
+    /// Splits the plan kept of the `k` asked (0: the uniform map replaced the method).
+    pub kept_k: u32,
+    /// Whether the plan fell back to the uniform map.
+    pub uniform_fallback: bool,
+    /// Fraction of lit-facing pixels whose lit/shadowed class differs from ray casting.
+    pub misclassified: f64,
+    /// GPU shadow pass, median ms (null without timestamps).
+    pub shadow_ms: Option<f64>,
+    /// GPU main pass, median ms.
+    pub main_ms: Option<f64>,
+    /// GPU error statistics pass (compute) of the measured frame, ms.
+    pub error_ms: Option<f64>,
+    /// CPU frame time (encode, submit, wait), median ms.
+    pub frame_ms: f64,
+    /// Spread of the frame time: (min, max) ms.
+    pub frame_ms_range: (f64, f64),
+    /// Spread of the shadow pass: (min, max) ms.
+    pub shadow_ms_range: Option<(f64, f64)>,
+    /// CPU time of building the plan, median µs.
+    pub plan_us: f64,
+    /// Subdivisions in the plan.
+    pub subdivisions: usize,
+    /// Overdraw factor of the shadow pass.
+    pub overdraw: f64,
+}
+
+/// One run of the motion bench.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionRecord {
+    /// Scene name.
+    pub scene: &'static str,
+    /// Method.
+    pub method: Method,
+    /// k asked (ssm, cascades); null elsewhere.
+    pub k: Option<u32>,
+    /// Warp parameter (ssm, lispsm); null elsewhere.
+    pub xi: Option<f64>,
+    /// Atlas side, texels.
+    pub atlas: u32,
+    /// The stable variant.
+    pub stable: bool,
+    /// The held plans' margins of a stable SSM run ([`VARIANTS`]); `default` elsewhere.
+    pub variant: &'static str,
+    /// `camera` or `light`.
+    pub path: &'static str,
+    /// Light-view angle of the first frame, degrees.
+    pub light_view_angle_deg: f64,
+    /// Frames rendered (flips are counted over `frames - 1` transitions).
+    pub frames: usize,
+    /// Probes in the set.
+    pub probes: usize,
+    /// Mean fraction of the probes that were seen in the first frame and still are.
+    pub seen_mean: f64,
+    /// Mean over transitions of the flip fraction (beyond the exact visibility's).
+    pub flip_mean: f64,
+    /// 99th percentile over transitions of the flip fraction.
+    pub flip_p99: f64,
+    /// Mean over transitions of the all flips fraction, the exact visibility's included.
+    pub flip_all_mean: f64,
+    /// Mean over transitions of the mean absolute PCF change.
+    pub pcf_delta_mean: f64,
+    /// Mean over frames of the measured max m.
+    pub max_m_mean: f64,
+    /// Largest measured max m of any frame.
+    pub max_m_worst: f64,
+    /// Median CPU time of plan + frame, ms.
+    pub frame_ms: f64,
+    /// Frames whose plan was rebuilt (not held from the frame before).
+    pub rebuilds: u64,
+}

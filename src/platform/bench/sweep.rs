@@ -1,0 +1,184 @@
+//! What the still-frame sweep runs: every method's configurations, tuned with the same effort
+//! (see `MethodConfig::tuned`), the scenes, angles and atlases, and small helpers of the
+//! figures.
+
+use crate::math::{Method, MethodSettings};
+use crate::scene::SceneKind;
+
+pub(super) fn parse_list<T: std::str::FromStr>(
+    flag: &str,
+    text: &Option<String>,
+) -> Result<Option<Vec<T>>, String> {
+    let Some(text) = text else {
+        return Ok(None);
+    };
+    text.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<T>()
+                .map_err(|_| format!("--{flag}: cannot parse '{x}'"))
+        })
+        .collect::<Result<Vec<T>, String>>()
+        .map(Some)
+}
+
+/// One method configuration of the sweep: a method with one value of each of its parameters
+/// (the others at their defaults), and whether it is the method's default setting.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct MethodConfig {
+    pub(super) method: Method,
+    pub(super) k: u32,
+    pub(super) xi: f64,
+    pub(super) lambda: f64,
+    pub(super) tsm_focus: f64,
+    pub(super) default: bool,
+}
+
+impl MethodConfig {
+    /// The default settings of each method, as a user gets them: LiSPSM xi 0 (Wimmer's
+    /// n_opt), TSM focus 0.7 (of log depth), cascades up to k 4 with lambda 0.7, SSM up to k 3
+    /// with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
+    /// map where that is predicted better (`MethodSettings::adaptive`).
+    pub(super) fn default_of(method: Method) -> Self {
+        let d = MethodSettings::default();
+        Self {
+            method,
+            k: match method {
+                Method::Cascades => 4,
+                Method::Ssm => 3,
+                _ => 1,
+            },
+            xi: 0.0,
+            lambda: d.lambda,
+            tsm_focus: d.tsm_focus,
+            default: true,
+        }
+    }
+
+    /// The settings a fair sweep tries for each method: each method's parameters over a range
+    /// of comparable size (uniform has none). `quick`: the defaults and a few more.
+    pub(super) fn tuned(quick: bool) -> Vec<Self> {
+        let mut out: Vec<Self> = Method::ALL.iter().map(|&m| Self::default_of(m)).collect();
+        let other = |m: Method| Self {
+            default: false,
+            ..Self::default_of(m)
+        };
+        let push = |out: &mut Vec<Self>, c: Self| {
+            let same = |a: &Self| {
+                a.method == c.method
+                    && a.k == c.k
+                    && a.xi == c.xi
+                    && a.lambda == c.lambda
+                    && a.tsm_focus == c.tsm_focus
+            };
+            if !out.iter().any(same) {
+                out.push(c);
+            }
+        };
+        let (xis, focuses, cascade_k, ssm_k): (&[f64], &[f64], &[u32], &[u32]) = if quick {
+            (&[0.5], &[0.6], &[8], &[1])
+        } else {
+            (
+                &[-0.5, -0.25, 0.0, 0.25, 0.5],
+                &[0.5, 0.6, 0.65, 0.75, 0.8],
+                &[2, 3, 4, 6, 8],
+                &[1, 2, 3, 4, 8],
+            )
+        };
+        for &xi in xis {
+            push(
+                &mut out,
+                Self {
+                    xi,
+                    ..other(Method::Lispsm)
+                },
+            );
+        }
+        for &tsm_focus in focuses {
+            push(
+                &mut out,
+                Self {
+                    tsm_focus,
+                    ..other(Method::Tsm)
+                },
+            );
+        }
+        let lambdas: &[f64] = if quick { &[0.9] } else { &[0.5, 0.75, 0.95] };
+        for &k in cascade_k {
+            for &lambda in lambdas {
+                push(
+                    &mut out,
+                    Self {
+                        k,
+                        lambda,
+                        ..other(Method::Cascades)
+                    },
+                );
+            }
+        }
+        let ssm_xi: &[f64] = if quick { &[0.0] } else { &[-0.5, 0.0, 0.5] };
+        for &k in ssm_k {
+            for &xi in ssm_xi {
+                push(
+                    &mut out,
+                    Self {
+                        k,
+                        xi,
+                        ..other(Method::Ssm)
+                    },
+                );
+            }
+        }
+        out
+    }
+}
+
+pub(super) fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { 0.0 } else { v[v.len() / 2] }
+}
+
+pub(super) fn range(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        })
+}
+
+pub(super) struct Sweep {
+    pub(super) scenes: Vec<SceneKind>,
+    pub(super) methods: Vec<MethodConfig>,
+    pub(super) atlases: Vec<u32>,
+    pub(super) angles: Vec<f64>,
+    pub(super) size: (u32, u32),
+    pub(super) warmup: usize,
+    pub(super) frames: usize,
+    /// Fit near and far to the visible depth range (else to the scene bounds only).
+    pub(super) fit_visible: bool,
+}
+
+pub(super) fn sweep(quick: bool) -> Sweep {
+    let methods = MethodConfig::tuned(quick);
+    if quick {
+        return Sweep {
+            scenes: vec![SceneKind::City, SceneKind::Forest],
+            methods,
+            atlases: vec![1024],
+            angles: vec![5.0, 45.0, 90.0],
+            size: (256, 192),
+            warmup: 1,
+            frames: 3,
+            fit_visible: true,
+        };
+    }
+    Sweep {
+        scenes: SceneKind::ALL.to_vec(),
+        methods,
+        atlases: vec![512, 1024, 2048, 4096],
+        angles: vec![0.0, 5.0, 15.0, 45.0, 90.0, 135.0, 180.0],
+        size: (512, 384),
+        warmup: 2,
+        frames: 5,
+        fit_visible: true,
+    }
+}
