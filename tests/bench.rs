@@ -214,6 +214,10 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
     assert!(md.contains(ssm::platform::bench::motion::SECTION), "{md}");
     assert!(md.contains("Stable SSM against stable cascades"), "{md}");
+    assert!(
+        md.contains("](motion.png)"),
+        "the section shows the plot: {md}"
+    );
     let rows = md
         .lines()
         .filter(|l| l.starts_with("| ") && (l.contains(" camera |") || l.contains(" light |")))

@@ -445,6 +445,7 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
         sw.size.1,
         sw.atlas
     );
+    md.push_str("![Flips per frame against max m, per path and method](motion.png)\n\n");
     md.push_str(
         "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | frame ms | rebuilds | probes seen |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
