@@ -337,6 +337,13 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
         }
     }
 
+    lay_out(ctx, columns)
+}
+
+/// The atlas rectangles of the face subdivisions: the paper's layout (a column per pair of
+/// opposite faces, `columns[0]` bottom/top and `columns[1]` left/right), or the packing where
+/// that is asked for and predicts a lower maximum (see [`layout::pack`]).
+fn lay_out(ctx: &Context, columns: [Vec<Draft>; 2]) -> (Vec<Draft>, Vec<AtlasRect>) {
     let columns: Vec<Vec<Draft>> = columns.into_iter().filter(|c| !c.is_empty()).collect();
     let unit = |dr: &Draft| dr.unit_error.unwrap_or((1.0, 1.0));
     let widths: Vec<f64> = columns

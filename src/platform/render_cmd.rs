@@ -185,8 +185,66 @@ pub fn setup(
 
 /// Runs `ssm render`.
 pub fn run(args: &RenderArgs) -> Result<String, String> {
+    let (settings, render_settings, fit_visible) = parse(args)?;
+    let scene = match &args.gltf {
+        Some(path) => crate::scene::gltf_import::load_file(path)?,
+        None => Scene::build(args.scene.parse()?, args.detail),
+    };
+    let gpu = Gpu::new()?;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
+    let size = (args.width, args.height);
+    let mut s = setup(
+        &scene,
+        size,
+        args.path_t,
+        (args.light_view_angle_deg, args.light_azimuth_deg),
+        settings,
+        renderer.max_atlas(),
+    )?;
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
+    let gpu_scene = GpuScene::new(&gpu.device, &scene);
+    let target = Target::new(&gpu.device, size.0, size.1);
+    let frames = Frames {
+        gpu: &gpu,
+        target: &target,
+        scene: &gpu_scene,
+    };
+    let visible = if fit_visible {
+        fit_to_visible(&frames, &mut renderer, &scene, &mut s, &render_settings)?
+    } else {
+        None
+    };
+    let view = render_settings.view;
+    let mut frame = frames.render(&mut renderer, &s, &render_settings)?;
+    if view == ViewMode::Atlas {
+        label::label_atlas(&mut frame.image, &s.plan);
+    }
+    if view == ViewMode::Error {
+        label::error_legend(&mut frame.image);
+    }
+    frame
+        .image
+        .save(&args.out)
+        .map_err(|e| format!("could not write {}: {e}", args.out.display()))?;
+    if !args.json {
+        return Ok(format!(
+            "wrote {} ({} subdivisions, predicted max m {:.3})",
+            args.out.display(),
+            s.plan.subdivisions.len(),
+            s.plan.predicted_max_m
+        ));
+    }
+    let report = Report::new(&gpu, &scene, view, size, &s, &frame, visible.is_some());
+    serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
+}
+
+/// The method settings, the render settings and whether near/far are fitted to the visible
+/// depth, validated from the arguments.
+fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), String> {
     let settings = args.method.settings()?;
-    let kind: SceneKind = args.scene.parse()?;
+    let _: SceneKind = args.scene.parse()?;
     let view: ViewMode = args.view.parse()?;
     let fit_visible = match args.fit.as_str() {
         "visible" => true,
@@ -213,129 +271,117 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     if args.detail > 10 {
         return Err(format!("--detail must be in 0..=10 (got {})", args.detail));
     }
-    let scene = match &args.gltf {
-        Some(path) => crate::scene::gltf_import::load_file(path)?,
-        None => Scene::build(kind, args.detail),
-    };
-    let gpu = Gpu::new()?;
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
-    let size = (args.width, args.height);
-    let mut s = setup(
-        &scene,
-        size,
-        args.path_t,
-        (args.light_view_angle_deg, args.light_azimuth_deg),
-        settings,
-        renderer.max_atlas(),
-    )?;
-    for w in &s.warnings {
-        eprintln!("warning: {w}");
-    }
-    let gpu_scene = GpuScene::new(&gpu.device, &scene);
-    let target = Target::new(&gpu.device, size.0, size.1);
-    let mut visible = None;
-    if fit_visible {
-        let probe = RenderSettings {
-            depth_range: true,
-            measure: false,
-            ..render_settings
-        };
-        visible = render_frame(
-            &gpu,
-            &mut renderer,
-            &target,
-            &gpu_scene,
+    Ok((settings, render_settings, fit_visible))
+}
+
+/// What every frame of `ssm render` is drawn with.
+struct Frames<'a> {
+    gpu: &'a Gpu,
+    target: &'a Target,
+    scene: &'a GpuScene,
+}
+
+impl Frames<'_> {
+    fn render(
+        &self,
+        renderer: &mut Renderer,
+        s: &Setup,
+        settings: &RenderSettings,
+    ) -> Result<super::headless::Frame, String> {
+        render_frame(
+            self.gpu,
+            renderer,
+            self.target,
+            self.scene,
             &s.plan,
             &s.camera,
-            &probe,
-        )?
-        .visible_depth;
-        let start = Instant::now();
-        s.plan = build_plan_visible(
-            &s.camera,
-            &s.light,
-            Some(&scene.bounds),
-            visible,
-            &s.plan.settings,
+            settings,
         )
-        .map_err(|e| e.to_string())?;
-        s.plan_us = start.elapsed().as_secs_f64() * 1e6;
     }
-    let mut frame = render_frame(
-        &gpu,
-        &mut renderer,
-        &target,
-        &gpu_scene,
-        &s.plan,
-        &s.camera,
-        &render_settings,
-    )?;
-    if view == ViewMode::Atlas {
-        label::label_atlas(&mut frame.image, &s.plan);
-    }
-    if view == ViewMode::Error {
-        label::error_legend(&mut frame.image);
-    }
-    frame
-        .image
-        .save(&args.out)
-        .map_err(|e| format!("could not write {}: {e}", args.out.display()))?;
-    if !args.json {
-        return Ok(format!(
-            "wrote {} ({} subdivisions, predicted max m {:.3})",
-            args.out.display(),
-            s.plan.subdivisions.len(),
-            s.plan.predicted_max_m
-        ));
-    }
-    let report = Report {
-        adapter: gpu.adapter_name.clone(),
-        backend: gpu.backend.clone(),
-        scene: scene.kind.name(),
-        triangles: scene.triangle_count(),
-        objects: scene.objects.len(),
-        method: s.plan.settings.method.name(),
-        view: view.name(),
-        width: size.0,
-        height: size.1,
-        atlas: frame.stats.atlas_size,
-        light_view_angle_deg: s.plan.light_view_angle_deg,
-        fit: if visible.is_some() {
-            "visible"
-        } else {
-            "bounds"
-        },
-        near: s.plan.near,
-        far: s.plan.far,
-        subdivisions: s.plan.subdivisions.len(),
-        subdivisions_drawn: frame.stats.subdivisions_drawn,
-        rects: s
-            .plan
-            .subdivisions
-            .iter()
-            .zip(&frame.stats.objects_per_subdivision)
-            .map(|(sub, &objects)| RectReport {
-                label: sub.region.label(),
-                x: sub.rect.x,
-                y: sub.rect.y,
-                w: sub.rect.w,
-                h: sub.rect.h,
-                predicted_max_m: sub.predicted.m_max,
-                predicted_max_m_paper: sub.predicted.m_max_paper,
-                objects,
-            })
-            .collect(),
-        objects_per_subdivision: frame.stats.objects_per_subdivision.clone(),
-        overdraw: frame.stats.overdraw,
-        predicted_max_m: s.plan.predicted_max_m,
-        predicted_max_m_paper: s.plan.predicted_max_m_paper,
-        choice: s.plan.choice.clone(),
-        shadow_ms: frame.pass_times.map(|t| t.shadow_ms),
-        main_ms: frame.pass_times.map(|t| t.main_ms),
-        frame_ms: frame.frame_ms,
-        error: frame.error,
-        plan_us: s.plan_us,
-        warnings: s.warnings,
+}
+
+/// Renders a frame for its depth range and rebuilds the plan fitted to it (as the demo does a
+/// frame late). Returns the range.
+fn fit_to_visible(
+    frames: &Frames,
+    renderer: &mut Renderer,
+    scene: &Scene,
+    s: &mut Setup,
+    render_settings: &RenderSettings,
+) -> Result<Option<(f64, f64)>, String> {
+    let probe = RenderSettings {
+        depth_range: true,
+        measure: false,
+        ..*render_settings
     };
-    serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
+    let visible = frames.render(renderer, s, &probe)?.visible_depth;
+    let start = Instant::now();
+    s.plan = build_plan_visible(
+        &s.camera,
+        &s.light,
+        Some(&scene.bounds),
+        visible,
+        &s.plan.settings,
+    )
+    .map_err(|e| e.to_string())?;
+    s.plan_us = start.elapsed().as_secs_f64() * 1e6;
+    Ok(visible)
+}
+
+impl Report {
+    fn new(
+        gpu: &Gpu,
+        scene: &Scene,
+        view: ViewMode,
+        size: (u32, u32),
+        s: &Setup,
+        frame: &super::headless::Frame,
+        visible: bool,
+    ) -> Self {
+        Self {
+            adapter: gpu.adapter_name.clone(),
+            backend: gpu.backend.clone(),
+            scene: scene.kind.name(),
+            triangles: scene.triangle_count(),
+            objects: scene.objects.len(),
+            method: s.plan.settings.method.name(),
+            view: view.name(),
+            width: size.0,
+            height: size.1,
+            atlas: frame.stats.atlas_size,
+            light_view_angle_deg: s.plan.light_view_angle_deg,
+            fit: if visible { "visible" } else { "bounds" },
+            near: s.plan.near,
+            far: s.plan.far,
+            subdivisions: s.plan.subdivisions.len(),
+            subdivisions_drawn: frame.stats.subdivisions_drawn,
+            rects: s
+                .plan
+                .subdivisions
+                .iter()
+                .zip(&frame.stats.objects_per_subdivision)
+                .map(|(sub, &objects)| RectReport {
+                    label: sub.region.label(),
+                    x: sub.rect.x,
+                    y: sub.rect.y,
+                    w: sub.rect.w,
+                    h: sub.rect.h,
+                    predicted_max_m: sub.predicted.m_max,
+                    predicted_max_m_paper: sub.predicted.m_max_paper,
+                    objects,
+                })
+                .collect(),
+            objects_per_subdivision: frame.stats.objects_per_subdivision.clone(),
+            overdraw: frame.stats.overdraw,
+            predicted_max_m: s.plan.predicted_max_m,
+            predicted_max_m_paper: s.plan.predicted_max_m_paper,
+            choice: s.plan.choice.clone(),
+            shadow_ms: frame.pass_times.map(|t| t.shadow_ms),
+            main_ms: frame.pass_times.map(|t| t.main_ms),
+            frame_ms: frame.frame_ms,
+            error: frame.error,
+            plan_us: s.plan_us,
+            warnings: s.warnings.clone(),
+        }
+    }
 }

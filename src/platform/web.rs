@@ -364,7 +364,33 @@ impl eframe::App for WebApp {
             return;
         };
         let start = web_time_ms();
+        self.follow_url(&rs);
+        self.controls(ui, &rs);
+        let mut settings = self.settings.method;
+        let mut clamp_message = None;
+        if settings.atlas_size > self.renderer.max_atlas() {
+            clamp_message = Some(format!(
+                "atlas {} is larger than this device allows; using {}",
+                settings.atlas_size,
+                self.renderer.max_atlas()
+            ));
+            settings.atlas_size = self.renderer.max_atlas();
+        }
 
+        egui::CentralPanel::default().show(ui, |ui| self.central(ui, &rs, &settings));
+        if let Some(m) = clamp_message {
+            self.figures.messages.push(m);
+        }
+        self.windows(ui, &rs);
+        self.figures.frame_ms = web_time_ms() - start;
+        self.publish();
+        ui.ctx().request_repaint();
+    }
+}
+
+impl WebApp {
+    /// Settings shared through the URL: follows edits of the fragment.
+    fn follow_url(&mut self, rs: &egui_wgpu::RenderState) {
         // Settings shared through the URL: follow edits of the fragment.
         let hash = location_hash();
         if hash != self.last_hash {
@@ -376,7 +402,10 @@ impl eframe::App for WebApp {
             self.gpu_scene = GpuScene::new(&rs.device, &self.scene);
             self.rig = CameraRig::from_scene(&self.scene);
         }
+    }
 
+    /// The messages, dropped files and the control panel, and what its changes rebuild.
+    fn controls(&mut self, ui: &mut egui::Ui, rs: &egui_wgpu::RenderState) {
         let mut messages = self.url_messages.clone();
         if let Ok(p) = self.problems.lock() {
             messages.extend(p.iter().cloned());
@@ -408,115 +437,105 @@ impl eframe::App for WebApp {
         if changes.reset_camera {
             self.rig = CameraRig::from_scene(&self.scene);
         }
+    }
 
-        let mut settings = self.settings.method;
-        let mut clamp_message = None;
-        if settings.atlas_size > self.renderer.max_atlas() {
-            clamp_message = Some(format!(
-                "atlas {} is larger than this device allows; using {}",
-                settings.atlas_size,
-                self.renderer.max_atlas()
-            ));
-            settings.atlas_size = self.renderer.max_atlas();
-        }
-
-        egui::CentralPanel::default().show(ui, |ui| {
-            let avail = ui.available_size();
-            let ppp = ui.ctx().pixels_per_point();
-            let size = (
-                ((avail.x * ppp) as u32).clamp(16, 4096),
-                ((avail.y * ppp) as u32).clamp(16, 4096),
-            );
-            Self::offscreen(&mut self.view, &rs, size, "3d view");
-            let (rect, response) = ui.allocate_exact_size(avail, egui::Sense::click_and_drag());
-            self.handle_input(ui, &response);
-            let camera = self.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
-            let light = self.settings.light(&camera);
-            let t0 = web_time_ms();
-            let visible = self
-                .renderer
-                .visible_depth()
-                .filter(|_| self.settings.render.depth_range);
-            let plan = self.stabilizer.plan(
-                &camera,
-                &light,
-                Some(&self.scene.bounds),
-                visible,
-                &settings,
-            );
-            let plan_us = (web_time_ms() - t0) * 1e3;
-            match plan {
-                Ok(plan) => {
-                    if let Some(view) = &self.view {
-                        // Shimmer is measured live while a path plays (and in its view).
-                        let playing =
-                            self.settings.camera == CameraMode::Path && self.settings.playing;
-                        let render = RenderSettings {
-                            shimmer: self.settings.render.shimmer || playing,
-                            ..self.settings.render
-                        };
-                        let stats = self.renderer.render(
-                            &rs.device,
-                            &rs.queue,
-                            &view.view,
-                            view.size,
-                            &self.gpu_scene,
-                            &plan,
-                            &camera,
-                            &render,
-                        );
-                        ui.painter().image(
-                            view.id,
-                            rect,
-                            egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                            egui::Color32::WHITE,
-                        );
-                        let f = &mut self.figures;
-                        f.subdivisions = plan.subdivisions.len();
-                        f.subdivisions_drawn = stats.subdivisions_drawn;
-                        f.overdraw = stats.overdraw;
-                        f.plan_us = plan_us;
-                        f.predicted_max_m = plan.predicted_max_m;
-                        f.predicted_max_m_paper = plan.predicted_max_m_paper;
-                        f.choice = plan.choice.why.clone();
-                        f.fit = Some((plan.near, plan.far, visible.is_some()));
-                        f.teach = self
-                            .settings
-                            .teach_window
-                            .then(|| ui::teach::teaching_data(&plan, &camera));
-                        f.atlas_size = stats.atlas_size;
-                        f.rects = ui::rect_infos(&plan);
-                        f.pass_ms = self
-                            .renderer
-                            .last_pass_times()
-                            .map(|t| (t.shadow_ms, t.main_ms));
-                        let live = render.shimmer || render.view == ViewMode::Shimmer;
-                        f.shimmer = self
-                            .renderer
-                            .last_shimmer()
-                            .filter(|_| live)
-                            .map(|c| (c.flip_rate(), c.seen_both));
-                        f.measured_m = self
-                            .renderer
-                            .last_error_stats()
-                            .filter(|_| render.measure)
-                            .map(|e| (e.max_m, e.p95_m));
-                        f.stable_rebuilds = settings
-                            .stable
-                            .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
-                    }
-                }
-                Err(e) => {
-                    self.figures
-                        .messages
-                        .push(format!("cannot build the shadow plan: {e}"));
+    /// The 3D view: input, camera, plan, the frame and its figures.
+    fn central(
+        &mut self,
+        ui: &mut egui::Ui,
+        rs: &egui_wgpu::RenderState,
+        settings: &MethodSettings,
+    ) {
+        let avail = ui.available_size();
+        let ppp = ui.ctx().pixels_per_point();
+        let size = (
+            ((avail.x * ppp) as u32).clamp(16, 4096),
+            ((avail.y * ppp) as u32).clamp(16, 4096),
+        );
+        Self::offscreen(&mut self.view, rs, size, "3d view");
+        let (rect, response) = ui.allocate_exact_size(avail, egui::Sense::click_and_drag());
+        self.handle_input(ui, &response);
+        let camera = self.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
+        let light = self.settings.light(&camera);
+        let t0 = web_time_ms();
+        let visible = self
+            .renderer
+            .visible_depth()
+            .filter(|_| self.settings.render.depth_range);
+        let plan =
+            self.stabilizer
+                .plan(&camera, &light, Some(&self.scene.bounds), visible, settings);
+        let plan_us = (web_time_ms() - t0) * 1e3;
+        match plan {
+            Ok(plan) => {
+                if let Some(view) = &self.view {
+                    // Shimmer is measured live while a path plays (and in its view).
+                    let playing = self.settings.camera == CameraMode::Path && self.settings.playing;
+                    let render = RenderSettings {
+                        shimmer: self.settings.render.shimmer || playing,
+                        ..self.settings.render
+                    };
+                    let stats = self.renderer.render(
+                        &rs.device,
+                        &rs.queue,
+                        &view.view,
+                        view.size,
+                        &self.gpu_scene,
+                        &plan,
+                        &camera,
+                        &render,
+                    );
+                    ui.painter().image(
+                        view.id,
+                        rect,
+                        egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                        egui::Color32::WHITE,
+                    );
+                    let f = &mut self.figures;
+                    f.subdivisions = plan.subdivisions.len();
+                    f.subdivisions_drawn = stats.subdivisions_drawn;
+                    f.overdraw = stats.overdraw;
+                    f.plan_us = plan_us;
+                    f.predicted_max_m = plan.predicted_max_m;
+                    f.predicted_max_m_paper = plan.predicted_max_m_paper;
+                    f.choice = plan.choice.why.clone();
+                    f.fit = Some((plan.near, plan.far, visible.is_some()));
+                    f.teach = self
+                        .settings
+                        .teach_window
+                        .then(|| ui::teach::teaching_data(&plan, &camera));
+                    f.atlas_size = stats.atlas_size;
+                    f.rects = ui::rect_infos(&plan);
+                    f.pass_ms = self
+                        .renderer
+                        .last_pass_times()
+                        .map(|t| (t.shadow_ms, t.main_ms));
+                    let live = render.shimmer || render.view == ViewMode::Shimmer;
+                    f.shimmer = self
+                        .renderer
+                        .last_shimmer()
+                        .filter(|_| live)
+                        .map(|c| (c.flip_rate(), c.seen_both));
+                    f.measured_m = self
+                        .renderer
+                        .last_error_stats()
+                        .filter(|_| render.measure)
+                        .map(|e| (e.max_m, e.p95_m));
+                    f.stable_rebuilds = settings
+                        .stable
+                        .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
                 }
             }
-        });
-        if let Some(m) = clamp_message {
-            self.figures.messages.push(m);
+            Err(e) => {
+                self.figures
+                    .messages
+                    .push(format!("cannot build the shadow plan: {e}"));
+            }
         }
+    }
 
+    /// The teaching and atlas windows.
+    fn windows(&mut self, ui: &mut egui::Ui, rs: &egui_wgpu::RenderState) {
         if self.settings.teach_window
             && let Some(data) = &self.figures.teach
         {
@@ -531,7 +550,7 @@ impl eframe::App for WebApp {
             self.settings.teach_window = open;
         }
         if self.settings.atlas_window {
-            Self::offscreen(&mut self.atlas, &rs, (512, 512), "atlas view");
+            Self::offscreen(&mut self.atlas, rs, (512, 512), "atlas view");
             if let Some(a) = &self.atlas {
                 self.renderer
                     .draw_atlas_view(&rs.device, &rs.queue, &a.view, a.size);
@@ -540,8 +559,10 @@ impl eframe::App for WebApp {
                 self.settings.atlas_window = open;
             }
         }
+    }
 
-        self.figures.frame_ms = web_time_ms() - start;
+    /// The URL and the status element's attributes (read by the browser test).
+    fn publish(&mut self) {
         self.frames += 1;
         let fragment = self.settings.to_fragment();
         if fragment != self.last_fragment {
@@ -593,7 +614,6 @@ impl eframe::App for WebApp {
             let _ = el.set_attribute("data-flips", &flips);
             let _ = el.set_attribute("data-measured-m", &measured_m);
         });
-        ui.ctx().request_repaint();
     }
 }
 
