@@ -397,3 +397,34 @@ fn no_default_is_measured_worse_than_the_uniform_map() {
     }
     eprintln!("{}", report.join("\n"));
 }
+
+#[test]
+fn the_renderer_refuses_an_atlas_larger_than_the_device_allows() {
+    let Some(gpu) = common::gpu_or_skip("refuses_large_atlas") else {
+        return;
+    };
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, 64, 48);
+    let scene = Scene::build(SceneKind::Boxes, 0);
+    let gs = GpuScene::new(&gpu.device, &scene);
+    let cam = scene.camera.camera(4.0 / 3.0, 48.0);
+    let light = scene.default_light(&cam);
+    let settings = MethodSettings {
+        method: Method::Uniform,
+        atlas_size: 512,
+        ..Default::default()
+    };
+    let mut plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
+    let rs = RenderSettings::default();
+    assert!(render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).is_ok());
+    plan.atlas_size = renderer.max_atlas() + 1;
+    let err = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs)
+        .err()
+        .expect("refused");
+    assert!(err.contains("larger than this device allows"), "{err}");
+    assert_eq!(err.lines().count(), 1);
+}

@@ -157,3 +157,59 @@ fn the_probe_uniform_matches_rust() {
     assert!(shaders::main_pass().contains(shaders::LOOKUP));
     assert!(src.contains(shaders::LOOKUP));
 }
+
+/// The value of a WGSL module-scope `const`, as naga evaluated it.
+fn constant(module: &naga::Module, name: &str) -> f64 {
+    let c = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .map(|(_, c)| c)
+        .unwrap_or_else(|| panic!("const {name} not found"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => f64::from(v),
+        naga::Expression::Literal(naga::Literal::I32(v)) => f64::from(v),
+        naga::Expression::Literal(naga::Literal::F32(v)) => f64::from(v),
+        ref e => panic!("const {name} is not a literal: {e:?}"),
+    }
+}
+
+/// The workgroup size of entry point `name`.
+fn workgroup(module: &naga::Module, name: &str) -> [u32; 3] {
+    module
+        .entry_points
+        .iter()
+        .find(|e| e.name == name)
+        .unwrap_or_else(|| panic!("entry point {name} not found"))
+        .workgroup_size
+}
+
+#[test]
+fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
+    use ssm::render::{depth_range, error, shimmer};
+    let (main, _) = parse("main", &shaders::main_pass());
+    assert_eq!(constant(&main, "MAX_SUBDIVISIONS"), MAX_SUBDIVISIONS as f64);
+    let (err, _) = parse("error", &shaders::error_stats());
+    assert_eq!(constant(&err, "BINS"), error::BINS as f64);
+    assert_eq!(constant(&err, "PER_DECADE"), error::PER_DECADE);
+    assert_eq!(constant(&err, "LOG_MIN"), error::LOG_MIN);
+    assert_eq!(
+        workgroup(&err, "cs_error"),
+        [error::WORKGROUP, error::WORKGROUP, 1]
+    );
+    let (dr, _) = parse("depth_range", &shaders::depth_range());
+    let entry = dr.entry_points[0].name.clone();
+    assert_eq!(
+        workgroup(&dr, &entry),
+        [depth_range::WORKGROUP, depth_range::WORKGROUP, 1]
+    );
+    let (probe, _) = parse("probe", &shaders::probe());
+    assert_eq!(
+        workgroup(&probe, "cs_probe"),
+        [shimmer::PROBE_WORKGROUP, 1, 1]
+    );
+    assert_eq!(
+        workgroup(&probe, "cs_capture"),
+        [shimmer::CAPTURE_WORKGROUP, shimmer::CAPTURE_WORKGROUP, 1]
+    );
+}

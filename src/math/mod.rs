@@ -34,4 +34,6 @@ pub use plan::{
     VISIBLE_MARGIN, build_plan, build_plan_visible,
 };
 pub use stable::{Stabilizer, StableParams};
-pub use types::{Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings};
+pub use types::{
+    Aabb, Camera, CanonicalFrame, Fit, Layout, Light, Method, MethodSettings, parse_name,
+};

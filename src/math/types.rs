@@ -220,6 +220,95 @@ impl Aabb {
     }
 }
 
+/// Parses `s` as one of the names of `all` (a name table: an enum's every value with its
+/// `name`), or says in one line which names there are: "unknown WHAT 's' (expected a, b or c)".
+pub fn parse_name<T: Copy>(
+    s: &str,
+    all: &[T],
+    name: impl Fn(T) -> &'static str,
+    what: &str,
+) -> Result<T, String> {
+    if let Some(v) = all.iter().copied().find(|v| name(*v) == s) {
+        return Ok(v);
+    }
+    let names: Vec<&str> = all.iter().map(|v| name(*v)).collect();
+    let list = match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    };
+    Err(format!("unknown {what} '{s}' (expected {list})"))
+}
+
+/// What near and far are fitted to, for every method alike (see
+/// [`super::build_plan_visible`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Fit {
+    /// The depth range of the pixels drawn (a frame late), within the scene bounds.
+    Visible,
+    /// The scene bounds only.
+    Bounds,
+}
+
+impl Fit {
+    /// Both, in the order of the name table.
+    pub const ALL: [Fit; 2] = [Fit::Visible, Fit::Bounds];
+
+    /// The name used on the command line, in URLs and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fit::Visible => "visible",
+            Fit::Bounds => "bounds",
+        }
+    }
+}
+
+impl std::str::FromStr for Fit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        parse_name(s, &Fit::ALL, Fit::name, "fit")
+    }
+}
+
+/// How SSM's rectangles are laid out in the atlas ([`MethodSettings::packed_layout`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Layout {
+    /// Packed at the smallest common error (where that beats the paper's).
+    Packed,
+    /// The paper's: a column per pair of opposite faces.
+    Paper,
+}
+
+impl Layout {
+    /// Both, in the order of the name table.
+    pub const ALL: [Layout; 2] = [Layout::Packed, Layout::Paper];
+
+    /// The name used on the command line and in URLs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Packed => "packed",
+            Layout::Paper => "paper",
+        }
+    }
+
+    /// The layout of [`MethodSettings::packed_layout`].
+    pub fn of(packed: bool) -> Self {
+        if packed {
+            Layout::Packed
+        } else {
+            Layout::Paper
+        }
+    }
+}
+
+impl std::str::FromStr for Layout {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        parse_name(s, &Layout::ALL, Layout::name, "layout")
+    }
+}
+
 /// The shadow-map methods, all producing a [`crate::math::ShadowPlan`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -261,12 +350,7 @@ impl Method {
 impl std::str::FromStr for Method {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        Method::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| {
-                format!("unknown method '{s}' (expected uniform, lispsm, tsm, cascades or ssm)")
-            })
+        parse_name(s, &Method::ALL, Method::name, "method")
     }
 }
 
@@ -300,10 +384,12 @@ impl CanonicalFrame {
 impl std::str::FromStr for CanonicalFrame {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        CanonicalFrame::ALL
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| format!("unknown canonical frame '{s}' (expected median or altitude)"))
+        parse_name(
+            s,
+            &CanonicalFrame::ALL,
+            CanonicalFrame::name,
+            "canonical frame",
+        )
     }
 }
 

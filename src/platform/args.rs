@@ -4,14 +4,14 @@
 use clap::Args;
 use glam::DVec3;
 
-use crate::math::{Aabb, Camera, Light, Method, MethodSettings};
+use crate::math::{Aabb, Camera, CanonicalFrame, Layout, Light, Method, MethodSettings};
 
 /// Method options shared by the commands that build a plan.
 #[derive(Args, Debug, Clone)]
 pub struct MethodArgs {
     /// uniform, lispsm, tsm, cascades or ssm.
     #[arg(long, default_value = "ssm")]
-    pub method: String,
+    pub method: Method,
     /// Warp parameter in [-1, 1] (lispsm, ssm).
     #[arg(long, default_value_t = 0.0)]
     pub xi: f64,
@@ -33,14 +33,14 @@ pub struct MethodArgs {
     /// SSM atlas layout: packed (the rectangles packed at the smallest common error) or paper
     /// (a column per pair of opposite faces, as in the paper).
     #[arg(long, default_value = "packed")]
-    pub layout: String,
+    pub layout: Layout,
     /// Exactly the k and the method asked for: no split left out for not paying, no fallback
     /// to the uniform map where it is predicted better.
     #[arg(long)]
     pub exact: bool,
     /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
     #[arg(long, default_value = "altitude")]
-    pub frame: String,
+    pub frame: CanonicalFrame,
     /// Temporally stable plans for a moving camera (texel-snapped, fixed-size maps for uniform
     /// and cascades; held, widened plans for the others): see `ssm::math::stable`.
     #[arg(long)]
@@ -83,18 +83,14 @@ pub struct ViewArgs {
 impl MethodArgs {
     /// The method settings, validated.
     pub fn settings(&self) -> Result<MethodSettings, String> {
-        let method: Method = self.method.parse()?;
+        let method = self.method;
         let k =
             u32::try_from(self.k).map_err(|_| format!("--k must be in 1..=8 (got {})", self.k))?;
         let atlas = u32::try_from(self.atlas)
             .map_err(|_| format!("--atlas must be positive (got {})", self.atlas))?;
         let gutter = u32::try_from(self.gutter)
             .map_err(|_| format!("--gutter must be >= 0 (got {})", self.gutter))?;
-        let packed_layout = match self.layout.as_str() {
-            "packed" => true,
-            "paper" => false,
-            other => return Err(format!("--layout must be packed or paper (got {other:?})")),
-        };
+        let packed_layout = self.layout == Layout::Packed;
         let s = MethodSettings {
             method,
             xi: self.xi,
@@ -105,7 +101,7 @@ impl MethodArgs {
             gutter,
             packed_layout,
             adaptive: !self.exact,
-            frame: self.frame.parse()?,
+            frame: self.frame,
             stable: self.stable,
         };
         s.validate()?;

@@ -163,7 +163,7 @@ pub fn render_frame(
         plan,
         camera,
         settings,
-    );
+    )?;
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| format!("GPU poll failed: {e}"))?;

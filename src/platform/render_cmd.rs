@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::args::{MethodArgs, light_from_angles};
 use super::headless::{Gpu, Target, render_frame};
 use super::label;
-use crate::math::{MethodSettings, ShadowPlan, build_plan, build_plan_visible};
+use crate::math::{Fit, MethodSettings, ShadowPlan, build_plan, build_plan_visible};
 use crate::render::{GpuScene, Pcf, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 
@@ -21,7 +21,7 @@ pub struct RenderArgs {
     pub method: MethodArgs,
     /// boxes, city, plant, statue or forest.
     #[arg(long, default_value = "boxes")]
-    pub scene: String,
+    pub scene: SceneKind,
     /// A glTF file (.glb, or .gltf with embedded or neighbouring buffers) instead of --scene;
     /// a ground plane, camera and light are added.
     #[arg(long)]
@@ -29,9 +29,9 @@ pub struct RenderArgs {
     /// Scene detail, 0..=10 (plant and statue reach 1M triangles at 10).
     #[arg(long, default_value_t = 0)]
     pub detail: u32,
-    /// final, subdivisions, texels, error or atlas.
+    /// final, subdivisions, texels, error, atlas or shimmer.
     #[arg(long, default_value = "final")]
-    pub view: String,
+    pub view: ViewMode,
     /// Image width in pixels.
     #[arg(long, default_value_t = 512)]
     pub width: u32,
@@ -49,7 +49,7 @@ pub struct RenderArgs {
     pub path_t: Option<f64>,
     /// off, 3x3 or 5x5.
     #[arg(long, default_value = "3x3")]
-    pub pcf: String,
+    pub pcf: Pcf,
     /// Constant bias, texels.
     #[arg(long, default_value_t = 1.0)]
     pub bias_constant: f32,
@@ -68,17 +68,7 @@ pub struct RenderArgs {
     /// Near/far fit: visible (a first frame measures the depth range of the drawn pixels, the
     /// picture is the second) or bounds (the scene bounds only).
     #[arg(long, default_value = "visible")]
-    pub fit: String,
-}
-
-/// Parses a PCF name.
-pub fn parse_pcf(s: &str) -> Result<Pcf, String> {
-    match s {
-        "off" => Ok(Pcf::Off),
-        "3x3" => Ok(Pcf::X3),
-        "5x5" => Ok(Pcf::X5),
-        _ => Err(format!("unknown pcf '{s}' (expected off, 3x3 or 5x5)")),
-    }
+    pub fit: Fit,
 }
 
 /// One rectangle of the JSON report.
@@ -188,7 +178,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let (settings, render_settings, fit_visible) = parse(args)?;
     let scene = match &args.gltf {
         Some(path) => crate::scene::gltf_import::load_file(path)?,
-        None => Scene::build(args.scene.parse()?, args.detail),
+        None => Scene::build(args.scene, args.detail),
     };
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
@@ -244,18 +234,13 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
 /// depth, validated from the arguments.
 fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), String> {
     let settings = args.method.settings()?;
-    let _: SceneKind = args.scene.parse()?;
-    let view: ViewMode = args.view.parse()?;
-    let fit_visible = match args.fit.as_str() {
-        "visible" => true,
-        "bounds" => false,
-        other => return Err(format!("--fit must be visible or bounds (got {other:?})")),
-    };
+    let view = args.view;
+    let fit_visible = args.fit == Fit::Visible;
     let render_settings = RenderSettings {
         view,
         // Measure too: the figures go into the JSON report.
         measure: true,
-        pcf: parse_pcf(&args.pcf)?,
+        pcf: args.pcf,
         bias_constant: args.bias_constant,
         bias_slope: args.bias_slope,
         bias_normal: args.bias_normal,

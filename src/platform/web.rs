@@ -485,6 +485,13 @@ impl WebApp {
                         &camera,
                         &render,
                     );
+                    let stats = match stats {
+                        Ok(stats) => stats,
+                        Err(e) => {
+                            self.figures.messages.push(e);
+                            return;
+                        }
+                    };
                     ui.painter().image(
                         view.id,
                         rect,

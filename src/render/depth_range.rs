@@ -4,6 +4,10 @@
 
 use super::readback::Readback;
 
+/// Side of the reduction's workgroup. Must match `cs_depth_range`'s `@workgroup_size` (checked
+/// by `tests/shaders.rs` through naga).
+pub const WORKGROUP: u32 = 8;
+
 /// The reduction and its readback.
 pub struct DepthRange {
     pipeline: wgpu::ComputePipeline,
@@ -97,7 +101,7 @@ impl DepthRange {
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bg, &[]);
-            pass.dispatch_workgroups(size.0.div_ceil(8), size.1.div_ceil(8), 1);
+            pass.dispatch_workgroups(size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP), 1);
         }
         if !self.readback.is_idle() {
             return false;

@@ -16,6 +16,9 @@ pub const BINS: usize = 512;
 pub const PER_DECADE: f64 = 64.0;
 /// log10 of the lower edge of bin 0. Must match `LOG_MIN`.
 pub const LOG_MIN: f64 = -4.0;
+/// Side of the reduction's workgroup. Must match `cs_error`'s `@workgroup_size`. These four
+/// are checked against the WGSL by `tests/shaders.rs` through naga.
+pub const WORKGROUP: u32 = 16;
 
 /// Statistics of m over the visible pixels of one frame.
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
@@ -161,7 +164,7 @@ impl ErrorMeasure {
             wgpu::TextureSampleType::Float { filterable: false },
             2,
         );
-        let workgroups = (size.0.div_ceil(16), size.1.div_ceil(16));
+        let workgroups = (size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP));
         let partial_bytes = u64::from(workgroups.0 * workgroups.1) * 16;
         let buf = |label, size, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {

@@ -440,7 +440,9 @@ impl Renderer {
     }
 
     /// Encodes and submits one frame into `target` (of `size` pixels and the renderer's colour
-    /// format). `camera` must be the camera the plan was built for.
+    /// format). `camera` must be the camera the plan was built for. A plan whose atlas is
+    /// larger than the device allows ([`Renderer::max_atlas`]) is refused, not clamped: its
+    /// rectangles and matrices are laid out for that size.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -452,9 +454,15 @@ impl Renderer {
         plan: &ShadowPlan,
         camera: &Camera,
         settings: &RenderSettings,
-    ) -> FrameStats {
+    ) -> Result<FrameStats, String> {
+        if plan.atlas_size > self.max_atlas {
+            return Err(format!(
+                "the plan's atlas ({0} x {0}) is larger than this device allows ({1} x {1})",
+                plan.atlas_size, self.max_atlas
+            ));
+        }
         let size = (size.0.max(1), size.1.max(1));
-        let atlas_size = plan.atlas_size.clamp(1, self.max_atlas);
+        let atlas_size = plan.atlas_size.max(1);
         self.ensure_targets(device, atlas_size, size);
         let subs = &plan.subdivisions[..plan.subdivisions.len().min(MAX_SUBDIVISIONS)];
         let eye = EyeFrame::new(camera, size);
@@ -484,7 +492,7 @@ impl Renderer {
         let copies = self.encode_compute(device, queue, &mut encoder, target, &eye, &passes);
         queue.submit([encoder.finish()]);
         self.begin_maps(copies);
-        FrameStats {
+        Ok(FrameStats {
             subdivisions_drawn: culled.casters.iter().filter(|l| !l.is_empty()).count(),
             rects: subs.iter().map(|s| s.rect).collect(),
             objects_per_subdivision: culled.casters.iter().map(|l| l.len() as u32).collect(),
@@ -492,7 +500,7 @@ impl Renderer {
             overdraw: culled.overdraw(),
             main_objects: culled.visible.len() as u32,
             atlas_size,
-        }
+        })
     }
 
     /// Reads what earlier frames' asynchronous readbacks brought (browser path).

@@ -58,14 +58,7 @@ impl ViewMode {
 impl std::str::FromStr for ViewMode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        ViewMode::ALL
-            .into_iter()
-            .find(|v| v.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown view '{s}' (expected final, subdivisions, texels, error, atlas or shimmer)"
-                )
-            })
+        crate::math::parse_name(s, &ViewMode::ALL, ViewMode::name, "view")
     }
 }
 
@@ -82,12 +75,31 @@ pub enum Pcf {
 }
 
 impl Pcf {
+    /// Every kernel, in menu order.
+    pub const ALL: [Pcf; 3] = [Pcf::Off, Pcf::X3, Pcf::X5];
+
+    /// The name used on the command line and in URLs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pcf::Off => "off",
+            Pcf::X3 => "3x3",
+            Pcf::X5 => "5x5",
+        }
+    }
+
     pub(crate) fn radius(self) -> i32 {
         match self {
             Pcf::Off => 0,
             Pcf::X3 => 1,
             Pcf::X5 => 2,
         }
+    }
+}
+
+impl std::str::FromStr for Pcf {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        crate::math::parse_name(s, &Pcf::ALL, Pcf::name, "pcf")
     }
 }
 

@@ -32,6 +32,12 @@ use super::settings::Pcf;
 /// seen (neighbouring pixels of a surface at 80 degrees differ by about 1.5% at 480 rows).
 pub const SEEN_TOLERANCE: f32 = 0.02;
 
+/// Probes per workgroup of `cs_probe`, and the side of `cs_capture`'s workgroup: must match
+/// their `@workgroup_size` (checked by `tests/shaders.rs` through naga).
+pub const PROBE_WORKGROUP: u32 = 64;
+/// See [`PROBE_WORKGROUP`].
+pub const CAPTURE_WORKGROUP: u32 = 8;
+
 /// One probe point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Probe {
@@ -398,7 +404,7 @@ impl Shimmer {
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bg, &[]);
-            pass.dispatch_workgroups(self.count.div_ceil(64).max(1), 1, 1);
+            pass.dispatch_workgroups(self.count.div_ceil(PROBE_WORKGROUP).max(1), 1, 1);
         }
         if let Some(live) = &self.live {
             if let Some(target) = overlay {
@@ -412,7 +418,11 @@ impl Shimmer {
             });
             pass.set_pipeline(&live.capture);
             pass.set_bind_group(0, &bg, &[]);
-            pass.dispatch_workgroups(live.size.0.div_ceil(8), live.size.1.div_ceil(8), 1);
+            pass.dispatch_workgroups(
+                live.size.0.div_ceil(CAPTURE_WORKGROUP),
+                live.size.1.div_ceil(CAPTURE_WORKGROUP),
+                1,
+            );
         }
         if !self.readback.is_idle() {
             return false;

@@ -276,9 +276,9 @@ fn shading_section(ui: &mut egui::Ui, s: &mut AppSettings) {
             });
             ui.horizontal(|ui| {
                 ui.label("PCF");
-                ui.selectable_value(&mut r.pcf, Pcf::Off, "off");
-                ui.selectable_value(&mut r.pcf, Pcf::X3, "3x3");
-                ui.selectable_value(&mut r.pcf, Pcf::X5, "5x5");
+                for pcf in Pcf::ALL {
+                    ui.selectable_value(&mut r.pcf, pcf, pcf.name());
+                }
             });
             ui.add(
                 egui::Slider::new(&mut r.bias_constant, 0.0..=8.0).text("constant bias (texels)"),

@@ -1,7 +1,7 @@
 //! The demo's settings as plain data, and their round trip through the URL fragment, so a view
 //! can be shared. A bad value in the URL is ignored with a message, never a panic.
 
-use crate::math::{Method, MethodSettings};
+use crate::math::{Fit, Layout, Method, MethodSettings};
 use crate::render::{Pcf, RenderSettings, ViewMode};
 use crate::scene::SceneKind;
 
@@ -166,11 +166,10 @@ impl AppSettings {
             "lambda" => m.lambda = parse_f64(key, value, 0.0, 1.0)?,
             "focus" => m.tsm_focus = parse_f64(key, value, 0.01, 0.99)?,
             "layout" => {
-                m.packed_layout = match value {
-                    "packed" => true,
-                    "paper" => false,
-                    _ => return Err(format!("ignored layout={value}: expected packed or paper")),
-                }
+                m.packed_layout = value
+                    .parse::<Layout>()
+                    .map_err(|e| format!("ignored layout: {e}"))?
+                    == Layout::Packed
             }
             "adaptive" => m.adaptive = parse_u32(key, value, 0, 1)? == 1,
             "stable" => m.stable = parse_u32(key, value, 0, 1)? == 1,
@@ -193,12 +192,9 @@ impl AppSettings {
                     .map_err(|e| format!("ignored view: {e}"))?
             }
             "pcf" => {
-                r.pcf = match value {
-                    "off" => Pcf::Off,
-                    "3x3" => Pcf::X3,
-                    "5x5" => Pcf::X5,
-                    _ => return Err(format!("ignored pcf={value}: expected off, 3x3 or 5x5")),
-                }
+                r.pcf = value
+                    .parse::<Pcf>()
+                    .map_err(|e| format!("ignored pcf: {e}"))?
             }
             "bias" => r.bias_constant = parse_f64(key, value, 0.0, 100.0)? as f32,
             "slope" => r.bias_slope = parse_f64(key, value, 0.0, 100.0)? as f32,
@@ -237,11 +233,10 @@ impl AppSettings {
             // on software WebGPU, which would delay the first frame.
             "measure" => self.render.measure = value == "1",
             "fit" => {
-                self.render.depth_range = match value {
-                    "visible" => true,
-                    "bounds" => false,
-                    _ => return Err(format!("ignored fit={value}: expected visible or bounds")),
-                }
+                self.render.depth_range = value
+                    .parse::<Fit>()
+                    .map_err(|e| format!("ignored fit: {e}"))?
+                    == Fit::Visible
             }
             _ => return Err(format!("ignored unknown setting '{key}'")),
         }
@@ -252,11 +247,7 @@ impl AppSettings {
     pub fn to_fragment(&self) -> String {
         let m = &self.method;
         let r = &self.render;
-        let pcf = match r.pcf {
-            Pcf::Off => "off",
-            Pcf::X3 => "3x3",
-            Pcf::X5 => "5x5",
-        };
+        let pcf = r.pcf.name();
         // A scene loaded from a file cannot be named in a URL: leave the scene out.
         let scene = match self.scene {
             SceneKind::Gltf => String::new(),
@@ -286,8 +277,12 @@ impl AppSettings {
             self.light_world_azimuth_deg,
             self.light_world_elevation_deg,
             u8::from(self.render.measure),
-            if m.packed_layout { "packed" } else { "paper" },
-            if r.depth_range { "visible" } else { "bounds" },
+            Layout::of(m.packed_layout).name(),
+            if r.depth_range {
+                Fit::Visible.name()
+            } else {
+                Fit::Bounds.name()
+            },
             u8::from(self.teach_window),
             self.teach_page.name(),
             u8::from(m.adaptive),

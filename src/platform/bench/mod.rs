@@ -17,7 +17,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::headless::{Gpu, Target, read_measure_image, render_frame};
-use crate::math::{Camera, Light, Method, MethodSettings, build_plan, build_plan_visible};
+use crate::math::{Camera, Fit, Light, Method, MethodSettings, build_plan, build_plan_visible};
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
 use crate::scene::{Scene, SceneKind};
@@ -45,7 +45,7 @@ pub struct BenchArgs {
     /// Near/far fit of every method's plan: visible (to the depth range of the pixels drawn,
     /// within the scene bounds) or bounds (to the scene bounds only).
     #[arg(long, default_value = "visible")]
-    pub fit: String,
+    pub fit: Fit,
     /// Sweep this glTF file (with a ground plane, camera and light added) instead of the
     /// procedural scenes.
     #[arg(long)]
@@ -124,11 +124,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         }
         sw.atlases = v;
     }
-    sw.fit_visible = match args.fit.as_str() {
-        "visible" => true,
-        "bounds" => false,
-        other => return Err(format!("--fit must be visible or bounds (got {other:?})")),
-    };
+    sw.fit_visible = args.fit == Fit::Visible;
     // The scenes first: a broken glTF is reported before anything is created.
     let scenes: Vec<Scene> = match &args.gltf {
         Some(path) => vec![crate::scene::gltf_import::load_file(path)?],
@@ -282,7 +278,7 @@ fn measure_one(
     };
     Ok(Record {
         scene: scene.kind.name(),
-        method: settings.method.name(),
+        method: settings.method,
         k,
         xi,
         lambda: (settings.method == Method::Cascades).then_some(settings.lambda),
@@ -291,9 +287,9 @@ fn measure_one(
         atlas: settings.atlas_size,
         light_view_angle_deg: angle,
         fit: if visible.is_some() {
-            "visible"
+            Fit::Visible
         } else {
-            "bounds"
+            Fit::Bounds
         },
         near: plan.near,
         far: plan.far,
@@ -458,7 +454,7 @@ fn covered(plan: &crate::math::ShadowPlan, cam: &Camera, scene: &Scene) -> bool 
 }
 
 fn label(r: &Record) -> String {
-    let mut s = r.method.to_string();
+    let mut s = r.method.name().to_string();
     if let Some(k) = r.k {
         s += &format!(" k<={k}");
     }
@@ -629,9 +625,9 @@ fn headline(records: &[Record]) -> String {
     let paper = |r: &Record| r.max_m_paper;
     let mut ratios = Vec::new();
     for ((scene, angle, atlas), rs) in cells(records) {
-        let is_ssm = |r: &Record| r.method == "ssm";
-        let ssm_default = |r: &Record| r.method == "ssm" && r.default;
-        let other = |r: &Record| r.method != "ssm";
+        let is_ssm = |r: &Record| r.method == Method::Ssm;
+        let ssm_default = |r: &Record| r.method == Method::Ssm && r.default;
+        let other = |r: &Record| r.method != Method::Ssm;
         let (Some(sd), Some(sb), Some(ob)) = (
             best_by(&rs, &ssm_default, &full),
             best_by(&rs, &is_ssm, &full),
@@ -688,7 +684,7 @@ fn frame_ratios(records: &[Record]) -> String {
     scenes.sort_unstable();
     scenes.dedup();
     for scene in scenes {
-        let frame = |m: &str| {
+        let frame = |m: Method| {
             let v: Vec<f64> = records
                 .iter()
                 .filter(|r| r.scene == scene && r.method == m && r.default)
@@ -696,10 +692,10 @@ fn frame_ratios(records: &[Record]) -> String {
                 .collect();
             v.iter().sum::<f64>() / v.len().max(1) as f64
         };
-        let u = frame("uniform");
-        let parts: Vec<String> = ["lispsm", "tsm", "cascades", "ssm"]
+        let u = frame(Method::Uniform);
+        let parts: Vec<String> = Method::ALL[1..]
             .iter()
-            .map(|m| format!("{m} {:.2}x", frame(m) / u))
+            .map(|&m| format!("{} {:.2}x", m.name(), frame(m) / u))
             .collect();
         md += &format!(
             "- {scene}: mean frame time at the default settings, against uniform's {u:.2} ms: {}\n",
@@ -717,8 +713,8 @@ fn defaults_and_best(records: &[Record]) -> String {
     for ((scene, angle, atlas), rs) in cells(records) {
         for m in Method::ALL {
             let name = m.name();
-            let d = best_by(&rs, &|r| r.method == name && r.default, &|r| r.max_m);
-            let b = best_by(&rs, &|r| r.method == name, &|r| r.max_m);
+            let d = best_by(&rs, &|r| r.method == m && r.default, &|r| r.max_m);
+            let b = best_by(&rs, &|r| r.method == m, &|r| r.max_m);
             if let (Some(d), Some(b)) = (d, b) {
                 md += &format!(
                     "| {scene} | {angle} | {atlas} | {name} | {:.3} | {:.2} | {:.3} | {} | {:.2} |\n",

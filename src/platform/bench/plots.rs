@@ -5,6 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::record::{MotionRecord, Record};
+use crate::math::Method;
 
 const COLORS: [RGBColor; 8] = [
     RGBColor(220, 60, 50),
@@ -17,10 +18,8 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(110, 110, 110),
 ];
 
-const METHODS: [&str; 5] = ["uniform", "lispsm", "tsm", "cascades", "ssm"];
-
-fn color(method: &str) -> RGBColor {
-    let i = METHODS.iter().position(|m| *m == method).unwrap_or(7);
+fn color(method: Method) -> RGBColor {
+    let i = Method::ALL.iter().position(|m| *m == method).unwrap_or(7);
     COLORS[i]
 }
 
@@ -135,7 +134,7 @@ fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
                 .x_desc("frame ms")
                 .y_desc("max m")
                 .draw()?;
-            for m in METHODS {
+            for m in Method::ALL {
                 let c = color(m);
                 let pts: Vec<(f64, f64)> = cell
                     .iter()
@@ -149,7 +148,7 @@ fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
                     chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
                 if i == 0 && j == 0 {
                     series
-                        .label(m)
+                        .label(m.name())
                         .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
                 }
                 chart.draw_series(LineSeries::new(pareto_front(&pts), c.stroke_width(1)))?;
@@ -193,7 +192,7 @@ fn max_m_vs_angle(path: &Path, records: &[Record]) -> Result<(), DynError> {
     let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
     scenes.sort_unstable();
     scenes.dedup();
-    for m in METHODS {
+    for m in Method::ALL {
         let c = color(m);
         let line: Vec<(f64, f64)> = angles
             .iter()
@@ -222,7 +221,7 @@ fn max_m_vs_angle(path: &Path, records: &[Record]) -> Result<(), DynError> {
             .collect();
         chart
             .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
-            .label(m)
+            .label(m.name())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
     }
@@ -254,7 +253,7 @@ fn measured_vs_predicted(path: &Path, records: &[Record]) -> Result<(), DynError
         .y_desc("measured max m")
         .draw()?;
     chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.5)))?;
-    for m in METHODS {
+    for m in Method::ALL {
         let c = color(m);
         chart
             .draw_series(
@@ -263,7 +262,7 @@ fn measured_vs_predicted(path: &Path, records: &[Record]) -> Result<(), DynError
                     .filter(|r| r.method == m && r.max_m > 0.0)
                     .map(|r| Circle::new((r.predicted_max_m, r.max_m), 4, c.filled())),
             )?
-            .label(m)
+            .label(m.name())
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
     chart
@@ -295,7 +294,7 @@ fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynErro
         .x_desc("max m")
         .y_desc("misclassified (% of lit-facing pixels)")
         .draw()?;
-    for m in METHODS {
+    for m in Method::ALL {
         let c = color(m);
         chart
             .draw_series(
@@ -304,7 +303,7 @@ fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynErro
                     .filter(|r| r.method == m && r.max_m > 0.0)
                     .map(|r| Circle::new((r.max_m, 100.0 * r.misclassified), 4, c.filled())),
             )?
-            .label(m)
+            .label(m.name())
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
     chart
@@ -346,11 +345,11 @@ pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
             .x_desc("max m, mean over frames (log)")
             .y_desc("probes flipped per frame, %")
             .draw()?;
-        for method in METHODS {
+        for method in Method::ALL {
             for stable in [false, true] {
                 let pts: Vec<(f64, f64)> = rs
                     .iter()
-                    .filter(|r| r.method.name() == method && r.stable == stable)
+                    .filter(|r| r.method == method && r.stable == stable)
                     .map(|r| (r.max_m_mean, 100.0 * r.flip_mean))
                     .collect();
                 if pts.is_empty() {
@@ -369,7 +368,11 @@ pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
                     )
                 }))?;
                 series
-                    .label(format!("{method}{}", if stable { " stable" } else { "" }))
+                    .label(format!(
+                        "{}{}",
+                        method.name(),
+                        if stable { " stable" } else { "" }
+                    ))
                     .legend(move |(x, y)| {
                         Circle::new(
                             (x, y),

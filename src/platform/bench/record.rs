@@ -11,7 +11,7 @@ pub struct Record {
     /// Scene name.
     pub scene: &'static str,
     /// Method name.
-    pub method: &'static str,
+    pub method: Method,
     /// Face subdivisions (ssm) or cascades; null for single-map methods.
     pub k: Option<u32>,
     /// Warp parameter; null where the method has none.
@@ -27,7 +27,7 @@ pub struct Record {
     /// Light-view angle, degrees.
     pub light_view_angle_deg: f64,
     /// How near and far were fitted: `visible` (depth range of the drawn pixels) or `bounds`.
-    pub fit: &'static str,
+    pub fit: crate::math::Fit,
     /// Near distance of the plan after fitting.
     pub near: f64,
     /// Far distance of the plan after fitting.
