@@ -17,4 +17,6 @@ pub mod render;
 pub mod scene;
 pub mod ui;
 
+pub mod app;
+
 pub mod platform;

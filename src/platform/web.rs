@@ -7,17 +7,18 @@
 //! `error`), `data-backend`, `data-adapter`, `data-frames`, `data-method`, `data-view`,
 //! `data-subdivisions`, `data-errors`, `data-left-out` (`1` when the plan left out splits or
 //! fell back to the uniform map), `data-fit` (`visible` when the plan was fitted to the
-//! visible depth range, else `bounds`). The browser test relies on them.
+//! visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
+//! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`). The browser
+//! test relies on them. The frame itself is [`crate::app::App`]'s, the same as natively.
 
 use std::sync::{Arc, Mutex};
 
-use glam::DVec3;
 use wasm_bindgen::prelude::*;
 
-use crate::math::{Camera, MethodSettings, Stabilizer};
-use crate::render::{GpuScene, RenderSettings, Renderer, ViewMode};
-use crate::scene::Scene;
-use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
+use crate::app::{App, RigInput};
+use crate::math::MethodSettings;
+use crate::render::{Renderer, ViewMode};
+use crate::ui::{self, AppSettings, LiveFigures};
 
 /// Starts the app on the canvas with id `canvas_id`.
 #[wasm_bindgen]
@@ -66,58 +67,19 @@ struct Offscreen {
     size: (u32, u32),
 }
 
-/// Orbit and fly camera state.
-#[derive(Clone, Copy)]
-struct CameraRig {
-    target: DVec3,
-    distance: f64,
-    position: DVec3,
-    yaw: f64,
-    pitch: f64,
-}
-
-impl CameraRig {
-    fn from_scene(scene: &Scene) -> Self {
-        let p = scene.camera.position;
-        let d = scene.camera.target - p;
-        let distance = d.length().max(1e-3);
-        let dir = d / distance;
-        Self {
-            target: scene.camera.target,
-            distance,
-            position: p,
-            yaw: dir.x.atan2(-dir.z),
-            pitch: dir.y.clamp(-1.0, 1.0).asin(),
-        }
-    }
-
-    fn forward(&self) -> DVec3 {
-        DVec3::new(
-            self.yaw.sin() * self.pitch.cos(),
-            self.pitch.sin(),
-            -self.yaw.cos() * self.pitch.cos(),
-        )
-    }
-}
-
+/// The browser shell around [`App`]: the URL, the egui panel and windows, the off-screen
+/// textures egui shows, and the page's status element.
 struct WebApp {
-    settings: AppSettings,
-    figures: LiveFigures,
+    app: App,
     url_messages: Vec<String>,
-    scene: Scene,
-    gpu_scene: GpuScene,
-    renderer: Renderer,
     view: Option<Offscreen>,
     atlas: Option<Offscreen>,
-    rig: CameraRig,
     last_hash: String,
     last_fragment: String,
     frames: u64,
     problems: Arc<Mutex<Vec<String>>>,
     /// The subdivision of the teaching window's canonical view.
     teach_selected: usize,
-    /// Plans frame after frame (holds the stable plans' state).
-    stabilizer: Stabilizer,
 }
 
 fn status(f: impl FnOnce(&web_sys::Element)) {
@@ -169,7 +131,19 @@ impl WebApp {
                 }
             });
         }
-        let renderer = Renderer::new(&rs.device, &rs.queue, wgpu::TextureFormat::Rgba8Unorm);
+        let mut settings = AppSettings::default();
+        let hash = location_hash();
+        let url_messages = settings.apply_fragment(&hash);
+        for m in &url_messages {
+            log::warn!("{m}");
+        }
+        let mut app = App::new(
+            &rs.device,
+            &rs.queue,
+            wgpu::TextureFormat::Rgba8Unorm,
+            settings,
+        );
+        let renderer = &app.renderer;
         let mut degraded = Vec::new();
         if !renderer.can_measure() {
             degraded.push(
@@ -197,40 +171,26 @@ impl WebApp {
         if info.backend == wgpu::Backend::Gl {
             degraded.push("WebGL2 fallback: this browser has no WebGPU".into());
         }
-        let mut settings = AppSettings::default();
-        let hash = location_hash();
-        let url_messages = settings.apply_fragment(&hash);
-        for m in &url_messages {
-            log::warn!("{m}");
-        }
-        let scene = Scene::build(settings.scene, settings.detail);
-        let gpu_scene = GpuScene::new(&rs.device, &scene);
-        let rig = CameraRig::from_scene(&scene);
         status(|el| {
             let _ = el.set_attribute("data-backend", &backend);
             let _ = el.set_attribute("data-adapter", &info.name);
         });
+        app.figures = LiveFigures {
+            adapter: info.name.clone(),
+            backend,
+            degraded,
+            ..Default::default()
+        };
         Ok(Self {
-            figures: LiveFigures {
-                adapter: info.name.clone(),
-                backend,
-                degraded,
-                ..Default::default()
-            },
-            settings,
+            app,
             url_messages,
-            scene,
-            gpu_scene,
-            renderer,
             view: None,
             atlas: None,
-            rig,
             last_hash: hash,
             last_fragment: String::new(),
             frames: 0,
             problems,
             teach_selected: 0,
-            stabilizer: Stabilizer::default(),
         })
     }
 
@@ -272,90 +232,6 @@ impl WebApp {
             size,
         });
     }
-
-    fn camera(&mut self, aspect: f64, height_px: f64) -> Camera {
-        let pose = &self.scene.camera;
-        match self.settings.camera {
-            CameraMode::Path => self
-                .scene
-                .path
-                .sample(self.settings.path_t)
-                .camera(aspect, height_px),
-            CameraMode::Orbit => {
-                let eye = self.rig.target - self.rig.forward() * self.rig.distance;
-                let mut c = Camera::look_at(eye, self.rig.target, DVec3::Y);
-                c.fov_y = pose.fov_y_deg.to_radians();
-                c.near = pose.near;
-                c.far = pose.far;
-                c.aspect = aspect;
-                c.height_px = height_px;
-                c
-            }
-            CameraMode::Fly => {
-                let mut c = Camera::look_at(
-                    self.rig.position,
-                    self.rig.position + self.rig.forward(),
-                    DVec3::Y,
-                );
-                c.fov_y = pose.fov_y_deg.to_radians();
-                c.near = pose.near;
-                c.far = pose.far;
-                c.aspect = aspect;
-                c.height_px = height_px;
-                c
-            }
-        }
-    }
-
-    fn handle_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
-        let drag = response.drag_delta();
-        let scroll = if response.hovered() {
-            ui.input(|i| i.smooth_scroll_delta.y)
-        } else {
-            0.0
-        };
-        let dt = f64::from(ui.input(|i| i.stable_dt)).min(0.1);
-        let rig = &mut self.rig;
-        rig.yaw += f64::from(drag.x) * 0.005;
-        rig.pitch = (rig.pitch - f64::from(drag.y) * 0.005).clamp(-1.5, 1.5);
-        match self.settings.camera {
-            CameraMode::Orbit => {
-                rig.distance =
-                    (rig.distance * (1.0 - f64::from(scroll) * 0.002)).clamp(0.5, 5000.0);
-            }
-            CameraMode::Fly => {
-                let speed = 0.05 * self.scene.bounds.diagonal() * dt;
-                let f = rig.forward();
-                let r = f.cross(DVec3::Y).normalize_or_zero();
-                let key = |k| ui.input(|i| i.key_down(k));
-                let mut m = DVec3::ZERO;
-                if key(egui::Key::W) {
-                    m += f;
-                }
-                if key(egui::Key::S) {
-                    m -= f;
-                }
-                if key(egui::Key::D) {
-                    m += r;
-                }
-                if key(egui::Key::A) {
-                    m -= r;
-                }
-                if key(egui::Key::E) {
-                    m += DVec3::Y;
-                }
-                if key(egui::Key::Q) {
-                    m -= DVec3::Y;
-                }
-                rig.position += m * speed + f * f64::from(scroll) * 0.01;
-            }
-            CameraMode::Path => {
-                if self.settings.playing {
-                    self.settings.path_t = (self.settings.path_t + dt / 60.0).rem_euclid(1.0);
-                }
-            }
-        }
-    }
 }
 
 impl eframe::App for WebApp {
@@ -366,41 +242,24 @@ impl eframe::App for WebApp {
         let start = web_time_ms();
         self.follow_url(&rs);
         self.controls(ui, &rs);
-        let mut settings = self.settings.method;
-        let mut clamp_message = None;
-        if settings.atlas_size > self.renderer.max_atlas() {
-            clamp_message = Some(format!(
-                "atlas {} is larger than this device allows; using {}",
-                settings.atlas_size,
-                self.renderer.max_atlas()
-            ));
-            settings.atlas_size = self.renderer.max_atlas();
-        }
-
-        egui::CentralPanel::default().show(ui, |ui| self.central(ui, &rs, &settings));
-        if let Some(m) = clamp_message {
-            self.figures.messages.push(m);
-        }
+        egui::CentralPanel::default().show(ui, |ui| self.central(ui, &rs));
         self.windows(ui, &rs);
-        self.figures.frame_ms = web_time_ms() - start;
+        self.app.figures.frame_ms = web_time_ms() - start;
         self.publish();
         ui.ctx().request_repaint();
     }
 }
 
 impl WebApp {
-    /// Settings shared through the URL: follows edits of the fragment.
+    /// Settings shared through the URL: follows edits of the fragment (the URL describes the
+    /// whole view: it starts from the defaults).
     fn follow_url(&mut self, rs: &egui_wgpu::RenderState) {
-        // Settings shared through the URL: follow edits of the fragment.
         let hash = location_hash();
         if hash != self.last_hash {
-            // The URL describes the whole view: start from the defaults.
-            self.settings = AppSettings::default();
-            self.url_messages = self.settings.apply_fragment(&hash);
+            let mut settings = AppSettings::default();
+            self.url_messages = settings.apply_fragment(&hash);
             self.last_hash = hash;
-            self.scene = Scene::build(self.settings.scene, self.settings.detail);
-            self.gpu_scene = GpuScene::new(&rs.device, &self.scene);
-            self.rig = CameraRig::from_scene(&self.scene);
+            self.app.reset(&rs.device, settings);
         }
     }
 
@@ -410,7 +269,8 @@ impl WebApp {
         if let Ok(p) = self.problems.lock() {
             messages.extend(p.iter().cloned());
         }
-        self.figures.messages = messages;
+        messages.extend(self.app.frame_messages.iter().cloned());
+        self.app.figures.messages = messages;
         // The glTF importer is native only (it would push the bundle over its size budget):
         // say so instead of ignoring a dropped file.
         for file in ui.input(|i| i.raw.dropped_files.clone()) {
@@ -420,32 +280,24 @@ impl WebApp {
                 file.path().display()
             ));
         }
-        let before = (self.settings.scene, self.settings.detail);
+        let app = &mut self.app;
         let changes = egui::Panel::left("controls")
             .resizable(true)
             .default_size(300.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical()
-                    .show(ui, |ui| ui::panel(ui, &mut self.settings, &self.figures))
+                    .show(ui, |ui| ui::panel(ui, &mut app.settings, &app.figures))
                     .inner
             })
             .inner;
-        if changes.scene || before != (self.settings.scene, self.settings.detail) {
-            self.scene = Scene::build(self.settings.scene, self.settings.detail);
-            self.gpu_scene = GpuScene::new(&rs.device, &self.scene);
-        }
+        self.app.sync_scene(&rs.device, changes.scene);
         if changes.reset_camera {
-            self.rig = CameraRig::from_scene(&self.scene);
+            self.app.reset_camera();
         }
     }
 
-    /// The 3D view: input, camera, plan, the frame and its figures.
-    fn central(
-        &mut self,
-        ui: &mut egui::Ui,
-        rs: &egui_wgpu::RenderState,
-        settings: &MethodSettings,
-    ) {
+    /// The 3D view: input, then the app's frame into the view's texture.
+    fn central(&mut self, ui: &mut egui::Ui, rs: &egui_wgpu::RenderState) {
         let avail = ui.available_size();
         let ppp = ui.ctx().pixels_per_point();
         let size = (
@@ -454,116 +306,48 @@ impl WebApp {
         );
         Self::offscreen(&mut self.view, rs, size, "3d view");
         let (rect, response) = ui.allocate_exact_size(avail, egui::Sense::click_and_drag());
-        self.handle_input(ui, &response);
-        let camera = self.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
-        let light = self.settings.light(&camera);
-        let t0 = web_time_ms();
-        let visible = self
-            .renderer
-            .visible_depth()
-            .filter(|_| self.settings.render.depth_range);
-        let plan =
-            self.stabilizer
-                .plan(&camera, &light, Some(&self.scene.bounds), visible, settings);
-        let plan_us = (web_time_ms() - t0) * 1e3;
-        match plan {
-            Ok(plan) => {
-                if let Some(view) = &self.view {
-                    // Shimmer is measured live while a path plays (and in its view).
-                    let playing = self.settings.camera == CameraMode::Path && self.settings.playing;
-                    let render = RenderSettings {
-                        shimmer: self.settings.render.shimmer || playing,
-                        ..self.settings.render
-                    };
-                    let stats = self.renderer.render(
-                        &rs.device,
-                        &rs.queue,
-                        &view.view,
-                        view.size,
-                        &self.gpu_scene,
-                        &plan,
-                        &camera,
-                        &render,
-                    );
-                    let stats = match stats {
-                        Ok(stats) => stats,
-                        Err(e) => {
-                            self.figures.messages.push(e);
-                            return;
-                        }
-                    };
-                    ui.painter().image(
-                        view.id,
-                        rect,
-                        egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                        egui::Color32::WHITE,
-                    );
-                    let f = &mut self.figures;
-                    f.subdivisions = plan.subdivisions.len();
-                    f.subdivisions_drawn = stats.subdivisions_drawn;
-                    f.overdraw = stats.overdraw;
-                    f.plan_us = plan_us;
-                    f.predicted_max_m = plan.predicted_max_m;
-                    f.predicted_max_m_paper = plan.predicted_max_m_paper;
-                    f.choice = plan.choice.why.clone();
-                    f.fit = Some((plan.near, plan.far, visible.is_some()));
-                    f.teach = self
-                        .settings
-                        .teach_window
-                        .then(|| ui::teach::teaching_data(&plan, &camera));
-                    f.atlas_size = stats.atlas_size;
-                    f.rects = ui::rect_infos(&plan);
-                    f.pass_ms = self
-                        .renderer
-                        .last_pass_times()
-                        .map(|t| (t.shadow_ms, t.main_ms));
-                    let live = render.shimmer || render.view == ViewMode::Shimmer;
-                    f.shimmer = self
-                        .renderer
-                        .last_shimmer()
-                        .filter(|_| live)
-                        .map(|c| (c.flip_rate(), c.seen_both));
-                    f.measured_m = self
-                        .renderer
-                        .last_error_stats()
-                        .filter(|_| render.measure)
-                        .map(|e| (e.max_m, e.p95_m));
-                    f.stable_rebuilds = settings
-                        .stable
-                        .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
-                }
-            }
-            Err(e) => {
-                self.figures
-                    .messages
-                    .push(format!("cannot build the shadow plan: {e}"));
-            }
+        self.app.advance(&rig_input(ui, &response));
+        let Some(view) = &self.view else {
+            return;
+        };
+        if self
+            .app
+            .frame(&rs.device, &rs.queue, &view.view, view.size)
+            .is_some()
+        {
+            ui.painter().image(
+                view.id,
+                rect,
+                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                egui::Color32::WHITE,
+            );
         }
     }
 
     /// The teaching and atlas windows.
     fn windows(&mut self, ui: &mut egui::Ui, rs: &egui_wgpu::RenderState) {
-        if self.settings.teach_window
-            && let Some(data) = &self.figures.teach
+        let app = &mut self.app;
+        if app.settings.teach_window
+            && let Some(data) = &app.figures.teach
         {
             let mut open = true;
             ui::teach::teaching_window(
                 ui.ctx(),
                 &mut open,
-                &mut self.settings.teach_page,
+                &mut app.settings.teach_page,
                 &mut self.teach_selected,
                 data,
             );
-            self.settings.teach_window = open;
+            app.settings.teach_window = open;
         }
-        if self.settings.atlas_window {
+        if app.settings.atlas_window {
             Self::offscreen(&mut self.atlas, rs, (512, 512), "atlas view");
             if let Some(a) = &self.atlas {
-                self.renderer
+                app.renderer
                     .draw_atlas_view(&rs.device, &rs.queue, &a.view, a.size);
                 let mut open = true;
-                ui::atlas_window(ui.ctx(), &mut open, a.id, &self.figures);
-                self.settings.atlas_window = open;
+                ui::atlas_window(ui.ctx(), &mut open, a.id, &app.figures);
+                app.settings.atlas_window = open;
             }
         }
     }
@@ -571,7 +355,7 @@ impl WebApp {
     /// The URL and the status element's attributes (read by the browser test).
     fn publish(&mut self) {
         self.frames += 1;
-        let fragment = self.settings.to_fragment();
+        let fragment = self.app.settings.to_fragment();
         if fragment != self.last_fragment {
             if let Some(h) = web_sys::window().and_then(|w| w.history().ok()) {
                 let _ = h.replace_state_with_url(&JsValue::NULL, "", Some(&format!("#{fragment}")));
@@ -582,29 +366,31 @@ impl WebApp {
         let errors = self.problems.lock().map(|p| p.len()).unwrap_or(0);
         let (frames, method, view, subs) = (
             self.frames,
-            self.settings.method.method.name(),
-            self.settings.render.view,
-            self.figures.subdivisions,
+            self.app.settings.method.method.name(),
+            self.app.settings.render.view,
+            self.app.figures.subdivisions,
         );
-        let fit = match self.figures.fit {
+        let fit = match self.app.figures.fit {
             Some((_, _, true)) => "visible",
             _ => "bounds",
         };
-        let left_out = if self.figures.choice.is_empty() {
+        let left_out = if self.app.figures.choice.is_empty() {
             "0"
         } else {
             "1"
         };
-        let stable = if self.settings.method.stable {
+        let stable = if self.app.settings.method.stable {
             "1"
         } else {
             "0"
         };
         let flips = self
+            .app
             .figures
             .shimmer
             .map_or_else(|| "none".to_string(), |(r, _)| format!("{r}"));
         let measured_m = self
+            .app
             .figures
             .measured_m
             .map_or_else(|| "none".to_string(), |(m, _)| format!("{m}"));
@@ -621,6 +407,35 @@ impl WebApp {
             let _ = el.set_attribute("data-flips", &flips);
             let _ = el.set_attribute("data-measured-m", &measured_m);
         });
+    }
+}
+
+/// This frame's egui input as the camera rig reads it: drag, scroll over the view, time, and
+/// W/A/S/D/Q/E.
+fn rig_input(ui: &egui::Ui, response: &egui::Response) -> RigInput {
+    let drag = response.drag_delta();
+    let scroll = if response.hovered() {
+        ui.input(|i| i.smooth_scroll_delta.y)
+    } else {
+        0.0
+    };
+    let key = |k| {
+        if ui.input(|i| i.key_down(k)) {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    use egui::Key;
+    RigInput {
+        drag: (f64::from(drag.x), f64::from(drag.y)),
+        scroll: f64::from(scroll),
+        dt: f64::from(ui.input(|i| i.stable_dt)).min(0.1),
+        motion: (
+            key(Key::W) - key(Key::S),
+            key(Key::D) - key(Key::A),
+            key(Key::E) - key(Key::Q),
+        ),
     }
 }
 

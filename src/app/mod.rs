@@ -1,0 +1,276 @@
+//! The demo's frame, the same natively and in the browser: [`App`] owns the settings, the scene
+//! on the GPU, the camera rig, the stable planner, the renderer and the figures, and
+//! [`App::frame`] turns them into one rendered frame and its [`LiveFigures`]. The shells only
+//! translate: the browser's (`platform::web`) its events, URL and egui textures; native tests
+//! drive it directly. Above `ui` (it fills the panel's figures) and `render`; no egui, no
+//! window.
+
+pub mod rig;
+
+use crate::math::{Camera, ShadowPlan, Stabilizer};
+use crate::render::{GpuScene, RenderSettings, Renderer, ViewMode};
+use crate::scene::{Scene, SceneKind};
+use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
+
+pub use rig::{CameraRig, RigInput};
+
+/// The demo's state from frame to frame.
+pub struct App {
+    /// Everything the panel edits (and the URL holds).
+    pub settings: AppSettings,
+    /// The scene.
+    pub scene: Scene,
+    gpu_scene: GpuScene,
+    /// The renderer.
+    pub renderer: Renderer,
+    /// Orbit and fly camera.
+    pub rig: CameraRig,
+    stabilizer: Stabilizer,
+    /// The figures of the last frame.
+    pub figures: LiveFigures,
+    /// What the last frame had to say (an atlas clamped, a plan refused), for the panel.
+    pub frame_messages: Vec<String>,
+    /// The scene kind and detail the scene was built from.
+    built: (SceneKind, u32),
+    /// Native: the figures read back (blocking) after the last frame, for the next one.
+    #[cfg(not(target_arch = "wasm32"))]
+    readback: Readback,
+}
+
+/// What native frames read back after they are rendered (the browser reads asynchronously).
+#[cfg(not(target_arch = "wasm32"))]
+#[derive(Clone, Copy, Debug, Default)]
+struct Readback {
+    visible: Option<(f64, f64)>,
+    measured: Option<crate::render::error::ErrorStats>,
+    shimmer: Option<crate::render::shimmer::ShimmerCounts>,
+    pass: Option<crate::render::PassTimes>,
+}
+
+impl App {
+    /// The app with `settings`, its scene built and uploaded, rendering into targets of
+    /// `color_format`.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        color_format: wgpu::TextureFormat,
+        settings: AppSettings,
+    ) -> Self {
+        let scene = Scene::build(settings.scene, settings.detail);
+        let gpu_scene = GpuScene::new(device, &scene);
+        Self {
+            rig: CameraRig::from_scene(&scene),
+            built: (settings.scene, settings.detail),
+            settings,
+            scene,
+            gpu_scene,
+            renderer: Renderer::new(device, queue, color_format),
+            stabilizer: Stabilizer::default(),
+            figures: LiveFigures::default(),
+            frame_messages: Vec::new(),
+            #[cfg(not(target_arch = "wasm32"))]
+            readback: Readback::default(),
+        }
+    }
+
+    /// Starts over from `settings` (a new URL): the scene rebuilt, the camera at its default.
+    pub fn reset(&mut self, device: &wgpu::Device, settings: AppSettings) {
+        self.settings = settings;
+        self.rebuild_scene(device);
+        self.reset_camera();
+    }
+
+    /// Rebuilds the scene where the settings' kind or detail changed, or when `force`.
+    pub fn sync_scene(&mut self, device: &wgpu::Device, force: bool) {
+        if force || self.built != (self.settings.scene, self.settings.detail) {
+            self.rebuild_scene(device);
+        }
+    }
+
+    fn rebuild_scene(&mut self, device: &wgpu::Device) {
+        self.scene = Scene::build(self.settings.scene, self.settings.detail);
+        self.gpu_scene = GpuScene::new(device, &self.scene);
+        self.built = (self.settings.scene, self.settings.detail);
+    }
+
+    /// The camera back at the scene's default.
+    pub fn reset_camera(&mut self) {
+        self.rig = CameraRig::from_scene(&self.scene);
+    }
+
+    /// One frame of input: the rig moves, a playing path advances (a loop a minute).
+    pub fn advance(&mut self, input: &RigInput) {
+        let s = &mut self.settings;
+        self.rig
+            .apply(s.camera, input, self.scene.bounds.diagonal());
+        if s.camera == CameraMode::Path && s.playing {
+            s.path_t = (s.path_t + input.dt / 60.0).rem_euclid(1.0);
+        }
+    }
+
+    /// The camera of this frame for an image of `size` pixels.
+    pub fn camera(&self, size: (u32, u32)) -> Camera {
+        let aspect = f64::from(size.0) / f64::from(size.1.max(1));
+        self.rig.camera(
+            self.settings.camera,
+            &self.scene,
+            self.settings.path_t,
+            aspect,
+            f64::from(size.1.max(1)),
+        )
+    }
+
+    /// Renders one frame into `target` (of `size` pixels) and fills [`App::figures`]: the
+    /// plan (stable where asked), the frame, and the figures measured so far (natively those of
+    /// this frame, in the browser a few frames late). Returns the plan.
+    pub fn frame(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        size: (u32, u32),
+    ) -> Option<ShadowPlan> {
+        self.frame_messages.clear();
+        let mut method = self.settings.method;
+        let max_atlas = self.renderer.max_atlas();
+        if method.atlas_size > max_atlas {
+            self.frame_messages.push(format!(
+                "atlas {} is larger than this device allows; using {max_atlas}",
+                method.atlas_size
+            ));
+            method.atlas_size = max_atlas;
+        }
+        let camera = self.camera(size);
+        let light = self.settings.light(&camera);
+        let visible = self
+            .visible_depth()
+            .filter(|_| self.settings.render.depth_range);
+        let t0 = now_ms();
+        let plan =
+            self.stabilizer
+                .plan(&camera, &light, Some(&self.scene.bounds), visible, &method);
+        let plan_us = (now_ms() - t0) * 1e3;
+        let plan = match plan {
+            Ok(plan) => plan,
+            Err(e) => {
+                self.frame_messages
+                    .push(format!("cannot build the shadow plan: {e}"));
+                return None;
+            }
+        };
+        // Shimmer is measured live while a path plays (and in its view).
+        let playing = self.settings.camera == CameraMode::Path && self.settings.playing;
+        let render = RenderSettings {
+            shimmer: self.settings.render.shimmer || playing,
+            ..self.settings.render
+        };
+        let t0 = now_ms();
+        let stats = match self.renderer.render(
+            device,
+            queue,
+            target,
+            size,
+            &self.gpu_scene,
+            &plan,
+            &camera,
+            &render,
+        ) {
+            Ok(stats) => stats,
+            Err(e) => {
+                self.frame_messages.push(e);
+                return None;
+            }
+        };
+        #[cfg(not(target_arch = "wasm32"))]
+        self.read_back(device, &render);
+        let f = &mut self.figures;
+        f.frame_ms = now_ms() - t0;
+        f.subdivisions = plan.subdivisions.len();
+        f.subdivisions_drawn = stats.subdivisions_drawn;
+        f.overdraw = stats.overdraw;
+        f.plan_us = plan_us;
+        f.predicted_max_m = plan.predicted_max_m;
+        f.predicted_max_m_paper = plan.predicted_max_m_paper;
+        f.choice = plan.choice.why.clone();
+        f.fit = Some((plan.near, plan.far, visible.is_some()));
+        f.teach = self
+            .settings
+            .teach_window
+            .then(|| ui::teach::teaching_data(&plan, &camera));
+        f.atlas_size = stats.atlas_size;
+        f.rects = ui::rect_infos(&plan);
+        f.stable_rebuilds = method
+            .stable
+            .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
+        self.measured_figures(&render);
+        Some(plan)
+    }
+
+    /// The visible depth range of an earlier frame.
+    fn visible_depth(&self) -> Option<(f64, f64)> {
+        #[cfg(not(target_arch = "wasm32"))]
+        return self.readback.visible;
+        #[cfg(target_arch = "wasm32")]
+        return self.renderer.visible_depth();
+    }
+
+    /// Native: reads the frame's figures back, blocking (the browser cannot block).
+    #[cfg(not(target_arch = "wasm32"))]
+    fn read_back(&mut self, device: &wgpu::Device, render: &RenderSettings) {
+        let r = &self.renderer;
+        self.readback = Readback {
+            visible: render
+                .depth_range
+                .then(|| r.read_visible_depth(device))
+                .flatten(),
+            measured: render.measure.then(|| r.read_error_stats(device)).flatten(),
+            shimmer: r.read_shimmer(device),
+            pass: r.read_pass_times(device),
+        };
+    }
+
+    /// The measured figures: GPU pass times, the error m, the live shimmer.
+    fn measured_figures(&mut self, render: &RenderSettings) {
+        #[cfg(not(target_arch = "wasm32"))]
+        let (pass, measured, shimmer) = (
+            self.readback.pass,
+            self.readback.measured,
+            self.readback.shimmer,
+        );
+        #[cfg(target_arch = "wasm32")]
+        let (pass, measured, shimmer) = (
+            self.renderer.last_pass_times(),
+            self.renderer.last_error_stats(),
+            self.renderer.last_shimmer(),
+        );
+        let live = render.shimmer || render.view == ViewMode::Shimmer;
+        let f = &mut self.figures;
+        f.pass_ms = pass.map(|t| (t.shadow_ms, t.main_ms));
+        f.measured_m = measured
+            .filter(|_| render.measure)
+            .map(|e| (e.max_m, e.p95_m));
+        f.shimmer = shimmer
+            .filter(|_| live)
+            .map(|c| (c.flip_rate(), c.seen_both));
+    }
+}
+
+/// Milliseconds on a monotonic clock.
+fn now_ms() -> f64 {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+        START
+            .get_or_init(std::time::Instant::now)
+            .elapsed()
+            .as_secs_f64()
+            * 1e3
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        web_sys::window()
+            .and_then(|w| w.performance())
+            .map(|p| p.now())
+            .unwrap_or(0.0)
+    }
+}

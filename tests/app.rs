@@ -1,0 +1,84 @@
+//! The demo's frame (`ssm::app`), driven natively as the browser shell drives it: settings
+//! changed, frames rendered, and the panel's figures filled, measured m and shimmer included
+//! (lavapipe in CI).
+
+use ssm::app::{App, RigInput};
+use ssm::platform::headless::{COLOR_FORMAT, Target};
+use ssm::scene::SceneKind;
+use ssm::ui::{AppSettings, CameraMode};
+
+mod common;
+
+const SIZE: (u32, u32) = (160, 120);
+
+#[test]
+fn the_app_renders_frames_and_fills_the_panels_figures() {
+    let Some(gpu) = common::gpu_or_skip("app_frames") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
+    let mut app = App::new(
+        &gpu.device,
+        &gpu.queue,
+        COLOR_FORMAT,
+        AppSettings::default(),
+    );
+    let plan = app
+        .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a frame");
+    let f = &app.figures;
+    assert_eq!(f.subdivisions, plan.subdivisions.len());
+    assert!(f.predicted_max_m > 0.0 && f.fit.is_some(), "{f:?}");
+    assert!(f.measured_m.is_none(), "measurement is off by default");
+    assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
+
+    // Measurement on: the measured m shows (natively in the same frame).
+    app.settings.render.measure = true;
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a measured frame");
+    let (max, p95) = app.figures.measured_m.expect("measured m");
+    assert!(max > 0.0 && p95 <= max * 1.04, "{max} {p95}");
+
+    // A stable plan on a playing path: the live shimmer figure and the rebuild count.
+    app.settings.method.stable = true;
+    app.settings.camera = CameraMode::Path;
+    app.settings.playing = true;
+    for _ in 0..4 {
+        app.advance(&RigInput {
+            dt: 1.0 / 60.0,
+            ..Default::default()
+        });
+        app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+            .expect("a path frame");
+    }
+    assert!(app.settings.path_t > 0.0, "the path plays");
+    let (rate, seen) = app.figures.shimmer.expect("live shimmer");
+    assert!((0.0..=1.0).contains(&rate) && seen > 0, "{rate} {seen}");
+    let (frames, rebuilds) = app.figures.stable_rebuilds.expect("stable figures");
+    assert!(frames >= 4 && rebuilds >= 1 && rebuilds <= frames);
+
+    // Another scene through the settings, as the panel changes it.
+    app.settings.scene = SceneKind::City;
+    app.sync_scene(&gpu.device, false);
+    assert_eq!(app.scene.kind, SceneKind::City);
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a city frame");
+
+    // A bad setting: no frame, one message, the app still runs.
+    app.settings.method.xi = f64::NAN;
+    assert!(
+        app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+            .is_none()
+    );
+    assert_eq!(app.frame_messages.len(), 1, "{:?}", app.frame_messages);
+    assert!(
+        app.frame_messages[0].contains("xi"),
+        "{:?}",
+        app.frame_messages
+    );
+    app.settings.method.xi = 0.0;
+    assert!(
+        app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+            .is_some()
+    );
+}
