@@ -6,6 +6,8 @@ use std::mem::{offset_of, size_of};
 use ssm::render::gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
 use ssm::render::shaders;
 
+mod common;
+
 fn parse(name: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
@@ -212,4 +214,80 @@ fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
         workgroup(&probe, "cs_capture"),
         [shimmer::CAPTURE_WORKGROUP, shimmer::CAPTURE_WORKGROUP, 1]
     );
+}
+
+/// The error view's colour ramp on the GPU (`heat` in `wgsl/main.wgsl`, run by a compute entry
+/// point added to the main pass's module) against the one Rust function the legends draw
+/// (`ssm::ui::heat_color`), at 32 points of its log scale.
+#[test]
+fn the_heat_ramp_of_the_legends_is_the_shaders() {
+    let Some(gpu) = common::gpu_or_skip("heat_ramp") else {
+        return;
+    };
+    const N: u32 = 32;
+    let src = format!(
+        "{}\n@group(0) @binding(7) var<storage, read_write> out_heat: array<vec4<f32>>;\n\
+         @compute @workgroup_size(1)\nfn cs_heat(@builtin(global_invocation_id) g: vec3<u32>) {{\n\
+         let t = f32(g.x) / {}.0;\n    out_heat[g.x] = vec4<f32>(heat(pow(10.0, t)), 0.0);\n}}\n",
+        shaders::main_pass(),
+        N - 1
+    );
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("heat ramp"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("heat ramp"),
+        layout: None,
+        module: &module,
+        entry_point: Some("cs_heat"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let bytes = u64::from(N) * 16;
+    let buf = |usage| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: bytes,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let out = buf(wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+    let read = buf(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+    let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 7,
+            resource: out.as_entire_binding(),
+        }],
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bg, &[]);
+        pass.dispatch_workgroups(N, 1, 1);
+    }
+    enc.copy_buffer_to_buffer(&out, 0, &read, 0, bytes);
+    gpu.queue.submit([enc.finish()]);
+    read.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
+    let data = read.slice(..).get_mapped_range().expect("mapped");
+    let gpu_ramp: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&data);
+    for (i, c) in gpu_ramp.iter().enumerate() {
+        let t = i as f32 / (N - 1) as f32;
+        let cpu = ssm::ui::heat_color(t);
+        for (k, v) in [cpu.r(), cpu.g(), cpu.b()].into_iter().enumerate() {
+            let want = (c[k].clamp(0.0, 1.0) * 255.0) as i32;
+            assert!(
+                (i32::from(v) - want).abs() <= 1,
+                "t = {t}: channel {k}: legend {v}, shader {want} ({c:?})"
+            );
+        }
+    }
 }

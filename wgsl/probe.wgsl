@@ -21,7 +21,7 @@ struct ProbeFrame {
     // Eye-relative position from camera clip space (cs_capture).
     rel_from_clip: mat4x4<f32>,
     // x: probes, y: 1 on the first frame (no previous state), z: width of the capture grid
-    // (live probes: the viewport), w: unused.
+    // (live probes), w: its stride, pixels per grid cell on each axis.
     counts: vec4<u32>,
     // x: camera near, y: camera far, z: relative depth tolerance of "seen", w: unused.
     depth: vec4<f32>,
@@ -90,8 +90,12 @@ fn classify(world: vec3<f32>, n: vec3<f32>) -> Class {
 }
 
 @compute @workgroup_size(64)
-fn cs_probe(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k = gid.x;
+fn cs_probe(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+) {
+    // A 2D dispatch where one dimension cannot hold the probes' workgroups.
+    let k = gid.x + gid.y * nwg.x * 64u;
     if (k >= probe.counts.x) {
         return;
     }
@@ -134,6 +138,20 @@ fn drawn_at(px: vec2<i32>) -> vec4<f32> {
     return vec4<f32>(h.xyz / h.w, select(1.0, -1.0, d >= 1.0));
 }
 
+// The position step along one image axis at c: to the neighbour `a` one pixel along the axis
+// (`sign` its direction) or from `b` one pixel against it, whichever is nearer c in depth (so
+// an edge does not bend the normal); a neighbour with nothing drawn is not used. Zero when
+// neither can be.
+fn axis_step(c: vec4<f32>, a: vec4<f32>, b: vec4<f32>, sign: f32) -> vec3<f32> {
+    let z = length(c.xyz);
+    let da = select(3.0e38, abs(length(a.xyz) - z), a.w >= 0.0);
+    let db = select(3.0e38, abs(length(b.xyz) - z), b.w >= 0.0 && any(b.xyz != c.xyz));
+    if (da >= 3.0e38 && db >= 3.0e38) {
+        return vec3<f32>(0.0);
+    }
+    return sign * select(c.xyz - b.xyz, a.xyz - c.xyz, da <= db);
+}
+
 // Live probes: the surface drawn at every pixel of this frame becomes a probe, its normal from
 // the neighbouring pixels' positions (the nearer in depth on each axis, so an edge does not
 // bend it), classified in this frame's map for the next frame to compare with.
@@ -144,21 +162,22 @@ fn cs_capture(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let k = gid.x + gid.y * w;
-    let px = vec2<i32>(gid.xy);
+    let px = vec2<i32>(gid.xy * probe.counts.w);
+    let size = vec2<i32>(i32(frame.atlas.z), i32(frame.atlas.w));
     let c = drawn_at(px);
-    if (c.w < 0.0) {
+    // One step to each side along each axis, toward the inside at the image's border.
+    let sx = select(1, -1, px.x + 1 >= size.x);
+    let sy = select(1, -1, px.y + 1 >= size.y);
+    let ex = axis_step(c, drawn_at(px + vec2<i32>(sx, 0)), drawn_at(px - vec2<i32>(sx, 0)), f32(sx));
+    let ey = axis_step(c, drawn_at(px + vec2<i32>(0, sy)), drawn_at(px - vec2<i32>(0, sy)), f32(sy));
+    var n = cross(ex, ey);
+    if (c.w < 0.0 || !(length(n) > 0.0)) {
+        // Nothing drawn, or no surface to take a normal of: no probe.
         probes[2u * k + 1u] = vec4<f32>(0.0, 1.0, 0.0, -1.0);
         state[k] = vec2<u32>(0u, 0u);
         return;
     }
-    let r = drawn_at(px + vec2<i32>(1, 0));
-    let l = drawn_at(px - vec2<i32>(1, 0));
-    let u = drawn_at(px - vec2<i32>(0, 1));
-    let d = drawn_at(px + vec2<i32>(0, 1));
-    let z = length(c.xyz);
-    let ex = select(c.xyz - l.xyz, r.xyz - c.xyz, abs(length(r.xyz) - z) < abs(length(l.xyz) - z));
-    let ey = select(c.xyz - u.xyz, d.xyz - c.xyz, abs(length(d.xyz) - z) < abs(length(u.xyz) - z));
-    var n = normalize(cross(ex, ey));
+    n = normalize(n);
     if (dot(n, -c.xyz) < 0.0) {
         n = -n;
     }

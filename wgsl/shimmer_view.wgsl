@@ -4,7 +4,8 @@
 // (WebGPU; not WebGL2).
 
 struct Overlay {
-    // x: width of the probe grid, y: probes, z: 1 when there is a comparison, w: unused.
+    // x: width of the probe grid, y: probes, z: 1 when there is a comparison, w: the grid's
+    // stride (pixels per cell on each axis).
     grid: vec4<u32>,
 }
 
@@ -20,7 +21,8 @@ fn vs_overlay(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
 
 @fragment
 fn fs_overlay(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
-    let k = u32(pos.x) + u32(pos.y) * overlay.grid.x;
+    let s = max(overlay.grid.w, 1u);
+    let k = u32(pos.x) / s + (u32(pos.y) / s) * overlay.grid.x;
     if (overlay.grid.z == 0u || k >= overlay.grid.y || (state[k].x & 8u) == 0u) {
         discard;
     }

@@ -32,6 +32,8 @@ pub struct App {
     pub frame_messages: Vec<String>,
     /// The scene kind and detail the scene was built from.
     built: (SceneKind, u32),
+    /// Whether the last frame's plan was stable.
+    was_stable: bool,
     /// Native: the figures read back (blocking) after the last frame, for the next one.
     #[cfg(not(target_arch = "wasm32"))]
     readback: Readback,
@@ -61,6 +63,7 @@ impl App {
         Self {
             rig: CameraRig::from_scene(&scene),
             built: (settings.scene, settings.detail),
+            was_stable: settings.method.stable,
             settings,
             scene,
             gpu_scene,
@@ -91,11 +94,13 @@ impl App {
         self.scene = Scene::build(self.settings.scene, self.settings.detail);
         self.gpu_scene = GpuScene::new(device, &self.scene);
         self.built = (self.settings.scene, self.settings.detail);
+        self.stabilizer.reset();
     }
 
     /// The camera back at the scene's default.
     pub fn reset_camera(&mut self) {
         self.rig = CameraRig::from_scene(&self.scene);
+        self.stabilizer.reset();
     }
 
     /// One frame of input: the rig moves, a playing path advances (a loop a minute).
@@ -132,6 +137,11 @@ impl App {
     ) -> Option<ShadowPlan> {
         self.frame_messages.clear();
         let mut method = self.settings.method;
+        if method.stable != self.was_stable {
+            // The panel's rebuild count is of the stable plans since they were turned on.
+            self.stabilizer.reset();
+            self.was_stable = method.stable;
+        }
         let max_atlas = self.renderer.max_atlas();
         if method.atlas_size > max_atlas {
             self.frame_messages.push(format!(

@@ -21,8 +21,8 @@
 //! far do not follow every frame: they are quantised on a geometric grid of ratio
 //! [`RANGE_STEP`] (near down, far up) and held until the fitted range leaves the held one or
 //! shrinks by two steps (hysteresis). The light depth range is the scene bounds', constant for a
-//! static scene and light. No split is left out and nothing is packed: both would change the
-//! layout from frame to frame.
+//! static scene and light. The cascades keep one fixed grid cell each and nothing is packed, so
+//! the layout never changes from frame to frame (a cascade without receivers is not drawn).
 //!
 //! **SSM (and LiSPSM, TSM): held plans.** A perspective warp's texel grid is not invariant under
 //! translation (its spacing grows with the distance from its centre of projection), so no snap
@@ -114,7 +114,9 @@ pub struct Stabilizer {
     last_light: Option<DVec3>,
     /// Frames planned since the last reset.
     pub frames: u64,
-    /// Of those, the frames whose plan was new (not the previous frame's matrices).
+    /// Of those, the frames whose plan was new: not held from the frame before (held plans), a
+    /// new held range (the snapped maps, whose grid moves by whole texels in between), every
+    /// frame without `stable`.
     pub rebuilds: u64,
 }
 
@@ -252,6 +254,11 @@ fn with_prediction(mut plan: ShadowPlan, (m, m_paper): (f64, f64)) -> ShadowPlan
 /// Near down and far up to the geometric grid of [`RANGE_STEP`], keeping the held pair while
 /// it still holds `[near, far]` and is no more than two steps wider on either side.
 fn hold_range(held: &mut Option<(f64, f64)>, near: f64, far: f64) -> (f64, f64) {
+    if !(near > 0.0 && far >= near && far.is_finite()) {
+        // Not a range the grid can hold (a fit always gives one): as it is.
+        *held = None;
+        return (near, far);
+    }
     let step_ln = RANGE_STEP.ln();
     if let Some((hn, hf)) = *held
         && near >= hn

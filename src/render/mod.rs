@@ -207,6 +207,7 @@ pub struct Renderer {
     depth_range: Option<depth_range::DepthRange>,
     /// The shimmer probes, when a probe set is attached ([`Renderer::set_probes`]).
     shimmer: Option<shimmer::Shimmer>,
+    shimmer_supported: bool,
 }
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
@@ -278,13 +279,15 @@ impl Renderer {
             last_frame: FrameUniform::zeroed(),
             measure: None,
             measure_supported: error::ErrorMeasure::supported(device),
+            shimmer_supported: shimmer::Shimmer::supported(device),
             depth_range: None,
             shimmer: None,
         }
     }
 
     /// Attaches a probe set (or detaches with `None`): every later frame is followed by the
-    /// probe pass of [`shimmer`]. Needs compute shaders ([`Renderer::can_measure`]).
+    /// probe pass of [`shimmer`]. Needs compute shaders and three storage buffers a stage
+    /// ([`shimmer::Shimmer::supported`]); ignored without.
     pub fn set_probes(
         &mut self,
         device: &wgpu::Device,
@@ -292,7 +295,7 @@ impl Renderer {
         pcf: Pcf,
     ) {
         self.shimmer = probes
-            .filter(|_| self.measure_supported)
+            .filter(|_| self.shimmer_supported)
             .map(|p| shimmer::Shimmer::new(device, p, pcf));
     }
 
@@ -554,13 +557,13 @@ impl Renderer {
         let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
         // The depth range needs compute shaders too, and a main pass that writes depth.
         let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
-        let live = (settings.shimmer || view == ViewMode::Shimmer) && self.measure_supported;
-        if live
-            && self
-                .shimmer
-                .as_ref()
-                .is_none_or(|sh| sh.live_size().is_some_and(|s| s != size))
-        {
+        let live = (settings.shimmer || view == ViewMode::Shimmer) && self.shimmer_supported;
+        // A fixed probe set (the bench) stays; live probes follow the viewport and the PCF.
+        let stale = |sh: &shimmer::Shimmer| {
+            sh.live_size()
+                .is_some_and(|s| s != size || sh.pcf() != settings.pcf)
+        };
+        if live && self.shimmer.as_ref().is_none_or(stale) {
             self.shimmer = Some(shimmer::Shimmer::live(
                 device,
                 size,
@@ -577,6 +580,10 @@ impl Renderer {
             self.shimmer = None;
         }
         let probing = self.shimmer.is_some() && view != ViewMode::Atlas;
+        if !probing && let Some(sh) = self.shimmer.as_mut() {
+            // A frame without the probe pass: the next one has nothing to compare with.
+            sh.restart();
+        }
         if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
             self.measure = Some(error::ErrorMeasure::new(device, size));
         }

@@ -134,6 +134,10 @@ pub struct Shimmer {
     readback: super::readback::Readback,
     count: u32,
     first: bool,
+    /// The PCF kernel of the soft values.
+    pcf: Pcf,
+    /// Whether the last probe pass copied its counts into the readback.
+    copied: bool,
     /// Live probes: the capture grid (the viewport) and its passes.
     live: Option<Live>,
     /// Browser path: the counts read at an earlier frame.
@@ -142,7 +146,11 @@ pub struct Shimmer {
 
 /// What live probes add: the capture pass and the shimmer view's overlay.
 struct Live {
+    /// The viewport.
     size: (u32, u32),
+    /// The capture grid: one probe every `stride` pixels on each axis.
+    grid: (u32, u32),
+    stride: u32,
     capture: wgpu::ComputePipeline,
     overlay: wgpu::RenderPipeline,
     overlay_bgl: wgpu::BindGroupLayout,
@@ -176,8 +184,19 @@ impl Shimmer {
         format: wgpu::TextureFormat,
         pcf: Pcf,
     ) -> Self {
-        let count = size.0 * size.1;
-        let words = vec![[0.0f32; 4]; 2 * count as usize];
+        let stride = live_stride(device, size);
+        let grid = (size.0.div_ceil(stride), size.1.div_ceil(stride));
+        let count = grid.0 * grid.1;
+        // No probe until the first capture (a normal's w of -1).
+        let words: Vec<[f32; 4]> = (0..2 * count as usize)
+            .map(|i| {
+                if i % 2 == 0 {
+                    [0.0; 4]
+                } else {
+                    [0.0, 1.0, 0.0, -1.0]
+                }
+            })
+            .collect();
         let mut out = Self::with_probes(device, &words, count, pcf);
         let (module, layout) = (out.module(device), out.pipeline_layout(device));
         let capture = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -194,6 +213,8 @@ impl Shimmer {
         let (overlay, overlay_bgl) = overlay_pipeline(device, format);
         out.live = Some(Live {
             size,
+            grid,
+            stride,
             capture,
             overlay,
             overlay_bgl,
@@ -210,6 +231,18 @@ impl Shimmer {
     /// The viewport size of live probes (`None` for a fixed set).
     pub fn live_size(&self) -> Option<(u32, u32)> {
         self.live.as_ref().map(|l| l.size)
+    }
+
+    /// The PCF kernel of the soft values.
+    pub fn pcf(&self) -> Pcf {
+        self.pcf
+    }
+
+    /// Whether the device can run the probes (compute, and three storage buffers in a stage:
+    /// the probes, their state and the counts; WebGL2 has none).
+    pub fn supported(device: &wgpu::Device) -> bool {
+        device.limits().max_storage_buffers_per_shader_stage >= 3
+            && device.limits().max_compute_workgroups_per_dimension > 0
     }
 
     fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
@@ -343,6 +376,8 @@ impl Shimmer {
             readback: super::readback::Readback::new(device, "shimmer readback", COUNT_WORDS * 4),
             count,
             first: true,
+            pcf,
+            copied: false,
             live: None,
             last: None,
         }
@@ -365,9 +400,10 @@ impl Shimmer {
         }
     }
 
-    /// Starts over: the next frame has no previous one.
+    /// Starts over: the next frame has no previous one (and the last frame has no counts).
     pub fn restart(&mut self) {
         self.first = true;
+        self.copied = false;
     }
 
     /// Encodes the probe pass after the main pass and, for live probes, the shimmer view's
@@ -381,10 +417,10 @@ impl Shimmer {
         inputs: &ProbeInputs<'_>,
         overlay: Option<&wgpu::TextureView>,
     ) -> bool {
-        let grid_width = self.live.as_ref().map_or(0, |l| l.size.0);
+        let (grid_width, stride) = self.live.as_ref().map_or((0, 1), |l| (l.grid.0, l.stride));
         let u = ProbeFrameUniform {
             rel_from_clip: super::gpu::mat4_f32(&inputs.rel_from_clip),
-            counts: [self.count, u32::from(self.first), grid_width, 0],
+            counts: [self.count, u32::from(self.first), grid_width, stride],
             depth: [
                 inputs.near_far.0 as f32,
                 inputs.near_far.1 as f32,
@@ -404,11 +440,12 @@ impl Shimmer {
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bg, &[]);
-            pass.dispatch_workgroups(self.count.div_ceil(PROBE_WORKGROUP).max(1), 1, 1);
+            let (x, y) = probe_dispatch(self.count);
+            pass.dispatch_workgroups(x, y, 1);
         }
         if let Some(live) = &self.live {
             if let Some(target) = overlay {
-                let grid = [live.size.0, self.count, u32::from(compared), 0];
+                let grid = [live.grid.0, self.count, u32::from(compared), live.stride];
                 queue.write_buffer(&live.overlay_uniform, 0, bytemuck::cast_slice(&grid));
                 draw_overlay(device, encoder, live, &self.state, target);
             }
@@ -419,16 +456,22 @@ impl Shimmer {
             pass.set_pipeline(&live.capture);
             pass.set_bind_group(0, &bg, &[]);
             pass.dispatch_workgroups(
-                live.size.0.div_ceil(CAPTURE_WORKGROUP),
-                live.size.1.div_ceil(CAPTURE_WORKGROUP),
+                live.grid.0.div_ceil(CAPTURE_WORKGROUP),
+                live.grid.1.div_ceil(CAPTURE_WORKGROUP),
                 1,
             );
         }
-        if !self.readback.is_idle() {
-            return false;
+        self.copied = self.readback.is_idle();
+        if self.copied {
+            encoder.copy_buffer_to_buffer(
+                &self.counts,
+                0,
+                &self.readback.buffer,
+                0,
+                COUNT_WORDS * 4,
+            );
         }
-        encoder.copy_buffer_to_buffer(&self.counts, 0, &self.readback.buffer, 0, COUNT_WORDS * 4);
-        true
+        self.copied
     }
 
     fn bind_group(&self, device: &wgpu::Device, inputs: &ProbeInputs<'_>) -> wgpu::BindGroup {
@@ -467,9 +510,13 @@ impl Shimmer {
         }
     }
 
-    /// Reads the counts of the last frame, blocking.
+    /// Reads the counts of the last frame, blocking (`None` when the last frame ran no probe
+    /// pass or could not copy its counts).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read(&self, device: &wgpu::Device) -> Option<ShimmerCounts> {
+        if !self.copied {
+            return None;
+        }
         self.readback.read_blocking(device, |d| {
             ShimmerCounts::from_words(&bytemuck::pod_collect_to_vec(d))
         })
@@ -597,4 +644,42 @@ fn draw_overlay(
     pass.set_pipeline(&live.overlay);
     pass.set_bind_group(0, &bg, &[]);
     pass.draw(0..3, 0..1);
+}
+
+/// The dispatch of `cs_probe` for `count` probes: 1D where one dimension holds the workgroups,
+/// else 2D (the shader folds `y` back in).
+fn probe_dispatch(count: u32) -> (u32, u32) {
+    const MAX: u32 = 65_535;
+    let groups = count.div_ceil(PROBE_WORKGROUP).max(1);
+    let x = groups.min(MAX);
+    (x, groups.div_ceil(x))
+}
+
+/// Pixels per live probe on each axis: 1 where the probes of every pixel fit the device's
+/// largest storage binding (32 bytes a probe), else the smallest stride that fits.
+fn live_stride(device: &wgpu::Device, size: (u32, u32)) -> u32 {
+    let max = device.limits().max_storage_buffer_binding_size;
+    (1..=64u32)
+        .find(|s| {
+            let n = u64::from(size.0.div_ceil(*s)) * u64::from(size.1.div_ceil(*s));
+            n * 32 <= max
+        })
+        .unwrap_or(64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn probe_dispatches_cover_every_probe_within_the_limits() {
+        for count in [0, 1, 64, 65, 4_194_240, 4_194_241, 8_294_400, 33_177_600] {
+            let (x, y) = probe_dispatch(count);
+            assert!(x <= 65_535 && y <= 65_535, "{count}: {x} x {y}");
+            assert!(
+                u64::from(x) * u64::from(y) * 64 >= u64::from(count),
+                "{count}"
+            );
+        }
+    }
 }

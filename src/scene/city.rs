@@ -36,8 +36,24 @@ const FACADES: [[f32; 3]; 7] = [
 pub(super) fn build(detail: u32) -> Scene {
     let mut rng = Rng::new(0xc1_7e5);
     let mut mesh = MeshBuilder::with_capacity(40_000 * (1 + detail as usize), 60_000);
+    street(&mut mesh);
+    lamps(&mut mesh, detail);
+    buildings(&mut mesh, &mut rng, detail);
+    let (camera, keys) = camera_path();
+    Scene::assemble(
+        SceneKind::City,
+        mesh,
+        camera,
+        CameraPath { keys },
+        25.0,
+        // Azimuth 60: light from the side, so shadows fall where the camera sees them.
+        60.0,
+    )
+}
 
-    // Ground: roadway, sidewalks (thin raised slabs) and block ground, tiled along the street.
+/// Ground: roadway with centre-line dashes, sidewalks (thin raised slabs) and block ground,
+/// tiled along the street.
+fn street(mesh: &mut MeshBuilder) {
     let mut z0 = Z_START;
     while z0 > Z_END {
         let z1 = (z0 - TILE).max(Z_END);
@@ -75,8 +91,10 @@ pub(super) fn build(detail: u32) -> Scene {
         }
         z0 = z1;
     }
+}
 
-    // Street lamps on both sidewalks, staggered.
+/// Street lamps on both sidewalks, staggered.
+fn lamps(mesh: &mut MeshBuilder, detail: u32) {
     let pole_segments = 6 + detail;
     for side in [-1.0f32, 1.0] {
         let mut z = Z_START - if side > 0.0 { 5.0 } else { 17.5 };
@@ -102,21 +120,23 @@ pub(super) fn build(detail: u32) -> Scene {
             z -= 25.0;
         }
     }
+}
 
-    // Two rows of buildings per side; the front row is detailed.
+/// Two rows of buildings per side; the front row is detailed.
+fn buildings(mesh: &mut MeshBuilder, rng: &mut Rng, detail: u32) {
     for side in [-1.0f32, 1.0] {
         let mut z = Z_START - rng.range(0.0, 4.0);
         while z > Z_END + 8.0 {
             let width = rng.range(8.0, 40.0).min(z - Z_END);
             let depth = rng.range(10.0, 30.0);
-            let height = building_height(&mut rng);
+            let height = building_height(rng);
             let color = Vec3::from(rng.pick(&FACADES).copied().unwrap_or([0.6; 3]));
             let x_in = KERB_OUT + rng.range(0.3, 2.0);
             // Per-building detail draws its own numbers, so the layout is the same at every
             // detail level.
             let mut own = Rng::new(rng.next_u64());
             building(
-                &mut mesh,
+                mesh,
                 &mut own,
                 side,
                 x_in,
@@ -133,14 +153,14 @@ pub(super) fn build(detail: u32) -> Scene {
         while z > Z_END + 8.0 {
             let width = rng.range(15.0, 50.0).min(z - Z_END);
             let depth = rng.range(20.0, 50.0);
-            let height = building_height(&mut rng);
+            let height = building_height(rng);
             let color = Vec3::from(rng.pick(&FACADES).copied().unwrap_or([0.6; 3]));
             let x_in = KERB_OUT + 42.0 + rng.range(0.0, 6.0);
             // Per-building detail draws its own numbers, so the layout is the same at every
             // detail level.
             let mut own = Rng::new(rng.next_u64());
             building(
-                &mut mesh,
+                mesh,
                 &mut own,
                 side,
                 x_in,
@@ -154,7 +174,10 @@ pub(super) fn build(detail: u32) -> Scene {
             z -= width + rng.range(4.0, 12.0);
         }
     }
+}
 
+/// The default camera and the path's key poses.
+fn camera_path() -> (CameraPose, Vec<CameraPose>) {
     let pose = |x: f64, y: f64, z: f64, yaw: f64, pitch: f64| {
         CameraPose::from_angles(DVec3::new(x, y, z), yaw, pitch, 40.0, 60.0, 0.5, 1500.0)
     };
@@ -171,15 +194,7 @@ pub(super) fn build(detail: u32) -> Scene {
         pose(1.5, 5.0, -500.0, 190.0, -20.0),
         pose(0.0, 8.0, -100.0, 270.0, -30.0),
     ];
-    Scene::assemble(
-        SceneKind::City,
-        mesh,
-        camera,
-        CameraPath { keys },
-        25.0,
-        // Azimuth 60: light from the side, so shadows fall where the camera sees them.
-        60.0,
-    )
+    (camera, keys)
 }
 
 /// Mostly mid-rise, some low, a few towers: 5 to 60 m.
