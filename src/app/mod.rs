@@ -265,8 +265,8 @@ impl App {
     }
 }
 
-/// Milliseconds on a monotonic clock.
-fn now_ms() -> f64 {
+/// Milliseconds on a monotonic clock (the browser's `performance.now()` in wasm).
+pub fn now_ms() -> f64 {
     #[cfg(not(target_arch = "wasm32"))]
     {
         static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();

@@ -239,12 +239,12 @@ impl eframe::App for WebApp {
         let Some(rs) = frame.wgpu_render_state().cloned() else {
             return;
         };
-        let start = web_time_ms();
+        let start = crate::app::now_ms();
         self.follow_url(&rs);
         self.controls(ui, &rs);
         egui::CentralPanel::default().show(ui, |ui| self.central(ui, &rs));
         self.windows(ui, &rs);
-        self.app.figures.frame_ms = web_time_ms() - start;
+        self.app.figures.frame_ms = crate::app::now_ms() - start;
         self.publish();
         ui.ctx().request_repaint();
     }
@@ -441,11 +441,4 @@ fn rig_input(ui: &egui::Ui, response: &egui::Response) -> RigInput {
 
 fn view_name(v: ViewMode) -> &'static str {
     v.name()
-}
-
-fn web_time_ms() -> f64 {
-    web_sys::window()
-        .and_then(|w| w.performance())
-        .map(|p| p.now())
-        .unwrap_or(0.0)
 }

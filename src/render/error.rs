@@ -166,14 +166,7 @@ impl ErrorMeasure {
         );
         let workgroups = (size.0.div_ceil(WORKGROUP), size.1.div_ceil(WORKGROUP));
         let partial_bytes = u64::from(workgroups.0 * workgroups.1) * 16;
-        let buf = |label, size, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let buf = |label, size, usage| super::resources::buffer(device, label, size, usage);
         use wgpu::BufferUsages as U;
         Self {
             texture,

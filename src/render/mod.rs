@@ -234,13 +234,9 @@ impl Renderer {
         let fixed = pipelines::Fixed::new(device, &layouts, color_format);
         let frame_size = std::mem::size_of::<FrameUniform>() as u64;
         let subs_size = (std::mem::size_of::<SubdivisionUniform>() * MAX_SUBDIVISIONS) as u64;
-        let buffer = |label, size: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
+        let buffer = |label, size| {
+            let usage = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
+            resources::buffer(device, label, size, usage)
         };
         let compare_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow comparison sampler"),

@@ -164,30 +164,16 @@ impl Fixed {
             multiview_mask: None,
             cache: None,
         });
-        let atlas_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("atlas view pipeline"),
-            layout: Some(&atlas_layout),
-            vertex: wgpu::VertexState {
-                module: &atlas_module,
-                entry_point: Some("vs_atlas"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &atlas_module,
-                entry_point: Some("fs_atlas"),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("ENCODE_SRGB", encode_srgb)],
-                    ..Default::default()
-                },
-                targets: &[Some(color_format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let atlas_pipeline = super::resources::fullscreen_pipeline(
+            device,
+            "atlas view pipeline",
+            &atlas_layout,
+            &atlas_module,
+            "vs_atlas",
+            "fs_atlas",
+            &[("ENCODE_SRGB", encode_srgb)],
+            color_format,
+        );
         Self {
             shadow: shadow_pipeline,
             atlas: atlas_pipeline,

@@ -125,6 +125,9 @@ const COUNT_WORDS: u64 = 8;
 /// The GPU side of a probe set.
 pub struct Shimmer {
     pipeline: wgpu::ComputePipeline,
+    /// The probe shader and its layout (the live capture pass is built from them too).
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
     bgl: wgpu::BindGroupLayout,
     nearest: wgpu::Sampler,
     uniform: wgpu::Buffer,
@@ -198,18 +201,7 @@ impl Shimmer {
             })
             .collect();
         let mut out = Self::with_probes(device, &words, count, pcf);
-        let (module, layout) = (out.module(device), out.pipeline_layout(device));
-        let capture = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("shimmer capture"),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some("cs_capture"),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &[("PCF_RADIUS", f64::from(pcf.radius()))],
-                ..Default::default()
-            },
-            cache: None,
-        });
+        let capture = probe_pipeline(device, &out.layout, &out.module, "cs_capture", pcf);
         let (overlay, overlay_bgl) = overlay_pipeline(device, format);
         out.live = Some(Live {
             size,
@@ -218,12 +210,12 @@ impl Shimmer {
             capture,
             overlay,
             overlay_bgl,
-            overlay_uniform: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("shimmer overlay uniform"),
-                size: 16,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+            overlay_uniform: super::resources::buffer(
+                device,
+                "shimmer overlay uniform",
+                16,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
         });
         out
     }
@@ -243,21 +235,6 @@ impl Shimmer {
     pub fn supported(device: &wgpu::Device) -> bool {
         device.limits().max_storage_buffers_per_shader_stage >= 3
             && device.limits().max_compute_workgroups_per_dimension > 0
-    }
-
-    fn module(&self, device: &wgpu::Device) -> wgpu::ShaderModule {
-        device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shimmer probes"),
-            source: wgpu::ShaderSource::Wgsl(super::shaders::probe().into()),
-        })
-    }
-
-    fn pipeline_layout(&self, device: &wgpu::Device) -> wgpu::PipelineLayout {
-        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shimmer probes"),
-            bind_group_layouts: &[Some(&self.bgl)],
-            immediate_size: 0,
-        })
     }
 
     fn with_probes(device: &wgpu::Device, words: &[[f32; 4]], count: u32, pcf: Pcf) -> Self {
@@ -322,17 +299,7 @@ impl Shimmer {
             bind_group_layouts: &[Some(&bgl)],
             immediate_size: 0,
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("shimmer probes"),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some("cs_probe"),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &[("PCF_RADIUS", f64::from(pcf.radius()))],
-                ..Default::default()
-            },
-            cache: None,
-        });
+        let pipeline = probe_pipeline(device, &layout, &module, "cs_probe", pcf);
         let nearest = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shimmer hard test"),
             compare: Some(wgpu::CompareFunction::LessEqual),
@@ -345,16 +312,11 @@ impl Shimmer {
         } else {
             bytemuck::cast_slice(words)
         };
-        let buf = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let buf = |label, size, usage| super::resources::buffer(device, label, size, usage);
         Self {
             pipeline,
+            module,
+            layout,
             bgl,
             nearest,
             uniform: buf(
@@ -523,6 +485,27 @@ impl Shimmer {
     }
 }
 
+/// One of the probe module's compute pipelines, its `PCF_RADIUS` that of `pcf`.
+fn probe_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    pcf: Pcf,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants: &[("PCF_RADIUS", f64::from(pcf.radius()))],
+            ..Default::default()
+        },
+        cache: None,
+    })
+}
+
 /// What the probe passes read of the renderer's frame.
 pub(crate) struct ProbeInputs<'a> {
     /// The frame uniform.
@@ -580,27 +563,16 @@ fn overlay_pipeline(
         bind_group_layouts: &[Some(&bgl)],
         immediate_size: 0,
     });
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("shimmer overlay"),
-        layout: Some(&layout),
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some("vs_overlay"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fs_overlay"),
-            compilation_options: Default::default(),
-            targets: &[Some(format.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
+    let pipeline = super::resources::fullscreen_pipeline(
+        device,
+        "shimmer overlay",
+        &layout,
+        &module,
+        "vs_overlay",
+        "fs_overlay",
+        &[],
+        format,
+    );
     (pipeline, bgl)
 }
 
