@@ -12,12 +12,13 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use image::{Rgba, RgbaImage};
+use ssm::app::App;
 use ssm::math::{Aabb, Light, Method, MethodSettings, build_plan};
-use ssm::platform::headless::{Target, render_frame};
+use ssm::platform::headless::{COLOR_FORMAT, Target, render_frame};
 use ssm::platform::label;
-use ssm::platform::render_cmd::setup;
 use ssm::render::{GpuScene, RenderSettings, Renderer, ViewMode};
 use ssm::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
+use ssm::ui::AppSettings;
 
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
@@ -136,29 +137,12 @@ fn cases() -> Vec<Case> {
     v
 }
 
-#[test]
-fn screenshots_match_references() {
-    let Some(gpu) = gpu_or_skip("screenshots_match_references") else {
-        return;
-    };
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        ssm::platform::headless::COLOR_FORMAT,
-    );
-    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
-    let mut failures = Vec::new();
-    let mut scenes: Vec<(SceneKind, Scene, GpuScene)> = Vec::new();
-    for case in cases() {
-        if !scenes.iter().any(|(k, _, _)| *k == case.kind) {
-            let s = Scene::build(case.kind, 0);
-            let g = GpuScene::new(&gpu.device, &s);
-            scenes.push((case.kind, s, g));
-        }
-        let Some((_, scene, gpu_scene)) = scenes.iter().find(|(k, _, _)| *k == case.kind) else {
-            continue;
-        };
-        let settings = MethodSettings {
+/// The demo's settings of a case, as `ssm render` builds them: the scene's camera and light
+/// (the case's angle where it has one), near and far fitted to the bounds.
+fn case_settings(case: &Case, scene: &Scene) -> AppSettings {
+    AppSettings {
+        scene: case.kind,
+        method: MethodSettings {
             method: case.method,
             k: if case.method == Method::Cascades {
                 3
@@ -170,40 +154,50 @@ fn screenshots_match_references() {
             // pictures are what a user gets by default.
             adaptive: case.view == ViewMode::Final,
             ..Default::default()
-        };
-        let s = setup(
-            scene,
-            (WIDTH, HEIGHT),
-            None,
-            (case.angle, None),
-            settings,
-            renderer.max_atlas(),
-        )
-        .unwrap_or_else(|e| panic!("{}: {e}", case.name));
-        let rs = RenderSettings {
+        },
+        render: RenderSettings {
             view: case.view,
             ..Default::default()
-        };
-        let mut frame = render_frame(
-            &gpu,
-            &mut renderer,
-            &target,
-            gpu_scene,
-            &s.plan,
-            &s.camera,
-            &rs,
-        )
-        .unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        },
+        light_view_angle_deg: case.angle.unwrap_or(scene.light_view_angle_deg),
+        light_azimuth_deg: scene.light_azimuth_deg,
+        ..AppSettings::default()
+    }
+}
+
+#[test]
+fn screenshots_match_references() {
+    let Some(gpu) = gpu_or_skip("screenshots_match_references") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let mut failures = Vec::new();
+    // One app for every case, as the panel changes settings.
+    let mut app = App::new(
+        &gpu.device,
+        &gpu.queue,
+        COLOR_FORMAT,
+        AppSettings::default(),
+    );
+    for case in cases() {
+        app.settings.scene = case.kind;
+        app.sync_scene(&gpu.device, false);
+        app.settings = case_settings(&case, &app.scene);
+        app.reset_camera();
+        let plan = app
+            .frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+            .unwrap_or_else(|| panic!("{}: {:?}", case.name, app.frame_messages));
+        let mut image = target.read(&gpu).expect("read back");
         if case.view == ViewMode::Atlas {
-            label::label_atlas(&mut frame.image, &s.plan);
+            label::label_atlas(&mut image, &plan);
         }
         // Not blank and not one colour, whatever the reference says.
-        let first = *frame.image.get_pixel(0, 0);
-        let distinct = frame.image.pixels().filter(|p| **p != first).count();
+        let first = *image.get_pixel(0, 0);
+        let distinct = image.pixels().filter(|p| **p != first).count();
         if distinct < (WIDTH * HEIGHT / 20) as usize {
             failures.push(format!("{}: the image is (nearly) one colour", case.name));
         }
-        if let Err(e) = compare(&case.name, &frame.image) {
+        if let Err(e) = compare(&case.name, &image) {
             failures.push(e);
         }
     }
@@ -455,37 +449,41 @@ fn shadow_of_a_box_lies_where_geometry_says() {
 
 #[test]
 fn an_atlas_larger_than_the_device_allows_is_clamped_with_a_warning() {
-    let scene = Scene::build(SceneKind::Boxes, 0);
-    let settings = MethodSettings {
-        atlas_size: 16384,
-        ..Default::default()
+    let Some(gpu) = gpu_or_skip("an_atlas_larger_than_the_device_allows_is_clamped") else {
+        return;
     };
-    let s = setup(&scene, (WIDTH, HEIGHT), None, (None, None), settings, 4096).expect("setup");
-    assert_eq!(s.plan.atlas_size, 4096);
-    assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
-    assert!(s.warnings[0].contains("clamped to 4096"));
-    // Bad input is an error, not a panic.
-    assert!(
-        setup(
-            &scene,
-            (WIDTH, HEIGHT),
-            Some(f64::NAN),
-            (None, None),
-            settings,
-            4096
-        )
-        .is_err()
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let mut app = App::new(
+        &gpu.device,
+        &gpu.queue,
+        COLOR_FORMAT,
+        AppSettings::default(),
     );
+    app.renderer.limit_atlas(4096);
+    app.settings.method.atlas_size = 16384;
+    let plan = app
+        .frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+        .expect("a frame at the device's largest atlas");
+    assert_eq!(plan.atlas_size, 4096);
+    assert_eq!(app.frame_messages.len(), 1, "{:?}", app.frame_messages);
     assert!(
-        setup(
-            &scene,
-            (WIDTH, HEIGHT),
-            None,
-            (Some(f64::NAN), None),
-            settings,
-            4096
-        )
-        .is_err()
+        app.frame_messages[0].contains("using 4096"),
+        "{:?}",
+        app.frame_messages
+    );
+    // The setting is kept: the panel still shows what was asked for.
+    assert_eq!(app.settings.method.atlas_size, 16384);
+    // Bad input is an error, not a panic, and the app renders again once it is fixed.
+    app.settings.light_view_angle_deg = f64::NAN;
+    assert!(
+        app.frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+            .is_none()
+    );
+    assert_eq!(app.frame_messages.len(), 2, "{:?}", app.frame_messages);
+    app.settings.light_view_angle_deg = 30.0;
+    assert!(
+        app.frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+            .is_some()
     );
 }
 

@@ -8,7 +8,7 @@
 pub mod rig;
 
 use crate::math::{Camera, ShadowPlan, Stabilizer};
-use crate::render::{GpuScene, RenderSettings, Renderer, ViewMode};
+use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
@@ -30,6 +30,8 @@ pub struct App {
     pub figures: LiveFigures,
     /// What the last frame had to say (an atlas clamped, a plan refused), for the panel.
     pub frame_messages: Vec<String>,
+    /// The renderer's statistics of the last frame (what was drawn).
+    pub stats: Option<FrameStats>,
     /// The scene kind and detail the scene was built from.
     built: (SceneKind, u32),
     /// Whether the last frame's plan was stable.
@@ -59,6 +61,18 @@ impl App {
         settings: AppSettings,
     ) -> Self {
         let scene = Scene::build(settings.scene, settings.detail);
+        Self::with_scene(device, queue, color_format, settings, scene)
+    }
+
+    /// [`App::new`] with a scene built elsewhere (a glTF file); it is kept until the settings'
+    /// scene kind or detail change.
+    pub fn with_scene(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        color_format: wgpu::TextureFormat,
+        settings: AppSettings,
+        scene: Scene,
+    ) -> Self {
         let gpu_scene = GpuScene::new(device, &scene);
         Self {
             rig: CameraRig::from_scene(&scene),
@@ -71,6 +85,7 @@ impl App {
             stabilizer: Stabilizer::default(),
             figures: LiveFigures::default(),
             frame_messages: Vec::new(),
+            stats: None,
             #[cfg(not(target_arch = "wasm32"))]
             readback: Readback::default(),
         }
@@ -136,6 +151,7 @@ impl App {
         size: (u32, u32),
     ) -> Option<ShadowPlan> {
         self.frame_messages.clear();
+        self.stats = None;
         let mut method = self.settings.method;
         if method.stable != self.was_stable {
             // The panel's rebuild count is of the stable plans since they were turned on.
@@ -209,11 +225,18 @@ impl App {
             .then(|| ui::teach::teaching_data(&plan, &camera));
         f.atlas_size = stats.atlas_size;
         f.rects = ui::rect_infos(&plan);
+        self.stats = Some(stats);
         f.stable_rebuilds = method
             .stable
             .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
         self.measured_figures(&render);
         Some(plan)
+    }
+
+    /// Native: the full error statistics measured in the last frame (measurement on).
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn error_stats(&self) -> Option<crate::render::error::ErrorStats> {
+        self.readback.measured
     }
 
     /// The visible depth range of an earlier frame.

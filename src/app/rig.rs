@@ -34,6 +34,10 @@ pub struct CameraRig {
     pub yaw: f64,
     /// View direction's angle above the horizontal, radians.
     pub pitch: f64,
+    /// Whether input has moved the rig from the scene's camera (until then orbit and fly give
+    /// the scene's camera exactly, not its round trip through yaw, pitch and distance, so the
+    /// demo's first frame and `ssm render`'s are the same).
+    pub moved: bool,
 }
 
 impl CameraRig {
@@ -49,6 +53,7 @@ impl CameraRig {
             position: p,
             yaw: dir.x.atan2(-dir.z),
             pitch: dir.y.clamp(-1.0, 1.0).asin(),
+            moved: false,
         }
     }
 
@@ -63,6 +68,14 @@ impl CameraRig {
 
     /// Applies one frame of input in `mode`; `scale` is the scene's size (fly speed).
     pub fn apply(&mut self, mode: CameraMode, input: &RigInput, scale: f64) {
+        let still = RigInput {
+            dt: input.dt,
+            ..RigInput::default()
+        };
+        if *input == still {
+            return; // nothing moves
+        }
+        self.moved = true;
         self.yaw += input.drag.0 * 0.005;
         self.pitch = (self.pitch - input.drag.1 * 0.005).clamp(-1.5, 1.5);
         match mode {
@@ -94,6 +107,7 @@ impl CameraRig {
         let pose = &scene.camera;
         let (eye, target) = match mode {
             CameraMode::Path => return scene.path.sample(path_t).camera(aspect, height_px),
+            _ if !self.moved => return pose.camera(aspect, height_px),
             CameraMode::Orbit => (self.target - self.forward() * self.distance, self.target),
             CameraMode::Fly => (self.position, self.position + self.forward()),
         };

@@ -121,7 +121,7 @@
 //! Planes parallel to the light through the face's two lateral edges `E F_a`, `E F_b` (the
 //! wedge) and through the split lines `z_c = z_i` (Sec. 5.1).
 
-use glam::{DMat2, DMat3, DVec2, DVec3};
+use glam::{DMat2, DMat3, DVec2, DVec3, DVec4};
 
 use super::analysis;
 use super::context::{Context, Draft, plane_through};
@@ -140,25 +140,68 @@ const FIT_PAD: f64 = 1e-7;
 /// Builds the SSM subdivisions and lays them out.
 pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
     let cam = &ctx.fitted;
-    let eye = cam.position;
-    let (near, far) = (cam.near, cam.far);
-    let alpha = far / near;
     let k = ctx.settings.k.max(1);
-    let basis = &ctx.basis;
-    let d = basis.d;
-    let corners = cam.corners_at(far);
+    let corners = cam.corners_at(cam.far);
 
     // Drafts for the pair bottom/top (column 0) and left/right (column 1).
     let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
     let lit = geom::lit_side_faces(cam, ctx.d_view);
     for (j, face) in Face::ALL.into_iter().enumerate() {
-        // The face's warp parameter: the setting's, or its own where the plan chose one.
-        let xi = ctx.face_xi[j].unwrap_or(ctx.settings.xi);
-        let fa = corners[j];
-        let fb = corners[(j + 1) % 4];
         if !lit[j] {
             continue; // back-facing or edge-on
         }
+        let Some(wedge) = FaceWedge::new(ctx, j, corners[j], corners[(j + 1) % 4]) else {
+            continue;
+        };
+        let column = match face {
+            Face::Bottom | Face::Top => 0,
+            Face::Left | Face::Right => 1,
+        };
+        columns[column].extend((0..k as usize).filter_map(|i| wedge.subdivision(ctx, i)));
+    }
+
+    lay_out(ctx, columns)
+}
+
+/// One side face of the view frustum as seen from the light: its canonical frame, the
+/// receivers inside its wedge and its splits along `z_c`.
+struct FaceWedge {
+    face: Face,
+    xi: f64,
+    alpha: f64,
+    /// The eye in the light plane.
+    e: DVec2,
+    /// Light plane (relative to `e`) -> canonical `(x_c, z_c)`.
+    lin: DMat2,
+    /// The wedge is `k_a z_c <= x_c <= k_b z_c`.
+    k_a: f64,
+    k_b: f64,
+    /// The receivers inside the wedge, in canonical coordinates.
+    wedge: Vec<DVec2>,
+    min_area: f64,
+    /// The tip's near end (below 1 where receivers lie nearer than the near plane's depth).
+    z_lo: f64,
+    splits: Vec<f64>,
+    half_far_edge: f64,
+    height: f64,
+    /// The planes through the face's lateral edges, facing inward.
+    wedge_planes: [DVec4; 2],
+    /// The face's far corners (world), through which the split planes are laid.
+    fa: DVec3,
+    fb: DVec3,
+}
+
+impl FaceWedge {
+    /// The face with far corners `fa`, `fb`; `None` where it is degenerate or holds no
+    /// receivers.
+    fn new(ctx: &Context, j: usize, fa: DVec3, fb: DVec3) -> Option<Self> {
+        let cam = &ctx.fitted;
+        let eye = cam.position;
+        let alpha = cam.far / cam.near;
+        let basis = &ctx.basis;
+        let d = basis.d;
+        // The face's warp parameter: the setting's, or its own where the plan chose one.
+        let xi = ctx.face_xi[j].unwrap_or(ctx.settings.xi);
         let e = basis.project(eye);
         let a = basis.project(fa);
         let b = basis.project(fb);
@@ -166,28 +209,12 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
         // Degenerate only relative to the face's size: a face 1e-9 from edge-on is thin but
         // still a face (the faces' projections tile the silhouette; dropping one leaves a gap).
         if tri.determinant().abs() <= 1e-15 * (a - e).length() * (b - e).length() {
-            continue;
+            return None;
         }
-        // Light plane -> canonical (x_c, z_c): a -> (x_a, alpha), b -> (x_b, alpha), with
-        // x_b - x_a = 2 alpha; the wedge is k_a z_c <= x_c <= k_b z_c.
-        let (x_a, x_b) = match ctx.settings.frame {
-            CanonicalFrame::Median => (-alpha, alpha),
-            CanonicalFrame::Altitude => {
-                // x_c = 0 on the altitude from e: its foot f on ab.
-                let along = (b - a).normalize();
-                let foot = a + along * (e - a).dot(along);
-                let l = 0.5 * (b - a).length();
-                (
-                    alpha * (a - foot).dot(along) / l,
-                    alpha * (b - foot).dot(along) / l,
-                )
-            }
-        };
+        let (x_a, x_b) = canonical_ends(ctx.settings.frame, alpha, e, a, b);
         let (k_a, k_b) = (x_a / alpha, x_b / alpha);
         let lin = DMat2::from_cols(DVec2::new(x_a, alpha), DVec2::new(x_b, alpha)) * tri.inverse();
         let canon = |p: DVec2| lin * (p - e);
-        let lin_inv = lin.inverse();
-        let uncanon = |q: DVec2| e + lin_inv * q;
 
         // The receivers inside this face's wedge k_a z_c <= x_c <= k_b z_c.
         let hull: Vec<DVec2> = ctx.receivers_hull.iter().map(|p| canon(*p)).collect();
@@ -201,143 +228,212 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
         let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
         let wedge_area = geom::polygon_area(&wedge).abs();
         if wedge.len() < 3 || wedge_area <= 1e-12 * z_far * z_far {
-            continue;
+            return None;
         }
-        let min_area = 1e-12 * wedge_area;
-        // The face's receivers span z_c in [z_min, z_max]; the face is split over that range
-        // only (below 1 it is the tip, see above), so no atlas space goes to depths where the
-        // face holds nothing.
-        let (z_min, z_max) = wedge
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                (lo.min(q.y), hi.max(q.y))
-            });
-        let z_lo = z_min.clamp(0.0, 1.0);
-        let z_start = z_min.clamp(1.0, alpha);
-        let z_end = (z_max * (1.0 + FIT_PAD))
-            .min(alpha)
-            .max(z_start * (1.0 + 1e-6));
-        let splits: Vec<f64> = (0..=k)
-            .map(|i| z_start * (z_end / z_start).powf(f64::from(i) / f64::from(k)))
-            .collect();
-        let half_far_edge = 0.5 * (b - a).length();
-        let height = geom::cross2(b - a, e - a).abs() / (b - a).length();
-
-        let orient = |n: DVec3, p0: DVec3, inside: DVec3| {
-            let pl = plane_through(n, p0);
-            if pl.truncate().dot(inside) + pl.w < 0.0 {
-                -pl
-            } else {
-                pl
-            }
-        };
-        let wedge_a = orient(d.cross(fa - eye), eye, fb);
-        let wedge_b = orient(d.cross(fb - eye), eye, fa);
-        let split_plane = |z: f64| orient(d.cross(fb - fa), eye + (fa - eye) * (z / alpha), fa);
-
-        for i in 0..k as usize {
-            let (z0, z1) = (splits[i], splits[i + 1]);
-            let mut region = wedge.clone();
-            if i > 0 {
-                region = geom::clip_polygon(&region, DVec2::Y, -z0);
-            }
-            if i + 1 < k as usize {
-                region = geom::clip_polygon(&region, DVec2::NEG_Y, z1);
-            }
-            if region.len() < 3 || geom::polygon_area(&region).abs() <= min_area {
-                continue;
-            }
-            let alpha_k = z1 / z0;
-            let zeta_lo = if i == 0 { z_lo } else { 1.0 };
-            let n = analysis::n_of_xi(xi, alpha_k);
-            let n = if zeta_lo < 1.0 {
-                n.max(2.0 * (1.0 - zeta_lo))
-            } else {
-                n
-            };
-            let range = alpha_k - zeta_lo;
-            let bw = if n.is_finite() {
-                (range / (zeta_lo - 1.0 + n)).min(B_MAX)
-            } else {
-                0.0
-            };
-            // Light plane -> (x = x_c / z0, v'), then the perspective and the lateral fit.
-            let scale = DMat3::from_cols(
-                DVec3::new(1.0 / z0, 0.0, 0.0),
-                DVec3::new(0.0, 1.0 / (z0 * range), 0.0),
-                DVec3::new(0.0, -zeta_lo / range, 1.0),
-            );
-            let to_canon = DMat3::from_cols(
-                lin.x_axis.extend(0.0),
-                lin.y_axis.extend(0.0),
-                (-(lin * e)).extend(1.0),
-            );
-            // The receivers of the region span [t_lo, t_hi]: t = x / W is projective, so its
-            // extremes over the convex region are at its vertices.
-            let t_max = alpha_k / (1.0 + bw);
-            let frame = scale * to_canon;
-            let (t_lo, t_hi) =
-                region
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                        // The region is in canonical coordinates already: only `scale` is left.
-                        let p = scale * q.extend(1.0);
-                        let t = p.x / (1.0 + bw * p.y.clamp(0.0, 1.0));
-                        (lo.min(t), hi.max(t))
-                    });
-            let pad = FIT_PAD * t_max;
-            // t is monotone in zeta along each edge of the wedge, so over the warp frustum it
-            // spans the extremes of its two ends: x in [k_a, k_b] zeta_lo at W = 1, and
-            // [k_a, k_b] t_max at the far end.
-            let (frustum_lo, frustum_hi) = (
-                (k_a * zeta_lo).min(k_a * t_max),
-                (k_b * zeta_lo).max(k_b * t_max),
-            );
-            let (t_lo, t_hi) = ((t_lo - pad).max(frustum_lo), (t_hi + pad).min(frustum_hi));
-            let t_fit = ((t_hi - t_lo) / (2.0 * t_max)).max(1e-9);
-            let h = warp::perspective_warp(frame, bw, t_lo, t_hi);
-
-            let w_at = |zeta: f64| 1.0 + bw * (zeta - zeta_lo) / range;
-            let tan_y = cam.tan_half_fov_y();
-            let e_s = cam.height_px * height / (alpha * near * 2.0 * tan_y)
-                * [1.0, alpha_k]
-                    .iter()
-                    .map(|&zeta| range * w_at(zeta).powi(2) / ((1.0 + bw) * zeta))
-                    .fold(0.0, f64::max);
-            let e_t = cam.height_px * half_far_edge / (alpha * near * tan_y) * alpha_k * w_at(1.0)
-                / (1.0 + bw)
-                * t_fit;
-
-            let mut planes = [UNUSED_PLANE; 4];
-            planes[0] = wedge_a;
-            planes[1] = wedge_b;
-            if i > 0 {
-                planes[2] = split_plane(z0);
-            }
-            if i + 1 < k as usize {
-                planes[3] = -split_plane(z1);
-            }
-            let column = match face {
-                Face::Bottom | Face::Top => 0,
-                Face::Left | Face::Right => 1,
-            };
-            columns[column].push(Draft {
-                region: Region::Face {
-                    face,
-                    split: i as u32,
-                },
-                h,
-                planes,
-                ls_region: region.iter().map(|q| uncanon(*q)).collect(),
-                alpha: alpha_k,
-                n: n.is_finite().then_some(n),
-                unit_error: Some((e_t, e_s)),
-                transposed: false,
-            });
-        }
+        let k = ctx.settings.k.max(1);
+        let (z_lo, splits) = split_depths(&wedge, alpha, k);
+        Some(Self {
+            face: Face::ALL[j],
+            xi,
+            alpha,
+            e,
+            lin,
+            k_a,
+            k_b,
+            min_area: 1e-12 * wedge_area,
+            wedge,
+            z_lo,
+            splits,
+            half_far_edge: 0.5 * (b - a).length(),
+            height: geom::cross2(b - a, e - a).abs() / (b - a).length(),
+            wedge_planes: [
+                orient_plane(d.cross(fa - eye), eye, fb),
+                orient_plane(d.cross(fb - eye), eye, fa),
+            ],
+            fa,
+            fb,
+        })
     }
 
-    lay_out(ctx, columns)
+    /// The plane of the split at canonical depth `z`, facing the near side.
+    fn split_plane(&self, ctx: &Context, z: f64) -> DVec4 {
+        let eye = ctx.fitted.position;
+        let d = ctx.basis.d;
+        let (fa, fb) = (self.fa, self.fb);
+        orient_plane(d.cross(fb - fa), eye + (fa - eye) * (z / self.alpha), fa)
+    }
+
+    /// Subdivision `i` of the face: its region, warp and analytic errors; `None` where the
+    /// split holds no receivers.
+    fn subdivision(&self, ctx: &Context, i: usize) -> Option<Draft> {
+        let k = self.splits.len() - 1;
+        let (z0, z1) = (self.splits[i], self.splits[i + 1]);
+        let mut region = self.wedge.clone();
+        if i > 0 {
+            region = geom::clip_polygon(&region, DVec2::Y, -z0);
+        }
+        if i + 1 < k {
+            region = geom::clip_polygon(&region, DVec2::NEG_Y, z1);
+        }
+        if region.len() < 3 || geom::polygon_area(&region).abs() <= self.min_area {
+            return None;
+        }
+        let warped = self.warp(ctx, &region, i, z0, z1);
+        let mut planes = [UNUSED_PLANE; 4];
+        planes[0] = self.wedge_planes[0];
+        planes[1] = self.wedge_planes[1];
+        if i > 0 {
+            planes[2] = self.split_plane(ctx, z0);
+        }
+        if i + 1 < k {
+            planes[3] = -self.split_plane(ctx, z1);
+        }
+        let lin_inv = self.lin.inverse();
+        let uncanon = |q: DVec2| self.e + lin_inv * q;
+        Some(Draft {
+            region: Region::Face {
+                face: self.face,
+                split: i as u32,
+            },
+            h: warped.h,
+            planes,
+            ls_region: region.iter().map(|q| uncanon(*q)).collect(),
+            alpha: warped.alpha_k,
+            n: warped.n.is_finite().then_some(warped.n),
+            unit_error: Some(warped.unit_error),
+            transposed: false,
+        })
+    }
+
+    /// The perspective warp of the split `[z0, z1]` fitted to `region` (canonical), and its
+    /// analytic errors at unit resolution.
+    fn warp(&self, ctx: &Context, region: &[DVec2], i: usize, z0: f64, z1: f64) -> Warped {
+        let cam = &ctx.fitted;
+        let (near, alpha, lin, e) = (cam.near, self.alpha, self.lin, self.e);
+        let alpha_k = z1 / z0;
+        let zeta_lo = if i == 0 { self.z_lo } else { 1.0 };
+        let n = analysis::n_of_xi(self.xi, alpha_k);
+        let n = if zeta_lo < 1.0 {
+            n.max(2.0 * (1.0 - zeta_lo))
+        } else {
+            n
+        };
+        let range = alpha_k - zeta_lo;
+        let bw = if n.is_finite() {
+            (range / (zeta_lo - 1.0 + n)).min(B_MAX)
+        } else {
+            0.0
+        };
+        // Light plane -> (x = x_c / z0, v'), then the perspective and the lateral fit.
+        let scale = DMat3::from_cols(
+            DVec3::new(1.0 / z0, 0.0, 0.0),
+            DVec3::new(0.0, 1.0 / (z0 * range), 0.0),
+            DVec3::new(0.0, -zeta_lo / range, 1.0),
+        );
+        let to_canon = DMat3::from_cols(
+            lin.x_axis.extend(0.0),
+            lin.y_axis.extend(0.0),
+            (-(lin * e)).extend(1.0),
+        );
+        // The receivers of the region span [t_lo, t_hi]: t = x / W is projective, so its
+        // extremes over the convex region are at its vertices.
+        let t_max = alpha_k / (1.0 + bw);
+        let frame = scale * to_canon;
+        let (t_lo, t_hi) = region
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                // The region is in canonical coordinates already: only `scale` is left.
+                let p = scale * q.extend(1.0);
+                let t = p.x / (1.0 + bw * p.y.clamp(0.0, 1.0));
+                (lo.min(t), hi.max(t))
+            });
+        let pad = FIT_PAD * t_max;
+        // t is monotone in zeta along each edge of the wedge, so over the warp frustum it
+        // spans the extremes of its two ends: x in [k_a, k_b] zeta_lo at W = 1, and
+        // [k_a, k_b] t_max at the far end.
+        let (k_a, k_b) = (self.k_a, self.k_b);
+        let (frustum_lo, frustum_hi) = (
+            (k_a * zeta_lo).min(k_a * t_max),
+            (k_b * zeta_lo).max(k_b * t_max),
+        );
+        let (t_lo, t_hi) = ((t_lo - pad).max(frustum_lo), (t_hi + pad).min(frustum_hi));
+        let t_fit = ((t_hi - t_lo) / (2.0 * t_max)).max(1e-9);
+        let h = warp::perspective_warp(frame, bw, t_lo, t_hi);
+
+        let w_at = |zeta: f64| 1.0 + bw * (zeta - zeta_lo) / range;
+        let tan_y = cam.tan_half_fov_y();
+        let e_s = cam.height_px * self.height / (alpha * near * 2.0 * tan_y)
+            * [1.0, alpha_k]
+                .iter()
+                .map(|&zeta| range * w_at(zeta).powi(2) / ((1.0 + bw) * zeta))
+                .fold(0.0, f64::max);
+        let e_t = cam.height_px * self.half_far_edge / (alpha * near * tan_y) * alpha_k * w_at(1.0)
+            / (1.0 + bw)
+            * t_fit;
+        Warped {
+            h,
+            alpha_k,
+            n,
+            unit_error: (e_t, e_s),
+        }
+    }
+}
+
+/// A split's warp and its analytic errors at unit resolution (along `t`, along `s`).
+struct Warped {
+    h: DMat3,
+    alpha_k: f64,
+    n: f64,
+    unit_error: (f64, f64),
+}
+
+/// The canonical `x_c` of the far corners `a`, `b` seen from `e` (light plane): `a -> (x_a,
+/// alpha)`, `b -> (x_b, alpha)` with `x_b - x_a = 2 alpha`; `x_c = 0` on the median or on the
+/// altitude from `e`.
+fn canonical_ends(frame: CanonicalFrame, alpha: f64, e: DVec2, a: DVec2, b: DVec2) -> (f64, f64) {
+    match frame {
+        CanonicalFrame::Median => (-alpha, alpha),
+        CanonicalFrame::Altitude => {
+            // x_c = 0 on the altitude from e: its foot f on ab.
+            let along = (b - a).normalize();
+            let foot = a + along * (e - a).dot(along);
+            let l = 0.5 * (b - a).length();
+            (
+                alpha * (a - foot).dot(along) / l,
+                alpha * (b - foot).dot(along) / l,
+            )
+        }
+    }
+}
+
+/// The face's splits over the depths `z_c` its receivers span (below 1 it is the tip, see
+/// above), so no atlas space goes to depths where the face holds nothing: the tip's near end
+/// and the `k + 1` split depths, geometric in `z_c`.
+fn split_depths(wedge: &[DVec2], alpha: f64, k: u32) -> (f64, Vec<f64>) {
+    let (z_min, z_max) = wedge
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+            (lo.min(q.y), hi.max(q.y))
+        });
+    let z_lo = z_min.clamp(0.0, 1.0);
+    let z_start = z_min.clamp(1.0, alpha);
+    let z_end = (z_max * (1.0 + FIT_PAD))
+        .min(alpha)
+        .max(z_start * (1.0 + 1e-6));
+    let splits = (0..=k)
+        .map(|i| z_start * (z_end / z_start).powf(f64::from(i) / f64::from(k)))
+        .collect();
+    (z_lo, splits)
+}
+
+/// The plane with normal `n` through `p0`, turned so that `inside` lies on its positive side.
+fn orient_plane(n: DVec3, p0: DVec3, inside: DVec3) -> DVec4 {
+    let pl = plane_through(n, p0);
+    if pl.truncate().dot(inside) + pl.w < 0.0 {
+        -pl
+    } else {
+        pl
+    }
 }
 
 /// The atlas rectangles of the face subdivisions: the paper's layout (a column per pair of

@@ -1,17 +1,18 @@
 //! `ssm render`: one headless frame of a procedural scene to a PNG, with its figures as JSON.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use clap::Args;
 use serde::Serialize;
 
 use super::args::{MethodArgs, light_from_angles};
-use super::headless::{Gpu, Target, render_frame};
+use super::headless::{COLOR_FORMAT, Gpu, Target};
 use super::label;
-use crate::math::{Fit, MethodSettings, ShadowPlan, build_plan, build_plan_visible};
-use crate::render::{GpuScene, Pcf, RenderSettings, Renderer, ViewMode};
+use crate::app::App;
+use crate::math::{Fit, MethodSettings, ShadowPlan};
+use crate::render::{Pcf, RenderSettings, ViewMode};
 use crate::scene::{Scene, SceneKind};
+use crate::ui::{AppSettings, CameraMode};
 
 /// Options of `ssm render`.
 #[derive(Args, Debug, Clone)]
@@ -117,119 +118,66 @@ struct Report {
     warnings: Vec<String>,
 }
 
-/// A scene's camera, light and plan for one frame, with the atlas clamped to the device.
-pub struct Setup {
-    /// The camera.
-    pub camera: crate::math::Camera,
-    /// The light.
-    pub light: crate::math::Light,
-    /// The plan.
-    pub plan: ShadowPlan,
-    /// Microseconds spent building the plan.
-    pub plan_us: f64,
-    /// Warnings for the user (clamped settings).
-    pub warnings: Vec<String>,
-}
-
-/// Builds camera, light and plan for `scene` with the given settings, clamping the atlas to
-/// `max_atlas` with a warning.
-pub fn setup(
-    scene: &Scene,
-    size: (u32, u32),
-    path_t: Option<f64>,
-    light_angles: (Option<f64>, Option<f64>),
-    mut settings: MethodSettings,
-    max_atlas: u32,
-) -> Result<Setup, String> {
-    let mut warnings = Vec::new();
-    if settings.atlas_size > max_atlas {
-        warnings.push(format!(
-            "atlas {} is larger than the device allows; clamped to {max_atlas}",
-            settings.atlas_size
-        ));
-        settings.atlas_size = max_atlas;
-    }
-    let pose = match path_t {
-        Some(t) if !t.is_finite() => return Err(format!("--path-t must be finite (got {t})")),
-        Some(t) => scene.path.sample(t),
-        None => scene.camera,
-    };
-    let camera = pose.camera(f64::from(size.0) / f64::from(size.1), f64::from(size.1));
-    let light = light_from_angles(
-        &camera,
-        light_angles.0.unwrap_or(scene.light_view_angle_deg),
-        light_angles.1.unwrap_or(scene.light_azimuth_deg),
-    )?;
-    let start = Instant::now();
-    let plan =
-        build_plan(&camera, &light, Some(&scene.bounds), &settings).map_err(|e| e.to_string())?;
-    let plan_us = start.elapsed().as_secs_f64() * 1e6;
-    Ok(Setup {
-        camera,
-        light,
-        plan,
-        plan_us,
-        warnings,
-    })
-}
-
-/// Runs `ssm render`.
+/// Runs `ssm render`: the demo's frame ([`App::frame`]) on the command line's settings.
 pub fn run(args: &RenderArgs) -> Result<String, String> {
-    let (settings, render_settings, fit_visible) = parse(args)?;
+    let (method, render, fit_visible) = parse(args)?;
     let scene = match &args.gltf {
         Some(path) => crate::scene::gltf_import::load_file(path)?,
         None => Scene::build(args.scene, args.detail),
     };
+    let settings = app_settings(args, &scene, method, render)?;
     let gpu = Gpu::new()?;
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
+    let mut app = App::with_scene(&gpu.device, &gpu.queue, COLOR_FORMAT, settings, scene);
     let size = (args.width, args.height);
-    let mut s = setup(
-        &scene,
+    let target = Target::new(&gpu.device, size.0, size.1);
+    if fit_visible {
+        // A first frame measures the depth range of the drawn pixels; the second is planned
+        // for it, as the demo's frames are a frame later.
+        frame_with(
+            &mut app,
+            &gpu,
+            &target,
+            size,
+            RenderSettings {
+                depth_range: true,
+                measure: false,
+                ..render
+            },
+        )?;
+    }
+    let plan = frame_with(
+        &mut app,
+        &gpu,
+        &target,
         size,
-        args.path_t,
-        (args.light_view_angle_deg, args.light_azimuth_deg),
-        settings,
-        renderer.max_atlas(),
+        RenderSettings {
+            depth_range: fit_visible,
+            ..render
+        },
     )?;
-    for w in &s.warnings {
+    let mut image = target.read(&gpu)?;
+    for w in &app.frame_messages {
         eprintln!("warning: {w}");
     }
-    let gpu_scene = GpuScene::new(&gpu.device, &scene);
-    let target = Target::new(&gpu.device, size.0, size.1);
-    let frames = Frames {
-        gpu: &gpu,
-        target: &target,
-        scene: &gpu_scene,
-    };
-    let visible = if fit_visible {
-        fit_to_visible(&frames, &mut renderer, &scene, &mut s, &render_settings)?
-    } else {
-        None
-    };
-    let view = render_settings.view;
-    let mut frame = frames.render(&mut renderer, &s, &render_settings)?;
-    if view == ViewMode::Atlas {
-        label::label_atlas(&mut frame.image, &s.plan);
+    match args.view {
+        ViewMode::Atlas => label::label_atlas(&mut image, &plan),
+        ViewMode::Error => label::error_legend(&mut image),
+        _ => {}
     }
-    if view == ViewMode::Error {
-        label::error_legend(&mut frame.image);
-    }
-    frame
-        .image
+    image
         .save(&args.out)
         .map_err(|e| format!("could not write {}: {e}", args.out.display()))?;
     if !args.json {
         return Ok(format!(
             "wrote {} ({} subdivisions, predicted max m {:.3})",
             args.out.display(),
-            s.plan.subdivisions.len(),
-            s.plan.predicted_max_m
+            plan.subdivisions.len(),
+            plan.predicted_max_m
         ));
     }
-    let report = Report::new(&gpu, &scene, view, size, &s, &frame, visible.is_some());
+    let report = Report::new(&gpu, &app, args.view, size, &plan);
     serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
 }
-
 /// The method settings, the render settings and whether near/far are fitted to the visible
 /// depth, validated from the arguments.
 fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), String> {
@@ -259,92 +207,84 @@ fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), St
     Ok((settings, render_settings, fit_visible))
 }
 
-/// What every frame of `ssm render` is drawn with.
-struct Frames<'a> {
-    gpu: &'a Gpu,
-    target: &'a Target,
-    scene: &'a GpuScene,
-}
-
-impl Frames<'_> {
-    fn render(
-        &self,
-        renderer: &mut Renderer,
-        s: &Setup,
-        settings: &RenderSettings,
-    ) -> Result<super::headless::Frame, String> {
-        render_frame(
-            self.gpu,
-            renderer,
-            self.target,
-            self.scene,
-            &s.plan,
-            &s.camera,
-            settings,
-        )
-    }
-}
-
-/// Renders a frame for its depth range and rebuilds the plan fitted to it (as the demo does a
-/// frame late). Returns the range.
-fn fit_to_visible(
-    frames: &Frames,
-    renderer: &mut Renderer,
+/// The demo's settings for the command line's: the scene's light and camera unless given.
+fn app_settings(
+    args: &RenderArgs,
     scene: &Scene,
-    s: &mut Setup,
-    render_settings: &RenderSettings,
-) -> Result<Option<(f64, f64)>, String> {
-    let probe = RenderSettings {
-        depth_range: true,
-        measure: false,
-        ..*render_settings
+    method: MethodSettings,
+    render: RenderSettings,
+) -> Result<AppSettings, String> {
+    let light_view_angle_deg = args
+        .light_view_angle_deg
+        .unwrap_or(scene.light_view_angle_deg);
+    let light_azimuth_deg = args.light_azimuth_deg.unwrap_or(scene.light_azimuth_deg);
+    // Checked on the scene's camera: the angles' ranges do not depend on it.
+    light_from_angles(
+        &scene.camera.camera(1.0, 1.0),
+        light_view_angle_deg,
+        light_azimuth_deg,
+    )?;
+    let (camera, path_t) = match args.path_t {
+        Some(t) if !t.is_finite() => return Err(format!("--path-t must be finite (got {t})")),
+        Some(t) => (CameraMode::Path, t),
+        None => (CameraMode::Orbit, 0.0),
     };
-    let visible = frames.render(renderer, s, &probe)?.visible_depth;
-    let start = Instant::now();
-    s.plan = build_plan_visible(
-        &s.camera,
-        &s.light,
-        Some(&scene.bounds),
-        visible,
-        &s.plan.settings,
-    )
-    .map_err(|e| e.to_string())?;
-    s.plan_us = start.elapsed().as_secs_f64() * 1e6;
-    Ok(visible)
+    Ok(AppSettings {
+        scene: args.scene,
+        detail: args.detail,
+        method,
+        render,
+        light_view_angle_deg,
+        light_azimuth_deg,
+        camera,
+        path_t,
+        atlas_window: false,
+        ..AppSettings::default()
+    })
+}
+
+/// One frame of `app` with `render`: its plan, or the frame's messages as the error.
+fn frame_with(
+    app: &mut App,
+    gpu: &Gpu,
+    target: &Target,
+    size: (u32, u32),
+    render: RenderSettings,
+) -> Result<ShadowPlan, String> {
+    app.settings.render = render;
+    app.frame(&gpu.device, &gpu.queue, target.view(), size)
+        .ok_or_else(|| app.frame_messages.join("; "))
 }
 
 impl Report {
-    fn new(
-        gpu: &Gpu,
-        scene: &Scene,
-        view: ViewMode,
-        size: (u32, u32),
-        s: &Setup,
-        frame: &super::headless::Frame,
-        visible: bool,
-    ) -> Self {
+    fn new(gpu: &Gpu, app: &App, view: ViewMode, size: (u32, u32), plan: &ShadowPlan) -> Self {
+        let stats = app.stats.clone().unwrap_or_default();
+        let f = &app.figures;
         Self {
             adapter: gpu.adapter_name.clone(),
             backend: gpu.backend.clone(),
-            scene: scene.kind.name(),
-            triangles: scene.triangle_count(),
-            objects: scene.objects.len(),
-            method: s.plan.settings.method.name(),
+            scene: app.scene.kind.name(),
+            triangles: app.scene.triangle_count(),
+            objects: app.scene.objects.len(),
+            method: plan.settings.method.name(),
             view: view.name(),
             width: size.0,
             height: size.1,
-            atlas: frame.stats.atlas_size,
-            light_view_angle_deg: s.plan.light_view_angle_deg,
-            fit: if visible { "visible" } else { "bounds" },
-            near: s.plan.near,
-            far: s.plan.far,
-            subdivisions: s.plan.subdivisions.len(),
-            subdivisions_drawn: frame.stats.subdivisions_drawn,
-            rects: s
-                .plan
+            atlas: stats.atlas_size,
+            light_view_angle_deg: plan.light_view_angle_deg,
+            fit: if f.fit.is_some_and(|(_, _, visible)| visible) {
+                "visible"
+            } else {
+                "bounds"
+            },
+            near: plan.near,
+            far: plan.far,
+            subdivisions: plan.subdivisions.len(),
+            subdivisions_drawn: stats.subdivisions_drawn,
+            rects: plan
                 .subdivisions
                 .iter()
-                .zip(&frame.stats.objects_per_subdivision)
+                .zip(&stats.objects_per_subdivision)
                 .map(|(sub, &objects)| RectReport {
                     label: sub.region.label(),
                     x: sub.rect.x,
@@ -356,17 +296,17 @@ impl Report {
                     objects,
                 })
                 .collect(),
-            objects_per_subdivision: frame.stats.objects_per_subdivision.clone(),
-            overdraw: frame.stats.overdraw,
-            predicted_max_m: s.plan.predicted_max_m,
-            predicted_max_m_paper: s.plan.predicted_max_m_paper,
-            choice: s.plan.choice.clone(),
-            shadow_ms: frame.pass_times.map(|t| t.shadow_ms),
-            main_ms: frame.pass_times.map(|t| t.main_ms),
-            frame_ms: frame.frame_ms,
-            error: frame.error,
-            plan_us: s.plan_us,
-            warnings: s.warnings.clone(),
+            overdraw: stats.overdraw,
+            objects_per_subdivision: stats.objects_per_subdivision,
+            predicted_max_m: plan.predicted_max_m,
+            predicted_max_m_paper: plan.predicted_max_m_paper,
+            choice: plan.choice.clone(),
+            shadow_ms: f.pass_ms.map(|t| t.0),
+            main_ms: f.pass_ms.map(|t| t.1),
+            frame_ms: f.frame_ms,
+            error: app.error_stats(),
+            plan_us: f.plan_us,
+            warnings: app.frame_messages.clone(),
         }
     }
 }

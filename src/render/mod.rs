@@ -350,6 +350,12 @@ impl Renderer {
         self.max_atlas
     }
 
+    /// Lowers the largest atlas side to `side` (never raises it past the device's): a device
+    /// shared with other work, or a test of what happens at the limit.
+    pub fn limit_atlas(&mut self, side: u32) {
+        self.max_atlas = self.max_atlas.min(side);
+    }
+
     fn main_pipeline(&mut self, device: &wgpu::Device, key: MainKey) -> &wgpu::RenderPipeline {
         let (module, layout, format) = (&self.main_module, &self.main_layout, self.color_format);
         let MainKey {

@@ -232,6 +232,48 @@ fn primitive(
             }
         ));
     }
+    let Attributes {
+        positions,
+        normals,
+        colors,
+        indices,
+    } = read_attributes(p, &pos_acc, buffers)?;
+    let triangles = triangle_list(mode, &indices);
+    if triangles.is_empty() {
+        return Ok(Outcome::Skipped("no triangles".into()));
+    }
+    let base = p.material().pbr_metallic_roughness().base_color_factor();
+    let base = Vec3::new(base[0], base[1], base[2]);
+    let color_of = |i: usize| match &colors {
+        Some(c) => base * Vec3::from(c[i]),
+        None => base,
+    };
+    add_triangles(
+        world,
+        &positions,
+        normals.as_deref(),
+        color_of,
+        &triangles,
+        mesh,
+    )?;
+    Ok(Outcome::Drawn)
+}
+
+/// A primitive's vertex attributes, read and checked against each other.
+struct Attributes {
+    positions: Vec<[f32; 3]>,
+    normals: Option<Vec<[f32; 3]>>,
+    colors: Option<Vec<[f32; 3]>>,
+    indices: Vec<u32>,
+}
+
+/// Reads a primitive's positions (float vec3, finite), normals and colours where they match
+/// the positions, and indices (in range; the positions in order where there are none).
+fn read_attributes(
+    p: &gltf::Primitive,
+    pos_acc: &gltf::Accessor,
+    buffers: &[Vec<u8>],
+) -> Result<Attributes, String> {
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
     let positions: Vec<[f32; 3]> = reader
         .read_positions()
@@ -272,13 +314,24 @@ fn primitive(
             positions.len()
         ));
     }
-    let triangles = triangle_list(mode, &indices);
-    if triangles.is_empty() {
-        return Ok(Outcome::Skipped("no triangles".into()));
-    }
-    let base = p.material().pbr_metallic_roughness().base_color_factor();
-    let base = Vec3::new(base[0], base[1], base[2]);
+    Ok(Attributes {
+        positions,
+        normals,
+        colors,
+        indices,
+    })
+}
 
+/// Adds the triangles to `mesh` in objects of at most [`MAX_OBJECT_TRIANGLES`]: positions by
+/// the world matrix, normals by its inverse transpose, degenerate triangles left out.
+fn add_triangles(
+    world: &DMat4,
+    positions: &[[f32; 3]],
+    normals: Option<&[[f32; 3]]>,
+    color_of: impl Fn(usize) -> Vec3,
+    triangles: &[[u32; 3]],
+    mesh: &mut MeshBuilder,
+) -> Result<(), String> {
     // Positions by the world matrix, normals by its inverse transpose; a mirroring transform
     // turns counter-clockwise triangles clockwise, so flip them back.
     let normal_matrix = DMat3::from_mat4(*world).inverse().transpose();
@@ -292,10 +345,6 @@ fn primitive(
     if world_pos.iter().any(|q| !q.is_finite()) {
         return Err("a position is not finite after the node transform".into());
     }
-    let color_of = |i: usize| match &colors {
-        Some(c) => base * Vec3::from(c[i]),
-        None => base,
-    };
     for chunk in triangles.chunks(MAX_OBJECT_TRIANGLES) {
         for t in chunk {
             let t = if flip { [t[0], t[2], t[1]] } else { *t };
@@ -305,7 +354,7 @@ fn primitive(
                 continue; // degenerate: no area, no normal
             }
             let ids = [a, b, c].map(|i| {
-                let n = match &normals {
+                let n = match normals {
                     Some(n) => {
                         let w = (normal_matrix * DVec3::from(n[i].map(f64::from))).as_vec3();
                         if w.is_finite() && w.length_squared() > 0.0 {
@@ -322,7 +371,7 @@ fn primitive(
         }
         mesh.finish_object();
     }
-    Ok(Outcome::Drawn)
+    Ok(())
 }
 
 /// Triangle strips and fans as lists; a list as it is (a trailing partial triangle dropped).
