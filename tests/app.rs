@@ -38,6 +38,27 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
         .expect("a measured frame");
     let (max, p95) = app.figures.measured_m.expect("measured m");
     assert!(max > 0.0 && p95 <= max * 1.04, "{max} {p95}");
+    // What the page's status element says (the browser test reads it there).
+    let attrs = app.status_attributes();
+    let attr = |name: &str| {
+        attrs
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_else(|| panic!("no {name} in {attrs:?}"))
+    };
+    assert_eq!(attr("data-measured-m").parse::<f64>().ok(), Some(max));
+    assert_eq!(attr("data-method"), "ssm");
+    assert_eq!(attr("data-fit"), "visible", "the second frame is fitted");
+    assert_eq!(attr("data-flips"), "none", "no shimmer while still");
+    assert_eq!(
+        attr("data-subdivisions"),
+        app.figures.subdivisions.to_string()
+    );
+    // The capability notes: WebGL2 adds its line to what this device lacks.
+    let (native, webgl) = (app.degraded(false), app.degraded(true));
+    assert_eq!(webgl.len(), native.len() + 1, "{webgl:?}");
+    assert!(webgl.last().is_some_and(|l| l.contains("WebGL2")));
 
     // A stable plan on a playing path: the live shimmer figure and the rebuild count.
     app.settings.method.stable = true;

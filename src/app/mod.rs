@@ -5,6 +5,7 @@
 //! drive it directly. Above `ui` (it fills the panel's figures) and `render`; no egui, no
 //! window.
 
+pub mod report;
 pub mod rig;
 
 use crate::math::{Camera, ShadowPlan, Stabilizer};
@@ -12,7 +13,9 @@ use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
-pub use rig::{CameraRig, RigInput};
+pub use crate::ui::RigInput;
+pub use report::FrameReport;
+pub use rig::CameraRig;
 
 /// The demo's state from frame to frame.
 pub struct App {
@@ -285,6 +288,65 @@ impl App {
         f.shimmer = shimmer
             .filter(|_| live)
             .map(|c| (c.flip_rate(), c.seen_both));
+    }
+}
+
+impl App {
+    /// What this device cannot do that the demo would, one line each, for the panel.
+    pub fn degraded(&self, webgl: bool) -> Vec<String> {
+        let r = &self.renderer;
+        let mut notes = Vec::new();
+        if !r.can_measure() {
+            notes.push(
+                "no compute shaders: the error m is not measured (the error view still shows it), \
+                 and near/far are fitted to the scene bounds only (no visible depth range)"
+                    .into(),
+            );
+        }
+        if !r.can_measure_shimmer() {
+            notes.push(
+                "no compute shaders or too few storage buffers: no live shimmer figure, and the \
+                 shimmer view shows the final image only"
+                    .into(),
+            );
+        }
+        if !r.has_timestamps() {
+            notes.push("no GPU timestamp queries: pass times are not measured".into());
+        }
+        if r.max_atlas() < crate::math::MethodSettings::MAX_ATLAS {
+            notes.push(format!(
+                "shadow atlas limited to {0} x {0} by this device",
+                r.max_atlas()
+            ));
+        }
+        if webgl {
+            notes.push("WebGL2 fallback: this browser has no WebGPU".into());
+        }
+        notes
+    }
+
+    /// The page's status attributes after a frame (`platform::web` writes them on `#status`
+    /// for the browser test): the method, view, subdivision count, fit (`visible` or
+    /// `bounds`), whether the plan left something out, stable plans, the live flip rate and
+    /// the measured max m (`none` where not measured).
+    pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
+        let (s, f) = (&self.settings, &self.figures);
+        let flag = |b: bool| if b { "1" } else { "0" }.to_string();
+        let or_none = |v: Option<f64>| v.map_or_else(|| "none".to_string(), |x| format!("{x}"));
+        let fit = match f.fit {
+            Some((_, _, true)) => "visible",
+            _ => "bounds",
+        };
+        vec![
+            ("data-method", s.method.method.name().to_string()),
+            ("data-view", s.render.view.name().to_string()),
+            ("data-subdivisions", f.subdivisions.to_string()),
+            ("data-fit", fit.to_string()),
+            ("data-left-out", flag(!f.choice.is_empty())),
+            ("data-stable", flag(s.method.stable)),
+            ("data-flips", or_none(f.shimmer.map(|(r, _)| r))),
+            ("data-measured-m", or_none(f.measured_m.map(|(m, _)| m))),
+        ]
     }
 }
 

@@ -5,21 +5,7 @@ use glam::DVec3;
 
 use crate::math::Camera;
 use crate::scene::Scene;
-use crate::ui::CameraMode;
-
-/// One frame of input, in the shell's units (pixels of drag and scroll, seconds).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RigInput {
-    /// Drag since the last frame, pixels (x right, y down).
-    pub drag: (f64, f64),
-    /// Scroll since the last frame, pixels (positive: toward the scene).
-    pub scroll: f64,
-    /// Seconds since the last frame.
-    pub dt: f64,
-    /// Fly mode: movement along the view (W minus S), the right (D minus A) and up (E minus Q),
-    /// each in -1..=1.
-    pub motion: (f64, f64, f64),
-}
+use crate::ui::{CameraMode, RigInput};
 
 /// Orbit and fly camera state.
 #[derive(Clone, Copy, Debug, PartialEq)]

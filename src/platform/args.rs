@@ -1,10 +1,15 @@
-//! The command-line options shared by the commands that build a plan (`ssm plan`, `ssm render`):
-//! the method's settings, a camera and a light, each parsed and validated into the math's types.
+//! The command-line options of the commands that build a plan (`ssm plan`, `ssm render`): the
+//! method's settings, a camera and a light, each parsed and validated into the math's types,
+//! and `ssm render`'s own.
+
+use std::path::PathBuf;
 
 use clap::Args;
 use glam::DVec3;
 
-use crate::math::{Aabb, Camera, CanonicalFrame, Layout, Light, Method, MethodSettings};
+use crate::math::{Aabb, Camera, CanonicalFrame, Fit, Layout, Light, Method, MethodSettings};
+use crate::render::{Pcf, ViewMode};
+use crate::scene::SceneKind;
 
 /// Method options shared by the commands that build a plan.
 #[derive(Args, Debug, Clone)]
@@ -172,4 +177,62 @@ pub fn light_from_angles(
         gamma_deg.to_radians(),
         azimuth_deg.to_radians(),
     ))
+}
+
+/// Options of `ssm render`.
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// Method options.
+    #[command(flatten)]
+    pub method: MethodArgs,
+    /// boxes, city, plant, statue or forest.
+    #[arg(long, default_value = "boxes")]
+    pub scene: SceneKind,
+    /// A glTF file (.glb, or .gltf with embedded or neighbouring buffers) instead of --scene;
+    /// a ground plane, camera and light are added.
+    #[arg(long)]
+    pub gltf: Option<PathBuf>,
+    /// Scene detail, 0..=10 (plant and statue reach 1M triangles at 10).
+    #[arg(long, default_value_t = 0)]
+    pub detail: u32,
+    /// final, subdivisions, texels, error, atlas or shimmer.
+    #[arg(long, default_value = "final")]
+    pub view: ViewMode,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 512)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 384)]
+    pub height: u32,
+    /// Angle between light and view direction, degrees (default: the scene's).
+    #[arg(long)]
+    pub light_view_angle_deg: Option<f64>,
+    /// Turn of the light around the view direction, degrees (default: the scene's).
+    #[arg(long)]
+    pub light_azimuth_deg: Option<f64>,
+    /// Position on the scene's camera path in [0, 1) instead of the default camera.
+    #[arg(long)]
+    pub path_t: Option<f64>,
+    /// off, 3x3 or 5x5.
+    #[arg(long, default_value = "3x3")]
+    pub pcf: Pcf,
+    /// Constant bias, texels.
+    #[arg(long, default_value_t = 1.0)]
+    pub bias_constant: f32,
+    /// Slope-scaled bias, texels.
+    #[arg(long, default_value_t = 1.0)]
+    pub bias_slope: f32,
+    /// Normal-offset bias, texels.
+    #[arg(long, default_value_t = 1.0)]
+    pub bias_normal: f32,
+    /// Output PNG.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Print the frame's figures as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Near/far fit: visible (a first frame measures the depth range of the drawn pixels, the
+    /// picture is the second) or bounds (the scene bounds only).
+    #[arg(long, default_value = "visible")]
+    pub fit: Fit,
 }

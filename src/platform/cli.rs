@@ -59,7 +59,7 @@ enum Command {
     Bench(super::bench::BenchArgs),
     /// Render one frame headless (lavapipe or any adapter) and write a PNG.
     #[command(allow_negative_numbers = true)]
-    Render(super::render_cmd::RenderArgs),
+    Render(super::args::RenderArgs),
 }
 
 /// Runs the command line and returns the process exit code.

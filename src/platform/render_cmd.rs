@@ -1,122 +1,13 @@
 //! `ssm render`: one headless frame of a procedural scene to a PNG, with its figures as JSON.
 
-use std::path::PathBuf;
-
-use clap::Args;
-use serde::Serialize;
-
-use super::args::{MethodArgs, light_from_angles};
+use super::args::{RenderArgs, light_from_angles};
 use super::headless::{COLOR_FORMAT, Gpu, Target};
 use super::label;
-use crate::app::App;
+use crate::app::{App, FrameReport};
 use crate::math::{Fit, MethodSettings, ShadowPlan};
-use crate::render::{Pcf, RenderSettings, ViewMode};
-use crate::scene::{Scene, SceneKind};
+use crate::render::{RenderSettings, ViewMode};
+use crate::scene::Scene;
 use crate::ui::{AppSettings, CameraMode};
-
-/// Options of `ssm render`.
-#[derive(Args, Debug, Clone)]
-pub struct RenderArgs {
-    /// Method options.
-    #[command(flatten)]
-    pub method: MethodArgs,
-    /// boxes, city, plant, statue or forest.
-    #[arg(long, default_value = "boxes")]
-    pub scene: SceneKind,
-    /// A glTF file (.glb, or .gltf with embedded or neighbouring buffers) instead of --scene;
-    /// a ground plane, camera and light are added.
-    #[arg(long)]
-    pub gltf: Option<PathBuf>,
-    /// Scene detail, 0..=10 (plant and statue reach 1M triangles at 10).
-    #[arg(long, default_value_t = 0)]
-    pub detail: u32,
-    /// final, subdivisions, texels, error, atlas or shimmer.
-    #[arg(long, default_value = "final")]
-    pub view: ViewMode,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 512)]
-    pub width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 384)]
-    pub height: u32,
-    /// Angle between light and view direction, degrees (default: the scene's).
-    #[arg(long)]
-    pub light_view_angle_deg: Option<f64>,
-    /// Turn of the light around the view direction, degrees (default: the scene's).
-    #[arg(long)]
-    pub light_azimuth_deg: Option<f64>,
-    /// Position on the scene's camera path in [0, 1) instead of the default camera.
-    #[arg(long)]
-    pub path_t: Option<f64>,
-    /// off, 3x3 or 5x5.
-    #[arg(long, default_value = "3x3")]
-    pub pcf: Pcf,
-    /// Constant bias, texels.
-    #[arg(long, default_value_t = 1.0)]
-    pub bias_constant: f32,
-    /// Slope-scaled bias, texels.
-    #[arg(long, default_value_t = 1.0)]
-    pub bias_slope: f32,
-    /// Normal-offset bias, texels.
-    #[arg(long, default_value_t = 1.0)]
-    pub bias_normal: f32,
-    /// Output PNG.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Print the frame's figures as JSON.
-    #[arg(long)]
-    pub json: bool,
-    /// Near/far fit: visible (a first frame measures the depth range of the drawn pixels, the
-    /// picture is the second) or bounds (the scene bounds only).
-    #[arg(long, default_value = "visible")]
-    pub fit: Fit,
-}
-
-/// One rectangle of the JSON report.
-#[derive(Serialize)]
-struct RectReport {
-    label: String,
-    x: u32,
-    y: u32,
-    w: u32,
-    h: u32,
-    predicted_max_m: f64,
-    predicted_max_m_paper: f64,
-    objects: u32,
-}
-
-/// The JSON report of `ssm render --json`.
-#[derive(Serialize)]
-struct Report {
-    adapter: String,
-    backend: String,
-    scene: &'static str,
-    triangles: usize,
-    objects: usize,
-    method: &'static str,
-    view: &'static str,
-    width: u32,
-    height: u32,
-    atlas: u32,
-    light_view_angle_deg: f64,
-    fit: &'static str,
-    near: f64,
-    far: f64,
-    subdivisions: usize,
-    subdivisions_drawn: usize,
-    rects: Vec<RectReport>,
-    objects_per_subdivision: Vec<u32>,
-    overdraw: f64,
-    predicted_max_m: f64,
-    predicted_max_m_paper: f64,
-    choice: crate::math::PlanChoice,
-    shadow_ms: Option<f64>,
-    main_ms: Option<f64>,
-    frame_ms: f64,
-    error: Option<crate::render::error::ErrorStats>,
-    plan_us: f64,
-    warnings: Vec<String>,
-}
 
 /// Runs `ssm render`: the demo's frame ([`App::frame`]) on the command line's settings.
 pub fn run(args: &RenderArgs) -> Result<String, String> {
@@ -175,7 +66,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
             plan.predicted_max_m
         ));
     }
-    let report = Report::new(&gpu, &app, args.view, size, &plan);
+    let report = FrameReport::new(&app, &plan, (&gpu.adapter_name, &gpu.backend), size);
     serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
 }
 /// The method settings, the render settings and whether near/far are fitted to the visible
@@ -254,59 +145,4 @@ fn frame_with(
     app.settings.render = render;
     app.frame(&gpu.device, &gpu.queue, target.view(), size)
         .ok_or_else(|| app.frame_messages.join("; "))
-}
-
-impl Report {
-    fn new(gpu: &Gpu, app: &App, view: ViewMode, size: (u32, u32), plan: &ShadowPlan) -> Self {
-        let stats = app.stats.clone().unwrap_or_default();
-        let f = &app.figures;
-        Self {
-            adapter: gpu.adapter_name.clone(),
-            backend: gpu.backend.clone(),
-            scene: app.scene.kind.name(),
-            triangles: app.scene.triangle_count(),
-            objects: app.scene.objects.len(),
-            method: plan.settings.method.name(),
-            view: view.name(),
-            width: size.0,
-            height: size.1,
-            atlas: stats.atlas_size,
-            light_view_angle_deg: plan.light_view_angle_deg,
-            fit: if f.fit.is_some_and(|(_, _, visible)| visible) {
-                "visible"
-            } else {
-                "bounds"
-            },
-            near: plan.near,
-            far: plan.far,
-            subdivisions: plan.subdivisions.len(),
-            subdivisions_drawn: stats.subdivisions_drawn,
-            rects: plan
-                .subdivisions
-                .iter()
-                .zip(&stats.objects_per_subdivision)
-                .map(|(sub, &objects)| RectReport {
-                    label: sub.region.label(),
-                    x: sub.rect.x,
-                    y: sub.rect.y,
-                    w: sub.rect.w,
-                    h: sub.rect.h,
-                    predicted_max_m: sub.predicted.m_max,
-                    predicted_max_m_paper: sub.predicted.m_max_paper,
-                    objects,
-                })
-                .collect(),
-            overdraw: stats.overdraw,
-            objects_per_subdivision: stats.objects_per_subdivision,
-            predicted_max_m: plan.predicted_max_m,
-            predicted_max_m_paper: plan.predicted_max_m_paper,
-            choice: plan.choice.clone(),
-            shadow_ms: f.pass_ms.map(|t| t.0),
-            main_ms: f.pass_ms.map(|t| t.1),
-            frame_ms: f.frame_ms,
-            error: app.error_stats(),
-            plan_us: f.plan_us,
-            warnings: app.frame_messages.clone(),
-        }
-    }
 }

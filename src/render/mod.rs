@@ -224,6 +224,20 @@ impl Renderer {
         wgpu::Features::TIMESTAMP_QUERY
     }
 
+    /// The limits to ask of `adapter`: the defaults of its kind (WebGL2's downlevel ones on
+    /// GL) with the largest 2D texture it has, so the atlas can be as large as it allows.
+    pub fn wanted_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
+        let base = if adapter.get_info().backend == wgpu::Backend::Gl {
+            wgpu::Limits::downlevel_webgl2_defaults()
+        } else {
+            wgpu::Limits::default()
+        };
+        wgpu::Limits {
+            max_texture_dimension_2d: adapter.limits().max_texture_dimension_2d,
+            ..base
+        }
+    }
+
     /// Creates pipelines for targets of `color_format`.
     pub fn new(
         device: &wgpu::Device,
@@ -327,6 +341,11 @@ impl Renderer {
     /// Whether the device can measure the error on the GPU (WebGL2 cannot: no compute).
     pub fn can_measure(&self) -> bool {
         self.measure_supported
+    }
+
+    /// Whether the live shimmer measure can run (compute and three storage buffers a stage).
+    pub fn can_measure_shimmer(&self) -> bool {
+        self.shimmer_supported
     }
 
     /// The measurement target of the last measured frame (m, image-space m, visibility, 1).

@@ -1,9 +1,11 @@
 //! egui only: the control panel edits plain [`AppSettings`], and the atlas window shows a
 //! texture the platform shell registered. Never calls wgpu.
 
+pub mod input;
 pub mod settings;
 pub mod teach;
 
+pub use input::{RigInput, rig_input};
 pub use settings::{AppSettings, CameraMode};
 
 use crate::math::{AtlasRect, CanonicalFrame, Method, MethodSettings};

@@ -15,9 +15,14 @@ use std::sync::{Arc, Mutex};
 
 use wasm_bindgen::prelude::*;
 
-use crate::app::{App, RigInput};
-use crate::math::MethodSettings;
-use crate::render::{Renderer, ViewMode};
+mod offscreen;
+mod page;
+
+use offscreen::Offscreen;
+use page::{location_hash, status};
+
+use crate::app::App;
+use crate::render::Renderer;
 use crate::ui::{self, AppSettings, LiveFigures};
 
 /// Starts the app on the canvas with id `canvas_id`.
@@ -33,21 +38,11 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .dyn_into::<web_sys::HtmlCanvasElement>()?;
     let mut options = eframe::WebOptions::default();
     if let egui_wgpu::WgpuSetup::CreateNew(setup) = &mut options.wgpu_options.wgpu_setup {
-        setup.device_descriptor = Arc::new(|adapter| {
-            let base = if adapter.get_info().backend == wgpu::Backend::Gl {
-                wgpu::Limits::downlevel_webgl2_defaults()
-            } else {
-                wgpu::Limits::default()
-            };
-            wgpu::DeviceDescriptor {
-                label: Some("ssm web device"),
-                required_features: adapter.features() & Renderer::wanted_features(),
-                required_limits: wgpu::Limits {
-                    max_texture_dimension_2d: adapter.limits().max_texture_dimension_2d,
-                    ..base
-                },
-                ..Default::default()
-            }
+        setup.device_descriptor = Arc::new(|adapter| wgpu::DeviceDescriptor {
+            label: Some("ssm web device"),
+            required_features: adapter.features() & Renderer::wanted_features(),
+            required_limits: Renderer::wanted_limits(adapter),
+            ..Default::default()
         });
     }
     eframe::WebRunner::new()
@@ -57,14 +52,6 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
             Box::new(|cc| Ok(Box::new(WebApp::new(cc)?) as Box<dyn eframe::App>)),
         )
         .await
-}
-
-/// An off-screen colour texture registered with egui.
-struct Offscreen {
-    _texture: wgpu::Texture,
-    view: wgpu::TextureView,
-    id: egui::TextureId,
-    size: (u32, u32),
 }
 
 /// The browser shell around [`App`]: the URL, the egui panel and windows, the off-screen
@@ -82,21 +69,6 @@ struct WebApp {
     teach_selected: usize,
 }
 
-fn status(f: impl FnOnce(&web_sys::Element)) {
-    if let Some(el) = web_sys::window()
-        .and_then(|w| w.document())
-        .and_then(|d| d.get_element_by_id("status"))
-    {
-        f(&el);
-    }
-}
-
-fn location_hash() -> String {
-    web_sys::window()
-        .and_then(|w| w.location().hash().ok())
-        .unwrap_or_default()
-}
-
 impl WebApp {
     fn new(cc: &eframe::CreationContext<'_>) -> Result<Self, String> {
         let rs = cc
@@ -112,25 +84,7 @@ impl WebApp {
             wgpu::Backend::Gl => "WebGL2".to_string(),
             b => format!("{b:?}"),
         };
-        let problems: Arc<Mutex<Vec<String>>> = Arc::default();
-        {
-            let p = problems.clone();
-            rs.device.on_uncaptured_error(Arc::new(move |e| {
-                web_sys::console::error_1(&format!("wgpu error: {e}").into());
-                if let Ok(mut v) = p.lock() {
-                    v.push(format!("GPU error: {e}"));
-                }
-            }));
-            let p = problems.clone();
-            rs.device.set_device_lost_callback(move |reason, msg| {
-                web_sys::console::error_1(&format!("GPU device lost ({reason:?}): {msg}").into());
-                if let Ok(mut v) = p.lock() {
-                    v.push(format!(
-                        "The GPU device was lost ({reason:?}): {msg}. Reload the page."
-                    ));
-                }
-            });
-        }
+        let problems = page::watch_device(&rs.device);
         let mut settings = AppSettings::default();
         let hash = location_hash();
         let url_messages = settings.apply_fragment(&hash);
@@ -143,34 +97,7 @@ impl WebApp {
             wgpu::TextureFormat::Rgba8Unorm,
             settings,
         );
-        let renderer = &app.renderer;
-        let mut degraded = Vec::new();
-        if !renderer.can_measure() {
-            degraded.push(
-                "no compute shaders: the error m is not measured (the error view still shows it), \
-                 and near/far are fitted to the scene bounds only (no visible depth range)"
-                    .into(),
-            );
-        }
-        if !renderer.can_measure() {
-            degraded.push(
-                "no compute shaders: no live shimmer figure, and the shimmer view shows the \
-                 final image only"
-                    .into(),
-            );
-        }
-        if !renderer.has_timestamps() {
-            degraded.push("no GPU timestamp queries: pass times are not measured".into());
-        }
-        if renderer.max_atlas() < MethodSettings::MAX_ATLAS {
-            degraded.push(format!(
-                "shadow atlas limited to {0} x {0} by this device",
-                renderer.max_atlas()
-            ));
-        }
-        if info.backend == wgpu::Backend::Gl {
-            degraded.push("WebGL2 fallback: this browser has no WebGPU".into());
-        }
+        let degraded = app.degraded(info.backend == wgpu::Backend::Gl);
         status(|el| {
             let _ = el.set_attribute("data-backend", &backend);
             let _ = el.set_attribute("data-adapter", &info.name);
@@ -192,45 +119,6 @@ impl WebApp {
             problems,
             teach_selected: 0,
         })
-    }
-
-    fn offscreen(
-        slot: &mut Option<Offscreen>,
-        rs: &egui_wgpu::RenderState,
-        size: (u32, u32),
-        label: &str,
-    ) {
-        if slot.as_ref().is_some_and(|o| o.size == size) {
-            return;
-        }
-        let (texture, view) = crate::render::texture_2d(
-            &rs.device,
-            label,
-            size,
-            wgpu::TextureFormat::Rgba8Unorm,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        );
-        let mut egui_renderer = rs.renderer.write();
-        let id = match slot.take() {
-            Some(old) => {
-                egui_renderer.update_egui_texture_from_wgpu_texture(
-                    &rs.device,
-                    &view,
-                    wgpu::FilterMode::Linear,
-                    old.id,
-                );
-                old.id
-            }
-            None => {
-                egui_renderer.register_native_texture(&rs.device, &view, wgpu::FilterMode::Linear)
-            }
-        };
-        *slot = Some(Offscreen {
-            _texture: texture,
-            view,
-            id,
-            size,
-        });
     }
 }
 
@@ -304,9 +192,9 @@ impl WebApp {
             ((avail.x * ppp) as u32).clamp(16, 4096),
             ((avail.y * ppp) as u32).clamp(16, 4096),
         );
-        Self::offscreen(&mut self.view, rs, size, "3d view");
+        Offscreen::ensure(&mut self.view, rs, size, "3d view");
         let (rect, response) = ui.allocate_exact_size(avail, egui::Sense::click_and_drag());
-        self.app.advance(&rig_input(ui, &response));
+        self.app.advance(&ui::rig_input(ui, &response));
         let Some(view) = &self.view else {
             return;
         };
@@ -341,7 +229,7 @@ impl WebApp {
             app.settings.teach_window = open;
         }
         if app.settings.atlas_window {
-            Self::offscreen(&mut self.atlas, rs, (512, 512), "atlas view");
+            Offscreen::ensure(&mut self.atlas, rs, (512, 512), "atlas view");
             if let Some(a) = &self.atlas {
                 app.renderer
                     .draw_atlas_view(&rs.device, &rs.queue, &a.view, a.size);
@@ -357,88 +245,20 @@ impl WebApp {
         self.frames += 1;
         let fragment = self.app.settings.to_fragment();
         if fragment != self.last_fragment {
-            if let Some(h) = web_sys::window().and_then(|w| w.history().ok()) {
-                let _ = h.replace_state_with_url(&JsValue::NULL, "", Some(&format!("#{fragment}")));
-            }
+            page::replace_fragment(&fragment);
             self.last_hash = location_hash();
             self.last_fragment = fragment;
         }
         let errors = self.problems.lock().map(|p| p.len()).unwrap_or(0);
-        let (frames, method, view, subs) = (
-            self.frames,
-            self.app.settings.method.method.name(),
-            self.app.settings.render.view,
-            self.app.figures.subdivisions,
-        );
-        let fit = match self.app.figures.fit {
-            Some((_, _, true)) => "visible",
-            _ => "bounds",
-        };
-        let left_out = if self.app.figures.choice.is_empty() {
-            "0"
-        } else {
-            "1"
-        };
-        let stable = if self.app.settings.method.stable {
-            "1"
-        } else {
-            "0"
-        };
-        let flips = self
-            .app
-            .figures
-            .shimmer
-            .map_or_else(|| "none".to_string(), |(r, _)| format!("{r}"));
-        let measured_m = self
-            .app
-            .figures
-            .measured_m
-            .map_or_else(|| "none".to_string(), |(m, _)| format!("{m}"));
+        let frames = self.frames;
+        let attributes = self.app.status_attributes();
         status(|el| {
             let _ = el.set_attribute("data-state", "running");
             let _ = el.set_attribute("data-frames", &frames.to_string());
-            let _ = el.set_attribute("data-method", method);
-            let _ = el.set_attribute("data-view", view_name(view));
-            let _ = el.set_attribute("data-subdivisions", &subs.to_string());
             let _ = el.set_attribute("data-errors", &errors.to_string());
-            let _ = el.set_attribute("data-fit", fit);
-            let _ = el.set_attribute("data-left-out", left_out);
-            let _ = el.set_attribute("data-stable", stable);
-            let _ = el.set_attribute("data-flips", &flips);
-            let _ = el.set_attribute("data-measured-m", &measured_m);
+            for (name, value) in &attributes {
+                let _ = el.set_attribute(name, value);
+            }
         });
     }
-}
-
-/// This frame's egui input as the camera rig reads it: drag, scroll over the view, time, and
-/// W/A/S/D/Q/E.
-fn rig_input(ui: &egui::Ui, response: &egui::Response) -> RigInput {
-    let drag = response.drag_delta();
-    let scroll = if response.hovered() {
-        ui.input(|i| i.smooth_scroll_delta.y)
-    } else {
-        0.0
-    };
-    let key = |k| {
-        if ui.input(|i| i.key_down(k)) {
-            1.0
-        } else {
-            0.0
-        }
-    };
-    use egui::Key;
-    RigInput {
-        drag: (f64::from(drag.x), f64::from(drag.y)),
-        scroll: f64::from(scroll),
-        dt: f64::from(ui.input(|i| i.stable_dt)).min(0.1),
-        motion: (
-            key(Key::W) - key(Key::S),
-            key(Key::D) - key(Key::A),
-            key(Key::E) - key(Key::Q),
-        ),
-    }
-}
-
-fn view_name(v: ViewMode) -> &'static str {
-    v.name()
 }

@@ -1,0 +1,112 @@
+//! The figures of one frame of [`App`] as `ssm render --json` writes them.
+
+use serde::Serialize;
+
+use super::App;
+use crate::math::ShadowPlan;
+
+/// One rectangle of the JSON report.
+#[derive(Serialize)]
+pub struct RectReport {
+    label: String,
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+    predicted_max_m: f64,
+    predicted_max_m_paper: f64,
+    objects: u32,
+}
+
+/// The JSON report of `ssm render --json`.
+#[derive(Serialize)]
+pub struct FrameReport {
+    adapter: String,
+    backend: String,
+    scene: &'static str,
+    triangles: usize,
+    objects: usize,
+    method: &'static str,
+    view: &'static str,
+    width: u32,
+    height: u32,
+    atlas: u32,
+    light_view_angle_deg: f64,
+    fit: &'static str,
+    near: f64,
+    far: f64,
+    subdivisions: usize,
+    subdivisions_drawn: usize,
+    rects: Vec<RectReport>,
+    objects_per_subdivision: Vec<u32>,
+    overdraw: f64,
+    predicted_max_m: f64,
+    predicted_max_m_paper: f64,
+    choice: crate::math::PlanChoice,
+    shadow_ms: Option<f64>,
+    main_ms: Option<f64>,
+    frame_ms: f64,
+    error: Option<crate::render::error::ErrorStats>,
+    plan_us: f64,
+    warnings: Vec<String>,
+}
+
+impl FrameReport {
+    /// The report of `app`'s last frame, planned as `plan`, on the adapter and backend named,
+    /// in an image of `size` pixels.
+    pub fn new(app: &App, plan: &ShadowPlan, adapter: (&str, &str), size: (u32, u32)) -> Self {
+        let stats = app.stats.clone().unwrap_or_default();
+        let f = &app.figures;
+        Self {
+            adapter: adapter.0.to_string(),
+            backend: adapter.1.to_string(),
+            scene: app.scene.kind.name(),
+            triangles: app.scene.triangle_count(),
+            objects: app.scene.objects.len(),
+            method: plan.settings.method.name(),
+            view: app.settings.render.view.name(),
+            width: size.0,
+            height: size.1,
+            atlas: stats.atlas_size,
+            light_view_angle_deg: plan.light_view_angle_deg,
+            fit: if f.fit.is_some_and(|(_, _, visible)| visible) {
+                "visible"
+            } else {
+                "bounds"
+            },
+            near: plan.near,
+            far: plan.far,
+            subdivisions: plan.subdivisions.len(),
+            subdivisions_drawn: stats.subdivisions_drawn,
+            rects: plan
+                .subdivisions
+                .iter()
+                .zip(&stats.objects_per_subdivision)
+                .map(|(sub, &objects)| RectReport {
+                    label: sub.region.label(),
+                    x: sub.rect.x,
+                    y: sub.rect.y,
+                    w: sub.rect.w,
+                    h: sub.rect.h,
+                    predicted_max_m: sub.predicted.m_max,
+                    predicted_max_m_paper: sub.predicted.m_max_paper,
+                    objects,
+                })
+                .collect(),
+            overdraw: stats.overdraw,
+            objects_per_subdivision: stats.objects_per_subdivision,
+            predicted_max_m: plan.predicted_max_m,
+            predicted_max_m_paper: plan.predicted_max_m_paper,
+            choice: plan.choice.clone(),
+            shadow_ms: f.pass_ms.map(|t| t.0),
+            main_ms: f.pass_ms.map(|t| t.1),
+            frame_ms: f.frame_ms,
+            #[cfg(not(target_arch = "wasm32"))]
+            error: app.error_stats(),
+            #[cfg(target_arch = "wasm32")]
+            error: app.renderer.last_error_stats(),
+            plan_us: f.plan_us,
+            warnings: app.frame_messages.clone(),
+        }
+    }
+}

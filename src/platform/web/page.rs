@@ -1,0 +1,53 @@
+//! The page around the canvas: its `#status` element, the URL fragment, and the device's
+//! errors gathered for the panel.
+
+use std::sync::{Arc, Mutex};
+
+use wasm_bindgen::JsValue;
+
+/// Calls `f` with the page's `#status` element, where there is one.
+pub fn status(f: impl FnOnce(&web_sys::Element)) {
+    if let Some(el) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id("status"))
+    {
+        f(&el);
+    }
+}
+
+/// The URL fragment, with its `#`.
+pub fn location_hash() -> String {
+    web_sys::window()
+        .and_then(|w| w.location().hash().ok())
+        .unwrap_or_default()
+}
+
+/// Replaces the URL fragment with `#fragment`, without a new history entry.
+pub fn replace_fragment(fragment: &str) {
+    if let Some(h) = web_sys::window().and_then(|w| w.history().ok()) {
+        let _ = h.replace_state_with_url(&JsValue::NULL, "", Some(&format!("#{fragment}")));
+    }
+}
+
+/// The device's uncaptured errors and its loss, one line each as they happen (also on the
+/// console), for the panel.
+pub fn watch_device(device: &wgpu::Device) -> Arc<Mutex<Vec<String>>> {
+    let problems: Arc<Mutex<Vec<String>>> = Arc::default();
+    let p = problems.clone();
+    device.on_uncaptured_error(Arc::new(move |e| {
+        web_sys::console::error_1(&format!("wgpu error: {e}").into());
+        if let Ok(mut v) = p.lock() {
+            v.push(format!("GPU error: {e}"));
+        }
+    }));
+    let p = problems.clone();
+    device.set_device_lost_callback(move |reason, msg| {
+        web_sys::console::error_1(&format!("GPU device lost ({reason:?}): {msg}").into());
+        if let Ok(mut v) = p.lock() {
+            v.push(format!(
+                "The GPU device was lost ({reason:?}): {msg}. Reload the page."
+            ));
+        }
+    });
+    problems
+}
