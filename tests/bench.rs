@@ -56,6 +56,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
         "lambda",
         "tsm_focus",
         "misclassified",
+        "uncovered",
         "shadow_ms",
         "main_ms",
         "frame_ms",
@@ -78,6 +79,8 @@ fn quick_bench_writes_json_markdown_and_plots() {
         assert!(max <= predicted * 1.10, "measured above predicted: {r}");
         let mis = r["misclassified"].as_f64().expect("misclassified");
         assert!((0.0..0.5).contains(&mis), "{r}");
+        // Every drawn pixel's ray-cast surface point is one the plan shadows.
+        assert_eq!(r["uncovered"].as_f64(), Some(0.0), "{r}");
         // The largest extent is never below the per-axis width (same pixels, f32 rounding).
         let paper = r["max_m_paper"].as_f64().expect("paper");
         assert!(paper > 0.0 && max >= paper * (1.0 - 1e-5), "{r}");
@@ -142,6 +145,15 @@ fn quick_bench_writes_json_markdown_and_plots() {
         }
     }
     assert_eq!(cells, 6);
+    rankings_agree(&md, &records);
+    plots_agree(&out, &records);
+    assert!(
+        md.contains(&format!(
+            "Coverage (ground truth): in {0} of {0} configurations",
+            records.len()
+        )),
+        "{md}"
+    );
     assert!(
         md.contains("Held in every case"),
         "a stiff case did not hold:\n{md}"
@@ -158,6 +170,112 @@ fn quick_bench_writes_json_markdown_and_plots() {
         assert!(img.width() >= 600);
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Every "ranked by max m" table of bench.md lists its cell's records of bench.json, in order
+/// of max m.
+fn rankings_agree(md: &str, records: &[serde_json::Value]) {
+    let mut tables = 0;
+    let mut lines = md.lines().peekable();
+    while let Some(line) = lines.next() {
+        let Some(title) = line.strip_prefix("### ") else {
+            continue;
+        };
+        // "### city, light-view angle 5 deg, atlas 1024"
+        let (scene, rest) = title
+            .split_once(", light-view angle ")
+            .expect("a cell title");
+        let (angle, atlas) = rest.split_once(" deg, atlas ").expect("angle and atlas");
+        let (angle, atlas): (f64, u64) =
+            (angle.parse().expect("angle"), atlas.parse().expect("atlas"));
+        let mut expected: Vec<f64> = records
+            .iter()
+            .filter(|r| {
+                r["scene"] == scene
+                    && r["light_view_angle_deg"].as_f64() == Some(angle)
+                    && r["atlas"].as_u64() == Some(atlas)
+            })
+            .map(|r| r["max_m"].as_f64().expect("max m"))
+            .collect();
+        expected.sort_by(f64::total_cmp);
+        let rows: Vec<String> = lines
+            .by_ref()
+            .skip_while(|l| !l.starts_with("| method"))
+            .skip(2)
+            .take_while(|l| l.starts_with("| "))
+            .map(|l| {
+                l.split('|')
+                    .nth(2)
+                    .expect("max m column")
+                    .trim()
+                    .to_string()
+            })
+            .collect();
+        let expected: Vec<String> = expected.iter().map(|m| format!("{m:.3}")).collect();
+        assert_eq!(rows, expected, "{title}");
+        tables += 1;
+    }
+    assert!(tables >= 6, "{tables} ranking tables");
+}
+
+/// plots.json (what each plot drew) agrees with bench.json: one series per method swept, and
+/// the points each should have.
+fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
+    let text = std::fs::read_to_string(out.join("plots.json")).expect("plots.json");
+    let plots: Vec<serde_json::Value> = serde_json::from_str(&text).expect("an array");
+    assert_eq!(plots.len(), 4);
+    let methods = ["uniform", "lispsm", "tsm", "cascades", "ssm"];
+    let count = |f: &dyn Fn(&serde_json::Value) -> bool| records.iter().filter(|r| f(r)).count();
+    let atlases: Vec<u64> = records.iter().filter_map(|r| r["atlas"].as_u64()).collect();
+    let max_atlas = atlases.iter().copied().max().expect("an atlas");
+    let plot_atlas = if atlases.contains(&1024) {
+        1024
+    } else {
+        max_atlas
+    };
+    let distinct = |f: &dyn Fn(&serde_json::Value) -> bool, key: &str| {
+        let mut v: Vec<String> = records
+            .iter()
+            .filter(|r| f(r))
+            .map(|r| r[key].to_string())
+            .collect();
+        v.sort();
+        v.dedup();
+        v.len()
+    };
+    for plot in &plots {
+        let file = plot["file"].as_str().expect("file");
+        assert!(out.join(file).exists(), "{file}");
+        let series: Vec<(String, u64)> = plot["series"]
+            .as_array()
+            .expect("series")
+            .iter()
+            .map(|s| {
+                (
+                    s[0].as_str().expect("name").to_string(),
+                    s[1].as_u64().expect("points"),
+                )
+            })
+            .collect();
+        let names: Vec<&str> = series.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, methods, "{file}: one series per method");
+        for (m, points) in &series {
+            let expected = match file {
+                "error_vs_time.png" => count(&|r| r["method"] == *m && r["atlas"] == plot_atlas),
+                "max_m_vs_angle.png" => distinct(
+                    &|r| r["method"] == *m && r["atlas"] == max_atlas,
+                    "light_view_angle_deg",
+                ),
+                _ => count(&|r| r["method"] == *m),
+            };
+            assert_eq!(*points as usize, expected, "{file}: {m}");
+        }
+        if file == "error_vs_time.png" {
+            let at = |r: &serde_json::Value| r["atlas"] == plot_atlas;
+            let panels = distinct(&at, "scene") * distinct(&at, "light_view_angle_deg");
+            assert_eq!(plot["panels"].as_u64(), Some(panels as u64), "{file}");
+        }
+    }
 }
 
 #[test]

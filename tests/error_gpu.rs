@@ -205,8 +205,20 @@ fn ray_cast_ground_truth_agrees_where_the_error_is_small() {
         let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
         let gs = GpuScene::new(&gpu.device, &scene);
         render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
-        let rate = misclassified(&gpu, &renderer, &rc, &cam, &light, 1.0).expect("ground truth");
-        rates.push(rate);
+        let truth = misclassified(
+            &gpu,
+            &renderer,
+            &rc,
+            &cam,
+            &light,
+            &plan,
+            1.0,
+            scene.bounds.diagonal(),
+        )
+        .expect("ground truth");
+        // Every drawn surface point is one the plan shadows.
+        assert_eq!(truth.uncovered, 0.0, "{:?}", truth.first_uncovered);
+        rates.push(truth.misclassified);
     }
     // A 4096 atlas: nearly every pixel right; a 256 atlas (higher m): more wrong.
     assert!(rates[1] < 0.02, "misclassified at 4096: {:.4}", rates[1]);

@@ -283,6 +283,50 @@ impl ShadowPlan {
         select(&self.subdivisions, p)
     }
 
+    /// Checks that the plan shadows the world point `p` (a receiver it was built for): `p`
+    /// selects a subdivision, at most one subdivision holds it strictly inside (beyond
+    /// `1e-9 scale` of its planes, `scale` the scene's size), and the selected one maps it into
+    /// its own rectangle (within 1e-3 texels) with a depth in [0, 1] (within 1e-9). Returns
+    /// what is wrong. Shared by the coverage tests and the benchmark's ground-truth pass.
+    pub fn check_point(&self, p: DVec3, scale: f64) -> Result<(), String> {
+        let Some(i) = self.select(p) else {
+            return Err(format!("no subdivision for {p}"));
+        };
+        let tol_plane = 1e-9 * scale;
+        let strictly_inside = self
+            .subdivisions
+            .iter()
+            .filter(|s| selection_score(s, p) > tol_plane)
+            .count();
+        if strictly_inside > 1 {
+            return Err(format!(
+                "{p} is strictly inside {strictly_inside} subdivisions"
+            ));
+        }
+        let s = &self.subdivisions[i];
+        let clip = s.clip_from_world * p.extend(1.0);
+        if clip.w.is_nan() || clip.w <= 0.0 {
+            return Err(format!("{p}: w = {} in {}", clip.w, s.region.label()));
+        }
+        let (texel, depth) = self.atlas_coords(i, p);
+        let tol = 1e-3;
+        let r = s.rect;
+        let inside = texel.x >= f64::from(r.x) - tol
+            && texel.x <= f64::from(r.x + r.w) + tol
+            && texel.y >= f64::from(r.y) - tol
+            && texel.y <= f64::from(r.y + r.h) + tol;
+        if !inside {
+            return Err(format!(
+                "{p} selects {} but maps to texel {texel} outside {r:?}",
+                s.region.label()
+            ));
+        }
+        if !(-1e-9..=1.0 + 1e-9).contains(&depth) {
+            return Err(format!("{p} in {}: depth {depth}", s.region.label()));
+        }
+        Ok(())
+    }
+
     /// Whether every number in the plan is finite.
     pub fn is_finite(&self) -> bool {
         self.predicted_max_m.is_finite()

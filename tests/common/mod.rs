@@ -2,7 +2,6 @@
 #![allow(dead_code)]
 
 use glam::DVec3;
-use ssm::math::plan::selection_score;
 use ssm::math::{Aabb, Camera, ShadowPlan};
 
 /// A tiny deterministic generator (splitmix64), so failures reproduce.
@@ -65,46 +64,9 @@ pub fn frustum_points(camera: &Camera, random: usize, rng: &mut Rng) -> Vec<DVec
     pts
 }
 
-/// Checks coverage for one point: it selects a subdivision, at most one subdivision holds it
-/// strictly inside, and the selected subdivision maps it into its own rectangle with depth in
-/// [0, 1]. Returns a description of the failure.
+/// [`ShadowPlan::check_point`], the library's check, as the tests call it.
 pub fn check_point(plan: &ShadowPlan, p: DVec3, scale: f64) -> Result<(), String> {
-    let Some(i) = plan.select(p) else {
-        return Err(format!("no subdivision for {p}"));
-    };
-    let tol_plane = 1e-9 * scale;
-    let strictly_inside = plan
-        .subdivisions
-        .iter()
-        .filter(|s| selection_score(s, p) > tol_plane)
-        .count();
-    if strictly_inside > 1 {
-        return Err(format!(
-            "{p} is strictly inside {strictly_inside} subdivisions"
-        ));
-    }
-    let s = &plan.subdivisions[i];
-    let clip = s.clip_from_world * p.extend(1.0);
-    if clip.w.is_nan() || clip.w <= 0.0 {
-        return Err(format!("{p}: w = {} in {}", clip.w, s.region.label()));
-    }
-    let (texel, depth) = plan.atlas_coords(i, p);
-    let tol = 1e-3;
-    let r = s.rect;
-    let inside = texel.x >= f64::from(r.x) - tol
-        && texel.x <= f64::from(r.x + r.w) + tol
-        && texel.y >= f64::from(r.y) - tol
-        && texel.y <= f64::from(r.y + r.h) + tol;
-    if !inside {
-        return Err(format!(
-            "{p} selects {} but maps to texel {texel} outside {r:?}",
-            s.region.label()
-        ));
-    }
-    if !(-1e-9..=1.0 + 1e-9).contains(&depth) {
-        return Err(format!("{p} in {}: depth {depth}", s.region.label()));
-    }
-    Ok(())
+    plan.check_point(p, scale)
 }
 
 /// Rectangles are disjoint and inside the atlas.

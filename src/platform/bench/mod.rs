@@ -17,7 +17,9 @@ use clap::Args;
 use serde::Serialize;
 
 use super::headless::{Gpu, Target, read_measure_image, render_frame};
-use crate::math::{Camera, Fit, Light, Method, MethodSettings, build_plan, build_plan_visible};
+use crate::math::{
+    Camera, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan, build_plan_visible,
+};
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
 use crate::scene::{Scene, SceneKind};
@@ -57,19 +59,39 @@ pub struct BenchArgs {
     pub motion: bool,
 }
 
-/// Misclassified fraction of the lit-facing pixels of the last measured frame: pixels whose
-/// shadow-map visibility (< 0.5 = shadowed) differs from exact ray casting. `scale` is the ray
-/// offset's length scale (world units).
+/// What the ray-cast ground truth says of the last measured frame (see [`misclassified`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GroundTruth {
+    /// Fraction of the lit-facing pixels whose shadow-map visibility (< 0.5 = shadowed)
+    /// differs from exact ray casting.
+    pub misclassified: f64,
+    /// Fraction of the drawn pixels whose ray-cast surface point the plan does not shadow
+    /// correctly ([`crate::math::ShadowPlan::check_point`]: no subdivision, two, or outside
+    /// its rectangle or depth range); 0 for a sound plan.
+    pub uncovered: f64,
+    /// The first such failure, for the report.
+    pub first_uncovered: Option<String>,
+}
+
+/// The ground truth of the last measured frame, drawn with `plan`: every pixel's surface ray
+/// cast from the eye, checked against the plan's coverage and, where it faces the light, its
+/// shadow ray against the map's class. `scale` is the ray offset's length scale (world
+/// units); the coverage check's is `scene_size`.
+#[allow(clippy::too_many_arguments)]
 pub fn misclassified(
     gpu: &Gpu,
     renderer: &Renderer,
     rc: &Raycaster,
     cam: &Camera,
     light: &Light,
+    plan: &ShadowPlan,
     scale: f64,
-) -> Result<f64, String> {
+    scene_size: f64,
+) -> Result<GroundTruth, String> {
     let (w, h, px) = read_measure_image(gpu, renderer)?;
     let (mut wrong, mut total) = (0usize, 0usize);
+    let (mut uncovered, mut hits) = (0usize, 0usize);
+    let mut first_uncovered = None;
     for y in 0..h {
         for x in 0..w {
             let s = px[(y * w + x) as usize];
@@ -82,6 +104,11 @@ pub fn misclassified(
             let Some(hit) = rc.primary(cam.position, dir) else {
                 continue;
             };
+            hits += 1;
+            if let Err(e) = plan.check_point(hit.position, scene_size) {
+                uncovered += 1;
+                first_uncovered.get_or_insert(e);
+            }
             if hit.normal.dot(-light.direction) <= 0.05 {
                 continue;
             }
@@ -92,10 +119,11 @@ pub fn misclassified(
             );
         }
     }
-    Ok(if total == 0 {
-        0.0
-    } else {
-        wrong as f64 / total as f64
+    let fraction = |n: usize, of: usize| if of == 0 { 0.0 } else { n as f64 / of as f64 };
+    Ok(GroundTruth {
+        misclassified: fraction(wrong, total),
+        uncovered: fraction(uncovered, hits),
+        first_uncovered,
     })
 }
 
@@ -268,7 +296,16 @@ fn measure_one(
     let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &measured)?;
     let e = f.error.unwrap_or_default();
     let error_ms = f.pass_times.and_then(|t| t.error_ms);
-    let mis = misclassified(gpu, renderer, rc, cam, light, scale)?;
+    let truth = misclassified(
+        gpu,
+        renderer,
+        rc,
+        cam,
+        light,
+        &plan,
+        scale,
+        scene.bounds.diagonal(),
+    )?;
     let stats = stats.unwrap_or_default();
     let (k, xi) = match settings.method {
         Method::Ssm => (Some(settings.k), Some(settings.xi)),
@@ -307,7 +344,8 @@ fn measure_one(
         predicted_max_m_paper: plan.predicted_max_m_paper,
         kept_k: plan.choice.kept_k,
         uniform_fallback: plan.choice.uniform_fallback,
-        misclassified: mis,
+        misclassified: truth.misclassified,
+        uncovered: truth.uncovered,
         shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
         main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),
         error_ms,
@@ -473,6 +511,30 @@ fn label(r: &Record) -> String {
     s
 }
 
+/// The report's coverage line: in how many configurations every drawn pixel's surface point
+/// was one the plan shadows ([`crate::math::ShadowPlan::check_point`]), and the worst where not.
+fn coverage(records: &[Record]) -> String {
+    let bad: Vec<&Record> = records.iter().filter(|r| r.uncovered > 0.0).collect();
+    let mut md = format!(
+        "Coverage (ground truth): in {} of {} configurations every drawn pixel's ray-cast surface point selects one subdivision and maps inside its rectangle and depth range.\n",
+        records.len() - bad.len(),
+        records.len()
+    );
+    if let Some(w) = bad
+        .iter()
+        .max_by(|a, b| a.uncovered.total_cmp(&b.uncovered))
+    {
+        md += &format!(
+            "Worst: {} {} at {} degrees, {:.4}% of the pixels uncovered.\n",
+            w.scene,
+            label(w),
+            w.light_view_angle_deg,
+            100.0 * w.uncovered
+        );
+    }
+    md + "\n"
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map_or("n/a".into(), |x| format!("{x:.2}"))
 }
@@ -502,6 +564,7 @@ fn report(
     };
     md += "m = shadow texel size / pixel beam width, measured per visible pixel on the GPU. The texel's size is its largest extent: the longest one-texel step in any direction in the plane perpendicular to the light (the largest singular value of the texel parallelogram; `src/math/error.rs`). The paper's measure, the texel beam's width across each atlas axis (the parallelogram's heights, the worse of the two), equals it where texels are not sheared and is reported beside it (`*_paper` in bench.json). Percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median). Every method runs with `adaptive` on: splits that do not lower the predicted maximum are left out, and the uniform map replaces a method where it is predicted better; `k` is the most splits allowed and `kept` what was built.\n\n";
 
+    md += &coverage(records);
     md += "## Headline: SSM against the best of all other methods\n\n";
     md += &headline(records);
     md += "\n## Each method at its default and at its best\n\n";

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use plotters::prelude::*;
+use serde::Serialize;
 
 use super::record::{MotionRecord, Record};
 use crate::math::Method;
@@ -38,17 +39,54 @@ fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
 
 type DynError = Box<dyn std::error::Error>;
 
-/// Writes the four plots into `dir`.
+/// What one plot drew, written beside the plots as `plots.json` so a test can check a plot's
+/// content against `bench.json` without reading pixels.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct PlotSummary {
+    /// The PNG's file name.
+    pub file: String,
+    /// Panels drawn.
+    pub panels: usize,
+    /// Each series (a method, in legend order) and the points drawn for it, all panels
+    /// together.
+    pub series: Vec<(String, usize)>,
+}
+
+impl PlotSummary {
+    fn new(file: &str) -> Self {
+        Self {
+            file: file.to_string(),
+            panels: 1,
+            ..Default::default()
+        }
+    }
+
+    /// Counts `points` more points of the series `name`.
+    fn add(&mut self, name: &str, points: usize) {
+        match self.series.iter_mut().find(|(n, _)| n == name) {
+            Some((_, p)) => *p += points,
+            None => self.series.push((name.to_string(), points)),
+        }
+    }
+}
+
+/// Writes the four plots into `dir`, and what each drew as `plots.json`.
 pub fn write_all(dir: &Path, records: &[Record]) -> Result<(), DynError> {
     let _ = plotters::style::register_font(
         "sans-serif",
         FontStyle::Normal,
         epaint_default_fonts::UBUNTU_LIGHT,
     );
-    error_vs_time(&dir.join("error_vs_time.png"), records)?;
-    max_m_vs_angle(&dir.join("max_m_vs_angle.png"), records)?;
-    measured_vs_predicted(&dir.join("measured_vs_predicted.png"), records)?;
-    misclassified_vs_max_m(&dir.join("misclassified_vs_max_m.png"), records)?;
+    let summaries = [
+        error_vs_time(dir, records)?,
+        max_m_vs_angle(dir, records)?,
+        measured_vs_predicted(dir, records)?,
+        misclassified_vs_max_m(dir, records)?,
+    ];
+    std::fs::write(
+        dir.join("plots.json"),
+        serde_json::to_string_pretty(&summaries)?,
+    )?;
     Ok(())
 }
 
@@ -93,7 +131,9 @@ fn plot_atlas(records: &[Record]) -> u32 {
 /// Max m against frame time, one panel per scene and light-view angle, one point per method
 /// setting, with each method's Pareto front (the settings no other setting of the same method
 /// beats in both).
-fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
+fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
+    let mut summary = PlotSummary::new("error_vs_time.png");
+    let path = &dir.join(&summary.file);
     let atlas = plot_atlas(records);
     let rs: Vec<&Record> = records.iter().filter(|r| r.atlas == atlas).collect();
     let mut scenes: Vec<&str> = rs.iter().map(|r| r.scene).collect();
@@ -111,6 +151,7 @@ fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
         ("sans-serif", 20),
     )?;
     let panels = root.split_evenly((rows, cols));
+    summary.panels = scenes.len() * angles.len();
     for (i, scene) in scenes.iter().enumerate() {
         for (j, &angle) in angles.iter().enumerate() {
             let cell: Vec<&&Record> = rs
@@ -144,6 +185,7 @@ fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
                 if pts.is_empty() {
                     continue;
                 }
+                summary.add(m.name(), pts.len());
                 let series =
                     chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
                 if i == 0 && j == 0 {
@@ -164,10 +206,12 @@ fn error_vs_time(path: &Path, records: &[Record]) -> Result<(), DynError> {
         }
     }
     root.present()?;
-    Ok(())
+    Ok(summary)
 }
 
-fn max_m_vs_angle(path: &Path, records: &[Record]) -> Result<(), DynError> {
+fn max_m_vs_angle(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
+    let mut summary = PlotSummary::new("max_m_vs_angle.png");
+    let path = &dir.join(&summary.file);
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     let atlas = records.iter().map(|r| r.atlas).max().unwrap_or(0);
@@ -219,6 +263,10 @@ fn max_m_vs_angle(path: &Path, records: &[Record]) -> Result<(), DynError> {
                 })
             })
             .collect();
+        if line.is_empty() {
+            continue; // no legend entry for a method the sweep left out
+        }
+        summary.add(m.name(), line.len());
         chart
             .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
             .label(m.name())
@@ -231,10 +279,12 @@ fn max_m_vs_angle(path: &Path, records: &[Record]) -> Result<(), DynError> {
         .border_style(BLACK)
         .draw()?;
     root.present()?;
-    Ok(())
+    Ok(summary)
 }
 
-fn measured_vs_predicted(path: &Path, records: &[Record]) -> Result<(), DynError> {
+fn measured_vs_predicted(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
+    let mut summary = PlotSummary::new("measured_vs_predicted.png");
+    let path = &dir.join(&summary.file);
     let root = BitMapBackend::new(path, (800, 700)).into_drawing_area();
     root.fill(&WHITE)?;
     let (lo, hi) = bounds(records.iter().flat_map(|r| [r.max_m, r.predicted_max_m]));
@@ -255,11 +305,17 @@ fn measured_vs_predicted(path: &Path, records: &[Record]) -> Result<(), DynError
     chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.5)))?;
     for m in Method::ALL {
         let c = color(m);
+        let rs: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.method == m && r.max_m > 0.0)
+            .collect();
+        if rs.is_empty() {
+            continue;
+        }
+        summary.add(m.name(), rs.len());
         chart
             .draw_series(
-                records
-                    .iter()
-                    .filter(|r| r.method == m && r.max_m > 0.0)
+                rs.iter()
                     .map(|r| Circle::new((r.predicted_max_m, r.max_m), 4, c.filled())),
             )?
             .label(m.name())
@@ -271,10 +327,12 @@ fn measured_vs_predicted(path: &Path, records: &[Record]) -> Result<(), DynError
         .border_style(BLACK)
         .draw()?;
     root.present()?;
-    Ok(())
+    Ok(summary)
 }
 
-fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynError> {
+fn misclassified_vs_max_m(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
+    let mut summary = PlotSummary::new("misclassified_vs_max_m.png");
+    let path = &dir.join(&summary.file);
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     let (x0, x1) = bounds(records.iter().map(|r| r.max_m));
@@ -296,11 +354,17 @@ fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynErro
         .draw()?;
     for m in Method::ALL {
         let c = color(m);
+        let rs: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.method == m && r.max_m > 0.0)
+            .collect();
+        if rs.is_empty() {
+            continue;
+        }
+        summary.add(m.name(), rs.len());
         chart
             .draw_series(
-                records
-                    .iter()
-                    .filter(|r| r.method == m && r.max_m > 0.0)
+                rs.iter()
                     .map(|r| Circle::new((r.max_m, 100.0 * r.misclassified), 4, c.filled())),
             )?
             .label(m.name())
@@ -312,7 +376,7 @@ fn misclassified_vs_max_m(path: &Path, records: &[Record]) -> Result<(), DynErro
         .border_style(BLACK)
         .draw()?;
     root.present()?;
-    Ok(())
+    Ok(summary)
 }
 
 /// Shimmer against sharpness, one panel per path: each run's mean flip rate (percent of the
