@@ -83,7 +83,7 @@ fn frame_and_subdivision_structs_match_rust() {
     let (size, members) = layout(&module, "Frame");
     assert_eq!(size as usize, size_of::<FrameUniform>(), "Frame size");
     let rust = [
-        ("clip_from_world", offset_of!(FrameUniform, clip_from_world)),
+        ("clip_from_rel", offset_of!(FrameUniform, clip_from_rel)),
         ("camera_pos", offset_of!(FrameUniform, camera_pos)),
         ("camera_fwd", offset_of!(FrameUniform, camera_fwd)),
         ("light_dir", offset_of!(FrameUniform, light_dir)),
@@ -104,8 +104,8 @@ fn frame_and_subdivision_structs_match_rust() {
     );
     let rust = [
         (
-            "clip_from_world",
-            offset_of!(SubdivisionUniform, clip_from_world),
+            "clip_from_rel",
+            offset_of!(SubdivisionUniform, clip_from_rel),
         ),
         ("planes", offset_of!(SubdivisionUniform, planes)),
         ("rect", offset_of!(SubdivisionUniform, rect)),

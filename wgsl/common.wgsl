@@ -12,7 +12,7 @@ const MAX_SUBDIVISIONS: u32 = 32u;
 // Per frame. Must match `FrameUniform` in src/render/gpu.rs.
 struct Frame {
     // Camera clip from eye-relative space.
-    clip_from_world: mat4x4<f32>,
+    clip_from_rel: mat4x4<f32>,
     // xyz: eye position in world space (subtracted from vertex positions); w: pixel beam width
     // per unit of view depth, 2 tan(fov_y / 2) / height.
     camera_pos: vec4<f32>,
@@ -31,7 +31,7 @@ struct Frame {
 // One subdivision of the shadow plan. Must match `SubdivisionUniform` in src/render/gpu.rs.
 struct Subdivision {
     // Atlas clip from eye-relative space.
-    clip_from_world: mat4x4<f32>,
+    clip_from_rel: mat4x4<f32>,
     // Selection half-spaces in eye-relative space: inside where dot(n, p) + d >= 0 for all four.
     planes: array<vec4<f32>, 4>,
     // Atlas rectangle in texels: x, y, width, height.

@@ -64,7 +64,7 @@ struct Tap {
 fn tap(i: u32, l: Lookup, dx: i32, dy: i32) -> Tap {
     let step = l.vx * f32(dx) + l.vy * f32(dy);
     let r = l.q + step + l.d * (dot(l.n, step) * l.along_light);
-    let clip = subdivisions[i].clip_from_world * vec4<f32>(r, 1.0);
+    let clip = subdivisions[i].clip_from_rel * vec4<f32>(r, 1.0);
     let ndc = clip.xy / clip.w;
     let texel_xy = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - 0.5 * ndc.y) * frame.atlas.x;
     let inside = all(texel_xy >= l.lo - vec2<f32>(0.5)) && all(texel_xy <= l.hi + vec2<f32>(0.5));

@@ -18,8 +18,8 @@ override SHADOWS: bool = true;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
-    // Eye-relative position.
-    @location(0) world: vec3<f32>,
+    // Eye-relative position (world minus the eye, see wgsl/common.wgsl).
+    @location(0) rel: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec3<f32>,
 }
@@ -32,8 +32,8 @@ fn vs_main(
 ) -> VertexOut {
     var out: VertexOut;
     // Eye-relative position (see wgsl/common.wgsl).
-    out.world = position - frame.camera_pos.xyz;
-    out.clip = frame.clip_from_world * vec4<f32>(out.world, 1.0);
+    out.rel = position - frame.camera_pos.xyz;
+    out.clip = frame.clip_from_rel * vec4<f32>(out.rel, 1.0);
     out.normal = normal;
     out.color = color;
     return out;
@@ -74,9 +74,9 @@ fn shade(in: VertexOut) -> Shaded {
     let diffuse = max(dot(n, to_light), 0.0);
     let count = frame.counts.x;
     // Texel coordinates and their screen derivatives, in uniform control flow.
-    let i = select_subdivision(in.world, count);
-    let m_sub = subdivisions[i].clip_from_world;
-    let c = m_sub * vec4<f32>(in.world, 1.0);
+    let i = select_subdivision(in.rel, count);
+    let m_sub = subdivisions[i].clip_from_rel;
+    let c = m_sub * vec4<f32>(in.rel, 1.0);
     let texel_xy = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
     let dx = dpdx(texel_xy);
     let dy = dpdy(texel_xy);
@@ -86,11 +86,11 @@ fn shade(in: VertexOut) -> Shaded {
     var m_paper = 0.0;
     var m_image = 0.0;
     if (count > 0u) {
-        let grads = texel_gradients(m_sub, in.world, frame.atlas.x);
+        let grads = texel_gradients(m_sub, in.rel, frame.atlas.x);
         if (SHADOWS && diffuse > 0.0) {
-            vis = visibility(i, in.world, n, to_light, grads);
+            vis = visibility(i, in.rel, n, to_light, grads);
         }
-        let depth = dot(in.world, frame.camera_fwd.xyz);
+        let depth = dot(in.rel, frame.camera_fwd.xyz);
         let widths = texel_widths(grads);
         let pixel = max(depth * frame.camera_pos.w, 1e-30);
         m = texel_extent(grads) / pixel;

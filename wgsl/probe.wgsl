@@ -45,7 +45,7 @@ fn linear_depth(z_ndc: f32) -> f32 {
 
 // Whether eye-relative point p is in the camera's image and not hidden behind what was drawn.
 fn seen(p: vec3<f32>) -> bool {
-    let c = frame.clip_from_world * vec4<f32>(p, 1.0);
+    let c = frame.clip_from_rel * vec4<f32>(p, 1.0);
     if (c.w <= 0.0) {
         return false;
     }
@@ -82,7 +82,7 @@ fn classify(world: vec3<f32>, n: vec3<f32>) -> Class {
         return Class(1u, 1.0);
     }
     let i = select_subdivision(p, count);
-    let g = texel_gradients(subdivisions[i].clip_from_world, p, frame.atlas.x);
+    let g = texel_gradients(subdivisions[i].clip_from_rel, p, frame.atlas.x);
     let l = lookup_at(i, p, n, to_light, g);
     let t = tap(i, l, 0, 0);
     let lit = textureSampleCompareLevel(atlas_depth, atlas_nearest, t.texel * frame.atlas.y, t.depth);

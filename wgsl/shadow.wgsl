@@ -9,7 +9,7 @@
 // Must match `ShadowDrawUniform` in src/render/gpu.rs.
 struct ShadowDraw {
     // Atlas clip from eye-relative space (see wgsl/common.wgsl).
-    clip_from_world: mat4x4<f32>,
+    clip_from_rel: mat4x4<f32>,
     // xyz: the eye position subtracted from vertex positions.
     origin: vec4<f32>,
 }
@@ -24,7 +24,7 @@ struct ShadowOut {
 
 @vertex
 fn vs_shadow(@location(0) position: vec3<f32>) -> ShadowOut {
-    let clip = draw.clip_from_world * vec4<f32>(position - draw.origin.xyz, 1.0);
+    let clip = draw.clip_from_rel * vec4<f32>(position - draw.origin.xyz, 1.0);
     var out: ShadowOut;
     out.clip = vec4<f32>(clip.xy, 0.5 * clip.w, clip.w);
     out.depth = clip.z;

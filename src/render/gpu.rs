@@ -12,7 +12,7 @@ pub const MAX_SUBDIVISIONS: usize = 32;
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FrameUniform {
     /// Camera clip from eye-relative space.
-    pub clip_from_world: [[f32; 4]; 4],
+    pub clip_from_rel: [[f32; 4]; 4],
     /// xyz eye position, w pixel beam width per unit view depth.
     pub camera_pos: [f32; 4],
     /// xyz view direction, w ambient.
@@ -32,7 +32,7 @@ pub struct FrameUniform {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct SubdivisionUniform {
     /// Atlas clip from eye-relative space.
-    pub clip_from_world: [[f32; 4]; 4],
+    pub clip_from_rel: [[f32; 4]; 4],
     /// Selection half-spaces in eye-relative space.
     pub planes: [[f32; 4]; 4],
     /// Atlas rectangle x, y, w, h in texels.
@@ -49,7 +49,7 @@ pub struct SubdivisionUniform {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct ShadowDrawUniform {
     /// Atlas clip from eye-relative space of the subdivision being drawn.
-    pub clip_from_world: [[f32; 4]; 4],
+    pub clip_from_rel: [[f32; 4]; 4],
     /// xyz: the eye position subtracted from vertex positions.
     pub origin: [f32; 4],
 }

@@ -50,7 +50,7 @@ impl FrameUniform {
         let (e, cam) = (eye.origin, &eye.cam);
         let v3 = |v: DVec3, w: f32| [v.x as f32, v.y as f32, v.z as f32, w];
         Self {
-            clip_from_world: gpu::mat4_f32(&eye.clip_from_rel),
+            clip_from_rel: gpu::mat4_f32(&eye.clip_from_rel),
             camera_pos: v3(e, (2.0 * cam.tan_half_fov_y() / cam.height_px) as f32),
             camera_fwd: v3(cam.forward, settings.ambient),
             light_dir: v3(plan.light_dir, 0.0),
@@ -90,7 +90,7 @@ pub(crate) fn subdivision_uniforms(
         });
         let clip_from_rel = gpu::mat4_f32(&(s.clip_from_world * world_from_rel));
         data[i] = SubdivisionUniform {
-            clip_from_world: clip_from_rel,
+            clip_from_rel,
             planes,
             rect: [
                 s.rect.x as f32,
@@ -102,7 +102,7 @@ pub(crate) fn subdivision_uniforms(
             group: [group_end(subs, i) as u32, 0, 0, 0],
         };
         draws.push(ShadowDrawUniform {
-            clip_from_world: clip_from_rel,
+            clip_from_rel,
             origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
         });
     }

@@ -1,0 +1,193 @@
+//! One configuration of the sweep measured: its plan timed, its frames timed, one measured
+//! frame's error statistics, and the ray-cast ground truth (misclassified and uncovered
+//! pixels).
+
+use std::time::Instant;
+
+use super::record::Record;
+use super::sweep::{Sweep, median, range};
+use crate::math::{Camera, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_visible};
+use crate::platform::headless::{Gpu, Target, read_measure_image, render_frame};
+use crate::render::{GpuScene, RenderSettings, Renderer};
+use crate::scene::Scene;
+use crate::scene::raycast::Raycaster;
+
+/// What the ray-cast ground truth says of the last measured frame (see [`misclassified`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GroundTruth {
+    /// Fraction of the lit-facing pixels whose shadow-map visibility (< 0.5 = shadowed)
+    /// differs from exact ray casting.
+    pub misclassified: f64,
+    /// Fraction of the drawn pixels whose ray-cast surface point the plan does not shadow
+    /// correctly ([`crate::math::ShadowPlan::check_point`]: no subdivision, two, or outside
+    /// its rectangle or depth range); 0 for a sound plan.
+    pub uncovered: f64,
+    /// The first such failure, for the report.
+    pub first_uncovered: Option<String>,
+}
+
+/// The ground truth of the last measured frame, drawn with `plan`: every pixel's surface ray
+/// cast from the eye, checked against the plan's coverage and, where it faces the light, its
+/// shadow ray against the map's class. `scale` is the ray offset's length scale (world
+/// units); the coverage check's is `scene_size`.
+#[allow(clippy::too_many_arguments)]
+pub fn misclassified(
+    gpu: &Gpu,
+    renderer: &Renderer,
+    rc: &Raycaster,
+    cam: &Camera,
+    light: &Light,
+    plan: &ShadowPlan,
+    scale: f64,
+    scene_size: f64,
+) -> Result<GroundTruth, String> {
+    let (w, h, px) = read_measure_image(gpu, renderer)?;
+    let (mut wrong, mut total) = (0usize, 0usize);
+    let (mut uncovered, mut hits) = (0usize, 0usize);
+    let mut first_uncovered = None;
+    for y in 0..h {
+        for x in 0..w {
+            let s = px[(y * w + x) as usize];
+            if !s.drawn {
+                continue;
+            }
+            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
+            let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
+            let Some(hit) = rc.primary(cam.position, dir) else {
+                continue;
+            };
+            hits += 1;
+            if let Err(e) = plan.check_point(hit.position, scene_size) {
+                uncovered += 1;
+                first_uncovered.get_or_insert(e);
+            }
+            if hit.normal.dot(-light.direction) <= 0.05 {
+                continue;
+            }
+            total += 1;
+            wrong += usize::from(
+                (s.visibility < 0.5)
+                    != rc.shadowed(hit.position, hit.normal, light.direction, scale),
+            );
+        }
+    }
+    let fraction = |n: usize, of: usize| if of == 0 { 0.0 } else { n as f64 / of as f64 };
+    Ok(GroundTruth {
+        misclassified: fraction(wrong, total),
+        uncovered: fraction(uncovered, hits),
+        first_uncovered,
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn measure_one(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    scene: &Scene,
+    gpu_scene: &GpuScene,
+    rc: &Raycaster,
+    scale: f64,
+    cam: &Camera,
+    light: &Light,
+    visible: Option<(f64, f64)>,
+    angle: f64,
+    settings: MethodSettings,
+    sw: &Sweep,
+) -> Result<Record, String> {
+    let mut plan_us = Vec::new();
+    let mut plan = None;
+    for _ in 0..sw.frames.max(1) {
+        let t = Instant::now();
+        plan = Some(
+            build_plan_visible(cam, light, Some(&scene.bounds), visible, &settings)
+                .map_err(|e| e.to_string())?,
+        );
+        plan_us.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    let Some(plan) = plan else {
+        return Err("no plan".into());
+    };
+    let rs = RenderSettings::default();
+    let (mut frame_ms, mut shadow_ms, mut main_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut stats = None;
+    for i in 0..sw.warmup + sw.frames {
+        let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &rs)?;
+        if i >= sw.warmup {
+            frame_ms.push(f.frame_ms);
+            if let Some(t) = f.pass_times {
+                shadow_ms.push(t.shadow_ms);
+                main_ms.push(t.main_ms);
+            }
+        }
+        stats = Some(f.stats);
+    }
+    let measured = RenderSettings {
+        measure: true,
+        ..rs
+    };
+    let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &measured)?;
+    let e = f.error.unwrap_or_default();
+    let error_ms = f.pass_times.and_then(|t| t.error_ms);
+    let truth = misclassified(
+        gpu,
+        renderer,
+        rc,
+        cam,
+        light,
+        &plan,
+        scale,
+        scene.bounds.diagonal(),
+    )?;
+    let stats = stats.unwrap_or_default();
+    let (k, xi) = match settings.method {
+        Method::Ssm => (Some(settings.k), Some(settings.xi)),
+        Method::Cascades => (Some(settings.k), None),
+        Method::Lispsm => (None, Some(settings.xi)),
+        _ => (None, None),
+    };
+    Ok(Record {
+        scene: scene.kind.name(),
+        method: settings.method,
+        k,
+        xi,
+        lambda: (settings.method == Method::Cascades).then_some(settings.lambda),
+        tsm_focus: (settings.method == Method::Tsm).then_some(settings.tsm_focus),
+        default: false,
+        atlas: settings.atlas_size,
+        light_view_angle_deg: angle,
+        fit: if visible.is_some() {
+            Fit::Visible
+        } else {
+            Fit::Bounds
+        },
+        near: plan.near,
+        far: plan.far,
+        max_m: e.max_m,
+        mean_m: e.mean_m,
+        p95_m: e.p95_m,
+        p99_m: e.p99_m,
+        frac_m_gt_1: e.frac_m_gt_1,
+        predicted_max_m: plan.predicted_max_m,
+        max_m_paper: e.max_m_paper,
+        mean_m_paper: e.mean_m_paper,
+        p95_m_paper: e.p95_m_paper,
+        p99_m_paper: e.p99_m_paper,
+        frac_m_gt_1_paper: e.frac_m_gt_1_paper,
+        predicted_max_m_paper: plan.predicted_max_m_paper,
+        kept_k: plan.choice.kept_k,
+        uniform_fallback: plan.choice.uniform_fallback,
+        misclassified: truth.misclassified,
+        uncovered: truth.uncovered,
+        shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
+        main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),
+        error_ms,
+        frame_ms: median(&mut frame_ms.clone()),
+        frame_ms_range: range(&frame_ms),
+        shadow_ms_range: (!shadow_ms.is_empty()).then(|| range(&shadow_ms)),
+        plan_us: median(&mut plan_us),
+        subdivisions: plan.subdivisions.len(),
+        overdraw: stats.overdraw,
+    })
+}

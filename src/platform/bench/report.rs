@@ -1,0 +1,309 @@
+//! bench.md: the coverage line, the headline (SSM against the best of all other methods), each
+//! method at its default and best, the rankings per cell, and the stiff cases.
+
+use super::record::Record;
+use super::stability::StabilityCase;
+use super::sweep::Sweep;
+use crate::math::Method;
+
+fn label(r: &Record) -> String {
+    let mut s = r.method.name().to_string();
+    if let Some(k) = r.k {
+        s += &format!(" k<={k}");
+    }
+    if let Some(xi) = r.xi {
+        s += &format!(" xi={xi}");
+    }
+    if let Some(l) = r.lambda {
+        s += &format!(" lambda={l}");
+    }
+    if let Some(f) = r.tsm_focus {
+        s += &format!(" focus={f}");
+    }
+    if r.default {
+        s += " (default)";
+    }
+    s
+}
+
+/// The report's coverage line: in how many configurations every drawn pixel's surface point
+/// was one the plan shadows ([`crate::math::ShadowPlan::check_point`]), and the worst where not.
+fn coverage(records: &[Record]) -> String {
+    let bad: Vec<&Record> = records.iter().filter(|r| r.uncovered > 0.0).collect();
+    let mut md = format!(
+        "Coverage (ground truth): in {} of {} configurations every drawn pixel's ray-cast surface point selects one subdivision and maps inside its rectangle and depth range.\n",
+        records.len() - bad.len(),
+        records.len()
+    );
+    if let Some(w) = bad
+        .iter()
+        .max_by(|a, b| a.uncovered.total_cmp(&b.uncovered))
+    {
+        md += &format!(
+            "Worst: {} {} at {} degrees, {:.4}% of the pixels uncovered.\n",
+            w.scene,
+            label(w),
+            w.light_view_angle_deg,
+            100.0 * w.uncovered
+        );
+    }
+    md + "\n"
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), |x| format!("{x:.2}"))
+}
+
+/// The markdown report.
+pub(super) fn report(
+    records: &[Record],
+    stability: &[StabilityCase],
+    sw: &Sweep,
+    adapter: &str,
+    seconds: f64,
+) -> String {
+    let mut md = String::new();
+    md += "# ssm bench\n\n";
+    md += &format!(
+        "Adapter: {adapter}. Image {}x{}, {} warm-up + {} timed frames per configuration, {} configurations in {seconds:.0} s.\n",
+        sw.size.0,
+        sw.size.1,
+        sw.warmup,
+        sw.frames,
+        records.len()
+    );
+    md += if sw.fit_visible {
+        "Every method's near and far are fitted to the scene bounds and to the depth range of the drawn pixels (widened by 10%, as sample distribution shadow maps do); `--fit bounds` fits to the bounds only.\n"
+    } else {
+        "Every method's near and far are fitted to the scene bounds only (`--fit bounds`).\n"
+    };
+    md += "m = shadow texel size / pixel beam width, measured per visible pixel on the GPU. The texel's size is its largest extent: the longest one-texel step in any direction in the plane perpendicular to the light (the largest singular value of the texel parallelogram; `src/math/error.rs`). The paper's measure, the texel beam's width across each atlas axis (the parallelogram's heights, the worse of the two), equals it where texels are not sheared and is reported beside it (`*_paper` in bench.json). Percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median). Every method runs with `adaptive` on: splits that do not lower the predicted maximum are left out, and the uniform map replaces a method where it is predicted better; `k` is the most splits allowed and `kept` what was built.\n\n";
+
+    md += &coverage(records);
+    md += "## Headline: SSM against the best of all other methods\n\n";
+    md += &headline(records);
+    md += "\n## Each method at its default and at its best\n\n";
+    md += &defaults_and_best(records);
+
+    md += "\n## Methods ranked by max m\n";
+    let mut keys: Vec<(&str, u64, u32)> = records
+        .iter()
+        .map(|r| (r.scene, r.light_view_angle_deg.to_bits(), r.atlas))
+        .collect();
+    keys.dedup();
+    keys.sort();
+    keys.dedup();
+    for (scene, angle_bits, atlas) in keys {
+        let angle = f64::from_bits(angle_bits);
+        let mut rs: Vec<&Record> = records
+            .iter()
+            .filter(|r| {
+                r.scene == scene
+                    && r.light_view_angle_deg.to_bits() == angle_bits
+                    && r.atlas == atlas
+            })
+            .collect();
+        rs.sort_by(|a, b| a.max_m.total_cmp(&b.max_m));
+        md += &format!("\n### {scene}, light-view angle {angle} deg, atlas {atlas}\n\n");
+        md += "| method | max m | max m paper | p95 m | mean m | m>1 | predicted | kept | misclassified | shadow ms | main ms | error ms | frame ms | plan us | subdivisions | overdraw |\n";
+        md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        for r in rs {
+            md += &format!(
+                "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1}% | {:.3} | {} | {:.2}% | {} | {} | {} | {:.2} | {:.0} | {} | {:.2} |\n",
+                label(r),
+                r.max_m,
+                r.max_m_paper,
+                r.p95_m,
+                r.mean_m,
+                100.0 * r.frac_m_gt_1,
+                r.predicted_max_m,
+                if r.uniform_fallback {
+                    "uniform".to_string()
+                } else {
+                    r.kept_k.to_string()
+                },
+                100.0 * r.misclassified,
+                opt(r.shadow_ms),
+                opt(r.main_ms),
+                opt(r.error_ms),
+                r.frame_ms,
+                r.plan_us,
+                r.subdivisions,
+                r.overdraw
+            );
+        }
+    }
+
+    md += "\n## Stability\n\nEvery stiff case rendered end to end on `boxes` (k = 3, atlas 1024).\n\n";
+    md += "| case | method | finite | coverage | not blank | max m | predicted |\n|---|---|---|---|---|---|---|\n";
+    for c in stability {
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} |\n",
+            c.name, c.method, c.finite, c.coverage, c.not_blank, c.max_m, c.predicted_max_m
+        );
+    }
+    let held = stability
+        .iter()
+        .all(|c| c.finite && c.coverage && c.not_blank);
+    md += &format!(
+        "\n{}\n",
+        if held {
+            "Held in every case: finite output, coverage, no blank or fully shadowed frame."
+                .to_string()
+        } else {
+            let bad: Vec<String> = stability
+                .iter()
+                .filter(|c| !(c.finite && c.coverage && c.not_blank))
+                .map(|c| format!("{} / {}", c.name, c.method))
+                .collect();
+            format!("Did not hold in: {}.", bad.join("; "))
+        }
+    );
+    md
+}
+
+/// One (scene, light-view angle, atlas) cell of the sweep and its records.
+type Cell<'a> = ((&'static str, f64, u32), Vec<&'a Record>);
+
+/// The sweep's cells, in order of first appearance.
+fn cells(records: &[Record]) -> Vec<Cell<'_>> {
+    let mut out: Vec<Cell<'_>> = Vec::new();
+    for r in records {
+        let key = (r.scene, r.light_view_angle_deg, r.atlas);
+        match out.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, rs)) => rs.push(r),
+            None => out.push((key, vec![r])),
+        }
+    }
+    out
+}
+
+/// The record of `method` with the lowest `measure` among those `keep` accepts.
+fn best_by<'a>(
+    rs: &[&'a Record],
+    keep: &dyn Fn(&Record) -> bool,
+    measure: &dyn Fn(&Record) -> f64,
+) -> Option<&'a Record> {
+    rs.iter()
+        .copied()
+        .filter(|r| keep(r))
+        .min_by(|a, b| measure(a).total_cmp(&measure(b)))
+}
+
+/// The headline: SSM at its default and at its best against the best of *all* other methods at
+/// their best (uniform and cascades included), at equal atlas texels, by the texel's largest
+/// extent and, beside it, by the paper's per-axis measure; then every method at its default and
+/// its best.
+fn headline(records: &[Record]) -> String {
+    let mut md = String::from(
+        "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep) over SSM's, at SSM's default (k <= 3, xi 0) and at its best setting. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure.\n\n",
+    );
+    md += "| scene | angle | atlas | ssm default (subdivisions) | ssm best (setting, subdivisions) | best other (setting, subdivisions) | ratio default | ratio best |\n|---|---|---|---|---|---|---|---|\n";
+    let full = |r: &Record| r.max_m;
+    let paper = |r: &Record| r.max_m_paper;
+    let mut ratios = Vec::new();
+    for ((scene, angle, atlas), rs) in cells(records) {
+        let is_ssm = |r: &Record| r.method == Method::Ssm;
+        let ssm_default = |r: &Record| r.method == Method::Ssm && r.default;
+        let other = |r: &Record| r.method != Method::Ssm;
+        let (Some(sd), Some(sb), Some(ob)) = (
+            best_by(&rs, &ssm_default, &full),
+            best_by(&rs, &is_ssm, &full),
+            best_by(&rs, &other, &full),
+        ) else {
+            continue;
+        };
+        let (sdp, sbp, obp) = (
+            best_by(&rs, &ssm_default, &paper).map_or(f64::NAN, paper),
+            best_by(&rs, &is_ssm, &paper).map_or(f64::NAN, paper),
+            best_by(&rs, &other, &paper).map_or(f64::NAN, paper),
+        );
+        ratios.push((scene, angle, ob.max_m / sd.max_m, ob.max_m / sb.max_m));
+        md += &format!(
+            "| {scene} | {angle} | {atlas} | {:.3} ({}) | {:.3} ({}, {}) | {:.3} ({}, {}) | {:.2}x ({:.2}x) | {:.2}x ({:.2}x) |\n",
+            sd.max_m,
+            sd.subdivisions,
+            sb.max_m,
+            label(sb),
+            sb.subdivisions,
+            ob.max_m,
+            label(ob),
+            ob.subdivisions,
+            ob.max_m / sd.max_m,
+            obp / sdp,
+            ob.max_m / sb.max_m,
+            obp / sbp,
+        );
+    }
+    let losses: Vec<String> = ratios
+        .iter()
+        .filter(|r| r.2 < 1.0)
+        .map(|(s, a, d, _)| format!("{s} at {a} deg ({d:.2}x)"))
+        .collect();
+    md += &format!(
+        "\nSSM at its default loses to the best other method in {} of {} cells{}.\n",
+        losses.len(),
+        ratios.len(),
+        if losses.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", losses.join(", "))
+        }
+    );
+    md += &frame_ratios(records);
+    md
+}
+
+/// Mean frame time of each method's default against the uniform map's, per scene.
+fn frame_ratios(records: &[Record]) -> String {
+    let mut md = String::new();
+    let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
+    scenes.dedup();
+    scenes.sort_unstable();
+    scenes.dedup();
+    for scene in scenes {
+        let frame = |m: Method| {
+            let v: Vec<f64> = records
+                .iter()
+                .filter(|r| r.scene == scene && r.method == m && r.default)
+                .map(|r| r.frame_ms)
+                .collect();
+            v.iter().sum::<f64>() / v.len().max(1) as f64
+        };
+        let u = frame(Method::Uniform);
+        let parts: Vec<String> = Method::ALL[1..]
+            .iter()
+            .map(|&m| format!("{} {:.2}x", m.name(), frame(m) / u))
+            .collect();
+        md += &format!(
+            "- {scene}: mean frame time at the default settings, against uniform's {u:.2} ms: {}\n",
+            parts.join(", ")
+        );
+    }
+    md
+}
+
+/// Each method at its default and at its best setting, per cell.
+fn defaults_and_best(records: &[Record]) -> String {
+    let mut md = String::from(
+        "| scene | angle | atlas | method | default max m | default frame ms | best max m | best setting | best frame ms |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for ((scene, angle, atlas), rs) in cells(records) {
+        for m in Method::ALL {
+            let name = m.name();
+            let d = best_by(&rs, &|r| r.method == m && r.default, &|r| r.max_m);
+            let b = best_by(&rs, &|r| r.method == m, &|r| r.max_m);
+            if let (Some(d), Some(b)) = (d, b) {
+                md += &format!(
+                    "| {scene} | {angle} | {atlas} | {name} | {:.3} | {:.2} | {:.3} | {} | {:.2} |\n",
+                    d.max_m,
+                    d.frame_ms,
+                    b.max_m,
+                    label(b),
+                    b.frame_ms
+                );
+            }
+        }
+    }
+    md
+}
