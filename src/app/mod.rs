@@ -5,7 +5,6 @@
 //! drive it directly. Above `ui` (it fills the panel's figures) and `render`; no egui, no
 //! window.
 
-pub mod report;
 pub mod rig;
 
 use crate::math::{Camera, ShadowPlan, Stabilizer};
@@ -14,7 +13,6 @@ use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
 pub use crate::ui::RigInput;
-pub use report::FrameReport;
 pub use rig::CameraRig;
 
 /// The demo's state from frame to frame.

@@ -148,9 +148,9 @@ impl Stabilizer {
             self.held = None;
             self.range = None;
             self.rebuilds += 1;
-            return super::build_plan_visible(camera, light, bounds, visible_depth, settings);
+            return plan::build_plan_visible(camera, light, bounds, visible_depth, settings);
         }
-        let fresh = super::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
+        let fresh = plan::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
         match settings.method {
             Method::Uniform | Method::Cascades => self.snapped(camera, light, bounds, &fresh),
             _ => self.held_plan(camera, light, bounds, visible_depth, fresh),
@@ -216,7 +216,7 @@ impl Stabilizer {
             let b = wide.near - camera.near;
             (lo + b, (hi + b) * (1.0 + self.params.depth_margin))
         });
-        let plan = super::build_plan_visible(&wide, light, bounds, visible, &fresh.settings)?;
+        let plan = plan::build_plan_visible(&wide, light, bounds, visible, &fresh.settings)?;
         let held = Held {
             camera: Camera {
                 near: plan.near,

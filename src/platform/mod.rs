@@ -8,10 +8,11 @@ pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
+pub mod frame_report;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod label;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod render_cmd;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod serve;

@@ -1,9 +1,10 @@
 //! `ssm render`: one headless frame of a procedural scene to a PNG, with its figures as JSON.
 
 use super::args::{RenderArgs, light_from_angles};
+use super::frame_report::FrameReport;
 use super::headless::{COLOR_FORMAT, Gpu, Target};
 use super::label;
-use crate::app::{App, FrameReport};
+use crate::app::App;
 use crate::math::{Fit, MethodSettings, ShadowPlan};
 use crate::render::{RenderSettings, ViewMode};
 use crate::scene::Scene;

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::App;
+use crate::app::App;
 use crate::math::ShadowPlan;
 
 /// One rectangle of the JSON report.
