@@ -101,10 +101,7 @@ impl FrameReport {
             shadow_ms: f.pass_ms.map(|t| t.0),
             main_ms: f.pass_ms.map(|t| t.1),
             frame_ms: f.frame_ms,
-            #[cfg(not(target_arch = "wasm32"))]
             error: app.error_stats(),
-            #[cfg(target_arch = "wasm32")]
-            error: app.renderer.last_error_stats(),
             plan_us: f.plan_us,
             warnings: app.frame_messages.clone(),
         }

@@ -13,6 +13,7 @@ pub mod frame_report;
 pub mod headless;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod label;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod render_cmd;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod serve;
