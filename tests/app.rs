@@ -22,7 +22,8 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
         &gpu.queue,
         COLOR_FORMAT,
         AppSettings::default(),
-    );
+    )
+    .expect("the app");
     let plan = app
         .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");

@@ -554,7 +554,7 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
         ssm::platform::headless::COLOR_FORMAT,
     );
     let target = Target::new(&gpu.device, w, h);
-    let gs = GpuScene::new(&gpu.device, &s);
+    let gs = GpuScene::new(&gpu.device, &s).expect("scene fits");
     let lit = RenderSettings::default();
     let on = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &lit).expect("frame");
     let off = RenderSettings {

@@ -178,7 +178,8 @@ fn screenshots_match_references() {
         &gpu.queue,
         COLOR_FORMAT,
         AppSettings::default(),
-    );
+    )
+    .expect("the app");
     for case in cases() {
         app.settings.scene = case.kind;
         app.sync_scene(&gpu.device, false);
@@ -341,7 +342,7 @@ fn shadow_of_a_box_lies_where_geometry_says() {
         ssm::platform::headless::COLOR_FORMAT,
     );
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
-    let gpu_scene = GpuScene::new(&gpu.device, &scene);
+    let gpu_scene = GpuScene::new(&gpu.device, &scene).expect("scene fits");
     let camera = scene
         .camera
         .camera(f64::from(WIDTH) / f64::from(HEIGHT), f64::from(HEIGHT));
@@ -458,7 +459,8 @@ fn an_atlas_larger_than_the_device_allows_is_clamped_with_a_warning() {
         &gpu.queue,
         COLOR_FORMAT,
         AppSettings::default(),
-    );
+    )
+    .expect("the app");
     app.renderer.limit_atlas(4096);
     app.settings.method.atlas_size = 16384;
     let plan = app

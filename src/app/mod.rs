@@ -33,6 +33,8 @@ pub struct App {
     pub frame_messages: Vec<String>,
     /// The renderer's statistics of the last frame (what was drawn).
     pub stats: Option<FrameStats>,
+    /// Why the last scene asked for was not loaded, repeated in every frame's messages.
+    scene_message: Option<String>,
     /// The scene kind and detail the scene was built from.
     built: (SceneKind, u32),
     /// Whether the last frame's plan was stable.
@@ -54,13 +56,13 @@ struct Readback {
 
 impl App {
     /// The app with `settings`, its scene built and uploaded, rendering into targets of
-    /// `color_format`.
+    /// `color_format`. Fails only where the scene does not fit the device.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         color_format: wgpu::TextureFormat,
         settings: AppSettings,
-    ) -> Self {
+    ) -> Result<Self, String> {
         let scene = Scene::build(settings.scene, settings.detail);
         Self::with_scene(device, queue, color_format, settings, scene)
     }
@@ -73,9 +75,9 @@ impl App {
         color_format: wgpu::TextureFormat,
         settings: AppSettings,
         scene: Scene,
-    ) -> Self {
-        let gpu_scene = GpuScene::new(device, &scene);
-        Self {
+    ) -> Result<Self, String> {
+        let gpu_scene = GpuScene::new(device, &scene)?;
+        Ok(Self {
             rig: CameraRig::from_scene(&scene),
             built: (settings.scene, settings.detail),
             was_stable: settings.method.stable,
@@ -87,9 +89,10 @@ impl App {
             figures: LiveFigures::default(),
             frame_messages: Vec::new(),
             stats: None,
+            scene_message: None,
             #[cfg(not(target_arch = "wasm32"))]
             readback: Readback::default(),
-        }
+        })
     }
 
     /// Starts over from `settings` (a new URL): the scene rebuilt, the camera at its default.
@@ -106,10 +109,23 @@ impl App {
         }
     }
 
+    /// Builds and uploads the settings' scene; where it does not fit the device, keeps the
+    /// current one (and its settings) and says why in every frame's messages until a scene
+    /// fits.
     fn rebuild_scene(&mut self, device: &wgpu::Device) {
-        self.scene = Scene::build(self.settings.scene, self.settings.detail);
-        self.gpu_scene = GpuScene::new(device, &self.scene);
-        self.built = (self.settings.scene, self.settings.detail);
+        let scene = Scene::build(self.settings.scene, self.settings.detail);
+        match GpuScene::new(device, &scene) {
+            Ok(gpu_scene) => {
+                self.scene = scene;
+                self.gpu_scene = gpu_scene;
+                self.built = (self.settings.scene, self.settings.detail);
+                self.scene_message = None;
+            }
+            Err(e) => {
+                (self.settings.scene, self.settings.detail) = self.built;
+                self.scene_message = Some(format!("{e}; the scene is kept"));
+            }
+        }
         self.stabilizer.reset();
     }
 
@@ -152,6 +168,7 @@ impl App {
         size: (u32, u32),
     ) -> Option<ShadowPlan> {
         self.frame_messages.clear();
+        self.frame_messages.extend(self.scene_message.clone());
         self.stats = None;
         let mut method = self.settings.method;
         if method.stable != self.was_stable {

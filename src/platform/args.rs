@@ -192,7 +192,8 @@ pub struct RenderArgs {
     /// a ground plane, camera and light are added.
     #[arg(long)]
     pub gltf: Option<PathBuf>,
-    /// Scene detail, 0..=10 (plant and statue reach 1M triangles at 10).
+    /// Scene detail, 0..=40: about 1M triangles at 10 (city: 16), 4M at 21 to 35 (see
+    /// `Scene::detail_for`).
     #[arg(long, default_value_t = 0)]
     pub detail: u32,
     /// final, subdivisions, texels, error, atlas or shimmer.

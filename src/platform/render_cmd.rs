@@ -19,7 +19,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     };
     let settings = app_settings(args, &scene, method, render)?;
     let gpu = Gpu::new()?;
-    let mut app = App::with_scene(&gpu.device, &gpu.queue, COLOR_FORMAT, settings, scene);
+    let mut app = App::with_scene(&gpu.device, &gpu.queue, COLOR_FORMAT, settings, scene)?;
     let size = (args.width, args.height);
     let target = Target::new(&gpu.device, size.0, size.1);
     if fit_visible {
@@ -93,8 +93,12 @@ fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), St
             args.width, args.height
         ));
     }
-    if args.detail > 10 {
-        return Err(format!("--detail must be in 0..=10 (got {})", args.detail));
+    if args.detail > Scene::MAX_DETAIL {
+        return Err(format!(
+            "--detail must be in 0..={} (got {})",
+            Scene::MAX_DETAIL,
+            args.detail
+        ));
     }
     Ok((settings, render_settings, fit_visible))
 }

@@ -48,14 +48,14 @@ impl DepthRange {
             wgpu::TextureSampleType::Depth,
             1,
         );
-        let range = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("depth range"),
-            size: 8,
-            usage: wgpu::BufferUsages::STORAGE
+        let range = super::resources::buffer(
+            device,
+            "depth range",
+            8,
+            wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_SRC
                 | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        );
         Self {
             pipeline,
             bgl,

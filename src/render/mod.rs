@@ -17,6 +17,7 @@ pub mod culling;
 pub mod depth_range;
 pub mod error;
 pub mod gpu;
+mod gpu_scene;
 mod pipelines;
 pub mod readback;
 pub mod resources;
@@ -28,11 +29,11 @@ mod uniforms;
 use std::collections::HashMap;
 
 use serde::Serialize;
-use wgpu::util::DeviceExt;
 
 use crate::math::{AtlasRect, Camera, ShadowPlan};
-use crate::scene::{Object, Scene, Vertex};
+use crate::scene::Vertex;
 use gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
+pub use gpu_scene::GpuScene;
 pub use resources::texture_2d;
 pub use settings::{Pcf, RenderSettings, ViewMode};
 use uniforms::EyeFrame;
@@ -54,35 +55,6 @@ pub struct FrameStats {
     pub main_objects: u32,
     /// Atlas side actually used (after clamping to the device).
     pub atlas_size: u32,
-}
-
-/// A scene uploaded to the GPU.
-pub struct GpuScene {
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    /// The scene's objects (index ranges and bounds), for culling.
-    pub objects: Vec<Object>,
-}
-
-impl GpuScene {
-    /// Uploads vertices and indices.
-    pub fn new(device: &wgpu::Device, scene: &Scene) -> Self {
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("scene vertices"),
-            contents: bytemuck::cast_slice(&scene.vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("scene indices"),
-            contents: bytemuck::cast_slice(&scene.indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        Self {
-            vertices,
-            indices,
-            objects: scene.objects.clone(),
-        }
-    }
 }
 
 /// The main pass's pipeline variants: its pipeline constants and whether it writes the
@@ -143,12 +115,12 @@ impl Timestamps {
                     ty: wgpu::QueryType::Timestamp,
                     count: Timestamps::COUNT,
                 }),
-                resolve: device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("timestamp resolve"),
-                    size: 48,
-                    usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
-                }),
+                resolve: resources::buffer(
+                    device,
+                    "timestamp resolve",
+                    48,
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                ),
                 readback: readback::Readback::new(device, "timestamp readback", 48),
                 period_ns: queue.get_timestamp_period(),
                 last: None,
@@ -225,7 +197,8 @@ impl Renderer {
     }
 
     /// The limits to ask of `adapter`: the defaults of its kind (WebGL2's downlevel ones on
-    /// GL) with the largest 2D texture it has, so the atlas can be as large as it allows.
+    /// GL) with the largest 2D texture and buffer it has, so the atlas and the scene can be as
+    /// large as it allows.
     pub fn wanted_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
         let base = if adapter.get_info().backend == wgpu::Backend::Gl {
             wgpu::Limits::downlevel_webgl2_defaults()
@@ -234,6 +207,7 @@ impl Renderer {
         };
         wgpu::Limits {
             max_texture_dimension_2d: adapter.limits().max_texture_dimension_2d,
+            max_buffer_size: adapter.limits().max_buffer_size,
             ..base
         }
     }

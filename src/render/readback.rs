@@ -20,12 +20,12 @@ impl Readback {
     /// A readback buffer of `size` bytes.
     pub fn new(device: &wgpu::Device, label: &str, size: u64) -> Self {
         Self {
-            buffer: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
+            buffer: super::resources::buffer(
+                device,
+                label,
                 size,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }),
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
             state: Arc::default(),
         }
     }

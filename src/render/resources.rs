@@ -1,4 +1,23 @@
-//! Small constructors of GPU resources the passes share.
+//! Small constructors of GPU resources the passes share, and the count of the buffers and
+//! textures created (a frame in steady state creates none: tested in `tests/scale.rs`).
+
+use std::cell::Cell;
+
+thread_local! {
+    static CREATED: Cell<u64> = const { Cell::new(0) };
+}
+
+/// Counts `n` GPU buffers or textures created on this thread. Every creation in `render` goes
+/// through here (the constructors below call it).
+pub(crate) fn count_created(n: u64) {
+    CREATED.with(|c| c.set(c.get() + n));
+}
+
+/// The GPU buffers and textures `render` has created on this thread so far (per thread: each
+/// test counts its own).
+pub fn created() -> u64 {
+    CREATED.with(Cell::get)
+}
 
 /// A compute pipeline of one WGSL module with one bind group: binding 0 a 2D texture of
 /// `texture` sample type, bindings `1..=storage_buffers` read-write storage buffers.
@@ -64,6 +83,7 @@ pub fn texture_2d(
     format: wgpu::TextureFormat,
     usage: wgpu::TextureUsages,
 ) -> (wgpu::Texture, wgpu::TextureView) {
+    count_created(1);
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d {
@@ -89,6 +109,7 @@ pub fn buffer(
     size: u64,
     usage: wgpu::BufferUsages,
 ) -> wgpu::Buffer {
+    count_created(1);
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         size,

@@ -324,11 +324,14 @@ impl Shimmer {
                 std::mem::size_of::<ProbeFrameUniform>() as u64,
                 U::UNIFORM | U::COPY_DST,
             ),
-            probes: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("shimmer probes"),
-                contents,
-                usage: U::STORAGE | U::COPY_DST,
-            }),
+            probes: {
+                super::resources::count_created(1);
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("shimmer probes"),
+                    contents,
+                    usage: U::STORAGE | U::COPY_DST,
+                })
+            },
             state: buf("shimmer state", u64::from(count.max(1)) * 8, U::STORAGE),
             counts: buf(
                 "shimmer counts",

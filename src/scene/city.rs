@@ -197,6 +197,56 @@ fn camera_path() -> (CameraPose, Vec<CameraPose>) {
     (camera, keys)
 }
 
+/// Above this detail the street faces get window frames, finer with every level (the scale
+/// scenes: about 1M triangles at detail 21 and 4M at 37; below it the city is as it was).
+const WINDOW_DETAIL: u32 = 10;
+
+/// Window frames on the street face of a block of `base_h` between `z[0]` and `z[1]`: a window
+/// per 2.5 m bay and storey (every `5 - level`th storey for the first levels), each a grid of
+/// `1 + level` panes a side drawn as thin bars standing 8 cm proud of the wall (they cast the
+/// facade's small shadows). Appends to the open object.
+fn windows(
+    mesh: &mut MeshBuilder,
+    bx: &dyn Fn(f32, f32) -> (f32, f32),
+    x_in: f32,
+    z: [f32; 2],
+    base_h: f32,
+    color: Vec3,
+    level: u32,
+) {
+    const BAY: f32 = 2.5;
+    const BAR: f32 = 0.06;
+    let (w, h) = (1.4f32, 1.8f32);
+    let panes = 1 + level;
+    let (fx0, fx1) = bx(x_in - 0.08, x_in);
+    let bays = ((z[1] - z[0] - 1.0) / BAY).floor().max(0.0) as u32;
+    let storeys = ((base_h - 1.0) / STOREY) as u32;
+    // The first levels frame every fourth, third, then second storey (a gentle start).
+    let every = 5u32.saturating_sub(level).max(1);
+    for s in (0..storeys).step_by(every as usize) {
+        let y0 = s as f32 * STOREY + 0.9;
+        for b in 0..bays {
+            let z0 = z[0] + 0.5 + (b as f32 + 0.5) * BAY - 0.5 * w;
+            for i in 0..=panes {
+                let t = i as f32 / panes as f32;
+                // A vertical bar at z0 + t w and a horizontal one at y0 + t h.
+                let zc = z0 + t * w;
+                mesh.aabox(
+                    Vec3::new(fx0, y0, zc - 0.5 * BAR),
+                    Vec3::new(fx1, y0 + h, zc + 0.5 * BAR),
+                    color,
+                );
+                let yc = y0 + t * h;
+                mesh.aabox(
+                    Vec3::new(fx0, yc - 0.5 * BAR, z0),
+                    Vec3::new(fx1, yc + 0.5 * BAR, z0 + w),
+                    color,
+                );
+            }
+        }
+    }
+}
+
 /// Mostly mid-rise, some low, a few towers: 5 to 60 m.
 fn building_height(rng: &mut Rng) -> f32 {
     let r = rng.unit();
@@ -274,6 +324,9 @@ fn building(
             );
         }
         s += every;
+    }
+    if detail > WINDOW_DETAIL {
+        windows(mesh, &bx, x_in, z, base_h, trim, detail - WINDOW_DETAIL);
     }
     // Roof clutter: plant rooms, vents and a water tank now and then.
     let (rx0, rx1, rz0, rz1, ry) = roof;

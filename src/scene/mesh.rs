@@ -66,6 +66,10 @@ fn basis(w: Vec3) -> (Vec3, Vec3) {
     (u, w.cross(u))
 }
 
+/// The most triangles one object of a generated scene holds (see
+/// [`MeshBuilder::finish_object`]); above every object of the detail-0 scenes.
+pub const MAX_CLUSTER_TRIANGLES: usize = 8192;
+
 impl MeshBuilder {
     /// An empty builder.
     pub fn new() -> Self {
@@ -109,19 +113,26 @@ impl MeshBuilder {
     }
 
     /// Closes the object made of the indices added since the previous call, with the exact
-    /// bounds of the vertices they reference. Returns its position in `objects`, or `None`
-    /// (and adds nothing) when no index was added.
+    /// bounds of the vertices they reference; one larger than [`MAX_CLUSTER_TRIANGLES`] is
+    /// closed as consecutive clusters of at most that many (the generators emit geometry in
+    /// spatial order, rings of a lathe, rows of a grid, so a run of it is compact: the paper's
+    /// clusters, culled per subdivision). Returns the position in `objects` of the first, or
+    /// `None` (and adds nothing) when no index was added.
     pub fn finish_object(&mut self) -> Option<usize> {
-        let start = self.open_start;
-        let end = self.indices.len();
-        let bounds = vertex_bounds_of(&self.vertices, &self.indices[start..end])?;
-        self.objects.push(Object {
-            first_index: start as u32,
-            index_count: (end - start) as u32,
-            bounds,
-        });
+        let (start, end) = (self.open_start, self.indices.len());
+        let first = self.objects.len();
+        for run in (start..end).step_by(3 * MAX_CLUSTER_TRIANGLES) {
+            let run_end = (run + 3 * MAX_CLUSTER_TRIANGLES).min(end);
+            if let Some(bounds) = vertex_bounds_of(&self.vertices, &self.indices[run..run_end]) {
+                self.objects.push(Object {
+                    first_index: run as u32,
+                    index_count: (run_end - run) as u32,
+                    bounds,
+                });
+            }
+        }
         self.open_start = end;
-        Some(self.objects.len() - 1)
+        (self.objects.len() > first).then_some(first)
     }
 
     /// Closes any open object and returns the buffers and objects.

@@ -34,11 +34,37 @@ pub use types::{
     CameraPath, CameraPose, Object, Scene, SceneKind, Vertex, vertex_bounds, vertex_bounds_of,
 };
 
+/// The sizes the scale benchmark measures (`ssm bench --scale`), in triangles.
+pub const SCALE_SIZES: [usize; 3] = [100_000, 1_000_000, 4_000_000];
+
 impl Scene {
+    /// The detail at which `kind` has about `triangles` triangles (within a factor 1.6, tested
+    /// for the [`SCALE_SIZES`]; measured, the generators' growth is not a formula), or `None`
+    /// for a scene without a scale table (boxes, glTF).
+    pub fn detail_for(kind: SceneKind, triangles: usize) -> Option<u32> {
+        // (detail, triangles) measured at the scale sizes and a few between.
+        let table: &[(u32, usize)] = match kind {
+            SceneKind::Plant => &[(0, 37_008), (1, 97_336), (10, 1_139_930), (25, 3_978_955)],
+            SceneKind::Statue => &[(0, 27_692), (2, 115_292), (10, 1_065_692), (21, 3_939_992)],
+            SceneKind::City => &[(0, 17_492), (11, 159_098), (16, 977_348), (34, 4_110_131)],
+            SceneKind::Forest => &[(0, 48_204), (1, 94_976), (10, 983_664), (35, 4_135_540)],
+            SceneKind::Boxes | SceneKind::Gltf => return None,
+        };
+        // The listed size nearest on a log scale.
+        table
+            .iter()
+            .min_by(|a, b| {
+                let d = |n: usize| ((n as f64) / (triangles.max(1) as f64)).ln().abs();
+                d(a.1).total_cmp(&d(b.1))
+            })
+            .map(|&(detail, _)| detail)
+    }
+
     /// Builds a scene. `detail` 0 is the small default used in screenshot tests (at most about
     /// 60k triangles, built in milliseconds); larger values scale the tessellation and object
-    /// counts up, to over a million triangles at 10 for `plant` and `statue`. Clamped to
-    /// `0..=10`.
+    /// counts up: about a million triangles at 10 for `plant`, `statue` and `forest` (16 for
+    /// `city`) and four million at 21 to 35 ([`Scene::detail_for`]). Clamped to
+    /// `0..=`[`Scene::MAX_DETAIL`].
     pub fn build(kind: SceneKind, detail: u32) -> Scene {
         let detail = detail.min(Self::MAX_DETAIL);
         match kind {

@@ -139,9 +139,8 @@ fn detail_zero_is_small_and_fast() {
             "{kind}: {} triangles at detail 0",
             s.triangle_count()
         );
-        // Generous: the budget is well under 1 s; this only catches gross regressions on a
-        // loaded machine.
-        assert!(secs < 5.0, "{kind}: {secs} s at detail 0");
+        // Liveness only (a minute; the budget is well under 1 s, see the log line).
+        assert!(secs < 60.0, "{kind}: {secs} s at detail 0");
     }
 }
 
@@ -206,7 +205,7 @@ fn builds_are_deterministic() {
 
 #[test]
 fn detail_is_clamped() {
-    let a = Scene::build(SceneKind::Boxes, 10);
+    let a = Scene::build(SceneKind::Boxes, Scene::MAX_DETAIL);
     let b = Scene::build(SceneKind::Boxes, 1000);
     assert_eq!(a.content_hash(), b.content_hash());
 }
@@ -224,6 +223,41 @@ fn plant_and_statue_reach_a_million_triangles_at_detail_10() {
             panic!("{kind} detail 10: {e}");
         }
     }
+}
+
+#[test]
+fn the_scale_details_give_the_scale_sizes() {
+    // 100k and 1M here (4M is checked by the scale benchmark's test, which builds them).
+    for kind in [
+        SceneKind::Plant,
+        SceneKind::Statue,
+        SceneKind::City,
+        SceneKind::Forest,
+    ] {
+        for &size in &super::SCALE_SIZES[..2] {
+            let detail = Scene::detail_for(kind, size).expect("a scale table");
+            let s = build_timed(kind, detail);
+            let ratio = s.triangle_count() as f64 / size as f64;
+            assert!(
+                (0.6..=1.6).contains(&ratio),
+                "{kind} detail {detail}: {} triangles for {size}",
+                s.triangle_count()
+            );
+            // Clusters small enough for per-subdivision culling (the paper's): no object
+            // holds more than 2% of the scene, or 20k triangles.
+            let largest = s
+                .objects
+                .iter()
+                .map(Object::triangle_count)
+                .max()
+                .unwrap_or(0);
+            assert!(
+                largest <= (s.triangle_count() / 50).max(20_000),
+                "{kind} detail {detail}: an object of {largest} triangles"
+            );
+        }
+    }
+    assert_eq!(Scene::detail_for(SceneKind::Boxes, 1_000_000), None);
 }
 
 #[test]

@@ -265,7 +265,7 @@ pub struct Scene {
 
 impl Scene {
     /// The largest accepted detail level; larger values are clamped to it.
-    pub const MAX_DETAIL: u32 = 10;
+    pub const MAX_DETAIL: u32 = 40;
 
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {

@@ -10,7 +10,7 @@ pub use settings::{AppSettings, CameraMode};
 
 use crate::math::{AtlasRect, CanonicalFrame, Method, MethodSettings};
 use crate::render::{Pcf, ViewMode};
-use crate::scene::SceneKind;
+use crate::scene::{Scene, SceneKind};
 
 /// One atlas rectangle as the atlas window labels it.
 #[derive(Clone, Debug)]
@@ -136,10 +136,12 @@ fn scene_section(ui: &mut egui::Ui, s: &mut AppSettings, changes: &mut PanelChan
                         }
                     }
                 });
-            if ui
-                .add(egui::Slider::new(&mut s.detail, 0..=10).text("detail"))
-                .changed()
-            {
+            // Up to about a million triangles (the scale table's detail for 1M, 10 without one).
+            let most = Scene::detail_for(s.scene, 1_000_000)
+                .unwrap_or(10)
+                .max(s.detail);
+            let detail = egui::Slider::new(&mut s.detail, 0..=most).text("detail");
+            if ui.add(detail).changed() {
                 changes.scene = true;
             }
 

@@ -3,7 +3,7 @@
 
 use crate::math::{Fit, Layout, Method, MethodSettings};
 use crate::render::{Pcf, RenderSettings, ViewMode};
-use crate::scene::SceneKind;
+use crate::scene::{Scene, SceneKind};
 
 /// How the camera moves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -35,7 +35,8 @@ impl CameraMode {
 pub struct AppSettings {
     /// Which procedural scene.
     pub scene: SceneKind,
-    /// Its detail level, 0..=10.
+    /// Its detail level, 0..=[`Scene::MAX_DETAIL`] (the panel's slider reaches about 1M
+    /// triangles).
     pub detail: u32,
     /// The shadow method and its parameters.
     pub method: MethodSettings,
@@ -155,7 +156,7 @@ impl AppSettings {
                     .parse()
                     .map_err(|e: String| format!("ignored scene: {e}"))?
             }
-            "detail" => self.detail = parse_u32(key, value, 0, 10)?,
+            "detail" => self.detail = parse_u32(key, value, 0, Scene::MAX_DETAIL)?,
             "method" => {
                 m.method = value
                     .parse::<Method>()

@@ -101,7 +101,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     let mut records = Vec::new();
     for scene in &scenes {
-        let gpu_scene = GpuScene::new(&gpu.device, scene);
+        let gpu_scene = GpuScene::new(&gpu.device, scene)?;
         let rc = Raycaster::new(scene);
         let scale = scene.bounds.diagonal() * 1e-3;
         let cam = scene.camera.camera(

@@ -96,7 +96,7 @@ impl WebApp {
             &rs.queue,
             wgpu::TextureFormat::Rgba8Unorm,
             settings,
-        );
+        )?;
         let degraded = app.degraded(info.backend == wgpu::Backend::Gl);
         status(|el| {
             let _ = el.set_attribute("data-backend", &backend);
