@@ -187,6 +187,15 @@ fn faces_without_receivers_get_no_atlas_space() {
             .all(|f| matches!(f, ssm::math::Face::Bottom | ssm::math::Face::Left)),
         "{faces:?}"
     );
+    // The plan says what it left out: the empty faces' subdivisions (both splits of two faces).
+    assert_eq!(all.choice.empty, 0);
+    assert_eq!(
+        clipped.choice.empty as usize,
+        8 - clipped.subdivisions.len(),
+        "{:?}",
+        clipped.choice
+    );
+    assert!(clipped.choice.empty >= 4, "{:?}", clipped.choice);
     // The two remaining faces share the atlas: more texels each than with all four.
     assert!(clipped.subdivisions[0].rect.area() > all.subdivisions[0].rect.area());
     let mut rng = Rng(7);

@@ -243,6 +243,7 @@ impl App {
             .then(|| ui::teach::teaching_data(&plan, &camera));
         f.atlas_size = stats.atlas_size;
         f.rects = ui::rect_infos(&plan);
+        f.left_out = left_out_line(&stats);
         self.stats = Some(stats);
         f.stable_rebuilds = method
             .stable
@@ -306,7 +307,36 @@ impl App {
     }
 }
 
+/// The panel's line of what a frame left out ([`crate::render::LeftOut`]).
+fn left_out_line(stats: &FrameStats) -> String {
+    let l = &stats.left_out;
+    let mut parts = Vec::new();
+    if l.empty_subdivisions > 0 {
+        parts.push(format!(
+            "{} empty subdivisions ({:.0}% of the atlas to the rest)",
+            l.empty_subdivisions,
+            100.0 * l.texels_handed
+        ));
+    }
+    if l.splits_not_kept > 0 {
+        parts.push(format!("{} splits that do not pay", l.splits_not_kept));
+    }
+    parts.push(format!(
+        "{} caster renderings culled, {} objects out of view",
+        l.culled.0, l.culled.1
+    ));
+    if !l.features_off.is_empty() {
+        parts.push(format!("off: {}", l.features_off.join(", ")));
+    }
+    parts.join("; ")
+}
+
 impl App {
+    /// Bytes of GPU memory held: the scene's buffers and the renderer's.
+    pub fn gpu_bytes(&self) -> (u64, u64) {
+        (self.gpu_scene.gpu_bytes(), self.renderer.gpu_bytes())
+    }
+
     /// What this device cannot do that the demo would, one line each, for the panel.
     pub fn degraded(&self, webgl: bool) -> Vec<String> {
         let r = &self.renderer;

@@ -221,6 +221,10 @@ pub struct PlanChoice {
     /// lines and shear its texels more than the warp gains; without the warp (and in the
     /// altitude frame) the texels are rectangles.
     pub unsheared: Vec<Face>,
+    /// Subdivisions the method would have made (SSM: its lit side faces times the `k` kept;
+    /// cascades: the `k` kept) that hold no receivers and were left out, their texels given
+    /// to the others.
+    pub empty: u32,
     /// Why, in one line (empty when everything asked was kept).
     pub why: String,
 }
@@ -233,6 +237,7 @@ impl PlanChoice {
             kept_k: k,
             uniform_fallback: false,
             unsheared: Vec::new(),
+            empty: 0,
             why: String::new(),
         }
     }

@@ -8,7 +8,7 @@ use super::context::{Context, Draft, Overrides, context, empty_plan};
 use super::layout::{self, AtlasRect};
 use super::output::splits_asked;
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
-use super::{cascades, error, single, snapped, ssm};
+use super::{cascades, error, geom, single, snapped, ssm};
 
 pub use super::context::VISIBLE_MARGIN;
 pub use super::output::{
@@ -63,7 +63,8 @@ pub(crate) fn build_plan_with(
         Ok(ctx) => ctx,
         Err(empty) => return Ok(empty),
     };
-    let (subdivisions, choice) = choose(&mut ctx);
+    let (subdivisions, mut choice) = choose(&mut ctx);
+    choice.empty = empty_slots(&ctx, &choice, subdivisions.len());
     let empty = empty_plan(&ctx);
     if subdivisions.is_empty() {
         return Ok(empty);
@@ -92,6 +93,22 @@ pub(crate) fn build_plan_with(
         ));
     }
     Ok(plan)
+}
+
+/// The subdivisions the kept method would have made that it left out for holding no receivers
+/// ([`PlanChoice::empty`]): SSM's lit side faces times the `k` kept, cascades' `k`, one map
+/// otherwise, less those built. (A face that is back-facing or edge-on is no subdivision.)
+fn empty_slots(ctx: &Context, choice: &PlanChoice, built: usize) -> u32 {
+    let slots = match ctx.settings.method {
+        _ if choice.uniform_fallback => 1,
+        Method::Ssm => {
+            let lit = geom::lit_side_faces(&ctx.fitted, ctx.d_view);
+            lit.iter().filter(|&&l| l).count() as u32 * choice.kept_k.max(1)
+        }
+        Method::Cascades => choice.kept_k.max(1),
+        _ => 1,
+    };
+    slots.saturating_sub(built as u32)
 }
 
 /// The smallest relative drop of the predicted maximum that justifies one more split.

@@ -48,6 +48,12 @@ pub struct FrameReport {
     frame_ms: f64,
     error: Option<crate::render::error::ErrorStats>,
     plan_us: f64,
+    /// Draw calls of the shadow and the main pass.
+    draws: (u32, u32),
+    /// Bytes of GPU memory held: the scene's buffers and the renderer's.
+    gpu_bytes: (u64, u64),
+    /// What the frame left out (`render::LeftOut`).
+    left_out: crate::render::LeftOut,
     warnings: Vec<String>,
 }
 
@@ -103,6 +109,9 @@ impl FrameReport {
             frame_ms: f.frame_ms,
             error: app.error_stats(),
             plan_us: f.plan_us,
+            draws: stats.draws,
+            gpu_bytes: app.gpu_bytes(),
+            left_out: stats.left_out,
             warnings: app.frame_messages.clone(),
         }
     }

@@ -34,6 +34,12 @@ impl Gpu {
     /// nothing. (The "XDG_RUNTIME_DIR is invalid" line that headless commands used to print
     /// came from Mesa's Vulkan device-select layer; `main` turns it off without a session.)
     pub fn new() -> Result<Self, String> {
+        Self::with_limits(None)
+    }
+
+    /// [`Gpu::new`] asking `limits` of the device instead of all the adapter has (a test of a
+    /// smaller device).
+    pub fn with_limits(limits: Option<wgpu::Limits>) -> Result<Self, String> {
         let adapter = if std::env::var_os("WGPU_BACKEND").is_some() {
             request_adapter(None)
         } else {
@@ -48,7 +54,7 @@ impl Gpu {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("ssm headless device"),
             required_features: features,
-            required_limits: adapter.limits(),
+            required_limits: limits.unwrap_or_else(|| adapter.limits()),
             ..Default::default()
         }))
         .map_err(|e| format!("could not open the GPU device: {e}"))?;

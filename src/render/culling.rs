@@ -64,6 +64,22 @@ impl Culled {
     }
 }
 
+/// The index ranges that draw the objects of `list` (ascending): each run of objects that lie
+/// next to each other in the index buffer (a generator's clusters of one part, a glTF mesh's
+/// chunks) is one draw, so the draw calls of a pass grow with the runs culling leaves, not with
+/// the objects. The triangles and their order are those of one draw per object.
+pub fn draw_ranges(objects: &[Object], list: &[usize]) -> Vec<std::ops::Range<u32>> {
+    let mut ranges: Vec<std::ops::Range<u32>> = Vec::new();
+    for o in list.iter().filter_map(|&j| objects.get(j)) {
+        let (start, end) = (o.first_index, o.first_index + o.index_count);
+        match ranges.last_mut() {
+            Some(last) if last.end == start => last.end = end,
+            _ => ranges.push(start..end),
+        }
+    }
+    ranges
+}
+
 /// The objects whose boxes are not entirely outside one of the camera frustum's planes.
 pub fn in_frustum(camera: &Camera, objects: &[Object]) -> Vec<usize> {
     let planes = geom::frustum_planes(camera, camera.near, camera.far);
@@ -90,6 +106,23 @@ pub fn in_frustum(camera: &Camera, objects: &[Object]) -> Vec<usize> {
 mod tests {
     use super::*;
     use crate::math::{Aabb, Light, Method, MethodSettings, build_plan};
+
+    #[test]
+    fn adjacent_objects_are_drawn_in_one_range() {
+        let at = |first_index: u32, index_count: u32| Object {
+            first_index,
+            index_count,
+            bounds: Aabb::new(DVec3::ZERO, DVec3::ONE),
+        };
+        // 0..6, 6..9, 9..21 adjacent; 30..33 after a gap (a skipped part of the buffer).
+        let objects = [at(0, 6), at(6, 3), at(9, 12), at(30, 3), at(33, 6)];
+        assert_eq!(draw_ranges(&objects, &[0, 1, 2, 3, 4]), vec![0..21, 30..39]);
+        // Culling object 1 splits the run; the triangles are exactly the kept objects'.
+        assert_eq!(draw_ranges(&objects, &[0, 2, 4]), vec![0..6, 9..21, 33..39]);
+        assert!(draw_ranges(&objects, &[]).is_empty());
+        // An index past the objects is ignored, not a panic.
+        assert_eq!(draw_ranges(&objects, &[3, 9]), vec![30..33]);
+    }
 
     fn object(min: DVec3, max: DVec3) -> Object {
         Object {

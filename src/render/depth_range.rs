@@ -38,6 +38,11 @@ pub fn from_words(words: [u32; 2], near: f64, far: f64) -> Option<(f64, f64)> {
 }
 
 impl DepthRange {
+    /// Bytes of GPU memory it holds.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.range.size() + self.readback.buffer.size()
+    }
+
     /// Creates the pipeline and buffers.
     pub fn new(device: &wgpu::Device) -> Self {
         let (pipeline, bgl) = super::resources::compute_pipeline(

@@ -135,6 +135,14 @@ pub struct ErrorMeasure {
 }
 
 impl ErrorMeasure {
+    /// Bytes of GPU memory it holds.
+    pub fn gpu_bytes(&self) -> u64 {
+        super::resources::texture_bytes(&self.texture)
+            + self.hist.size()
+            + self.partial.size()
+            + self.readback.buffer.size()
+    }
+
     /// Format of the measurement target: m, image-space m, the paper's m, 1 + visibility.
     pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
     const HIST_BYTES: u64 = (HIST_WORDS * 4) as u64;

@@ -55,6 +55,33 @@ pub struct FrameStats {
     pub main_objects: u32,
     /// Atlas side actually used (after clamping to the device).
     pub atlas_size: u32,
+    /// Draw calls of the shadow and the main pass (runs of adjacent objects are one draw,
+    /// [`culling::draw_ranges`]).
+    pub draws: (u32, u32),
+    /// What the frame left out.
+    pub left_out: LeftOut,
+}
+
+/// What a frame left out, and where the work it saved went.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LeftOut {
+    /// Subdivisions the plan left out for holding no receivers ([`crate::math::PlanChoice::empty`]).
+    pub empty_subdivisions: u32,
+    /// The share of the atlas those would have had, had every subdivision the same (`empty /
+    /// (empty + built)`): the layout gave it to the subdivisions that remain.
+    pub texels_handed: f64,
+    /// Splits the adaptive plan did not make because they do not lower the predicted maximum
+    /// (`k` asked minus `k` kept; the uniform fallback counts as all of them).
+    pub splits_not_kept: u32,
+    /// Per subdivision, the scene's objects not drawn into its rectangle (their light-plane
+    /// footprint misses its region, or they lie beyond its receivers).
+    pub casters_culled: Vec<u32>,
+    /// All of them together, and the objects the camera does not see (not drawn in the main
+    /// pass).
+    pub culled: (u64, u32),
+    /// Shader features compiled out of this frame's main pipeline (pipeline constants and
+    /// entry points), and passes not run.
+    pub features_off: Vec<&'static str>,
 }
 
 /// The main pass's pipeline variants: its pipeline constants and whether it writes the
@@ -338,6 +365,31 @@ impl Renderer {
         self.measure.as_ref()?.read(device)
     }
 
+    /// Bytes of GPU memory the renderer holds now: the atlas, the depth target, the uniform
+    /// buffers, the timestamp buffers and the measurement passes created so far (not the
+    /// pipelines, nor the scene: [`GpuScene::gpu_bytes`]).
+    pub fn gpu_bytes(&self) -> u64 {
+        let tex = |t: Option<&wgpu::Texture>| t.map_or(0, resources::texture_bytes);
+        tex(self.atlas.as_ref().map(|a| &a.0))
+            + tex(self.depth.as_ref().map(|d| &d.0))
+            + self.frame_buf.size()
+            + self.subs_buf.size()
+            + self.shadow_draw_buf.size()
+            + self
+                .timestamps
+                .as_ref()
+                .map_or(0, |t| t.resolve.size() + t.readback.buffer.size())
+            + self
+                .measure
+                .as_ref()
+                .map_or(0, error::ErrorMeasure::gpu_bytes)
+            + self
+                .depth_range
+                .as_ref()
+                .map_or(0, depth_range::DepthRange::gpu_bytes)
+            + self.shimmer.as_ref().map_or(0, shimmer::Shimmer::gpu_bytes)
+    }
+
     /// The largest atlas side the device allows.
     pub fn max_atlas(&self) -> u32 {
         self.max_atlas
@@ -490,7 +542,18 @@ impl Renderer {
         let copies = self.encode_compute(device, queue, &mut encoder, target, &eye, &passes);
         queue.submit([encoder.finish()]);
         self.begin_maps(copies);
+        let draws = (
+            culled
+                .casters
+                .iter()
+                .map(|l| culling::draw_ranges(&scene.objects, l).len() as u32)
+                .sum(),
+            culling::draw_ranges(&scene.objects, &culled.visible).len() as u32,
+        );
+        let left_out = left_out(plan, &culled, scene.objects.len(), settings, &passes);
         Ok(FrameStats {
+            draws,
+            left_out,
             subdivisions_drawn: culled.casters.iter().filter(|l| !l.is_empty()).count(),
             rects: subs.iter().map(|s| s.rect).collect(),
             objects_per_subdivision: culled.casters.iter().map(|l| l.len() as u32).collect(),
@@ -661,9 +724,8 @@ impl Renderer {
             }
             pass.set_scissor_rect(x, y, w, h);
             pass.set_bind_group(0, &shadow_bg, &[(i as u64 * SHADOW_DRAW_STRIDE) as u32]);
-            for &j in list {
-                let o = &scene.objects[j];
-                pass.draw_indexed(o.first_index..o.first_index + o.index_count, 0, 0..1);
+            for range in culling::draw_ranges(&scene.objects, list) {
+                pass.draw_indexed(range, 0, 0..1);
             }
         }
     }
@@ -759,9 +821,8 @@ impl Renderer {
                 pass.set_bind_group(0, &main_bg, &[]);
                 pass.set_vertex_buffer(0, scene.vertices.slice(..));
                 pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for &j in visible {
-                    let o = &scene.objects[j];
-                    pass.draw_indexed(o.first_index..o.first_index + o.index_count, 0, 0..1);
+                for range in culling::draw_ranges(&scene.objects, visible) {
+                    pass.draw_indexed(range, 0, 0..1);
                 }
             }
             None => {
@@ -1004,6 +1065,58 @@ impl Renderer {
             t.period_ns,
             t.measured.load(std::sync::atomic::Ordering::Acquire),
         ))
+    }
+}
+
+/// What a frame with `passes` left out of `plan` and of the `objects` (see [`LeftOut`]).
+fn left_out(
+    plan: &ShadowPlan,
+    culled: &culling::Culled,
+    objects: usize,
+    settings: &RenderSettings,
+    passes: &Passes,
+) -> LeftOut {
+    let empty = plan.choice.empty;
+    let built = plan.subdivisions.len() as u32;
+    let casters_culled: Vec<u32> = culled
+        .casters
+        .iter()
+        .map(|l| (objects - l.len()) as u32)
+        .collect();
+    let mut features_off = Vec::new();
+    let main = passes.main.is_some();
+    if main && !settings.shadows {
+        features_off.push("shadow lookup");
+    }
+    if main && settings.shadows && settings.pcf == Pcf::Off {
+        features_off.push("pcf");
+    }
+    if !passes.measure {
+        features_off.push("error measurement");
+    }
+    if !passes.fit_depth {
+        features_off.push("visible depth range");
+    }
+    if !passes.probing {
+        features_off.push("shimmer probes");
+    }
+    if !main {
+        features_off.push("main pass (atlas view)");
+    }
+    LeftOut {
+        empty_subdivisions: empty,
+        texels_handed: if empty + built > 0 {
+            f64::from(empty) / f64::from(empty + built)
+        } else {
+            0.0
+        },
+        splits_not_kept: plan.choice.asked_k.saturating_sub(plan.choice.kept_k),
+        culled: (
+            casters_culled.iter().map(|&c| u64::from(c)).sum(),
+            (objects - culled.visible.len()) as u32,
+        ),
+        casters_culled,
+        features_off,
     }
 }
 

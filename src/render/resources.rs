@@ -157,3 +157,10 @@ pub(crate) fn fullscreen_pipeline(
         cache: None,
     })
 }
+
+/// Bytes a texture holds (its one mip level; 4 a texel where the format has no fixed size).
+pub fn texture_bytes(t: &wgpu::Texture) -> u64 {
+    let s = t.size();
+    let texel = t.format().block_copy_size(None).unwrap_or(4);
+    u64::from(s.width) * u64::from(s.height) * u64::from(s.depth_or_array_layers) * u64::from(texel)
+}

@@ -175,6 +175,17 @@ fn probe_words(probes: &[Probe]) -> Vec<[f32; 4]> {
 }
 
 impl Shimmer {
+    /// Bytes of GPU memory it holds (the buffers; a live capture's overlay uniform too).
+    pub fn gpu_bytes(&self) -> u64 {
+        let live = self.live.as_ref().map_or(0, |l| l.overlay_uniform.size());
+        self.uniform.size()
+            + self.probes.size()
+            + self.state.size()
+            + self.counts.size()
+            + self.readback.buffer.size()
+            + live
+    }
+
     /// Uploads a fixed probe set; the PCF value uses `pcf`'s kernel.
     pub fn new(device: &wgpu::Device, probes: &[Probe], pcf: Pcf) -> Self {
         Self::with_probes(device, &probe_words(probes), probes.len() as u32, pcf)

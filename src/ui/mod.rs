@@ -72,6 +72,9 @@ pub struct LiveFigures {
     pub rects: Vec<RectInfo>,
     /// Messages for the user (bad URL values, clamped settings, a lost device).
     pub messages: Vec<String>,
+    /// What the last frame left out (empty subdivisions, culled casters, features off), in
+    /// one line.
+    pub left_out: String,
 }
 
 /// What the panel changed that the shell must act on.
@@ -357,6 +360,9 @@ fn figures(ui: &mut egui::Ui, f: &LiveFigures) {
     if !f.choice.is_empty() {
         // Wrapped below the grid: a long line in a grid cell would widen the whole panel.
         ui.add(egui::Label::new(format!("Left out: {}.", f.choice)).wrap());
+    }
+    if !f.left_out.is_empty() {
+        ui.add(egui::Label::new(format!("This frame left out: {}.", f.left_out)).wrap());
     }
 }
 

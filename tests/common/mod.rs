@@ -157,6 +157,12 @@ pub fn skip(test: &str, why: &str) {
 }
 
 /// The GPU, or `None` (after [`skip`]ping) where there is none and skipping is allowed.
+/// A device with `limits` (of the same adapter as [`gpu_or_skip`]), where it opens.
+#[allow(dead_code)]
+pub fn gpu_with_limits(limits: wgpu::Limits) -> Option<ssm::platform::headless::Gpu> {
+    ssm::platform::headless::Gpu::with_limits(Some(limits)).ok()
+}
+
 pub fn gpu_or_skip(test: &str) -> Option<ssm::platform::headless::Gpu> {
     match ssm::platform::headless::Gpu::new() {
         Ok(g) => Some(g),
