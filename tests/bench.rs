@@ -345,3 +345,104 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     assert!(png.starts_with(b"\x89PNG"), "a PNG");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn quick_scale_bench_writes_scale_json_its_section_and_plot() {
+    let out = std::env::temp_dir().join(format!("ssm-scale-test-{}", std::process::id()));
+    if !bench(&["--scale", "--quick"], &out, "quick_scale_bench") {
+        return;
+    }
+    let json = std::fs::read_to_string(out.join("scale.json")).expect("scale.json");
+    let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
+    // Statue at three sizes, four methods.
+    assert_eq!(records.len(), 3 * 4, "{} records", records.len());
+    for f in [
+        "scene",
+        "triangles",
+        "method",
+        "k",
+        "shadow_ms",
+        "main_ms",
+        "frame_ms",
+        "frame_ms_range",
+        "plan_us",
+        "gpu_bytes",
+        "overdraw",
+        "culled",
+    ] {
+        assert!(
+            records.iter().all(|r| r.get(f).is_some()),
+            "field {f} missing"
+        );
+    }
+    let num = |r: &serde_json::Value, f: &str| r[f].as_f64().unwrap_or(f64::NAN);
+    let mut sizes: Vec<u64> = records
+        .iter()
+        .filter_map(|r| r["triangles"].as_u64())
+        .collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    // About 100k, 1M and 4M (within the scale table's factor 1.6).
+    assert_eq!(sizes.len(), 3, "{sizes:?}");
+    for (got, want) in sizes.iter().zip(ssm::scene::SCALE_SIZES) {
+        let ratio = *got as f64 / want as f64;
+        assert!((0.6..=1.6).contains(&ratio), "{got} for {want}");
+    }
+    for r in &records {
+        assert!(num(r, "frame_ms") > 0.0, "{r}");
+        let (lo, hi) = (
+            r["frame_ms_range"][0].as_f64().unwrap_or(f64::NAN),
+            r["frame_ms_range"][1].as_f64().unwrap_or(f64::NAN),
+        );
+        assert!(lo <= num(r, "frame_ms") && num(r, "frame_ms") <= hi, "{r}");
+        assert!(num(r, "overdraw") >= 1.0, "{r}");
+        // Nothing is created per frame in steady state.
+        assert_eq!(r["created_in_frames"].as_u64(), Some(0), "{r}");
+        // The memory held covers the scene's buffers: 36 bytes a vertex, 12 a triangle.
+        let tris = num(r, "triangles");
+        assert!(num(r, "scene_bytes") >= 12.0 * tris, "{r}");
+        assert!(num(r, "gpu_bytes") > num(r, "scene_bytes"), "{r}");
+    }
+    // SSM k 3 culls more caster renderings than it draws on the statue at 4M: its twelve
+    // subdivisions each see a part.
+    let largest = sizes[2];
+    let at = |m: &str, k: u64| {
+        records
+            .iter()
+            .find(|r| {
+                r["method"] == m
+                    && r["k"].as_u64() == Some(k)
+                    && r["triangles"].as_u64() == Some(largest)
+            })
+            .unwrap_or_else(|| panic!("no {m} k{k} at {largest}"))
+    };
+    assert!(num(at("ssm", 3), "culled") > num(at("uniform", 1), "culled"));
+    let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
+    assert!(md.contains(ssm::platform::bench::scale::SECTION), "{md}");
+    assert!(
+        md.contains("growth exponent") && md.contains("Budget (SSM at most"),
+        "{md}"
+    );
+    // The exponents in the section are those of scale.json.
+    for (method, k, name) in [("uniform", 1, "uniform"), ("ssm", 3, "ssm k3")] {
+        let pts: Vec<(f64, f64)> = records
+            .iter()
+            .filter(|r| r["method"] == method && r["k"].as_u64() == Some(k))
+            .map(|r| (num(r, "triangles").ln(), num(r, "frame_ms").ln()))
+            .collect();
+        let (_, slope) = ssm::platform::bench::scale::fit_line(&pts).expect("a slope");
+        let row = format!("| {name} | {slope:.2} |");
+        assert!(md.contains(&row), "no {row} in\n{md}");
+    }
+    let plot = std::fs::read_to_string(out.join("scale_plot.json")).expect("scale_plot.json");
+    let plot: serde_json::Value = serde_json::from_str(&plot).expect("json");
+    let series = plot["series"].as_array().expect("series");
+    assert_eq!(series.len(), 4, "a series per method: {plot}");
+    assert!(
+        series.iter().all(|s| s[1].as_u64() == Some(3)),
+        "three sizes each: {plot}"
+    );
+    let png = std::fs::read(out.join("scale.png")).expect("scale.png");
+    assert!(png.starts_with(b"\x89PNG"), "a PNG");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -10,6 +10,7 @@ pub mod motion;
 pub mod plots;
 pub mod record;
 mod report;
+pub mod scale;
 mod stability;
 mod sweep;
 
@@ -62,13 +63,26 @@ pub struct BenchArgs {
     /// the motion section of bench.md (see `motion`).
     #[arg(long)]
     pub motion: bool,
+    /// Cost against scene size instead of the still-frame sweep: uniform, cascades (k 3) and
+    /// SSM (k 1, 3) on each scale scene at about 100k, 1M and 4M triangles (and on `--gltf`);
+    /// writes scale.json, scale.png and the scale section of bench.md (see `scale`).
+    /// `--quick`: statue only, fewer frames.
+    #[arg(long)]
+    pub scale: bool,
 }
 
 /// Runs the bench and writes its outputs. Returns a one-line summary.
 pub fn run(args: &BenchArgs) -> Result<String, String> {
+    if args.motion && args.scale {
+        return Err("--motion and --scale are separate benches: run one at a time".into());
+    }
     if args.motion {
         let only = parse_list::<SceneKind>("scenes", &args.scenes)?;
         return motion::run(args.quick, only, &args.out);
+    }
+    if args.scale {
+        let only = parse_list::<SceneKind>("scenes", &args.scenes)?;
+        return scale::run(args.quick, only, args.gltf.as_ref(), &args.out);
     }
     let start = Instant::now();
     let mut sw = sweep(args.quick);

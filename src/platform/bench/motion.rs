@@ -279,7 +279,7 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
         &gpu.adapter_name,
         start.elapsed().as_secs_f64(),
     );
-    write_section(&out.join("bench.md"), &section)?;
+    super::report::write_section(&out.join("bench.md"), SECTION, &section)?;
     super::plots::motion(&out.join("motion.png"), &records).map_err(|e| format!("plots: {e}"))?;
     Ok(format!(
         "{} motion runs in {:.1} s; wrote {}",
@@ -413,22 +413,6 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 
 /// Heading of the motion section in `bench.md`.
 pub const SECTION: &str = "## Motion: shimmer against sharpness";
-
-/// Writes `section` into `bench.md`, replacing an earlier motion section (a sweep's report
-/// before it is kept).
-fn write_section(path: &Path, section: &str) -> Result<(), String> {
-    let before = std::fs::read_to_string(path).unwrap_or_default();
-    let kept = match before.find(SECTION) {
-        Some(i) => &before[..i],
-        None => &before,
-    };
-    let text = if kept.trim().is_empty() {
-        format!("# ssm bench\n\n{section}")
-    } else {
-        format!("{}\n\n{section}", kept.trim_end())
-    };
-    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
-}
 
 fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) -> String {
     let mut md = format!(
@@ -581,19 +565,5 @@ mod tests {
         assert_eq!(quantile(&v, 1.0), 100.0);
         assert_eq!(quantile(&[], 0.5), 0.0);
         assert_eq!(quantile(&[3.0], 0.01), 3.0);
-    }
-
-    #[test]
-    fn the_section_replaces_an_earlier_one_and_keeps_the_sweep() {
-        let dir = std::env::temp_dir().join(format!("ssm-motion-md-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
-        let path = dir.join("bench.md");
-        std::fs::write(&path, "# sweep\n\nfigures\n").expect("write");
-        write_section(&path, &format!("{SECTION}\n\nfirst\n")).expect("first");
-        write_section(&path, &format!("{SECTION}\n\nsecond\n")).expect("second");
-        let text = std::fs::read_to_string(&path).expect("read");
-        assert!(text.starts_with("# sweep\n\nfigures"));
-        assert!(text.contains("second") && !text.contains("first"));
-        assert_eq!(text.matches(SECTION).count(), 1);
     }
 }

@@ -459,3 +459,80 @@ pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
     root.present()?;
     Ok(())
 }
+
+/// Frame time against triangles, log-log: a line per method and scene through its sizes, one
+/// colour per method (SSM k 1 dashed apart from k 3 by a lighter shade).
+pub fn scale(path: &Path, records: &[super::scale::ScaleRecord]) -> Result<PlotSummary, DynError> {
+    let _ = plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        epaint_default_fonts::UBUNTU_LIGHT,
+    );
+    let mut summary = PlotSummary::new(
+        &path
+            .file_name()
+            .map_or("scale.png".into(), |f| f.to_string_lossy().into_owned()),
+    );
+    let root = BitMapBackend::new(path, (900, 620)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1) = bounds(records.iter().map(|r| r.triangles as f64));
+    let (y0, y1) = bounds(records.iter().map(|r| r.frame_ms));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "Frame time against triangles (log-log), a line per method and scene",
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("triangles")
+        .y_desc("frame ms (CPU, to the GPU's end)")
+        .x_label_formatter(&|x| format!("{:.0}k", x / 1e3))
+        .draw()?;
+    let mut series: Vec<(Method, u32)> = records.iter().map(|r| (r.method, r.k)).collect();
+    series.dedup();
+    series.sort_by_key(|(m, k)| (Method::ALL.iter().position(|x| x == m), *k));
+    series.dedup();
+    for (method, k) in series {
+        let base = color(method);
+        let c = if method == Method::Ssm && k == 1 {
+            base.mix(0.45).to_rgba()
+        } else {
+            base.to_rgba()
+        };
+        let rs: Vec<&super::scale::ScaleRecord> = records
+            .iter()
+            .filter(|r| r.method == method && r.k == k)
+            .collect();
+        let mut scenes: Vec<&str> = rs.iter().map(|r| r.scene.as_str()).collect();
+        scenes.sort_unstable();
+        scenes.dedup();
+        let name = super::scale::label(method, k);
+        summary.add(&name, rs.len());
+        for (i, scene) in scenes.iter().enumerate() {
+            let mut line: Vec<(f64, f64)> = rs
+                .iter()
+                .filter(|r| r.scene == *scene)
+                .map(|r| (r.triangles as f64, r.frame_ms))
+                .collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let drawn = chart.draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?;
+            if i == 0 {
+                drawn.label(name.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            }
+            chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(summary)
+}

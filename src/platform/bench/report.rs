@@ -1,6 +1,8 @@
 //! bench.md: the coverage line, the headline (SSM against the best of all other methods), each
 //! method at its default and best, the rankings per cell, and the stiff cases.
 
+use std::path::Path;
+
 use super::record::Record;
 use super::stability::StabilityCase;
 use super::sweep::Sweep;
@@ -306,4 +308,53 @@ fn defaults_and_best(records: &[Record]) -> String {
         }
     }
     md
+}
+
+/// Writes `section` (which starts with `heading`) into `bench.md` at `path`: in place of an
+/// earlier section of that heading (up to the next `## ` heading), else at the end; the rest
+/// of the report is kept.
+pub(super) fn write_section(path: &Path, heading: &str, section: &str) -> Result<(), String> {
+    let before = std::fs::read_to_string(path).unwrap_or_default();
+    let section = section.trim_end();
+    let text = match before.find(heading) {
+        Some(i) => {
+            let after = before[i + heading.len()..]
+                .find("\n## ")
+                .map_or(before.len(), |j| i + heading.len() + j);
+            format!("{}{section}\n{}", &before[..i], &before[after..])
+        }
+        None if before.trim().is_empty() => format!("# ssm bench\n\n{section}\n"),
+        None => format!("{}\n\n{section}\n", before.trim_end()),
+    };
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::write_section;
+
+    #[test]
+    fn a_section_replaces_its_earlier_self_and_keeps_the_rest() {
+        let dir = std::env::temp_dir().join(format!("ssm-report-md-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("bench.md");
+        std::fs::write(&path, "# sweep\n\nfigures\n").expect("write");
+        let (a, b) = ("## Motion", "## At scale");
+        write_section(&path, a, &format!("{a}\n\nfirst\n")).expect("first");
+        write_section(&path, b, &format!("{b}\n\nscale one\n")).expect("scale");
+        write_section(&path, a, &format!("{a}\n\nsecond\n")).expect("second");
+        write_section(&path, b, &format!("{b}\n\nscale two\n")).expect("scale again");
+        let text = std::fs::read_to_string(&path).expect("read");
+        assert!(text.starts_with("# sweep\n\nfigures"), "{text}");
+        assert!(text.contains("second") && !text.contains("first"), "{text}");
+        assert!(
+            text.contains("scale two") && !text.contains("scale one"),
+            "{text}"
+        );
+        assert_eq!(text.matches(a).count(), 1);
+        assert_eq!(text.matches(b).count(), 1);
+        // The motion section stays before the scale section it preceded.
+        assert!(text.find(a) < text.find(b));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
