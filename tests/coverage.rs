@@ -73,6 +73,7 @@ fn case_from_seed(seed: u64) -> Case {
             CanonicalFrame::Altitude
         },
         stable: rng.next_u64().is_multiple_of(3),
+        predict: true,
     };
     Case {
         camera,
@@ -147,6 +148,57 @@ fn a_frustum_that_misses_the_scene_has_no_subdivisions() {
         let plan = build_plan(&cam, &light, Some(&behind), &s).expect("plan");
         assert!(plan.subdivisions.is_empty(), "{method:?}");
     }
+}
+
+#[test]
+fn a_plan_without_the_sampled_prediction_draws_the_same_subdivisions() {
+    // SSM's layout reads its closed-form errors, so the renderer's plan (predict off) is the
+    // figures' plan (predict on) but for the sampled maxima, on any camera and light.
+    let mut compared = 0;
+    for seed in 0..64u64 {
+        let case = case_from_seed(seed);
+        let settings = MethodSettings {
+            method: Method::Ssm,
+            adaptive: false,
+            stable: false,
+            ..case.settings
+        };
+        let with = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &settings);
+        let without = build_plan(
+            &case.camera,
+            &case.light,
+            case.bounds.as_ref(),
+            &MethodSettings {
+                predict: false,
+                ..settings
+            },
+        );
+        let (Ok(with), Ok(without)) = (with, without) else {
+            continue;
+        };
+        assert_eq!(with.subdivisions.len(), without.subdivisions.len(), "{seed}");
+        for (a, b) in with.subdivisions.iter().zip(&without.subdivisions) {
+            assert_eq!(a.clip_from_world, b.clip_from_world, "{seed}");
+            assert_eq!(a.planes, b.planes, "{seed}");
+            assert_eq!(a.rect, b.rect, "{seed}");
+            // The closed form (per axis) is what is left; the sampled extent is never below.
+            assert_eq!(b.predicted.m_max, a.predicted.m_max_paper, "{seed}");
+            assert!(a.predicted.m_max >= b.predicted.m_max, "{seed}");
+        }
+        compared += usize::from(!with.subdivisions.is_empty());
+    }
+    assert!(compared > 30, "{compared} plans compared");
+    // Stable plans read the prediction: asking for one without it is a one-line error.
+    let case = case_from_seed(1);
+    let bad = MethodSettings {
+        stable: true,
+        predict: false,
+        ..case.settings
+    };
+    let err = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &bad)
+        .err()
+        .expect("refused");
+    assert!(err.to_string().contains("predict"), "{err}");
 }
 
 #[test]

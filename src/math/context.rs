@@ -144,7 +144,11 @@ pub(crate) fn context(
             (w_min, w_max) = (lo, hi);
         }
     }
-    let prediction = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
+    let prediction = if settings.predict {
+        error::PredictionFrame::new(&fitted, d_view, bounds, &receivers)
+    } else {
+        error::PredictionFrame::default()
+    };
     let ctx = Context {
         settings: *settings,
         basis,

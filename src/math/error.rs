@@ -211,6 +211,7 @@ const PREDICT_GRID: usize = 12;
 /// narrowest pixel beams (the frustum faces facing the light, log-spaced in depth, dense where
 /// the eye is, within the bounds) and the receiver volume's vertices. Built once per plan; the
 /// adaptive choice predicts many candidates with it.
+#[derive(Default)]
 pub(crate) struct PredictionFrame {
     volume: Vec<(DVec3, f64)>,
     tol: f64,

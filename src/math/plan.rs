@@ -158,13 +158,20 @@ fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec
         .zip(rects)
         .map(|(draft, rect)| assemble(ctx, draft, rect))
         .collect();
-    error::predict(
-        &ctx.prediction,
-        &ctx.basis,
-        &ctx.fitted,
-        ctx.settings.atlas_size,
-        &mut subdivisions,
-    );
+    if ctx.settings.predict {
+        error::predict(
+            &ctx.prediction,
+            &ctx.basis,
+            &ctx.fitted,
+            ctx.settings.atlas_size,
+            &mut subdivisions,
+        );
+    } else {
+        for s in &mut subdivisions {
+            // The closed form where there is one (SSM), else nothing predicted.
+            s.predicted.m_max = s.predicted.m_max_paper;
+        }
+    }
     subdivisions
 }
 
@@ -173,6 +180,10 @@ fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec
 /// orthographic map (texels unsheared), so its demand at unit resolution along each atlas
 /// axis is its sampled error there times the cell's side.
 fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> Vec<Subdivision> {
+    if !ctx.settings.predict {
+        // The packing reads the sampled errors.
+        return assemble_all(ctx, drafts, grid);
+    }
     let on_grid = assemble_all(ctx, drafts.clone(), grid);
     let demands: Vec<(f64, f64)> = on_grid
         .iter()
@@ -206,7 +217,8 @@ fn choose(ctx: &mut Context) -> (Vec<Subdivision>, PlanChoice) {
     let mut choice = PlanChoice::as_asked(&asked);
     let standard_stable =
         asked.stable && matches!(asked.method, Method::Uniform | Method::Cascades);
-    if asked.method == Method::Uniform || !asked.adaptive || standard_stable {
+    // The adaptive choice compares predicted maxima.
+    if asked.method == Method::Uniform || !asked.adaptive || !asked.predict || standard_stable {
         return (build_method(ctx), choice);
     }
     let mut best = candidate(ctx, MethodSettings { k: 1, ..asked });

@@ -426,6 +426,17 @@ pub struct MethodSettings {
     /// with `stable` set is the stable plan of a first frame.
     #[serde(default)]
     pub stable: bool,
+    /// Sample each subdivision's predicted maximum error ([`super::error`]): the figures, the
+    /// adaptive choice, the cascades' packing and the stable planner need it; the renderer
+    /// does not. Off (a renderer that only draws): `predicted.m_max` is SSM's closed-form
+    /// per-axis maximum (0 for the other methods), and the plan is built as asked (no
+    /// adaptive choice, cascades on their grid). What it costs is `cargo bench --bench plan`'s.
+    #[serde(default = "yes")]
+    pub predict: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for MethodSettings {
@@ -442,6 +453,7 @@ impl Default for MethodSettings {
             adaptive: true,
             frame: CanonicalFrame::Altitude,
             stable: false,
+            predict: true,
         }
     }
 }
@@ -478,6 +490,9 @@ impl MethodSettings {
                 Self::MAX_ATLAS,
                 self.atlas_size
             ));
+        }
+        if self.stable && !self.predict {
+            return Err("stable plans need the predicted error (predict on)".into());
         }
         if self.gutter > 8 {
             return Err(format!(

@@ -108,6 +108,7 @@ impl MethodArgs {
             adaptive: !self.exact,
             frame: self.frame,
             stable: self.stable,
+            predict: true,
         };
         s.validate()?;
         Ok(s)
