@@ -176,7 +176,11 @@ fn a_plan_without_the_sampled_prediction_draws_the_same_subdivisions() {
         let (Ok(with), Ok(without)) = (with, without) else {
             continue;
         };
-        assert_eq!(with.subdivisions.len(), without.subdivisions.len(), "{seed}");
+        assert_eq!(
+            with.subdivisions.len(),
+            without.subdivisions.len(),
+            "{seed}"
+        );
         for (a, b) in with.subdivisions.iter().zip(&without.subdivisions) {
             assert_eq!(a.clip_from_world, b.clip_from_world, "{seed}");
             assert_eq!(a.planes, b.planes, "{seed}");
@@ -195,9 +199,8 @@ fn a_plan_without_the_sampled_prediction_draws_the_same_subdivisions() {
         predict: false,
         ..case.settings
     };
-    let err = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &bad)
-        .err()
-        .expect("refused");
+    let err =
+        build_plan(&case.camera, &case.light, case.bounds.as_ref(), &bad).expect_err("refused");
     assert!(err.to_string().contains("predict"), "{err}");
 }
 
