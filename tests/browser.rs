@@ -310,6 +310,28 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         }
         // A bad URL is ignored with a message, the app keeps running.
         assert_eq!(status("bad_url")["state"], "running");
+        // A million triangles load and frames keep coming (the driver waited for them, within
+        // its minute); the time is a figure of the artifacts, not a bound.
+        let million = status("million");
+        let triangles: u64 = million["triangles"]
+            .as_str()
+            .and_then(|t| t.parse().ok())
+            .unwrap_or(0);
+        assert!(triangles >= 1_000_000, "{mode}: {million}");
+        assert_eq!(million["state"], "running", "{mode}: {million}");
+        assert!(
+            differing(&final_img, &file("million"), 12) > 0.05,
+            "{mode}: the statue scene did not show"
+        );
+        let ms = r["states"]
+            .as_array()
+            .and_then(|s| s.iter().find(|x| x["name"] == "million"))
+            .and_then(|x| x["ms"].as_f64())
+            .unwrap_or(f64::NAN);
+        eprintln!(
+            "{mode}: {triangles} triangles, 4 frames after {ms:.0} ms, frame {} ms (CPU)",
+            million["frameMs"]
+        );
     }
     server.stop();
 }

@@ -372,8 +372,8 @@ impl App {
 
     /// The page's status attributes after a frame (`platform::web` writes them on `#status`
     /// for the browser test): the method, view, subdivision count, fit (`visible` or
-    /// `bounds`), whether the plan left something out, stable plans, the live flip rate and
-    /// the measured max m (`none` where not measured).
+    /// `bounds`), whether the plan left something out, stable plans, the live flip rate, the
+    /// measured max m (`none` where not measured), the scene's triangles and the frame time.
     pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();
@@ -391,6 +391,8 @@ impl App {
             ("data-stable", flag(s.method.stable)),
             ("data-flips", or_none(f.shimmer.map(|(r, _)| r))),
             ("data-measured-m", or_none(f.measured_m.map(|(m, _)| m))),
+            ("data-triangles", self.scene.triangle_count().to_string()),
+            ("data-frame-ms", format!("{:.1}", f.frame_ms)),
         ]
     }
 }

@@ -93,6 +93,9 @@ try {
       // Stable plans on the playing camera path, in the shimmer view (live flips, a few frames
       // late: it waits longer).
       ['stable_path', `${base}&stable=1&camera=path&play=1&view=shimmer`],
+      // A million triangles (statue at detail 10): frames keep arriving; how long the first
+      // took is in the artifacts.
+      ['million', `${base.replace('scene=boxes', 'scene=statue')}&detail=10`],
     ];
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);

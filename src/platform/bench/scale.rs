@@ -407,10 +407,16 @@ fn memory(records: &[ScaleRecord]) -> String {
         renderer.iter().copied().min().unwrap_or(0),
         renderer.iter().copied().max().unwrap_or(0),
     );
+    let per_triangle: Vec<f64> = records
+        .iter()
+        .filter(|r| r.triangles > 0)
+        .map(|r| r.scene_bytes as f64 / r.triangles as f64)
+        .collect();
+    let (pmin, pmax) = range(&per_triangle);
     let mut md = String::new();
     if let Some((a, b)) = fit_line(&pts) {
         md += &format!(
-            "\nGPU memory: the scene's buffers grow linearly, {b:.1} bytes a triangle (least squares, intercept {:.2} MB; 36 bytes a vertex and 12 a triangle's indices), plus the renderer's {:.1}-{:.1} MB (atlas, targets, uniforms), which do not grow with the scene.\n",
+            "\nGPU memory: the scene's buffers are linear in its size, exactly 36 bytes a vertex and 12 a triangle (its indices): {pmin:.1} to {pmax:.1} bytes a triangle by scene (vertices shared or not), {b:.1} over all records (least squares, intercept {:.2} MB). The renderer holds {:.1}-{:.1} MB more (atlas, targets, uniforms), which does not grow with the scene.\n",
             a / 1e6,
             lo as f64 / 1e6,
             hi as f64 / 1e6

@@ -8,7 +8,8 @@
 //! `data-subdivisions`, `data-errors`, `data-left-out` (`1` when the plan left out splits or
 //! fell back to the uniform map), `data-fit` (`visible` when the plan was fitted to the
 //! visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
-//! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`). The browser
+//! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`),
+//! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time). The browser
 //! test relies on them. The frame itself is [`crate::app::App`]'s, the same as natively.
 
 use std::sync::{Arc, Mutex};
