@@ -65,6 +65,9 @@ pub struct ScaleRecord {
     pub culled: u64,
     /// Shadow-pass draw calls (runs of adjacent objects are one).
     pub shadow_draws: u32,
+    /// CPU culling of the frame (casters per subdivision, objects in view), median
+    /// microseconds: part of the frame time, timed alone.
+    pub cull_us: f64,
     /// GPU buffers and textures created during the timed frames (0 in steady state).
     pub created_in_frames: u64,
 }
@@ -234,7 +237,20 @@ fn measure_one(
         stats = Some(f.stats);
     }
     let stats = stats.unwrap_or_default();
+    let subs = plan
+        .subdivisions
+        .len()
+        .min(crate::render::gpu::MAX_SUBDIVISIONS);
+    let mut cull_us: Vec<f64> = (0..sw.frames.max(3))
+        .map(|_| {
+            let t = Instant::now();
+            let culled = crate::render::culling::Culled::new(&plan, subs, &gpu_scene.objects, &cam);
+            std::hint::black_box(&culled);
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
     Ok(ScaleRecord {
+        cull_us: median(&mut cull_us),
         scene: scene.kind.name().to_string(),
         detail,
         triangles: scene.triangle_count(),
@@ -320,11 +336,11 @@ fn report(records: &[ScaleRecord], sw: &ScaleSweep, adapter: &str, secs: f64) ->
     }
     md += &ratios(records);
     md += &memory(records);
-    md += "\n| scene | triangles | objects | method | subdivisions | shadow ms | main ms | frame ms (range) | plan us | overdraw | culled | shadow draws | GPU MB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "\n| scene | triangles | objects | method | subdivisions | shadow ms | main ms | frame ms (range) | plan us | cull us | overdraw | culled | shadow draws | GPU MB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let opt = |v: Option<f64>| v.map_or("n/a".into(), |x| format!("{x:.1}"));
     for r in records {
         md += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.1} ({:.1}-{:.1}) | {:.0} | {:.2} | {} | {} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} ({:.1}-{:.1}) | {:.0} | {:.0} | {:.2} | {} | {} | {:.0} |\n",
             r.scene,
             r.triangles,
             r.objects,
@@ -336,6 +352,7 @@ fn report(records: &[ScaleRecord], sw: &ScaleSweep, adapter: &str, secs: f64) ->
             r.frame_ms_range.0,
             r.frame_ms_range.1,
             r.plan_us,
+            r.cull_us,
             r.overdraw,
             r.culled,
             r.shadow_draws,
@@ -463,6 +480,7 @@ mod tests {
             overdraw: 1.0,
             culled: 0,
             shadow_draws: 1,
+            cull_us: 0.0,
             created_in_frames: 0,
         };
         let rs = [rec(1000), rec(100_000), rec(4_000_000)];
