@@ -66,6 +66,104 @@ fn server_serves_only_the_web_build() {
     server.stop();
 }
 
+/// A GET with headers; the status, the response's headers (lower-case names) and its body.
+fn http_get_with(
+    addr: std::net::SocketAddr,
+    path: &str,
+    headers: &str,
+) -> (u16, Vec<(String, String)>, Vec<u8>) {
+    let mut s = std::net::TcpStream::connect(addr).expect("connect");
+    write!(
+        s,
+        // HTTP/1.0: the body as it is, never chunked.
+        "GET {path} HTTP/1.0\r\nHost: x\r\n{headers}\r\n"
+    )
+    .expect("send");
+    let mut buf = Vec::new();
+    s.read_to_end(&mut buf).expect("read");
+    let split = buf
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("a header");
+    let head = String::from_utf8_lossy(&buf[..split]).to_string();
+    let mut lines = head.lines();
+    let code = lines
+        .next()
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    let fields = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(k, v)| (k.trim().to_ascii_lowercase(), v.trim().to_string()))
+        .collect();
+    (code, fields, buf[split + 4..].to_vec())
+}
+
+#[test]
+fn the_bundle_is_served_gzipped_where_the_browser_accepts_it() {
+    use std::io::Read as _;
+    // A root of its own: index.html and a bundle of compressible bytes.
+    let dir = std::env::temp_dir().join(format!("ssm-serve-gz-{}", std::process::id()));
+    let pkg = serve::bundle_dir(&dir);
+    std::fs::create_dir_all(&pkg).expect("dirs");
+    std::fs::write(dir.join("index.html"), "<html></html>").expect("index");
+    let wasm: Vec<u8> = (0..200_000u32).map(|i| (i % 251 / 7) as u8).collect();
+    std::fs::write(pkg.join("ssm_bg.wasm"), &wasm).expect("wasm");
+    std::fs::write(pkg.join("ssm.js"), "export default 1;\n".repeat(500)).expect("js");
+    serve::compress_bundle(&pkg).expect("compress");
+    let server = serve::spawn(&dir, "127.0.0.1", 0).expect("server");
+    let header = |fields: &[(String, String)], name: &str| {
+        fields
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.clone())
+    };
+    // Accepted: the gzipped copy, smaller, the same bytes once inflated, the same type.
+    let (code, fields, body) = http_get_with(
+        server.addr,
+        "/pkg/ssm_bg.wasm",
+        "Accept-Encoding: gzip, deflate, br\r\n",
+    );
+    assert_eq!(code, 200);
+    assert_eq!(header(&fields, "content-encoding").as_deref(), Some("gzip"));
+    assert_eq!(
+        header(&fields, "content-type").as_deref(),
+        Some("application/wasm")
+    );
+    assert!(body.len() < wasm.len() / 4, "{} bytes", body.len());
+    let mut inflated = Vec::new();
+    flate2::read::GzDecoder::new(&body[..])
+        .read_to_end(&mut inflated)
+        .expect("gzip");
+    assert!(
+        inflated == wasm,
+        "inflated {} bytes of {}",
+        inflated.len(),
+        wasm.len()
+    );
+    // Not accepted, or refused with q=0: the file as it is.
+    for accept in [
+        "",
+        "Accept-Encoding: br\r\n",
+        "Accept-Encoding: gzip;q=0\r\n",
+    ] {
+        let (code, fields, body) = http_get_with(server.addr, "/pkg/ssm_bg.wasm", accept);
+        assert_eq!(code, 200);
+        assert_eq!(header(&fields, "content-encoding"), None, "{accept:?}");
+        assert!(
+            body == wasm,
+            "{accept:?}: {} bytes of {}",
+            body.len(),
+            wasm.len()
+        );
+    }
+    // Only the bundle's files have gzipped copies; the page itself is sent as it is.
+    let (_, fields, _) = http_get_with(server.addr, "/", "Accept-Encoding: gzip\r\n");
+    assert_eq!(header(&fields, "content-encoding"), None);
+    server.stop();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn prerequisites() -> Result<(), String> {
     let node = Command::new("node").arg("--version").output();
     if !node.is_ok_and(|o| o.status.success()) {
@@ -159,6 +257,25 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         );
     }
     let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
+    // Sent compressed to a browser that accepts it, within the gzip budget.
+    let (code, fields, body) = http_get_with(
+        server.addr,
+        "/pkg/ssm_bg.wasm",
+        "Accept-Encoding: gzip, deflate, br, zstd\r\n",
+    );
+    assert_eq!(code, 200);
+    assert!(
+        fields
+            .iter()
+            .any(|(k, v)| k == "content-encoding" && v == "gzip"),
+        "the module is not sent gzipped: {fields:?}"
+    );
+    assert!(
+        body.len() <= 3_000_000 && (body.len() as u64) < raw / 2,
+        "{} bytes sent",
+        body.len()
+    );
+    eprintln!("wasm: {raw} bytes, {} sent gzipped", body.len());
     let out = root().join("target/browser-artifacts");
     let _ = std::fs::create_dir_all(&out);
     for (mode, backend) in [("webgpu", "WebGPU"), ("webgl", "WebGL2")] {

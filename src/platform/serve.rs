@@ -9,7 +9,9 @@
 //! the pinned wasm-bindgen-cli (`cargo install`); where that fails the error names the command.
 //!
 //! The server binds 127.0.0.1 by default and serves only `index.html`, files under `web/`
-//! (not `web/node_modules`) and the bundle.
+//! (not `web/node_modules`) and the bundle. The bundle's module and script are also written
+//! gzipped (level 9) when it is built, and a browser that accepts gzip gets that copy
+//! (`Content-Encoding: gzip`): 2.3 MB on the wire for the 7.8 MB module.
 
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -105,7 +107,10 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
     let stamp = fingerprint(root);
     let fresh = std::fs::read_to_string(&stamp_path).is_ok_and(|s| s.trim() == stamp)
         && out.join("ssm_bg.wasm").exists()
-        && out.join("ssm.js").exists();
+        && out.join("ssm.js").exists()
+        && COMPRESSED
+            .iter()
+            .all(|n| out.join(format!("{n}.gz")).exists());
     if fresh && !force {
         return Ok(out);
     }
@@ -166,11 +171,51 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
         "generating the JS bindings (wasm-bindgen)",
     )?;
     let bg = out.join("ssm_bg.wasm");
+    compress_bundle(&out)?;
     std::fs::write(&stamp_path, &stamp).map_err(|e| e.to_string())?;
     if let Ok(m) = std::fs::metadata(&bg) {
         eprintln!("ssm: bundle ready ({:.2} MB wasm)", m.len() as f64 / 1e6);
     }
     Ok(out)
+}
+
+/// The files of the bundle written gzipped beside themselves (`NAME.gz`).
+pub const COMPRESSED: [&str; 2] = ["ssm_bg.wasm", "ssm.js"];
+
+/// Writes `NAME.gz` (gzip, level 9) beside each of the bundle's [`COMPRESSED`] files in `dir`.
+pub fn compress_bundle(dir: &Path) -> Result<(), String> {
+    use std::io::Write;
+    for name in COMPRESSED {
+        let path = dir.join(name);
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        gz.write_all(&bytes)
+            .and_then(|()| gz.finish())
+            .and_then(|data| std::fs::write(dir.join(format!("{name}.gz")), data))
+            .map_err(|e| format!("compressing {}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// The gzipped copy to send for `file` when the request accepts gzip: `FILE.gz`, where it
+/// exists and is not older than the file.
+fn gzipped(file: &Path, accept_encoding: Option<&str>) -> Option<PathBuf> {
+    let accepts = accept_encoding.is_some_and(|a| {
+        a.split(',').any(|e| {
+            let mut parts = e.split(';');
+            let name = parts.next().unwrap_or("").trim();
+            // "gzip;q=0" refuses it.
+            let refused = parts.any(|p| p.trim().replace(' ', "") == "q=0");
+            name.eq_ignore_ascii_case("gzip") && !refused
+        })
+    });
+    let name = file.file_name()?.to_str()?;
+    if !accepts || !COMPRESSED.contains(&name) {
+        return None;
+    }
+    let gz = file.with_file_name(format!("{name}.gz"));
+    let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    (modified(&gz)? >= modified(file)?).then_some(gz)
 }
 
 /// Maps a request path to a file, or `None` when it is not one of the served files.
@@ -247,26 +292,20 @@ pub fn spawn(root: &Path, host: &str, port: u16) -> Result<Server, String> {
             let response = if *req.method() != tiny_http::Method::Get
                 && *req.method() != tiny_http::Method::Head
             {
-                tiny_http::Response::from_string("method not allowed").with_status_code(405)
+                tiny_http::Response::from_string("method not allowed")
+                    .with_status_code(405)
+                    .boxed()
             } else if let Some(file) = resolve(&root, req.url()) {
-                match std::fs::read(&file) {
-                    Ok(bytes) => {
-                        let ct = tiny_http::Header::from_bytes(
-                            &b"Content-Type"[..],
-                            content_type(&file).as_bytes(),
-                        );
-                        let nc =
-                            tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-cache"[..]);
-                        let mut r = tiny_http::Response::from_data(bytes);
-                        for h in [ct, nc].into_iter().flatten() {
-                            r.add_header(h);
-                        }
-                        r
-                    }
-                    Err(_) => tiny_http::Response::from_string("not found").with_status_code(404),
-                }
+                let accept = req
+                    .headers()
+                    .iter()
+                    .find(|h| h.field.equiv("Accept-Encoding"))
+                    .map(|h| h.value.as_str().to_string());
+                file_response(&file, accept.as_deref())
             } else {
-                tiny_http::Response::from_string("not found").with_status_code(404)
+                tiny_http::Response::from_string("not found")
+                    .with_status_code(404)
+                    .boxed()
             };
             let _ = req.respond(response);
         }
@@ -276,6 +315,31 @@ pub fn spawn(root: &Path, host: &str, port: u16) -> Result<Server, String> {
         stop,
         thread: Some(thread),
     })
+}
+
+/// The response for a served file: its bytes (or their gzipped copy, where the request accepts
+/// it) with its content type.
+fn file_response(file: &Path, accept_encoding: Option<&str>) -> tiny_http::ResponseBox {
+    let gz = gzipped(file, accept_encoding);
+    let Ok(bytes) = std::fs::read(gz.as_deref().unwrap_or(file)) else {
+        return tiny_http::Response::from_string("not found")
+            .with_status_code(404)
+            .boxed();
+    };
+    let header = |k: &str, v: &str| tiny_http::Header::from_bytes(k.as_bytes(), v.as_bytes()).ok();
+    let mut r = tiny_http::Response::from_data(bytes);
+    let mut headers = vec![
+        header("Content-Type", content_type(file)),
+        header("Cache-Control", "no-cache"),
+        header("Vary", "Accept-Encoding"),
+    ];
+    if gz.is_some() {
+        headers.push(header("Content-Encoding", "gzip"));
+    }
+    for h in headers.into_iter().flatten() {
+        r.add_header(h);
+    }
+    r.boxed()
 }
 
 /// `ssm serve`: build if needed, then serve until killed.
