@@ -8,6 +8,8 @@ use crate::scene::Vertex;
 
 /// Format of the shadow atlas (`Renderer::ATLAS_FORMAT`).
 pub(crate) const ATLAS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Format of the main pass's depth buffer (`Renderer::DEPTH_FORMAT`).
+pub(crate) const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The bind group layouts: main pass, atlas view, shadow pass.
 pub(crate) struct Layouts {

@@ -7,6 +7,67 @@ use super::gpu::{self, FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, Subdiv
 use super::settings::RenderSettings;
 use crate::math::{Camera, ShadowPlan, Subdivision};
 
+/// The frame and subdivision uniform buffers, read by the main pass, the atlas view and the
+/// shimmer probes.
+pub(crate) struct FrameBuffers {
+    pub frame: wgpu::Buffer,
+    pub subs: wgpu::Buffer,
+}
+
+impl FrameBuffers {
+    pub(crate) fn new(device: &wgpu::Device) -> Self {
+        let buffer = |label, size| {
+            let usage = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
+            super::resources::buffer(device, label, size, usage)
+        };
+        let frame_size = std::mem::size_of::<FrameUniform>() as u64;
+        let subs_size = (std::mem::size_of::<SubdivisionUniform>() * MAX_SUBDIVISIONS) as u64;
+        Self {
+            frame: buffer("frame uniform", frame_size),
+            subs: buffer("subdivision uniforms", subs_size),
+        }
+    }
+
+    /// The bind group the main pass and the atlas view share the shape of: frame uniform,
+    /// subdivision uniforms, the atlas and a sampler of it.
+    pub(crate) fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        label: &str,
+        layout: &wgpu::BindGroupLayout,
+        atlas: &wgpu::TextureView,
+        sampler: &wgpu::Sampler,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.subs.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(atlas),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(sampler),
+                },
+            ],
+        })
+    }
+
+    /// Bytes of GPU memory held.
+    pub(crate) fn gpu_bytes(&self) -> u64 {
+        self.frame.size() + self.subs.size()
+    }
+}
+
 /// The camera of a frame as the GPU sees it: fitted to the target's size, in eye-relative space
 /// (world translated by the eye).
 pub(crate) struct EyeFrame {

@@ -30,7 +30,7 @@ pub use record::Record;
 use report::report;
 pub use stability::StabilityCase;
 use stability::stability;
-use sweep::{parse_list, sweep};
+use sweep::{Sweep, parse_list, sweep};
 
 /// Options of `ssm bench`.
 #[derive(Args, Debug, Clone)]
@@ -85,25 +85,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         return scale::run(args.quick, only, args.gltf.as_ref(), &args.out);
     }
     let start = Instant::now();
-    let mut sw = sweep(args.quick);
-    if let Some(v) = parse_list::<SceneKind>("scenes", &args.scenes)? {
-        sw.scenes = v;
-    }
-    if let Some(v) = parse_list::<f64>("angles", &args.angles)? {
-        if v.iter().any(|a| !(0.0..=180.0).contains(a)) {
-            return Err("--angles must be in [0, 180]".into());
-        }
-        sw.angles = v;
-    }
-    if let Some(v) = parse_list::<u32>("atlases", &args.atlases)? {
-        if v.iter()
-            .any(|a| !(MethodSettings::MIN_ATLAS..=MethodSettings::MAX_ATLAS).contains(a))
-        {
-            return Err("--atlases must be in 64..=16384".into());
-        }
-        sw.atlases = v;
-    }
-    sw.fit_visible = args.fit == Fit::Visible;
+    let sw = sweep_of(args)?;
     // The scenes first: a broken glTF is reported before anything is created.
     let scenes: Vec<Scene> = match &args.gltf {
         Some(path) => vec![crate::scene::gltf_import::load_file(path)?],
@@ -115,67 +97,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     let mut records = Vec::new();
     for scene in &scenes {
-        let gpu_scene = GpuScene::new(&gpu.device, scene)?;
-        let rc = Raycaster::new(scene);
-        let scale = scene.bounds.diagonal() * 1e-3;
-        let cam = scene.camera.camera(
-            f64::from(sw.size.0) / f64::from(sw.size.1),
-            f64::from(sw.size.1),
-        );
-        // The depth buffer does not depend on the shadow method: one range per camera.
-        let visible = if sw.fit_visible {
-            let plan = build_plan(
-                &cam,
-                &scene.default_light(&cam),
-                Some(&scene.bounds),
-                &MethodSettings::default(),
-            )
-            .map_err(|e| e.to_string())?;
-            let rs = RenderSettings {
-                depth_range: true,
-                ..Default::default()
-            };
-            render_frame(&gpu, &mut renderer, &target, &gpu_scene, &plan, &cam, &rs)?.visible_depth
-        } else {
-            None
-        };
-        for &angle in &sw.angles {
-            let light = Light::from_view_angle(
-                &cam,
-                angle.to_radians(),
-                scene.light_azimuth_deg.to_radians(),
-            );
-            for &atlas in &sw.atlases {
-                for mc in &sw.methods {
-                    let settings = MethodSettings {
-                        method: mc.method,
-                        k: mc.k,
-                        xi: mc.xi,
-                        lambda: mc.lambda,
-                        tsm_focus: mc.tsm_focus,
-                        atlas_size: atlas.min(renderer.max_atlas()),
-                        ..Default::default()
-                    };
-                    let mut record = measure_one(
-                        &gpu,
-                        &mut renderer,
-                        &target,
-                        scene,
-                        &gpu_scene,
-                        &rc,
-                        scale,
-                        &cam,
-                        &light,
-                        visible,
-                        angle,
-                        settings,
-                        &sw,
-                    )?;
-                    record.default = mc.default;
-                    records.push(record);
-                }
-            }
-        }
+        records.extend(sweep_scene(&gpu, &mut renderer, &target, scene, &sw)?);
     }
     let stability = stability(&gpu, &mut renderer)?;
     let json = serde_json::to_string_pretty(&records).map_err(|e| e.to_string())?;
@@ -195,4 +117,91 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         start.elapsed().as_secs_f64(),
         args.out.display()
     ))
+}
+
+/// The still-frame sweep of the arguments: the quick or full one, narrowed by `--scenes`,
+/// `--angles` and `--atlases`, fitted as `--fit` says.
+fn sweep_of(args: &BenchArgs) -> Result<Sweep, String> {
+    let mut sw = sweep(args.quick);
+    if let Some(v) = parse_list::<SceneKind>("scenes", &args.scenes)? {
+        sw.scenes = v;
+    }
+    if let Some(v) = parse_list::<f64>("angles", &args.angles)? {
+        if v.iter().any(|a| !(0.0..=180.0).contains(a)) {
+            return Err("--angles must be in [0, 180]".into());
+        }
+        sw.angles = v;
+    }
+    if let Some(v) = parse_list::<u32>("atlases", &args.atlases)? {
+        if v.iter()
+            .any(|a| !(MethodSettings::MIN_ATLAS..=MethodSettings::MAX_ATLAS).contains(a))
+        {
+            return Err("--atlases must be in 64..=16384".into());
+        }
+        sw.atlases = v;
+    }
+    sw.fit_visible = args.fit == Fit::Visible;
+    Ok(sw)
+}
+
+/// Every configuration of the sweep on one scene.
+fn sweep_scene(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    scene: &Scene,
+    sw: &Sweep,
+) -> Result<Vec<Record>, String> {
+    let mut records = Vec::new();
+    let gpu_scene = GpuScene::new(&gpu.device, scene)?;
+    let rc = Raycaster::new(scene);
+    let scale = scene.bounds.diagonal() * 1e-3;
+    let cam = scene.camera.camera(
+        f64::from(sw.size.0) / f64::from(sw.size.1),
+        f64::from(sw.size.1),
+    );
+    // The depth buffer does not depend on the shadow method: one range per camera.
+    let visible = if sw.fit_visible {
+        let plan = build_plan(
+            &cam,
+            &scene.default_light(&cam),
+            Some(&scene.bounds),
+            &MethodSettings::default(),
+        )
+        .map_err(|e| e.to_string())?;
+        let rs = RenderSettings {
+            depth_range: true,
+            ..Default::default()
+        };
+        render_frame(gpu, renderer, target, &gpu_scene, &plan, &cam, &rs)?.visible_depth
+    } else {
+        None
+    };
+    for &angle in &sw.angles {
+        let light = Light::from_view_angle(
+            &cam,
+            angle.to_radians(),
+            scene.light_azimuth_deg.to_radians(),
+        );
+        for &atlas in &sw.atlases {
+            for mc in &sw.methods {
+                let settings = MethodSettings {
+                    method: mc.method,
+                    k: mc.k,
+                    xi: mc.xi,
+                    lambda: mc.lambda,
+                    tsm_focus: mc.tsm_focus,
+                    atlas_size: atlas.min(renderer.max_atlas()),
+                    ..Default::default()
+                };
+                let mut record = measure_one(
+                    gpu, renderer, target, scene, &gpu_scene, &rc, scale, &cam, &light, visible,
+                    angle, settings, sw,
+                )?;
+                record.default = mc.default;
+                records.push(record);
+            }
+        }
+    }
+    Ok(records)
 }

@@ -462,7 +462,7 @@ pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
 
 /// Frame time against triangles, log-log: a line per method and scene through its sizes, one
 /// colour per method (SSM k 1 dashed apart from k 3 by a lighter shade).
-pub fn scale(path: &Path, records: &[super::scale::ScaleRecord]) -> Result<PlotSummary, DynError> {
+pub fn scale(path: &Path, records: &[super::record::ScaleRecord]) -> Result<PlotSummary, DynError> {
     let _ = plotters::style::register_font(
         "sans-serif",
         FontStyle::Normal,
@@ -503,14 +503,14 @@ pub fn scale(path: &Path, records: &[super::scale::ScaleRecord]) -> Result<PlotS
         } else {
             base.to_rgba()
         };
-        let rs: Vec<&super::scale::ScaleRecord> = records
+        let rs: Vec<&super::record::ScaleRecord> = records
             .iter()
             .filter(|r| r.method == method && r.k == k)
             .collect();
         let mut scenes: Vec<&str> = rs.iter().map(|r| r.scene.as_str()).collect();
         scenes.sort_unstable();
         scenes.dedup();
-        let name = super::scale::label(method, k);
+        let name = super::record::scale_label(method, k);
         summary.add(&name, rs.len());
         for (i, scene) in scenes.iter().enumerate() {
             let mut line: Vec<(f64, f64)> = rs

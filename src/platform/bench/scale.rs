@@ -14,8 +14,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
-
+pub use super::record::{ScaleRecord, scale_label as label};
 use super::sweep::{median, range};
 use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
 use crate::platform::headless::{Gpu, Target, render_frame};
@@ -27,50 +26,6 @@ pub const SECTION: &str = "## At scale: cost against triangles";
 
 /// The most SSM's frame time may be over uniform's at 1M triangles (the budget).
 pub const SSM_OVER_UNIFORM_BUDGET: f64 = 1.5;
-
-/// One method on one scene at one size.
-#[derive(Clone, Debug, Serialize)]
-pub struct ScaleRecord {
-    /// Scene name.
-    pub scene: String,
-    /// Its detail level (`None` for a glTF file).
-    pub detail: Option<u32>,
-    /// Triangles in the scene.
-    pub triangles: usize,
-    /// Objects (clusters) in the scene.
-    pub objects: usize,
-    /// Method.
-    pub method: Method,
-    /// Subdivisions asked (faces x k for SSM).
-    pub k: u32,
-    /// Subdivisions of the plan.
-    pub subdivisions: usize,
-    /// GPU shadow pass, median ms (null without timestamps).
-    pub shadow_ms: Option<f64>,
-    /// GPU main pass, median ms.
-    pub main_ms: Option<f64>,
-    /// CPU frame time (encode, submit and wait for the GPU), median ms.
-    pub frame_ms: f64,
-    /// Its smallest and largest.
-    pub frame_ms_range: (f64, f64),
-    /// Plan building, median microseconds.
-    pub plan_us: f64,
-    /// GPU memory held: the scene's buffers plus the renderer's (atlas, targets, uniforms).
-    pub gpu_bytes: u64,
-    /// The scene's part of it.
-    pub scene_bytes: u64,
-    /// Object renderings into the atlas over distinct objects drawn (the paper's Table 2).
-    pub overdraw: f64,
-    /// Caster renderings culled: over the subdivisions, the objects not drawn into each.
-    pub culled: u64,
-    /// Shadow-pass draw calls (runs of adjacent objects are one).
-    pub shadow_draws: u32,
-    /// CPU culling of the frame (casters per subdivision, objects in view), median
-    /// microseconds: part of the frame time, timed alone.
-    pub cull_us: f64,
-    /// GPU buffers and textures created during the timed frames (0 in steady state).
-    pub created_in_frames: u64,
-}
 
 /// What the scale bench runs.
 struct ScaleSweep {
@@ -270,14 +225,6 @@ fn measure_one(
         shadow_draws: stats.draws.0,
         created_in_frames: created,
     })
-}
-
-/// A method's label: its name, with k where it has one.
-pub fn label(method: Method, k: u32) -> String {
-    match method {
-        Method::Ssm | Method::Cascades => format!("{} k{k}", method.name()),
-        _ => method.name().to_string(),
-    }
 }
 
 /// Least-squares line through `(x, y)`: `(intercept, slope)`; `None` for fewer than two

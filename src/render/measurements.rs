@@ -1,0 +1,228 @@
+//! The compute passes that follow the main pass and what they read back: the error
+//! statistics (`error`), the visible depth range (`depth_range`) and the shimmer probes
+//! (`shimmer`), each created on first use, with whether the device can run them.
+
+use super::depth_range::DepthRange;
+use super::error::{ErrorMeasure, ErrorStats};
+use super::settings::{Pcf, RenderSettings, ViewMode};
+use super::shimmer::{self, Probe, Shimmer, ShimmerCounts};
+use super::timestamps::Timestamps;
+use super::uniforms::{EyeFrame, FrameBuffers};
+
+/// Which of the compute passes a frame runs.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Wanted {
+    pub measure: bool,
+    pub fit_depth: bool,
+    pub probing: bool,
+}
+
+/// Which readbacks a frame copied into (the browser maps them after the submit).
+#[derive(Clone, Copy, Debug, Default)]
+#[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
+pub(super) struct Copies {
+    pub measured: bool,
+    pub depth: bool,
+    pub probes: bool,
+}
+
+/// What a frame's compute passes read.
+pub(super) struct ComputeInputs<'a> {
+    pub target: &'a wgpu::TextureView,
+    pub atlas: &'a wgpu::TextureView,
+    pub depth: &'a wgpu::TextureView,
+    pub compare: &'a wgpu::Sampler,
+    pub buffers: &'a FrameBuffers,
+    pub eye: &'a EyeFrame,
+    pub view: ViewMode,
+}
+
+/// The measurement passes and their support on the device.
+pub(super) struct Measurements {
+    pub(super) measure: Option<ErrorMeasure>,
+    pub(super) measure_supported: bool,
+    pub(super) depth_range: Option<DepthRange>,
+    pub(super) shimmer: Option<Shimmer>,
+    pub(super) shimmer_supported: bool,
+}
+
+impl Measurements {
+    pub(super) fn new(device: &wgpu::Device) -> Self {
+        Self {
+            measure: None,
+            measure_supported: ErrorMeasure::supported(device),
+            depth_range: None,
+            shimmer: None,
+            shimmer_supported: Shimmer::supported(device),
+        }
+    }
+
+    /// Attaches a fixed probe set (or detaches with `None`), where the device can run it.
+    pub(super) fn set_probes(&mut self, device: &wgpu::Device, probes: Option<&[Probe]>, pcf: Pcf) {
+        self.shimmer = probes
+            .filter(|_| self.shimmer_supported)
+            .map(|p| Shimmer::new(device, p, pcf));
+    }
+
+    /// Which passes this frame runs; creates the targets and live probes they need.
+    pub(super) fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        settings: &RenderSettings,
+        size: (u32, u32),
+        color_format: wgpu::TextureFormat,
+    ) -> Wanted {
+        let view = settings.view;
+        let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
+        // The depth range needs compute shaders too, and a main pass that writes depth.
+        let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
+        let live = (settings.shimmer || view == ViewMode::Shimmer) && self.shimmer_supported;
+        // A fixed probe set (the bench) stays; live probes follow the viewport and the PCF.
+        let stale = |sh: &Shimmer| {
+            sh.live_size()
+                .is_some_and(|s| s != size || sh.pcf() != settings.pcf)
+        };
+        if live && self.shimmer.as_ref().is_none_or(stale) {
+            self.shimmer = Some(Shimmer::live(device, size, color_format, settings.pcf));
+        }
+        if !live
+            && self
+                .shimmer
+                .as_ref()
+                .is_some_and(|sh| sh.live_size().is_some())
+        {
+            self.shimmer = None;
+        }
+        let probing = self.shimmer.is_some() && view != ViewMode::Atlas;
+        if !probing && let Some(sh) = self.shimmer.as_mut() {
+            // A frame without the probe pass: the next one has nothing to compare with.
+            sh.restart();
+        }
+        if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
+            self.measure = Some(ErrorMeasure::new(device, size));
+        }
+        if fit_depth && self.depth_range.is_none() {
+            self.depth_range = Some(DepthRange::new(device));
+        }
+        Wanted {
+            measure,
+            fit_depth,
+            probing,
+        }
+    }
+
+    /// The measurement target's view, in measured frames.
+    pub(super) fn measure_view(&self, wanted: Wanted) -> Option<&wgpu::TextureView> {
+        self.measure
+            .as_ref()
+            .filter(|_| wanted.measure)
+            .map(|m| &m.view)
+    }
+
+    /// Encodes the compute passes after the main pass (visible depth range, shimmer probes,
+    /// error statistics), with the copies into their readbacks.
+    pub(super) fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &ComputeInputs,
+        wanted: Wanted,
+        timestamps: Option<&Timestamps>,
+    ) -> Copies {
+        let (eye, cam) = (inputs.eye, &inputs.eye.cam);
+        let depth = match self.depth_range.as_mut().filter(|_| wanted.fit_depth) {
+            Some(d) => d.encode(
+                device,
+                queue,
+                encoder,
+                inputs.depth,
+                eye.size,
+                cam.near,
+                cam.far,
+            ),
+            None => false,
+        };
+        let probes = match self.shimmer.as_mut().filter(|_| wanted.probing) {
+            Some(sh) => {
+                let probe_inputs = shimmer::ProbeInputs {
+                    frame: &inputs.buffers.frame,
+                    subdivisions: &inputs.buffers.subs,
+                    atlas: inputs.atlas,
+                    compare: inputs.compare,
+                    depth: inputs.depth,
+                    near_far: (cam.near, cam.far),
+                    rel_from_clip: eye.clip_from_rel.inverse(),
+                };
+                let overlay = (inputs.view == ViewMode::Shimmer).then_some(inputs.target);
+                sh.encode(device, queue, encoder, &probe_inputs, overlay)
+            }
+            None => false,
+        };
+        let error_ts = timestamps.map(|t| t.compute_writes(Timestamps::ERROR));
+        let measured = self
+            .measure
+            .as_ref()
+            .filter(|_| wanted.measure)
+            .is_some_and(|m| m.encode(device, encoder, error_ts));
+        Copies {
+            measured,
+            depth,
+            probes,
+        }
+    }
+
+    /// Browser path: starts mapping the readbacks the frame just submitted copied into (the
+    /// browser cannot block; they are read at a later frame). Native reads block instead.
+    pub(super) fn begin_maps(&self, copies: Copies) {
+        #[cfg(target_arch = "wasm32")]
+        {
+            if let Some(m) = self.measure.as_ref().filter(|_| copies.measured) {
+                m.begin_map();
+            }
+            if let Some(d) = self.depth_range.as_ref().filter(|_| copies.depth) {
+                d.begin_map();
+            }
+            if let Some(sh) = self.shimmer.as_ref().filter(|_| copies.probes) {
+                sh.begin_map();
+            }
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        let _ = copies;
+    }
+
+    /// Reads what earlier frames' asynchronous readbacks brought (browser path).
+    pub(super) fn collect(&mut self) {
+        if let Some(m) = self.measure.as_mut() {
+            m.collect();
+        }
+        if let Some(d) = self.depth_range.as_mut() {
+            d.collect();
+        }
+        if let Some(sh) = self.shimmer.as_mut() {
+            sh.collect();
+        }
+    }
+
+    /// The error statistics read asynchronously (browser), a few frames old.
+    pub(super) fn last_error_stats(&self) -> Option<ErrorStats> {
+        self.measure.as_ref().and_then(|m| m.last)
+    }
+
+    /// The visible depth range read asynchronously (browser), a few frames old.
+    pub(super) fn visible_depth(&self) -> Option<(f64, f64)> {
+        self.depth_range.as_ref().and_then(|d| d.last)
+    }
+
+    /// The shimmer counts read asynchronously (browser), a few frames old.
+    pub(super) fn last_shimmer(&self) -> Option<ShimmerCounts> {
+        self.shimmer.as_ref().and_then(|s| s.last)
+    }
+
+    /// Bytes of GPU memory held.
+    pub(super) fn gpu_bytes(&self) -> u64 {
+        self.measure.as_ref().map_or(0, ErrorMeasure::gpu_bytes)
+            + self.depth_range.as_ref().map_or(0, DepthRange::gpu_bytes)
+            + self.shimmer.as_ref().map_or(0, Shimmer::gpu_bytes)
+    }
+}

@@ -1,0 +1,108 @@
+//! The shadow pass (`wgsl/shadow.wgsl`): each subdivision's casters into its rectangle of the
+//! one depth atlas, with its own clip matrix (a dynamic offset into one uniform buffer) under a
+//! scissor of its rectangle; runs of adjacent casters are one draw.
+
+use super::culling;
+use super::gpu::{MAX_SUBDIVISIONS, ShadowDrawUniform};
+use super::gpu_scene::GpuScene;
+use super::timestamps::Timestamps;
+use crate::math::Subdivision;
+
+/// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
+const DRAW_STRIDE: u64 = 256;
+
+/// The shadow pass's pipeline, layout and per-subdivision uniforms.
+pub(super) struct ShadowPass {
+    pipeline: wgpu::RenderPipeline,
+    bgl: wgpu::BindGroupLayout,
+    pub(super) draw_buf: wgpu::Buffer,
+}
+
+impl ShadowPass {
+    pub(super) fn new(
+        device: &wgpu::Device,
+        pipeline: wgpu::RenderPipeline,
+        bgl: wgpu::BindGroupLayout,
+    ) -> Self {
+        let draw_buf = super::resources::buffer(
+            device,
+            "shadow draw uniforms",
+            DRAW_STRIDE * MAX_SUBDIVISIONS as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        Self {
+            pipeline,
+            bgl,
+            draw_buf,
+        }
+    }
+
+    /// Writes each subdivision's draw uniform at its stride.
+    pub(super) fn write(&self, queue: &wgpu::Queue, draws: &[ShadowDrawUniform]) {
+        for (i, draw) in draws.iter().enumerate() {
+            queue.write_buffer(
+                &self.draw_buf,
+                i as u64 * DRAW_STRIDE,
+                bytemuck::bytes_of(draw),
+            );
+        }
+    }
+
+    /// Encodes the pass: subdivision `i`'s `casters[i]` into its rectangle of `atlas`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn encode(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &GpuScene,
+        subs: &[Subdivision],
+        casters: &[Vec<usize>],
+        (atlas, atlas_size): (&wgpu::TextureView, u32),
+        timestamps: Option<&Timestamps>,
+    ) {
+        let shadow_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow bind group"),
+            layout: &self.bgl,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &self.draw_buf,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<ShadowDrawUniform>() as u64),
+                }),
+            }],
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow pass"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: atlas,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps.map(|t| t.render_writes(Timestamps::SHADOW)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_vertex_buffer(0, scene.vertices.slice(..));
+        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
+        for (i, (s, list)) in subs.iter().zip(casters).enumerate() {
+            let r = s.rect;
+            let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
+            let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
+            if list.is_empty() || w == 0 || h == 0 {
+                continue;
+            }
+            pass.set_scissor_rect(x, y, w, h);
+            pass.set_bind_group(0, &shadow_bg, &[(i as u64 * DRAW_STRIDE) as u32]);
+            for range in culling::draw_ranges(&scene.objects, list) {
+                pass.draw_indexed(range, 0, 0..1);
+            }
+        }
+    }
+}
