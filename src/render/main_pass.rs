@@ -9,7 +9,7 @@ use super::atlas_view::AtlasView;
 use super::culling;
 use super::error;
 use super::gpu_scene::GpuScene;
-use super::pipelines::DEPTH_FORMAT;
+use super::pipelines::{DEPTH_FORMAT, depth_test};
 use super::timestamps::Timestamps;
 use super::uniforms::FrameBuffers;
 use crate::scene::Vertex;
@@ -128,13 +128,7 @@ impl MainPass {
                     cull_mode: None,
                     ..Default::default()
                 },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: wgpu::StencilState::default(),
-                    bias: wgpu::DepthBiasState::default(),
-                }),
+                depth_stencil: Some(depth_test(DEPTH_FORMAT)),
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
                     module,
