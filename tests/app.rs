@@ -104,3 +104,55 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
             .is_some()
     );
 }
+
+#[test]
+fn a_gltf_model_loads_into_the_app_and_a_broken_one_keeps_the_scene() {
+    let Some(gpu) = common::gpu_or_skip("app_gltf") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
+    let mut app = App::new(
+        &gpu.device,
+        &gpu.queue,
+        COLOR_FORMAT,
+        AppSettings::default(),
+    )
+    .expect("the app");
+    let glb = common::gltf_files::cube_glb(
+        serde_json::json!({"mesh": 0, "translation": [0.0, 1.0, 0.0]}),
+    );
+    app.load_gltf(&gpu.device, "cube.glb", &glb);
+    assert_eq!(app.scene.kind, SceneKind::Gltf);
+    assert_eq!(app.settings.scene, SceneKind::Gltf);
+    let tris = app.scene.triangle_count();
+    assert!(tris >= 12, "{tris}");
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a frame of the model");
+    assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
+    // A detail change has nothing to rebuild in a loaded model: it stays.
+    app.settings.detail = 3;
+    app.sync_scene(&gpu.device, false);
+    assert_eq!(app.scene.triangle_count(), tris);
+    // A broken file: one message naming it, the model kept, frames still drawn.
+    app.load_gltf(
+        &gpu.device,
+        "broken.glb",
+        b"glTF\x02\x00\x00\x00 not really",
+    );
+    assert_eq!(app.scene.triangle_count(), tris);
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a frame");
+    assert_eq!(app.frame_messages.len(), 1, "{:?}", app.frame_messages);
+    assert!(
+        app.frame_messages[0].starts_with("broken.glb: ")
+            && app.frame_messages[0].lines().count() == 1,
+        "{:?}",
+        app.frame_messages
+    );
+    // A procedural scene again: the message goes.
+    app.settings.scene = SceneKind::Boxes;
+    app.sync_scene(&gpu.device, false);
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a frame");
+    assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
+}

@@ -219,10 +219,21 @@ fn distinct_colours(img: &RgbaImage) -> usize {
 }
 
 fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Value {
+    // A model to load in the page (a box on a node that lifts and turns it) and a broken one.
+    let model = out.join("model.glb");
+    let broken = out.join("broken.glb");
+    let node = serde_json::json!({"mesh": 0, "translation": [0.0, 1.5, 0.0],
+        "rotation": [0.0, 0.3826834, 0.0, 0.9238795], "scale": [2.0, 3.0, 2.0]});
+    std::fs::write(&model, common::gltf_files::cube_glb(node)).expect("model.glb");
+    std::fs::write(&broken, b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
     let run = Command::new("node")
         .arg(root().join("web/test/browser.mjs"))
         .args(["--url", &format!("http://{addr}/"), "--mode", mode, "--out"])
         .arg(out)
+        .arg("--model")
+        .arg(&model)
+        .arg("--broken")
+        .arg(&broken)
         .output()
         .expect("run node");
     let stdout = String::from_utf8_lossy(&run.stdout);
@@ -242,12 +253,12 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         return;
     }
     serve::ensure_bundle(&root(), false).expect("web bundle");
-    // The size budget of the browser demo: 8 MB raw, 3 MB gzip -9.
+    // The size budget of the browser demo: 9 MB raw (with the glTF importer), 3 MB gzip -9.
     let wasm = root().join("web/pkg/ssm_bg.wasm");
     let raw = std::fs::metadata(&wasm).expect("wasm").len();
     assert!(
-        raw <= 8_000_000,
-        "the wasm module is {raw} bytes (budget 8 MB)"
+        raw <= 9_000_000,
+        "the wasm module is {raw} bytes (budget 9 MB)"
     );
     if let Ok(out) = Command::new("gzip").args(["-9", "-c"]).arg(&wasm).output() {
         let gz = out.stdout.len();
@@ -448,6 +459,40 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         eprintln!(
             "{mode}: {triangles} triangles, 4 frames after {ms:.0} ms, frame {} ms (CPU)",
             million["frameMs"]
+        );
+        // A model picked with the page's file input: it shows, with its shadow; a broken file
+        // is one more message and the model stays.
+        let model = status("gltf");
+        assert_eq!(
+            model["scene"], "gltf",
+            "{mode}: the model did not load: {model}"
+        );
+        let tris: u64 = model["triangles"]
+            .as_str()
+            .and_then(|t| t.parse().ok())
+            .unwrap_or(0);
+        assert!((12..100).contains(&tris), "{mode}: {model}");
+        assert!(
+            differing(&final_img, &file("gltf"), 12) > 0.05,
+            "{mode}: the model's view looks like the boxes'"
+        );
+        let shadow = differing(&file("gltf"), &file("gltf_no_shadows"), 12);
+        assert!(
+            shadow > 0.005,
+            "{mode}: the model casts no visible shadow ({shadow})"
+        );
+        let broken = status("gltf_broken");
+        assert_eq!(broken["scene"], "gltf", "{mode}: {broken}");
+        assert_eq!(broken["state"], "running", "{mode}: {broken}");
+        let count = |s: &serde_json::Value| {
+            s["messages"]
+                .as_str()
+                .and_then(|m| m.parse::<u32>().ok())
+                .unwrap_or(0)
+        };
+        assert!(
+            count(&broken) > count(&status("gltf_no_shadows")),
+            "{mode}: no message for the broken file: {broken}"
         );
     }
     server.stop();

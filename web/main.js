@@ -29,6 +29,15 @@ async function main() {
   try {
     const wasm = await import('../pkg/ssm.js');
     await wasm.default();
+    // A model picked with the page's input is read here (asynchronously, as browsers read
+    // files) and handed to the app, which loads it at its next frame.
+    document.getElementById('gltf-file').addEventListener('change', async (e) => {
+      const file = e.target.files && e.target.files[0];
+      if (!file) return;
+      const bytes = new Uint8Array(await file.arrayBuffer());
+      wasm.load_model(file.name, bytes);
+      e.target.value = '';
+    });
     await wasm.start('ssm_canvas');
   } catch (e) {
     fail('The demo could not start: ' + (e && e.message ? e.message : String(e)));

@@ -109,10 +109,35 @@ impl App {
         }
     }
 
+    /// Loads a glTF model (`.glb`, or `.gltf` with embedded buffers) from its bytes, read from
+    /// a file named `name`: it becomes the scene, with the camera at its default. Where the
+    /// file is broken or too large for the device, the current scene is kept and the error,
+    /// one line naming the file, is in every frame's messages until a scene loads.
+    pub fn load_gltf(&mut self, device: &wgpu::Device, name: &str, bytes: &[u8]) {
+        let loaded =
+            crate::scene::gltf_import::load(bytes, crate::scene::gltf_import::BufferSource::None)
+                .and_then(|scene| GpuScene::new(device, &scene).map(|g| (scene, g)));
+        match loaded {
+            Ok((scene, gpu_scene)) => {
+                self.scene = scene;
+                self.gpu_scene = gpu_scene;
+                self.settings.scene = SceneKind::Gltf;
+                self.built = (SceneKind::Gltf, self.settings.detail);
+                self.scene_message = None;
+                self.reset_camera();
+            }
+            Err(e) => self.scene_message = Some(format!("{name}: {e}; the scene is kept")),
+        }
+    }
+
     /// Builds and uploads the settings' scene; where it does not fit the device, keeps the
     /// current one (and its settings) and says why in every frame's messages until a scene
-    /// fits.
+    /// fits. A loaded model has no detail to rebuild at: it stays.
     fn rebuild_scene(&mut self, device: &wgpu::Device) {
+        if self.settings.scene == SceneKind::Gltf && self.scene.kind == SceneKind::Gltf {
+            self.built = (SceneKind::Gltf, self.settings.detail);
+            return;
+        }
         let scene = Scene::build(self.settings.scene, self.settings.detail);
         match GpuScene::new(device, &scene) {
             Ok(gpu_scene) => {
@@ -392,6 +417,7 @@ impl App {
             ("data-flips", or_none(f.shimmer.map(|(r, _)| r))),
             ("data-measured-m", or_none(f.measured_m.map(|(m, _)| m))),
             ("data-triangles", self.scene.triangle_count().to_string()),
+            ("data-scene", s.scene.name().to_string()),
             ("data-frame-ms", format!("{:.1}", f.frame_ms)),
         ]
     }

@@ -16,9 +16,7 @@
 mod boxes;
 mod city;
 mod forest;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod gltf_check;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod gltf_import;
 pub mod mesh;
 mod plant;

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: the math checks, and the GPU (or a skip).
 #![allow(dead_code)]
 
+pub mod gltf_files;
+
 use glam::DVec3;
 use ssm::math::{Aabb, Camera, ShadowPlan};
 

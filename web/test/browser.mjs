@@ -1,6 +1,7 @@
 // Headless Chromium driver for the browser test (tests/browser.rs runs it).
 //
 //   node web/test/browser.mjs --url http://127.0.0.1:PORT/ --out DIR --mode webgpu|webgl
+//                             [--model FILE.glb --broken FILE]
 //
 // Opens the page, waits for the app to draw, walks through states by changing the URL
 // fragment (the app follows it), takes a screenshot of each, and prints one JSON object:
@@ -109,6 +110,36 @@ try {
         name, fragment, frames: await frames(), ms, file,
         status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
       });
+    }
+    // A glTF model picked with the page's file input (--model), then the same view without
+    // shadows (a URL that names no scene keeps the model), then a broken file (--broken).
+    if (args.model) {
+      const noScene = base.replace('scene=boxes&', '');
+      const shot = async (name, fragment) => {
+        const start = await frames();
+        const t = Date.now();
+        await waitFrames(start + 4, LIVENESS_MS);
+        const file = join(out, `${mode}_${name}.png`);
+        await page.screenshot({ path: file });
+        result.states.push({
+          name, fragment, frames: await frames(), ms: Date.now() - t, file,
+          status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
+        });
+      };
+      await page.evaluate((f) => { window.location.hash = f; }, noScene);
+      await waitFrames((await frames()) + 2, LIVENESS_MS);
+      await page.setInputFiles('#gltf-file', args.model);
+      await page.waitForFunction(
+        () => document.getElementById('status').dataset.scene === 'gltf', null, { timeout: LIVENESS_MS },
+      );
+      await shot('gltf', noScene);
+      const dark = `${noScene}&shadows=0`;
+      await page.evaluate((f) => { window.location.hash = f; }, dark);
+      await shot('gltf_no_shadows', dark);
+      if (args.broken) {
+        await page.setInputFiles('#gltf-file', args.broken);
+        await shot('gltf_broken', dark);
+      }
     }
   }
 } catch (e) {

@@ -9,8 +9,14 @@
 //! fell back to the uniform map), `data-fit` (`visible` when the plan was fitted to the
 //! visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
 //! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`),
-//! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time). The browser
-//! test relies on them. The frame itself is [`crate::app::App`]'s, the same as natively.
+//! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-scene`,
+//! `data-messages` (how many the panel shows). The browser test relies on them.
+//!
+//! glTF models load from the page's file input (`#gltf-file`, read by `web/main.js`, handed
+//! to [`load_model`]) or by dropping a file on the page; a broken file is a one-line message in
+//! the panel and the scene is kept. The importer guards the `gltf` crate's known panics by
+//! checking the document first (`scene::gltf_check`); in the browser a panic cannot be caught
+//! (wasm aborts), so that check is what stands between a hostile file and the page. The frame itself is [`crate::app::App`]'s, the same as natively.
 
 use std::sync::{Arc, Mutex};
 
@@ -25,6 +31,12 @@ use page::{location_hash, status};
 use crate::app::App;
 use crate::render::Renderer;
 use crate::ui::{self, AppSettings, LiveFigures};
+
+/// Queues a glTF model's bytes, read by the page from a file named `name`, for the next frame.
+#[wasm_bindgen]
+pub fn load_model(name: String, bytes: Vec<u8>) {
+    page::queue_model(name, Ok(bytes));
+}
 
 /// Starts the app on the canvas with id `canvas_id`.
 #[wasm_bindgen]
@@ -147,6 +159,11 @@ impl WebApp {
         if hash != self.last_hash {
             let mut settings = AppSettings::default();
             self.url_messages = settings.apply_fragment(&hash);
+            // A loaded model cannot be named in the URL: one that names no scene keeps it.
+            if self.app.settings.scene == crate::scene::SceneKind::Gltf && !hash.contains("scene=")
+            {
+                settings.scene = crate::scene::SceneKind::Gltf;
+            }
             self.last_hash = hash;
             self.app.reset(&rs.device, settings);
         }
@@ -160,14 +177,12 @@ impl WebApp {
         }
         messages.extend(self.app.frame_messages.iter().cloned());
         self.app.figures.messages = messages;
-        // The glTF importer is native only (it would push the bundle over its size budget):
-        // say so instead of ignoring a dropped file.
-        for file in ui.input(|i| i.raw.dropped_files.clone()) {
-            self.url_messages.push(format!(
-                "{}: glTF files load with `ssm render --gltf` and `ssm bench --gltf`; the \
-                 browser build leaves the importer out to stay within its size budget",
-                file.path().display()
-            ));
+        // glTF models dropped on the page or picked with the page's file input.
+        for (name, bytes) in page::models(ui) {
+            match bytes {
+                Ok(bytes) => self.app.load_gltf(&rs.device, &name, &bytes),
+                Err(e) => self.url_messages.push(format!("{name}: {e}")),
+            }
         }
         let app = &mut self.app;
         let changes = egui::Panel::left("controls")
@@ -252,11 +267,13 @@ impl WebApp {
         }
         let errors = self.problems.lock().map(|p| p.len()).unwrap_or(0);
         let frames = self.frames;
+        let messages = self.app.figures.messages.len();
         let attributes = self.app.status_attributes();
         status(|el| {
             let _ = el.set_attribute("data-state", "running");
             let _ = el.set_attribute("data-frames", &frames.to_string());
             let _ = el.set_attribute("data-errors", &errors.to_string());
+            let _ = el.set_attribute("data-messages", &messages.to_string());
             for (name, value) in &attributes {
                 let _ = el.set_attribute(name, value);
             }

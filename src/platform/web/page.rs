@@ -51,3 +51,36 @@ pub fn watch_device(device: &wgpu::Device) -> Arc<Mutex<Vec<String>>> {
     });
     problems
 }
+
+/// Models the page handed over ([`super::load_model`]) and not loaded yet.
+static MODELS: Mutex<Vec<Model>> = Mutex::new(Vec::new());
+
+/// A model's file name and its bytes, or why they could not be read.
+pub type Model = (String, Result<Vec<u8>, String>);
+
+/// Queues a model for the next frame.
+pub fn queue_model(name: String, bytes: Result<Vec<u8>, String>) {
+    if let Ok(mut q) = MODELS.lock() {
+        q.push((name, bytes));
+    }
+}
+
+/// The models to load this frame: those read since the last (from the page's file input, and
+/// from files dropped on the canvas, which are read asynchronously as the browser requires and
+/// queued when read).
+pub fn models(ui: &egui::Ui) -> Vec<Model> {
+    for file in ui.input(|i| i.raw.dropped_files.clone()) {
+        let name = file.path().display().to_string();
+        wasm_bindgen_futures::spawn_local(async move {
+            let bytes = file.bytes_async().await;
+            queue_model(
+                name,
+                bytes.map_err(|e| format!("cannot read the file: {e}")),
+            );
+        });
+    }
+    MODELS
+        .lock()
+        .map(|mut q| q.drain(..).collect())
+        .unwrap_or_default()
+}
