@@ -111,6 +111,7 @@ fn frame_and_subdivision_structs_match_rust() {
         ("rect", offset_of!(SubdivisionUniform, rect)),
         ("color", offset_of!(SubdivisionUniform, color)),
         ("group", offset_of!(SubdivisionUniform, group)),
+        ("depth", offset_of!(SubdivisionUniform, depth)),
     ];
     for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
         assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "Subdivision member");

@@ -1,5 +1,5 @@
-// Atlas debug view: the depth atlas as an image, letterboxed into the viewport, with each
-// subdivision's rectangle outlined in its colour.
+// Atlas debug view: the depth atlas as an image, letterboxed into the viewport, each
+// subdivision's rectangle at its own depth contrast and outlined in its colour.
 
 // Set when the target is not an sRGB format (see main.wgsl).
 override ENCODE_SRGB: bool = false;
@@ -36,14 +36,28 @@ fn fs_atlas(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let size = frame.atlas.x;
     let texel = uv * size;
     let d = textureSampleLevel(atlas_depth, atlas_nearest, (floor(texel) + 0.5) / size, 0.0).x;
-    var color = vec3<f32>(pow(clamp(d, 0.0, 1.0), 4.0));
-    // Outline each rectangle: within 1.5 screen pixels of its border.
+    // Outside every rectangle: unused texels, dark.
+    var color = vec3<f32>(0.08, 0.08, 0.1);
+    // Inside one: its depths stretched over the range of its casters (near dark, far light),
+    // so each rectangle shows its own relief whatever the scene's depth range (one range for
+    // the whole atlas left a city's near rectangles black); texels no caster reached (the
+    // cleared 1) a flat blue-grey. Each outlined within 1.5 screen pixels of its border.
     let px = size / side;
     for (var i = 0u; i < frame.counts.x; i = i + 1u) {
         let r = subdivisions[i].rect;
         let inside = all(texel >= r.xy) && all(texel <= r.xy + r.zw);
+        if (!inside) {
+            continue;
+        }
+        let range = subdivisions[i].depth.xy;
+        if (d >= 1.0) {
+            color = vec3<f32>(0.32, 0.36, 0.44);
+        } else {
+            let t = clamp((d - range.x) / max(range.y - range.x, 1e-6), 0.0, 1.0);
+            color = vec3<f32>(0.06 + 0.88 * t);
+        }
         let edge = min(min(texel.x - r.x, r.x + r.z - texel.x), min(texel.y - r.y, r.y + r.w - texel.y));
-        if (inside && edge < 1.5 * px) {
+        if (edge < 1.5 * px) {
             color = subdivisions[i].color.rgb;
         }
     }

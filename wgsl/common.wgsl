@@ -41,6 +41,9 @@ struct Subdivision {
     // x: one past the last subdivision of this one's group, the run that shares its first two
     // planes (an SSM face's wedge); y, z, w: unused.
     group: vec4<u32>,
+    // x, y: the depth range of the casters drawn into the rectangle (their boxes), which the
+    // atlas view stretches to full contrast; z, w: unused.
+    depth: vec4<f32>,
 }
 
 // The smallest of subdivision i's four plane values at p (>= 0: inside).

@@ -72,12 +72,29 @@ pub fn label_atlas(img: &mut RgbaImage, plan: &ShadowPlan) {
     let side = w.min(h);
     let (ox, oy) = (0.5 * (w - side), 0.5 * (h - side));
     let k = side / f64::from(plan.atlas_size);
-    let scale = if side >= 300.0 { 2 } else { 1 };
+    let largest = if side >= 300.0 { 2 } else { 1 };
     for s in &plan.subdivisions {
+        let text = s.region.short_label();
+        let (rw, rh) = (f64::from(s.rect.w) * k, f64::from(s.rect.h) * k);
+        // The largest scale at which the label fits inside its rectangle (rectangles are
+        // disjoint, so labels never overlap); none: the label is left out, the outline in the
+        // subdivision's colour still marks it (and the atlas window lists every rectangle).
+        let Some(scale) = (1..=largest)
+            .rev()
+            .find(|&sc| text_size(&text, sc).0 + 6.0 <= rw && text_size(&text, sc).1 + 6.0 <= rh)
+        else {
+            continue;
+        };
         let x = ox + f64::from(s.rect.x) * k + 3.0;
         let y = oy + f64::from(s.rect.y) * k + 3.0;
-        draw_text(img, x as i64, y as i64, scale, &s.region.short_label());
+        draw_text(img, x as i64, y as i64, scale, &text);
     }
+}
+
+/// Width and height in image pixels of `text` drawn at `scale` (outline included).
+pub fn text_size(text: &str, scale: i64) -> (f64, f64) {
+    let chars = text.chars().count() as i64;
+    ((4 * chars * scale + 1) as f64, (5 * scale + 2) as f64)
 }
 
 /// Burns the error view's legend into the bottom-right corner: the heat scale from m <= 1 to

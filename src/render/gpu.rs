@@ -42,6 +42,9 @@ pub struct SubdivisionUniform {
     /// x: one past the last subdivision of this one's group, the run that shares its first two
     /// selection planes (an SSM face's wedge); y, z, w: unused.
     pub group: [u32; 4],
+    /// x, y: the depth range of the casters drawn into the rectangle (their boxes), which the
+    /// atlas view stretches to full contrast; z, w: unused.
+    pub depth: [f32; 4],
 }
 
 /// Per-draw uniform of the shadow pass. Must match `ShadowDraw` in `wgsl/shadow.wgsl`.

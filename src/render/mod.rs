@@ -161,9 +161,10 @@ impl Renderer {
         self.ensure_targets(device, atlas_size, size);
         let subs = &plan.subdivisions[..plan.subdivisions.len().min(MAX_SUBDIVISIONS)];
         let eye = EyeFrame::new(camera, size);
-        self.write_uniforms(queue, plan, subs, &eye, settings, atlas_size);
-        self.collect_async();
         let culled = culling::Culled::new(plan, subs.len(), &scene.objects, &eye.cam);
+        let depths = uniforms::caster_depths(subs, &culled.casters, &scene.objects);
+        self.write_uniforms(queue, plan, subs, &depths, &eye, settings, atlas_size);
+        self.collect_async();
         let wanted = self
             .measurements
             .prepare(device, settings, size, self.color_format);
@@ -263,12 +264,15 @@ impl Renderer {
         }
     }
 
-    /// Writes the frame, subdivision and shadow-draw uniforms.
+    /// Writes the frame, subdivision and shadow-draw uniforms (`depths`: each subdivision's
+    /// casters' depth range, for the atlas view).
+    #[allow(clippy::too_many_arguments)]
     fn write_uniforms(
         &mut self,
         queue: &wgpu::Queue,
         plan: &ShadowPlan,
         subs: &[crate::math::Subdivision],
+        depths: &[[f32; 2]],
         eye: &EyeFrame,
         settings: &RenderSettings,
         atlas_size: u32,
@@ -276,7 +280,10 @@ impl Renderer {
         let frame = FrameUniform::new(eye, plan, settings, atlas_size, subs.len());
         queue.write_buffer(&self.buffers.frame, 0, bytemuck::bytes_of(&frame));
         self.last_frame = frame;
-        let (sub_data, draws) = uniforms::subdivision_uniforms(subs, eye.origin);
+        let (mut sub_data, draws) = uniforms::subdivision_uniforms(subs, eye.origin);
+        for (u, d) in sub_data.iter_mut().zip(depths) {
+            u.depth = [d[0], d[1], 0.0, 0.0];
+        }
         self.shadow.write(queue, &draws);
         queue.write_buffer(&self.buffers.subs, 0, bytemuck::cast_slice(&sub_data));
     }

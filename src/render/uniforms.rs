@@ -161,6 +161,7 @@ pub(crate) fn subdivision_uniforms(
             ],
             color: gpu::palette(i),
             group: [group_end(subs, i) as u32, 0, 0, 0],
+            depth: [0.0, 1.0, 0.0, 0.0],
         };
         draws.push(ShadowDrawUniform {
             clip_from_rel,
@@ -213,4 +214,36 @@ mod tests {
         let uniform = plan(Method::Uniform, 1);
         assert_eq!(group_end(&uniform, 0), 1);
     }
+}
+
+/// The depth range (the atlas's linear light depth, clamped to [0, 1]) of the boxes of the
+/// objects drawn into each subdivision: its clip `z` is affine in the world (not divided by
+/// `w`), so over a box it spans centre +- the half extents times `|grad z|`. `[0, 1]` where
+/// nothing is drawn.
+pub(crate) fn caster_depths(
+    subs: &[Subdivision],
+    casters: &[Vec<usize>],
+    objects: &[crate::scene::Object],
+) -> Vec<[f32; 2]> {
+    subs.iter()
+        .zip(casters)
+        .map(|(s, list)| {
+            let row = s.clip_from_world.row(2);
+            let (n, d) = (row.truncate(), row.w);
+            let (lo, hi) = list.iter().filter_map(|&j| objects.get(j)).fold(
+                (f64::INFINITY, f64::NEG_INFINITY),
+                |(lo, hi), o| {
+                    let c = 0.5 * (o.bounds.min + o.bounds.max);
+                    let r = (0.5 * (o.bounds.max - o.bounds.min)).dot(n.abs());
+                    let z = n.dot(c) + d;
+                    (lo.min(z - r), hi.max(z + r))
+                },
+            );
+            if lo <= hi {
+                [lo.clamp(0.0, 1.0) as f32, hi.clamp(0.0, 1.0) as f32]
+            } else {
+                [0.0, 1.0]
+            }
+        })
+        .collect()
 }

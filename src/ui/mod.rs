@@ -391,18 +391,33 @@ pub fn atlas_window(
             let k = side / f.atlas_size.max(1) as f32;
             for r in &f.rects {
                 let min = rect.min + egui::vec2(r.rect.x as f32 * k, r.rect.y as f32 * k);
-                let text = format!(
+                let size = egui::vec2(r.rect.w as f32 * k, r.rect.h as f32 * k);
+                // As much of the label as fits inside the rectangle (rectangles are disjoint,
+                // so labels never overlap): three lines, the name alone, or nothing (the
+                // outline in its colour still marks it).
+                let full = format!(
                     "{}\n{:.1}%\nm {:.2}",
                     r.label,
                     100.0 * r.share,
                     r.predicted_max_m
                 );
+                let font = egui::FontId::monospace(10.0);
+                let color = egui::Color32::from_rgb(255, 230, 120);
+                let fits = |text: &str| {
+                    let galley = ui
+                        .painter()
+                        .layout_no_wrap(text.to_string(), font.clone(), color);
+                    galley.size().x + 6.0 <= size.x && galley.size().y + 4.0 <= size.y
+                };
+                let Some(text) = [full, r.label.clone()].into_iter().find(|t| fits(t)) else {
+                    continue;
+                };
                 ui.painter().text(
                     min + egui::vec2(4.0, 3.0),
                     egui::Align2::LEFT_TOP,
                     text,
-                    egui::FontId::monospace(10.0),
-                    egui::Color32::from_rgb(255, 230, 120),
+                    font,
+                    color,
                 );
             }
             ui.label(format!("{} x {} texels", f.atlas_size, f.atlas_size));
