@@ -181,41 +181,6 @@ pub(crate) fn group_end(subs: &[crate::math::Subdivision], i: usize) -> usize {
         .map_or(subs.len(), |n| i + 1 + n)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::group_end;
-    use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
-    use glam::DVec3;
-
-    #[test]
-    fn groups_are_the_face_runs_of_ssm_and_single_otherwise() {
-        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
-        let light = Light::from_view_angle(&cam, 0.1, 0.3);
-        let plan = |method, k| {
-            let s = MethodSettings {
-                method,
-                k,
-                ..Default::default()
-            };
-            build_plan(&cam, &light, None, &s)
-                .expect("plan")
-                .subdivisions
-        };
-        let ssm = plan(Method::Ssm, 3);
-        assert_eq!(ssm.len(), 12, "four faces of three");
-        let starts: Vec<usize> = (0..ssm.len()).step_by(3).collect();
-        for &i in &starts {
-            assert_eq!(group_end(&ssm, i), i + 3, "face starting at {i}");
-        }
-        let cascades = plan(Method::Cascades, 4);
-        for i in 0..cascades.len() {
-            assert_eq!(group_end(&cascades, i), i + 1);
-        }
-        let uniform = plan(Method::Uniform, 1);
-        assert_eq!(group_end(&uniform, 0), 1);
-    }
-}
-
 /// The depth range (the atlas's linear light depth, clamped to [0, 1]) of the boxes of the
 /// objects drawn into each subdivision: its clip `z` is affine in the world (not divided by
 /// `w`), so over a box it spans centre +- the half extents times `|grad z|`. `[0, 1]` where
@@ -246,4 +211,85 @@ pub(crate) fn caster_depths(
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{caster_depths, group_end};
+    use crate::math::{Camera, Light, Method, MethodSettings, build_plan};
+    use glam::DVec3;
+
+    #[test]
+    fn groups_are_the_face_runs_of_ssm_and_single_otherwise() {
+        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        let light = Light::from_view_angle(&cam, 0.1, 0.3);
+        let plan = |method, k| {
+            let s = MethodSettings {
+                method,
+                k,
+                ..Default::default()
+            };
+            build_plan(&cam, &light, None, &s)
+                .expect("plan")
+                .subdivisions
+        };
+        let ssm = plan(Method::Ssm, 3);
+        assert_eq!(ssm.len(), 12, "four faces of three");
+        let starts: Vec<usize> = (0..ssm.len()).step_by(3).collect();
+        for &i in &starts {
+            assert_eq!(group_end(&ssm, i), i + 3, "face starting at {i}");
+        }
+        let cascades = plan(Method::Cascades, 4);
+        for i in 0..cascades.len() {
+            assert_eq!(group_end(&cascades, i), i + 1);
+        }
+        let uniform = plan(Method::Uniform, 1);
+        assert_eq!(group_end(&uniform, 0), 1);
+    }
+
+    #[test]
+    fn caster_depths_bound_every_corner_of_the_drawn_boxes() {
+        use crate::math::Aabb;
+        use crate::scene::Object;
+        let cam = Camera::look_at(DVec3::new(0.0, 5.0, 20.0), DVec3::ZERO, DVec3::Y);
+        let light = Light::from_view_angle(&cam, 0.5, 0.3);
+        let bounds = Aabb::new(DVec3::splat(-30.0), DVec3::new(30.0, 10.0, 30.0));
+        let s = MethodSettings {
+            method: Method::Ssm,
+            k: 2,
+            adaptive: false,
+            ..Default::default()
+        };
+        let subs = build_plan(&cam, &light, Some(&bounds), &s)
+            .expect("plan")
+            .subdivisions;
+        let boxes: Vec<Object> = (0..6)
+            .map(|i| {
+                let c = DVec3::new(f64::from(i) * 4.0 - 10.0, 1.0, -f64::from(i) * 3.0);
+                Object {
+                    first_index: 3 * i,
+                    index_count: 3,
+                    bounds: Aabb::new(c - DVec3::splat(1.0), c + DVec3::splat(1.5)),
+                }
+            })
+            .collect();
+        let casters: Vec<Vec<usize>> = subs.iter().map(|_| (0..6).collect()).collect();
+        let depths = caster_depths(&subs, &casters, &boxes);
+        for (sub, d) in subs.iter().zip(&depths) {
+            let zs: Vec<f64> = boxes
+                .iter()
+                .flat_map(|o| o.bounds.corners())
+                .map(|p| (sub.clip_from_world * p.extend(1.0)).z.clamp(0.0, 1.0))
+                .collect();
+            let (lo, hi) = zs
+                .iter()
+                .fold((1.0f64, 0.0f64), |(a, b), z| (a.min(*z), b.max(*z)));
+            // The extremes of an affine function over a box are at its corners: exact.
+            assert!((f64::from(d[0]) - lo).abs() < 1e-6, "{d:?} {lo}");
+            assert!((f64::from(d[1]) - hi).abs() < 1e-6, "{d:?} {hi}");
+        }
+        // Nothing drawn: the whole range.
+        let none = caster_depths(&subs[..1], &[Vec::new()], &boxes);
+        assert_eq!(none, vec![[0.0, 1.0]]);
+    }
 }
