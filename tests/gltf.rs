@@ -207,6 +207,13 @@ fn broken_files_give_clear_errors() {
             "declares",
         ),
         ("NaN position", glb(&doc, &nan_bin), "NaN"),
+        (
+            "a cycle of nodes",
+            edit(&|d| {
+                d["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
+            }),
+            "cycle",
+        ),
         ("index out of range", glb(&doc, &bad_index), "out of range"),
         (
             "required extension",
@@ -433,38 +440,53 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
     let Some(gpu) = gpu_or_skip("a_loaded_box_renders_with_its_shadow_on_the_ground") else {
         return;
     };
-    let s = load(&cube_glb(json!({"mesh": 0})), BufferSource::None).expect("loads");
     let (w, h) = (256, 192);
-    let cam = s.default_camera(f64::from(w) / f64::from(h), f64::from(h));
-    let light = s.default_light(&cam);
-    let settings = MethodSettings {
-        method: Method::Ssm,
-        k: 2,
-        atlas_size: 1024,
-        ..Default::default()
-    };
-    let plan = build_plan(&cam, &light, Some(&s.bounds), &settings).expect("plan");
     let mut renderer = Renderer::new(
         &gpu.device,
         &gpu.queue,
         ssm::platform::headless::COLOR_FORMAT,
     );
     let target = Target::new(&gpu.device, w, h);
-    let gs = GpuScene::new(&gpu.device, &s).expect("scene fits");
-    let lit = RenderSettings::default();
-    let on = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &lit).expect("frame");
-    let off = RenderSettings {
-        shadows: false,
-        ..lit
-    };
-    let off = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &off).expect("frame");
-    let differ = on
-        .image
-        .pixels()
-        .zip(off.image.pixels())
-        .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
-        .count();
-    let frac = differ as f64 / f64::from(w * h);
-    assert!(frac > 0.01, "the shadow covers {frac} of the image");
-    assert!(frac < 0.5, "the shadow covers {frac} of the image");
+    // A model of any scale is framed with near, far and biases that fit it: a 1 cm box, a
+    // 1 m one and a 10 km one cast the same shadow.
+    for scale in [0.01, 1.0, 10_000.0] {
+        let s = load(
+            &cube_glb(json!({"mesh": 0, "scale": [scale, scale, scale]})),
+            BufferSource::None,
+        )
+        .expect("loads");
+        let cam = s.default_camera(f64::from(w) / f64::from(h), f64::from(h));
+        let light = s.default_light(&cam);
+        let settings = MethodSettings {
+            method: Method::Ssm,
+            k: 2,
+            atlas_size: 1024,
+            ..Default::default()
+        };
+        let plan = build_plan(&cam, &light, Some(&s.bounds), &settings).expect("plan");
+        let gs = GpuScene::new(&gpu.device, &s).expect("scene fits");
+        let lit = RenderSettings::default();
+        let on = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &lit).expect("frame");
+        let off = RenderSettings {
+            shadows: false,
+            ..lit
+        };
+        let off =
+            render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &off).expect("frame");
+        let differ = on
+            .image
+            .pixels()
+            .zip(off.image.pixels())
+            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+            .count();
+        let frac = differ as f64 / f64::from(w * h);
+        assert!(
+            frac > 0.01,
+            "scale {scale}: the shadow covers {frac} of the image"
+        );
+        assert!(
+            frac < 0.5,
+            "scale {scale}: the shadow covers {frac} of the image"
+        );
+    }
 }

@@ -74,10 +74,8 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
 /// depth, validated from the arguments.
 fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), String> {
     let settings = args.method.settings()?;
-    let view = args.view;
-    let fit_visible = args.fit == Fit::Visible;
     let render_settings = RenderSettings {
-        view,
+        view: args.view,
         // Measure too: the figures go into the JSON report.
         measure: true,
         pcf: args.pcf,
@@ -93,14 +91,14 @@ fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), St
             args.width, args.height
         ));
     }
-    if args.detail > Scene::MAX_DETAIL {
+    let most = Scene::MAX_DETAIL;
+    if args.detail > most {
         return Err(format!(
-            "--detail must be in 0..={} (got {})",
-            Scene::MAX_DETAIL,
+            "--detail must be in 0..={most} (got {})",
             args.detail
         ));
     }
-    Ok((settings, render_settings, fit_visible))
+    Ok((settings, render_settings, args.fit == Fit::Visible))
 }
 
 /// The demo's settings for the command line's: the scene's light and camera unless given.

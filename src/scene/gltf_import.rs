@@ -72,7 +72,14 @@ fn load_unguarded(bytes: &[u8], external: &BufferSource) -> Result<Scene, String
     let mut mesh = MeshBuilder::new();
     let mut skipped = Vec::new();
     for node in scene.nodes() {
-        visit(&node, DMat4::IDENTITY, &buffers, &mut mesh, &mut skipped, 0)?;
+        visit(
+            &node,
+            DMat4::IDENTITY,
+            &buffers,
+            &mut mesh,
+            &mut skipped,
+            &mut vec![node.index()],
+        )?;
     }
     if mesh.triangle_count() == 0 {
         return Err(match skipped.first() {
@@ -153,7 +160,7 @@ fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
     }
 }
 
-/// Depth of node hierarchy accepted (a cycle or a pathological file ends here).
+/// Depth of node hierarchy accepted (a pathological file ends here; a cycle is refused as one).
 const MAX_DEPTH: usize = 256;
 
 fn visit(
@@ -162,9 +169,9 @@ fn visit(
     buffers: &[Vec<u8>],
     mesh: &mut MeshBuilder,
     skipped: &mut Vec<String>,
-    depth: usize,
+    path: &mut Vec<usize>,
 ) -> Result<(), String> {
-    if depth > MAX_DEPTH {
+    if path.len() > MAX_DEPTH {
         return Err(format!("node hierarchy deeper than {MAX_DEPTH}"));
     }
     let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
@@ -183,7 +190,15 @@ fn visit(
         }
     }
     for child in node.children() {
-        visit(&child, world, buffers, mesh, skipped, depth + 1)?;
+        if path.contains(&child.index()) {
+            return Err(format!(
+                "node {} is its own ancestor (a cycle in the node hierarchy)",
+                child.index()
+            ));
+        }
+        path.push(child.index());
+        visit(&child, world, buffers, mesh, skipped, path)?;
+        path.pop();
     }
     Ok(())
 }
