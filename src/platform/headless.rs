@@ -88,7 +88,8 @@ pub struct Target {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
     readback: wgpu::Buffer,
-    size: (u32, u32),
+    /// Width and height in pixels.
+    pub size: (u32, u32),
     padded_row: u32,
 }
 

@@ -22,31 +22,22 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let mut app = App::with_scene(&gpu.device, &gpu.queue, COLOR_FORMAT, settings, scene)?;
     let size = (args.width, args.height);
     let target = Target::new(&gpu.device, size.0, size.1);
+    // Where near/far are fitted to the visible depth, a first frame measures the depth range
+    // of the drawn pixels and the second is planned for it, as the demo's frames are a frame
+    // later.
+    let probe = RenderSettings {
+        depth_range: true,
+        measure: false,
+        ..render
+    };
     if fit_visible {
-        // A first frame measures the depth range of the drawn pixels; the second is planned
-        // for it, as the demo's frames are a frame later.
-        frame_with(
-            &mut app,
-            &gpu,
-            &target,
-            size,
-            RenderSettings {
-                depth_range: true,
-                measure: false,
-                ..render
-            },
-        )?;
+        frame_with(&mut app, &gpu, &target, probe)?;
     }
-    let plan = frame_with(
-        &mut app,
-        &gpu,
-        &target,
-        size,
-        RenderSettings {
-            depth_range: fit_visible,
-            ..render
-        },
-    )?;
+    let last = RenderSettings {
+        depth_range: fit_visible,
+        ..render
+    };
+    let plan = frame_with(&mut app, &gpu, &target, last)?;
     let mut image = target.read(&gpu)?;
     for w in &app.frame_messages {
         eprintln!("warning: {w}");
@@ -142,10 +133,9 @@ fn frame_with(
     app: &mut App,
     gpu: &Gpu,
     target: &Target,
-    size: (u32, u32),
     render: RenderSettings,
 ) -> Result<ShadowPlan, String> {
     app.settings.render = render;
-    app.frame(&gpu.device, &gpu.queue, target.view(), size)
+    app.frame(&gpu.device, &gpu.queue, target.view(), target.size)
         .ok_or_else(|| app.frame_messages.join("; "))
 }
