@@ -529,9 +529,28 @@ fn render_command_writes_a_png_and_reports_the_frame() {
     let img = image::open(&out).expect("png written").to_rgba8();
     assert_eq!(img.dimensions(), (160, 120));
     // Bad input: a clear one-line error, no panic.
+    // A teaching page, headless: a PNG, and the report names the page.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args([
+            "render", "--view", "curves", "--width", "200", "--height", "150", "--json",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run ssm render --view curves");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON report");
+    assert_eq!(v["view"], "curves");
+    let img = image::open(&out).expect("png written").to_rgba8();
+    assert_eq!(img.dimensions(), (200, 150));
     for bad in [
         &["--scene", "nope"][..],
         &["--view", "x"],
+        &["--view", "canonical", "--subdivision", "99"],
         &["--pcf", "9x9"],
         &["--width", "0"],
     ] {
@@ -547,4 +566,42 @@ fn render_command_writes_a_png_and_reports_the_frame() {
         assert_eq!(err.trim().lines().count(), 1, "{bad:?}: {err}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn teaching_views_match_references() {
+    let Some(gpu) = gpu_or_skip("teaching_views_match_references") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let settings = AppSettings {
+        method: MethodSettings {
+            method: Method::Ssm,
+            k: 2,
+            atlas_size: 1024,
+            adaptive: false,
+            ..Default::default()
+        },
+        teach_window: true,
+        ..AppSettings::default()
+    };
+    let mut app = App::new(&gpu.device, &gpu.queue, COLOR_FORMAT, settings).expect("the app");
+    app.frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+        .expect("a frame");
+    let data = app.figures.teach.clone().expect("teaching data");
+    let mut failures = Vec::new();
+    for page in ssm::ui::teach::Page::ALL {
+        let image = ssm::platform::teach_view::render_page(&gpu, &target, page, 0, &data)
+            .expect("the page");
+        // Drawn: not one colour.
+        let first = *image.get_pixel(0, 0);
+        let distinct = image.pixels().filter(|p| **p != first).count();
+        if distinct < (WIDTH * HEIGHT / 100) as usize {
+            failures.push(format!("teach_{}: (nearly) one colour", page.name()));
+        }
+        if let Err(e) = compare(&format!("teach_{}", page.name()), &image) {
+            failures.push(e);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -35,6 +35,8 @@ pub struct App {
     pub stats: Option<FrameStats>,
     /// Why the last scene asked for was not loaded, repeated in every frame's messages.
     scene_message: Option<String>,
+    /// The size of the last frame's image.
+    last_size: (u32, u32),
     /// The scene kind and detail the scene was built from.
     built: (SceneKind, u32),
     /// Whether the last frame's plan was stable.
@@ -90,6 +92,7 @@ impl App {
             frame_messages: Vec::new(),
             stats: None,
             scene_message: None,
+            last_size: (0, 0),
             #[cfg(not(target_arch = "wasm32"))]
             readback: Readback::default(),
         })
@@ -194,6 +197,7 @@ impl App {
     ) -> Option<ShadowPlan> {
         self.frame_messages.clear();
         self.frame_messages.extend(self.scene_message.clone());
+        self.last_size = size;
         self.stats = None;
         let mut method = self.settings.method;
         if method.stable != self.was_stable {
@@ -357,6 +361,11 @@ fn left_out_line(stats: &FrameStats) -> String {
 }
 
 impl App {
+    /// The size in pixels of the last frame's image.
+    pub fn last_size(&self) -> (u32, u32) {
+        self.last_size
+    }
+
     /// Bytes of GPU memory held: the scene's buffers and the renderer's.
     pub fn gpu_bytes(&self) -> (u64, u64) {
         (self.gpu_scene.gpu_bytes(), self.renderer.gpu_bytes())

@@ -10,6 +10,7 @@ use glam::DVec3;
 use crate::math::{Aabb, Camera, CanonicalFrame, Fit, Layout, Light, Method, MethodSettings};
 use crate::render::{Pcf, ViewMode};
 use crate::scene::SceneKind;
+use crate::ui::teach::Page;
 
 /// Method options shared by the commands that build a plan.
 #[derive(Args, Debug, Clone)]
@@ -197,9 +198,13 @@ pub struct RenderArgs {
     /// `Scene::detail_for`).
     #[arg(long, default_value_t = 0)]
     pub detail: u32,
-    /// final, subdivisions, texels, error, atlas or shimmer.
+    /// final, subdivisions, texels, error, atlas or shimmer; or a page of the teaching window:
+    /// light, canonical or curves.
     #[arg(long, default_value = "final")]
-    pub view: ViewMode,
+    pub view: ViewArg,
+    /// The subdivision the canonical page shows (its index in the plan; default 0).
+    #[arg(long)]
+    pub subdivision: Option<usize>,
     /// Image width in pixels.
     #[arg(long, default_value_t = 512)]
     pub width: u32,
@@ -237,4 +242,47 @@ pub struct RenderArgs {
     /// picture is the second) or bounds (the scene bounds only).
     #[arg(long, default_value = "visible")]
     pub fit: Fit,
+}
+
+/// What `ssm render` draws: a view of the scene, or a page of the teaching window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewArg {
+    /// A view of the scene (the renderer's).
+    Scene(ViewMode),
+    /// A page of the teaching window (egui, drawn headless).
+    Teach(Page),
+}
+
+impl std::str::FromStr for ViewArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        s.parse::<ViewMode>()
+            .map(ViewArg::Scene)
+            .or_else(|_| Page::parse(s).map(ViewArg::Teach))
+            .map_err(|_| {
+                format!(
+                    "unknown view '{s}' (expected final, subdivisions, texels, error, atlas, \
+                     shimmer, light, canonical or curves)"
+                )
+            })
+    }
+}
+
+impl ViewArg {
+    /// The renderer's view of the frame (the final picture under a teaching page).
+    pub fn scene_view(self) -> ViewMode {
+        match self {
+            ViewArg::Scene(v) => v,
+            ViewArg::Teach(_) => ViewMode::Final,
+        }
+    }
+
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ViewArg::Scene(v) => v.name(),
+            ViewArg::Teach(p) => p.name(),
+        }
+    }
 }

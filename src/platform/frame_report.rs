@@ -59,9 +59,10 @@ pub struct FrameReport {
 
 impl FrameReport {
     /// The report of `app`'s last frame, planned as `plan`, on the adapter and backend named,
-    /// in an image of `size` pixels.
-    pub fn new(app: &App, plan: &ShadowPlan, adapter: (&str, &str), size: (u32, u32)) -> Self {
+    /// drawn as `view` (a scene view or a teaching page).
+    pub fn new(app: &App, plan: &ShadowPlan, adapter: (&str, &str), view: &'static str) -> Self {
         let stats = app.stats.clone().unwrap_or_default();
+        let stats_size = app.last_size();
         let f = &app.figures;
         Self {
             adapter: adapter.0.to_string(),
@@ -70,9 +71,9 @@ impl FrameReport {
             triangles: app.scene.triangle_count(),
             objects: app.scene.objects.len(),
             method: plan.settings.method.name(),
-            view: app.settings.render.view.name(),
-            width: size.0,
-            height: size.1,
+            view,
+            width: stats_size.0,
+            height: stats_size.1,
             atlas: stats.atlas_size,
             light_view_angle_deg: plan.light_view_angle_deg,
             fit: if f.fit.is_some_and(|(_, _, visible)| visible) {

@@ -17,5 +17,7 @@ pub mod label;
 pub mod render_cmd;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod serve;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod teach_view;
 #[cfg(target_arch = "wasm32")]
 pub mod web;

@@ -1,6 +1,6 @@
 //! `ssm render`: one headless frame of a procedural scene to a PNG, with its figures as JSON.
 
-use super::args::{RenderArgs, light_from_angles};
+use super::args::{RenderArgs, ViewArg, light_from_angles};
 use super::frame_report::FrameReport;
 use super::headless::{COLOR_FORMAT, Gpu, Target};
 use super::label;
@@ -38,15 +38,10 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         ..render
     };
     let plan = frame_with(&mut app, &gpu, &target, last)?;
-    let mut image = target.read(&gpu)?;
     for w in &app.frame_messages {
         eprintln!("warning: {w}");
     }
-    match args.view {
-        ViewMode::Atlas => label::label_atlas(&mut image, &plan),
-        ViewMode::Error => label::error_legend(&mut image),
-        _ => {}
-    }
+    let image = picture(args, &gpu, &target, &app, &plan)?;
     image
         .save(&args.out)
         .map_err(|e| format!("could not write {}: {e}", args.out.display()))?;
@@ -58,7 +53,12 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
             plan.predicted_max_m
         ));
     }
-    let report = FrameReport::new(&app, &plan, (&gpu.adapter_name, &gpu.backend), size);
+    let report = FrameReport::new(
+        &app,
+        &plan,
+        (&gpu.adapter_name, &gpu.backend),
+        args.view.name(),
+    );
     serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
 }
 /// The method settings, the render settings and whether near/far are fitted to the visible
@@ -66,7 +66,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
 fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), String> {
     let settings = args.method.settings()?;
     let render_settings = RenderSettings {
-        view: args.view,
+        view: args.view.scene_view(),
         // Measure too: the figures go into the JSON report.
         measure: true,
         pcf: args.pcf,
@@ -90,6 +90,34 @@ fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), St
         ));
     }
     Ok((settings, render_settings, args.fit == Fit::Visible))
+}
+
+/// The picture of the frame: the target with its labels, or the teaching page drawn over it.
+fn picture(
+    args: &RenderArgs,
+    gpu: &Gpu,
+    target: &Target,
+    app: &App,
+    plan: &ShadowPlan,
+) -> Result<image::RgbaImage, String> {
+    let mut image = target.read(gpu)?;
+    match args.view {
+        ViewArg::Scene(ViewMode::Atlas) => label::label_atlas(&mut image, plan),
+        ViewArg::Scene(ViewMode::Error) => label::error_legend(&mut image),
+        ViewArg::Scene(_) => {}
+        ViewArg::Teach(page) => {
+            let data = app.figures.teach.as_ref().ok_or("no teaching data")?;
+            let i = args.subdivision.unwrap_or(0);
+            if args.subdivision.is_some() && i >= data.regions.len() {
+                return Err(format!(
+                    "--subdivision must be below {} (the plan's subdivisions)",
+                    data.regions.len()
+                ));
+            }
+            image = super::teach_view::render_page(gpu, target, page, i, data)?;
+        }
+    }
+    Ok(image)
 }
 
 /// The demo's settings for the command line's: the scene's light and camera unless given.
@@ -124,6 +152,7 @@ fn app_settings(
         camera,
         path_t,
         atlas_window: false,
+        teach_window: matches!(args.view, ViewArg::Teach(_)),
         ..AppSettings::default()
     })
 }

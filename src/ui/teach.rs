@@ -140,6 +140,11 @@ impl Page {
     /// Every page, in tab order.
     pub const ALL: [Page; 3] = [Page::LightView, Page::Canonical, Page::Curves];
 
+    /// The page of a name (`light`, `canonical`, `curves`), or a one-line error listing them.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        crate::math::parse_name(s, &Self::ALL, Self::name, "teaching page")
+    }
+
     /// The name in the URL (`teachpage=`).
     pub fn name(self) -> &'static str {
         match self {
@@ -195,12 +200,25 @@ pub fn teaching_window(
                 ui.available_width().max(200.0),
                 (ui.available_height() - 24.0).max(200.0),
             );
-            match page {
-                Page::LightView => light_view(ui, size, data),
-                Page::Canonical => canonical(ui, size, selected, data),
-                Page::Curves => curves(ui, size, data),
-            }
+            page_view(ui, *page, selected, data, size);
         });
+}
+
+/// One page of the teaching window drawn into `ui` at `size` (the window's body, and the
+/// headless `ssm render --view light|canonical|curves`); `selected`: the subdivision of the
+/// canonical page.
+pub fn page_view(
+    ui: &mut egui::Ui,
+    page: Page,
+    selected: &mut usize,
+    data: &TeachingData,
+    size: egui::Vec2,
+) {
+    match page {
+        Page::LightView => light_view(ui, size, data),
+        Page::Canonical => canonical(ui, size, selected, data),
+        Page::Curves => curves(ui, size, data),
+    }
 }
 
 fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
