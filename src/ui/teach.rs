@@ -222,10 +222,21 @@ pub fn page_view(
 }
 
 fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
+    // The scale is kept in egui's memory: on by default (headless too).
+    let id = egui::Id::unique("teach_light_log_scale");
+    let mut log = ui.data(|d| d.get_temp::<bool>(id)).unwrap_or(true);
+    if ui
+        .checkbox(&mut log, "log scale of distance from the eye")
+        .changed()
+    {
+        ui.data_mut(|d| d.insert_temp(id, log));
+    }
+    let size = size - egui::vec2(0.0, 22.0);
     let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
-    let points = data.frustum_edges.iter().flatten().copied();
+    let warp = EyeWarp::new(data, log);
+    let points = data.frustum_edges.iter().flatten().map(|p| warp.apply(*p));
     let (lo, hi) = points.fold(
         (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(p), hi.max(p)),
@@ -234,33 +245,128 @@ fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
         return;
     }
     let pad = 0.05 * (hi - lo);
-    let map = fit(lo - pad, hi + pad, rect.shrink(4.0));
+    let fit = fit(lo - pad, hi + pad, rect.shrink(4.0));
+    let map = |p: DVec2| fit(warp.apply(p));
     for r in &data.regions {
-        let pts: Vec<egui::Pos2> = r.polygon.iter().map(|p| map(*p)).collect();
-        if pts.len() >= 3 {
-            painter.add(egui::Shape::convex_polygon(
-                pts.clone(),
-                color32(r.color, 0.35),
-                egui::Stroke::new(1.0, color32(r.color, 1.0)),
-            ));
-            let c = pts.iter().fold(egui::Vec2::ZERO, |a, p| a + p.to_vec2()) / pts.len() as f32;
-            painter.text(
-                c.to_pos2(),
-                egui::Align2::CENTER_CENTER,
-                &r.label,
-                egui::FontId::monospace(11.0),
-                egui::Color32::WHITE,
-            );
+        if r.polygon.len() < 3 {
+            continue;
         }
-    }
-    for [a, b] in &data.frustum_edges {
-        painter.line_segment(
-            [map(*a), map(*b)],
-            egui::Stroke::new(1.0, egui::Color32::from_gray(200)),
+        painter.add(warped_fill(&r.polygon, &map, color32(r.color, 0.35)));
+        let outline = densified(&r.polygon, true);
+        let pts: Vec<egui::Pos2> = outline.iter().map(|p| map(*p)).collect();
+        painter.add(egui::Shape::closed_line(
+            pts.clone(),
+            egui::Stroke::new(1.0, color32(r.color, 1.0)),
+        ));
+        let c = pts.iter().fold(egui::Vec2::ZERO, |a, p| a + p.to_vec2()) / pts.len() as f32;
+        painter.text(
+            c.to_pos2(),
+            egui::Align2::CENTER_CENTER,
+            &r.label,
+            egui::FontId::monospace(11.0),
+            egui::Color32::WHITE,
         );
     }
+    for edge in &data.frustum_edges {
+        let pts: Vec<egui::Pos2> = densified(edge, false).iter().map(|p| map(*p)).collect();
+        painter.add(egui::Shape::line(
+            pts,
+            egui::Stroke::new(1.0, egui::Color32::from_gray(200)),
+        ));
+    }
     painter.circle_filled(map(data.eye), 3.0, egui::Color32::YELLOW);
-    ui.label("The frustum seen along the light (grey), the eye (yellow) and each subdivision's receivers.");
+    ui.label(if log {
+        "The frustum seen along the light (grey), the eye (yellow) and each subdivision's receivers, distances from the eye on a log scale: the near subdivisions get room."
+    } else {
+        "The frustum seen along the light (grey), the eye (yellow) and each subdivision's receivers, to scale."
+    });
+}
+
+/// The light view's map of the light plane: to scale, or with the distance `r` from the eye
+/// shown as `r0 ln(1 + r / r0)`, `r0` the distance to the nearest receiver vertex, so that the
+/// near subdivisions (a few pixels at true scale when far/near is large) get as much room as
+/// the far ones. Straight edges bend under it, so edges and fills are drawn densified.
+struct EyeWarp {
+    eye: DVec2,
+    r0: Option<f64>,
+}
+
+impl EyeWarp {
+    fn new(data: &TeachingData, log: bool) -> Self {
+        let nearest = data
+            .regions
+            .iter()
+            .flat_map(|r| r.polygon.iter())
+            .map(|p| (*p - data.eye).length())
+            .filter(|d| *d > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        Self {
+            eye: data.eye,
+            r0: (log && nearest.is_finite()).then_some(nearest.max(1e-9)),
+        }
+    }
+
+    fn apply(&self, p: DVec2) -> DVec2 {
+        let Some(r0) = self.r0 else {
+            return p;
+        };
+        let v = p - self.eye;
+        let r = v.length();
+        if r <= 0.0 {
+            return p;
+        }
+        self.eye + v * (r0 * (r / r0).ln_1p() / r)
+    }
+}
+
+/// Points along a polyline (closed: back to its start), 16 a segment.
+fn densified(points: &[DVec2], closed: bool) -> Vec<DVec2> {
+    let n = points.len();
+    let segments = if closed { n } else { n.saturating_sub(1) };
+    let mut out = Vec::with_capacity(segments * 16 + 1);
+    for i in 0..segments {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        out.extend((0..16).map(|j| a + (b - a) * (f64::from(j) / 16.0)));
+    }
+    if !closed {
+        out.extend(points.last().copied());
+    }
+    out
+}
+
+/// A convex polygon filled through `map`: its fan triangles, each cut into 64, so the fill
+/// follows edges that bend under the map.
+fn warped_fill(
+    poly: &[DVec2],
+    map: &dyn Fn(DVec2) -> egui::Pos2,
+    color: egui::Color32,
+) -> egui::Shape {
+    const N: u32 = 8;
+    let mut mesh = egui::Mesh::default();
+    for i in 1..poly.len() - 1 {
+        let (a, b, c) = (poly[0], poly[i], poly[i + 1]);
+        let at = |u: u32, v: u32| {
+            let (u, v) = (f64::from(u) / f64::from(N), f64::from(v) / f64::from(N));
+            map(a + (b - a) * u + (c - a) * v)
+        };
+        for u in 0..N {
+            for v in 0..N - u {
+                let base = mesh.vertices.len() as u32;
+                for p in [at(u, v), at(u + 1, v), at(u, v + 1)] {
+                    mesh.colored_vertex(p, color);
+                }
+                mesh.add_triangle(base, base + 1, base + 2);
+                if u + v + 1 < N {
+                    let base = mesh.vertices.len() as u32;
+                    for p in [at(u + 1, v), at(u + 1, v + 1), at(u, v + 1)] {
+                        mesh.colored_vertex(p, color);
+                    }
+                    mesh.add_triangle(base, base + 1, base + 2);
+                }
+            }
+        }
+    }
+    egui::Shape::mesh(mesh)
 }
 
 fn canonical(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &TeachingData) {
