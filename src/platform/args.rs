@@ -199,7 +199,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0)]
     pub detail: u32,
     /// final, subdivisions, texels, error, atlas or shimmer; or a page of the teaching window:
-    /// light, canonical or curves.
+    /// light, canonical, warped or curves.
     #[arg(long, default_value = "final")]
     pub view: ViewArg,
     /// The subdivision the canonical page shows (its index in the plan; default 0).
@@ -263,7 +263,7 @@ impl std::str::FromStr for ViewArg {
             .map_err(|_| {
                 format!(
                     "unknown view '{s}' (expected final, subdivisions, texels, error, atlas, \
-                     shimmer, light, canonical or curves)"
+                     shimmer, light, canonical, warped or curves)"
                 )
             })
     }

@@ -226,7 +226,9 @@ impl AppSettings {
                     .into_iter()
                     .find(|p| p.name() == value)
                     .ok_or_else(|| {
-                        format!("ignored teachpage={value}: expected light, canonical or curves")
+                        format!(
+                            "ignored teachpage={value}: expected light, canonical, warped or curves"
+                        )
                     })?
             }
             "shadows" => self.render.shadows = value != "0",

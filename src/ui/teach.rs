@@ -6,13 +6,16 @@
 //! - **Canonical space**: one subdivision as the paper's 2D frustum `|x| <= z`, `z` in
 //!   `[1, alpha_k]`, with its warp: the centre of projection at `z = 1 - n`, the warp frustum
 //!   through the far corners, and the iso-`s` lines (texel rows) the warp spaces out.
+//! - **Shadow-map space**: the same subdivision after its warp: its rectangle of the atlas
+//!   with the texel grid (even there), beside the same grid lines drawn back in the light plane,
+//!   where the warp spaces them unevenly (a projective map: lines stay lines).
 //! - **Error curves**: the z error along the view depth (Eq. 2-7 at unit resolution) for a
 //!   uniform map, one warp at the optimum (LiSPSM), and `k` face subdivisions, with the
 //!   logarithmic limit, for the plan's far/near ratio.
 //!
 //! The data is computed by plain functions (tested natively); the drawing is egui's painter.
 
-use glam::DVec2;
+use glam::{DMat3, DVec2, DVec3};
 
 use crate::math::{Camera, ShadowPlan, analysis};
 use crate::render::gpu::palette;
@@ -30,6 +33,11 @@ pub struct RegionSketch {
     pub alpha: f64,
     /// The warp's `n`; `None` for a uniform map.
     pub n: Option<f64>,
+    /// Light plane `(x, y, 1)` to homogeneous atlas texel coordinates (x right, y down): the
+    /// subdivision's warp seen in the light plane, where it is a projective map.
+    pub light_to_texel: DMat3,
+    /// Its atlas rectangle: x, y, width, height in texels.
+    pub rect: [u32; 4],
 }
 
 /// A named curve of (z, m) points.
@@ -77,6 +85,7 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
         frustum_edges.push([far[i], far[j]]);
         frustum_edges.push([near[i], far[i]]);
     }
+    let world_from_light = plan.light_from_world.inverse();
     let regions = plan
         .subdivisions
         .iter()
@@ -87,6 +96,8 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
             label: s.region.short_label(),
             alpha: s.alpha,
             n: s.n,
+            light_to_texel: light_to_texel(s, &world_from_light, plan.atlas_size),
+            rect: [s.rect.x, s.rect.y, s.rect.w, s.rect.h],
         })
         .collect();
 
@@ -124,6 +135,49 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
     }
 }
 
+/// Subdivision `s`'s map from the light plane `(x, y, 1)` (at light depth 0: a directional
+/// light's texel does not depend on the depth along it) to homogeneous atlas texels: the clip
+/// matrix's x, y and w rows on the light plane, then `tx = (x/w + 1) R/2`, `ty = (1 - y/w) R/2`.
+pub fn light_to_texel(
+    s: &crate::math::Subdivision,
+    world_from_light: &glam::DMat4,
+    atlas: u32,
+) -> DMat3 {
+    let m = s.clip_from_world * *world_from_light;
+    // Columns of the light plane's (x, y, 1): the clip of (1,0,0,0), (0,1,0,0), (0,0,0,1).
+    let cols = [m.x_axis, m.y_axis, m.w_axis];
+    let clip_xyw = DMat3::from_cols(
+        DVec3::new(cols[0].x, cols[0].y, cols[0].w),
+        DVec3::new(cols[1].x, cols[1].y, cols[1].w),
+        DVec3::new(cols[2].x, cols[2].y, cols[2].w),
+    );
+    let half = 0.5 * f64::from(atlas);
+    let to_texel = DMat3::from_cols(
+        DVec3::new(half, 0.0, 0.0),
+        DVec3::new(0.0, -half, 0.0),
+        DVec3::new(half, half, 1.0),
+    );
+    to_texel * clip_xyw
+}
+
+/// The height a page's caption takes, wrapped at the page's width, with the spacing above it.
+fn caption_height(ui: &egui::Ui, text: &str) -> f32 {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let galley = ui.painter().layout(
+        text.to_string(),
+        font,
+        egui::Color32::WHITE,
+        ui.available_width(),
+    );
+    galley.size().y + ui.spacing().item_spacing.y + 2.0
+}
+
+/// A homogeneous map applied to a point.
+fn project(h: &DMat3, p: DVec2) -> DVec2 {
+    let q = *h * p.extend(1.0);
+    DVec2::new(q.x / q.z, q.y / q.z)
+}
+
 /// Which page of the teaching window is shown.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Page {
@@ -132,13 +186,15 @@ pub enum Page {
     LightView,
     /// One subdivision in canonical space.
     Canonical,
+    /// The same subdivision after its warp, with its texel grid.
+    Warped,
     /// The paper's error curves.
     Curves,
 }
 
 impl Page {
     /// Every page, in tab order.
-    pub const ALL: [Page; 3] = [Page::LightView, Page::Canonical, Page::Curves];
+    pub const ALL: [Page; 4] = [Page::LightView, Page::Canonical, Page::Warped, Page::Curves];
 
     /// The page of a name (`light`, `canonical`, `curves`), or a one-line error listing them.
     pub fn parse(s: &str) -> Result<Self, String> {
@@ -150,6 +206,7 @@ impl Page {
         match self {
             Page::LightView => "light",
             Page::Canonical => "canonical",
+            Page::Warped => "warped",
             Page::Curves => "curves",
         }
     }
@@ -194,6 +251,7 @@ pub fn teaching_window(
             ui.horizontal(|ui| {
                 ui.selectable_value(page, Page::LightView, "light's view");
                 ui.selectable_value(page, Page::Canonical, "canonical space");
+                ui.selectable_value(page, Page::Warped, "shadow-map space");
                 ui.selectable_value(page, Page::Curves, "error curves");
             });
             let size = egui::vec2(
@@ -217,8 +275,103 @@ pub fn page_view(
     match page {
         Page::LightView => light_view(ui, size, data),
         Page::Canonical => canonical(ui, size, selected, data),
+        Page::Warped => warped(ui, size, selected, data),
         Page::Curves => curves(ui, size, data),
     }
+}
+
+/// The shadow-map space page: the selected subdivision's rectangle with its texel grid (right)
+/// and the same grid lines in the light plane over its receivers (left).
+fn warped(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &TeachingData) {
+    if data.regions.is_empty() {
+        ui.label("No subdivisions this frame.");
+        return;
+    }
+    *selected = (*selected).min(data.regions.len() - 1);
+    egui::ComboBox::from_label("subdivision")
+        .selected_text(data.regions[*selected].label.clone())
+        .show_ui(ui, |ui| {
+            for (i, r) in data.regions.iter().enumerate() {
+                ui.selectable_value(selected, i, r.label.clone());
+            }
+        });
+    let r = &data.regions[*selected];
+    let Some(back) = r.light_to_texel.try_inverse() else {
+        ui.label("This subdivision's warp is singular.");
+        return;
+    };
+    let [x0, y0, w, h] = r.rect.map(f64::from);
+    // About 16 grid lines across the rectangle's longer side, whole texels apart.
+    let step = (w.max(h) / 16.0).ceil().max(1.0);
+    let caption = format!(
+        "Shadow-map space: {} after its warp. Right, its {}x{} rectangle of the atlas with a line every {step} texels, evenly spaced; left, the same lines over its receivers in the light plane, spaced by the warp's ds/dz (Eq. 1): dense near the eye, where pixels are small, so the error of Eq. 2 stays even.",
+        r.label, r.rect[2], r.rect[3]
+    );
+    let size = size - egui::vec2(0.0, 24.0 + caption_height(ui, &caption));
+    let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
+    let (left, right) = rect.shrink(6.0).split_left_right_at_fraction(0.5);
+    let lines: Vec<[DVec2; 2]> = (0..)
+        .map(|i| x0 + f64::from(i) * step)
+        .take_while(|x| *x <= x0 + w)
+        .map(|x| [DVec2::new(x, y0), DVec2::new(x, y0 + h)])
+        .chain(
+            (0..)
+                .map(|i| y0 + f64::from(i) * step)
+                .take_while(|y| *y <= y0 + h)
+                .map(|y| [DVec2::new(x0, y), DVec2::new(x0 + w, y)]),
+        )
+        .collect();
+    let grid = egui::Stroke::new(1.0, egui::Color32::from_gray(120));
+    let outline = egui::Stroke::new(1.5, color32(r.color, 1.0));
+    // Right: texel space (y down on screen as in the atlas), the grid even.
+    let flip = |p: DVec2| DVec2::new(p.x, -p.y);
+    let texel_map = fit(
+        flip(DVec2::new(x0, y0 + h)),
+        flip(DVec2::new(x0 + w, y0)),
+        right,
+    );
+    let tmap = |p: DVec2| texel_map(flip(p));
+    for [a, b] in &lines {
+        painter.line_segment([tmap(*a), tmap(*b)], grid);
+    }
+    // The rectangle's border (its last grid cells may be narrower than a step).
+    let border =
+        egui::Rect::from_two_pos(tmap(DVec2::new(x0, y0)), tmap(DVec2::new(x0 + w, y0 + h)));
+    painter.rect_stroke(
+        border,
+        0.0,
+        egui::Stroke::new(1.0, egui::Color32::from_gray(200)),
+        egui::StrokeKind::Middle,
+    );
+    let poly: Vec<egui::Pos2> = r
+        .polygon
+        .iter()
+        .map(|q| tmap(project(&r.light_to_texel, *q)))
+        .collect();
+    painter.add(egui::Shape::closed_line(poly, outline));
+    // Left: the light plane around the region, the same lines drawn back (a projective map
+    // keeps lines straight, so their ends suffice).
+    let (lo, hi) = r.polygon.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let pad = 0.08 * (hi - lo);
+    let light_map = fit(lo - pad, hi + pad, left);
+    let lpainter = painter.with_clip_rect(left);
+    for [a, b] in &lines {
+        lpainter.line_segment(
+            [light_map(project(&back, *a)), light_map(project(&back, *b))],
+            grid,
+        );
+    }
+    let poly: Vec<egui::Pos2> = r.polygon.iter().map(|q| light_map(*q)).collect();
+    lpainter.add(egui::Shape::closed_line(poly, outline));
+    if rect.contains(light_map(data.eye)) {
+        lpainter.circle_filled(light_map(data.eye), 3.0, egui::Color32::YELLOW);
+    }
+    ui.label(caption);
 }
 
 fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
@@ -231,7 +384,15 @@ fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
     {
         ui.data_mut(|d| d.insert_temp(id, log));
     }
-    let size = size - egui::vec2(0.0, 22.0);
+    let caption = format!(
+        "Frustum subdivision (Sec. 4): seen along the light, the side faces of the view frustum (grey) that face the light tile its silhouette, and over each face the texel spacing grows steadily away from the eye (yellow). Face subdivision splits each face along its depth; every coloured region is one subdivision's receivers, with its own warp and atlas rectangle. {}",
+        if log {
+            "Distances from the eye on a log scale, so the near subdivisions get room."
+        } else {
+            "To scale."
+        }
+    );
+    let size = size - egui::vec2(0.0, 22.0 + caption_height(ui, &caption));
     let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
@@ -275,11 +436,7 @@ fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
         ));
     }
     painter.circle_filled(map(data.eye), 3.0, egui::Color32::YELLOW);
-    ui.label(if log {
-        "The frustum seen along the light (grey), the eye (yellow) and each subdivision's receivers, distances from the eye on a log scale: the near subdivisions get room."
-    } else {
-        "The frustum seen along the light (grey), the eye (yellow) and each subdivision's receivers, to scale."
-    });
+    ui.label(caption);
 }
 
 /// The light view's map of the light plane: to scale, or with the distance `r` from the eye
@@ -385,7 +542,17 @@ fn canonical(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &T
     let r = &data.regions[*selected];
     let alpha = r.alpha.max(1.0 + 1e-6);
     let n = r.n;
-    let (rect, _) = ui.allocate_exact_size(size - egui::vec2(0.0, 24.0), egui::Sense::hover());
+    let caption = match n {
+        Some(n) => format!(
+            "One subdivision in the paper's canonical frustum |x| <= z, z in [1, alpha_k = {alpha:.2}] (Sec. 3). Its perspective warp puts the centre of projection at z = 1 - n = {:.2} (n = {n:.2}, from xi by Eq. 4); the lines are texel rows, every 10%, spaced by ds/dz (Eq. 1) so the error m of Eq. 2-3 is spread along the depth.",
+            1.0 - n
+        ),
+        None => format!(
+            "One subdivision in the paper's canonical frustum |x| <= z, z in [1, alpha_k = {alpha:.2}] (Sec. 3), mapped without a warp (n infinite, a uniform map): the texel rows are evenly spaced, and the error of Eq. 2-3 falls as 1/z away from the eye."
+        ),
+    };
+    let room = 24.0 + caption_height(ui, &caption);
+    let (rect, _) = ui.allocate_exact_size(size - egui::vec2(0.0, room), egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
     // Show z from the centre of projection (or 0) to alpha; x over the far edge.
@@ -435,17 +602,16 @@ fn canonical(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &T
             }
         }
     }
-    ui.label(match n {
-        Some(n) => format!(
-            "alpha_k {alpha:.2}, n {n:.2}: centre of projection at z = {:.2}; lines are texel rows (every 10%).",
-            1.0 - n
-        ),
-        None => format!("alpha_k {alpha:.2}, uniform (n infinite): evenly spaced texel rows."),
-    });
+    ui.label(caption);
 }
 
 fn curves(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
-    let (rect, _) = ui.allocate_exact_size(size - egui::vec2(0.0, 18.0), egui::Sense::hover());
+    let caption = format!(
+        "The z error at unit resolution along the view depth z / near in [1, {:.0}] (log-log; Eq. 2-3). A uniform map's grows toward the eye; one warp at n_opt (LiSPSM) evens it out; k face subdivisions, each given texels by its maximum (Eq. 6), lower the maximum as Eq. 7 says, toward the limit ln(alpha).",
+        data.alpha
+    );
+    let room = caption_height(ui, &caption);
+    let (rect, _) = ui.allocate_exact_size(size - egui::vec2(0.0, room), egui::Sense::hover());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
     let ys = data
@@ -494,10 +660,7 @@ fn curves(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
             *color,
         );
     }
-    ui.label(format!(
-        "z error at unit resolution along the view depth z / near in [1, {:.0}] (log-log).",
-        data.alpha
-    ));
+    ui.label(caption);
 }
 
 #[cfg(test)]
@@ -505,6 +668,64 @@ mod tests {
     use super::*;
     use crate::math::{Light, Method, MethodSettings, build_plan};
     use glam::DVec3;
+
+    #[test]
+    fn each_region_maps_into_its_rectangle_through_its_warp() {
+        let mut cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
+        cam.near = 1.0;
+        cam.far = 300.0;
+        let bounds =
+            crate::math::Aabb::new(DVec3::new(-80.0, -5.0, -300.0), DVec3::new(80.0, 0.0, 0.0));
+        for (method, angle) in [
+            (Method::Ssm, 0.3),
+            (Method::Ssm, 1.2),
+            (Method::Lispsm, 0.5),
+            (Method::Cascades, 0.4),
+        ] {
+            let light = Light::from_view_angle(&cam, angle, 0.2);
+            let s = MethodSettings {
+                method,
+                k: 3,
+                adaptive: false,
+                ..Default::default()
+            };
+            let plan = build_plan(&cam, &light, Some(&bounds), &s).expect("plan");
+            let data = teaching_data(&plan, &cam);
+            assert_eq!(data.regions.len(), plan.subdivisions.len());
+            for (r, sub) in data.regions.iter().zip(&plan.subdivisions) {
+                let [x, y, w, h] = r.rect.map(f64::from);
+                let tol = 1e-3 * w.max(h);
+                for q in &r.polygon {
+                    let t = project(&r.light_to_texel, *q);
+                    assert!(
+                        t.x >= x - tol
+                            && t.x <= x + w + tol
+                            && t.y >= y - tol
+                            && t.y <= y + h + tol,
+                        "{method:?} {}: {q} maps to {t}, outside {:?}",
+                        r.label,
+                        r.rect
+                    );
+                }
+                // The same as the plan's own atlas coordinates of a world point over it.
+                let q = r.polygon[0];
+                let p = plan
+                    .light_from_world
+                    .inverse()
+                    .transform_point3(q.extend(7.0));
+                let i = plan
+                    .subdivisions
+                    .iter()
+                    .position(|s2| std::ptr::eq(s2, sub))
+                    .unwrap_or(0);
+                let (texel, _) = plan.atlas_coords(i, p);
+                assert!(
+                    (texel - project(&r.light_to_texel, q)).length() < tol,
+                    "{texel}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn the_data_follows_the_plan_and_the_paper() {
