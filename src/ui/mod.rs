@@ -3,6 +3,7 @@
 
 pub mod input;
 pub mod settings;
+pub mod steps;
 pub mod teach;
 
 pub use input::{RigInput, rig_input};

@@ -233,21 +233,24 @@ fn fit(lo: DVec2, hi: DVec2, rect: egui::Rect) -> impl Fn(DVec2) -> egui::Pos2 {
     }
 }
 
-/// The teaching window. `page` and `selected` (the subdivision of the canonical view) persist
-/// in the caller.
+/// The teaching window: the guided tour ([`super::steps`]), the page tabs and the page.
+/// `settings` (its page, and what the tour sets) and `selected` (the subdivision of the
+/// canonical and shadow-map pages) persist in the caller.
 pub fn teaching_window(
     ctx: &egui::Context,
     open: &mut bool,
-    page: &mut Page,
+    settings: &mut super::AppSettings,
     selected: &mut usize,
     data: &TeachingData,
 ) {
     egui::Window::new("How the plan works")
         .open(open)
         .default_pos([ctx.content_rect().center().x - 200.0, 40.0])
-        .default_size([420.0, 380.0])
+        .default_size([440.0, 440.0])
         .resizable(true)
         .show(ctx, |ui| {
+            super::steps::tour(ui, settings);
+            let page = &mut settings.teach_page;
             ui.horizontal(|ui| {
                 ui.selectable_value(page, Page::LightView, "light's view");
                 ui.selectable_value(page, Page::Canonical, "canonical space");
@@ -258,7 +261,7 @@ pub fn teaching_window(
                 ui.available_width().max(200.0),
                 (ui.available_height() - 24.0).max(200.0),
             );
-            page_view(ui, *page, selected, data, size);
+            page_view(ui, settings.teach_page, selected, data, size);
         });
 }
 

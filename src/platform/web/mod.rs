@@ -238,7 +238,7 @@ impl WebApp {
             ui::teach::teaching_window(
                 ui.ctx(),
                 &mut open,
-                &mut app.settings.teach_page,
+                &mut app.settings,
                 &mut self.teach_selected,
                 data,
             );
