@@ -573,7 +573,9 @@ fn teaching_views_match_references() {
     let Some(gpu) = gpu_or_skip("teaching_views_match_references") else {
         return;
     };
-    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    // Larger than the scene cases: the pages carry text and plots.
+    let (w, h) = (480, 360);
+    let target = Target::new(&gpu.device, w, h);
     let settings = AppSettings {
         method: MethodSettings {
             method: Method::Ssm,
@@ -586,7 +588,7 @@ fn teaching_views_match_references() {
         ..AppSettings::default()
     };
     let mut app = App::new(&gpu.device, &gpu.queue, COLOR_FORMAT, settings).expect("the app");
-    app.frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+    app.frame(&gpu.device, &gpu.queue, target.view(), (w, h))
         .expect("a frame");
     let data = app.figures.teach.clone().expect("teaching data");
     let mut failures = Vec::new();
@@ -596,7 +598,7 @@ fn teaching_views_match_references() {
         // Drawn: not one colour.
         let first = *image.get_pixel(0, 0);
         let distinct = image.pixels().filter(|p| **p != first).count();
-        if distinct < (WIDTH * HEIGHT / 100) as usize {
+        if distinct < (w * h / 100) as usize {
             failures.push(format!("teach_{}: (nearly) one colour", page.name()));
         }
         if let Err(e) = compare(&format!("teach_{}", page.name()), &image) {

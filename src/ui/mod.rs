@@ -1,6 +1,7 @@
 //! egui only: the control panel edits plain [`AppSettings`], and the atlas window shows a
 //! texture the platform shell registered. Never calls wgpu.
 
+pub mod curves;
 pub mod input;
 pub mod settings;
 pub mod steps;

@@ -62,6 +62,8 @@ pub struct TeachingData {
     pub alpha: f64,
     /// Error curves: uniform, LiSPSM at `n_opt`, SSM with the plan's `k`, and the log limit.
     pub curves: Vec<Curve>,
+    /// The plan's `k`.
+    pub k: u32,
 }
 
 /// The z error at depth `z` (in `[1, alpha]`, units of near) of a warp with parameter `n` over
@@ -132,6 +134,7 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
         regions,
         alpha,
         curves,
+        k,
     }
 }
 
@@ -161,7 +164,7 @@ pub fn light_to_texel(
 }
 
 /// The height a page's caption takes, wrapped at the page's width, with the spacing above it.
-fn caption_height(ui: &egui::Ui, text: &str) -> f32 {
+pub(super) fn caption_height(ui: &egui::Ui, text: &str) -> f32 {
     let font = egui::TextStyle::Body.resolve(ui.style());
     let galley = ui.painter().layout(
         text.to_string(),
@@ -279,7 +282,7 @@ pub fn page_view(
         Page::LightView => light_view(ui, size, data),
         Page::Canonical => canonical(ui, size, selected, data),
         Page::Warped => warped(ui, size, selected, data),
-        Page::Curves => curves(ui, size, data),
+        Page::Curves => super::curves::curves_page(ui, size, data),
     }
 }
 
@@ -604,64 +607,6 @@ fn canonical(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &T
                 painter.line_segment([map(DVec2::new(x, 1.0)), map(DVec2::new(x, alpha))], tint);
             }
         }
-    }
-    ui.label(caption);
-}
-
-fn curves(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
-    let caption = format!(
-        "The z error at unit resolution along the view depth z / near in [1, {:.0}] (log-log; Eq. 2-3). A uniform map's grows toward the eye; one warp at n_opt (LiSPSM) evens it out; k face subdivisions, each given texels by its maximum (Eq. 6), lower the maximum as Eq. 7 says, toward the limit ln(alpha).",
-        data.alpha
-    );
-    let room = caption_height(ui, &caption);
-    let (rect, _) = ui.allocate_exact_size(size - egui::vec2(0.0, room), egui::Sense::hover());
-    let painter = ui.painter_at(rect);
-    painter.rect_filled(rect, 0.0, egui::Color32::from_gray(24));
-    let ys = data
-        .curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.1))
-        .filter(|y| y.is_finite() && *y > 0.0);
-    let (ymin, ymax) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
-    if !(ymin.is_finite() && ymax > 0.0) {
-        return;
-    }
-    // log z across, log m up.
-    let (x0, x1) = (0.0, data.alpha.ln().max(1e-9));
-    let (y0, y1) = (ymin.ln() - 0.1, ymax.ln() + 0.1);
-    let inner = rect.shrink(8.0);
-    let map = |z: f64, m: f64| {
-        let tx = ((z.ln() - x0) / (x1 - x0)) as f32;
-        let ty = ((m.ln() - y0) / (y1 - y0)) as f32;
-        egui::pos2(
-            inner.left() + tx * inner.width(),
-            inner.bottom() - ty * inner.height(),
-        )
-    };
-    let colors = [
-        egui::Color32::from_rgb(230, 80, 60),
-        egui::Color32::from_rgb(240, 190, 50),
-        egui::Color32::from_rgb(90, 200, 110),
-        egui::Color32::from_gray(160),
-    ];
-    for (c, color) in data.curves.iter().zip(colors.iter().cycle()) {
-        let pts: Vec<egui::Pos2> = c
-            .points
-            .iter()
-            .filter(|p| p.1.is_finite() && p.1 > 0.0)
-            .map(|p| map(p.0, p.1))
-            .collect();
-        painter.add(egui::Shape::line(pts, egui::Stroke::new(1.5, *color)));
-    }
-    for (i, (c, color)) in data.curves.iter().zip(colors.iter().cycle()).enumerate() {
-        let peak = c.points.iter().map(|p| p.1).fold(0.0, f64::max);
-        painter.text(
-            inner.left_top() + egui::vec2(4.0, 2.0 + 14.0 * i as f32),
-            egui::Align2::LEFT_TOP,
-            format!("{} (max {peak:.1})", c.label),
-            egui::FontId::proportional(12.0),
-            *color,
-        );
     }
     ui.label(caption);
 }
