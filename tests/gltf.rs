@@ -315,7 +315,8 @@ fn document_with_every_index() -> (Value, Vec<u8>) {
     d["meshes"][0]["primitives"][0]["targets"] = json!([{"POSITION": 6}]);
     d["cameras"] = json!([{"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}}]);
     d["nodes"] = json!([
-        {"mesh": 0, "camera": 0, "children": [1]},
+        {"mesh": 0, "camera": 0, "children": [1],
+         "extensions": {"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": 4}}}},
         {"skin": 0},
     ]);
     d["skins"] = json!([{"inverseBindMatrices": 5, "skeleton": 1, "joints": [1]}]);
@@ -386,6 +387,68 @@ fn every_index_out_of_range_is_refused_in_one_line() {
     assert_eq!(
         tried,
         2 * 4 * ssm::scene::gltf_check::reference_paths().count()
+    );
+}
+
+/// The cube drawn three times by `EXT_mesh_gpu_instancing` (translations, and a scale on
+/// the last), with extra accessors appended to the buffer; `counts` are the attributes'.
+fn instanced_cube(required: bool, counts: (usize, usize)) -> Vec<u8> {
+    let node = json!({"mesh": 0, "extensions": {"EXT_mesh_gpu_instancing": {"attributes": {
+        "TRANSLATION": 3, "SCALE": 4}}}});
+    let (mut doc, mut bin) = cube_document(json!({}), node);
+    let translations: [[f32; 3]; 3] = [[-3.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 0.0, 0.0]];
+    let scales: [[f32; 3]; 3] = [[1.0; 3], [1.0; 3], [2.0, 2.0, 2.0]];
+    let mut add = |values: &[[f32; 3]], count: usize| {
+        let offset = bin.len();
+        bin.extend(bytes_of(values));
+        let view = doc["bufferViews"].as_array().map_or(0, Vec::len);
+        doc["bufferViews"]
+            .as_array_mut()
+            .expect("views")
+            .push(json!({"buffer": 0, "byteOffset": offset, "byteLength": 36}));
+        doc["accessors"].as_array_mut().expect("accessors").push(
+            json!({"bufferView": view, "componentType": 5126, "count": count, "type": "VEC3"}),
+        );
+    };
+    add(&translations, counts.0);
+    add(&scales, counts.1);
+    doc["buffers"][0]["byteLength"] = json!(bin.len());
+    doc["extensionsUsed"] = json!(["EXT_mesh_gpu_instancing"]);
+    if required {
+        doc["extensionsRequired"] = json!(["EXT_mesh_gpu_instancing"]);
+    }
+    glb(&doc, &bin)
+}
+
+#[test]
+fn gpu_instancing_draws_the_mesh_once_per_instance() {
+    for required in [false, true] {
+        let s = load(&instanced_cube(required, (3, 3)), BufferSource::None).expect("loads");
+        // Three cubes of 12 triangles, and the ground's 2.
+        assert_eq!(s.triangle_count(), 3 * 12 + 2, "required {required}");
+        // The instances' span: from -3.5 to 3 + 2 * 0.5 along x (the last scaled 2).
+        let model: Vec<f32> = s
+            .vertices
+            .iter()
+            .filter(|v| v.position[1] > -0.6)
+            .map(|v| v.position[0])
+            .collect();
+        let (lo, hi) = model
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
+        assert!(
+            (lo + 3.5).abs() < 1e-4 && (hi - 4.0).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        s.validate().expect("valid");
+    }
+    // Attributes of different counts: a one-line error.
+    let e = load(&instanced_cube(false, (3, 2)), BufferSource::None).expect_err("refused");
+    assert!(
+        e.contains("different counts") && e.lines().count() == 1,
+        "{e}"
     );
 }
 

@@ -25,6 +25,10 @@ const REFERENCES: &[(&str, &str)] = &[
     ("nodes/*/children/*", "nodes"),
     ("nodes/*/skin", "skins"),
     ("nodes/*/mesh", "meshes"),
+    (
+        "nodes/*/extensions/EXT_mesh_gpu_instancing/attributes/~",
+        "accessors",
+    ),
     ("meshes/*/primitives/*/attributes/~", "accessors"),
     ("meshes/*/primitives/*/indices", "accessors"),
     ("meshes/*/primitives/*/material", "materials"),

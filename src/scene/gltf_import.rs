@@ -2,7 +2,8 @@
 //! crate into the same [`Scene`] the procedural generators build.
 //!
 //! What is taken: the default scene (else the first), every node's mesh with the node's world
-//! transform (negative scale flips the winding, so front faces stay front faces), triangle
+//! transform (once per instance of `EXT_mesh_gpu_instancing`, the instance's transform after
+//! the node's) (negative scale flips the winding, so front faces stay front faces), triangle
 //! primitives (strips and fans are turned into lists; points and lines are left out), positions,
 //! normals (computed per face where a primitive has none) and the base colour (the material's
 //! factor times `COLOR_0`; textures are not read). Every primitive instance is an [`Object`],
@@ -52,14 +53,23 @@ fn load_unguarded(bytes: &[u8], external: &BufferSource) -> Result<Scene, String
     let raw = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| format!("not a valid glTF file: {e}"))?;
     // Required extensions first: a Draco file, say, also fails validation, but this says why.
-    if let Some(ext) = raw.document.extensions_required().next() {
+    if let Some(ext) = raw
+        .document
+        .extensions_required()
+        .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
+    {
         return Err(format!(
             "the file requires the extension {ext}, which this importer does not support"
         ));
     }
     super::gltf_check::check_indices(&super::gltf_check::document_json(bytes)?)?;
+    // The crate's validation refuses required extensions it does not know; the ones read
+    // here are checked off first.
+    let mut json = raw.document.into_json();
+    json.extensions_required
+        .retain(|e| !SUPPORTED_EXTENSIONS.contains(&e.as_str()));
     let gltf = gltf::Gltf {
-        document: gltf::Document::from_json(raw.document.into_json())
+        document: gltf::Document::from_json(json)
             .map_err(|e| format!("not a valid glTF file: {e}"))?,
         blob: raw.blob,
     };
@@ -74,6 +84,7 @@ fn load_unguarded(bytes: &[u8], external: &BufferSource) -> Result<Scene, String
     for node in scene.nodes() {
         visit(
             &node,
+            &gltf.document,
             DMat4::IDENTITY,
             &buffers,
             &mut mesh,
@@ -160,11 +171,96 @@ fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
     }
 }
 
+/// The extensions read (a file may require them).
+const SUPPORTED_EXTENSIONS: [&str; 1] = ["EXT_mesh_gpu_instancing"];
+
+/// The instance transforms of a node's `EXT_mesh_gpu_instancing` (translation, rotation, scale
+/// accessors, each optional, all of one count), or `None` where the node has none.
+fn instances(
+    node: &gltf::Node,
+    document: &gltf::Document,
+    buffers: &[Vec<u8>],
+) -> Result<Option<Vec<DMat4>>, String> {
+    let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else {
+        return Ok(None);
+    };
+    let at = |name: &str| -> Option<usize> {
+        ext.get("attributes")?
+            .get(name)?
+            .as_u64()
+            .map(|i| i as usize)
+    };
+    let read =
+        |name: &str, dims: gltf::accessor::Dimensions| -> Result<Option<Vec<Vec<f32>>>, String> {
+            let Some(i) = at(name) else {
+                return Ok(None);
+            };
+            let acc = document
+                .accessors()
+                .nth(i)
+                .ok_or_else(|| format!("instancing {name} = {i} does not exist"))?;
+            if acc.data_type() != gltf::accessor::DataType::F32 || acc.dimensions() != dims {
+                return Err(format!("instancing {name} must be float {dims:?}"));
+            }
+            let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d[..]);
+            let values: Vec<Vec<f32>> = match dims {
+                gltf::accessor::Dimensions::Vec3 => gltf::accessor::Iter::<[f32; 3]>::new(acc, get)
+                    .ok_or_else(|| format!("instancing {name} could not be read"))?
+                    .map(|v| v.to_vec())
+                    .collect(),
+                _ => gltf::accessor::Iter::<[f32; 4]>::new(acc, get)
+                    .ok_or_else(|| format!("instancing {name} could not be read"))?
+                    .map(|v| v.to_vec())
+                    .collect(),
+            };
+            Ok(Some(values))
+        };
+    use gltf::accessor::Dimensions::{Vec3 as V3, Vec4 as V4};
+    let (t, r, s) = (
+        read("TRANSLATION", V3)?,
+        read("ROTATION", V4)?,
+        read("SCALE", V3)?,
+    );
+    let counts: Vec<usize> = [&t, &r, &s]
+        .iter()
+        .filter_map(|a| a.as_ref().map(Vec::len))
+        .collect();
+    let Some(&n) = counts.first() else {
+        return Ok(None);
+    };
+    if counts.iter().any(|&c| c != n) {
+        return Err(format!(
+            "instancing attributes of different counts {counts:?}"
+        ));
+    }
+    let v3 = |a: &Option<Vec<Vec<f32>>>, i: usize, or: f64| {
+        a.as_ref().map_or(DVec3::splat(or), |v| {
+            DVec3::new(f64::from(v[i][0]), f64::from(v[i][1]), f64::from(v[i][2]))
+        })
+    };
+    let matrices = (0..n)
+        .map(|i| {
+            let q = r.as_ref().map_or(glam::DQuat::IDENTITY, |v| {
+                glam::DQuat::from_xyzw(
+                    f64::from(v[i][0]),
+                    f64::from(v[i][1]),
+                    f64::from(v[i][2]),
+                    f64::from(v[i][3]),
+                )
+                .normalize()
+            });
+            DMat4::from_scale_rotation_translation(v3(&s, i, 1.0), q, v3(&t, i, 0.0))
+        })
+        .collect();
+    Ok(Some(matrices))
+}
+
 /// Depth of node hierarchy accepted (a pathological file ends here; a cycle is refused as one).
 const MAX_DEPTH: usize = 256;
 
 fn visit(
     node: &gltf::Node,
+    document: &gltf::Document,
     parent: DMat4,
     buffers: &[Vec<u8>],
     mesh: &mut MeshBuilder,
@@ -180,12 +276,26 @@ fn visit(
         return Err(format!("node {} has a non-finite transform", node.index()));
     }
     if let Some(m) = node.mesh() {
-        for p in m.primitives() {
-            let what = |why: &str| format!("mesh {} primitive {}: {why}", m.index(), p.index());
-            match primitive(&p, &world, buffers, mesh) {
-                Ok(Outcome::Drawn) => {}
-                Ok(Outcome::Skipped(why)) => skipped.push(what(&format!("skipped: {why}"))),
-                Err(why) => return Err(what(&why)),
+        // EXT_mesh_gpu_instancing: the mesh once per instance, each instance's transform
+        // after the node's.
+        let placements = match instances(node, document, buffers)? {
+            Some(list) => list.into_iter().map(|i| world * i).collect(),
+            None => vec![world],
+        };
+        for placed in placements {
+            if !placed.is_finite() {
+                return Err(format!(
+                    "node {} has a non-finite instance transform",
+                    node.index()
+                ));
+            }
+            for p in m.primitives() {
+                let what = |why: &str| format!("mesh {} primitive {}: {why}", m.index(), p.index());
+                match primitive(&p, &placed, buffers, mesh) {
+                    Ok(Outcome::Drawn) => {}
+                    Ok(Outcome::Skipped(why)) => skipped.push(what(&format!("skipped: {why}"))),
+                    Err(why) => return Err(what(&why)),
+                }
             }
         }
     }
@@ -197,7 +307,7 @@ fn visit(
             ));
         }
         path.push(child.index());
-        visit(&child, world, buffers, mesh, skipped, path)?;
+        visit(&child, document, world, buffers, mesh, skipped, path)?;
         path.pop();
     }
     Ok(())
