@@ -6,7 +6,7 @@
 
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
 
-use super::teach::TeachingData;
+use super::teach_data::{TeachingData, caption_height};
 use crate::math::analysis;
 
 /// Which plot the page shows.
@@ -86,7 +86,7 @@ pub fn curves_page(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
             data.alpha
         ),
     };
-    let room = super::teach::caption_height(ui, &caption) + 4.0;
+    let room = caption_height(ui, &caption) + 4.0;
     let plot = Plot::new(("teach_curves", which as u8))
         .width(size.x)
         .height((size.y - room - 26.0).max(80.0))

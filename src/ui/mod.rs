@@ -6,6 +6,7 @@ pub mod input;
 pub mod settings;
 pub mod steps;
 pub mod teach;
+pub mod teach_data;
 
 pub use input::{RigInput, rig_input};
 pub use settings::{AppSettings, CameraMode};
@@ -59,7 +60,7 @@ pub struct LiveFigures {
     /// The plan's near and far after fitting, and whether a visible depth range took part.
     pub fit: Option<(f64, f64, bool)>,
     /// What the teaching window draws (computed while it is open).
-    pub teach: Option<teach::TeachingData>,
+    pub teach: Option<teach_data::TeachingData>,
     /// Measured max and p95 of m, where the error measurement runs.
     pub measured_m: Option<(f64, f64)>,
     /// The live shimmer figure, where it runs (a path playing, or the shimmer view): the

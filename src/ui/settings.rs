@@ -63,7 +63,7 @@ pub struct AppSettings {
     /// Whether the teaching window (light's view, canonical space, error curves) is open.
     pub teach_window: bool,
     /// Its page.
-    pub teach_page: super::teach::Page,
+    pub teach_page: super::teach_data::Page,
 }
 
 impl Default for AppSettings {
@@ -90,7 +90,7 @@ impl Default for AppSettings {
             path_t: 0.0,
             atlas_window: true,
             teach_window: false,
-            teach_page: super::teach::Page::LightView,
+            teach_page: super::teach_data::Page::LightView,
         }
     }
 }
@@ -222,7 +222,7 @@ impl AppSettings {
             "atlaswin" => self.atlas_window = value != "0",
             "teach" => self.teach_window = value == "1",
             "teachpage" => {
-                self.teach_page = super::teach::Page::ALL
+                self.teach_page = super::teach_data::Page::ALL
                     .into_iter()
                     .find(|p| p.name() == value)
                     .ok_or_else(|| {
@@ -319,7 +319,7 @@ mod tests {
         s.method.frame = crate::math::CanonicalFrame::Median;
         s.render.depth_range = false;
         s.teach_window = true;
-        s.teach_page = crate::ui::teach::Page::Curves;
+        s.teach_page = crate::ui::teach_data::Page::Curves;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");

@@ -3,7 +3,7 @@
 //! that show what it adds, with a caption in our words naming the paper's sections.
 
 use super::settings::AppSettings;
-use super::teach::Page;
+use super::teach_data::Page;
 use crate::math::{Method, MethodSettings};
 use crate::render::ViewMode;
 
