@@ -94,12 +94,16 @@ pub fn page_view(
     }
 }
 
-/// The shadow-map space page: the selected subdivision's rectangle with its texel grid (right)
-/// and the same grid lines in the light plane over its receivers (left).
-fn warped(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &TeachingData) {
+/// The subdivision picker of the canonical and shadow-map pages, and the region picked;
+/// `None` (said on the page) where the plan has none.
+fn pick_subdivision<'a>(
+    ui: &mut egui::Ui,
+    selected: &mut usize,
+    data: &'a TeachingData,
+) -> Option<&'a RegionSketch> {
     if data.regions.is_empty() {
         ui.label("No subdivisions this frame.");
-        return;
+        return None;
     }
     *selected = (*selected).min(data.regions.len() - 1);
     egui::ComboBox::from_label("subdivision")
@@ -109,7 +113,15 @@ fn warped(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &Teac
                 ui.selectable_value(selected, i, r.label.clone());
             }
         });
-    let r = &data.regions[*selected];
+    data.regions.get(*selected)
+}
+
+/// The shadow-map space page: the selected subdivision's rectangle with its texel grid (right)
+/// and the same grid lines in the light plane over its receivers (left).
+fn warped(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &TeachingData) {
+    let Some(r) = pick_subdivision(ui, selected, data) else {
+        return;
+    };
     let Some(back) = r.light_to_texel.try_inverse() else {
         ui.label("This subdivision's warp is singular.");
         return;
@@ -341,19 +353,9 @@ fn warped_fill(
 }
 
 fn canonical(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &TeachingData) {
-    if data.regions.is_empty() {
-        ui.label("No subdivisions this frame.");
+    let Some(r) = pick_subdivision(ui, selected, data) else {
         return;
-    }
-    *selected = (*selected).min(data.regions.len() - 1);
-    egui::ComboBox::from_label("subdivision")
-        .selected_text(data.regions[*selected].label.clone())
-        .show_ui(ui, |ui| {
-            for (i, r) in data.regions.iter().enumerate() {
-                ui.selectable_value(selected, i, r.label.clone());
-            }
-        });
-    let r = &data.regions[*selected];
+    };
     let alpha = r.alpha.max(1.0 + 1e-6);
     let n = r.n;
     let caption = match n {
