@@ -8,9 +8,10 @@ use clap::Args;
 use glam::DVec3;
 
 use crate::math::{Aabb, Camera, CanonicalFrame, Fit, Layout, Light, Method, MethodSettings};
-use crate::render::{Pcf, ViewMode};
-use crate::scene::SceneKind;
+use crate::render::{Pcf, RenderSettings, ViewMode};
+use crate::scene::{Scene, SceneKind};
 use crate::ui::teach::Page;
+use crate::ui::{AppSettings, CameraMode};
 
 /// Method options shared by the commands that build a plan.
 #[derive(Args, Debug, Clone)]
@@ -284,5 +285,44 @@ impl ViewArg {
             ViewArg::Scene(v) => v.name(),
             ViewArg::Teach(p) => p.name(),
         }
+    }
+}
+
+impl RenderArgs {
+    /// The demo's settings for the command line's: the scene's light and camera unless given.
+    pub fn app_settings(
+        &self,
+        scene: &Scene,
+        method: MethodSettings,
+        render: RenderSettings,
+    ) -> Result<AppSettings, String> {
+        let light_view_angle_deg = self
+            .light_view_angle_deg
+            .unwrap_or(scene.light_view_angle_deg);
+        let light_azimuth_deg = self.light_azimuth_deg.unwrap_or(scene.light_azimuth_deg);
+        // Checked on the scene's camera: the angles' ranges do not depend on it.
+        light_from_angles(
+            &scene.camera.camera(1.0, 1.0),
+            light_view_angle_deg,
+            light_azimuth_deg,
+        )?;
+        let (camera, path_t) = match self.path_t {
+            Some(t) if !t.is_finite() => return Err(format!("--path-t must be finite (got {t})")),
+            Some(t) => (CameraMode::Path, t),
+            None => (CameraMode::Orbit, 0.0),
+        };
+        Ok(AppSettings {
+            scene: self.scene,
+            detail: self.detail,
+            method,
+            render,
+            light_view_angle_deg,
+            light_azimuth_deg,
+            camera,
+            path_t,
+            atlas_window: false,
+            teach_window: matches!(self.view, ViewArg::Teach(_)),
+            ..AppSettings::default()
+        })
     }
 }

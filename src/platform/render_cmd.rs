@@ -1,6 +1,6 @@
 //! `ssm render`: one headless frame of a procedural scene to a PNG, with its figures as JSON.
 
-use super::args::{RenderArgs, ViewArg, light_from_angles};
+use super::args::{RenderArgs, ViewArg};
 use super::frame_report::FrameReport;
 use super::headless::{COLOR_FORMAT, Gpu, Target};
 use super::label;
@@ -8,7 +8,6 @@ use crate::app::App;
 use crate::math::{Fit, MethodSettings, ShadowPlan};
 use crate::render::{RenderSettings, ViewMode};
 use crate::scene::Scene;
-use crate::ui::{AppSettings, CameraMode};
 
 /// Runs `ssm render`: the demo's frame ([`App::frame`]) on the command line's settings.
 pub fn run(args: &RenderArgs) -> Result<String, String> {
@@ -17,7 +16,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         Some(path) => crate::scene::gltf_import::load_file(path)?,
         None => Scene::build(args.scene, args.detail),
     };
-    let settings = app_settings(args, &scene, method, render)?;
+    let settings = args.app_settings(&scene, method, render)?;
     let gpu = Gpu::new()?;
     let mut app = App::with_scene(&gpu.device, &gpu.queue, COLOR_FORMAT, settings, scene)?;
     let size = (args.width, args.height);
@@ -118,43 +117,6 @@ fn picture(
         }
     }
     Ok(image)
-}
-
-/// The demo's settings for the command line's: the scene's light and camera unless given.
-fn app_settings(
-    args: &RenderArgs,
-    scene: &Scene,
-    method: MethodSettings,
-    render: RenderSettings,
-) -> Result<AppSettings, String> {
-    let light_view_angle_deg = args
-        .light_view_angle_deg
-        .unwrap_or(scene.light_view_angle_deg);
-    let light_azimuth_deg = args.light_azimuth_deg.unwrap_or(scene.light_azimuth_deg);
-    // Checked on the scene's camera: the angles' ranges do not depend on it.
-    light_from_angles(
-        &scene.camera.camera(1.0, 1.0),
-        light_view_angle_deg,
-        light_azimuth_deg,
-    )?;
-    let (camera, path_t) = match args.path_t {
-        Some(t) if !t.is_finite() => return Err(format!("--path-t must be finite (got {t})")),
-        Some(t) => (CameraMode::Path, t),
-        None => (CameraMode::Orbit, 0.0),
-    };
-    Ok(AppSettings {
-        scene: args.scene,
-        detail: args.detail,
-        method,
-        render,
-        light_view_angle_deg,
-        light_azimuth_deg,
-        camera,
-        path_t,
-        atlas_window: false,
-        teach_window: matches!(args.view, ViewArg::Teach(_)),
-        ..AppSettings::default()
-    })
 }
 
 /// One frame of `app` with `render`: its plan, or the frame's messages as the error.
