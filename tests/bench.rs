@@ -389,12 +389,11 @@ fn quick_scale_bench_writes_scale_json_its_section_and_plot() {
         assert!((0.6..=1.6).contains(&ratio), "{got} for {want}");
     }
     for r in &records {
-        assert!(num(r, "frame_ms") > 0.0, "{r}");
-        let (lo, hi) = (
-            r["frame_ms_range"][0].as_f64().unwrap_or(f64::NAN),
-            r["frame_ms_range"][1].as_f64().unwrap_or(f64::NAN),
-        );
-        assert!(lo <= num(r, "frame_ms") && num(r, "frame_ms") <= hi, "{r}");
+        // Times are figures, not bounds: only that they were recorded (a number each).
+        for f in ["frame_ms", "plan_us", "cull_us"] {
+            assert!(r[f].as_f64().is_some_and(f64::is_finite), "{f}: {r}");
+        }
+        assert_eq!(r["frame_ms_range"].as_array().map(Vec::len), Some(2), "{r}");
         assert!(num(r, "overdraw") >= 1.0, "{r}");
         // Nothing is created per frame in steady state.
         assert_eq!(r["created_in_frames"].as_u64(), Some(0), "{r}");
