@@ -2,8 +2,8 @@
 //! changed, frames rendered, and the panel's figures filled, measured m and shimmer included
 //! (lavapipe in CI).
 
-use ssm::app::{App, RigInput};
-use ssm::platform::headless::{COLOR_FORMAT, Target};
+use ssm::app::RigInput;
+use ssm::platform::headless::Target;
 use ssm::scene::SceneKind;
 use ssm::ui::{AppSettings, CameraMode};
 
@@ -17,13 +17,7 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
-    let mut app = App::new(
-        &gpu.device,
-        &gpu.queue,
-        COLOR_FORMAT,
-        AppSettings::default(),
-    )
-    .expect("the app");
+    let mut app = common::app(&gpu, AppSettings::default());
     let plan = app
         .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");
@@ -111,13 +105,7 @@ fn a_gltf_model_loads_into_the_app_and_a_broken_one_keeps_the_scene() {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
-    let mut app = App::new(
-        &gpu.device,
-        &gpu.queue,
-        COLOR_FORMAT,
-        AppSettings::default(),
-    )
-    .expect("the app");
+    let mut app = common::app(&gpu, AppSettings::default());
     let glb = common::gltf_files::cube_glb(
         serde_json::json!({"mesh": 0, "translation": [0.0, 1.0, 0.0]}),
     );

@@ -4,7 +4,7 @@
 //! is refused with a message, not a panic. (Times and growth are `ssm bench --scale`'s.)
 
 use ssm::app::{App, RigInput};
-use ssm::platform::headless::{COLOR_FORMAT, Target};
+use ssm::platform::headless::Target;
 use ssm::render::{GpuScene, resources};
 use ssm::scene::{Scene, SceneKind};
 use ssm::ui::{AppSettings, CameraMode};
@@ -27,7 +27,7 @@ fn a_frame_in_steady_state_creates_no_gpu_buffer_or_texture() {
         ..AppSettings::default()
     };
     settings.render.measure = true;
-    let mut app = App::new(&gpu.device, &gpu.queue, COLOR_FORMAT, settings).expect("the app");
+    let mut app = common::app(&gpu, settings);
     let frame = |app: &mut App| {
         app.advance(&RigInput {
             dt: 1.0 / 60.0,
@@ -66,7 +66,7 @@ fn each_frame_says_what_it_left_out() {
         ..AppSettings::default()
     };
     settings.method.k = 3;
-    let mut app = App::new(&gpu.device, &gpu.queue, COLOR_FORMAT, settings).expect("the app");
+    let mut app = common::app(&gpu, settings);
     let plan = app
         .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");

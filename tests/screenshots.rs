@@ -12,9 +12,8 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use image::{Rgba, RgbaImage};
-use ssm::app::App;
 use ssm::math::{Aabb, Light, Method, MethodSettings, build_plan};
-use ssm::platform::headless::{COLOR_FORMAT, Target, render_frame};
+use ssm::platform::headless::{Target, render_frame};
 use ssm::platform::label;
 use ssm::render::{GpuScene, RenderSettings, Renderer, ViewMode};
 use ssm::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
@@ -173,13 +172,7 @@ fn screenshots_match_references() {
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
     let mut failures = Vec::new();
     // One app for every case, as the panel changes settings.
-    let mut app = App::new(
-        &gpu.device,
-        &gpu.queue,
-        COLOR_FORMAT,
-        AppSettings::default(),
-    )
-    .expect("the app");
+    let mut app = common::app(&gpu, AppSettings::default());
     for case in cases() {
         app.settings.scene = case.kind;
         app.sync_scene(&gpu.device, false);
@@ -454,13 +447,7 @@ fn an_atlas_larger_than_the_device_allows_is_clamped_with_a_warning() {
         return;
     };
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
-    let mut app = App::new(
-        &gpu.device,
-        &gpu.queue,
-        COLOR_FORMAT,
-        AppSettings::default(),
-    )
-    .expect("the app");
+    let mut app = common::app(&gpu, AppSettings::default());
     app.renderer.limit_atlas(4096);
     app.settings.method.atlas_size = 16384;
     let plan = app
@@ -587,7 +574,7 @@ fn teaching_views_match_references() {
         teach_window: true,
         ..AppSettings::default()
     };
-    let mut app = App::new(&gpu.device, &gpu.queue, COLOR_FORMAT, settings).expect("the app");
+    let mut app = common::app(&gpu, settings);
     app.frame(&gpu.device, &gpu.queue, target.view(), (w, h))
         .expect("a frame");
     let data = app.figures.teach.clone().expect("teaching data");

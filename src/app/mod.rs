@@ -122,11 +122,8 @@ impl App {
                 .and_then(|scene| GpuScene::new(device, &scene).map(|g| (scene, g)));
         match loaded {
             Ok((scene, gpu_scene)) => {
-                self.scene = scene;
-                self.gpu_scene = gpu_scene;
                 self.settings.scene = SceneKind::Gltf;
-                self.built = (SceneKind::Gltf, self.settings.detail);
-                self.scene_message = None;
+                self.install(scene, gpu_scene);
                 self.reset_camera();
             }
             Err(e) => self.scene_message = Some(format!("{name}: {e}; the scene is kept")),
@@ -143,18 +140,22 @@ impl App {
         }
         let scene = Scene::build(self.settings.scene, self.settings.detail);
         match GpuScene::new(device, &scene) {
-            Ok(gpu_scene) => {
-                self.scene = scene;
-                self.gpu_scene = gpu_scene;
-                self.built = (self.settings.scene, self.settings.detail);
-                self.scene_message = None;
-            }
+            Ok(gpu_scene) => self.install(scene, gpu_scene),
             Err(e) => {
                 (self.settings.scene, self.settings.detail) = self.built;
                 self.scene_message = Some(format!("{e}; the scene is kept"));
             }
         }
         self.stabilizer.reset();
+    }
+
+    /// Makes `scene` (uploaded as `gpu_scene`) the app's, built from the settings' kind and
+    /// detail, and clears the message of a scene that did not load.
+    fn install(&mut self, scene: Scene, gpu_scene: GpuScene) {
+        self.scene = scene;
+        self.gpu_scene = gpu_scene;
+        self.built = (self.settings.scene, self.settings.detail);
+        self.scene_message = None;
     }
 
     /// The camera back at the scene's default.

@@ -149,7 +149,8 @@ impl MainPass {
         })
     }
 
-    /// Encodes the pass: `draw` into `targets`, the atlas read through `atlas`.
+    /// Encodes the pass: `draw` into `targets`, the atlas read through `atlas`. Returns the
+    /// scene's draw calls (0 for the atlas view).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn encode(
         &self,
@@ -161,7 +162,7 @@ impl MainPass {
         scene: &GpuScene,
         draw: MainDraw,
         timestamps: Option<&Timestamps>,
-    ) {
+    ) -> u32 {
         let color = Some(wgpu::RenderPassColorAttachment {
             view: targets.color,
             depth_slice: None,
@@ -227,11 +228,16 @@ impl MainPass {
                 pass.set_bind_group(0, &main_bg, &[]);
                 pass.set_vertex_buffer(0, scene.vertices.slice(..));
                 pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for range in culling::draw_ranges(&scene.objects, visible) {
-                    pass.draw_indexed(range, 0, 0..1);
+                let ranges = culling::draw_ranges(&scene.objects, visible);
+                for range in &ranges {
+                    pass.draw_indexed(range.clone(), 0, 0..1);
                 }
+                ranges.len() as u32
             }
-            MainDraw::Atlas(view) => view.draw_in(device, &mut pass, buffers, atlas),
+            MainDraw::Atlas(view) => {
+                view.draw_in(device, &mut pass, buffers, atlas);
+                0
+            }
         }
     }
 }

@@ -182,7 +182,7 @@ impl Renderer {
             label: Some("frame"),
         });
         let ts = self.timestamps.as_ref();
-        self.shadow.encode(
+        let shadow_draws = self.shadow.encode(
             device,
             &mut encoder,
             scene,
@@ -204,7 +204,7 @@ impl Renderer {
             measure: self.measurements.measure_view(wanted),
             keep_depth: wanted.fit_depth || wanted.probing,
         };
-        self.main.encode(
+        let main_draws = self.main.encode(
             device,
             &mut encoder,
             &targets,
@@ -241,8 +241,9 @@ impl Renderer {
             fit_depth: wanted.fit_depth,
             probing: wanted.probing,
         };
+        let draws = (shadow_draws, main_draws);
         Ok(FrameStats::new(
-            plan, subs, &culled, scene, settings, ran, atlas_size,
+            plan, subs, &culled, scene, settings, ran, atlas_size, draws,
         ))
     }
 

@@ -48,7 +48,8 @@ impl ShadowPass {
         }
     }
 
-    /// Encodes the pass: subdivision `i`'s `casters[i]` into its rectangle of `atlas`.
+    /// Encodes the pass: subdivision `i`'s `casters[i]` into its rectangle of `atlas`. Returns
+    /// the draw calls made.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn encode(
         &self,
@@ -59,7 +60,7 @@ impl ShadowPass {
         casters: &[Vec<usize>],
         (atlas, atlas_size): (&wgpu::TextureView, u32),
         timestamps: Option<&Timestamps>,
-    ) {
+    ) -> u32 {
         let shadow_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow bind group"),
             layout: &self.bgl,
@@ -91,6 +92,7 @@ impl ShadowPass {
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
+        let mut draws = 0;
         for (i, (s, list)) in subs.iter().zip(casters).enumerate() {
             let r = s.rect;
             let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
@@ -102,7 +104,9 @@ impl ShadowPass {
             pass.set_bind_group(0, &shadow_bg, &[(i as u64 * DRAW_STRIDE) as u32]);
             for range in culling::draw_ranges(&scene.objects, list) {
                 pass.draw_indexed(range, 0, 0..1);
+                draws += 1;
             }
         }
+        draws
     }
 }

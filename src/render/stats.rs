@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::culling::{Culled, draw_ranges};
+use super::culling::Culled;
 use super::gpu_scene::GpuScene;
 use super::settings::{Pcf, RenderSettings};
 use crate::math::{AtlasRect, ShadowPlan};
@@ -56,7 +56,8 @@ pub struct LeftOut {
 
 impl FrameStats {
     /// The figures of a frame that drew `subs` of `plan` with the casters and objects of
-    /// `culled` and ran `ran`.
+    /// `culled`, ran `ran` and made `draws` draw calls (shadow, main).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn new(
         plan: &ShadowPlan,
         subs: &[crate::math::Subdivision],
@@ -65,15 +66,8 @@ impl FrameStats {
         settings: &RenderSettings,
         ran: Ran,
         atlas_size: u32,
+        draws: (u32, u32),
     ) -> Self {
-        let draws = (
-            culled
-                .casters
-                .iter()
-                .map(|l| draw_ranges(&scene.objects, l).len() as u32)
-                .sum(),
-            draw_ranges(&scene.objects, &culled.visible).len() as u32,
-        );
         Self {
             draws,
             left_out: left_out(plan, culled, scene.objects.len(), settings, ran),

@@ -159,6 +159,17 @@ pub fn skip(test: &str, why: &str) {
 }
 
 /// The GPU, or `None` (after [`skip`]ping) where there is none and skipping is allowed.
+/// The demo's app with `settings` on `gpu`, drawing into the headless colour format.
+pub fn app(gpu: &ssm::platform::headless::Gpu, settings: ssm::ui::AppSettings) -> ssm::app::App {
+    ssm::app::App::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+        settings,
+    )
+    .expect("the app")
+}
+
 /// A device with `limits` (of the same adapter as [`gpu_or_skip`]), where it opens.
 #[allow(dead_code)]
 pub fn gpu_with_limits(limits: wgpu::Limits) -> Option<ssm::platform::headless::Gpu> {

@@ -100,8 +100,7 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
         records.extend(sweep_scene(&gpu, &mut renderer, &target, scene, &sw)?);
     }
     let stability = stability(&gpu, &mut renderer)?;
-    let json = serde_json::to_string_pretty(&records).map_err(|e| e.to_string())?;
-    std::fs::write(args.out.join("bench.json"), json).map_err(|e| e.to_string())?;
+    report::write_json(&args.out.join("bench.json"), &records)?;
     let md = report(
         &records,
         &stability,

@@ -271,8 +271,7 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
         }
     }
     renderer.set_probes(&gpu.device, None, crate::render::Pcf::X3);
-    let json = serde_json::to_string_pretty(&records).map_err(|e| e.to_string())?;
-    std::fs::write(out.join("motion.json"), json).map_err(|e| e.to_string())?;
+    super::report::write_json(&out.join("motion.json"), &records)?;
     let section = report(
         &records,
         &sw,

@@ -303,29 +303,9 @@ fn measured_vs_predicted(dir: &Path, records: &[Record]) -> Result<PlotSummary, 
         .y_desc("measured max m")
         .draw()?;
     chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.5)))?;
-    for m in Method::ALL {
-        let c = color(m);
-        let rs: Vec<&Record> = records
-            .iter()
-            .filter(|r| r.method == m && r.max_m > 0.0)
-            .collect();
-        if rs.is_empty() {
-            continue;
-        }
-        summary.add(m.name(), rs.len());
-        chart
-            .draw_series(
-                rs.iter()
-                    .map(|r| Circle::new((r.predicted_max_m, r.max_m), 4, c.filled())),
-            )?
-            .label(m.name())
-            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    scatter_by_method(&mut chart, records, &mut summary, |r| {
+        (r.predicted_max_m, r.max_m)
+    })?;
     root.present()?;
     Ok(summary)
 }
@@ -352,6 +332,25 @@ fn misclassified_vs_max_m(dir: &Path, records: &[Record]) -> Result<PlotSummary,
         .x_desc("max m")
         .y_desc("misclassified (% of lit-facing pixels)")
         .draw()?;
+    scatter_by_method(&mut chart, records, &mut summary, |r| {
+        (r.max_m, 100.0 * r.misclassified)
+    })?;
+    root.present()?;
+    Ok(summary)
+}
+
+/// A point per measured record at `point`, a colour and legend entry per method (counted in
+/// `summary`), and the legend.
+fn scatter_by_method<'a, X, Y>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>,
+    records: &[Record],
+    summary: &mut PlotSummary,
+    point: impl Fn(&Record) -> (f64, f64),
+) -> Result<(), DynError>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
     for m in Method::ALL {
         let c = color(m);
         let rs: Vec<&Record> = records
@@ -363,10 +362,7 @@ fn misclassified_vs_max_m(dir: &Path, records: &[Record]) -> Result<PlotSummary,
         }
         summary.add(m.name(), rs.len());
         chart
-            .draw_series(
-                rs.iter()
-                    .map(|r| Circle::new((r.max_m, 100.0 * r.misclassified), 4, c.filled())),
-            )?
+            .draw_series(rs.iter().map(|r| Circle::new(point(r), 4, c.filled())))?
             .label(m.name())
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
@@ -375,8 +371,7 @@ fn misclassified_vs_max_m(dir: &Path, records: &[Record]) -> Result<PlotSummary,
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;
-    root.present()?;
-    Ok(summary)
+    Ok(())
 }
 
 /// Shimmer against sharpness, one panel per path: each run's mean flip rate (percent of the

@@ -310,6 +310,12 @@ fn defaults_and_best(records: &[Record]) -> String {
     md
 }
 
+/// Writes `value` as pretty JSON to `path`.
+pub(super) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
+    std::fs::write(path, json).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 /// Writes `section` (which starts with `heading`) into `bench.md` at `path`: in place of an
 /// earlier section of that heading (up to the next `## ` heading), else at the end; the rest
 /// of the report is kept.

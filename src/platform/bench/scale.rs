@@ -121,8 +121,7 @@ pub fn run(
             measure(Some(detail), &scene, &mut records)?;
         }
     }
-    let json = serde_json::to_string_pretty(&records).map_err(|e| e.to_string())?;
-    std::fs::write(out.join("scale.json"), json).map_err(|e| e.to_string())?;
+    super::report::write_json(&out.join("scale.json"), &records)?;
     let section = report(
         &records,
         &sw,
@@ -132,8 +131,7 @@ pub fn run(
     super::report::write_section(&out.join("bench.md"), SECTION, &section)?;
     let plot =
         super::plots::scale(&out.join("scale.png"), &records).map_err(|e| format!("plots: {e}"))?;
-    let plot = serde_json::to_string_pretty(&plot).map_err(|e| e.to_string())?;
-    std::fs::write(out.join("scale_plot.json"), plot).map_err(|e| e.to_string())?;
+    super::report::write_json(&out.join("scale_plot.json"), &plot)?;
     Ok(format!(
         "{} scale runs in {:.1} s; wrote {}",
         records.len(),
