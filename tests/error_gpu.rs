@@ -63,12 +63,16 @@ fn wall(depth: f64) -> Scene {
             first_index: 0,
             index_count: 6,
             bounds: Aabb::new(corners[0], corners[2]),
+            masked: false,
         }],
         bounds: Aabb::new(corners[0], corners[2]),
         camera: pose,
         path: CameraPath { keys: vec![pose] },
         light_view_angle_deg: 90.0,
         light_azimuth_deg: 0.0,
+        surfaces: Vec::new(),
+        materials: None,
+        notes: Vec::new(),
     }
 }
 
@@ -123,7 +127,7 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
         // The whole frustum (no bounds): the analysis is for alpha = far / near = 100.
         let plan = build_plan(&cam, &light, None, &settings).expect("plan");
         let near_scene = wall(1.0005);
-        let gs = GpuScene::new(&gpu.device, &near_scene).expect("scene fits");
+        let gs = GpuScene::new(&gpu.device, &gpu.queue, &near_scene).expect("scene fits");
         let f = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
         let e = f.error.expect("error statistics");
         if e.pixels == 0 {
@@ -151,7 +155,7 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
         if method != Method::Uniform {
             // Near the far plane the z error (Eq. 2 at z = alpha) peaks too for xi = 0.
             let far_scene = wall(99.0);
-            let gs = GpuScene::new(&gpu.device, &far_scene).expect("scene fits");
+            let gs = GpuScene::new(&gpu.device, &gpu.queue, &far_scene).expect("scene fits");
             let f =
                 render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
             let e = f.error.expect("stats");
@@ -203,7 +207,7 @@ fn ray_cast_ground_truth_agrees_where_the_error_is_small() {
             ..Default::default()
         };
         let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
-        let gs = GpuScene::new(&gpu.device, &scene).expect("scene fits");
+        let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene fits");
         render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
         let truth = misclassified(
             &gpu,
@@ -247,7 +251,7 @@ fn visible_depth_range_matches_ray_casting_and_tightens_the_plan() {
         ..Default::default()
     };
     let bounds_plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
-    let gs = GpuScene::new(&gpu.device, &scene).expect("scene fits");
+    let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene fits");
     let rs = RenderSettings {
         depth_range: true,
         ..Default::default()
@@ -318,7 +322,7 @@ fn visible_depth_range_matches_ray_casting_and_tightens_the_plan() {
         objects: Vec::new(),
         ..wall(50.0)
     };
-    let gs = GpuScene::new(&gpu.device, &empty).expect("scene fits");
+    let gs = GpuScene::new(&gpu.device, &gpu.queue, &empty).expect("scene fits");
     let f =
         render_frame(&gpu, &mut renderer, &target, &gs, &bounds_plan, &cam, &rs).expect("frame");
     assert_eq!(f.visible_depth, None);
@@ -336,7 +340,7 @@ fn no_default_is_measured_worse_than_the_uniform_map() {
     let mut report = Vec::new();
     for kind in [SceneKind::City, SceneKind::Forest] {
         let scene = Scene::build(kind, 0);
-        let gs = GpuScene::new(&gpu.device, &scene).expect("scene fits");
+        let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene fits");
         let (mut renderer, target, cam) = renderer_target_camera(&gpu, &scene);
         let probe = build_plan(
             &cam,
@@ -422,7 +426,7 @@ fn the_renderer_refuses_an_atlas_larger_than_the_device_allows() {
     );
     let target = Target::new(&gpu.device, 64, 48);
     let scene = Scene::build(SceneKind::Boxes, 0);
-    let gs = GpuScene::new(&gpu.device, &scene).expect("scene fits");
+    let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene fits");
     let cam = scene.camera.camera(4.0 / 3.0, 48.0);
     let light = scene.default_light(&cam);
     let settings = MethodSettings {

@@ -3,7 +3,7 @@
 //! which must give a clear error and never a panic. Then a box rendered headless with shadows.
 
 mod common;
-use common::gltf_files::{bytes_of, cube, cube_document, cube_glb, embedded, glb};
+use common::gltf_files::{bytes_of, card_glb, cube, cube_document, cube_glb, embedded, glb};
 use common::gpu_or_skip;
 use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
@@ -527,7 +527,7 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
             ..Default::default()
         };
         let plan = build_plan(&cam, &light, Some(&s.bounds), &settings).expect("plan");
-        let gs = GpuScene::new(&gpu.device, &s).expect("scene fits");
+        let gs = GpuScene::new(&gpu.device, &gpu.queue, &s).expect("scene fits");
         let lit = RenderSettings::default();
         let on = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &lit).expect("frame");
         let off = RenderSettings {
@@ -552,4 +552,173 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
             "scale {scale}: the shadow covers {frac} of the image"
         );
     }
+}
+
+#[test]
+fn base_colour_textures_and_alpha_masks_are_imported_only_where_used() {
+    let masked = load(&card_glb("MASK"), BufferSource::None).expect("loads");
+    let m = masked
+        .materials
+        .as_ref()
+        .expect("a textured model has materials");
+    assert_eq!(
+        (m.layers.len(), m.layer_size),
+        (2, 16),
+        "white + the card's texture"
+    );
+    assert_eq!(m.materials.len(), 2);
+    assert_eq!(m.materials[1].layer, 1);
+    assert_eq!(m.materials[1].alpha_cutoff, Some(0.5));
+    assert_eq!(masked.surfaces.len(), masked.vertices.len());
+    // The card is masked and reads material 1 with its texture coordinates; the ground added
+    // under it is neither.
+    let card = &masked.objects[0];
+    assert!(card.masked);
+    assert!(!masked.objects.last().expect("ground").masked);
+    let card_surfaces: Vec<_> = masked.indices[card.index_range()]
+        .iter()
+        .map(|&i| masked.surfaces[i as usize])
+        .collect();
+    assert!(card_surfaces.iter().all(|s| s.material == 1));
+    assert!(card_surfaces.iter().any(|s| s.uv == [1.0, 0.0]));
+    let ground = masked.objects.last().expect("ground");
+    assert!(
+        masked.indices[ground.index_range()]
+            .iter()
+            .all(|&i| masked.surfaces[i as usize].material == 0)
+    );
+    // The texture's left half is red and opaque, its right half clear.
+    let top = &m.layers[1][0];
+    assert_eq!(&top[0..4], &[230, 20, 20, 255]);
+    assert_eq!(top[4 * 15 + 3], 0);
+    masked.validate().expect("valid");
+
+    let opaque = load(&card_glb("OPAQUE"), BufferSource::None).expect("loads");
+    assert!(opaque.objects.iter().all(|o| !o.masked));
+    assert!(opaque.materials.is_some(), "textured, so it has materials");
+    // Plain colours need nothing: no surfaces, no materials.
+    let plain = load(&cube_glb(json!({"mesh": 0})), BufferSource::None).expect("loads");
+    assert!(plain.materials.is_none() && plain.surfaces.is_empty());
+    assert!(plain.notes.is_empty());
+}
+
+#[test]
+fn a_texture_that_does_not_decode_is_left_out_in_one_line_and_the_model_loads() {
+    for mode in ["OPAQUE", "MASK"] {
+        let mut bytes = card_glb(mode);
+        let at = bytes
+            .windows(4)
+            .position(|w| w == b"\x89PNG")
+            .expect("the PNG is in the file");
+        bytes[at..at + 16].fill(7);
+        let s = load(&bytes, BufferSource::None).expect("the model still loads");
+        assert_eq!(s.notes.len(), 1, "{:?}", s.notes);
+        assert!(
+            s.notes[0].starts_with("image 0 (material 0) left out"),
+            "{:?}",
+            s.notes
+        );
+        assert!(!s.notes[0].contains('\n'));
+        // Opaque and untextured: nothing needed; masked: the mask stays, on the factor's alpha.
+        match mode {
+            "OPAQUE" => assert!(s.materials.is_none()),
+            _ => {
+                let m = s.materials.expect("masked");
+                assert_eq!(m.materials[1].layer, 0);
+                assert_eq!(m.layers.len(), 1);
+            }
+        }
+    }
+}
+
+/// Pixels of `image` where green dominates (the card's clear half) and where red does (its
+/// opaque half).
+fn green_and_red(image: &image::RgbaImage) -> (usize, usize) {
+    let count = |f: fn(&image::Rgba<u8>) -> bool| image.pixels().filter(|p| f(p)).count();
+    (
+        count(|p| p[1] > p[0].saturating_add(50) && p[1] > p[2].saturating_add(50)),
+        count(|p| p[0] > p[1].saturating_add(50) && p[0] > p[2].saturating_add(50)),
+    )
+}
+
+#[test]
+fn a_masked_card_casts_the_shape_of_its_texture_not_of_its_quad() {
+    let Some(gpu) = gpu_or_skip("a_masked_card_casts_the_shape_of_its_texture_not_of_its_quad")
+    else {
+        return;
+    };
+    let (w, h) = (256, 192);
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, w, h);
+    // (shadow pixels, green pixels, red pixels) of the card drawn with `mode`.
+    let mut look = |mode: &str| {
+        let s = load(&card_glb(mode), BufferSource::None).expect("loads");
+        let gs = GpuScene::new(&gpu.device, &gpu.queue, &s).expect("scene fits");
+        assert!(gs.textured());
+        let settings = MethodSettings {
+            method: Method::Ssm,
+            k: 2,
+            atlas_size: 1024,
+            ..Default::default()
+        };
+        let lit = RenderSettings::default();
+        let off = RenderSettings {
+            shadows: false,
+            ..lit
+        };
+        let mut frame = |cam: &ssm::math::Camera, light: &ssm::math::Light, r: &RenderSettings| {
+            let plan = build_plan(cam, light, Some(&s.bounds), &settings).expect("plan");
+            render_frame(&gpu, &mut renderer, &target, &gs, &plan, cam, r)
+                .expect("frame")
+                .image
+        };
+        // The card's face, from the scene's camera: its colours.
+        let front = s.default_camera(f64::from(w) / f64::from(h), f64::from(h));
+        let (green, red) = green_and_red(&frame(&front, &s.default_light(&front), &off));
+        // Its shadow, from straight above, where the card is edge-on and hides none of it and
+        // the ground is parallel to the image (areas keep their ratios).
+        let mut top = ssm::math::Camera::look_at(
+            DVec3::new(0.0, 9.0, -1.5),
+            DVec3::new(0.0, 0.0, -1.5),
+            DVec3::NEG_Z,
+        );
+        (top.near, top.far, top.fov_y) = (0.5, 30.0, 50f64.to_radians());
+        (top.aspect, top.height_px) = (f64::from(w) / f64::from(h), f64::from(h));
+        let light = ssm::math::Light {
+            direction: DVec3::new(0.3, -1.0, -0.9).normalize(),
+        };
+        let on = frame(&top, &light, &lit);
+        let shadow = on
+            .pixels()
+            .zip(frame(&top, &light, &off).pixels())
+            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+            .count();
+        (shadow, green, red)
+    };
+    let (opaque_shadow, opaque_green, opaque_red) = look("OPAQUE");
+    let (masked_shadow, masked_green, masked_red) = look("MASK");
+    // The texture is sampled: both halves show on the opaque card, only red on the masked.
+    assert!(
+        opaque_green > 200 && opaque_red > 200,
+        "{opaque_green} {opaque_red}"
+    );
+    assert!(masked_red > 200, "{masked_red}");
+    assert!(
+        masked_green < 10,
+        "the clear half is cut away: {masked_green} green pixels"
+    );
+    // The shadow is the opaque half's: about half the quad's.
+    let ratio = masked_shadow as f64 / opaque_shadow as f64;
+    eprintln!(
+        "shadow ratio {ratio} ({masked_shadow} / {opaque_shadow}), colours {opaque_green} {opaque_red} {masked_green} {masked_red}"
+    );
+    assert!(opaque_shadow > 500, "{opaque_shadow}");
+    assert!(
+        (0.4..0.6).contains(&ratio),
+        "masked shadow {masked_shadow} px against the quad's {opaque_shadow} px"
+    );
 }

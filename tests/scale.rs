@@ -106,7 +106,7 @@ fn scene_memory_is_linear_in_its_size_and_a_scene_too_large_is_refused() {
     };
     for (kind, detail) in [(SceneKind::Statue, 0), (SceneKind::Statue, 3)] {
         let scene = Scene::build(kind, detail);
-        let g = GpuScene::new(&gpu.device, &scene).expect("fits");
+        let g = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("fits");
         // 36 bytes a vertex (position, normal, colour as f32), 4 an index.
         let expected = 36 * scene.vertices.len() as u64 + 4 * scene.indices.len() as u64;
         assert_eq!(g.gpu_bytes(), expected, "{kind} {detail}");
@@ -118,7 +118,7 @@ fn scene_memory_is_linear_in_its_size_and_a_scene_too_large_is_refused() {
     });
     if let Some(small) = small {
         let scene = Scene::build(SceneKind::Statue, 0);
-        let err = GpuScene::new(&small.device, &scene)
+        let err = GpuScene::new(&small.device, &small.queue, &scene)
             .err()
             .expect("a scene over the buffer limit is refused");
         assert_eq!(err.lines().count(), 1, "{err}");

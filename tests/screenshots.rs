@@ -243,6 +243,7 @@ fn box_on_plane() -> (Scene, Aabb) {
             DVec3::new(-ground, 0.0, -ground),
             DVec3::new(ground, 0.0, ground),
         ),
+        masked: false,
     });
     let b = Aabb::new(DVec3::new(-1.0, 0.0, -1.0), DVec3::new(1.0, 4.0, 1.0));
     let (lo, hi) = (b.min, b.max);
@@ -277,6 +278,7 @@ fn box_on_plane() -> (Scene, Aabb) {
         first_index: start,
         index_count: indices.len() as u32 - start,
         bounds: b,
+        masked: false,
     });
     let pose = CameraPose {
         position: DVec3::new(0.0, 9.0, 14.0),
@@ -298,6 +300,9 @@ fn box_on_plane() -> (Scene, Aabb) {
         path: CameraPath { keys: vec![pose] },
         light_view_angle_deg: 45.0,
         light_azimuth_deg: 0.0,
+        surfaces: Vec::new(),
+        materials: None,
+        notes: Vec::new(),
     };
     (scene, b)
 }
@@ -335,7 +340,7 @@ fn shadow_of_a_box_lies_where_geometry_says() {
         ssm::platform::headless::COLOR_FORMAT,
     );
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
-    let gpu_scene = GpuScene::new(&gpu.device, &scene).expect("scene fits");
+    let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene fits");
     let camera = scene
         .camera
         .camera(f64::from(WIDTH) / f64::from(HEIGHT), f64::from(HEIGHT));

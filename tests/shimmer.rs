@@ -30,7 +30,7 @@ fn rig(test: &str) -> Option<Rig> {
     let renderer = Renderer::new(&gpu.device, &gpu.queue, COLOR_FORMAT);
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
     let scene = Scene::build(SceneKind::Boxes, 0);
-    let gpu_scene = GpuScene::new(&gpu.device, &scene).expect("scene fits");
+    let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene fits");
     let camera = scene
         .camera
         .camera(f64::from(SIZE.0) / f64::from(SIZE.1), f64::from(SIZE.1));

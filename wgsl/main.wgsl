@@ -10,6 +10,8 @@ override PCF_RADIUS: i32 = 0;
 override ENCODE_SRGB: bool = false;
 // False: no shadow lookup at all (the "shadows off" setting).
 override SHADOWS: bool = true;
+// The textured entry points: whether the objects drawn are alpha-masked (wgsl/material.wgsl).
+override ALPHA_TEST: bool = false;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
@@ -24,12 +26,7 @@ struct VertexOut {
     @location(2) color: vec3<f32>,
 }
 
-@vertex
-fn vs_main(
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) color: vec3<f32>,
-) -> VertexOut {
+fn transform(position: vec3<f32>, normal: vec3<f32>, color: vec3<f32>) -> VertexOut {
     var out: VertexOut;
     // Eye-relative position (see wgsl/common.wgsl).
     out.rel = position - frame.camera_pos.xyz;
@@ -37,6 +34,37 @@ fn vs_main(
     out.normal = normal;
     out.color = color;
     return out;
+}
+
+@vertex
+fn vs_main(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+) -> VertexOut {
+    return transform(position, normal, color);
+}
+
+// A vertex of a textured scene: the same, with its texture coordinate and material.
+struct SurfaceOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) rel: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) uv: vec2<f32>,
+    @location(4) @interpolate(flat) material: u32,
+}
+
+@vertex
+fn vs_surface(
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec3<f32>,
+    @location(3) uv: vec2<f32>,
+    @location(4) material: u32,
+) -> SurfaceOut {
+    let v = transform(position, normal, color);
+    return SurfaceOut(v.clip, v.rel, v.normal, v.color, uv, material);
 }
 
 // Fraction of light reaching p (1 lit, 0 shadowed) through subdivision i, whose texel
@@ -67,7 +95,8 @@ struct Shaded {
     measure: vec4<f32>,
 }
 
-fn shade(in: VertexOut) -> Shaded {
+// in shaded with albedo `base` (the vertex colour, times the texture where there is one).
+fn shade(in: VertexOut, base: vec3<f32>) -> Shaded {
     let n = normalize(in.normal);
     let to_light = -frame.light_dir.xyz;
     let ambient = frame.camera_fwd.w;
@@ -81,7 +110,7 @@ fn shade(in: VertexOut) -> Shaded {
     let dx = dpdx(texel_xy);
     let dy = dpdy(texel_xy);
     var vis = 1.0;
-    var albedo = in.color;
+    var albedo = base;
     var m = 0.0;
     var m_paper = 0.0;
     var m_image = 0.0;
@@ -124,7 +153,23 @@ fn shade(in: VertexOut) -> Shaded {
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
-    return shade(in).color;
+    return shade(in, in.color).color;
+}
+
+// A textured fragment: the vertex colour times the base colour texture; cut away where the
+// pipeline tests alpha (ALPHA_TEST, masked objects only) and the material's mask says so.
+fn shade_surface(in: SurfaceOut) -> Shaded {
+    let base = base_color_at(in.material, in.uv);
+    let s = shade(VertexOut(in.clip, in.rel, in.normal, in.color), in.color * base.rgb);
+    if (ALPHA_TEST && masked_out(in.material, base.a)) {
+        discard;
+    }
+    return s;
+}
+
+@fragment
+fn fs_surface(in: SurfaceOut) -> @location(0) vec4<f32> {
+    return shade_surface(in).color;
 }
 
 struct MeasuredOut {
@@ -135,9 +180,17 @@ struct MeasuredOut {
 // The same shading plus the per-pixel measurement target (error statistics, ground truth).
 @fragment
 fn fs_measure(in: VertexOut) -> MeasuredOut {
-    let s = shade(in);
+    return measured(shade(in, in.color));
+}
+
+fn measured(s: Shaded) -> MeasuredOut {
     var out: MeasuredOut;
     out.color = s.color;
     out.measure = s.measure;
     return out;
+}
+
+@fragment
+fn fs_measure_surface(in: SurfaceOut) -> MeasuredOut {
+    return measured(shade_surface(in));
 }

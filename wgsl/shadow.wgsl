@@ -22,8 +22,7 @@ struct ShadowOut {
     @location(0) depth: f32,
 }
 
-@vertex
-fn vs_shadow(@location(0) position: vec3<f32>) -> ShadowOut {
+fn shadow_vertex(position: vec3<f32>) -> ShadowOut {
     let clip = draw.clip_from_rel * vec4<f32>(position - draw.origin.xyz, 1.0);
     var out: ShadowOut;
     out.clip = vec4<f32>(clip.xy, 0.5 * clip.w, clip.w);
@@ -31,7 +30,46 @@ fn vs_shadow(@location(0) position: vec3<f32>) -> ShadowOut {
     return out;
 }
 
+@vertex
+fn vs_shadow(@location(0) position: vec3<f32>) -> ShadowOut {
+    return shadow_vertex(position);
+}
+
 @fragment
 fn fs_shadow(in: ShadowOut) -> @builtin(frag_depth) f32 {
+    return clamp(in.depth, 0.0, 1.0);
+}
+
+// Alpha-masked casters (glTF alphaMode MASK, src/scene/material.rs): the same depth, with the
+// base colour's alpha tested against the material's cutoff. Only objects whose material is
+// masked are drawn with it; every other caster keeps the entry points above.
+struct MaskedOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) depth: f32,
+    @location(1) uv: vec2<f32>,
+    @location(2) @interpolate(flat) material: u32,
+}
+
+@vertex
+fn vs_shadow_masked(
+    @location(0) position: vec3<f32>,
+    @location(1) uv: vec2<f32>,
+    @location(2) material: u32,
+) -> MaskedOut {
+    let s = shadow_vertex(position);
+    var out: MaskedOut;
+    out.clip = s.clip;
+    out.depth = s.depth;
+    out.uv = uv;
+    out.material = material;
+    return out;
+}
+
+@fragment
+fn fs_shadow_masked(in: MaskedOut) -> @builtin(frag_depth) f32 {
+    let base = base_color_at(in.material, in.uv);
+    if (masked_out(in.material, base.a)) {
+        discard;
+    }
     return clamp(in.depth, 0.0, 1.0);
 }

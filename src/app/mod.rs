@@ -22,6 +22,8 @@ pub struct App {
     /// The scene.
     pub scene: Scene,
     gpu_scene: GpuScene,
+    /// The device's queue, for the uploads of scenes loaded or rebuilt later.
+    queue: wgpu::Queue,
     /// The renderer.
     pub renderer: Renderer,
     /// Orbit and fly camera.
@@ -78,8 +80,9 @@ impl App {
         settings: AppSettings,
         scene: Scene,
     ) -> Result<Self, String> {
-        let gpu_scene = GpuScene::new(device, &scene)?;
+        let gpu_scene = GpuScene::new(device, queue, &scene)?;
         Ok(Self {
+            queue: queue.clone(),
             rig: CameraRig::from_scene(&scene),
             built: (settings.scene, settings.detail),
             was_stable: settings.method.stable,
@@ -115,15 +118,19 @@ impl App {
     /// Loads a glTF model (`.glb`, or `.gltf` with embedded buffers) from its bytes, read from
     /// a file named `name`: it becomes the scene, with the camera at its default. Where the
     /// file is broken or too large for the device, the current scene is kept and the error,
-    /// one line naming the file, is in every frame's messages until a scene loads.
+    /// one line naming the file, is in every frame's messages until a scene loads. What the
+    /// import left out (a texture it could not decode) is said there the same way.
     pub fn load_gltf(&mut self, device: &wgpu::Device, name: &str, bytes: &[u8]) {
         let loaded =
             crate::scene::gltf_import::load(bytes, crate::scene::gltf_import::BufferSource::None)
-                .and_then(|scene| GpuScene::new(device, &scene).map(|g| (scene, g)));
+                .and_then(|scene| GpuScene::new(device, &self.queue, &scene).map(|g| (scene, g)));
         match loaded {
             Ok((scene, gpu_scene)) => {
                 self.settings.scene = SceneKind::Gltf;
+                let notes = (!scene.notes.is_empty())
+                    .then(|| format!("{name}: {}", scene.notes.join("; ")));
                 self.install(scene, gpu_scene);
+                self.scene_message = notes;
                 self.reset_camera();
             }
             Err(e) => self.scene_message = Some(format!("{name}: {e}; the scene is kept")),
@@ -139,7 +146,7 @@ impl App {
             return;
         }
         let scene = Scene::build(self.settings.scene, self.settings.detail);
-        match GpuScene::new(device, &scene) {
+        match GpuScene::new(device, &self.queue, &scene) {
             Ok(gpu_scene) => self.install(scene, gpu_scene),
             Err(e) => {
                 (self.settings.scene, self.settings.detail) = self.built;

@@ -69,15 +69,21 @@ impl Culled {
 /// chunks) is one draw, so the draw calls of a pass grow with the runs culling leaves, not with
 /// the objects. The triangles and their order are those of one draw per object.
 pub fn draw_ranges(objects: &[Object], list: &[usize]) -> Vec<std::ops::Range<u32>> {
-    let mut ranges: Vec<std::ops::Range<u32>> = Vec::new();
+    draw_runs(objects, list).into_iter().map(|r| r.0).collect()
+}
+
+/// [`draw_ranges`], each with whether its objects are alpha-masked ([`Object::masked`]): a run
+/// is split where that changes, since masked casters are drawn with their own pipeline.
+pub fn draw_runs(objects: &[Object], list: &[usize]) -> Vec<(std::ops::Range<u32>, bool)> {
+    let mut runs: Vec<(std::ops::Range<u32>, bool)> = Vec::new();
     for o in list.iter().filter_map(|&j| objects.get(j)) {
         let (start, end) = (o.first_index, o.first_index + o.index_count);
-        match ranges.last_mut() {
-            Some(last) if last.end == start => last.end = end,
-            _ => ranges.push(start..end),
+        match runs.last_mut() {
+            Some((last, masked)) if last.end == start && *masked == o.masked => last.end = end,
+            _ => runs.push((start..end, o.masked)),
         }
     }
-    ranges
+    runs
 }
 
 /// The objects whose boxes are not entirely outside one of the camera frustum's planes.
@@ -113,6 +119,7 @@ mod tests {
             first_index,
             index_count,
             bounds: Aabb::new(DVec3::ZERO, DVec3::ONE),
+            masked: false,
         };
         // 0..6, 6..9, 9..21 adjacent; 30..33 after a gap (a skipped part of the buffer).
         let objects = [at(0, 6), at(6, 3), at(9, 12), at(30, 3), at(33, 6)];
@@ -122,6 +129,13 @@ mod tests {
         assert!(draw_ranges(&objects, &[]).is_empty());
         // An index past the objects is ignored, not a panic.
         assert_eq!(draw_ranges(&objects, &[3, 9]), vec![30..33]);
+        // A masked object between opaque ones is a run of its own.
+        let mut objects = objects;
+        objects[1].masked = true;
+        assert_eq!(
+            draw_runs(&objects, &[0, 1, 2]),
+            vec![(0..6, false), (6..9, true), (9..21, false)]
+        );
     }
 
     fn object(min: DVec3, max: DVec3) -> Object {
@@ -129,6 +143,7 @@ mod tests {
             first_index: 0,
             index_count: 3,
             bounds: Aabb::new(min, max),
+            masked: false,
         }
     }
 

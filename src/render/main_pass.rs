@@ -12,7 +12,7 @@ use super::gpu_scene::GpuScene;
 use super::pipelines::{DEPTH_FORMAT, depth_test};
 use super::timestamps::Timestamps;
 use super::uniforms::FrameBuffers;
-use crate::scene::Vertex;
+use crate::scene::{Surface, Vertex};
 
 /// The main pass's pipeline variants: its pipeline constants and whether it writes the
 /// measurement target.
@@ -26,6 +26,19 @@ pub(super) struct MainKey {
     pub shadows: bool,
     /// The `fs_measure` entry point with the measurement target.
     pub measure: bool,
+    /// The vertex streams and material group the pipeline reads.
+    pub stream: Stream,
+}
+
+/// What the main pass reads of a scene beyond its vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(super) enum Stream {
+    /// Vertices only (`vs_main`): a scene without materials.
+    Plain,
+    /// With the surfaces and materials (`vs_surface`), no alpha test.
+    Textured,
+    /// Textured, with the alpha test (`ALPHA_TEST`): masked objects only.
+    Masked,
 }
 
 /// What the main pass draws.
@@ -33,6 +46,8 @@ pub(super) enum MainDraw<'a> {
     /// The scene's `visible` objects with `pipeline`.
     Scene {
         pipeline: &'a wgpu::RenderPipeline,
+        /// The pipeline of masked objects, where the scene has any.
+        masked: Option<&'a wgpu::RenderPipeline>,
         visible: &'a [usize],
     },
     /// The atlas view instead (its own pipeline, no depth).
@@ -53,6 +68,8 @@ pub(super) struct MainTargets<'a> {
 pub(super) struct MainPass {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
+    /// The layout with the material group, for the textured streams.
+    layout_textured: wgpu::PipelineLayout,
     bgl: wgpu::BindGroupLayout,
     color_format: wgpu::TextureFormat,
     pipelines: HashMap<MainKey, wgpu::RenderPipeline>,
@@ -75,9 +92,15 @@ impl MainPass {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
+        let layout_textured = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("textured main pipeline layout"),
+            bind_group_layouts: &[Some(&bgl), Some(&super::pipelines::material_layout(device))],
+            immediate_size: 0,
+        });
         Self {
             module,
             layout,
+            layout_textured,
             bgl,
             color_format,
             pipelines: HashMap::new(),
@@ -91,13 +114,21 @@ impl MainPass {
         device: &wgpu::Device,
         key: MainKey,
     ) -> &wgpu::RenderPipeline {
-        let (module, layout, format) = (&self.module, &self.layout, self.color_format);
+        let format = self.color_format;
+        let module = &self.module;
         let MainKey {
             view,
             pcf,
             shadows,
             measure,
+            stream,
         } = key;
+        let textured = stream != Stream::Plain;
+        let layout = if textured {
+            &self.layout_textured
+        } else {
+            &self.layout
+        };
         self.pipelines.entry(key).or_insert_with(|| {
             let encode = if format.is_srgb() { 0.0 } else { 1.0 };
             let targets_plain = [Some(format.into())];
@@ -110,19 +141,33 @@ impl MainPass {
                 ("PCF_RADIUS", f64::from(pcf)),
                 ("ENCODE_SRGB", encode),
                 ("SHADOWS", if shadows { 1.0 } else { 0.0 }),
+                ("ALPHA_TEST", if stream == Stream::Masked { 1.0 } else { 0.0 }),
             ];
+            let vertices = wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3],
+            };
+            let surfaces = wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Surface>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Uint32],
+            };
+            let streams = [Some(vertices), Some(surfaces)];
+            let fragment_entry = match (measure, textured) {
+                (false, false) => "fs_main",
+                (true, false) => "fs_measure",
+                (false, true) => "fs_surface",
+                (true, true) => "fs_measure_surface",
+            };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("main pipeline"),
                 layout: Some(layout),
                 vertex: wgpu::VertexState {
                     module,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(if textured { "vs_surface" } else { "vs_main" }),
                     compilation_options: Default::default(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Vertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3],
-                    })],
+                    buffers: if textured { &streams } else { &streams[..1] },
                 },
                 primitive: wgpu::PrimitiveState {
                     cull_mode: None,
@@ -132,7 +177,7 @@ impl MainPass {
                 multisample: wgpu::MultisampleState::default(),
                 fragment: Some(wgpu::FragmentState {
                     module,
-                    entry_point: Some(if measure { "fs_measure" } else { "fs_main" }),
+                    entry_point: Some(fragment_entry),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &constants,
                         ..Default::default()
@@ -216,7 +261,11 @@ impl MainPass {
             multiview_mask: None,
         });
         match draw {
-            MainDraw::Scene { pipeline, visible } => {
+            MainDraw::Scene {
+                pipeline,
+                masked,
+                visible,
+            } => {
                 let main_bg = buffers.bind_group(
                     device,
                     "main bind group",
@@ -227,12 +276,22 @@ impl MainPass {
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &main_bg, &[]);
                 pass.set_vertex_buffer(0, scene.vertices.slice(..));
+                if let Some(surface) = &scene.surface {
+                    pass.set_vertex_buffer(1, surface.buffer.slice(..));
+                    pass.set_bind_group(1, &surface.bind_group, &[]);
+                }
                 pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-                let ranges = culling::draw_ranges(&scene.objects, visible);
-                for range in &ranges {
+                let runs = culling::draw_runs(&scene.objects, visible);
+                let mut masked_bound = false;
+                for (range, run_masked) in &runs {
+                    let wanted = masked.filter(|_| *run_masked);
+                    if wanted.is_some() != masked_bound {
+                        pass.set_pipeline(wanted.unwrap_or(pipeline));
+                        masked_bound = wanted.is_some();
+                    }
                     pass.draw_indexed(range.clone(), 0, 0..1);
                 }
-                ranges.len() as u32
+                runs.len() as u32
             }
             MainDraw::Atlas(view) => {
                 view.draw_in(device, &mut pass, buffers, atlas);

@@ -45,7 +45,7 @@ use crate::math::{Camera, ShadowPlan};
 use atlas_view::AtlasView;
 use gpu::{FrameUniform, MAX_SUBDIVISIONS};
 pub use gpu_scene::GpuScene;
-use main_pass::{MainDraw, MainKey, MainPass, MainTargets};
+use main_pass::{MainDraw, MainKey, MainPass, MainTargets, Stream};
 use measurements::{ComputeInputs, Measurements};
 pub use resources::texture_2d;
 pub use settings::{Pcf, RenderSettings, ViewMode};
@@ -115,7 +115,7 @@ impl Renderer {
         let fixed = pipelines::Fixed::new(device, &layouts, color_format);
         Self {
             color_format,
-            shadow: ShadowPass::new(device, fixed.shadow, layouts.shadow),
+            shadow: ShadowPass::new(device, (fixed.shadow, fixed.shadow_masked), layouts.shadow),
             main: MainPass::new(
                 device,
                 fixed.main_module,
@@ -173,8 +173,22 @@ impl Renderer {
             pcf: settings.pcf.radius(),
             shadows: settings.shadows,
             measure: wanted.measure,
+            stream: if scene.textured() {
+                Stream::Textured
+            } else {
+                Stream::Plain
+            },
         });
         let pipeline = key.map(|k| self.main.pipeline(device, k).clone());
+        let masked = key
+            .filter(|_| scene.textured() && scene.objects.iter().any(|o| o.masked))
+            .map(|k| {
+                let k = MainKey {
+                    stream: Stream::Masked,
+                    ..k
+                };
+                self.main.pipeline(device, k).clone()
+            });
         let (Some(atlas), Some(depth)) = (self.atlas.as_ref(), self.depth.as_ref()) else {
             return Err("internal error: no render targets".into());
         };
@@ -194,6 +208,7 @@ impl Renderer {
         let draw = match &pipeline {
             Some(pipeline) => MainDraw::Scene {
                 pipeline,
+                masked: masked.as_ref(),
                 visible: &culled.visible,
             },
             None => MainDraw::Atlas(&self.atlas_view),

@@ -4,7 +4,7 @@
 
 use super::gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
 use super::shaders;
-use crate::scene::Vertex;
+use crate::scene::{Surface, Vertex};
 
 /// Format of the shadow atlas (`Renderer::ATLAS_FORMAT`).
 pub(crate) const ATLAS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -21,6 +21,45 @@ pub(crate) fn depth_test(format: wgpu::TextureFormat) -> wgpu::DepthStencilState
         stencil: wgpu::StencilState::default(),
         bias: wgpu::DepthBiasState::default(),
     }
+}
+
+/// The material table, base colour texture array and its sampler (group 1 of the textured
+/// main pipelines and the masked shadow pipeline; [`super::gpu_scene`] makes the bind group).
+/// Identical layouts are compatible, so each user makes its own.
+pub(crate) fn material_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("material bind group layout"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(
+                        (16 * crate::scene::material::MAX_MATERIALS) as u64,
+                    ),
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2Array,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    })
 }
 
 /// The bind group layouts: main pass, atlas view, shadow pass.
@@ -110,6 +149,8 @@ impl Layouts {
 /// The pipelines made once.
 pub(crate) struct Fixed {
     pub shadow: wgpu::RenderPipeline,
+    /// The shadow pass for alpha-masked casters (`vs_shadow_masked`, the material group).
+    pub shadow_masked: wgpu::RenderPipeline,
     pub atlas: wgpu::RenderPipeline,
     pub main_module: wgpu::ShaderModule,
     pub main_layout: wgpu::PipelineLayout,
@@ -148,30 +189,54 @@ impl Fixed {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3],
         };
-        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow pipeline"),
-            layout: Some(&shadow_layout),
-            vertex: wgpu::VertexState {
-                module: &shadow_module,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[Some(position_only)],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(depth_test(ATLAS_FORMAT)),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shadow_module,
-                entry_point: Some("fs_shadow"),
-                compilation_options: Default::default(),
-                targets: &[],
-            }),
-            multiview_mask: None,
-            cache: None,
+        let surface = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Surface>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![1 => Float32x2, 2 => Uint32],
+        };
+        let material_bgl = material_layout(device);
+        let masked_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("masked shadow pipeline layout"),
+            bind_group_layouts: &[Some(shadow_bgl), Some(&material_bgl)],
+            immediate_size: 0,
         });
+        let shadow_pipeline =
+            |layout, entry: (&str, &str), buffers: &[Option<wgpu::VertexBufferLayout>]| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(entry.0),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module: &shadow_module,
+                        entry_point: Some(entry.0),
+                        compilation_options: Default::default(),
+                        buffers,
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        cull_mode: None,
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(depth_test(ATLAS_FORMAT)),
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &shadow_module,
+                        entry_point: Some(entry.1),
+                        compilation_options: Default::default(),
+                        targets: &[],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        let shadow = shadow_pipeline(
+            &shadow_layout,
+            ("vs_shadow", "fs_shadow"),
+            &[Some(position_only.clone())],
+        );
+        let shadow_masked = shadow_pipeline(
+            &masked_layout,
+            ("vs_shadow_masked", "fs_shadow_masked"),
+            &[Some(position_only), Some(surface)],
+        );
         let atlas_pipeline = super::resources::fullscreen_pipeline(
             device,
             "atlas view pipeline",
@@ -183,7 +248,8 @@ impl Fixed {
             color_format,
         );
         Self {
-            shadow: shadow_pipeline,
+            shadow,
+            shadow_masked,
             atlas: atlas_pipeline,
             main_module,
             main_layout,

@@ -6,15 +6,18 @@ pub const COMMON: &str = include_str!("../../wgsl/common.wgsl");
 /// The shadow lookup shared by the main pass and the shimmer probes.
 pub const LOOKUP: &str = include_str!("../../wgsl/lookup.wgsl");
 
-/// The shadow pass (self-contained).
+/// The materials of textured scenes, shared by the main and shadow passes.
+pub const MATERIAL: &str = include_str!("../../wgsl/material.wgsl");
+
+/// The shadow pass: the materials (for masked casters) + `shadow.wgsl`.
 pub fn shadow() -> String {
-    include_str!("../../wgsl/shadow.wgsl").to_string()
+    format!("{MATERIAL}\n{}", include_str!("../../wgsl/shadow.wgsl"))
 }
 
-/// The main pass: common declarations + the lookup + `main.wgsl`.
+/// The main pass: common declarations + the lookup + the materials + `main.wgsl`.
 pub fn main_pass() -> String {
     format!(
-        "{COMMON}\n{LOOKUP}\n{}",
+        "{COMMON}\n{LOOKUP}\n{MATERIAL}\n{}",
         include_str!("../../wgsl/main.wgsl")
     )
 }

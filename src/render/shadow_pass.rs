@@ -1,6 +1,7 @@
 //! The shadow pass (`wgsl/shadow.wgsl`): each subdivision's casters into its rectangle of the
 //! one depth atlas, with its own clip matrix (a dynamic offset into one uniform buffer) under a
-//! scissor of its rectangle; runs of adjacent casters are one draw.
+//! scissor of its rectangle; runs of adjacent casters are one draw. Alpha-masked casters
+//! (and only they) are drawn with the pipeline that tests their material's alpha.
 
 use super::culling;
 use super::gpu::{MAX_SUBDIVISIONS, ShadowDrawUniform};
@@ -14,6 +15,7 @@ const DRAW_STRIDE: u64 = 256;
 /// The shadow pass's pipeline, layout and per-subdivision uniforms.
 pub(super) struct ShadowPass {
     pipeline: wgpu::RenderPipeline,
+    masked: wgpu::RenderPipeline,
     bgl: wgpu::BindGroupLayout,
     pub(super) draw_buf: wgpu::Buffer,
 }
@@ -21,7 +23,7 @@ pub(super) struct ShadowPass {
 impl ShadowPass {
     pub(super) fn new(
         device: &wgpu::Device,
-        pipeline: wgpu::RenderPipeline,
+        (pipeline, masked): (wgpu::RenderPipeline, wgpu::RenderPipeline),
         bgl: wgpu::BindGroupLayout,
     ) -> Self {
         let draw_buf = super::resources::buffer(
@@ -32,6 +34,7 @@ impl ShadowPass {
         );
         Self {
             pipeline,
+            masked,
             bgl,
             draw_buf,
         }
@@ -89,6 +92,11 @@ impl ShadowPass {
             multiview_mask: None,
         });
         pass.set_pipeline(&self.pipeline);
+        let mut masked_bound = false;
+        if let Some(surface) = &scene.surface {
+            pass.set_vertex_buffer(1, surface.buffer.slice(..));
+            pass.set_bind_group(1, &surface.bind_group, &[]);
+        }
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
@@ -102,7 +110,13 @@ impl ShadowPass {
             }
             pass.set_scissor_rect(x, y, w, h);
             pass.set_bind_group(0, &shadow_bg, &[(i as u64 * DRAW_STRIDE) as u32]);
-            for range in culling::draw_ranges(&scene.objects, list) {
+            for (range, masked) in culling::draw_runs(&scene.objects, list) {
+                // Masked only with the scene's materials (a scene has both or neither).
+                let masked = masked && scene.surface.is_some();
+                if masked != masked_bound {
+                    pass.set_pipeline(if masked { &self.masked } else { &self.pipeline });
+                    masked_bound = masked;
+                }
                 pass.draw_indexed(range, 0, 0..1);
                 draws += 1;
             }

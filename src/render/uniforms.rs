@@ -270,6 +270,7 @@ mod tests {
                     first_index: 3 * i,
                     index_count: 3,
                     bounds: Aabb::new(c - DVec3::splat(1.0), c + DVec3::splat(1.5)),
+                    masked: false,
                 }
             })
             .collect();

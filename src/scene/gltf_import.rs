@@ -6,7 +6,7 @@
 //! the node's) (negative scale flips the winding, so front faces stay front faces), triangle
 //! primitives (strips and fans are turned into lists; points and lines are left out), positions,
 //! normals (computed per face where a primitive has none) and the base colour (the material's
-//! factor times `COLOR_0`; textures are not read). Every primitive instance is an [`Object`],
+//! factor times `COLOR_0`), the base colour texture and alpha mask ([`super::gltf_material`]). Every primitive instance is an [`Object`],
 //! split into runs of at most [`MAX_OBJECT_TRIANGLES`] so that culling per subdivision has
 //! something to cull. A ground plane is added under the model (a shadow needs a receiver) and a
 //! camera looks at it from above and in front; the camera path orbits it.
@@ -20,6 +20,8 @@
 use base64::Engine;
 use glam::{DMat3, DMat4, DVec3, Vec3};
 
+use super::gltf_material::{Look, Looks};
+use super::material::Surface;
 use super::mesh::MeshBuilder;
 use super::types::{CameraPath, CameraPose, Scene, SceneKind};
 
@@ -79,26 +81,25 @@ fn load_unguarded(bytes: &[u8], external: &BufferSource) -> Result<Scene, String
         .default_scene()
         .or_else(|| gltf.document.scenes().next())
         .ok_or("the file has no scene")?;
-    let mut mesh = MeshBuilder::new();
-    let mut skipped = Vec::new();
+    let mut import = Import {
+        document: &gltf.document,
+        buffers: &buffers,
+        mesh: MeshBuilder::new(),
+        skipped: Vec::new(),
+        looks: Looks::new(&buffers, external),
+    };
     for node in scene.nodes() {
-        visit(
-            &node,
-            &gltf.document,
-            DMat4::IDENTITY,
-            &buffers,
-            &mut mesh,
-            &mut skipped,
-            &mut vec![node.index()],
-        )?;
+        import.visit(&node, DMat4::IDENTITY, &mut vec![node.index()])?;
     }
-    if mesh.triangle_count() == 0 {
-        return Err(match skipped.first() {
+    if import.mesh.triangle_count() == 0 {
+        return Err(match import.skipped.first() {
             Some(why) => format!("nothing to draw: {why}"),
             None => "nothing to draw: the scene has no triangle meshes".into(),
         });
     }
-    let scene = stage(mesh);
+    let mut scene = stage(import.mesh);
+    scene.notes = std::mem::take(&mut import.looks.notes);
+    scene.materials = import.looks.finish();
     scene
         .validate()
         .map_err(|e| format!("internal error: the imported scene is inconsistent: {e}"))?;
@@ -141,7 +142,8 @@ fn short(uri: &str) -> String {
     }
 }
 
-fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
+/// The bytes a URI names: a `data:` URI's, or (natively) a file's beside the model.
+pub(super) fn read_uri(uri: &str, external: &BufferSource) -> Result<Vec<u8>, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest
             .split_once(";base64,")
@@ -258,27 +260,57 @@ fn instances(
 /// Depth of node hierarchy accepted (a pathological file ends here; a cycle is refused as one).
 const MAX_DEPTH: usize = 256;
 
-fn visit(
-    node: &gltf::Node,
-    document: &gltf::Document,
-    parent: DMat4,
-    buffers: &[Vec<u8>],
-    mesh: &mut MeshBuilder,
-    skipped: &mut Vec<String>,
-    path: &mut Vec<usize>,
-) -> Result<(), String> {
-    if path.len() > MAX_DEPTH {
-        return Err(format!("node hierarchy deeper than {MAX_DEPTH}"));
+/// One import under way: the document, its buffers and what has been built.
+struct Import<'a> {
+    document: &'a gltf::Document,
+    buffers: &'a [Vec<u8>],
+    mesh: MeshBuilder,
+    /// Primitives left out (nothing to draw in them), one line each.
+    skipped: Vec<String>,
+    looks: Looks<'a>,
+}
+
+impl Import<'_> {
+    fn visit(
+        &mut self,
+        node: &gltf::Node,
+        parent: DMat4,
+        path: &mut Vec<usize>,
+    ) -> Result<(), String> {
+        if path.len() > MAX_DEPTH {
+            return Err(format!("node hierarchy deeper than {MAX_DEPTH}"));
+        }
+        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+        let world = parent * local;
+        if !world.is_finite() {
+            return Err(format!("node {} has a non-finite transform", node.index()));
+        }
+        if let Some(m) = node.mesh() {
+            self.mesh_instances(node, &m, world)?;
+        }
+        for child in node.children() {
+            if path.contains(&child.index()) {
+                return Err(format!(
+                    "node {} is its own ancestor (a cycle in the node hierarchy)",
+                    child.index()
+                ));
+            }
+            path.push(child.index());
+            self.visit(&child, world, path)?;
+            path.pop();
+        }
+        Ok(())
     }
-    let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-    let world = parent * local;
-    if !world.is_finite() {
-        return Err(format!("node {} has a non-finite transform", node.index()));
-    }
-    if let Some(m) = node.mesh() {
-        // EXT_mesh_gpu_instancing: the mesh once per instance, each instance's transform
-        // after the node's.
-        let placements = match instances(node, document, buffers)? {
+
+    /// A node's mesh at the node's transform, or once per instance of
+    /// `EXT_mesh_gpu_instancing` (each instance's transform after the node's).
+    fn mesh_instances(
+        &mut self,
+        node: &gltf::Node,
+        m: &gltf::Mesh,
+        world: DMat4,
+    ) -> Result<(), String> {
+        let placements = match instances(node, self.document, self.buffers)? {
             Some(list) => list.into_iter().map(|i| world * i).collect(),
             None => vec![world],
         };
@@ -291,26 +323,18 @@ fn visit(
             }
             for p in m.primitives() {
                 let what = |why: &str| format!("mesh {} primitive {}: {why}", m.index(), p.index());
-                match primitive(&p, &placed, buffers, mesh) {
+                let look = self.looks.look(&p.material());
+                match primitive(&p, &placed, self.buffers, look, &mut self.mesh) {
                     Ok(Outcome::Drawn) => {}
-                    Ok(Outcome::Skipped(why)) => skipped.push(what(&format!("skipped: {why}"))),
+                    Ok(Outcome::Skipped(why)) => {
+                        self.skipped.push(what(&format!("skipped: {why}")))
+                    }
                     Err(why) => return Err(what(&why)),
                 }
             }
         }
+        Ok(())
     }
-    for child in node.children() {
-        if path.contains(&child.index()) {
-            return Err(format!(
-                "node {} is its own ancestor (a cycle in the node hierarchy)",
-                child.index()
-            ));
-        }
-        path.push(child.index());
-        visit(&child, document, world, buffers, mesh, skipped, path)?;
-        path.pop();
-    }
-    Ok(())
 }
 
 /// What became of a primitive that is not broken.
@@ -332,6 +356,7 @@ fn primitive(
     p: &gltf::Primitive,
     world: &DMat4,
     buffers: &[Vec<u8>],
+    look: Look,
     mesh: &mut MeshBuilder,
 ) -> Result<Outcome, String> {
     use gltf::mesh::Mode;
@@ -368,20 +393,72 @@ fn primitive(
         return Ok(Outcome::Skipped("no triangles".into()));
     }
     let base = p.material().pbr_metallic_roughness().base_color_factor();
-    let base = Vec3::new(base[0], base[1], base[2]);
-    let color_of = |i: usize| match &colors {
-        Some(c) => base * Vec3::from(c[i]),
-        None => base,
+    let paint = Paint {
+        base: Vec3::new(base[0], base[1], base[2]),
+        colors,
+        uvs: look
+            .tex_coord
+            .and_then(|set| read_uvs(p, set, positions.len(), buffers)),
+        material: look.material,
     };
-    add_triangles(
+    mesh.masked = look.masked;
+    let added = add_triangles(
         world,
         &positions,
         normals.as_deref(),
-        color_of,
+        &paint,
         &triangles,
         mesh,
-    )?;
+    );
+    mesh.masked = false;
+    added?;
     Ok(Outcome::Drawn)
+}
+
+/// A primitive's colour and surface per vertex.
+struct Paint {
+    /// The material's base colour factor.
+    base: Vec3,
+    /// `COLOR_0`, where the primitive has it.
+    colors: Option<Vec<[f32; 3]>>,
+    /// The base colour texture's coordinates, where it has them.
+    uvs: Option<Vec<[f32; 2]>>,
+    /// The material table's index (0: the default, no surface needed).
+    material: u32,
+}
+
+impl Paint {
+    fn color(&self, i: usize) -> Vec3 {
+        match &self.colors {
+            Some(c) => self.base * Vec3::from(c[i]),
+            None => self.base,
+        }
+    }
+
+    fn surface(&self, i: usize) -> Option<Surface> {
+        (self.material != 0).then(|| Surface {
+            uv: self.uvs.as_ref().map_or([0.0; 2], |u| u[i]),
+            material: self.material,
+        })
+    }
+}
+
+/// Texture coordinate set `set` where it has one finite value per vertex (normalized integer
+/// coordinates too).
+fn read_uvs(
+    p: &gltf::Primitive,
+    set: u32,
+    count: usize,
+    buffers: &[Vec<u8>],
+) -> Option<Vec<[f32; 2]>> {
+    let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+    let uvs: Vec<[f32; 2]> = p
+        .get(&gltf::Semantic::TexCoords(set))
+        .filter(|a| a.count() == count)
+        .and_then(|_| reader.read_tex_coords(set))?
+        .into_f32()
+        .collect();
+    (uvs.len() == count && uvs.iter().flatten().all(|x| x.is_finite())).then_some(uvs)
 }
 
 /// A primitive's vertex attributes, read and checked against each other.
@@ -453,7 +530,7 @@ fn add_triangles(
     world: &DMat4,
     positions: &[[f32; 3]],
     normals: Option<&[[f32; 3]]>,
-    color_of: impl Fn(usize) -> Vec3,
+    paint: &Paint,
     triangles: &[[u32; 3]],
     mesh: &mut MeshBuilder,
 ) -> Result<(), String> {
@@ -490,7 +567,10 @@ fn add_triangles(
                     }
                     None => face,
                 };
-                mesh.vertex(world_pos[i], n, color_of(i))
+                match paint.surface(i) {
+                    Some(s) => mesh.vertex_with(world_pos[i], n, paint.color(i), s),
+                    None => mesh.vertex(world_pos[i], n, paint.color(i)),
+                }
             });
             mesh.triangle(ids[0], ids[1], ids[2]);
         }

@@ -6,6 +6,7 @@
 
 use glam::{DVec3, Vec2, Vec3};
 
+use super::material::Surface;
 use super::types::{
     CameraPath, CameraPose, Object, Scene, SceneKind, Vertex, vertex_bounds, vertex_bounds_of,
 };
@@ -47,6 +48,12 @@ pub struct MeshBuilder {
     pub indices: Vec<u32>,
     /// Objects closed so far.
     pub objects: Vec<Object>,
+    /// Texture coordinates and materials, one per vertex, or none at all (a scene without
+    /// textures or masks): filled with defaults for earlier vertices at the first
+    /// [`MeshBuilder::vertex_with`].
+    pub surfaces: Vec<Surface>,
+    /// Whether the objects closed next are alpha-masked ([`Object::masked`]).
+    pub masked: bool,
     /// First index of the object being built.
     open_start: usize,
 }
@@ -104,6 +111,22 @@ impl MeshBuilder {
             normal: unit_or(normal, Vec3::Y).to_array(),
             color: rgb(color),
         });
+        if !self.surfaces.is_empty() {
+            self.surfaces.push(Surface::default());
+        }
+        index
+    }
+
+    /// [`MeshBuilder::vertex`] with a texture coordinate and material.
+    pub fn vertex_with(&mut self, position: Vec3, normal: Vec3, color: Vec3, s: Surface) -> u32 {
+        if self.surfaces.is_empty() {
+            self.surfaces
+                .resize(self.vertices.len(), Surface::default());
+        }
+        let index = self.vertex(position, normal, color);
+        // `vertex` added a default surface unless this is the first vertex of all.
+        self.surfaces.truncate(index as usize);
+        self.surfaces.push(s);
         index
     }
 
@@ -128,6 +151,7 @@ impl MeshBuilder {
                     first_index: run as u32,
                     index_count: (run_end - run) as u32,
                     bounds,
+                    masked: self.masked,
                 });
             }
         }
@@ -433,6 +457,7 @@ impl Scene {
         light_view_angle_deg: f64,
         light_azimuth_deg: f64,
     ) -> Scene {
+        let surfaces = mesh.surfaces.clone();
         let (vertices, indices, objects) = mesh.finish();
         let bounds = vertex_bounds(&vertices).unwrap_or(Aabb {
             min: DVec3::ZERO,
@@ -448,6 +473,9 @@ impl Scene {
             path,
             light_view_angle_deg,
             light_azimuth_deg,
+            surfaces,
+            materials: None,
+            notes: Vec::new(),
         }
     }
 }

@@ -18,6 +18,8 @@ mod city;
 mod forest;
 pub mod gltf_check;
 pub mod gltf_import;
+mod gltf_material;
+pub mod material;
 pub mod mesh;
 mod plant;
 #[cfg(not(target_arch = "wasm32"))]
@@ -27,6 +29,7 @@ mod statue;
 
 mod types;
 
+pub use material::{Material, Materials, Surface};
 pub use mesh::{Caps, MeshBuilder};
 pub use types::{
     CameraPath, CameraPose, Object, Scene, SceneKind, Vertex, vertex_bounds, vertex_bounds_of,

@@ -4,6 +4,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use super::material::{Materials, Surface};
 use crate::math::{Aabb, Camera, Light};
 
 /// One vertex as the GPU reads it (36 bytes, no padding).
@@ -28,6 +29,9 @@ pub struct Object {
     pub index_count: u32,
     /// The exact box of the vertices this range references.
     pub bounds: Aabb,
+    /// Its material is alpha-masked ([`super::material`]): the shadow pass tests alpha here,
+    /// and only here.
+    pub masked: bool,
 }
 
 impl Object {
@@ -261,6 +265,14 @@ pub struct Scene {
     /// Default light: azimuth around the view direction, degrees; 0 tilts the light toward
     /// the camera's down side.
     pub light_azimuth_deg: f64,
+    /// One texture coordinate and material per vertex where the scene has
+    /// [`Scene::materials`], else empty.
+    pub surfaces: Vec<Surface>,
+    /// Textures and materials, where the scene needs them (an imported model with a base
+    /// colour texture or an alpha mask); `None` otherwise.
+    pub materials: Option<Materials>,
+    /// What an import left out and why (textures it could not decode), one line each.
+    pub notes: Vec<String>,
 }
 
 impl Scene {
@@ -292,6 +304,7 @@ impl Scene {
         let mut h = Fnv1a::new();
         h.write(bytemuck::cast_slice(&self.vertices));
         h.write(bytemuck::cast_slice(&self.indices));
+        h.write(bytemuck::cast_slice(&self.surfaces));
         for o in &self.objects {
             h.write(&o.first_index.to_le_bytes());
             h.write(&o.index_count.to_le_bytes());
@@ -338,6 +351,7 @@ impl Scene {
                 return Err(format!("vertex {k} lies outside the scene bounds"));
             }
         }
+        self.validate_surfaces()?;
         let mut next = 0usize;
         for (k, o) in self.objects.iter().enumerate() {
             let r = o.index_range();
@@ -370,6 +384,36 @@ impl Scene {
                 "objects cover indices 0..{next}, but there are {}",
                 self.indices.len()
             ));
+        }
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// The surfaces: none, or one per vertex, each with finite texture coordinates and a
+    /// material of the table (entry 0 only, where there is no table); layers in range.
+    fn validate_surfaces(&self) -> Result<(), String> {
+        if !self.surfaces.is_empty() && self.surfaces.len() != self.vertices.len() {
+            return Err(format!(
+                "{} surfaces for {} vertices",
+                self.surfaces.len(),
+                self.vertices.len()
+            ));
+        }
+        let table = self.materials.as_ref().map_or(1, |m| m.materials.len());
+        if let Some(k) = self
+            .surfaces
+            .iter()
+            .position(|s| s.material as usize >= table || !s.uv.iter().all(|x| x.is_finite()))
+        {
+            return Err(format!("surface {k} is not finite or names no material"));
+        }
+        if let Some(m) = &self.materials
+            && m.materials
+                .iter()
+                .any(|t| t.layer as usize >= m.layers.len())
+        {
+            return Err("a material names a texture layer past the array".into());
         }
         Ok(())
     }

@@ -108,3 +108,80 @@ pub fn embedded(doc: &Value, bin: &[u8]) -> Vec<u8> {
     doc["buffers"][0]["uri"] = json!(format!("data:application/octet-stream;base64,{b64}"));
     serde_json::to_vec(&doc).expect("json")
 }
+
+/// A PNG of `w` x `h` texels: the left half opaque red, the right half green with alpha 0.
+pub fn half_clear_png(w: u32, h: u32) -> Vec<u8> {
+    let img = image::RgbaImage::from_fn(w, h, |x, _| {
+        if x < w / 2 {
+            image::Rgba([230, 20, 20, 255])
+        } else {
+            image::Rgba([20, 230, 20, 0])
+        }
+    });
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .expect("png");
+    png
+}
+
+/// A "leaf card": a 2 m x 2 m upright quad (x in [-1, 1], y in [0, 2], facing +z), textured
+/// with [`half_clear_png`] (u from 0 at x = -1 to 1 at x = 1) through a white base colour
+/// factor, `alpha_mode` "MASK" (cutoff 0.5) or "OPAQUE". As .glb, the PNG in a buffer view.
+pub fn card_glb(alpha_mode: &str) -> Vec<u8> {
+    let pos: [[f32; 3]; 4] = [
+        [-1.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 2.0, 0.0],
+        [-1.0, 2.0, 0.0],
+    ];
+    let nor = [[0.0f32, 0.0, 1.0]; 4];
+    let uv: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let png = half_clear_png(16, 16);
+    let mut bin = Vec::new();
+    let mut views = Vec::new();
+    for part in [
+        bytes_of(&pos),
+        bytes_of(&nor),
+        bytes_of(&uv),
+        bytes_of(&idx),
+        png,
+    ] {
+        views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": part.len()}));
+        bin.extend(part);
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+    }
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2},
+            "indices": 3,
+            "material": 0
+        }]}],
+        "materials": [{
+            "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+                                     "baseColorTexture": {"index": 0}},
+            "alphaMode": alpha_mode,
+            "alphaCutoff": 0.5,
+            "doubleSided": true
+        }],
+        "textures": [{"source": 0, "sampler": 0}],
+        "samplers": [{}],
+        "images": [{"bufferView": 4, "mimeType": "image/png"}],
+        "buffers": [{"byteLength": bin.len()}],
+        "bufferViews": views,
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [-1.0, 0.0, 0.0], "max": [1.0, 2.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}
+        ]
+    });
+    glb(&doc, &bin)
+}

@@ -152,7 +152,7 @@ fn sweep_scene(
     sw: &Sweep,
 ) -> Result<Vec<Record>, String> {
     let mut records = Vec::new();
-    let gpu_scene = GpuScene::new(&gpu.device, scene)?;
+    let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, scene)?;
     let rc = Raycaster::new(scene);
     let scale = scene.bounds.diagonal() * 1e-3;
     let cam = scene.camera.camera(

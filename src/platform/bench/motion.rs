@@ -192,7 +192,7 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
     let mut records = Vec::new();
     for &kind in &sw.scenes {
         let scene = Scene::build(kind, 0);
-        let gpu_scene = GpuScene::new(&gpu.device, &scene)?;
+        let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, &scene)?;
         let rc = Raycaster::new(&scene);
         let scale = scene.bounds.diagonal() * 1e-3;
         let cam_at = |f: usize| {

@@ -92,7 +92,7 @@ pub fn run(
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     let mut records = Vec::new();
     let mut measure = |detail: Option<u32>, scene: &Scene, records: &mut Vec<ScaleRecord>| {
-        let gpu_scene = GpuScene::new(&gpu.device, scene)?;
+        let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, scene)?;
         for (method, k) in METHODS {
             records.push(measure_one(
                 &gpu,

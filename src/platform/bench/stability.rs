@@ -29,7 +29,7 @@ pub struct StabilityCase {
 
 pub(super) fn stability(gpu: &Gpu, renderer: &mut Renderer) -> Result<Vec<StabilityCase>, String> {
     let scene = Scene::build(SceneKind::Boxes, 0);
-    let gs = GpuScene::new(&gpu.device, &scene)?;
+    let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene)?;
     let (w, h) = (256u32, 192u32);
     let base = scene
         .camera
