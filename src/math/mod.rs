@@ -19,6 +19,7 @@ pub(crate) mod context;
 pub mod error;
 pub mod geom;
 pub mod layout;
+pub mod observer;
 pub mod output;
 pub mod plan;
 pub mod single;
