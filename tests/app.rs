@@ -144,3 +144,76 @@ fn a_gltf_model_loads_into_the_app_and_a_broken_one_keeps_the_scene() {
         .expect("a frame");
     assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
 }
+
+/// Pixels of `img` that are nearly white (the observer's view frustum lines; nothing else in
+/// the boxes scene is that bright).
+fn white_pixels(img: &image::RgbaImage) -> usize {
+    img.pixels()
+        .filter(|p| p.0[..3].iter().all(|&c| c > 240))
+        .count()
+}
+
+#[test]
+fn the_observer_view_freezes_the_plan_and_draws_its_frustum_from_outside() {
+    let Some(gpu) = common::gpu_or_skip("observer_view") else {
+        return;
+    };
+    let size = (320, 240);
+    let target = Target::new(&gpu.device, size.0, size.1);
+    let mut app = common::app(&gpu, AppSettings::default());
+    // Two frames: the second is fitted to the visible depth the first measured.
+    app.frame(&gpu.device, &gpu.queue, target.view(), size)
+        .expect("a frame");
+    let plain_plan = app
+        .frame(&gpu.device, &gpu.queue, target.view(), size)
+        .expect("a frame");
+    let plain = target.read(&gpu).expect("read back");
+    assert!(white_pixels(&plain) < 20, "{}", white_pixels(&plain));
+
+    app.settings.observer = true;
+    let frozen = app
+        .frame(&gpu.device, &gpu.queue, target.view(), size)
+        .expect("an observer frame");
+    let seen = target.read(&gpu).expect("read back");
+    assert!(app.observer.is_some());
+    // The plan is the frozen camera's: the same subdivisions and predicted error.
+    assert_eq!(frozen.subdivisions.len(), plain_plan.subdivisions.len());
+    assert!((frozen.predicted_max_m - plain_plan.predicted_max_m).abs() < 1e-9);
+    // Seen from outside, with the frustum's white lines.
+    assert!(
+        white_pixels(&seen) > 200,
+        "{} white pixels",
+        white_pixels(&seen)
+    );
+    // Input turns the observer, not the camera: the picture changes, the plan does not.
+    app.advance(&RigInput {
+        drag: (120.0, 30.0),
+        dt: 1.0 / 60.0,
+        ..Default::default()
+    });
+    let turned = app
+        .frame(&gpu.device, &gpu.queue, target.view(), size)
+        .expect("an observer frame");
+    assert!((turned.predicted_max_m - frozen.predicted_max_m).abs() < 1e-9);
+    let after = target.read(&gpu).expect("read back");
+    let moved = after
+        .pixels()
+        .zip(seen.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        moved > 1000,
+        "the observer did not move: {moved} pixels changed"
+    );
+    // Off again: the camera the rig had, untouched by the observer's input.
+    app.settings.observer = false;
+    // Again a frame to measure the visible depth, then one fitted to it.
+    app.frame(&gpu.device, &gpu.queue, target.view(), size)
+        .expect("a frame");
+    let back = app
+        .frame(&gpu.device, &gpu.queue, target.view(), size)
+        .expect("a frame");
+    assert!(app.observer.is_none());
+    assert!((back.predicted_max_m - plain_plan.predicted_max_m).abs() < 1e-6);
+    assert!(!app.rig.moved);
+}

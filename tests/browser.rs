@@ -185,6 +185,17 @@ fn load(path: &str) -> RgbaImage {
 }
 
 /// Fraction of pixels whose colour differs by more than `t` in some channel.
+/// The fractions of `img`'s pixels where green dominates and where red does (by 50 of 255).
+fn dominant_green_and_red(img: &RgbaImage) -> (f64, f64) {
+    let n = f64::from(img.width() * img.height());
+    let frac =
+        |f: &dyn Fn(&image::Rgba<u8>) -> bool| img.pixels().filter(|p| f(p)).count() as f64 / n;
+    (
+        frac(&|p| p[1] > p[0].saturating_add(50) && p[1] > p[2].saturating_add(50)),
+        frac(&|p| p[0] > p[1].saturating_add(50) && p[0] > p[2].saturating_add(50)),
+    )
+}
+
 fn differing(a: &RgbaImage, b: &RgbaImage, t: u8) -> f64 {
     let n = a
         .pixels()
@@ -219,12 +230,11 @@ fn distinct_colours(img: &RgbaImage) -> usize {
 }
 
 fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Value {
-    // A model to load in the page (a box on a node that lifts and turns it) and a broken one.
+    // A model to load in the page (an upright card, its texture's left half opaque red and its
+    // right half clear green, alpha-masked) and a broken one.
     let model = out.join("model.glb");
     let broken = out.join("broken.glb");
-    let node = serde_json::json!({"mesh": 0, "translation": [0.0, 1.5, 0.0],
-        "rotation": [0.0, 0.3826834, 0.0, 0.9238795], "scale": [2.0, 3.0, 2.0]});
-    std::fs::write(&model, common::gltf_files::cube_glb(node)).expect("model.glb");
+    std::fs::write(&model, common::gltf_files::card_glb("MASK")).expect("model.glb");
     std::fs::write(&broken, b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
     let run = Command::new("node")
         .arg(root().join("web/test/browser.mjs"))
@@ -460,8 +470,8 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             "{mode}: {triangles} triangles, 4 frames after {ms:.0} ms, frame {} ms (CPU)",
             million["frameMs"]
         );
-        // A model picked with the page's file input: it shows, with its shadow; a broken file
-        // is one more message and the model stays.
+        // A model picked with the page's file input: it shows, textured and masked, with its
+        // shadow; a broken file is one more message and the model stays.
         let model = status("gltf");
         assert_eq!(
             model["scene"], "gltf",
@@ -471,7 +481,16 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             .as_str()
             .and_then(|t| t.parse().ok())
             .unwrap_or(0);
-        assert!((12..100).contains(&tris), "{mode}: {model}");
+        assert!((4..100).contains(&tris), "{mode}: {model}");
+        let (green, red) = dominant_green_and_red(&file("gltf"));
+        assert!(
+            red > 0.01,
+            "{mode}: the card's texture is not drawn ({red} red)"
+        );
+        assert!(
+            green < 1e-3,
+            "{mode}: the card's clear half is drawn ({green} green)"
+        );
         assert!(
             differing(&final_img, &file("gltf"), 12) > 0.05,
             "{mode}: the model's view looks like the boxes'"

@@ -539,10 +539,27 @@ fn render_command_writes_a_png_and_reports_the_frame() {
     assert_eq!(v["view"], "curves");
     let img = image::open(&out).expect("png written").to_rgba8();
     assert_eq!(img.dimensions(), (200, 150));
+    // The observer view too.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args([
+            "render", "--view", "observer", "--width", "200", "--height", "150", "--json",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run ssm render --view observer");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON report");
+    assert_eq!(v["view"], "observer");
     for bad in [
         &["--scene", "nope"][..],
         &["--view", "x"],
         &["--view", "canonical", "--subdivision", "99"],
+        &["--view", "observer", "--subdivision", "99"],
         &["--pcf", "9x9"],
         &["--width", "0"],
     ] {
@@ -594,6 +611,17 @@ fn teaching_views_match_references() {
             failures.push(format!("teach_{}: (nearly) one colour", page.name()));
         }
         if let Err(e) = compare(&format!("teach_{}", page.name()), &image) {
+            failures.push(e);
+        }
+    }
+    // The observer view of the same camera, and of its subdivision 1 alone.
+    for (name, only) in [("teach_observer", None), ("teach_observer_1", Some(1))] {
+        app.settings.observer = true;
+        app.observer_only = only;
+        app.frame(&gpu.device, &gpu.queue, target.view(), (w, h))
+            .expect("a frame");
+        let image = target.read(&gpu).expect("read back");
+        if let Err(e) = compare(name, &image) {
             failures.push(e);
         }
     }

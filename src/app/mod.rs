@@ -5,8 +5,10 @@
 //! drive it directly. Above `ui` (it fills the panel's figures) and `render`; no egui, no
 //! window.
 
+pub mod observer;
 pub mod rig;
 
+use crate::math::observer::Overlay;
 use crate::math::{Camera, ShadowPlan, Stabilizer};
 use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
@@ -28,6 +30,10 @@ pub struct App {
     pub renderer: Renderer,
     /// Orbit and fly camera.
     pub rig: CameraRig,
+    /// The observer view's frozen camera and orbit, while [`AppSettings::observer`] is on.
+    pub observer: Option<observer::Observer>,
+    /// The one subdivision the observer view draws (all where `None`).
+    pub observer_only: Option<usize>,
     stabilizer: Stabilizer,
     /// The figures of the last frame.
     pub figures: LiveFigures,
@@ -84,6 +90,8 @@ impl App {
         Ok(Self {
             queue: queue.clone(),
             rig: CameraRig::from_scene(&scene),
+            observer: None,
+            observer_only: None,
             built: (settings.scene, settings.detail),
             was_stable: settings.method.stable,
             settings,
@@ -163,6 +171,8 @@ impl App {
         self.gpu_scene = gpu_scene;
         self.built = (self.settings.scene, self.settings.detail);
         self.scene_message = None;
+        // The frozen camera was the old scene's: the observer freezes the new one's.
+        self.observer = None;
     }
 
     /// The camera back at the scene's default.
@@ -174,10 +184,53 @@ impl App {
     /// One frame of input: the rig moves, a playing path advances (a loop a minute).
     pub fn advance(&mut self, input: &RigInput) {
         let s = &mut self.settings;
-        self.rig
-            .apply(s.camera, input, self.scene.bounds.diagonal());
+        match &mut self.observer {
+            Some(o) => o.apply(input, self.scene.bounds.diagonal()),
+            None => self
+                .rig
+                .apply(s.camera, input, self.scene.bounds.diagonal()),
+        }
         if s.camera == CameraMode::Path && s.playing {
             s.path_t = (s.path_t + input.dt / 60.0).rem_euclid(1.0);
+        }
+    }
+
+    /// The plan's camera, the camera the frame is seen from, and the visible depth range the
+    /// plan is fitted to. Both cameras are the rig's, except in the observer view: it freezes
+    /// the rig's camera and its depth range when turned on (the plan is built for them) and
+    /// sees them from its orbit; turned off, it lets go.
+    fn cameras(&mut self, size: (u32, u32)) -> (Camera, Camera, Option<(f64, f64)>) {
+        let reach = self.scene.bounds.diagonal();
+        let visible = self
+            .visible_depth()
+            .filter(|_| self.settings.render.depth_range);
+        if !self.settings.observer {
+            self.observer = None;
+        } else if self.observer.is_none() {
+            let frozen = self.camera(size);
+            self.observer = Some(observer::Observer::new(&frozen, visible, reach));
+        }
+        match &self.observer {
+            Some(o) => (o.frozen_camera(size), o.camera(size, reach), o.visible),
+            None => {
+                let c = self.camera(size);
+                (c, c, visible)
+            }
+        }
+    }
+
+    /// The render settings of this frame: shimmer measured live while a path plays (and in
+    /// its view); in the observer view nothing measured (the figures are the frozen camera's,
+    /// not the observer's) and no depth fitted.
+    fn frame_render_settings(&self) -> RenderSettings {
+        let s = &self.settings;
+        let playing = s.camera == CameraMode::Path && s.playing;
+        let observing = self.observer.is_some();
+        RenderSettings {
+            shimmer: (s.render.shimmer || playing) && !observing,
+            measure: s.render.measure && !observing,
+            depth_range: s.render.depth_range && !observing,
+            ..s.render
         }
     }
 
@@ -221,11 +274,8 @@ impl App {
             ));
             method.atlas_size = max_atlas;
         }
-        let camera = self.camera(size);
+        let (camera, view_camera, visible) = self.cameras(size);
         let light = self.settings.light(&camera);
-        let visible = self
-            .visible_depth()
-            .filter(|_| self.settings.render.depth_range);
         let t0 = now_ms();
         let plan =
             self.stabilizer
@@ -239,12 +289,12 @@ impl App {
                 return None;
             }
         };
-        // Shimmer is measured live while a path plays (and in its view).
-        let playing = self.settings.camera == CameraMode::Path && self.settings.playing;
-        let render = RenderSettings {
-            shimmer: self.settings.render.shimmer || playing,
-            ..self.settings.render
-        };
+        let render = self.frame_render_settings();
+        let overlay = self
+            .observer
+            .is_some()
+            .then(|| Overlay::new(&plan, &camera, self.observer_only));
+        self.renderer.set_overlay(device, overlay);
         let t0 = now_ms();
         let stats = match self.renderer.render(
             device,
@@ -253,7 +303,7 @@ impl App {
             size,
             &self.gpu_scene,
             &plan,
-            &camera,
+            &view_camera,
             &render,
         ) {
             Ok(stats) => stats,

@@ -53,12 +53,15 @@ pub struct Overlay {
 pub type Polyhedron = Vec<Vec<DVec3>>;
 
 impl Overlay {
-    /// The overlay of `plan`, built for `camera` (the frozen one).
-    pub fn new(plan: &ShadowPlan, camera: &Camera) -> Overlay {
+    /// The overlay of `plan`, built for `camera` (the frozen one): every subdivision, or
+    /// `only` that one.
+    pub fn new(plan: &ShadowPlan, camera: &Camera, only: Option<usize>) -> Overlay {
         let mut o = Overlay::default();
         let frustum = frustum(camera, plan.near, plan.far);
-        o.edges(&frustum, Part::ViewFrustum);
         for (i, s) in plan.subdivisions.iter().enumerate() {
+            if only.is_some_and(|j| j != i) {
+                continue;
+            }
             let volume = volume(&frustum, s);
             for face in &volume {
                 for k in 1..face.len().saturating_sub(1) {
@@ -70,6 +73,8 @@ impl Overlay {
             o.warp(s, i, plan.atlas_size);
         }
         o.light(plan, &frustum);
+        // Last, so that the frustum's edges are drawn over the volumes' edges on its faces.
+        o.edges(&frustum, Part::ViewFrustum);
         o
     }
 

@@ -200,10 +200,12 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 0)]
     pub detail: u32,
     /// final, subdivisions, texels, error, atlas or shimmer; or a page of the teaching window:
-    /// light, canonical, warped or curves.
+    /// light, canonical, warped or curves; or observer (the camera frozen, seen from outside
+    /// with its frustum, the subdivisions' volumes and the warps' frusta).
     #[arg(long, default_value = "final")]
     pub view: ViewArg,
-    /// The subdivision the canonical page shows (its index in the plan; default 0).
+    /// The subdivision the canonical and warped pages show (its index in the plan; default 0),
+    /// or the only one the observer view draws (default: all).
     #[arg(long)]
     pub subdivision: Option<usize>,
     /// Image width in pixels.
@@ -252,19 +254,25 @@ pub enum ViewArg {
     Scene(ViewMode),
     /// A page of the teaching window (egui, drawn headless).
     Teach(Page),
+    /// The observer view: the scene's camera frozen, seen from an orbit around it with the
+    /// frustum, subdivision volumes, warp frusta and light drawn over the scene.
+    Observer,
 }
 
 impl std::str::FromStr for ViewArg {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
+        if s.trim().eq_ignore_ascii_case("observer") {
+            return Ok(ViewArg::Observer);
+        }
         s.parse::<ViewMode>()
             .map(ViewArg::Scene)
             .or_else(|_| Page::parse(s).map(ViewArg::Teach))
             .map_err(|_| {
                 format!(
                     "unknown view '{s}' (expected final, subdivisions, texels, error, atlas, \
-                     shimmer, light, canonical, warped or curves)"
+                     shimmer, light, canonical, warped, observer or curves)"
                 )
             })
     }
@@ -275,7 +283,7 @@ impl ViewArg {
     pub fn scene_view(self) -> ViewMode {
         match self {
             ViewArg::Scene(v) => v,
-            ViewArg::Teach(_) => ViewMode::Final,
+            ViewArg::Teach(_) | ViewArg::Observer => ViewMode::Final,
         }
     }
 
@@ -284,6 +292,7 @@ impl ViewArg {
         match self {
             ViewArg::Scene(v) => v.name(),
             ViewArg::Teach(p) => p.name(),
+            ViewArg::Observer => "observer",
         }
     }
 }
@@ -322,6 +331,7 @@ impl RenderArgs {
             path_t,
             atlas_window: false,
             teach_window: matches!(self.view, ViewArg::Teach(_)),
+            observer: self.view == ViewArg::Observer,
             ..AppSettings::default()
         })
     }

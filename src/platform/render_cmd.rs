@@ -29,9 +29,14 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         measure: false,
         ..render
     };
+    // The observer freezes the camera with the depth range measured for it, so it starts after
+    // the probe, and shows only the chosen subdivision where one is.
+    let observing = std::mem::take(&mut app.settings.observer);
     if fit_visible {
         frame_with(&mut app, &gpu, &target, probe)?;
     }
+    app.settings.observer = observing;
+    app.observer_only = args.subdivision.filter(|_| observing);
     let last = RenderSettings {
         depth_range: fit_visible,
         ..render
@@ -104,6 +109,14 @@ fn picture(
         ViewArg::Scene(ViewMode::Atlas) => label::label_atlas(&mut image, plan),
         ViewArg::Scene(ViewMode::Error) => label::error_legend(&mut image),
         ViewArg::Scene(_) => {}
+        ViewArg::Observer => {
+            if let Some(i) = args.subdivision.filter(|&i| i >= plan.subdivisions.len()) {
+                return Err(format!(
+                    "--subdivision must be below {} (the plan's subdivisions; got {i})",
+                    plan.subdivisions.len()
+                ));
+            }
+        }
         ViewArg::Teach(page) => {
             let data = app.figures.teach.as_ref().ok_or("no teaching data")?;
             let i = args.subdivision.unwrap_or(0);

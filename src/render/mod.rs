@@ -28,6 +28,7 @@ pub mod gpu;
 mod gpu_scene;
 mod main_pass;
 mod measurements;
+mod overlay;
 mod pipelines;
 pub mod readback;
 pub mod resources;
@@ -76,6 +77,8 @@ pub struct Renderer {
     /// The last frame uniform, reused by [`Renderer::draw_atlas_view`].
     last_frame: FrameUniform,
     measurements: Measurements,
+    /// The observer view's overlay pass, made on first use.
+    overlay: Option<overlay::OverlayPass>,
 }
 
 impl Renderer {
@@ -131,6 +134,7 @@ impl Renderer {
             max_atlas: device.limits().max_texture_dimension_2d,
             last_frame: FrameUniform::zeroed(),
             measurements: Measurements::new(device),
+            overlay: None,
         }
     }
 
@@ -189,6 +193,11 @@ impl Renderer {
                 };
                 self.main.pipeline(device, k).clone()
             });
+        let overlay_on = pipeline.is_some()
+            && self
+                .overlay
+                .as_mut()
+                .is_some_and(|o| o.write(device, queue, eye.origin));
         let (Some(atlas), Some(depth)) = (self.atlas.as_ref(), self.depth.as_ref()) else {
             return Err("internal error: no render targets".into());
         };
@@ -217,7 +226,7 @@ impl Renderer {
             color: target,
             depth: &depth.view,
             measure: self.measurements.measure_view(wanted),
-            keep_depth: wanted.fit_depth || wanted.probing,
+            keep_depth: wanted.fit_depth || wanted.probing || overlay_on,
         };
         let main_draws = self.main.encode(
             device,
@@ -229,6 +238,9 @@ impl Renderer {
             draw,
             ts,
         );
+        if let Some(o) = self.overlay.as_ref().filter(|_| overlay_on) {
+            o.encode(device, &mut encoder, &self.buffers, (target, &depth.view));
+        }
         let inputs = ComputeInputs {
             target,
             atlas: &atlas.view,
@@ -260,6 +272,28 @@ impl Renderer {
         Ok(FrameStats::new(
             plan, subs, &culled, scene, settings, ran, atlas_size, draws,
         ))
+    }
+
+    /// Sets the overlay drawn over the scene in every following frame (the observer view:
+    /// [`crate::math::observer::Overlay`], world space), or none. Not drawn in the atlas view.
+    pub fn set_overlay(
+        &mut self,
+        device: &wgpu::Device,
+        overlay: Option<crate::math::observer::Overlay>,
+    ) {
+        match overlay {
+            Some(o) => {
+                let format = self.color_format;
+                self.overlay
+                    .get_or_insert_with(|| overlay::OverlayPass::new(device, format))
+                    .overlay = Some(o);
+            }
+            None => {
+                if let Some(pass) = &mut self.overlay {
+                    pass.overlay = None;
+                }
+            }
+        }
     }
 
     fn ensure_targets(&mut self, device: &wgpu::Device, atlas: u32, size: (u32, u32)) {
@@ -401,6 +435,10 @@ impl Renderer {
             + self.shadow.draw_buf.size()
             + self.timestamps.as_ref().map_or(0, Timestamps::gpu_bytes)
             + self.measurements.gpu_bytes()
+            + self
+                .overlay
+                .as_ref()
+                .map_or(0, overlay::OverlayPass::gpu_bytes)
     }
 
     /// The largest atlas side the device allows.

@@ -35,6 +35,11 @@ pub fn atlas_view() -> String {
     format!("{COMMON}\n{}", include_str!("../../wgsl/atlas.wgsl"))
 }
 
+/// The observer view's overlay: common declarations + `overlay.wgsl`.
+pub fn overlay() -> String {
+    format!("{COMMON}\n{}", include_str!("../../wgsl/overlay.wgsl"))
+}
+
 /// The shimmer view's overlay (self-contained).
 pub fn shimmer_view() -> String {
     include_str!("../../wgsl/shimmer_view.wgsl").to_string()
@@ -60,5 +65,6 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("depth_range", depth_range()),
         ("probe", probe()),
         ("shimmer_view", shimmer_view()),
+        ("overlay", overlay()),
     ]
 }

@@ -307,6 +307,12 @@ fn shading_section(ui: &mut egui::Ui, s: &mut AppSettings) {
             ui.checkbox(&mut s.atlas_window, "atlas window");
             ui.checkbox(&mut s.teach_window, "teaching window")
                 .on_hover_text("The light's view of the frustum, a subdivision in canonical space with its warp, the paper's error curves.");
+            ui.checkbox(&mut s.observer, "observer camera")
+                .on_hover_text(
+                    "Freeze the camera and its shadow plan, and orbit around them: the view \
+                     frustum (white), each subdivision's volume in its colour, each warp's \
+                     frustum and centre of projection (darker), the light (yellow).",
+                );
         });
 }
 

@@ -64,6 +64,10 @@ pub struct AppSettings {
     pub teach_window: bool,
     /// Its page.
     pub teach_page: super::teach_data::Page,
+    /// The observer view: the camera (and so the plan) frozen where it is, the scene seen from
+    /// an orbit camera around it, with the frustum, each subdivision's volume, the warps'
+    /// frusta and the light drawn over it.
+    pub observer: bool,
 }
 
 impl Default for AppSettings {
@@ -91,6 +95,7 @@ impl Default for AppSettings {
             atlas_window: true,
             teach_window: false,
             teach_page: super::teach_data::Page::LightView,
+            observer: false,
         }
     }
 }
@@ -232,6 +237,7 @@ impl AppSettings {
                     })?
             }
             "shadows" => self.render.shadows = value != "0",
+            "observer" => self.observer = value == "1",
             // Off by default: the measured pipeline and the compute pass take seconds to compile
             // on software WebGPU, which would delay the first frame.
             "measure" => self.render.measure = value == "1",
@@ -257,7 +263,7 @@ impl AppSettings {
             k => format!("scene={}&", k.name()),
         };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}&adaptive={}&frame={}&stable={}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}&adaptive={}&frame={}&stable={}&observer={}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -291,6 +297,7 @@ impl AppSettings {
             u8::from(m.adaptive),
             m.frame.name(),
             u8::from(m.stable),
+            u8::from(self.observer),
         )
     }
 }
@@ -320,6 +327,7 @@ mod tests {
         s.render.depth_range = false;
         s.teach_window = true;
         s.teach_page = crate::ui::teach_data::Page::Curves;
+        s.observer = true;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
