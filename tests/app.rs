@@ -217,3 +217,38 @@ fn the_observer_view_freezes_the_plan_and_draws_its_frustum_from_outside() {
     assert!((back.predicted_max_m - plain_plan.predicted_max_m).abs() < 1e-6);
     assert!(!app.rig.moved);
 }
+
+#[test]
+fn the_teaching_window_gets_each_subdivisions_measured_m_beside_its_prediction() {
+    let Some(gpu) = common::gpu_or_skip("teaching_measured_m") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
+    let mut settings = AppSettings {
+        teach_window: true,
+        ..AppSettings::default()
+    };
+    settings.render.measure = true;
+    let mut app = common::app(&gpu, settings);
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a frame");
+    let (max, _) = app.figures.measured_m.expect("measured");
+    let teach = app.figures.teach.as_ref().expect("teaching data");
+    let (predicted, measured) = ssm::ui::curves::measured_points(teach);
+    assert_eq!(predicted.len(), teach.regions.len());
+    assert!(!measured.is_empty(), "no subdivision measured");
+    // The frame's maximum is its subdivisions' largest, and each one is drawn at its index.
+    let largest = measured.iter().map(|p| p[1]).fold(0.0, f64::max);
+    assert_eq!(largest, max);
+    for [i, m] in measured {
+        let r = &teach.regions[i as usize];
+        assert_eq!(r.measured_m, Some(m));
+        assert!(m > 0.0 && r.predicted_m > 0.0);
+    }
+    // Measurement off: nothing claimed measured.
+    app.settings.render.measure = false;
+    app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+        .expect("a frame");
+    let teach = app.figures.teach.as_ref().expect("teaching data");
+    assert!(teach.regions.iter().all(|r| r.measured_m.is_none()));
+}

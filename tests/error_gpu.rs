@@ -149,6 +149,31 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
             e.max_m,
             100.0 * rel
         );
+        // Per subdivision: the largest of their maxima is the frame's; each is its
+        // prediction's where the error is even along the depth (xi = 0: at the near wall as
+        // anywhere), and never above it by more than the tolerance.
+        let by_sub = &e.max_m_by_subdivision[..plan.subdivisions.len()];
+        assert_eq!(by_sub.iter().copied().fold(0.0, f64::max), e.max_m);
+        assert!(
+            e.max_m_by_subdivision[plan.subdivisions.len()..]
+                .iter()
+                .all(|&m| m == 0.0)
+        );
+        for (i, (&m, s)) in by_sub.iter().zip(&plan.subdivisions).enumerate() {
+            let p = s.predicted.m_max;
+            if m == 0.0 {
+                continue; // not on the wall
+            }
+            let close = if xi == 0.0 {
+                (m - p).abs() <= 0.10 * p
+            } else {
+                m <= 1.10 * p
+            };
+            assert!(
+                close,
+                "{method:?} k {k} xi {xi}, subdivision {i}: measured {m:.4}, predicted {p:.4}"
+            );
+        }
         // Statistics are consistent.
         assert!(e.mean_m <= e.max_m && e.p95_m <= e.p99_m && e.p99_m <= e.max_m * 1.04);
         assert!((0.0..=1.0).contains(&e.frac_m_gt_1));

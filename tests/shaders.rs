@@ -196,6 +196,7 @@ fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
     assert_eq!(constant(&err, "BINS"), error::BINS as f64);
     assert_eq!(constant(&err, "PER_DECADE"), error::PER_DECADE);
     assert_eq!(constant(&err, "LOG_MIN"), error::LOG_MIN);
+    assert_eq!(constant(&err, "SUBDIVISIONS"), MAX_SUBDIVISIONS as f64);
     assert_eq!(
         workgroup(&err, "cs_error"),
         [error::WORKGROUP, error::WORKGROUP, 1]

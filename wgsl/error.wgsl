@@ -6,12 +6,14 @@ const BINS: u32 = 512u;
 // Bins per decade; bin b covers log10(m) in [b / 64 - 4, (b + 1) / 64 - 4).
 const PER_DECADE: f32 = 64.0;
 const LOG_MIN: f32 = -4.0;
+// Subdivisions with a maximum of their own. Must match MAX_SUBDIVISIONS.
+const SUBDIVISIONS: u32 = 32u;
 
 // The main pass's measurement target: (m, image-space m, the paper's per-axis m,
-// 1 + visibility), zero where nothing is drawn.
+// 1 + visibility + 4 i for the pixel's subdivision i), zero where nothing is drawn.
 @group(0) @binding(0) var measure: texture_2d<f32>;
 // [0, BINS): m; [BINS, 2 BINS): image-space m; [2 BINS, 3 BINS): the paper's m;
-// 3 BINS + 0, 1, 2: max bits of each.
+// 3 BINS + 0, 1, 2: max bits of each; 3 BINS + 3 + i: max bits of m in subdivision i.
 @group(0) @binding(1) var<storage, read_write> hist: array<atomic<u32>>;
 // One (sum m, sum image m, sum paper m, 0) per workgroup.
 @group(0) @binding(2) var<storage, read_write> partial: array<vec4<f32>>;
@@ -41,6 +43,8 @@ fn cs_error(
             atomicMax(&hist[3u * BINS], bitcast<u32>(s.x));
             atomicMax(&hist[3u * BINS + 1u], bitcast<u32>(s.y));
             atomicMax(&hist[3u * BINS + 2u], bitcast<u32>(s.z));
+            let i = min(u32(max(floor((s.w - 1.0) / 4.0), 0.0)), SUBDIVISIONS - 1u);
+            atomicMax(&hist[3u * BINS + 3u + i], bitcast<u32>(s.x));
             v = vec4<f32>(s.xyz, 0.0);
         }
     }

@@ -145,9 +145,10 @@ fn shade(in: VertexOut, base: vec3<f32>) -> Shaded {
     if (VIEW == 3u && count > 0u) {
         out.color = output(heat(m) * (0.55 + 0.45 * lit));
     }
-    // m (largest extent), image-space m, m (the paper's per-axis), 1 + visibility (0 where
-    // nothing is drawn: the target's clear value). Must match src/render/error.rs.
-    out.measure = vec4<f32>(m, m_image, m_paper, 1.0 + vis);
+    // m (largest extent), image-space m, m (the paper's per-axis), 1 + visibility + 4 i with
+    // i the subdivision (0 where nothing is drawn: the target's clear value). Must match
+    // src/render/error.rs and platform::headless::MeasuredPixel.
+    out.measure = vec4<f32>(m, m_image, m_paper, 1.0 + vis + 4.0 * f32(i));
     return out;
 }
 

@@ -391,6 +391,11 @@ impl App {
         f.shimmer = shimmer
             .filter(|_| live)
             .map(|c| (c.flip_rate(), c.seen_both));
+        if let (Some(teach), Some(e)) = (&mut f.teach, measured.filter(|_| render.measure)) {
+            for (r, &m) in teach.regions.iter_mut().zip(&e.max_m_by_subdivision) {
+                r.measured_m = (m > 0.0).then_some(m);
+            }
+        }
     }
 }
 

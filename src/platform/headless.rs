@@ -210,18 +210,23 @@ pub struct MeasuredPixel {
     pub m_paper: f32,
     /// Shadow visibility in [0, 1] (1: lit).
     pub visibility: f32,
+    /// The subdivision it was shaded with (its index in the plan).
+    pub subdivision: u32,
 }
 
 impl MeasuredPixel {
-    /// Decodes the target's texel: `(m, m_image, m_paper, 1 + visibility)`, all 0 where
-    /// nothing was drawn.
+    /// Decodes the target's texel: `(m, m_image, m_paper, 1 + visibility + 4 i)` with `i` the
+    /// subdivision, all 0 where nothing was drawn.
     pub fn decode(t: [f32; 4]) -> Self {
+        let packed = (t[3] - 1.0).max(0.0);
+        let subdivision = (packed / 4.0).floor();
         Self {
             drawn: t[3] > 0.5,
             m: t[0],
             m_image: t[1],
             m_paper: t[2],
-            visibility: (t[3] - 1.0).clamp(0.0, 1.0),
+            visibility: (packed - 4.0 * subdivision).clamp(0.0, 1.0),
+            subdivision: subdivision as u32,
         }
     }
 }

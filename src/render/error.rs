@@ -10,6 +10,8 @@
 
 use serde::Serialize;
 
+use super::gpu::MAX_SUBDIVISIONS;
+
 /// Histogram bins. Must match `BINS` in `wgsl/error.wgsl`.
 pub const BINS: usize = 512;
 /// Bins per decade of m. Must match `PER_DECADE`.
@@ -51,6 +53,11 @@ pub struct ErrorStats {
     pub p99_m_paper: f64,
     /// Fraction of pixels with the paper's m > 1.
     pub frac_m_gt_1_paper: f64,
+    /// Maximum of m over the pixels shaded with each subdivision (exact; 0 where none is),
+    /// by index in the plan: the teaching window's measured against predicted. Not in the
+    /// bench's JSON (its records are per frame).
+    #[serde(skip)]
+    pub max_m_by_subdivision: [f64; MAX_SUBDIVISIONS],
 }
 
 /// Upper edge of histogram bin `b`.
@@ -74,8 +81,9 @@ fn percentile(hist: &[u32], total: u64, q: f64) -> f64 {
 }
 
 impl ErrorStats {
-    /// Reduces the read-back histograms (`3 BINS + 3` words: m, image-space m, the paper's m,
-    /// then their maxima) and the per-workgroup sums.
+    /// Reduces the read-back histograms (`3 BINS + 3 + MAX_SUBDIVISIONS` words: m,
+    /// image-space m, the paper's m, their maxima, then m's maximum per subdivision) and the
+    /// per-workgroup sums.
     pub fn from_readback(words: &[u32], partials: &[[f32; 4]]) -> Self {
         if words.len() < HIST_WORDS {
             return Self::default();
@@ -109,12 +117,13 @@ impl ErrorStats {
             p95_m_paper: percentile(hp, pixels, 0.95),
             p99_m_paper: percentile(hp, pixels, 0.99),
             frac_m_gt_1_paper: above(hp) / n,
+            max_m_by_subdivision: std::array::from_fn(|i| max_of(3 + i)),
         }
     }
 }
 
-/// Words of the histogram buffer: three histograms and three maxima.
-const HIST_WORDS: usize = 3 * BINS + 3;
+/// Words of the histogram buffer: three histograms, three maxima and one per subdivision.
+const HIST_WORDS: usize = 3 * BINS + 3 + MAX_SUBDIVISIONS;
 
 /// GPU resources of the measurement.
 pub struct ErrorMeasure {
@@ -296,6 +305,8 @@ mod tests {
         words[3 * BINS] = 2.0f32.to_bits();
         words[3 * BINS + 1] = 1.0f32.to_bits();
         words[3 * BINS + 2] = 0.5f32.to_bits();
+        words[3 * BINS + 3 + 1] = 2.0f32.to_bits();
+        words[3 * BINS + 3] = 0.75f32.to_bits();
         let s = ErrorStats::from_readback(&words, &[[65.0, 100.0, 50.0, 0.0]]);
         assert_eq!(s.max_m_paper, 0.5);
         assert!((s.mean_m_paper - 0.5).abs() < 1e-12);
@@ -303,6 +314,7 @@ mod tests {
         assert!((0.5..0.5 * 1.04).contains(&s.p99_m_paper));
         assert_eq!(s.pixels, 100);
         assert_eq!(s.max_m, 2.0);
+        assert_eq!(s.max_m_by_subdivision[..3], [0.75, 2.0, 0.0]);
         assert!((s.mean_m - 0.65).abs() < 1e-12);
         assert!((s.frac_m_gt_1 - 0.1).abs() < 1e-12);
         assert!((2.0..2.0 * 1.04).contains(&s.p95_m), "{}", s.p95_m);

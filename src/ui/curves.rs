@@ -4,7 +4,7 @@
 //! face subdivisions k with its logarithmic limit (Eq. 7, Fig. 7). All at unit resolution
 //! (`r_p / r_s = 2 tan theta = 1`).
 
-use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, VLine};
+use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::teach_data::{TeachingData, caption_height};
 use crate::math::analysis;
@@ -19,6 +19,8 @@ pub enum CurvePlot {
     ByXi,
     /// The maximum error against k (Fig. 7).
     ByK,
+    /// Each subdivision's measured maximum m against its predicted one.
+    Measured,
 }
 
 /// The values of xi of the g(z) plot.
@@ -73,6 +75,7 @@ pub fn curves_page(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
         ui.selectable_value(&mut which, CurvePlot::Depth, "error by depth");
         ui.selectable_value(&mut which, CurvePlot::ByXi, "g by xi (Fig. 4)");
         ui.selectable_value(&mut which, CurvePlot::ByK, "max by k (Fig. 7)");
+        ui.selectable_value(&mut which, CurvePlot::Measured, "measured m");
     });
     ui.data_mut(|d| d.insert_temp(id, which));
     let caption = match which {
@@ -85,6 +88,7 @@ pub fn curves_page(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
             "The maximum z error of Eq. 7 against the number of face subdivisions k, at xi = 0 and far/near {:.0}: each split lowers it, less and less, toward ln(alpha) (grey). The dashed line is the plan's k.",
             data.alpha
         ),
+        CurvePlot::Measured => measured_caption(data),
     };
     let room = caption_height(ui, &caption) + 4.0;
     let plot = Plot::new(("teach_curves", which as u8))
@@ -149,8 +153,68 @@ pub fn curves_page(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
                     );
                 });
         }
+        CurvePlot::Measured => {
+            let (predicted, measured) = measured_points(data);
+            plot.x_axis_label("subdivision")
+                .y_axis_label("max m")
+                .include_y(0.0)
+                .show(ui, |p| {
+                    p.points(
+                        Points::new("predicted", PlotPoints::from(predicted))
+                            .radius(5.0)
+                            .shape(egui_plot::MarkerShape::Diamond)
+                            .color(COLORS[3]),
+                    );
+                    p.points(
+                        Points::new("measured", PlotPoints::from(measured))
+                            .radius(4.0)
+                            .filled(true)
+                            .color(COLORS[0]),
+                    );
+                    p.hline(HLine::new("m = 1", 1.0).color(egui::Color32::from_gray(150)));
+                });
+        }
     }
     ui.label(caption);
+}
+
+/// Per subdivision (x its index): the predicted maximum m, and the measured one where there
+/// is one.
+pub fn measured_points(data: &TeachingData) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let at = |i: usize, m: f64| [i as f64, m];
+    let predicted = data
+        .regions
+        .iter()
+        .enumerate()
+        .map(|(i, r)| at(i, r.predicted_m))
+        .collect();
+    let measured = data
+        .regions
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.measured_m.map(|m| at(i, m)))
+        .collect();
+    (predicted, measured)
+}
+
+fn measured_caption(data: &TeachingData) -> String {
+    let measured = data
+        .regions
+        .iter()
+        .filter(|r| r.measured_m.is_some())
+        .count();
+    let how = if measured == 0 {
+        "Nothing is measured yet: turn on \"measure m on the GPU\" in the panel (not on WebGL2)."
+            .to_string()
+    } else {
+        format!(
+            "{measured} of {} subdivisions shade visible pixels.",
+            data.regions.len()
+        )
+    };
+    format!(
+        "Each subdivision's maximum error m (texel size over pixel size, its largest extent) as the plan predicts it from its warp (sampled over its region; Eq. 5-9 give the paper's per-axis parts), and as the GPU measures it over the pixels it shades. The measured one is at most the predicted where the visible surfaces reach the worst depth of the region, and lower where they do not. {how}"
+    )
 }
 
 #[cfg(test)]

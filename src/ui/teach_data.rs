@@ -24,6 +24,12 @@ pub struct RegionSketch {
     pub light_to_texel: DMat3,
     /// Its atlas rectangle: x, y, width, height in texels.
     pub rect: [u32; 4],
+    /// The predicted maximum m (the texel's largest extent over the pixel width).
+    pub predicted_m: f64,
+    /// The maximum m measured on the GPU over the pixels shaded with it, where the frame was
+    /// measured and it shaded any (filled by the app after the frame; in the browser a few
+    /// frames late).
+    pub measured_m: Option<f64>,
 }
 
 /// A named curve of (z, m) points.
@@ -86,6 +92,8 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
             n: s.n,
             light_to_texel: light_to_texel(s, &world_from_light, plan.atlas_size),
             rect: [s.rect.x, s.rect.y, s.rect.w, s.rect.h],
+            predicted_m: s.predicted.m_max,
+            measured_m: None,
         })
         .collect();
 
