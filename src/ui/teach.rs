@@ -234,6 +234,7 @@ fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
     let pad = 0.05 * (hi - lo);
     let fit = fit(lo - pad, hi + pad, rect.shrink(4.0));
     let map = |p: DVec2| fit(warp.apply(p));
+    let mut labels = Vec::new();
     for r in &data.regions {
         if r.polygon.len() < 3 {
             continue;
@@ -246,13 +247,21 @@ fn light_view(ui: &mut egui::Ui, size: egui::Vec2, data: &TeachingData) {
             egui::Stroke::new(1.0, color32(r.color, 1.0)),
         ));
         let c = pts.iter().fold(egui::Vec2::ZERO, |a, p| a + p.to_vec2()) / pts.len() as f32;
-        painter.text(
-            c.to_pos2(),
-            egui::Align2::CENTER_CENTER,
-            &r.label,
+        let galley = painter.layout_no_wrap(
+            r.label.clone(),
             egui::FontId::monospace(11.0),
             egui::Color32::WHITE,
         );
+        labels.push((c.to_pos2(), galley));
+    }
+    // Labels of regions thin in angle would sit on each other: each moves to the nearest free
+    // place around its centre, or is left out.
+    let wanted: Vec<(egui::Pos2, egui::Vec2)> =
+        labels.iter().map(|(c, g)| (*c, g.size())).collect();
+    for ((_, galley), at) in labels.into_iter().zip(place_labels(&wanted)) {
+        if let Some(at) = at {
+            painter.galley(at, galley, egui::Color32::WHITE);
+        }
     }
     for edge in &data.frustum_edges {
         let pts: Vec<egui::Pos2> = densified(edge, false).iter().map(|p| map(*p)).collect();
@@ -419,4 +428,56 @@ fn canonical(ui: &mut egui::Ui, size: egui::Vec2, selected: &mut usize, data: &T
         }
     }
     ui.label(caption);
+}
+
+/// Top-left corners for labels of the given sizes centred at the given points, none
+/// overlapping another: each label keeps its place if free, else takes the nearest free one of
+/// a few steps above and below (by its height), else is left out (`None`).
+pub fn place_labels(wanted: &[(egui::Pos2, egui::Vec2)]) -> Vec<Option<egui::Pos2>> {
+    let mut placed: Vec<egui::Rect> = Vec::new();
+    wanted
+        .iter()
+        .map(|&(centre, size)| {
+            let steps = [0.0, 1.0, -1.0, 2.0, -2.0, 3.0, -3.0];
+            let free = steps.iter().find_map(|&k| {
+                let c = centre + egui::vec2(0.0, k * (size.y + 1.0));
+                let r = egui::Rect::from_center_size(c, size);
+                placed.iter().all(|p| !p.intersects(r)).then_some(r)
+            })?;
+            placed.push(free);
+            Some(free.min)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_at_one_place_are_stacked_without_overlap_or_left_out() {
+        let size = egui::vec2(30.0, 12.0);
+        let at = egui::pos2(100.0, 100.0);
+        let wanted = vec![(at, size); 9];
+        let placed = place_labels(&wanted);
+        // The first keeps its place; seven fit around it; the rest are left out.
+        assert_eq!(placed[0], Some(egui::Rect::from_center_size(at, size).min));
+        assert_eq!(placed.iter().flatten().count(), 7);
+        let rects: Vec<egui::Rect> = placed
+            .iter()
+            .flatten()
+            .map(|p| egui::Rect::from_min_size(*p, size))
+            .collect();
+        for (i, a) in rects.iter().enumerate() {
+            for b in &rects[i + 1..] {
+                assert!(!a.intersects(*b), "{a:?} overlaps {b:?}");
+            }
+        }
+        // Far-apart labels stay where they are.
+        let apart = place_labels(&[(at, size), (egui::pos2(300.0, 300.0), size)]);
+        assert_eq!(
+            apart[1],
+            Some(egui::Rect::from_center_size(egui::pos2(300.0, 300.0), size).min)
+        );
+    }
 }
