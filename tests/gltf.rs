@@ -540,7 +540,7 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
             .image
             .pixels()
             .zip(off.image.pixels())
-            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+            .filter(|(a, b)| shadow_differs(a, b))
             .count();
         let frac = differ as f64 / f64::from(w * h);
         assert!(
@@ -631,6 +631,12 @@ fn a_texture_that_does_not_decode_is_left_out_in_one_line_and_the_model_loads() 
     }
 }
 
+/// Whether a pixel with shadows on differs from it with them off (by more than 24 of 255 in
+/// a channel): where a shadow falls.
+fn shadow_differs(on: &image::Rgba<u8>, off: &image::Rgba<u8>) -> bool {
+    on.0.iter().zip(off.0).any(|(x, y)| x.abs_diff(y) > 24)
+}
+
 /// Pixels of `image` where green dominates (the card's clear half) and where red does (its
 /// opaque half).
 fn green_and_red(image: &image::RgbaImage) -> (usize, usize) {
@@ -695,7 +701,7 @@ fn a_masked_card_casts_the_shape_of_its_texture_not_of_its_quad() {
         let shadow = on
             .pixels()
             .zip(frame(&top, &light, &off).pixels())
-            .filter(|(a, b)| a.0.iter().zip(b.0).any(|(x, y)| x.abs_diff(y) > 24))
+            .filter(|(a, b)| shadow_differs(a, b))
             .count();
         (shadow, green, red)
     };

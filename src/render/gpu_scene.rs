@@ -24,6 +24,8 @@ pub(super) struct SurfaceGpu {
     pub(super) buffer: wgpu::Buffer,
     /// The material table, texture array and sampler ([`super::pipelines::material_layout`]).
     pub(super) bind_group: wgpu::BindGroup,
+    /// Whether any object is alpha-masked (the main pass then needs its masked pipeline).
+    pub(super) any_masked: bool,
     bytes: u64,
 }
 
@@ -57,7 +59,9 @@ impl GpuScene {
         super::resources::count_created(2);
         let surface = match &scene.materials {
             Some(m) if scene.surfaces.len() == scene.vertices.len() => {
-                Some(SurfaceGpu::new(device, queue, &scene.surfaces, m)?)
+                let mut s = SurfaceGpu::new(device, queue, &scene.surfaces, m)?;
+                s.any_masked = scene.objects.iter().any(|o| o.masked);
+                Some(s)
             }
             _ => None,
         };
@@ -167,6 +171,7 @@ impl SurfaceGpu {
             bytes: buffer.size() + materials.size() + data.len() as u64,
             buffer,
             bind_group,
+            any_masked: false,
         })
     }
 }

@@ -185,7 +185,7 @@ impl Renderer {
         });
         let pipeline = key.map(|k| self.main.pipeline(device, k).clone());
         let masked = key
-            .filter(|_| scene.textured() && scene.objects.iter().any(|o| o.masked))
+            .filter(|_| scene.surface.as_ref().is_some_and(|s| s.any_masked))
             .map(|k| {
                 let k = MainKey {
                     stream: Stream::Masked,
