@@ -95,6 +95,21 @@ fn fingerprint(root: &Path) -> String {
     format!("{h:016x}")
 }
 
+/// The cargo command that builds the wasm module. The crate is a plain `rlib` (Cargo.toml), so
+/// that no native build links a shared library nobody loads; the module is the `cdylib` asked
+/// for here. `.ci/check` runs exactly this command, side by side with the native test build, so
+/// that the browser test finds the module built.
+pub const WASM_BUILD: [&str; 8] = [
+    "rustc",
+    "--lib",
+    "--crate-type",
+    "cdylib",
+    "--target",
+    "wasm32-unknown-unknown",
+    "--profile",
+    "wasm-release",
+];
+
 /// The bundle directory.
 pub fn bundle_dir(root: &Path) -> PathBuf {
     root.join("web").join("pkg")
@@ -130,15 +145,8 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
     // 2. The module.
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     run(
-        Command::new(&cargo).current_dir(root).args([
-            "build",
-            "--lib",
-            "--target",
-            "wasm32-unknown-unknown",
-            "--profile",
-            "wasm-release",
-        ]),
-        "building the wasm module (cargo build --lib --target wasm32-unknown-unknown --profile wasm-release)",
+        Command::new(&cargo).current_dir(root).args(WASM_BUILD),
+        &format!("building the wasm module (cargo {})", WASM_BUILD.join(" ")),
     )?;
     let target_dir =
         std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), PathBuf::from);

@@ -7,17 +7,15 @@ use ssm::platform::headless::Target;
 use ssm::scene::SceneKind;
 use ssm::ui::{AppSettings, CameraMode};
 
-mod common;
-
 const SIZE: (u32, u32) = (160, 120);
 
 #[test]
 fn the_app_renders_frames_and_fills_the_panels_figures() {
-    let Some(gpu) = common::gpu_or_skip("app_frames") else {
+    let Some(gpu) = crate::common::gpu_or_skip("app_frames") else {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
-    let mut app = common::app(&gpu, AppSettings::default());
+    let mut app = crate::common::app(&gpu, AppSettings::default());
     let plan = app
         .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");
@@ -101,12 +99,12 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
 
 #[test]
 fn a_gltf_model_loads_into_the_app_and_a_broken_one_keeps_the_scene() {
-    let Some(gpu) = common::gpu_or_skip("app_gltf") else {
+    let Some(gpu) = crate::common::gpu_or_skip("app_gltf") else {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
-    let mut app = common::app(&gpu, AppSettings::default());
-    let glb = common::gltf_files::cube_glb(
+    let mut app = crate::common::app(&gpu, AppSettings::default());
+    let glb = crate::common::gltf_files::cube_glb(
         serde_json::json!({"mesh": 0, "translation": [0.0, 1.0, 0.0]}),
     );
     app.load_gltf(&gpu.device, "cube.glb", &glb);
@@ -155,12 +153,12 @@ fn white_pixels(img: &image::RgbaImage) -> usize {
 
 #[test]
 fn the_observer_view_freezes_the_plan_and_draws_its_frustum_from_outside() {
-    let Some(gpu) = common::gpu_or_skip("observer_view") else {
+    let Some(gpu) = crate::common::gpu_or_skip("observer_view") else {
         return;
     };
     let size = (320, 240);
     let target = Target::new(&gpu.device, size.0, size.1);
-    let mut app = common::app(&gpu, AppSettings::default());
+    let mut app = crate::common::app(&gpu, AppSettings::default());
     // Two frames: the second is fitted to the visible depth the first measured.
     app.frame(&gpu.device, &gpu.queue, target.view(), size)
         .expect("a frame");
@@ -220,7 +218,7 @@ fn the_observer_view_freezes_the_plan_and_draws_its_frustum_from_outside() {
 
 #[test]
 fn the_teaching_window_gets_each_subdivisions_measured_m_beside_its_prediction() {
-    let Some(gpu) = common::gpu_or_skip("teaching_measured_m") else {
+    let Some(gpu) = crate::common::gpu_or_skip("teaching_measured_m") else {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
@@ -229,7 +227,7 @@ fn the_teaching_window_gets_each_subdivisions_measured_m_beside_its_prediction()
         ..AppSettings::default()
     };
     settings.render.measure = true;
-    let mut app = common::app(&gpu, settings);
+    let mut app = crate::common::app(&gpu, settings);
     app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");
     let (max, _) = app.figures.measured_m.expect("measured");

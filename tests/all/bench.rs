@@ -2,8 +2,6 @@
 
 use std::process::Command;
 
-mod common;
-
 /// Runs `ssm bench ARGS --out OUT`; false when it skipped for want of a GPU adapter.
 fn bench(args: &[&str], out: &std::path::Path, test: &str) -> bool {
     let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
@@ -15,7 +13,7 @@ fn bench(args: &[&str], out: &std::path::Path, test: &str) -> bool {
         .expect("run ssm bench");
     let stderr = String::from_utf8_lossy(&run.stderr);
     if !run.status.success() && stderr.contains("no GPU adapter") {
-        common::skip(test, &stderr);
+        crate::common::skip(test, &stderr);
         return false;
     }
     assert!(run.status.success(), "{stderr}");

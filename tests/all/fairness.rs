@@ -3,9 +3,7 @@
 //! bounds; the LiSPSM formula against its classic special case; the adaptive split count; and
 //! the two error measures against each other.
 
-mod common;
-
-use common::Rng;
+use crate::common::Rng;
 use glam::DVec3;
 use proptest::prelude::*;
 use ssm::math::error::{m_at, m_full_at};

@@ -2,9 +2,8 @@
 //! .gltf, transforms (mirroring included), strips and fans, and broken files of every kind,
 //! which must give a clear error and never a panic. Then a box rendered headless with shadows.
 
-mod common;
-use common::gltf_files::{bytes_of, card_glb, cube, cube_document, cube_glb, embedded, glb};
-use common::gpu_or_skip;
+use crate::common::gltf_files::{bytes_of, card_glb, cube, cube_document, cube_glb, embedded, glb};
+use crate::common::gpu_or_skip;
 use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
 use ssm::math::{Method, MethodSettings, build_plan};

@@ -1,9 +1,7 @@
 //! Stiff and extreme cases, each a named test. In every one, for every method and a spread of
 //! settings: no NaN or infinity in any output, coverage holds, and the error stays finite.
 
-mod common;
-
-use common::{Rng, check_coverage};
+use crate::common::{Rng, check_coverage};
 use glam::DVec3;
 use ssm::math::{Camera, Light, Method, MethodSettings, build_plan};
 

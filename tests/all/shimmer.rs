@@ -10,8 +10,6 @@ use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
-mod common;
-
 const SIZE: (u32, u32) = (192, 144);
 
 struct Rig {
@@ -26,7 +24,7 @@ struct Rig {
 }
 
 fn rig(test: &str) -> Option<Rig> {
-    let gpu = common::gpu_or_skip(test)?;
+    let gpu = crate::common::gpu_or_skip(test)?;
     let renderer = Renderer::new(&gpu.device, &gpu.queue, COLOR_FORMAT);
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
     let scene = Scene::build(SceneKind::Boxes, 0);

@@ -6,8 +6,6 @@ use std::mem::{offset_of, size_of};
 use ssm::render::gpu::{FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
 use ssm::render::shaders;
 
-mod common;
-
 fn parse(name: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
@@ -223,7 +221,7 @@ fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
 /// (`ssm::ui::heat_color`), at 32 points of its log scale.
 #[test]
 fn the_heat_ramp_of_the_legends_is_the_shaders() {
-    let Some(gpu) = common::gpu_or_skip("heat_ramp") else {
+    let Some(gpu) = crate::common::gpu_or_skip("heat_ramp") else {
         return;
     };
     const N: u32 = 32;

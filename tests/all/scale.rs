@@ -9,13 +9,11 @@ use ssm::render::{GpuScene, resources};
 use ssm::scene::{Scene, SceneKind};
 use ssm::ui::{AppSettings, CameraMode};
 
-mod common;
-
 const SIZE: (u32, u32) = (160, 120);
 
 #[test]
 fn a_frame_in_steady_state_creates_no_gpu_buffer_or_texture() {
-    let Some(gpu) = common::gpu_or_skip("steady_state_allocations") else {
+    let Some(gpu) = crate::common::gpu_or_skip("steady_state_allocations") else {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
@@ -27,7 +25,7 @@ fn a_frame_in_steady_state_creates_no_gpu_buffer_or_texture() {
         ..AppSettings::default()
     };
     settings.render.measure = true;
-    let mut app = common::app(&gpu, settings);
+    let mut app = crate::common::app(&gpu, settings);
     let frame = |app: &mut App| {
         app.advance(&RigInput {
             dt: 1.0 / 60.0,
@@ -57,7 +55,7 @@ fn a_frame_in_steady_state_creates_no_gpu_buffer_or_texture() {
 
 #[test]
 fn each_frame_says_what_it_left_out() {
-    let Some(gpu) = common::gpu_or_skip("left_out") else {
+    let Some(gpu) = crate::common::gpu_or_skip("left_out") else {
         return;
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
@@ -66,7 +64,7 @@ fn each_frame_says_what_it_left_out() {
         ..AppSettings::default()
     };
     settings.method.k = 3;
-    let mut app = common::app(&gpu, settings);
+    let mut app = crate::common::app(&gpu, settings);
     let plan = app
         .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");
@@ -101,7 +99,7 @@ fn each_frame_says_what_it_left_out() {
 
 #[test]
 fn scene_memory_is_linear_in_its_size_and_a_scene_too_large_is_refused() {
-    let Some(gpu) = common::gpu_or_skip("scene_memory") else {
+    let Some(gpu) = crate::common::gpu_or_skip("scene_memory") else {
         return;
     };
     for (kind, detail) in [(SceneKind::Statue, 0), (SceneKind::Statue, 3)] {
@@ -112,7 +110,7 @@ fn scene_memory_is_linear_in_its_size_and_a_scene_too_large_is_refused() {
         assert_eq!(g.gpu_bytes(), expected, "{kind} {detail}");
     }
     // A device that allows smaller buffers than the scene needs: refused in one line.
-    let small = common::gpu_with_limits(wgpu::Limits {
+    let small = crate::common::gpu_with_limits(wgpu::Limits {
         max_buffer_size: 1 << 16,
         ..wgpu::Limits::downlevel_defaults()
     });

@@ -6,8 +6,6 @@ use glam::DVec3;
 use ssm::math::{Camera, Light, Method, MethodSettings, ShadowPlan, Stabilizer};
 use ssm::scene::{Scene, SceneKind};
 
-mod common;
-
 fn settings(method: Method, k: u32) -> MethodSettings {
     MethodSettings {
         method,
@@ -21,16 +19,16 @@ fn settings(method: Method, k: u32) -> MethodSettings {
 /// Every receiver point of `cam` (the frustum fitted as the plan's, in the bounds) selects a
 /// subdivision that maps it inside its rectangle.
 fn covers(plan: &ShadowPlan, cam: &Camera, scene: &Scene) -> Result<(), String> {
-    let mut rng = common::Rng(7);
+    let mut rng = crate::common::Rng(7);
     let fitted = Camera {
         near: cam.near.max(plan.near.min(cam.far)),
         ..*cam
     };
-    for p in common::frustum_points(&fitted, 400, &mut rng) {
+    for p in crate::common::frustum_points(&fitted, 400, &mut rng) {
         if !scene.bounds.contains(p, 0.0) || cam.view_depth(p) > plan.far.min(cam.far) {
             continue;
         }
-        common::check_point(plan, p, scene.bounds.diagonal())?;
+        crate::common::check_point(plan, p, scene.bounds.diagonal())?;
     }
     Ok(())
 }

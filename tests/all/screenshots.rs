@@ -6,8 +6,7 @@
 //! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test screenshots`.
 //! - With `CI=true` a missing GPU adapter fails; elsewhere the tests skip loudly.
 
-mod common;
-use common::gpu_or_skip;
+use crate::common::gpu_or_skip;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -172,7 +171,7 @@ fn screenshots_match_references() {
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
     let mut failures = Vec::new();
     // One app for every case, as the panel changes settings.
-    let mut app = common::app(&gpu, AppSettings::default());
+    let mut app = crate::common::app(&gpu, AppSettings::default());
     for case in cases() {
         app.settings.scene = case.kind;
         app.sync_scene(&gpu.device, false);
@@ -452,7 +451,7 @@ fn an_atlas_larger_than_the_device_allows_is_clamped_with_a_warning() {
         return;
     };
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
-    let mut app = common::app(&gpu, AppSettings::default());
+    let mut app = crate::common::app(&gpu, AppSettings::default());
     app.renderer.limit_atlas(4096);
     app.settings.method.atlas_size = 16384;
     let plan = app
@@ -596,7 +595,7 @@ fn teaching_views_match_references() {
         teach_window: true,
         ..AppSettings::default()
     };
-    let mut app = common::app(&gpu, settings);
+    let mut app = crate::common::app(&gpu, settings);
     app.frame(&gpu.device, &gpu.queue, target.view(), (w, h))
         .expect("a frame");
     let data = app.figures.teach.clone().expect("teaching data");

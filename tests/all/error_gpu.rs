@@ -4,8 +4,7 @@
 //! beyond the near plane (where, for xi <= 0, both the z and the x error peak) or just before
 //! the far plane. Also: the ground truth by ray casting agrees with the shadow map where m is small.
 
-mod common;
-use common::gpu_or_skip;
+use crate::common::gpu_or_skip;
 use glam::DVec3;
 use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
 use ssm::platform::bench::misclassified;
@@ -441,7 +440,7 @@ fn no_default_is_measured_worse_than_the_uniform_map() {
 
 #[test]
 fn the_renderer_refuses_an_atlas_larger_than_the_device_allows() {
-    let Some(gpu) = common::gpu_or_skip("refuses_large_atlas") else {
+    let Some(gpu) = crate::common::gpu_or_skip("refuses_large_atlas") else {
         return;
     };
     let mut renderer = Renderer::new(

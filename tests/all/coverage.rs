@@ -4,9 +4,7 @@
 //! rectangles are disjoint and inside the atlas. Also: the SSM closed-form errors bound the
 //! errors measured from the matrices, in any configuration.
 
-mod common;
-
-use common::{Rng, check_coverage};
+use crate::common::{Rng, check_coverage};
 use glam::DVec3;
 use proptest::prelude::*;
 use ssm::math::error::{m_at, narrowest_beam_samples};

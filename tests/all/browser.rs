@@ -17,8 +17,6 @@ use std::process::Command;
 use image::RgbaImage;
 use ssm::platform::serve;
 
-mod common;
-
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -234,7 +232,7 @@ fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Valu
     // right half clear green, alpha-masked) and a broken one.
     let model = out.join("model.glb");
     let broken = out.join("broken.glb");
-    std::fs::write(&model, common::gltf_files::card_glb("MASK")).expect("model.glb");
+    std::fs::write(&model, crate::common::gltf_files::card_glb("MASK")).expect("model.glb");
     std::fs::write(&broken, b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
     let run = Command::new("node")
         .arg(root().join("web/test/browser.mjs"))
@@ -259,7 +257,7 @@ fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Valu
 #[test]
 fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
     if let Err(e) = prerequisites() {
-        common::skip("demo_renders_in_headless_chromium", &e);
+        crate::common::skip("demo_renders_in_headless_chromium", &e);
         return;
     }
     serve::ensure_bundle(&root(), false).expect("web bundle");
