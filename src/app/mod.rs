@@ -43,6 +43,8 @@ pub struct App {
     pub stats: Option<FrameStats>,
     /// Why the last scene asked for was not loaded, repeated in every frame's messages.
     scene_message: Option<String>,
+    /// What the renderer turned off because this adapter refused it (one line each).
+    device_notes: Vec<String>,
     /// The size of the last frame's image.
     last_size: (u32, u32),
     /// The scene kind and detail the scene was built from.
@@ -103,6 +105,7 @@ impl App {
             frame_messages: Vec::new(),
             stats: None,
             scene_message: None,
+            device_notes: Vec::new(),
             last_size: (0, 0),
             #[cfg(not(target_arch = "wasm32"))]
             readback: Readback::default(),
@@ -312,6 +315,7 @@ impl App {
                 return None;
             }
         };
+        self.device_notes.extend(self.renderer.take_notes());
         #[cfg(not(target_arch = "wasm32"))]
         self.read_back(device, &render);
         let f = &mut self.figures;
@@ -438,14 +442,16 @@ impl App {
     pub fn degraded(&self, webgl: bool) -> Vec<String> {
         let r = &self.renderer;
         let mut notes = Vec::new();
-        if !r.can_measure() {
+        if !r.has_compute() {
             notes.push(
                 "no compute shaders: the error m is not measured (the error view still shows it), \
                  and near/far are fitted to the scene bounds only (no visible depth range)"
                     .into(),
             );
         }
-        if !r.can_measure_shimmer() {
+        // Where the adapter refused the probes, its note (below) says so instead.
+        let refused = self.device_notes.iter().any(|n| n.contains("shimmer"));
+        if !r.can_measure_shimmer() && !refused {
             notes.push(
                 "no compute shaders or too few storage buffers: no live shimmer figure, and the \
                  shimmer view shows the final image only"
@@ -455,6 +461,7 @@ impl App {
         if !r.has_timestamps() {
             notes.push("no GPU timestamp queries: pass times are not measured".into());
         }
+        notes.extend(self.device_notes.iter().cloned());
         if r.max_atlas() < crate::math::MethodSettings::MAX_ATLAS {
             notes.push(format!(
                 "shadow atlas limited to {0} x {0} by this device",

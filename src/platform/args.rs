@@ -82,8 +82,9 @@ pub struct ViewArgs {
     /// Turn of the light around the view direction, degrees; 0 tilts it toward the camera's down.
     #[arg(long, default_value_t = 0.0)]
     pub light_azimuth_deg: f64,
-    /// Scene bounds as minx,miny,minz,maxx,maxy,maxz (world units).
-    #[arg(long)]
+    /// Scene bounds as minx,miny,minz,maxx,maxy,maxz (world units); a leading minus is a
+    /// value here, not a flag (`--bounds -12,0,-12,12,30,300`).
+    #[arg(long, allow_hyphen_values = true)]
     pub bounds: Option<String>,
 }
 

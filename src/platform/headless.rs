@@ -6,6 +6,7 @@ use std::time::Instant;
 use image::RgbaImage;
 
 use crate::math::{Camera, ShadowPlan};
+use crate::render::device_errors::DeviceErrors;
 use crate::render::error::ErrorStats;
 use crate::render::{FrameStats, GpuScene, PassTimes, RenderSettings, Renderer};
 
@@ -19,6 +20,8 @@ pub struct Gpu {
     pub device: wgpu::Device,
     /// Its queue.
     pub queue: wgpu::Queue,
+    /// The errors wgpu reported outside any error scope, recorded instead of panicking.
+    pub errors: DeviceErrors,
 }
 
 /// Format of the off-screen colour target.
@@ -47,7 +50,10 @@ impl Gpu {
                 .or_else(|_| request_adapter(Some(wgpu::Backends::GL)))
         }
         .map_err(|e| {
-            format!("no GPU adapter found ({e}); on Debian install mesa-vulkan-drivers")
+            format!(
+                "no GPU adapter found ({}); on Debian install mesa-vulkan-drivers",
+                crate::render::device_errors::one_line(&e)
+            )
         })?;
         let info = adapter.get_info();
         let features = adapter.features() & Renderer::wanted_features();
@@ -57,13 +63,46 @@ impl Gpu {
             required_limits: limits.unwrap_or_else(|| adapter.limits()),
             ..Default::default()
         }))
-        .map_err(|e| format!("could not open the GPU device: {e}"))?;
+        .map_err(|e| {
+            format!(
+                "could not open the GPU device: {}",
+                crate::render::device_errors::one_line(&e.to_string())
+            )
+        })?;
+        let errors = DeviceErrors::watch(&device, |_| {});
         Ok(Self {
             adapter_name: info.name,
             backend: format!("{:?}", info.backend),
             device,
             queue,
+            errors,
         })
+    }
+
+    /// What this adapter cannot do, as one line for stderr (`note: ...`), or `None`:
+    /// `off` are the features turned off ([`crate::app::App::degraded`] or the renderer's
+    /// notes).
+    pub fn note_line(&self, off: &[String]) -> Option<String> {
+        (!off.is_empty()).then(|| {
+            format!(
+                "note: on {} ({}): {}",
+                self.adapter_name,
+                self.backend,
+                off.join("; ")
+            )
+        })
+    }
+
+    /// `Err` with the GPU errors recorded so far (the first in full, then how many more), or
+    /// `Ok`: what a command returns after its work, so an error is one line and exit code 1,
+    /// not a panic.
+    pub fn check_errors(&self) -> Result<(), String> {
+        let lines = self.errors.take();
+        match lines.first() {
+            None => Ok(()),
+            Some(first) if lines.len() == 1 => Err(first.clone()),
+            Some(first) => Err(format!("{first} (and {} more)", lines.len() - 1)),
+        }
     }
 }
 

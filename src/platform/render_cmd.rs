@@ -45,6 +45,10 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     for w in &app.frame_messages {
         eprintln!("warning: {w}");
     }
+    if let Some(note) = gpu.note_line(&app.degraded(false)) {
+        eprintln!("{note}");
+    }
+    gpu.check_errors()?;
     let image = picture(args, &gpu, &target, &app, &plan)?;
     image
         .save(&args.out)

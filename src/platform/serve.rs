@@ -129,8 +129,10 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
     if fresh && !force {
         return Ok(out);
     }
+    let mut step = Steps::new();
 
     // 1. The wasm target.
+    step.next("checking the wasm32 target");
     let targets =
         output(Command::new("rustup").args(["target", "list", "--installed"])).unwrap_or_default();
     if !targets
@@ -143,6 +145,7 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
         )?;
     }
     // 2. The module.
+    step.next("the wasm module (cargo shows its own progress)");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     run(
         Command::new(&cargo).current_dir(root).args(WASM_BUILD),
@@ -155,6 +158,7 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
         .join("wasm-release")
         .join("ssm.wasm");
     // 3. wasm-bindgen at exactly the locked version.
+    step.next("the JS bindings");
     let want = locked_wasm_bindgen_version(root)?;
     let have = output(Command::new("wasm-bindgen").arg("--version")).unwrap_or_default();
     if !have.ends_with(&want) {
@@ -179,12 +183,45 @@ pub fn ensure_bundle(root: &Path, force: bool) -> Result<PathBuf, String> {
         "generating the JS bindings (wasm-bindgen)",
     )?;
     let bg = out.join("ssm_bg.wasm");
+    step.next("compressing the bundle (gzip level 9)");
     compress_bundle(&out)?;
     std::fs::write(&stamp_path, &stamp).map_err(|e| e.to_string())?;
     if let Ok(m) = std::fs::metadata(&bg) {
-        eprintln!("ssm: bundle ready ({:.2} MB wasm)", m.len() as f64 / 1e6);
+        eprintln!(
+            "ssm: bundle ready ({:.2} MB wasm) after {}",
+            m.len() as f64 / 1e6,
+            super::progress::duration_text(step.start.elapsed())
+        );
     }
     Ok(out)
+}
+
+/// The bundle build's steps, one line each on stderr with the count and the time so far (the
+/// module's step, minutes long, shows cargo's own progress bar under it on a terminal).
+struct Steps {
+    start: std::time::Instant,
+    done: usize,
+}
+
+impl Steps {
+    const TOTAL: usize = 4;
+
+    fn new() -> Self {
+        Self {
+            start: std::time::Instant::now(),
+            done: 0,
+        }
+    }
+
+    fn next(&mut self, what: &str) {
+        self.done += 1;
+        eprintln!(
+            "ssm: bundle step {}/{} ({} elapsed): {what}",
+            self.done,
+            Self::TOTAL,
+            super::progress::duration_text(self.start.elapsed())
+        );
+    }
 }
 
 /// The files of the bundle written gzipped beside themselves (`NAME.gz`).

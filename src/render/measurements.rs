@@ -3,6 +3,7 @@
 //! (`shimmer`), each created on first use, with whether the device can run them.
 
 use super::depth_range::DepthRange;
+use super::device_errors::guarded;
 use super::error::{ErrorMeasure, ErrorStats};
 use super::settings::{Pcf, RenderSettings, ViewMode};
 use super::shimmer::{self, Probe, Shimmer, ShimmerCounts};
@@ -37,31 +38,61 @@ pub(super) struct ComputeInputs<'a> {
     pub view: ViewMode,
 }
 
-/// The measurement passes and their support on the device.
+/// The measurement passes and their support on the device: decided from its limits, and
+/// where a pass's pipelines are refused when first made (GL: no depth `textureLoad` in
+/// compute), turned off with a line in `notes`.
 pub(super) struct Measurements {
     pub(super) measure: Option<ErrorMeasure>,
+    /// Compute shaders and storage buffers, by the device's limits.
+    pub(super) has_compute: bool,
     pub(super) measure_supported: bool,
     pub(super) depth_range: Option<DepthRange>,
+    pub(super) depth_range_supported: bool,
     pub(super) shimmer: Option<Shimmer>,
     pub(super) shimmer_supported: bool,
+    /// What was turned off, one line each, not yet read ([`super::Renderer::take_notes`]).
+    pub(super) notes: Vec<String>,
+}
+
+/// `made`, or `None` with `supported` turned off and a line saying so.
+fn kept<T>(
+    made: Result<T, String>,
+    supported: &mut bool,
+    notes: &mut Vec<String>,
+    what: &str,
+) -> Option<T> {
+    made.map_err(|e| {
+        *supported = false;
+        notes.push(format!("{what} turned off: this adapter refused it ({e})"));
+    })
+    .ok()
 }
 
 impl Measurements {
     pub(super) fn new(device: &wgpu::Device) -> Self {
         Self {
             measure: None,
+            has_compute: ErrorMeasure::supported(device),
             measure_supported: ErrorMeasure::supported(device),
             depth_range: None,
+            depth_range_supported: ErrorMeasure::supported(device),
             shimmer: None,
             shimmer_supported: Shimmer::supported(device),
+            notes: Vec::new(),
         }
     }
 
     /// Attaches a fixed probe set (or detaches with `None`), where the device can run it.
     pub(super) fn set_probes(&mut self, device: &wgpu::Device, probes: Option<&[Probe]>, pcf: Pcf) {
-        self.shimmer = probes
-            .filter(|_| self.shimmer_supported)
-            .map(|p| Shimmer::new(device, p, pcf));
+        self.shimmer = probes.filter(|_| self.shimmer_supported).and_then(|p| {
+            let made = guarded(device, || Shimmer::new(device, p, pcf));
+            kept(
+                made,
+                &mut self.shimmer_supported,
+                &mut self.notes,
+                "the shimmer probes",
+            )
+        });
     }
 
     /// Which passes this frame runs; creates the targets and live probes they need.
@@ -75,7 +106,8 @@ impl Measurements {
         let view = settings.view;
         let measure = settings.measure && self.measure_supported && view != ViewMode::Atlas;
         // The depth range needs compute shaders too, and a main pass that writes depth.
-        let fit_depth = settings.depth_range && self.measure_supported && view != ViewMode::Atlas;
+        let fit_depth =
+            settings.depth_range && self.depth_range_supported && view != ViewMode::Atlas;
         let live = (settings.shimmer || view == ViewMode::Shimmer) && self.shimmer_supported;
         // A fixed probe set (the bench) stays; live probes follow the viewport and the PCF.
         let stale = |sh: &Shimmer| {
@@ -83,7 +115,15 @@ impl Measurements {
                 .is_some_and(|s| s != size || sh.pcf() != settings.pcf)
         };
         if live && self.shimmer.as_ref().is_none_or(stale) {
-            self.shimmer = Some(Shimmer::live(device, size, color_format, settings.pcf));
+            let made = guarded(device, || {
+                Shimmer::live(device, size, color_format, settings.pcf)
+            });
+            self.shimmer = kept(
+                made,
+                &mut self.shimmer_supported,
+                &mut self.notes,
+                "the live shimmer measure",
+            );
         }
         if !live
             && self
@@ -99,14 +139,26 @@ impl Measurements {
             sh.restart();
         }
         if measure && self.measure.as_ref().is_none_or(|m| m.size != size) {
-            self.measure = Some(ErrorMeasure::new(device, size));
+            let made = guarded(device, || ErrorMeasure::new(device, size));
+            self.measure = kept(
+                made,
+                &mut self.measure_supported,
+                &mut self.notes,
+                "the GPU measurement of m",
+            );
         }
         if fit_depth && self.depth_range.is_none() {
-            self.depth_range = Some(DepthRange::new(device));
+            let made = guarded(device, || DepthRange::new(device));
+            self.depth_range = kept(
+                made,
+                &mut self.depth_range_supported,
+                &mut self.notes,
+                "the visible depth range (near/far fitted to the scene bounds instead)",
+            );
         }
         Wanted {
-            measure,
-            fit_depth,
+            measure: measure && self.measure.is_some(),
+            fit_depth: fit_depth && self.depth_range.is_some(),
             probing,
         }
     }

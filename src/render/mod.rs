@@ -23,6 +23,7 @@
 mod atlas_view;
 pub mod culling;
 pub mod depth_range;
+pub mod device_errors;
 pub mod error;
 pub mod gpu;
 mod gpu_scene;
@@ -56,6 +57,20 @@ pub use timestamps::PassTimes;
 use timestamps::Timestamps;
 use uniforms::{EyeFrame, FrameBuffers};
 
+/// One frame's inputs to [`Renderer::encode_and_submit`].
+struct Frame<'a> {
+    scene: &'a GpuScene,
+    subs: &'a [crate::math::Subdivision],
+    culled: &'a culling::Culled,
+    eye: &'a EyeFrame,
+    settings: &'a RenderSettings,
+    wanted: measurements::Wanted,
+    /// The main pass's pipeline and its masked variant; `None` in the atlas view.
+    main: Option<(&'a wgpu::RenderPipeline, Option<&'a wgpu::RenderPipeline>)>,
+    overlay_on: bool,
+    atlas_size: u32,
+}
+
 /// A texture the renderer owns, its view and its size.
 struct Owned {
     texture: wgpu::Texture,
@@ -88,8 +103,16 @@ impl Renderer {
     pub const DEPTH_FORMAT: wgpu::TextureFormat = pipelines::DEPTH_FORMAT;
 
     /// The device features the renderer uses when the adapter has them.
+    /// Natively also the adapter's own texture format features: on GL without them a float
+    /// colour target (the measurement's `Rgba32Float`) is refused by WebGL2's downlevel
+    /// rules, though llvmpipe's GL renders to it.
     pub fn wanted_features() -> wgpu::Features {
-        wgpu::Features::TIMESTAMP_QUERY
+        let native = if cfg!(target_arch = "wasm32") {
+            wgpu::Features::empty()
+        } else {
+            wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
+        };
+        wgpu::Features::TIMESTAMP_QUERY | native
     }
 
     /// The limits to ask of `adapter`: the defaults of its kind (WebGL2's downlevel ones on
@@ -172,6 +195,44 @@ impl Renderer {
         let wanted = self
             .measurements
             .prepare(device, settings, size, self.color_format);
+        let (pipeline, masked) = self.main_pipelines(device, scene, settings, wanted);
+        let overlay_on = pipeline.is_some()
+            && self
+                .overlay
+                .as_mut()
+                .is_some_and(|o| o.write(device, queue, eye.origin));
+        let frame = Frame {
+            scene,
+            subs,
+            culled: &culled,
+            eye: &eye,
+            settings,
+            wanted,
+            main: pipeline.as_ref().map(|p| (p, masked.as_ref())),
+            overlay_on,
+            atlas_size,
+        };
+        let draws = self.encode_and_submit(device, queue, target, &frame)?;
+        let ran = stats::Ran {
+            main: pipeline.is_some(),
+            measure: wanted.measure,
+            fit_depth: wanted.fit_depth,
+            probing: wanted.probing,
+        };
+        Ok(FrameStats::new(
+            plan, subs, &culled, scene, settings, ran, atlas_size, draws,
+        ))
+    }
+
+    /// The main pass's pipelines for this frame: the scene's (none in the atlas view) and,
+    /// where the scene has alpha-masked objects, the masked variant.
+    fn main_pipelines(
+        &mut self,
+        device: &wgpu::Device,
+        scene: &GpuScene,
+        settings: &RenderSettings,
+        wanted: measurements::Wanted,
+    ) -> (Option<wgpu::RenderPipeline>, Option<wgpu::RenderPipeline>) {
         let key = (settings.view != ViewMode::Atlas).then(|| MainKey {
             view: settings.view.shader_index(),
             pcf: settings.pcf.radius(),
@@ -193,11 +254,19 @@ impl Renderer {
                 };
                 self.main.pipeline(device, k).clone()
             });
-        let overlay_on = pipeline.is_some()
-            && self
-                .overlay
-                .as_mut()
-                .is_some_and(|o| o.write(device, queue, eye.origin));
+        (pipeline, masked)
+    }
+
+    /// Encodes the passes of `frame` (shadow, main or atlas view, overlay, compute, timestamp
+    /// resolve), submits them and starts the readbacks' maps. Returns the shadow and main
+    /// passes' draw counts.
+    fn encode_and_submit(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+        frame: &Frame,
+    ) -> Result<(u32, u32), String> {
         let (Some(atlas), Some(depth)) = (self.atlas.as_ref(), self.depth.as_ref()) else {
             return Err("internal error: no render targets".into());
         };
@@ -208,25 +277,26 @@ impl Renderer {
         let shadow_draws = self.shadow.encode(
             device,
             &mut encoder,
-            scene,
-            subs,
-            &culled.casters,
-            (&atlas.view, atlas_size),
+            frame.scene,
+            frame.subs,
+            &frame.culled.casters,
+            (&atlas.view, frame.atlas_size),
             ts,
         );
-        let draw = match &pipeline {
-            Some(pipeline) => MainDraw::Scene {
+        let draw = match frame.main {
+            Some((pipeline, masked)) => MainDraw::Scene {
                 pipeline,
-                masked: masked.as_ref(),
-                visible: &culled.visible,
+                masked,
+                visible: &frame.culled.visible,
             },
             None => MainDraw::Atlas(&self.atlas_view),
         };
+        let wanted = frame.wanted;
         let targets = MainTargets {
             color: target,
             depth: &depth.view,
             measure: self.measurements.measure_view(wanted),
-            keep_depth: wanted.fit_depth || wanted.probing || overlay_on,
+            keep_depth: wanted.fit_depth || wanted.probing || frame.overlay_on,
         };
         let main_draws = self.main.encode(
             device,
@@ -234,11 +304,11 @@ impl Renderer {
             &targets,
             &self.buffers,
             &atlas.view,
-            scene,
+            frame.scene,
             draw,
             ts,
         );
-        if let Some(o) = self.overlay.as_ref().filter(|_| overlay_on) {
+        if let Some(o) = self.overlay.as_ref().filter(|_| frame.overlay_on) {
             o.encode(device, &mut encoder, &self.buffers, (target, &depth.view));
         }
         let inputs = ComputeInputs {
@@ -247,8 +317,8 @@ impl Renderer {
             depth: &depth.view,
             compare: &self.main.compare_sampler,
             buffers: &self.buffers,
-            eye: &eye,
-            view: settings.view,
+            eye: frame.eye,
+            view: frame.settings.view,
         };
         let copies = self
             .measurements
@@ -262,16 +332,7 @@ impl Renderer {
         }
         #[cfg(not(target_arch = "wasm32"))]
         let _ = timestamps_copied;
-        let ran = stats::Ran {
-            main: pipeline.is_some(),
-            measure: wanted.measure,
-            fit_depth: wanted.fit_depth,
-            probing: wanted.probing,
-        };
-        let draws = (shadow_draws, main_draws);
-        Ok(FrameStats::new(
-            plan, subs, &culled, scene, settings, ran, atlas_size, draws,
-        ))
+        Ok((shadow_draws, main_draws))
     }
 
     /// Sets the overlay drawn over the scene in every following frame (the observer view:
@@ -401,6 +462,13 @@ impl Renderer {
         self.timestamps.as_ref().and_then(Timestamps::last)
     }
 
+    /// Whether the device has compute shaders and storage buffers enough for the measurement
+    /// passes, by its limits (WebGL2 has none); a pass may still be refused when made
+    /// ([`Renderer::take_notes`]).
+    pub fn has_compute(&self) -> bool {
+        self.measurements.has_compute
+    }
+
     /// Whether the device can measure the error on the GPU (WebGL2 cannot: no compute).
     pub fn can_measure(&self) -> bool {
         self.measurements.measure_supported
@@ -409,6 +477,18 @@ impl Renderer {
     /// Whether the live shimmer measure can run (compute and three storage buffers a stage).
     pub fn can_measure_shimmer(&self) -> bool {
         self.measurements.shimmer_supported
+    }
+
+    /// Whether near and far can be fitted to the visible depth range (compute, and a compute
+    /// shader that reads the depth buffer: not on GL).
+    pub fn can_fit_depth(&self) -> bool {
+        self.measurements.depth_range_supported
+    }
+
+    /// What the renderer turned off since the last call because the adapter refused its
+    /// pipelines, one line each (for the panel or the command line).
+    pub fn take_notes(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.measurements.notes)
     }
 
     /// Whether the device has timestamp queries.

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 
 use image::RgbaImage;
 
-use super::gltf_import::{BufferSource, read_uri};
+use super::gltf_uri::{BufferSource, read_uri};
 use super::material::{self, MAX_LAYERS, MAX_MATERIALS, Material, Materials};
 
 /// A primitive's material as the importer applies it.

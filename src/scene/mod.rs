@@ -19,6 +19,7 @@ mod forest;
 pub mod gltf_check;
 pub mod gltf_import;
 mod gltf_material;
+mod gltf_uri;
 pub mod material;
 pub mod mesh;
 mod plant;

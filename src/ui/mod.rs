@@ -87,6 +87,8 @@ pub struct PanelChanges {
     pub scene: bool,
     /// The camera should go back to the scene's default.
     pub reset_camera: bool,
+    /// "Load glTF" was clicked: the shell opens its file picker (the page's file input).
+    pub open_model: bool,
 }
 
 /// Builds the atlas window's rectangle list from a plan.
@@ -104,17 +106,39 @@ pub fn rect_infos(plan: &crate::math::ShadowPlan) -> Vec<RectInfo> {
         .collect()
 }
 
+/// What this device cannot do: one line, or (several, as on WebGL2) one line that opens to
+/// the list, so that the notes do not push the controls down the panel.
+fn degraded_notes(ui: &mut egui::Ui, notes: &[String]) {
+    let orange = egui::Color32::from_rgb(230, 170, 60);
+    match notes {
+        [] => {}
+        [one] => {
+            ui.colored_label(orange, format!("Degraded: {one}"));
+        }
+        many => {
+            let title = egui::RichText::new(format!(
+                "Degraded: {} things this device cannot do",
+                many.len()
+            ))
+            .color(orange);
+            egui::CollapsingHeader::new(title)
+                .id_salt("degraded notes")
+                .default_open(false)
+                .show(ui, |ui| {
+                    for d in many {
+                        ui.colored_label(orange, d);
+                    }
+                });
+        }
+    }
+}
+
 /// The control panel. Returns what the shell must rebuild.
 pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelChanges {
     let mut changes = PanelChanges::default();
     ui.heading("Subdivided shadow maps");
     ui.label(format!("{} ({})", f.adapter, f.backend));
-    for d in &f.degraded {
-        ui.colored_label(
-            egui::Color32::from_rgb(230, 170, 60),
-            format!("Degraded: {d}"),
-        );
-    }
+    degraded_notes(ui, &f.degraded);
     for m in &f.messages {
         ui.colored_label(egui::Color32::from_rgb(230, 110, 90), m);
     }
@@ -142,6 +166,12 @@ fn scene_section(ui: &mut egui::Ui, s: &mut AppSettings, changes: &mut PanelChan
                         }
                     }
                 });
+            let load = ui.button("Load glTF...").on_hover_text(
+                "a .glb, or a .gltf with embedded buffers (or drop one on the page)",
+            );
+            if load.clicked() {
+                changes.open_model = true;
+            }
             // Up to about a million triangles (the scale table's detail for 1M, 10 without one).
             let most = Scene::detail_for(s.scene, 1_000_000)
                 .unwrap_or(10)
@@ -481,4 +511,44 @@ pub fn heat_color(t: f32) -> egui::Color32 {
     ];
     let to8 = |x: f32| (x.clamp(0.0, 1.0) * 255.0) as u8;
     egui::Color32::from_rgb(to8(c[0]), to8(c[1]), to8(c[2]))
+}
+
+#[cfg(test)]
+mod degraded_tests {
+    /// The height the notes take in a panel 300 points wide.
+    fn height(n: usize) -> f32 {
+        let ctx = egui::Context::default();
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(300.0, 800.0),
+            )),
+            ..Default::default()
+        };
+        let notes: Vec<String> = (0..n)
+            .map(|i| format!("note {i}: a feature this device cannot run, said in a sentence"))
+            .collect();
+        let mut h = 0.0;
+        for _ in 0..2 {
+            let mut out = ctx.run_ui(input.clone(), |ui| {
+                let top = ui.cursor().top();
+                super::degraded_notes(ui, &notes);
+                h = ui.cursor().top() - top;
+            });
+            out.textures_delta.clear();
+        }
+        h
+    }
+
+    #[test]
+    fn many_notes_fold_into_one_line() {
+        let (none, one, five) = (height(0), height(1), height(5));
+        assert!(none < 1.0, "{none}");
+        assert!(one > 5.0, "{one}");
+        // Folded: one row (the heading), not five wrapped notes.
+        assert!(
+            five < 1.5 * one,
+            "five notes take {five} against one's {one}"
+        );
+    }
 }

@@ -226,13 +226,14 @@ impl AppSettings {
             "play" => self.playing = value == "1",
             "atlaswin" => self.atlas_window = value != "0",
             "teach" => self.teach_window = value == "1",
-            "teachpage" => {
+            // `teachpage` is the older spelling, kept for links made before.
+            "page" | "teachpage" => {
                 self.teach_page = super::teach_data::Page::ALL
                     .into_iter()
                     .find(|p| p.name() == value)
                     .ok_or_else(|| {
                         format!(
-                            "ignored teachpage={value}: expected light, canonical, warped or curves"
+                            "ignored {key}={value}: expected light, canonical, warped or curves"
                         )
                     })?
             }
@@ -263,7 +264,7 @@ impl AppSettings {
             k => format!("scene={}&", k.name()),
         };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&teachpage={}&adaptive={}&frame={}&stable={}&observer={}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&page={}&adaptive={}&frame={}&stable={}&observer={}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -332,6 +333,27 @@ mod tests {
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
         assert_eq!(t, s);
+    }
+
+    #[test]
+    fn the_teaching_page_is_in_the_url() {
+        use crate::ui::teach_data::Page;
+        let mut s = AppSettings::default();
+        assert!(s.apply_fragment("teach=1&page=curves").is_empty());
+        assert!(s.teach_window);
+        assert_eq!(s.teach_page, Page::Curves);
+        assert!(
+            s.to_fragment().contains("&page=curves&"),
+            "{}",
+            s.to_fragment()
+        );
+        // The older spelling still opens a page.
+        assert!(s.apply_fragment("teachpage=warped").is_empty());
+        assert_eq!(s.teach_page, Page::Warped);
+        let msgs = s.apply_fragment("page=nope");
+        assert_eq!(msgs.len(), 1, "{msgs:?}");
+        assert!(msgs[0].contains("page=nope"), "{msgs:?}");
+        assert_eq!(s.teach_page, Page::Warped, "kept");
     }
 
     #[test]

@@ -198,7 +198,7 @@ impl Page {
         crate::math::parse_name(s, &Self::ALL, Self::name, "teaching page")
     }
 
-    /// The name in the URL (`teachpage=`).
+    /// The name in the URL (`page=`).
     pub fn name(self) -> &'static str {
         match self {
             Page::LightView => "light",

@@ -154,6 +154,9 @@ fn render_and_bench_refuse_a_broken_gltf_in_one_line() {
 fn a_headless_command_without_a_session_prints_no_window_system_error() {
     // On a machine without a desktop session (no XDG_RUNTIME_DIR), nothing about the window
     // system may reach the user: every command here renders off-screen.
+    if crate::common::gpu_or_skip("a_headless_command_without_a_session").is_none() {
+        return;
+    }
     let out_png = std::env::temp_dir().join(format!("ssm-xdg-{}.png", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
         .args([
@@ -166,6 +169,15 @@ fn a_headless_command_without_a_session_prints_no_window_system_error() {
         .expect("run ssm");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("XDG_RUNTIME_DIR"), "stderr: {err}");
+    // And it rendered: without a session the command still succeeds and writes its picture.
+    assert!(out.status.success(), "stderr: {err}");
+    assert!(err.trim().is_empty(), "nothing on stderr: {err}");
+    let img = image::open(&out_png)
+        .expect("the PNG is written")
+        .to_rgba8();
+    assert_eq!(img.dimensions(), (64, 48));
+    let first = *img.get_pixel(0, 0);
+    assert!(img.pixels().any(|p| *p != first), "a blank picture");
     let _ = std::fs::remove_file(&out_png);
 }
 
@@ -197,4 +209,32 @@ fn plan_json_shows_no_default_above_uniform_at_small_angles_and_extreme_views() 
             assert!(p <= 1.05 * u, "{view:?}: {m} {p} vs uniform {u}");
         }
     }
+}
+
+#[test]
+fn negative_values_are_taken_as_users_type_them() {
+    // A leading minus is a value where one is expected, with or without `=`.
+    let (code, out, err) = ssm(&["plan", "--json", "--bounds", "-12,0,-12,12,30,300"]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let spaced: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let (code, out, err) = ssm(&["plan", "--json", "--bounds=-12,0,-12,12,30,300"]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let joined: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(spaced, joined, "the two spellings give the same plan");
+    // And the bounds were read: other bounds give another plan.
+    let (_, out, _) = ssm(&["plan", "--json", "--bounds", "-1,0,-1,1,3,30"]);
+    let other: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_ne!(spaced["predicted_max_m"], other["predicted_max_m"]);
+    for args in [
+        &["plan", "--method", "ssm", "--xi", "-0.5"][..],
+        &["analyze", "--alpha", "100", "--xi", "-0.5"],
+        &["plan", "--light-azimuth-deg", "-30"],
+    ] {
+        let (code, _, err) = ssm(args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    }
+    // A flag where a value is expected is still a one-line error, not a value.
+    let (code, _, err) = ssm(&["plan", "--bounds", "--json"]);
+    assert_ne!(code, 0);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
 }

@@ -10,6 +10,7 @@ mod bench;
 mod browser;
 mod cli;
 mod coverage;
+mod device;
 mod error_gpu;
 mod fairness;
 mod gltf;

@@ -626,3 +626,126 @@ fn teaching_views_match_references() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Pixels of `a` whose colour differs from `b`'s by more than [`PIXEL_THRESHOLD`] in a channel.
+fn failing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > PIXEL_THRESHOLD))
+        .count()
+}
+
+/// `ssm render` of the boxes with SSM into `out`, with `env` set; its exit status and stderr.
+fn render_boxes(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> (bool, String, String) {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"));
+    cmd.args(["render", "--scene", "boxes", "--method", "ssm", "--k", "2"])
+        .args(["--width", "320", "--height", "240", "--json", "--out"])
+        .arg(out)
+        .args(extra)
+        .env_remove("WGPU_BACKEND");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let run = cmd.output().expect("run ssm render");
+    (
+        run.status.success(),
+        String::from_utf8_lossy(&run.stdout).into_owned(),
+        String::from_utf8_lossy(&run.stderr).into_owned(),
+    )
+}
+
+/// A machine without Mesa's Vulkan driver (hidden here: `VK_ICD_FILENAMES=/nonexistent.json`)
+/// renders on llvmpipe through GL. There the visible depth range's compute shader is refused
+/// (naga's GLSL has no depth `textureLoad`): the command runs with it off, says so in one
+/// line, never panics, and draws what Vulkan draws with near/far fitted to the bounds (what
+/// GL falls back to) within the screenshot tolerance: at most 0.3% of the pixels off by more
+/// than 24/255.
+#[test]
+fn gl_without_a_vulkan_driver_draws_what_vulkan_draws() {
+    if gpu_or_skip("gl_without_a_vulkan_driver_draws_what_vulkan_draws").is_none() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("ssm-gl-test-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let (vk_png, gl_png) = (dir.join("vulkan.png"), dir.join("gl.png"));
+    let (ok, out, err) = render_boxes(&vk_png, &["--fit", "bounds"], &[]);
+    assert!(ok, "Vulkan: {err}");
+    let vk: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(vk["backend"], "Vulkan", "{out}");
+    let hidden = [("VK_ICD_FILENAMES", "/nonexistent.json")];
+    let (ok, out, err) = render_boxes(&gl_png, &[], &hidden);
+    assert!(!err.contains("panicked"), "stderr: {err}");
+    if !ok && err.contains("no GPU adapter") {
+        crate::common::skip("gl_without_a_vulkan_driver", "no GL adapter (libegl-mesa0)");
+        return;
+    }
+    assert!(ok, "GL: {err}");
+    let gl: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(gl["backend"], "Gl", "{out}");
+    let notes: Vec<&str> = err.lines().filter(|l| l.starts_with("note:")).collect();
+    assert_eq!(notes.len(), 1, "one line of what is off: {err}");
+    assert!(notes[0].contains("visible depth range"), "{}", notes[0]);
+    assert_eq!(
+        err.trim().lines().count(),
+        1,
+        "nothing else on stderr: {err}"
+    );
+    let a = image::open(&vk_png).expect("vulkan png").to_rgba8();
+    let b = image::open(&gl_png).expect("gl png").to_rgba8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let failing = failing_pixels(&a, &b);
+    let total = (a.width() * a.height()) as usize;
+    eprintln!(
+        "GL against Vulkan: {failing} of {total} pixels differ by more than {PIXEL_THRESHOLD}"
+    );
+    assert!(
+        failing as f64 <= FAILING_BUDGET * total as f64,
+        "GL differs from Vulkan on {failing} of {total} pixels"
+    );
+    // The bench measures m on the GPU, which GL cannot (it refuses the float target): one
+    // line saying so and exit code 1, no panic.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args(["bench", "--quick", "--out"])
+        .arg(dir.join("bench"))
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env_remove("WGPU_BACKEND")
+        .output()
+        .expect("run ssm bench");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let last = err.trim().lines().last().unwrap_or("");
+    assert!(last.contains("measures m on the GPU"), "{err}");
+    // Not two blank frames alike: the picture has the scene's colours and shades.
+    let mut colours: Vec<[u8; 3]> = b
+        .pixels()
+        .map(|p| [p[0] >> 4, p[1] >> 4, p[2] >> 4])
+        .collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 40, "{} colours", colours.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// No adapter at all (no backend wgpu can open): one line naming the package to install,
+/// exit code 1, no panic.
+#[test]
+fn no_adapter_is_one_line_naming_the_driver_package() {
+    // Metal does not exist on Linux: wgpu finds no adapter, as on a machine without Mesa.
+    let out = std::env::temp_dir().join(format!("ssm-noadapter-{}.png", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args(["render", "--scene", "boxes", "--out"])
+        .arg(&out)
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .expect("run ssm render");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "stderr: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(
+        err.contains("mesa-vulkan-drivers"),
+        "names the package: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists());
+}

@@ -88,8 +88,8 @@ try {
       ['bad_url', `${base}&k=999&xi=NaN&scene=nope`],
       ['adaptive', base.replace('adaptive=0', 'adaptive=1')],
       ['measured', `${base}&measure=1&view=error`],
-      ['teach_light', `${base}&teach=1&teachpage=light`],
-      ['teach_canonical', `${base}&teach=1&teachpage=canonical`],
+      ['teach_light', `${base}&teach=1&page=light`],
+      ['teach_canonical', `${base}&teach=1&page=canonical`],
       ['teach_curves', `${base}&teach=1&teachpage=curves`],
       // Stable plans on the playing camera path, in the shimmer view (live flips, a few frames
       // late: it waits longer).

@@ -20,6 +20,7 @@ use std::time::Instant;
 use clap::Args;
 
 use super::headless::{Gpu, Target, render_frame};
+use super::progress::{Progress, Style};
 use crate::math::{Fit, Light, MethodSettings, build_plan};
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
@@ -69,6 +70,9 @@ pub struct BenchArgs {
     /// `--quick`: statue only, fewer frames.
     #[arg(long)]
     pub scale: bool,
+    /// No progress on stderr (a bar on a terminal, else a line every few seconds).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Runs the bench and writes its outputs. Returns a one-line summary.
@@ -78,11 +82,17 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     }
     if args.motion {
         let only = parse_list::<SceneKind>("scenes", &args.scenes)?;
-        return motion::run(args.quick, only, &args.out);
+        return motion::run(args.quick, only, &args.out, progress_style(args));
     }
     if args.scale {
         let only = parse_list::<SceneKind>("scenes", &args.scenes)?;
-        return scale::run(args.quick, only, args.gltf.as_ref(), &args.out);
+        return scale::run(
+            args.quick,
+            only,
+            args.gltf.as_ref(),
+            &args.out,
+            progress_style(args),
+        );
     }
     let start = Instant::now();
     let sw = sweep_of(args)?;
@@ -95,11 +105,21 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let gpu = Gpu::new()?;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, super::headless::COLOR_FORMAT);
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
+    require_measurement(&gpu, &mut renderer, &target)?;
     let mut records = Vec::new();
+    let total = scenes.len() * sw.angles.len() * sw.atlases.len() * sw.methods.len();
+    let mut progress = Progress::new("bench", total as u64, progress_style(args));
     for scene in &scenes {
-        records.extend(sweep_scene(&gpu, &mut renderer, &target, scene, &sw)?);
+        records.extend(sweep_scene(
+            (&gpu, &mut renderer, &target),
+            scene,
+            &sw,
+            &mut progress,
+        )?);
     }
+    progress.finish();
     let stability = stability(&gpu, &mut renderer)?;
+    finish_device(&gpu, &mut renderer)?;
     report::write_json(&args.out.join("bench.json"), &records)?;
     let md = report(
         &records,
@@ -145,11 +165,10 @@ fn sweep_of(args: &BenchArgs) -> Result<Sweep, String> {
 
 /// Every configuration of the sweep on one scene.
 fn sweep_scene(
-    gpu: &Gpu,
-    renderer: &mut Renderer,
-    target: &Target,
+    (gpu, renderer, target): (&Gpu, &mut Renderer, &Target),
     scene: &Scene,
     sw: &Sweep,
+    progress: &mut Progress,
 ) -> Result<Vec<Record>, String> {
     let mut records = Vec::new();
     let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, scene)?;
@@ -193,14 +212,78 @@ fn sweep_scene(
                     atlas_size: atlas.min(renderer.max_atlas()),
                     ..Default::default()
                 };
+                progress.start(&format!(
+                    "{} {angle} deg, atlas {atlas}, {} k {} xi {}",
+                    scene.kind.name(),
+                    mc.method.name(),
+                    mc.k,
+                    mc.xi
+                ));
                 let mut record = measure_one(
                     gpu, renderer, target, scene, &gpu_scene, &rc, scale, &cam, &light, visible,
                     angle, settings, sw,
                 )?;
                 record.default = mc.default;
                 records.push(record);
+                progress.finish_one();
             }
         }
     }
     Ok(records)
+}
+
+/// The bench measures m on the GPU: one frame with the measurement on finds out whether this
+/// adapter can (llvmpipe's GL has compute shaders but refuses the float target). `Err`: one
+/// line naming what it refused.
+pub(super) fn require_measurement(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+) -> Result<(), String> {
+    let scene = Scene::build(SceneKind::Boxes, 0);
+    let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene)?;
+    let (w, h) = target.size;
+    let cam = scene
+        .camera
+        .camera(f64::from(w) / f64::from(h), f64::from(h));
+    let plan = build_plan(
+        &cam,
+        &scene.default_light(&cam),
+        Some(&scene.bounds),
+        &MethodSettings::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    let rs = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    render_frame(gpu, renderer, target, &gs, &plan, &cam, &rs)?;
+    if renderer.can_measure() {
+        return Ok(());
+    }
+    let why = renderer.take_notes();
+    Err(format!(
+        "the bench measures m on the GPU, which {} ({}) cannot{}",
+        gpu.adapter_name,
+        gpu.backend,
+        if why.is_empty() {
+            ": it has no compute shaders".to_string()
+        } else {
+            format!(": {}", why.join("; "))
+        }
+    ))
+}
+
+/// How the bench shows its progress (`--quiet`: not at all).
+fn progress_style(args: &BenchArgs) -> Style {
+    Style::for_stderr(args.quiet)
+}
+
+/// After a bench's frames: what the adapter turned off, one line on stderr, and the GPU
+/// errors recorded (an `Err`, so the command ends with one line and exit code 1).
+pub(super) fn finish_device(gpu: &Gpu, renderer: &mut Renderer) -> Result<(), String> {
+    if let Some(note) = gpu.note_line(&renderer.take_notes()) {
+        eprintln!("{note}");
+    }
+    gpu.check_errors()
 }

@@ -17,6 +17,7 @@
 //! frames of the measured max m; `frame_ms`, the median of plan + frame CPU time; `rebuilds`, the
 //! frames whose plan was new.
 
+use crate::platform::progress::{Progress, Style};
 use std::path::Path;
 use std::time::Instant;
 
@@ -168,7 +169,12 @@ struct PathRun<'a> {
 
 /// Runs the motion bench and writes `motion.json`, the motion section of `bench.md` and
 /// `motion.png` into `out`. Returns a one-line summary.
-pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<String, String> {
+pub fn run(
+    quick: bool,
+    only: Option<Vec<SceneKind>>,
+    out: &Path,
+    style: Style,
+) -> Result<String, String> {
     let start = Instant::now();
     let mut sw = motion_sweep(quick);
     if let Some(v) = only {
@@ -181,12 +187,21 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
         &gpu.queue,
         super::super::headless::COLOR_FORMAT,
     );
-    if !renderer.can_measure() {
-        return Err(
-            "the motion bench needs compute shaders (the probes are counted on the GPU)".into(),
-        );
-    }
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
+    super::require_measurement(&gpu, &mut renderer, &target)?;
+    // Each path runs every method, plain and stable; the camera paths of a full run try the
+    // stable SSM's variants too.
+    let per_scene = (sw.angles.len() + 1) * Method::ALL.len() * 2
+        + if quick {
+            0
+        } else {
+            sw.angles.len() * (variants().len() - 1)
+        };
+    let mut progress = Progress::new(
+        "bench --motion",
+        (sw.scenes.len() * per_scene) as u64,
+        style,
+    );
     let aspect = f64::from(sw.size.0) / f64::from(sw.size.1);
     let height = f64::from(sw.size.1);
     let mut records = Vec::new();
@@ -261,16 +276,26 @@ pub fn run(quick: bool, only: Option<Vec<SceneKind>>, out: &Path) -> Result<Stri
                         vec![("default", StableParams::default())]
                     };
                     for (variant, params) in tried {
+                        progress.start(&format!(
+                            "{} {name} path, {angle} deg, {}{}{}",
+                            kind.name(),
+                            method.name(),
+                            if stable { " stable " } else { "" },
+                            if stable { variant } else { "" }
+                        ));
                         let stab = Stabilizer::new(params);
                         let mut r = run_path(&gpu, &mut renderer, &target, &run, settings, stab)?;
                         r.variant = variant;
                         records.push(r);
+                        progress.finish_one();
                     }
                 }
             }
         }
     }
+    progress.finish();
     renderer.set_probes(&gpu.device, None, crate::render::Pcf::X3);
+    super::finish_device(&gpu, &mut renderer)?;
     super::report::write_json(&out.join("motion.json"), &records)?;
     let section = report(
         &records,

@@ -11,6 +11,7 @@
 //! Every method runs with `adaptive` off here, so that `k` is the subdivisions drawn: the
 //! question is what k subdivisions cost, not which k pays (that is the still-frame sweep's).
 
+use crate::platform::progress::{Progress, Style};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -72,6 +73,7 @@ pub fn run(
     only: Option<Vec<SceneKind>>,
     gltf: Option<&PathBuf>,
     out: &Path,
+    style: Style,
 ) -> Result<String, String> {
     let start = Instant::now();
     let mut sw = scale_sweep(quick);
@@ -91,9 +93,17 @@ pub fn run(
     );
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     let mut records = Vec::new();
+    let runs = (scenes.len() + sw.scenes.len() * sw.sizes.len()) * METHODS.len();
+    let mut progress = Progress::new("bench --scale", runs as u64, style);
     let mut measure = |detail: Option<u32>, scene: &Scene, records: &mut Vec<ScaleRecord>| {
         let gpu_scene = GpuScene::new(&gpu.device, &gpu.queue, scene)?;
         for (method, k) in METHODS {
+            progress.start(&format!(
+                "{} at {} triangles, {} k {k}",
+                scene.kind.name(),
+                scene.triangle_count(),
+                method.name()
+            ));
             records.push(measure_one(
                 &gpu,
                 &mut renderer,
@@ -103,6 +113,7 @@ pub fn run(
                 k,
                 &sw,
             )?);
+            progress.finish_one();
         }
         Ok::<(), String>(())
     };
@@ -121,6 +132,8 @@ pub fn run(
             measure(Some(detail), &scene, &mut records)?;
         }
     }
+    progress.finish();
+    super::finish_device(&gpu, &mut renderer)?;
     super::report::write_json(&out.join("scale.json"), &records)?;
     let section = report(
         &records,

@@ -18,7 +18,7 @@
 //! checking the document first (`scene::gltf_check`); in the browser a panic cannot be caught
 //! (wasm aborts), so that check is what stands between a hostile file and the page. The frame itself is [`crate::app::App`]'s, the same as natively.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use wasm_bindgen::prelude::*;
 
@@ -77,7 +77,7 @@ struct WebApp {
     last_hash: String,
     last_fragment: String,
     frames: u64,
-    problems: Arc<Mutex<Vec<String>>>,
+    problems: crate::render::device_errors::DeviceErrors,
     /// The subdivision of the teaching window's canonical view.
     teach_selected: usize,
 }
@@ -172,9 +172,7 @@ impl WebApp {
     /// The messages, dropped files and the control panel, and what its changes rebuild.
     fn controls(&mut self, ui: &mut egui::Ui, rs: &egui_wgpu::RenderState) {
         let mut messages = self.url_messages.clone();
-        if let Ok(p) = self.problems.lock() {
-            messages.extend(p.iter().cloned());
-        }
+        messages.extend(self.problems.lines());
         messages.extend(self.app.frame_messages.iter().cloned());
         self.app.figures.messages = messages;
         // glTF models dropped on the page or picked with the page's file input.
@@ -194,6 +192,9 @@ impl WebApp {
                     .inner
             })
             .inner;
+        if changes.open_model {
+            page::open_model_picker();
+        }
         self.app.sync_scene(&rs.device, changes.scene);
         if changes.reset_camera {
             self.app.reset_camera();
@@ -225,6 +226,10 @@ impl WebApp {
                 egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
                 egui::Color32::WHITE,
             );
+            // The error view's colour scale, as the headless render burns it in.
+            if self.app.settings.render.view == crate::render::ViewMode::Error {
+                ui::error_legend(ui.painter(), rect);
+            }
         }
     }
 
@@ -265,7 +270,7 @@ impl WebApp {
             self.last_hash = location_hash();
             self.last_fragment = fragment;
         }
-        let errors = self.problems.lock().map(|p| p.len()).unwrap_or(0);
+        let errors = self.problems.len();
         let frames = self.frames;
         let messages = self.app.figures.messages.len();
         let attributes = self.app.status_attributes();

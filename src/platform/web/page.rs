@@ -1,7 +1,7 @@
 //! The page around the canvas: its `#status` element, the URL fragment, and the device's
 //! errors gathered for the panel.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 use wasm_bindgen::JsValue;
 
@@ -31,25 +31,24 @@ pub fn replace_fragment(fragment: &str) {
 
 /// The device's uncaptured errors and its loss, one line each as they happen (also on the
 /// console), for the panel.
-pub fn watch_device(device: &wgpu::Device) -> Arc<Mutex<Vec<String>>> {
-    let problems: Arc<Mutex<Vec<String>>> = Arc::default();
-    let p = problems.clone();
-    device.on_uncaptured_error(Arc::new(move |e| {
-        web_sys::console::error_1(&format!("wgpu error: {e}").into());
-        if let Ok(mut v) = p.lock() {
-            v.push(format!("GPU error: {e}"));
-        }
-    }));
-    let p = problems.clone();
-    device.set_device_lost_callback(move |reason, msg| {
-        web_sys::console::error_1(&format!("GPU device lost ({reason:?}): {msg}").into());
-        if let Ok(mut v) = p.lock() {
-            v.push(format!(
-                "The GPU device was lost ({reason:?}): {msg}. Reload the page."
-            ));
-        }
-    });
-    problems
+pub fn watch_device(device: &wgpu::Device) -> crate::render::device_errors::DeviceErrors {
+    crate::render::device_errors::DeviceErrors::watch(device, |line| {
+        web_sys::console::error_1(&line.into());
+    })
+}
+
+/// Opens the page's file picker (`#gltf-file`; `web/main.js` reads the file picked). Called in
+/// the frame after the panel's button was clicked, which is within the click's transient user
+/// activation, as browsers require of a file picker.
+pub fn open_model_picker() {
+    use wasm_bindgen::JsCast;
+    if let Some(input) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id("gltf-file"))
+        .and_then(|e| e.dyn_into::<web_sys::HtmlElement>().ok())
+    {
+        input.click();
+    }
 }
 
 /// Models the page handed over ([`super::load_model`]) and not loaded yet.
