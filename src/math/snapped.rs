@@ -78,20 +78,59 @@ pub(crate) fn snapped_maps(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
 mod tests {
     use super::*;
 
+    /// The largest distance from the point at view depth `z` on the axis to the slab's corners.
+    fn reach(cam: &Camera, z0: f64, z1: f64, z: f64) -> f64 {
+        let c = cam.position + cam.forward * z;
+        cam.corners_at(z0)
+            .into_iter()
+            .chain(cam.corners_at(z1))
+            .map(|p| (p - c).length())
+            .fold(0.0, f64::max)
+    }
+
+    /// The smallest sphere around the slab's corners, found by a second method: the corners
+    /// are symmetric about the view axis, so the smallest enclosing sphere (unique) is centred
+    /// on it, and its radius is the minimum over the axis of `reach`, a convex function of
+    /// the depth: golden-section search, independent of the closed form.
+    fn smallest_sphere(cam: &Camera, z0: f64, z1: f64) -> (f64, f64) {
+        let (mut a, mut b) = (z0 - (z1 - z0), z1 + (z1 - z0));
+        let g = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..200 {
+            let (c, d) = (b - g * (b - a), a + g * (b - a));
+            if reach(cam, z0, z1, c) < reach(cam, z0, z1, d) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        let z = 0.5 * (a + b);
+        (z, reach(cam, z0, z1, z))
+    }
+
     #[test]
-    fn the_slab_sphere_holds_every_corner_and_is_tight() {
-        let cam = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);
-        for (z0, z1) in [(0.1, 100.0), (1.0, 2.0), (5.0, 5.5)] {
-            let (zc, r) = slab_sphere(&cam, z0, z1);
-            let c = cam.position + cam.forward * zc;
-            let far = cam
-                .corners_at(z0)
-                .into_iter()
-                .chain(cam.corners_at(z1))
-                .map(|p| (p - c).length())
-                .fold(0.0, f64::max);
-            assert!(far <= r * (1.0 + 1e-12), "{far} > {r}");
-            assert!(far >= r * (1.0 - 1e-9), "sphere not tight: {far} < {r}");
+    fn the_slab_sphere_is_the_smallest_around_the_slab() {
+        let wide = Camera {
+            fov_y: 2.5,
+            ..Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y)
+        };
+        for cam in [Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y), wide] {
+            // Deep slabs (centre clamped to the far plane), shallow ones (centre inside).
+            for (z0, z1) in [(0.1, 100.0), (1.0, 2.0), (5.0, 5.5), (1.0, 1.0001)] {
+                let (zc, r) = slab_sphere(&cam, z0, z1);
+                let (z_min, r_min) = smallest_sphere(&cam, z0, z1);
+                assert!(
+                    reach(&cam, z0, z1, zc) <= r * (1.0 + 1e-12),
+                    "({z0}, {z1}): a corner is outside"
+                );
+                assert!(
+                    (r - r_min).abs() <= 1e-9 * r_min,
+                    "({z0}, {z1}): radius {r} against the smallest {r_min}"
+                );
+                assert!(
+                    (zc - z_min).abs() <= 1e-6 * z1,
+                    "({z0}, {z1}): centre {zc} against {z_min}"
+                );
+            }
         }
     }
 }

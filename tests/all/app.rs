@@ -43,7 +43,11 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     assert_eq!(attr("data-measured-m").parse::<f64>().ok(), Some(max));
     assert_eq!(attr("data-method"), "ssm");
     assert_eq!(attr("data-fit"), "visible", "the second frame is fitted");
-    assert_eq!(attr("data-flips"), "none", "no shimmer while still");
+    assert_eq!(
+        attr("data-flips"),
+        "none",
+        "no shimmer figure while it is off"
+    );
     assert_eq!(
         attr("data-subdivisions"),
         app.figures.subdivisions.to_string()
@@ -52,6 +56,26 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     let (native, webgl) = (app.degraded(false), app.degraded(true));
     assert_eq!(webgl.len(), native.len() + 1, "{webgl:?}");
     assert!(webgl.last().is_some_and(|l| l.contains("WebGL2")));
+
+    // With the live shimmer measure on and the camera still: zero flips, a figure, not none.
+    app.settings.render.shimmer = true;
+    for _ in 0..3 {
+        app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
+            .expect("a still frame");
+    }
+    let attrs = app.status_attributes();
+    let flips = attrs
+        .iter()
+        .find(|(n, _)| *n == "data-flips")
+        .map(|(_, v)| v.clone())
+        .unwrap_or_default();
+    assert_eq!(
+        flips.parse::<f64>().ok(),
+        Some(0.0),
+        "no shimmer while still: {flips}"
+    );
+    let (_, seen) = app.figures.shimmer.expect("live shimmer");
+    assert!(seen > 1000, "the still frames saw {seen} pixels");
 
     // A stable plan on a playing path: the live shimmer figure and the rebuild count.
     app.settings.method.stable = true;

@@ -2,8 +2,9 @@
 
 use std::process::Command;
 
-/// Runs `ssm bench ARGS --out OUT`; false when it skipped for want of a GPU adapter.
-fn bench(args: &[&str], out: &std::path::Path, test: &str) -> bool {
+/// Runs `ssm bench ARGS --out OUT`; its stderr, or `None` when it skipped for want of a GPU
+/// adapter.
+fn bench_stderr(args: &[&str], out: &std::path::Path, test: &str) -> Option<String> {
     let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
         .arg("bench")
         .args(args)
@@ -14,20 +15,44 @@ fn bench(args: &[&str], out: &std::path::Path, test: &str) -> bool {
     let stderr = String::from_utf8_lossy(&run.stderr);
     if !run.status.success() && stderr.contains("no GPU adapter") {
         crate::common::skip(test, &stderr);
-        return false;
+        return None;
     }
     assert!(run.status.success(), "{stderr}");
-    true
+    Some(stderr.into_owned())
+}
+
+/// Progress where stderr is not a terminal (here a pipe, as in a CI log): plain lines with
+/// the counts, the elapsed time and the time left, the first at the start and the last at the
+/// end; nothing with `--quiet`.
+fn progress_lines(stderr: &str, task: &str, total: usize) {
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with(&format!("{task}: ")))
+        .collect();
+    assert!(lines.len() >= 2, "progress lines: {stderr}");
+    assert!(
+        lines[0].starts_with(&format!("{task}: 0/{total} (0%), ")),
+        "{}",
+        lines[0]
+    );
+    assert!(lines[0].contains("time left unknown yet"), "{}", lines[0]);
+    let last = lines[lines.len() - 1];
+    assert!(
+        last.starts_with(&format!("{task}: {total}/{total} (100%), ")) && last.ends_with(": done"),
+        "{last}"
+    );
+    assert!(last.contains(" elapsed, about "), "{last}");
 }
 
 #[test]
 fn quick_bench_writes_json_markdown_and_plots() {
     let out = std::env::temp_dir().join(format!("ssm-bench-test-{}", std::process::id()));
-    if !bench(&["--quick"], &out, "quick_bench") {
+    let Some(stderr) = bench_stderr(&["--quick"], &out, "quick_bench") else {
         return;
-    }
+    };
     let json = std::fs::read_to_string(out.join("bench.json")).expect("bench.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
+    progress_lines(&stderr, "bench", records.len());
     assert!(records.len() >= 30, "{} records", records.len());
     for f in [
         "scene",
@@ -54,6 +79,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
         "lambda",
         "tsm_focus",
         "misclassified",
+        "shadowed",
         "uncovered",
         "shadow_ms",
         "main_ms",
@@ -66,6 +92,13 @@ fn quick_bench_writes_json_markdown_and_plots() {
             records.iter().all(|r| r.get(f).is_some()),
             "field {f} missing"
         );
+        // Null only where a method has no such parameter (checked below for k and xi); every
+        // figure is a number on lavapipe (which has timestamps).
+        if !["k", "xi", "lambda", "tsm_focus"].contains(&f) {
+            for r in &records {
+                assert!(!r[f].is_null(), "{f} is null: {r}");
+            }
+        }
     }
     for r in &records {
         let max = r["max_m"].as_f64().expect("max_m");
@@ -75,8 +108,15 @@ fn quick_bench_writes_json_markdown_and_plots() {
         assert!(p95 <= max * 1.04, "{r}");
         // The prediction bounds the frustum; the measurement sees only some of it.
         assert!(max <= predicted * 1.10, "measured above predicted: {r}");
+        // Against the ray-cast truth: a renderer that drew no shadows would misclassify every
+        // shadowed pixel (`shadowed`); each method gets most of them right.
         let mis = r["misclassified"].as_f64().expect("misclassified");
-        assert!((0.0..0.5).contains(&mis), "{r}");
+        let shadowed = r["shadowed"].as_f64().expect("shadowed");
+        assert!(shadowed > 0.02, "the scenes have shadows: {r}");
+        assert!(
+            mis < 0.3 * shadowed,
+            "misclassified {mis} of {shadowed} in shadow: {r}"
+        );
         // Every drawn pixel's ray-cast surface point is one the plan shadows.
         assert_eq!(r["uncovered"].as_f64(), Some(0.0), "{r}");
         // The largest extent is never below the per-axis width (same pixels, f32 rounding).
@@ -166,8 +206,30 @@ fn quick_bench_writes_json_markdown_and_plots() {
             .expect(png)
             .to_rgba8();
         assert!(img.width() >= 600);
+        plot_has_every_method(png, &img);
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Each method's points are drawn: its colour (the plots' palette, `src/platform/bench/plots.rs`,
+/// in `Method::ALL` order) covers more pixels than its legend marker alone (a disc of radius 4,
+/// about 50 pixels): more than 100 pixels, twice the marker.
+fn plot_has_every_method(name: &str, img: &image::RgbaImage) {
+    let palette = [
+        ("uniform", [220, 60, 50]),
+        ("lispsm", [50, 120, 220]),
+        ("tsm", [60, 170, 70]),
+        ("cascades", [230, 160, 30]),
+        ("ssm", [150, 80, 200]),
+    ];
+    for (method, rgb) in palette {
+        let n = img.pixels().filter(|p| p.0[..3] == rgb).count();
+        eprintln!("{name}: {method} {n} pixels");
+        assert!(
+            n > 100,
+            "{name}: {method}'s points are not drawn ({n} pixels)"
+        );
+    }
 }
 
 /// Every "ranked by max m" table of bench.md lists its cell's records of bench.json, in order
@@ -279,11 +341,12 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
 #[test]
 fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let out = std::env::temp_dir().join(format!("ssm-motion-test-{}", std::process::id()));
-    if !bench(&["--motion", "--quick"], &out, "quick_motion_bench") {
+    let Some(stderr) = bench_stderr(&["--motion", "--quick"], &out, "quick_motion_bench") else {
         return;
-    }
+    };
     let json = std::fs::read_to_string(out.join("motion.json")).expect("motion.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
+    progress_lines(&stderr, "bench --motion", records.len());
     // Two scenes, a camera and a light path, five methods, each stable or not.
     assert_eq!(records.len(), 2 * 2 * 5 * 2, "{} records", records.len());
     for f in [
@@ -347,11 +410,22 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
 #[test]
 fn quick_scale_bench_writes_scale_json_its_section_and_plot() {
     let out = std::env::temp_dir().join(format!("ssm-scale-test-{}", std::process::id()));
-    if !bench(&["--scale", "--quick"], &out, "quick_scale_bench") {
+    let Some(stderr) = bench_stderr(&["--scale", "--quick"], &out, "quick_scale_bench") else {
         return;
-    }
+    };
     let json = std::fs::read_to_string(out.join("scale.json")).expect("scale.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
+    progress_lines(&stderr, "bench --scale", records.len());
+    // --quiet: no progress at all.
+    let quiet = out.join("quiet");
+    let err = bench_stderr(
+        &["--scale", "--quick", "--quiet"],
+        &quiet,
+        "quick_scale_bench",
+    )
+    .expect("ran before");
+    assert!(!err.contains("bench --scale: "), "{err}");
+    let _ = std::fs::remove_dir_all(&quiet);
     // Statue at three sizes, four methods.
     assert_eq!(records.len(), 3 * 4, "{} records", records.len());
     for f in [

@@ -268,13 +268,6 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         raw <= 9_000_000,
         "the wasm module is {raw} bytes (budget 9 MB)"
     );
-    if let Ok(out) = Command::new("gzip").args(["-9", "-c"]).arg(&wasm).output() {
-        let gz = out.stdout.len();
-        assert!(
-            gz <= 3_000_000,
-            "the wasm module is {gz} bytes gzipped (budget 3 MB)"
-        );
-    }
     let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
     // Sent compressed to a browser that accepts it, within the gzip budget.
     let (code, fields, body) = http_get_with(
@@ -289,10 +282,21 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             .any(|(k, v)| k == "content-encoding" && v == "gzip"),
         "the module is not sent gzipped: {fields:?}"
     );
+    // The gzip budget, on what is sent: the bundle's copy compressed at level 9 (flate2's
+    // best, as `gzip -9`), which must inflate to exactly the module (an empty or broken copy
+    // fails here instead of passing the budget).
     assert!(
         body.len() <= 3_000_000 && (body.len() as u64) < raw / 2,
-        "{} bytes sent",
+        "the wasm module is {} bytes gzipped (budget 3 MB)",
         body.len()
+    );
+    let mut inflated = Vec::new();
+    flate2::read::GzDecoder::new(&body[..])
+        .read_to_end(&mut inflated)
+        .expect("the gzipped module inflates");
+    assert!(
+        inflated == std::fs::read(&wasm).expect("wasm"),
+        "the gzipped copy is not the module"
     );
     eprintln!("wasm: {raw} bytes, {} sent gzipped", body.len());
     let out = root().join("target/browser-artifacts");

@@ -468,3 +468,59 @@ fn the_renderer_refuses_an_atlas_larger_than_the_device_allows() {
     assert!(err.contains("larger than this device allows"), "{err}");
     assert_eq!(err.lines().count(), 1);
 }
+
+/// The GPU's m against a closed form that shares nothing with the plan's prediction: a
+/// uniform (orthographic) map with the light along the view direction, fitted to the whole
+/// frustum, covers the far plane's rectangle, `2 far tan(fov_x / 2)` wide, with `N` texels:
+/// a texel is `2 far tan(fov_x / 2) / N` across in the light plane, which a wall facing the
+/// light at depth `d` receives unchanged. A pixel's beam there is `2 d tan(fov_x / 2) / W`
+/// across (a plane parallel to the image is seen undistorted, so every pixel's beam is that
+/// wide, up to the beam's tilt, under 0.4% at this field of view). So
+/// `m = (far / d) W / N` everywhere on the wall, and the measured max and mean must agree
+/// with it to 1%.
+#[test]
+fn measured_m_of_an_orthographic_map_over_a_wall_is_the_closed_form() {
+    let Some(gpu) = gpu_or_skip("measured_m_of_an_orthographic_map_is_the_closed_form") else {
+        return;
+    };
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, W, H);
+    let mut cam = camera();
+    cam.fov_y = 10f64.to_radians();
+    let light = Light {
+        direction: cam.forward,
+    };
+    let rs = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    for (atlas, d) in [(1024u32, 50.0), (512, 50.0), (1024, 10.0)] {
+        let settings = MethodSettings {
+            method: Method::Uniform,
+            atlas_size: atlas,
+            gutter: 0,
+            adaptive: false,
+            ..Default::default()
+        };
+        let plan = build_plan(&cam, &light, None, &settings).expect("plan");
+        let gs = GpuScene::new(&gpu.device, &gpu.queue, &wall(d)).expect("scene fits");
+        let f = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
+        let e = f.error.expect("error statistics");
+        assert!(e.pixels as f64 > 0.95 * f64::from(W * H), "{}", e.pixels);
+        let expected = (cam.far / d) * f64::from(W) / f64::from(atlas);
+        for (what, m) in [("max", e.max_m), ("mean", e.mean_m)] {
+            let rel = (m - expected).abs() / expected;
+            eprintln!("atlas {atlas}, wall at {d}: {what} m {m:.5}, closed form {expected:.5}");
+            assert!(
+                rel <= 0.01,
+                "atlas {atlas}, wall at {d}: {what} m {m:.5} against the closed form \
+                 {expected:.5} ({:.2}% off)",
+                100.0 * rel
+            );
+        }
+    }
+}

@@ -59,6 +59,36 @@ fn a_glb_box_with_a_transform_loads_with_ground_camera_and_objects() {
     assert_eq!(cam.validate(), Ok(()));
     let seen = ssm::math::geom::receiver_points(&cam, cam.near, cam.far, Some(&cube_box));
     assert!(!seen.is_empty(), "the camera does not see the model");
+    // Whole: every corner of the model's box is in front of the camera, within near and far,
+    // and inside the field of view (its view-space x and y within depth times the tangents).
+    let (up, right) = (cam.up.normalize(), cam.right());
+    for i in 0..8 {
+        let c = DVec3::new(
+            if i & 1 == 0 {
+                cube_box.min.x
+            } else {
+                cube_box.max.x
+            },
+            if i & 2 == 0 {
+                cube_box.min.y
+            } else {
+                cube_box.max.y
+            },
+            if i & 4 == 0 {
+                cube_box.min.z
+            } else {
+                cube_box.max.z
+            },
+        );
+        let z = cam.view_depth(c);
+        let d = c - cam.position;
+        let (x, y) = (d.dot(right) / z, d.dot(up) / z);
+        assert!(z > cam.near && z < cam.far, "corner {c}: depth {z}");
+        assert!(
+            x.abs() <= cam.tan_half_fov_x() && y.abs() <= cam.tan_half_fov_y(),
+            "corner {c} outside the view ({x}, {y})"
+        );
+    }
     assert!(s.path.keys.len() >= 4);
 }
 
@@ -487,10 +517,22 @@ fn no_corruption_of_a_good_file_panics() {
                 b[i] = next() as u8;
             }
         }
-        if let Ok(s) = load(&b, BufferSource::None) {
-            // Whatever loads is a valid scene.
-            s.validate().expect("valid");
-            loaded += 1;
+        match load(&b, BufferSource::None) {
+            Ok(s) => {
+                // Whatever loads is a valid scene.
+                s.validate().expect("valid");
+                loaded += 1;
+            }
+            Err(e) => {
+                // `load` turns a panic inside the gltf crate into an `Err`
+                // (`gltf_check::guarded`): such an error means the checks before it missed
+                // something, so it must never be one of them. Every refusal is one line.
+                assert!(
+                    !e.contains("the glTF reader failed on this file"),
+                    "round {round}: a panic was caught: {e}"
+                );
+                assert_eq!(e.lines().count(), 1, "round {round}: {e}");
+            }
         }
     }
     // Flipping a byte of the vertex data usually still loads; of the JSON, usually not.
@@ -510,7 +552,8 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
     );
     let target = Target::new(&gpu.device, w, h);
     // A model of any scale is framed with near, far and biases that fit it: a 1 cm box, a
-    // 1 m one and a 10 km one cast the same shadow.
+    // 1 m one and a 10 km one cast the same shadow (the same pixels, but for its edges).
+    let mut masks: Vec<Vec<bool>> = Vec::new();
     for scale in [0.01, 1.0, 10_000.0] {
         let s = load(
             &cube_glb(json!({"mesh": 0, "scale": [scale, scale, scale]})),
@@ -535,12 +578,13 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
         };
         let off =
             render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &off).expect("frame");
-        let differ = on
+        let mask: Vec<bool> = on
             .image
             .pixels()
             .zip(off.image.pixels())
-            .filter(|(a, b)| shadow_differs(a, b))
-            .count();
+            .map(|(a, b)| shadow_differs(a, b))
+            .collect();
+        let differ = mask.iter().filter(|&&d| d).count();
         let frac = differ as f64 / f64::from(w * h);
         assert!(
             frac > 0.01,
@@ -549,6 +593,20 @@ fn a_loaded_box_renders_with_its_shadow_on_the_ground() {
         assert!(
             frac < 0.5,
             "scale {scale}: the shadow covers {frac} of the image"
+        );
+        masks.push(mask);
+    }
+    let area = masks[1].iter().filter(|&&d| d).count();
+    for (i, scale) in [(0, 0.01), (2, 10_000.0)] {
+        let apart = masks[i]
+            .iter()
+            .zip(&masks[1])
+            .filter(|(a, b)| a != b)
+            .count();
+        eprintln!("scale {scale}: {apart} shadow pixels differ from the 1 m box's {area}");
+        assert!(
+            (apart as f64) < 0.05 * area as f64,
+            "scale {scale}: {apart} shadow pixels differ from the 1 m box's {area}"
         );
     }
 }

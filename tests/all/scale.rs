@@ -114,12 +114,17 @@ fn scene_memory_is_linear_in_its_size_and_a_scene_too_large_is_refused() {
         max_buffer_size: 1 << 16,
         ..wgpu::Limits::downlevel_defaults()
     });
-    if let Some(small) = small {
-        let scene = Scene::build(SceneKind::Statue, 0);
-        let err = GpuScene::new(&small.device, &small.queue, &scene)
-            .err()
-            .expect("a scene over the buffer limit is refused");
-        assert_eq!(err.lines().count(), 1, "{err}");
-        assert!(err.contains("lower the detail"), "{err}");
-    }
+    let Some(small) = small else {
+        crate::common::skip(
+            "a_scene_too_large_is_refused",
+            "a device with lowered limits did not open",
+        );
+        return;
+    };
+    let scene = Scene::build(SceneKind::Statue, 0);
+    let err = GpuScene::new(&small.device, &small.queue, &scene)
+        .err()
+        .expect("a scene over the buffer limit is refused");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("lower the detail"), "{err}");
 }

@@ -519,6 +519,7 @@ fn render_command_writes_a_png_and_reports_the_frame() {
     assert!(v["overdraw"].as_f64().expect("overdraw") >= 1.0);
     let img = image::open(&out).expect("png written").to_rgba8();
     assert_eq!(img.dimensions(), (160, 120));
+    assert_drawn(&img, "the frame", 20);
     // Bad input: a clear one-line error, no panic.
     // A teaching page, headless: a PNG, and the report names the page.
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
@@ -538,6 +539,7 @@ fn render_command_writes_a_png_and_reports_the_frame() {
     assert_eq!(v["view"], "curves");
     let img = image::open(&out).expect("png written").to_rgba8();
     assert_eq!(img.dimensions(), (200, 150));
+    assert_drawn(&img, "the curves page", 4);
     // The observer view too.
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
         .args([
@@ -554,6 +556,8 @@ fn render_command_writes_a_png_and_reports_the_frame() {
     );
     let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON report");
     assert_eq!(v["view"], "observer");
+    let img = image::open(&out).expect("png written").to_rgba8();
+    assert_drawn(&img, "the observer view", 20);
     for bad in [
         &["--scene", "nope"][..],
         &["--view", "x"],
@@ -748,4 +752,157 @@ fn no_adapter_is_one_line_naming_the_driver_package() {
     );
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists());
+}
+
+/// `img` is a picture, not a blank: over 5% of its pixels differ from the first, in more than
+/// `colours` colours (to 4 bits a channel).
+fn assert_drawn(img: &RgbaImage, what: &str, colours: usize) {
+    let first = *img.get_pixel(0, 0);
+    let other = img.pixels().filter(|p| **p != first).count();
+    assert!(
+        other * 20 > (img.width() * img.height()) as usize,
+        "{what} is (nearly) one colour"
+    );
+    let mut v: Vec<[u8; 3]> = img
+        .pixels()
+        .map(|p| [p[0] >> 4, p[1] >> 4, p[2] >> 4])
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    assert!(v.len() > colours, "{what} has {} colours", v.len());
+}
+
+/// sRGB byte to linear.
+fn linear(c: u8) -> f64 {
+    let c = f64::from(c) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// No subdivision can vanish from the pictures, whatever the pixel budget of the references
+/// lets through: in the subdivisions view every subdivision the GPU selects for at least 30
+/// pixels (the measurement's per-pixel subdivision) shows there in its own tint, and in the
+/// atlas view every rectangle shows depths.
+///
+/// The tint is read without the shader's formulas for the rest of the shading: the view mixes
+/// the albedo with the tint (0.6) before lighting, so with the final picture `F` of the same
+/// plan, `S - 0.4 F = 0.6 lit tint` in linear colour: its direction is the tint's. A pixel
+/// counts for subdivision `i` where the nearest palette direction is `i`'s (or of an entry of
+/// the same hue: the palette repeats darker after 8). The atlas view draws a rectangle's
+/// depths in greys and texels no caster reached in blue-grey; on the boxes' ground every
+/// rectangle has casters, so each must show greys.
+#[test]
+fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
+    let Some(gpu) = gpu_or_skip("every_subdivision_shows") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let mut app = crate::common::app(&gpu, AppSettings::default());
+    let hues: Vec<DVec3> = (0..8)
+        .map(|i| {
+            let c = ssm::render::gpu::palette(i);
+            DVec3::new(c[0].into(), c[1].into(), c[2].into()).normalize()
+        })
+        .collect();
+    for angle in [5.0, 45.0, 90.0] {
+        let case = Case {
+            name: format!("boxes_ssm_subdivisions_{angle}"),
+            kind: SceneKind::Boxes,
+            method: Method::Ssm,
+            view: ViewMode::Subdivisions,
+            angle: Some(angle),
+        };
+        app.settings.scene = case.kind;
+        app.sync_scene(&gpu.device, false);
+        app.settings = case_settings(&case, &app.scene);
+        app.settings.render.depth_range = false;
+        app.settings.render.measure = true;
+        app.reset_camera();
+        let frame = |app: &mut ssm::app::App, view: ViewMode| {
+            app.settings.render.view = view;
+            let plan = app
+                .frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+                .expect("a frame");
+            (plan, target.read(&gpu).expect("read back"))
+        };
+        let (plan, tinted) = frame(&mut app, ViewMode::Subdivisions);
+        let (_, _, px) = ssm::platform::headless::read_measure_image(&gpu, &app.renderer)
+            .expect("the measurement");
+        let (plan_f, plain) = frame(&mut app, ViewMode::Final);
+        let rects =
+            |p: &ssm::math::ShadowPlan| p.subdivisions.iter().map(|s| s.rect).collect::<Vec<_>>();
+        assert_eq!(rects(&plan), rects(&plan_f), "{angle}: the same plan");
+        let n = plan.subdivisions.len();
+        assert!(n >= 2, "{angle}: {n} subdivisions");
+        let (mut pixels, mut matched) = (vec![0usize; n], vec![0usize; n]);
+        for (k, p) in px.iter().enumerate() {
+            let i = p.subdivision as usize;
+            if !p.drawn || i >= n {
+                continue;
+            }
+            let (x, y) = (k as u32 % WIDTH, k as u32 / WIDTH);
+            let (s, f) = (tinted.get_pixel(x, y), plain.get_pixel(x, y));
+            let v = DVec3::new(
+                linear(s[0]) - 0.4 * linear(f[0]),
+                linear(s[1]) - 0.4 * linear(f[1]),
+                linear(s[2]) - 0.4 * linear(f[2]),
+            );
+            pixels[i] += 1;
+            let Some(v) = v.try_normalize() else {
+                continue;
+            };
+            let nearest = (0..8)
+                .max_by(|&a, &b| v.dot(hues[a]).total_cmp(&v.dot(hues[b])))
+                .unwrap_or(0);
+            matched[i] += usize::from(nearest == i % 8);
+        }
+        for i in 0..n {
+            if pixels[i] < 30 {
+                continue;
+            }
+            let share = matched[i] as f64 / pixels[i] as f64;
+            assert!(
+                share > 0.6,
+                "{angle}: subdivision {i} ({} pixels) shows its tint on {:.0}% of them",
+                pixels[i],
+                100.0 * share
+            );
+        }
+        assert!(
+            pixels.iter().filter(|&&c| c >= 30).count() >= 2,
+            "{angle}: {pixels:?}"
+        );
+        // The atlas view: each rectangle, letterboxed into the square of side min(W, H),
+        // shows depth greys inside its outline.
+        let (_, atlas) = frame(&mut app, ViewMode::Atlas);
+        let side = f64::from(WIDTH.min(HEIGHT));
+        let origin = (
+            0.5 * (f64::from(WIDTH) - side),
+            0.5 * (f64::from(HEIGHT) - side),
+        );
+        let size = f64::from(plan.atlas_size);
+        for (i, s) in plan.subdivisions.iter().enumerate() {
+            let r = s.rect;
+            let to = |t: u32, o: f64| o + f64::from(t) / size * side;
+            let (x0, x1) = (to(r.x, origin.0) + 3.0, to(r.x + r.w, origin.0) - 3.0);
+            let (y0, y1) = (to(r.y, origin.1) + 3.0, to(r.y + r.h, origin.1) - 3.0);
+            if x1 - x0 < 2.0 || y1 - y0 < 2.0 {
+                continue; // too thin to look inside at this size
+            }
+            let greys = (y0.ceil() as u32..y1 as u32)
+                .flat_map(|y| (x0.ceil() as u32..x1 as u32).map(move |x| (x, y)))
+                .filter(|&(x, y)| {
+                    let p = atlas.get_pixel(x, y);
+                    p[0] == p[1] && p[1] == p[2]
+                })
+                .count();
+            assert!(
+                greys > 0,
+                "{angle}: rectangle {i} {r:?} shows no depths in the atlas view"
+            );
+        }
+    }
 }

@@ -111,6 +111,12 @@ fn frame_and_subdivision_structs_match_rust() {
         ("group", offset_of!(SubdivisionUniform, group)),
         ("depth", offset_of!(SubdivisionUniform, depth)),
     ];
+    // As many members on both sides: a zip alone would pass one the other side lacks.
+    assert_eq!(
+        members.len(),
+        rust.len(),
+        "Subdivision members: {members:?}"
+    );
     for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
         assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "Subdivision member");
     }

@@ -89,6 +89,13 @@ fn a_still_camera_flips_nothing() {
         return;
     };
     assert!(r.probes.len() > 5000, "{} probes", r.probes.len());
+    // Some probes are shadowed and some lit (by ray casting), so a flip could be seen.
+    let lit = r.probes.iter().filter(|p| p.lit).count();
+    let shadowed = r.probes.len() - lit;
+    assert!(
+        lit >= 100 && shadowed >= 100,
+        "{lit} lit, {shadowed} shadowed"
+    );
     r.attach();
     for method in [Method::Uniform, Method::Ssm] {
         let plan = r.plan(method);
@@ -104,8 +111,11 @@ fn a_still_camera_flips_nothing() {
             assert_eq!(c.flips, 0, "{method:?}: {c:?}");
             assert_eq!(c.pcf_delta_sum, 0.0, "{method:?}: {c:?}");
         }
-        // Some probes are shadowed and some lit, so a flip could be seen.
-        assert!(first.seen > 0);
+        // And the GPU saw them: most probes are seen in the first frame.
+        assert!(
+            first.seen as usize > r.probes.len() * 9 / 10,
+            "{method:?}: {first:?}"
+        );
     }
 }
 

@@ -116,8 +116,10 @@ fn held_plans_cover_every_receiver_and_hold_while_the_camera_moves_slowly() {
                 {
                     held += 1;
                 }
-                // The reported prediction is the held plan's for this camera: never below
-                // what a fresh plan predicts by more than rounding.
+                // What holding costs is bounded: the held plan's prediction for this camera
+                // is at most 1.6x a fresh plan's. (Not bounded below by it: a stable plan is
+                // built otherwise, and the first one on the city path predicts 6.22 where
+                // the fresh plan predicts 6.90.)
                 let fresh = ssm::math::build_plan(
                     &cam,
                     &light,

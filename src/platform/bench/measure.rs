@@ -18,6 +18,9 @@ pub struct GroundTruth {
     /// Fraction of the lit-facing pixels whose shadow-map visibility (< 0.5 = shadowed)
     /// differs from exact ray casting.
     pub misclassified: f64,
+    /// Fraction of the same lit-facing pixels that exact ray casting finds in shadow: what a
+    /// renderer without shadows would misclassify (the scale `misclassified` is read on).
+    pub shadowed: f64,
     /// Fraction of the drawn pixels whose ray-cast surface point the plan does not shadow
     /// correctly ([`crate::math::ShadowPlan::check_point`]: no subdivision, two, or outside
     /// its rectangle or depth range); 0 for a sound plan.
@@ -42,7 +45,7 @@ pub fn misclassified(
     scene_size: f64,
 ) -> Result<GroundTruth, String> {
     let (w, h, px) = read_measure_image(gpu, renderer)?;
-    let (mut wrong, mut total) = (0usize, 0usize);
+    let (mut wrong, mut total, mut dark) = (0usize, 0usize, 0usize);
     let (mut uncovered, mut hits) = (0usize, 0usize);
     let mut first_uncovered = None;
     for y in 0..h {
@@ -66,15 +69,15 @@ pub fn misclassified(
                 continue;
             }
             total += 1;
-            wrong += usize::from(
-                (s.visibility < 0.5)
-                    != rc.shadowed(hit.position, hit.normal, light.direction, scale),
-            );
+            let truth = rc.shadowed(hit.position, hit.normal, light.direction, scale);
+            dark += usize::from(truth);
+            wrong += usize::from((s.visibility < 0.5) != truth);
         }
     }
     let fraction = |n: usize, of: usize| if of == 0 { 0.0 } else { n as f64 / of as f64 };
     Ok(GroundTruth {
         misclassified: fraction(wrong, total),
+        shadowed: fraction(dark, total),
         uncovered: fraction(uncovered, hits),
         first_uncovered,
     })
@@ -179,6 +182,7 @@ pub(super) fn measure_one(
         kept_k: plan.choice.kept_k,
         uniform_fallback: plan.choice.uniform_fallback,
         misclassified: truth.misclassified,
+        shadowed: truth.shadowed,
         uncovered: truth.uncovered,
         shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
         main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),

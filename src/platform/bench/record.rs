@@ -63,6 +63,9 @@ pub struct Record {
     pub uniform_fallback: bool,
     /// Fraction of lit-facing pixels whose lit/shadowed class differs from ray casting.
     pub misclassified: f64,
+    /// Fraction of the same pixels in shadow by ray casting (what a renderer drawing no
+    /// shadows would misclassify).
+    pub shadowed: f64,
     /// Fraction of the drawn pixels whose surface point the plan does not cover
     /// ([`crate::math::ShadowPlan::check_point`]); 0 for a sound plan.
     pub uncovered: f64,

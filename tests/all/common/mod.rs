@@ -127,6 +127,17 @@ pub fn check_coverage(
     }
     for p in pts {
         check_point(plan, p, scale)?;
+        // Exactly once, counted over the regions themselves rather than through `select`
+        // (which gives a point in no region the nearest one): some region holds it, within
+        // rounding of its selection planes (check_point: at most one strictly inside).
+        let holding = plan
+            .subdivisions
+            .iter()
+            .filter(|s| ssm::math::output::selection_score(s, p) >= -1e-9 * scale)
+            .count();
+        if holding == 0 {
+            return Err(format!("{p} is in no subdivision's region"));
+        }
     }
     Ok(())
 }
