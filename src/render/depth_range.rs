@@ -5,7 +5,7 @@
 use super::readback::Readback;
 
 /// Side of the reduction's workgroup. Must match `cs_depth_range`'s `@workgroup_size` (checked
-/// by `tests/shaders.rs` through naga).
+/// by `tests/all/shaders.rs` through naga).
 pub const WORKGROUP: u32 = 8;
 
 /// The reduction and its readback.

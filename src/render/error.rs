@@ -19,7 +19,7 @@ pub const PER_DECADE: f64 = 64.0;
 /// log10 of the lower edge of bin 0. Must match `LOG_MIN`.
 pub const LOG_MIN: f64 = -4.0;
 /// Side of the reduction's workgroup. Must match `cs_error`'s `@workgroup_size`. These four
-/// are checked against the WGSL by `tests/shaders.rs` through naga.
+/// are checked against the WGSL by `tests/all/shaders.rs` through naga.
 pub const WORKGROUP: u32 = 16;
 
 /// Statistics of m over the visible pixels of one frame.

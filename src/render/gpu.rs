@@ -1,5 +1,5 @@
 //! Structs shared with WGSL, laid out for uniform buffers. Each must match `wgsl/common.wgsl`
-//! (or the pass's own file); `tests/shaders.rs` checks sizes and offsets against naga's layout.
+//! (or the pass's own file); `tests/all/shaders.rs` checks sizes and offsets against naga's layout.
 
 use bytemuck::{Pod, Zeroable};
 

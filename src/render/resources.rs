@@ -1,5 +1,5 @@
 //! Small constructors of GPU resources the passes share, and the count of the buffers and
-//! textures created (a frame in steady state creates none: tested in `tests/scale.rs`).
+//! textures created (a frame in steady state creates none: tested in `tests/all/scale.rs`).
 
 use std::cell::Cell;
 

@@ -33,7 +33,7 @@ use super::settings::Pcf;
 pub const SEEN_TOLERANCE: f32 = 0.02;
 
 /// Probes per workgroup of `cs_probe`, and the side of `cs_capture`'s workgroup: must match
-/// their `@workgroup_size` (checked by `tests/shaders.rs` through naga).
+/// their `@workgroup_size` (checked by `tests/all/shaders.rs` through naga).
 pub const PROBE_WORKGROUP: u32 = 64;
 /// See [`PROBE_WORKGROUP`].
 pub const CAPTURE_WORKGROUP: u32 = 8;

@@ -354,7 +354,7 @@ fn visible_depth_range_matches_ray_casting_and_tightens_the_plan() {
 
 #[test]
 fn no_default_is_measured_worse_than_the_uniform_map() {
-    // The property test in tests/fairness.rs holds for the predictions; here the measured max m
+    // The property test in tests/all/fairness.rs holds for the predictions; here the measured max m
     // on the GPU, for the default settings of each method, on the city street and the forest
     // trail at a few light-view angles (the visible pixels only; near and far fitted to the
     // visible depth range, as the bench and the app do).

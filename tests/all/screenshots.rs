@@ -3,7 +3,7 @@
 //!
 //! - A missing reference fails and prints the command that blesses it.
 //! - A failure writes `NAME.new.png` and `NAME.diff.png` next to the reference.
-//! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test screenshots`.
+//! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test all screenshots::`.
 //! - With `CI=true` a missing GPU adapter fails; elsewhere the tests skip loudly.
 
 use crate::common::gpu_or_skip;
@@ -49,7 +49,7 @@ fn compare(name: &str, image: &RgbaImage) -> Result<(), String> {
     let Ok(old) = image::open(&reference).map(|i| i.to_rgba8()) else {
         let _ = image.save(&new);
         return Err(format!(
-            "{name}: missing reference {} (new image at {}); bless it with: UPDATE_SNAPSHOTS=1 cargo test --test screenshots",
+            "{name}: missing reference {} (new image at {}); bless it with: UPDATE_SNAPSHOTS=1 cargo test --test all screenshots::",
             reference.display(),
             new.display()
         ));

@@ -1,4 +1,4 @@
-// Headless Chromium driver for the browser test (tests/browser.rs runs it).
+// Headless Chromium driver for the browser test (tests/all/browser.rs runs it).
 //
 //   node web/test/browser.mjs --url http://127.0.0.1:PORT/ --out DIR --mode webgpu|webgl
 //                             [--model FILE.glb --broken FILE]
