@@ -180,18 +180,11 @@ fn sweep_scene(
     );
     // The depth buffer does not depend on the shadow method: one range per camera.
     let visible = if sw.fit_visible {
-        let plan = build_plan(
-            &cam,
-            &scene.default_light(&cam),
-            Some(&scene.bounds),
-            &MethodSettings::default(),
-        )
-        .map_err(|e| e.to_string())?;
         let rs = RenderSettings {
             depth_range: true,
             ..Default::default()
         };
-        render_frame(gpu, renderer, target, &gpu_scene, &plan, &cam, &rs)?.visible_depth
+        default_frame((gpu, renderer, target), (scene, &gpu_scene), &cam, &rs)?.visible_depth
     } else {
         None
     };
@@ -232,6 +225,24 @@ fn sweep_scene(
     Ok(records)
 }
 
+/// One frame of `scene`'s default plan (the default method settings and the scene's light)
+/// seen from `cam`, drawn with `rs`.
+fn default_frame(
+    (gpu, renderer, target): (&Gpu, &mut Renderer, &Target),
+    (scene, gs): (&Scene, &GpuScene),
+    cam: &crate::math::Camera,
+    rs: &RenderSettings,
+) -> Result<super::headless::Frame, String> {
+    let plan = build_plan(
+        cam,
+        &scene.default_light(cam),
+        Some(&scene.bounds),
+        &MethodSettings::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    render_frame(gpu, renderer, target, gs, &plan, cam, rs)
+}
+
 /// The bench measures m on the GPU: one frame with the measurement on finds out whether this
 /// adapter can (llvmpipe's GL has compute shaders but refuses the float target). `Err`: one
 /// line naming what it refused.
@@ -246,18 +257,11 @@ pub(super) fn require_measurement(
     let cam = scene
         .camera
         .camera(f64::from(w) / f64::from(h), f64::from(h));
-    let plan = build_plan(
-        &cam,
-        &scene.default_light(&cam),
-        Some(&scene.bounds),
-        &MethodSettings::default(),
-    )
-    .map_err(|e| e.to_string())?;
     let rs = RenderSettings {
         measure: true,
         ..Default::default()
     };
-    render_frame(gpu, renderer, target, &gs, &plan, &cam, &rs)?;
+    default_frame((gpu, renderer, target), (&scene, &gs), &cam, &rs)?;
     if renderer.can_measure() {
         return Ok(());
     }
