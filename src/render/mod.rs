@@ -103,16 +103,8 @@ impl Renderer {
     pub const DEPTH_FORMAT: wgpu::TextureFormat = pipelines::DEPTH_FORMAT;
 
     /// The device features the renderer uses when the adapter has them.
-    /// Natively also the adapter's own texture format features: on GL without them a float
-    /// colour target (the measurement's `Rgba32Float`) is refused by WebGL2's downlevel
-    /// rules, though llvmpipe's GL renders to it.
     pub fn wanted_features() -> wgpu::Features {
-        let native = if cfg!(target_arch = "wasm32") {
-            wgpu::Features::empty()
-        } else {
-            wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES
-        };
-        wgpu::Features::TIMESTAMP_QUERY | native
+        wgpu::Features::TIMESTAMP_QUERY
     }
 
     /// The limits to ask of `adapter`: the defaults of its kind (WebGL2's downlevel ones on
