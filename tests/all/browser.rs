@@ -1,6 +1,7 @@
 //! The browser demo in a real browser: builds the bundle, starts the Rust server, drives
 //! Debian's headless Chromium with playwright-core (web/test/browser.mjs), once with WebGPU
-//! (SwiftShader) and once with WebGPU disabled (WebGL2), and checks what the page shows.
+//! (SwiftShader) and once with WebGPU disabled (WebGL2), side by side, and checks what the
+//! page shows.
 //! Screenshots are written to `target/browser-artifacts/`.
 //!
 //! With `CI=true` or `SSM_REQUIRE_ALL=1`, missing prerequisites (node, chromium,
@@ -227,23 +228,26 @@ fn distinct_colours(img: &RgbaImage) -> usize {
     v.len()
 }
 
-fn drive(addr: std::net::SocketAddr, mode: &str, out: &Path) -> serde_json::Value {
-    // A model to load in the page (an upright card, its texture's left half opaque red and its
-    // right half clear green, alpha-masked) and a broken one.
-    let model = out.join("model.glb");
-    let broken = out.join("broken.glb");
-    std::fs::write(&model, crate::common::gltf_files::card_glb("MASK")).expect("model.glb");
-    std::fs::write(&broken, b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
-    let run = Command::new("node")
+/// Starts the driver for `mode` (its JSON report on stdout): both modes run side by side, each
+/// in a Chromium of its own, so the test takes about as long as its longer mode.
+fn start_driver(addr: std::net::SocketAddr, mode: &str, out: &Path) -> std::process::Child {
+    Command::new("node")
         .arg(root().join("web/test/browser.mjs"))
         .args(["--url", &format!("http://{addr}/"), "--mode", mode, "--out"])
         .arg(out)
         .arg("--model")
-        .arg(&model)
+        .arg(out.join("model.glb"))
         .arg("--broken")
-        .arg(&broken)
-        .output()
-        .expect("run node");
+        .arg(out.join("broken.glb"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run node")
+}
+
+/// The driver's report, once it has finished.
+fn finish_driver(driver: std::process::Child) -> serde_json::Value {
+    let run = driver.wait_with_output().expect("the driver");
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
         run.status.success(),
@@ -301,8 +305,18 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
     eprintln!("wasm: {raw} bytes, {} sent gzipped", body.len());
     let out = root().join("target/browser-artifacts");
     let _ = std::fs::create_dir_all(&out);
-    for (mode, backend) in [("webgpu", "WebGPU"), ("webgl", "WebGL2")] {
-        let r = drive(server.addr, mode, &out);
+    // A model to load in the page (an upright card, its texture's left half opaque red and its
+    // right half clear green, alpha-masked) and a broken one.
+    std::fs::write(
+        out.join("model.glb"),
+        crate::common::gltf_files::card_glb("MASK"),
+    )
+    .expect("model.glb");
+    std::fs::write(out.join("broken.glb"), b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
+    let drivers = [("webgpu", "WebGPU"), ("webgl", "WebGL2")]
+        .map(|(mode, backend)| (mode, backend, start_driver(server.addr, mode, &out)));
+    for (mode, backend, driver) in drivers {
+        let r = finish_driver(driver);
         let report = serde_json::to_string_pretty(&r).unwrap_or_default();
         let _ = std::fs::write(out.join(format!("{mode}.json")), &report);
         assert_eq!(
