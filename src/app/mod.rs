@@ -449,9 +449,9 @@ impl App {
                     .into(),
             );
         }
-        // Where the adapter refused the probes, its note (below) says so instead.
-        let refused = self.device_notes.iter().any(|n| n.contains("shimmer"));
-        if !r.can_measure_shimmer() && !refused {
+        // Where the limits allow the probes but the adapter refused them, its note (below)
+        // says so instead.
+        if !r.has_probes() {
             notes.push(
                 "no compute shaders or too few storage buffers: no live shimmer figure, and the \
                  shimmer view shows the final image only"

@@ -33,6 +33,14 @@ pub fn one_line(text: &str) -> String {
     line
 }
 
+/// What to do after a device loss: in the browser, reload the page (as the page said before
+/// this module); natively the command ends with the line.
+const LOST_HINT: &str = if cfg!(target_arch = "wasm32") {
+    ". Reload the page."
+} else {
+    ""
+};
+
 /// The errors a device reported outside any error scope (and its loss), one line each.
 #[derive(Clone, Debug, Default)]
 pub struct DeviceErrors(Arc<Mutex<Vec<String>>>);
@@ -55,7 +63,7 @@ impl DeviceErrors {
                 return;
             }
             let line = format!(
-                "the GPU device was lost ({reason:?}): {}",
+                "the GPU device was lost ({reason:?}): {}{LOST_HINT}",
                 one_line(&msg.to_string())
             );
             also(&line);

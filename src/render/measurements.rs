@@ -49,6 +49,8 @@ pub(super) struct Measurements {
     pub(super) depth_range: Option<DepthRange>,
     pub(super) depth_range_supported: bool,
     pub(super) shimmer: Option<Shimmer>,
+    /// The shimmer probes' compute and storage buffers, by the device's limits.
+    pub(super) has_probes: bool,
     pub(super) shimmer_supported: bool,
     /// What was turned off, one line each, not yet read ([`super::Renderer::take_notes`]).
     pub(super) notes: Vec<String>,
@@ -70,14 +72,17 @@ fn kept<T>(
 
 impl Measurements {
     pub(super) fn new(device: &wgpu::Device) -> Self {
+        let compute = ErrorMeasure::supported(device);
+        let probes = Shimmer::supported(device);
         Self {
             measure: None,
-            has_compute: ErrorMeasure::supported(device),
-            measure_supported: ErrorMeasure::supported(device),
+            has_compute: compute,
+            measure_supported: compute,
             depth_range: None,
-            depth_range_supported: ErrorMeasure::supported(device),
+            depth_range_supported: compute,
             shimmer: None,
-            shimmer_supported: Shimmer::supported(device),
+            has_probes: probes,
+            shimmer_supported: probes,
             notes: Vec::new(),
         }
     }

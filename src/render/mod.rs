@@ -461,6 +461,12 @@ impl Renderer {
         self.measurements.has_compute
     }
 
+    /// Whether the device has what the shimmer probes need (compute, three storage buffers a
+    /// stage), by its limits; they may still be refused when made ([`Renderer::take_notes`]).
+    pub fn has_probes(&self) -> bool {
+        self.measurements.has_probes
+    }
+
     /// Whether the device can measure the error on the GPU (WebGL2 cannot: no compute).
     pub fn can_measure(&self) -> bool {
         self.measurements.measure_supported
