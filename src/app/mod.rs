@@ -389,13 +389,16 @@ impl App {
         let live = render.shimmer || render.view == ViewMode::Shimmer;
         let f = &mut self.figures;
         f.pass_ms = pass.map(|t| (t.shadow_ms, t.main_ms));
-        f.measured_m = measured
-            .filter(|_| render.measure)
-            .map(|e| (e.max_m, e.p95_m));
+        let atlas = f.atlas_size;
+        f.measured_m = measured.filter(|_| render.measure).map(|e| {
+            let storage = crate::math::error::storage_factor(e.max_m, atlas, e.pixels);
+            (e.max_m, e.p95_m, storage)
+        });
         f.shimmer = shimmer
             .filter(|_| live)
             .map(|c| (c.flip_rate(), c.seen_both));
         if let (Some(teach), Some(e)) = (&mut f.teach, measured.filter(|_| render.measure)) {
+            teach.storage = f.measured_m.map(|m| m.2);
             for (r, &m) in teach.regions.iter_mut().zip(&e.max_m_by_subdivision) {
                 r.measured_m = (m > 0.0).then_some(m);
             }
@@ -494,7 +497,7 @@ impl App {
             ("data-left-out", flag(!f.choice.is_empty())),
             ("data-stable", flag(s.method.stable)),
             ("data-flips", or_none(f.shimmer.map(|(r, _)| r))),
-            ("data-measured-m", or_none(f.measured_m.map(|(m, _)| m))),
+            ("data-measured-m", or_none(f.measured_m.map(|(m, _, _)| m))),
             ("data-triangles", self.scene.triangle_count().to_string()),
             ("data-scene", s.scene.name().to_string()),
             ("data-frame-ms", format!("{:.1}", f.frame_ms)),

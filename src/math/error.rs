@@ -39,7 +39,29 @@
 //! closed form of `super::ssm`. The predicted largest extent is never below the predicted
 //! per-axis maximum.
 
+//!
+//! # The storage factor
+//! `S = m_max^2 R^2 / P` for an atlas of `R x R` texels and `P` pixels that look the map up (the
+//! measure of Lloyd et al., "Warping and Partitioning for Low Error Shadow Maps", EGSR 2006):
+//! the texels per pixel the same plan would need to keep `m <= 1` everywhere. A texel's size
+//! scales with `1 / R` (every warp maps the light plane to the unit square and the atlas scales
+//! it), so at `R' = m_max R` the maximum is 1 and the atlas holds `m_max^2 R^2` texels. To first
+//! order it is independent of `R` and of the image size (`m ~ r_p / R`, so `m^2 R^2 / P` keeps
+//! its value when either changes). The physical limit is about 1: one texel where each pixel
+//! needs it, reached by a map resampled at the pixels themselves (an irregular z-buffer).
+//! [`storage_factor`] gives it for any `m` (the bench reports it from `max m`, from `p99 m`, and
+//! from the paper's per-axis `max m`).
+
 use glam::{DVec2, DVec3};
+
+/// The storage factor `m^2 R^2 / P` (see the module docs): `m` a maximum of the error, `atlas`
+/// the side `R`, `pixels` the pixels that looked the map up. Infinite when no pixel did.
+pub fn storage_factor(m: f64, atlas: u32, pixels: u64) -> f64 {
+    if pixels == 0 {
+        return f64::INFINITY;
+    }
+    m * m * f64::from(atlas).powi(2) / pixels as f64
+}
 
 use super::geom;
 use super::geom::EDGE_ON;

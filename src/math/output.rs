@@ -245,7 +245,7 @@ impl PlanChoice {
 
 pub(crate) fn splits_asked(settings: &MethodSettings) -> u32 {
     match settings.method {
-        Method::Ssm | Method::Cascades => settings.k,
+        Method::Ssm | Method::Cascades | Method::Zpw => settings.k,
         _ => 1,
     }
 }

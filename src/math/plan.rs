@@ -105,7 +105,7 @@ fn empty_slots(ctx: &Context, choice: &PlanChoice, built: usize) -> u32 {
             let lit = geom::lit_side_faces(&ctx.fitted, ctx.d_view);
             lit.iter().filter(|&&l| l).count() as u32 * choice.kept_k.max(1)
         }
-        Method::Cascades => choice.kept_k.max(1),
+        Method::Cascades | Method::Zpw => choice.kept_k.max(1),
         _ => 1,
     };
     slots.saturating_sub(built as u32)
@@ -143,8 +143,14 @@ fn build_method(ctx: &Context) -> Vec<Subdivision> {
                 }],
             )
         }
-        Method::Cascades => {
-            let (drafts, rects) = cascades::build(ctx);
+        Method::Cascades | Method::Zpw => {
+            let (drafts, rects) = cascades::build(ctx, true);
+            let s = &ctx.settings;
+            let drafts = if s.method == Method::Zpw && s.adaptive && s.predict {
+                unwarped_where_better(ctx, drafts, &rects)
+            } else {
+                drafts
+            };
             return packed_cascades(ctx, drafts, rects);
         }
         Method::Ssm => ssm::build(ctx),
@@ -173,6 +179,30 @@ fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec
         }
     }
     subdivisions
+}
+
+/// `zpw`'s uniform fallback per slab: each slab keeps its LiSPSM warp unless its orthographic
+/// map is predicted lower on the same grid cell (the slabs of both builds are the same, in the
+/// same order: emptiness does not depend on the warp).
+fn unwarped_where_better(ctx: &Context, warped: Vec<Draft>, grid: &[AtlasRect]) -> Vec<Draft> {
+    let (plain, _) = cascades::build(ctx, false);
+    if plain.len() != warped.len() || warped.iter().all(|d| d.n.is_none()) {
+        return warped;
+    }
+    let with = assemble_all(ctx, warped.clone(), grid.to_vec());
+    let without = assemble_all(ctx, plain.clone(), grid.to_vec());
+    warped
+        .into_iter()
+        .zip(plain)
+        .zip(with.iter().zip(&without))
+        .map(|((w, p), (sw, sp))| {
+            if sp.predicted.m_max < sw.predicted.m_max {
+                p
+            } else {
+                w
+            }
+        })
+        .collect()
 }
 
 /// Cascades in equal grid cells, or packed at the smallest common error as SSM's rectangles

@@ -57,7 +57,8 @@ pub(crate) fn build(ctx: &Context) -> Draft {
 
     let (axis, b, n) = match ctx.settings.method {
         Method::Lispsm => {
-            let (b, n) = lispsm_strength(ctx, origin, view_axis);
+            let z_nearest = nearest_depth(cam, &ctx.receivers);
+            let (b, n) = lispsm_strength(ctx, hull, z_nearest, origin, view_axis);
             (view_axis, b, n.map(|(n, _)| n))
         }
         Method::Tsm => {
@@ -99,11 +100,27 @@ pub(crate) fn build(ctx: &Context) -> Draft {
     }
 }
 
-/// LiSPSM's warp strength `b`, with its `n` (Eq. 4 units) and far/near ratio `alpha_L` along the
-/// centre line (the module docs); `b = 0` and `None` where it is uniform.
-fn lispsm_strength(ctx: &Context, origin: DVec2, axis: DVec2) -> (f64, Option<(f64, f64)>) {
+/// The smallest view depth of `points`, never nearer than the camera's near plane.
+pub(crate) fn nearest_depth(cam: &super::types::Camera, points: &[glam::DVec3]) -> f64 {
+    points
+        .iter()
+        .map(|p| cam.view_depth(*p))
+        .fold(f64::INFINITY, f64::min)
+        .max(cam.near)
+}
+
+/// LiSPSM's warp strength `b` over the light-plane polygon `hull` whose receivers lie no
+/// nearer than view depth `z_nearest`, with its `n` (Eq. 4 units) and far/near ratio
+/// `alpha_L` along the centre line (the module docs); `b = 0` and `None` where it is uniform.
+/// `super::cascades` calls it for each slab of `zpw`.
+pub(crate) fn lispsm_strength(
+    ctx: &Context,
+    hull: &[DVec2],
+    z_nearest: f64,
+    origin: DVec2,
+    axis: DVec2,
+) -> (f64, Option<(f64, f64)>) {
     let cam = &ctx.fitted;
-    let hull = &ctx.receivers_hull;
     let sin_gamma = ctx.basis.d.cross(cam.forward).length();
     let (v0, v1) = hull
         .iter()
@@ -112,12 +129,6 @@ fn lispsm_strength(ctx: &Context, origin: DVec2, axis: DVec2) -> (f64, Option<(f
             (lo.min(v), hi.max(v))
         });
     let d = v1 - v0;
-    let z_nearest = ctx
-        .receivers
-        .iter()
-        .map(|p| cam.view_depth(*p))
-        .fold(f64::INFINITY, f64::min)
-        .max(cam.near);
     let z0 = v0 * sin_gamma;
     if !(sin_gamma > 1e-12 && d > 0.0 && z0 > 0.0 && d.is_finite()) {
         return (0.0, None);

@@ -59,7 +59,7 @@ pub(crate) fn snapped_maps(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
     }
     let z = cascades::split_depths(cam.near, cam.far, s.k, s.lambda);
     let cells = layout::grid(s.atlas_size, s.gutter, z.len() - 1);
-    let (drafts, _) = cascades::build(ctx);
+    let (drafts, _) = cascades::build(ctx, false);
     drafts
         .into_iter()
         .filter_map(|mut d| {

@@ -321,17 +321,21 @@ pub enum Method {
     Tsm,
     /// Cascaded shadow maps: `k` z-partitions with the practical split scheme.
     Cascades,
+    /// z-partitioning with warping: the cascades' slabs, each with LiSPSM's warp for its own
+    /// slab (Lloyd et al., EGSR 2006, ZP+W).
+    Zpw,
     /// Subdivided shadow maps (this paper).
     Ssm,
 }
 
 impl Method {
     /// Every method, in the order used by reports.
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 6] = [
         Method::Uniform,
         Method::Lispsm,
         Method::Tsm,
         Method::Cascades,
+        Method::Zpw,
         Method::Ssm,
     ];
 
@@ -342,6 +346,7 @@ impl Method {
             Method::Lispsm => "lispsm",
             Method::Tsm => "tsm",
             Method::Cascades => "cascades",
+            Method::Zpw => "zpw",
             Method::Ssm => "ssm",
         }
     }

@@ -212,8 +212,13 @@ fn measured_caption(data: &TeachingData) -> String {
             data.regions.len()
         )
     };
+    let storage = data.storage.map_or(String::new(), |s| {
+        format!(
+            " Storage factor S = {s:.2}: the frame's max m squared times the atlas texels over the pixels that looked the map up, the texels per pixel this plan would need for m <= 1 everywhere (the limit is about 1)."
+        )
+    });
     format!(
-        "Each subdivision's maximum error m (texel size over pixel size, its largest extent) as the plan predicts it from its warp (sampled over its region; Eq. 5-9 give the paper's per-axis parts), and as the GPU measures it over the pixels it shades. The measured one is at most the predicted where the visible surfaces reach the worst depth of the region, and lower where they do not. {how}"
+        "Each subdivision's maximum error m (texel size over pixel size, its largest extent) as the plan predicts it from its warp (sampled over its region; Eq. 5-9 give the paper's per-axis parts), and as the GPU measures it over the pixels it shades. The measured one is at most the predicted where the visible surfaces reach the worst depth of the region, and lower where they do not. {how}{storage}"
     )
 }
 

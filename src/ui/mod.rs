@@ -61,8 +61,10 @@ pub struct LiveFigures {
     pub fit: Option<(f64, f64, bool)>,
     /// What the teaching window draws (computed while it is open).
     pub teach: Option<teach_data::TeachingData>,
-    /// Measured max and p95 of m, where the error measurement runs.
-    pub measured_m: Option<(f64, f64)>,
+    /// Measured max and p95 of m, and the storage factor from the max (atlas texels per
+    /// pixel for max m <= 1, [`crate::math::error::storage_factor`]), where the error
+    /// measurement runs.
+    pub measured_m: Option<(f64, f64, f64)>,
     /// The live shimmer figure, where it runs (a path playing, or the shimmer view): the
     /// fraction of the previous frame's pixels whose hard shadow test flipped, and how many
     /// were seen in both frames.
@@ -274,6 +276,15 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings) {
                     ui.add(egui::Slider::new(&mut m.k, 1..=MethodSettings::MAX_K).text("cascades"));
                     ui.add(egui::Slider::new(&mut m.lambda, 0.0..=1.0).text("lambda"));
                 }
+                Method::Zpw => {
+                    ui.add(egui::Slider::new(&mut m.k, 1..=MethodSettings::MAX_K).text("slabs"));
+                    ui.add(egui::Slider::new(&mut m.lambda, 0.0..=1.0).text("lambda"));
+                    ui.add(egui::Slider::new(&mut m.xi, -1.0..=1.0).text("xi"))
+                        .on_hover_text(
+                            "Each slab's LiSPSM warp: xi 0 is Wimmer's n_opt for the slab, \
+                             -1 uniform, 1 the strongest.",
+                        );
+                }
                 Method::Tsm => {
                     ui.add(egui::Slider::new(&mut m.tsm_focus, 0.01..=0.99).text("focus"));
                 }
@@ -392,8 +403,12 @@ fn figures(ui: &mut egui::Ui, f: &LiveFigures) {
         if let Some((frames, rebuilds)) = f.stable_rebuilds {
             row("stable plans", format!("{rebuilds} rebuilt of {frames}"));
         }
-        if let Some((max, p95)) = f.measured_m {
+        if let Some((max, p95, storage)) = f.measured_m {
             row("measured m", format!("max {max:.3}, p95 {p95:.3}"));
+            row(
+                "storage S",
+                format!("{storage:.2} texels/pixel for max m <= 1 (limit 1)"),
+            );
         }
     });
     if !f.choice.is_empty() {

@@ -56,6 +56,9 @@ pub struct TeachingData {
     pub curves: Vec<Curve>,
     /// The plan's `k`.
     pub k: u32,
+    /// The measured storage factor of the frame (texels per pixel for max m <= 1), where m
+    /// is measured.
+    pub storage: Option<f64>,
 }
 
 /// The z error at depth `z` (in `[1, alpha]`, units of near) of a warp with parameter `n` over
@@ -129,6 +132,7 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
         alpha,
         curves,
         k,
+        storage: None,
     }
 }
 

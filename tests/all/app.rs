@@ -29,8 +29,15 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     app.settings.render.measure = true;
     app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a measured frame");
-    let (max, p95) = app.figures.measured_m.expect("measured m");
+    let (max, p95, storage) = app.figures.measured_m.expect("measured m");
     assert!(max > 0.0 && p95 <= max * 1.04, "{max} {p95}");
+    // S = max m^2 R^2 / P with P at most the frame's pixels: at least max m^2 R^2 / (w h).
+    let atlas = f64::from(app.settings.method.atlas_size);
+    let floor = max * max * atlas * atlas / f64::from(SIZE.0 * SIZE.1);
+    assert!(
+        storage >= floor * (1.0 - 1e-9) && storage.is_finite(),
+        "{storage} {floor}"
+    );
     // What the page's status element says (the browser test reads it there).
     let attrs = app.status_attributes();
     let attr = |name: &str| {
@@ -254,7 +261,7 @@ fn the_teaching_window_gets_each_subdivisions_measured_m_beside_its_prediction()
     let mut app = crate::common::app(&gpu, settings);
     app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");
-    let (max, _) = app.figures.measured_m.expect("measured");
+    let (max, _, _) = app.figures.measured_m.expect("measured");
     let teach = app.figures.teach.as_ref().expect("teaching data");
     let (predicted, measured) = ssm::ui::curves::measured_points(teach);
     assert_eq!(predicted.len(), teach.regions.len());

@@ -87,6 +87,10 @@ fn quick_bench_writes_json_markdown_and_plots() {
         "plan_us",
         "subdivisions",
         "overdraw",
+        "pixels",
+        "storage",
+        "storage_p99",
+        "storage_paper",
     ] {
         assert!(
             records.iter().all(|r| r.get(f).is_some()),
@@ -117,6 +121,20 @@ fn quick_bench_writes_json_markdown_and_plots() {
             mis < 0.3 * shadowed,
             "misclassified {mis} of {shadowed} in shadow: {r}"
         );
+        // The storage factor: the pixels that looked the map up are some of the image's
+        // 256 x 192, and S from p99 m is at most S from max m.
+        let pixels = r["pixels"].as_f64().expect("pixels");
+        assert!(pixels > 1000.0 && pixels <= 256.0 * 192.0, "{r}");
+        let atlas = r["atlas"].as_f64().expect("atlas");
+        let s = r["storage"].as_f64().expect("storage");
+        assert!(
+            (s - max * max * atlas * atlas / pixels).abs() <= 1e-9 * s,
+            "{r}"
+        );
+        assert!(
+            r["storage_p99"].as_f64().expect("S p99") <= s * (1.0 + 1e-12),
+            "{r}"
+        );
         // Every drawn pixel's ray-cast surface point is one the plan shadows.
         assert_eq!(r["uncovered"].as_f64(), Some(0.0), "{r}");
         // The largest extent is never below the per-axis width (same pixels, f32 rounding).
@@ -146,7 +164,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
                     r["scene"] == scene && r["light_view_angle_deg"].as_f64() == Some(angle)
                 })
                 .collect();
-            for m in ["uniform", "lispsm", "tsm", "cascades", "ssm"] {
+            for m in ["uniform", "lispsm", "tsm", "cascades", "zpw", "ssm"] {
                 assert_eq!(
                     cell.iter()
                         .filter(|r| r["method"] == m && r["default"] == true)
@@ -183,6 +201,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
         }
     }
     assert_eq!(cells, 6);
+    storage_agrees(&md, &records);
     rankings_agree(&md, &records);
     plots_agree(&out, &records);
     assert!(
@@ -198,6 +217,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
     );
     for png in [
         "error_vs_time",
+        "storage_vs_time",
         "max_m_vs_angle",
         "measured_vs_predicted",
         "misclassified_vs_max_m",
@@ -221,6 +241,7 @@ fn plot_has_every_method(name: &str, img: &image::RgbaImage) {
         ("tsm", [60, 170, 70]),
         ("cascades", [230, 160, 30]),
         ("ssm", [150, 80, 200]),
+        ("zpw", [40, 180, 180]),
     ];
     for (method, rgb) in palette {
         let n = img.pixels().filter(|p| p.0[..3] == rgb).count();
@@ -229,6 +250,38 @@ fn plot_has_every_method(name: &str, img: &image::RgbaImage) {
             n > 100,
             "{name}: {method}'s points are not drawn ({n} pixels)"
         );
+    }
+}
+
+/// bench.md's storage section names, for every cell, the lowest S of bench.json's records.
+fn storage_agrees(md: &str, records: &[serde_json::Value]) {
+    assert!(md.contains("## Storage factor against its limit"), "{md}");
+    let line = md
+        .lines()
+        .find(|l| l.starts_with("Lowest S of each cell: "))
+        .expect("the lowest S line");
+    for angle in [5.0, 45.0, 90.0] {
+        for scene in ["city", "forest"] {
+            let lowest = records
+                .iter()
+                .filter(|r| {
+                    r["scene"] == scene && r["light_view_angle_deg"].as_f64() == Some(angle)
+                })
+                .map(|r| r["storage"].as_f64().expect("storage"))
+                .fold(f64::INFINITY, f64::min);
+            let part = line
+                .split("; ")
+                .find(|p| {
+                    p.trim_start_matches("Lowest S of each cell: ")
+                        .starts_with(&format!("{scene} {angle} deg: "))
+                })
+                .unwrap_or_else(|| panic!("{scene} {angle} in {line}"));
+            assert!(
+                part.trim_end_matches('.')
+                    .ends_with(&format!(" at {lowest:.2}")),
+                "{part}: lowest {lowest}"
+            );
+        }
     }
 }
 
@@ -283,8 +336,8 @@ fn rankings_agree(md: &str, records: &[serde_json::Value]) {
 fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
     let text = std::fs::read_to_string(out.join("plots.json")).expect("plots.json");
     let plots: Vec<serde_json::Value> = serde_json::from_str(&text).expect("an array");
-    assert_eq!(plots.len(), 4);
-    let methods = ["uniform", "lispsm", "tsm", "cascades", "ssm"];
+    assert_eq!(plots.len(), 5);
+    let methods = ["uniform", "lispsm", "tsm", "cascades", "zpw", "ssm"];
     let count = |f: &dyn Fn(&serde_json::Value) -> bool| records.iter().filter(|r| f(r)).count();
     let atlases: Vec<u64> = records.iter().filter_map(|r| r["atlas"].as_u64()).collect();
     let max_atlas = atlases.iter().copied().max().expect("an atlas");
@@ -321,7 +374,9 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
         assert_eq!(names, methods, "{file}: one series per method");
         for (m, points) in &series {
             let expected = match file {
-                "error_vs_time.png" => count(&|r| r["method"] == *m && r["atlas"] == plot_atlas),
+                "error_vs_time.png" | "storage_vs_time.png" => {
+                    count(&|r| r["method"] == *m && r["atlas"] == plot_atlas)
+                }
                 "max_m_vs_angle.png" => distinct(
                     &|r| r["method"] == *m && r["atlas"] == max_atlas,
                     "light_view_angle_deg",
@@ -330,7 +385,7 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
             };
             assert_eq!(*points as usize, expected, "{file}: {m}");
         }
-        if file == "error_vs_time.png" {
+        if file == "error_vs_time.png" || file == "storage_vs_time.png" {
             let at = |r: &serde_json::Value| r["atlas"] == plot_atlas;
             let panels = distinct(&at, "scene") * distinct(&at, "light_view_angle_deg");
             assert_eq!(plot["panels"].as_u64(), Some(panels as u64), "{file}");
@@ -347,8 +402,8 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let json = std::fs::read_to_string(out.join("motion.json")).expect("motion.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
     progress_lines(&stderr, "bench --motion", records.len());
-    // Two scenes, a camera and a light path, five methods, each stable or not.
-    assert_eq!(records.len(), 2 * 2 * 5 * 2, "{} records", records.len());
+    // Two scenes, a camera and a light path, six methods, each stable or not.
+    assert_eq!(records.len(), 2 * 2 * 6 * 2, "{} records", records.len());
     for f in [
         "scene",
         "method",

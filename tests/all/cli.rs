@@ -204,7 +204,7 @@ fn plan_json_shows_no_default_above_uniform_at_small_angles_and_extreme_views() 
     for view in &views {
         let view: Vec<&str> = view.iter().map(String::as_str).collect();
         let u = predicted("uniform", &view);
-        for m in ["lispsm", "tsm", "cascades", "ssm"] {
+        for m in ["lispsm", "tsm", "cascades", "zpw", "ssm"] {
             let p = predicted(m, &view);
             assert!(p <= 1.05 * u, "{view:?}: {m} {p} vs uniform {u}");
         }

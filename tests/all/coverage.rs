@@ -54,7 +54,7 @@ fn case_from_seed(seed: u64) -> Case {
             DVec3::new(rng.unit(), rng.unit(), rng.unit()) * camera.far * rng.range(0.05, 1.0);
         Aabb::new(c - half, c + half)
     });
-    let method = Method::ALL[(rng.next_u64() % 5) as usize];
+    let method = Method::ALL[(rng.next_u64() % Method::ALL.len() as u64) as usize];
     let settings = MethodSettings {
         method,
         xi: rng.range(-1.0, 1.0),

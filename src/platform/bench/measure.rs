@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use super::record::Record;
 use super::sweep::{Sweep, median, range};
+use crate::math::error::storage_factor;
 use crate::math::{Camera, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_visible};
 use crate::platform::headless::{Gpu, Target, read_measure_image, render_frame};
 use crate::render::{GpuScene, RenderSettings, Renderer};
@@ -144,18 +145,14 @@ pub(super) fn measure_one(
         scene.bounds.diagonal(),
     )?;
     let stats = stats.unwrap_or_default();
-    let (k, xi) = match settings.method {
-        Method::Ssm => (Some(settings.k), Some(settings.xi)),
-        Method::Cascades => (Some(settings.k), None),
-        Method::Lispsm => (None, Some(settings.xi)),
-        _ => (None, None),
-    };
+    let (k, xi) = super::record::method_params(&settings);
     Ok(Record {
         scene: scene.kind.name(),
         method: settings.method,
         k,
         xi,
-        lambda: (settings.method == Method::Cascades).then_some(settings.lambda),
+        lambda: matches!(settings.method, Method::Cascades | Method::Zpw)
+            .then_some(settings.lambda),
         tsm_focus: (settings.method == Method::Tsm).then_some(settings.tsm_focus),
         default: false,
         atlas: settings.atlas_size,
@@ -172,6 +169,11 @@ pub(super) fn measure_one(
         p95_m: e.p95_m,
         p99_m: e.p99_m,
         frac_m_gt_1: e.frac_m_gt_1,
+        pixels: e.pixels,
+        storage: storage_factor(e.max_m, settings.atlas_size, e.pixels),
+        // The p99 is a histogram bin's upper edge, which can lie above the exact maximum.
+        storage_p99: storage_factor(e.p99_m.min(e.max_m), settings.atlas_size, e.pixels),
+        storage_paper: storage_factor(e.max_m_paper, settings.atlas_size, e.pixels),
         predicted_max_m: plan.predicted_max_m,
         max_m_paper: e.max_m_paper,
         mean_m_paper: e.mean_m_paper,

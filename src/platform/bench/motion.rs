@@ -394,12 +394,7 @@ fn run_path(
             v.iter().sum::<f64>() / v.len() as f64
         }
     };
-    let (k, xi) = match settings.method {
-        Method::Ssm => (Some(settings.k), Some(settings.xi)),
-        Method::Cascades => (Some(settings.k), None),
-        Method::Lispsm => (None, Some(settings.xi)),
-        _ => (None, None),
-    };
+    let (k, xi) = super::record::method_params(&settings);
     Ok(MotionRecord {
         scene: run.scene.kind.name(),
         method: settings.method,

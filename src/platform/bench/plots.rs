@@ -19,9 +19,16 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(110, 110, 110),
 ];
 
+/// Each method's colour (SSM keeps the one it had before `zpw` was added).
 fn color(method: Method) -> RGBColor {
-    let i = Method::ALL.iter().position(|m| *m == method).unwrap_or(7);
-    COLORS[i]
+    COLORS[match method {
+        Method::Uniform => 0,
+        Method::Lispsm => 1,
+        Method::Tsm => 2,
+        Method::Cascades => 3,
+        Method::Ssm => 4,
+        Method::Zpw => 5,
+    }]
 }
 
 fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -70,7 +77,7 @@ impl PlotSummary {
     }
 }
 
-/// Writes the four plots into `dir`, and what each drew as `plots.json`.
+/// Writes the five plots into `dir`, and what each drew as `plots.json`.
 pub fn write_all(dir: &Path, records: &[Record]) -> Result<(), DynError> {
     let _ = plotters::style::register_font(
         "sans-serif",
@@ -79,6 +86,7 @@ pub fn write_all(dir: &Path, records: &[Record]) -> Result<(), DynError> {
     );
     let summaries = [
         error_vs_time(dir, records)?,
+        storage_vs_time(dir, records)?,
         max_m_vs_angle(dir, records)?,
         measured_vs_predicted(dir, records)?,
         misclassified_vs_max_m(dir, records)?,
@@ -128,11 +136,61 @@ fn plot_atlas(records: &[Record]) -> u32 {
     }
 }
 
+/// What one plot against frame time shows: its file, title, y axis and the measure, with the
+/// limit drawn as a line where there is one and the front over all methods where asked.
+struct TimePlot {
+    file: &'static str,
+    title: &'static str,
+    y_desc: &'static str,
+    measure: fn(&Record) -> f64,
+    /// A horizontal line at this value (the physical limit), in the y range.
+    limit: Option<f64>,
+    /// Also the Pareto front over every method's points (black).
+    overall_front: bool,
+}
+
 /// Max m against frame time, one panel per scene and light-view angle, one point per method
 /// setting, with each method's Pareto front (the settings no other setting of the same method
 /// beats in both).
 fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
-    let mut summary = PlotSummary::new("error_vs_time.png");
+    measure_vs_time(
+        dir,
+        records,
+        &TimePlot {
+            file: "error_vs_time.png",
+            title: "Max m against CPU frame time: a point per setting, lines: each method's Pareto front",
+            y_desc: "max m",
+            measure: |r| r.max_m,
+            limit: None,
+            overall_front: false,
+        },
+    )
+}
+
+/// The storage factor (texels per pixel for max m <= 1, log axis) against frame time, with its
+/// limit (1) and the Pareto front over all methods (black) besides each method's.
+fn storage_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
+    measure_vs_time(
+        dir,
+        records,
+        &TimePlot {
+            file: "storage_vs_time.png",
+            title: "Storage factor S = max m^2 texels / pixels against frame time (limit 1, dashed; black: Pareto front of all)",
+            y_desc: "S",
+            measure: |r| r.storage,
+            limit: Some(1.0),
+            overall_front: true,
+        },
+    )
+}
+
+/// One panel per scene and light-view angle of `plot`'s measure against frame time.
+fn measure_vs_time(
+    dir: &Path,
+    records: &[Record],
+    plot: &TimePlot,
+) -> Result<PlotSummary, DynError> {
+    let mut summary = PlotSummary::new(plot.file);
     let path = &dir.join(&summary.file);
     let atlas = plot_atlas(records);
     let rs: Vec<&Record> = records.iter().filter(|r| r.atlas == atlas).collect();
@@ -147,11 +205,12 @@ fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError
         .into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(
-        &format!("Max m against CPU frame time, atlas {atlas}: a point per setting, lines: each method's Pareto front"),
-        ("sans-serif", 20),
+        &format!("{}, atlas {atlas}", plot.title),
+        ("sans-serif", 18),
     )?;
     let panels = root.split_evenly((rows, cols));
     summary.panels = scenes.len() * angles.len();
+    let measure = plot.measure;
     for (i, scene) in scenes.iter().enumerate() {
         for (j, &angle) in angles.iter().enumerate() {
             let cell: Vec<&&Record> = rs
@@ -159,7 +218,7 @@ fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError
                 .filter(|r| r.scene == *scene && r.light_view_angle_deg == angle)
                 .collect();
             let (x0, x1) = linear_bounds(cell.iter().map(|r| r.frame_ms));
-            let (y0, y1) = bounds(cell.iter().map(|r| r.max_m));
+            let (y0, y1) = bounds(cell.iter().map(|r| measure(r)).chain(plot.limit));
             let mut chart = ChartBuilder::on(&panels[i * cols + j])
                 .caption(format!("{scene}, {angle} deg"), ("sans-serif", 16))
                 .margin(8)
@@ -173,18 +232,29 @@ fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError
                 .x_label_formatter(&|x| format!("{x:.0}"))
                 .y_label_formatter(&|y| format!("{y:.2}"))
                 .x_desc("frame ms")
-                .y_desc("max m")
+                .y_desc(plot.y_desc)
                 .draw()?;
+            if let Some(limit) = plot.limit {
+                chart.draw_series(DashedLineSeries::new(
+                    [(x0, limit), (x1, limit)],
+                    6,
+                    4,
+                    BLACK.stroke_width(1),
+                ))?;
+            }
+            let mut all = Vec::new();
             for m in Method::ALL {
                 let c = color(m);
                 let pts: Vec<(f64, f64)> = cell
                     .iter()
                     .filter(|r| r.method == m)
-                    .map(|r| (r.frame_ms, r.max_m))
+                    .map(|r| (r.frame_ms, measure(r)))
+                    .filter(|p| p.1.is_finite() && p.1 > 0.0)
                     .collect();
                 if pts.is_empty() {
                     continue;
                 }
+                all.extend_from_slice(&pts);
                 summary.add(m.name(), pts.len());
                 let series =
                     chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
@@ -194,6 +264,9 @@ fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError
                         .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
                 }
                 chart.draw_series(LineSeries::new(pareto_front(&pts), c.stroke_width(1)))?;
+            }
+            if plot.overall_front {
+                chart.draw_series(LineSeries::new(pareto_front(&all), BLACK.stroke_width(2)))?;
             }
             if i == 0 && j == 0 {
                 chart

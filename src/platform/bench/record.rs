@@ -43,6 +43,17 @@ pub struct Record {
     pub p99_m: f64,
     /// Fraction of pixels with m > 1.
     pub frac_m_gt_1: f64,
+    /// Pixels that looked the map up in the measured frame (the drawn pixels, counted on the
+    /// GPU): the denominator of the storage factors.
+    pub pixels: u64,
+    /// Storage factor from max m: `max_m^2 atlas^2 / pixels`, the atlas texels per pixel the
+    /// plan would need for max m <= 1 (limit about 1; [`crate::math::error::storage_factor`]).
+    pub storage: f64,
+    /// The same from p99 m (at most max m): the texels per pixel for 99% of the pixels at
+    /// m <= 1.
+    pub storage_p99: f64,
+    /// The same from the paper's per-axis max m.
+    pub storage_paper: f64,
     /// Plan's predicted maximum of m (largest extent).
     pub predicted_max_m: f64,
     /// The same five statistics by the paper's per-axis measure.
@@ -178,10 +189,21 @@ pub struct ScaleRecord {
     pub created_in_frames: u64,
 }
 
+/// The `k` and `xi` a record carries: each where the method has that parameter, null
+/// elsewhere (never a made-up number).
+pub fn method_params(settings: &crate::math::MethodSettings) -> (Option<u32>, Option<f64>) {
+    match settings.method {
+        Method::Ssm | Method::Zpw => (Some(settings.k), Some(settings.xi)),
+        Method::Cascades => (Some(settings.k), None),
+        Method::Lispsm => (None, Some(settings.xi)),
+        Method::Uniform | Method::Tsm => (None, None),
+    }
+}
+
 /// A method's label: its name, with k where it has one.
 pub fn scale_label(method: Method, k: u32) -> String {
     match method {
-        Method::Ssm | Method::Cascades => format!("{} k{k}", method.name()),
+        Method::Ssm | Method::Cascades | Method::Zpw => format!("{} k{k}", method.name()),
         _ => method.name().to_string(),
     }
 }

@@ -84,6 +84,8 @@ pub(super) fn report(
     md += &coverage(records);
     md += "## Headline: SSM against the best of all other methods\n\n";
     md += &headline(records);
+    md += "\n## Storage factor against its limit\n\n";
+    md += &storage(records);
     md += "\n## Each method at its default and at its best\n\n";
     md += &defaults_and_best(records);
 
@@ -253,6 +255,43 @@ fn headline(records: &[Record]) -> String {
         }
     );
     md += &frame_ratios(records);
+    md
+}
+
+/// The storage factor S of each method at its default and at its best (lowest S) setting per
+/// cell, against its limit of 1, with frame times; then the lowest S of each cell.
+fn storage(records: &[Record]) -> String {
+    let mut md = String::from(
+        "S = max m^2 x atlas texels / pixels that looked the map up (counted on the GPU): the texels per pixel the plan would need to keep max m <= 1 (Lloyd et al., EGSR 2006; `src/math/error.rs`). The limit is about 1 (one texel where each pixel needs it), so S is also how many times the limit a plan needs. S p99 is the same from p99 m (99% of the pixels at m <= 1). Within one cell the atlas and the pixels are the same for every method, so S ratios are the squares of the max m ratios.\n\n",
+    );
+    md += "| scene | angle | atlas | method | S default | S p99 default | frame ms default | S best | best setting | frame ms best |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    let mut lowest = Vec::new();
+    for ((scene, angle, atlas), rs) in cells(records) {
+        for m in Method::ALL {
+            let d = best_by(&rs, &|r| r.method == m && r.default, &|r| r.storage);
+            let b = best_by(&rs, &|r| r.method == m, &|r| r.storage);
+            if let (Some(d), Some(b)) = (d, b) {
+                md += &format!(
+                    "| {scene} | {angle} | {atlas} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.2} |\n",
+                    m.name(),
+                    d.storage,
+                    d.storage_p99,
+                    d.frame_ms,
+                    b.storage,
+                    label(b),
+                    b.frame_ms
+                );
+            }
+        }
+        if let Some(b) = best_by(&rs, &|_| true, &|r| r.storage) {
+            lowest.push(format!(
+                "{scene} {angle} deg: {} at {:.2}",
+                label(b),
+                b.storage
+            ));
+        }
+    }
+    md += &format!("\nLowest S of each cell: {}.\n", lowest.join("; "));
     md
 }
 

@@ -36,15 +36,15 @@ pub(super) struct MethodConfig {
 
 impl MethodConfig {
     /// The default settings of each method, as a user gets them: LiSPSM xi 0 (Wimmer's
-    /// n_opt), TSM focus 0.7 (of log depth), cascades up to k 4 with lambda 0.7, SSM up to k 3
-    /// with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
+    /// n_opt), TSM focus 0.7 (of log depth), cascades up to k 4 with lambda 0.7, zpw the same
+    /// slabs with xi 0 in each, SSM up to k 3 with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
     /// map where that is predicted better (`MethodSettings::adaptive`).
     pub(super) fn default_of(method: Method) -> Self {
         let d = MethodSettings::default();
         Self {
             method,
             k: match method {
-                Method::Cascades => 4,
+                Method::Cascades | Method::Zpw => 4,
                 Method::Ssm => 3,
                 _ => 1,
             },
@@ -114,6 +114,23 @@ impl MethodConfig {
                         ..other(Method::Cascades)
                     },
                 );
+            }
+        }
+        // zpw: the cascades' k and lambda, each with the warp's xi (k 2..8 x lambda x xi).
+        let zpw_xi: &[f64] = if quick { &[0.0] } else { &[-0.5, 0.0, 0.5] };
+        for &k in cascade_k {
+            for &lambda in lambdas {
+                for &xi in zpw_xi {
+                    push(
+                        &mut out,
+                        Self {
+                            k,
+                            lambda,
+                            xi,
+                            ..other(Method::Zpw)
+                        },
+                    );
+                }
             }
         }
         let ssm_xi: &[f64] = if quick { &[0.0] } else { &[-0.5, 0.0, 0.5] };
