@@ -61,6 +61,8 @@ pub(crate) fn build(ctx: &Context, warped: bool) -> (Vec<Draft>, Vec<AtlasRect>)
                 .map(|p| ctx.basis.project(*p))
                 .collect::<Vec<_>>(),
         );
+        // Fitted to the slab's pixels (SDSM's per-partition bounds), where there are samples.
+        let hull = ctx.fit(hull, Some((z0, z1)));
         if hull.len() < 3 {
             continue;
         }
@@ -74,7 +76,7 @@ pub(crate) fn build(ctx: &Context, warped: bool) -> (Vec<Draft>, Vec<AtlasRect>)
             planes[1] = plane_through(-f, cam.position + f * z1);
         }
         let (b, n) = if warped && ctx.settings.method == Method::Zpw {
-            let z_nearest = single::nearest_depth(cam, &pts);
+            let z_nearest = single::nearest_depth(cam, &pts).max(ctx.sample_nearest((z0, z1)));
             let (b, n) = single::lispsm_strength(ctx, &hull, z_nearest, origin, DVec2::Y);
             (b, n.map(|(n, _)| n))
         } else {

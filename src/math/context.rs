@@ -7,6 +7,7 @@ use glam::{DMat3, DVec2, DVec3, DVec4};
 use super::error;
 use super::geom;
 use super::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
+use super::samples::{Piece, Samples};
 use super::types::{Aabb, Camera, Light, MethodSettings};
 use super::warp::LightBasis;
 
@@ -38,6 +39,37 @@ pub(crate) struct Context {
     pub face_xi: [Option<f64>; 4],
     /// What [`error::predict`] samples, the same for every candidate of a frame.
     pub prediction: error::PredictionFrame,
+    /// The visible pixels as light-plane pieces in this basis, for a plan fitted to them
+    /// ([`super::samples`]); `None` otherwise.
+    pub samples: Option<Vec<Piece>>,
+}
+
+impl Context {
+    /// `region` (light plane) fitted to the samples: the hull of what the pieces hold of it
+    /// (those meeting the view depths `depths`, where given); `region` itself without samples.
+    pub fn fit(&self, region: Vec<DVec2>, depths: Option<(f64, f64)>) -> Vec<DVec2> {
+        match &self.samples {
+            Some(pieces) => super::samples::fit_region(pieces, &region, depths),
+            None => region,
+        }
+    }
+
+    /// The nearest view depth of the pieces meeting `depths`, within `depths` (its near end
+    /// without samples, or where no piece meets it).
+    pub fn sample_nearest(&self, depths: (f64, f64)) -> f64 {
+        let nearest = self
+            .samples
+            .iter()
+            .flatten()
+            .filter(|p| p.view_depth.1 >= depths.0 && p.view_depth.0 <= depths.1)
+            .map(|p| p.view_depth.0)
+            .fold(f64::INFINITY, f64::min);
+        if nearest.is_finite() {
+            nearest.clamp(depths.0, depths.1)
+        } else {
+            depths.0
+        }
+    }
 }
 
 /// A subdivision before layout: its region and warp to the unit square.
@@ -61,15 +93,22 @@ pub(crate) struct Draft {
 /// a frame old, so a moving camera may see a little nearer or farther than it says.
 pub const VISIBLE_MARGIN: f64 = 0.1;
 
-/// What the stable planner ([`super::stable`]) changes of a frame's inputs.
+/// What the stable planner ([`super::stable`]) and the sample fit change of a frame's inputs.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Overrides {
+pub(crate) struct Overrides<'a> {
     /// The light basis to use instead of the camera's ([`LightBasis::new`]).
     pub basis: Option<LightBasis>,
     /// Near and far as given: not fitted to the bounds or the visible depth; the light depth
     /// range is then the scene bounds' (constant for a static scene and light).
     pub range: Option<(f64, f64)>,
+    /// The visible pixels to fit every region to ([`super::samples`]); near and far are then
+    /// fitted to their view-depth range, widened by [`SAMPLES_MARGIN`] only.
+    pub samples: Option<&'a Samples>,
 }
+
+/// Relative margin put around the samples' view-depth range: they are this frame's, rebuilt
+/// from the depth buffer with its rounding bracketed.
+pub const SAMPLES_MARGIN: f64 = 1e-4;
 
 /// A plan without subdivisions for the context's frame.
 pub(crate) fn empty_plan(ctx: &Context) -> ShadowPlan {
@@ -120,7 +159,14 @@ pub(crate) fn context(
         .unwrap_or_else(|| LightBasis::new(d, camera));
     let d_view = if d.dot(camera.forward) >= 0.0 { d } else { -d };
     let angle_deg = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
-    let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range);
+    let pieces = overrides
+        .samples
+        .and_then(|s| s.in_basis(basis.u, basis.v, basis.d));
+    let (visible_depth, margin) = match overrides.samples.and_then(Samples::view_depth) {
+        Some(range) if pieces.is_some() => (Some(range), SAMPLES_MARGIN),
+        _ => (visible_depth, VISIBLE_MARGIN),
+    };
+    let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range, margin);
     let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
     let receivers = if receivers.len() >= 3 { receivers } else { all };
     let receivers_hull = geom::convex_hull(
@@ -129,6 +175,10 @@ pub(crate) fn context(
             .map(|p| basis.project(*p))
             .collect::<Vec<_>>(),
     );
+    let receivers_hull = match &pieces {
+        Some(p) => super::samples::fit_region(p, &receivers_hull, None),
+        None => receivers_hull,
+    };
     let depths = |pts: &mut dyn Iterator<Item = DVec3>| {
         pts.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
             let w = basis.depth(p);
@@ -145,7 +195,9 @@ pub(crate) fn context(
         }
     }
     let prediction = if settings.predict {
-        error::PredictionFrame::new(&fitted, d_view, bounds, &receivers)
+        let mut frame = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
+        frame.within_regions = pieces.is_some();
+        frame
     } else {
         error::PredictionFrame::default()
     };
@@ -162,8 +214,10 @@ pub(crate) fn context(
         bounds: bounds.copied(),
         face_xi: [None; 4],
         prediction,
+        samples: pieces,
     };
-    if ctx.receivers.is_empty() {
+    // Samples that none of the receiver volume holds: nothing to shadow.
+    if ctx.receivers.is_empty() || (ctx.samples.is_some() && ctx.receivers_hull.len() < 3) {
         return Ok(Err(empty_plan(&ctx)));
     }
     Ok(Ok(ctx))
@@ -176,6 +230,7 @@ fn fit_depth(
     bounds: Option<&Aabb>,
     visible_depth: Option<(f64, f64)>,
     range: Option<(f64, f64)>,
+    margin: f64,
 ) -> (Camera, Vec<DVec3>) {
     let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
     let mut fitted = *camera;
@@ -194,10 +249,9 @@ fn fit_depth(
             (lo.min(z), hi.max(z))
         });
     let (zmin, zmax) = match visible_depth {
-        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => (
-            zmin.max(lo * (1.0 - VISIBLE_MARGIN)),
-            zmax.min(hi * (1.0 + VISIBLE_MARGIN)),
-        ),
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi => {
+            (zmin.max(lo * (1.0 - margin)), zmax.min(hi * (1.0 + margin)))
+        }
         _ => (zmin, zmax),
     };
     fitted.near = zmin.max(camera.near).min(camera.far);

@@ -238,6 +238,9 @@ pub(crate) struct PredictionFrame {
     volume: Vec<(DVec3, f64)>,
     tol: f64,
     points: Vec<DVec3>,
+    /// Sample-fitted plans: a frame point counts only where it projects into the region of
+    /// the subdivision it selects (the regions hold the pixels, not the whole volume).
+    pub within_regions: bool,
 }
 
 impl PredictionFrame {
@@ -265,6 +268,7 @@ impl PredictionFrame {
             volume,
             tol,
             points,
+            within_regions: false,
         }
     }
 }
@@ -286,7 +290,11 @@ pub(crate) fn predict(
         .collect();
     for p in &frame.points {
         if let Some(i) = super::output::select(subs, *p) {
-            samples[i].push(basis.project(*p));
+            let q = basis.project(*p);
+            if frame.within_regions && !geom::contains(&subs[i].ls_region, q, frame.tol) {
+                continue;
+            }
+            samples[i].push(q);
         }
     }
     for (s, qs) in subs.iter_mut().zip(samples) {

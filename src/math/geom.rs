@@ -72,6 +72,24 @@ pub fn clip_polygon(poly: &[DVec2], normal: DVec2, offset: f64) -> Vec<DVec2> {
     out
 }
 
+/// Whether the convex polygon `poly` (any orientation) holds `q`, within `tol` of its edges.
+pub fn contains(poly: &[DVec2], q: DVec2, tol: f64) -> bool {
+    if poly.len() < 3 {
+        return false;
+    }
+    let orient = polygon_area(poly).signum();
+    let extent = poly
+        .iter()
+        .map(|p| (*p - poly[0]).length())
+        .fold(0.0, f64::max);
+    (0..poly.len()).all(|k| {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        let e = b - a;
+        // An edge a rounding error long has no direction to test against.
+        e.length() <= 1e-7 * extent || orient * cross2(e, q - a) >= -tol * e.length()
+    })
+}
+
 /// Whether two convex polygons (any orientation) overlap, by the separating axis theorem.
 /// Touching counts as overlapping.
 pub fn convex_polygons_overlap(a: &[DVec2], b: &[DVec2]) -> bool {

@@ -22,6 +22,7 @@ pub mod layout;
 pub mod observer;
 pub mod output;
 pub mod plan;
+pub mod samples;
 pub mod single;
 pub mod snapped;
 pub mod ssm;
@@ -32,7 +33,7 @@ pub mod warp;
 pub use layout::AtlasRect;
 pub use plan::{
     Face, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,
-    VISIBLE_MARGIN, build_plan, build_plan_visible,
+    VISIBLE_MARGIN, build_plan, build_plan_samples, build_plan_visible,
 };
 pub use stable::{Stabilizer, StableParams};
 pub use types::{

@@ -7,6 +7,7 @@ use glam::{DMat3, DMat4, DVec3, DVec4};
 use super::context::{Context, Draft, Overrides, context, empty_plan};
 use super::layout::{self, AtlasRect};
 use super::output::splits_asked;
+use super::samples::Samples;
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
 use super::{cascades, error, geom, single, snapped, ssm};
 
@@ -48,6 +49,24 @@ pub fn build_plan_visible(
         settings,
         &Overrides::default(),
     )
+}
+
+/// The plan fitted to the visible pixels `samples` (see [`super::samples`]): near and far to
+/// their view-depth range, every region a method makes to the pixels it holds. `samples` for
+/// another light direction are ignored (the plan is [`build_plan`]'s). Stable plans hold their
+/// own ranges and are not fitted.
+pub fn build_plan_samples(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    samples: &Samples,
+    settings: &MethodSettings,
+) -> Result<ShadowPlan, PlanError> {
+    let overrides = Overrides {
+        samples: Some(samples),
+        ..Default::default()
+    };
+    build_plan_with(camera, light, bounds, None, settings, &overrides)
 }
 
 /// [`build_plan_visible`] with the stable planner's overrides.

@@ -223,6 +223,9 @@ impl FaceWedge {
             DVec2::new(1.0, -k_a),
             0.0,
         );
+        // Fitted to the pixels: the hull of what the samples hold of the wedge, so the splits
+        // are laid over the depths of the face's pixels.
+        let wedge = fit_canonical(ctx, lin, e, wedge);
         // No receivers, or a sliver that is none up to rounding. Relative to what the receivers
         // span, not to the face (alpha^2 would be a whole canonical unit at far/near 1e6).
         let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
@@ -275,10 +278,29 @@ impl FaceWedge {
         if i + 1 < k {
             region = geom::clip_polygon(&region, DVec2::NEG_Y, z1);
         }
+        let region = fit_canonical(ctx, self.lin, self.e, region);
         if region.len() < 3 || geom::polygon_area(&region).abs() <= self.min_area {
             return None;
         }
-        let warped = self.warp(ctx, &region, i, z0, z1);
+        let mut zeta_lo = if i == 0 { self.z_lo } else { 1.0 };
+        let (mut z0w, mut z1w) = (z0, z1);
+        if ctx.samples.is_some() {
+            // The warp spans the canonical depths of the split's pixels, not the whole split:
+            // the split rescaled by 1 / z0 is the canonical frustum over any band of the
+            // wedge, so Sec. 3 applies to the band [za, zb] the fitted region spans.
+            let (za, zb) = region
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                    (lo.min(q.y), hi.max(q.y))
+                });
+            if za >= z0 {
+                (z0w, zeta_lo) = (za, 1.0);
+            } else {
+                zeta_lo = (za / z0).clamp(0.0, 1.0);
+            }
+            z1w = (zb * (1.0 + FIT_PAD)).min(z1).max(z0w * (1.0 + 1e-6));
+        }
+        let warped = self.warp(ctx, &region, zeta_lo, z0w, z1w);
         let mut planes = [UNUSED_PLANE; 4];
         planes[0] = self.wedge_planes[0];
         planes[1] = self.wedge_planes[1];
@@ -305,13 +327,12 @@ impl FaceWedge {
         })
     }
 
-    /// The perspective warp of the split `[z0, z1]` fitted to `region` (canonical), and its
-    /// analytic errors at unit resolution.
-    fn warp(&self, ctx: &Context, region: &[DVec2], i: usize, z0: f64, z1: f64) -> Warped {
+    /// The perspective warp of the split `[z0, z1]` fitted to `region` (canonical), its near
+    /// end at `zeta_lo z0` (below `z0` in the tip), and its analytic errors at unit resolution.
+    fn warp(&self, ctx: &Context, region: &[DVec2], zeta_lo: f64, z0: f64, z1: f64) -> Warped {
         let cam = &ctx.fitted;
         let (near, alpha, lin, e) = (cam.near, self.alpha, self.lin, self.e);
         let alpha_k = z1 / z0;
-        let zeta_lo = if i == 0 { self.z_lo } else { 1.0 };
         let n = analysis::n_of_xi(self.xi, alpha_k);
         let n = if zeta_lo < 1.0 {
             n.max(2.0 * (1.0 - zeta_lo))
@@ -377,6 +398,20 @@ impl FaceWedge {
             unit_error: (e_t, e_s),
         }
     }
+}
+
+/// A canonical polygon of the face with light-plane map `q -> lin (q - e)` fitted to the
+/// context's samples (see [`Context::fit`]); unchanged without samples.
+fn fit_canonical(ctx: &Context, lin: DMat2, e: DVec2, poly: Vec<DVec2>) -> Vec<DVec2> {
+    if ctx.samples.is_none() {
+        return poly;
+    }
+    let inv = lin.inverse();
+    let light: Vec<DVec2> = poly.iter().map(|q| e + inv * *q).collect();
+    ctx.fit(light, None)
+        .into_iter()
+        .map(|p| lin * (p - e))
+        .collect()
 }
 
 /// A split's warp and its analytic errors at unit resolution (along `t`, along `s`).

@@ -173,6 +173,7 @@ impl Stabilizer {
         let overrides = Overrides {
             basis: Some(LightBasis::world_fixed(fresh.light_dir)),
             range: Some(range),
+            ..Default::default()
         };
         plan::build_plan_with(camera, light, bounds, None, &fresh.settings, &overrides)
     }
@@ -311,7 +312,7 @@ fn predict_for(
 ) -> Result<Option<(f64, f64)>, PlanError> {
     let overrides = Overrides {
         basis: Some(h.basis),
-        range: None,
+        ..Default::default()
     };
     let settings = h.plan.settings;
     let Ok(ctx) = context::context(camera, light, bounds, visible_depth, &settings, &overrides)?

@@ -4,11 +4,15 @@
 //! rectangles are disjoint and inside the atlas. Also: the SSM closed-form errors bound the
 //! errors measured from the matrices, in any configuration.
 
-use crate::common::{Rng, check_coverage};
+use crate::common::{Rng, check_coverage, check_point, frustum_points};
+
 use glam::DVec3;
 use proptest::prelude::*;
 use ssm::math::error::{m_at, narrowest_beam_samples};
-use ssm::math::{Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings, build_plan};
+use ssm::math::samples::{Samples, boxes_from_points};
+use ssm::math::{
+    Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings, build_plan, build_plan_samples,
+};
 
 #[derive(Debug, Clone)]
 struct Case {
@@ -93,8 +97,67 @@ fn run_case(case: &Case, seed: u64) -> Result<(), String> {
     check_coverage(&plan, &case.camera, case.bounds.as_ref(), 600, &mut rng)
 }
 
+/// The "pixels" of a frame for the sample fit: points of the receiver volume, all of it or,
+/// for most seeds, only those in a random box of it (a frame whose pixels are a few objects,
+/// or one subdivision's worth).
+fn pixels_of(case: &Case, rng: &mut Rng) -> Vec<DVec3> {
+    let cam = &case.camera;
+    let all: Vec<DVec3> = frustum_points(cam, 800, rng)
+        .into_iter()
+        .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)))
+        .collect();
+    if rng.next_u64().is_multiple_of(4) || all.is_empty() {
+        return all;
+    }
+    let c = all[(rng.next_u64() % all.len() as u64) as usize];
+    let half = DVec3::splat((c - cam.position).length() * rng.range(0.01, 0.5));
+    all.into_iter()
+        .filter(|p| (*p - c).abs().cmple(half).all())
+        .collect()
+}
+
+/// A plan fitted to the samples of a first plan's frame covers every one of those pixels,
+/// whatever structure it chooses; `None` where there is nothing to check.
+fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
+    let mut settings = case.settings;
+    settings.stable = false;
+    let first = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &settings)
+        .map_err(|e| format!("plan failed: {e}"))?;
+    let mut rng = Rng(seed ^ 0x5A5A);
+    let pixels = pixels_of(case, &mut rng);
+    let cam = &case.camera;
+    let boxes = boxes_from_points(&first, cam.position, cam.forward, &pixels);
+    let samples = Samples::from_boxes(&first, &boxes);
+    let plan = build_plan_samples(cam, &case.light, case.bounds.as_ref(), &samples, &settings)
+        .map_err(|e| format!("fitted plan failed: {e}"))?;
+    let scale = case.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
+    crate::common::check_finite(&plan)?;
+    crate::common::check_rects(&plan)?;
+    if plan.subdivisions.is_empty() && !pixels.is_empty() {
+        return Err(format!("no subdivisions for {} pixels", pixels.len()));
+    }
+    for p in &pixels {
+        check_point(&plan, *p, scale).map_err(|e| {
+            format!(
+                "{e} (first plan {} subdivisions, fitted {})",
+                first.subdivisions.len(),
+                plan.subdivisions.len()
+            )
+        })?;
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_plan_fitted_to_samples_covers_every_sample(seed in any::<u64>()) {
+        let case = case_from_seed(seed);
+        if let Err(e) = run_samples_case(&case, seed) {
+            prop_assert!(false, "{e}\n{case:#?}");
+        }
+    }
 
     #[test]
     fn every_frustum_point_is_covered_exactly_once(seed in any::<u64>()) {
