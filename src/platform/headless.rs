@@ -186,6 +186,9 @@ pub struct Frame {
     /// The visible depth range, when `settings.depth_range` was on and the device has compute
     /// shaders (`None` too when no pixel was drawn).
     pub visible_depth: Option<(f64, f64)>,
+    /// The bounds of the visible pixels of each subdivision, when `settings.sample_bounds`
+    /// was on and the device can reduce them.
+    pub sample_boxes: Option<Vec<Option<crate::math::samples::SampleBox>>>,
 }
 
 /// Renders one frame and reads it back.
@@ -225,6 +228,11 @@ pub fn render_frame(
     } else {
         None
     };
+    let sample_boxes = if settings.sample_bounds {
+        renderer.read_sample_boxes(&gpu.device)
+    } else {
+        None
+    };
     let image = target.read(gpu)?;
     Ok(Frame {
         image,
@@ -233,6 +241,7 @@ pub fn render_frame(
         frame_ms,
         error,
         visible_depth,
+        sample_boxes,
     })
 }
 
@@ -289,6 +298,22 @@ pub fn read_measure_image(
     let bytes = read_texture(gpu, tex, &buf, row, 16)?;
     let raw: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
     Ok((w, h, raw.into_iter().map(MeasuredPixel::decode).collect()))
+}
+
+/// Reads the main pass's depth buffer of the last frame, row by row (`[0, 1]`, 1 where
+/// nothing was drawn).
+pub fn read_depth_image(gpu: &Gpu, renderer: &Renderer) -> Result<(u32, u32, Vec<f32>), String> {
+    let tex = renderer.depth_texture().ok_or("no frame rendered yet")?;
+    let (w, h) = (tex.width(), tex.height());
+    let row = (w * 4).div_ceil(256) * 256;
+    let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("depth readback"),
+        size: u64::from(row) * u64::from(h),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bytes = read_texture(gpu, tex, &buf, row, 4)?;
+    Ok((w, h, bytemuck::pod_collect_to_vec(&bytes)))
 }
 
 /// Copies a whole 2D texture of `bytes_per_pixel` into `buffer` (rows padded to `padded_row`

@@ -5,6 +5,7 @@
 use super::depth_range::DepthRange;
 use super::device_errors::guarded;
 use super::error::{ErrorMeasure, ErrorStats};
+use super::sample_bounds::{SampleBounds, SampleInputs};
 use super::settings::{Pcf, RenderSettings, ViewMode};
 use super::shimmer::{self, Probe, Shimmer, ShimmerCounts};
 use super::timestamps::Timestamps;
@@ -15,6 +16,7 @@ use super::uniforms::{EyeFrame, FrameBuffers};
 pub(super) struct Wanted {
     pub measure: bool,
     pub fit_depth: bool,
+    pub fit_samples: bool,
     pub probing: bool,
 }
 
@@ -24,6 +26,7 @@ pub(super) struct Wanted {
 pub(super) struct Copies {
     pub measured: bool,
     pub depth: bool,
+    pub samples: bool,
     pub probes: bool,
 }
 
@@ -36,6 +39,9 @@ pub(super) struct ComputeInputs<'a> {
     pub buffers: &'a FrameBuffers,
     pub eye: &'a EyeFrame,
     pub view: ViewMode,
+    /// The light direction and the subdivisions drawn (the sample bounds').
+    pub light_dir: glam::DVec3,
+    pub subdivisions: usize,
 }
 
 /// The measurement passes and their support on the device: decided from its limits, and
@@ -48,6 +54,8 @@ pub(super) struct Measurements {
     pub(super) measure_supported: bool,
     pub(super) depth_range: Option<DepthRange>,
     pub(super) depth_range_supported: bool,
+    pub(super) sample_bounds: Option<SampleBounds>,
+    pub(super) sample_bounds_supported: bool,
     pub(super) shimmer: Option<Shimmer>,
     /// The shimmer probes' compute and storage buffers, by the device's limits.
     pub(super) has_probes: bool,
@@ -80,6 +88,8 @@ impl Measurements {
             measure_supported: compute,
             depth_range: None,
             depth_range_supported: compute,
+            sample_bounds: None,
+            sample_bounds_supported: compute,
             shimmer: None,
             has_probes: probes,
             shimmer_supported: probes,
@@ -161,9 +171,21 @@ impl Measurements {
                 "the visible depth range (near/far fitted to the scene bounds instead)",
             );
         }
+        let fit_samples =
+            settings.sample_bounds && self.sample_bounds_supported && view != ViewMode::Atlas;
+        if fit_samples && self.sample_bounds.is_none() {
+            let made = guarded(device, || SampleBounds::new(device));
+            self.sample_bounds = kept(
+                made,
+                &mut self.sample_bounds_supported,
+                &mut self.notes,
+                "the visible pixels' bounds (plans fitted to the visible depth instead)",
+            );
+        }
         Wanted {
             measure: measure && self.measure.is_some(),
             fit_depth: fit_depth && self.depth_range.is_some(),
+            fit_samples: fit_samples && self.sample_bounds.is_some(),
             probing,
         }
     }
@@ -200,6 +222,23 @@ impl Measurements {
             ),
             None => false,
         };
+        let samples = match self.sample_bounds.as_mut().filter(|_| wanted.fit_samples) {
+            Some(s) => {
+                let d = inputs.light_dir;
+                let sample_inputs = SampleInputs {
+                    buffers: inputs.buffers,
+                    depth: inputs.depth,
+                    size: eye.size,
+                    rel_from_clip: eye.clip_from_rel.inverse(),
+                    eye_rel: cam.position - eye.origin,
+                    near_far: (cam.near, cam.far),
+                    count: inputs.subdivisions,
+                    eye_light_depth: d.dot(eye.origin),
+                };
+                s.encode(device, queue, encoder, &sample_inputs)
+            }
+            None => false,
+        };
         let probes = match self.shimmer.as_mut().filter(|_| wanted.probing) {
             Some(sh) => {
                 let probe_inputs = shimmer::ProbeInputs {
@@ -225,6 +264,7 @@ impl Measurements {
         Copies {
             measured,
             depth,
+            samples,
             probes,
         }
     }
@@ -239,6 +279,9 @@ impl Measurements {
             }
             if let Some(d) = self.depth_range.as_ref().filter(|_| copies.depth) {
                 d.begin_map();
+            }
+            if let Some(s) = self.sample_bounds.as_ref().filter(|_| copies.samples) {
+                s.begin_map();
             }
             if let Some(sh) = self.shimmer.as_ref().filter(|_| copies.probes) {
                 sh.begin_map();
@@ -255,6 +298,9 @@ impl Measurements {
         }
         if let Some(d) = self.depth_range.as_mut() {
             d.collect();
+        }
+        if let Some(s) = self.sample_bounds.as_mut() {
+            s.collect();
         }
         if let Some(sh) = self.shimmer.as_mut() {
             sh.collect();
@@ -280,6 +326,10 @@ impl Measurements {
     pub(super) fn gpu_bytes(&self) -> u64 {
         self.measure.as_ref().map_or(0, ErrorMeasure::gpu_bytes)
             + self.depth_range.as_ref().map_or(0, DepthRange::gpu_bytes)
+            + self
+                .sample_bounds
+                .as_ref()
+                .map_or(0, SampleBounds::gpu_bytes)
             + self.shimmer.as_ref().map_or(0, Shimmer::gpu_bytes)
     }
 }

@@ -33,6 +33,7 @@ mod overlay;
 mod pipelines;
 pub mod readback;
 pub mod resources;
+pub mod sample_bounds;
 pub mod settings;
 pub mod shaders;
 mod shadow_pass;
@@ -69,6 +70,8 @@ struct Frame<'a> {
     main: Option<(&'a wgpu::RenderPipeline, Option<&'a wgpu::RenderPipeline>)>,
     overlay_on: bool,
     atlas_size: u32,
+    /// The plan's light direction (the sample bounds' light depths).
+    light_dir: glam::DVec3,
 }
 
 /// A texture the renderer owns, its view and its size.
@@ -203,6 +206,7 @@ impl Renderer {
             main: pipeline.as_ref().map(|p| (p, masked.as_ref())),
             overlay_on,
             atlas_size,
+            light_dir: plan.light_dir,
         };
         let draws = self.encode_and_submit(device, queue, target, &frame)?;
         let ran = stats::Ran {
@@ -288,7 +292,10 @@ impl Renderer {
             color: target,
             depth: &depth.view,
             measure: self.measurements.measure_view(wanted),
-            keep_depth: wanted.fit_depth || wanted.probing || frame.overlay_on,
+            keep_depth: wanted.fit_depth
+                || wanted.fit_samples
+                || wanted.probing
+                || frame.overlay_on,
         };
         let main_draws = self.main.encode(
             device,
@@ -311,6 +318,8 @@ impl Renderer {
             buffers: &self.buffers,
             eye: frame.eye,
             view: frame.settings.view,
+            light_dir: frame.light_dir,
+            subdivisions: frame.subs.len(),
         };
         let copies = self
             .measurements
@@ -351,7 +360,7 @@ impl Renderer {
 
     fn ensure_targets(&mut self, device: &wgpu::Device, atlas: u32, size: (u32, u32)) {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-        let make = |label, size, format| {
+        let make = |label, size, format, usage| {
             let (texture, view) = texture_2d(device, label, size, format, usage);
             Owned {
                 texture,
@@ -360,10 +369,17 @@ impl Renderer {
             }
         };
         if self.atlas.as_ref().is_none_or(|a| a.size != (atlas, atlas)) {
-            self.atlas = Some(make("shadow atlas", (atlas, atlas), Self::ATLAS_FORMAT));
+            self.atlas = Some(make(
+                "shadow atlas",
+                (atlas, atlas),
+                Self::ATLAS_FORMAT,
+                usage,
+            ));
         }
         if self.depth.as_ref().is_none_or(|d| d.size != size) {
-            self.depth = Some(make("main depth", size, Self::DEPTH_FORMAT));
+            // Copied out by the tests of the reductions that read it.
+            let usage = usage | wgpu::TextureUsages::COPY_SRC;
+            self.depth = Some(make("main depth", size, Self::DEPTH_FORMAT, usage));
         }
     }
 
@@ -444,6 +460,18 @@ impl Renderer {
         self.measurements.visible_depth()
     }
 
+    /// The bounds of the visible pixels per subdivision read asynchronously (browser), a few
+    /// frames old, for the plan drawn then.
+    pub fn last_sample_boxes(&self) -> Option<&[Option<crate::math::samples::SampleBox>]> {
+        self.measurements.sample_bounds.as_ref()?.last.as_deref()
+    }
+
+    /// Whether plans can be fitted to the visible pixels (the reduction: compute, and a
+    /// compute shader that reads the depth buffer; not on GL).
+    pub fn can_fit_samples(&self) -> bool {
+        self.measurements.sample_bounds_supported
+    }
+
     /// The error statistics read asynchronously (browser), a few frames old.
     pub fn last_error_stats(&self) -> Option<error::ErrorStats> {
         self.measurements.last_error_stats()
@@ -492,6 +520,11 @@ impl Renderer {
     /// Whether the device has timestamp queries.
     pub fn has_timestamps(&self) -> bool {
         self.timestamps.is_some()
+    }
+
+    /// The main pass's depth buffer of the last frame (`Depth32Float`, `[0, 1]`, cleared to 1).
+    pub fn depth_texture(&self) -> Option<&wgpu::Texture> {
+        self.depth.as_ref().map(|d| &d.texture)
     }
 
     /// The measurement target of the last measured frame (m, image-space m, visibility, 1).
@@ -547,6 +580,16 @@ impl Renderer {
     /// The visible depth range of the last frame rendered with [`RenderSettings::depth_range`].
     pub fn read_visible_depth(&self, device: &wgpu::Device) -> Option<(f64, f64)> {
         self.measurements.depth_range.as_ref()?.read(device)
+    }
+
+    /// The bounds of the visible pixels per subdivision of the last frame rendered with
+    /// [`RenderSettings::sample_bounds`] (one per subdivision drawn, `None` where no pixel
+    /// selected it).
+    pub fn read_sample_boxes(
+        &self,
+        device: &wgpu::Device,
+    ) -> Option<Vec<Option<crate::math::samples::SampleBox>>> {
+        self.measurements.sample_bounds.as_ref()?.read(device)
     }
 
     /// The shimmer counts of the last frame.

@@ -130,6 +130,11 @@ pub struct RenderSettings {
     /// the previous frame's pixels), as the shimmer view always does. Needs compute shaders.
     #[serde(default)]
     pub shimmer: bool,
+    /// Whether to reduce the depth buffer to the bounds of the visible pixels per
+    /// subdivision (for [`crate::math::build_plan_samples`]; off: no compute pass). Needs
+    /// compute shaders.
+    #[serde(default)]
+    pub sample_bounds: bool,
 }
 
 impl Default for RenderSettings {
@@ -145,6 +150,7 @@ impl Default for RenderSettings {
             measure: false,
             depth_range: false,
             shimmer: false,
+            sample_bounds: false,
         }
     }
 }

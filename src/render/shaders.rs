@@ -55,6 +55,15 @@ pub fn depth_range() -> String {
     include_str!("../../wgsl/depth_range.wgsl").to_string()
 }
 
+/// The visible pixels' bounds per subdivision (compute): common declarations +
+/// `sample_bounds.wgsl`.
+pub fn sample_bounds() -> String {
+    format!(
+        "{COMMON}\n{}",
+        include_str!("../../wgsl/sample_bounds.wgsl")
+    )
+}
+
 /// Every module the renderer creates, with its name: what the validation test checks.
 pub fn all() -> Vec<(&'static str, String)> {
     vec![
@@ -63,6 +72,7 @@ pub fn all() -> Vec<(&'static str, String)> {
         ("atlas", atlas_view()),
         ("error", error_stats()),
         ("depth_range", depth_range()),
+        ("sample_bounds", sample_bounds()),
         ("probe", probe()),
         ("shimmer_view", shimmer_view()),
         ("overlay", overlay()),

@@ -1,0 +1,303 @@
+//! The visible pixels' bounds per subdivision, reduced on the GPU from the main pass's depth
+//! buffer (`wgsl/sample_bounds.wgsl`, 1280 bytes read back), for plans fitted to the pixels
+//! they serve ([`crate::math::samples`]). Needs compute shaders, so not on WebGL2.
+
+use glam::{DMat4, DVec2, DVec3};
+
+use super::readback::Readback;
+use super::uniforms::FrameBuffers;
+use crate::math::samples::{SELECT_TOLERANCE, SampleBox};
+
+/// Side of the reduction's workgroup (`cs_sample_bounds`' `@workgroup_size`).
+pub const WORKGROUP: u32 = 8;
+/// Words per subdivision in the bounds buffer (`WORDS` in the shader).
+pub const WORDS: usize = 10;
+/// The bounds buffer's words: [`WORDS`] for each of the shader's `MAX_SUBDIVISIONS`.
+pub const BOUNDS_WORDS: usize = WORDS * super::gpu::MAX_SUBDIVISIONS;
+
+/// `SampleFrame` in the shader.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct SampleFrameUniform {
+    rel_from_clip: [[f32; 4]; 4],
+    eye: [f32; 4],
+    params: [f32; 4],
+}
+
+/// The inverse of the shader's `key`: the f32 an order-preserving key stands for.
+pub fn from_key(k: u32) -> f32 {
+    if k & 0x8000_0000 != 0 {
+        f32::from_bits(k & 0x7fff_ffff)
+    } else {
+        f32::from_bits(!k)
+    }
+}
+
+/// The shader's `key`, for the tests.
+pub fn to_key(f: f32) -> u32 {
+    let b = f.to_bits();
+    if b & 0x8000_0000 != 0 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
+}
+
+/// The boxes of the first `count` subdivisions from the bounds buffer's words; the light
+/// depths (eye-relative on the GPU) moved by `eye_light_depth`.
+pub fn decode(words: &[u32], count: usize, eye_light_depth: f64) -> Vec<Option<SampleBox>> {
+    (0..count.min(super::gpu::MAX_SUBDIVISIONS))
+        .map(|i| {
+            let w = words.get(i * WORDS..(i + 1) * WORDS)?;
+            if w[8] == 0 {
+                return None;
+            }
+            let f = |k: usize| f64::from(from_key(w[k]));
+            let b = SampleBox {
+                texel_lo: DVec2::new(f(0), f(2)),
+                texel_hi: DVec2::new(f(1), f(3)),
+                light_depth: (f(4) + eye_light_depth, f(5) + eye_light_depth),
+                view_depth: (f(6), f(7)),
+                pixels: u64::from(w[8]),
+            };
+            b.is_sound().then_some(b)
+        })
+        .collect()
+}
+
+/// The cleared bounds: minima at the largest key, maxima and counts at 0.
+fn cleared() -> Vec<u32> {
+    (0..BOUNDS_WORDS)
+        .map(|k| {
+            let word = k % WORDS;
+            if word < 8 && word.is_multiple_of(2) {
+                u32::MAX
+            } else {
+                0
+            }
+        })
+        .collect()
+}
+
+/// What [`SampleBounds::encode`] needs of the frame.
+pub(crate) struct SampleInputs<'a> {
+    pub buffers: &'a FrameBuffers,
+    pub depth: &'a wgpu::TextureView,
+    pub size: (u32, u32),
+    pub rel_from_clip: DMat4,
+    /// The eye in eye-relative space (the f32 rounding of its position).
+    pub eye_rel: DVec3,
+    pub near_far: (f64, f64),
+    /// Subdivisions drawn, and the eye's light depth (`dot(d, origin)`).
+    pub count: usize,
+    pub eye_light_depth: f64,
+}
+
+/// The reduction and its readback.
+pub struct SampleBounds {
+    pipeline: wgpu::ComputePipeline,
+    bgl: wgpu::BindGroupLayout,
+    uniform: wgpu::Buffer,
+    bounds: wgpu::Buffer,
+    readback: Readback,
+    /// Subdivisions and eye light depth of the frame whose bounds are in the readback.
+    copied: (usize, f64),
+    /// Browser path: the boxes read at an earlier frame.
+    pub last: Option<Vec<Option<SampleBox>>>,
+}
+
+impl SampleBounds {
+    /// Bytes of GPU memory it holds.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.uniform.size() + self.bounds.size() + self.readback.buffer.size()
+    }
+
+    /// Creates the pipeline and buffers.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sample bounds"),
+            source: wgpu::ShaderSource::Wgsl(super::shaders::sample_bounds().into()),
+        });
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty,
+            count: None,
+        };
+        let buffer = |ty| wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
+        let uniform = buffer(wgpu::BufferBindingType::Uniform);
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sample bounds"),
+            entries: &[
+                entry(0, uniform),
+                entry(1, uniform),
+                entry(
+                    2,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                ),
+                entry(3, uniform),
+                entry(
+                    4,
+                    buffer(wgpu::BufferBindingType::Storage { read_only: false }),
+                ),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sample bounds"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("sample bounds"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("cs_sample_bounds"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        use wgpu::BufferUsages as U;
+        let bytes = (BOUNDS_WORDS * 4) as u64;
+        Self {
+            pipeline,
+            bgl,
+            uniform: super::resources::buffer(
+                device,
+                "sample frame",
+                std::mem::size_of::<SampleFrameUniform>() as u64,
+                U::UNIFORM | U::COPY_DST,
+            ),
+            bounds: super::resources::buffer(
+                device,
+                "sample bounds",
+                bytes,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            ),
+            readback: Readback::new(device, "sample bounds readback", bytes),
+            copied: (0, 0.0),
+            last: None,
+        }
+    }
+
+    /// Encodes the reduction and, when the readback is free, the copy into it. Returns
+    /// whether it copied.
+    pub(crate) fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &SampleInputs,
+    ) -> bool {
+        let m = inputs.rel_from_clip.as_mat4().to_cols_array_2d();
+        let e = inputs.eye_rel.as_vec3();
+        let u = SampleFrameUniform {
+            rel_from_clip: m,
+            eye: [e.x, e.y, e.z, 0.0],
+            params: [
+                inputs.near_far.0 as f32,
+                inputs.near_far.1 as f32,
+                SELECT_TOLERANCE as f32,
+                0.0,
+            ],
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
+        queue.write_buffer(&self.bounds, 0, bytemuck::cast_slice(&cleared()));
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sample bounds"),
+            layout: &self.bgl,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: inputs.buffers.frame.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: inputs.buffers.subs.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(inputs.depth),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: self.uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: self.bounds.as_entire_binding(),
+                },
+            ],
+        });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("sample bounds pass"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            let (w, h) = inputs.size;
+            pass.dispatch_workgroups(w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 1);
+        }
+        if !self.readback.is_idle() {
+            return false;
+        }
+        encoder.copy_buffer_to_buffer(&self.bounds, 0, &self.readback.buffer, 0, None);
+        self.copied = (inputs.count, inputs.eye_light_depth);
+        true
+    }
+
+    /// Browser path: starts mapping the readback after the submit that copied into it.
+    pub fn begin_map(&self) {
+        self.readback.begin_map();
+    }
+
+    /// Browser path: reads a mapped readback into [`SampleBounds::last`].
+    pub fn collect(&mut self) {
+        let (count, eye) = self.copied;
+        if let Some(b) = self
+            .readback
+            .take(|bytes| words(bytes).map(|w| decode(&w, count, eye)))
+        {
+            self.last = b;
+        }
+    }
+
+    /// Reads the boxes of the last frame, blocking.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read(&self, device: &wgpu::Device) -> Option<Vec<Option<SampleBox>>> {
+        let (count, eye) = self.copied;
+        self.readback
+            .read_blocking(device, |bytes| words(bytes).map(|w| decode(&w, count, eye)))
+            .flatten()
+    }
+}
+
+fn words(bytes: &[u8]) -> Option<Vec<u32>> {
+    let w: &[u32] = bytemuck::try_cast_slice(bytes.get(..BOUNDS_WORDS * 4)?).ok()?;
+    Some(w.to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_order_as_the_floats_do() {
+        let v = [-1e30f32, -2.5, -1e-30, -0.0, 0.0, 1e-30, 0.75, 3.0, 1e30];
+        for w in v.windows(2) {
+            assert!(to_key(w[0]) <= to_key(w[1]), "{w:?}");
+        }
+        for x in v {
+            assert_eq!(from_key(to_key(x)).to_bits(), x.to_bits());
+        }
+        // The cleared words decode to nothing: no pixel counted.
+        assert!(decode(&cleared(), 32, 0.0).iter().all(Option::is_none));
+    }
+}

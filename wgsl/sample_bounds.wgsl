@@ -1,0 +1,126 @@
+// The bounds of the visible pixels per subdivision (compute), for plans fitted to the pixels
+// they serve (src/math/samples.rs, src/render/sample_bounds.rs). Each pixel's surface point is
+// rebuilt from the depth buffer, bracketed by the depth value's rounding (2 ulps either way),
+// and counted in every subdivision whose selection planes hold it within a tolerance (the main
+// pass selects on interpolated positions, so a pixel on a seam counts on both sides). Per
+// subdivision: the range of the texel coordinates in its own warp, of the light depth and of
+// the view depth, and the count. Reduced within a workgroup, then one global atomic per word.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
+@group(0) @binding(2) var depth: texture_depth_2d;
+
+struct SampleFrame {
+    // Eye-relative position from camera clip space.
+    rel_from_clip: mat4x4<f32>,
+    // xyz: the eye in eye-relative space (the f32 rounding of its position); w: unused.
+    eye: vec4<f32>,
+    // x: near, y: far, z: relative selection tolerance, w: unused.
+    params: vec4<f32>,
+}
+@group(0) @binding(3) var<uniform> sample_frame: SampleFrame;
+
+// WORDS per subdivision: 0, 1 texel x min, max; 2, 3 texel y; 4, 5 light depth (eye-relative);
+// 6, 7 view depth; 8 pixels; 9 unused. Bounds as order-preserving keys (see `key`): the minima
+// cleared to 0xffffffff, the maxima and the count to 0. Must match src/render/sample_bounds.rs.
+const WORDS: u32 = 10u;
+@group(0) @binding(4) var<storage, read_write> bounds: array<atomic<u32>, 320>;
+
+var<workgroup> local: array<atomic<u32>, 320>;
+
+// An f32 as a u32 that orders as the floats do (negative ones too).
+fn key(f: f32) -> u32 {
+    let b = bitcast<u32>(f);
+    if (b & 0x80000000u) != 0u {
+        return ~b;
+    }
+    return b | 0x80000000u;
+}
+
+// View depth of a [0, 1] depth value, as 1 - d to keep the far end's digits.
+fn view_depth(d: f32) -> f32 {
+    let n = sample_frame.params.x;
+    let f = sample_frame.params.y;
+    return n * f / (f * (1.0 - d) + d * n);
+}
+
+fn add_point(i: u32, p: vec3<f32>, z: f32) {
+    let c = subdivisions[i].clip_from_rel * vec4<f32>(p, 1.0);
+    if c.w <= 0.0 {
+        return;
+    }
+    let r = frame.atlas.x;
+    let tx = (c.x / c.w * 0.5 + 0.5) * r;
+    let ty = (0.5 - 0.5 * c.y / c.w) * r;
+    let w = dot(frame.light_dir.xyz, p);
+    let base = i * WORDS;
+    atomicMin(&local[base + 0u], key(tx));
+    atomicMax(&local[base + 1u], key(tx));
+    atomicMin(&local[base + 2u], key(ty));
+    atomicMax(&local[base + 3u], key(ty));
+    atomicMin(&local[base + 4u], key(w));
+    atomicMax(&local[base + 5u], key(w));
+    atomicMin(&local[base + 6u], key(z));
+    atomicMax(&local[base + 7u], key(z));
+}
+
+@compute @workgroup_size(8, 8)
+fn cs_sample_bounds(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    for (var k = li; k < 320u; k = k + 64u) {
+        let word = k % WORDS;
+        let is_min = word < 8u && word % 2u == 0u;
+        atomicStore(&local[k], select(0u, 0xffffffffu, is_min));
+    }
+    workgroupBarrier();
+    let size = textureDimensions(depth);
+    let count = min(frame.counts.x, MAX_SUBDIVISIONS);
+    if gid.x < size.x && gid.y < size.y {
+        let d = textureLoad(depth, vec2<i32>(gid.xy), 0);
+        if d < 1.0 {
+            // The ray through the pixel's centre, as the point of view depth 1 on it.
+            let ndc = vec2<f32>(
+                (f32(gid.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
+                1.0 - (f32(gid.y) + 0.5) / f32(size.y) * 2.0,
+            );
+            let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+            let eye = sample_frame.eye.xyz;
+            let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
+            // [0, 1] floats order as their bits: 2 ulps either way, within [0, 1].
+            let bits = bitcast<u32>(max(d, 0.0));
+            let d_lo = bitcast<f32>(select(0u, bits - 2u, bits >= 2u));
+            let d_hi = min(bitcast<f32>(bits + 2u), 1.0);
+            let z_a = view_depth(d_lo);
+            let z_b = view_depth(d_hi);
+            let p_a = eye + dir * z_a;
+            let p_b = eye + dir * z_b;
+            let tol = sample_frame.params.z * length(p_b - eye);
+            for (var i = 0u; i < count; i = i + 1u) {
+                let score = max(selection_score(i, p_a), selection_score(i, p_b));
+                if score >= -tol {
+                    add_point(i, p_a, z_a);
+                    add_point(i, p_b, z_b);
+                    atomicAdd(&local[i * WORDS + 8u], 1u);
+                }
+            }
+        }
+    }
+    workgroupBarrier();
+    for (var k = li; k < 320u; k = k + 64u) {
+        let sub = k / WORDS;
+        let word = k % WORDS;
+        if sub >= count || atomicLoad(&local[sub * WORDS + 8u]) == 0u || word == 9u {
+            continue;
+        }
+        let v = atomicLoad(&local[k]);
+        if word == 8u {
+            atomicAdd(&bounds[k], v);
+        } else if word % 2u == 0u {
+            atomicMin(&bounds[k], v);
+        } else {
+            atomicMax(&bounds[k], v);
+        }
+    }
+}
