@@ -9,7 +9,7 @@ pub mod observer;
 pub mod rig;
 
 use crate::math::observer::Overlay;
-use crate::math::{Camera, ShadowPlan, Stabilizer};
+use crate::math::{Camera, Fit, ShadowPlan, Stabilizer, build_plan_samples, samples};
 use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
@@ -34,6 +34,9 @@ pub struct App {
     pub observer: Option<observer::Observer>,
     /// The one subdivision the observer view draws (all where `None`).
     pub observer_only: Option<usize>,
+    /// The samples the last plan was fitted to: the observer, turned on, freezes them with
+    /// the camera.
+    fit_samples: Option<samples::Samples>,
     stabilizer: Stabilizer,
     /// The figures of the last frame.
     pub figures: LiveFigures,
@@ -58,9 +61,10 @@ pub struct App {
 
 /// What native frames read back after they are rendered (the browser reads asynchronously).
 #[cfg(not(target_arch = "wasm32"))]
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 struct Readback {
     visible: Option<(f64, f64)>,
+    samples: Option<crate::render::sample_bounds::SampleRead>,
     measured: Option<crate::render::error::ErrorStats>,
     shimmer: Option<crate::render::shimmer::ShimmerCounts>,
     pass: Option<crate::render::PassTimes>,
@@ -94,6 +98,7 @@ impl App {
             rig: CameraRig::from_scene(&scene),
             observer: None,
             observer_only: None,
+            fit_samples: None,
             built: (settings.scene, settings.detail),
             was_stable: settings.method.stable,
             settings,
@@ -280,9 +285,19 @@ impl App {
         let (camera, view_camera, visible) = self.cameras(size);
         let light = self.settings.light(&camera);
         let t0 = now_ms();
-        let plan =
-            self.stabilizer
-                .plan(&camera, &light, Some(&self.scene.bounds), visible, &method);
+        let fitted = self.sample_fit(&camera, &light, &method);
+        let fit = match (&fitted, visible) {
+            (Some(_), _) => Fit::Samples,
+            (None, Some(_)) => Fit::Visible,
+            (None, None) => Fit::Bounds,
+        };
+        let plan = match fitted {
+            Some(plan) => plan,
+            None => {
+                self.stabilizer
+                    .plan(&camera, &light, Some(&self.scene.bounds), visible, &method)
+            }
+        };
         let plan_us = (now_ms() - t0) * 1e3;
         let plan = match plan {
             Ok(plan) => plan,
@@ -327,7 +342,7 @@ impl App {
         f.predicted_max_m = plan.predicted_max_m;
         f.predicted_max_m_paper = plan.predicted_max_m_paper;
         f.choice = plan.choice.why.clone();
-        f.fit = Some((plan.near, plan.far, visible.is_some()));
+        f.fit = Some((plan.near, plan.far, fit));
         f.teach = self
             .settings
             .teach_window
@@ -349,6 +364,48 @@ impl App {
         self.readback.measured
     }
 
+    /// The plan fitted to the pixels of an earlier frame (natively the last, in the browser a
+    /// few frames old), widened by the camera's motion since ([`samples::widening`]); `None`
+    /// where the settings do not ask for it, the plan is stable, no samples were read yet or
+    /// they hold no pixel, or the camera's lens changed since. The observer's plan is fitted
+    /// to the samples frozen with its camera.
+    fn sample_fit(
+        &mut self,
+        camera: &Camera,
+        light: &crate::math::Light,
+        method: &crate::math::MethodSettings,
+    ) -> Option<Result<ShadowPlan, crate::math::PlanError>> {
+        if !self.settings.render.sample_bounds || method.stable {
+            self.fit_samples = None;
+            return None;
+        }
+        let bounds = Some(&self.scene.bounds);
+        if self.observer.is_some() {
+            let frozen = self.fit_samples.as_ref()?;
+            return Some(build_plan_samples(camera, light, bounds, frozen, method));
+        }
+        self.fit_samples = self.widened_samples(camera);
+        let s = self.fit_samples.as_ref()?;
+        Some(build_plan_samples(camera, light, bounds, s, method))
+    }
+
+    /// The samples of an earlier frame widened for `camera` (see [`App::sample_fit`]).
+    fn widened_samples(&self, camera: &Camera) -> Option<samples::Samples> {
+        #[cfg(not(target_arch = "wasm32"))]
+        let read = self.readback.samples.as_ref()?;
+        #[cfg(target_arch = "wasm32")]
+        let read = self.renderer.last_samples()?;
+        let before = &read.camera;
+        let same_lens = before.fov_y == camera.fov_y && before.aspect == camera.aspect;
+        let depths = read.samples.view_depth().filter(|_| same_lens)?;
+        let (margin, depth_margin) = samples::widening(
+            (before.position, before.forward),
+            (camera.position, camera.forward),
+            depths,
+        );
+        Some(read.samples.widened(margin, depth_margin))
+    }
+
     /// The visible depth range of an earlier frame.
     fn visible_depth(&self) -> Option<(f64, f64)> {
         #[cfg(not(target_arch = "wasm32"))]
@@ -365,6 +422,10 @@ impl App {
             visible: render
                 .depth_range
                 .then(|| r.read_visible_depth(device))
+                .flatten(),
+            samples: render
+                .sample_bounds
+                .then(|| r.read_samples(device))
                 .flatten(),
             measured: render.measure.then(|| r.read_error_stats(device)).flatten(),
             shimmer: r.read_shimmer(device),
@@ -485,10 +546,7 @@ impl App {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();
         let or_none = |v: Option<f64>| v.map_or_else(|| "none".to_string(), |x| format!("{x}"));
-        let fit = match f.fit {
-            Some((_, _, true)) => "visible",
-            _ => "bounds",
-        };
+        let fit = f.fit.map_or("bounds", |(_, _, fit)| fit.name());
         vec![
             ("data-method", s.method.method.name().to_string()),
             ("data-view", s.render.view.name().to_string()),

@@ -314,12 +314,17 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
 }
 
 /// How much to widen the samples of the frame before for a camera that moved from `before`
-/// to `now` (position and forward): the eye's displacement plus the turn's sweep at the
-/// samples' far depth, and a relative depth margin of 10% plus the displacement over the
-/// nearest depth. What this leaves uncovered along the motion bench's paths is measured there.
+/// to `now` (position and forward): nothing for a camera that did not move (a static scene
+/// shows the same pixels); else the eye's displacement plus the turn's sweep at the samples'
+/// far depth plus 0.1% of it, and a relative depth margin of 10% plus the displacement over
+/// the nearest depth. What this leaves uncovered along the motion bench's paths is measured
+/// there.
 pub fn widening(before: (DVec3, DVec3), now: (DVec3, DVec3), depths: (f64, f64)) -> (f64, f64) {
     let moved = (now.0 - before.0).length();
     let turn = before.1.angle_between(now.1);
+    if moved == 0.0 && turn == 0.0 {
+        return (0.0, 0.0);
+    }
     let margin = moved + turn * depths.1 + 1e-3 * depths.1;
     let depth_margin = 0.1 + moved / depths.0.max(1e-12);
     (margin, depth_margin)
@@ -430,7 +435,7 @@ mod tests {
             (DVec3::ZERO, DVec3::new(0.01, 0.0, -1.0).normalize()),
             (1.0, 100.0),
         );
-        assert!((still.0 - 0.1).abs() < 1e-12 && (still.1 - 0.1).abs() < 1e-12);
+        assert_eq!(still, (0.0, 0.0));
         assert!((moved.0 - 1.1).abs() < 1e-12 && (moved.1 - 1.1).abs() < 1e-12);
         // A turn of 0.01 rad sweeps 1 unit at depth 100.
         assert!((turned.0 - 1.1).abs() < 1e-4, "{turned:?}");

@@ -248,17 +248,40 @@ pub enum Fit {
     Visible,
     /// The scene bounds only.
     Bounds,
+    /// The pixels drawn: near and far and every region of the plan fitted to the visible
+    /// pixels that select it ([`super::samples`], [`super::build_plan_samples`]).
+    Samples,
 }
 
 impl Fit {
-    /// Both, in the order of the name table.
-    pub const ALL: [Fit; 2] = [Fit::Visible, Fit::Bounds];
+    /// Every fit, in the order of the name table.
+    pub const ALL: [Fit; 3] = [Fit::Visible, Fit::Bounds, Fit::Samples];
 
     /// The name used on the command line, in URLs and in JSON.
     pub fn name(self) -> &'static str {
         match self {
             Fit::Visible => "visible",
             Fit::Bounds => "bounds",
+            Fit::Samples => "samples",
+        }
+    }
+
+    /// The fit the render settings ask for ([`Fit::reductions`]'s inverse).
+    pub fn of(depth_range: bool, sample_bounds: bool) -> Self {
+        match (depth_range, sample_bounds) {
+            (_, true) => Fit::Samples,
+            (true, false) => Fit::Visible,
+            (false, false) => Fit::Bounds,
+        }
+    }
+
+    /// Which reductions a frame runs for this fit: the visible depth range (kept for
+    /// samples: it is the fallback where no samples are read yet), the sample bounds.
+    pub fn reductions(self) -> (bool, bool) {
+        match self {
+            Fit::Bounds => (false, false),
+            Fit::Visible => (true, false),
+            Fit::Samples => (true, true),
         }
     }
 }

@@ -242,9 +242,10 @@ pub struct RenderArgs {
     /// Print the frame's figures as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Near/far fit: visible (a first frame measures the depth range of the drawn pixels, the
-    /// picture is the second) or bounds (the scene bounds only).
-    #[arg(long, default_value = "visible")]
+    /// What every plan is fitted to: samples (a first frame reduces the drawn pixels per
+    /// subdivision, the picture's plan is fitted to them), visible (the first frame's depth
+    /// range of the drawn pixels) or bounds (the scene bounds only).
+    #[arg(long, default_value = "samples")]
     pub fit: Fit,
 }
 

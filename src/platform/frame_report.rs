@@ -76,11 +76,7 @@ impl FrameReport {
             height: stats_size.1,
             atlas: stats.atlas_size,
             light_view_angle_deg: plan.light_view_angle_deg,
-            fit: if f.fit.is_some_and(|(_, _, visible)| visible) {
-                "visible"
-            } else {
-                "bounds"
-            },
+            fit: f.fit.map_or("bounds", |(_, _, fit)| fit.name()),
             near: plan.near,
             far: plan.far,
             subdivisions: plan.subdivisions.len(),

@@ -186,9 +186,9 @@ pub struct Frame {
     /// The visible depth range, when `settings.depth_range` was on and the device has compute
     /// shaders (`None` too when no pixel was drawn).
     pub visible_depth: Option<(f64, f64)>,
-    /// The bounds of the visible pixels of each subdivision, when `settings.sample_bounds`
-    /// was on and the device can reduce them.
-    pub sample_boxes: Option<Vec<Option<crate::math::samples::SampleBox>>>,
+    /// The bounds of the visible pixels of each subdivision and the pieces they make, when
+    /// `settings.sample_bounds` was on and the device can reduce them.
+    pub samples: Option<crate::render::sample_bounds::SampleRead>,
 }
 
 /// Renders one frame and reads it back.
@@ -228,8 +228,8 @@ pub fn render_frame(
     } else {
         None
     };
-    let sample_boxes = if settings.sample_bounds {
-        renderer.read_sample_boxes(&gpu.device)
+    let samples = if settings.sample_bounds {
+        renderer.read_samples(&gpu.device)
     } else {
         None
     };
@@ -241,7 +241,7 @@ pub fn render_frame(
         frame_ms,
         error,
         visible_depth,
-        sample_boxes,
+        samples,
     })
 }
 

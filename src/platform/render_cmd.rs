@@ -11,7 +11,8 @@ use crate::scene::Scene;
 
 /// Runs `ssm render`: the demo's frame ([`App::frame`]) on the command line's settings.
 pub fn run(args: &RenderArgs) -> Result<String, String> {
-    let (method, render, fit_visible) = parse(args)?;
+    let (method, render, fit) = parse(args)?;
+    let (depth_range, sample_bounds) = fit.reductions();
     let scene = match &args.gltf {
         Some(path) => crate::scene::gltf_import::load_file(path)?,
         None => Scene::build(args.scene, args.detail),
@@ -25,20 +26,22 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     // of the drawn pixels and the second is planned for it, as the demo's frames are a frame
     // later.
     let probe = RenderSettings {
-        depth_range: true,
+        depth_range,
+        sample_bounds,
         measure: false,
         ..render
     };
     // The observer freezes the camera with the depth range measured for it, so it starts after
     // the probe, and shows only the chosen subdivision where one is.
     let observing = std::mem::take(&mut app.settings.observer);
-    if fit_visible {
+    if fit != Fit::Bounds {
         frame_with(&mut app, &gpu, &target, probe)?;
     }
     app.settings.observer = observing;
     app.observer_only = args.subdivision.filter(|_| observing);
     let last = RenderSettings {
-        depth_range: fit_visible,
+        depth_range,
+        sample_bounds,
         ..render
     };
     let plan = frame_with(&mut app, &gpu, &target, last)?;
@@ -69,9 +72,8 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     );
     serde_json::to_string_pretty(&report).map_err(|e| e.to_string())
 }
-/// The method settings, the render settings and whether near/far are fitted to the visible
-/// depth, validated from the arguments.
-fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), String> {
+/// The method settings, the render settings and the fit, validated from the arguments.
+fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, Fit), String> {
     let settings = args.method.settings()?;
     let render_settings = RenderSettings {
         view: args.view.scene_view(),
@@ -97,7 +99,7 @@ fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, bool), St
             args.detail
         ));
     }
-    Ok((settings, render_settings, args.fit == Fit::Visible))
+    Ok((settings, render_settings, args.fit))
 }
 
 /// The picture of the frame: the target with its labels, or the teaching page drawn over it.

@@ -39,9 +39,8 @@ pub(super) struct ComputeInputs<'a> {
     pub buffers: &'a FrameBuffers,
     pub eye: &'a EyeFrame,
     pub view: ViewMode,
-    /// The light direction and the subdivisions drawn (the sample bounds').
-    pub light_dir: glam::DVec3,
-    pub subdivisions: usize,
+    /// The plan drawn (the sample bounds' boxes are in its warps).
+    pub plan: &'a crate::math::ShadowPlan,
 }
 
 /// The measurement passes and their support on the device: decided from its limits, and
@@ -224,7 +223,7 @@ impl Measurements {
         };
         let samples = match self.sample_bounds.as_mut().filter(|_| wanted.fit_samples) {
             Some(s) => {
-                let d = inputs.light_dir;
+                let d = inputs.plan.light_dir;
                 let sample_inputs = SampleInputs {
                     buffers: inputs.buffers,
                     depth: inputs.depth,
@@ -232,7 +231,8 @@ impl Measurements {
                     rel_from_clip: eye.clip_from_rel.inverse(),
                     eye_rel: cam.position - eye.origin,
                     near_far: (cam.near, cam.far),
-                    count: inputs.subdivisions,
+                    plan: inputs.plan,
+                    camera: cam,
                     eye_light_depth: d.dot(eye.origin),
                 };
                 s.encode(device, queue, encoder, &sample_inputs)

@@ -70,8 +70,8 @@ struct Frame<'a> {
     main: Option<(&'a wgpu::RenderPipeline, Option<&'a wgpu::RenderPipeline>)>,
     overlay_on: bool,
     atlas_size: u32,
-    /// The plan's light direction (the sample bounds' light depths).
-    light_dir: glam::DVec3,
+    /// The plan drawn.
+    plan: &'a ShadowPlan,
 }
 
 /// A texture the renderer owns, its view and its size.
@@ -206,7 +206,7 @@ impl Renderer {
             main: pipeline.as_ref().map(|p| (p, masked.as_ref())),
             overlay_on,
             atlas_size,
-            light_dir: plan.light_dir,
+            plan,
         };
         let draws = self.encode_and_submit(device, queue, target, &frame)?;
         let ran = stats::Ran {
@@ -318,8 +318,7 @@ impl Renderer {
             buffers: &self.buffers,
             eye: frame.eye,
             view: frame.settings.view,
-            light_dir: frame.light_dir,
-            subdivisions: frame.subs.len(),
+            plan: frame.plan,
         };
         let copies = self
             .measurements
@@ -461,9 +460,9 @@ impl Renderer {
     }
 
     /// The bounds of the visible pixels per subdivision read asynchronously (browser), a few
-    /// frames old, for the plan drawn then.
-    pub fn last_sample_boxes(&self) -> Option<&[Option<crate::math::samples::SampleBox>]> {
-        self.measurements.sample_bounds.as_ref()?.last.as_deref()
+    /// frames old, with the plan and camera of that frame.
+    pub fn last_samples(&self) -> Option<&sample_bounds::SampleRead> {
+        self.measurements.sample_bounds.as_ref()?.last.as_ref()
     }
 
     /// Whether plans can be fitted to the visible pixels (the reduction: compute, and a
@@ -585,10 +584,7 @@ impl Renderer {
     /// The bounds of the visible pixels per subdivision of the last frame rendered with
     /// [`RenderSettings::sample_bounds`] (one per subdivision drawn, `None` where no pixel
     /// selected it).
-    pub fn read_sample_boxes(
-        &self,
-        device: &wgpu::Device,
-    ) -> Option<Vec<Option<crate::math::samples::SampleBox>>> {
+    pub fn read_samples(&self, device: &wgpu::Device) -> Option<sample_bounds::SampleRead> {
         self.measurements.sample_bounds.as_ref()?.read(device)
     }
 

@@ -6,7 +6,8 @@ use glam::{DMat4, DVec2, DVec3};
 
 use super::readback::Readback;
 use super::uniforms::FrameBuffers;
-use crate::math::samples::{SELECT_TOLERANCE, SampleBox};
+use crate::math::samples::{SELECT_TOLERANCE, SampleBox, Samples};
+use crate::math::{Camera, ShadowPlan};
 
 /// Side of the reduction's workgroup (`cs_sample_bounds`' `@workgroup_size`).
 pub const WORKGROUP: u32 = 8;
@@ -87,10 +88,48 @@ pub(crate) struct SampleInputs<'a> {
     pub rel_from_clip: DMat4,
     /// The eye in eye-relative space (the f32 rounding of its position).
     pub eye_rel: DVec3,
+    /// The camera's near and far.
     pub near_far: (f64, f64),
-    /// Subdivisions drawn, and the eye's light depth (`dot(d, origin)`).
-    pub count: usize,
+    /// The plan drawn and the camera it was seen from (the reduction's boxes are in its
+    /// subdivisions' warps).
+    pub plan: &'a ShadowPlan,
+    pub camera: &'a Camera,
+    /// The eye's light depth (`dot(d, origin)`): the shader's light depths are eye-relative.
     pub eye_light_depth: f64,
+}
+
+/// What a frame's reduction found: the boxes of its plan's subdivisions, the pieces they
+/// make, and the plan and camera of that frame.
+#[derive(Clone, Debug)]
+pub struct SampleRead {
+    /// One per subdivision drawn (`None`: no pixel selected it).
+    pub boxes: Vec<Option<SampleBox>>,
+    /// [`Samples::from_boxes`] of them.
+    pub samples: Samples,
+    /// The plan drawn.
+    pub plan: ShadowPlan,
+    /// The camera the frame was seen from.
+    pub camera: Camera,
+}
+
+/// The frame whose bounds are in the readback.
+struct Copied {
+    plan: ShadowPlan,
+    camera: Camera,
+    eye_light_depth: f64,
+}
+
+impl Copied {
+    fn read(&self, words: &[u32]) -> SampleRead {
+        let count = self.plan.subdivisions.len();
+        let boxes = decode(words, count, self.eye_light_depth);
+        SampleRead {
+            samples: Samples::from_boxes(&self.plan, &boxes),
+            boxes,
+            plan: self.plan.clone(),
+            camera: self.camera,
+        }
+    }
 }
 
 /// The reduction and its readback.
@@ -100,10 +139,9 @@ pub struct SampleBounds {
     uniform: wgpu::Buffer,
     bounds: wgpu::Buffer,
     readback: Readback,
-    /// Subdivisions and eye light depth of the frame whose bounds are in the readback.
-    copied: (usize, f64),
-    /// Browser path: the boxes read at an earlier frame.
-    pub last: Option<Vec<Option<SampleBox>>>,
+    copied: Option<Copied>,
+    /// Browser path: what was read at an earlier frame.
+    pub last: Option<SampleRead>,
 }
 
 impl SampleBounds {
@@ -181,7 +219,7 @@ impl SampleBounds {
                 U::STORAGE | U::COPY_SRC | U::COPY_DST,
             ),
             readback: Readback::new(device, "sample bounds readback", bytes),
-            copied: (0, 0.0),
+            copied: None,
             last: None,
         }
     }
@@ -249,7 +287,14 @@ impl SampleBounds {
             return false;
         }
         encoder.copy_buffer_to_buffer(&self.bounds, 0, &self.readback.buffer, 0, None);
-        self.copied = (inputs.count, inputs.eye_light_depth);
+        let mut plan = inputs.plan.clone();
+        plan.subdivisions
+            .truncate(super::gpu::MAX_SUBDIVISIONS.min(plan.subdivisions.len()));
+        self.copied = Some(Copied {
+            plan,
+            camera: *inputs.camera,
+            eye_light_depth: inputs.eye_light_depth,
+        });
         true
     }
 
@@ -260,21 +305,20 @@ impl SampleBounds {
 
     /// Browser path: reads a mapped readback into [`SampleBounds::last`].
     pub fn collect(&mut self) {
-        let (count, eye) = self.copied;
-        if let Some(b) = self
-            .readback
-            .take(|bytes| words(bytes).map(|w| decode(&w, count, eye)))
-        {
-            self.last = b;
+        let Some(c) = self.copied.as_ref() else {
+            return;
+        };
+        if let Some(r) = self.readback.take(|bytes| words(bytes).map(|w| c.read(&w))) {
+            self.last = r;
         }
     }
 
-    /// Reads the boxes of the last frame, blocking.
+    /// Reads what the last frame's reduction found, blocking.
     #[cfg(not(target_arch = "wasm32"))]
-    pub fn read(&self, device: &wgpu::Device) -> Option<Vec<Option<SampleBox>>> {
-        let (count, eye) = self.copied;
+    pub fn read(&self, device: &wgpu::Device) -> Option<SampleRead> {
+        let c = self.copied.as_ref()?;
         self.readback
-            .read_blocking(device, |bytes| words(bytes).map(|w| decode(&w, count, eye)))
+            .read_blocking(device, |bytes| words(bytes).map(|w| c.read(&w)))
             .flatten()
     }
 }

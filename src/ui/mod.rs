@@ -57,8 +57,9 @@ pub struct LiveFigures {
     pub predicted_max_m_paper: f64,
     /// What the plan left out of the settings, in one line (empty: nothing).
     pub choice: String,
-    /// The plan's near and far after fitting, and whether a visible depth range took part.
-    pub fit: Option<(f64, f64, bool)>,
+    /// The plan's near and far after fitting, and what it was fitted to (samples only where
+    /// samples were read; visible where a visible depth range was).
+    pub fit: Option<(f64, f64, crate::math::Fit)>,
     /// What the teaching window draws (computed while it is open).
     pub teach: Option<teach_data::TeachingData>,
     /// Measured max and p95 of m, and the storage factor from the max (atlas texels per
@@ -338,13 +339,24 @@ fn shading_section(ui: &mut egui::Ui, s: &mut AppSettings) {
             ui.add(egui::Slider::new(&mut r.bias_normal, 0.0..=8.0).text("normal offset (texels)"));
             ui.checkbox(&mut r.shadows, "shadows");
             ui.checkbox(&mut r.measure, "measure m on the GPU");
-            ui.checkbox(&mut r.depth_range, "fit near/far to the visible depth")
+            let mut fit = crate::math::Fit::of(r.depth_range, r.sample_bounds);
+            egui::ComboBox::from_label("fit to")
+                .selected_text(fit.name())
+                .show_ui(ui, |ui| {
+                    for f in crate::math::Fit::ALL {
+                        ui.selectable_value(&mut fit, f, f.name());
+                    }
+                })
+                .response
                 .on_hover_text(
-                    "Reduce the depth buffer to the nearest and farthest drawn pixel and fit \
-                     every method's near and far to them (a frame late, widened by 10%), as \
-                     sample distribution shadow maps do. Off: the scene bounds only. Needs \
-                     compute shaders (not on WebGL2).",
+                    "samples: every plan's near/far and regions fitted to the pixels that \
+                     select them (the frame before's, widened by the camera's motion), as \
+                     sample distribution shadow maps do for cascades. visible: near/far fitted \
+                     to the nearest and farthest drawn pixel (widened by 10%). bounds: the \
+                     scene bounds only. samples and visible need compute shaders (not on \
+                     WebGL2, which fits to the bounds).",
                 );
+            (r.depth_range, r.sample_bounds) = fit.reductions();
             ui.checkbox(&mut s.atlas_window, "atlas window");
             ui.checkbox(&mut s.teach_window, "teaching window")
                 .on_hover_text("The light's view of the frustum, a subdivision in canonical space with its warp, the paper's error curves.");
@@ -386,11 +398,11 @@ fn figures(ui: &mut egui::Ui, f: &LiveFigures) {
                 f.predicted_max_m, f.predicted_max_m_paper
             ),
         );
-        if let Some((near, far, visible)) = f.fit {
-            let how = if visible {
-                "visible depth"
-            } else {
-                "scene bounds"
+        if let Some((near, far, fit)) = f.fit {
+            let how = match fit {
+                crate::math::Fit::Samples => "the pixels",
+                crate::math::Fit::Visible => "visible depth",
+                crate::math::Fit::Bounds => "scene bounds",
             };
             row("near / far", format!("{near:.2} / {far:.1} ({how})"));
         }

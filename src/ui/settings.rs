@@ -79,9 +79,11 @@ impl Default for AppSettings {
                 k: 2,
                 ..Default::default()
             },
-            // Near and far fitted to the depth range of the drawn pixels (a frame late).
+            // Every plan fitted to the pixels drawn (a frame late; the visible depth range
+            // until samples are read, and where the device cannot reduce them).
             render: RenderSettings {
                 depth_range: true,
+                sample_bounds: true,
                 ..Default::default()
             },
             light_view_angle_deg: 45.0,
@@ -243,10 +245,10 @@ impl AppSettings {
             // on software WebGPU, which would delay the first frame.
             "measure" => self.render.measure = value == "1",
             "fit" => {
-                self.render.depth_range = value
+                let fit = value
                     .parse::<Fit>()
-                    .map_err(|e| format!("ignored fit: {e}"))?
-                    == Fit::Visible
+                    .map_err(|e| format!("ignored fit: {e}"))?;
+                (self.render.depth_range, self.render.sample_bounds) = fit.reductions();
             }
             _ => return Err(format!("ignored unknown setting '{key}'")),
         }
@@ -288,11 +290,7 @@ impl AppSettings {
             self.light_world_elevation_deg,
             u8::from(self.render.measure),
             Layout::of(m.packed_layout).name(),
-            if r.depth_range {
-                Fit::Visible.name()
-            } else {
-                Fit::Bounds.name()
-            },
+            Fit::of(r.depth_range, r.sample_bounds).name(),
             u8::from(self.teach_window),
             self.teach_page.name(),
             u8::from(m.adaptive),
@@ -326,6 +324,7 @@ mod tests {
         s.method.adaptive = false;
         s.method.frame = crate::math::CanonicalFrame::Median;
         s.render.depth_range = false;
+        s.render.sample_bounds = false;
         s.teach_window = true;
         s.teach_page = crate::ui::teach_data::Page::Curves;
         s.observer = true;

@@ -49,7 +49,11 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     };
     assert_eq!(attr("data-measured-m").parse::<f64>().ok(), Some(max));
     assert_eq!(attr("data-method"), "ssm");
-    assert_eq!(attr("data-fit"), "visible", "the second frame is fitted");
+    assert_eq!(
+        attr("data-fit"),
+        "samples",
+        "the second frame is fitted to the first's pixels"
+    );
     assert_eq!(
         attr("data-flips"),
         "none",
@@ -190,7 +194,7 @@ fn the_observer_view_freezes_the_plan_and_draws_its_frustum_from_outside() {
     let size = (320, 240);
     let target = Target::new(&gpu.device, size.0, size.1);
     let mut app = crate::common::app(&gpu, AppSettings::default());
-    // Two frames: the second is fitted to the visible depth the first measured.
+    // Two frames: the second is fitted to the pixels the first drew.
     app.frame(&gpu.device, &gpu.queue, target.view(), size)
         .expect("a frame");
     let plain_plan = app

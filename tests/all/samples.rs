@@ -75,7 +75,7 @@ fn boxes_on_gpu(s: &mut Setup, plan: &ShadowPlan) -> Vec<Option<SampleBox>> {
     };
     let f = render_frame(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam, &rs)
         .expect("a frame");
-    f.sample_boxes.expect("the reduction ran")
+    f.samples.expect("the reduction ran").boxes
 }
 
 /// On the city at 45 degrees, SSM k 3 and cascades k 4: per subdivision, the GPU's box holds

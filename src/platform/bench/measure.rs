@@ -7,7 +7,10 @@ use std::time::Instant;
 use super::record::Record;
 use super::sweep::{Sweep, median, range};
 use crate::math::error::storage_factor;
-use crate::math::{Camera, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_visible};
+use crate::math::samples::Samples;
+use crate::math::{
+    Camera, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples, build_plan_visible,
+};
 use crate::platform::headless::{Gpu, Target, read_measure_image, render_frame};
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::Scene;
@@ -84,36 +87,70 @@ pub fn misclassified(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The plan of one configuration, timed over `frames` builds: fitted to `visible` (the
+/// visible depth range, or `None` for the bounds) or, for `Fit::Samples`, to the pixels of a
+/// frame drawn with that plan first (what a frame's plan is fitted to in steady state: the
+/// frame before's pixels; the build timed is the fitted one, pieces included).
+fn timed_plan(
+    (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
+    (scene, cam, light, visible): (&Scene, &Camera, &Light, Option<(f64, f64)>),
+    settings: &MethodSettings,
+    fit: Fit,
+    frames: usize,
+) -> Result<(ShadowPlan, Vec<f64>), String> {
+    let bounds = Some(&scene.bounds);
+    let err = |e: crate::math::PlanError| e.to_string();
+    let first = build_plan_visible(cam, light, bounds, visible, settings).map_err(err)?;
+    let read = if fit == Fit::Samples {
+        let rs = RenderSettings {
+            sample_bounds: true,
+            ..Default::default()
+        };
+        render_frame(gpu, renderer, target, gs, &first, cam, &rs)?.samples
+    } else {
+        None
+    };
+    let mut times = Vec::new();
+    let mut plan = first;
+    for _ in 0..frames.max(1) {
+        let t = Instant::now();
+        plan = match &read {
+            Some(r) if !r.samples.pieces.is_empty() => {
+                let samples = Samples::from_boxes(&r.plan, &r.boxes);
+                build_plan_samples(cam, light, bounds, &samples, settings).map_err(err)?
+            }
+            _ => build_plan_visible(cam, light, bounds, visible, settings).map_err(err)?,
+        };
+        times.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    Ok((plan, times))
+}
+
 pub(super) fn measure_one(
-    gpu: &Gpu,
-    renderer: &mut Renderer,
-    target: &Target,
-    scene: &Scene,
-    gpu_scene: &GpuScene,
-    rc: &Raycaster,
-    scale: f64,
-    cam: &Camera,
-    light: &Light,
-    visible: Option<(f64, f64)>,
-    angle: f64,
+    (gpu, renderer, target): (&Gpu, &mut Renderer, &Target),
+    (scene, gpu_scene, rc, scale): (&Scene, &GpuScene, &Raycaster, f64),
+    (cam, light, visible, angle): (&Camera, &Light, Option<(f64, f64)>, f64),
     settings: MethodSettings,
+    fit: Fit,
     sw: &Sweep,
 ) -> Result<Record, String> {
-    let mut plan_us = Vec::new();
-    let mut plan = None;
-    for _ in 0..sw.frames.max(1) {
-        let t = Instant::now();
-        plan = Some(
-            build_plan_visible(cam, light, Some(&scene.bounds), visible, &settings)
-                .map_err(|e| e.to_string())?,
-        );
-        plan_us.push(t.elapsed().as_secs_f64() * 1e6);
-    }
-    let Some(plan) = plan else {
-        return Err("no plan".into());
+    let (plan, mut plan_us) = timed_plan(
+        (gpu, renderer, target, gpu_scene),
+        (scene, cam, light, visible),
+        &settings,
+        fit,
+        sw.frames,
+    )?;
+    // Each fit's frames run the reduction it reads (its cost is part of the frame).
+    let (depth_range, sample_bounds) = match fit {
+        Fit::Samples => (false, true),
+        f => f.reductions(),
     };
-    let rs = RenderSettings::default();
+    let rs = RenderSettings {
+        depth_range,
+        sample_bounds,
+        ..Default::default()
+    };
     let (mut frame_ms, mut shadow_ms, mut main_ms) = (Vec::new(), Vec::new(), Vec::new());
     let mut stats = None;
     for i in 0..sw.warmup + sw.frames {
@@ -157,11 +194,7 @@ pub(super) fn measure_one(
         default: false,
         atlas: settings.atlas_size,
         light_view_angle_deg: angle,
-        fit: if visible.is_some() {
-            Fit::Visible
-        } else {
-            Fit::Bounds
-        },
+        fit,
         near: plan.near,
         far: plan.far,
         max_m: e.max_m,

@@ -51,10 +51,12 @@ pub struct BenchArgs {
     /// Only these atlas sizes (comma-separated).
     #[arg(long)]
     pub atlases: Option<String>,
-    /// Near/far fit of every method's plan: visible (to the depth range of the pixels drawn,
-    /// within the scene bounds) or bounds (to the scene bounds only).
-    #[arg(long, default_value = "visible")]
-    pub fit: Fit,
+    /// What every method's plan is fitted to, comma-separated, each swept in turn (the first
+    /// is the defaults'): samples (near/far and every region to the visible pixels that
+    /// select it), visible (near/far to the depth range of the pixels drawn, within the scene
+    /// bounds) or bounds (the scene bounds only).
+    #[arg(long, default_value = "samples,visible")]
+    pub fit: String,
     /// Sweep this glTF file (with a ground plane, camera and light added) instead of the
     /// procedural scenes.
     #[arg(long)]
@@ -107,7 +109,8 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     require_measurement(&gpu, &mut renderer, &target)?;
     let mut records = Vec::new();
-    let total = scenes.len() * sw.angles.len() * sw.atlases.len() * sw.methods.len();
+    let total =
+        scenes.len() * sw.angles.len() * sw.atlases.len() * sw.methods.len() * sw.fits.len();
     let mut progress = Progress::new("bench", total as u64, progress_style(args));
     for scene in &scenes {
         records.extend(sweep_scene(
@@ -159,7 +162,15 @@ fn sweep_of(args: &BenchArgs) -> Result<Sweep, String> {
         }
         sw.atlases = v;
     }
-    sw.fit_visible = args.fit == Fit::Visible;
+    if let Some(v) = parse_list::<Fit>("fit", &Some(args.fit.clone()))? {
+        let mut fits = Vec::new();
+        for f in v {
+            if !fits.contains(&f) {
+                fits.push(f);
+            }
+        }
+        sw.fits = fits;
+    }
     Ok(sw)
 }
 
@@ -179,7 +190,7 @@ fn sweep_scene(
         f64::from(sw.size.1),
     );
     // The depth buffer does not depend on the shadow method: one range per camera.
-    let visible = if sw.fit_visible {
+    let visible = if sw.fits.iter().any(|f| *f != Fit::Bounds) {
         let rs = RenderSettings {
             depth_range: true,
             ..Default::default()
@@ -205,20 +216,31 @@ fn sweep_scene(
                     atlas_size: atlas.min(renderer.max_atlas()),
                     ..Default::default()
                 };
-                progress.start(&format!(
-                    "{} {angle} deg, atlas {atlas}, {} k {} xi {}",
-                    scene.kind.name(),
-                    mc.method.name(),
-                    mc.k,
-                    mc.xi
-                ));
-                let mut record = measure_one(
-                    gpu, renderer, target, scene, &gpu_scene, &rc, scale, &cam, &light, visible,
-                    angle, settings, sw,
-                )?;
-                record.default = mc.default;
-                records.push(record);
-                progress.finish_one();
+                for (i, &fit) in sw.fits.iter().enumerate() {
+                    progress.start(&format!(
+                        "{} {angle} deg, atlas {atlas}, {} k {} xi {}, fit {}",
+                        scene.kind.name(),
+                        mc.method.name(),
+                        mc.k,
+                        mc.xi,
+                        fit.name()
+                    ));
+                    let fitted = match fit {
+                        Fit::Bounds => None,
+                        _ => visible,
+                    };
+                    let mut record = measure_one(
+                        (gpu, renderer, target),
+                        (scene, &gpu_scene, &rc, scale),
+                        (&cam, &light, fitted, angle),
+                        settings,
+                        fit,
+                        sw,
+                    )?;
+                    record.default = mc.default && i == 0;
+                    records.push(record);
+                    progress.finish_one();
+                }
             }
         }
     }

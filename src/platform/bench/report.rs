@@ -6,7 +6,7 @@ use std::path::Path;
 use super::record::Record;
 use super::stability::StabilityCase;
 use super::sweep::Sweep;
-use crate::math::Method;
+use crate::math::{Fit, Method};
 
 fn label(r: &Record) -> String {
     let mut s = r.method.name().to_string();
@@ -21,6 +21,9 @@ fn label(r: &Record) -> String {
     }
     if let Some(f) = r.tsm_focus {
         s += &format!(" focus={f}");
+    }
+    if r.fit != Fit::Samples {
+        s += &format!(" fit={}", r.fit.name());
     }
     if r.default {
         s += " (default)";
@@ -74,11 +77,11 @@ pub(super) fn report(
         sw.frames,
         records.len()
     );
-    md += if sw.fit_visible {
-        "Every method's near and far are fitted to the scene bounds and to the depth range of the drawn pixels (widened by 10%, as sample distribution shadow maps do); `--fit bounds` fits to the bounds only.\n"
-    } else {
-        "Every method's near and far are fitted to the scene bounds only (`--fit bounds`).\n"
-    };
+    let fits: Vec<&str> = sw.fits.iter().map(|f| f.name()).collect();
+    md += &format!(
+        "Every configuration runs with each fit of {} (the first is the defaults'; the labels say `fit=` where it is not samples): `samples` fits every method's near/far and each of its regions (a single map's receivers, a cascade's slab, an SSM face and split) to the visible pixels that select it, from a frame of the same camera reduced on the GPU (`src/math/samples.rs`), and its timed frames run that reduction; `visible` fits near and far to the depth range of the drawn pixels (widened by 10%), its frames running that reduction; `bounds` fits to the scene bounds only.\n",
+        fits.join(", ")
+    );
     md += "m = shadow texel size / pixel beam width, measured per visible pixel on the GPU. The texel's size is its largest extent: the longest one-texel step in any direction in the plane perpendicular to the light (the largest singular value of the texel parallelogram; `src/math/error.rs`). The paper's measure, the texel beam's width across each atlas axis (the parallelogram's heights, the worse of the two), equals it where texels are not sheared and is reported beside it (`*_paper` in bench.json). Percentiles are histogram bin upper edges (<= 3.7% high). Misclassified: fraction of lit-facing pixels whose lit/shadowed class differs from exact ray casting. Times: GPU timestamps (median), CPU frame time (median). Every method runs with `adaptive` on: splits that do not lower the predicted maximum are left out, and the uniform map replaces a method where it is predicted better; `k` is the most splits allowed and `kept` what was built.\n\n";
 
     md += &coverage(records);

@@ -2,7 +2,7 @@
 //! (see `MethodConfig::tuned`), the scenes, angles and atlases, and small helpers of the
 //! figures.
 
-use crate::math::{Method, MethodSettings};
+use crate::math::{Fit, Method, MethodSettings};
 use crate::scene::SceneKind;
 
 pub(super) fn parse_list<T: std::str::FromStr>(
@@ -170,8 +170,8 @@ pub(super) struct Sweep {
     pub(super) size: (u32, u32),
     pub(super) warmup: usize,
     pub(super) frames: usize,
-    /// Fit near and far to the visible depth range (else to the scene bounds only).
-    pub(super) fit_visible: bool,
+    /// What every configuration is fitted to, each in turn; the first is the default's.
+    pub(super) fits: Vec<Fit>,
 }
 
 pub(super) fn sweep(quick: bool) -> Sweep {
@@ -185,7 +185,7 @@ pub(super) fn sweep(quick: bool) -> Sweep {
             size: (256, 192),
             warmup: 1,
             frames: 3,
-            fit_visible: true,
+            fits: vec![Fit::Samples, Fit::Visible],
         };
     }
     Sweep {
@@ -196,6 +196,6 @@ pub(super) fn sweep(quick: bool) -> Sweep {
         size: (512, 384),
         warmup: 2,
         frames: 5,
-        fit_visible: true,
+        fits: vec![Fit::Samples, Fit::Visible],
     }
 }
