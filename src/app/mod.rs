@@ -395,15 +395,7 @@ impl App {
         let read = self.readback.samples.as_ref()?;
         #[cfg(target_arch = "wasm32")]
         let read = self.renderer.last_samples()?;
-        let before = &read.camera;
-        let same_lens = before.fov_y == camera.fov_y && before.aspect == camera.aspect;
-        let depths = read.samples.view_depth().filter(|_| same_lens)?;
-        let (margin, depth_margin) = samples::widening(
-            (before.position, before.forward),
-            (camera.position, camera.forward),
-            depths,
-        );
-        Some(read.samples.widened(margin, depth_margin))
+        samples::for_camera(&read.samples, &read.camera, camera)
     }
 
     /// The visible depth range of an earlier frame.

@@ -27,6 +27,7 @@ use glam::{DVec2, DVec3};
 
 use super::geom;
 use super::output::ShadowPlan;
+use super::types::Camera;
 
 /// The pixels of one subdivision of a drawn plan: what the reduction gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -311,6 +312,52 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
         return Vec::new();
     }
     geom::convex_hull(&points)
+}
+
+/// The samples of a frame seen from `before` for a frame seen from `now`: widened by the
+/// motion ([`widening`]); `None` where they hold no pixel or the lens (field of view, aspect)
+/// changed, for which the motion says nothing.
+pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<Samples> {
+    if samples.pieces.is_empty() || before.fov_y != now.fov_y || before.aspect != now.aspect {
+        return None;
+    }
+    let depths = samples.view_depth()?;
+    let (margin, depth_margin) = widening(
+        (before.position, before.forward),
+        (now.position, now.forward),
+        depths,
+    );
+    Some(samples.widened(margin, depth_margin))
+}
+
+/// The fraction of `points` (a frame's pixels' surface points) that `plan` leaves uncovered:
+/// no subdivision selects it, or the one that does maps it more than `tol_texels` outside its
+/// rectangle (where the lookup would read another subdivision's texels).
+pub fn uncovered_fraction(plan: &ShadowPlan, points: &[DVec3], tol_texels: f64) -> f64 {
+    if points.is_empty() {
+        return 0.0;
+    }
+    let bad = points
+        .iter()
+        .filter(|p| {
+            let Some(i) = plan.select(**p) else {
+                return true;
+            };
+            let c = plan.subdivisions[i].clip_from_world * p.extend(1.0);
+            if c.w.is_nan() || c.w <= 0.0 {
+                return true;
+            }
+            let (t, _) = plan.atlas_coords(i, **p);
+            let r = plan.subdivisions[i].rect;
+            let (x0, y0) = (f64::from(r.x) - tol_texels, f64::from(r.y) - tol_texels);
+            let (x1, y1) = (
+                f64::from(r.x + r.w) + tol_texels,
+                f64::from(r.y + r.h) + tol_texels,
+            );
+            !(t.x >= x0 && t.x <= x1 && t.y >= y0 && t.y <= y1)
+        })
+        .count();
+    bad as f64 / points.len() as f64
 }
 
 /// How much to widen the samples of the frame before for a camera that moved from `before`

@@ -316,6 +316,30 @@ pub fn read_depth_image(gpu: &Gpu, renderer: &Renderer) -> Result<(u32, u32, Vec
     Ok((w, h, bytemuck::pod_collect_to_vec(&bytes)))
 }
 
+/// Each drawn pixel's surface point rebuilt in f64 from a `w x h` depth image of `cam` (the
+/// pixel's centre, D3D-style depth `d = f (z - n) / (z (f - n))`), row by row.
+pub fn depth_points(cam: &Camera, (w, h): (u32, u32), depth: &[f32]) -> Vec<glam::DVec3> {
+    let (n, f) = (cam.near, cam.far);
+    let mut pts = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let Some(&d) = depth.get((y * w + x) as usize) else {
+                continue;
+            };
+            let d = f64::from(d);
+            if d >= 1.0 {
+                continue;
+            }
+            let z = n * f / (f * (1.0 - d) + d * n);
+            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
+            let on_near = cam.point_at(nx, ny, n);
+            pts.push(cam.position + (on_near - cam.position) * (z / n));
+        }
+    }
+    pts
+}
+
 /// Copies a whole 2D texture of `bytes_per_pixel` into `buffer` (rows padded to `padded_row`
 /// bytes) and reads it back without the padding (blocking).
 fn read_texture(

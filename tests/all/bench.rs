@@ -419,6 +419,9 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         "max_m_mean",
         "max_m_worst",
         "frame_ms",
+        "fit",
+        "uncovered_worst",
+        "uncovered_frames",
     ] {
         assert!(
             records.iter().all(|r| r.get(f).is_some()),
@@ -436,6 +439,19 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
             "most first-frame probes stay seen: {r}"
         );
     }
+    // Coverage in motion: the stable plans (fitted to the visible depth, held) cover every
+    // pixel of every frame; the plans fitted to the frame before's pixels, widened by the
+    // motion, miss at most 0.1% of a frame's pixels (surfaces the frame before did not see).
+    for r in &records {
+        let worst = num(r, "uncovered_worst");
+        if r["stable"] == true {
+            assert_eq!(r["fit"], "visible", "{r}");
+            assert_eq!(worst, 0.0, "{r}");
+        } else {
+            assert_eq!(r["fit"], "samples", "{r}");
+            assert!(worst < 1e-3, "{r}");
+        }
+    }
     // The standard stable uniform map does not shimmer along a camera path, and holds its
     // range for most frames.
     for r in records
@@ -448,6 +464,7 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
     assert!(md.contains(ssm::platform::bench::motion::SECTION), "{md}");
     assert!(md.contains("Stable SSM against stable cascades"), "{md}");
+    assert!(md.contains("Coverage in motion: "), "{md}");
     assert!(
         md.contains("](motion.png)"),
         "the section shows the plot: {md}"

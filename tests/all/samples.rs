@@ -3,38 +3,16 @@
 //! ray-cast ground truth) at a lower measured error than the plan it was fitted from.
 
 use crate::common::gpu_or_skip;
-use glam::DVec3;
 use ssm::math::samples::{SELECT_TOLERANCE, SampleBox, Samples, boxes_from_points};
 use ssm::math::{Camera, Method, MethodSettings, ShadowPlan, build_plan, build_plan_samples};
 use ssm::platform::bench::misclassified;
-use ssm::platform::headless::{Gpu, Target, read_depth_image, render_frame};
+use ssm::platform::headless::{Gpu, Target, depth_points, read_depth_image, render_frame};
 use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
 const W: u32 = 256;
 const H: u32 = 192;
-
-/// Each drawn pixel's surface point rebuilt in f64 from its f32 depth value (the pixel's
-/// centre, the camera's D3D-style depth `d = f (z - n) / (z (f - n))`).
-fn points_of_depth(cam: &Camera, depth: &[f32]) -> Vec<DVec3> {
-    let (n, f) = (cam.near, cam.far);
-    let mut pts = Vec::new();
-    for y in 0..H {
-        for x in 0..W {
-            let d = f64::from(depth[(y * W + x) as usize]);
-            if d >= 1.0 {
-                continue;
-            }
-            let z = n * f / (f * (1.0 - d) + d * n);
-            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(W) - 1.0;
-            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(H);
-            let on_near = cam.point_at(nx, ny, n);
-            pts.push(cam.position + (on_near - cam.position) * (z / n));
-        }
-    }
-    pts
-}
 
 struct Setup {
     gpu: Gpu,
@@ -98,7 +76,7 @@ fn the_gpu_reduction_agrees_with_a_cpu_reduction_of_the_same_depth_buffer() {
         let gpu = boxes_on_gpu(&mut s, &plan);
         let (w, h, depth) = read_depth_image(&s.gpu, &s.renderer).expect("depth");
         assert_eq!((w, h), (W, H));
-        let points = points_of_depth(&s.cam, &depth);
+        let points = depth_points(&s.cam, (W, H), &depth);
         assert!(points.len() > 10_000, "{} pixels drawn", points.len());
         let cpu = boxes_from_points(&plan, s.cam.position, s.cam.forward, &points);
         assert_eq!(gpu.len(), plan.subdivisions.len());

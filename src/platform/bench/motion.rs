@@ -23,14 +23,22 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::super::headless::{Gpu, Target, render_frame};
+use super::super::headless::{Gpu, Target, depth_points, read_depth_image, render_frame};
 use super::record::MotionRecord;
 use super::sweep::MethodConfig;
-use crate::math::{Camera, Light, Method, MethodSettings, Stabilizer, StableParams};
+use crate::math::{
+    Camera, Fit, Light, Method, MethodSettings, Stabilizer, StableParams, build_plan_samples,
+    samples,
+};
+use crate::render::sample_bounds::SampleRead;
 use crate::render::shimmer::Probe;
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
 use crate::scene::{Scene, SceneKind};
+
+/// Texels a pixel's point may lie outside its subdivision's rectangle before it counts as
+/// uncovered along the paths (its points are rebuilt from the f32 depth buffer).
+pub const UNCOVERED_TOLERANCE: f64 = 0.5;
 
 /// How fast the light turns on the `light` path, degrees per frame.
 pub const LIGHT_DEG_PER_FRAME: f64 = 0.1;
@@ -354,13 +362,19 @@ fn run_path(
     settings: MethodSettings,
     mut stab: Stabilizer,
 ) -> Result<MotionRecord, String> {
+    // Every method at its default fit: the frame before's pixels (widened by the motion), the
+    // visible depth range until they are read; stable plans hold their own ranges.
+    let fit_samples = !settings.stable;
     let rs = RenderSettings {
         measure: true,
         depth_range: true,
+        sample_bounds: fit_samples,
         ..Default::default()
     };
     renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
     let mut visible = None;
+    let mut read: Option<SampleRead> = None;
+    let mut uncovered = Vec::new();
     let (mut flips, mut flips_all, mut pcf, mut seen) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut max_m, mut times) = (Vec::new(), Vec::new());
@@ -369,12 +383,28 @@ fn run_path(
             sh.set_exact(&gpu.queue, p);
         }
         let t = Instant::now();
-        let plan = stab
-            .plan(cam, light, Some(&run.scene.bounds), visible, &settings)
-            .map_err(|e| e.to_string())?;
+        let bounds = Some(&run.scene.bounds);
+        let fitted = read
+            .as_ref()
+            .filter(|_| fit_samples)
+            .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam));
+        let plan = match fitted {
+            Some(s) => build_plan_samples(cam, light, bounds, &s, &settings),
+            None => stab.plan(cam, light, bounds, visible, &settings),
+        }
+        .map_err(|e| e.to_string())?;
         let plan_ms = t.elapsed().as_secs_f64() * 1e3;
         let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
         visible = frame.visible_depth;
+        read = frame.samples;
+        // This frame's pixels against the plan fitted to the frame before's.
+        let (w, h, depth) = read_depth_image(gpu, renderer)?;
+        let points = depth_points(cam, (w, h), &depth);
+        uncovered.push(samples::uncovered_fraction(
+            &plan,
+            &points,
+            UNCOVERED_TOLERANCE,
+        ));
         times.push(plan_ms + frame.frame_ms);
         max_m.push(frame.error.map_or(0.0, |e| e.max_m));
         let counts = renderer
@@ -416,6 +446,13 @@ fn run_path(
         max_m_worst: max_m.iter().copied().fold(0.0, f64::max),
         frame_ms: super::sweep::median(&mut times),
         rebuilds: stab.rebuilds,
+        fit: if fit_samples {
+            Fit::Samples
+        } else {
+            Fit::Visible
+        },
+        uncovered_worst: uncovered.iter().copied().fold(0.0, f64::max),
+        uncovered_frames: uncovered.iter().filter(|u| **u > 0.0).count(),
     })
 }
 
@@ -477,9 +514,36 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             100.0 * r.seen_mean,
         ));
     }
+    md.push_str(&coverage(records));
     md.push_str(&goal(records));
     md.push_str(&variants_table(records));
     md
+}
+
+/// The coverage along the paths of the plans fitted to the frame before's pixels.
+fn coverage(records: &[MotionRecord]) -> String {
+    let fitted: Vec<&MotionRecord> = records.iter().filter(|r| r.fit == Fit::Samples).collect();
+    let clean = fitted.iter().filter(|r| r.uncovered_frames == 0).count();
+    let frames: usize = fitted.iter().map(|r| r.frames).sum();
+    let bad: usize = fitted.iter().map(|r| r.uncovered_frames).sum();
+    let mut md = format!(
+        "\nCoverage in motion: every run but the stable ones fits each frame's plan to the pixels of the frame before, widened by the camera's motion (`src/math/samples.rs`, `widening`). In {clean} of {} such runs every pixel of every frame was covered (selects a subdivision and maps within {UNCOVERED_TOLERANCE} texel of its rectangle, points rebuilt from the depth buffer); {bad} of {frames} frames had a pixel that was not.",
+        fitted.len()
+    );
+    if let Some(w) = fitted
+        .iter()
+        .max_by(|a, b| a.uncovered_worst.total_cmp(&b.uncovered_worst))
+        .filter(|w| w.uncovered_worst > 0.0)
+    {
+        md += &format!(
+            " Worst: {} {} path, {}, {:.3}% of a frame's pixels. Such a pixel is shadowed from the subdivision that selects it, its taps clamped to the rectangle's edge texels: no subdivision of the plan covers it and none is fallen back to.",
+            w.scene,
+            w.path,
+            w.method.name(),
+            100.0 * w.uncovered_worst
+        );
+    }
+    md + "\n"
 }
 
 /// Stable SSM's margins compared (camera paths): geometric means over scenes and angles of

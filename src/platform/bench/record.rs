@@ -143,6 +143,14 @@ pub struct MotionRecord {
     pub frame_ms: f64,
     /// Frames whose plan was rebuilt (not held from the frame before).
     pub rebuilds: u64,
+    /// What the plans were fitted to: `samples` (the frame before's pixels, widened by the
+    /// motion) for every run but the stable ones, which hold their own (`visible`).
+    pub fit: crate::math::Fit,
+    /// The largest fraction of a frame's pixels that its plan leaves uncovered (no subdivision,
+    /// or more than half a texel outside its rectangle; points rebuilt from the depth buffer).
+    pub uncovered_worst: f64,
+    /// Frames with any pixel uncovered.
+    pub uncovered_frames: usize,
 }
 
 /// One method on one scene at one size.
