@@ -24,7 +24,8 @@ struct Frame {
     bias: vec4<f32>,
     // x: atlas side in texels, y: its inverse, z, w: viewport width, height in pixels.
     atlas: vec4<f32>,
-    // x: number of subdivisions; y, z, w: unused.
+    // x: number of subdivisions; y: the fallback subdivision's index + 1 (0: none); z, w:
+    // unused.
     counts: vec4<u32>,
 }
 
@@ -65,7 +66,7 @@ fn selection_score(i: u32, p: vec3<f32>) -> f32 {
 // group whose shared planes put the point outside holds no region containing it, so its members
 // are not scored: with 16 subdivisions about 4 + k are scored instead of up to 16, which is most
 // of the main pass's extra cost on a CPU rasterizer. The result is the same as scoring all.
-fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
+fn select_by_planes(p: vec3<f32>, count: u32) -> u32 {
     var i = 0u;
     loop {
         if (i >= count) {
@@ -94,6 +95,30 @@ fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
         }
     }
     return best;
+}
+
+// Texels a point may lie outside its subdivision's rectangle before it takes the fallback
+// (FALLBACK_TEXELS in src/math/output.rs).
+const FALLBACK_TEXELS: f32 = 0.5;
+
+// The subdivision that shadows p: the one its selection planes give, or, in a plan with a
+// fallback (fitted to an earlier frame's pixels), the fallback where that one does not map p
+// into its rectangle. The same rule as ShadowPlan::select.
+fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
+    let i = select_by_planes(p, count);
+    let fallback = frame.counts.y;
+    if fallback == 0u || fallback > count || i + 1u == fallback {
+        return i;
+    }
+    let c = subdivisions[i].clip_from_rel * vec4<f32>(p, 1.0);
+    let t = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
+    let rect = subdivisions[i].rect;
+    let lo = rect.xy - vec2<f32>(FALLBACK_TEXELS);
+    let hi = rect.xy + rect.zw + vec2<f32>(FALLBACK_TEXELS);
+    if c.w <= 0.0 || any(t < lo) || any(t > hi) {
+        return fallback - 1u;
+    }
+    return i;
 }
 
 // Gradients (world units) of the atlas texel coordinates x and y at p.

@@ -36,7 +36,7 @@ pub struct App {
     pub observer_only: Option<usize>,
     /// The samples the last plan was fitted to: the observer, turned on, freezes them with
     /// the camera.
-    fit_samples: Option<samples::Samples>,
+    fit_samples: Option<(samples::Samples, bool)>,
     stabilizer: Stabilizer,
     /// The figures of the last frame.
     pub figures: LiveFigures,
@@ -381,16 +381,19 @@ impl App {
         }
         let bounds = Some(&self.scene.bounds);
         if self.observer.is_some() {
-            let frozen = self.fit_samples.as_ref()?;
-            return Some(build_plan_samples(camera, light, bounds, frozen, method));
+            let (frozen, moved) = self.fit_samples.as_ref()?;
+            return Some(build_plan_samples(
+                camera, light, bounds, frozen, method, *moved,
+            ));
         }
         self.fit_samples = self.widened_samples(camera);
-        let s = self.fit_samples.as_ref()?;
-        Some(build_plan_samples(camera, light, bounds, s, method))
+        let (s, moved) = self.fit_samples.as_ref()?;
+        Some(build_plan_samples(camera, light, bounds, s, method, *moved))
     }
 
-    /// The samples of an earlier frame widened for `camera` (see [`App::sample_fit`]).
-    fn widened_samples(&self, camera: &Camera) -> Option<samples::Samples> {
+    /// The samples of an earlier frame widened for `camera`, and whether it moved since (see
+    /// [`App::sample_fit`]).
+    fn widened_samples(&self, camera: &Camera) -> Option<(samples::Samples, bool)> {
         #[cfg(not(target_arch = "wasm32"))]
         let read = self.readback.samples.as_ref()?;
         #[cfg(target_arch = "wasm32")]

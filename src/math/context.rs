@@ -42,6 +42,10 @@ pub(crate) struct Context {
     /// The visible pixels as light-plane pieces in this basis, for a plan fitted to them
     /// ([`super::samples`]); `None` otherwise.
     pub samples: Option<Vec<Piece>>,
+    /// The receivers' light-plane hull before it was fitted to the samples (the fallback's).
+    pub unfitted_hull: Vec<DVec2>,
+    /// Atlas rows kept free at the bottom for the fallback map (0: no fallback).
+    pub reserved: u32,
 }
 
 impl Context {
@@ -104,7 +108,14 @@ pub(crate) struct Overrides<'a> {
     /// The visible pixels to fit every region to ([`super::samples`]); near and far are then
     /// fitted to their view-depth range, widened by [`SAMPLES_MARGIN`] only.
     pub samples: Option<&'a Samples>,
+    /// With samples: keep a fallback map of the whole receiver volume ([`Region::Fallback`]),
+    /// for samples of an earlier frame.
+    pub fallback: bool,
 }
+
+/// The fallback map's share of the atlas side: a strip of `R / FALLBACK_SHARE` rows (at
+/// least 16) across the bottom.
+pub const FALLBACK_SHARE: u32 = 16;
 
 /// Relative margin put around the samples' view-depth range: they are this frame's, rebuilt
 /// from the depth buffer with its rounding bracketed.
@@ -127,6 +138,7 @@ pub(crate) fn empty_plan(ctx: &Context) -> ShadowPlan {
         choice: PlanChoice::as_asked(settings),
         atlas_used: 0.0,
         ls_depth_range: (0.0, 0.0),
+        fallback: None,
     }
 }
 
@@ -162,7 +174,11 @@ pub(crate) fn context(
     let pieces = overrides
         .samples
         .and_then(|s| s.in_basis(basis.u, basis.v, basis.d));
+    // Near and far to the samples' depths; with the fallback to the scene bounds, so that the
+    // fallback map and the light depth range hold the whole receiver volume (a moving
+    // camera's new pixels may lie beyond the samples' depths).
     let (visible_depth, margin) = match overrides.samples.and_then(Samples::view_depth) {
+        Some(_) if overrides.fallback => (None, VISIBLE_MARGIN),
         Some(range) if pieces.is_some() => (Some(range), SAMPLES_MARGIN),
         _ => (visible_depth, VISIBLE_MARGIN),
     };
@@ -175,9 +191,15 @@ pub(crate) fn context(
             .map(|p| basis.project(*p))
             .collect::<Vec<_>>(),
     );
+    let unfitted_hull = receivers_hull.clone();
     let receivers_hull = match &pieces {
         Some(p) => super::samples::fit_region(p, &receivers_hull, None),
         None => receivers_hull,
+    };
+    let reserved = if overrides.fallback && pieces.is_some() {
+        (settings.atlas_size / FALLBACK_SHARE).max(16)
+    } else {
+        0
     };
     let depths = |pts: &mut dyn Iterator<Item = DVec3>| {
         pts.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
@@ -215,6 +237,8 @@ pub(crate) fn context(
         face_xi: [None; 4],
         prediction,
         samples: pieces,
+        unfitted_hull,
+        reserved,
     };
     // Samples that none of the receiver volume holds: nothing to shadow.
     if ctx.receivers.is_empty() || (ctx.samples.is_some() && ctx.receivers_hull.len() < 3) {

@@ -30,6 +30,7 @@ pub mod stable;
 pub mod types;
 pub mod warp;
 
+pub use context::FALLBACK_SHARE;
 pub use layout::AtlasRect;
 pub use plan::{
     Face, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,

@@ -56,6 +56,10 @@ pub enum Region {
         /// Face subdivision index, 0 nearest the eye.
         split: u32,
     },
+    /// The fallback of a plan fitted to an earlier frame's pixels: a small uniform map of the
+    /// whole receiver volume, never selected by its planes, that a point takes where the
+    /// subdivision selecting it does not map it into its rectangle ([`ShadowPlan::fallback`]).
+    Fallback,
 }
 
 impl Region {
@@ -65,6 +69,7 @@ impl Region {
             Region::Whole => "whole".into(),
             Region::Cascade { index } => format!("cascade.{index}"),
             Region::Face { face, split } => format!("{}.{split}", face.name()),
+            Region::Fallback => "fallback".into(),
         }
     }
 
@@ -72,6 +77,7 @@ impl Region {
     pub fn short_label(&self) -> String {
         match self {
             Region::Whole => "W".into(),
+            Region::Fallback => "F".into(),
             Region::Cascade { index } => format!("C.{index}"),
             Region::Face { face, split } => {
                 let initial = face
@@ -174,7 +180,20 @@ pub struct ShadowPlan {
     pub atlas_used: f64,
     /// Light-space depth range mapped to `[0, 1]`: casters (scene bounds) to farthest receiver.
     pub ls_depth_range: (f64, f64),
+    /// The index of the [`Region::Fallback`] subdivision, the last, where the plan has one:
+    /// a point that the subdivision its planes select maps more than [`FALLBACK_TEXELS`]
+    /// outside that subdivision's rectangle takes the fallback instead ([`ShadowPlan::select`],
+    /// and the shaders' `select_subdivision`).
+    pub fallback: Option<usize>,
 }
+
+/// Texels a point may lie outside the rectangle of the subdivision that selects it before it
+/// takes the plan's fallback.
+pub const FALLBACK_TEXELS: f64 = 0.5;
+
+/// Selection planes that never hold a point and never win the nearest-region rule (the
+/// fallback's).
+pub const NEVER_PLANE: DVec4 = DVec4::new(0.0, 0.0, 0.0, -1e30);
 
 /// Why a plan could not be built.
 #[derive(Clone, Debug, PartialEq)]
@@ -285,13 +304,32 @@ impl ShadowPlan {
     /// a rounding error outside every region goes to the nearest. `None` when there are no
     /// subdivisions.
     pub fn select(&self, p: DVec3) -> Option<usize> {
-        select(&self.subdivisions, p)
+        let i = select(&self.subdivisions, p)?;
+        match self.fallback {
+            Some(f) if f != i && !self.maps_inside(i, p, FALLBACK_TEXELS) => Some(f),
+            _ => Some(i),
+        }
+    }
+
+    /// Whether subdivision `i` maps `p` into its rectangle, within `tol` texels.
+    pub fn maps_inside(&self, i: usize, p: DVec3, tol: f64) -> bool {
+        let c = self.subdivisions[i].clip_from_world * p.extend(1.0);
+        if c.w.is_nan() || c.w <= 0.0 {
+            return false;
+        }
+        let (t, _) = self.atlas_coords(i, p);
+        let r = self.subdivisions[i].rect;
+        t.x >= f64::from(r.x) - tol
+            && t.x <= f64::from(r.x + r.w) + tol
+            && t.y >= f64::from(r.y) - tol
+            && t.y <= f64::from(r.y + r.h) + tol
     }
 
     /// Checks that the plan shadows the world point `p` (a receiver it was built for): `p`
     /// selects a subdivision, at most one subdivision holds it strictly inside (beyond
     /// `1e-9 scale` of its planes, `scale` the scene's size), and the selected one maps it into
-    /// its own rectangle (within 1e-3 texels) with a depth in [0, 1] (within 1e-9). Returns
+    /// its own rectangle (within 1e-3 texels, [`FALLBACK_TEXELS`] for a plan with a fallback)
+    /// with a depth in [0, 1] (within 1e-9). Returns
     /// what is wrong. Shared by the coverage tests and the benchmark's ground-truth pass.
     pub fn check_point(&self, p: DVec3, scale: f64) -> Result<(), String> {
         let Some(i) = self.select(p) else {
@@ -314,7 +352,13 @@ impl ShadowPlan {
             return Err(format!("{p}: w = {} in {}", clip.w, s.region.label()));
         }
         let (texel, depth) = self.atlas_coords(i, p);
-        let tol = 1e-3;
+        // With a fallback a point up to FALLBACK_TEXELS outside keeps its subdivision (its
+        // taps clamp to the rectangle's edge texels); beyond, it takes the fallback.
+        let tol = if self.fallback.is_some() {
+            FALLBACK_TEXELS
+        } else {
+            1e-3
+        };
         let r = s.rect;
         let inside = texel.x >= f64::from(r.x) - tol
             && texel.x <= f64::from(r.x + r.w) + tol

@@ -2,14 +2,14 @@
 //! ([`super::single`], [`super::cascades`], [`super::ssm`], [`super::snapped`]) on one
 //! [`Context`], lays their subdivisions out, predicts their errors and keeps what pays.
 
-use glam::{DMat3, DMat4, DVec3, DVec4};
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 use super::context::{Context, Draft, Overrides, context, empty_plan};
 use super::layout::{self, AtlasRect};
 use super::output::splits_asked;
 use super::samples::Samples;
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
-use super::{cascades, error, geom, single, snapped, ssm};
+use super::{cascades, error, geom, single, snapped, ssm, warp};
 
 pub use super::context::VISIBLE_MARGIN;
 pub use super::output::{
@@ -55,15 +55,23 @@ pub fn build_plan_visible(
 /// their view-depth range, every region a method makes to the pixels it holds. `samples` for
 /// another light direction are ignored (the plan is [`build_plan`]'s). Stable plans hold their
 /// own ranges and are not fitted.
+///
+/// `fallback`: for samples of an earlier frame, which a moving camera's new pixels may lie
+/// outside of: the plan keeps a strip of the atlas ([`super::context::FALLBACK_SHARE`]) for a
+/// uniform map of the whole receiver volume ([`Region::Fallback`]), which a point takes where
+/// the subdivision selecting it does not map it into its rectangle (not where the plan has
+/// [`MAX_FALLBACK_AT`] subdivisions already).
 pub fn build_plan_samples(
     camera: &Camera,
     light: &Light,
     bounds: Option<&Aabb>,
     samples: &Samples,
     settings: &MethodSettings,
+    fallback: bool,
 ) -> Result<ShadowPlan, PlanError> {
     let overrides = Overrides {
         samples: Some(samples),
+        fallback,
         ..Default::default()
     };
     build_plan_with(camera, light, bounds, None, settings, &overrides)
@@ -90,6 +98,8 @@ pub(crate) fn build_plan_with(
     }
     let predicted_max_m = max_m(&subdivisions);
     let predicted_max_m_paper = max_of(&subdivisions, |p| p.m_max_paper);
+    let mut subdivisions = subdivisions;
+    let fallback = with_fallback(&ctx, &mut subdivisions);
     let r2 = f64::from(settings.atlas_size).powi(2);
     let atlas_used = subdivisions
         .iter()
@@ -103,6 +113,7 @@ pub(crate) fn build_plan_with(
         choice,
         atlas_used,
         ls_depth_range: (ctx.w_min, ctx.w_max),
+        fallback,
         ..empty
     };
     debug_assert!(plan.is_finite(), "non-finite value in shadow plan");
@@ -112,6 +123,61 @@ pub(crate) fn build_plan_with(
         ));
     }
     Ok(plan)
+}
+
+/// The most subdivisions a plan may have for a fallback to be added (the renderer draws 32).
+pub const MAX_FALLBACK_AT: usize = 31;
+
+/// Appends the fallback map where the context reserved its strip: a uniform map of the
+/// receivers before they were fitted, in the strip, never selected by its planes. Returns its
+/// index.
+fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
+    let r = ctx.settings.atlas_size;
+    let c = ctx.reserved;
+    if c == 0 || subs.is_empty() || subs.len() > MAX_FALLBACK_AT || ctx.unfitted_hull.len() < 3 {
+        return None;
+    }
+    let gutter = ctx.settings.gutter.min(c / 2);
+    let rect = AtlasRect {
+        x: 0,
+        y: r - c + gutter,
+        w: r,
+        h: c - gutter,
+    };
+    let origin = ctx.basis.project(ctx.fitted.position);
+    let draft = Draft {
+        region: Region::Fallback,
+        h: warp::fit_axis_warp(&ctx.unfitted_hull, origin, DVec2::Y, 0.0),
+        planes: [super::output::NEVER_PLANE; 4],
+        ls_region: ctx.unfitted_hull.clone(),
+        alpha: ctx.fitted.far / ctx.fitted.near,
+        n: None,
+        unit_error: None,
+        transposed: false,
+    };
+    subs.push(assemble(ctx, draft, rect));
+    Some(subs.len() - 1)
+}
+
+/// The rectangles laid out over the whole atlas moved into the rows above the fallback's
+/// strip (rows scaled by `(R - c) / R`, rounded down; disjoint rectangles stay disjoint).
+fn squeezed(ctx: &Context, rects: Vec<AtlasRect>) -> Vec<AtlasRect> {
+    let (r, c) = (u64::from(ctx.settings.atlas_size), u64::from(ctx.reserved));
+    if c == 0 {
+        return rects;
+    }
+    let row = |y: u32| (u64::from(y) * (r - c) / r) as u32;
+    rects
+        .into_iter()
+        .map(|a| {
+            let (y0, y1) = (row(a.y), row(a.y + a.h));
+            AtlasRect {
+                y: y0,
+                h: (y1 - y0).max(1),
+                ..a
+            }
+        })
+        .collect()
 }
 
 /// The subdivisions the kept method would have made that it left out for holding no receivers
@@ -164,6 +230,7 @@ fn build_method(ctx: &Context) -> Vec<Subdivision> {
         }
         Method::Cascades | Method::Zpw => {
             let (drafts, rects) = cascades::build(ctx, true);
+            let rects = squeezed(ctx, rects);
             let s = &ctx.settings;
             let drafts = if s.method == Method::Zpw && s.adaptive && s.predict {
                 unwarped_where_better(ctx, drafts, &rects)
@@ -174,7 +241,7 @@ fn build_method(ctx: &Context) -> Vec<Subdivision> {
         }
         Method::Ssm => ssm::build(ctx),
     };
-    assemble_all(ctx, drafts, rects)
+    assemble_all(ctx, drafts, squeezed(ctx, rects))
 }
 
 fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec<Subdivision> {
@@ -246,6 +313,8 @@ fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> V
     let Some(placed) = layout::pack(ctx.settings.atlas_size, ctx.settings.gutter, &demands) else {
         return on_grid;
     };
+    let (rects, turned): (Vec<AtlasRect>, Vec<bool>) = placed.into_iter().unzip();
+    let placed: Vec<(AtlasRect, bool)> = squeezed(ctx, rects).into_iter().zip(turned).collect();
     let (rects, drafts): (Vec<AtlasRect>, Vec<Draft>) = placed
         .into_iter()
         .zip(drafts)

@@ -315,9 +315,10 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
 }
 
 /// The samples of a frame seen from `before` for a frame seen from `now`: widened by the
-/// motion ([`widening`]); `None` where they hold no pixel or the lens (field of view, aspect)
-/// changed, for which the motion says nothing.
-pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<Samples> {
+/// motion ([`widening`]), and whether the camera moved (a plan fitted to them then wants the
+/// fallback map: new pixels may lie outside them); `None` where they hold no pixel or the lens
+/// (field of view, aspect) changed, for which the motion says nothing.
+pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<(Samples, bool)> {
     if samples.pieces.is_empty() || before.fov_y != now.fov_y || before.aspect != now.aspect {
         return None;
     }
@@ -327,7 +328,8 @@ pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<Sa
         (now.position, now.forward),
         depths,
     );
-    Some(samples.widened(margin, depth_margin))
+    let moved = margin > 0.0 || depth_margin > 0.0;
+    Some((samples.widened(margin, depth_margin), moved))
 }
 
 /// The fraction of `points` (a frame's pixels' surface points) that `plan` leaves uncovered:
@@ -340,24 +342,23 @@ pub fn uncovered_fraction(plan: &ShadowPlan, points: &[DVec3], tol_texels: f64) 
     let bad = points
         .iter()
         .filter(|p| {
-            let Some(i) = plan.select(**p) else {
-                return true;
-            };
-            let c = plan.subdivisions[i].clip_from_world * p.extend(1.0);
-            if c.w.is_nan() || c.w <= 0.0 {
-                return true;
-            }
-            let (t, _) = plan.atlas_coords(i, **p);
-            let r = plan.subdivisions[i].rect;
-            let (x0, y0) = (f64::from(r.x) - tol_texels, f64::from(r.y) - tol_texels);
-            let (x1, y1) = (
-                f64::from(r.x + r.w) + tol_texels,
-                f64::from(r.y + r.h) + tol_texels,
-            );
-            !(t.x >= x0 && t.x <= x1 && t.y >= y0 && t.y <= y1)
+            plan.select(**p)
+                .is_none_or(|i| !plan.maps_inside(i, **p, tol_texels))
         })
         .count();
     bad as f64 / points.len() as f64
+}
+
+/// The fraction of `points` that take `plan`'s fallback map (0 without one).
+pub fn fallback_fraction(plan: &ShadowPlan, points: &[DVec3]) -> f64 {
+    let Some(f) = plan.fallback.filter(|_| !points.is_empty()) else {
+        return 0.0;
+    };
+    let n = points
+        .iter()
+        .filter(|p| plan.select(**p) == Some(f))
+        .count();
+    n as f64 / points.len() as f64
 }
 
 /// How much to widen the samples of the frame before for a camera that moved from `before`
@@ -425,6 +426,7 @@ mod tests {
             Some(&bounds),
             &samples,
             &MethodSettings::default(),
+            false,
         )
         .unwrap();
         assert!(plan.subdivisions.is_empty());
@@ -450,8 +452,8 @@ mod tests {
             let samples = Samples::from_boxes(&first, &boxes);
             let (lo, hi) = samples.view_depth().expect("a range");
             assert!(lo > 35.0 && hi < 65.0, "{lo} {hi}");
-            let plan =
-                build_plan_samples(&cam, &light, Some(&bounds), &samples, &settings).unwrap();
+            let plan = build_plan_samples(&cam, &light, Some(&bounds), &samples, &settings, false)
+                .unwrap();
             for p in &pixels {
                 plan.check_point(*p, 500.0)
                     .unwrap_or_else(|e| panic!("{method:?}: {e}"));

@@ -127,7 +127,15 @@ impl FrameUniform {
                 eye.size.0 as f32,
                 eye.size.1 as f32,
             ],
-            counts: [count as u32, 0, 0, 0],
+            // y: the fallback subdivision's index + 1 (0: none), where it is drawn.
+            counts: [
+                count as u32,
+                plan.fallback
+                    .filter(|&f| f < count)
+                    .map_or(0, |f| f as u32 + 1),
+                0,
+                0,
+            ],
         }
     }
 }

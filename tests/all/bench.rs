@@ -422,6 +422,8 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         "fit",
         "uncovered_worst",
         "uncovered_frames",
+        "fallback_worst",
+        "fallback_frames",
     ] {
         assert!(
             records.iter().all(|r| r.get(f).is_some()),
@@ -439,17 +441,17 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
             "most first-frame probes stay seen: {r}"
         );
     }
-    // Coverage in motion: the stable plans (fitted to the visible depth, held) cover every
-    // pixel of every frame; the plans fitted to the frame before's pixels, widened by the
-    // motion, miss at most 0.1% of a frame's pixels (surfaces the frame before did not see).
+    // Coverage in motion: every pixel of every frame is covered, by the stable plans (fitted
+    // to the visible depth, held) and by the plans fitted to the frame before's pixels (with
+    // their fallback map for what the frame before did not see, a small part of a frame).
     for r in &records {
-        let worst = num(r, "uncovered_worst");
+        assert_eq!(num(r, "uncovered_worst"), 0.0, "{r}");
         if r["stable"] == true {
             assert_eq!(r["fit"], "visible", "{r}");
-            assert_eq!(worst, 0.0, "{r}");
+            assert_eq!(num(r, "fallback_worst"), 0.0, "{r}");
         } else {
             assert_eq!(r["fit"], "samples", "{r}");
-            assert!(worst < 1e-3, "{r}");
+            assert!(num(r, "fallback_worst") < 0.05, "{r}");
         }
     }
     // The standard stable uniform map does not shimmer along a camera path, and holds its

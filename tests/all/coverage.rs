@@ -128,13 +128,33 @@ fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
     let cam = &case.camera;
     let boxes = boxes_from_points(&first, cam.position, cam.forward, &pixels);
     let samples = Samples::from_boxes(&first, &boxes);
-    let plan = build_plan_samples(cam, &case.light, case.bounds.as_ref(), &samples, &settings)
-        .map_err(|e| format!("fitted plan failed: {e}"))?;
+    // Half the seeds keep the fallback map of a moving camera's plan: then every point of the
+    // receiver volume is covered, not only the samples.
+    let fallback = seed.is_multiple_of(2);
+    let plan = build_plan_samples(
+        cam,
+        &case.light,
+        case.bounds.as_ref(),
+        &samples,
+        &settings,
+        fallback,
+    )
+    .map_err(|e| format!("fitted plan failed: {e}"))?;
     let scale = case.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
     crate::common::check_finite(&plan)?;
     crate::common::check_rects(&plan)?;
     if plan.subdivisions.is_empty() && !pixels.is_empty() {
         return Err(format!("no subdivisions for {} pixels", pixels.len()));
+    }
+    if plan.fallback.is_some() {
+        // Regions the samples left out hold no subdivision: their points select the nearest
+        // one and, outside its rectangle, take the fallback.
+        let all = frustum_points(cam, 400, &mut rng)
+            .into_iter()
+            .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)));
+        for p in all {
+            check_point(&plan, p, scale).map_err(|e| format!("with the fallback: {e}"))?;
+        }
     }
     for p in &pixels {
         check_point(&plan, *p, scale).map_err(|e| {

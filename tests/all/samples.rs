@@ -162,8 +162,15 @@ fn a_plan_fitted_to_the_pixels_covers_them_at_a_lower_error() {
         let first = build_plan(&s.cam, &light, Some(&s.scene.bounds), &settings).expect("plan");
         let boxes = boxes_on_gpu(&mut s, &first);
         let samples = Samples::from_boxes(&first, &boxes);
-        let plan = build_plan_samples(&s.cam, &light, Some(&s.scene.bounds), &samples, &settings)
-            .expect("fitted plan");
+        let plan = build_plan_samples(
+            &s.cam,
+            &light,
+            Some(&s.scene.bounds),
+            &samples,
+            &settings,
+            false,
+        )
+        .expect("fitted plan");
         let mut max_m = Vec::new();
         for p in [&first, &plan] {
             let rs = RenderSettings {
@@ -197,4 +204,100 @@ fn a_plan_fitted_to_the_pixels_covers_them_at_a_lower_error() {
         );
         assert!(max_m[1] < max_m[0], "{method:?}: {max_m:?}");
     }
+}
+
+/// A camera that turned since the samples were taken: the plan fitted to them (not widened)
+/// keeps the fallback map, the pixels the samples did not hold take it, and the GPU takes it where the
+/// CPU rule (`ShadowPlan::select`) does: the measurement target's subdivision index against
+/// the CPU's choice at each pixel's ray-cast surface point.
+#[test]
+fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_the_cpu() {
+    let Some(mut s) = setup("sample_fit_fallback", SceneKind::City) else {
+        return;
+    };
+    let rc = Raycaster::new(&s.scene);
+    let light = ssm::math::Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings::default();
+    let first = build_plan(&s.cam, &light, Some(&s.scene.bounds), &settings).expect("plan");
+    let rs = RenderSettings {
+        sample_bounds: true,
+        ..Default::default()
+    };
+    let read = render_frame(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        &first,
+        &s.cam,
+        &rs,
+    )
+    .expect("a frame")
+    .samples
+    .expect("samples");
+    // Turn the camera 8 degrees: a strip of the image is new.
+    let mut cam = s.cam;
+    let turn = glam::DQuat::from_axis_angle(cam.up, 8f64.to_radians());
+    cam.forward = turn * cam.forward;
+    let (_, moved) =
+        ssm::math::samples::for_camera(&read.samples, &read.camera, &cam).expect("samples");
+    assert!(moved);
+    // Not widened, so that the new strip lies outside the samples (widened by the turn's
+    // sweep at the far depth, 190 units here, they would hold it).
+    let plan = build_plan_samples(
+        &cam,
+        &light,
+        Some(&s.scene.bounds),
+        &read.samples,
+        &settings,
+        true,
+    )
+    .expect("fitted plan");
+    let fallback = plan.fallback.expect("a fallback map");
+    let measured = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    render_frame(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        &plan,
+        &cam,
+        &measured,
+    )
+    .expect("a measured frame");
+    let (w, h, px) =
+        ssm::platform::headless::read_measure_image(&s.gpu, &s.renderer).expect("measure image");
+    let (mut agree, mut total, mut fell_back, mut uncovered) = (0, 0, 0, 0);
+    let scale = s.scene.bounds.diagonal();
+    for y in 0..h {
+        for x in 0..w {
+            let p = px[(y * w + x) as usize];
+            if !p.drawn {
+                continue;
+            }
+            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
+            let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
+            let Some(hit) = rc.primary(cam.position, dir) else {
+                continue;
+            };
+            total += 1;
+            let cpu = plan.select(hit.position).expect("a subdivision");
+            agree += usize::from(cpu as u32 == p.subdivision);
+            fell_back += usize::from(cpu == fallback);
+            uncovered += usize::from(plan.check_point(hit.position, scale).is_err());
+        }
+    }
+    eprintln!(
+        "{fell_back} of {total} pixels took the fallback; {agree} agree; {uncovered} uncovered"
+    );
+    assert!(fell_back > 100, "{fell_back} of {total} took the fallback");
+    assert!(
+        agree as f64 >= 0.999 * total as f64,
+        "{agree} of {total} agree"
+    );
+    assert_eq!(uncovered, 0);
 }

@@ -193,9 +193,19 @@ fn workgroup(module: &naga::Module, name: &str) -> [u32; 3] {
 
 #[test]
 fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
-    use ssm::render::{depth_range, error, shimmer};
+    use ssm::render::{depth_range, error, sample_bounds, shimmer};
     let (main, _) = parse("main", &shaders::main_pass());
     assert_eq!(constant(&main, "MAX_SUBDIVISIONS"), MAX_SUBDIVISIONS as f64);
+    assert_eq!(
+        constant(&main, "FALLBACK_TEXELS"),
+        ssm::math::output::FALLBACK_TEXELS
+    );
+    let (sb, _) = parse("sample_bounds", &shaders::sample_bounds());
+    assert_eq!(constant(&sb, "WORDS"), sample_bounds::WORDS as f64);
+    assert_eq!(
+        workgroup(&sb, "cs_sample_bounds"),
+        [sample_bounds::WORKGROUP, sample_bounds::WORKGROUP, 1]
+    );
     let (err, _) = parse("error", &shaders::error_stats());
     assert_eq!(constant(&err, "BINS"), error::BINS as f64);
     assert_eq!(constant(&err, "PER_DECADE"), error::PER_DECADE);

@@ -117,7 +117,8 @@ fn timed_plan(
         plan = match &read {
             Some(r) if !r.samples.pieces.is_empty() => {
                 let samples = Samples::from_boxes(&r.plan, &r.boxes);
-                build_plan_samples(cam, light, bounds, &samples, settings).map_err(err)?
+                // The same camera's pixels: no fallback map is needed.
+                build_plan_samples(cam, light, bounds, &samples, settings, false).map_err(err)?
             }
             _ => build_plan_visible(cam, light, bounds, visible, settings).map_err(err)?,
         };

@@ -374,7 +374,7 @@ fn run_path(
     renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
     let mut visible = None;
     let mut read: Option<SampleRead> = None;
-    let mut uncovered = Vec::new();
+    let (mut uncovered, mut fell_back) = (Vec::new(), Vec::new());
     let (mut flips, mut flips_all, mut pcf, mut seen) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut max_m, mut times) = (Vec::new(), Vec::new());
@@ -389,7 +389,7 @@ fn run_path(
             .filter(|_| fit_samples)
             .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam));
         let plan = match fitted {
-            Some(s) => build_plan_samples(cam, light, bounds, &s, &settings),
+            Some((s, moved)) => build_plan_samples(cam, light, bounds, &s, &settings, moved),
             None => stab.plan(cam, light, bounds, visible, &settings),
         }
         .map_err(|e| e.to_string())?;
@@ -405,6 +405,7 @@ fn run_path(
             &points,
             UNCOVERED_TOLERANCE,
         ));
+        fell_back.push(samples::fallback_fraction(&plan, &points));
         times.push(plan_ms + frame.frame_ms);
         max_m.push(frame.error.map_or(0.0, |e| e.max_m));
         let counts = renderer
@@ -453,6 +454,8 @@ fn run_path(
         },
         uncovered_worst: uncovered.iter().copied().fold(0.0, f64::max),
         uncovered_frames: uncovered.iter().filter(|u| **u > 0.0).count(),
+        fallback_worst: fell_back.iter().copied().fold(0.0, f64::max),
+        fallback_frames: fell_back.iter().filter(|u| **u > 0.0).count(),
     })
 }
 
@@ -536,14 +539,32 @@ fn coverage(records: &[MotionRecord]) -> String {
         .filter(|w| w.uncovered_worst > 0.0)
     {
         md += &format!(
-            " Worst: {} {} path, {}, {:.3}% of a frame's pixels. Such a pixel is shadowed from the subdivision that selects it, its taps clamped to the rectangle's edge texels: no subdivision of the plan covers it and none is fallen back to.",
+            " Worst: {} {} path, {}, {:.3}% of a frame's pixels.",
             w.scene,
             w.path,
             w.method.name(),
             100.0 * w.uncovered_worst
         );
     }
-    md + "\n"
+    let back: usize = fitted.iter().map(|r| r.fallback_frames).sum();
+    md += &format!(
+        " A plan fitted to a moving camera's samples keeps a fallback map of the whole receiver volume in a strip of the atlas (1/{} of its side): a pixel its subdivision does not map into its rectangle takes it (pixels the frame before did not see: disocclusions, the image's edges). {back} of {frames} frames had pixels that took it",
+        crate::math::FALLBACK_SHARE
+    );
+    if let Some(w) = fitted
+        .iter()
+        .max_by(|a, b| a.fallback_worst.total_cmp(&b.fallback_worst))
+        .filter(|w| w.fallback_worst > 0.0)
+    {
+        md += &format!(
+            "; at most {:.3}% of a frame's pixels ({} {} path, {})",
+            100.0 * w.fallback_worst,
+            w.scene,
+            w.path,
+            w.method.name()
+        );
+    }
+    md + ".\n"
 }
 
 /// Stable SSM's margins compared (camera paths): geometric means over scenes and angles of

@@ -151,6 +151,10 @@ pub struct MotionRecord {
     pub uncovered_worst: f64,
     /// Frames with any pixel uncovered.
     pub uncovered_frames: usize,
+    /// The largest fraction of a frame's pixels that took the plan's fallback map.
+    pub fallback_worst: f64,
+    /// Frames with any pixel that took the fallback map.
+    pub fallback_frames: usize,
 }
 
 /// One method on one scene at one size.
