@@ -4,7 +4,9 @@
 // and counted in every subdivision whose selection planes hold it within a tolerance (the main
 // pass selects on interpolated positions, so a pixel on a seam counts on both sides). Per
 // subdivision: the range of the texel coordinates in its own warp, of the light depth and of
-// the view depth, and the count. Reduced within a workgroup, then one global atomic per word.
+// the view depth, and the count. Each thread runs over a TILE x TILE block of pixels, keeping
+// the bounds of the subdivision its pixels select in registers; reduced within the workgroup
+// by atomics (once per run of pixels of one subdivision), then one global atomic per word.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
@@ -44,25 +46,49 @@ fn view_depth(d: f32) -> f32 {
     return n * f / (f * (1.0 - d) + d * n);
 }
 
-fn add_point(i: u32, p: vec3<f32>, z: f32) {
+// A thread's running bounds of one subdivision over the pixels of its tile: pixels next to
+// each other mostly select the same subdivision, so the workgroup's atomics are taken once per
+// run of pixels, not once per pixel.
+struct Run {
+    sub: u32,
+    lo: vec4<f32>,
+    hi: vec4<f32>,
+    pixels: u32,
+}
+
+fn empty_run() -> Run {
+    return Run(0xffffffffu, vec4<f32>(3.0e38), vec4<f32>(-3.0e38), 0u);
+}
+
+// The texel coordinates, light depth and view depth of eye-relative p in subdivision i, as
+// (tx, ty, w, z). p is in i's region (within the tolerance), where the warp's W > 0.
+fn point_bounds(i: u32, p: vec3<f32>, z: f32) -> vec4<f32> {
     let c = subdivisions[i].clip_from_rel * vec4<f32>(p, 1.0);
-    if c.w <= 0.0 {
-        return;
-    }
     let r = frame.atlas.x;
     let tx = (c.x / c.w * 0.5 + 0.5) * r;
     let ty = (0.5 - 0.5 * c.y / c.w) * r;
-    let w = dot(frame.light_dir.xyz, p);
-    let base = i * WORDS;
-    atomicMin(&local[base + 0u], key(tx));
-    atomicMax(&local[base + 1u], key(tx));
-    atomicMin(&local[base + 2u], key(ty));
-    atomicMax(&local[base + 3u], key(ty));
-    atomicMin(&local[base + 4u], key(w));
-    atomicMax(&local[base + 5u], key(w));
-    atomicMin(&local[base + 6u], key(z));
-    atomicMax(&local[base + 7u], key(z));
+    return vec4<f32>(tx, ty, dot(frame.light_dir.xyz, p), z);
 }
+
+fn flush(run: Run) {
+    if run.pixels == 0u {
+        return;
+    }
+    let base = run.sub * WORDS;
+    atomicMin(&local[base + 0u], key(run.lo.x));
+    atomicMax(&local[base + 1u], key(run.hi.x));
+    atomicMin(&local[base + 2u], key(run.lo.y));
+    atomicMax(&local[base + 3u], key(run.hi.y));
+    atomicMin(&local[base + 4u], key(run.lo.z));
+    atomicMax(&local[base + 5u], key(run.hi.z));
+    atomicMin(&local[base + 6u], key(run.lo.w));
+    atomicMax(&local[base + 7u], key(run.hi.w));
+    atomicAdd(&local[base + 8u], run.pixels);
+}
+
+// Pixels per thread along each axis: a workgroup covers (8 TILE) x (8 TILE) pixels
+// (`TILE` in src/render/sample_bounds.rs).
+const TILE: u32 = 4u;
 
 @compute @workgroup_size(8, 8)
 fn cs_sample_bounds(
@@ -77,36 +103,51 @@ fn cs_sample_bounds(
     workgroupBarrier();
     let size = textureDimensions(depth);
     let count = min(frame.counts.x, MAX_SUBDIVISIONS);
-    if gid.x < size.x && gid.y < size.y {
-        let d = textureLoad(depth, vec2<i32>(gid.xy), 0);
-        if d < 1.0 {
-            // The ray through the pixel's centre, as the point of view depth 1 on it.
-            let ndc = vec2<f32>(
-                (f32(gid.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
-                1.0 - (f32(gid.y) + 0.5) / f32(size.y) * 2.0,
-            );
-            let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
-            let eye = sample_frame.eye.xyz;
-            let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
-            // [0, 1] floats order as their bits: 2 ulps either way, within [0, 1].
-            let bits = bitcast<u32>(max(d, 0.0));
-            let d_lo = bitcast<f32>(select(0u, bits - 2u, bits >= 2u));
-            let d_hi = min(bitcast<f32>(bits + 2u), 1.0);
-            let z_a = view_depth(d_lo);
-            let z_b = view_depth(d_hi);
-            let p_a = eye + dir * z_a;
-            let p_b = eye + dir * z_b;
-            let tol = sample_frame.params.z * length(p_b - eye);
-            for (var i = 0u; i < count; i = i + 1u) {
-                let score = max(selection_score(i, p_a), selection_score(i, p_b));
-                if score >= -tol {
-                    add_point(i, p_a, z_a);
-                    add_point(i, p_b, z_b);
-                    atomicAdd(&local[i * WORDS + 8u], 1u);
-                }
+    var run = empty_run();
+    for (var t = 0u; t < TILE * TILE; t = t + 1u) {
+        let px = gid.xy * TILE + vec2<u32>(t % TILE, t / TILE);
+        if px.x >= size.x || px.y >= size.y {
+            continue;
+        }
+        let d = textureLoad(depth, vec2<i32>(px), 0);
+        if d >= 1.0 {
+            continue;
+        }
+        // The ray through the pixel's centre, as the point of view depth 1 on it.
+        let ndc = vec2<f32>(
+            (f32(px.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
+            1.0 - (f32(px.y) + 0.5) / f32(size.y) * 2.0,
+        );
+        let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+        let eye = sample_frame.eye.xyz;
+        let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
+        // [0, 1] floats order as their bits: 2 ulps either way, within [0, 1].
+        let bits = bitcast<u32>(max(d, 0.0));
+        let d_lo = bitcast<f32>(select(0u, bits - 2u, bits >= 2u));
+        let d_hi = min(bitcast<f32>(bits + 2u), 1.0);
+        let z_a = view_depth(d_lo);
+        let z_b = view_depth(d_hi);
+        let p_a = eye + dir * z_a;
+        let p_b = eye + dir * z_b;
+        let tol = sample_frame.params.z * length(p_b - eye);
+        for (var i = 0u; i < count; i = i + 1u) {
+            let score = max(selection_score(i, p_a), selection_score(i, p_b));
+            if score < -tol {
+                continue;
             }
+            if i != run.sub {
+                flush(run);
+                run = empty_run();
+                run.sub = i;
+            }
+            let a = point_bounds(i, p_a, z_a);
+            let b = point_bounds(i, p_b, z_b);
+            run.lo = min(run.lo, min(a, b));
+            run.hi = max(run.hi, max(a, b));
+            run.pixels = run.pixels + 1u;
         }
     }
+    flush(run);
     workgroupBarrier();
     for (var k = li; k < 320u; k = k + 64u) {
         let sub = k / WORDS;

@@ -11,6 +11,9 @@ use crate::math::{Camera, ShadowPlan};
 
 /// Side of the reduction's workgroup (`cs_sample_bounds`' `@workgroup_size`).
 pub const WORKGROUP: u32 = 8;
+/// Pixels per thread along each axis (`TILE` in the shader): a workgroup covers
+/// `WORKGROUP * TILE` pixels square.
+pub const TILE: u32 = 4;
 /// Words per subdivision in the bounds buffer (`WORDS` in the shader).
 pub const WORDS: usize = 10;
 /// The bounds buffer's words: [`WORDS`] for each of the shader's `MAX_SUBDIVISIONS`.
@@ -281,7 +284,8 @@ impl SampleBounds {
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bg, &[]);
             let (w, h) = inputs.size;
-            pass.dispatch_workgroups(w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 1);
+            let side = WORKGROUP * TILE;
+            pass.dispatch_workgroups(w.div_ceil(side), h.div_ceil(side), 1);
         }
         if !self.readback.is_idle() {
             return false;

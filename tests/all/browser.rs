@@ -366,13 +366,23 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             "{mode}: method change invisible"
         );
         assert_eq!(status("uniform")["method"], "uniform");
-        // The visible depth range needs compute: WebGPU fits to it, WebGL2 to the bounds.
+        // Fitting to the pixels needs compute: WebGPU fits every plan to the samples of an
+        // earlier frame (the default), still and along a playing path; WebGL2 to the bounds.
         let fit = if mode == "webgpu" {
-            "visible"
+            "samples"
         } else {
             "bounds"
         };
-        assert_eq!(status("final")["fit"], fit, "{mode}: near/far fit");
+        assert_eq!(status("final")["fit"], fit, "{mode}: fit");
+        assert_eq!(status("fit_path")["fit"], fit, "{mode}: fit in motion");
+        assert_eq!(
+            status("fit_visible")["fit"],
+            if mode == "webgpu" {
+                "visible"
+            } else {
+                "bounds"
+            }
+        );
         assert!(
             differing(&final_img, &file("subdivisions"), 12) > 0.05,
             "{mode}: subdivisions view"

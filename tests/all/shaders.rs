@@ -202,6 +202,7 @@ fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
     );
     let (sb, _) = parse("sample_bounds", &shaders::sample_bounds());
     assert_eq!(constant(&sb, "WORDS"), sample_bounds::WORDS as f64);
+    assert_eq!(constant(&sb, "TILE"), f64::from(sample_bounds::TILE));
     assert_eq!(
         workgroup(&sb, "cs_sample_bounds"),
         [sample_bounds::WORKGROUP, sample_bounds::WORKGROUP, 1]

@@ -97,6 +97,10 @@ try {
       // A million triangles (statue at detail 10): frames keep arriving; how long the first
       // took is in the artifacts.
       ['million', `${base.replace('scene=boxes', 'scene=statue')}&detail=10`],
+      // Plans fitted to an earlier frame's pixels along a playing path (the default fit), and
+      // to the visible depth range only.
+      ['fit_path', `${base.replace('scene=boxes', 'scene=city')}&camera=path&play=1`],
+      ['fit_visible', `${base}&fit=visible`],
     ];
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);

@@ -31,6 +31,23 @@ pub struct GroundTruth {
     pub uncovered: f64,
     /// The first such failure, for the report.
     pub first_uncovered: Option<String>,
+    /// Sum over the drawn pixels of `1 / m^2`: the atlas texels under the pixels' beams (a
+    /// pixel of error m covers about `1 / m^2` texels; texels under two pixels count twice).
+    pub texels_seen: f64,
+    /// Where the largest m is: the subdivision, the pixel's view depth over near and its
+    /// distance in texels to the nearest edge of the subdivision's rectangle.
+    pub max_at: Option<MaxAt>,
+}
+
+/// The pixel of the largest m in a measured frame (see [`GroundTruth::max_at`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaxAt {
+    /// Its subdivision's label.
+    pub region: String,
+    /// Its view depth over the plan's near.
+    pub depth_over_near: f64,
+    /// Texels from its rectangle's nearest edge (0 on the edge).
+    pub texels_from_edge: f64,
 }
 
 /// The ground truth of the last measured frame, drawn with `plan`: every pixel's surface ray
@@ -52,6 +69,8 @@ pub fn misclassified(
     let (mut wrong, mut total, mut dark) = (0usize, 0usize, 0usize);
     let (mut uncovered, mut hits) = (0usize, 0usize);
     let mut first_uncovered = None;
+    let mut texels_seen = 0.0;
+    let mut max: Option<(f32, u32, glam::DVec3)> = None;
     for y in 0..h {
         for x in 0..w {
             let s = px[(y * w + x) as usize];
@@ -65,6 +84,12 @@ pub fn misclassified(
                 continue;
             };
             hits += 1;
+            if s.m > 0.0 {
+                texels_seen += 1.0 / f64::from(s.m).powi(2);
+                if max.is_none_or(|(m, _, _)| s.m > m) {
+                    max = Some((s.m, s.subdivision, hit.position));
+                }
+            }
             if let Err(e) = plan.check_point(hit.position, scene_size) {
                 uncovered += 1;
                 first_uncovered.get_or_insert(e);
@@ -79,11 +104,27 @@ pub fn misclassified(
         }
     }
     let fraction = |n: usize, of: usize| if of == 0 { 0.0 } else { n as f64 / of as f64 };
+    let max_at = max.and_then(|(_, i, p)| {
+        let s = plan.subdivisions.get(i as usize)?;
+        let (t, _) = plan.atlas_coords(i as usize, p);
+        let r = s.rect;
+        let edge = (t.x - f64::from(r.x))
+            .min(f64::from(r.x + r.w) - t.x)
+            .min(t.y - f64::from(r.y))
+            .min(f64::from(r.y + r.h) - t.y);
+        Some(MaxAt {
+            region: s.region.label(),
+            depth_over_near: cam.view_depth(p) / plan.near,
+            texels_from_edge: edge.max(0.0),
+        })
+    });
     Ok(GroundTruth {
         misclassified: fraction(wrong, total),
         shadowed: fraction(dark, total),
         uncovered: fraction(uncovered, hits),
         first_uncovered,
+        texels_seen,
+        max_at,
     })
 }
 
@@ -208,6 +249,13 @@ pub(super) fn measure_one(
         // The p99 is a histogram bin's upper edge, which can lie above the exact maximum.
         storage_p99: storage_factor(e.p99_m.min(e.max_m), settings.atlas_size, e.pixels),
         storage_paper: storage_factor(e.max_m_paper, settings.atlas_size, e.pixels),
+        storage_unseen: f64::from(settings.atlas_size).powi(2) / truth.texels_seen.max(1e-300),
+        max_m_at: truth.max_at.as_ref().map_or(String::new(), |a| {
+            format!(
+                "{}, z {:.2} near, {:.1} texels from its edge",
+                a.region, a.depth_over_near, a.texels_from_edge
+            )
+        }),
         predicted_max_m: plan.predicted_max_m,
         max_m_paper: e.max_m_paper,
         mean_m_paper: e.mean_m_paper,

@@ -54,6 +54,15 @@ pub struct Record {
     pub storage_p99: f64,
     /// The same from the paper's per-axis max m.
     pub storage_paper: f64,
+    /// The first of the storage factor's two parts: atlas texels over the texels under the
+    /// pixels' beams (`atlas^2 / sum of 1 / m^2` over the pixels): texels no pixel sees (on
+    /// hidden surfaces, beside the receivers, in gutters and unused atlas); below 1 where
+    /// pixels share texels. The other part, `storage / storage_unseen = mean of (max m / m)^2`,
+    /// is the spread of m over the pixels (1 if every pixel had the largest m).
+    pub storage_unseen: f64,
+    /// Where the largest m is: subdivision, view depth over near, texels from its rectangle's
+    /// edge.
+    pub max_m_at: String,
     /// Plan's predicted maximum of m (largest extent).
     pub predicted_max_m: f64,
     /// The same five statistics by the paper's per-axis measure.

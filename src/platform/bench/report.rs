@@ -295,6 +295,38 @@ fn storage(records: &[Record]) -> String {
         }
     }
     md += &format!("\nLowest S of each cell: {}.\n", lowest.join("; "));
+    md += &storage_parts(records);
+    md
+}
+
+/// Where the storage goes, for SSM's default and the lowest-S record of every other method:
+/// S as its two parts (texels no pixel sees, spread of m over the pixels) and the pixel that
+/// sets the maximum.
+fn storage_parts(records: &[Record]) -> String {
+    let mut md = String::from(
+        "\nWhere it goes. S is the product of two measured parts: `unseen` = atlas texels over the texels under the pixels' beams (a pixel of error m covers about 1/m^2 texels: texels on surfaces no pixel sees, beside the receivers, in gutters and unused atlas; below 1 where pixels share texels) and `spread` = the mean over the pixels of (max m / m)^2 (1 if every pixel had the largest m: how unevenly the plan spends its texels). `max m at`: the pixel that sets the maximum, its subdivision, its view depth over near and its distance to its rectangle's edge.\n\n| scene | angle | record | S | unseen | spread | max m at |\n|---|---|---|---|---|---|---|\n",
+    );
+    for ((scene, angle, _), rs) in cells(records) {
+        let mut picks: Vec<&Record> = Vec::new();
+        if let Some(d) = best_by(&rs, &|r| r.method == Method::Ssm && r.default, &|r| {
+            r.storage
+        }) {
+            picks.push(d);
+        }
+        if let Some(o) = best_by(&rs, &|r| r.method != Method::Ssm, &|r| r.storage) {
+            picks.push(o);
+        }
+        for r in picks {
+            md += &format!(
+                "| {scene} | {angle} | {} | {:.2} | {:.2} | {:.2} | {} |\n",
+                label(r),
+                r.storage,
+                r.storage_unseen,
+                r.storage / r.storage_unseen,
+                r.max_m_at
+            );
+        }
+    }
     md
 }
 
