@@ -106,7 +106,10 @@ try {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
       const start = await frames();
       const t = Date.now();
-      await waitFrames(start + (name.startsWith('stable') ? 12 : 4), LIVENESS_MS);
+      // The measured figures and the live flips arrive a few frames late (asynchronous
+      // readbacks, behind the first use of their pipelines): those states wait longer.
+      const late = name.startsWith('stable') || name === 'measured';
+      await waitFrames(start + (late ? 12 : 4), LIVENESS_MS);
       const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
       await page.screenshot({ path: file });
