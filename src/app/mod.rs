@@ -504,7 +504,8 @@ impl App {
         if !r.has_compute() {
             notes.push(
                 "no compute shaders: the error m is not measured (the error view still shows it), \
-                 and near/far are fitted to the scene bounds only (no visible depth range)"
+                 and plans are fitted to the scene bounds only (not to the pixels drawn nor to \
+                 their depth range)"
                     .into(),
             );
         }

@@ -65,7 +65,10 @@ impl Context {
             .samples
             .iter()
             .flatten()
-            .filter(|p| p.view_depth.1 >= depths.0 && p.view_depth.0 <= depths.1)
+            .filter(|p| {
+                let tol = super::samples::DEPTH_TOLERANCE;
+                p.view_depth.1 >= depths.0 * (1.0 - tol) && p.view_depth.0 <= depths.1 * (1.0 + tol)
+            })
             .map(|p| p.view_depth.0)
             .fold(f64::INFINITY, f64::min);
         if nearest.is_finite() {

@@ -137,6 +137,10 @@ fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
     if c == 0 || subs.is_empty() || subs.len() > MAX_FALLBACK_AT || ctx.unfitted_hull.len() < 3 {
         return None;
     }
+    // The strip is free unless a squeeze was refused (see `squeezed`).
+    if subs.iter().any(|s| s.rect.y + s.rect.h > r - c) {
+        return None;
+    }
     let gutter = ctx.settings.gutter.min(c / 2);
     let rect = AtlasRect {
         x: 0,
@@ -160,24 +164,32 @@ fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
 }
 
 /// The rectangles laid out over the whole atlas moved into the rows above the fallback's
-/// strip (rows scaled by `(R - c) / R`, rounded down; disjoint rectangles stay disjoint).
+/// strip (rows scaled by `(R - c) / R`, rounded down: rectangles disjoint before are disjoint
+/// after, as the map of rows is monotone). Where a rectangle would lose its last row the
+/// rectangles are left as they are, and the plan gets no fallback ([`with_fallback`] finds
+/// the strip taken).
 fn squeezed(ctx: &Context, rects: Vec<AtlasRect>) -> Vec<AtlasRect> {
     let (r, c) = (u64::from(ctx.settings.atlas_size), u64::from(ctx.reserved));
     if c == 0 {
         return rects;
     }
     let row = |y: u32| (u64::from(y) * (r - c) / r) as u32;
-    rects
-        .into_iter()
+    let out: Vec<AtlasRect> = rects
+        .iter()
         .map(|a| {
             let (y0, y1) = (row(a.y), row(a.y + a.h));
             AtlasRect {
                 y: y0,
-                h: (y1 - y0).max(1),
-                ..a
+                h: y1 - y0,
+                ..*a
             }
         })
-        .collect()
+        .collect();
+    if out.iter().any(|a| a.h == 0) {
+        rects
+    } else {
+        out
+    }
 }
 
 /// The subdivisions the kept method would have made that it left out for holding no receivers

@@ -270,6 +270,9 @@ impl Samples {
     }
 }
 
+/// Relative tolerance of the view-depth overlaps of pieces and slabs.
+pub const DEPTH_TOLERANCE: f64 = 1e-9;
+
 /// The convex hull of what `pieces` hold of the convex polygon `region` (only the pieces
 /// whose view-depth range meets `depths`, where given): the fitted region. Empty when no piece
 /// meets it.
@@ -287,8 +290,10 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
         .fold(0.0, f64::max);
     let mut points = Vec::new();
     for p in pieces {
+        // Within rounding: a pixel on the far plane is a rounding error beyond it.
         if let Some((z0, z1)) = depths
-            && (p.view_depth.1 < z0 || p.view_depth.0 > z1)
+            && (p.view_depth.1 < z0 * (1.0 - DEPTH_TOLERANCE)
+                || p.view_depth.0 > z1 * (1.0 + DEPTH_TOLERANCE))
         {
             continue;
         }
@@ -417,7 +422,8 @@ mod tests {
     #[test]
     fn a_frame_without_pixels_fits_no_subdivision() {
         let (cam, bounds, light) = street();
-        let first = build_plan(&cam, &light, Some(&bounds), &MethodSettings::default()).unwrap();
+        let first =
+            build_plan(&cam, &light, Some(&bounds), &MethodSettings::default()).expect("plan");
         let samples = Samples::from_boxes(&first, &vec![None; first.subdivisions.len()]);
         assert!(samples.pieces.is_empty() && samples.view_depth().is_none());
         let plan = build_plan_samples(
@@ -428,7 +434,7 @@ mod tests {
             &MethodSettings::default(),
             false,
         )
-        .unwrap();
+        .expect("plan");
         assert!(plan.subdivisions.is_empty());
     }
 
@@ -444,7 +450,7 @@ mod tests {
                 method,
                 ..Default::default()
             };
-            let first = build_plan(&cam, &light, Some(&bounds), &settings).unwrap();
+            let first = build_plan(&cam, &light, Some(&bounds), &settings).expect("plan");
             let boxes = boxes_from_points(&first, cam.position, cam.forward, &pixels);
             // Every pixel counted once at least (twice on a seam).
             let counted: u64 = boxes.iter().flatten().map(|b| b.pixels).sum();
@@ -453,7 +459,7 @@ mod tests {
             let (lo, hi) = samples.view_depth().expect("a range");
             assert!(lo > 35.0 && hi < 65.0, "{lo} {hi}");
             let plan = build_plan_samples(&cam, &light, Some(&bounds), &samples, &settings, false)
-                .unwrap();
+                .expect("plan");
             for p in &pixels {
                 plan.check_point(*p, 500.0)
                     .unwrap_or_else(|e| panic!("{method:?}: {e}"));

@@ -282,24 +282,7 @@ impl FaceWedge {
         if region.len() < 3 || geom::polygon_area(&region).abs() <= self.min_area {
             return None;
         }
-        let mut zeta_lo = if i == 0 { self.z_lo } else { 1.0 };
-        let (mut z0w, mut z1w) = (z0, z1);
-        if ctx.samples.is_some() {
-            // The warp spans the canonical depths of the split's pixels, not the whole split:
-            // the split rescaled by 1 / z0 is the canonical frustum over any band of the
-            // wedge, so Sec. 3 applies to the band [za, zb] the fitted region spans.
-            let (za, zb) = region
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                    (lo.min(q.y), hi.max(q.y))
-                });
-            if za >= z0 {
-                (z0w, zeta_lo) = (za, 1.0);
-            } else {
-                zeta_lo = (za / z0).clamp(0.0, 1.0);
-            }
-            z1w = (zb * (1.0 + FIT_PAD)).min(z1).max(z0w * (1.0 + 1e-6));
-        }
+        let (zeta_lo, z0w, z1w) = self.band(ctx, &region, i, z0, z1);
         let warped = self.warp(ctx, &region, zeta_lo, z0w, z1w);
         let mut planes = [UNUSED_PLANE; 4];
         planes[0] = self.wedge_planes[0];
@@ -325,6 +308,30 @@ impl FaceWedge {
             unit_error: Some(warped.unit_error),
             transposed: false,
         })
+    }
+
+    /// The canonical depth band split `i` (`[z0, z1]`) is warped over, as `(zeta_lo, z0, z1)`
+    /// with the warp's near end at `zeta_lo z0` (below `z0` in the tip). Without samples, the
+    /// split itself; fitted to samples, the depths its region spans: the split rescaled by
+    /// `1 / z0` is the canonical frustum over any band of the wedge, so Sec. 3 applies to the
+    /// band `[za, zb]` of the fitted region as to the whole split.
+    fn band(&self, ctx: &Context, region: &[DVec2], i: usize, z0: f64, z1: f64) -> (f64, f64, f64) {
+        let zeta_lo = if i == 0 { self.z_lo } else { 1.0 };
+        if ctx.samples.is_none() {
+            return (zeta_lo, z0, z1);
+        }
+        let (za, zb) = region
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(q.y), hi.max(q.y))
+            });
+        let (zeta_lo, z0w) = if za >= z0 {
+            (1.0, za)
+        } else {
+            ((za / z0).clamp(0.0, 1.0), z0)
+        };
+        let z1w = (zb * (1.0 + FIT_PAD)).min(z1).max(z0w * (1.0 + 1e-6));
+        (zeta_lo, z0w, z1w)
     }
 
     /// The perspective warp of the split `[z0, z1]` fitted to `region` (canonical), its near
