@@ -86,6 +86,21 @@ fn flush(run: Run) {
     atomicAdd(&local[base + 8u], run.pixels);
 }
 
+// Adds the pixel (its two bracketing points) to subdivision i's run, flushing the run of
+// another subdivision first.
+fn add(run: ptr<function, Run>, i: u32, p_a: vec3<f32>, z_a: f32, p_b: vec3<f32>, z_b: f32) {
+    if i != (*run).sub {
+        flush(*run);
+        *run = empty_run();
+        (*run).sub = i;
+    }
+    let a = point_bounds(i, p_a, z_a);
+    let b = point_bounds(i, p_b, z_b);
+    (*run).lo = min((*run).lo, min(a, b));
+    (*run).hi = max((*run).hi, max(a, b));
+    (*run).pixels = (*run).pixels + 1u;
+}
+
 // Pixels per thread along each axis: a workgroup covers (8 TILE) x (8 TILE) pixels
 // (`TILE` in src/render/sample_bounds.rs).
 const TILE: u32 = 4u;
@@ -132,19 +147,15 @@ fn cs_sample_bounds(
         let tol = sample_frame.params.z * length(p_b - eye);
         for (var i = 0u; i < count; i = i + 1u) {
             let score = max(selection_score(i, p_a), selection_score(i, p_b));
-            if score < -tol {
-                continue;
+            if score >= -tol {
+                add(&run, i, p_a, z_a, p_b, z_b);
             }
-            if i != run.sub {
-                flush(run);
-                run = empty_run();
-                run.sub = i;
-            }
-            let a = point_bounds(i, p_a, z_a);
-            let b = point_bounds(i, p_b, z_b);
-            run.lo = min(run.lo, min(a, b));
-            run.hi = max(run.hi, max(a, b));
-            run.pixels = run.pixels + 1u;
+        }
+        // A pixel that takes the fallback counts in it too (its planes hold nothing): the
+        // fallback's piece brings back the pixels no fitted region held.
+        let fallback = frame.counts.y;
+        if fallback > 0u && fallback <= count && select_subdivision(p_b, count) + 1u == fallback {
+            add(&run, fallback - 1u, p_a, z_a, p_b, z_b);
         }
     }
     flush(run);

@@ -181,6 +181,14 @@ impl App {
         self.scene_message = None;
         // The frozen camera was the old scene's: the observer freezes the new one's.
         self.observer = None;
+        // The samples were the old scene's pixels: the new one's first frames fit to its
+        // visible depth until its own are read.
+        self.fit_samples = None;
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            self.readback.samples = None;
+        }
+        self.renderer.forget_samples();
     }
 
     /// The camera back at the scene's default.
@@ -238,6 +246,7 @@ impl App {
             shimmer: (s.render.shimmer || playing) && !observing,
             measure: s.render.measure && !observing,
             depth_range: s.render.depth_range && !observing,
+            sample_bounds: s.render.sample_bounds && !observing,
             ..s.render
         }
     }
@@ -379,26 +388,29 @@ impl App {
             self.fit_samples = None;
             return None;
         }
-        let bounds = Some(&self.scene.bounds);
-        if self.observer.is_some() {
-            let (frozen, moved) = self.fit_samples.as_ref()?;
-            return Some(build_plan_samples(
-                camera, light, bounds, frozen, method, *moved,
-            ));
+        if self.observer.is_none() {
+            self.fit_samples = self.widened_samples(camera, light);
         }
-        self.fit_samples = self.widened_samples(camera);
         let (s, moved) = self.fit_samples.as_ref()?;
-        Some(build_plan_samples(camera, light, bounds, s, method, *moved))
+        let plan = build_plan_samples(camera, light, Some(&self.scene.bounds), s, method, *moved);
+        match plan {
+            Ok(p) if !samples::drawable(&p, *moved) => None,
+            p => Some(p),
+        }
     }
 
     /// The samples of an earlier frame widened for `camera`, and whether it moved since (see
     /// [`App::sample_fit`]).
-    fn widened_samples(&self, camera: &Camera) -> Option<(samples::Samples, bool)> {
+    fn widened_samples(
+        &self,
+        camera: &Camera,
+        light: &crate::math::Light,
+    ) -> Option<(samples::Samples, bool)> {
         #[cfg(not(target_arch = "wasm32"))]
         let read = self.readback.samples.as_ref()?;
         #[cfg(target_arch = "wasm32")]
         let read = self.renderer.last_samples()?;
-        samples::for_camera(&read.samples, &read.camera, camera)
+        samples::for_camera(&read.samples, &read.camera, camera, light.direction)
     }
 
     /// The visible depth range of an earlier frame.

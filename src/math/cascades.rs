@@ -10,8 +10,8 @@
 //! general `n` of [`super::single`] computed over the slab's hull, with the slab's nearest
 //! receiver as `z0` (the slab is a frustum of far/near `z_(i+1) / z_i` seen at the light's
 //! angle, where Wimmer's formula applies as to the whole frustum). Where the warp is predicted
-//! worse than the slab's orthographic map, the slab keeps the orthographic one ([`Warped`] in
-//! `super::plan`: the practitioners' uniform fallback, per slab). At `k = 1` the one slab is
+//! worse than the slab's orthographic map, the slab keeps the orthographic one (`super::plan`'s
+//! `unwarped_where_better`: the practitioners' uniform fallback, per slab). At `k = 1` the one slab is
 //! the whole receiver volume and `zpw` is LiSPSM (tested).
 
 use glam::DVec2;

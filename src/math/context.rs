@@ -109,7 +109,8 @@ pub(crate) struct Overrides<'a> {
     /// range is then the scene bounds' (constant for a static scene and light).
     pub range: Option<(f64, f64)>,
     /// The visible pixels to fit every region to ([`super::samples`]); near and far are then
-    /// fitted to their view-depth range, widened by [`SAMPLES_MARGIN`] only.
+    /// fitted to their view-depth range, widened by [`SAMPLES_MARGIN`] only (to the scene
+    /// bounds with `fallback`).
     pub samples: Option<&'a Samples>,
     /// With samples: keep a fallback map of the whole receiver volume ([`Region::Fallback`]),
     /// for samples of an earlier frame.

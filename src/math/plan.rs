@@ -52,7 +52,8 @@ pub fn build_plan_visible(
 }
 
 /// The plan fitted to the visible pixels `samples` (see [`super::samples`]): near and far to
-/// their view-depth range, every region a method makes to the pixels it holds. `samples` for
+/// their view-depth range (to the scene bounds with `fallback`), every region a method makes
+/// to the pixels it holds. `samples` for
 /// another light direction are ignored (the plan is [`build_plan`]'s). Stable plans hold their
 /// own ranges and are not fitted.
 ///
@@ -99,6 +100,7 @@ pub(crate) fn build_plan_with(
     let predicted_max_m = max_m(&subdivisions);
     let predicted_max_m_paper = max_of(&subdivisions, |p| p.m_max_paper);
     let mut subdivisions = subdivisions;
+    culling_regions(&ctx, &mut subdivisions);
     let fallback = with_fallback(&ctx, &mut subdivisions);
     let r2 = f64::from(settings.atlas_size).powi(2);
     let atlas_used = subdivisions
@@ -161,6 +163,29 @@ fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
     };
     subs.push(assemble(ctx, draft, rect));
     Some(subs.len() - 1)
+}
+
+/// A sample-fitted plan's casters are culled against what each rectangle covers (widened by
+/// [`super::output::FALLBACK_TEXELS`], within the receivers' hull before fitting), not the
+/// fitted region alone: a point that maps into a rectangle (every pixel, and with a fallback a
+/// new pixel within half a texel of it) may lie a little outside the region its warp was
+/// fitted to, and a caster over it must still be drawn. Without samples, unchanged.
+fn culling_regions(ctx: &Context, subs: &mut [Subdivision]) {
+    if ctx.samples.is_none() || ctx.unfitted_hull.len() < 3 {
+        return;
+    }
+    let pad = DVec2::splat(super::output::FALLBACK_TEXELS);
+    let uv = (ctx.basis.u, ctx.basis.v);
+    for s in subs.iter_mut() {
+        let r = s.rect;
+        let lo = DVec2::new(f64::from(r.x), f64::from(r.y)) - pad;
+        let hi = DVec2::new(f64::from(r.x + r.w), f64::from(r.y + r.h)) + pad;
+        let atlas = ctx.settings.atlas_size;
+        let covered = super::samples::cut_to_texels(s, atlas, uv, (lo, hi), &ctx.unfitted_hull);
+        if covered.len() >= 3 {
+            s.ls_region = covered;
+        }
+    }
 }
 
 /// The rectangles laid out over the whole atlas moved into the rows above the fallback's

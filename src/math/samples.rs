@@ -97,8 +97,10 @@ pub const BOX_PAD_TEXELS: f64 = 1.0;
 
 /// The CPU reduction of world points (the visible pixels' surface points) over `plan`'s
 /// subdivisions, by the rule of the GPU's: a point counts in every subdivision whose smallest
-/// selection-plane value is at least `-SELECT_TOLERANCE` times its distance from the eye.
-/// `None` for a subdivision no point selects.
+/// selection-plane value is at least `-SELECT_TOLERANCE` times its distance from the eye, and
+/// in the plan's fallback where it takes the fallback ([`ShadowPlan::select`]: the fallback's
+/// piece is the whole receivers' hull cut to its box, so the pixels no fitted region held come
+/// back into the samples). `None` for a subdivision no point selects.
 pub fn boxes_from_points(
     plan: &ShadowPlan,
     eye: DVec3,
@@ -110,11 +112,12 @@ pub fn boxes_from_points(
     for &p in points {
         let tol = SELECT_TOLERANCE * (p - eye).length();
         for (i, s) in plan.subdivisions.iter().enumerate() {
-            if super::output::selection_score(s, p) < -tol {
-                continue;
-            }
             let c = s.clip_from_world * p.extend(1.0);
             if c.w.is_nan() || c.w <= 0.0 {
+                continue;
+            }
+            let held = super::output::selection_score(s, p) >= -tol;
+            if !(held || plan.fallback == Some(i) && plan.select(p) == Some(i)) {
                 continue;
             }
             let (texel, _) = plan.atlas_coords(i, p);
@@ -132,8 +135,6 @@ pub struct Piece {
     pub polygon: Vec<DVec2>,
     /// View depth range of its pixels.
     pub view_depth: (f64, f64),
-    /// Light depth range of its pixels.
-    pub light_depth: (f64, f64),
 }
 
 /// The visible pixels of a frame as convex pieces of the light plane (see the module docs).
@@ -160,45 +161,19 @@ impl Samples {
             rows.row(1).truncate(),
             rows.row(2).truncate(),
         );
-        let r = f64::from(plan.atlas_size);
+        let r = plan.atlas_size;
         let mut pieces = Vec::new();
         for (s, b) in plan.subdivisions.iter().zip(boxes) {
             let Some(b) = b.filter(SampleBox::is_sound) else {
                 continue;
             };
-            let m = s.clip_from_world;
-            // Clip rows x, y, w as affine functions of the light-plane point q = (q_u, q_v):
-            // row . (u q_u + v q_v) + row.w (light depth does not enter them).
-            let affine = |k: usize| {
-                let row = m.row(k);
-                (
-                    DVec2::new(row.truncate().dot(u), row.truncate().dot(v)),
-                    row.w,
-                )
-            };
-            let ((ax, ox), (ay, oy), (aw, ow)) = (affine(0), affine(1), affine(3));
-            let pad = BOX_PAD_TEXELS;
-            // Texel x = (X / W + 1) R / 2: x >= lo  <=>  X - (2 lo / R - 1) W >= 0.
-            let ndc_x = |t: f64| 2.0 * t / r - 1.0;
-            // Texel y = (1 - Y / W) R / 2: y >= lo  <=>  (1 - 2 lo / R) W - Y >= 0.
-            let ndc_y = |t: f64| 1.0 - 2.0 * t / r;
-            let (x_lo, x_hi) = (ndc_x(b.texel_lo.x - pad), ndc_x(b.texel_hi.x + pad));
-            let (y_hi, y_lo) = (ndc_y(b.texel_lo.y - pad), ndc_y(b.texel_hi.y + pad));
-            let halfplanes = [
-                (ax - aw * x_lo, ox - ow * x_lo),
-                (aw * x_hi - ax, ow * x_hi - ox),
-                (aw * y_hi - ay, ow * y_hi - oy),
-                (ay - aw * y_lo, oy - ow * y_lo),
-            ];
-            let mut poly = s.ls_region.clone();
-            for (n, o) in halfplanes {
-                poly = geom::clip_polygon(&poly, n, o);
-            }
+            let pad = DVec2::splat(BOX_PAD_TEXELS);
+            let (lo, hi) = (b.texel_lo - pad, b.texel_hi + pad);
+            let poly = cut_to_texels(s, r, (u, v), (lo, hi), &s.ls_region);
             if poly.len() >= 3 {
                 pieces.push(Piece {
                     polygon: poly,
                     view_depth: b.view_depth,
-                    light_depth: b.light_depth,
                 });
             }
         }
@@ -259,7 +234,6 @@ impl Samples {
                         p.view_depth.0 * (1.0 - depth_margin),
                         p.view_depth.1 * (1.0 + depth_margin),
                     ),
-                    light_depth: (p.light_depth.0 - margin, p.light_depth.1 + margin),
                 }
             })
             .collect();
@@ -268,6 +242,45 @@ impl Samples {
             ..self.clone()
         }
     }
+}
+
+/// The part of the light-plane polygon `poly` that subdivision `s` maps into the texel box
+/// `lo..hi` of an atlas of side `atlas`, for the light-plane axes `(u, v)`. A texel coordinate
+/// is `X / W` with the clip rows `X`, `W` affine in the light-plane point (light depth does not
+/// enter them), so each side of the box is a half-plane: texel x >= lo is `X - (2 lo / R - 1) W
+/// >= 0`, texel y >= lo (y down) is `(1 - 2 lo / R) W - Y >= 0`.
+pub(crate) fn cut_to_texels(
+    s: &super::output::Subdivision,
+    atlas: u32,
+    (u, v): (DVec3, DVec3),
+    (lo, hi): (DVec2, DVec2),
+    poly: &[DVec2],
+) -> Vec<DVec2> {
+    let r = f64::from(atlas);
+    let m = s.clip_from_world;
+    let affine = |k: usize| {
+        let row = m.row(k);
+        (
+            DVec2::new(row.truncate().dot(u), row.truncate().dot(v)),
+            row.w,
+        )
+    };
+    let ((ax, ox), (ay, oy), (aw, ow)) = (affine(0), affine(1), affine(3));
+    let ndc_x = |t: f64| 2.0 * t / r - 1.0;
+    let ndc_y = |t: f64| 1.0 - 2.0 * t / r;
+    let (x_lo, x_hi) = (ndc_x(lo.x), ndc_x(hi.x));
+    let (y_hi, y_lo) = (ndc_y(lo.y), ndc_y(hi.y));
+    let halfplanes = [
+        (ax - aw * x_lo, ox - ow * x_lo),
+        (aw * x_hi - ax, ow * x_hi - ox),
+        (aw * y_hi - ay, ow * y_hi - oy),
+        (ay - aw * y_lo, oy - ow * y_lo),
+    ];
+    let mut out = poly.to_vec();
+    for (n, o) in halfplanes {
+        out = geom::clip_polygon(&out, n, o);
+    }
+    out
 }
 
 /// Relative tolerance of the view-depth overlaps of pieces and slabs.
@@ -319,12 +332,25 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
     geom::convex_hull(&points)
 }
 
-/// The samples of a frame seen from `before` for a frame seen from `now`: widened by the
-/// motion ([`widening`]), and whether the camera moved (a plan fitted to them then wants the
-/// fallback map: new pixels may lie outside them); `None` where they hold no pixel or the lens
-/// (field of view, aspect) changed, for which the motion says nothing.
-pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<(Samples, bool)> {
-    if samples.pieces.is_empty() || before.fov_y != now.fov_y || before.aspect != now.aspect {
+/// The samples of a frame seen from `before` for a frame seen from `now` with the light
+/// travelling along `light_dir`: widened by the motion ([`widening`]), and whether the camera
+/// moved (a plan fitted to them then wants the fallback map: new pixels may lie outside them);
+/// `None` where they hold no pixel, the lens (field of view, aspect) changed, for which the
+/// motion says nothing, or the light did (the pieces are in the old light's plane).
+pub fn for_camera(
+    samples: &Samples,
+    before: &Camera,
+    now: &Camera,
+    light_dir: DVec3,
+) -> Option<(Samples, bool)> {
+    let same_light = light_dir
+        .try_normalize()
+        .is_some_and(|d| d.dot(samples.d) >= 1.0 - 1e-12);
+    if samples.pieces.is_empty()
+        || before.fov_y != now.fov_y
+        || before.aspect != now.aspect
+        || !same_light
+    {
         return None;
     }
     let depths = samples.view_depth()?;
@@ -364,6 +390,14 @@ pub fn fallback_fraction(plan: &ShadowPlan, points: &[DVec3]) -> f64 {
         .filter(|p| plan.select(**p) == Some(f))
         .count();
     n as f64 / points.len() as f64
+}
+
+/// Whether a plan fitted to an earlier frame's samples may be drawn: a moving camera's plan
+/// must have kept its fallback map (it cannot where the plan has 32 subdivisions or its
+/// rectangles would lose a row, [`super::plan::build_plan_samples`]); else the caller draws the
+/// plan fitted to the visible depth instead.
+pub fn drawable(plan: &ShadowPlan, moved: bool) -> bool {
+    !moved || plan.fallback.is_some()
 }
 
 /// How much to widen the samples of the frame before for a camera that moved from `before`

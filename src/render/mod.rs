@@ -465,6 +465,13 @@ impl Renderer {
         self.measurements.sample_bounds.as_ref()?.last.as_ref()
     }
 
+    /// Drops the samples read so far and those being read (the scene changed).
+    pub fn forget_samples(&mut self) {
+        if let Some(s) = self.measurements.sample_bounds.as_mut() {
+            s.forget();
+        }
+    }
+
     /// Whether plans can be fitted to the visible pixels (the reduction: compute, and a
     /// compute shader that reads the depth buffer; not on GL).
     pub fn can_fit_samples(&self) -> bool {

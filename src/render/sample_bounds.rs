@@ -120,6 +120,8 @@ struct Copied {
     plan: ShadowPlan,
     camera: Camera,
     eye_light_depth: f64,
+    /// [`SampleBounds::forget`]'s count when it was copied: older reads are dropped.
+    epoch: u64,
 }
 
 impl Copied {
@@ -143,6 +145,7 @@ pub struct SampleBounds {
     bounds: wgpu::Buffer,
     readback: Readback,
     copied: Option<Copied>,
+    epoch: u64,
     /// Browser path: what was read at an earlier frame.
     pub last: Option<SampleRead>,
 }
@@ -223,6 +226,7 @@ impl SampleBounds {
             ),
             readback: Readback::new(device, "sample bounds readback", bytes),
             copied: None,
+            epoch: 0,
             last: None,
         }
     }
@@ -298,6 +302,7 @@ impl SampleBounds {
             plan,
             camera: *inputs.camera,
             eye_light_depth: inputs.eye_light_depth,
+            epoch: self.epoch,
         });
         true
     }
@@ -307,20 +312,27 @@ impl SampleBounds {
         self.readback.begin_map();
     }
 
-    /// Browser path: reads a mapped readback into [`SampleBounds::last`].
+    /// Browser path: reads a mapped readback into [`SampleBounds::last`] (unless it was
+    /// copied before the last [`SampleBounds::forget`]).
     pub fn collect(&mut self) {
         let Some(c) = self.copied.as_ref() else {
             return;
         };
         if let Some(r) = self.readback.take(|bytes| words(bytes).map(|w| c.read(&w))) {
-            self.last = r;
+            self.last = r.filter(|_| c.epoch == self.epoch);
         }
+    }
+
+    /// Drops what was read and what is being read: the scene changed, its pixels are others.
+    pub fn forget(&mut self) {
+        self.last = None;
+        self.epoch += 1;
     }
 
     /// Reads what the last frame's reduction found, blocking.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read(&self, device: &wgpu::Device) -> Option<SampleRead> {
-        let c = self.copied.as_ref()?;
+        let c = self.copied.as_ref().filter(|c| c.epoch == self.epoch)?;
         self.readback
             .read_blocking(device, |bytes| words(bytes).map(|w| c.read(&w)))
             .flatten()

@@ -135,6 +135,14 @@ fn quick_bench_writes_json_markdown_and_plots() {
             r["storage_p99"].as_f64().expect("S p99") <= s * (1.0 + 1e-12),
             "{r}"
         );
+        // Its two parts, summed on the CPU over the measurement target's pixels, multiply to
+        // the S of the GPU's maximum and count.
+        let parts = r["storage_unseen"].as_f64().expect("unseen")
+            * r["storage_spread"].as_f64().expect("spread");
+        assert!(
+            (parts - s).abs() <= 0.02 * s,
+            "unseen x spread {parts} against S {s}: {r}"
+        );
         // Every drawn pixel's ray-cast surface point is one the plan shadows.
         assert_eq!(r["uncovered"].as_f64(), Some(0.0), "{r}");
         // The largest extent is never below the per-axis width (same pixels, f32 rounding).
@@ -424,6 +432,7 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         "uncovered_frames",
         "fallback_worst",
         "fallback_frames",
+        "sample_fitted",
     ] {
         assert!(
             records.iter().all(|r| r.get(f).is_some()),
@@ -449,9 +458,14 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         if r["stable"] == true {
             assert_eq!(r["fit"], "visible", "{r}");
             assert_eq!(num(r, "fallback_worst"), 0.0, "{r}");
-        } else {
+        } else if r["path"] == "camera" {
+            // Every frame after the first is fitted to the frame before's pixels.
             assert_eq!(r["fit"], "samples", "{r}");
+            assert_eq!(num(r, "sample_fitted"), num(r, "frames") - 1.0, "{r}");
             assert!(num(r, "fallback_worst") < 0.05, "{r}");
+        } else {
+            // The turning light leaves every frame's samples for another light.
+            assert_eq!(r["fit"], "visible", "{r}");
         }
     }
     // The standard stable uniform map does not shimmer along a camera path, and holds its

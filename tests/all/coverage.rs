@@ -116,6 +116,22 @@ fn pixels_of(case: &Case, rng: &mut Rng) -> Vec<DVec3> {
         .collect()
 }
 
+/// The light-plane region casters are culled against, of the subdivision that shadows `p`,
+/// holds `p`: no caster over it is left out of the map it reads.
+fn in_culling_region(plan: &ssm::math::ShadowPlan, p: DVec3, scale: f64) -> Result<(), String> {
+    let i = plan.select(p).ok_or("no subdivision")?;
+    let q = plan.light_from_world.transform_point3(p);
+    let s = &plan.subdivisions[i];
+    if ssm::math::geom::contains(&s.ls_region, glam::DVec2::new(q.x, q.y), 1e-9 * scale) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{p} selects {} outside its caster region",
+            s.region.label()
+        ))
+    }
+}
+
 /// A plan fitted to the samples of a first plan's frame covers every one of those pixels,
 /// whatever structure it chooses; `None` where there is nothing to check.
 fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
@@ -154,9 +170,11 @@ fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
             .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)));
         for p in all {
             check_point(&plan, p, scale).map_err(|e| format!("with the fallback: {e}"))?;
+            in_culling_region(&plan, p, scale)?;
         }
     }
     for p in &pixels {
+        in_culling_region(&plan, *p, scale)?;
         check_point(&plan, *p, scale).map_err(|e| {
             format!(
                 "{e} (first plan {} subdivisions, fitted {})",

@@ -240,7 +240,8 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
     let turn = glam::DQuat::from_axis_angle(cam.up, 8f64.to_radians());
     cam.forward = turn * cam.forward;
     let (_, moved) =
-        ssm::math::samples::for_camera(&read.samples, &read.camera, &cam).expect("samples");
+        ssm::math::samples::for_camera(&read.samples, &read.camera, &cam, light.direction)
+            .expect("samples");
     assert!(moved);
     // Not widened, so that the new strip lies outside the samples (widened by the turn's
     // sweep at the far depth, 190 units here, they would hold it).
@@ -256,9 +257,10 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
     let fallback = plan.fallback.expect("a fallback map");
     let measured = RenderSettings {
         measure: true,
+        sample_bounds: true,
         ..Default::default()
     };
-    render_frame(
+    let next = render_frame(
         &s.gpu,
         &mut s.renderer,
         &s.target,
@@ -267,7 +269,9 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
         &cam,
         &measured,
     )
-    .expect("a measured frame");
+    .expect("a measured frame")
+    .samples
+    .expect("samples");
     let (w, h, px) =
         ssm::platform::headless::read_measure_image(&s.gpu, &s.renderer).expect("measure image");
     let (mut agree, mut total, mut fell_back, mut uncovered) = (0, 0, 0, 0);
@@ -300,4 +304,47 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
         "{agree} of {total} agree"
     );
     assert_eq!(uncovered, 0);
+    // The reduction counts the pixels that took the fallback in the fallback's box, so the
+    // camera stopping here (no motion, no fallback) gets a plan that covers them all.
+    let counted = next.boxes[fallback].expect("the fallback's box").pixels as f64;
+    assert!(
+        (counted - fell_back as f64).abs() <= 0.02 * fell_back as f64 + 2.0,
+        "{counted} {fell_back}"
+    );
+    let (still, moved) =
+        ssm::math::samples::for_camera(&next.samples, &next.camera, &cam, light.direction)
+            .expect("samples");
+    assert!(!moved);
+    let stopped = build_plan_samples(
+        &cam,
+        &light,
+        Some(&s.scene.bounds),
+        &still,
+        &settings,
+        false,
+    )
+    .expect("the stopped camera's plan");
+    assert!(stopped.fallback.is_none());
+    render_frame(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        &stopped,
+        &cam,
+        &measured,
+    )
+    .expect("a frame");
+    let truth = misclassified(
+        &s.gpu,
+        &s.renderer,
+        &rc,
+        &cam,
+        &light,
+        &stopped,
+        scale * 1e-3,
+        scale,
+    )
+    .expect("ground truth");
+    assert_eq!(truth.uncovered, 0.0, "{:?}", truth.first_uncovered);
 }

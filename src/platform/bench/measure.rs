@@ -34,6 +34,9 @@ pub struct GroundTruth {
     /// Sum over the drawn pixels of `1 / m^2`: the atlas texels under the pixels' beams (a
     /// pixel of error m covers about `1 / m^2` texels; texels under two pixels count twice).
     pub texels_seen: f64,
+    /// The mean over the same pixels of `(max m / m)^2`: how unevenly the plan spends its
+    /// texels (1 if every pixel had the largest m).
+    pub spread: f64,
     /// Where the largest m is: the subdivision, the pixel's view depth over near and its
     /// distance in texels to the nearest edge of the subdivision's rectangle.
     pub max_at: Option<MaxAt>,
@@ -69,13 +72,18 @@ pub fn misclassified(
     let (mut wrong, mut total, mut dark) = (0usize, 0usize, 0usize);
     let (mut uncovered, mut hits) = (0usize, 0usize);
     let mut first_uncovered = None;
-    let mut texels_seen = 0.0;
+    let (mut texels_seen, mut seen_pixels, mut m_max) = (0.0, 0usize, 0.0f64);
     let mut max: Option<(f32, u32, glam::DVec3)> = None;
     for y in 0..h {
         for x in 0..w {
             let s = px[(y * w + x) as usize];
             if !s.drawn {
                 continue;
+            }
+            if s.m > 0.0 {
+                texels_seen += 1.0 / f64::from(s.m).powi(2);
+                seen_pixels += 1;
+                m_max = m_max.max(f64::from(s.m));
             }
             let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
             let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
@@ -84,11 +92,8 @@ pub fn misclassified(
                 continue;
             };
             hits += 1;
-            if s.m > 0.0 {
-                texels_seen += 1.0 / f64::from(s.m).powi(2);
-                if max.is_none_or(|(m, _, _)| s.m > m) {
-                    max = Some((s.m, s.subdivision, hit.position));
-                }
+            if s.m > 0.0 && max.is_none_or(|(m, _, _)| s.m > m) {
+                max = Some((s.m, s.subdivision, hit.position));
             }
             if let Err(e) = plan.check_point(hit.position, scene_size) {
                 uncovered += 1;
@@ -124,6 +129,7 @@ pub fn misclassified(
         uncovered: fraction(uncovered, hits),
         first_uncovered,
         texels_seen,
+        spread: m_max * m_max * texels_seen / seen_pixels.max(1) as f64,
         max_at,
     })
 }
@@ -250,6 +256,7 @@ pub(super) fn measure_one(
         storage_p99: storage_factor(e.p99_m.min(e.max_m), settings.atlas_size, e.pixels),
         storage_paper: storage_factor(e.max_m_paper, settings.atlas_size, e.pixels),
         storage_unseen: f64::from(settings.atlas_size).powi(2) / truth.texels_seen.max(1e-300),
+        storage_spread: truth.spread,
         max_m_at: truth.max_at.as_ref().map_or(String::new(), |a| {
             format!(
                 "{}, z {:.2} near, {:.1} texels from its edge",

@@ -375,6 +375,7 @@ fn run_path(
     let mut visible = None;
     let mut read: Option<SampleRead> = None;
     let (mut uncovered, mut fell_back) = (Vec::new(), Vec::new());
+    let mut sample_fitted = 0;
     let (mut flips, mut flips_all, mut pcf, mut seen) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut max_m, mut times) = (Vec::new(), Vec::new());
@@ -387,9 +388,20 @@ fn run_path(
         let fitted = read
             .as_ref()
             .filter(|_| fit_samples)
-            .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam));
+            .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam, light.direction))
+            .map(|(s, moved)| {
+                (
+                    build_plan_samples(cam, light, bounds, &s, &settings, moved),
+                    moved,
+                )
+            })
+            .and_then(|(p, moved)| match p {
+                Ok(p) if !samples::drawable(&p, moved) => None,
+                p => Some(p),
+            });
+        sample_fitted += usize::from(fitted.is_some());
         let plan = match fitted {
-            Some((s, moved)) => build_plan_samples(cam, light, bounds, &s, &settings, moved),
+            Some(p) => p,
             None => stab.plan(cam, light, bounds, visible, &settings),
         }
         .map_err(|e| e.to_string())?;
@@ -447,11 +459,14 @@ fn run_path(
         max_m_worst: max_m.iter().copied().fold(0.0, f64::max),
         frame_ms: super::sweep::median(&mut times),
         rebuilds: stab.rebuilds,
-        fit: if fit_samples {
+        // Samples where any frame's plan was fitted to them (the light path's turning light
+        // leaves every frame's samples for another light: its plans fit the visible depth).
+        fit: if sample_fitted > 0 {
             Fit::Samples
         } else {
             Fit::Visible
         },
+        sample_fitted,
         uncovered_worst: uncovered.iter().copied().fold(0.0, f64::max),
         uncovered_frames: uncovered.iter().filter(|u| **u > 0.0).count(),
         fallback_worst: fell_back.iter().copied().fold(0.0, f64::max),
@@ -526,11 +541,12 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
 /// The coverage along the paths of the plans fitted to the frame before's pixels.
 fn coverage(records: &[MotionRecord]) -> String {
     let fitted: Vec<&MotionRecord> = records.iter().filter(|r| r.fit == Fit::Samples).collect();
+    let with_samples: usize = fitted.iter().map(|r| r.sample_fitted).sum();
     let clean = fitted.iter().filter(|r| r.uncovered_frames == 0).count();
     let frames: usize = fitted.iter().map(|r| r.frames).sum();
     let bad: usize = fitted.iter().map(|r| r.uncovered_frames).sum();
     let mut md = format!(
-        "\nCoverage in motion: every run but the stable ones fits each frame's plan to the pixels of the frame before, widened by the camera's motion (`src/math/samples.rs`, `widening`). In {clean} of {} such runs every pixel of every frame was covered (selects a subdivision and maps within {UNCOVERED_TOLERANCE} texel of its rectangle, points rebuilt from the depth buffer); {bad} of {frames} frames had a pixel that was not.",
+        "\nCoverage in motion: the runs on a camera path but the stable ones fit each frame's plan to the pixels of the frame before, widened by the camera's motion (`src/math/samples.rs`, `widening`; {with_samples} frames); on the light path the turning light leaves every frame's samples for another light, and the plans fit the visible depth. In {clean} of {} runs fitted to samples every pixel of every frame was covered (selects a subdivision and maps within {UNCOVERED_TOLERANCE} texel of its rectangle, points rebuilt from the depth buffer); {bad} of {frames} frames had a pixel that was not.",
         fitted.len()
     );
     if let Some(w) = fitted

@@ -55,11 +55,14 @@ pub struct Record {
     /// The same from the paper's per-axis max m.
     pub storage_paper: f64,
     /// The first of the storage factor's two parts: atlas texels over the texels under the
-    /// pixels' beams (`atlas^2 / sum of 1 / m^2` over the pixels): texels no pixel sees (on
-    /// hidden surfaces, beside the receivers, in gutters and unused atlas); below 1 where
-    /// pixels share texels. The other part, `storage / storage_unseen = mean of (max m / m)^2`,
-    /// is the spread of m over the pixels (1 if every pixel had the largest m).
+    /// pixels' beams (`atlas^2 / sum of 1 / m^2` over the drawn pixels of the measurement
+    /// target): texels no pixel sees (on hidden surfaces, beside the receivers, in gutters and
+    /// unused atlas); below 1 where pixels share texels.
     pub storage_unseen: f64,
+    /// The second: the mean over the same pixels of `(max m / m)^2`, the spread of m (1 if
+    /// every pixel had the largest m). `storage_unseen x storage_spread` is `storage` where
+    /// these pixels are those the GPU counted (`pixels`).
+    pub storage_spread: f64,
     /// Where the largest m is: subdivision, view depth over near, texels from its rectangle's
     /// edge.
     pub max_m_at: String,
@@ -152,9 +155,13 @@ pub struct MotionRecord {
     pub frame_ms: f64,
     /// Frames whose plan was rebuilt (not held from the frame before).
     pub rebuilds: u64,
-    /// What the plans were fitted to: `samples` (the frame before's pixels, widened by the
-    /// motion) for every run but the stable ones, which hold their own (`visible`).
+    /// What the plans were fitted to: `samples` where any frame's plan was fitted to the frame
+    /// before's pixels (widened by the motion; not the stable runs, which hold their own plans,
+    /// nor the light path, whose light turns away from the samples' every frame), else
+    /// `visible`.
     pub fit: crate::math::Fit,
+    /// Frames whose plan was fitted to the samples of the frame before.
+    pub sample_fitted: usize,
     /// The largest fraction of a frame's pixels that its plan leaves uncovered (no subdivision,
     /// or more than half a texel outside its rectangle; points rebuilt from the depth buffer).
     pub uncovered_worst: f64,

@@ -304,7 +304,7 @@ fn storage(records: &[Record]) -> String {
 /// sets the maximum.
 fn storage_parts(records: &[Record]) -> String {
     let mut md = String::from(
-        "\nWhere it goes. S is the product of two measured parts: `unseen` = atlas texels over the texels under the pixels' beams (a pixel of error m covers about 1/m^2 texels: texels on surfaces no pixel sees, beside the receivers, in gutters and unused atlas; below 1 where pixels share texels) and `spread` = the mean over the pixels of (max m / m)^2 (1 if every pixel had the largest m: how unevenly the plan spends its texels). `max m at`: the pixel that sets the maximum, its subdivision, its view depth over near and its distance to its rectangle's edge.\n\n| scene | angle | record | S | unseen | spread | max m at |\n|---|---|---|---|---|---|---|\n",
+        "\nWhere it goes. S is the product of two parts, each measured over the drawn pixels of the measurement target: `unseen` = atlas texels over the texels under the pixels' beams (a pixel of error m covers about 1/m^2 texels: texels on surfaces no pixel sees, beside the receivers, in gutters and unused atlas; below 1 where pixels share texels) and `spread` = the mean over the pixels of (max m / m)^2 (1 if every pixel had the largest m: how unevenly the plan spends its texels). `max m at`: the pixel that sets the maximum, its subdivision, its view depth over near and its distance to its rectangle's edge.\n\n| scene | angle | record | S | unseen | spread | max m at |\n|---|---|---|---|---|---|---|\n",
     );
     for ((scene, angle, _), rs) in cells(records) {
         let mut picks: Vec<&Record> = Vec::new();
@@ -322,7 +322,7 @@ fn storage_parts(records: &[Record]) -> String {
                 label(r),
                 r.storage,
                 r.storage_unseen,
-                r.storage / r.storage_unseen,
+                r.storage_spread,
                 r.max_m_at
             );
         }
