@@ -389,7 +389,7 @@ impl App {
             return None;
         }
         if self.observer.is_none() {
-            self.fit_samples = self.widened_samples(camera, light);
+            self.fit_samples = self.widened_samples(camera);
         }
         let (s, moved) = self.fit_samples.as_ref()?;
         let plan = build_plan_samples(camera, light, Some(&self.scene.bounds), s, method, *moved);
@@ -401,16 +401,12 @@ impl App {
 
     /// The samples of an earlier frame widened for `camera`, and whether it moved since (see
     /// [`App::sample_fit`]).
-    fn widened_samples(
-        &self,
-        camera: &Camera,
-        light: &crate::math::Light,
-    ) -> Option<(samples::Samples, bool)> {
+    fn widened_samples(&self, camera: &Camera) -> Option<(samples::Samples, bool)> {
         #[cfg(not(target_arch = "wasm32"))]
         let read = self.readback.samples.as_ref()?;
         #[cfg(target_arch = "wasm32")]
         let read = self.renderer.last_samples()?;
-        samples::for_camera(&read.samples, &read.camera, camera, light.direction)
+        samples::for_camera(&read.samples, &read.camera, camera)
     }
 
     /// The visible depth range of an earlier frame.

@@ -135,6 +135,9 @@ pub struct Piece {
     pub polygon: Vec<DVec2>,
     /// View depth range of its pixels.
     pub view_depth: (f64, f64),
+    /// Light depth range of its pixels (along [`Samples::d`]): with the polygon, a prism that
+    /// holds them, which another light's plane sees as the hull of its corners.
+    pub light_depth: (f64, f64),
 }
 
 /// The visible pixels of a frame as convex pieces of the light plane (see the module docs).
@@ -174,6 +177,7 @@ impl Samples {
                 pieces.push(Piece {
                     polygon: poly,
                     view_depth: b.view_depth,
+                    light_depth: b.light_depth,
                 });
             }
         }
@@ -182,23 +186,50 @@ impl Samples {
 
     /// The pieces in another light-plane basis with the same light direction (`None` where
     /// the light differs).
+    ///
+    /// For another light direction each piece is the prism of its polygon over its light
+    /// depth range, which holds its pixels; the new light plane sees the prism as the convex
+    /// hull of its corners, so that hull holds the pixels' new projections (no widening needed:
+    /// the pixels are the same).
     pub fn in_basis(&self, u: DVec3, v: DVec3, d: DVec3) -> Option<Vec<Piece>> {
-        if self.d.dot(d) < 1.0 - 1e-12 {
-            return None;
-        }
-        let to = |q: DVec2| {
-            let w = self.u * q.x + self.v * q.y;
-            DVec2::new(w.dot(u), w.dot(v))
-        };
-        Some(
-            self.pieces
-                .iter()
-                .map(|p| Piece {
-                    polygon: p.polygon.iter().map(|q| to(*q)).collect(),
-                    ..p.clone()
-                })
-                .collect(),
-        )
+        let same = self.d.dot(d) >= 1.0 - 1e-12;
+        let world = |q: DVec2, w: f64| self.u * q.x + self.v * q.y + self.d * w;
+        let pieces = self
+            .pieces
+            .iter()
+            .map(|p| {
+                let depths: &[f64] = if same {
+                    &[0.0]
+                } else {
+                    &[p.light_depth.0, p.light_depth.1]
+                };
+                let corners: Vec<DVec3> = p
+                    .polygon
+                    .iter()
+                    .flat_map(|q| depths.iter().map(move |&w| world(*q, w)))
+                    .collect();
+                let projected: Vec<DVec2> = corners
+                    .iter()
+                    .map(|c| DVec2::new(c.dot(u), c.dot(v)))
+                    .collect();
+                let (lo, hi) = corners
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
+                        (a.min(c.dot(d)), b.max(c.dot(d)))
+                    });
+                Piece {
+                    polygon: if same {
+                        projected
+                    } else {
+                        geom::convex_hull(&projected)
+                    },
+                    view_depth: p.view_depth,
+                    light_depth: if same { p.light_depth } else { (lo, hi) },
+                }
+            })
+            .filter(|p| p.polygon.len() >= 3 && p.light_depth.0.is_finite())
+            .collect();
+        Some(pieces)
     }
 
     /// The smallest and largest view depth of any piece (`None` without pieces).
@@ -234,6 +265,7 @@ impl Samples {
                         p.view_depth.0 * (1.0 - depth_margin),
                         p.view_depth.1 * (1.0 + depth_margin),
                     ),
+                    light_depth: (p.light_depth.0 - margin, p.light_depth.1 + margin),
                 }
             })
             .collect();
@@ -332,25 +364,14 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
     geom::convex_hull(&points)
 }
 
-/// The samples of a frame seen from `before` for a frame seen from `now` with the light
-/// travelling along `light_dir`: widened by the motion ([`widening`]), and whether the camera
-/// moved (a plan fitted to them then wants the fallback map: new pixels may lie outside them);
-/// `None` where they hold no pixel, the lens (field of view, aspect) changed, for which the
-/// motion says nothing, or the light did (the pieces are in the old light's plane).
-pub fn for_camera(
-    samples: &Samples,
-    before: &Camera,
-    now: &Camera,
-    light_dir: DVec3,
-) -> Option<(Samples, bool)> {
-    let same_light = light_dir
-        .try_normalize()
-        .is_some_and(|d| d.dot(samples.d) >= 1.0 - 1e-12);
-    if samples.pieces.is_empty()
-        || before.fov_y != now.fov_y
-        || before.aspect != now.aspect
-        || !same_light
-    {
+/// The samples of a frame seen from `before` for a frame seen from `now`: widened by the
+/// motion ([`widening`]), and whether the camera moved (a plan fitted to them then wants the
+/// fallback map: new pixels may lie outside them); `None` where they hold no pixel or the lens
+/// (field of view, aspect) changed, for which the motion says nothing. A light that turned
+/// needs nothing more: the plan sees each piece's prism from the new light
+/// ([`Samples::in_basis`]).
+pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<(Samples, bool)> {
+    if samples.pieces.is_empty() || before.fov_y != now.fov_y || before.aspect != now.aspect {
         return None;
     }
     let depths = samples.view_depth()?;

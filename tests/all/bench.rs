@@ -458,14 +458,12 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         if r["stable"] == true {
             assert_eq!(r["fit"], "visible", "{r}");
             assert_eq!(num(r, "fallback_worst"), 0.0, "{r}");
-        } else if r["path"] == "camera" {
-            // Every frame after the first is fitted to the frame before's pixels.
+        } else {
+            // Every frame after the first is fitted to the frame before's pixels (on the light
+            // path seen from the turned light).
             assert_eq!(r["fit"], "samples", "{r}");
             assert_eq!(num(r, "sample_fitted"), num(r, "frames") - 1.0, "{r}");
             assert!(num(r, "fallback_worst") < 0.05, "{r}");
-        } else {
-            // The turning light leaves every frame's samples for another light.
-            assert_eq!(r["fit"], "visible", "{r}");
         }
     }
     // The standard stable uniform map does not shimmer along a camera path, and holds its

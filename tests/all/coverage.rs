@@ -147,9 +147,20 @@ fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
     // Half the seeds keep the fallback map of a moving camera's plan: then every point of the
     // receiver volume is covered, not only the samples.
     let fallback = seed.is_multiple_of(2);
+    // A third of the seeds turn the light up to 10 degrees between the two frames: the pieces
+    // are then seen as prisms from the new light.
+    let light = if seed % 3 == 1 {
+        let axis = rng.unit_vector();
+        let turn = glam::DQuat::from_axis_angle(axis, rng.range(0.0, 10.0).to_radians());
+        Light {
+            direction: turn * case.light.direction,
+        }
+    } else {
+        case.light
+    };
     let plan = build_plan_samples(
         cam,
-        &case.light,
+        &light,
         case.bounds.as_ref(),
         &samples,
         &settings,

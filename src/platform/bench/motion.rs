@@ -388,7 +388,7 @@ fn run_path(
         let fitted = read
             .as_ref()
             .filter(|_| fit_samples)
-            .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam, light.direction))
+            .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam))
             .map(|(s, moved)| {
                 (
                     build_plan_samples(cam, light, bounds, &s, &settings, moved),
@@ -546,7 +546,7 @@ fn coverage(records: &[MotionRecord]) -> String {
     let frames: usize = fitted.iter().map(|r| r.frames).sum();
     let bad: usize = fitted.iter().map(|r| r.uncovered_frames).sum();
     let mut md = format!(
-        "\nCoverage in motion: the runs on a camera path but the stable ones fit each frame's plan to the pixels of the frame before, widened by the camera's motion (`src/math/samples.rs`, `widening`; {with_samples} frames); on the light path the turning light leaves every frame's samples for another light, and the plans fit the visible depth. In {clean} of {} runs fitted to samples every pixel of every frame was covered (selects a subdivision and maps within {UNCOVERED_TOLERANCE} texel of its rectangle, points rebuilt from the depth buffer); {bad} of {frames} frames had a pixel that was not.",
+        "\nCoverage in motion: every run but the stable ones fits each frame's plan to the pixels of the frame before, widened by the camera's motion (`src/math/samples.rs`, `widening`), seen from the turned light on the light path ({with_samples} frames). In {clean} of {} runs fitted to samples every pixel of every frame was covered (selects a subdivision and maps within {UNCOVERED_TOLERANCE} texel of its rectangle, points rebuilt from the depth buffer); {bad} of {frames} frames had a pixel that was not.",
         fitted.len()
     );
     if let Some(w) = fitted

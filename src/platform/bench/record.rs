@@ -156,9 +156,8 @@ pub struct MotionRecord {
     /// Frames whose plan was rebuilt (not held from the frame before).
     pub rebuilds: u64,
     /// What the plans were fitted to: `samples` where any frame's plan was fitted to the frame
-    /// before's pixels (widened by the motion; not the stable runs, which hold their own plans,
-    /// nor the light path, whose light turns away from the samples' every frame), else
-    /// `visible`.
+    /// before's pixels (widened by the motion; not the stable runs, which hold their own
+    /// plans), else `visible`.
     pub fit: crate::math::Fit,
     /// Frames whose plan was fitted to the samples of the frame before.
     pub sample_fitted: usize,
