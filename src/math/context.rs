@@ -177,7 +177,7 @@ pub(crate) fn context(
     let angle_deg = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
     let pieces = overrides
         .samples
-        .and_then(|s| s.in_basis(basis.u, basis.v, basis.d));
+        .map(|s| s.in_basis(basis.u, basis.v, basis.d));
     // Near and far to the samples' depths; with the fallback to the scene bounds, so that the
     // fallback map and the light depth range hold the whole receiver volume (a moving
     // camera's new pixels may lie beyond the samples' depths).

@@ -184,18 +184,16 @@ impl Samples {
         Self { u, v, d, pieces }
     }
 
-    /// The pieces in another light-plane basis with the same light direction (`None` where
-    /// the light differs).
+    /// The pieces in another light-plane basis.
     ///
     /// For another light direction each piece is the prism of its polygon over its light
     /// depth range, which holds its pixels; the new light plane sees the prism as the convex
     /// hull of its corners, so that hull holds the pixels' new projections (no widening needed:
     /// the pixels are the same).
-    pub fn in_basis(&self, u: DVec3, v: DVec3, d: DVec3) -> Option<Vec<Piece>> {
+    pub fn in_basis(&self, u: DVec3, v: DVec3, d: DVec3) -> Vec<Piece> {
         let same = self.d.dot(d) >= 1.0 - 1e-12;
         let world = |q: DVec2, w: f64| self.u * q.x + self.v * q.y + self.d * w;
-        let pieces = self
-            .pieces
+        self.pieces
             .iter()
             .map(|p| {
                 let depths: &[f64] = if same {
@@ -228,8 +226,7 @@ impl Samples {
                 }
             })
             .filter(|p| p.polygon.len() >= 3 && p.light_depth.0.is_finite())
-            .collect();
-        Some(pieces)
+            .collect()
     }
 
     /// The smallest and largest view depth of any piece (`None` without pieces).
@@ -384,33 +381,22 @@ pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<(S
     Some((samples.widened(margin, depth_margin), moved))
 }
 
-/// The fraction of `points` (a frame's pixels' surface points) that `plan` leaves uncovered:
-/// no subdivision selects it, or the one that does maps it more than `tol_texels` outside its
-/// rectangle (where the lookup would read another subdivision's texels).
-pub fn uncovered_fraction(plan: &ShadowPlan, points: &[DVec3], tol_texels: f64) -> f64 {
+/// Of `points` (a frame's pixels' surface points), the fractions that `plan` leaves uncovered
+/// (no subdivision selects it, or the one that does maps it more than `tol_texels` outside its
+/// rectangle, where the lookup would read another subdivision's texels) and that take its
+/// fallback map (0 without one), in one pass.
+pub fn coverage_fractions(plan: &ShadowPlan, points: &[DVec3], tol_texels: f64) -> (f64, f64) {
     if points.is_empty() {
-        return 0.0;
+        return (0.0, 0.0);
     }
-    let bad = points
-        .iter()
-        .filter(|p| {
-            plan.select(**p)
-                .is_none_or(|i| !plan.maps_inside(i, **p, tol_texels))
-        })
-        .count();
-    bad as f64 / points.len() as f64
-}
-
-/// The fraction of `points` that take `plan`'s fallback map (0 without one).
-pub fn fallback_fraction(plan: &ShadowPlan, points: &[DVec3]) -> f64 {
-    let Some(f) = plan.fallback.filter(|_| !points.is_empty()) else {
-        return 0.0;
-    };
-    let n = points
-        .iter()
-        .filter(|p| plan.select(**p) == Some(f))
-        .count();
-    n as f64 / points.len() as f64
+    let (mut bad, mut fell_back) = (0usize, 0usize);
+    for p in points {
+        let i = plan.select(*p);
+        bad += usize::from(i.is_none_or(|i| !plan.maps_inside(i, *p, tol_texels)));
+        fell_back += usize::from(i.is_some() && i == plan.fallback);
+    }
+    let n = points.len() as f64;
+    (bad as f64 / n, fell_back as f64 / n)
 }
 
 /// Whether a plan fitted to an earlier frame's samples may be drawn: a moving camera's plan

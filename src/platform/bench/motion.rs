@@ -412,12 +412,9 @@ fn run_path(
         // This frame's pixels against the plan fitted to the frame before's.
         let (w, h, depth) = read_depth_image(gpu, renderer)?;
         let points = depth_points(cam, (w, h), &depth);
-        uncovered.push(samples::uncovered_fraction(
-            &plan,
-            &points,
-            UNCOVERED_TOLERANCE,
-        ));
-        fell_back.push(samples::fallback_fraction(&plan, &points));
+        let (missed, back) = samples::coverage_fractions(&plan, &points, UNCOVERED_TOLERANCE);
+        uncovered.push(missed);
+        fell_back.push(back);
         times.push(plan_ms + frame.frame_ms);
         max_m.push(frame.error.map_or(0.0, |e| e.max_m));
         let counts = renderer
