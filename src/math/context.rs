@@ -221,7 +221,7 @@ pub(crate) fn context(
         }
     }
     let prediction = if settings.predict {
-        let mut frame = error::PredictionFrame::new(&fitted, d_view, bounds, &receivers);
+        let mut frame = error::PredictionFrame::new(&fitted, bounds);
         frame.within_regions = pieces.is_some();
         frame
     } else {

@@ -65,7 +65,8 @@ pub fn storage_factor(m: f64, atlas: u32, pixels: u64) -> f64 {
 
 use super::geom;
 use super::geom::EDGE_ON;
-use super::output::{Subdivision, UNUSED_PLANE};
+use super::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_PLANE};
+use super::polytope::Polytope;
 use super::types::Camera;
 use super::warp::LightBasis;
 
@@ -224,18 +225,20 @@ fn nearest_on_ray(
     })
 }
 
-/// Light-plane samples per region edge and grid side of [`predict`].
+/// Light-plane samples per region edge and grid side of the sampled reference.
 const PREDICT_PER_EDGE: usize = 24;
 const PREDICT_GRID: usize = 12;
 
-/// What [`predict`] needs of a frame, whatever the method: the receiver volume's half-spaces
-/// (frustum, scene bounds), the rounding tolerance of the clips, and the world points of
-/// narrowest pixel beams (the frustum faces facing the light, log-spaced in depth, dense where
-/// the eye is, within the bounds) and the receiver volume's vertices. Built once per plan; the
-/// adaptive choice predicts many candidates with it.
+/// What [`predict`] needs of a frame, whatever the method: the receiver volume (frustum,
+/// scene bounds) as half-spaces and as a polytope, the rounding tolerance of the cuts, and, for
+/// the sampled reference only, the world points of narrowest pixel beams (the frustum faces
+/// facing the light, log-spaced in depth, dense where the eye is, within the bounds) and the
+/// receiver volume's vertices. Built once per plan; the adaptive choice predicts many
+/// candidates with it.
 #[derive(Default)]
 pub(crate) struct PredictionFrame {
     volume: Vec<(DVec3, f64)>,
+    polytope: Polytope,
     tol: f64,
     points: Vec<DVec3>,
     /// Sample-fitted plans: a frame point counts only where it projects into the region of
@@ -244,37 +247,84 @@ pub(crate) struct PredictionFrame {
 }
 
 impl PredictionFrame {
-    pub(crate) fn new(
-        cam: &Camera,
-        d_view: DVec3,
-        bounds: Option<&super::types::Aabb>,
-        receivers: &[DVec3],
-    ) -> Self {
+    pub(crate) fn new(cam: &Camera, bounds: Option<&super::types::Aabb>) -> Self {
         let scale = bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
         let tol = 1e-9 * scale;
         let mut volume: Vec<(DVec3, f64)> = geom::frustum_planes(cam, cam.near, cam.far).to_vec();
+        let [bl, br, tr, tl] = cam.corners_at(cam.near);
+        let [fbl, fbr, ftr, ftl] = cam.corners_at(cam.far);
+        let mut polytope = Polytope::hexahedron([bl, br, tl, tr, fbl, fbr, ftl, ftr]);
         if let Some(b) = bounds {
             for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
                 volume.push((axis, -axis.dot(b.min)));
                 volume.push((-axis, axis.dot(b.max)));
             }
+            for (n, o) in &volume[6..] {
+                polytope.cut(*n, *o, tol);
+            }
         }
-        let points = narrowest_beam_samples(cam, d_view, 48, 17)
+        Self {
+            volume,
+            polytope,
+            tol,
+            points: Vec::new(),
+            within_regions: false,
+        }
+    }
+
+    /// This frame with the sampled reference's points (see [`sampled_maxima`]).
+    fn with_points(
+        mut self,
+        cam: &Camera,
+        d_view: DVec3,
+        bounds: Option<&super::types::Aabb>,
+        receivers: &[DVec3],
+        density: usize,
+    ) -> Self {
+        let tol = self.tol;
+        self.points = narrowest_beam_samples(cam, d_view, 48 * density, 17 * density)
             .into_iter()
             .chain(receivers.iter().copied())
             .filter(|p| bounds.is_none_or(|b| b.contains(*p, tol)))
             .collect();
-        Self {
-            volume,
-            tol,
-            points,
-            within_regions: false,
+        self
+    }
+
+    /// The receivers of subdivision `s`: the volume cut by its selection half-spaces and by
+    /// the prism over its light-plane region.
+    fn receivers_of(&self, basis: &LightBasis, s: &Subdivision) -> Polytope {
+        let mut poly = self.polytope.clone();
+        for p in s.planes.iter().filter(|p| **p != UNUSED_PLANE) {
+            let n = p.truncate();
+            let len = n.length();
+            if len > 0.0 {
+                poly.cut(n / len, p.w / len, self.tol);
+            }
         }
+        let region = &s.ls_region;
+        if region.len() >= 3 {
+            let orient = geom::polygon_area(region).signum();
+            for (i, a) in region.iter().enumerate() {
+                let e = region[(i + 1) % region.len()] - *a;
+                // orient * cross(e, q - a) >= 0, with q the point's light-plane position.
+                let n2 = DVec2::new(-e.y, e.x) * orient;
+                let len = n2.length();
+                // A region may repeat a vertex up to rounding: such an edge has no direction.
+                if len > self.tol {
+                    let n = basis.unproject_dir(n2 / len);
+                    poly.cut(n, -n2.dot(*a) / len, self.tol);
+                }
+            }
+        }
+        poly
     }
 }
 
-/// Fills the predicted maxima of every subdivision (see the module docs): the largest extent
-/// for all, and the per-axis measure where there is no closed form.
+/// Fills the predicted maxima of every subdivision: the largest extent for all, and the
+/// per-axis measure where there is no closed form; exactly, on the edges of each
+/// subdivision's receiver polytope ([`super::maxima`]). A subdivision whose polytope reaches
+/// outside its warp's domain (`W <= 0`, which a region with `W >= 1` should not) is sampled
+/// instead.
 pub(crate) fn predict(
     frame: &PredictionFrame,
     basis: &LightBasis,
@@ -282,11 +332,84 @@ pub(crate) fn predict(
     atlas: u32,
     subs: &mut [Subdivision],
 ) {
+    for s in subs.iter_mut() {
+        let poly = frame.receivers_of(basis, s);
+        let ev = super::maxima::Evaluator::new(s, atlas, cam);
+        let found = super::maxima::over_edges(&ev, &poly.edges(), !s.predicted.analytic);
+        if !found.sound {
+            sampled(frame, basis, cam, atlas, std::slice::from_mut(s));
+            continue;
+        }
+        if !s.predicted.analytic {
+            s.predicted.m_x = found.axes.x;
+            s.predicted.m_y = found.axes.y;
+            s.predicted.m_max_paper = found.axes.x.max(found.axes.y);
+        }
+        s.predicted.m_max = found.full.max(s.predicted.m_max_paper);
+    }
+}
+
+/// The predicted maxima of `plan`'s subdivisions by sampling (the reference [`predict`] is
+/// tested against): each region's vertices, edges and a grid, and the points of narrowest
+/// pixel beams of the frame, `density` times as many along each direction as the prediction
+/// once took (1: 48 depths and 17 lateral points on each lit face). `camera` as the plan was
+/// built for it (near and far as the plan's), `bounds` as given to it.
+pub fn sampled_maxima(
+    plan: &ShadowPlan,
+    camera: &Camera,
+    bounds: Option<&super::types::Aabb>,
+    density: usize,
+) -> Vec<PredictedError> {
+    let mut cam = *camera;
+    (cam.near, cam.far) = (plan.near, plan.far);
+    let d = plan.light_dir;
+    let d_view = if d.dot(cam.forward) >= 0.0 { d } else { -d };
+    let receivers = geom::receiver_points(&cam, cam.near, cam.far, bounds);
+    let mut frame =
+        PredictionFrame::new(&cam, bounds).with_points(&cam, d_view, bounds, &receivers, density);
+    frame.within_regions = true;
+    let r = plan.light_from_world;
+    let basis = LightBasis {
+        u: r.row(0).truncate(),
+        v: r.row(1).truncate(),
+        d: r.row(2).truncate(),
+    };
+    let mut subs = plan.subdivisions.clone();
+    subs.retain(|s| s.region != super::output::Region::Fallback);
+    sampled_dense(&frame, &basis, &cam, plan.atlas_size, &mut subs, density);
+    subs.into_iter().map(|s| s.predicted).collect()
+}
+
+fn sampled(
+    frame: &PredictionFrame,
+    basis: &LightBasis,
+    cam: &Camera,
+    atlas: u32,
+    subs: &mut [Subdivision],
+) {
+    sampled_dense(frame, basis, cam, atlas, subs, 1);
+}
+
+/// The sampled maxima (see [`sampled_maxima`]).
+fn sampled_dense(
+    frame: &PredictionFrame,
+    basis: &LightBasis,
+    cam: &Camera,
+    atlas: u32,
+    subs: &mut [Subdivision],
+    density: usize,
+) {
     // Light-plane samples of each subdivision: its region's vertices, edges and a grid, and the
     // frame's points, each given to the subdivision that holds it.
     let mut samples: Vec<Vec<DVec2>> = subs
         .iter()
-        .map(|s| region_samples(&s.ls_region, PREDICT_PER_EDGE, PREDICT_GRID))
+        .map(|s| {
+            region_samples(
+                &s.ls_region,
+                PREDICT_PER_EDGE * density,
+                PREDICT_GRID * density,
+            )
+        })
         .collect();
     for p in &frame.points {
         if let Some(i) = super::output::select(subs, *p) {

@@ -94,7 +94,7 @@ impl Region {
 
 /// Errors predicted for a subdivision, `m = texel size / pixel width` (see [`super::error`] for
 /// the two measures of the texel's size).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct PredictedError {
     /// The paper's measure along the atlas x axis (for SSM faces the paper's `t`, Eq. 8-9, or
     /// `s` when the rectangle is turned, see [`Subdivision::transposed`]).

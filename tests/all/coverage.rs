@@ -14,15 +14,16 @@ use ssm::math::{
     Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings, build_plan, build_plan_samples,
 };
 
+/// One random frame of the property tests (also the plan cost tests' distribution).
 #[derive(Debug, Clone)]
-struct Case {
-    camera: Camera,
-    light: Light,
-    bounds: Option<Aabb>,
-    settings: MethodSettings,
+pub struct Case {
+    pub camera: Camera,
+    pub light: Light,
+    pub bounds: Option<Aabb>,
+    pub settings: MethodSettings,
 }
 
-fn case_from_seed(seed: u64) -> Case {
+pub fn case_from_seed(seed: u64) -> Case {
     let mut rng = Rng(seed);
     let pos = DVec3::new(
         rng.range(-50.0, 50.0),

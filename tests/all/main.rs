@@ -14,6 +14,7 @@ mod device;
 mod error_gpu;
 mod fairness;
 mod gltf;
+mod maxima;
 mod paper_2d;
 mod samples;
 mod scale;

@@ -1,0 +1,367 @@
+//! The largest error of a subdivision over its receivers, without sampling: on the edges of its
+//! receiver polytope, by branch and bound with a closed-form bound on each piece of an edge.
+//!
+//! # Why the edges
+//! A subdivision's receivers are a convex polytope `V` (the view frustum between near and far,
+//! the scene bounds, its selection half-spaces, the prism over its light-plane region;
+//! [`super::polytope`]). Its map is `clip_from_world`: a homography `H` of the light plane
+//! (`X, Y, W` affine in the point, `W > 0` over the region) and an affine depth row. With the
+//! texel gradients `grad x = (W grad X - X grad W) / W^2` (the same for `y`), the 2x2 Jacobian
+//! of the texel coordinates is `J = B / W^2` where `B = W dX - X dW` (rows for `x` and `y`) is
+//! *affine* in the point: its quadratic terms cancel. `det J = det(H) c / W^3` for a constant
+//! `c`, so the texel's largest extent (our measure, [`super::error`]) is
+//!
+//! ```text
+//! E = 1 / sigma_min(J) = sigma_max(J) / det J = W sigma_max(B) / (det(H) c) = W b
+//! ```
+//!
+//! with `b = E / W` a norm of an affine function, hence **convex** along any segment. The pixel
+//! beam's width `P` is affine (view depth times a constant), so `m = E / P = (W / P) b`. On a
+//! level set of `W / P` (a plane, both being affine), `m` is a constant times the convex `b`,
+//! whose maximum over the convex section `plane n V` is at one of its vertices, which lie on
+//! edges of `V`. So **the maximum of `m` over `V` is on an edge of `V`.**
+//!
+//! On an edge `p(s)`, `s in [0, 1]`, `W` and `P` are affine and `b(s) <= (1 - s) b0 + s b1`
+//! (convexity), so `m(s) <= U(s) = W(s) ((1 - s) b0 + s b1) / P(s)`, equal at the ends; `U` is
+//! a quadratic over an affine function whose maximum on `[0, 1]` solves a quadratic
+//! (`alpha dP s^2 + 2 alpha P0 s + beta P0 - gamma dP = 0` for `W b = alpha s^2 + beta s +
+//! gamma`). [`edge_max`] keeps the best value found; a piece whose bound exceeds it by more
+//! than [`TOLERANCE`] is split where its bound peaks and both halves are tried again (to
+//! [`MAX_DEPTH`]); the bounds of the pieces left are kept too, and the result is the largest
+//! of all: **never below the maximum, and at most [`TOLERANCE`] above it** (an orthographic
+//! map's `b` is constant, the bound is the function, and its maximum is at the vertex nearest
+//! the eye).
+//!
+//! # The paper's per-axis measure
+//! Its widths `1 / |grad x| = W^2 / |rho_x|` with `rho_x = W^2 grad x` affine too, so on a
+//! piece `m_x <= W_max^2 / (|rho_x|_min P_min)`, where `|rho|_min` is the distance of the
+//! segment `rho(s)` from the origin (closed form). Looser than `U`, but it tightens as pieces
+//! shrink, and the same branch and bound gives the maximum to [`TOLERANCE`]. SSM's per-axis
+//! maxima are its closed forms (Eq. 7-9, [`super::ssm`]) and are not searched.
+
+use glam::{DVec2, DVec3};
+
+use super::output::Subdivision;
+use super::types::Camera;
+
+/// Relative tolerance of the branch and bound.
+pub(crate) const TOLERANCE: f64 = 1e-3;
+/// Splits of one edge, at most, before its piece's bound is taken as the value.
+pub(crate) const MAX_DEPTH: u32 = 24;
+
+/// What the error needs of one point of an edge.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    p: DVec3,
+    /// The homogeneous `W` of the subdivision's map.
+    w: f64,
+    /// Pixel beam width.
+    pixel: f64,
+    /// `E / W` (convex along the edge).
+    b: f64,
+    /// `W^2 grad x`, `W^2 grad y` (affine along the edge).
+    rho: [DVec3; 2],
+}
+
+impl Point {
+    fn m(&self) -> f64 {
+        self.w * self.b / self.pixel
+    }
+
+    fn m_axes(&self) -> DVec2 {
+        let w2 = self.w * self.w;
+        DVec2::new(w2 / self.rho[0].length(), w2 / self.rho[1].length()) / self.pixel
+    }
+}
+
+/// The errors of one subdivision at points: its map's rows and the camera.
+pub(crate) struct Evaluator<'a> {
+    rows: [glam::DVec4; 3],
+    half: f64,
+    camera: &'a Camera,
+}
+
+impl<'a> Evaluator<'a> {
+    pub fn new(sub: &Subdivision, atlas: u32, camera: &'a Camera) -> Self {
+        let r = sub.clip_from_world.transpose();
+        Self {
+            rows: [r.x_axis, r.y_axis, r.w_axis],
+            half: 0.5 * f64::from(atlas),
+            camera,
+        }
+    }
+
+    /// `None` where the map is singular or `W` is not positive (outside the warp's domain).
+    fn at(&self, p: DVec3) -> Option<Point> {
+        let h = p.extend(1.0);
+        let [rx, ry, rw] = self.rows;
+        let (x, y, w) = (rx.dot(h), ry.dot(h), rw.dot(h));
+        let pixel = self.camera.pixel_width_at(p);
+        if !(w > 0.0 && pixel > 0.0) {
+            return None;
+        }
+        // W^2 grad(X / W) = W grad X - X grad W, times the atlas' half size (texels).
+        let rho_x = (rx.truncate() * w - rw.truncate() * x) * self.half;
+        let rho_y = (ry.truncate() * w - rw.truncate() * y) * self.half;
+        let w2 = w * w;
+        let e = super::error::extent_from_gradients(rho_x / w2, rho_y / w2);
+        e.is_finite().then_some(Point {
+            p,
+            w,
+            pixel,
+            b: e / w,
+            rho: [rho_x, rho_y],
+        })
+    }
+}
+
+/// The largest `m` (largest extent) and per-axis `m` over a set of edges, and whether every
+/// point evaluated was inside the warp's domain.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Maxima {
+    pub full: f64,
+    pub axes: DVec2,
+    pub sound: bool,
+}
+
+/// The maxima over the edges `edges` (see the module docs); `axes`: also the per-axis measure.
+pub(crate) fn over_edges(ev: &Evaluator, edges: &[(DVec3, DVec3)], axes: bool) -> Maxima {
+    let mut out = Maxima {
+        sound: true,
+        ..Default::default()
+    };
+    let mut points: Vec<(Point, Point)> = Vec::with_capacity(edges.len());
+    for &(a, b) in edges {
+        match (ev.at(a), ev.at(b)) {
+            (Some(pa), Some(pb)) => {
+                out.full = out.full.max(pa.m()).max(pb.m());
+                if axes {
+                    out.axes = out.axes.max(pa.m_axes()).max(pb.m_axes());
+                }
+                points.push((pa, pb));
+            }
+            _ => out.sound = false,
+        }
+    }
+    let mut full = Search {
+        best: out.full,
+        ceiling: 0.0,
+    };
+    let mut per_axis = [out.axes.x, out.axes.y].map(|best| Search { best, ceiling: 0.0 });
+    for &edge in &points {
+        edge_max(ev, edge, &mut full, &mut out.sound, &Point::m, &bound_full);
+        if axes {
+            for (k, search) in per_axis.iter_mut().enumerate() {
+                let measure = |p: &Point| p.m_axes()[k];
+                let bound = |a: &Point, b: &Point| bound_axis(a, b, k);
+                edge_max(ev, edge, search, &mut out.sound, &measure, &bound);
+            }
+        }
+    }
+    out.full = full.bound();
+    out.axes = DVec2::new(per_axis[0].bound(), per_axis[1].bound());
+    out
+}
+
+/// A piece's upper bound and where in it the bound peaks (`s in [0, 1]`).
+type Bound<'b> = &'b dyn Fn(&Point, &Point) -> (f64, f64);
+
+/// A branch and bound's state: the largest value found, and the largest bound of a piece left
+/// unsplit because it was within [`TOLERANCE`] of it.
+#[derive(Clone, Copy, Debug, Default)]
+struct Search {
+    best: f64,
+    ceiling: f64,
+}
+
+impl Search {
+    /// Never below the maximum, at most [`TOLERANCE`] above it.
+    fn bound(&self) -> f64 {
+        self.best.max(self.ceiling)
+    }
+}
+
+/// Searches the edge `a b` for values of `measure` above `search.best` (see the module docs);
+/// `bound` bounds `measure` on a piece.
+fn edge_max(
+    ev: &Evaluator,
+    (a, b): (Point, Point),
+    search: &mut Search,
+    sound: &mut bool,
+    measure: &dyn Fn(&Point) -> f64,
+    bound: Bound,
+) {
+    let mut stack = vec![(a, b, 0u32)];
+    while let Some((a, b, depth)) = stack.pop() {
+        let (u, s) = bound(&a, &b);
+        if u.is_nan() || u <= search.best {
+            continue;
+        }
+        if u <= search.best * (1.0 + TOLERANCE) || depth >= MAX_DEPTH {
+            search.ceiling = search.ceiling.max(u);
+            continue;
+        }
+        let s = s.clamp(0.1, 0.9);
+        let Some(mid) = ev.at(a.p + (b.p - a.p) * s) else {
+            *sound = false;
+            continue;
+        };
+        search.best = search.best.max(measure(&mid));
+        stack.push((a, mid, depth + 1));
+        stack.push((mid, b, depth + 1));
+    }
+}
+
+/// `U(s)` of the module docs: its largest value on `[0, 1]` and where.
+fn bound_full(a: &Point, b: &Point) -> (f64, f64) {
+    let (w0, dw) = (a.w, b.w - a.w);
+    let (b0, db) = (a.b, b.b - a.b);
+    let (p0, dp) = (a.pixel, b.pixel - a.pixel);
+    let u = |s: f64| (w0 + s * dw) * (b0 + s * db) / (p0 + s * dp);
+    let (alpha, beta, gamma) = (dw * db, w0 * db + dw * b0, w0 * b0);
+    let mut best = if u(0.0) >= u(1.0) {
+        (u(0.0), 0.0)
+    } else {
+        (u(1.0), 1.0)
+    };
+    for s in quadratic_roots(alpha * dp, 2.0 * alpha * p0, beta * p0 - gamma * dp) {
+        if s > 0.0 && s < 1.0 && u(s) > best.0 {
+            best = (u(s), s);
+        }
+    }
+    best
+}
+
+/// The per-axis bound of the module docs for axis `k`, peaking (for the split) mid-piece.
+fn bound_axis(a: &Point, b: &Point, k: usize) -> (f64, f64) {
+    let w = a.w.max(b.w);
+    let pixel = a.pixel.min(b.pixel);
+    let rho = distance_to_segment(a.rho[k], b.rho[k]);
+    (w * w / (rho * pixel), 0.5)
+}
+
+/// The distance from the origin to the segment `a b`.
+fn distance_to_segment(a: DVec3, b: DVec3) -> f64 {
+    let d = b - a;
+    let len2 = d.length_squared();
+    let s = if len2 > 0.0 {
+        (-a.dot(d) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + d * s).length()
+}
+
+/// The real roots of `a s^2 + b s + c` (one for a linear equation, none for a constant).
+fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+    let scale = a.abs().max(b.abs()).max(c.abs());
+    if scale == 0.0 || !scale.is_finite() {
+        return Vec::new();
+    }
+    let (a, b, c) = (a / scale, b / scale, c / scale);
+    if a.abs() < 1e-12 {
+        return if b.abs() > 1e-300 {
+            vec![-c / b]
+        } else {
+            Vec::new()
+        };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return Vec::new();
+    }
+    // The numerically stable pair.
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    let mut out = vec![q / a];
+    if q != 0.0 {
+        out.push(c / q);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::layout::AtlasRect;
+    use crate::math::output::{PredictedError, Region, UNUSED_PLANE};
+    use glam::{DMat4, DVec4};
+
+    /// The light plane is world `(x, y)`; the map is `(x / W, y / W)` with `W = 1 + y`, so
+    /// `E = W sigma_max([[W, -x], [0, 1]])`. Along the edge from `(-100, 0)` to `(0, 10)` at
+    /// one view depth (so the pixel width is constant), `W` grows from 1 to 11 while `b` falls
+    /// from about 100 to 11: `E` is about 100 and 121 at the ends and about 304 near
+    /// `s = 0.45`, a peak the ends alone miss.
+    #[test]
+    fn an_interior_peak_on_an_edge_is_found_to_the_tolerance() {
+        let rows = [
+            DVec4::new(1.0, 0.0, 0.0, 0.0),
+            DVec4::new(0.0, 1.0, 0.0, 0.0),
+            DVec4::new(0.0, 0.0, 1.0, 0.0),
+            DVec4::new(0.0, 1.0, 0.0, 1.0),
+        ];
+        let sub = Subdivision {
+            region: Region::Whole,
+            clip_from_world: DMat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose(),
+            rect: AtlasRect {
+                x: 0,
+                y: 0,
+                w: 64,
+                h: 64,
+            },
+            transposed: false,
+            planes: [UNUSED_PLANE; 4],
+            ls_region: Vec::new(),
+            alpha: 1.0,
+            n: None,
+            predicted: PredictedError::default(),
+        };
+        let cam = Camera::look_at(DVec3::new(0.0, 0.0, 20.0), DVec3::ZERO, DVec3::Y);
+        let (a, b) = (DVec3::new(-100.0, 0.0, 0.0), DVec3::new(0.0, 10.0, 0.0));
+        let ev = Evaluator::new(&sub, 64, &cam);
+        let found = over_edges(&ev, &[(a, b)], true);
+        let m = |s: f64| crate::math::error::m_full_at(&sub, 64, &cam, a + (b - a) * s);
+        let dense = (0..=100_000)
+            .map(|i| m(f64::from(i) / 1e5))
+            .fold(0.0, f64::max);
+        let ends = m(0.0).max(m(1.0));
+        assert!(dense > 2.0 * ends, "no interior peak: {dense} {ends}");
+        assert!(found.sound);
+        assert!(
+            found.full >= dense * (1.0 - 1e-9) && found.full <= dense * (1.0 + TOLERANCE),
+            "{} against {dense}",
+            found.full
+        );
+        // The per-axis measure by its own bound, against the same dense sampling.
+        let axes = |s: f64| crate::math::error::m_at(&sub, 64, &cam, a + (b - a) * s);
+        let dense = (0..=100_000)
+            .map(|i| axes(f64::from(i) / 1e5))
+            .fold(DVec2::ZERO, DVec2::max);
+        for k in 0..2 {
+            assert!(
+                found.axes[k] >= dense[k] * (1.0 - 1e-9)
+                    && found.axes[k] <= dense[k] * (1.0 + TOLERANCE),
+                "axis {k}: {} against {}",
+                found.axes[k],
+                dense[k]
+            );
+        }
+    }
+
+    #[test]
+    fn the_bound_of_a_piece_is_its_largest_value_where_b_is_linear() {
+        // Without curvature in `b` the bound is the function: W = 1 + s, b = 2 - s, P = 1.
+        let p = |w: f64, b: f64| Point {
+            p: DVec3::ZERO,
+            w,
+            pixel: 1.0,
+            b,
+            rho: [DVec3::X; 2],
+        };
+        let (u, s) = bound_full(&p(1.0, 2.0), &p(2.0, 1.0));
+        // (1 + s)(2 - s) peaks at s = 1/2 with 9/4.
+        assert!(
+            (u - 2.25).abs() < 1e-12 && (s - 0.5).abs() < 1e-12,
+            "{u} at {s}"
+        );
+    }
+}
