@@ -46,16 +46,36 @@ pub(crate) struct Context {
     pub unfitted_hull: Vec<DVec2>,
     /// Atlas rows kept free at the bottom for the fallback map (0: no fallback).
     pub reserved: u32,
+    /// The regions fitted so far and what they gave ([`Context::fit`]): the candidates of
+    /// the adaptive choice fit many of the same (an SSM face's wedge at every `k`).
+    pub fitted_regions: std::cell::RefCell<Vec<FittedRegion>>,
+}
+
+/// One entry of [`Context::fitted_regions`].
+pub(crate) struct FittedRegion {
+    region: Vec<DVec2>,
+    depths: Option<(f64, f64)>,
+    fitted: Vec<DVec2>,
 }
 
 impl Context {
     /// `region` (light plane) fitted to the samples: the hull of what the pieces hold of it
     /// (those meeting the view depths `depths`, where given); `region` itself without samples.
     pub fn fit(&self, region: Vec<DVec2>, depths: Option<(f64, f64)>) -> Vec<DVec2> {
-        match &self.samples {
-            Some(pieces) => super::samples::fit_region(pieces, &region, depths),
-            None => region,
+        let Some(pieces) = &self.samples else {
+            return region;
+        };
+        let same = |f: &&FittedRegion| f.depths == depths && f.region == region;
+        if let Some(f) = self.fitted_regions.borrow().iter().find(same) {
+            return f.fitted.clone();
         }
+        let fitted = super::samples::fit_region(pieces, &region, depths);
+        self.fitted_regions.borrow_mut().push(FittedRegion {
+            region,
+            depths,
+            fitted: fitted.clone(),
+        });
+        fitted
     }
 
     /// The nearest view depth of the pieces meeting `depths`, within `depths` (its near end
@@ -243,6 +263,7 @@ pub(crate) fn context(
         samples: pieces,
         unfitted_hull,
         reserved,
+        fitted_regions: Default::default(),
     };
     // Samples that none of the receiver volume holds: nothing to shadow.
     if ctx.receivers.is_empty() || (ctx.samples.is_some() && ctx.receivers_hull.len() < 3) {

@@ -244,6 +244,18 @@ pub(crate) struct PredictionFrame {
     /// Sample-fitted plans: a frame point counts only where it projects into the region of
     /// the subdivision it selects (the regions hold the pixels, not the whole volume).
     pub within_regions: bool,
+    /// The receiver polytopes' edges cut so far, by selection half-spaces and region: the
+    /// candidates of the adaptive choice share many (a grid and a packed layout of the same
+    /// cascades, a warped and an unwarped slab, a face with and without its shear).
+    cut: std::cell::RefCell<Vec<CutEdges>>,
+}
+
+/// One entry of [`PredictionFrame::cut`].
+#[derive(Debug)]
+struct CutEdges {
+    planes: [glam::DVec4; 4],
+    region: Vec<DVec2>,
+    edges: std::rc::Rc<Vec<(DVec3, DVec3)>>,
 }
 
 impl PredictionFrame {
@@ -269,6 +281,7 @@ impl PredictionFrame {
             tol,
             points: Vec::new(),
             within_regions: false,
+            cut: Default::default(),
         }
     }
 
@@ -288,6 +301,21 @@ impl PredictionFrame {
             .filter(|p| bounds.is_none_or(|b| b.contains(*p, tol)))
             .collect();
         self
+    }
+
+    /// The edges of [`Self::receivers_of`], cut once per selection half-spaces and region.
+    fn edges_of(&self, basis: &LightBasis, s: &Subdivision) -> std::rc::Rc<Vec<(DVec3, DVec3)>> {
+        let same = |c: &&CutEdges| c.planes == s.planes && c.region == s.ls_region;
+        if let Some(c) = self.cut.borrow().iter().find(same) {
+            return c.edges.clone();
+        }
+        let edges = std::rc::Rc::new(self.receivers_of(basis, s).edges());
+        self.cut.borrow_mut().push(CutEdges {
+            planes: s.planes,
+            region: s.ls_region.clone(),
+            edges: edges.clone(),
+        });
+        edges
     }
 
     /// The receivers of subdivision `s`: the volume cut by its selection half-spaces and by
@@ -333,9 +361,9 @@ pub(crate) fn predict(
     subs: &mut [Subdivision],
 ) {
     for s in subs.iter_mut() {
-        let poly = frame.receivers_of(basis, s);
+        let edges = frame.edges_of(basis, s);
         let ev = super::maxima::Evaluator::new(s, atlas, cam);
-        let found = super::maxima::over_edges(&ev, &poly.edges(), !s.predicted.analytic);
+        let found = super::maxima::over_edges(&ev, &edges, !s.predicted.analytic);
         if !found.sound {
             sampled(frame, basis, cam, atlas, std::slice::from_mut(s));
             continue;

@@ -123,6 +123,11 @@ pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(Atla
     let r = f64::from(atlas);
     let area: f64 = d.iter().map(|e| e.0 * e.1).sum();
     let lower = (area.sqrt() / r).max(d.iter().map(|e| e.0.max(e.1)).fold(0.0, f64::max) / r);
+    let side = i32::try_from(atlas + gutter).ok()?;
+    // One allocator, cleared for each try.
+    let alloc = std::cell::RefCell::new(guillotiere::SimpleAtlasAllocator::new(
+        guillotiere::size2(side, side),
+    ));
     let try_m = |m: f64| -> Option<Vec<(AtlasRect, bool)>> {
         let sizes: Vec<(u32, u32)> = d
             .iter()
@@ -131,8 +136,9 @@ pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(Atla
                 (side(e.0), side(e.1))
             })
             .collect();
-        for (policy, sort) in (0..3).flat_map(|p| (0..3).map(move |o| (p, o))) {
-            let mut order: Vec<usize> = (0..d.len()).collect();
+        // The three orders: largest side, area or smallest side first (none depends on the
+        // orientation policy).
+        let orders: [Vec<usize>; 3] = std::array::from_fn(|sort| {
             let key = |i: usize| {
                 let (w, h) = sizes[i];
                 match sort {
@@ -141,11 +147,16 @@ pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(Atla
                     _ => w.min(h),
                 }
             };
+            let mut order: Vec<usize> = (0..d.len()).collect();
             order.sort_by_key(|&i| std::cmp::Reverse(key(i)));
-            let side = i32::try_from(atlas + gutter).ok()?;
-            let mut alloc = guillotiere::SimpleAtlasAllocator::new(guillotiere::size2(side, side));
+            order
+        });
+        let mut alloc = alloc.borrow_mut();
+        for combo in 0..9 {
+            let (policy, sort) = (combo / 3, combo % 3);
+            alloc.clear();
             let mut out = vec![None; d.len()];
-            let placed = order.iter().all(|&i| {
+            let placed = orders[sort].iter().all(|&i| {
                 let (w, h) = sizes[i];
                 let turn = match policy {
                     0 => false,

@@ -33,11 +33,13 @@
 //! the eye).
 //!
 //! # The paper's per-axis measure
-//! Its widths `1 / |grad x| = W^2 / |rho_x|` with `rho_x = W^2 grad x` affine too, so on a
-//! piece `m_x <= W_max^2 / (|rho_x|_min P_min)`, where `|rho|_min` is the distance of the
-//! segment `rho(s)` from the origin (closed form). Looser than `U`, but it tightens as pieces
-//! shrink, and the same branch and bound gives the maximum to [`TOLERANCE`]. SSM's per-axis
-//! maxima are its closed forms (Eq. 7-9, [`super::ssm`]) and are not searched.
+//! Its widths `1 / |grad x| = W^2 / |rho_x|` with `rho_x = W^2 grad x` affine too. Its
+//! maximum is not on the edges in general (on a level set of `W / P` it is `W / |rho_x|`, an
+//! affine function over a convex one), but the per-axis figure only enters the headline
+//! maximum through `m >= m_x, m_y` (a parallelogram's heights are at most its largest
+//! extent), so its value at the edges' maxima is what is reported: on each edge `W^2 /
+//! (|rho| P)` peaks at an end or at a root of a cubic ([`axis_max`]), found exactly. SSM's
+//! per-axis maxima are its closed forms (Eq. 7-9, [`super::ssm`]) and are not searched.
 
 use glam::{DVec2, DVec3};
 
@@ -79,6 +81,8 @@ pub(crate) struct Evaluator<'a> {
     rows: [glam::DVec4; 3],
     half: f64,
     camera: &'a Camera,
+    /// `W` constant: an affine map, whose texel is the same everywhere.
+    orthographic: bool,
 }
 
 impl<'a> Evaluator<'a> {
@@ -88,6 +92,7 @@ impl<'a> Evaluator<'a> {
             rows: [r.x_axis, r.y_axis, r.w_axis],
             half: 0.5 * f64::from(atlas),
             camera,
+            orthographic: r.w_axis.truncate() == DVec3::ZERO,
         }
     }
 
@@ -130,6 +135,21 @@ pub(crate) fn over_edges(ev: &Evaluator, edges: &[(DVec3, DVec3)], axes: bool) -
         sound: true,
         ..Default::default()
     };
+    if ev.orthographic {
+        // The texel is the same everywhere: the maximum is at the point nearest the eye.
+        let nearest = edges.iter().flat_map(|(a, b)| [*a, *b]).min_by(|a, b| {
+            ev.camera
+                .view_depth(*a)
+                .total_cmp(&ev.camera.view_depth(*b))
+        });
+        if let Some(p) = nearest.and_then(|p| ev.at(p)) {
+            out.full = p.m();
+            out.axes = p.m_axes();
+        } else if nearest.is_some() {
+            out.sound = false;
+        }
+        return out;
+    }
     let mut points: Vec<(Point, Point)> = Vec::with_capacity(edges.len());
     for &(a, b) in edges {
         match (ev.at(a), ev.at(b)) {
@@ -152,9 +172,7 @@ pub(crate) fn over_edges(ev: &Evaluator, edges: &[(DVec3, DVec3)], axes: bool) -
         edge_max(ev, edge, &mut full, &mut out.sound, &Point::m, &bound_full);
         if axes {
             for (k, search) in per_axis.iter_mut().enumerate() {
-                let measure = |p: &Point| p.m_axes()[k];
-                let bound = |a: &Point, b: &Point| bound_axis(a, b, k);
-                edge_max(ev, edge, search, &mut out.sound, &measure, &bound);
+                search.best = search.best.max(axis_max(&edge.0, &edge.1, k));
             }
         }
     }
@@ -224,7 +242,10 @@ fn bound_full(a: &Point, b: &Point) -> (f64, f64) {
     } else {
         (u(1.0), 1.0)
     };
-    for s in quadratic_roots(alpha * dp, 2.0 * alpha * p0, beta * p0 - gamma * dp) {
+    for s in quadratic_roots(alpha * dp, 2.0 * alpha * p0, beta * p0 - gamma * dp)
+        .into_iter()
+        .flatten()
+    {
         if s > 0.0 && s < 1.0 && u(s) > best.0 {
             best = (u(s), s);
         }
@@ -232,51 +253,122 @@ fn bound_full(a: &Point, b: &Point) -> (f64, f64) {
     best
 }
 
-/// The per-axis bound of the module docs for axis `k`, peaking (for the split) mid-piece.
-fn bound_axis(a: &Point, b: &Point, k: usize) -> (f64, f64) {
-    let w = a.w.max(b.w);
-    let pixel = a.pixel.min(b.pixel);
-    let rho = distance_to_segment(a.rho[k], b.rho[k]);
-    (w * w / (rho * pixel), 0.5)
+/// The per-axis `m` along axis `k` on the edge `a b`, exactly: `W^2 / (|rho| P)` with `W`,
+/// `P` and `rho` affine in `s` peaks at an end or where the derivative of its log vanishes,
+/// `2 W' |rho|^2 P - W (rho . rho') P - W |rho|^2 P' = 0`, a cubic in `s`.
+fn axis_max(a: &Point, b: &Point, k: usize) -> f64 {
+    let (w, p) = ([a.w, b.w - a.w], [a.pixel, b.pixel - a.pixel]);
+    let (r0, r1) = (a.rho[k], b.rho[k] - a.rho[k]);
+    let rho2 = [r0.dot(r0), 2.0 * r0.dot(r1), r1.dot(r1)];
+    let rho_drho = [r0.dot(r1), r1.dot(r1)];
+    // Each term as a cubic, coefficients from the constant term up.
+    let first = mul2(mul12(2.0 * w[1], rho2), p);
+    let second = mul2(mul11(w, rho_drho), p);
+    let third = mul2(rho2, w).map(|c| c * p[1]);
+    let g: [f64; 4] = std::array::from_fn(|i| first[i] - second[i] - third[i]);
+    let f = |s: f64| {
+        let w = w[0] + s * w[1];
+        let pixel = p[0] + s * p[1];
+        let rho = (r0 + r1 * s).length();
+        w * w / (rho * pixel)
+    };
+    let mut best = f(0.0).max(f(1.0));
+    for s in roots_in_unit(g).into_iter().flatten() {
+        let v = f(s);
+        if v.is_finite() {
+            best = best.max(v);
+        }
+    }
+    best
 }
 
-/// The distance from the origin to the segment `a b`.
-fn distance_to_segment(a: DVec3, b: DVec3) -> f64 {
-    let d = b - a;
-    let len2 = d.length_squared();
-    let s = if len2 > 0.0 {
-        (-a.dot(d) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
+/// A constant times a quadratic.
+fn mul12(c: f64, q: [f64; 3]) -> [f64; 3] {
+    q.map(|x| c * x)
+}
+
+/// The product of two linear polynomials.
+fn mul11(a: [f64; 2], b: [f64; 2]) -> [f64; 3] {
+    [a[0] * b[0], a[0] * b[1] + a[1] * b[0], a[1] * b[1]]
+}
+
+/// A quadratic times a linear polynomial.
+fn mul2(q: [f64; 3], l: [f64; 2]) -> [f64; 4] {
+    [
+        q[0] * l[0],
+        q[0] * l[1] + q[1] * l[0],
+        q[1] * l[1] + q[2] * l[0],
+        q[2] * l[1],
+    ]
+}
+
+fn eval(c: &[f64; 4], s: f64) -> f64 {
+    ((c[3] * s + c[2]) * s + c[1]) * s + c[0]
+}
+
+/// The roots in `(0, 1)` of a cubic (or lower): the interval is split where the derivative
+/// vanishes, and each monotone piece with a sign change is bisected.
+fn roots_in_unit(c: [f64; 4]) -> [Option<f64>; 3] {
+    let mut out = [None; 3];
+    let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return out;
+    }
+    let c = c.map(|x| x / scale);
+    let mut cuts = [0.0, 1.0, 1.0, 1.0];
+    let mut n = 1;
+    let inside = |t: Option<f64>| t.filter(|s| *s > 0.0 && *s < 1.0);
+    let [t0, t1] = quadratic_roots(3.0 * c[3], 2.0 * c[2], c[1]).map(inside);
+    let turning = match (t0, t1) {
+        (Some(a), Some(b)) => [Some(a.min(b)), Some(a.max(b))],
+        (a, b) => [a.or(b), None],
     };
-    (a + d * s).length()
+    for t in turning.into_iter().flatten() {
+        cuts[n] = t;
+        n += 1;
+    }
+    cuts[n] = 1.0;
+    for (slot, pair) in out.iter_mut().zip(cuts[..=n].windows(2)) {
+        let (mut lo, mut hi) = (pair[0], pair[1]);
+        let (flo, fhi) = (eval(&c, lo), eval(&c, hi));
+        if flo == 0.0 {
+            *slot = Some(lo);
+            continue;
+        }
+        if flo.signum() == fhi.signum() {
+            continue;
+        }
+        // 2^-30 in s: the value at a critical point is flat, so its error is far smaller.
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if eval(&c, mid).signum() == flo.signum() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        *slot = Some(0.5 * (lo + hi));
+    }
+    out
 }
 
 /// The real roots of `a s^2 + b s + c` (one for a linear equation, none for a constant).
-fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
+fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
     let scale = a.abs().max(b.abs()).max(c.abs());
     if scale == 0.0 || !scale.is_finite() {
-        return Vec::new();
+        return [None; 2];
     }
     let (a, b, c) = (a / scale, b / scale, c / scale);
     if a.abs() < 1e-12 {
-        return if b.abs() > 1e-300 {
-            vec![-c / b]
-        } else {
-            Vec::new()
-        };
+        return [(b.abs() > 1e-300).then(|| -c / b), None];
     }
     let disc = b * b - 4.0 * a * c;
     if disc < 0.0 {
-        return Vec::new();
+        return [None; 2];
     }
     // The numerically stable pair.
     let q = -0.5 * (b + b.signum() * disc.sqrt());
-    let mut out = vec![q / a];
-    if q != 0.0 {
-        out.push(c / q);
-    }
-    out
+    [Some(q / a), (q != 0.0).then(|| c / q)]
 }
 
 #[cfg(test)]

@@ -11,10 +11,12 @@
 
 use glam::DVec3;
 
-/// A convex polyhedron as its faces (see the module docs). Empty when nothing is left.
+/// A convex polyhedron as its faces (see the module docs), stored flat: the faces' vertices
+/// one after another, and each face's run of them. Empty when nothing is left.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Polytope {
-    faces: Vec<Vec<DVec3>>,
+    verts: Vec<DVec3>,
+    faces: Vec<(u32, u32)>,
 }
 
 /// Lexicographic order of points: fixes which endpoint a crossing is computed from.
@@ -50,7 +52,7 @@ impl Polytope {
     /// of a (possibly skewed) box, as a frustum's corners are.
     pub fn hexahedron(c: [DVec3; 8]) -> Self {
         // Counter-clockwise from outside for a right-handed, positively oriented box.
-        let quads = [
+        let mut quads = [
             [0, 4, 6, 2], // x = 0
             [1, 3, 7, 5], // x = 1
             [0, 1, 5, 4], // y = 0
@@ -58,15 +60,17 @@ impl Polytope {
             [0, 2, 3, 1], // z = 0
             [4, 5, 7, 6], // z = 1
         ];
-        let mut faces: Vec<Vec<DVec3>> = quads.iter().map(|q| q.map(|i| c[i]).to_vec()).collect();
         // A mirrored corner order (negative volume) turns every face inside out.
         let (x, y, z) = (c[1] - c[0], c[2] - c[0], c[4] - c[0]);
         if x.cross(y).dot(z) < 0.0 {
-            for f in &mut faces {
-                f.reverse();
+            for q in &mut quads {
+                q.reverse();
             }
         }
-        Self { faces }
+        Self {
+            verts: quads.iter().flatten().map(|&i| c[i]).collect(),
+            faces: (0..6).map(|f| (4 * f, 4)).collect(),
+        }
     }
 
     #[cfg(test)]
@@ -74,22 +78,28 @@ impl Polytope {
         self.faces.is_empty()
     }
 
+    fn face(&self, (start, len): (u32, u32)) -> &[DVec3] {
+        &self.verts[start as usize..(start + len) as usize]
+    }
+
     /// Keeps the part where `dot(n, p) + o >= -eps` (`n` need not be unit; `eps` is in the
     /// units of `dot(n, p) + o`).
     pub fn cut(&mut self, n: DVec3, o: f64, eps: f64) {
         let value = |p: DVec3| n.dot(p) + o;
-        if self.faces.iter().flatten().all(|p| value(*p) >= -eps) {
+        if self.verts.iter().all(|p| value(*p) >= -eps) {
             return;
         }
-        let mut cap: Vec<DVec3> = Vec::new();
+        let mut cap: Vec<DVec3> = Vec::with_capacity(8);
+        let mut verts = Vec::with_capacity(self.verts.len() + 8);
         let mut faces = Vec::with_capacity(self.faces.len() + 1);
-        for face in &self.faces {
-            let mut out = Vec::with_capacity(face.len() + 1);
+        for &run in &self.faces {
+            let face = self.face(run);
+            let start = verts.len();
             for (i, &a) in face.iter().enumerate() {
                 let b = face[(i + 1) % face.len()];
                 let (da, db) = (value(a), value(b));
                 if da >= -eps {
-                    out.push(a);
+                    verts.push(a);
                     if da <= eps {
                         cap.push(a);
                     }
@@ -98,17 +108,22 @@ impl Polytope {
                 // vertex within `eps` of the plane is its own crossing).
                 if (da > eps && db < -eps) || (da < -eps && db > eps) {
                     let p = crossing(a, b, da, db);
-                    out.push(p);
+                    verts.push(p);
                     cap.push(p);
                 }
             }
-            if out.len() >= 3 {
-                faces.push(out);
+            let len = verts.len() - start;
+            if len >= 3 {
+                faces.push((start as u32, len as u32));
+            } else {
+                verts.truncate(start);
             }
         }
         if let Some(cap) = cap_face(cap, -n) {
-            faces.push(cap);
+            faces.push((verts.len() as u32, cap.len() as u32));
+            verts.extend(cap);
         }
+        self.verts = verts;
         self.faces = faces;
     }
 
@@ -116,7 +131,7 @@ impl Polytope {
     #[cfg(test)]
     pub fn vertices(&self) -> Vec<DVec3> {
         let mut out: Vec<DVec3> = Vec::new();
-        for p in self.faces.iter().flatten() {
+        for p in &self.verts {
             if !out.contains(p) {
                 out.push(*p);
             }
@@ -125,27 +140,41 @@ impl Polytope {
     }
 
     /// The edges, each once where its two faces share its endpoints exactly (otherwise twice,
-    /// which costs an evaluation, not a wrong answer).
+    /// which costs an evaluation, not a wrong answer): the faces run counter-clockwise seen
+    /// from outside, so the two list a shared edge in opposite directions, and only the
+    /// direction that goes up in [`before`]'s order is kept.
     pub fn edges(&self) -> Vec<(DVec3, DVec3)> {
-        let mut out = Vec::new();
-        for face in &self.faces {
+        let mut out = Vec::with_capacity(self.verts.len() / 2);
+        for &run in &self.faces {
+            let face = self.face(run);
             for (i, &a) in face.iter().enumerate() {
                 let b = face[(i + 1) % face.len()];
-                if a != b && before(a, b) {
+                if before(a, b) {
                     out.push((a, b));
                 }
             }
         }
-        // The edges the other face lists as (b, a) with b before a were skipped there; an edge
-        // whose faces disagree on its endpoints is listed from both sides.
         out
+    }
+}
+
+/// A monotone stand-in for the angle of `(x, y)` in `[0, 4)` (no trigonometry).
+fn pseudo_angle(x: f64, y: f64) -> f64 {
+    let r = x.abs() + y.abs();
+    if r == 0.0 {
+        return 0.0;
+    }
+    let t = y / r;
+    if x >= 0.0 {
+        if t >= 0.0 { t } else { 4.0 + t }
+    } else {
+        2.0 - t
     }
 }
 
 /// The cap of a cut: `points` (on the plane, with repeats) sorted counter-clockwise seen along
 /// `outward`; `None` where fewer than three distinct points are left (the plane only touched).
-fn cap_face(mut points: Vec<DVec3>, outward: DVec3) -> Option<Vec<DVec3>> {
-    points.dedup();
+fn cap_face(points: Vec<DVec3>, outward: DVec3) -> Option<Vec<DVec3>> {
     let mut unique: Vec<DVec3> = Vec::with_capacity(points.len());
     for p in points {
         if !unique.contains(&p) {
@@ -159,12 +188,15 @@ fn cap_face(mut points: Vec<DVec3>, outward: DVec3) -> Option<Vec<DVec3>> {
     let axis = outward.try_normalize()?;
     let e1 = axis.any_orthonormal_vector();
     let e2 = axis.cross(e1);
-    let angle = |p: &DVec3| {
-        let r = *p - centre;
-        r.dot(e2).atan2(r.dot(e1))
-    };
-    unique.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
-    Some(unique)
+    let mut keyed: Vec<(f64, DVec3)> = unique
+        .into_iter()
+        .map(|p| {
+            let r = p - centre;
+            (pseudo_angle(r.dot(e1), r.dot(e2)), p)
+        })
+        .collect();
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Some(keyed.into_iter().map(|(_, p)| p).collect())
 }
 
 #[cfg(test)]
@@ -174,7 +206,8 @@ mod tests {
     fn volume(p: &Polytope) -> f64 {
         // Divergence theorem over the faces, each fanned from its first vertex.
         let mut v = 0.0;
-        for f in &p.faces {
+        for &run in &p.faces {
+            let f = p.face(run);
             for i in 1..f.len() - 1 {
                 v += f[0].dot(f[i].cross(f[i + 1])) / 6.0;
             }

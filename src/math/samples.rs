@@ -339,7 +339,8 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
         {
             continue;
         }
-        let mut poly = p.polygon.clone();
+        // Borrowed until a half-plane cuts it (most pieces lie wholly inside or outside).
+        let mut poly = std::borrow::Cow::Borrowed(p.polygon.as_slice());
         for i in 0..region.len() {
             let (a, b) = (region[i], region[(i + 1) % region.len()]);
             // Inside is to the left of a -> b for a counter-clockwise region.
@@ -348,12 +349,27 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
                 continue;
             }
             let n = DVec2::new(-e.y, e.x);
-            poly = geom::clip_polygon(&poly, n, -n.dot(a));
+            // Most pieces lie wholly inside or outside a half-plane: no clip for those.
+            let o = -n.dot(a);
+            let (lo, hi) = poly
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                    let v = n.dot(*q) + o;
+                    (lo.min(v), hi.max(v))
+                });
+            if lo >= 0.0 {
+                continue;
+            }
+            if hi < 0.0 {
+                poly = std::borrow::Cow::Owned(Vec::new());
+                break;
+            }
+            poly = std::borrow::Cow::Owned(geom::clip_polygon(&poly, n, o));
             if poly.is_empty() {
                 break;
             }
         }
-        points.extend(poly);
+        points.extend(poly.iter().copied());
     }
     if points.len() < 3 {
         return Vec::new();

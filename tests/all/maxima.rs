@@ -19,6 +19,7 @@ const ABOVE: f64 = 0.02;
 fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() {
     let (mut below, mut above, mut n) = (0.0f64, 0.0f64, 0);
     let mut worst = (String::new(), String::new());
+    let mut paper = (f64::INFINITY, 0.0f64);
     for seed in 0..300u64 {
         let mut case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         case.settings.stable = false;
@@ -36,6 +37,11 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
                 continue;
             }
             n += 1;
+            if !s.predicted.analytic && r.m_max_paper > 0.0 {
+                let q = s.predicted.m_max_paper / r.m_max_paper;
+                paper.0 = paper.0.min(q);
+                paper.1 = paper.1.max(q);
+            }
             let ratio = s.predicted.m_max / r.m_max;
             let what = format!(
                 "seed {seed}, {:?} {}: {} against {}",
@@ -57,6 +63,16 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
     eprintln!(
         "{n} subdivisions; most below {below:.2e} ({}), most above {above:.2e} ({})",
         worst.0, worst.1
+    );
+    // The per-axis figure of the maps without its closed form, at the edges' maxima (see
+    // `src/math/maxima.rs`): not a bound, but as close to the samples.
+    eprintln!(
+        "per-axis against the samples: {:.4} to {:.4}",
+        paper.0, paper.1
+    );
+    assert!(
+        paper.0 >= 1.0 - ABOVE && paper.1 <= 1.0 + ABOVE,
+        "per-axis maxima {paper:?} of the samples'"
     );
     assert!(n > 500, "only {n} subdivisions compared");
     assert!(
