@@ -9,7 +9,7 @@ pub mod observer;
 pub mod rig;
 
 use crate::math::observer::Overlay;
-use crate::math::{Camera, Fit, ShadowPlan, Stabilizer, build_plan_samples, samples};
+use crate::math::{Camera, Fit, ShadowPlan, Stabilizer, build_plan_samples_next, samples};
 use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
@@ -392,7 +392,9 @@ impl App {
             self.fit_samples = self.widened_samples(camera);
         }
         let (s, moved) = self.fit_samples.as_ref()?;
-        let plan = build_plan_samples(camera, light, Some(&self.scene.bounds), s, method, *moved);
+        let memory = &mut self.stabilizer.choices;
+        let bounds = Some(&self.scene.bounds);
+        let plan = build_plan_samples_next(camera, light, bounds, s, method, *moved, memory);
         match plan {
             Ok(p) if !samples::drawable(&p, *moved) => None,
             p => Some(p),

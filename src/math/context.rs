@@ -135,6 +135,12 @@ pub(crate) struct Overrides<'a> {
     /// With samples: keep a fallback map of the whole receiver volume ([`Region::Fallback`]),
     /// for samples of an earlier frame.
     pub fallback: bool,
+    /// The adaptive choice of an earlier frame of the same settings, to start from
+    /// ([`super::plan::ChoiceMemory`]).
+    pub previous: Option<super::plan::Previous<'a>>,
+    /// Predict by sampling, as the prediction once did (the tests' reference,
+    /// [`super::plan::build_plan_sampled`]).
+    pub sampled: bool,
 }
 
 /// The fallback map's share of the atlas side: a strip of `R / FALLBACK_SHARE` rows (at
@@ -242,6 +248,9 @@ pub(crate) fn context(
     }
     let prediction = if settings.predict {
         let mut frame = error::PredictionFrame::new(&fitted, bounds);
+        if overrides.sampled {
+            frame = frame.sampled(&fitted, d_view, bounds, &receivers);
+        }
         frame.within_regions = pieces.is_some();
         frame
     } else {

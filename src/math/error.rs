@@ -244,6 +244,8 @@ pub(crate) struct PredictionFrame {
     /// Sample-fitted plans: a frame point counts only where it projects into the region of
     /// the subdivision it selects (the regions hold the pixels, not the whole volume).
     pub within_regions: bool,
+    /// Predict by sampling (the reference) instead of on the polytopes' edges.
+    by_sampling: bool,
     /// The receiver polytopes' edges cut so far, by selection half-spaces and region: the
     /// candidates of the adaptive choice share many (a grid and a packed layout of the same
     /// cascades, a warped and an unwarped slab, a face with and without its shear).
@@ -281,8 +283,22 @@ impl PredictionFrame {
             tol,
             points: Vec::new(),
             within_regions: false,
+            by_sampling: false,
             cut: Default::default(),
         }
+    }
+
+    /// This frame predicting by sampling (the tests' reference, see [`sampled_maxima`]).
+    pub(crate) fn sampled(
+        self,
+        cam: &Camera,
+        d_view: DVec3,
+        bounds: Option<&super::types::Aabb>,
+        receivers: &[DVec3],
+    ) -> Self {
+        let mut frame = self.with_points(cam, d_view, bounds, receivers, 1);
+        frame.by_sampling = true;
+        frame
     }
 
     /// This frame with the sampled reference's points (see [`sampled_maxima`]).
@@ -360,6 +376,9 @@ pub(crate) fn predict(
     atlas: u32,
     subs: &mut [Subdivision],
 ) {
+    if frame.by_sampling {
+        return sampled(frame, basis, cam, atlas, subs);
+    }
     for s in subs.iter_mut() {
         let edges = frame.edges_of(basis, s);
         let ev = super::maxima::Evaluator::new(s, atlas, cam);

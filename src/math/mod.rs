@@ -35,8 +35,9 @@ pub mod warp;
 pub use context::FALLBACK_SHARE;
 pub use layout::AtlasRect;
 pub use plan::{
-    Face, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,
-    VISIBLE_MARGIN, build_plan, build_plan_samples, build_plan_visible,
+    ChoiceMemory, Face, HYSTERESIS, JUMP, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError,
+    Region, ShadowPlan, Subdivision, VISIBLE_MARGIN, build_plan, build_plan_samples,
+    build_plan_samples_next, build_plan_visible, build_plan_visible_next,
 };
 pub use stable::{Stabilizer, StableParams};
 pub use types::{

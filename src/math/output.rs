@@ -246,6 +246,10 @@ pub struct PlanChoice {
     pub empty: u32,
     /// Why, in one line (empty when everything asked was kept).
     pub why: String,
+    /// Which alternative this frame's choice tried beside the one it held (see
+    /// [`super::plan::ChoiceMemory`]): 0 the uniform map, `k` the method with `k` splits;
+    /// `None` where every alternative was built (no earlier frame to start from).
+    pub probed: Option<u32>,
 }
 
 impl PlanChoice {
@@ -258,6 +262,7 @@ impl PlanChoice {
             unsheared: Vec::new(),
             empty: 0,
             why: String::new(),
+            probed: None,
         }
     }
 }

@@ -78,6 +78,126 @@ pub fn build_plan_samples(
     build_plan_with(camera, light, bounds, None, settings, &overrides)
 }
 
+/// The adaptive choice carried from one frame to the next, for a renderer that plans every
+/// frame ([`build_plan_visible_next`], [`build_plan_samples_next`]).
+///
+/// Without it every plan builds and predicts every alternative (SSM: `k = 1, 2, 3`, each with
+/// and without its sheared faces' warp, and the uniform map) and keeps the best. With it, a
+/// plan builds the alternative the last frame kept, as it kept it (the same `k`, the same
+/// faces unwarped), and **one** other: every other frame the kept `k` with its unwarping tried
+/// again, in between the next of the other alternatives in turn. It switches only where the
+/// one tried is predicted lower by more than [`HYSTERESIS`], so a camera that moves a little
+/// does not make the choice flip between two nearly equal plans (no popping), and a frame
+/// costs two builds, not all of them. A better alternative is found within `2 k` frames of
+/// becoming better (`k` the most splits asked); where the kept alternative's predicted
+/// maximum jumps by more than [`JUMP`] from the last frame's, every alternative is built
+/// again. Other settings than the last frame's start afresh.
+#[derive(Clone, Debug, Default)]
+pub struct ChoiceMemory {
+    last: Option<(MethodSettings, PlanChoice, f64)>,
+    turn: u32,
+}
+
+/// The relative drop of the predicted maximum that makes [`ChoiceMemory`] switch from the
+/// held alternative to the one it tried.
+pub const HYSTERESIS: f64 = 0.02;
+
+/// The relative rise of the held alternative's predicted maximum, from one frame to the
+/// next, that makes [`ChoiceMemory`] build every alternative again.
+pub const JUMP: f64 = 0.1;
+
+/// What [`ChoiceMemory`] gives the next frame's choice.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Previous<'a> {
+    pub choice: &'a PlanChoice,
+    pub max_m: f64,
+    pub turn: u32,
+}
+
+impl ChoiceMemory {
+    /// Forgets the last choice (a new scene, a new path).
+    pub fn forget(&mut self) {
+        self.last = None;
+    }
+
+    fn previous(&self, settings: &MethodSettings) -> Option<Previous<'_>> {
+        self.last
+            .as_ref()
+            .filter(|(s, _, _)| s == settings)
+            .map(|(_, choice, max_m)| Previous {
+                choice,
+                max_m: *max_m,
+                turn: self.turn,
+            })
+    }
+
+    fn remember(&mut self, plan: &Result<ShadowPlan, PlanError>) {
+        self.turn = self.turn.wrapping_add(1);
+        self.last = match plan {
+            Ok(p) if !p.subdivisions.is_empty() => {
+                Some((p.settings, p.choice.clone(), p.predicted_max_m))
+            }
+            _ => None,
+        };
+    }
+}
+
+/// [`build_plan_visible`], starting from the last frame's choice (see [`ChoiceMemory`]).
+pub fn build_plan_visible_next(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    visible_depth: Option<(f64, f64)>,
+    settings: &MethodSettings,
+    memory: &mut ChoiceMemory,
+) -> Result<ShadowPlan, PlanError> {
+    let overrides = Overrides {
+        previous: memory.previous(settings),
+        ..Default::default()
+    };
+    let plan = build_plan_with(camera, light, bounds, visible_depth, settings, &overrides);
+    memory.remember(&plan);
+    plan
+}
+
+/// [`build_plan_samples`], starting from the last frame's choice (see [`ChoiceMemory`]).
+pub fn build_plan_samples_next(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    samples: &Samples,
+    settings: &MethodSettings,
+    fallback: bool,
+    memory: &mut ChoiceMemory,
+) -> Result<ShadowPlan, PlanError> {
+    let overrides = Overrides {
+        samples: Some(samples),
+        fallback,
+        previous: memory.previous(settings),
+        ..Default::default()
+    };
+    let plan = build_plan_with(camera, light, bounds, None, settings, &overrides);
+    memory.remember(&plan);
+    plan
+}
+
+/// [`build_plan`] with the prediction it replaced: the maxima sampled on each region and on
+/// the frustum faces of narrowest pixel beams (see [`super::error::sampled_maxima`]), not
+/// found on the receiver polytopes' edges. The tests' reference for the adaptive choice; about
+/// ten times slower.
+pub fn build_plan_sampled(
+    camera: &Camera,
+    light: &Light,
+    bounds: Option<&Aabb>,
+    settings: &MethodSettings,
+) -> Result<ShadowPlan, PlanError> {
+    let overrides = Overrides {
+        sampled: true,
+        ..Default::default()
+    };
+    build_plan_with(camera, light, bounds, None, settings, &overrides)
+}
+
 /// [`build_plan_visible`] with the stable planner's overrides.
 pub(crate) fn build_plan_with(
     camera: &Camera,
@@ -91,7 +211,7 @@ pub(crate) fn build_plan_with(
         Ok(ctx) => ctx,
         Err(empty) => return Ok(empty),
     };
-    let (subdivisions, mut choice) = choose(&mut ctx);
+    let (subdivisions, mut choice) = choose(&mut ctx, overrides.previous);
     choice.empty = empty_slots(&ctx, &choice, subdivisions.len());
     let empty = empty_plan(&ctx);
     if subdivisions.is_empty() {
@@ -367,7 +487,7 @@ fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> V
 
 /// The method with the splits that pay, or the uniform map where it predicts less (see
 /// [`PlanChoice`]). Leaves `ctx` with the settings it was given.
-fn choose(ctx: &mut Context) -> (Vec<Subdivision>, PlanChoice) {
+fn choose(ctx: &mut Context, previous: Option<Previous>) -> (Vec<Subdivision>, PlanChoice) {
     let asked = ctx.settings;
     let mut choice = PlanChoice::as_asked(&asked);
     let standard_stable =
@@ -375,6 +495,9 @@ fn choose(ctx: &mut Context) -> (Vec<Subdivision>, PlanChoice) {
     // The adaptive choice compares predicted maxima.
     if asked.method == Method::Uniform || !asked.adaptive || !asked.predict || standard_stable {
         return (build_method(ctx), choice);
+    }
+    if let Some(held) = previous.and_then(|p| choose_from(ctx, &p)) {
+        return held;
     }
     let mut best = candidate(ctx, MethodSettings { k: 1, ..asked });
     choice.kept_k = 1;
@@ -426,6 +549,95 @@ fn choose(ctx: &mut Context) -> (Vec<Subdivision>, PlanChoice) {
     }
     choice.why = why.join("; ");
     (best, choice)
+}
+
+/// The choice that starts from an earlier frame's (see [`ChoiceMemory`]): the held
+/// alternative and one other; `None` where the held one holds nothing now or its maximum
+/// jumped (then every alternative is built).
+fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivision>, PlanChoice)> {
+    let asked = ctx.settings;
+    let top = splits_asked(&asked);
+    let last = previous.choice;
+    // Alternative 0 is the uniform map, `k` the method with `k` splits.
+    let held_at = if last.uniform_fallback {
+        0
+    } else {
+        last.kept_k.clamp(1, top)
+    };
+    let others: Vec<u32> = (0..=top).filter(|a| *a != held_at).collect();
+    let turn = previous.turn;
+    let probe = if turn % 2 == 1 || others.is_empty() {
+        held_at
+    } else {
+        others[(turn / 2) as usize % others.len()]
+    };
+    let held = alternative(ctx, held_at, Some(&last.unsheared));
+    let m_held = max_m(&held);
+    let jumped = m_held.is_nan() || m_held > previous.max_m * (1.0 + JUMP);
+    if held.is_empty() || jumped {
+        return None;
+    }
+    let tried = alternative(ctx, probe, None);
+    let m_tried = max_m(&tried);
+    let switch = !tried.is_empty() && m_tried < m_held * (1.0 - HYSTERESIS);
+    let (best, at) = if switch {
+        (tried, probe)
+    } else {
+        (held, held_at)
+    };
+    let mut choice = PlanChoice::as_asked(&asked);
+    choice.kept_k = at;
+    choice.uniform_fallback = at == 0;
+    choice.probed = Some(probe);
+    choice.unsheared = if asked.xi > -1.0 {
+        unwarped_faces(&best)
+    } else {
+        Vec::new()
+    };
+    let name = |a: u32| match a {
+        0 => "the uniform map".to_string(),
+        k => format!("k = {k}"),
+    };
+    choice.why = if switch {
+        format!(
+            "{} replaced {}: its predicted max m {m_tried:.4} is below {m_held:.4}",
+            name(probe),
+            name(held_at)
+        )
+    } else {
+        format!(
+            "{} held from the last frame ({} tried: predicted max m {m_tried:.4} against {m_held:.4})",
+            name(held_at),
+            name(probe)
+        )
+    };
+    Some((best, choice))
+}
+
+/// Alternative `at` of the adaptive choice (0: the uniform map, else the method with `at`
+/// splits): with the faces `unsheared` unwarped as given, or, with `None`, where that pays.
+fn alternative(ctx: &mut Context, at: u32, unsheared: Option<&[Face]>) -> Vec<Subdivision> {
+    let asked = ctx.settings;
+    let settings = match at {
+        0 => MethodSettings {
+            method: Method::Uniform,
+            stable: false,
+            ..asked
+        },
+        k => MethodSettings { k, ..asked },
+    };
+    let subs = match unsheared {
+        Some(faces) if settings.method == Method::Ssm => {
+            ctx.settings = settings;
+            ctx.face_xi = std::array::from_fn(|j| faces.contains(&Face::ALL[j]).then_some(-1.0));
+            let subs = build_method(ctx);
+            ctx.face_xi = [None; 4];
+            subs
+        }
+        _ => candidate(ctx, settings),
+    };
+    ctx.settings = asked;
+    subs
 }
 
 /// One candidate of the adaptive choice: `settings` built in `ctx`, its sheared faces unwarped

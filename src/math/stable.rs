@@ -118,6 +118,9 @@ pub struct Stabilizer {
     /// new held range (the snapped maps, whose grid moves by whole texels in between), every
     /// frame without `stable`.
     pub rebuilds: u64,
+    /// The adaptive choice of the plans that are not held, from frame to frame (the demo's
+    /// sample-fitted plans use it too).
+    pub choices: plan::ChoiceMemory,
 }
 
 impl Stabilizer {
@@ -148,7 +151,15 @@ impl Stabilizer {
             self.held = None;
             self.range = None;
             self.rebuilds += 1;
-            return plan::build_plan_visible(camera, light, bounds, visible_depth, settings);
+            let memory = &mut self.choices;
+            return plan::build_plan_visible_next(
+                camera,
+                light,
+                bounds,
+                visible_depth,
+                settings,
+                memory,
+            );
         }
         let fresh = plan::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
         match settings.method {

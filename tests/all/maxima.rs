@@ -4,8 +4,11 @@
 //! tests' random frames: a second method, not the same formulas.
 
 use crate::coverage::case_from_seed;
-use ssm::math::build_plan;
 use ssm::math::error::sampled_maxima;
+use ssm::math::{
+    Camera, ChoiceMemory, HYSTERESIS, Light, Method, MethodSettings, build_plan,
+    build_plan_visible_next,
+};
 
 /// How far below a sample the maximum may be: the sampled rays are extended by the rounding
 /// tolerance of their clips (`1e-9` of the scene's scale), so where near is small a sample can
@@ -85,4 +88,211 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
         "above the densest samples by {above:.2e}: {}",
         worst.1
     );
+}
+
+/// The tests' measure of a plan's true maximum: its subdivisions sampled three times as
+/// densely as the old prediction did, the largest of them.
+fn dense_max(plan: &ssm::math::ShadowPlan, case: &crate::coverage::Case) -> f64 {
+    sampled_maxima(plan, &case.camera, case.bounds.as_ref(), 3)
+        .iter()
+        .map(|p| p.m_max)
+        .fold(0.0, f64::max)
+}
+
+/// The adaptive choice made on the edges' maxima is the one made on the sampled maxima (the
+/// prediction it replaced), or a plan as good: within 2% by the dense samples of both plans.
+#[test]
+fn the_adaptive_choice_is_the_sampled_predictions_or_as_good() {
+    let (mut same, mut close, mut compared) = (0, 0, 0);
+    let mut worst = (0.0f64, String::new());
+    for seed in 0..200u64 {
+        let mut case = case_from_seed(seed.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        case.settings.stable = false;
+        case.settings.adaptive = true;
+        let (cam, light, bounds) = (&case.camera, &case.light, case.bounds.as_ref());
+        let (Ok(new), Ok(old)) = (
+            build_plan(cam, &light.clone(), bounds, &case.settings),
+            ssm::math::plan::build_plan_sampled(cam, light, bounds, &case.settings),
+        ) else {
+            continue;
+        };
+        compared += 1;
+        let (a, b) = (&new.choice, &old.choice);
+        if a.kept_k == b.kept_k
+            && a.uniform_fallback == b.uniform_fallback
+            && a.unsheared == b.unsheared
+            && new.subdivisions.len() == old.subdivisions.len()
+        {
+            same += 1;
+            continue;
+        }
+        let (m_new, m_old) = (dense_max(&new, &case), dense_max(&old, &case));
+        let ratio = m_new / m_old;
+        if ratio > worst.0 {
+            worst = (
+                ratio,
+                format!(
+                    "seed {seed} {:?}: k {} / {}, uniform {} / {}, max m {m_new} against {m_old}",
+                    case.settings.method,
+                    a.kept_k,
+                    b.kept_k,
+                    a.uniform_fallback,
+                    b.uniform_fallback
+                ),
+            );
+        }
+        if ratio <= 1.02 {
+            close += 1;
+        }
+    }
+    eprintln!(
+        "{compared} frames: {same} the same choice, {close} another within 2%; worst {:.4} ({})",
+        worst.0, worst.1
+    );
+    assert!(compared >= 150, "only {compared} frames planned");
+    assert_eq!(same + close, compared, "worst: {}", worst.1);
+}
+
+/// What a run of frames did with and without the choice carried between them.
+#[derive(Default)]
+struct Flips {
+    fresh: usize,
+    held: usize,
+    frames: usize,
+    /// Frames whose held plan is predicted more than [`HYSTERESIS`] above the fresh one's.
+    above: usize,
+    worst: f64,
+}
+
+type Key = (u32, bool, Vec<ssm::math::Face>);
+
+fn key(p: &ssm::math::ShadowPlan) -> Key {
+    (
+        p.choice.kept_k,
+        p.choice.uniform_fallback,
+        p.choice.unsheared.clone(),
+    )
+}
+
+impl Flips {
+    /// Plans each of `frames` afresh and from the last frame's choice.
+    fn run(
+        &mut self,
+        frames: impl Iterator<Item = (Camera, Light)>,
+        bounds: Option<&ssm::math::Aabb>,
+        settings: &ssm::math::MethodSettings,
+    ) {
+        let mut memory = ChoiceMemory::default();
+        let (mut last, mut last_held): (Option<Key>, Option<Key>) = (None, None);
+        for (cam, light) in frames {
+            let (Ok(fresh), Ok(held)) = (
+                build_plan(&cam, &light, bounds, settings),
+                build_plan_visible_next(&cam, &light, bounds, None, settings, &mut memory),
+            ) else {
+                continue;
+            };
+            let (k, kh) = (key(&fresh), key(&held));
+            self.fresh += usize::from(last.as_ref().is_some_and(|l| *l != k));
+            self.held += usize::from(last_held.as_ref().is_some_and(|l| *l != kh));
+            (last, last_held) = (Some(k), Some(kh));
+            if fresh.predicted_max_m > 0.0 {
+                self.frames += 1;
+                let ratio = held.predicted_max_m / fresh.predicted_max_m;
+                self.above += usize::from(ratio > 1.0 + HYSTERESIS + 1e-9);
+                self.worst = self.worst.max(ratio);
+            }
+        }
+    }
+}
+
+/// The choice carried between frames (`ChoiceMemory`) on cameras turning 0.3 degrees a frame
+/// from the property tests' random frames, where many choices sit near a tie: it flips far
+/// less often than a fresh choice each frame, and its plan is predicted within
+/// [`HYSTERESIS`] of the fresh one's but in the few frames it takes to find a better one.
+#[test]
+fn the_choice_held_between_frames_flips_less_and_stays_near_the_fresh_one() {
+    let mut flips = Flips::default();
+    for seed in 0..100u64 {
+        let mut case = case_from_seed(seed.wrapping_mul(0x2545_F491_4F6C_DD1D));
+        case.settings.stable = false;
+        case.settings.adaptive = true;
+        let frames = (0..60).map(|f| {
+            let turn = glam::DQuat::from_axis_angle(case.camera.up, (0.3 * f as f64).to_radians());
+            let mut cam = case.camera;
+            cam.forward = turn * cam.forward;
+            cam.up = turn * cam.up;
+            (cam, case.light)
+        });
+        flips.run(frames, case.bounds.as_ref(), &case.settings);
+    }
+    eprintln!(
+        "{} frames: {} flips fresh, {} held; {} frames above the fresh plan by more than {HYSTERESIS} (worst {:.3}x)",
+        flips.frames, flips.fresh, flips.held, flips.above, flips.worst
+    );
+    assert!(flips.fresh >= 50, "too few flips to test: {}", flips.fresh);
+    assert!(
+        flips.held * 2 <= flips.fresh,
+        "{} held against {} fresh",
+        flips.held,
+        flips.fresh
+    );
+    assert!(
+        flips.above * 20 <= flips.frames,
+        "{} of {} frames above",
+        flips.above,
+        flips.frames
+    );
+}
+
+/// On the bench's own camera paths (city and forest, light 5, 45 and 90 degrees off the view,
+/// every adaptive method at its default) the choices rarely change at all; the held one flips
+/// no more often than the fresh one and is predicted within [`HYSTERESIS`] of it in all but
+/// a frame in a hundred (the frame or two a better alternative takes to be tried), and never
+/// 10% above it.
+#[test]
+fn on_the_scenes_paths_the_held_choice_flips_no_more_and_lags_a_frame_at_most() {
+    use ssm::scene::{Scene, SceneKind};
+    let mut flips = Flips::default();
+    for kind in [SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        let azimuth = scene.light_azimuth_deg.to_radians();
+        for angle in [5.0f64, 45.0, 90.0] {
+            for method in [
+                Method::Ssm,
+                Method::Cascades,
+                Method::Zpw,
+                Method::Lispsm,
+                Method::Tsm,
+            ] {
+                let settings = MethodSettings {
+                    method,
+                    k: if method == Method::Ssm { 3 } else { 4 },
+                    ..Default::default()
+                };
+                let frames = (0..120).map(|f| {
+                    let cam = scene.path.sample(f as f64 / 240.0).camera(4.0 / 3.0, 720.0);
+                    let light = Light::from_view_angle(&cam, angle.to_radians(), azimuth);
+                    (cam, light)
+                });
+                flips.run(frames, Some(&scene.bounds), &settings);
+            }
+        }
+    }
+    eprintln!(
+        "{} frames: {} flips fresh, {} held, {} above (worst {:.4}x)",
+        flips.frames, flips.fresh, flips.held, flips.above, flips.worst
+    );
+    assert!(flips.frames >= 3000, "{} frames", flips.frames);
+    assert!(
+        flips.held <= flips.fresh,
+        "{} held against {} fresh",
+        flips.held,
+        flips.fresh
+    );
+    assert!(
+        flips.above * 100 <= flips.frames,
+        "{} frames above",
+        flips.above
+    );
+    assert!(flips.worst <= 1.1, "worst {}", flips.worst);
 }

@@ -9,7 +9,8 @@ use super::sweep::{Sweep, median, range};
 use crate::math::error::storage_factor;
 use crate::math::samples::Samples;
 use crate::math::{
-    Camera, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples, build_plan_visible,
+    Camera, ChoiceMemory, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples_next,
+    build_plan_visible, build_plan_visible_next,
 };
 use crate::platform::headless::{Gpu, Target, read_measure_image, render_frame};
 use crate::render::{GpuScene, RenderSettings, Renderer};
@@ -144,7 +145,7 @@ fn timed_plan(
     settings: &MethodSettings,
     fit: Fit,
     frames: usize,
-) -> Result<(ShadowPlan, Vec<f64>), String> {
+) -> Result<(ShadowPlan, Vec<f64>, Vec<f64>), String> {
     let bounds = Some(&scene.bounds);
     let err = |e: crate::math::PlanError| e.to_string();
     let first = build_plan_visible(cam, light, bounds, visible, settings).map_err(err)?;
@@ -158,20 +159,34 @@ fn timed_plan(
         None
     };
     let mut times = Vec::new();
+    let mut fresh = Vec::new();
     let mut plan = first;
-    for _ in 0..frames.max(1) {
+    // As the demo plans: each frame starts from the last one's choice (`ChoiceMemory`); the
+    // first build of each round starts afresh (a first frame, or changed settings).
+    let mut memory = ChoiceMemory::default();
+    for f in 0..=frames.max(1) {
+        if f == 0 {
+            memory.forget();
+        }
         let t = Instant::now();
         plan = match &read {
             Some(r) if !r.samples.pieces.is_empty() => {
                 let samples = Samples::from_boxes(&r.plan, &r.boxes);
                 // The same camera's pixels: no fallback map is needed.
-                build_plan_samples(cam, light, bounds, &samples, settings, false).map_err(err)?
+                build_plan_samples_next(cam, light, bounds, &samples, settings, false, &mut memory)
+                    .map_err(err)?
             }
-            _ => build_plan_visible(cam, light, bounds, visible, settings).map_err(err)?,
+            _ => build_plan_visible_next(cam, light, bounds, visible, settings, &mut memory)
+                .map_err(err)?,
         };
-        times.push(t.elapsed().as_secs_f64() * 1e6);
+        let us = t.elapsed().as_secs_f64() * 1e6;
+        if f == 0 {
+            fresh.push(us);
+        } else {
+            times.push(us);
+        }
     }
-    Ok((plan, times))
+    Ok((plan, times, fresh))
 }
 
 pub(super) fn measure_one(
@@ -182,7 +197,7 @@ pub(super) fn measure_one(
     fit: Fit,
     sw: &Sweep,
 ) -> Result<Record, String> {
-    let (plan, mut plan_us) = timed_plan(
+    let (plan, mut plan_us, mut plan_fresh_us) = timed_plan(
         (gpu, renderer, target, gpu_scene),
         (scene, cam, light, visible),
         &settings,
@@ -282,6 +297,7 @@ pub(super) fn measure_one(
         frame_ms_range: range(&frame_ms),
         shadow_ms_range: (!shadow_ms.is_empty()).then(|| range(&shadow_ms)),
         plan_us: median(&mut plan_us),
+        plan_fresh_us: median(&mut plan_fresh_us),
         subdivisions: plan.subdivisions.len(),
         overdraw: stats.overdraw,
     })

@@ -27,7 +27,7 @@ use super::super::headless::{Gpu, Target, depth_points, read_depth_image, render
 use super::record::MotionRecord;
 use super::sweep::MethodConfig;
 use crate::math::{
-    Camera, Fit, Light, Method, MethodSettings, Stabilizer, StableParams, build_plan_samples,
+    Camera, Fit, Light, Method, MethodSettings, Stabilizer, StableParams, build_plan_samples_next,
     samples,
 };
 use crate::render::sample_bounds::SampleRead;
@@ -390,10 +390,11 @@ fn run_path(
             .filter(|_| fit_samples)
             .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam))
             .map(|(s, moved)| {
-                (
-                    build_plan_samples(cam, light, bounds, &s, &settings, moved),
-                    moved,
-                )
+                // As the demo plans: from the last frame's choice (`Stabilizer::choices`).
+                let memory = &mut stab.choices;
+                let plan =
+                    build_plan_samples_next(cam, light, bounds, &s, &settings, moved, memory);
+                (plan, moved)
             })
             .and_then(|(p, moved)| match p {
                 Ok(p) if !samples::drawable(&p, moved) => None,

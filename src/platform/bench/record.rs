@@ -104,8 +104,11 @@ pub struct Record {
     pub frame_ms_range: (f64, f64),
     /// Spread of the shadow pass: (min, max) ms.
     pub shadow_ms_range: Option<(f64, f64)>,
-    /// CPU time of building the plan, median µs.
+    /// CPU time of building the plan, median µs, each frame starting from the last one's
+    /// choice as the demo plans (`math::ChoiceMemory`: the held alternative and one other).
     pub plan_us: f64,
+    /// The same for a first frame (or changed settings): every alternative built, µs.
+    pub plan_fresh_us: f64,
     /// Subdivisions in the plan.
     pub subdivisions: usize,
     /// Overdraw factor of the shadow pass.
