@@ -1,9 +1,10 @@
 //! Plan building on the CPU: `cargo bench --bench plan`; the figures go into the README.
 //!
-//! `default/<method>/<scene> <angle>`: every method at its default (as `ssm bench` and the
-//! demo run it: adaptive, SSM up to k 3, cascades and zpw up to k 4, a 2048 atlas, fitted to
-//! the visible pixels), with its predicted maxima, on city and forest with the light 5, 45
-//! and 90 degrees off the view. The pixels are the scene's own, ray cast on the CPU at 160 x
+//! `default/<method>/<scene> <angle> held|fresh`: every method at its default (as `ssm bench`
+//! and the demo run it: adaptive, SSM up to k 3, cascades and zpw up to k 4, a 2048 atlas,
+//! fitted to the visible pixels), with its predicted maxima, on city and forest with the light
+//! 5, 45 and 90 degrees off the view: `held` as the demo plans every frame (from the last
+//! frame's choice, `ChoiceMemory`), `fresh` for a first frame (every alternative built). The pixels are the scene's own, ray cast on the CPU at 160 x
 //! 120 from the bench camera (the GPU's reduction gives the same boxes, `tests/all/samples.rs`),
 //! reduced to boxes against the plan fitted to the bounds, as the demo's previous frame is.
 //!
@@ -16,7 +17,10 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 use ssm::math::samples::{Samples, boxes_from_points};
-use ssm::math::{Camera, Light, Method, MethodSettings, build_plan, build_plan_samples};
+use ssm::math::{
+    Camera, ChoiceMemory, Light, Method, MethodSettings, build_plan, build_plan_samples,
+    build_plan_samples_next,
+};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
@@ -69,7 +73,23 @@ fn defaults(c: &mut Criterion) {
                     build_plan_samples(&cam, &light, Some(&scene.bounds), s, &settings, false)
                 };
                 plan(&samples).expect("fitted plan");
-                group.bench_function(name, |b| b.iter(|| plan(&samples)));
+                group.bench_function(format!("{name} fresh"), |b| b.iter(|| plan(&samples)));
+                // As the demo plans: each frame from the last one's choice (the held
+                // alternative and one other, in turn).
+                let mut memory = ChoiceMemory::default();
+                group.bench_function(format!("{name} held"), |b| {
+                    b.iter(|| {
+                        build_plan_samples_next(
+                            &cam,
+                            &light,
+                            Some(&scene.bounds),
+                            &samples,
+                            &settings,
+                            false,
+                            &mut memory,
+                        )
+                    })
+                });
             }
         }
     }

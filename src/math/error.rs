@@ -319,13 +319,27 @@ impl PredictionFrame {
         self
     }
 
-    /// The edges of [`Self::receivers_of`], cut once per selection half-spaces and region.
-    fn edges_of(&self, basis: &LightBasis, s: &Subdivision) -> std::rc::Rc<Vec<(DVec3, DVec3)>> {
+    /// The edges of [`Self::receivers_of`] that the maximum can be on, cut once per selection
+    /// half-spaces and region: those of the faces the light rays enter it through, going the
+    /// way view depth grows. (A point of the maximum is on an edge, [`super::maxima`], and it
+    /// is the nearest point of its ray, since `m` grows toward the eye along a ray: so on an
+    /// edge of an entry face.)
+    fn edges_of(
+        &self,
+        basis: &LightBasis,
+        cam: &Camera,
+        s: &Subdivision,
+    ) -> std::rc::Rc<Vec<(DVec3, DVec3)>> {
         let same = |c: &&CutEdges| c.planes == s.planes && c.region == s.ls_region;
         if let Some(c) = self.cut.borrow().iter().find(same) {
             return c.edges.clone();
         }
-        let edges = std::rc::Rc::new(self.receivers_of(basis, s).edges());
+        let d_view = if basis.d.dot(cam.forward) >= 0.0 {
+            basis.d
+        } else {
+            -basis.d
+        };
+        let edges = std::rc::Rc::new(self.entry_edges(basis, d_view, s));
         self.cut.borrow_mut().push(CutEdges {
             planes: s.planes,
             region: s.ls_region.clone(),
@@ -334,9 +348,17 @@ impl PredictionFrame {
         edges
     }
 
-    /// The receivers of subdivision `s`: the volume cut by its selection half-spaces and by
-    /// the prism over its light-plane region.
-    fn receivers_of(&self, basis: &LightBasis, s: &Subdivision) -> Polytope {
+    /// The edges of the receivers of subdivision `s` (the volume cut by its selection
+    /// half-spaces and by the prism over its light-plane region) on the faces that rays along
+    /// `d_view` enter it through. The prism's walls are along the rays, so those faces are the
+    /// volume's entry faces cut to the region: each is projected to the light plane, clipped
+    /// there (a convex polygon by the region's half-planes) and lifted back onto its plane.
+    fn entry_edges(
+        &self,
+        basis: &LightBasis,
+        d_view: DVec3,
+        s: &Subdivision,
+    ) -> Vec<(DVec3, DVec3)> {
         let mut poly = self.polytope.clone();
         for p in s.planes.iter().filter(|p| **p != UNUSED_PLANE) {
             let n = p.truncate();
@@ -346,21 +368,47 @@ impl PredictionFrame {
             }
         }
         let region = &s.ls_region;
-        if region.len() >= 3 {
-            let orient = geom::polygon_area(region).signum();
-            for (i, a) in region.iter().enumerate() {
-                let e = region[(i + 1) % region.len()] - *a;
-                // orient * cross(e, q - a) >= 0, with q the point's light-plane position.
-                let n2 = DVec2::new(-e.y, e.x) * orient;
-                let len = n2.length();
-                // A region may repeat a vertex up to rounding: such an edge has no direction.
-                if len > self.tol {
-                    let n = basis.unproject_dir(n2 / len);
-                    poly.cut(n, -n2.dot(*a) / len, self.tol);
+        let orient = geom::polygon_area(region).signum();
+        // The region's half-planes `dot(n, q) + o >= -tol`, unit `n`; edges a rounding error
+        // long have no direction and are left out (which only widens the region).
+        let halfplanes: Vec<(DVec2, f64)> = (0..region.len())
+            .filter_map(|i| {
+                let (a, b) = (region[i], region[(i + 1) % region.len()]);
+                let e = (b - a) * orient;
+                let n = DVec2::new(-e.y, e.x);
+                let len = n.length();
+                (len > self.tol).then(|| (n / len, -n.dot(a) / len + self.tol))
+            })
+            .collect();
+        let mut out = Vec::new();
+        for (n, face) in poly.entry_faces(d_view, 1e-9) {
+            let mut q: Vec<DVec2> = face.iter().map(|p| basis.project(*p)).collect();
+            if region.len() >= 3 {
+                for &(hn, ho) in &halfplanes {
+                    if q.iter().all(|x| hn.dot(*x) + ho >= 0.0) {
+                        continue;
+                    }
+                    q = geom::clip_polygon(&q, hn, ho);
+                    if q.len() < 3 {
+                        break;
+                    }
                 }
             }
+            if q.len() < 3 {
+                continue;
+            }
+            // Back onto the face's plane along the light: `p = base(q) + d t`.
+            let (o, rate) = (-n.dot(face[0]), n.dot(basis.d));
+            let lift = |x: DVec2| {
+                let base = basis.unproject_dir(x);
+                base + basis.d * (-(n.dot(base) + o) / rate)
+            };
+            let lifted: Vec<DVec3> = q.iter().map(|x| lift(*x)).collect();
+            for (i, &a) in lifted.iter().enumerate() {
+                out.push((a, lifted[(i + 1) % lifted.len()]));
+            }
         }
-        poly
+        out
     }
 }
 
@@ -380,7 +428,7 @@ pub(crate) fn predict(
         return sampled(frame, basis, cam, atlas, subs);
     }
     for s in subs.iter_mut() {
-        let edges = frame.edges_of(basis, s);
+        let edges = frame.edges_of(basis, cam, s);
         let ev = super::maxima::Evaluator::new(s, atlas, cam);
         let found = super::maxima::over_edges(&ev, &edges, !s.predicted.analytic);
         if !found.sound {

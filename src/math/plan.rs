@@ -84,12 +84,12 @@ pub fn build_plan_samples(
 /// Without it every plan builds and predicts every alternative (SSM: `k = 1, 2, 3`, each with
 /// and without its sheared faces' warp, and the uniform map) and keeps the best. With it, a
 /// plan builds the alternative the last frame kept, as it kept it (the same `k`, the same
-/// faces unwarped), and **one** other: every other frame the kept `k` with its unwarping tried
-/// again, in between the next of the other alternatives in turn. It switches only where the
-/// one tried is predicted lower by more than [`HYSTERESIS`], so a camera that moves a little
-/// does not make the choice flip between two nearly equal plans (no popping), and a frame
-/// costs two builds, not all of them. A better alternative is found within `2 k` frames of
-/// becoming better (`k` the most splits asked); where the kept alternative's predicted
+/// faces unwarped), and **one** other, in turn: the kept `k` with its unwarping tried again,
+/// then each other alternative. It switches only where the one tried is predicted lower by
+/// more than [`HYSTERESIS`], so a camera that moves a little does not make the choice flip
+/// between two nearly equal plans (no popping), and a frame costs about two builds, not all of
+/// them. A better alternative is found within `k + 1` frames of becoming better (`k` the most
+/// splits asked); where the kept alternative's predicted
 /// maximum jumps by more than [`JUMP`] from the last frame's, every alternative is built
 /// again. Other settings than the last frame's start afresh.
 #[derive(Clone, Debug, Default)]
@@ -185,14 +185,18 @@ pub fn build_plan_samples_next(
 /// the frustum faces of narrowest pixel beams (see [`super::error::sampled_maxima`]), not
 /// found on the receiver polytopes' edges. The tests' reference for the adaptive choice; about
 /// ten times slower.
+/// `samples`: fitted to them as [`build_plan_samples`] fits (with its `fallback`).
 pub fn build_plan_sampled(
     camera: &Camera,
     light: &Light,
     bounds: Option<&Aabb>,
+    samples: Option<(&Samples, bool)>,
     settings: &MethodSettings,
 ) -> Result<ShadowPlan, PlanError> {
     let overrides = Overrides {
         sampled: true,
+        samples: samples.map(|s| s.0),
+        fallback: samples.is_some_and(|s| s.1),
         ..Default::default()
     };
     build_plan_with(camera, light, bounds, None, settings, &overrides)
@@ -389,12 +393,12 @@ fn build_method(ctx: &Context) -> Vec<Subdivision> {
             let (drafts, rects) = cascades::build(ctx, true);
             let rects = squeezed(ctx, rects);
             let s = &ctx.settings;
-            let drafts = if s.method == Method::Zpw && s.adaptive && s.predict {
+            let (drafts, on_grid) = if s.method == Method::Zpw && s.adaptive && s.predict {
                 unwarped_where_better(ctx, drafts, &rects)
             } else {
-                drafts
+                (drafts, None)
             };
-            return packed_cascades(ctx, drafts, rects);
+            return packed_cascades(ctx, drafts, rects, on_grid);
         }
         Method::Ssm => ssm::build(ctx),
     };
@@ -426,38 +430,49 @@ fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec
 
 /// `zpw`'s uniform fallback per slab: each slab keeps its LiSPSM warp unless its orthographic
 /// map is predicted lower on the same grid cell (the slabs of both builds are the same, in the
-/// same order: emptiness does not depend on the warp).
-fn unwarped_where_better(ctx: &Context, warped: Vec<Draft>, grid: &[AtlasRect]) -> Vec<Draft> {
+/// same order: emptiness does not depend on the warp). Also returns the kept slabs assembled
+/// on the grid, predicted (`None` where nothing was compared).
+fn unwarped_where_better(
+    ctx: &Context,
+    warped: Vec<Draft>,
+    grid: &[AtlasRect],
+) -> (Vec<Draft>, Option<Vec<Subdivision>>) {
     let (plain, _) = cascades::build(ctx, false);
     if plain.len() != warped.len() || warped.iter().all(|d| d.n.is_none()) {
-        return warped;
+        return (warped, None);
     }
     let with = assemble_all(ctx, warped.clone(), grid.to_vec());
     let without = assemble_all(ctx, plain.clone(), grid.to_vec());
-    warped
+    let (drafts, on_grid) = warped
         .into_iter()
         .zip(plain)
-        .zip(with.iter().zip(&without))
+        .zip(with.into_iter().zip(without))
         .map(|((w, p), (sw, sp))| {
             if sp.predicted.m_max < sw.predicted.m_max {
-                p
+                (p, sp)
             } else {
-                w
+                (w, sw)
             }
         })
-        .collect()
+        .unzip();
+    (drafts, Some(on_grid))
 }
 
 /// Cascades in equal grid cells, or packed at the smallest common error as SSM's rectangles
 /// are ([`super::layout::pack`]), whichever predicts the lower maximum. A cascade is an
 /// orthographic map (texels unsheared), so its demand at unit resolution along each atlas
-/// axis is its sampled error there times the cell's side.
-fn packed_cascades(ctx: &Context, drafts: Vec<Draft>, grid: Vec<AtlasRect>) -> Vec<Subdivision> {
+/// axis is its predicted error there times the cell's side.
+fn packed_cascades(
+    ctx: &Context,
+    drafts: Vec<Draft>,
+    grid: Vec<AtlasRect>,
+    on_grid: Option<Vec<Subdivision>>,
+) -> Vec<Subdivision> {
     if !ctx.settings.predict {
-        // The packing reads the sampled errors.
+        // The packing reads the predicted errors.
         return assemble_all(ctx, drafts, grid);
     }
-    let on_grid = assemble_all(ctx, drafts.clone(), grid);
+    let on_grid = on_grid.unwrap_or_else(|| assemble_all(ctx, drafts.clone(), grid));
     let demands: Vec<(f64, f64)> = on_grid
         .iter()
         .map(|s| {
@@ -564,13 +579,11 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
     } else {
         last.kept_k.clamp(1, top)
     };
-    let others: Vec<u32> = (0..=top).filter(|a| *a != held_at).collect();
-    let turn = previous.turn;
-    let probe = if turn % 2 == 1 || others.is_empty() {
-        held_at
-    } else {
-        others[(turn / 2) as usize % others.len()]
-    };
+    // In turn: the held `k` with its unwarping tried again, then each other alternative.
+    let order: Vec<u32> = std::iter::once(held_at)
+        .chain((0..=top).filter(|a| *a != held_at))
+        .collect();
+    let probe = order[previous.turn as usize % order.len()];
     let held = alternative(ctx, held_at, Some(&last.unsheared));
     let m_held = max_m(&held);
     let jumped = m_held.is_nan() || m_held > previous.max_m * (1.0 + JUMP);

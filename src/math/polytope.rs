@@ -17,6 +17,8 @@ use glam::DVec3;
 pub(crate) struct Polytope {
     verts: Vec<DVec3>,
     faces: Vec<(u32, u32)>,
+    /// Each face's outward normal (not unit).
+    normals: Vec<DVec3>,
 }
 
 /// Lexicographic order of points: fixes which endpoint a crossing is computed from.
@@ -67,9 +69,17 @@ impl Polytope {
                 q.reverse();
             }
         }
+        // Counter-clockwise from outside: the outward normal is the turn of the first corner
+        // (the sum over the face's corners, where a frustum's near face is nearly a point).
+        let normal = |q: &[usize; 4]| {
+            (0..4)
+                .map(|i| c[q[i]].cross(c[q[(i + 1) % 4]]))
+                .sum::<DVec3>()
+        };
         Self {
             verts: quads.iter().flatten().map(|&i| c[i]).collect(),
             faces: (0..6).map(|f| (4 * f, 4)).collect(),
+            normals: quads.iter().map(normal).collect(),
         }
     }
 
@@ -92,7 +102,8 @@ impl Polytope {
         let mut cap: Vec<DVec3> = Vec::with_capacity(8);
         let mut verts = Vec::with_capacity(self.verts.len() + 8);
         let mut faces = Vec::with_capacity(self.faces.len() + 1);
-        for &run in &self.faces {
+        let mut normals = Vec::with_capacity(self.faces.len() + 1);
+        for (&run, &normal) in self.faces.iter().zip(&self.normals) {
             let face = self.face(run);
             let start = verts.len();
             for (i, &a) in face.iter().enumerate() {
@@ -115,16 +126,19 @@ impl Polytope {
             let len = verts.len() - start;
             if len >= 3 {
                 faces.push((start as u32, len as u32));
+                normals.push(normal);
             } else {
                 verts.truncate(start);
             }
         }
         if let Some(cap) = cap_face(cap, -n) {
             faces.push((verts.len() as u32, cap.len() as u32));
+            normals.push(-n);
             verts.extend(cap);
         }
         self.verts = verts;
         self.faces = faces;
+        self.normals = normals;
     }
 
     /// The vertices, each once.
@@ -143,6 +157,7 @@ impl Polytope {
     /// which costs an evaluation, not a wrong answer): the faces run counter-clockwise seen
     /// from outside, so the two list a shared edge in opposite directions, and only the
     /// direction that goes up in [`before`]'s order is kept.
+    #[cfg(test)]
     pub fn edges(&self) -> Vec<(DVec3, DVec3)> {
         let mut out = Vec::with_capacity(self.verts.len() / 2);
         for &run in &self.faces {
@@ -154,6 +169,41 @@ impl Polytope {
                 }
             }
         }
+        out
+    }
+}
+
+impl Polytope {
+    /// The faces a ray along `d` enters through: outward normal `n` with `dot(n, d) <
+    /// -tol |n|` (faces along the rays are left out: a ray in one enters the polytope on its
+    /// edge with an entered face), as `(n, vertices)`.
+    pub fn entry_faces(&self, d: DVec3, tol: f64) -> impl Iterator<Item = (DVec3, &[DVec3])> {
+        self.faces
+            .iter()
+            .zip(&self.normals)
+            .filter(move |(_, n)| n.dot(d) < -tol * n.length())
+            .map(|(&run, &n)| (n, self.face(run)))
+    }
+
+    /// The edges of [`Self::entry_faces`], each once.
+    #[cfg(test)]
+    pub fn entry_edges(&self, d: DVec3, tol: f64) -> Vec<(DVec3, DVec3)> {
+        let mut out = Vec::new();
+        for (_, face) in self.entry_faces(d, tol) {
+            for (i, &a) in face.iter().enumerate() {
+                let b = face[(i + 1) % face.len()];
+                if a != b {
+                    out.push(if before(a, b) { (a, b) } else { (b, a) });
+                }
+            }
+        }
+        let key = |p: DVec3| (p.x, p.y, p.z);
+        out.sort_by(|x, y| {
+            (key(x.0), key(x.1))
+                .partial_cmp(&(key(y.0), key(y.1)))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        out.dedup();
         out
     }
 }
@@ -224,6 +274,35 @@ mod tests {
         assert!((volume(&p) - 1.0 / 6.0).abs() < 1e-12, "{}", volume(&p));
         assert_eq!(p.vertices().len(), 4);
         assert_eq!(p.edges().len(), 6);
+    }
+
+    #[test]
+    fn rays_enter_a_cube_through_the_faces_facing_them() {
+        let p = Polytope::cuboid(DVec3::ZERO, DVec3::ONE);
+        // Tilted: the faces x = 0, y = 0 and z = 0, nine edges, none of the far corner's.
+        let e = p.entry_edges(DVec3::new(0.1, 0.2, 1.0), 1e-9);
+        assert_eq!(e.len(), 9);
+        assert!(
+            e.iter().all(|(a, b)| *a != DVec3::ONE && *b != DVec3::ONE),
+            "{e:?}"
+        );
+        // Along z: the bottom only (the four faces along the rays are left out).
+        assert_eq!(p.entry_edges(DVec3::Z, 1e-9).len(), 4);
+        // After a cut the cap is a face like the others: x + z <= 1.5 seen along
+        // -(1, 0.1, 1) is entered through the cap and the faces x = 1, z = 1 and y = 1 (4 +
+        // 4 + 4 + 5 edges, 5 of them shared), not through x = 0, y = 0 or z = 0.
+        let mut q = Polytope::cuboid(DVec3::ZERO, DVec3::ONE);
+        q.cut(-DVec3::new(1.0, 0.0, 1.0), 1.5, 1e-12);
+        let e = q.entry_edges(-DVec3::new(1.0, 0.1, 1.0), 1e-9);
+        assert_eq!(e.len(), 12, "{e:?}");
+        // Edges between two faces that are not entered are left out.
+        for hidden in [
+            (DVec3::ZERO, DVec3::Z),
+            (DVec3::ZERO, DVec3::X),
+            (DVec3::ZERO, DVec3::Y),
+        ] {
+            assert!(!e.contains(&hidden), "{hidden:?} in {e:?}");
+        }
     }
 
     #[test]

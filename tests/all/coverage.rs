@@ -101,7 +101,7 @@ fn run_case(case: &Case, seed: u64) -> Result<(), String> {
 /// The "pixels" of a frame for the sample fit: points of the receiver volume, all of it or,
 /// for most seeds, only those in a random box of it (a frame whose pixels are a few objects,
 /// or one subdivision's worth).
-fn pixels_of(case: &Case, rng: &mut Rng) -> Vec<DVec3> {
+pub fn pixels_of(case: &Case, rng: &mut Rng) -> Vec<DVec3> {
     let cam = &case.camera;
     let all: Vec<DVec3> = frustum_points(cam, 800, rng)
         .into_iter()

@@ -1,10 +1,16 @@
 //! The predicted maxima without sampling (`src/math/maxima.rs`: the error's maximum over a
-//! subdivision's receiver polytope, on its edges) against the sampled prediction it replaced,
-//! three times as dense in each direction (`error::sampled_maxima`), on the coverage property
-//! tests' random frames: a second method, not the same formulas.
+//! subdivision's receiver polytope, on its edges) against the sampled prediction it replaced
+//! (`error::sampled_maxima`, three times as dense in each direction; for plans fitted to
+//! pixels, whose regions are widened for culling once predicted, the sampled prediction of
+//! the same build, `plan::build_plan_sampled`), on the coverage property tests' random
+//! frames: a second method, not the same formulas. Also the adaptive choice made on each, and
+//! the choice carried between frames (`ChoiceMemory`).
 
 use crate::coverage::case_from_seed;
+use ssm::math::build_plan_samples;
 use ssm::math::error::sampled_maxima;
+use ssm::math::plan::build_plan_sampled;
+use ssm::math::samples::{Samples, boxes_from_points};
 use ssm::math::{
     Camera, ChoiceMemory, HYSTERESIS, Light, Method, MethodSettings, build_plan,
     build_plan_visible_next,
@@ -23,10 +29,11 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
     let (mut below, mut above, mut n) = (0.0f64, 0.0f64, 0);
     let mut worst = (String::new(), String::new());
     let mut paper = (f64::INFINITY, 0.0f64);
+    let mut fitted = 0;
     for seed in 0..300u64 {
         let mut case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         case.settings.stable = false;
-        let Ok(plan) = build_plan(
+        let Ok(mut plan) = build_plan(
             &case.camera,
             &case.light,
             case.bounds.as_ref(),
@@ -34,7 +41,38 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
         ) else {
             continue;
         };
-        let reference = sampled_maxima(&plan, &case.camera, case.bounds.as_ref(), 3);
+        // Half the frames fitted to pixels (regions cut to the pieces' hulls, the fallback
+        // map for some), as the demo's plans are.
+        let reference: Option<Vec<ssm::math::PredictedError>> = if seed % 2 == 1 {
+            let mut rng = crate::common::Rng(seed ^ 0x5A5A);
+            let pixels = crate::coverage::pixels_of(&case, &mut rng);
+            let cam = &case.camera;
+            let boxes = boxes_from_points(&plan, cam.position, cam.forward, &pixels);
+            let samples = Samples::from_boxes(&plan, &boxes);
+            let bounds = case.bounds.as_ref();
+            let fallback = seed % 4 == 1;
+            let fit = (&samples, fallback);
+            let (Ok(p), Ok(old)) = (
+                build_plan_samples(cam, &case.light, bounds, &samples, &case.settings, fallback),
+                build_plan_sampled(cam, &case.light, bounds, Some(fit), &case.settings),
+            ) else {
+                continue;
+            };
+            // A fitted plan's regions are widened for culling once predicted: the reference
+            // is the sampled prediction of the same plan as it was built.
+            if p.choice != old.choice || p.subdivisions.len() != old.subdivisions.len() {
+                continue;
+            }
+            plan = p;
+            fitted += 1;
+            Some(old.subdivisions.iter().map(|s| s.predicted).collect())
+        } else {
+            None
+        };
+        let reference = match reference {
+            Some(r) => r,
+            None => sampled_maxima(&plan, &case.camera, case.bounds.as_ref(), 3),
+        };
         for (s, r) in plan.subdivisions.iter().zip(&reference) {
             if r.m_max <= 0.0 {
                 continue;
@@ -64,9 +102,10 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
         }
     }
     eprintln!(
-        "{n} subdivisions; most below {below:.2e} ({}), most above {above:.2e} ({})",
+        "{n} subdivisions ({fitted} plans fitted to pixels); most below {below:.2e} ({}), most above {above:.2e} ({})",
         worst.0, worst.1
     );
+    assert!(fitted >= 50, "only {fitted} plans fitted to pixels");
     // The per-axis figure of the maps without its closed form, at the edges' maxima (see
     // `src/math/maxima.rs`): not a bound, but as close to the samples.
     eprintln!(
@@ -112,7 +151,7 @@ fn the_adaptive_choice_is_the_sampled_predictions_or_as_good() {
         let (cam, light, bounds) = (&case.camera, &case.light, case.bounds.as_ref());
         let (Ok(new), Ok(old)) = (
             build_plan(cam, &light.clone(), bounds, &case.settings),
-            ssm::math::plan::build_plan_sampled(cam, light, bounds, &case.settings),
+            ssm::math::plan::build_plan_sampled(cam, light, bounds, None, &case.settings),
         ) else {
             continue;
         };
