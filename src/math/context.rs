@@ -56,26 +56,39 @@ pub(crate) struct FittedRegion {
     region: Vec<DVec2>,
     depths: Option<(f64, f64)>,
     fitted: Vec<DVec2>,
+    met: Vec<usize>,
 }
 
 impl Context {
     /// `region` (light plane) fitted to the samples: the hull of what the pieces hold of it
     /// (those meeting the view depths `depths`, where given); `region` itself without samples.
     pub fn fit(&self, region: Vec<DVec2>, depths: Option<(f64, f64)>) -> Vec<DVec2> {
+        self.fit_among(region, depths, None).0
+    }
+
+    /// [`Context::fit`] over the pieces `among` (all where `None`: a region inside one fitted
+    /// before needs only the pieces that met that one), and the pieces that met `region`.
+    pub fn fit_among(
+        &self,
+        region: Vec<DVec2>,
+        depths: Option<(f64, f64)>,
+        among: Option<&[usize]>,
+    ) -> (Vec<DVec2>, Vec<usize>) {
         let Some(pieces) = &self.samples else {
-            return region;
+            return (region, Vec::new());
         };
         let same = |f: &&FittedRegion| f.depths == depths && f.region == region;
         if let Some(f) = self.fitted_regions.borrow().iter().find(same) {
-            return f.fitted.clone();
+            return (f.fitted.clone(), f.met.clone());
         }
-        let fitted = super::samples::fit_region(pieces, &region, depths);
+        let (fitted, met) = super::samples::fit_region_among(pieces, among, &region, depths);
         self.fitted_regions.borrow_mut().push(FittedRegion {
             region,
             depths,
             fitted: fitted.clone(),
+            met: met.clone(),
         });
-        fitted
+        (fitted, met)
     }
 
     /// The nearest view depth of the pieces meeting `depths`, within `depths` (its near end

@@ -319,8 +319,20 @@ pub const DEPTH_TOLERANCE: f64 = 1e-9;
 /// whose view-depth range meets `depths`, where given): the fitted region. Empty when no piece
 /// meets it.
 pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>) -> Vec<DVec2> {
+    fit_region_among(pieces, None, region, depths).0
+}
+
+/// [`fit_region`] over the pieces `among` (all where `None`), and which of them met the
+/// region: a region inside this one needs only those.
+pub(crate) fn fit_region_among(
+    pieces: &[Piece],
+    among: Option<&[usize]>,
+    region: &[DVec2],
+    depths: Option<(f64, f64)>,
+) -> (Vec<DVec2>, Vec<usize>) {
+    let mut met = Vec::new();
     if region.len() < 3 {
-        return Vec::new();
+        return (Vec::new(), met);
     }
     let orient = geom::polygon_area(region).signum();
     // Edges a rounding error long (clipping leaves near-duplicate vertices) have a direction
@@ -330,8 +342,22 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
         .iter()
         .map(|q| (*q - region[0]).length())
         .fold(0.0, f64::max);
-    let mut points = Vec::new();
-    for p in pieces {
+    let (lo, hi) = bounding_box(region);
+    let all: Vec<usize>;
+    let among = match among {
+        Some(a) => a,
+        None => {
+            all = (0..pieces.len()).collect();
+            &all
+        }
+    };
+    let mut points = Vec::with_capacity(among.iter().map(|&i| pieces[i].polygon.len()).sum());
+    for (i, p) in among.iter().map(|&i| (i, &pieces[i])) {
+        // Most pieces lie apart from the region: their boxes tell.
+        let (plo, phi) = bounding_box(&p.polygon);
+        if plo.x > hi.x || plo.y > hi.y || phi.x < lo.x || phi.y < lo.y {
+            continue;
+        }
         // Within rounding: a pixel on the far plane is a rounding error beyond it.
         if let Some((z0, z1)) = depths
             && (p.view_depth.1 < z0 * (1.0 - DEPTH_TOLERANCE)
@@ -369,12 +395,23 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
                 break;
             }
         }
+        if !poly.is_empty() {
+            met.push(i);
+        }
         points.extend(poly.iter().copied());
     }
     if points.len() < 3 {
-        return Vec::new();
+        return (Vec::new(), met);
     }
-    geom::convex_hull(&points)
+    (geom::convex_hull(&points), met)
+}
+
+/// The smallest and largest coordinates of a polygon's vertices.
+fn bounding_box(poly: &[DVec2]) -> (DVec2, DVec2) {
+    poly.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), q| (lo.min(*q), hi.max(*q)),
+    )
 }
 
 /// The samples of a frame seen from `before` for a frame seen from `now`: widened by the

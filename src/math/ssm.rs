@@ -178,6 +178,8 @@ struct FaceWedge {
     k_b: f64,
     /// The receivers inside the wedge, in canonical coordinates.
     wedge: Vec<DVec2>,
+    /// The context's sample pieces that met the wedge (none without samples).
+    pieces: Vec<usize>,
     min_area: f64,
     /// The tip's near end (below 1 where receivers lie nearer than the near plane's depth).
     z_lo: f64,
@@ -225,7 +227,7 @@ impl FaceWedge {
         );
         // Fitted to the pixels: the hull of what the samples hold of the wedge, so the splits
         // are laid over the depths of the face's pixels.
-        let wedge = fit_canonical(ctx, lin, e, wedge);
+        let (wedge, pieces) = fit_canonical(ctx, (lin, e), wedge, None);
         // No receivers, or a sliver that is none up to rounding. Relative to what the receivers
         // span, not to the face (alpha^2 would be a whole canonical unit at far/near 1e6).
         let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
@@ -245,6 +247,7 @@ impl FaceWedge {
             k_b,
             min_area: 1e-12 * wedge_area,
             wedge,
+            pieces,
             z_lo,
             splits,
             half_far_edge: 0.5 * (b - a).length(),
@@ -278,7 +281,7 @@ impl FaceWedge {
         if i + 1 < k {
             region = geom::clip_polygon(&region, DVec2::NEG_Y, z1);
         }
-        let region = fit_canonical(ctx, self.lin, self.e, region);
+        let (region, _) = fit_canonical(ctx, (self.lin, self.e), region, Some(&self.pieces));
         if region.len() < 3 || geom::polygon_area(&region).abs() <= self.min_area {
             return None;
         }
@@ -409,16 +412,22 @@ impl FaceWedge {
 
 /// A canonical polygon of the face with light-plane map `q -> lin (q - e)` fitted to the
 /// context's samples (see [`Context::fit`]); unchanged without samples.
-fn fit_canonical(ctx: &Context, lin: DMat2, e: DVec2, poly: Vec<DVec2>) -> Vec<DVec2> {
+///
+/// `among`: only these of the context's pieces (a split of a wedge needs only the pieces that
+/// met the wedge). Also returns the pieces that met `poly`.
+fn fit_canonical(
+    ctx: &Context,
+    (lin, e): (DMat2, DVec2),
+    poly: Vec<DVec2>,
+    among: Option<&[usize]>,
+) -> (Vec<DVec2>, Vec<usize>) {
     if ctx.samples.is_none() {
-        return poly;
+        return (poly, Vec::new());
     }
     let inv = lin.inverse();
     let light: Vec<DVec2> = poly.iter().map(|q| e + inv * *q).collect();
-    ctx.fit(light, None)
-        .into_iter()
-        .map(|p| lin * (p - e))
-        .collect()
+    let (fitted, met) = ctx.fit_among(light, None, among);
+    (fitted.into_iter().map(|p| lin * (p - e)).collect(), met)
 }
 
 /// A split's warp and its analytic errors at unit resolution (along `t`, along `s`).
