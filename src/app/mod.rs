@@ -547,7 +547,8 @@ impl App {
     /// The page's status attributes after a frame (`platform::web` writes them on `#status`
     /// for the browser test): the method, view, subdivision count, fit (`visible` or
     /// `bounds`), whether the plan left something out, stable plans, the live flip rate, the
-    /// measured max m (`none` where not measured), the scene's triangles and the frame time.
+    /// measured max m (`none` where not measured), the scene's triangles, the frame time and
+    /// the plan's CPU time (microseconds).
     pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();
@@ -565,6 +566,7 @@ impl App {
             ("data-triangles", self.scene.triangle_count().to_string()),
             ("data-scene", s.scene.name().to_string()),
             ("data-frame-ms", format!("{:.1}", f.frame_ms)),
+            ("data-plan-us", format!("{:.0}", f.plan_us)),
         ]
     }
 }

@@ -333,6 +333,7 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         // up to a minute for the first frames (liveness).
         let first = r["first_frame_ms"].as_f64().unwrap_or(f64::INFINITY);
         eprintln!("{mode}: first frames after {first:.0} ms");
+        plan_times(&out, mode, &r);
         let file = |name: &str| {
             r["states"]
                 .as_array()
@@ -541,4 +542,41 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         );
     }
     server.stop();
+}
+
+/// The plan's CPU time in wasm, state by state (method, scene, microseconds), into the
+/// artifacts (`{mode}_plan_us.json`) and the log: a figure, not a bound.
+fn plan_times(out: &Path, mode: &str, r: &serde_json::Value) {
+    let rows: Vec<serde_json::Value> = r["states"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|x| {
+            let st = &x["status"];
+            let us: f64 = st["planUs"].as_str()?.parse().ok()?;
+            Some(serde_json::json!({
+                "state": x["name"],
+                "method": st["method"],
+                "scene": st["scene"],
+                "fit": st["fit"],
+                "plan_us": us,
+            }))
+        })
+        .collect();
+    let line: Vec<String> = rows
+        .iter()
+        .map(|v| {
+            format!(
+                "{} {} {}",
+                v["state"].as_str().unwrap_or(""),
+                v["method"].as_str().unwrap_or(""),
+                v["plan_us"]
+            )
+        })
+        .collect();
+    eprintln!("{mode}: plan us by state: {}", line.join(", "));
+    let _ = std::fs::write(
+        out.join(format!("{mode}_plan_us.json")),
+        serde_json::to_string_pretty(&rows).unwrap_or_default(),
+    );
 }

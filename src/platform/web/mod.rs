@@ -9,7 +9,8 @@
 //! fell back to the uniform map), `data-fit` (`visible` when the plan was fitted to the
 //! visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
 //! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`),
-//! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-scene`,
+//! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us`
+//! (the last frame's plan, microseconds), `data-scene`,
 //! `data-messages` (how many the panel shows). The browser test relies on them.
 //!
 //! glTF models load from the page's file input (`#gltf-file`, read by `web/main.js`, handed
