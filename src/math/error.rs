@@ -31,14 +31,14 @@
 //! view depth is smallest, so the maximum of `m` over a subdivision is the maximum, over the
 //! light-plane points `q` of its region, of the texel size at `q` over the pixel width at the
 //! nearest point of the ray through `q` that lies in the receiver volume (frustum, scene bounds)
-//! and in the subdivision (its selection half-spaces). [`predict`] evaluates exactly that on the
-//! region's vertices, on points along its edges and on a grid inside it, and at the light-plane
-//! positions of points of the faces of narrowest pixel beams (log-spaced in depth, so dense
-//! near the eye, where the maximum often is) and of the receiver volume's vertices: a sampled
-//! maximum, for every method and both measures, except SSM's per-axis maximum, which is the
-//! closed form of `super::ssm`. The predicted largest extent is never below the predicted
-//! per-axis maximum.
-
+//! and in the subdivision (its selection half-spaces). [`predict`] finds it without sampling:
+//! that set is a convex polytope, the maximum is on the edges of the faces the rays enter it
+//! through, and each edge is searched in closed form ([`super::maxima`] has the derivation):
+//! never below the maximum, at most 0.1% above it, for every method and both measures, except
+//! SSM's per-axis maximum, which is the closed form of `super::ssm`. The predicted largest
+//! extent is never below the predicted per-axis maximum. The sampled prediction it replaced
+//! ([`sampled_maxima`]: the region's vertices, edges and a grid, and the points of the frustum
+//! faces of narrowest pixel beams, log-spaced in depth) is kept as the tests' reference.
 //!
 //! # The storage factor
 //! `S = m_max^2 R^2 / P` for an atlas of `R x R` texels and `P` pixels that look the map up (the

@@ -10,7 +10,9 @@
 //! - [`ssm`]: section 4, frustum and face subdivision in 3D, with the derivations.
 //! - [`single`], [`cascades`]: the methods SSM is compared with.
 //! - [`layout`]: atlas rectangles (Eq. 6).
-//! - [`error`]: the error `m` measured from the matrices.
+//! - [`error`]: the error `m` measured from the matrices, and its predicted maxima.
+//! - `maxima`, `polytope`: those maxima found exactly, on the edges of each subdivision's
+//!   receiver polytope.
 //! - [`stable`]: plans that hold still while the camera moves (shimmer).
 
 pub mod analysis;
