@@ -56,7 +56,7 @@ pub(crate) struct FittedRegion {
     region: Vec<DVec2>,
     depths: Option<(f64, f64)>,
     fitted: Vec<DVec2>,
-    met: Vec<usize>,
+    met: Vec<(usize, Vec<DVec2>)>,
 }
 
 impl Context {
@@ -67,13 +67,14 @@ impl Context {
     }
 
     /// [`Context::fit`] over the pieces `among` (all where `None`: a region inside one fitted
-    /// before needs only the pieces that met that one), and the pieces that met `region`.
+    /// before needs only the pieces that met that one), and what `region` holds of each piece
+    /// it meets.
     pub fn fit_among(
         &self,
         region: Vec<DVec2>,
         depths: Option<(f64, f64)>,
         among: Option<&[usize]>,
-    ) -> (Vec<DVec2>, Vec<usize>) {
+    ) -> (Vec<DVec2>, Vec<(usize, Vec<DVec2>)>) {
         let Some(pieces) = &self.samples else {
             return (region, Vec::new());
         };

@@ -323,16 +323,37 @@ pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>
 }
 
 /// [`fit_region`] over the pieces `among` (all where `None`), and which of them met the
-/// region: a region inside this one needs only those.
+/// region, with what it holds of each: a region inside this one needs only those.
 pub(crate) fn fit_region_among(
     pieces: &[Piece],
     among: Option<&[usize]>,
     region: &[DVec2],
     depths: Option<(f64, f64)>,
-) -> (Vec<DVec2>, Vec<usize>) {
+) -> (Vec<DVec2>, Vec<(usize, Vec<DVec2>)>) {
+    let met = clip_pieces(pieces, among, region, depths);
+    (hull_of(met.iter().map(|(_, p)| p.as_slice())), met)
+}
+
+/// The convex hull of polygons' vertices (empty for fewer than three).
+pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]>) -> Vec<DVec2> {
+    let points: Vec<DVec2> = polygons.flatten().copied().collect();
+    if points.len() < 3 {
+        return Vec::new();
+    }
+    geom::convex_hull(&points)
+}
+
+/// What the convex polygon `region` holds of each of the pieces `among` (all where `None`)
+/// whose view depths meet `depths` (where given), for the pieces it meets.
+fn clip_pieces(
+    pieces: &[Piece],
+    among: Option<&[usize]>,
+    region: &[DVec2],
+    depths: Option<(f64, f64)>,
+) -> Vec<(usize, Vec<DVec2>)> {
     let mut met = Vec::new();
     if region.len() < 3 {
-        return (Vec::new(), met);
+        return met;
     }
     let orient = geom::polygon_area(region).signum();
     // Edges a rounding error long (clipping leaves near-duplicate vertices) have a direction
@@ -351,8 +372,7 @@ pub(crate) fn fit_region_among(
             &all
         }
     };
-    let mut points = Vec::with_capacity(among.iter().map(|&i| pieces[i].polygon.len()).sum());
-    for (i, p) in among.iter().map(|&i| (i, &pieces[i])) {
+    for (j, p) in among.iter().map(|&j| (j, &pieces[j])) {
         // Most pieces lie apart from the region: their boxes tell.
         let (plo, phi) = bounding_box(&p.polygon);
         if plo.x > hi.x || plo.y > hi.y || phi.x < lo.x || phi.y < lo.y {
@@ -365,8 +385,7 @@ pub(crate) fn fit_region_among(
         {
             continue;
         }
-        // Borrowed until a half-plane cuts it (most pieces lie wholly inside or outside).
-        let mut poly = std::borrow::Cow::Borrowed(p.polygon.as_slice());
+        let mut poly = p.polygon.clone();
         for i in 0..region.len() {
             let (a, b) = (region[i], region[(i + 1) % region.len()]);
             // Inside is to the left of a -> b for a counter-clockwise region.
@@ -375,35 +394,34 @@ pub(crate) fn fit_region_among(
                 continue;
             }
             let n = DVec2::new(-e.y, e.x);
-            // Most pieces lie wholly inside or outside a half-plane: no clip for those.
-            let o = -n.dot(a);
-            let (lo, hi) = poly
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                    let v = n.dot(*q) + o;
-                    (lo.min(v), hi.max(v))
-                });
-            if lo >= 0.0 {
-                continue;
-            }
-            if hi < 0.0 {
-                poly = std::borrow::Cow::Owned(Vec::new());
-                break;
-            }
-            poly = std::borrow::Cow::Owned(geom::clip_polygon(&poly, n, o));
+            poly = clip_if_cut(poly, n, -n.dot(a));
             if poly.is_empty() {
                 break;
             }
         }
         if !poly.is_empty() {
-            met.push(i);
+            met.push((j, poly));
         }
-        points.extend(poly.iter().copied());
     }
-    if points.len() < 3 {
-        return (Vec::new(), met);
+    met
+}
+
+/// `poly` clipped to `dot(n, q) + o >= 0`, without a copy where the half-plane holds all of it
+/// or none (most pieces lie wholly inside or outside each half-plane).
+pub(crate) fn clip_if_cut(poly: Vec<DVec2>, n: DVec2, o: f64) -> Vec<DVec2> {
+    let (lo, hi) = poly
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+            let v = n.dot(*q) + o;
+            (lo.min(v), hi.max(v))
+        });
+    if lo >= 0.0 {
+        poly
+    } else if hi < 0.0 {
+        Vec::new()
+    } else {
+        geom::clip_polygon(&poly, n, o)
     }
-    (geom::convex_hull(&points), met)
 }
 
 /// The smallest and largest coordinates of a polygon's vertices.

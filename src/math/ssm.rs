@@ -128,6 +128,7 @@ use super::context::{Context, Draft, plane_through};
 use super::geom;
 use super::layout::{self, AtlasRect};
 use super::output::{Face, Region, UNUSED_PLANE};
+use super::samples;
 use super::types::CanonicalFrame;
 use super::warp::{self, B_MAX};
 
@@ -178,8 +179,8 @@ struct FaceWedge {
     k_b: f64,
     /// The receivers inside the wedge, in canonical coordinates.
     wedge: Vec<DVec2>,
-    /// The context's sample pieces that met the wedge (none without samples).
-    pieces: Vec<usize>,
+    /// What the wedge holds of the sample pieces it meets, canonical (none without samples).
+    pieces: Vec<Vec<DVec2>>,
     min_area: f64,
     /// The tip's near end (below 1 where receivers lie nearer than the near plane's depth).
     z_lo: f64,
@@ -227,7 +228,7 @@ impl FaceWedge {
         );
         // Fitted to the pixels: the hull of what the samples hold of the wedge, so the splits
         // are laid over the depths of the face's pixels.
-        let (wedge, pieces) = fit_canonical(ctx, (lin, e), wedge, None);
+        let (wedge, pieces) = fit_canonical(ctx, (lin, e), wedge);
         // No receivers, or a sliver that is none up to rounding. Relative to what the receivers
         // span, not to the face (alpha^2 would be a whole canonical unit at far/near 1e6).
         let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
@@ -274,14 +275,24 @@ impl FaceWedge {
     fn subdivision(&self, ctx: &Context, i: usize) -> Option<Draft> {
         let k = self.splits.len() - 1;
         let (z0, z1) = (self.splits[i], self.splits[i + 1]);
-        let mut region = self.wedge.clone();
-        if i > 0 {
-            region = geom::clip_polygon(&region, DVec2::Y, -z0);
-        }
-        if i + 1 < k {
-            region = geom::clip_polygon(&region, DVec2::NEG_Y, z1);
-        }
-        let (region, _) = fit_canonical(ctx, (self.lin, self.e), region, Some(&self.pieces));
+        let band = |mut poly: Vec<DVec2>| {
+            if i > 0 {
+                poly = samples::clip_if_cut(poly, DVec2::Y, -z0);
+            }
+            if i + 1 < k {
+                poly = samples::clip_if_cut(poly, DVec2::NEG_Y, z1);
+            }
+            poly
+        };
+        // Fitted to the pixels: the hull of what the pieces hold of the split, which is what
+        // the pieces' parts in the wedge hold of its band (the fitted wedge holds those parts
+        // and lies in the wedge).
+        let region = if ctx.samples.is_some() {
+            let parts: Vec<Vec<DVec2>> = self.pieces.iter().cloned().map(band).collect();
+            samples::hull_of(parts.iter().map(Vec::as_slice))
+        } else {
+            band(self.wedge.clone())
+        };
         if region.len() < 3 || geom::polygon_area(&region).abs() <= self.min_area {
             return None;
         }
@@ -411,23 +422,25 @@ impl FaceWedge {
 }
 
 /// A canonical polygon of the face with light-plane map `q -> lin (q - e)` fitted to the
-/// context's samples (see [`Context::fit`]); unchanged without samples.
-///
-/// `among`: only these of the context's pieces (a split of a wedge needs only the pieces that
-/// met the wedge). Also returns the pieces that met `poly`.
+/// context's samples (see [`Context::fit`]); unchanged without samples. Also returns what it
+/// holds of each sample piece it meets, in canonical coordinates (none without samples).
 fn fit_canonical(
     ctx: &Context,
     (lin, e): (DMat2, DVec2),
     poly: Vec<DVec2>,
-    among: Option<&[usize]>,
-) -> (Vec<DVec2>, Vec<usize>) {
+) -> (Vec<DVec2>, Vec<Vec<DVec2>>) {
     if ctx.samples.is_none() {
         return (poly, Vec::new());
     }
     let inv = lin.inverse();
     let light: Vec<DVec2> = poly.iter().map(|q| e + inv * *q).collect();
-    let (fitted, met) = ctx.fit_among(light, None, among);
-    (fitted.into_iter().map(|p| lin * (p - e)).collect(), met)
+    let (fitted, met) = ctx.fit_among(light, None, None);
+    let canon = |p: &DVec2| lin * (*p - e);
+    let met = met
+        .into_iter()
+        .map(|(_, piece)| piece.iter().map(canon).collect())
+        .collect();
+    (fitted.iter().map(canon).collect(), met)
 }
 
 /// A split's warp and its analytic errors at unit resolution (along `t`, along `s`).
