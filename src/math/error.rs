@@ -250,6 +250,8 @@ pub(crate) struct PredictionFrame {
     /// candidates of the adaptive choice share many (a grid and a packed layout of the same
     /// cascades, a warped and an unwarped slab, a face with and without its shear).
     cut: std::cell::RefCell<Vec<CutEdges>>,
+    /// The volume cut by the first two selection half-spaces of a subdivision, by those.
+    wedges: std::cell::RefCell<Vec<([glam::DVec4; 2], Polytope)>>,
 }
 
 /// One entry of [`PredictionFrame::cut`].
@@ -285,6 +287,7 @@ impl PredictionFrame {
             within_regions: false,
             by_sampling: false,
             cut: Default::default(),
+            wedges: Default::default(),
         }
     }
 
@@ -348,6 +351,17 @@ impl PredictionFrame {
         edges
     }
 
+    /// Cuts `poly` by the selection half-spaces `planes` (unused ones left out).
+    fn cut_by(&self, poly: &mut Polytope, planes: &[glam::DVec4]) {
+        for p in planes.iter().filter(|p| **p != UNUSED_PLANE) {
+            let n = p.truncate();
+            let len = n.length();
+            if len > 0.0 {
+                poly.cut(n / len, p.w / len, self.tol);
+            }
+        }
+    }
+
     /// The edges of the receivers of subdivision `s` (the volume cut by its selection
     /// half-spaces and by the prism over its light-plane region) on the faces that rays along
     /// `d_view` enter it through. The prism's walls are along the rays, so those faces are the
@@ -359,14 +373,22 @@ impl PredictionFrame {
         d_view: DVec3,
         s: &Subdivision,
     ) -> Vec<(DVec3, DVec3)> {
-        let mut poly = self.polytope.clone();
-        for p in s.planes.iter().filter(|p| **p != UNUSED_PLANE) {
-            let n = p.truncate();
-            let len = n.length();
-            if len > 0.0 {
-                poly.cut(n / len, p.w / len, self.tol);
-            }
-        }
+        // The first two planes (an SSM face's wedge, a slab's ends) are shared by the face's
+        // splits: the volume cut by them is kept.
+        let first = [s.planes[0], s.planes[1]];
+        let cached = self
+            .wedges
+            .borrow()
+            .iter()
+            .find(|(p, _)| *p == first)
+            .map(|(_, v)| v.clone());
+        let mut poly = cached.unwrap_or_else(|| {
+            let mut v = self.polytope.clone();
+            self.cut_by(&mut v, &first);
+            self.wedges.borrow_mut().push((first, v.clone()));
+            v
+        });
+        self.cut_by(&mut poly, &s.planes[2..]);
         let region = &s.ls_region;
         let orient = geom::polygon_area(region).signum();
         // The region's half-planes `dot(n, q) + o >= -tol`, unit `n`; edges a rounding error

@@ -335,8 +335,11 @@ pub(crate) fn fit_region_among(
 }
 
 /// The convex hull of polygons' vertices (empty for fewer than three).
-pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]>) -> Vec<DVec2> {
-    let points: Vec<DVec2> = polygons.flatten().copied().collect();
+pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]> + Clone) -> Vec<DVec2> {
+    let mut points = Vec::with_capacity(polygons.clone().map(<[DVec2]>::len).sum());
+    for p in polygons {
+        points.extend_from_slice(p);
+    }
     if points.len() < 3 {
         return Vec::new();
     }
