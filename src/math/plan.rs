@@ -590,7 +590,11 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
     if held.is_empty() || jumped {
         return None;
     }
-    let tried = alternative(ctx, probe, None);
+    let tried = if probe == held_at && asked.method == Method::Ssm {
+        retried(ctx, held_at, &last.unsheared, &held)
+    } else {
+        alternative(ctx, probe, None)
+    };
     let m_tried = max_m(&tried);
     let switch = !tried.is_empty() && m_tried < m_held * (1.0 - HYSTERESIS);
     let (best, at) = if switch {
@@ -625,6 +629,38 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
         )
     };
     Some((best, choice))
+}
+
+/// SSM's held `k` with its unwarping tried again, in one build at most: with the faces the
+/// held plan's own predictions find sheared beyond [`SHEAR_LIMIT`] unwarped too, or, where
+/// there are none, with every face warped; the held plan itself where it warps every face and
+/// none is sheared (or the frame is not the altitude frame, where no face is unwarped).
+fn retried(
+    ctx: &mut Context,
+    k: u32,
+    unsheared: &[Face],
+    held: &[Subdivision],
+) -> Vec<Subdivision> {
+    let asked = ctx.settings;
+    if asked.frame != super::types::CanonicalFrame::Altitude || asked.xi <= -1.0 {
+        return held.to_vec();
+    }
+    let mut faces: Vec<Face> = unsheared.to_vec();
+    for s in held {
+        if let Region::Face { face, .. } = s.region
+            && s.predicted.m_max > SHEAR_LIMIT * s.predicted.m_max_paper
+            && !faces.contains(&face)
+        {
+            faces.push(face);
+        }
+    }
+    if faces.len() > unsheared.len() {
+        alternative(ctx, k, Some(&faces))
+    } else if !unsheared.is_empty() {
+        alternative(ctx, k, Some(&[]))
+    } else {
+        held.to_vec()
+    }
 }
 
 /// Alternative `at` of the adaptive choice (0: the uniform map, else the method with `at`
