@@ -24,19 +24,6 @@ use ssm::math::{
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
-/// The default settings of each method (`ssm bench`'s `MethodConfig::default_of`).
-fn default_of(method: Method) -> MethodSettings {
-    MethodSettings {
-        method,
-        k: match method {
-            Method::Cascades | Method::Zpw => 4,
-            Method::Ssm => 3,
-            _ => 1,
-        },
-        ..Default::default()
-    }
-}
-
 /// The scene's visible points from `cam`, ray cast at `w x h`.
 fn pixels(rc: &Raycaster, cam: &Camera, w: u32, h: u32) -> Vec<DVec3> {
     let mut out = Vec::new();
@@ -64,7 +51,7 @@ fn defaults(c: &mut Criterion) {
             let azimuth = scene.light_azimuth_deg.to_radians();
             let light = Light::from_view_angle(&cam, angle.to_radians(), azimuth);
             for method in Method::ALL {
-                let settings = default_of(method);
+                let settings = MethodSettings::default_for(method);
                 let first = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
                 let boxes = boxes_from_points(&first, cam.position, cam.forward, &points);
                 let samples = Samples::from_boxes(&first, &boxes);

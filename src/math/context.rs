@@ -56,40 +56,39 @@ pub(crate) struct FittedRegion {
     region: Vec<DVec2>,
     depths: Option<(f64, f64)>,
     fitted: Vec<DVec2>,
-    met: Vec<(usize, Vec<DVec2>)>,
+    parts: Vec<Vec<DVec2>>,
 }
 
 impl Context {
     /// `region` (light plane) fitted to the samples: the hull of what the pieces hold of it
     /// (those meeting the view depths `depths`, where given); `region` itself without samples.
     pub fn fit(&self, region: Vec<DVec2>, depths: Option<(f64, f64)>) -> Vec<DVec2> {
-        self.fit_among(region, depths, None).0
+        self.fit_parts(region, depths).0
     }
 
-    /// [`Context::fit`] over the pieces `among` (all where `None`: a region inside one fitted
-    /// before needs only the pieces that met that one), and what `region` holds of each piece
-    /// it meets.
-    pub fn fit_among(
+    /// [`Context::fit`], and what `region` holds of each piece it meets (none without
+    /// samples). Each region is fitted once a frame: the candidates of the adaptive choice
+    /// share them.
+    pub fn fit_parts(
         &self,
         region: Vec<DVec2>,
         depths: Option<(f64, f64)>,
-        among: Option<&[usize]>,
-    ) -> (Vec<DVec2>, Vec<(usize, Vec<DVec2>)>) {
+    ) -> (Vec<DVec2>, Vec<Vec<DVec2>>) {
         let Some(pieces) = &self.samples else {
             return (region, Vec::new());
         };
         let same = |f: &&FittedRegion| f.depths == depths && f.region == region;
         if let Some(f) = self.fitted_regions.borrow().iter().find(same) {
-            return (f.fitted.clone(), f.met.clone());
+            return (f.fitted.clone(), f.parts.clone());
         }
-        let (fitted, met) = super::samples::fit_region_among(pieces, among, &region, depths);
+        let (fitted, parts) = super::samples::fit_region_parts(pieces, &region, depths);
         self.fitted_regions.borrow_mut().push(FittedRegion {
             region,
             depths,
             fitted: fitted.clone(),
-            met: met.clone(),
+            parts: parts.clone(),
         });
-        (fitted, met)
+        (fitted, parts)
     }
 
     /// The nearest view depth of the pieces meeting `depths`, within `depths` (its near end

@@ -167,22 +167,17 @@ pub(crate) fn over_edges(ev: &Evaluator, edges: &[(DVec3, DVec3)], axes: bool) -
         best: out.full,
         ceiling: 0.0,
     };
-    let mut per_axis = [out.axes.x, out.axes.y].map(|best| Search { best, ceiling: 0.0 });
-    for &edge in &points {
-        edge_max(ev, edge, &mut full, &mut out.sound, &Point::m, &bound_full);
+    for (a, b) in &points {
+        edge_max(ev, (*a, *b), &mut full, &mut out.sound);
         if axes {
-            for (k, search) in per_axis.iter_mut().enumerate() {
-                search.best = search.best.max(axis_max(&edge.0, &edge.1, k));
-            }
+            out.axes = out
+                .axes
+                .max(DVec2::new(axis_max(a, b, 0), axis_max(a, b, 1)));
         }
     }
     out.full = full.bound();
-    out.axes = DVec2::new(per_axis[0].bound(), per_axis[1].bound());
     out
 }
-
-/// A piece's upper bound and where in it the bound peaks (`s in [0, 1]`).
-type Bound<'b> = &'b dyn Fn(&Point, &Point) -> (f64, f64);
 
 /// A branch and bound's state: the largest value found, and the largest bound of a piece left
 /// unsplit because it was within [`TOLERANCE`] of it.
@@ -199,19 +194,11 @@ impl Search {
     }
 }
 
-/// Searches the edge `a b` for values of `measure` above `search.best` (see the module docs);
-/// `bound` bounds `measure` on a piece.
-fn edge_max(
-    ev: &Evaluator,
-    (a, b): (Point, Point),
-    search: &mut Search,
-    sound: &mut bool,
-    measure: &dyn Fn(&Point) -> f64,
-    bound: Bound,
-) {
+/// Searches the edge `a b` for values of `m` above `search.best` (see the module docs).
+fn edge_max(ev: &Evaluator, (a, b): (Point, Point), search: &mut Search, sound: &mut bool) {
     let mut stack = vec![(a, b, 0u32)];
     while let Some((a, b, depth)) = stack.pop() {
-        let (u, s) = bound(&a, &b);
+        let (u, s) = bound_full(&a, &b);
         if u.is_nan() || u <= search.best {
             continue;
         }
@@ -224,7 +211,7 @@ fn edge_max(
             *sound = false;
             continue;
         };
-        search.best = search.best.max(measure(&mid));
+        search.best = search.best.max(mid.m());
         stack.push((a, mid, depth + 1));
         stack.push((mid, b, depth + 1));
     }
@@ -423,7 +410,7 @@ mod tests {
             "{} against {dense}",
             found.full
         );
-        // The per-axis measure by its own bound, against the same dense sampling.
+        // The per-axis measure, exact on the edge, against the same dense sampling.
         let axes = |s: f64| crate::math::error::m_at(&sub, 64, &cam, a + (b - a) * s);
         let dense = (0..=100_000)
             .map(|i| axes(f64::from(i) / 1e5))

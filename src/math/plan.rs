@@ -131,14 +131,21 @@ impl ChoiceMemory {
             })
     }
 
-    fn remember(&mut self, plan: &Result<ShadowPlan, PlanError>) {
+    /// The plan `build` makes from this memory's last choice for `settings`, remembered.
+    fn plan(
+        &mut self,
+        settings: &MethodSettings,
+        build: impl FnOnce(Option<Previous>) -> Result<ShadowPlan, PlanError>,
+    ) -> Result<ShadowPlan, PlanError> {
+        let plan = build(self.previous(settings));
         self.turn = self.turn.wrapping_add(1);
-        self.last = match plan {
+        self.last = match &plan {
             Ok(p) if !p.subdivisions.is_empty() => {
                 Some((p.settings, p.choice.clone(), p.predicted_max_m))
             }
             _ => None,
         };
+        plan
     }
 }
 
@@ -151,13 +158,13 @@ pub fn build_plan_visible_next(
     settings: &MethodSettings,
     memory: &mut ChoiceMemory,
 ) -> Result<ShadowPlan, PlanError> {
-    let overrides = Overrides {
-        previous: memory.previous(settings),
-        ..Default::default()
-    };
-    let plan = build_plan_with(camera, light, bounds, visible_depth, settings, &overrides);
-    memory.remember(&plan);
-    plan
+    memory.plan(settings, |previous| {
+        let overrides = Overrides {
+            previous,
+            ..Default::default()
+        };
+        build_plan_with(camera, light, bounds, visible_depth, settings, &overrides)
+    })
 }
 
 /// [`build_plan_samples`], starting from the last frame's choice (see [`ChoiceMemory`]).
@@ -170,15 +177,15 @@ pub fn build_plan_samples_next(
     fallback: bool,
     memory: &mut ChoiceMemory,
 ) -> Result<ShadowPlan, PlanError> {
-    let overrides = Overrides {
-        samples: Some(samples),
-        fallback,
-        previous: memory.previous(settings),
-        ..Default::default()
-    };
-    let plan = build_plan_with(camera, light, bounds, None, settings, &overrides);
-    memory.remember(&plan);
-    plan
+    memory.plan(settings, |previous| {
+        let overrides = Overrides {
+            samples: Some(samples),
+            fallback,
+            previous,
+            ..Default::default()
+        };
+        build_plan_with(camera, light, bounds, None, settings, &overrides)
+    })
 }
 
 /// [`build_plan`] with the prediction it replaced: the maxima sampled on each region and on

@@ -319,19 +319,18 @@ pub const DEPTH_TOLERANCE: f64 = 1e-9;
 /// whose view-depth range meets `depths`, where given): the fitted region. Empty when no piece
 /// meets it.
 pub fn fit_region(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>) -> Vec<DVec2> {
-    fit_region_among(pieces, None, region, depths).0
+    fit_region_parts(pieces, region, depths).0
 }
 
-/// [`fit_region`] over the pieces `among` (all where `None`), and which of them met the
-/// region, with what it holds of each: a region inside this one needs only those.
-pub(crate) fn fit_region_among(
+/// [`fit_region`], and what the region holds of each piece it meets: a region inside this one
+/// holds of the pieces only what it holds of those parts.
+pub(crate) fn fit_region_parts(
     pieces: &[Piece],
-    among: Option<&[usize]>,
     region: &[DVec2],
     depths: Option<(f64, f64)>,
-) -> (Vec<DVec2>, Vec<(usize, Vec<DVec2>)>) {
-    let met = clip_pieces(pieces, among, region, depths);
-    (hull_of(met.iter().map(|(_, p)| p.as_slice())), met)
+) -> (Vec<DVec2>, Vec<Vec<DVec2>>) {
+    let parts = clip_pieces(pieces, region, depths);
+    (hull_of(parts.iter().map(Vec::as_slice)), parts)
 }
 
 /// The convex hull of polygons' vertices (empty for fewer than three).
@@ -346,14 +345,9 @@ pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]> + Clone) -
     geom::convex_hull(&points)
 }
 
-/// What the convex polygon `region` holds of each of the pieces `among` (all where `None`)
-/// whose view depths meet `depths` (where given), for the pieces it meets.
-fn clip_pieces(
-    pieces: &[Piece],
-    among: Option<&[usize]>,
-    region: &[DVec2],
-    depths: Option<(f64, f64)>,
-) -> Vec<(usize, Vec<DVec2>)> {
+/// What the convex polygon `region` holds of each piece whose view depths meet `depths` (where
+/// given), for the pieces it meets.
+fn clip_pieces(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>) -> Vec<Vec<DVec2>> {
     let mut met = Vec::new();
     if region.len() < 3 {
         return met;
@@ -367,15 +361,7 @@ fn clip_pieces(
         .map(|q| (*q - region[0]).length())
         .fold(0.0, f64::max);
     let (lo, hi) = bounding_box(region);
-    let all: Vec<usize>;
-    let among = match among {
-        Some(a) => a,
-        None => {
-            all = (0..pieces.len()).collect();
-            &all
-        }
-    };
-    for (j, p) in among.iter().map(|&j| (j, &pieces[j])) {
+    for p in pieces {
         // Most pieces lie apart from the region: their boxes tell.
         let (plo, phi) = bounding_box(&p.polygon);
         if plo.x > hi.x || plo.y > hi.y || phi.x < lo.x || phi.y < lo.y {
@@ -403,7 +389,7 @@ fn clip_pieces(
             }
         }
         if !poly.is_empty() {
-            met.push((j, poly));
+            met.push(poly);
         }
     }
     met

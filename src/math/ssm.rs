@@ -434,13 +434,13 @@ fn fit_canonical(
     }
     let inv = lin.inverse();
     let light: Vec<DVec2> = poly.iter().map(|q| e + inv * *q).collect();
-    let (fitted, met) = ctx.fit_among(light, None, None);
+    let (fitted, parts) = ctx.fit_parts(light, None);
     let canon = |p: &DVec2| lin * (*p - e);
-    let met = met
-        .into_iter()
-        .map(|(_, piece)| piece.iter().map(canon).collect())
+    let parts = parts
+        .iter()
+        .map(|part| part.iter().map(canon).collect())
         .collect();
-    (fitted.iter().map(canon).collect(), met)
+    (fitted.iter().map(canon).collect(), parts)
 }
 
 /// A split's warp and its analytic errors at unit resolution (along `t`, along `s`).

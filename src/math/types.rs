@@ -487,6 +487,20 @@ impl Default for MethodSettings {
 }
 
 impl MethodSettings {
+    /// `method` at its default, as a user gets it (the panel, `ssm bench`'s defaults): SSM up
+    /// to k 3, cascades and `zpw` up to k 4, the rest of [`Default`].
+    pub fn default_for(method: Method) -> Self {
+        Self {
+            method,
+            k: match method {
+                Method::Cascades | Method::Zpw => 4,
+                Method::Ssm => 3,
+                _ => 1,
+            },
+            ..Default::default()
+        }
+    }
+
     /// The largest `k` accepted.
     pub const MAX_K: u32 = 8;
     /// The smallest atlas accepted.

@@ -303,11 +303,7 @@ fn on_the_scenes_paths_the_held_choice_flips_no_more_and_lags_a_frame_at_most() 
                 Method::Lispsm,
                 Method::Tsm,
             ] {
-                let settings = MethodSettings {
-                    method,
-                    k: if method == Method::Ssm { 3 } else { 4 },
-                    ..Default::default()
-                };
+                let settings = MethodSettings::default_for(method);
                 let frames = (0..120).map(|f| {
                     let cam = scene.path.sample(f as f64 / 240.0).camera(4.0 / 3.0, 720.0);
                     let light = Light::from_view_angle(&cam, angle.to_radians(), azimuth);

@@ -162,12 +162,9 @@ fn timed_plan(
     let mut fresh = Vec::new();
     let mut plan = first;
     // As the demo plans: each frame starts from the last one's choice (`ChoiceMemory`); the
-    // first build of each round starts afresh (a first frame, or changed settings).
+    // first build starts afresh (a first frame, or changed settings).
     let mut memory = ChoiceMemory::default();
     for f in 0..=frames.max(1) {
-        if f == 0 {
-            memory.forget();
-        }
         let t = Instant::now();
         plan = match &read {
             Some(r) if !r.samples.pieces.is_empty() => {

@@ -40,14 +40,10 @@ impl MethodConfig {
     /// slabs with xi 0 in each, SSM up to k 3 with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
     /// map where that is predicted better (`MethodSettings::adaptive`).
     pub(super) fn default_of(method: Method) -> Self {
-        let d = MethodSettings::default();
+        let d = MethodSettings::default_for(method);
         Self {
             method,
-            k: match method {
-                Method::Cascades | Method::Zpw => 4,
-                Method::Ssm => 3,
-                _ => 1,
-            },
+            k: d.k,
             xi: 0.0,
             lambda: d.lambda,
             tsm_focus: d.tsm_focus,
