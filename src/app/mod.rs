@@ -5,6 +5,7 @@
 //! drive it directly. Above `ui` (it fills the panel's figures) and `render`; no egui, no
 //! window.
 
+mod compare;
 pub mod observer;
 pub mod rig;
 
@@ -57,6 +58,15 @@ pub struct App {
     /// Native: the figures read back (blocking) after the last frame, for the next one.
     #[cfg(not(target_arch = "wasm32"))]
     readback: Readback,
+    /// The targets' colour format (the compare view's renderer is made for it).
+    color_format: wgpu::TextureFormat,
+    /// The compare view's other method, made on first use ([`App::frame_compare`]).
+    compare: Option<compare::Compare>,
+    /// The last frame's plan camera and view camera: the compare view's half is drawn from
+    /// them.
+    last_cameras: Option<(Camera, Camera)>,
+    /// Frames since the best other method was last predicted (the tour's last step).
+    since_best: u32,
 }
 
 /// What native frames read back after they are rendered (the browser reads asynchronously).
@@ -114,6 +124,10 @@ impl App {
             last_size: (0, 0),
             #[cfg(not(target_arch = "wasm32"))]
             readback: Readback::default(),
+            color_format,
+            compare: None,
+            last_cameras: None,
+            since_best: 0,
         })
     }
 
@@ -189,12 +203,17 @@ impl App {
             self.readback.samples = None;
         }
         self.renderer.forget_samples();
+        // The compare view's samples and choices were the old scene's too.
+        self.compare = None;
     }
 
     /// The camera back at the scene's default.
     pub fn reset_camera(&mut self) {
         self.rig = CameraRig::from_scene(&self.scene);
         self.stabilizer.reset();
+        if let Some(c) = &mut self.compare {
+            c.forget();
+        }
     }
 
     /// One frame of input: the rig moves, a playing path advances (a loop a minute).
@@ -292,6 +311,7 @@ impl App {
             method.atlas_size = max_atlas;
         }
         let (camera, view_camera, visible) = self.cameras(size);
+        self.last_cameras = Some((camera, view_camera));
         let light = self.settings.light(&camera);
         let t0 = now_ms();
         let fitted = self.sample_fit(&camera, &light, &method);
@@ -364,6 +384,7 @@ impl App {
             .stable
             .then_some((self.stabilizer.frames, self.stabilizer.rebuilds));
         self.measured_figures(&render);
+        self.predict_best_other(&camera, &light, visible);
         Some(plan)
     }
 
@@ -392,23 +413,24 @@ impl App {
             self.fit_samples = self.widened_samples(camera);
         }
         let (s, moved) = self.fit_samples.as_ref()?;
-        let memory = &mut self.stabilizer.choices;
-        let bounds = Some(&self.scene.bounds);
-        let plan = build_plan_samples_next(camera, light, bounds, s, method, *moved, memory);
-        match plan {
-            Ok(p) if !samples::drawable(&p, *moved) => None,
-            p => Some(p),
-        }
+        let bounds = &self.scene.bounds;
+        fit_to_samples(
+            s,
+            *moved,
+            (camera, light, bounds),
+            method,
+            &mut self.stabilizer,
+        )
     }
 
     /// The samples of an earlier frame widened for `camera`, and whether it moved since (see
     /// [`App::sample_fit`]).
     fn widened_samples(&self, camera: &Camera) -> Option<(samples::Samples, bool)> {
         #[cfg(not(target_arch = "wasm32"))]
-        let read = self.readback.samples.as_ref()?;
+        let read = self.readback.samples.as_ref();
         #[cfg(target_arch = "wasm32")]
-        let read = self.renderer.last_samples()?;
-        samples::for_camera(&read.samples, &read.camera, camera)
+        let read = self.renderer.last_samples();
+        widened(read, camera)
     }
 
     /// The visible depth range of an earlier frame.
@@ -422,20 +444,7 @@ impl App {
     /// Native: reads the frame's figures back, blocking (the browser cannot block).
     #[cfg(not(target_arch = "wasm32"))]
     fn read_back(&mut self, device: &wgpu::Device, render: &RenderSettings) {
-        let r = &self.renderer;
-        self.readback = Readback {
-            visible: render
-                .depth_range
-                .then(|| r.read_visible_depth(device))
-                .flatten(),
-            samples: render
-                .sample_bounds
-                .then(|| r.read_samples(device))
-                .flatten(),
-            measured: render.measure.then(|| r.read_error_stats(device)).flatten(),
-            shimmer: r.read_shimmer(device),
-            pass: r.read_pass_times(device),
-        };
+        self.readback = Readback::read(&self.renderer, device, render);
     }
 
     /// The measured figures: GPU pass times, the error m, the live shimmer.
@@ -469,6 +478,52 @@ impl App {
                 r.measured_m = (m > 0.0).then_some(m);
             }
         }
+    }
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl Readback {
+    /// What `r`'s last frame, rendered with `render`, measured (blocking).
+    fn read(r: &Renderer, device: &wgpu::Device, render: &RenderSettings) -> Self {
+        Self {
+            visible: render
+                .depth_range
+                .then(|| r.read_visible_depth(device))
+                .flatten(),
+            samples: render
+                .sample_bounds
+                .then(|| r.read_samples(device))
+                .flatten(),
+            measured: render.measure.then(|| r.read_error_stats(device)).flatten(),
+            shimmer: r.read_shimmer(device),
+            pass: r.read_pass_times(device),
+        }
+    }
+}
+
+/// The samples `read` of an earlier frame widened for `camera`, and whether it moved since.
+fn widened(
+    read: Option<&crate::render::sample_bounds::SampleRead>,
+    camera: &Camera,
+) -> Option<(samples::Samples, bool)> {
+    let read = read?;
+    samples::for_camera(&read.samples, &read.camera, camera)
+}
+
+/// The plan of `method` fitted to the samples `s` (of an earlier frame where `moved`), from
+/// the choices `stabilizer` remembers; `None` where that plan cannot be drawn from them.
+fn fit_to_samples(
+    s: &samples::Samples,
+    moved: bool,
+    (camera, light, bounds): (&Camera, &crate::math::Light, &crate::math::Aabb),
+    method: &crate::math::MethodSettings,
+    stabilizer: &mut Stabilizer,
+) -> Option<Result<ShadowPlan, crate::math::PlanError>> {
+    let memory = &mut stabilizer.choices;
+    let plan = build_plan_samples_next(camera, light, Some(bounds), s, method, moved, memory);
+    match plan {
+        Ok(p) if !samples::drawable(&p, moved) => None,
+        p => Some(p),
     }
 }
 

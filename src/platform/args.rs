@@ -247,6 +247,13 @@ pub struct RenderArgs {
     /// range of the drawn pixels) or bounds (the scene bounds only).
     #[arg(long, default_value = "samples")]
     pub fit: Fit,
+    /// The compare view: this method (at its defaults) on the right half, the settings'
+    /// method on the left, both from the same camera and light, each half labelled.
+    #[arg(long)]
+    pub compare: Option<Method>,
+    /// The compared method's atlas side (default: --atlas).
+    #[arg(long)]
+    pub atlas_b: Option<u32>,
 }
 
 /// What `ssm render` draws: a view of the scene, or a page of the teaching window.
@@ -300,6 +307,26 @@ impl ViewArg {
 }
 
 impl RenderArgs {
+    /// Checks the compare view's arguments: a scene view (not a teaching page nor the
+    /// observer), an atlas the math accepts.
+    fn check_compare(&self) -> Result<(), String> {
+        if let Some(a) = self.atlas_b {
+            if self.compare.is_none() {
+                return Err("--atlas-b is the compared method's atlas: give --compare too".into());
+            }
+            let (lo, hi) = (MethodSettings::MIN_ATLAS, MethodSettings::MAX_ATLAS);
+            if !(lo..=hi).contains(&a) {
+                return Err(format!("--atlas-b must be in {lo}..={hi} (got {a})"));
+            }
+        }
+        if self.compare.is_some() && !matches!(self.view, ViewArg::Scene(_)) {
+            return Err(
+                "--compare draws a view of the scene, not a teaching page or the observer".into(),
+            );
+        }
+        Ok(())
+    }
+
     /// The demo's settings for the command line's: the scene's light and camera unless given.
     pub fn app_settings(
         &self,
@@ -317,6 +344,7 @@ impl RenderArgs {
             light_view_angle_deg,
             light_azimuth_deg,
         )?;
+        self.check_compare()?;
         let (camera, path_t) = match self.path_t {
             Some(t) if !t.is_finite() => return Err(format!("--path-t must be finite (got {t})")),
             Some(t) => (CameraMode::Path, t),
@@ -334,6 +362,8 @@ impl RenderArgs {
             atlas_window: false,
             teach_window: matches!(self.view, ViewArg::Teach(_)),
             observer: self.view == ViewArg::Observer,
+            compare: self.compare,
+            compare_atlas: self.atlas_b,
             ..AppSettings::default()
         })
     }

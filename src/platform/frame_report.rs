@@ -55,6 +55,23 @@ pub struct FrameReport {
     /// What the frame left out (`render::LeftOut`).
     left_out: crate::render::LeftOut,
     warnings: Vec<String>,
+    /// The compare view's other half (`--compare`), where drawn.
+    compare: Option<CompareReport>,
+}
+
+/// The compare view's other half in the JSON report.
+#[derive(Serialize)]
+pub struct CompareReport {
+    method: &'static str,
+    atlas: u32,
+    subdivisions: usize,
+    predicted_max_m: f64,
+    plan_us: f64,
+    /// CPU time of its frame with the wait for the GPU, ms.
+    frame_ms: f64,
+    /// Its shadow + main pass GPU time, ms, where the device has timestamps.
+    gpu_ms: Option<f64>,
+    error: Option<crate::render::error::ErrorStats>,
 }
 
 impl FrameReport {
@@ -110,6 +127,16 @@ impl FrameReport {
             gpu_bytes: app.gpu_bytes(),
             left_out: stats.left_out,
             warnings: app.frame_messages.clone(),
+            compare: f.compare.as_ref().map(|c| CompareReport {
+                method: c.method,
+                atlas: c.atlas,
+                subdivisions: c.subdivisions,
+                predicted_max_m: c.predicted_max_m,
+                plan_us: c.plan_us,
+                frame_ms: c.cpu_ms,
+                gpu_ms: c.gpu_ms,
+                error: app.compare_error_stats(),
+            }),
         }
     }
 }

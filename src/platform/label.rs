@@ -1,5 +1,5 @@
 //! Labels burnt into headless atlas-view images (the browser draws them with egui instead):
-//! a 3x5 pixel font, just the glyphs that region labels need.
+//! a 3x5 pixel font (digits, capitals, a few signs; lower case is drawn as capitals).
 
 use image::{Rgba, RgbaImage};
 
@@ -7,7 +7,7 @@ use crate::math::ShadowPlan;
 
 /// 3x5 glyphs, one row per u8 (3 low bits, MSB left).
 fn glyph(c: char) -> Option<[u8; 5]> {
-    Some(match c {
+    Some(match c.to_ascii_uppercase() {
         '0' => [7, 5, 5, 5, 7],
         '1' => [2, 6, 2, 2, 7],
         '2' => [7, 1, 7, 4, 7],
@@ -18,13 +18,38 @@ fn glyph(c: char) -> Option<[u8; 5]> {
         '7' => [7, 1, 1, 2, 2],
         '8' => [7, 5, 7, 5, 7],
         '9' => [7, 5, 7, 1, 7],
+        'A' => [2, 5, 7, 5, 5],
         'B' => [6, 5, 6, 5, 6],
-        'R' => [6, 5, 6, 5, 5],
-        'T' => [7, 2, 2, 2, 2],
-        'L' => [4, 4, 4, 4, 7],
         'C' => [7, 4, 4, 4, 7],
+        'D' => [6, 5, 5, 5, 6],
+        'E' => [7, 4, 6, 4, 7],
+        'F' => [7, 4, 6, 4, 4],
+        'G' => [7, 4, 5, 5, 7],
+        'H' => [5, 5, 7, 5, 5],
+        'I' => [7, 2, 2, 2, 7],
+        'J' => [1, 1, 1, 5, 7],
+        'K' => [5, 5, 6, 5, 5],
+        'L' => [4, 4, 4, 4, 7],
+        'M' => [5, 7, 7, 5, 5],
+        'N' => [6, 5, 5, 5, 5],
+        'O' => [2, 5, 5, 5, 2],
+        'P' => [6, 5, 6, 4, 4],
+        'Q' => [2, 5, 5, 6, 3],
+        'R' => [6, 5, 6, 5, 5],
+        'S' => [3, 4, 2, 1, 6],
+        'T' => [7, 2, 2, 2, 2],
+        'U' => [5, 5, 5, 5, 7],
+        'V' => [5, 5, 5, 5, 2],
         'W' => [5, 5, 5, 7, 5],
+        'X' => [5, 5, 2, 5, 5],
+        'Y' => [5, 5, 2, 2, 2],
+        'Z' => [7, 1, 2, 4, 7],
         '.' => [0, 0, 0, 0, 2],
+        ':' => [0, 2, 0, 2, 0],
+        '-' => [0, 0, 7, 0, 0],
+        '=' => [0, 7, 0, 7, 0],
+        '/' => [1, 1, 2, 4, 4],
+        '%' => [5, 1, 2, 4, 5],
         _ => return None,
     })
 }
@@ -115,4 +140,40 @@ pub fn error_legend(img: &mut RgbaImage) {
     }
     draw_text(img, x0, y0 + 10, 1, "1");
     draw_text(img, x0 + bar_w - 8, y0 + 10, 1, "10");
+}
+
+/// The compare view's picture: the left half of `a` (the settings' method) beside the right
+/// half of `b` (the compared one), both of one frame's size, a white line between them, each
+/// half labelled with its figures' lines ([`crate::ui::compare::SideFigures::lines`]; with
+/// `times`, the frame time too).
+pub fn compare_halves(
+    a: &RgbaImage,
+    b: &RgbaImage,
+    figures: (
+        &crate::ui::compare::SideFigures,
+        &crate::ui::compare::SideFigures,
+    ),
+    times: bool,
+) -> RgbaImage {
+    let (w, h) = a.dimensions();
+    let mid = w / 2;
+    let mut out = RgbaImage::from_fn(w, h, |x, y| {
+        let from = if x < mid { a } else { b };
+        from.get_pixel_checked(x, y)
+            .copied()
+            .unwrap_or(Rgba([0, 0, 0, 255]))
+    });
+    for y in 0..h {
+        for x in mid.saturating_sub(1)..(mid + 1).min(w) {
+            out.put_pixel(x, y, Rgba([255, 255, 255, 255]));
+        }
+    }
+    let scale = if w >= 480 { 2 } else { 1 };
+    for (side, x0) in [(figures.0, 4), (figures.1, i64::from(mid) + 4)] {
+        for (row, line) in side.lines(times).iter().enumerate() {
+            let y = 4 + row as i64 * (6 * scale + 2);
+            draw_text(&mut out, x0, y, scale, line);
+        }
+    }
+    out
 }

@@ -22,6 +22,11 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     let mut app = App::with_scene(&gpu.device, &gpu.queue, COLOR_FORMAT, settings, scene)?;
     let size = (args.width, args.height);
     let target = Target::new(&gpu.device, size.0, size.1);
+    // The compare view's other half, drawn into a target of its own.
+    let target_b = args
+        .compare
+        .map(|_| Target::new(&gpu.device, size.0, size.1));
+    let targets = (&target, target_b.as_ref());
     // Where near/far are fitted to the visible depth, a first frame measures the depth range
     // of the drawn pixels and the second is planned for it, as the demo's frames are a frame
     // later.
@@ -35,7 +40,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     // the probe, and shows only the chosen subdivision where one is.
     let observing = std::mem::take(&mut app.settings.observer);
     if fit != Fit::Bounds {
-        frame_with(&mut app, &gpu, &target, probe)?;
+        frame_with(&mut app, &gpu, targets, probe)?;
     }
     app.settings.observer = observing;
     app.observer_only = args.subdivision.filter(|_| observing);
@@ -44,7 +49,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         sample_bounds,
         ..render
     };
-    let plan = frame_with(&mut app, &gpu, &target, last)?;
+    let plan = frame_with(&mut app, &gpu, targets, last)?;
     for w in &app.frame_messages {
         eprintln!("warning: {w}");
     }
@@ -52,7 +57,7 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
         eprintln!("{note}");
     }
     gpu.check_errors()?;
-    let image = picture(args, &gpu, &target, &app, &plan)?;
+    let image = picture(args, &gpu, targets, &app, &plan)?;
     image
         .save(&args.out)
         .map_err(|e| format!("could not write {}: {e}", args.out.display()))?;
@@ -106,11 +111,24 @@ fn parse(args: &RenderArgs) -> Result<(MethodSettings, RenderSettings, Fit), Str
 fn picture(
     args: &RenderArgs,
     gpu: &Gpu,
-    target: &Target,
+    (target, target_b): (&Target, Option<&Target>),
     app: &App,
     plan: &ShadowPlan,
 ) -> Result<image::RgbaImage, String> {
     let mut image = target.read(gpu)?;
+    if let Some(tb) = target_b {
+        let b = app
+            .figures
+            .compare
+            .as_ref()
+            .ok_or("the compared half was not drawn")?;
+        let a = app.figures.side(plan.settings.method);
+        image = label::compare_halves(&image, &tb.read(gpu)?, (&a, b), true);
+        if args.view == ViewArg::Scene(ViewMode::Error) {
+            label::error_legend(&mut image);
+        }
+        return Ok(image);
+    }
     match args.view {
         ViewArg::Scene(ViewMode::Atlas) => label::label_atlas(&mut image, plan),
         ViewArg::Scene(ViewMode::Error) => label::error_legend(&mut image),
@@ -139,13 +157,20 @@ fn picture(
 }
 
 /// One frame of `app` with `render`: its plan, or the frame's messages as the error.
+/// With a second target, the compare view's other half is drawn into it after the frame.
 fn frame_with(
     app: &mut App,
     gpu: &Gpu,
-    target: &Target,
+    (target, target_b): (&Target, Option<&Target>),
     render: RenderSettings,
 ) -> Result<ShadowPlan, String> {
     app.settings.render = render;
-    app.frame(&gpu.device, &gpu.queue, target.view(), target.size)
-        .ok_or_else(|| app.frame_messages.join("; "))
+    let plan = app
+        .frame(&gpu.device, &gpu.queue, target.view(), target.size)
+        .ok_or_else(|| app.frame_messages.join("; "))?;
+    if let Some(tb) = target_b {
+        app.frame_compare(&gpu.device, &gpu.queue, tb.view(), tb.size)
+            .ok_or_else(|| app.frame_messages.join("; "))?;
+    }
+    Ok(plan)
 }

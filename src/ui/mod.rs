@@ -1,6 +1,7 @@
 //! egui only: the control panel edits plain [`AppSettings`], and the atlas window shows a
 //! texture the platform shell registered. Never calls wgpu.
 
+pub mod compare;
 pub mod curves;
 pub mod input;
 pub mod settings;
@@ -81,6 +82,27 @@ pub struct LiveFigures {
     /// What the last frame left out (empty subdivisions, culled casters, features off), in
     /// one line.
     pub left_out: String,
+    /// The compare view's other half, where it is on and was drawn.
+    pub compare: Option<compare::SideFigures>,
+    /// The other method predicted lowest on this frame at its defaults and the same atlas
+    /// (computed while the teaching window is open, for the tour's last step).
+    pub best_other: Option<Method>,
+}
+
+impl LiveFigures {
+    /// The figures of the settings' own method as a half of the compare view.
+    pub fn side(&self, method: Method) -> compare::SideFigures {
+        compare::SideFigures {
+            method: method.name(),
+            atlas: self.atlas_size,
+            subdivisions: self.subdivisions,
+            predicted_max_m: self.predicted_max_m,
+            measured_max_m: self.measured_m.map(|m| m.0),
+            gpu_ms: self.pass_ms.map(|(s, m)| s + m),
+            cpu_ms: self.frame_ms,
+            plan_us: self.plan_us,
+        }
+    }
 }
 
 /// What the panel changed that the shell must act on.
@@ -148,7 +170,7 @@ pub fn panel(ui: &mut egui::Ui, s: &mut AppSettings, f: &LiveFigures) -> PanelCh
     ui.separator();
     scene_section(ui, s, &mut changes);
     light_section(ui, s);
-    method_section(ui, s);
+    method_section(ui, s, f.best_other);
     shading_section(ui, s);
     ui.separator();
     figures(ui, f);
@@ -234,7 +256,7 @@ fn light_section(ui: &mut egui::Ui, s: &mut AppSettings) {
         });
 }
 
-fn method_section(ui: &mut egui::Ui, s: &mut AppSettings) {
+fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) {
     egui::CollapsingHeader::new("Method")
         .default_open(true)
         .show(ui, |ui| {
@@ -313,6 +335,7 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings) {
                         ui.selectable_value(&mut m.atlas_size, size, format!("{size}"));
                     }
                 });
+            compare::picker(ui, s, best);
         });
 }
 

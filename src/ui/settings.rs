@@ -68,6 +68,11 @@ pub struct AppSettings {
     /// an orbit camera around it, with the frustum, each subdivision's volume, the warps'
     /// frusta and the light drawn over it.
     pub observer: bool,
+    /// The compare view: this method beside the settings' own on the same camera and light,
+    /// at its default settings ([`MethodSettings::default_for`]); `None`: one method.
+    pub compare: Option<Method>,
+    /// The compared method's atlas side (`None`: the same as the settings' own).
+    pub compare_atlas: Option<u32>,
 }
 
 impl Default for AppSettings {
@@ -98,6 +103,8 @@ impl Default for AppSettings {
             teach_window: false,
             teach_page: super::teach_data::Page::LightView,
             observer: false,
+            compare: None,
+            compare_atlas: None,
         }
     }
 }
@@ -239,6 +246,23 @@ impl AppSettings {
                         )
                     })?
             }
+            "compare" => {
+                self.compare = match value {
+                    "" | "none" => None,
+                    v => Some(
+                        v.parse::<Method>()
+                            .map_err(|e| format!("ignored compare: {e}"))?,
+                    ),
+                }
+            }
+            "atlasb" => {
+                self.compare_atlas = Some(parse_u32(
+                    key,
+                    value,
+                    MethodSettings::MIN_ATLAS,
+                    MethodSettings::MAX_ATLAS,
+                )?)
+            }
             "shadows" => self.render.shadows = value != "0",
             "observer" => self.observer = value == "1",
             // Off by default: the measured pipeline and the compute pass take seconds to compile
@@ -265,8 +289,14 @@ impl AppSettings {
             SceneKind::Gltf => String::new(),
             k => format!("scene={}&", k.name()),
         };
+        // The compare view's entries only where it is on (older links stay as they were).
+        let compare = match (self.compare, self.compare_atlas) {
+            (None, _) => String::new(),
+            (Some(c), None) => format!("&compare={}", c.name()),
+            (Some(c), Some(a)) => format!("&compare={}&atlasb={a}", c.name()),
+        };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&page={}&adaptive={}&frame={}&stable={}&observer={}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&page={}&adaptive={}&frame={}&stable={}&observer={}{compare}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -328,6 +358,8 @@ mod tests {
         s.teach_window = true;
         s.teach_page = crate::ui::teach_data::Page::Curves;
         s.observer = true;
+        s.compare = Some(Method::Tsm);
+        s.compare_atlas = Some(4096);
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
@@ -353,6 +385,21 @@ mod tests {
         assert_eq!(msgs.len(), 1, "{msgs:?}");
         assert!(msgs[0].contains("page=nope"), "{msgs:?}");
         assert_eq!(s.teach_page, Page::Warped, "kept");
+    }
+
+    #[test]
+    fn the_compare_view_is_in_the_url_only_where_it_is_on() {
+        let mut s = AppSettings::default();
+        assert!(!s.to_fragment().contains("compare"), "{}", s.to_fragment());
+        assert!(s.apply_fragment("compare=cascades").is_empty());
+        assert_eq!(s.compare, Some(Method::Cascades));
+        assert_eq!(s.compare_atlas, None);
+        assert!(s.to_fragment().ends_with("&compare=cascades"));
+        assert!(s.apply_fragment("compare=none").is_empty());
+        assert_eq!(s.compare, None);
+        let msgs = s.apply_fragment("compare=ssmx&atlasb=3&atlasb=NaN");
+        assert_eq!(msgs.len(), 3, "{msgs:?}");
+        assert_eq!((s.compare, s.compare_atlas), (None, None), "kept");
     }
 
     #[test]
