@@ -603,7 +603,8 @@ impl App {
     /// for the browser test): the method, view, subdivision count, fit (`visible` or
     /// `bounds`), whether the plan left something out, stable plans, the live flip rate, the
     /// measured max m (`none` where not measured), the scene's triangles, the frame time and
-    /// the plan's CPU time (microseconds).
+    /// the plan's CPU time (microseconds); the compare view's method (`none` where it is off
+    /// or was not drawn), its subdivisions and atlas.
     pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();
@@ -622,6 +623,18 @@ impl App {
             ("data-scene", s.scene.name().to_string()),
             ("data-frame-ms", format!("{:.1}", f.frame_ms)),
             ("data-plan-us", format!("{:.0}", f.plan_us)),
+            (
+                "data-compare",
+                f.compare.as_ref().map_or("none", |c| c.method).to_string(),
+            ),
+            (
+                "data-compare-subdivisions",
+                f.compare.as_ref().map_or(0, |c| c.subdivisions).to_string(),
+            ),
+            (
+                "data-compare-atlas",
+                f.compare.as_ref().map_or(0, |c| c.atlas).to_string(),
+            ),
         ]
     }
 }

@@ -9,6 +9,7 @@ mod app;
 mod bench;
 mod browser;
 mod cli;
+mod compare;
 mod coverage;
 mod device;
 mod error_gpu;

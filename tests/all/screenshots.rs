@@ -32,7 +32,7 @@ fn snapshot_dir() -> PathBuf {
 }
 
 /// Compares with the reference; returns a description of the failure.
-fn compare(name: &str, image: &RgbaImage) -> Result<(), String> {
+pub fn compare(name: &str, image: &RgbaImage) -> Result<(), String> {
     let dir = snapshot_dir();
     let reference = dir.join(format!("{name}.png"));
     let new = dir.join(format!("{name}.new.png"));
@@ -632,7 +632,7 @@ fn teaching_views_match_references() {
 }
 
 /// Pixels of `a` whose colour differs from `b`'s by more than [`PIXEL_THRESHOLD`] in a channel.
-fn failing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
+pub fn failing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
     a.pixels()
         .zip(b.pixels())
         .filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > PIXEL_THRESHOLD))

@@ -10,7 +10,8 @@
 //! visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
 //! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`),
 //! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us`
-//! (the last frame's plan, microseconds), `data-scene`,
+//! (the last frame's plan, microseconds), `data-scene`, `data-compare` (the compare view's
+//! other method, or `none`), `data-compare-subdivisions`, `data-compare-atlas`,
 //! `data-messages` (how many the panel shows). The browser test relies on them.
 //!
 //! glTF models load from the page's file input (`#gltf-file`, read by `web/main.js`, handed
@@ -74,6 +75,8 @@ struct WebApp {
     app: App,
     url_messages: Vec<String>,
     view: Option<Offscreen>,
+    /// The compare view's other half.
+    view_b: Option<Offscreen>,
     atlas: Option<Offscreen>,
     last_hash: String,
     last_fragment: String,
@@ -126,6 +129,7 @@ impl WebApp {
             app,
             url_messages,
             view: None,
+            view_b: None,
             atlas: None,
             last_hash: hash,
             last_fragment: String::new(),
@@ -221,12 +225,35 @@ impl WebApp {
             .frame(&rs.device, &rs.queue, &view.view, view.size)
             .is_some()
         {
-            ui.painter().image(
-                view.id,
-                rect,
-                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                egui::Color32::WHITE,
-            );
+            if self.app.settings.compare.is_some() {
+                Offscreen::ensure(&mut self.view_b, rs, view.size, "compare view");
+                if let Some(b) = &self.view_b {
+                    self.app
+                        .frame_compare(&rs.device, &rs.queue, &b.view, b.size);
+                }
+            } else {
+                self.view_b = None;
+            }
+            let uv = |x0: f32, x1: f32| {
+                egui::Rect::from_min_max(egui::pos2(x0, 0.0), egui::pos2(x1, 1.0))
+            };
+            match (&self.app.figures.compare, &self.view_b) {
+                (Some(fb), Some(b)) => {
+                    // The settings' method on the left half, the compared one on the right,
+                    // each the same half of its own full frame.
+                    let (left, right) = rect.split_left_right_at_fraction(0.5);
+                    ui.painter()
+                        .image(view.id, left, uv(0.0, 0.5), egui::Color32::WHITE);
+                    ui.painter()
+                        .image(b.id, right, uv(0.5, 1.0), egui::Color32::WHITE);
+                    let fa = self.app.figures.side(self.app.settings.method.method);
+                    ui::compare::labels(ui.painter(), rect, &fa, fb);
+                }
+                _ => {
+                    ui.painter()
+                        .image(view.id, rect, uv(0.0, 1.0), egui::Color32::WHITE);
+                }
+            }
             // The error view's colour scale, as the headless render burns it in.
             if self.app.settings.render.view == crate::render::ViewMode::Error {
                 ui::error_legend(ui.painter(), rect);
