@@ -226,6 +226,9 @@ impl App {
             .filter(|(_, m)| m.is_finite())
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(m, _)| m);
+        if let Some(t) = &mut self.figures.teach {
+            t.best_other = self.figures.best_other;
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! The guided tour of the teaching window: five steps from a uniform shadow map to the packed
 //! SSM atlas, one click each, every step setting the method, the view and the teaching page
-//! that show what it adds, with a caption in our words naming the paper's sections.
+//! that show what it adds, with a caption in our words naming the paper's sections; a sixth
+//! opens the compare view, SSM beside the other method predicted best for the view.
 
 use super::settings::AppSettings;
 use super::teach_data::Page;
@@ -20,16 +21,19 @@ pub enum Step {
     Faces,
     /// The rectangles packed at the smallest common error.
     Packed,
+    /// The compare view: SSM at its defaults beside the best other method at its own.
+    Compare,
 }
 
 impl Step {
     /// The tour, in order.
-    pub const ALL: [Step; 5] = [
+    pub const ALL: [Step; 6] = [
         Step::Uniform,
         Step::Lispsm,
         Step::Frustum,
         Step::Faces,
         Step::Packed,
+        Step::Compare,
     ];
 
     /// Its title.
@@ -40,6 +44,7 @@ impl Step {
             Step::Frustum => "3. frustum subdivision",
             Step::Faces => "4. face subdivision",
             Step::Packed => "5. the packed atlas",
+            Step::Compare => "6. SSM beside the best other method",
         }
     }
 
@@ -60,6 +65,9 @@ impl Step {
             }
             Step::Packed => {
                 "The paper lays the rectangles out a column per pair of opposite faces; we pack them at the smallest common error instead (turning them where that fits better), which lowers the maximum a little more at the same atlas size."
+            }
+            Step::Compare => {
+                "SSM at its defaults (left) beside the other method predicted lowest for this view, at its own defaults and the same atlas (right; pick another under Method, 'compare with'). Each half is labelled with its atlas, max m and frame time; the README's bench tables compare every method over many views."
             }
         }
     }
@@ -102,6 +110,10 @@ impl Step {
                 packed_layout: true,
                 ..exact
             },
+            Step::Compare => MethodSettings {
+                atlas_size: base.atlas_size,
+                ..MethodSettings::default_for(Method::Ssm)
+            },
         }
     }
 
@@ -112,21 +124,31 @@ impl Step {
             Step::Frustum => (ViewMode::Subdivisions, Page::LightView),
             Step::Faces => (ViewMode::Subdivisions, Page::Warped),
             Step::Packed => (ViewMode::Atlas, Page::LightView),
+            Step::Compare => (ViewMode::Error, Page::Curves),
         }
     }
 
-    /// Sets `s` to the step: its method, view and page, the teaching window open.
-    pub fn apply(self, s: &mut AppSettings) {
+    /// Sets `s` to the step: its method, view and page, the teaching window open; the
+    /// compare view on (beside `best`, the other method predicted lowest, or `zpw` before one
+    /// is predicted) at the last step and off at the others.
+    pub fn apply(self, s: &mut AppSettings, best: Option<Method>) {
         s.method = self.method(s.method);
         (s.render.view, s.teach_page) = self.shows();
         s.teach_window = true;
+        (s.compare, s.compare_atlas) = match self {
+            Step::Compare => (Some(best.unwrap_or(Method::Zpw)), None),
+            _ => (None, None),
+        };
     }
 
-    /// The step `s` is at: the one whose method and view it has (none once changed by hand).
+    /// The step `s` is at: the one whose method and view it has, with the compare view on at
+    /// the last step only (none once changed by hand).
     pub fn current(s: &AppSettings) -> Option<Step> {
-        Step::ALL
-            .into_iter()
-            .find(|step| step.method(s.method) == s.method && step.shows().0 == s.render.view)
+        Step::ALL.into_iter().find(|step| {
+            step.method(s.method) == s.method
+                && step.shows().0 == s.render.view
+                && s.compare.is_some() == (*step == Step::Compare)
+        })
     }
 
     /// The step after this one, if any.
@@ -143,7 +165,8 @@ impl Step {
 }
 
 /// The tour's controls and caption, at the top of the teaching window.
-pub fn tour(ui: &mut egui::Ui, settings: &mut AppSettings) {
+/// `best`: the other method predicted lowest for the frame, for the last step.
+pub fn tour(ui: &mut egui::Ui, settings: &mut AppSettings, best: Option<Method>) {
     let current = Step::current(settings);
     ui.horizontal(|ui| {
         ui.label("Guided tour:");
@@ -153,7 +176,7 @@ pub fn tour(ui: &mut egui::Ui, settings: &mut AppSettings) {
             .clicked()
             && let Some(step) = back
         {
-            step.apply(settings);
+            step.apply(settings, best);
         }
         let ahead = current.map_or(Some(Step::Uniform), Step::next);
         let label = current.map_or("start", Step::title);
@@ -162,7 +185,7 @@ pub fn tour(ui: &mut egui::Ui, settings: &mut AppSettings) {
             .clicked()
             && let Some(step) = ahead
         {
-            step.apply(settings);
+            step.apply(settings, best);
         }
         ui.label(label);
     });
@@ -188,7 +211,7 @@ mod tests {
         let mut counts = Vec::new();
         let mut step = Some(Step::Uniform);
         while let Some(st) = step {
-            st.apply(&mut s);
+            st.apply(&mut s, Some(Method::Cascades));
             assert_eq!(Step::current(&s), Some(st), "{st:?}");
             assert!(s.teach_window);
             let plan = build_plan(&cam, &light, None, &s.method).expect("plan");
@@ -199,9 +222,15 @@ mod tests {
                 assert_eq!(n.previous(), Some(st));
             }
         }
-        // One map, one warped map, a map per lit face, three per face, the same packed.
-        assert_eq!(counts, vec![1, 1, 4, 12, 12]);
-        assert_eq!(Step::Packed.next(), None);
+        // One map, one warped map, a map per lit face, three per face, the same packed, and
+        // SSM at its defaults (what pays of the twelve) beside the best other.
+        assert_eq!(counts[..5], [1, 1, 4, 12, 12]);
+        assert!((1..=12).contains(&counts[5]), "{counts:?}");
+        assert_eq!(s.compare, Some(Method::Cascades));
+        // Back one step: the compare view is off again.
+        Step::Packed.apply(&mut s, None);
+        assert_eq!((Step::current(&s), s.compare), (Some(Step::Packed), None));
+        assert_eq!(Step::Compare.next(), None);
         assert_eq!(Step::Uniform.previous(), None);
         // Changed by hand: no longer a step.
         s.method.k = 5;

@@ -60,7 +60,7 @@ pub fn teaching_window(
         .default_size([440.0, 440.0])
         .resizable(true)
         .show(ctx, |ui| {
-            super::steps::tour(ui, settings);
+            super::steps::tour(ui, settings, data.best_other);
             let page = &mut settings.teach_page;
             ui.horizontal(|ui| {
                 ui.selectable_value(page, Page::LightView, "light's view");

@@ -59,6 +59,9 @@ pub struct TeachingData {
     /// The measured storage factor of the frame (texels per pixel for max m <= 1), where m
     /// is measured.
     pub storage: Option<f64>,
+    /// The other method predicted lowest on this frame ([`super::LiveFigures::best_other`]),
+    /// for the tour's last step.
+    pub best_other: Option<crate::math::Method>,
 }
 
 /// The z error at depth `z` (in `[1, alpha]`, units of near) of a warp with parameter `n` over
@@ -126,6 +129,7 @@ pub fn teaching_data(plan: &ShadowPlan, camera: &Camera) -> TeachingData {
         curve("k -> infinity: ln(alpha)".into(), &|_| alpha.ln()),
     ];
     TeachingData {
+        best_other: None,
         frustum_edges,
         eye: to_light(camera.position),
         regions,

@@ -473,6 +473,7 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         } else {
             assert_eq!(stable["flips"], "none", "{mode}: {stable}");
         }
+        compare_view(mode, &file, &status);
         // A bad URL is ignored with a message, the app keeps running.
         assert_eq!(status("bad_url")["state"], "running");
         // A million triangles load and frames keep coming (the driver waited for them, within
@@ -542,6 +543,80 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         );
     }
     server.stop();
+}
+
+/// The compare view (state `compare`: SSM of the base beside TSM at 4K, the subdivisions
+/// view): the page says both methods; found by its split line, its left half is SSM's picture
+/// (state `subdivisions`) and its right half TSM's drawn alone (state `compare_tsm_alone`),
+/// below the labels, and each half's top corner carries a label neither picture has.
+fn compare_view(
+    mode: &str,
+    file: &dyn Fn(&str) -> RgbaImage,
+    status: &dyn Fn(&str) -> serde_json::Value,
+) {
+    let st = status("compare");
+    assert_eq!(st["compare"], "tsm", "{mode}: {st}");
+    assert_eq!(st["compareAtlas"], "4096", "{mode}: {st}");
+    assert_eq!(st["method"], "ssm", "{mode}: {st}");
+    assert_eq!(status("subdivisions")["compare"], "none", "{mode}");
+    let (pic, ssm, tsm) = (
+        file("compare"),
+        file("subdivisions"),
+        file("compare_tsm_alone"),
+    );
+    let (w, h) = pic.dimensions();
+    let white = |x: u32, y: u32| pic.get_pixel(x, y).0[..3] == [255, 255, 255];
+    let split = (w / 3..w)
+        .max_by_key(|&x| (h / 6..h - 20).filter(|&y| white(x, y)).count())
+        .unwrap_or(0);
+    let run = (h / 6..h - 20).filter(|&y| white(split, y)).count();
+    assert!(
+        run as f64 > 0.9 * f64::from(h - 20 - h / 6),
+        "{mode}: no split line ({split}, {run})"
+    );
+    // The view runs from 2 split - w to w; the halves below the labels' rows.
+    let left = (2 * split).saturating_sub(w);
+    let body = |x0: u32, x1: u32| (x0, x1, 80, h - 10);
+    let l = differing_in(&pic, &ssm, 12, body(left + 10, split - 10));
+    let r = differing_in(&pic, &tsm, 12, body(split + 10, w - 10));
+    assert!(
+        l < 0.02 && r < 0.02,
+        "{mode}: halves: left {l} off SSM's, right {r} off TSM's"
+    );
+    // Not one picture twice: the other method's half differs.
+    let other = differing_in(&pic, &ssm, 12, body(split + 10, w - 10))
+        + differing_in(&pic, &tsm, 12, body(left + 10, split - 10));
+    assert!(
+        other > 0.02,
+        "{mode}: the two halves show the same method ({other})"
+    );
+    for x0 in [left + 6, split + 6] {
+        let label = differing_in(&pic, &ssm, 12, (x0, x0 + 90, 8, 44)).min(differing_in(
+            &pic,
+            &tsm,
+            12,
+            (x0, x0 + 90, 8, 44),
+        ));
+        assert!(label > 0.1, "{mode}: no label at x {x0} ({label})");
+    }
+}
+
+/// [`differing`] within the box `(x0, x1, y0, y1)` (pixels, end exclusive).
+fn differing_in(
+    a: &RgbaImage,
+    b: &RgbaImage,
+    t: u8,
+    (x0, x1, y0, y1): (u32, u32, u32, u32),
+) -> f64 {
+    let (mut off, mut all) = (0usize, 0usize);
+    for y in y0..y1.min(a.height()).min(b.height()) {
+        for x in x0..x1.min(a.width()).min(b.width()) {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            all += 1;
+            off += usize::from((0..3).any(|c| p[c].abs_diff(q[c]) > t));
+        }
+    }
+    off as f64 / all.max(1) as f64
 }
 
 /// The plan's CPU time in wasm, state by state (method, scene, microseconds), into the

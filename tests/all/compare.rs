@@ -65,11 +65,18 @@ fn the_compared_half_is_that_method_drawn_alone() {
     );
     let mut app = crate::common::app(&gpu, fig1_settings());
     let (img_a, img_b) = two_frames(&gpu, &mut app, &a, &b);
-    let fb = app.figures.compare.clone().expect("the compared half's figures");
+    let fb = app
+        .figures
+        .compare
+        .clone()
+        .expect("the compared half's figures");
     assert_eq!((fb.method, fb.atlas), ("tsm", 4096));
     let fa = app.figures.side(Method::Ssm);
     assert_eq!(fa.atlas, 1024);
-    let (ma, mb) = (fa.measured_max_m.expect("measured"), fb.measured_max_m.expect("measured"));
+    let (ma, mb) = (
+        fa.measured_max_m.expect("measured"),
+        fb.measured_max_m.expect("measured"),
+    );
     // TSM alone, at its defaults and 4K, on a separate app: the same picture and error.
     let alone = AppSettings {
         method: MethodSettings {
@@ -83,7 +90,10 @@ fn the_compared_half_is_that_method_drawn_alone() {
     let mut single = crate::common::app(&gpu, alone);
     let (img_alone, _) = two_frames(&gpu, &mut single, &a, &b);
     let off = crate::screenshots::failing_pixels(&img_b, &img_alone);
-    assert!(off <= 10, "{off} pixels of the compared half differ from TSM drawn alone");
+    assert!(
+        off <= 10,
+        "{off} pixels of the compared half differ from TSM drawn alone"
+    );
     let m_alone = single.figures.measured_m.expect("measured").0;
     assert!((mb - m_alone).abs() <= 1e-4 * m_alone, "{mb} vs {m_alone}");
     // And the two halves are different methods' frames: the error differs.
@@ -92,11 +102,20 @@ fn the_compared_half_is_that_method_drawn_alone() {
     // The picture: the left half of one beside the right half of the other.
     let pic = label::compare_halves(&img_a, &img_b, (&fa, &fb), false);
     let mid = SIZE.0 / 2;
-    for (x, y) in [(40, 200), (mid - 10, 120), (mid + 10, 120), (SIZE.0 - 20, 200)] {
+    for (x, y) in [
+        (40, 200),
+        (mid - 10, 120),
+        (mid + 10, 120),
+        (SIZE.0 - 20, 200),
+    ] {
         let want = if x < mid { &img_a } else { &img_b };
         assert_eq!(pic.get_pixel(x, y), want.get_pixel(x, y), "({x}, {y})");
     }
-    assert_eq!(pic.get_pixel(mid, 100).0, [255, 255, 255, 255], "the split line");
+    assert_eq!(
+        pic.get_pixel(mid, 100).0,
+        [255, 255, 255, 255],
+        "the split line"
+    );
     if let Err(e) = crate::screenshots::compare("city_compare_ssm1k_tsm4k_error", &pic) {
         panic!("{e}");
     }
@@ -111,19 +130,39 @@ fn the_compare_view_turns_off_with_a_message_in_the_observer_view() {
     let mut s = fig1_settings();
     s.render.measure = false;
     let mut app = crate::common::app(&gpu, s);
-    app.frame(&gpu.device, &gpu.queue, t.view(), t.size).expect("frame");
-    assert!(app.frame_compare(&gpu.device, &gpu.queue, t.view(), t.size).is_some());
+    app.frame(&gpu.device, &gpu.queue, t.view(), t.size)
+        .expect("frame");
+    assert!(
+        app.frame_compare(&gpu.device, &gpu.queue, t.view(), t.size)
+            .is_some()
+    );
     app.settings.observer = true;
-    app.frame(&gpu.device, &gpu.queue, t.view(), t.size).expect("frame");
-    assert!(app.frame_compare(&gpu.device, &gpu.queue, t.view(), t.size).is_none());
+    app.frame(&gpu.device, &gpu.queue, t.view(), t.size)
+        .expect("frame");
+    assert!(
+        app.frame_compare(&gpu.device, &gpu.queue, t.view(), t.size)
+            .is_none()
+    );
     assert!(app.figures.compare.is_none());
     let said = app.frame_messages.iter().any(|m| m.contains("observer"));
     assert!(said, "{:?}", app.frame_messages);
-    // Off: nothing drawn, nothing said.
+    // The teaching window open: the tour's last step has the other method predicted best.
     app.settings.observer = false;
+    app.settings.teach_window = true;
+    app.frame(&gpu.device, &gpu.queue, t.view(), t.size)
+        .expect("frame");
+    let best = app.figures.best_other;
+    assert!(best.is_some_and(|m| m != Method::Ssm), "{best:?}");
+    assert_eq!(app.figures.teach.as_ref().and_then(|t| t.best_other), best);
+    app.settings.teach_window = false;
+    // Off: nothing drawn, nothing said.
     app.settings.compare = None;
-    app.frame(&gpu.device, &gpu.queue, t.view(), t.size).expect("frame");
-    assert!(app.frame_compare(&gpu.device, &gpu.queue, t.view(), t.size).is_none());
+    app.frame(&gpu.device, &gpu.queue, t.view(), t.size)
+        .expect("frame");
+    assert!(
+        app.frame_compare(&gpu.device, &gpu.queue, t.view(), t.size)
+            .is_none()
+    );
     assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
 }
 
@@ -153,7 +192,11 @@ fn render_compare_writes_both_halves_and_refuses_bad_input() {
     let out = dir.join("compare.png");
     let base = ["--scene", "boxes", "--width", "320", "--height", "160"];
     let (ok, stdout, stderr) = render(
-        &[&base[..], &["--compare", "tsm", "--atlas-b", "4096", "--json"]].concat(),
+        &[
+            &base[..],
+            &["--compare", "tsm", "--atlas-b", "4096", "--json"],
+        ]
+        .concat(),
         &out,
     );
     assert!(ok, "{stderr}");

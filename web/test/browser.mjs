@@ -101,6 +101,10 @@ try {
       // to the visible depth range only.
       ['fit_path', `${base.replace('scene=boxes', 'scene=city')}&camera=path&play=1`],
       ['fit_visible', `${base}&fit=visible`],
+      // The compare view: SSM (this base) beside TSM at its defaults and a 4K atlas, and TSM
+      // alone at the same (its halves are checked against 'subdivisions' and this one).
+      ['compare', `${base.replace('view=final', 'view=subdivisions')}&compare=tsm&atlasb=4096`],
+      ['compare_tsm_alone', 'scene=boxes&method=tsm&view=subdivisions&angle=30&azimuth=60&atlaswin=0&camera=orbit&atlas=4096'],
     ];
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
@@ -108,7 +112,7 @@ try {
       const t = Date.now();
       // The measured figures and the live flips arrive a few frames late (asynchronous
       // readbacks, behind the first use of their pipelines): those states wait longer.
-      const late = name.startsWith('stable') || name === 'measured';
+      const late = name.startsWith('stable') || name.startsWith('compare') || name === 'measured';
       await waitFrames(start + (late ? 12 : 4), LIVENESS_MS);
       const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
