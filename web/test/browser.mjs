@@ -101,8 +101,10 @@ try {
       // to the visible depth range only.
       ['fit_path', `${base.replace('scene=boxes', 'scene=city')}&camera=path&play=1`],
       ['fit_visible', `${base}&fit=visible`],
-      // The compare view: SSM (this base) beside TSM at its defaults and a 4K atlas, and TSM
-      // alone at the same (its halves are checked against 'subdivisions' and this one).
+      // The compare view: SSM (this base) beside TSM at its defaults and a 4K atlas, between
+      // each drawn alone (its halves are checked against them; the states are adjacent so
+      // that the panel, which keeps the width its widest content gave it, is as wide).
+      ['compare_ssm_alone', base.replace('view=final', 'view=subdivisions')],
       ['compare', `${base.replace('view=final', 'view=subdivisions')}&compare=tsm&atlasb=4096`],
       ['compare_tsm_alone', 'scene=boxes&method=tsm&view=subdivisions&angle=30&azimuth=60&atlaswin=0&camera=orbit&atlas=4096'],
     ];
