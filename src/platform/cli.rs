@@ -60,6 +60,8 @@ enum Command {
     /// Render one frame headless (lavapipe or any adapter) and write a PNG.
     #[command(allow_negative_numbers = true)]
     Render(super::args::RenderArgs),
+    /// Reproduce the paper's figures and tables on our scenes: paper.md, paper.html, paper.json.
+    Paper(super::paper::PaperArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -99,6 +101,7 @@ fn run(command: Command) -> Result<String, String> {
     match command {
         Command::Render(args) => super::render_cmd::run(&args),
         Command::Bench(args) => super::bench::run(&args),
+        Command::Paper(args) => super::paper::run(&args),
         Command::Serve {
             port,
             host,

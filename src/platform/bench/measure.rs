@@ -186,7 +186,9 @@ fn timed_plan(
     Ok((plan, times, fresh))
 }
 
-pub(super) fn measure_one(
+/// One configuration measured (see the module docs): its plan, timed frames, error statistics
+/// and ray-cast ground truth, as a bench record.
+pub(in crate::platform) fn measure_one(
     (gpu, renderer, target): (&Gpu, &mut Renderer, &Target),
     (scene, gpu_scene, rc, scale): (&Scene, &GpuScene, &Raycaster, f64),
     (cam, light, visible, angle): (&Camera, &Light, Option<(f64, f64)>, f64),

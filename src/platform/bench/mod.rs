@@ -25,13 +25,14 @@ use crate::math::{Fit, Light, MethodSettings, build_plan};
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
 use crate::scene::{Scene, SceneKind};
-use measure::measure_one;
+pub(in crate::platform) use measure::measure_one;
 pub use measure::{GroundTruth, misclassified};
 pub use record::Record;
 use report::report;
 pub use stability::StabilityCase;
 use stability::stability;
-use sweep::{Sweep, parse_list, sweep};
+pub(in crate::platform) use sweep::Sweep;
+use sweep::{parse_list, sweep};
 
 /// Options of `ssm bench`.
 #[derive(Args, Debug, Clone)]

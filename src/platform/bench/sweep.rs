@@ -158,7 +158,8 @@ pub(super) fn range(v: &[f64]) -> (f64, f64) {
         })
 }
 
-pub(super) struct Sweep {
+/// What a sweep runs, and how each configuration is timed.
+pub(in crate::platform) struct Sweep {
     pub(super) scenes: Vec<SceneKind>,
     pub(super) methods: Vec<MethodConfig>,
     pub(super) atlases: Vec<u32>,
@@ -168,6 +169,23 @@ pub(super) struct Sweep {
     pub(super) frames: usize,
     /// What every configuration is fitted to, each in turn; the first is the default's.
     pub(super) fits: Vec<Fit>,
+}
+
+impl Sweep {
+    /// A sweep of nothing, timed as given: what [`super::measure_one`] needs of it for one
+    /// configuration at a time (`ssm paper`).
+    pub(in crate::platform) fn timing(size: (u32, u32), warmup: usize, frames: usize) -> Self {
+        Self {
+            scenes: Vec::new(),
+            methods: Vec::new(),
+            atlases: Vec::new(),
+            angles: Vec::new(),
+            size,
+            warmup,
+            frames,
+            fits: vec![Fit::Visible],
+        }
+    }
 }
 
 pub(super) fn sweep(quick: bool) -> Sweep {
