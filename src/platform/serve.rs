@@ -9,7 +9,8 @@
 //! the pinned wasm-bindgen-cli (`cargo install`); where that fails the error names the command.
 //!
 //! The server binds 127.0.0.1 by default and serves only `index.html`, files under `web/`
-//! (not `web/node_modules`) and the bundle. The bundle's module and script are also written
+//! (not `web/node_modules`), the bundle, and at `/paper/` the report of `ssm paper` where it
+//! has been written to `paper-out/` (`paper.html` and the files its `paper.json` lists). The bundle's module and script are also written
 //! gzipped (level 9) when it is built, and a browser that accepts gzip gets that copy
 //! (`Content-Encoding: gzip`): 2.3 MB on the wire for the 7.8 MB module.
 
@@ -277,6 +278,9 @@ pub fn resolve(root: &Path, url: &str) -> Option<PathBuf> {
         root.join("index.html")
     } else if let Some(rest) = rel.strip_prefix("pkg/") {
         bundle_dir(root).join(rest)
+    } else if rel == "paper" || rel.starts_with("paper/") {
+        // The report of `ssm paper` (its default output directory): only the files it lists.
+        return super::paper::served_file(&root.join(super::paper::DEFAULT_OUT), &rel[5..]);
     } else if let Some(rest) = rel.strip_prefix("web/") {
         if rest.starts_with("node_modules") || rest.starts_with("pkg") {
             return None;

@@ -15,6 +15,7 @@ mod error_gpu;
 mod fairness;
 mod gltf;
 mod maxima;
+mod paper;
 mod paper_2d;
 mod samples;
 mod scale;

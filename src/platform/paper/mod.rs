@@ -17,7 +17,7 @@ mod more;
 mod section;
 mod write;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
@@ -26,11 +26,39 @@ pub use claim::{Claim, Rule, Verdict, verdict};
 use measure::Ctx;
 pub use section::{Section, Table, num};
 
+/// The default output directory, under the repository root: what `ssm serve` serves at
+/// `/paper/`.
+pub const DEFAULT_OUT: &str = "paper-out";
+
+/// The file of the report in `dir` that `ssm serve` sends for `rest`, the request path after
+/// `/paper` (`""` or `/`: `paper.html`): one of the files `paper.json` lists, by its bare
+/// name (no directory, nothing hidden), and only where it exists.
+pub fn served_file(dir: &Path, rest: &str) -> Option<PathBuf> {
+    let name = match rest.strip_prefix('/').unwrap_or(rest) {
+        "" => "paper.html",
+        n => n,
+    };
+    if !rest.is_empty() && !rest.starts_with('/')
+        || name.contains(['/', '\\'])
+        || name.starts_with('.')
+    {
+        return None;
+    }
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("paper.json")).ok()?).ok()?;
+    let listed = json["files"]
+        .as_array()?
+        .iter()
+        .any(|f| f.as_str() == Some(name));
+    let file = dir.join(name);
+    (listed && file.is_file()).then_some(file)
+}
+
 /// Options of `ssm paper`.
 #[derive(Args, Debug, Clone)]
 pub struct PaperArgs {
     /// Output directory (`ssm serve` serves the default one at /paper/).
-    #[arg(long, default_value = "paper-out")]
+    #[arg(long, default_value = DEFAULT_OUT)]
     pub out: PathBuf,
     /// Smaller images, fewer frames and settings, no 4M-triangle scenes: a few minutes.
     #[arg(long)]

@@ -1,0 +1,243 @@
+//! `ssm paper --quick`: writes paper.md, a self-contained paper.html and paper.json, with
+//! every section of the TR present in both, each with the paper's figure, ours and a verdict;
+//! the numbers of the Markdown are the JSON's, and every verdict is the stated rule's on them
+//! (re-computed here). Nothing here asserts that the paper's claims hold.
+
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+use ssm::platform::serve;
+
+/// The sections, by anchor: one per figure and table of the TR, EGSR 2006, the closing table.
+const SECTIONS: [&str; 9] = [
+    "fig1", "steps", "fig4", "fig7", "fig9", "table2", "fig10", "sec52", "egsr",
+];
+
+/// Runs `ssm paper ARGS`; `(success, stderr)`.
+fn paper(args: &[&str]) -> (bool, String) {
+    let run = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .arg("paper")
+        .args(args)
+        .output()
+        .expect("run ssm paper");
+    (
+        run.status.success(),
+        String::from_utf8_lossy(&run.stderr).into_owned(),
+    )
+}
+
+/// The verdict of a claim by the rule the report states, written again here.
+fn rule(kind: &str, paper: f64, ours: f64, json: &Value) -> &'static str {
+    let f = |k: &str| json[k].as_f64().expect(k);
+    let (factor, margin, slack) = (f("factor"), f("side_margin"), f("at_most_slack"));
+    assert_eq!(
+        (factor, margin, slack),
+        (2.0, 1.1, 1.25),
+        "the stated constants"
+    );
+    if !ours.is_finite() {
+        return "not";
+    }
+    let (full, part) = match kind {
+        "at_least" => (ours > 1.0 && ours >= paper / factor, ours > 1.0),
+        "at_most" => (ours <= paper * slack, ours <= paper * factor),
+        "side" => (ours >= margin, ours > 1.0),
+        other => panic!("unknown rule {other}"),
+    };
+    if full {
+        "reproduced"
+    } else if part {
+        "partly"
+    } else {
+        "not"
+    }
+}
+
+/// A number written by the report, parsed back, against the JSON's (to the digits written).
+fn same_number(cell: &str, value: f64, what: &str) {
+    let parsed: f64 = cell
+        .trim()
+        .parse()
+        .unwrap_or_else(|_| panic!("{what}: '{cell}'"));
+    let tol = 1e-4_f64.max(value.abs() * 1e-3);
+    assert!(
+        (parsed - value).abs() <= tol,
+        "{what}: md {parsed}, json {value}"
+    );
+}
+
+/// The rows of the Markdown's closing table, as cells.
+fn closing_rows(md: &str) -> Vec<Vec<String>> {
+    let at = md.find("## Verdicts {#verdicts}").expect("closing table");
+    md[at..]
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| section"))
+        .map(|l| {
+            l.trim_matches('|')
+                .split(" | ")
+                .map(|c| c.trim().to_string())
+                .collect()
+        })
+        .collect()
+}
+
+fn check_sections(md: &str, html: &str, json: &Value) {
+    let sections = json["sections"].as_array().expect("sections");
+    let ids: Vec<&str> = sections
+        .iter()
+        .map(|s| s["id"].as_str().expect("id"))
+        .collect();
+    assert_eq!(ids, SECTIONS, "every section, in order");
+    for s in sections {
+        let id = s["id"].as_str().expect("id");
+        assert!(md.contains(&format!("{{#{id}}}")), "{id} in paper.md");
+        assert!(html.contains(&format!("id=\"{id}\"")), "{id} in paper.html");
+        for f in ["paper", "ours", "title"] {
+            assert!(!s[f].as_str().expect(f).is_empty(), "{id}: {f}");
+        }
+        let claims = s["claims"].as_array().expect("claims");
+        assert!(!claims.is_empty(), "{id} has a claim");
+        for c in claims {
+            assert!(
+                c["paper"].is_number() && c["verdict"].is_string(),
+                "{id}: {c}"
+            );
+        }
+        let paper = s["paper"].as_str().expect("paper");
+        assert!(
+            html.contains(&paper.replace('"', "&quot;")),
+            "{id}: the paper's text in html"
+        );
+    }
+    assert!(md.contains("{#verdicts}") && html.contains("id=\"verdicts\""));
+}
+
+fn check_numbers_and_verdicts(md: &str, json: &Value) {
+    let claims = json["claims"].as_array().expect("claims");
+    let rows = closing_rows(md);
+    assert_eq!(rows.len(), claims.len(), "one row per claim");
+    for (row, c) in rows.iter().zip(claims) {
+        let text = c["text"].as_str().expect("text");
+        assert_eq!(row[1], text);
+        let (p, m) = (c["paper"].as_f64().expect("paper"), c["measured"].as_f64());
+        same_number(&row[2], p, text);
+        let m = m.unwrap_or(f64::NAN);
+        if m.is_finite() {
+            same_number(&row[3], m, text);
+            same_number(&row[4], c["ratio"].as_f64().expect("ratio"), text);
+        }
+        let want = rule(c["rule"].as_str().expect("rule"), p, m, json);
+        assert_eq!(row[5], want, "{text}: the closing table's verdict");
+        assert_eq!(
+            c["verdict"].as_str(),
+            Some(want),
+            "{text}: the JSON's verdict"
+        );
+    }
+}
+
+fn check_images(dir: &Path, md: &str, html: &str) {
+    let mut n = 0;
+    for part in md.split("](").skip(1) {
+        let name = part.split(')').next().expect("name");
+        let bytes = std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{name} is a PNG");
+        let img = image::load_from_memory(&bytes).expect("decodes");
+        assert!(img.width() > 0 && img.height() > 0, "{name}");
+        n += 1;
+    }
+    assert!(n >= 7, "{n} images");
+    // Self-contained: every image inline, nothing fetched.
+    assert_eq!(html.matches("src=\"data:image/png;base64,").count(), n);
+    assert_eq!(html.matches("src=").count(), n);
+    for external in ["http://", "https://", "<link", "<script", "url(", "href="] {
+        assert!(
+            !html.contains(external),
+            "paper.html refers outside: {external}"
+        );
+    }
+}
+
+#[test]
+fn quick_paper_writes_the_report_with_computed_verdicts() {
+    let out = std::env::temp_dir().join(format!("ssm-paper-test-{}", std::process::id()));
+    let (ok, stderr) = paper(&["--quick", "--out", out.to_str().expect("utf-8")]);
+    if !ok && stderr.contains("no GPU adapter") {
+        crate::common::skip("quick_paper", &stderr);
+        return;
+    }
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.lines().any(|l| l.starts_with("paper: 0/9 (0%)")),
+        "{stderr}"
+    );
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("paper: 9/9 (100%)") && l.ends_with(": done")),
+        "{stderr}"
+    );
+    let read = |n: &str| std::fs::read_to_string(out.join(n)).expect(n);
+    let (md, html) = (read("paper.md"), read("paper.html"));
+    let json: Value = serde_json::from_str(&read("paper.json")).expect("json");
+    check_sections(&md, &html, &json);
+    check_numbers_and_verdicts(&md, &json);
+    check_images(&out, &md, &html);
+    // The files the server may send: the report's own, each of them there.
+    for f in json["files"].as_array().expect("files") {
+        assert!(out.join(f.as_str().expect("name")).is_file(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn an_output_that_cannot_be_written_is_one_line() {
+    let file = std::env::temp_dir().join(format!("ssm-paper-file-{}", std::process::id()));
+    std::fs::write(&file, "not a directory").expect("file");
+    let (ok, stderr) = paper(&[
+        "--quick",
+        "--out",
+        file.join("sub").to_str().expect("utf-8"),
+    ]);
+    assert!(!ok);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.starts_with("error: cannot create"), "{stderr}");
+    let _ = std::fs::remove_file(&file);
+}
+
+#[test]
+fn serve_sends_the_report_and_only_its_files() {
+    let root = std::env::temp_dir().join(format!("ssm-paper-serve-{}", std::process::id()));
+    let dir = root.join("paper-out");
+    std::fs::create_dir_all(&dir).expect("dirs");
+    std::fs::write(root.join("index.html"), "<html></html>").expect("index");
+    std::fs::write(root.join("secret.txt"), "no").expect("secret");
+    for f in ["paper.html", "fig1.png", "other.png", ".hidden"] {
+        std::fs::write(dir.join(f), f).expect(f);
+    }
+    let json = r#"{"files": ["paper.html", "paper.json", "fig1.png", "missing.png", ".hidden"]}"#;
+    std::fs::write(dir.join("paper.json"), json).expect("json");
+    let at = |url: &str| serve::resolve(&root, url);
+    assert_eq!(at("/paper/"), Some(dir.join("paper.html")));
+    assert_eq!(at("/paper"), Some(dir.join("paper.html")));
+    assert_eq!(at("/paper/fig1.png?x=1"), Some(dir.join("fig1.png")));
+    assert_eq!(at("/paper/paper.json"), Some(dir.join("paper.json")));
+    for refused in [
+        "/paper/other.png",
+        "/paper/missing.png",
+        "/paper/.hidden",
+        "/paper/../secret.txt",
+        "/paper/%2e%2e/secret.txt",
+        "/paper//etc/passwd",
+        "/paper/sub/fig1.png",
+        "/paperfig1.png",
+        "/paper-out/fig1.png",
+    ] {
+        assert_eq!(at(refused), None, "{refused}");
+    }
+    // No report written: nothing at /paper/.
+    std::fs::remove_file(dir.join("paper.json")).expect("rm");
+    assert_eq!(at("/paper/"), None);
+    let _ = std::fs::remove_dir_all(&root);
+}
