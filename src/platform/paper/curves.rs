@@ -276,7 +276,7 @@ pub(super) fn fig9(ctx: &mut Ctx) -> Result<Section, String> {
     super::write::side_by_side(&ctx.out.join("fig9.png"), &images)?;
     let claims = vec![
         Claim::new("fig9", "At alpha = 100 face subdivision lowers max error nearly 5 times (2D setting, k = 1 over k = 3)", Rule::AtLeast, 5.0, wall[0] / wall[1])
-            .why("Face subdivision at k = 3 lowers the max error by about the paper's factor.", "Eq. 7 itself gives about 2 at k = 3 and alpha = 100 (and under 3 at any k): the paper's 5 must come from another k, xi or scene."),
+            .why("Face subdivision at k = 3 lowers the max error to within the rule's factor 2 of the paper's 5 (Eq. 7 alone gives about 2 in z; the x error, larger at k = 1 in our 4:3 image, falls faster).", "Eq. 7 itself gives about 2 at k = 3 and alpha = 100 (and under 3 at any k): the paper's 5 must come from another k, xi or scene."),
         Claim::new("fig9", "On a scene at 90 degrees face subdivision lowers max m (city, k = 1 over k = 3)", Rule::Side, 1.0, city)
             .why("On the city, too, face subdivision lowers the largest texel.", "On the city the largest texel is set where face subdivision does not help."),
     ];

@@ -187,7 +187,7 @@ pub(super) fn steps(ctx: &mut Ctx) -> Result<Section, String> {
         Claim::new("steps", "A frustum in general position needs at most 4 frustum subdivisions (faces)", Rule::AtMost, 4.0, faces as f64)
             .why("Our plan has no more faces than the paper's four.", "Our plan uses more faces than the paper's four."),
         Claim::new("steps", "Texels shared by maximum error (Eq. 6) give every subdivision the same max error (largest over smallest)", Rule::AtMost, 1.0, hi / lo)
-            .why("The packed rectangles give the subdivisions nearly equal predicted maxima.", "The rectangles are whole texels, packed, and turned where that fits better, so the maxima are not all equal."),
+            .why("The packed rectangles give the subdivisions nearly equal predicted maxima.", "The predicted maxima are not equal here; we have not traced which of our departures from Eq. 6 (each split fitted to its receivers, packing at a common error, whole texels, a rectangle's least size) makes the difference."),
     ];
     Ok(Section {
         id: "steps".into(),

@@ -68,11 +68,11 @@ pub(super) fn table2(ctx: &mut Ctx) -> Result<Section, String> {
     }
     let claims = vec![
         Claim::new("table2", "Face subdivision raises the statue's overdraw (SSM* over SSM)", Rule::AtLeast, 1.25 / 1.16, ours[0].1 / ours[0].0)
-            .why("Face subdivision renders a few more of the statue's clusters twice, as in the paper.", "Our statue's clusters are small against the subdivisions, so hardly any is rendered twice."),
+            .why("Face subdivision renders more of the statue's clusters more than once, as in the paper; our statue at detail 0 has only 23 clusters, so its overdraw is far above St. Matthew's (at 1M triangles, in the table, it is below).", "Our statue's clusters are small against the subdivisions, so hardly any is rendered twice."),
         Claim::new("table2", "Face subdivision raises the plant's overdraw (SSM* over SSM)", Rule::AtLeast, 2.48 / 1.67, ours[1].1 / ours[1].0)
             .why("The plant's large objects span more of the subdivisions, as the power plant's did.", "Our plant's objects are fewer and more regular than the power plant's 1200."),
         Claim::new("table2", "The plant's overdraw is above the statue's (SSM*, plant over statue)", Rule::AtLeast, 2.48 / 1.25, ours[1].1 / ours[0].1)
-            .why("Irregular, large objects overdraw more, as the paper explains.", "Our plant is a procedural stand-in, not the 12M-triangle power plant."),
+            .why("Irregular, large objects overdraw more, as the paper explains.", "Our statue at detail 0 has 23 large clusters against the plant's 331 objects, so it overdraws more; the 1M-triangle rows of the table compare them at a finer clustering."),
     ];
     Ok(Section {
         id: "table2".into(),
