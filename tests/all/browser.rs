@@ -547,7 +547,7 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
 
 /// The compare view (state `compare`: SSM of the base beside TSM at 4K, the subdivisions
 /// view): the page says both methods; found by its split line, its left half is SSM's picture
-/// (state `subdivisions`) and its right half TSM's drawn alone (state `compare_tsm_alone`),
+/// (state `compare_ssm_alone`) and its right half TSM's drawn alone (`compare_tsm_alone`),
 /// below the labels, and each half's top corner carries a label neither picture has.
 fn compare_view(
     mode: &str,
@@ -561,7 +561,7 @@ fn compare_view(
     assert_eq!(status("subdivisions")["compare"], "none", "{mode}");
     let (pic, ssm, tsm) = (
         file("compare"),
-        file("subdivisions"),
+        file("compare_ssm_alone"),
         file("compare_tsm_alone"),
     );
     let (w, h) = pic.dimensions();
