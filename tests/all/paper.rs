@@ -30,17 +30,22 @@ fn paper(args: &[&str]) -> (bool, String) {
 /// The verdict of a claim by the rule the report states, written again here.
 fn rule(kind: &str, paper: f64, ours: f64, json: &Value) -> &'static str {
     let f = |k: &str| json[k].as_f64().expect(k);
-    let (factor, margin, slack) = (f("factor"), f("side_margin"), f("at_most_slack"));
+    let (factor, margin, slack, share) = (
+        f("factor"),
+        f("side_margin"),
+        f("at_most_slack"),
+        f("at_least_share"),
+    );
     assert_eq!(
-        (factor, margin, slack),
-        (2.0, 1.1, 1.25),
+        (factor, margin, slack, share),
+        (2.0, 1.1, 1.25, 0.8),
         "the stated constants"
     );
     if !ours.is_finite() {
         return "not";
     }
     let (full, part) = match kind {
-        "at_least" => (ours > 1.0 && ours >= paper / factor, ours > 1.0),
+        "at_least" => (ours > 1.0 && ours >= paper * share, ours > 1.0),
         "at_most" => (ours <= paper * slack, ours <= paper * factor),
         "side" => (ours >= margin, ours > 1.0),
         other => panic!("unknown rule {other}"),

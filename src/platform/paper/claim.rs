@@ -3,9 +3,11 @@
 
 use serde::Serialize;
 
-/// How far short of a claimed factor a measurement may fall and still reproduce it
-/// ([`Rule::AtLeast`]), and how far above a claimed cost is still "partly" ([`Rule::AtMost`]).
+/// How far above a claimed cost is still "partly" ([`Rule::AtMost`]).
 pub const FACTOR: f64 = 2.0;
+/// The share of a claimed factor a measurement must reach to reproduce it ([`Rule::AtLeast`]:
+/// "nearly 5 times" is reproduced from 4, not by 3).
+pub const AT_LEAST_SHARE: f64 = 0.8;
 /// The least measured ratio that reproduces a claim of a side only ([`Rule::Side`]).
 pub const SIDE_MARGIN: f64 = 1.1;
 /// How far above a claimed cost reproduces it ([`Rule::AtMost`]).
@@ -16,7 +18,8 @@ pub const AT_MOST_SLACK: f64 = 1.25;
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
     /// An improvement of `paper` times: the ratio (old over new) is above 1 on the claimed
-    /// side; reproduced if it is also at least `paper / FACTOR`, partly if it is short by more.
+    /// side; reproduced if it is also at least `paper x AT_LEAST_SHARE`, partly if it is short
+    /// by more.
     AtLeast,
     /// A cost of about `paper` at most: reproduced up to `paper x AT_MOST_SLACK`, partly up to
     /// `paper x FACTOR`.
@@ -30,7 +33,7 @@ impl Rule {
     pub fn text(self) -> String {
         match self {
             Rule::AtLeast => format!(
-                "at least: reproduced if ours > 1 and ours >= paper / {FACTOR}; partly if ours > 1; else not"
+                "at least: reproduced if ours > 1 and ours >= paper x {AT_LEAST_SHARE}; partly if ours > 1; else not"
             ),
             Rule::AtMost => format!(
                 "at most: reproduced if ours <= paper x {AT_MOST_SLACK}; partly if ours <= paper x {FACTOR}; else not"
@@ -72,7 +75,10 @@ pub fn verdict(rule: Rule, paper: f64, measured: f64) -> Verdict {
         return Verdict::Not;
     }
     let (full, part) = match rule {
-        Rule::AtLeast => (measured > 1.0 && measured >= paper / FACTOR, measured > 1.0),
+        Rule::AtLeast => (
+            measured > 1.0 && measured >= paper * AT_LEAST_SHARE,
+            measured > 1.0,
+        ),
         Rule::AtMost => (
             measured <= paper * AT_MOST_SLACK,
             measured <= paper * FACTOR,
@@ -140,8 +146,8 @@ mod tests {
 
     #[test]
     fn the_rule_at_its_edges() {
-        assert_eq!(verdict(Rule::AtLeast, 5.0, 2.5), Verdict::Reproduced);
-        assert_eq!(verdict(Rule::AtLeast, 5.0, 2.4), Verdict::Partly);
+        assert_eq!(verdict(Rule::AtLeast, 5.0, 4.0), Verdict::Reproduced);
+        assert_eq!(verdict(Rule::AtLeast, 5.0, 3.9), Verdict::Partly);
         assert_eq!(verdict(Rule::AtLeast, 1.5, 0.9), Verdict::Not);
         assert_eq!(verdict(Rule::AtMost, 2.0, 2.5), Verdict::Reproduced);
         assert_eq!(verdict(Rule::AtMost, 2.0, 3.9), Verdict::Partly);

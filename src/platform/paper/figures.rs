@@ -54,6 +54,8 @@ pub(super) fn fig1(ctx: &mut Ctx) -> Result<Section, String> {
     }
     let images: Vec<_> = shots.iter().map(|(l, m)| (l.clone(), &m.image)).collect();
     super::write::side_by_side(&ctx.out.join("fig1.png"), &images)?;
+    let mut files = vec!["fig1.png".to_string()];
+    files.extend(fig1_compare(ctx)?);
     let (tsm4, ssm) = (&shots[1].1.record, &shots[2].1.record);
     let claims = vec![
         Claim::new("fig1", "SSM at 1K has a lower max m than TSM at 4K (TSM 4K over SSM 1K)", Rule::Side, 1.0, tsm4.max_m / ssm.max_m)
@@ -65,15 +67,38 @@ pub(super) fn fig1(ctx: &mut Ctx) -> Result<Section, String> {
         id: "fig1".into(),
         title: "Fig. 1: TSM 1K, TSM 4K and SSM 1K at a small angle".into(),
         paper: "At a small angle between the light and the view, a 4K x 4K trapezoidal shadow map (TSM) does not match the quality of a 1K x 1K subdivided shadow map (no figure is given, only the images).".into(),
-        ours: format!("The city scene (a long street, our large far/near case) at {FIG1_ANGLE} degrees between the light and the view, TSM (focus 0.7) at 1K and 4K, SSM with k = 3 face subdivisions at 1K, each exactly as asked (no fallback); max m and p99 m by the texel's largest extent, the paper's per-axis max m beside it, and the pixels whose shadow differs from exact ray casting."),
+        ours: format!("The city scene (a long street, our large far/near case) at {FIG1_ANGLE} degrees between the light and the view, TSM (focus 0.7) at 1K and 4K, SSM with k = 3 face subdivisions at 1K, each exactly as asked (no fallback); max m and p99 m by the texel's largest extent, the paper's per-axis max m beside it, and the pixels whose shadow differs from exact ray casting. Below the three, the compare view (`ssm render --compare tsm --atlas-b 4096`) of the same camera: SSM 1K on the left half, TSM 4K at its defaults on the right, each labelled with its measured max m, in the final and the error view."),
         table,
-        images: vec!["fig1.png".into()],
+        images: files,
         claims,
     })
 }
 
 /// The teaching page `view` of the city at 45 degrees with SSM k 3, rendered by `ssm render`.
 fn page(ctx: &Ctx, view: &str, file: &str) -> Result<(), String> {
+    crate::platform::render_cmd::run(&render_args(ctx, view, file, 45.0)?).map(|_| ())
+}
+
+/// Fig. 1 in the compare view (`ssm render --compare tsm --atlas-b 4096`): SSM 1K exact on
+/// the left half, TSM 4K at its defaults on the right, in the final and the error view.
+fn fig1_compare(ctx: &Ctx) -> Result<Vec<String>, String> {
+    let mut files = Vec::new();
+    for (view, file) in [
+        ("final", "fig1_compare.png"),
+        ("error", "fig1_compare_error.png"),
+    ] {
+        let mut args = render_args(ctx, view, file, FIG1_ANGLE)?;
+        args.compare = Some(Method::Tsm);
+        args.atlas_b = Some(4096);
+        crate::platform::render_cmd::run(&args)?;
+        files.push(file.to_string());
+    }
+    Ok(files)
+}
+
+/// `ssm render`'s arguments for `view` of the city at `angle` degrees with SSM k 3 exact at
+/// 1K, fitted to the samples, into `file`.
+fn render_args(ctx: &Ctx, view: &str, file: &str, angle: f64) -> Result<RenderArgs, String> {
     let method = MethodArgs {
         method: Method::Ssm,
         xi: 0.0,
@@ -88,7 +113,7 @@ fn page(ctx: &Ctx, view: &str, file: &str) -> Result<(), String> {
         stable: false,
     };
     let rs = RenderSettings::default();
-    let args = RenderArgs {
+    Ok(RenderArgs {
         method,
         scene: SceneKind::City,
         gltf: None,
@@ -97,7 +122,7 @@ fn page(ctx: &Ctx, view: &str, file: &str) -> Result<(), String> {
         subdivision: None,
         width: ctx.size.0,
         height: ctx.size.1,
-        light_view_angle_deg: Some(45.0),
+        light_view_angle_deg: Some(angle),
         light_azimuth_deg: None,
         path_t: None,
         pcf: rs.pcf,
@@ -107,12 +132,14 @@ fn page(ctx: &Ctx, view: &str, file: &str) -> Result<(), String> {
         out: ctx.out.join(file),
         json: false,
         fit: crate::math::Fit::Samples,
-    };
-    crate::platform::render_cmd::run(&args).map(|_| ())
+        compare: None,
+        atlas_b: None,
+    })
 }
 
-/// The faces of the city's SSM plan at 45 degrees and its subdivisions' predicted max m.
-fn city_plan(ctx: &Ctx, settings: &MethodSettings) -> Result<(usize, Vec<f64>), String> {
+/// The faces of the city's SSM plan at 45 degrees and its subdivisions' predicted max m, by
+/// the paper's per-axis measure and by the texel's largest extent.
+fn city_plan(ctx: &Ctx, settings: &MethodSettings) -> Result<(usize, Vec<(f64, f64)>), String> {
     let scene = Scene::build(SceneKind::City, 0);
     let (w, h) = ctx.size;
     let cam = scene
@@ -136,7 +163,7 @@ fn city_plan(ctx: &Ctx, settings: &MethodSettings) -> Result<(usize, Vec<f64>), 
     let m = plan
         .subdivisions
         .iter()
-        .map(|s| s.predicted.m_max)
+        .map(|s| (s.predicted.m_max_paper, s.predicted.m_max))
         .collect();
     Ok((faces.len(), m))
 }
@@ -171,23 +198,32 @@ pub(super) fn steps(ctx: &mut Ctx) -> Result<Section, String> {
         table.row(vec![what.to_string(), file.to_string()]);
     }
     let (faces, m) = city_plan(ctx, &exact(Method::Ssm, 3, 1024))?;
-    let (lo, hi) = m
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let spread = |f: &dyn Fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = m
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+        hi / lo
+    };
+    let (paper, extent) = (spread(&|x| x.0), spread(&|x| x.1));
     table.row(vec![
         "faces the light sees (frustum subdivisions)".into(),
         faces.to_string(),
     ]);
     table.row(vec!["subdivisions".into(), m.len().to_string()]);
     table.row(vec![
-        "largest over smallest predicted max m".into(),
-        num(hi / lo),
+        "largest over smallest predicted max m, paper's per-axis measure".into(),
+        num(paper),
+    ]);
+    table.row(vec![
+        "the same by the texel's largest extent (ours)".into(),
+        num(extent),
     ]);
     let claims = vec![
         Claim::new("steps", "A frustum in general position needs at most 4 frustum subdivisions (faces)", Rule::AtMost, 4.0, faces as f64)
             .why("Our plan has no more faces than the paper's four.", "Our plan uses more faces than the paper's four."),
-        Claim::new("steps", "Texels shared by maximum error (Eq. 6) give every subdivision the same max error (largest over smallest)", Rule::AtMost, 1.0, hi / lo)
-            .why("The packed rectangles give the subdivisions nearly equal predicted maxima.", "The predicted maxima are not equal here; we have not traced which of our departures from Eq. 6 (each split fitted to its receivers, packing at a common error, whole texels, a rectangle's least size) makes the difference."),
+        Claim::new("steps", "Texels shared by maximum error (Eq. 6) give every subdivision the same max error (largest over smallest, the paper's per-axis measure)", Rule::AtMost, 1.0, paper)
+            .why("The packed rectangles give the subdivisions equal predicted maxima in the paper's measure, which sizes them. By the texel's largest extent they are not equal (the second row): a face nearly along the light (here the bottom) has sheared texels, whose longest step the per-axis measure does not see; our adaptive default unwarps or leaves out such a face, this exact plan keeps it.", "The predicted maxima are not equal in the paper's measure either; a rectangle's least size or whole texels make the difference."),
     ];
     Ok(Section {
         id: "steps".into(),

@@ -10,7 +10,7 @@ use image::RgbaImage;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::claim::{AT_MOST_SLACK, Claim, FACTOR, Rule, SIDE_MARGIN};
+use super::claim::{AT_LEAST_SHARE, AT_MOST_SLACK, Claim, FACTOR, Rule, SIDE_MARGIN};
 use super::section::{Section, Table, num};
 
 /// What the report says of its own run.
@@ -34,6 +34,7 @@ struct Json<'a> {
     factor: f64,
     side_margin: f64,
     at_most_slack: f64,
+    at_least_share: f64,
     sections: &'a [Section],
     claims: &'a [Claim],
     files: Vec<String>,
@@ -116,6 +117,7 @@ pub fn all(dir: &Path, sections: &[Section], meta: &Meta) -> Result<Vec<Claim>, 
         factor: FACTOR,
         side_margin: SIDE_MARGIN,
         at_most_slack: AT_MOST_SLACK,
+        at_least_share: AT_LEAST_SHARE,
         sections,
         claims: &claims,
         files,
