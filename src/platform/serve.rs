@@ -10,8 +10,9 @@
 //!
 //! The server binds 127.0.0.1 by default and serves only `index.html`, files under `web/`
 //! (not `web/node_modules`), the bundle, and at `/paper/` the report of `ssm paper` where it
-//! has been written to `paper-out/` (`paper.html` and the files its `paper.json` lists). The bundle's module and script are also written
-//! gzipped (level 9) when it is built, and a browser that accepts gzip gets that copy
+//! has been written to `paper-out/` (`paper.html` and the files its `paper.json` lists). The
+//! bundle's module and script are also written gzipped (level 9) when it is built, and a
+//! browser that accepts gzip gets that copy
 //! (`Content-Encoding: gzip`): 2.3 MB on the wire for the 7.8 MB module.
 
 use std::net::SocketAddr;

@@ -49,12 +49,18 @@ pub(super) fn table2(ctx: &mut Ctx) -> Result<Section, String> {
     } else {
         &[1_000_000, 4_000_000]
     };
+    // SSM*'s overdraw of the statue and of the plant at the largest size.
+    let mut largest = (f64::NAN, f64::NAN);
     for &size in sizes {
         for (kind, _, _) in paper {
             let detail = Scene::detail_for(kind, size).ok_or("no scale table")?;
             let s = Scene::build(kind, detail);
             let a = ctx.overdraw(&s, &exact(Method::Ssm, 1, 1024))?;
             let b = ctx.overdraw(&s, &exact(Method::Ssm, 3, 1024))?;
+            match kind {
+                SceneKind::Statue => largest.0 = b,
+                _ => largest.1 = b,
+            }
             table.row(vec![
                 format!("{} (detail {detail})", kind.name()),
                 s.triangle_count().to_string(),
@@ -73,6 +79,8 @@ pub(super) fn table2(ctx: &mut Ctx) -> Result<Section, String> {
             .why("The plant's large objects span more of the subdivisions, as the power plant's did.", "Our plant's objects are fewer and more regular than the power plant's 1200."),
         Claim::new("table2", "The plant's overdraw is above the statue's (SSM*, plant over statue)", Rule::AtLeast, 2.48 / 1.25, ours[1].1 / ours[0].1)
             .why("Irregular, large objects overdraw more, as the paper explains.", "Our statue at detail 0 has 23 large clusters against the plant's 331 objects, so it overdraws more; the 1M-triangle rows of the table compare them at a finer clustering."),
+        Claim::new("table2", &format!("The same at about {}M triangles, nearer the paper's models (SSM*, plant over statue)", sizes[sizes.len() - 1] / 1_000_000), Rule::AtLeast, 2.48 / 1.25, largest.1 / largest.0)
+            .why("Finely clustered, the statue overdraws less than the plant by the paper's factor.", "Finely clustered, the statue overdraws less than the plant, as in the paper, but by less than its factor: our plant's objects are fewer and more regular than the power plant's 1200, so few span several subdivisions."),
     ];
     Ok(Section {
         id: "table2".into(),
