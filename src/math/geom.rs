@@ -10,10 +10,16 @@ pub fn cross2(a: DVec2, b: DVec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
-/// Convex hull, counter-clockwise, without collinear points (Andrew's monotone chain).
+/// Convex hull, counter-clockwise, without collinear points (Andrew's monotone chain). Many
+/// points (the pixel pieces a region holds) are first thinned by Akl and Toussaint's
+/// heuristic: a point strictly inside the quadrilateral of the leftmost, lowest, rightmost and
+/// highest points is no hull vertex (kept where it is within rounding of an edge).
 pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
     let mut pts: Vec<DVec2> = points.iter().copied().filter(|p| p.is_finite()).collect();
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    if pts.len() > 16 {
+        thin_interior(&mut pts);
+    }
+    pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     pts.dedup();
     if pts.len() < 3 {
         return pts;
@@ -41,6 +47,31 @@ pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
         hull.pop();
     }
     hull
+}
+
+/// Drops the points strictly inside the quadrilateral of the extreme points along x and y
+/// (counter-clockwise: leftmost, lowest, rightmost, highest), by a margin of rounding.
+fn thin_interior(pts: &mut Vec<DVec2>) {
+    let pick = |better: fn(DVec2, DVec2) -> bool| {
+        pts.iter()
+            .copied()
+            .reduce(|a, b| if better(b, a) { b } else { a })
+            .unwrap_or(DVec2::ZERO)
+    };
+    let quad = [
+        pick(|b, a| b.x < a.x),
+        pick(|b, a| b.y < a.y),
+        pick(|b, a| b.x > a.x),
+        pick(|b, a| b.y > a.y),
+    ];
+    let scale = (quad[2].x - quad[0].x).max(quad[3].y - quad[1].y);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return;
+    }
+    let margin = 1e-9 * scale * scale;
+    let inside =
+        |p: DVec2| (0..4).all(|i| cross2(quad[(i + 1) % 4] - quad[i], p - quad[i]) > margin);
+    pts.retain(|&p| !inside(p));
 }
 
 /// Signed area of a polygon (positive when counter-clockwise).
@@ -253,6 +284,59 @@ pub fn receiver_points(camera: &Camera, near: f64, far: f64, bounds: Option<&Aab
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn thinned_hull_holds_every_point() {
+        // Random clouds, and points on a turned square's edges (collinear runs): the hull with
+        // the interior thinned holds every point, its vertices are points given, and the
+        // thinning keeps every hull vertex.
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let mut removed = (0, 0);
+        for case in 0..200 {
+            let pts: Vec<DVec2> = (0..17 + case % 60)
+                .map(|_| {
+                    if case % 3 == 0 {
+                        let (t, f) = (rnd() * 4.0, rnd());
+                        let q = match t as u32 {
+                            0 => DVec2::new(f, 0.0),
+                            1 => DVec2::new(1.0, f),
+                            2 => DVec2::new(1.0 - f, 1.0),
+                            _ => DVec2::new(0.0, 1.0 - f),
+                        };
+                        DVec2::new(q.x * c - q.y * s, q.x * s + q.y * c)
+                    } else {
+                        DVec2::new(rnd() * 100.0 - 50.0, rnd() * 3.0)
+                    }
+                })
+                .collect();
+            let hull = convex_hull(&pts);
+            assert!(hull.len() >= 3, "case {case}");
+            for p in &pts {
+                for i in 0..hull.len() {
+                    let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+                    assert!(cross2(b - a, *p - a) >= -1e-12, "case {case}: {p} outside");
+                }
+            }
+            let mut thinned = pts.clone();
+            thin_interior(&mut thinned);
+            for v in &hull {
+                assert!(pts.contains(v) && thinned.contains(v), "case {case}: {v}");
+            }
+            if case % 3 != 0 {
+                removed.0 += pts.len() - thinned.len();
+                removed.1 += pts.len();
+            }
+        }
+        // The heuristic pays: a good share of the random clouds is thinned away.
+        assert!(removed.0 * 5 > removed.1, "{removed:?}");
+    }
 
     #[test]
     fn hull_of_square_with_inner_points() {
