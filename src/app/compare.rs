@@ -107,14 +107,8 @@ impl App {
             side.forget();
             side.method = method.method;
         }
-        let max_atlas = side.renderer.max_atlas();
-        if method.atlas_size > max_atlas {
-            self.frame_messages.push(format!(
-                "compare atlas {} is larger than this device allows; using {max_atlas}",
-                method.atlas_size
-            ));
-            method.atlas_size = max_atlas;
-        }
+        let clamped = super::clamp_atlas(&mut method, side.renderer.max_atlas(), "compare atlas");
+        self.frame_messages.extend(clamped);
         let light = self.settings.light(&camera);
         let render = self.frame_render_settings();
         let t0 = now_ms();

@@ -302,14 +302,8 @@ impl App {
             self.stabilizer.reset();
             self.was_stable = method.stable;
         }
-        let max_atlas = self.renderer.max_atlas();
-        if method.atlas_size > max_atlas {
-            self.frame_messages.push(format!(
-                "atlas {} is larger than this device allows; using {max_atlas}",
-                method.atlas_size
-            ));
-            method.atlas_size = max_atlas;
-        }
+        let clamped = clamp_atlas(&mut method, self.renderer.max_atlas(), "atlas");
+        self.frame_messages.extend(clamped);
         let (camera, view_camera, visible) = self.cameras(size);
         self.last_cameras = Some((camera, view_camera));
         let light = self.settings.light(&camera);
@@ -525,6 +519,16 @@ fn fit_to_samples(
         Ok(p) if !samples::drawable(&p, moved) => None,
         p => Some(p),
     }
+}
+
+/// Lowers `method`'s atlas to `max` (the device's largest) where it is larger, and says so
+/// (`what`: whose atlas).
+fn clamp_atlas(method: &mut crate::math::MethodSettings, max: u32, what: &str) -> Option<String> {
+    let asked = method.atlas_size;
+    (asked > max).then(|| {
+        method.atlas_size = max;
+        format!("{what} {asked} is larger than this device allows; using {max}")
+    })
 }
 
 /// The panel's line of what a frame left out ([`crate::render::LeftOut`]).

@@ -29,6 +29,7 @@ pub mod rng;
 mod statue;
 
 mod types;
+pub mod wall;
 
 pub use material::{Material, Materials, Surface};
 pub use mesh::{Caps, MeshBuilder};

@@ -6,12 +6,12 @@
 
 use crate::common::gpu_or_skip;
 use glam::DVec3;
-use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan};
+use ssm::math::{Camera, Light, Method, MethodSettings, build_plan};
 use ssm::platform::bench::misclassified;
 use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame};
 use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
-use ssm::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
+use ssm::scene::{Scene, SceneKind};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -30,50 +30,7 @@ fn renderer_target_camera(gpu: &Gpu, scene: &Scene) -> (Renderer, Target, Camera
     (renderer, target, cam)
 }
 
-/// A square wall in the plane z = -depth, large enough to fill the view.
-fn wall(depth: f64) -> Scene {
-    let half = depth * 2.0;
-    let corners = [
-        DVec3::new(-half, -half, -depth),
-        DVec3::new(half, -half, -depth),
-        DVec3::new(half, half, -depth),
-        DVec3::new(-half, half, -depth),
-    ];
-    let vertices: Vec<Vertex> = corners
-        .iter()
-        .map(|p| Vertex {
-            position: p.as_vec3().to_array(),
-            normal: [0.0, 0.0, 1.0],
-            color: [0.8, 0.8, 0.8],
-        })
-        .collect();
-    let pose = CameraPose {
-        position: DVec3::ZERO,
-        target: DVec3::NEG_Z,
-        fov_y_deg: 60.0,
-        near: 1.0,
-        far: 100.0,
-    };
-    Scene {
-        kind: SceneKind::Boxes,
-        vertices,
-        indices: vec![0, 1, 2, 0, 2, 3],
-        objects: vec![Object {
-            first_index: 0,
-            index_count: 6,
-            bounds: Aabb::new(corners[0], corners[2]),
-            masked: false,
-        }],
-        bounds: Aabb::new(corners[0], corners[2]),
-        camera: pose,
-        path: CameraPath { keys: vec![pose] },
-        light_view_angle_deg: 90.0,
-        light_azimuth_deg: 0.0,
-        surfaces: Vec::new(),
-        materials: None,
-        notes: Vec::new(),
-    }
-}
+use ssm::scene::wall::wall;
 
 fn camera() -> Camera {
     let mut c = Camera::look_at(DVec3::ZERO, DVec3::NEG_Z, DVec3::Y);

@@ -10,14 +10,14 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use image::RgbaImage;
 
-use crate::math::{Aabb, Camera, Fit, Light, Method, MethodSettings, build_plan};
+use crate::math::{Camera, Fit, Light, Method, MethodSettings, build_plan};
 use crate::platform::bench::{Record, Sweep, measure_one, require_measurement};
 use crate::platform::headless::{COLOR_FORMAT, Gpu, Target, render_frame};
 use crate::platform::progress::{Progress, Style};
 use crate::render::error::ErrorStats;
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
-use crate::scene::{CameraPath, CameraPose, Object, Scene, SceneKind, Vertex};
+use crate::scene::{Scene, SceneKind};
 
 /// A scene on the GPU with its ray caster, camera and visible depth range.
 struct Loaded {
@@ -219,7 +219,11 @@ impl Ctx {
             ..*settings
         };
         let plan = build_plan(&cam, &light, None, &settings).map_err(|e| e.to_string())?;
-        let gs = GpuScene::new(&self.gpu.device, &self.gpu.queue, &wall_scene(depth))?;
+        let gs = GpuScene::new(
+            &self.gpu.device,
+            &self.gpu.queue,
+            &crate::scene::wall::wall(depth),
+        )?;
         let rs = RenderSettings {
             measure: true,
             ..Default::default()
@@ -269,51 +273,5 @@ impl Ctx {
             &rs,
         )?;
         Ok(f.stats.overdraw)
-    }
-}
-
-/// A square wall in the plane z = -depth, large enough to fill the view.
-fn wall_scene(depth: f64) -> Scene {
-    let half = depth * 2.0;
-    let corners = [
-        DVec3::new(-half, -half, -depth),
-        DVec3::new(half, -half, -depth),
-        DVec3::new(half, half, -depth),
-        DVec3::new(-half, half, -depth),
-    ];
-    let vertices = corners
-        .iter()
-        .map(|p| Vertex {
-            position: p.as_vec3().to_array(),
-            normal: [0.0, 0.0, 1.0],
-            color: [0.8, 0.8, 0.8],
-        })
-        .collect();
-    let pose = CameraPose {
-        position: DVec3::ZERO,
-        target: DVec3::NEG_Z,
-        fov_y_deg: 60.0,
-        near: 1.0,
-        far: 100.0,
-    };
-    let bounds = Aabb::new(corners[0], corners[2]);
-    Scene {
-        kind: SceneKind::Boxes,
-        vertices,
-        indices: vec![0, 1, 2, 0, 2, 3],
-        objects: vec![Object {
-            first_index: 0,
-            index_count: 6,
-            bounds,
-            masked: false,
-        }],
-        bounds,
-        camera: pose,
-        path: CameraPath { keys: vec![pose] },
-        light_view_angle_deg: 90.0,
-        light_azimuth_deg: 0.0,
-        surfaces: Vec::new(),
-        materials: None,
-        notes: Vec::new(),
     }
 }
