@@ -80,7 +80,8 @@ fn page(ctx: &Ctx, view: &str, file: &str) -> Result<(), String> {
 }
 
 /// Fig. 1 in the compare view (`ssm render --compare tsm --atlas-b 4096`): SSM 1K exact on
-/// the left half, TSM 4K at its defaults on the right, in the final and the error view.
+/// the left half, TSM 4K at its defaults on the right, in the final and the error view, fitted
+/// to the visible depth as the table's frames are.
 fn fig1_compare(ctx: &Ctx) -> Result<Vec<String>, String> {
     let mut files = Vec::new();
     for (view, file) in [
@@ -88,6 +89,8 @@ fn fig1_compare(ctx: &Ctx) -> Result<Vec<String>, String> {
         ("error", "fig1_compare_error.png"),
     ] {
         let mut args = render_args(ctx, view, file, FIG1_ANGLE)?;
+        // Fitted as the table's frames are (to the visible depth).
+        args.fit = crate::math::Fit::Visible;
         args.compare = Some(Method::Tsm);
         args.atlas_b = Some(4096);
         crate::platform::render_cmd::run(&args)?;
