@@ -398,7 +398,14 @@ impl FaceWedge {
             (k_a * zeta_lo).min(k_a * t_max),
             (k_b * zeta_lo).max(k_b * t_max),
         );
-        let (t_lo, t_hi) = ((t_lo - pad).max(frustum_lo), (t_hi + pad).min(frustum_hi));
+        let (t_lo, t_hi) = match ((t_lo - pad).max(frustum_lo), (t_hi + pad).min(frustum_hi)) {
+            // The region's range within the frustum's; where the region lies wholly beside it
+            // (a random frame of the coverage test: atlas 64, the samples' region far beside
+            // a face's wedge), the region's own: the samples must be covered, and an empty
+            // range would make the lateral fit divide by zero.
+            (lo, hi) if hi - lo > 1e-9 * t_max => (lo, hi),
+            _ => (t_lo - pad, t_hi + pad),
+        };
         let t_fit = ((t_hi - t_lo) / (2.0 * t_max)).max(1e-9);
         let h = warp::perspective_warp(frame, bw, t_lo, t_hi);
 
