@@ -181,7 +181,6 @@ struct FaceWedge {
     wedge: Vec<DVec2>,
     /// What the wedge holds of the sample pieces it meets, canonical (none without samples).
     pieces: Vec<Vec<DVec2>>,
-    min_area: f64,
     /// The tip's near end (below 1 where receivers lie nearer than the near plane's depth).
     z_lo: f64,
     splits: Vec<f64>,
@@ -246,7 +245,6 @@ impl FaceWedge {
             lin,
             k_a,
             k_b,
-            min_area: 1e-12 * wedge_area,
             wedge,
             pieces,
             z_lo,
@@ -293,7 +291,11 @@ impl FaceWedge {
         } else {
             band(self.wedge.clone())
         };
-        if region.len() < 3 || geom::polygon_area(&region).abs() <= self.min_area {
+        // A sliver that is none up to rounding, relative to the split's own depth (as the
+        // wedge's is to its own): relative to the whole wedge, a split near the eye of a
+        // frustum of far/near 1e5 could hold pixels and still count as none (a random frame
+        // of the coverage test lost a pixel on the frustum's edge so).
+        if region.len() < 3 || geom::polygon_area(&region).abs() <= 1e-12 * z1 * z1 {
             return None;
         }
         let (zeta_lo, z0w, z1w) = self.band(ctx, &region, i, z0, z1);

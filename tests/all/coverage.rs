@@ -198,14 +198,13 @@ fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
     Ok(())
 }
 
-/// A known bug, found by a random seed of the property test below (session 10) and not fixed
-/// yet: a sample pixel beside the eye (at the near plane, 0.13 from it in the light plane)
-/// lies outside every lit face's wedge (the near plane's part of the frustum's silhouette),
-/// selects the nearest subdivision (`left.0`), and lies 0.057 outside that subdivision's caster
-/// region, so casters that shadow it may be culled. Run it with `--ignored`.
+/// A random seed of the property test below (session 10): a sample pixel beside the eye lies
+/// on the frustum's edge between the top and left faces, at the near plane's canonical depth,
+/// in a sliver of the top face's first split. That split was dropped as empty (its area
+/// measured against the whole wedge, which reaches 7e5 times the near distance), so the pixel
+/// selected the nearest subdivision (`left.0`) and lay 0.057 outside its caster region.
 #[test]
-#[ignore = "known bug: a pixel outside every face's wedge lies outside its subdivision's caster region"]
-fn a_pixel_beside_the_eye_outside_every_wedge() {
+fn a_pixel_on_the_frustum_edge_beside_the_eye_keeps_its_subdivision() {
     let seed = 12385129064382502149;
     if let Err(e) = run_samples_case(&case_from_seed(seed), seed) {
         panic!("{e}");
