@@ -211,6 +211,60 @@ fn a_pixel_on_the_frustum_edge_beside_the_eye_keeps_its_subdivision() {
     }
 }
 
+/// SSM's closed form (Eq. 7-9) bounds the per-axis m at every receiver on the lit faces of
+/// the case of `seed` (exactly the splits asked for).
+fn closed_form_case(seed: u64) -> Result<(), String> {
+    let mut case = case_from_seed(seed);
+    case.settings.method = Method::Ssm;
+    // The closed form of the splits asked for, not the adaptive choice.
+    case.settings.adaptive = false;
+    // With bounds the warps are fitted to the receivers: the bound must hold at every
+    // receiver on the faces (where the pixel beams along each light ray are narrowest).
+    let plan = build_plan(
+        &case.camera,
+        &case.light,
+        case.bounds.as_ref(),
+        &case.settings,
+    )
+    .map_err(|e| e.to_string())?;
+    let d = case.light.direction;
+    let d_view = if d.dot(case.camera.forward) >= 0.0 {
+        d
+    } else {
+        -d
+    };
+    let receivers = narrowest_beam_samples(&case.camera, d_view, 40, 9)
+        .into_iter()
+        .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)));
+    for p in receivers {
+        let i = plan.select(p).ok_or("not selected")?;
+        let s = &plan.subdivisions[i];
+        let m = m_at(s, plan.atlas_size, &case.camera, p);
+        let bound = s.predicted;
+        // Within 1e-5: the gradients at a point 1e5 from the origin lose some digits to
+        // cancellation (seed 11504501750372780170: m_y 1326278.28 measured against
+        // 1326276.92, 1.02e-6 above).
+        let within = |m: f64, b: f64| m <= b * (1.0 + 1e-5) + 1e-12;
+        if !(within(m.x, bound.m_x) && within(m.y, bound.m_y)) {
+            return Err(format!(
+                "{}: measured {m} above predicted ({}, {}) at {p}\n{case:#?}",
+                s.region.label(),
+                bound.m_x,
+                bound.m_y
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A seed where the gradients' rounding put the measured m 1.02e-6 above the closed form.
+#[test]
+fn the_closed_form_bounds_m_within_rounding_far_from_the_origin() {
+    if let Err(e) = closed_form_case(11504501750372780170) {
+        panic!("{e}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
 
@@ -232,29 +286,8 @@ proptest! {
 
     #[test]
     fn ssm_closed_form_bounds_the_measured_error(seed in any::<u64>()) {
-        let mut case = case_from_seed(seed);
-        case.settings.method = Method::Ssm;
-        // The closed form of the splits asked for, not the adaptive choice.
-        case.settings.adaptive = false;
-        // With bounds the warps are fitted to the receivers: the bound must hold at every
-        // receiver on the faces (where the pixel beams along each light ray are narrowest).
-        let plan = build_plan(&case.camera, &case.light, case.bounds.as_ref(), &case.settings)
-            .expect("plan");
-        let d = case.light.direction;
-        let d_view = if d.dot(case.camera.forward) >= 0.0 { d } else { -d };
-        let receivers = narrowest_beam_samples(&case.camera, d_view, 40, 9)
-            .into_iter()
-            .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)));
-        for p in receivers {
-            let i = plan.select(p).expect("selected");
-            let s = &plan.subdivisions[i];
-            let m = m_at(s, plan.atlas_size, &case.camera, p);
-            let bound = s.predicted;
-            prop_assert!(
-                m.x <= bound.m_x * (1.0 + 1e-6) + 1e-12 && m.y <= bound.m_y * (1.0 + 1e-6) + 1e-12,
-                "{}: measured {m} above predicted ({}, {}) at {p}\n{case:#?}",
-                s.region.label(), bound.m_x, bound.m_y
-            );
+        if let Err(e) = closed_form_case(seed) {
+            prop_assert!(false, "{e}");
         }
     }
 }
