@@ -20,7 +20,11 @@ pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
         thin_interior(&mut pts);
     }
     pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
+    // Points a rounding error apart are one: the direction between them is noise, and the
+    // chain's turn test through it could keep a point inside the hull (a dent).
+    let span = pts.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+    let eps = 1e-12 * span;
+    pts.dedup_by(|p, kept| (*p - *kept).abs().max_element() <= eps);
     if pts.len() < 3 {
         return pts;
     }
@@ -46,7 +50,24 @@ pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
         }
         hull.pop();
     }
+    drop_reflex(&mut hull);
     hull
+}
+
+/// Removes the vertices where a polygon meant to be convex (counter-clockwise) turns right or
+/// runs straight on: rounding in the chain's turn tests, where near-duplicate points remain.
+fn drop_reflex(hull: &mut Vec<DVec2>) {
+    let mut i = 0;
+    while hull.len() > 3 && i < hull.len() {
+        let n = hull.len();
+        let (a, b, c) = (hull[(i + n - 1) % n], hull[i], hull[(i + 1) % n]);
+        if cross2(b - a, c - b) <= 0.0 {
+            hull.remove(i);
+            i = i.saturating_sub(1);
+        } else {
+            i += 1;
+        }
+    }
 }
 
 /// Drops the points strictly inside the quadrilateral of the extreme points along x and y
@@ -336,6 +357,46 @@ mod tests {
         }
         // The heuristic pays: a good share of the random clouds is thinned away.
         assert!(removed.0 * 5 > removed.1, "{removed:?}");
+    }
+
+    #[test]
+    fn near_duplicate_points_make_no_dent() {
+        // The receivers of a random frame of the coverage test, in the light plane: two of them
+        // 1.4e-12 apart, inside the hull, were kept as a reflex pair, and a receiver 116 units
+        // inside the true hull fell outside it.
+        let pts: Vec<DVec2> = [
+            (-17032.450313168592, 11622.635920487219),
+            (-303.5944696648936, 547.4945925457032),
+            (-303.59446966489224, 547.4945925457032),
+            (-15327.680380675924, -1810.8971437446453),
+            (-1148.323132504249, -140.32466299737467),
+            (11709.318607016798, 15075.926347817012),
+            (1743.0880269343825, 2193.837974330793),
+            (-631.7767996203393, 881.3756686676932),
+            (-12071.29990687396, 15747.435522105434),
+            (-303.59446966489344, 547.4945925457022),
+            (-461.7361038786197, 419.0998141889787),
+            (-303.5944696648954, 547.4945925457006),
+            (-3692.162921789557, -2313.8210466402174),
+            (11291.733107398404, 9851.564869302167),
+            (840.4124869619463, 26133.56638628424),
+            (-17032.450313168585, 11622.635920487224),
+            (-22045.086285751484, 7620.890746360377),
+            (-17032.450313168596, 11622.635920487215),
+            (-5692.05390610984, -2464.3334144685687),
+            (-17032.45031316859, 11622.635920487213),
+        ]
+        .map(|(x, y)| DVec2::new(x, y))
+        .to_vec();
+        let hull = convex_hull(&pts);
+        let n = hull.len();
+        for i in 0..n {
+            let (a, b, c) = (hull[i], hull[(i + 1) % n], hull[(i + 2) % n]);
+            assert!(cross2(b - a, c - b) > 0.0, "reflex at {b}: {hull:?}");
+        }
+        let q = DVec2::new(7627.629241752368, 7092.285624256012);
+        assert!(contains(&hull, q, 0.0), "{q} outside {hull:?}");
+        assert_eq!(n, 8, "{hull:?}");
     }
 
     #[test]

@@ -265,12 +265,12 @@ fn the_closed_form_bounds_m_within_rounding_far_from_the_origin() {
     }
 }
 
-/// A known bug, found by random seeds of the property test below (session 10) and not fixed
-/// yet: LiSPSM at a 128 atlas, fitted to samples with the fallback map kept, where a point of
-/// the receiver volume selects the fallback and lies outside its caster region (the receivers'
-/// hull in the light plane) by 0.3% and 6% of the region's size. Run with `--ignored`.
+/// Two random seeds of the property test below (session 10): LiSPSM at a 128 atlas, fitted to
+/// samples with the fallback map kept, where a receiver that takes the fallback lay outside its
+/// caster region (the receivers' hull in the light plane) by 0.3% and 6% of its size. The
+/// hull had a dent: two receivers 1.4e-12 apart, inside it, kept as a reflex pair by the
+/// chain's rounding (`geom::convex_hull` now merges such points and drops reflex vertices).
 #[test]
-#[ignore = "known bug: a point that selects the fallback map lies outside its caster region"]
 fn a_point_that_takes_the_fallback_lies_in_its_caster_region() {
     for seed in [6230769587166765834, 17163934415149696010] {
         if let Err(e) = run_samples_case(&case_from_seed(seed), seed) {
