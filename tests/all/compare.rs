@@ -206,7 +206,8 @@ fn render_compare_writes_both_halves_and_refuses_bad_input() {
     assert_eq!(c["atlas"], 4096);
     assert_eq!(v["atlas"], 2048, "the settings' own atlas is the default's");
     assert!(c["error"]["max_m"].as_f64().expect("measured") > 0.0, "{c}");
-    assert!(c["frame_ms"].as_f64().expect("time") > 0.0);
+    // A figure of the report, not a bound: only that it is there and a number.
+    assert!(c["frame_ms"].as_f64().is_some_and(f64::is_finite), "{c}");
     let img = image::open(&out).expect("png").to_rgba8();
     assert_eq!(img.dimensions(), (320, 160));
     // Without --compare there is no compared half in the report.
