@@ -101,6 +101,25 @@ impl Ctx {
         })
     }
 
+    /// One frame of `plan` for `cam` on the context's GPU, renderer and target.
+    fn frame(
+        &mut self,
+        gs: &GpuScene,
+        plan: &crate::math::ShadowPlan,
+        cam: &Camera,
+        rs: &RenderSettings,
+    ) -> Result<crate::platform::headless::Frame, String> {
+        render_frame(
+            &self.gpu,
+            &mut self.renderer,
+            &self.target,
+            gs,
+            plan,
+            cam,
+            rs,
+        )
+    }
+
     /// The adapter's name.
     pub(super) fn adapter(&self) -> String {
         format!("{} ({})", self.gpu.adapter_name, self.gpu.backend)
@@ -130,15 +149,7 @@ impl Ctx {
                 depth_range: true,
                 ..Default::default()
             };
-            let f = render_frame(
-                &self.gpu,
-                &mut self.renderer,
-                &self.target,
-                &gs,
-                &plan,
-                &cam,
-                &rs,
-            )?;
+            let f = self.frame(&gs, &plan, &cam, &rs)?;
             let rc = Raycaster::new(&scene);
             let visible = f.visible_depth;
             self.scenes.insert(
@@ -228,15 +239,7 @@ impl Ctx {
             measure: true,
             ..Default::default()
         };
-        let f = render_frame(
-            &self.gpu,
-            &mut self.renderer,
-            &self.target,
-            &gs,
-            &plan,
-            &cam,
-            &rs,
-        )?;
+        let f = self.frame(&gs, &plan, &cam, &rs)?;
         Ok(WallFrame {
             error: f.error.ok_or("the 2D-setting frame was not measured")?,
             predicted: (plan.predicted_max_m, plan.predicted_max_m_paper),
@@ -262,16 +265,7 @@ impl Ctx {
             settings,
         )
         .map_err(|e| e.to_string())?;
-        let rs = RenderSettings::default();
-        let f = render_frame(
-            &self.gpu,
-            &mut self.renderer,
-            &self.target,
-            &gs,
-            &plan,
-            &cam,
-            &rs,
-        )?;
+        let f = self.frame(&gs, &plan, &cam, &RenderSettings::default())?;
         Ok(f.stats.overdraw)
     }
 }
