@@ -97,6 +97,20 @@ pub(crate) fn build(ctx: &Context, warped: bool) -> (Vec<Draft>, Vec<AtlasRect>)
     (drafts, rects)
 }
 
+/// The orthographic maps of `warped`'s slabs (what [`build`] without the warp gives, slab
+/// for slab: emptiness and regions do not depend on the warp), without cutting the slabs again.
+pub(crate) fn unwarped(ctx: &Context, warped: &[Draft]) -> Vec<Draft> {
+    let origin = ctx.basis.project(ctx.fitted.position);
+    warped
+        .iter()
+        .map(|d| Draft {
+            h: warp::fit_axis_warp(&d.ls_region, origin, DVec2::Y, 0.0),
+            n: None,
+            ..d.clone()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use glam::DVec3;
@@ -159,6 +173,65 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A packed cascade's per-axis maxima are its grid cell's rescaled to its rectangle
+    /// (`unit_error`, not searched): the same as the edge search finds on the packed plan
+    /// itself, to rounding, for warped and orthographic slabs, turned or not.
+    #[test]
+    fn packed_cascades_per_axis_maxima_are_the_edge_searchs() {
+        let (cam, bounds) = street();
+        let mut packed = 0;
+        for method in [Method::Zpw, Method::Cascades] {
+            for angle in [10.0, 30.0, 60.0, 90.0, 150.0] {
+                let light = Light::from_view_angle(&cam, f64::to_radians(angle), 0.3);
+                let settings = MethodSettings {
+                    method,
+                    k: 4,
+                    adaptive: false,
+                    ..Default::default()
+                };
+                let plan = build_plan(&cam, &light, Some(&bounds), &settings).expect("plan");
+                let overrides = crate::math::context::Overrides::default();
+                let Ok(Ok(ctx)) = crate::math::context::context(
+                    &cam,
+                    &light,
+                    Some(&bounds),
+                    None,
+                    &settings,
+                    &overrides,
+                ) else {
+                    panic!("a context");
+                };
+                let mut searched = plan.subdivisions.clone();
+                for s in &mut searched {
+                    s.predicted.analytic = false;
+                }
+                crate::math::error::predict(
+                    &ctx.prediction,
+                    &ctx.basis,
+                    &ctx.fitted,
+                    settings.atlas_size,
+                    &mut searched,
+                );
+                let cells = crate::math::layout::grid(settings.atlas_size, settings.gutter, 4);
+                for (a, b) in plan.subdivisions.iter().zip(&searched) {
+                    packed += usize::from(a.predicted.analytic && !cells.contains(&a.rect));
+                    for (x, y) in [
+                        (a.predicted.m_x, b.predicted.m_x),
+                        (a.predicted.m_y, b.predicted.m_y),
+                        (a.predicted.m_max, b.predicted.m_max),
+                    ] {
+                        assert!(
+                            (x - y).abs() <= 1e-9 * y,
+                            "{method:?} {angle}: {x} {y} {:?}",
+                            a.rect
+                        );
+                    }
+                }
+            }
+        }
+        assert!(packed >= 8, "{packed} packed subdivisions checked");
     }
 
     /// With the light across the view each slab has a warp (LiSPSM's n is finite there), and

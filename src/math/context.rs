@@ -6,6 +6,7 @@ use glam::{DMat3, DVec2, DVec3, DVec4};
 
 use super::error;
 use super::geom;
+use super::layout;
 use super::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
 use super::samples::{Piece, Samples};
 use super::types::{Aabb, Camera, Light, MethodSettings};
@@ -49,6 +50,32 @@ pub(crate) struct Context {
     /// The regions fitted so far and what they gave ([`Context::fit`]): the candidates of
     /// the adaptive choice fit many of the same (an SSM face's wedge at every `k`).
     pub fitted_regions: std::cell::RefCell<Vec<FittedRegion>>,
+    /// The errors the last frame's packings settled at, per candidate (see [`Context::pack`]).
+    pub pack_hints: Vec<PackScale>,
+    /// This frame's, for the next.
+    pub packs: std::cell::RefCell<Vec<PackScale>>,
+}
+
+/// Which rectangles a packing was for (a candidate of the adaptive choice: its method, `k`,
+/// per-face warp and number of rectangles), and the error it packed them at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PackScale {
+    key: (super::types::Method, u32, [Option<f64>; 4], usize),
+    m: f64,
+}
+
+/// The most [`PackScale`]s a frame hands the next.
+const PACK_HINTS: usize = 32;
+
+/// This frame's pack scales, then the older ones not packed again (at most [`PACK_HINTS`]).
+pub(crate) fn merged_pack_scales(new: &[PackScale], old: &[PackScale]) -> Vec<PackScale> {
+    let mut out = new.to_vec();
+    for o in old {
+        if out.len() < PACK_HINTS && !out.iter().any(|n| n.key == o.key) {
+            out.push(*o);
+        }
+    }
+    out
 }
 
 /// One entry of [`Context::fitted_regions`].
@@ -89,6 +116,28 @@ impl Context {
             parts: parts.clone(),
         });
         (fitted, parts)
+    }
+
+    /// [`layout::pack`] for the candidate being built, started from the error the same
+    /// candidate packed at in this frame or the last ([`layout::pack_from`]: two tries
+    /// instead of about eight where its demands did not change).
+    pub fn pack(&self, demands: &[(f64, f64)]) -> Option<Vec<(layout::AtlasRect, bool)>> {
+        let s = &self.settings;
+        let key = (s.method, s.k, self.face_xi, demands.len());
+        let hint = self
+            .packs
+            .borrow()
+            .iter()
+            .chain(&self.pack_hints)
+            .find(|p| p.key == key)
+            .map(|p| p.m);
+        let (placed, m) = layout::pack_from(s.atlas_size, s.gutter, demands, hint)?;
+        let mut packs = self.packs.borrow_mut();
+        match packs.iter_mut().find(|p| p.key == key) {
+            Some(p) => p.m = m,
+            None => packs.push(PackScale { key, m }),
+        }
+        Some(placed)
     }
 
     /// The nearest view depth of the pieces meeting `depths`, within `depths` (its near end
@@ -182,6 +231,7 @@ pub(crate) fn empty_plan(ctx: &Context) -> ShadowPlan {
         atlas_used: 0.0,
         ls_depth_range: (0.0, 0.0),
         fallback: None,
+        pack_scales: Vec::new(),
     }
 }
 
@@ -286,6 +336,10 @@ pub(crate) fn context(
         unfitted_hull,
         reserved,
         fitted_regions: Default::default(),
+        pack_hints: overrides
+            .previous
+            .map_or_else(Vec::new, |p| p.packs.to_vec()),
+        packs: Default::default(),
     };
     // Samples that none of the receiver volume holds: nothing to shadow.
     if ctx.receivers.is_empty() || (ctx.samples.is_some() && ctx.receivers_hull.len() < 3) {

@@ -115,8 +115,25 @@ pub fn columns(
 /// allocator). Rectangles are `gutter` texels apart. Returns `(rect, transposed)` per demand,
 /// or `None` if nothing fits (more rectangles than texels).
 pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(AtlasRect, bool)>> {
+    pack_from(atlas, gutter, demands, None).map(|(p, _)| p)
+}
+
+/// [`pack`], starting from the error `start` (the last frame's for the same rectangles), and
+/// the error it packed at. From a start the search brackets the smallest feasible error by
+/// steps out of `start` that grow fourfold in log space (the first `1.002`, the bisection's
+/// tolerance), then bisects as [`pack`] does: where the demands did not change, two tries
+/// (`start` packs, `start / 1.002` does not) instead of about eight. The result is as good to
+/// the bisection's tolerance; the guillotine packer's feasibility is not monotone in the error,
+/// so the two searches may settle on different errors a little apart (each a packing with a
+/// failing error at most 0.2% below it).
+pub fn pack_from(
+    atlas: u32,
+    gutter: u32,
+    demands: &[(f64, f64)],
+    start: Option<f64>,
+) -> Option<(Vec<(AtlasRect, bool)>, f64)> {
     if demands.is_empty() || atlas == 0 {
-        return Some(Vec::new());
+        return Some((Vec::new(), 0.0));
     }
     let clean = |x: f64| if x.is_finite() && x > 0.0 { x } else { 1e-12 };
     let d: Vec<(f64, f64)> = demands.iter().map(|e| (clean(e.0), clean(e.1))).collect();
@@ -187,18 +204,23 @@ pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(Atla
         }
         None
     };
-    // Grow the upper end until it packs, then bisect in log space.
-    let mut hi = lower * 1.25;
-    let mut best = None;
-    for _ in 0..40 {
-        if let Some(p) = try_m(hi) {
-            best = Some(p);
-            break;
+    let (mut lo, mut hi, mut best) = match start.filter(|m| m.is_finite() && *m > lower) {
+        Some(m) => bracket_from(m, lower, &try_m)?,
+        None => {
+            // Grow the upper end until it packs.
+            let mut hi = lower * 1.25;
+            let mut best = None;
+            for _ in 0..40 {
+                if let Some(p) = try_m(hi) {
+                    best = Some(p);
+                    break;
+                }
+                hi *= 1.5;
+            }
+            (lower, hi, best?)
         }
-        hi *= 1.5;
-    }
-    let mut best = best?;
-    let mut lo = lower;
+    };
+    // Bisect in log space.
     for _ in 0..16 {
         let mid = (lo * hi).sqrt();
         match try_m(mid) {
@@ -208,11 +230,55 @@ pub fn pack(atlas: u32, gutter: u32, demands: &[(f64, f64)]) -> Option<Vec<(Atla
             }
             None => lo = mid,
         }
-        if hi <= lo * 1.002 {
+        if hi <= lo * BISECTION_TOLERANCE {
             break;
         }
     }
-    Some(best)
+    Some((best, hi))
+}
+
+/// The relative width at which [`pack`]'s bisection stops.
+const BISECTION_TOLERANCE: f64 = 1.002;
+
+/// A packing result of one try.
+type Packing = Vec<(AtlasRect, bool)>;
+
+/// `(lo, hi, packing at hi)` with `lo` failing (or the area bound `lower`) and `hi` packing,
+/// found by steps out of `start` (see [`pack_from`]); `None` where nothing packs.
+fn bracket_from(
+    start: f64,
+    lower: f64,
+    try_m: &dyn Fn(f64) -> Option<Packing>,
+) -> Option<(f64, f64, Packing)> {
+    let mut step = BISECTION_TOLERANCE;
+    if let Some(p) = try_m(start) {
+        // Down until one fails or the bound is reached.
+        let (mut hi, mut best) = (start, p);
+        for _ in 0..40 {
+            let m = (hi / step).max(lower);
+            if m <= lower {
+                return Some((lower, hi, best));
+            }
+            match try_m(m) {
+                Some(p) => (hi, best) = (m, p),
+                None => return Some((m, hi, best)),
+            }
+            step = step.powi(4).min(1.5);
+        }
+        Some((lower, hi, best))
+    } else {
+        // Up until one packs.
+        let mut lo = start;
+        for _ in 0..40 {
+            let m = lo * step;
+            if let Some(p) = try_m(m) {
+                return Some((lo, m, p));
+            }
+            lo = m;
+            step = step.powi(4).min(1.5);
+        }
+        None
+    }
 }
 
 /// The error a rectangle gives a subdivision of unit errors `(e_t, e_s)`: the worse axis.
@@ -374,6 +440,63 @@ mod tests {
         assert_eq!(pack(64, 2, &[]), Some(Vec::new()));
         // More rectangles than fit.
         assert_eq!(pack(2, 2, &[(1.0, 1.0); 9]), None);
+    }
+
+    /// Random demand sets of 1 to 32 rectangles, up to 30 to 1 in shape and 300 to 1 in size.
+    fn random_demands(seed: u64) -> Vec<(f64, f64)> {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 1 + (next() * 32.0) as usize;
+        (0..n)
+            .map(|_| {
+                let size = 10.0 * 300f64.powf(next());
+                let shape = 30f64.powf(next() - 0.5);
+                (size * shape.sqrt(), size / shape.sqrt())
+            })
+            .collect()
+    }
+
+    /// Started from an earlier error (the last frame's), the pack finds a packing as good to
+    /// the bisection's tolerance as a search from nothing; from its own result it stays at that
+    /// error or below (a still camera's plan does not creep).
+    #[test]
+    fn a_pack_started_from_an_earlier_error_is_as_good() {
+        let (mut worse, mut cases, mut most) = (0, 0, 0.0f64);
+        for seed in 0..300 {
+            let d = random_demands(seed);
+            let (atlas, gutter) = (1024, 2);
+            let (cold, m) = pack_from(atlas, gutter, &d, None).expect("packs");
+            let m_cold = worst(&d, &cold);
+            assert!(m_cold <= m * (1.0 + 1e-12), "{seed}: {m_cold} above {m}");
+            let (again, m_again) = pack_from(atlas, gutter, &d, Some(m)).expect("packs");
+            assert!(m_again <= m, "{seed}: from its own result {m} to {m_again}");
+            disjoint_inside(
+                &again.iter().map(|p| p.0).collect::<Vec<_>>(),
+                atlas,
+                gutter,
+            );
+            for start in [0.3, 0.9, 0.999, 1.001, 1.1, 4.0].map(|f| f * m) {
+                let (warm, _) = pack_from(atlas, gutter, &d, Some(start)).expect("packs");
+                disjoint_inside(&warm.iter().map(|p| p.0).collect::<Vec<_>>(), atlas, gutter);
+                let m_warm = worst(&d, &warm);
+                cases += 1;
+                worse += usize::from(m_warm > m_cold * 1.002);
+                most = most.max(m_warm / m_cold);
+                assert!(
+                    m_warm <= m_cold * 1.05,
+                    "{seed} from {start}: {m_warm} vs {m_cold}"
+                );
+            }
+        }
+        eprintln!(
+            "{worse} of {cases} warm starts above the cold search by over 0.2%, at most {most}"
+        );
+        assert!(worse * 100 <= cases, "{worse} of {cases}");
     }
 
     #[test]

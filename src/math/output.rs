@@ -108,7 +108,10 @@ pub struct PredictedError {
     /// sampled over the subdivision's region (see [`super::error::predict`]), never below
     /// `m_max_paper`.
     pub m_max: f64,
-    /// True when the per-axis values are a closed form (SSM), false when they were sampled too.
+    /// True when the per-axis values were not searched on the receivers' edges: SSM's closed
+    /// form, or a packed cascade's, rescaled exactly from its grid cell's (a texel's width along
+    /// an atlas axis is inversely proportional to its rectangle's side along it); false when
+    /// they were searched (or sampled) too.
     pub analytic: bool,
 }
 
@@ -185,6 +188,9 @@ pub struct ShadowPlan {
     /// outside that subdivision's rectangle takes the fallback instead ([`ShadowPlan::select`],
     /// and the shaders' `select_subdivision`).
     pub fallback: Option<usize>,
+    /// The errors its packings settled at, for the next frame's ([`super::plan::ChoiceMemory`]).
+    #[serde(skip)]
+    pub(crate) pack_scales: Vec<super::context::PackScale>,
 }
 
 /// Texels a point may lie outside the rectangle of the subdivision that selects it before it

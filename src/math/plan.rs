@@ -5,7 +5,7 @@
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 use super::context::{Context, Draft, Overrides, context, empty_plan};
-use super::layout::{self, AtlasRect};
+use super::layout::AtlasRect;
 use super::output::splits_asked;
 use super::samples::Samples;
 use super::types::{Aabb, Camera, Light, Method, MethodSettings};
@@ -96,6 +96,8 @@ pub fn build_plan_samples(
 pub struct ChoiceMemory {
     last: Option<(MethodSettings, PlanChoice, f64)>,
     turn: u32,
+    /// Where the last frames' packings settled, per candidate ([`super::layout::pack_from`]).
+    packs: Vec<super::context::PackScale>,
 }
 
 /// The relative drop of the predicted maximum that makes [`ChoiceMemory`] switch from the
@@ -112,12 +114,14 @@ pub(crate) struct Previous<'a> {
     pub choice: &'a PlanChoice,
     pub max_m: f64,
     pub turn: u32,
+    pub packs: &'a [super::context::PackScale],
 }
 
 impl ChoiceMemory {
     /// Forgets the last choice (a new scene, a new path).
     pub fn forget(&mut self) {
         self.last = None;
+        self.packs.clear();
     }
 
     fn previous(&self, settings: &MethodSettings) -> Option<Previous<'_>> {
@@ -128,6 +132,7 @@ impl ChoiceMemory {
                 choice,
                 max_m: *max_m,
                 turn: self.turn,
+                packs: &self.packs,
             })
     }
 
@@ -144,6 +149,10 @@ impl ChoiceMemory {
                 Some((p.settings, p.choice.clone(), p.predicted_max_m))
             }
             _ => None,
+        };
+        self.packs = match (&plan, &self.last) {
+            (Ok(p), Some(_)) => super::context::merged_pack_scales(&p.pack_scales, &self.packs),
+            _ => Vec::new(),
         };
         plan
     }
@@ -247,6 +256,7 @@ pub(crate) fn build_plan_with(
         atlas_used,
         ls_depth_range: (ctx.w_min, ctx.w_max),
         fallback,
+        pack_scales: ctx.packs.take(),
         ..empty
     };
     debug_assert!(plan.is_finite(), "non-finite value in shadow plan");
@@ -444,10 +454,10 @@ fn unwarped_where_better(
     warped: Vec<Draft>,
     grid: &[AtlasRect],
 ) -> (Vec<Draft>, Option<Vec<Subdivision>>) {
-    let (plain, _) = cascades::build(ctx, false);
-    if plain.len() != warped.len() || warped.iter().all(|d| d.n.is_none()) {
+    if warped.iter().all(|d| d.n.is_none()) {
         return (warped, None);
     }
+    let plain = cascades::unwarped(ctx, &warped);
     let with = assemble_all(ctx, warped.clone(), grid.to_vec());
     let without = assemble_all(ctx, plain.clone(), grid.to_vec());
     let (drafts, on_grid) = warped
@@ -489,15 +499,29 @@ fn packed_cascades(
             )
         })
         .collect();
-    let Some(placed) = layout::pack(ctx.settings.atlas_size, ctx.settings.gutter, &demands) else {
+    let Some(placed) = ctx.pack(&demands) else {
         return on_grid;
     };
     let (rects, turned): (Vec<AtlasRect>, Vec<bool>) = placed.into_iter().unzip();
     let placed: Vec<(AtlasRect, bool)> = squeezed(ctx, rects).into_iter().zip(turned).collect();
+    // The per-axis maxima on the packed rectangle are the grid cell's rescaled, exactly: a
+    // texel's width along an atlas axis is inversely proportional to the rectangle's side
+    // along it, at every point (`unit_error` is that figure at unit resolution, as SSM's).
     let (rects, drafts): (Vec<AtlasRect>, Vec<Draft>) = placed
         .into_iter()
         .zip(drafts)
-        .map(|((rect, transposed), d)| (rect, Draft { transposed, ..d }))
+        .zip(&demands)
+        .map(|(((rect, transposed), d), unit)| {
+            let unit_error = Some(*unit);
+            (
+                rect,
+                Draft {
+                    transposed,
+                    unit_error,
+                    ..d
+                },
+            )
+        })
         .unzip();
     let packed = assemble_all(ctx, drafts, rects);
     if max_m(&packed) < max_m(&on_grid) {

@@ -542,7 +542,7 @@ fn lay_out(ctx: &Context, columns: [Vec<Draft>; 2]) -> (Vec<Draft>, Vec<AtlasRec
     let packed = ctx
         .settings
         .packed_layout
-        .then(|| layout::pack(ctx.settings.atlas_size, ctx.settings.gutter, &demands))
+        .then(|| ctx.pack(&demands))
         .flatten()
         .filter(|p| worst(&mut p.iter().copied()) < paper_worst);
     let rects = match packed {

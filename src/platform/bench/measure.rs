@@ -135,7 +135,13 @@ pub fn misclassified(
     })
 }
 
-/// The plan of one configuration, timed over `frames` builds: fitted to `visible` (the
+/// Builds a plan is timed over, at least: plans cost no GPU time, and a median of a sweep's
+/// few frames would be a median of the first, cold-cache builds after the fresh one (the
+/// demo plans every frame, so the steady state is the figure), and at least two turns of the
+/// adaptive choice's probes ([`crate::math::ChoiceMemory`], `k + 2` turns for SSM's `k <= 3`).
+pub(in crate::platform) const PLAN_FRAMES: usize = 24;
+
+/// The plan of one configuration, timed over `frames` builds (at least [`PLAN_FRAMES`]): fitted to `visible` (the
 /// visible depth range, or `None` for the bounds) or, for `Fit::Samples`, to the pixels of a
 /// frame drawn with that plan first (what a frame's plan is fitted to in steady state: the
 /// frame before's pixels; the build timed is the fitted one, pieces included).
@@ -164,7 +170,7 @@ fn timed_plan(
     // As the demo plans: each frame starts from the last one's choice (`ChoiceMemory`); the
     // first build starts afresh (a first frame, or changed settings).
     let mut memory = ChoiceMemory::default();
-    for f in 0..=frames.max(1) {
+    for f in 0..=frames.max(PLAN_FRAMES) {
         let t = Instant::now();
         plan = match &read {
             Some(r) if !r.samples.pieces.is_empty() => {
