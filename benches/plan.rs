@@ -24,6 +24,10 @@ use ssm::math::{
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
+/// The allocator of the `ssm` binary (see Cargo.toml), so the figures are the demo's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The scene's visible points from `cam`, ray cast at `w x h`.
 fn pixels(rc: &Raycaster, cam: &Camera, w: u32, h: u32) -> Vec<DVec3> {
     let mut out = Vec::new();

@@ -1,5 +1,10 @@
 //! The `ssm` command line: see `ssm --help`.
 
+/// See the dependency's note in Cargo.toml: a plan's many small vectors.
+#[cfg(not(target_arch = "wasm32"))]
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> std::process::ExitCode {
     quiet_window_system_probe();

@@ -15,7 +15,12 @@ pub fn cross2(a: DVec2, b: DVec2) -> f64 {
 /// heuristic: a point strictly inside the quadrilateral of the leftmost, lowest, rightmost and
 /// highest points is no hull vertex (kept where it is within rounding of an edge).
 pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
-    let mut pts: Vec<DVec2> = points.iter().copied().filter(|p| p.is_finite()).collect();
+    convex_hull_of(points.to_vec())
+}
+
+/// [`convex_hull`] of points the caller no longer needs (sorted and thinned in place).
+pub fn convex_hull_of(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+    pts.retain(|p| p.is_finite());
     if pts.len() > 16 {
         thin_interior(&mut pts);
     }
@@ -28,30 +33,31 @@ pub fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
     if pts.len() < 3 {
         return pts;
     }
-    let mut hull: Vec<DVec2> = Vec::with_capacity(pts.len() * 2);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2 {
-                let a = hull[hull.len() - 2];
-                let b = hull[hull.len() - 1];
-                if cross2(b - a, p - a) <= 0.0 {
-                    hull.pop();
-                } else {
-                    break;
-                }
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
+    let mut hull: Vec<DVec2> = Vec::with_capacity(pts.len() + 1);
+    // The lower chain left to right, then the upper one back.
+    chain(&mut hull, pts.iter());
+    chain(&mut hull, pts.iter().rev());
     drop_reflex(&mut hull);
     hull
+}
+
+/// One of the monotone chain's two passes: appends the chain of `points` to `hull`, without
+/// its last point (the next pass's first).
+fn chain<'a>(hull: &mut Vec<DVec2>, points: impl Iterator<Item = &'a DVec2>) {
+    let start = hull.len();
+    for &p in points {
+        while hull.len() >= start + 2 {
+            let a = hull[hull.len() - 2];
+            let b = hull[hull.len() - 1];
+            if cross2(b - a, p - a) <= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(p);
+    }
+    hull.pop();
 }
 
 /// Removes the vertices where a polygon meant to be convex (counter-clockwise) turns right or

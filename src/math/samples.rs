@@ -342,7 +342,7 @@ pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]> + Clone) -
     if points.len() < 3 {
         return Vec::new();
     }
-    geom::convex_hull(&points)
+    geom::convex_hull_of(points)
 }
 
 /// What the convex polygon `region` holds of each piece whose view depths meet `depths` (where
