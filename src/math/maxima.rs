@@ -151,8 +151,17 @@ pub(crate) fn over_edges(ev: &Evaluator, edges: &[(DVec3, DVec3)], axes: bool) -
         return out;
     }
     let mut points: Vec<(Point, Point)> = Vec::with_capacity(edges.len());
+    // The edges of a face come as a loop (each edge's end the next one's start): a point is
+    // evaluated once, not once per edge.
+    let mut last: Option<(DVec3, Option<Point>)> = None;
     for &(a, b) in edges {
-        match (ev.at(a), ev.at(b)) {
+        let pa = match last {
+            Some((p, at)) if p == a => at,
+            _ => ev.at(a),
+        };
+        let pb = ev.at(b);
+        last = Some((b, pb));
+        match (pa, pb) {
             (Some(pa), Some(pb)) => {
                 out.full = out.full.max(pa.m()).max(pb.m());
                 if axes {
@@ -167,8 +176,9 @@ pub(crate) fn over_edges(ev: &Evaluator, edges: &[(DVec3, DVec3)], axes: bool) -
         best: out.full,
         ceiling: 0.0,
     };
+    let mut stack = Vec::new();
     for (a, b) in &points {
-        edge_max(ev, (*a, *b), &mut full, &mut out.sound);
+        edge_max(ev, (*a, *b), (&mut full, &mut stack), &mut out.sound);
         if axes {
             out.axes = out
                 .axes
@@ -195,8 +205,14 @@ impl Search {
 }
 
 /// Searches the edge `a b` for values of `m` above `search.best` (see the module docs).
-fn edge_max(ev: &Evaluator, (a, b): (Point, Point), search: &mut Search, sound: &mut bool) {
-    let mut stack = vec![(a, b, 0u32)];
+/// `stack`: the pieces left to search (empty between calls; kept for its allocation).
+fn edge_max(
+    ev: &Evaluator,
+    (a, b): (Point, Point),
+    (search, stack): (&mut Search, &mut Vec<(Point, Point, u32)>),
+    sound: &mut bool,
+) {
+    stack.push((a, b, 0u32));
     while let Some((a, b, depth)) = stack.pop() {
         let (u, s) = bound_full(&a, &b);
         if u.is_nan() || u <= search.best {
@@ -325,16 +341,33 @@ fn roots_in_unit(c: [f64; 4]) -> [Option<f64>; 3] {
         if flo.signum() == fhi.signum() {
             continue;
         }
-        // 2^-30 in s: the value at a critical point is flat, so its error is far smaller.
-        for _ in 0..30 {
-            let mid = 0.5 * (lo + hi);
-            if eval(&c, mid).signum() == flo.signum() {
-                lo = mid;
+        // Newton's steps inside the bracket, bisection where a step would leave it, to 2^-30
+        // in s (the value at a critical point is flat, so its error is far smaller).
+        let dc = [c[1], 2.0 * c[2], 3.0 * c[3], 0.0];
+        let mut s = 0.5 * (lo + hi);
+        for _ in 0..40 {
+            let f = eval(&c, s);
+            if f == 0.0 {
+                break;
+            }
+            if f.signum() == flo.signum() {
+                lo = s;
             } else {
-                hi = mid;
+                hi = s;
+            }
+            let newton = s - f / eval(&dc, s);
+            let next = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            let done = (next - s).abs() <= 1e-9 || hi - lo <= 1e-9;
+            s = next;
+            if done {
+                break;
             }
         }
-        *slot = Some(0.5 * (lo + hi));
+        *slot = Some(s);
     }
     out
 }
@@ -364,6 +397,51 @@ mod tests {
     use crate::math::layout::AtlasRect;
     use crate::math::output::{PredictedError, Region, UNUSED_PLANE};
     use glam::{DMat4, DVec4};
+
+    /// Cubics built from their roots (some in the unit interval, some outside, some double):
+    /// every root inside is found to 1e-8, none is made up.
+    #[test]
+    fn the_cubics_roots_in_the_unit_interval_are_found() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 1.6 - 0.3
+        };
+        for case in 0..2000 {
+            let mut r = [next(), next(), next()];
+            if case % 5 == 0 {
+                r[1] = r[0];
+            }
+            let lead = if case % 2 == 0 { 3.0 } else { -0.02 };
+            // lead (s - r0)(s - r1)(s - r2), coefficients from the constant term up.
+            let c = [
+                -lead * r[0] * r[1] * r[2],
+                lead * (r[0] * r[1] + r[0] * r[2] + r[1] * r[2]),
+                -lead * (r[0] + r[1] + r[2]),
+                lead,
+            ];
+            let found: Vec<f64> = roots_in_unit(c).into_iter().flatten().collect();
+            for s in &found {
+                let near = r
+                    .iter()
+                    .map(|t| (t - s).abs())
+                    .fold(f64::INFINITY, f64::min);
+                // A double root is found only to the square root of the rounding.
+                assert!(near <= 1e-6, "{case}: {s} is no root of {r:?}");
+            }
+            for t in r.iter().filter(|t| **t > 1e-6 && **t < 1.0 - 1e-6) {
+                if case % 5 == 0 && (*t == r[0]) {
+                    continue; // a double root has no sign change
+                }
+                assert!(
+                    found.iter().any(|s| (s - t).abs() <= 1e-8),
+                    "{case}: {t} of {r:?} not in {found:?}"
+                );
+            }
+        }
+    }
 
     /// The light plane is world `(x, y)`; the map is `(x / W, y / W)` with `W = 1 + y`, so
     /// `E = W sigma_max([[W, -x], [0, 1]])`. Along the edge from `(-100, 0)` to `(0, 10)` at
