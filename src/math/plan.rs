@@ -428,21 +428,26 @@ fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec
         .zip(rects)
         .map(|(draft, rect)| assemble(ctx, draft, rect))
         .collect();
+    predict_all(ctx, &mut subdivisions);
+    subdivisions
+}
+
+/// The predicted maxima of assembled subdivisions (see [`error::predict`]).
+fn predict_all(ctx: &Context, subdivisions: &mut [Subdivision]) {
     if ctx.settings.predict {
         error::predict(
             &ctx.prediction,
             &ctx.basis,
             &ctx.fitted,
             ctx.settings.atlas_size,
-            &mut subdivisions,
+            subdivisions,
         );
     } else {
-        for s in &mut subdivisions {
+        for s in subdivisions.iter_mut() {
             // The closed form where there is one (SSM), else nothing predicted.
             s.predicted.m_max = s.predicted.m_max_paper;
         }
     }
-    subdivisions
 }
 
 /// `zpw`'s uniform fallback per slab: each slab keeps its LiSPSM warp unless its orthographic
@@ -621,13 +626,16 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
     if held.is_empty() || jumped {
         return None;
     }
-    let tried = if probe == held_at && asked.method == Method::Ssm {
-        retried(ctx, held_at, &last.unsheared, &held)
+    let needed = m_held * (1.0 - HYSTERESIS);
+    let (tried, pruned) = if probe == held_at && asked.method == Method::Ssm {
+        (retried(ctx, held_at, &last.unsheared, &held), false)
+    } else if probe > 0 && asked.method == Method::Ssm {
+        probed_ssm(ctx, probe, needed)
     } else {
-        alternative(ctx, probe, None)
+        (alternative(ctx, probe, None), false)
     };
     let m_tried = max_m(&tried);
-    let switch = !tried.is_empty() && m_tried < m_held * (1.0 - HYSTERESIS);
+    let switch = !pruned && !tried.is_empty() && m_tried < needed;
     let (best, at) = if switch {
         (tried, probe)
     } else {
@@ -654,12 +662,41 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
         )
     } else {
         format!(
-            "{} held from the last frame ({} tried: predicted max m {m_tried:.4} against {m_held:.4})",
+            "{} held from the last frame ({} tried: predicted max m {}{m_tried:.4} against {m_held:.4})",
             name(held_at),
-            name(probe)
+            name(probe),
+            if pruned { "at least " } else { "" }
         )
     };
     Some((best, choice))
+}
+
+/// SSM with `k` splits as the probe of [`choose_from`], and whether it was left unpredicted:
+/// its subdivisions and layout are built, and where their closed-form maximum (the paper's
+/// per-axis measure, Eq. 7-9, which the prediction of the largest extent never goes below)
+/// is already at least `needed`, it cannot replace the held alternative and is not predicted
+/// (nor tried with its sheared faces unwarped, which needs the prediction: such a probe's
+/// unwarped faces raise its per-axis error; a fresh choice, after a jump or a settings change,
+/// still tries them). Otherwise it is predicted and unsheared as [`candidate`] does.
+fn probed_ssm(ctx: &mut Context, k: u32, needed: f64) -> (Vec<Subdivision>, bool) {
+    let asked = ctx.settings;
+    ctx.settings = MethodSettings { k, ..asked };
+    ctx.face_xi = [None; 4];
+    let (drafts, rects) = ssm::build(ctx);
+    let rects = squeezed(ctx, rects);
+    let mut subs: Vec<Subdivision> = drafts
+        .into_iter()
+        .zip(rects)
+        .map(|(draft, rect)| assemble(ctx, draft, rect))
+        .collect();
+    let bound = max_of(&subs, |p| p.m_max_paper);
+    let pruned = !subs.is_empty() && bound >= needed;
+    if !pruned {
+        predict_all(ctx, &mut subs);
+        subs = unshear(ctx, subs);
+    }
+    ctx.settings = asked;
+    (subs, pruned)
 }
 
 /// SSM's held `k` with its unwarping tried again, in one build at most: with the faces the

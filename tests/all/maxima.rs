@@ -331,3 +331,61 @@ fn on_the_scenes_paths_the_held_choice_flips_no_more_and_lags_a_frame_at_most() 
     );
     assert!(flips.worst <= 1.1, "worst {}", flips.worst);
 }
+
+/// A probe of SSM left unpredicted (its closed-form per-axis maximum already at least what
+/// would replace the held plan, `choice.why` says "at least") could not have replaced it: the
+/// same `k` built and predicted on its own (every face warped, as the probe was) is predicted
+/// at least that high too (to the packings' 5%: the probe's starts from the last frame's).
+/// On the property tests' random frames, turning 4 degrees a frame, with the method SSM.
+#[test]
+fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
+    let (mut pruned, mut probes) = (0, 0);
+    for seed in 0..60u64 {
+        let mut case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        case.settings.stable = false;
+        case.settings.adaptive = true;
+        case.settings.method = Method::Ssm;
+        case.settings.k = 3;
+        let mut memory = ChoiceMemory::default();
+        for f in 0..16 {
+            // Turning fast, so that other alternatives become better while one is held.
+            let turn = glam::DQuat::from_axis_angle(case.camera.up, (4.0 * f as f64).to_radians());
+            let mut cam = case.camera;
+            cam.forward = turn * cam.forward;
+            cam.up = turn * cam.up;
+            let b = case.bounds.as_ref();
+            let Ok(held) =
+                build_plan_visible_next(&cam, &case.light, b, None, &case.settings, &mut memory)
+            else {
+                continue;
+            };
+            let Some(k) = held
+                .choice
+                .probed
+                .filter(|k| *k > 0 && *k != held.choice.kept_k)
+            else {
+                continue;
+            };
+            probes += 1;
+            if !held.choice.why.contains("at least") {
+                continue;
+            }
+            pruned += 1;
+            let alone = MethodSettings {
+                k,
+                adaptive: false,
+                ..case.settings
+            };
+            let needed = held.predicted_max_m * (1.0 - HYSTERESIS);
+            let p = build_plan(&cam, &case.light, b, &alone).expect("the probe's plan");
+            assert!(
+                p.predicted_max_m >= 0.95 * needed,
+                "seed {seed} frame {f}: k = {k} predicted {} below {needed} ({})",
+                p.predicted_max_m,
+                held.choice.why
+            );
+        }
+    }
+    eprintln!("{pruned} of {probes} SSM probes of another k left unpredicted");
+    assert!(pruned >= 20, "{pruned} of {probes}");
+}
