@@ -615,7 +615,8 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
     } else {
         last.kept_k.clamp(1, top)
     };
-    // In turn: the held `k` with its unwarping tried again, then each other alternative.
+    // In turn: the held `k` with its unwarping tried again (SSM; a frame without a probe for
+    // the others), then each other alternative.
     let order: Vec<u32> = std::iter::once(held_at)
         .chain((0..=top).filter(|a| *a != held_at))
         .collect();
@@ -629,6 +630,9 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
     let needed = m_held * (1.0 - HYSTERESIS);
     let (tried, pruned) = if probe == held_at && asked.method == Method::Ssm {
         (retried(ctx, held_at, &last.unsheared, &held), false)
+    } else if probe == held_at {
+        // The other methods have nothing to retry: the held alternative built again is itself.
+        (held.clone(), false)
     } else if probe > 0 && asked.method == Method::Ssm {
         probed_ssm(ctx, probe, needed)
     } else {
