@@ -112,8 +112,14 @@ pub fn polygon_area(poly: &[DVec2]) -> f64 {
 
 /// Keeps the part of a convex polygon where `dot(normal, p) + offset >= 0` (Sutherland-Hodgman).
 pub fn clip_polygon(poly: &[DVec2], normal: DVec2, offset: f64) -> Vec<DVec2> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    clip_polygon_into(poly, normal, offset, &mut out);
+    out
+}
+
+/// [`clip_polygon`], appending the clipped polygon's vertices to `out`.
+pub fn clip_polygon_into(poly: &[DVec2], normal: DVec2, offset: f64, out: &mut Vec<DVec2>) {
     let n = poly.len();
-    let mut out = Vec::with_capacity(n + 1);
     for i in 0..n {
         let a = poly[i];
         let b = poly[(i + 1) % n];
@@ -127,7 +133,6 @@ pub fn clip_polygon(poly: &[DVec2], normal: DVec2, offset: f64) -> Vec<DVec2> {
             out.push(a + (b - a) * t);
         }
     }
-    out
 }
 
 /// Whether the convex polygon `poly` (any orientation) holds `q`, within `tol` of its edges.

@@ -286,8 +286,33 @@ impl FaceWedge {
         // the pieces' parts in the wedge hold of its band (the fitted wedge holds those parts
         // and lies in the wedge).
         let region = if ctx.samples.is_some() {
-            let parts: Vec<Vec<DVec2>> = self.pieces.iter().cloned().map(band).collect();
-            samples::hull_of(parts.iter().map(Vec::as_slice))
+            // Each part's vertices in the band, into one buffer for the hull.
+            let mut points = Vec::with_capacity(self.pieces.iter().map(|p| p.len() + 2).sum());
+            let mut lower = Vec::new();
+            for part in &self.pieces {
+                let cut = |q: DVec2| (i > 0 && q.y < z0) || (i + 1 < k && q.y > z1);
+                if !part.iter().any(|q| cut(*q)) {
+                    points.extend_from_slice(part);
+                    continue;
+                }
+                lower.clear();
+                let part: &[DVec2] = if i > 0 {
+                    geom::clip_polygon_into(part, DVec2::Y, -z0, &mut lower);
+                    &lower
+                } else {
+                    part
+                };
+                if i + 1 < k {
+                    geom::clip_polygon_into(part, DVec2::NEG_Y, z1, &mut points);
+                } else {
+                    points.extend_from_slice(part);
+                }
+            }
+            if points.len() < 3 {
+                Vec::new()
+            } else {
+                geom::convex_hull_of(points)
+            }
         } else {
             band(self.wedge.clone())
         };
