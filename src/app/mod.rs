@@ -7,6 +7,7 @@
 
 mod compare;
 pub mod observer;
+pub mod plan_bench;
 pub mod rig;
 
 use crate::math::observer::Overlay;

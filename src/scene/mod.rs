@@ -27,6 +27,7 @@ mod plant;
 pub mod raycast;
 pub mod rng;
 mod statue;
+pub mod visible;
 
 mod types;
 pub mod wall;

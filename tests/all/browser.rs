@@ -334,6 +334,7 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         let first = r["first_frame_ms"].as_f64().unwrap_or(f64::INFINITY);
         eprintln!("{mode}: first frames after {first:.0} ms");
         plan_times(&out, mode, &r);
+        plan_bench(&out, mode, &r);
         let file = |name: &str| {
             r["states"]
                 .as_array()
@@ -617,6 +618,47 @@ fn differing_in(
         }
     }
     off as f64 / all.max(1) as f64
+}
+
+/// The plan benchmark's cases timed in wasm (`?planbench=100`, `ssm::app::plan_bench`, the
+/// criterion benchmark's cases) into the artifacts (`{mode}_plan_bench.json`) and the log:
+/// figures, not bounds. Every case has its row.
+fn plan_bench(out: &Path, mode: &str, r: &serde_json::Value) {
+    let rows = r["plan_bench"].as_array().cloned().unwrap_or_default();
+    let cases = ssm::math::Method::ALL.len() * 2 * 3;
+    assert_eq!(
+        rows.len(),
+        cases,
+        "{mode}: plan benchmark rows {:?}",
+        r["plan_bench"]
+    );
+    for row in &rows {
+        for key in ["held_us", "fresh_us"] {
+            assert!(
+                row[key].as_f64().is_some_and(f64::is_finite),
+                "{mode}: {row}"
+            );
+        }
+    }
+    let line: Vec<String> = rows
+        .iter()
+        .map(|v| {
+            format!(
+                "{} {:.0} ({:.0})",
+                v["case"].as_str().unwrap_or(""),
+                v["held_us"].as_f64().unwrap_or(f64::NAN),
+                v["fresh_us"].as_f64().unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    eprintln!(
+        "{mode}: plan benchmark in wasm, us held (fresh): {}",
+        line.join(", ")
+    );
+    let _ = std::fs::write(
+        out.join(format!("{mode}_plan_bench.json")),
+        serde_json::to_string_pretty(&rows).unwrap_or_default(),
+    );
 }
 
 /// The plan's CPU time in wasm, state by state (method, scene, microseconds), into the

@@ -6,7 +6,7 @@
 // Opens the page, waits for the app to draw, walks through states by changing the URL
 // fragment (the app follows it), takes a screenshot of each, and prints one JSON object:
 // { mode, backend, adapter, first_frame_ms, states: [{ name, fragment, frames, ms, file }],
-//   errors: [...] }. Exit code 0 unless the browser could not be driven at all.
+//   plan_bench: [{ case, held_us, fresh_us }], errors: [...] }. Exit code 0 unless the browser could not be driven at all.
 //
 // Times are reported, never bounded tightly: the only bound is liveness, LIVENESS_MS for the
 // first frames and for each state's frames (a loaded 2-core machine with software WebGPU
@@ -154,6 +154,19 @@ try {
         await shot('gltf_broken', dark);
       }
     }
+    // The plan benchmark in wasm (?planbench=N: the criterion benchmark's cases, N plans of
+    // each; a new page load): its rows, for the artifacts.
+    await page.goto(`${url}?planbench=100#${base}`);
+    await page.waitForFunction(
+      () => {
+        const s = document.getElementById('status').dataset;
+        return s.state === 'error' || s.planBench !== undefined;
+      },
+      null,
+      { timeout: 3 * LIVENESS_MS },
+    );
+    const bench = await page.evaluate(() => document.getElementById('status').dataset.planBench);
+    result.plan_bench = bench === undefined ? null : JSON.parse(bench);
   }
 } catch (e) {
   errors.push(`driver: ${e.message}`);

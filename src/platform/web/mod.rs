@@ -12,7 +12,9 @@
 //! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us`
 //! (the last frame's plan, microseconds), `data-scene`, `data-compare` (the compare view's
 //! other method, or `none`), `data-compare-subdivisions`, `data-compare-atlas`,
-//! `data-messages` (how many the panel shows). The browser test relies on them.
+//! `data-messages` (how many the panel shows), and `data-plan-bench` (with `?planbench=N` in
+//! the URL: the plan benchmark's rows, [`crate::app::plan_bench`], as JSON, written once after
+//! the second frame). The browser test relies on them.
 //!
 //! glTF models load from the page's file input (`#gltf-file`, read by `web/main.js`, handed
 //! to [`load_model`]) or by dropping a file on the page; a broken file is a one-line message in
@@ -84,6 +86,8 @@ struct WebApp {
     problems: crate::render::device_errors::DeviceErrors,
     /// The subdivision of the teaching window's canonical view.
     teach_selected: usize,
+    /// The plans per case of the plan benchmark the URL asked for, until it has run.
+    plan_bench: Option<usize>,
 }
 
 impl WebApp {
@@ -104,7 +108,11 @@ impl WebApp {
         let problems = page::watch_device(&rs.device);
         let mut settings = AppSettings::default();
         let hash = location_hash();
-        let url_messages = settings.apply_fragment(&hash);
+        let mut url_messages = settings.apply_fragment(&hash);
+        let plan_bench = page::plan_bench_reps().unwrap_or_else(|e| {
+            url_messages.push(e);
+            None
+        });
         for m in &url_messages {
             log::warn!("{m}");
         }
@@ -136,6 +144,7 @@ impl WebApp {
             frames: 0,
             problems,
             teach_selected: 0,
+            plan_bench,
         })
     }
 }
@@ -152,8 +161,28 @@ impl eframe::App for WebApp {
         self.windows(ui, &rs);
         self.app.figures.frame_ms = crate::app::now_ms() - start;
         self.publish();
+        if self.frames >= 2
+            && let Some(reps) = self.plan_bench.take()
+        {
+            run_plan_bench(reps);
+        }
         ui.ctx().request_repaint();
     }
+}
+
+/// Runs the plan benchmark in this page (it holds the page for a few seconds) and writes its
+/// rows to `#status`'s `data-plan-bench`.
+fn run_plan_bench(reps: usize) {
+    use crate::app::plan_bench;
+    let cases = plan_bench::cases();
+    // A first pass warms the engine up (wasm starts in a baseline compiler and is optimized
+    // as it runs); the second is the one reported.
+    let _ = plan_bench::run(&cases, reps, &crate::app::now_ms);
+    let rows = plan_bench::run(&cases, reps, &crate::app::now_ms);
+    let json = serde_json::to_string(&rows).unwrap_or_default();
+    status(|el| {
+        let _ = el.set_attribute("data-plan-bench", &json);
+    });
 }
 
 impl WebApp {

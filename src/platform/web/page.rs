@@ -22,6 +22,28 @@ pub fn location_hash() -> String {
         .unwrap_or_default()
 }
 
+/// The plan benchmark asked for by the URL's query (`?planbench=N`: `N` plans of each case,
+/// 1 to 1000; see [`crate::app::plan_bench`]): `Ok(None)` where none is asked, a one-line
+/// error where `N` is not such a number.
+pub fn plan_bench_reps() -> Result<Option<usize>, String> {
+    let search = web_sys::window()
+        .and_then(|w| w.location().search().ok())
+        .unwrap_or_default();
+    let Some(value) = search
+        .trim_start_matches('?')
+        .split('&')
+        .find_map(|kv| kv.strip_prefix("planbench="))
+    else {
+        return Ok(None);
+    };
+    match value.parse::<usize>() {
+        Ok(n) if (1..=1000).contains(&n) => Ok(Some(n)),
+        _ => Err(format!(
+            "planbench={value}: the plans per case must be a whole number from 1 to 1000; no benchmark run"
+        )),
+    }
+}
+
 /// Replaces the URL fragment with `#fragment`, without a new history entry.
 pub fn replace_fragment(fragment: &str) {
     if let Some(h) = web_sys::window().and_then(|w| w.history().ok()) {

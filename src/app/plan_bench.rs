@@ -1,0 +1,149 @@
+//! The plan benchmark's cases and loop, shared by `cargo bench --bench plan` (criterion,
+//! native) and the browser (`?planbench=N` in the page's URL, wasm; the browser test writes the
+//! figures to its artifacts): the same plans timed on both.
+//!
+//! Every method at its default (adaptive, SSM up to k 3, cascades and zpw up to k 4, a 2048
+//! atlas, fitted to the visible pixels) on city and forest, the light 5, 45 and 90 degrees off
+//! the view. The pixels are the scene's own, ray cast on the CPU at 160 x 120 from the scene's
+//! camera ([`crate::scene::visible`]; the GPU's reduction gives the same boxes,
+//! `tests/all/samples.rs`), reduced to boxes against the plan fitted to the bounds, as the
+//! demo's previous frame is.
+
+use crate::math::samples::{Samples, boxes_from_points};
+use crate::math::{
+    Aabb, Camera, ChoiceMemory, Light, Method, MethodSettings, PlanError, ShadowPlan, build_plan,
+    build_plan_samples, build_plan_samples_next,
+};
+use crate::scene::{Scene, SceneKind};
+
+/// One benchmark case: a method at its default, a scene and a light.
+pub struct Case {
+    /// `method/scene angle`, as the criterion benchmark names it.
+    pub name: String,
+    /// The scene's camera.
+    pub camera: Camera,
+    /// The light, `angle` degrees off the view.
+    pub light: Light,
+    /// The scene's bounds.
+    pub bounds: Aabb,
+    /// The visible pixels as pieces.
+    pub samples: Samples,
+    /// The method's defaults.
+    pub settings: MethodSettings,
+}
+
+impl Case {
+    /// A first frame's plan: every alternative built.
+    pub fn fresh(&self) -> Result<ShadowPlan, PlanError> {
+        build_plan_samples(
+            &self.camera,
+            &self.light,
+            Some(&self.bounds),
+            &self.samples,
+            &self.settings,
+            false,
+        )
+    }
+
+    /// A plan from the last frame's choice, as the demo plans every frame.
+    pub fn held(&self, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
+        build_plan_samples_next(
+            &self.camera,
+            &self.light,
+            Some(&self.bounds),
+            &self.samples,
+            &self.settings,
+            false,
+            memory,
+        )
+    }
+}
+
+/// Every case (see the module docs), scene by scene, light by light, method by method.
+pub fn cases() -> Vec<Case> {
+    let mut out = Vec::new();
+    for kind in [SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        let camera = scene.camera.camera(4.0 / 3.0, 720.0);
+        let points = crate::scene::visible::visible_points(&scene, &camera, (160, 120));
+        for angle in [5.0f64, 45.0, 90.0] {
+            let azimuth = scene.light_azimuth_deg.to_radians();
+            let light = Light::from_view_angle(&camera, angle.to_radians(), azimuth);
+            for method in Method::ALL {
+                let settings = MethodSettings::default_for(method);
+                let Ok(first) = build_plan(&camera, &light, Some(&scene.bounds), &settings) else {
+                    continue;
+                };
+                let boxes = boxes_from_points(&first, camera.position, camera.forward, &points);
+                out.push(Case {
+                    name: format!("{}/{} {angle}", method.name(), kind.name()),
+                    camera,
+                    light,
+                    bounds: scene.bounds,
+                    samples: Samples::from_boxes(&first, &boxes),
+                    settings,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// One case's figures: the mean plan time from the last frame's choice, and of a first frame.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    /// [`Case::name`].
+    pub case: String,
+    /// Microseconds a plan, held (the demo's every frame).
+    pub held_us: f64,
+    /// Microseconds a plan, fresh (a first frame).
+    pub fresh_us: f64,
+}
+
+/// Each case timed by the clock `now_ms` (milliseconds): `reps` plans from the last frame's
+/// choice after a first one, then `reps` first frames, the mean of each (a clock that counts in
+/// coarse steps, as a browser's does, still gives a fine mean over many plans).
+pub fn run(cases: &[Case], reps: usize, now_ms: &dyn Fn() -> f64) -> Vec<Row> {
+    let reps = reps.max(1);
+    cases
+        .iter()
+        .map(|c| {
+            let mut memory = ChoiceMemory::default();
+            let _ = c.held(&mut memory);
+            let t = now_ms();
+            for _ in 0..reps {
+                let _ = c.held(&mut memory);
+            }
+            let held_us = (now_ms() - t) * 1e3 / reps as f64;
+            let t = now_ms();
+            for _ in 0..reps {
+                let _ = c.fresh();
+            }
+            let fresh_us = (now_ms() - t) * 1e3 / reps as f64;
+            Row {
+                case: c.name.clone(),
+                held_us,
+                fresh_us,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every method on both scenes at the three angles, each with pixels to fit to, and a row of
+    /// figures for each.
+    #[test]
+    fn every_case_is_built_and_timed() {
+        let cases = super::cases();
+        assert_eq!(cases.len(), 2 * 3 * crate::math::Method::ALL.len());
+        assert!(cases.iter().all(|c| !c.samples.pieces.is_empty()));
+        let rows = super::run(&cases[..2], 1, &crate::app::now_ms);
+        assert_eq!(rows.len(), 2);
+        assert!(
+            rows.iter()
+                .all(|r| r.held_us.is_finite() && r.fresh_us.is_finite())
+        );
+        assert_eq!(rows[0].case, cases[0].name);
+    }
+}
