@@ -66,20 +66,23 @@ pub fn nearest_hit(scene: &Scene, o: DVec3, d: DVec3) -> Option<DVec3> {
     best.is_finite().then(|| o + d * best)
 }
 
-/// The surface points the pixel centres of a `w x h` image from `cam` see.
-pub fn visible_points(scene: &Scene, cam: &Camera, (w, h): (u32, u32)) -> Vec<DVec3> {
-    let mut out = Vec::new();
-    for j in 0..h {
-        for i in 0..w {
+/// The unit directions from `cam`'s eye through the pixel centres of a `w x h` image, row by
+/// row from the top.
+pub fn pixel_rays(cam: &Camera, (w, h): (u32, u32)) -> impl Iterator<Item = DVec3> + '_ {
+    (0..h).flat_map(move |j| {
+        (0..w).map(move |i| {
             let x = 2.0 * (f64::from(i) + 0.5) / f64::from(w) - 1.0;
             let y = 1.0 - 2.0 * (f64::from(j) + 0.5) / f64::from(h);
-            let dir = (cam.point_at(x, y, 1.0) - cam.position).normalize();
-            if let Some(p) = nearest_hit(scene, cam.position, dir) {
-                out.push(p);
-            }
-        }
-    }
-    out
+            (cam.point_at(x, y, 1.0) - cam.position).normalize()
+        })
+    })
+}
+
+/// The surface points the pixel centres of a `w x h` image from `cam` see.
+pub fn visible_points(scene: &Scene, cam: &Camera, size: (u32, u32)) -> Vec<DVec3> {
+    pixel_rays(cam, size)
+        .filter_map(|d| nearest_hit(scene, cam.position, d))
+        .collect()
 }
 
 #[cfg(test)]
@@ -97,36 +100,21 @@ mod tests {
             let scene = Scene::build(kind, 0);
             let rc = Raycaster::new(&scene);
             let cam = scene.camera.camera(4.0 / 3.0, 720.0);
-            let (w, h) = (80, 60);
-            let (mut same, mut all) = (0, 0);
-            for j in 0..h {
-                for i in 0..w {
-                    let x = 2.0 * (f64::from(i) + 0.5) / f64::from(w) - 1.0;
-                    let y = 1.0 - 2.0 * (f64::from(j) + 0.5) / f64::from(h);
-                    let dir = (cam.point_at(x, y, 1.0) - cam.position).normalize();
-                    let a = nearest_hit(&scene, cam.position, dir);
-                    let b = rc.primary(cam.position, dir).map(|hit| hit.position);
-                    all += 1;
-                    same += usize::from(match (a, b) {
-                        (Some(a), Some(b)) => (a - b).length() <= 1e-3,
-                        (None, None) => true,
-                        _ => false,
-                    });
-                }
+            let size = (80, 60);
+            let (mut same, mut all, mut hits) = (0, 0, 0);
+            for dir in pixel_rays(&cam, size) {
+                let a = nearest_hit(&scene, cam.position, dir);
+                let b = rc.primary(cam.position, dir).map(|hit| hit.position);
+                all += 1;
+                hits += usize::from(b.is_some());
+                same += usize::from(match (a, b) {
+                    (Some(a), Some(b)) => (a - b).length() <= 1e-3,
+                    (None, None) => true,
+                    _ => false,
+                });
             }
             assert!(same * 1000 >= all * 995, "{kind:?}: {same} of {all}");
-            assert_eq!(visible_points(&scene, &cam, (w, h)).len(), {
-                let mut n = 0;
-                for j in 0..h {
-                    for i in 0..w {
-                        let x = 2.0 * (f64::from(i) + 0.5) / f64::from(w) - 1.0;
-                        let y = 1.0 - 2.0 * (f64::from(j) + 0.5) / f64::from(h);
-                        let dir = (cam.point_at(x, y, 1.0) - cam.position).normalize();
-                        n += usize::from(rc.primary(cam.position, dir).is_some());
-                    }
-                }
-                n
-            });
+            assert_eq!(visible_points(&scene, &cam, size).len(), hits, "{kind:?}");
         }
     }
 }
