@@ -171,8 +171,9 @@ pub(crate) struct Draft {
     pub ls_region: Vec<DVec2>,
     pub alpha: f64,
     pub n: Option<f64>,
-    /// For SSM: the analytic errors at unit resolution (`m * rect side`) along `t` (the unit
-    /// square's `a`) and `s`.
+    /// The per-axis errors at unit resolution (`m * rect side`) along `t` (the unit square's
+    /// `a`) and `s`, where they are known without the edge search: SSM's closed form, or a
+    /// packed cascade's, from its grid cell's ([`super::output::PredictedError::analytic`]).
     pub unit_error: Option<(f64, f64)>,
     /// Whether the layout turned the rectangle: `s` along the atlas x axis, `a` along y.
     pub transposed: bool,

@@ -92,6 +92,12 @@ pub fn build_plan_samples(
 /// splits asked); where the kept alternative's predicted
 /// maximum jumps by more than [`JUMP`] from the last frame's, every alternative is built
 /// again. Other settings than the last frame's start afresh.
+///
+/// What a frame costs beyond that: the one other is, for SSM, only built (not predicted) where
+/// its closed-form per-axis maximum already rules out a switch, and for the other methods
+/// nothing in the kept alternative's turn (it would be the same plan); each packing starts from
+/// the error the same candidate packed at in the last frame ([`super::layout::pack_from`]),
+/// which the memory also keeps.
 #[derive(Clone, Debug, Default)]
 pub struct ChoiceMemory {
     last: Option<(MethodSettings, PlanChoice, f64)>,
