@@ -429,13 +429,18 @@ fn build_method(ctx: &Context) -> Vec<Subdivision> {
 }
 
 fn assemble_all(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec<Subdivision> {
-    let mut subdivisions: Vec<Subdivision> = drafts
+    let mut subdivisions = assembled(ctx, drafts, rects);
+    predict_all(ctx, &mut subdivisions);
+    subdivisions
+}
+
+/// The drafts in their rectangles, not predicted (see [`assemble`]).
+fn assembled(ctx: &Context, drafts: Vec<Draft>, rects: Vec<AtlasRect>) -> Vec<Subdivision> {
+    drafts
         .into_iter()
         .zip(rects)
         .map(|(draft, rect)| assemble(ctx, draft, rect))
-        .collect();
-    predict_all(ctx, &mut subdivisions);
-    subdivisions
+        .collect()
 }
 
 /// The predicted maxima of assembled subdivisions (see [`error::predict`]).
@@ -693,12 +698,7 @@ fn probed_ssm(ctx: &mut Context, k: u32, needed: f64) -> (Vec<Subdivision>, bool
     ctx.settings = MethodSettings { k, ..asked };
     ctx.face_xi = [None; 4];
     let (drafts, rects) = ssm::build(ctx);
-    let rects = squeezed(ctx, rects);
-    let mut subs: Vec<Subdivision> = drafts
-        .into_iter()
-        .zip(rects)
-        .map(|(draft, rect)| assemble(ctx, draft, rect))
-        .collect();
+    let mut subs = assembled(ctx, drafts, squeezed(ctx, rects));
     let bound = max_of(&subs, |p| p.m_max_paper);
     let pruned = !subs.is_empty() && bound >= needed;
     if !pruned {

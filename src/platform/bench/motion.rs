@@ -122,27 +122,15 @@ pub fn probes_of(
     light: &Light,
     scale: f64,
 ) -> Vec<Probe> {
-    let (w, h) = size;
-    let mut out = Vec::new();
-    for y in 0..h {
-        for x in 0..w {
-            let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
-            let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
-            let dir = (cam.point_at(nx, ny, 1.0) - cam.position).normalize();
-            let Some(hit) = rc.primary(cam.position, dir) else {
-                continue;
-            };
-            if hit.normal.dot(-light.direction) <= 0.0 {
-                continue;
-            }
-            out.push(Probe {
-                position: hit.position,
-                normal: hit.normal,
-                lit: !rc.shadowed(hit.position, hit.normal, light.direction, scale),
-            });
-        }
-    }
-    out
+    crate::scene::visible::pixel_rays(cam, size)
+        .filter_map(|dir| rc.primary(cam.position, dir))
+        .filter(|hit| hit.normal.dot(-light.direction) > 0.0)
+        .map(|hit| Probe {
+            position: hit.position,
+            normal: hit.normal,
+            lit: !rc.shadowed(hit.position, hit.normal, light.direction, scale),
+        })
+        .collect()
 }
 
 /// The probes' exact visibility under another light.
