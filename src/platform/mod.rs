@@ -16,6 +16,8 @@ pub mod label;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod paper;
 #[cfg(not(target_arch = "wasm32"))]
+pub mod png_plot;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod progress;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod render_cmd;

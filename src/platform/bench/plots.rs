@@ -201,95 +201,103 @@ fn measure_vs_time(
     angles.sort_by(f64::total_cmp);
     angles.dedup();
     let (rows, cols) = (scenes.len().max(1), angles.len().max(1));
-    let root = BitMapBackend::new(path, (360 * cols as u32 + 20, 300 * rows as u32 + 60))
-        .into_drawing_area();
-    root.fill(&WHITE)?;
-    let root = root.titled(
-        &format!("{}, atlas {atlas}", plot.title),
-        ("sans-serif", 18),
-    )?;
-    let panels = root.split_evenly((rows, cols));
-    summary.panels = scenes.len() * angles.len();
-    let measure = plot.measure;
-    for (i, scene) in scenes.iter().enumerate() {
-        for (j, &angle) in angles.iter().enumerate() {
-            let cell: Vec<&&Record> = rs
-                .iter()
-                .filter(|r| r.scene == *scene && r.light_view_angle_deg == angle)
-                .collect();
-            let (x0, x1) = linear_bounds(cell.iter().map(|r| r.frame_ms));
-            let (y0, y1) = bounds(cell.iter().map(|r| measure(r)).chain(plot.limit));
-            let mut chart = ChartBuilder::on(&panels[i * cols + j])
-                .caption(format!("{scene}, {angle} deg"), ("sans-serif", 16))
-                .margin(8)
-                .x_label_area_size(34)
-                .y_label_area_size(48)
-                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
-            chart
-                .configure_mesh()
-                .x_labels(5)
-                .y_labels(6)
-                .x_label_formatter(&|x| format!("{x:.0}"))
-                .y_label_formatter(&|y| format!("{y:.2}"))
-                .x_desc("frame ms")
-                .y_desc(plot.y_desc)
-                .draw()?;
-            if let Some(limit) = plot.limit {
-                chart.draw_series(DashedLineSeries::new(
-                    [(x0, limit), (x1, limit)],
-                    6,
-                    4,
-                    BLACK.stroke_width(1),
-                ))?;
-            }
-            let mut all = Vec::new();
-            for m in Method::ALL {
-                let c = color(m);
-                let pts: Vec<(f64, f64)> = cell
-                    .iter()
-                    .filter(|r| r.method == m)
-                    .map(|r| (r.frame_ms, measure(r)))
-                    .filter(|p| p.1.is_finite() && p.1 > 0.0)
-                    .collect();
-                if pts.is_empty() {
-                    continue;
+    crate::platform::png_plot::draw(
+        path,
+        (360 * cols as u32 + 20, 300 * rows as u32 + 60),
+        |root| {
+            root.fill(&WHITE)?;
+            let root = root.titled(
+                &format!("{}, atlas {atlas}", plot.title),
+                ("sans-serif", 18),
+            )?;
+            let panels = root.split_evenly((rows, cols));
+            summary.panels = scenes.len() * angles.len();
+            let measure = plot.measure;
+            for (i, scene) in scenes.iter().enumerate() {
+                for (j, &angle) in angles.iter().enumerate() {
+                    let cell: Vec<&&Record> = rs
+                        .iter()
+                        .filter(|r| r.scene == *scene && r.light_view_angle_deg == angle)
+                        .collect();
+                    let (x0, x1) = linear_bounds(cell.iter().map(|r| r.frame_ms));
+                    let (y0, y1) = bounds(cell.iter().map(|r| measure(r)).chain(plot.limit));
+                    let mut chart = ChartBuilder::on(&panels[i * cols + j])
+                        .caption(format!("{scene}, {angle} deg"), ("sans-serif", 16))
+                        .margin(8)
+                        .x_label_area_size(34)
+                        .y_label_area_size(48)
+                        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
+                    chart
+                        .configure_mesh()
+                        .x_labels(5)
+                        .y_labels(6)
+                        .x_label_formatter(&|x| format!("{x:.0}"))
+                        .y_label_formatter(&|y| format!("{y:.2}"))
+                        .x_desc("frame ms")
+                        .y_desc(plot.y_desc)
+                        .draw()?;
+                    if let Some(limit) = plot.limit {
+                        chart.draw_series(DashedLineSeries::new(
+                            [(x0, limit), (x1, limit)],
+                            6,
+                            4,
+                            BLACK.stroke_width(1),
+                        ))?;
+                    }
+                    let mut all = Vec::new();
+                    for m in Method::ALL {
+                        let c = color(m);
+                        let pts: Vec<(f64, f64)> = cell
+                            .iter()
+                            .filter(|r| r.method == m)
+                            .map(|r| (r.frame_ms, measure(r)))
+                            .filter(|p| p.1.is_finite() && p.1 > 0.0)
+                            .collect();
+                        if pts.is_empty() {
+                            continue;
+                        }
+                        all.extend_from_slice(&pts);
+                        summary.add(m.name(), pts.len());
+                        let series = chart
+                            .draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
+                        if i == 0 && j == 0 {
+                            series
+                                .label(m.name())
+                                .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+                        }
+                        chart
+                            .draw_series(LineSeries::new(pareto_front(&pts), c.stroke_width(1)))?;
+                    }
+                    if plot.overall_front {
+                        chart.draw_series(LineSeries::new(
+                            pareto_front(&all),
+                            BLACK.stroke_width(2),
+                        ))?;
+                    }
+                    if i == 0 && j == 0 {
+                        chart
+                            .configure_series_labels()
+                            .background_style(WHITE.mix(0.8))
+                            .border_style(BLACK)
+                            .label_font(("sans-serif", 12))
+                            .draw()?;
+                    }
                 }
-                all.extend_from_slice(&pts);
-                summary.add(m.name(), pts.len());
-                let series =
-                    chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
-                if i == 0 && j == 0 {
-                    series
-                        .label(m.name())
-                        .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
-                }
-                chart.draw_series(LineSeries::new(pareto_front(&pts), c.stroke_width(1)))?;
             }
-            if plot.overall_front {
-                chart.draw_series(LineSeries::new(pareto_front(&all), BLACK.stroke_width(2)))?;
-            }
-            if i == 0 && j == 0 {
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 12))
-                    .draw()?;
-            }
-        }
-    }
-    root.present()?;
-    Ok(summary)
+            root.present()?;
+            Ok(summary)
+        },
+    )
 }
 
 fn max_m_vs_angle(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
     let mut summary = PlotSummary::new("max_m_vs_angle.png");
     let path = &dir.join(&summary.file);
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let atlas = records.iter().map(|r| r.atlas).max().unwrap_or(0);
-    let (y0, y1) = bounds(records.iter().filter(|r| r.atlas == atlas).map(|r| r.max_m));
-    let mut chart = ChartBuilder::on(&root)
+    crate::platform::png_plot::draw(path, (900, 600), |root| {
+        root.fill(&WHITE)?;
+        let atlas = records.iter().map(|r| r.atlas).max().unwrap_or(0);
+        let (y0, y1) = bounds(records.iter().filter(|r| r.atlas == atlas).map(|r| r.max_m));
+        let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("Max m against light-view angle (atlas {atlas}, geometric mean over scenes, best setting per method)"),
             ("sans-serif", 18),
@@ -298,118 +306,124 @@ fn max_m_vs_angle(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynErro
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(0f64..180f64, (y0..y1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("light-view angle (deg)")
-        .y_desc("max m")
-        .draw()?;
-    let mut angles: Vec<f64> = records.iter().map(|r| r.light_view_angle_deg).collect();
-    angles.sort_by(f64::total_cmp);
-    angles.dedup();
-    let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
-    scenes.sort_unstable();
-    scenes.dedup();
-    for m in Method::ALL {
-        let c = color(m);
-        let line: Vec<(f64, f64)> = angles
-            .iter()
-            .filter_map(|&a| {
-                let per_scene: Vec<f64> = scenes
-                    .iter()
-                    .filter_map(|s| {
-                        records
-                            .iter()
-                            .filter(|r| {
-                                r.method == m
-                                    && r.atlas == atlas
-                                    && r.scene == *s
-                                    && r.light_view_angle_deg == a
-                            })
-                            .map(|r| r.max_m)
-                            .filter(|x| *x > 0.0)
-                            .reduce(f64::min)
-                    })
-                    .collect();
-                (!per_scene.is_empty()).then(|| {
-                    let g = per_scene.iter().map(|x| x.ln()).sum::<f64>() / per_scene.len() as f64;
-                    (a, g.exp())
-                })
-            })
-            .collect();
-        if line.is_empty() {
-            continue; // no legend entry for a method the sweep left out
-        }
-        summary.add(m.name(), line.len());
         chart
-            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
-            .label(m.name())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(summary)
+            .configure_mesh()
+            .x_desc("light-view angle (deg)")
+            .y_desc("max m")
+            .draw()?;
+        let mut angles: Vec<f64> = records.iter().map(|r| r.light_view_angle_deg).collect();
+        angles.sort_by(f64::total_cmp);
+        angles.dedup();
+        let mut scenes: Vec<&str> = records.iter().map(|r| r.scene).collect();
+        scenes.sort_unstable();
+        scenes.dedup();
+        for m in Method::ALL {
+            let c = color(m);
+            let line: Vec<(f64, f64)> = angles
+                .iter()
+                .filter_map(|&a| {
+                    let per_scene: Vec<f64> = scenes
+                        .iter()
+                        .filter_map(|s| {
+                            records
+                                .iter()
+                                .filter(|r| {
+                                    r.method == m
+                                        && r.atlas == atlas
+                                        && r.scene == *s
+                                        && r.light_view_angle_deg == a
+                                })
+                                .map(|r| r.max_m)
+                                .filter(|x| *x > 0.0)
+                                .reduce(f64::min)
+                        })
+                        .collect();
+                    (!per_scene.is_empty()).then(|| {
+                        let g =
+                            per_scene.iter().map(|x| x.ln()).sum::<f64>() / per_scene.len() as f64;
+                        (a, g.exp())
+                    })
+                })
+                .collect();
+            if line.is_empty() {
+                continue; // no legend entry for a method the sweep left out
+            }
+            summary.add(m.name(), line.len());
+            chart
+                .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
+                .label(m.name())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(summary)
+    })
 }
 
 fn measured_vs_predicted(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
     let mut summary = PlotSummary::new("measured_vs_predicted.png");
     let path = &dir.join(&summary.file);
-    let root = BitMapBackend::new(path, (800, 700)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (lo, hi) = bounds(records.iter().flat_map(|r| [r.max_m, r.predicted_max_m]));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Measured against predicted max m (line: equal)",
-            ("sans-serif", 22),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("predicted max m")
-        .y_desc("measured max m")
-        .draw()?;
-    chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.5)))?;
-    scatter_by_method(&mut chart, records, &mut summary, |r| {
-        (r.predicted_max_m, r.max_m)
-    })?;
-    root.present()?;
-    Ok(summary)
+    crate::platform::png_plot::draw(path, (800, 700), |root| {
+        root.fill(&WHITE)?;
+        let (lo, hi) = bounds(records.iter().flat_map(|r| [r.max_m, r.predicted_max_m]));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Measured against predicted max m (line: equal)",
+                ("sans-serif", 22),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("predicted max m")
+            .y_desc("measured max m")
+            .draw()?;
+        chart.draw_series(LineSeries::new(vec![(lo, lo), (hi, hi)], BLACK.mix(0.5)))?;
+        scatter_by_method(&mut chart, records, &mut summary, |r| {
+            (r.predicted_max_m, r.max_m)
+        })?;
+        root.present()?;
+        Ok(summary)
+    })
 }
 
 fn misclassified_vs_max_m(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError> {
     let mut summary = PlotSummary::new("misclassified_vs_max_m.png");
     let path = &dir.join(&summary.file);
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (x0, x1) = bounds(records.iter().map(|r| r.max_m));
-    let y1 = records
-        .iter()
-        .map(|r| 100.0 * r.misclassified)
-        .fold(1.0, f64::max)
-        * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Misclassified pixels against max m", ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d((x0..x1).log_scale(), 0f64..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("max m")
-        .y_desc("misclassified (% of lit-facing pixels)")
-        .draw()?;
-    scatter_by_method(&mut chart, records, &mut summary, |r| {
-        (r.max_m, 100.0 * r.misclassified)
-    })?;
-    root.present()?;
-    Ok(summary)
+    crate::platform::png_plot::draw(path, (900, 600), |root| {
+        root.fill(&WHITE)?;
+        let (x0, x1) = bounds(records.iter().map(|r| r.max_m));
+        let y1 = records
+            .iter()
+            .map(|r| 100.0 * r.misclassified)
+            .fold(1.0, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Misclassified pixels against max m", ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((x0..x1).log_scale(), 0f64..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("max m")
+            .y_desc("misclassified (% of lit-facing pixels)")
+            .draw()?;
+        scatter_by_method(&mut chart, records, &mut summary, |r| {
+            (r.max_m, 100.0 * r.misclassified)
+        })?;
+        root.present()?;
+        Ok(summary)
+    })
 }
 
 /// A point per measured record at `point`, a colour and legend entry per method (counted in
@@ -456,58 +470,41 @@ pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
         FontStyle::Normal,
         epaint_default_fonts::UBUNTU_LIGHT,
     );
-    let root = BitMapBackend::new(path, (1200, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, 2));
-    for (area, which) in panels.iter().zip(["camera", "light"]) {
-        let rs: Vec<_> = records.iter().filter(|r| r.path == which).collect();
-        let (x0, x1) = bounds(rs.iter().map(|r| r.max_m_mean));
-        let (_, y1) = linear_bounds(rs.iter().map(|r| 100.0 * r.flip_mean));
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("{which} path: flips against max m"),
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d((x0..x1).log_scale(), 0.0..y1.max(1e-3))?;
-        chart
-            .configure_mesh()
-            .x_desc("max m, mean over frames (log)")
-            .y_desc("probes flipped per frame, %")
-            .draw()?;
-        for method in Method::ALL {
-            for stable in [false, true] {
-                let pts: Vec<(f64, f64)> = rs
-                    .iter()
-                    .filter(|r| r.method == method && r.stable == stable)
-                    .map(|r| (r.max_m_mean, 100.0 * r.flip_mean))
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let c = color(method);
-                let series = chart.draw_series(pts.into_iter().map(|p| {
-                    Circle::new(
-                        p,
-                        5,
-                        if stable {
-                            c.filled()
-                        } else {
-                            c.stroke_width(2)
-                        },
-                    )
-                }))?;
-                series
-                    .label(format!(
-                        "{}{}",
-                        method.name(),
-                        if stable { " stable" } else { "" }
-                    ))
-                    .legend(move |(x, y)| {
+    crate::platform::png_plot::draw(path, (1200, 520), |root| {
+        root.fill(&WHITE)?;
+        let panels = root.split_evenly((1, 2));
+        for (area, which) in panels.iter().zip(["camera", "light"]) {
+            let rs: Vec<_> = records.iter().filter(|r| r.path == which).collect();
+            let (x0, x1) = bounds(rs.iter().map(|r| r.max_m_mean));
+            let (_, y1) = linear_bounds(rs.iter().map(|r| 100.0 * r.flip_mean));
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{which} path: flips against max m"),
+                    ("sans-serif", 20),
+                )
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d((x0..x1).log_scale(), 0.0..y1.max(1e-3))?;
+            chart
+                .configure_mesh()
+                .x_desc("max m, mean over frames (log)")
+                .y_desc("probes flipped per frame, %")
+                .draw()?;
+            for method in Method::ALL {
+                for stable in [false, true] {
+                    let pts: Vec<(f64, f64)> = rs
+                        .iter()
+                        .filter(|r| r.method == method && r.stable == stable)
+                        .map(|r| (r.max_m_mean, 100.0 * r.flip_mean))
+                        .collect();
+                    if pts.is_empty() {
+                        continue;
+                    }
+                    let c = color(method);
+                    let series = chart.draw_series(pts.into_iter().map(|p| {
                         Circle::new(
-                            (x, y),
+                            p,
                             5,
                             if stable {
                                 c.filled()
@@ -515,17 +512,35 @@ pub fn motion(path: &Path, records: &[MotionRecord]) -> Result<(), DynError> {
                                 c.stroke_width(2)
                             },
                         )
-                    });
+                    }))?;
+                    series
+                        .label(format!(
+                            "{}{}",
+                            method.name(),
+                            if stable { " stable" } else { "" }
+                        ))
+                        .legend(move |(x, y)| {
+                            Circle::new(
+                                (x, y),
+                                5,
+                                if stable {
+                                    c.filled()
+                                } else {
+                                    c.stroke_width(2)
+                                },
+                            )
+                        });
+                }
             }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-    }
-    root.present()?;
-    Ok(())
+        root.present()?;
+        Ok(())
+    })
 }
 
 /// Frame time against triangles, log-log: a line per method and scene through its sizes, one
@@ -541,66 +556,67 @@ pub fn scale(path: &Path, records: &[super::record::ScaleRecord]) -> Result<Plot
             .file_name()
             .map_or("scale.png".into(), |f| f.to_string_lossy().into_owned()),
     );
-    let root = BitMapBackend::new(path, (900, 620)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (x0, x1) = bounds(records.iter().map(|r| r.triangles as f64));
-    let (y0, y1) = bounds(records.iter().map(|r| r.frame_ms));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Frame time against triangles (log-log), a line per method and scene",
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("triangles")
-        .y_desc("frame ms (CPU, to the GPU's end)")
-        .x_label_formatter(&|x| format!("{:.0}k", x / 1e3))
-        .draw()?;
-    let mut series: Vec<(Method, u32)> = records.iter().map(|r| (r.method, r.k)).collect();
-    series.dedup();
-    series.sort_by_key(|(m, k)| (Method::ALL.iter().position(|x| x == m), *k));
-    series.dedup();
-    for (method, k) in series {
-        let base = color(method);
-        let c = if method == Method::Ssm && k == 1 {
-            base.mix(0.45).to_rgba()
-        } else {
-            base.to_rgba()
-        };
-        let rs: Vec<&super::record::ScaleRecord> = records
-            .iter()
-            .filter(|r| r.method == method && r.k == k)
-            .collect();
-        let mut scenes: Vec<&str> = rs.iter().map(|r| r.scene.as_str()).collect();
-        scenes.sort_unstable();
-        scenes.dedup();
-        let name = super::record::scale_label(method, k);
-        summary.add(&name, rs.len());
-        for (i, scene) in scenes.iter().enumerate() {
-            let mut line: Vec<(f64, f64)> = rs
+    crate::platform::png_plot::draw(path, (900, 620), |root| {
+        root.fill(&WHITE)?;
+        let (x0, x1) = bounds(records.iter().map(|r| r.triangles as f64));
+        let (y0, y1) = bounds(records.iter().map(|r| r.frame_ms));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Frame time against triangles (log-log), a line per method and scene",
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc("triangles")
+            .y_desc("frame ms (CPU, to the GPU's end)")
+            .x_label_formatter(&|x| format!("{:.0}k", x / 1e3))
+            .draw()?;
+        let mut series: Vec<(Method, u32)> = records.iter().map(|r| (r.method, r.k)).collect();
+        series.dedup();
+        series.sort_by_key(|(m, k)| (Method::ALL.iter().position(|x| x == m), *k));
+        series.dedup();
+        for (method, k) in series {
+            let base = color(method);
+            let c = if method == Method::Ssm && k == 1 {
+                base.mix(0.45).to_rgba()
+            } else {
+                base.to_rgba()
+            };
+            let rs: Vec<&super::record::ScaleRecord> = records
                 .iter()
-                .filter(|r| r.scene == *scene)
-                .map(|r| (r.triangles as f64, r.frame_ms))
+                .filter(|r| r.method == method && r.k == k)
                 .collect();
-            line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let drawn = chart.draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?;
-            if i == 0 {
-                drawn.label(name.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+            let mut scenes: Vec<&str> = rs.iter().map(|r| r.scene.as_str()).collect();
+            scenes.sort_unstable();
+            scenes.dedup();
+            let name = super::record::scale_label(method, k);
+            summary.add(&name, rs.len());
+            for (i, scene) in scenes.iter().enumerate() {
+                let mut line: Vec<(f64, f64)> = rs
+                    .iter()
+                    .filter(|r| r.scene == *scene)
+                    .map(|r| (r.triangles as f64, r.frame_ms))
+                    .collect();
+                line.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let drawn = chart.draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?;
+                if i == 0 {
+                    drawn.label(name.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+                }
+                chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
             }
-            chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
         }
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(summary)
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(summary)
+    })
 }

@@ -36,38 +36,41 @@ fn register_font() {
 /// g(z) over [1, alpha] for each xi (log z).
 fn plot_g(path: &Path, alpha: f64) -> Result<(), DynError> {
     register_font();
-    let root = BitMapBackend::new(path, (720, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(format!("g(z), alpha = {alpha} (Eq. 3)"), ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d((1.0..alpha).log_scale(), 0.0..1.05)?;
-    chart
-        .configure_mesh()
-        .x_desc("z (near = 1)")
-        .y_desc("g")
-        .draw()?;
-    for (i, &xi) in FIG4_XI.iter().enumerate() {
-        let n = n_of_xi(xi, alpha);
-        let c = COLORS[i];
-        let pts: Vec<(f64, f64)> = (0..=200)
-            .map(|j| alpha.powf(f64::from(j) / 200.0))
-            .map(|z| (z, g(n, alpha, z)))
-            .collect();
+    crate::platform::png_plot::draw(path, (720, 480), |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("g(z), alpha = {alpha} (Eq. 3)"), ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d((1.0..alpha).log_scale(), 0.0..1.05)?;
         chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
-            .label(format!("xi {xi}, n {}", num(n)))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+            .configure_mesh()
+            .x_desc("z (near = 1)")
+            .y_desc("g")
+            .draw()?;
+        for (i, &xi) in FIG4_XI.iter().enumerate() {
+            let n = n_of_xi(xi, alpha);
+            let c = COLORS[i];
+            let pts: Vec<(f64, f64)> = (0..=200)
+                .map(|j| alpha.powf(f64::from(j) / 200.0))
+                .map(|z| (z, g(n, alpha, z)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
+                .label(format!("xi {xi}, n {}", num(n)))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })
 }
 
 /// Fig. 4: g's maximum is least at n_opt (xi = 0), 1 / sqrt(alpha); at n = 1 (xi = 1) g is 1
@@ -144,41 +147,44 @@ type KLine = (f64, Vec<(u32, f64, f64)>);
 /// Eq. 7 normalised by k = 1, a line per alpha, and the measured points.
 fn plot_k(path: &Path, lines: &[KLine]) -> Result<(), DynError> {
     register_font();
-    let root = BitMapBackend::new(path, (720, 480)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "max error against k, over k = 1 (Eq. 7 lines, GPU points)",
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(1.0..8.0, 0.0..1.05)?;
-    chart
-        .configure_mesh()
-        .x_desc("k")
-        .y_desc("max m / max m at k = 1")
-        .draw()?;
-    for (i, (alpha, pts)) in lines.iter().enumerate() {
-        let c = COLORS[i % COLORS.len()];
-        let eq: Vec<(f64, f64)> = pts.iter().map(|p| (f64::from(p.0), p.1)).collect();
+    crate::platform::png_plot::draw(path, (720, 480), |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "max error against k, over k = 1 (Eq. 7 lines, GPU points)",
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(1.0..8.0, 0.0..1.05)?;
         chart
-            .draw_series(LineSeries::new(eq, c.stroke_width(2)))?
-            .label(format!("alpha {alpha}"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart.draw_series(
-            pts.iter()
-                .map(|p| Circle::new((f64::from(p.0), p.2), 4, c.filled())),
-        )?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
+            .configure_mesh()
+            .x_desc("k")
+            .y_desc("max m / max m at k = 1")
+            .draw()?;
+        for (i, (alpha, pts)) in lines.iter().enumerate() {
+            let c = COLORS[i % COLORS.len()];
+            let eq: Vec<(f64, f64)> = pts.iter().map(|p| (f64::from(p.0), p.1)).collect();
+            chart
+                .draw_series(LineSeries::new(eq, c.stroke_width(2)))?
+                .label(format!("alpha {alpha}"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart.draw_series(
+                pts.iter()
+                    .map(|p| Circle::new((f64::from(p.0), p.2), 4, c.filled())),
+            )?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })
 }
 
 /// SSM's measured per-axis max m at `alpha` and `k` (xi 0) on a wall at the near plane, where
