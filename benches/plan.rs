@@ -1,4 +1,4 @@
-//! Plan building on the CPU: `cargo bench --bench plan`; the figures go into the README.
+//! Plan building on the CPU: `cargo bench -p ssm-benches`; the figures go into the README.
 //!
 //! `default/<method>/<scene> <angle> held|fresh`: the cases of `ssm::app::plan_bench` (every
 //! method at its default, as `ssm bench` and the demo run it, with its predicted maxima, on city

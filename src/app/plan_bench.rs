@@ -1,4 +1,4 @@
-//! The plan benchmark's cases and loop, shared by `cargo bench --bench plan` (criterion,
+//! The plan benchmark's cases and loop, shared by `cargo bench -p ssm-benches` (criterion,
 //! native) and the browser (`?planbench=N` in the page's URL, wasm; the browser test writes the
 //! figures to its artifacts): the same plans timed on both.
 //!
