@@ -17,12 +17,12 @@
 use glam::DVec2;
 
 use super::context::{Context, Draft, plane_through};
-use super::geom;
 use super::layout::{self, AtlasRect};
 use super::output::{Region, UNUSED_PLANE};
 use super::single;
 use super::types::Method;
-use super::warp;
+use crate::math::geometry::warp;
+use crate::math::geometry::{frustum, polygon};
 
 /// The practical split depths `z_0 = near, ..., z_k = far`.
 pub fn split_depths(near: f64, far: f64, k: u32, lambda: f64) -> Vec<f64> {
@@ -52,11 +52,11 @@ pub(crate) fn build(ctx: &Context, warped: bool) -> (Vec<Draft>, Vec<AtlasRect>)
     for i in 0..z.len() - 1 {
         let (z0, z1) = (z[i], z[i + 1]);
         let bounds = ctx.bounds.as_ref();
-        let pts = geom::receiver_points(cam, z0, z1, bounds);
+        let pts = frustum::receiver_points(cam, z0, z1, bounds);
         if pts.len() < 3 {
             continue;
         }
-        let hull = geom::convex_hull(
+        let hull = polygon::convex_hull(
             &pts.iter()
                 .map(|p| ctx.basis.project(*p))
                 .collect::<Vec<_>>(),

@@ -5,12 +5,13 @@
 use glam::{DMat3, DVec2, DVec3, DVec4};
 
 use super::error;
-use super::geom;
 use super::layout;
 use super::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
 use super::samples::{Piece, Samples};
-use super::types::{Aabb, Camera, Light, MethodSettings};
-use super::warp::LightBasis;
+use super::types::MethodSettings;
+use crate::math::geometry::view::{Aabb, Camera, Light};
+use crate::math::geometry::warp::LightBasis;
+use crate::math::geometry::{frustum, polygon};
 
 /// What the method builders share: the validated inputs and derived frame. The adaptive choice
 /// ([`choose`]) builds its candidates by changing `settings` and `face_xi` in place; everything
@@ -277,9 +278,9 @@ pub(crate) fn context(
         _ => (visible_depth, VISIBLE_MARGIN),
     };
     let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range, margin);
-    let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
+    let receivers = frustum::receiver_points(&fitted, fitted.near, fitted.far, bounds);
     let receivers = if receivers.len() >= 3 { receivers } else { all };
-    let receivers_hull = geom::convex_hull(
+    let receivers_hull = polygon::convex_hull(
         &receivers
             .iter()
             .map(|p| basis.project(*p))
@@ -358,7 +359,7 @@ fn fit_depth(
     range: Option<(f64, f64)>,
     margin: f64,
 ) -> (Camera, Vec<DVec3>) {
-    let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
+    let all = frustum::receiver_points(camera, camera.near, camera.far, bounds);
     let mut fitted = *camera;
     if let Some((near, far)) = range {
         fitted.near = near.max(camera.near).min(camera.far);

@@ -63,12 +63,12 @@ pub fn storage_factor(m: f64, atlas: u32, pixels: u64) -> f64 {
     m * m * f64::from(atlas).powi(2) / pixels as f64
 }
 
-use super::geom;
-use super::geom::EDGE_ON;
 use super::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_PLANE};
-use super::polytope::Polytope;
-use super::types::Camera;
-use super::warp::LightBasis;
+use crate::math::geometry::frustum::{self, EDGE_ON};
+use crate::math::geometry::polygon;
+use crate::math::geometry::polytope::Polytope;
+use crate::math::geometry::view::{Aabb, Camera};
+use crate::math::geometry::warp::LightBasis;
 
 /// Gradients (world units, in the light plane) of the atlas texel coordinates x and y at `p`.
 pub fn texel_gradients(sub: &Subdivision, atlas_size: u32, p: DVec3) -> (DVec3, DVec3) {
@@ -132,7 +132,7 @@ pub fn narrowest_beam_samples(
     let mut out = Vec::new();
     let lerp_steps = |n: usize| (0..n).map(move |i| i as f64 / (n.max(2) - 1) as f64);
     let nc = camera.corners_at(1.0);
-    let lit = geom::lit_side_faces(camera, d_view);
+    let lit = frustum::lit_side_faces(camera, d_view);
     for j in (0..4).filter(|&j| lit[j]) {
         let (a, b) = (nc[j], nc[(j + 1) % 4]);
         let e = camera.position;
@@ -168,7 +168,7 @@ pub fn region_samples(poly: &[DVec2], per_edge: usize, grid: usize) -> Vec<DVec2
             (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         );
-        let orient = geom::polygon_area(poly).signum();
+        let orient = polygon::polygon_area(poly).signum();
         for i in 0..grid {
             for j in 0..grid {
                 let f = DVec2::new(
@@ -178,7 +178,7 @@ pub fn region_samples(poly: &[DVec2], per_edge: usize, grid: usize) -> Vec<DVec2
                 let q = lo + (hi - lo) * f;
                 let inside = (0..poly.len()).all(|k| {
                     let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-                    orient * geom::cross2(b - a, q - a) >= 0.0
+                    orient * polygon::cross2(b - a, q - a) >= 0.0
                 });
                 if inside {
                     out.push(q);
@@ -263,10 +263,11 @@ struct CutEdges {
 }
 
 impl PredictionFrame {
-    pub(crate) fn new(cam: &Camera, bounds: Option<&super::types::Aabb>) -> Self {
+    pub(crate) fn new(cam: &Camera, bounds: Option<&Aabb>) -> Self {
         let scale = bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
         let tol = 1e-9 * scale;
-        let mut volume: Vec<(DVec3, f64)> = geom::frustum_planes(cam, cam.near, cam.far).to_vec();
+        let mut volume: Vec<(DVec3, f64)> =
+            frustum::frustum_planes(cam, cam.near, cam.far).to_vec();
         let [bl, br, tr, tl] = cam.corners_at(cam.near);
         let [fbl, fbr, ftr, ftl] = cam.corners_at(cam.far);
         let mut polytope = Polytope::hexahedron([bl, br, tl, tr, fbl, fbr, ftl, ftr]);
@@ -296,7 +297,7 @@ impl PredictionFrame {
         self,
         cam: &Camera,
         d_view: DVec3,
-        bounds: Option<&super::types::Aabb>,
+        bounds: Option<&Aabb>,
         receivers: &[DVec3],
     ) -> Self {
         let mut frame = self.with_points(cam, d_view, bounds, receivers, 1);
@@ -309,7 +310,7 @@ impl PredictionFrame {
         mut self,
         cam: &Camera,
         d_view: DVec3,
-        bounds: Option<&super::types::Aabb>,
+        bounds: Option<&Aabb>,
         receivers: &[DVec3],
         density: usize,
     ) -> Self {
@@ -390,7 +391,7 @@ impl PredictionFrame {
         });
         self.cut_by(&mut poly, &s.planes[2..]);
         let region = &s.ls_region;
-        let orient = geom::polygon_area(region).signum();
+        let orient = polygon::polygon_area(region).signum();
         // The region's half-planes `dot(n, q) + o >= -tol`, unit `n`; edges a rounding error
         // long have no direction and are left out (which only widens the region).
         let halfplanes: Vec<(DVec2, f64)> = (0..region.len())
@@ -410,7 +411,7 @@ impl PredictionFrame {
                     if q.iter().all(|x| hn.dot(*x) + ho >= 0.0) {
                         continue;
                     }
-                    q = geom::clip_polygon(&q, hn, ho);
+                    q = polygon::clip_polygon(&q, hn, ho);
                     if q.len() < 3 {
                         break;
                     }
@@ -474,14 +475,14 @@ pub(crate) fn predict(
 pub fn sampled_maxima(
     plan: &ShadowPlan,
     camera: &Camera,
-    bounds: Option<&super::types::Aabb>,
+    bounds: Option<&Aabb>,
     density: usize,
 ) -> Vec<PredictedError> {
     let mut cam = *camera;
     (cam.near, cam.far) = (plan.near, plan.far);
     let d = plan.light_dir;
     let d_view = if d.dot(cam.forward) >= 0.0 { d } else { -d };
-    let receivers = geom::receiver_points(&cam, cam.near, cam.far, bounds);
+    let receivers = frustum::receiver_points(&cam, cam.near, cam.far, bounds);
     let mut frame =
         PredictionFrame::new(&cam, bounds).with_points(&cam, d_view, bounds, &receivers, density);
     frame.within_regions = true;
@@ -531,7 +532,7 @@ fn sampled_dense(
     for p in &frame.points {
         if let Some(i) = super::output::select(subs, *p) {
             let q = basis.project(*p);
-            if frame.within_regions && !geom::contains(&subs[i].ls_region, q, frame.tol) {
+            if frame.within_regions && !polygon::contains(&subs[i].ls_region, q, frame.tol) {
                 continue;
             }
             samples[i].push(q);

@@ -44,7 +44,7 @@
 use glam::{DVec2, DVec3};
 
 use super::output::Subdivision;
-use super::types::Camera;
+use crate::math::geometry::view::Camera;
 
 /// Relative tolerance of the branch and bound.
 pub(crate) const TOLERANCE: f64 = 1e-3;

@@ -19,22 +19,21 @@ pub mod analysis;
 pub mod cascades;
 pub(crate) mod context;
 pub mod error;
-pub mod geom;
+pub mod geometry;
 pub mod layout;
 pub(crate) mod maxima;
 pub mod observer;
 pub mod output;
 pub mod plan;
-pub(crate) mod polytope;
 pub mod samples;
 pub mod single;
 pub mod snapped;
 pub mod ssm;
 pub mod stable;
 pub mod types;
-pub mod warp;
 
 pub use context::FALLBACK_SHARE;
+pub use geometry::view::{Aabb, Camera, Light};
 pub use layout::AtlasRect;
 pub use plan::{
     ChoiceMemory, Face, HYSTERESIS, JUMP, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError,
@@ -42,6 +41,4 @@ pub use plan::{
     build_plan_samples_next, build_plan_visible, build_plan_visible_next,
 };
 pub use stable::{Stabilizer, StableParams};
-pub use types::{
-    Aabb, Camera, CanonicalFrame, Fit, Layout, Light, Method, MethodSettings, parse_name,
-};
+pub use types::{CanonicalFrame, Fit, Layout, Method, MethodSettings, parse_name};

@@ -25,7 +25,7 @@
 use glam::{DMat3, DVec3};
 
 use super::output::{ShadowPlan, Subdivision, UNUSED_PLANE};
-use super::types::Camera;
+use crate::math::geometry::view::Camera;
 
 /// What an overlay element belongs to, which picks its colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

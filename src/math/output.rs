@@ -5,9 +5,10 @@
 use glam::{DMat4, DVec2, DVec3, DVec4};
 use serde::Serialize;
 
-use super::geom;
 use super::layout::AtlasRect;
-use super::types::{Aabb, Method, MethodSettings};
+use super::types::{Method, MethodSettings};
+use crate::math::geometry::polygon;
+use crate::math::geometry::view::Aabb;
 
 /// A face of the view frustum's side, as seen from the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -428,7 +429,7 @@ impl ShadowPlan {
             w_lo = w_lo.min(q.z);
         }
         CasterFootprint {
-            hull: geom::convex_hull(&ls),
+            hull: polygon::convex_hull(&ls),
             w_lo,
         }
     }
@@ -436,6 +437,6 @@ impl ShadowPlan {
     /// [`ShadowPlan::may_cast_into`] for a precomputed footprint.
     pub fn may_cast_footprint_into(&self, i: usize, f: &CasterFootprint) -> bool {
         f.w_lo <= self.ls_depth_range.1
-            && geom::convex_polygons_overlap(&f.hull, &self.subdivisions[i].ls_region)
+            && polygon::convex_polygons_overlap(&f.hull, &self.subdivisions[i].ls_region)
     }
 }

@@ -8,8 +8,11 @@ use super::context::{Context, Draft, Overrides, context, empty_plan};
 use super::layout::AtlasRect;
 use super::output::splits_asked;
 use super::samples::Samples;
-use super::types::{Aabb, Camera, Light, Method, MethodSettings};
-use super::{cascades, error, geom, single, snapped, ssm, warp};
+use super::types::{Method, MethodSettings};
+use super::{cascades, error, single, snapped, ssm};
+use crate::math::geometry::frustum;
+use crate::math::geometry::view::{Aabb, Camera, Light};
+use crate::math::geometry::warp;
 
 pub use super::context::VISIBLE_MARGIN;
 pub use super::output::{
@@ -371,7 +374,7 @@ fn empty_slots(ctx: &Context, choice: &PlanChoice, built: usize) -> u32 {
     let slots = match ctx.settings.method {
         _ if choice.uniform_fallback => 1,
         Method::Ssm => {
-            let lit = geom::lit_side_faces(&ctx.fitted, ctx.d_view);
+            let lit = frustum::lit_side_faces(&ctx.fitted, ctx.d_view);
             lit.iter().filter(|&&l| l).count() as u32 * choice.kept_k.max(1)
         }
         Method::Cascades | Method::Zpw => choice.kept_k.max(1),

@@ -25,9 +25,9 @@
 
 use glam::{DVec2, DVec3};
 
-use super::geom;
 use super::output::ShadowPlan;
-use super::types::Camera;
+use crate::math::geometry::polygon;
+use crate::math::geometry::view::Camera;
 
 /// The pixels of one subdivision of a drawn plan: what the reduction gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -219,7 +219,7 @@ impl Samples {
                     polygon: if same {
                         projected
                     } else {
-                        geom::convex_hull(&projected)
+                        polygon::convex_hull(&projected)
                     },
                     view_depth: p.view_depth,
                     light_depth: if same { p.light_depth } else { (lo, hi) },
@@ -257,7 +257,7 @@ impl Samples {
                     })
                     .collect();
                 Piece {
-                    polygon: geom::convex_hull(&grown),
+                    polygon: polygon::convex_hull(&grown),
                     view_depth: (
                         p.view_depth.0 * (1.0 - depth_margin),
                         p.view_depth.1 * (1.0 + depth_margin),
@@ -307,7 +307,7 @@ pub(crate) fn cut_to_texels(
     ];
     let mut out = poly.to_vec();
     for (n, o) in halfplanes {
-        out = geom::clip_polygon(&out, n, o);
+        out = polygon::clip_polygon(&out, n, o);
     }
     out
 }
@@ -342,7 +342,7 @@ pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]> + Clone) -
     if points.len() < 3 {
         return Vec::new();
     }
-    geom::convex_hull_of(points)
+    polygon::convex_hull_of(points)
 }
 
 /// What the convex polygon `region` holds of each piece whose view depths meet `depths` (where
@@ -352,7 +352,7 @@ fn clip_pieces(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>) -
     if region.len() < 3 {
         return met;
     }
-    let orient = geom::polygon_area(region).signum();
+    let orient = polygon::polygon_area(region).signum();
     // Edges a rounding error long (clipping leaves near-duplicate vertices) have a direction
     // of noise: cutting along them could cut away half a piece. Leaving an edge out of a
     // convex polygon's half-planes only enlarges it, so they are skipped.
@@ -409,7 +409,7 @@ pub(crate) fn clip_if_cut(poly: Vec<DVec2>, n: DVec2, o: f64) -> Vec<DVec2> {
     } else if hi < 0.0 {
         Vec::new()
     } else {
-        geom::clip_polygon(&poly, n, o)
+        polygon::clip_polygon(&poly, n, o)
     }
 }
 

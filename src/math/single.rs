@@ -42,7 +42,7 @@ use super::analysis;
 use super::context::{Context, Draft};
 use super::output::{Region, UNUSED_PLANE};
 use super::types::Method;
-use super::warp::{self, B_MAX};
+use crate::math::geometry::warp::{self, B_MAX};
 
 /// Builds the one subdivision of a single-map method.
 pub(crate) fn build(ctx: &Context) -> Draft {
@@ -101,7 +101,10 @@ pub(crate) fn build(ctx: &Context) -> Draft {
 }
 
 /// The smallest view depth of `points`, never nearer than the camera's near plane.
-pub(crate) fn nearest_depth(cam: &super::types::Camera, points: &[glam::DVec3]) -> f64 {
+pub(crate) fn nearest_depth(
+    cam: &crate::math::geometry::view::Camera,
+    points: &[glam::DVec3],
+) -> f64 {
     points
         .iter()
         .map(|p| cam.view_depth(*p))

@@ -9,7 +9,8 @@ use super::context::{Context, Draft};
 use super::layout::{self, AtlasRect};
 use super::output::Region;
 use super::single;
-use super::types::{Camera, Method};
+use super::types::Method;
+use crate::math::geometry::view::Camera;
 
 /// The bounding sphere of the view frustum's slab `[z0, z1]`: its centre's view depth and its
 /// radius (see the module docs).

@@ -125,14 +125,14 @@ use glam::{DMat2, DMat3, DVec2, DVec3, DVec4};
 
 use super::analysis;
 use super::context::{Context, Draft, plane_through};
-use super::geom;
 use super::layout::{self, AtlasRect};
 use super::output::{Face, Region, UNUSED_PLANE};
 use super::samples;
 use super::types::CanonicalFrame;
-use super::warp::{self, B_MAX};
+use crate::math::geometry::warp::{self, B_MAX};
+use crate::math::geometry::{frustum, polygon};
 
-pub use super::geom::EDGE_ON;
+pub use crate::math::geometry::frustum::EDGE_ON;
 
 /// Relative margin of the fits to the receivers (far end of a face, lateral range of a
 /// subdivision): rounding in the canonical transform must not push a receiver off its rectangle.
@@ -146,7 +146,7 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
 
     // Drafts for the pair bottom/top (column 0) and left/right (column 1).
     let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
-    let lit = geom::lit_side_faces(cam, ctx.d_view);
+    let lit = frustum::lit_side_faces(cam, ctx.d_view);
     for (j, face) in Face::ALL.into_iter().enumerate() {
         if !lit[j] {
             continue; // back-facing or edge-on
@@ -220,8 +220,8 @@ impl FaceWedge {
 
         // The receivers inside this face's wedge k_a z_c <= x_c <= k_b z_c.
         let hull: Vec<DVec2> = ctx.receivers_hull.iter().map(|p| canon(*p)).collect();
-        let wedge = geom::clip_polygon(
-            &geom::clip_polygon(&hull, DVec2::new(-1.0, k_b), 0.0),
+        let wedge = polygon::clip_polygon(
+            &polygon::clip_polygon(&hull, DVec2::new(-1.0, k_b), 0.0),
             DVec2::new(1.0, -k_a),
             0.0,
         );
@@ -231,7 +231,7 @@ impl FaceWedge {
         // No receivers, or a sliver that is none up to rounding. Relative to what the receivers
         // span, not to the face (alpha^2 would be a whole canonical unit at far/near 1e6).
         let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
-        let wedge_area = geom::polygon_area(&wedge).abs();
+        let wedge_area = polygon::polygon_area(&wedge).abs();
         if wedge.len() < 3 || wedge_area <= 1e-12 * z_far * z_far {
             return None;
         }
@@ -250,7 +250,7 @@ impl FaceWedge {
             z_lo,
             splits,
             half_far_edge: 0.5 * (b - a).length(),
-            height: geom::cross2(b - a, e - a).abs() / (b - a).length(),
+            height: polygon::cross2(b - a, e - a).abs() / (b - a).length(),
             wedge_planes: [
                 orient_plane(d.cross(fa - eye), eye, fb),
                 orient_plane(d.cross(fb - eye), eye, fa),
@@ -297,13 +297,13 @@ impl FaceWedge {
                 }
                 lower.clear();
                 let part: &[DVec2] = if i > 0 {
-                    geom::clip_polygon_into(part, DVec2::Y, -z0, &mut lower);
+                    polygon::clip_polygon_into(part, DVec2::Y, -z0, &mut lower);
                     &lower
                 } else {
                     part
                 };
                 if i + 1 < k {
-                    geom::clip_polygon_into(part, DVec2::NEG_Y, z1, &mut points);
+                    polygon::clip_polygon_into(part, DVec2::NEG_Y, z1, &mut points);
                 } else {
                     points.extend_from_slice(part);
                 }
@@ -311,7 +311,7 @@ impl FaceWedge {
             if points.len() < 3 {
                 Vec::new()
             } else {
-                geom::convex_hull_of(points)
+                polygon::convex_hull_of(points)
             }
         } else {
             band(self.wedge.clone())
@@ -320,7 +320,7 @@ impl FaceWedge {
         // wedge's is to its own): relative to the whole wedge, a split near the eye of a
         // frustum of far/near 1e5 could hold pixels and still count as none (a random frame
         // of the coverage test lost a pixel on the frustum's edge so).
-        if region.len() < 3 || geom::polygon_area(&region).abs() <= 1e-12 * z1 * z1 {
+        if region.len() < 3 || polygon::polygon_area(&region).abs() <= 1e-12 * z1 * z1 {
             return None;
         }
         let (zeta_lo, z0w, z1w) = self.band(ctx, &region, i, z0, z1);

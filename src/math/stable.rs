@@ -56,11 +56,12 @@ use glam::DVec3;
 
 use super::context::{self, Overrides};
 use super::error;
-use super::geom;
 use super::output::{PlanError, ShadowPlan};
 use super::plan;
-use super::types::{Aabb, Camera, Light, Method, MethodSettings};
-use super::warp::LightBasis;
+use super::types::{Method, MethodSettings};
+use crate::math::geometry::frustum;
+use crate::math::geometry::view::{Aabb, Camera, Light};
+use crate::math::geometry::warp::LightBasis;
 
 /// Ratio of the geometric grid that stable near and far distances are quantised on.
 pub const RANGE_STEP: f64 = 1.189_207_115_002_721; // 2^(1/4)
@@ -213,7 +214,7 @@ impl Stabilizer {
             return Ok(fresh);
         }
         let key = (fresh.settings, fresh.light_dir, bounds.copied());
-        let receivers = geom::receiver_points(camera, fresh.near, fresh.far, bounds);
+        let receivers = frustum::receiver_points(camera, fresh.near, fresh.far, bounds);
         let limit = self.params.growth * fresh.predicted_max_m;
         if let Some(h) = self.held.as_ref().filter(|h| h.key == key)
             && covers(h, &receivers)
@@ -304,7 +305,7 @@ fn widen(camera: &Camera, fitted_near: f64, p: &StableParams) -> Camera {
 
 /// Whether every receiver-volume vertex lies in the held plan's frustum.
 fn covers(h: &Held, receivers: &[DVec3]) -> bool {
-    let planes = geom::frustum_planes(&h.camera, h.camera.near, h.camera.far);
+    let planes = frustum::frustum_planes(&h.camera, h.camera.near, h.camera.far);
     let eps = 1e-9 * (h.camera.far + h.camera.position.length());
     !receivers.is_empty()
         && receivers

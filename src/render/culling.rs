@@ -5,7 +5,8 @@
 
 use glam::DVec3;
 
-use crate::math::{Camera, ShadowPlan, geom};
+use crate::math::geometry::frustum;
+use crate::math::{Camera, ShadowPlan};
 use crate::scene::Object;
 
 /// What a frame draws.
@@ -88,7 +89,7 @@ pub fn draw_runs(objects: &[Object], list: &[usize]) -> Vec<(std::ops::Range<u32
 
 /// The objects whose boxes are not entirely outside one of the camera frustum's planes.
 pub fn in_frustum(camera: &Camera, objects: &[Object]) -> Vec<usize> {
-    let planes = geom::frustum_planes(camera, camera.near, camera.far);
+    let planes = frustum::frustum_planes(camera, camera.near, camera.far);
     objects
         .iter()
         .enumerate()

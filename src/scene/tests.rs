@@ -323,7 +323,12 @@ fn default_cameras_look_down_on_the_scene() {
             panic!("{kind}: camera {why}");
         }
         // The frustum meets the scene bounds.
-        let pts = crate::math::geom::receiver_points(&cam, cam.near, cam.far, Some(&s.bounds));
+        let pts = crate::math::geometry::frustum::receiver_points(
+            &cam,
+            cam.near,
+            cam.far,
+            Some(&s.bounds),
+        );
         assert!(!pts.is_empty(), "{kind}: the camera sees nothing");
         // The view centre ray hits the ground plane (at the height of the ground under the
         // camera) inside the scene, within the depth range.

@@ -123,7 +123,11 @@ fn in_culling_region(plan: &ssm::math::ShadowPlan, p: DVec3, scale: f64) -> Resu
     let i = plan.select(p).ok_or("no subdivision")?;
     let q = plan.light_from_world.transform_point3(p);
     let s = &plan.subdivisions[i];
-    if ssm::math::geom::contains(&s.ls_region, glam::DVec2::new(q.x, q.y), 1e-9 * scale) {
+    if ssm::math::geometry::polygon::contains(
+        &s.ls_region,
+        glam::DVec2::new(q.x, q.y),
+        1e-9 * scale,
+    ) {
         Ok(())
     } else {
         Err(format!(
@@ -269,7 +273,7 @@ fn the_closed_form_bounds_m_within_rounding_far_from_the_origin() {
 /// samples with the fallback map kept, where a receiver that takes the fallback lay outside its
 /// caster region (the receivers' hull in the light plane) by 0.3% and 6% of its size. The
 /// hull had a dent: two receivers 1.4e-12 apart, inside it, kept as a reflex pair by the
-/// chain's rounding (`geom::convex_hull` now merges such points and drops reflex vertices).
+/// chain's rounding (`polygon::convex_hull` now merges such points and drops reflex vertices).
 #[test]
 fn a_point_that_takes_the_fallback_lies_in_its_caster_region() {
     for seed in [6230769587166765834, 17163934415149696010] {

@@ -57,7 +57,8 @@ fn a_glb_box_with_a_transform_loads_with_ground_camera_and_objects() {
     // The camera frames it.
     let cam = s.default_camera(4.0 / 3.0, 480.0);
     assert_eq!(cam.validate(), Ok(()));
-    let seen = ssm::math::geom::receiver_points(&cam, cam.near, cam.far, Some(&cube_box));
+    let seen =
+        ssm::math::geometry::frustum::receiver_points(&cam, cam.near, cam.far, Some(&cube_box));
     assert!(!seen.is_empty(), "the camera does not see the model");
     // Whole: every corner of the model's box is in front of the camera, within near and far,
     // and inside the field of view (its view-space x and y within depth times the tangents).

@@ -19,7 +19,7 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
-use super::types::Camera;
+use super::view::Camera;
 
 /// Largest warp strength used; keeps `W` finite when a method asks for a near-singular warp.
 pub(crate) const B_MAX: f64 = 1e7;
