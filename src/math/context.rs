@@ -184,6 +184,15 @@ pub(crate) struct Draft {
 /// a frame old, so a moving camera may see a little nearer or farther than it says.
 pub const VISIBLE_MARGIN: f64 = 0.1;
 
+/// What [`ChoiceMemory`](crate::math::ChoiceMemory) gives the next frame's choice.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Previous<'a> {
+    pub choice: &'a PlanChoice,
+    pub max_m: f64,
+    pub turn: u32,
+    pub packs: &'a [PackScale],
+}
+
 /// What the stable planner ([`super::stable`]) and the sample fit change of a frame's inputs.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Overrides<'a> {
@@ -200,10 +209,10 @@ pub(crate) struct Overrides<'a> {
     /// for samples of an earlier frame.
     pub fallback: bool,
     /// The adaptive choice of an earlier frame of the same settings, to start from
-    /// ([`super::plan::ChoiceMemory`]).
-    pub previous: Option<super::plan::Previous<'a>>,
+    /// ([`crate::math::ChoiceMemory`]).
+    pub previous: Option<Previous<'a>>,
     /// Predict by sampling, as the prediction once did (the tests' reference,
-    /// [`super::plan::build_plan_sampled`]).
+    /// [`crate::math::choice::entry::build_plan_sampled`]).
     pub sampled: bool,
 }
 

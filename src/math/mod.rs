@@ -17,6 +17,7 @@
 
 pub mod analysis;
 pub mod cascades;
+pub mod choice;
 pub(crate) mod context;
 pub mod error;
 pub mod geometry;
@@ -24,21 +25,21 @@ pub mod layout;
 pub(crate) mod maxima;
 pub mod observer;
 pub mod output;
-pub mod plan;
 pub mod samples;
 pub mod single;
 pub mod snapped;
 pub mod ssm;
-pub mod stable;
 pub mod types;
 
+pub use choice::adaptive::{ChoiceMemory, HYSTERESIS, JUMP, MIN_SPLIT_GAIN};
+pub use choice::entry::{
+    build_plan, build_plan_samples, build_plan_samples_next, build_plan_visible,
+    build_plan_visible_next,
+};
+pub use choice::stable::{Stabilizer, StableParams};
 pub use context::FALLBACK_SHARE;
+pub use context::VISIBLE_MARGIN;
 pub use geometry::view::{Aabb, Camera, Light};
 pub use layout::AtlasRect;
-pub use plan::{
-    ChoiceMemory, Face, HYSTERESIS, JUMP, MIN_SPLIT_GAIN, PlanChoice, PlanError, PredictedError,
-    Region, ShadowPlan, Subdivision, VISIBLE_MARGIN, build_plan, build_plan_samples,
-    build_plan_samples_next, build_plan_visible, build_plan_visible_next,
-};
-pub use stable::{Stabilizer, StableParams};
+pub use output::{Face, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision};
 pub use types::{CanonicalFrame, Fit, Layout, Method, MethodSettings, parse_name};

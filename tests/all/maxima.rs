@@ -8,8 +8,8 @@
 
 use crate::coverage::case_from_seed;
 use ssm::math::build_plan_samples;
+use ssm::math::choice::entry::build_plan_sampled;
 use ssm::math::error::sampled_maxima;
-use ssm::math::plan::build_plan_sampled;
 use ssm::math::samples::{Samples, boxes_from_points};
 use ssm::math::{
     Camera, ChoiceMemory, HYSTERESIS, Light, Method, MethodSettings, build_plan,
@@ -151,7 +151,7 @@ fn the_adaptive_choice_is_the_sampled_predictions_or_as_good() {
         let (cam, light, bounds) = (&case.camera, &case.light, case.bounds.as_ref());
         let (Ok(new), Ok(old)) = (
             build_plan(cam, &light.clone(), bounds, &case.settings),
-            ssm::math::plan::build_plan_sampled(cam, light, bounds, None, &case.settings),
+            ssm::math::choice::entry::build_plan_sampled(cam, light, bounds, None, &case.settings),
         ) else {
             continue;
         };

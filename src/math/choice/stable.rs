@@ -54,14 +54,15 @@
 
 use glam::DVec3;
 
-use super::context::{self, Overrides};
-use super::error;
-use super::output::{PlanError, ShadowPlan};
-use super::plan;
-use super::types::{Method, MethodSettings};
+use super::adaptive::ChoiceMemory;
+use super::entry;
+use crate::math::context::{self, Overrides};
+use crate::math::error;
 use crate::math::geometry::frustum;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp::LightBasis;
+use crate::math::output::{PlanError, ShadowPlan};
+use crate::math::types::{Method, MethodSettings};
 
 /// Ratio of the geometric grid that stable near and far distances are quantised on.
 pub const RANGE_STEP: f64 = 1.189_207_115_002_721; // 2^(1/4)
@@ -121,7 +122,7 @@ pub struct Stabilizer {
     pub rebuilds: u64,
     /// The adaptive choice of the plans that are not held, from frame to frame (the demo's
     /// sample-fitted plans use it too).
-    pub choices: plan::ChoiceMemory,
+    pub choices: ChoiceMemory,
 }
 
 impl Stabilizer {
@@ -153,7 +154,7 @@ impl Stabilizer {
             self.range = None;
             self.rebuilds += 1;
             let memory = &mut self.choices;
-            return plan::build_plan_visible_next(
+            return entry::build_plan_visible_next(
                 camera,
                 light,
                 bounds,
@@ -162,7 +163,7 @@ impl Stabilizer {
                 memory,
             );
         }
-        let fresh = plan::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
+        let fresh = entry::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
         match settings.method {
             Method::Uniform | Method::Cascades => self.snapped(camera, light, bounds, &fresh),
             _ => self.held_plan(camera, light, bounds, visible_depth, fresh),
@@ -187,7 +188,7 @@ impl Stabilizer {
             range: Some(range),
             ..Default::default()
         };
-        plan::build_plan_with(camera, light, bounds, None, &fresh.settings, &overrides)
+        entry::build_plan_with(camera, light, bounds, None, &fresh.settings, &overrides)
     }
 
     /// SSM, LiSPSM, TSM: the held plan while it covers the receivers and its error holds, else
@@ -229,7 +230,7 @@ impl Stabilizer {
             let b = wide.near - camera.near;
             (lo + b, (hi + b) * (1.0 + self.params.depth_margin))
         });
-        let plan = plan::build_plan_visible(&wide, light, bounds, visible, &fresh.settings)?;
+        let plan = entry::build_plan_visible(&wide, light, bounds, visible, &fresh.settings)?;
         let held = Held {
             camera: Camera {
                 near: plan.near,
