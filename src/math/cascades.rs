@@ -17,12 +17,13 @@
 use glam::DVec2;
 
 use super::context::{Context, Draft, plane_through};
-use super::layout::{self, AtlasRect};
-use super::output::{Region, UNUSED_PLANE};
+use super::layout;
 use super::single;
-use super::types::Method;
 use crate::math::geometry::warp;
 use crate::math::geometry::{frustum, polygon};
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::{Region, UNUSED_PLANE};
+use crate::math::plan::settings::Method;
 
 /// The practical split depths `z_0 = near, ..., z_k = far`.
 pub fn split_depths(near: f64, far: f64, k: u32, lambda: f64) -> Vec<f64> {

@@ -6,12 +6,13 @@ use glam::{DMat3, DVec2, DVec3, DVec4};
 
 use super::error;
 use super::layout;
-use super::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
 use super::samples::{Piece, Samples};
-use super::types::MethodSettings;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp::LightBasis;
 use crate::math::geometry::{frustum, polygon};
+use crate::math::plan::atlas::{AtlasRect, PackScale};
+use crate::math::plan::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
+use crate::math::plan::settings::MethodSettings;
 
 /// What the method builders share: the validated inputs and derived frame. The adaptive choice
 /// ([`choose`]) builds its candidates by changing `settings` and `face_xi` in place; everything
@@ -57,28 +58,6 @@ pub(crate) struct Context {
     pub packs: std::cell::RefCell<Vec<PackScale>>,
 }
 
-/// Which rectangles a packing was for (a candidate of the adaptive choice: its method, `k`,
-/// per-face warp and number of rectangles), and the error it packed them at.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct PackScale {
-    key: (super::types::Method, u32, [Option<f64>; 4], usize),
-    m: f64,
-}
-
-/// The most [`PackScale`]s a frame hands the next.
-const PACK_HINTS: usize = 32;
-
-/// This frame's pack scales, then the older ones not packed again (at most [`PACK_HINTS`]).
-pub(crate) fn merged_pack_scales(new: &[PackScale], old: &[PackScale]) -> Vec<PackScale> {
-    let mut out = new.to_vec();
-    for o in old {
-        if out.len() < PACK_HINTS && !out.iter().any(|n| n.key == o.key) {
-            out.push(*o);
-        }
-    }
-    out
-}
-
 /// One entry of [`Context::fitted_regions`].
 pub(crate) struct FittedRegion {
     region: Vec<DVec2>,
@@ -122,7 +101,7 @@ impl Context {
     /// [`layout::pack`] for the candidate being built, started from the error the same
     /// candidate packed at in this frame or the last ([`layout::pack_from`]: two tries
     /// instead of about eight where its demands did not change).
-    pub fn pack(&self, demands: &[(f64, f64)]) -> Option<Vec<(layout::AtlasRect, bool)>> {
+    pub fn pack(&self, demands: &[(f64, f64)]) -> Option<Vec<(AtlasRect, bool)>> {
         let s = &self.settings;
         let key = (s.method, s.k, self.face_xi, demands.len());
         let hint = self
@@ -174,7 +153,7 @@ pub(crate) struct Draft {
     pub n: Option<f64>,
     /// The per-axis errors at unit resolution (`m * rect side`) along `t` (the unit square's
     /// `a`) and `s`, where they are known without the edge search: SSM's closed form, or a
-    /// packed cascade's, from its grid cell's ([`super::output::PredictedError::analytic`]).
+    /// packed cascade's, from its grid cell's ([`crate::math::plan::output::PredictedError::analytic`]).
     pub unit_error: Option<(f64, f64)>,
     /// Whether the layout turned the rectangle: `s` along the atlas x axis, `a` along y.
     pub transposed: bool,

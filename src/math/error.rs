@@ -63,12 +63,12 @@ pub fn storage_factor(m: f64, atlas: u32, pixels: u64) -> f64 {
     m * m * f64::from(atlas).powi(2) / pixels as f64
 }
 
-use super::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_PLANE};
 use crate::math::geometry::frustum::{self, EDGE_ON};
 use crate::math::geometry::polygon;
 use crate::math::geometry::polytope::Polytope;
 use crate::math::geometry::view::{Aabb, Camera};
 use crate::math::geometry::warp::LightBasis;
+use crate::math::plan::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_PLANE};
 
 /// Gradients (world units, in the light plane) of the atlas texel coordinates x and y at `p`.
 pub fn texel_gradients(sub: &Subdivision, atlas_size: u32, p: DVec3) -> (DVec3, DVec3) {
@@ -493,7 +493,7 @@ pub fn sampled_maxima(
         d: r.row(2).truncate(),
     };
     let mut subs = plan.subdivisions.clone();
-    subs.retain(|s| s.region != super::output::Region::Fallback);
+    subs.retain(|s| s.region != crate::math::plan::output::Region::Fallback);
     sampled_dense(&frame, &basis, &cam, plan.atlas_size, &mut subs, density);
     subs.into_iter().map(|s| s.predicted).collect()
 }
@@ -530,7 +530,7 @@ fn sampled_dense(
         })
         .collect();
     for p in &frame.points {
-        if let Some(i) = super::output::select(subs, *p) {
+        if let Some(i) = crate::math::plan::output::select(subs, *p) {
             let q = basis.project(*p);
             if frame.within_regions && !polygon::contains(&subs[i].ls_region, q, frame.tol) {
                 continue;

@@ -1,31 +1,6 @@
 //! Atlas layout: integer rectangles, disjoint, inside the atlas, proportional to weights (Eq. 6).
 
-use serde::{Deserialize, Serialize};
-
-/// A rectangle of the atlas in texels; `y` grows downwards (texture rows).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct AtlasRect {
-    /// Left column.
-    pub x: u32,
-    /// Top row.
-    pub y: u32,
-    /// Width in texels (>= 1).
-    pub w: u32,
-    /// Height in texels (>= 1).
-    pub h: u32,
-}
-
-impl AtlasRect {
-    /// Whether two rectangles share any texel.
-    pub fn overlaps(&self, o: &AtlasRect) -> bool {
-        self.x < o.x + o.w && o.x < self.x + self.w && self.y < o.y + o.h && o.y < self.y + self.h
-    }
-
-    /// Number of texels.
-    pub fn area(&self) -> u64 {
-        u64::from(self.w) * u64::from(self.h)
-    }
-}
+use crate::math::plan::atlas::AtlasRect;
 
 /// Splits `total` texels into `weights.len()` runs separated by `gutter` texels, each run at
 /// least one texel and otherwise proportional to its weight (largest-remainder rounding).

@@ -43,8 +43,8 @@
 
 use glam::{DVec2, DVec3};
 
-use super::output::Subdivision;
 use crate::math::geometry::view::Camera;
+use crate::math::plan::output::Subdivision;
 
 /// Relative tolerance of the branch and bound.
 pub(crate) const TOLERANCE: f64 = 1e-3;
@@ -394,8 +394,8 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::layout::AtlasRect;
-    use crate::math::output::{PredictedError, Region, UNUSED_PLANE};
+    use crate::math::plan::atlas::AtlasRect;
+    use crate::math::plan::output::{PredictedError, Region, UNUSED_PLANE};
     use glam::{DMat4, DVec4};
 
     /// Cubics built from their roots (some in the unit interval, some outside, some double):

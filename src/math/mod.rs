@@ -24,12 +24,11 @@ pub mod geometry;
 pub mod layout;
 pub(crate) mod maxima;
 pub mod observer;
-pub mod output;
+pub mod plan;
 pub mod samples;
 pub mod single;
 pub mod snapped;
 pub mod ssm;
-pub mod types;
 
 pub use choice::adaptive::{ChoiceMemory, HYSTERESIS, JUMP, MIN_SPLIT_GAIN};
 pub use choice::entry::{
@@ -40,6 +39,8 @@ pub use choice::stable::{Stabilizer, StableParams};
 pub use context::FALLBACK_SHARE;
 pub use context::VISIBLE_MARGIN;
 pub use geometry::view::{Aabb, Camera, Light};
-pub use layout::AtlasRect;
-pub use output::{Face, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision};
-pub use types::{CanonicalFrame, Fit, Layout, Method, MethodSettings, parse_name};
+pub use plan::atlas::AtlasRect;
+pub use plan::output::{
+    Face, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,
+};
+pub use plan::settings::{CanonicalFrame, Fit, Layout, Method, MethodSettings, parse_name};

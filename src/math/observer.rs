@@ -5,7 +5,7 @@
 //!
 //! - **A subdivision's volume** is the view frustum (near and far of the plan) cut by the
 //!   subdivision's selection half-spaces ([`Subdivision::planes`]): the points the main pass
-//!   shades with that subdivision (regions are disjoint, see [`super::output::select`]). A convex
+//!   shades with that subdivision (regions are disjoint, see [`crate::math::plan::output::select`]). A convex
 //!   polyhedron cut by planes stays convex; each cut keeps the part of every face on the inner
 //!   side (Sutherland-Hodgman) and closes the hole with the cut's polygon.
 //! - **A warp's frustum** is the box its subdivision's rectangle and the depth range `[0, 1]`
@@ -24,8 +24,8 @@
 
 use glam::{DMat3, DVec3};
 
-use super::output::{ShadowPlan, Subdivision, UNUSED_PLANE};
 use crate::math::geometry::view::Camera;
+use crate::math::plan::output::{ShadowPlan, Subdivision, UNUSED_PLANE};
 
 /// What an overlay element belongs to, which picks its colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -25,9 +25,9 @@
 
 use glam::{DVec2, DVec3};
 
-use super::output::ShadowPlan;
 use crate::math::geometry::polygon;
 use crate::math::geometry::view::Camera;
+use crate::math::plan::output::ShadowPlan;
 
 /// The pixels of one subdivision of a drawn plan: what the reduction gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,7 +116,7 @@ pub fn boxes_from_points(
             if c.w.is_nan() || c.w <= 0.0 {
                 continue;
             }
-            let held = super::output::selection_score(s, p) >= -tol;
+            let held = crate::math::plan::output::selection_score(s, p) >= -tol;
             if !(held || plan.fallback == Some(i) && plan.select(p) == Some(i)) {
                 continue;
             }
@@ -279,7 +279,7 @@ impl Samples {
 /// enter them), so each side of the box is a half-plane: texel x >= lo is `X - (2 lo / R - 1) W
 /// >= 0`, texel y >= lo (y down) is `(1 - 2 lo / R) W - Y >= 0`.
 pub(crate) fn cut_to_texels(
-    s: &super::output::Subdivision,
+    s: &crate::math::plan::output::Subdivision,
     atlas: u32,
     (u, v): (DVec3, DVec3),
     (lo, hi): (DVec2, DVec2),

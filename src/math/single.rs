@@ -40,9 +40,9 @@ use glam::DVec2;
 
 use super::analysis;
 use super::context::{Context, Draft};
-use super::output::{Region, UNUSED_PLANE};
-use super::types::Method;
 use crate::math::geometry::warp::{self, B_MAX};
+use crate::math::plan::output::{Region, UNUSED_PLANE};
+use crate::math::plan::settings::Method;
 
 /// Builds the one subdivision of a single-map method.
 pub(crate) fn build(ctx: &Context) -> Draft {

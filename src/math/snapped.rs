@@ -6,11 +6,12 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::cascades;
 use super::context::{Context, Draft};
-use super::layout::{self, AtlasRect};
-use super::output::Region;
+use super::layout;
 use super::single;
-use super::types::Method;
 use crate::math::geometry::view::Camera;
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::Region;
+use crate::math::plan::settings::Method;
 
 /// The bounding sphere of the view frustum's slab `[z0, z1]`: its centre's view depth and its
 /// radius (see the module docs).

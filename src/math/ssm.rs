@@ -125,12 +125,13 @@ use glam::{DMat2, DMat3, DVec2, DVec3, DVec4};
 
 use super::analysis;
 use super::context::{Context, Draft, plane_through};
-use super::layout::{self, AtlasRect};
-use super::output::{Face, Region, UNUSED_PLANE};
+use super::layout;
 use super::samples;
-use super::types::CanonicalFrame;
 use crate::math::geometry::warp::{self, B_MAX};
 use crate::math::geometry::{frustum, polygon};
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::{Face, Region, UNUSED_PLANE};
+use crate::math::plan::settings::CanonicalFrame;
 
 pub use crate::math::geometry::frustum::EDGE_ON;
 

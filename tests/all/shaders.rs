@@ -198,7 +198,7 @@ fn the_constants_and_workgroup_sizes_rust_relies_on_match_the_wgsl() {
     assert_eq!(constant(&main, "MAX_SUBDIVISIONS"), MAX_SUBDIVISIONS as f64);
     assert_eq!(
         constant(&main, "FALLBACK_TEXELS"),
-        ssm::math::output::FALLBACK_TEXELS
+        ssm::math::plan::output::FALLBACK_TEXELS
     );
     let (sb, _) = parse("sample_bounds", &shaders::sample_bounds());
     assert_eq!(constant(&sb, "WORDS"), sample_bounds::WORDS as f64);

@@ -4,11 +4,11 @@
 
 use super::assemble::{assembled, build_method, max_m, max_of, predict_all, squeezed};
 use crate::math::context::{Context, Previous};
-use crate::math::output::{
+use crate::math::plan::output::{
     Face, PlanChoice, PlanError, Region, ShadowPlan, Subdivision, splits_asked,
 };
+use crate::math::plan::settings::{Method, MethodSettings};
 use crate::math::ssm;
-use crate::math::types::{Method, MethodSettings};
 
 /// The adaptive choice carried from one frame to the next, for a renderer that plans every
 /// frame ([`build_plan_visible_next`], [`build_plan_samples_next`]).
@@ -35,7 +35,7 @@ pub struct ChoiceMemory {
     last: Option<(MethodSettings, PlanChoice, f64)>,
     turn: u32,
     /// Where the last frames' packings settled, per candidate ([`crate::math::layout::pack_from`]).
-    packs: Vec<crate::math::context::PackScale>,
+    packs: Vec<crate::math::plan::atlas::PackScale>,
 }
 
 /// The relative drop of the predicted maximum that makes [`ChoiceMemory`] switch from the
@@ -81,7 +81,7 @@ impl ChoiceMemory {
         };
         self.packs = match (&plan, &self.last) {
             (Ok(p), Some(_)) => {
-                crate::math::context::merged_pack_scales(&p.pack_scales, &self.packs)
+                crate::math::plan::atlas::merged_pack_scales(&p.pack_scales, &self.packs)
             }
             _ => Vec::new(),
         };
@@ -268,7 +268,7 @@ fn retried(
     held: &[Subdivision],
 ) -> Vec<Subdivision> {
     let asked = ctx.settings;
-    if asked.frame != crate::math::types::CanonicalFrame::Altitude || asked.xi <= -1.0 {
+    if asked.frame != crate::math::plan::settings::CanonicalFrame::Altitude || asked.xi <= -1.0 {
         return held.to_vec();
     }
     let mut faces: Vec<Face> = unsheared.to_vec();
@@ -346,7 +346,7 @@ pub const SHEAR_LIMIT: f64 = 1.5;
 /// with the lower predicted maximum is kept. Leaves `ctx.face_xi` as it found it.
 fn unshear(ctx: &mut Context, subs: Vec<Subdivision>) -> Vec<Subdivision> {
     if ctx.settings.method != Method::Ssm
-        || ctx.settings.frame != crate::math::types::CanonicalFrame::Altitude
+        || ctx.settings.frame != crate::math::plan::settings::CanonicalFrame::Altitude
         || ctx.settings.xi <= -1.0
     {
         return subs;

@@ -5,9 +5,9 @@
 use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use crate::math::context::{Context, Draft};
-use crate::math::layout::AtlasRect;
-use crate::math::output::{PredictedError, Subdivision};
-use crate::math::types::Method;
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::{PredictedError, Subdivision};
+use crate::math::plan::settings::Method;
 use crate::math::{cascades, error, single, snapped, ssm};
 
 /// The rectangles laid out over the whole atlas moved into the rows above the fallback's

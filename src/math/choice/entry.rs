@@ -10,10 +10,10 @@ use crate::math::context::{Context, Draft, Overrides, context, empty_plan};
 use crate::math::geometry::frustum;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp;
-use crate::math::layout::AtlasRect;
-use crate::math::output::{PlanChoice, PlanError, Region, ShadowPlan, Subdivision};
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::{PlanChoice, PlanError, Region, ShadowPlan, Subdivision};
+use crate::math::plan::settings::{Method, MethodSettings};
 use crate::math::samples::Samples;
-use crate::math::types::{Method, MethodSettings};
 
 /// Builds the plan for one frame. `bounds` (the scene's casters and receivers) tightens the
 /// fit; without it the whole view frustum is covered.
@@ -213,7 +213,7 @@ fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
     let draft = Draft {
         region: Region::Fallback,
         h: warp::fit_axis_warp(&ctx.unfitted_hull, origin, DVec2::Y, 0.0),
-        planes: [crate::math::output::NEVER_PLANE; 4],
+        planes: [crate::math::plan::output::NEVER_PLANE; 4],
         ls_region: ctx.unfitted_hull.clone(),
         alpha: ctx.fitted.far / ctx.fitted.near,
         n: None,
@@ -225,7 +225,7 @@ fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
 }
 
 /// A sample-fitted plan's casters are culled against what each rectangle covers (widened by
-/// [`crate::math::output::FALLBACK_TEXELS`], within the receivers' hull before fitting), not the
+/// [`crate::math::plan::output::FALLBACK_TEXELS`], within the receivers' hull before fitting), not the
 /// fitted region alone: a point that maps into a rectangle (every pixel, and with a fallback a
 /// new pixel within half a texel of it) may lie a little outside the region its warp was
 /// fitted to, and a caster over it must still be drawn. Without samples, unchanged.
@@ -233,7 +233,7 @@ fn culling_regions(ctx: &Context, subs: &mut [Subdivision]) {
     if ctx.samples.is_none() || ctx.unfitted_hull.len() < 3 {
         return;
     }
-    let pad = DVec2::splat(crate::math::output::FALLBACK_TEXELS);
+    let pad = DVec2::splat(crate::math::plan::output::FALLBACK_TEXELS);
     let uv = (ctx.basis.u, ctx.basis.v);
     for s in subs.iter_mut() {
         let r = s.rect;

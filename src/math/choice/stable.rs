@@ -61,8 +61,8 @@ use crate::math::error;
 use crate::math::geometry::frustum;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp::LightBasis;
-use crate::math::output::{PlanError, ShadowPlan};
-use crate::math::types::{Method, MethodSettings};
+use crate::math::plan::output::{PlanError, ShadowPlan};
+use crate::math::plan::settings::{Method, MethodSettings};
 
 /// Ratio of the geometric grid that stable near and far distances are quantised on.
 pub const RANGE_STEP: f64 = 1.189_207_115_002_721; // 2^(1/4)

@@ -133,7 +133,7 @@ pub fn check_coverage(
         let holding = plan
             .subdivisions
             .iter()
-            .filter(|s| ssm::math::output::selection_score(s, p) >= -1e-9 * scale)
+            .filter(|s| ssm::math::plan::output::selection_score(s, p) >= -1e-9 * scale)
             .count();
         if holding == 0 {
             return Err(format!("{p} is in no subdivision's region"));

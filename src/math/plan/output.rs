@@ -5,8 +5,8 @@
 use glam::{DMat4, DVec2, DVec3, DVec4};
 use serde::Serialize;
 
-use super::layout::AtlasRect;
-use super::types::{Method, MethodSettings};
+use super::atlas::{AtlasRect, PackScale};
+use super::settings::{Method, MethodSettings};
 use crate::math::geometry::polygon;
 use crate::math::geometry::view::Aabb;
 
@@ -191,7 +191,7 @@ pub struct ShadowPlan {
     pub fallback: Option<usize>,
     /// The errors its packings settled at, for the next frame's ([`super::plan::ChoiceMemory`]).
     #[serde(skip)]
-    pub(crate) pack_scales: Vec<super::context::PackScale>,
+    pub(crate) pack_scales: Vec<PackScale>,
 }
 
 /// Texels a point may lie outside the rectangle of the subdivision that selects it before it
