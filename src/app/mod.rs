@@ -10,7 +10,7 @@ pub mod observer;
 pub mod plan_bench;
 pub mod rig;
 
-use crate::math::observer::Overlay;
+use crate::math::error::observer::Overlay;
 use crate::math::{Camera, Fit, ShadowPlan, Stabilizer, build_plan_samples_next, samples};
 use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
@@ -461,7 +461,7 @@ impl App {
         f.pass_ms = pass.map(|t| (t.shadow_ms, t.main_ms));
         let atlas = f.atlas_size;
         f.measured_m = measured.filter(|_| render.measure).map(|e| {
-            let storage = crate::math::error::storage_factor(e.max_m, atlas, e.pixels);
+            let storage = crate::math::error::texel::storage_factor(e.max_m, atlas, e.pixels);
             (e.max_m, e.p95_m, storage)
         });
         f.shimmer = shimmer

@@ -208,7 +208,7 @@ mod tests {
                 for s in &mut searched {
                     s.predicted.analytic = false;
                 }
-                crate::math::error::predict(
+                crate::math::error::predict::predict(
                     &ctx.prediction,
                     &ctx.basis,
                     &ctx.fitted,

@@ -4,9 +4,9 @@
 
 use glam::{DMat3, DVec2, DVec3, DVec4};
 
-use super::error;
 use super::layout;
 use super::samples::{Piece, Samples};
+use crate::math::error::predict::PredictionFrame;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp::LightBasis;
 use crate::math::geometry::{frustum, polygon};
@@ -40,8 +40,8 @@ pub(crate) struct Context {
     /// SSM: a warp parameter per face ([`Face::ALL`] order) that replaces `settings.xi`, where
     /// the plan chose one (see [`PlanChoice::unsheared`]).
     pub face_xi: [Option<f64>; 4],
-    /// What [`error::predict`] samples, the same for every candidate of a frame.
-    pub prediction: error::PredictionFrame,
+    /// What [`predict`](crate::math::error::predict::predict) samples, the same for every candidate of a frame.
+    pub prediction: PredictionFrame,
     /// The visible pixels as light-plane pieces in this basis, for a plan fitted to them
     /// ([`super::samples`]); `None` otherwise.
     pub samples: Option<Vec<Piece>>,
@@ -300,14 +300,14 @@ pub(crate) fn context(
         }
     }
     let prediction = if settings.predict {
-        let mut frame = error::PredictionFrame::new(&fitted, bounds);
+        let mut frame = PredictionFrame::new(&fitted, bounds);
         if overrides.sampled {
             frame = frame.sampled(&fitted, d_view, bounds, &receivers);
         }
         frame.within_regions = pieces.is_some();
         frame
     } else {
-        error::PredictionFrame::default()
+        PredictionFrame::default()
     };
     let ctx = Context {
         settings: *settings,

@@ -15,15 +15,12 @@
 //!   receiver polytope.
 //! - [`stable`]: plans that hold still while the camera moves (shimmer).
 
-pub mod analysis;
 pub mod cascades;
 pub mod choice;
 pub(crate) mod context;
 pub mod error;
 pub mod geometry;
 pub mod layout;
-pub(crate) mod maxima;
-pub mod observer;
 pub mod plan;
 pub mod samples;
 pub mod single;

@@ -38,8 +38,8 @@
 //!   [`super::plan`] keeps the uniform map wherever it predicts less.
 use glam::DVec2;
 
-use super::analysis;
 use super::context::{Context, Draft};
+use crate::math::error::analysis;
 use crate::math::geometry::warp::{self, B_MAX};
 use crate::math::plan::output::{Region, UNUSED_PLANE};
 use crate::math::plan::settings::Method;

@@ -123,10 +123,10 @@
 
 use glam::{DMat2, DMat3, DVec2, DVec3, DVec4};
 
-use super::analysis;
 use super::context::{Context, Draft, plane_through};
 use super::layout;
 use super::samples;
+use crate::math::error::analysis;
 use crate::math::geometry::warp::{self, B_MAX};
 use crate::math::geometry::{frustum, polygon};
 use crate::math::plan::atlas::AtlasRect;

@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 pub use super::args::{MethodArgs, ViewArgs, light_from_angles};
-use crate::math::analysis::Analysis;
 use crate::math::build_plan;
+use crate::math::error::analysis::Analysis;
 
 /// Subdivided shadow maps: analysis, plans, rendering.
 #[derive(Parser, Debug)]

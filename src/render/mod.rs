@@ -336,11 +336,11 @@ impl Renderer {
     }
 
     /// Sets the overlay drawn over the scene in every following frame (the observer view:
-    /// [`crate::math::observer::Overlay`], world space), or none. Not drawn in the atlas view.
+    /// [`crate::math::error::observer::Overlay`], world space), or none. Not drawn in the atlas view.
     pub fn set_overlay(
         &mut self,
         device: &wgpu::Device,
-        overlay: Option<crate::math::observer::Overlay>,
+        overlay: Option<crate::math::error::observer::Overlay>,
     ) {
         match overlay {
             Some(o) => {

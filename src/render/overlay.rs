@@ -1,5 +1,5 @@
 //! The observer view's overlay pass (`wgsl/overlay.wgsl`): the lines and translucent volumes
-//! of a [`math::observer::Overlay`](crate::math::observer::Overlay), drawn after the main pass
+//! of a [`math::error::observer::Overlay`](crate::math::error::observer::Overlay), drawn after the main pass
 //! into its colour target, tested against (not writing) its depth. Each subdivision's volume and
 //! warp are in its colour (the subdivisions view's palette), the view frustum white, the light
 //! yellow.
@@ -12,7 +12,7 @@ use glam::DVec3;
 use super::gpu::palette;
 use super::pipelines::DEPTH_FORMAT;
 use super::uniforms::FrameBuffers;
-use crate::math::observer::{Overlay, Part};
+use crate::math::error::observer::{Overlay, Part};
 
 /// One overlay vertex: eye-relative position and colour (28 bytes).
 #[repr(C)]

@@ -7,7 +7,7 @@
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::teach_data::{TeachingData, caption_height};
-use crate::math::analysis;
+use crate::math::error::analysis;
 
 /// Which plot the page shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -64,7 +64,7 @@ pub struct LiveFigures {
     /// What the teaching window draws (computed while it is open).
     pub teach: Option<teach_data::TeachingData>,
     /// Measured max and p95 of m, and the storage factor from the max (atlas texels per
-    /// pixel for max m <= 1, [`crate::math::error::storage_factor`]), where the error
+    /// pixel for max m <= 1, [`crate::math::error::texel::storage_factor`]), where the error
     /// measurement runs.
     pub measured_m: Option<(f64, f64, f64)>,
     /// The live shimmer figure, where it runs (a path playing, or the shimmer view): the

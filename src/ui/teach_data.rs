@@ -3,7 +3,8 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
-use crate::math::{Camera, ShadowPlan, analysis};
+use crate::math::error::analysis;
+use crate::math::{Camera, ShadowPlan};
 use crate::render::gpu::palette;
 
 /// One region of the light's view.

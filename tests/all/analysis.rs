@@ -1,6 +1,6 @@
 //! The analytic identities of section 3.
 
-use ssm::math::analysis::*;
+use ssm::math::error::analysis::*;
 
 const ALPHAS: [f64; 6] = [1.0001, 2.0, 10.0, 100.0, 1e4, 1e6];
 

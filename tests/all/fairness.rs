@@ -6,7 +6,7 @@
 use crate::common::Rng;
 use glam::DVec3;
 use proptest::prelude::*;
-use ssm::math::error::{m_at, m_full_at};
+use ssm::math::error::texel::{m_at, m_full_at};
 use ssm::math::{Aabb, Camera, Light, MIN_SPLIT_GAIN, Method, MethodSettings, build_plan};
 
 fn random_case(seed: u64) -> (Camera, Light, Option<Aabb>) {

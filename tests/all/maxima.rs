@@ -1,6 +1,6 @@
 //! The predicted maxima without sampling (`src/math/maxima.rs`: the error's maximum over a
 //! subdivision's receiver polytope, on its edges) against the sampled prediction it replaced
-//! (`error::sampled_maxima`, three times as dense in each direction; for plans fitted to
+//! (`error::predict::sampled_maxima`, three times as dense in each direction; for plans fitted to
 //! pixels, whose regions are widened for culling once predicted, the sampled prediction of
 //! the same build, `plan::build_plan_sampled`), on the coverage property tests' random
 //! frames: a second method, not the same formulas. Also the adaptive choice made on each, and
@@ -9,7 +9,7 @@
 use crate::coverage::case_from_seed;
 use ssm::math::build_plan_samples;
 use ssm::math::choice::entry::build_plan_sampled;
-use ssm::math::error::sampled_maxima;
+use ssm::math::error::predict::sampled_maxima;
 use ssm::math::samples::{Samples, boxes_from_points};
 use ssm::math::{
     Camera, ChoiceMemory, HYSTERESIS, Light, Method, MethodSettings, build_plan,

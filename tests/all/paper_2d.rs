@@ -4,8 +4,8 @@
 //! `clip_from_world` matrices at many depths and its maximum compared with Eq. 5 / 7 / 9.
 
 use glam::DVec3;
-use ssm::math::analysis;
-use ssm::math::error::m_at;
+use ssm::math::error::analysis;
+use ssm::math::error::texel::m_at;
 use ssm::math::{Camera, Light, Method, MethodSettings, ShadowPlan, build_plan};
 
 const ATLAS: u32 = 4096;

@@ -5,10 +5,11 @@
 use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use crate::math::context::{Context, Draft};
+use crate::math::error::predict;
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::{PredictedError, Subdivision};
 use crate::math::plan::settings::Method;
-use crate::math::{cascades, error, single, snapped, ssm};
+use crate::math::{cascades, single, snapped, ssm};
 
 /// The rectangles laid out over the whole atlas moved into the rows above the fallback's
 /// strip (rows scaled by `(R - c) / R`, rounded down: rectangles disjoint before are disjoint
@@ -103,10 +104,10 @@ pub(super) fn assembled(
         .collect()
 }
 
-/// The predicted maxima of assembled subdivisions (see [`error::predict`]).
+/// The predicted maxima of assembled subdivisions (see [`predict::predict`]).
 pub(super) fn predict_all(ctx: &Context, subdivisions: &mut [Subdivision]) {
     if ctx.settings.predict {
-        error::predict(
+        predict::predict(
             &ctx.prediction,
             &ctx.basis,
             &ctx.fitted,

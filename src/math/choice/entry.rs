@@ -116,7 +116,7 @@ pub fn build_plan_samples_next(
 }
 
 /// [`build_plan`] with the prediction it replaced: the maxima sampled on each region and on
-/// the frustum faces of narrowest pixel beams (see [`crate::math::error::sampled_maxima`]), not
+/// the frustum faces of narrowest pixel beams (see [`crate::math::error::predict::sampled_maxima`]), not
 /// found on the receiver polytopes' edges. The tests' reference for the adaptive choice; about
 /// ten times slower.
 /// `samples`: fitted to them as [`build_plan_samples`] fits (with its `fallback`).

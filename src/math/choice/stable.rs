@@ -57,7 +57,7 @@ use glam::DVec3;
 use super::adaptive::ChoiceMemory;
 use super::entry;
 use crate::math::context::{self, Overrides};
-use crate::math::error;
+use crate::math::error::predict;
 use crate::math::geometry::frustum;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp::LightBasis;
@@ -337,7 +337,7 @@ fn predict_for(
         s.predicted.analytic = false;
         s.predicted.m_max_paper = 0.0;
     }
-    error::predict(
+    predict::predict(
         &ctx.prediction,
         &ctx.basis,
         &ctx.fitted,

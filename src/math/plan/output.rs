@@ -106,7 +106,7 @@ pub struct PredictedError {
     /// The paper's per-axis maximum, `max(m_x, m_y)`.
     pub m_max_paper: f64,
     /// The maximum of the texel's largest extent over the pixel width (the headline measure):
-    /// sampled over the subdivision's region (see [`super::error::predict`]), never below
+    /// sampled over the subdivision's region (see [`crate::math::error::predict::predict`]), never below
     /// `m_max_paper`.
     pub m_max: f64,
     /// True when the per-axis values were not searched on the receivers' edges: SSM's closed

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use super::record::Record;
 use super::sweep::{Sweep, median, range};
-use crate::math::error::storage_factor;
+use crate::math::error::texel::storage_factor;
 use crate::math::samples::Samples;
 use crate::math::{
     Camera, ChoiceMemory, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples_next,

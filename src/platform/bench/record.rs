@@ -47,7 +47,7 @@ pub struct Record {
     /// GPU): the denominator of the storage factors.
     pub pixels: u64,
     /// Storage factor from max m: `max_m^2 atlas^2 / pixels`, the atlas texels per pixel the
-    /// plan would need for max m <= 1 (limit about 1; [`crate::math::error::storage_factor`]).
+    /// plan would need for max m <= 1 (limit about 1; [`crate::math::error::texel::storage_factor`]).
     pub storage: f64,
     /// The same from p99 m (at most max m): the texels per pixel for 99% of the pixels at
     /// m <= 1.

@@ -1,5 +1,5 @@
 //! Fig. 4 (g for several n and xi), Fig. 7 (max error against k) and Fig. 9 (without and with
-//! face subdivision at alpha = 100): the closed forms of `math::analysis` plotted, and max m
+//! face subdivision at alpha = 100): the closed forms of `math::error::analysis` plotted, and max m
 //! measured on the GPU in the paper's 2D setting at the same alpha and k ([`Ctx::wall`]).
 
 use std::path::Path;
@@ -10,7 +10,7 @@ use super::claim::{Claim, Rule};
 use super::measure::{Ctx, exact};
 use super::section::{Section, Table, num};
 use crate::math::Method;
-use crate::math::analysis::{g, m_max_z_k, n_of_xi};
+use crate::math::error::analysis::{g, m_max_z_k, n_of_xi};
 use crate::scene::SceneKind;
 
 type DynError = Box<dyn std::error::Error>;
@@ -117,7 +117,7 @@ pub(super) fn fig4(ctx: &mut Ctx) -> Result<Section, String> {
             num(paper)
         ),
         ours: format!(
-            "The closed form plotted (our `math::analysis::g`), and LiSPSM's max m measured on the GPU (per-axis, the paper's measure) on a wall at z = {} in the paper's 2D setting (the light perpendicular to the view, near 1, far {alpha}, {}x{} pixels, 1K atlas), against Eq. 2's z error there.",
+            "The closed form plotted (our `math::error::analysis::g`), and LiSPSM's max m measured on the GPU (per-axis, the paper's measure) on a wall at z = {} in the paper's 2D setting (the light perpendicular to the view, near 1, far {alpha}, {}x{} pixels, 1K atlas), against Eq. 2's z error there.",
             num(depth),
             ctx.size.0,
             ctx.size.1

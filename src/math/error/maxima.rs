@@ -9,7 +9,7 @@
 //! texel gradients `grad x = (W grad X - X grad W) / W^2` (the same for `y`), the 2x2 Jacobian
 //! of the texel coordinates is `J = B / W^2` where `B = W dX - X dW` (rows for `x` and `y`) is
 //! *affine* in the point: its quadratic terms cancel. `det J = det(H) c / W^3` for a constant
-//! `c`, so the texel's largest extent (our measure, [`super::error`]) is
+//! `c`, so the texel's largest extent (our measure, [`super::texel`]) is
 //!
 //! ```text
 //! E = 1 / sigma_min(J) = sigma_max(J) / det J = W sigma_max(B) / (det(H) c) = W b
@@ -109,7 +109,7 @@ impl<'a> Evaluator<'a> {
         let rho_x = (rx.truncate() * w - rw.truncate() * x) * self.half;
         let rho_y = (ry.truncate() * w - rw.truncate() * y) * self.half;
         let w2 = w * w;
-        let e = super::error::extent_from_gradients(rho_x / w2, rho_y / w2);
+        let e = super::texel::extent_from_gradients(rho_x / w2, rho_y / w2);
         e.is_finite().then_some(Point {
             p,
             w,
@@ -476,7 +476,7 @@ mod tests {
         let (a, b) = (DVec3::new(-100.0, 0.0, 0.0), DVec3::new(0.0, 10.0, 0.0));
         let ev = Evaluator::new(&sub, 64, &cam);
         let found = over_edges(&ev, &[(a, b)], true);
-        let m = |s: f64| crate::math::error::m_full_at(&sub, 64, &cam, a + (b - a) * s);
+        let m = |s: f64| crate::math::error::texel::m_full_at(&sub, 64, &cam, a + (b - a) * s);
         let dense = (0..=100_000)
             .map(|i| m(f64::from(i) / 1e5))
             .fold(0.0, f64::max);
@@ -489,7 +489,7 @@ mod tests {
             found.full
         );
         // The per-axis measure, exact on the edge, against the same dense sampling.
-        let axes = |s: f64| crate::math::error::m_at(&sub, 64, &cam, a + (b - a) * s);
+        let axes = |s: f64| crate::math::error::texel::m_at(&sub, 64, &cam, a + (b - a) * s);
         let dense = (0..=100_000)
             .map(|i| axes(f64::from(i) / 1e5))
             .fold(DVec2::ZERO, DVec2::max);
