@@ -11,7 +11,7 @@ use crate::render::{RenderSettings, Renderer};
 use crate::ui::compare::SideFigures;
 
 /// Samples of an earlier frame widened for this frame's camera, and whether it moved.
-type Widened = (crate::math::samples::Samples, bool);
+type Widened = (crate::math::build::samples::Samples, bool);
 
 /// The compared method's own state from frame to frame.
 pub(super) struct Compare {

@@ -10,8 +10,9 @@ pub mod observer;
 pub mod plan_bench;
 pub mod rig;
 
+use crate::math::build::samples;
 use crate::math::error::observer::Overlay;
-use crate::math::{Camera, Fit, ShadowPlan, Stabilizer, build_plan_samples_next, samples};
+use crate::math::{Camera, Fit, ShadowPlan, Stabilizer, build_plan_samples_next};
 use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};

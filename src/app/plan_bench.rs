@@ -9,7 +9,7 @@
 //! `tests/all/samples.rs`), reduced to boxes against the plan fitted to the bounds, as the
 //! demo's previous frame is.
 
-use crate::math::samples::{Samples, boxes_from_points};
+use crate::math::build::samples::{Samples, boxes_from_points};
 use crate::math::{
     Aabb, Camera, ChoiceMemory, Light, Method, MethodSettings, PlanError, ShadowPlan, build_plan,
     build_plan_samples, build_plan_samples_next,

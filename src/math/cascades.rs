@@ -16,9 +16,9 @@
 
 use glam::DVec2;
 
-use super::context::{Context, Draft, plane_through};
-use super::layout;
 use super::single;
+use crate::math::build::context::{Context, Draft, plane_through};
+use crate::math::build::layout;
 use crate::math::geometry::warp;
 use crate::math::geometry::{frustum, polygon};
 use crate::math::plan::atlas::AtlasRect;
@@ -193,8 +193,8 @@ mod tests {
                     ..Default::default()
                 };
                 let plan = build_plan(&cam, &light, Some(&bounds), &settings).expect("plan");
-                let overrides = crate::math::context::Overrides::default();
-                let Ok(Ok(ctx)) = crate::math::context::context(
+                let overrides = crate::math::build::context::Overrides::default();
+                let Ok(Ok(ctx)) = crate::math::build::context::context(
                     &cam,
                     &light,
                     Some(&bounds),
@@ -215,7 +215,8 @@ mod tests {
                     settings.atlas_size,
                     &mut searched,
                 );
-                let cells = crate::math::layout::grid(settings.atlas_size, settings.gutter, 4);
+                let cells =
+                    crate::math::build::layout::grid(settings.atlas_size, settings.gutter, 4);
                 for (a, b) in plan.subdivisions.iter().zip(&searched) {
                     packed += usize::from(a.predicted.analytic && !cells.contains(&a.rect));
                     for (x, y) in [

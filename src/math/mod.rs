@@ -15,26 +15,24 @@
 //!   receiver polytope.
 //! - [`stable`]: plans that hold still while the camera moves (shimmer).
 
+pub mod build;
 pub mod cascades;
 pub mod choice;
-pub(crate) mod context;
 pub mod error;
 pub mod geometry;
-pub mod layout;
 pub mod plan;
-pub mod samples;
 pub mod single;
 pub mod snapped;
 pub mod ssm;
 
+pub use build::context::FALLBACK_SHARE;
+pub use build::context::VISIBLE_MARGIN;
 pub use choice::adaptive::{ChoiceMemory, HYSTERESIS, JUMP, MIN_SPLIT_GAIN};
 pub use choice::entry::{
     build_plan, build_plan_samples, build_plan_samples_next, build_plan_visible,
     build_plan_visible_next,
 };
 pub use choice::stable::{Stabilizer, StableParams};
-pub use context::FALLBACK_SHARE;
-pub use context::VISIBLE_MARGIN;
 pub use geometry::view::{Aabb, Camera, Light};
 pub use plan::atlas::AtlasRect;
 pub use plan::output::{

@@ -38,7 +38,7 @@
 //!   [`super::plan`] keeps the uniform map wherever it predicts less.
 use glam::DVec2;
 
-use super::context::{Context, Draft};
+use crate::math::build::context::{Context, Draft};
 use crate::math::error::analysis;
 use crate::math::geometry::warp::{self, B_MAX};
 use crate::math::plan::output::{Region, UNUSED_PLANE};

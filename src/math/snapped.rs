@@ -5,9 +5,9 @@
 use glam::{DMat3, DVec2, DVec3};
 
 use super::cascades;
-use super::context::{Context, Draft};
-use super::layout;
 use super::single;
+use crate::math::build::context::{Context, Draft};
+use crate::math::build::layout;
 use crate::math::geometry::view::Camera;
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::Region;

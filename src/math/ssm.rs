@@ -123,9 +123,9 @@
 
 use glam::{DMat2, DMat3, DVec2, DVec3, DVec4};
 
-use super::context::{Context, Draft, plane_through};
-use super::layout;
-use super::samples;
+use crate::math::build::context::{Context, Draft, plane_through};
+use crate::math::build::layout;
+use crate::math::build::samples;
 use crate::math::error::analysis;
 use crate::math::geometry::warp::{self, B_MAX};
 use crate::math::geometry::{frustum, polygon};

@@ -1,12 +1,12 @@
 //! The visible pixels' bounds per subdivision, reduced on the GPU from the main pass's depth
 //! buffer (`wgsl/sample_bounds.wgsl`, 1280 bytes read back), for plans fitted to the pixels
-//! they serve ([`crate::math::samples`]). Needs compute shaders, so not on WebGL2.
+//! they serve ([`crate::math::build::samples`]). Needs compute shaders, so not on WebGL2.
 
 use glam::{DMat4, DVec2, DVec3};
 
 use super::readback::Readback;
 use super::uniforms::FrameBuffers;
-use crate::math::samples::{SELECT_TOLERANCE, SampleBox, Samples};
+use crate::math::build::samples::{SELECT_TOLERANCE, SampleBox, Samples};
 use crate::math::{Camera, ShadowPlan};
 
 /// Side of the reduction's workgroup (`cs_sample_bounds`' `@workgroup_size`).

@@ -8,9 +8,9 @@ use crate::common::{Rng, check_coverage, check_point, frustum_points};
 
 use glam::DVec3;
 use proptest::prelude::*;
+use ssm::math::build::samples::{Samples, boxes_from_points};
 use ssm::math::error::predict::narrowest_beam_samples;
 use ssm::math::error::texel::m_at;
-use ssm::math::samples::{Samples, boxes_from_points};
 use ssm::math::{
     Aabb, Camera, CanonicalFrame, Light, Method, MethodSettings, build_plan, build_plan_samples,
 };

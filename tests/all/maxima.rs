@@ -7,10 +7,10 @@
 //! the choice carried between frames (`ChoiceMemory`).
 
 use crate::coverage::case_from_seed;
+use ssm::math::build::samples::{Samples, boxes_from_points};
 use ssm::math::build_plan_samples;
 use ssm::math::choice::entry::build_plan_sampled;
 use ssm::math::error::predict::sampled_maxima;
-use ssm::math::samples::{Samples, boxes_from_points};
 use ssm::math::{
     Camera, ChoiceMemory, HYSTERESIS, Light, Method, MethodSettings, build_plan,
     build_plan_visible_next,

@@ -3,7 +3,7 @@
 //! ray-cast ground truth) at a lower measured error than the plan it was fitted from.
 
 use crate::common::gpu_or_skip;
-use ssm::math::samples::{SELECT_TOLERANCE, SampleBox, Samples, boxes_from_points};
+use ssm::math::build::samples::{SELECT_TOLERANCE, SampleBox, Samples, boxes_from_points};
 use ssm::math::{Camera, Method, MethodSettings, ShadowPlan, build_plan, build_plan_samples};
 use ssm::platform::bench::misclassified;
 use ssm::platform::headless::{Gpu, Target, depth_points, read_depth_image, render_frame};
@@ -240,7 +240,7 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
     let turn = glam::DQuat::from_axis_angle(cam.up, 8f64.to_radians());
     cam.forward = turn * cam.forward;
     let (_, moved) =
-        ssm::math::samples::for_camera(&read.samples, &read.camera, &cam).expect("samples");
+        ssm::math::build::samples::for_camera(&read.samples, &read.camera, &cam).expect("samples");
     assert!(moved);
     // Not widened, so that the new strip lies outside the samples (widened by the turn's
     // sweep at the far depth, 190 units here, they would hold it).
@@ -311,7 +311,7 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
         "{counted} {fell_back}"
     );
     let (still, moved) =
-        ssm::math::samples::for_camera(&next.samples, &next.camera, &cam).expect("samples");
+        ssm::math::build::samples::for_camera(&next.samples, &next.camera, &cam).expect("samples");
     assert!(!moved);
     let stopped = build_plan_samples(
         &cam,

@@ -3,7 +3,7 @@
 //! last frame's ([`ChoiceMemory`]).
 
 use super::assemble::{assembled, build_method, max_m, max_of, predict_all, squeezed};
-use crate::math::context::{Context, Previous};
+use crate::math::build::context::{Context, Previous};
 use crate::math::plan::output::{
     Face, PlanChoice, PlanError, Region, ShadowPlan, Subdivision, splits_asked,
 };
@@ -28,13 +28,13 @@ use crate::math::ssm;
 /// What a frame costs beyond that: the one other is, for SSM, only built (not predicted) where
 /// its closed-form per-axis maximum already rules out a switch, and for the other methods
 /// nothing in the kept alternative's turn (it would be the same plan); each packing starts from
-/// the error the same candidate packed at in the last frame ([`crate::math::layout::pack_from`]),
+/// the error the same candidate packed at in the last frame ([`crate::math::build::layout::pack_from`]),
 /// which the memory also keeps.
 #[derive(Clone, Debug, Default)]
 pub struct ChoiceMemory {
     last: Option<(MethodSettings, PlanChoice, f64)>,
     turn: u32,
-    /// Where the last frames' packings settled, per candidate ([`crate::math::layout::pack_from`]).
+    /// Where the last frames' packings settled, per candidate ([`crate::math::build::layout::pack_from`]).
     packs: Vec<crate::math::plan::atlas::PackScale>,
 }
 

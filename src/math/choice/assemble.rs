@@ -4,7 +4,7 @@
 
 use glam::{DMat3, DMat4, DVec3, DVec4};
 
-use crate::math::context::{Context, Draft};
+use crate::math::build::context::{Context, Draft};
 use crate::math::error::predict;
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::{PredictedError, Subdivision};
@@ -153,7 +153,7 @@ fn unwarped_where_better(
 }
 
 /// Cascades in equal grid cells, or packed at the smallest common error as SSM's rectangles
-/// are ([`crate::math::layout::pack`]), whichever predicts the lower maximum. A cascade is an
+/// are ([`crate::math::build::layout::pack`]), whichever predicts the lower maximum. A cascade is an
 /// orthographic map (texels unsheared), so its demand at unit resolution along each atlas
 /// axis is its predicted error there times the cell's side.
 fn packed_cascades(

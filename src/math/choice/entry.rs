@@ -6,14 +6,14 @@ use glam::DVec2;
 
 use super::adaptive::{ChoiceMemory, choose};
 use super::assemble::{assemble, max_m, max_of};
-use crate::math::context::{Context, Draft, Overrides, context, empty_plan};
+use crate::math::build::context::{Context, Draft, Overrides, context, empty_plan};
+use crate::math::build::samples::Samples;
 use crate::math::geometry::frustum;
 use crate::math::geometry::view::{Aabb, Camera, Light};
 use crate::math::geometry::warp;
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::{PlanChoice, PlanError, Region, ShadowPlan, Subdivision};
 use crate::math::plan::settings::{Method, MethodSettings};
-use crate::math::samples::Samples;
 
 /// Builds the plan for one frame. `bounds` (the scene's casters and receivers) tightens the
 /// fit; without it the whole view frustum is covered.
@@ -56,7 +56,7 @@ pub fn build_plan_visible(
 /// own ranges and are not fitted.
 ///
 /// `fallback`: for samples of an earlier frame, which a moving camera's new pixels may lie
-/// outside of: the plan keeps a strip of the atlas ([`crate::math::context::FALLBACK_SHARE`]) for a
+/// outside of: the plan keeps a strip of the atlas ([`crate::math::build::context::FALLBACK_SHARE`]) for a
 /// uniform map of the whole receiver volume ([`Region::Fallback`]), which a point takes where
 /// the subdivision selecting it does not map it into its rectangle (not where the plan has
 /// [`MAX_FALLBACK_AT`] subdivisions already).
@@ -241,7 +241,7 @@ fn culling_regions(ctx: &Context, subs: &mut [Subdivision]) {
         let hi = DVec2::new(f64::from(r.x + r.w), f64::from(r.y + r.h)) + pad;
         let atlas = ctx.settings.atlas_size;
         let covered =
-            crate::math::samples::cut_to_texels(s, atlas, uv, (lo, hi), &ctx.unfitted_hull);
+            crate::math::build::samples::cut_to_texels(s, atlas, uv, (lo, hi), &ctx.unfitted_hull);
         if covered.len() >= 3 {
             s.ls_region = covered;
         }

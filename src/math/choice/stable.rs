@@ -56,7 +56,7 @@ use glam::DVec3;
 
 use super::adaptive::ChoiceMemory;
 use super::entry;
-use crate::math::context::{self, Overrides};
+use crate::math::build::context::{self, Overrides};
 use crate::math::error::predict;
 use crate::math::geometry::frustum;
 use crate::math::geometry::view::{Aabb, Camera, Light};

@@ -136,7 +136,7 @@ pub struct Subdivision {
     pub rect: AtlasRect,
     /// Whether the warp lies turned in its rectangle: the warp's `s` axis (across the
     /// iso-depth lines of an SSM face) along the atlas x axis instead of y. The SSM layout turns
-    /// rectangles where that packs the atlas tighter (see [`crate::math::layout::pack`]).
+    /// rectangles where that packs the atlas tighter (see [`crate::math::build::layout::pack`]).
     pub transposed: bool,
     /// Selection half-spaces `(n, d)`: a world point `p` is inside when `dot(n, p) + d >= 0` for
     /// all four. Unused entries are `(0, 0, 0, 1e30)`. Normals are unit length, so the smallest

@@ -6,8 +6,8 @@ use std::time::Instant;
 
 use super::record::Record;
 use super::sweep::{Sweep, median, range};
+use crate::math::build::samples::Samples;
 use crate::math::error::texel::storage_factor;
-use crate::math::samples::Samples;
 use crate::math::{
     Camera, ChoiceMemory, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples_next,
     build_plan_visible, build_plan_visible_next,

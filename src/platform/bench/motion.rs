@@ -26,9 +26,9 @@ use glam::DVec3;
 use super::super::headless::{Gpu, Target, depth_points, read_depth_image, render_frame};
 use super::record::MotionRecord;
 use super::sweep::MethodConfig;
+use crate::math::build::samples;
 use crate::math::{
     Camera, Fit, Light, Method, MethodSettings, Stabilizer, StableParams, build_plan_samples_next,
-    samples,
 };
 use crate::render::sample_bounds::SampleRead;
 use crate::render::shimmer::Probe;
