@@ -16,14 +16,11 @@
 //! - [`stable`]: plans that hold still while the camera moves (shimmer).
 
 pub mod build;
-pub mod cascades;
 pub mod choice;
 pub mod error;
 pub mod geometry;
+pub mod methods;
 pub mod plan;
-pub mod single;
-pub mod snapped;
-pub mod ssm;
 
 pub use build::context::FALLBACK_SHARE;
 pub use build::context::VISIBLE_MARGIN;

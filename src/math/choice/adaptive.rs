@@ -4,11 +4,11 @@
 
 use super::assemble::{assembled, build_method, max_m, max_of, predict_all, squeezed};
 use crate::math::build::context::{Context, Previous};
+use crate::math::methods::ssm;
 use crate::math::plan::output::{
     Face, PlanChoice, PlanError, Region, ShadowPlan, Subdivision, splits_asked,
 };
 use crate::math::plan::settings::{Method, MethodSettings};
-use crate::math::ssm;
 
 /// The adaptive choice carried from one frame to the next, for a renderer that plans every
 /// frame ([`build_plan_visible_next`], [`build_plan_samples_next`]).

@@ -6,10 +6,10 @@ use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use crate::math::build::context::{Context, Draft};
 use crate::math::error::predict;
+use crate::math::methods::{cascades, single, snapped, ssm};
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::{PredictedError, Subdivision};
 use crate::math::plan::settings::Method;
-use crate::math::{cascades, single, snapped, ssm};
 
 /// The rectangles laid out over the whole atlas moved into the rows above the fallback's
 /// strip (rows scaled by `(R - c) / R`, rounded down: rectangles disjoint before are disjoint
