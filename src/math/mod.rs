@@ -5,15 +5,39 @@
 //! frustum, each with its `clip_from_world`, atlas rectangle, selection planes and predicted
 //! maximum error.
 //!
-//! - [`analysis`]: section 3, the error functions in the paper's canonical 2D setting.
-//! - [`warp`]: the light basis and the 2D perspective warps every method is built from.
-//! - [`ssm`]: section 4, frustum and face subdivision in 3D, with the derivations.
-//! - [`single`], [`cascades`]: the methods SSM is compared with.
-//! - [`layout`]: atlas rectangles (Eq. 6).
-//! - [`error`]: the error `m` measured from the matrices, and its predicted maxima.
-//! - `maxima`, `polytope`: those maxima found exactly, on the edges of each subdivision's
-//!   receiver polytope.
-//! - [`stable`]: plans that hold still while the camera moves (shimmer).
+//! # Rooms
+//! The math is kept in rooms by concern, each a folder whose module doc says what it holds and
+//! what it may use. A room uses only the rooms below it, never one above, and the files of a
+//! room use each other one way too: no circle. Types that several rooms need sink to the
+//! lowest room that can hold them; the choice sits at the top. (`tests/all/rooms.rs` checks
+//! the order.)
+//!
+//! ```text
+//!   choice      the plan a frame gets: build_plan and its variants, the adaptive choice
+//!     |         and its memory, the stable planner
+//!   methods     single maps (uniform, LiSPSM, TSM), cascades and zpw, SSM (section 4),
+//!     |         the snapped stable maps
+//!   build       what every method builds with: the frame's context, the packer (Eq. 6),
+//!     |         the fit to the visible pixels
+//!   error       the error m: section 3's closed forms, m measured from the matrices, its
+//!     |         maxima predicted exactly, the observer's view of the subdivisions
+//!   plan        the plan's data types: what is asked (settings), what comes out (ShadowPlan)
+//!     |
+//!   geometry    the view and the light, light-plane polygons, the frustum, warps (glam only)
+//! ```
+//!
+//! - [`geometry`]: [`Camera`], [`Light`], [`Aabb`]; convex polygons; the view frustum; the
+//!   light basis and the 2D perspective warps every method is built from.
+//! - [`plan`]: [`MethodSettings`] and the other settings; [`ShadowPlan`], its subdivisions and
+//!   their [`AtlasRect`]s.
+//! - [`error`]: section 3's error functions in the paper's canonical 2D setting, the error `m`
+//!   measured from the matrices, and its maxima predicted on each subdivision's receiver
+//!   polytope.
+//! - [`build`]: the frame's context, atlas rectangles (Eq. 6), the visible pixels' samples.
+//! - [`methods`]: section 4's frustum and face subdivision in 3D, with the derivations
+//!   ([`methods::ssm`]), and the methods SSM is compared with.
+//! - [`choice`]: [`build_plan`], the adaptive choice ([`ChoiceMemory`]), and plans that hold
+//!   still while the camera moves ([`Stabilizer`], shimmer).
 
 pub mod build;
 pub mod choice;

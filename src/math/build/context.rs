@@ -21,7 +21,7 @@ pub(crate) struct Context {
     pub settings: MethodSettings,
     pub basis: LightBasis,
     /// The light direction flipped, if needed, so that view depth grows along it (`d'` in
-    /// [`super::ssm`]).
+    /// [`crate::math::methods::ssm`]).
     pub d_view: DVec3,
     /// Angle between the light and the view direction, degrees.
     pub angle_deg: f64,
@@ -43,7 +43,7 @@ pub(crate) struct Context {
     /// What [`predict`](crate::math::error::predict::predict) samples, the same for every candidate of a frame.
     pub prediction: PredictionFrame,
     /// The visible pixels as light-plane pieces in this basis, for a plan fitted to them
-    /// ([`super::samples`]); `None` otherwise.
+    /// ([`crate::math::build::samples`]); `None` otherwise.
     pub samples: Option<Vec<Piece>>,
     /// The receivers' light-plane hull before it was fitted to the samples (the fallback's).
     pub unfitted_hull: Vec<DVec2>,
@@ -159,7 +159,7 @@ pub(crate) struct Draft {
     pub transposed: bool,
 }
 
-/// Relative margin put around a visible depth range (see [`build_plan_visible`]): the range is
+/// Relative margin put around a visible depth range (see [`build_plan_visible`](crate::math::build_plan_visible)): the range is
 /// a frame old, so a moving camera may see a little nearer or farther than it says.
 pub const VISIBLE_MARGIN: f64 = 0.1;
 
@@ -172,7 +172,7 @@ pub(crate) struct Previous<'a> {
     pub packs: &'a [PackScale],
 }
 
-/// What the stable planner ([`super::stable`]) and the sample fit change of a frame's inputs.
+/// What the stable planner ([`crate::math::choice::stable`]) and the sample fit change of a frame's inputs.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Overrides<'a> {
     /// The light basis to use instead of the camera's ([`LightBasis::new`]).
@@ -180,7 +180,7 @@ pub(crate) struct Overrides<'a> {
     /// Near and far as given: not fitted to the bounds or the visible depth; the light depth
     /// range is then the scene bounds' (constant for a static scene and light).
     pub range: Option<(f64, f64)>,
-    /// The visible pixels to fit every region to ([`super::samples`]); near and far are then
+    /// The visible pixels to fit every region to ([`crate::math::build::samples`]); near and far are then
     /// fitted to their view-depth range, widened by [`SAMPLES_MARGIN`] only (to the scene
     /// bounds with `fallback`).
     pub samples: Option<&'a Samples>,

@@ -1,4 +1,4 @@
-//! What every method builds with: the frame's [`Context`](context::Context) (the validated
+//! What every method builds with: the frame's `Context` (the validated
 //! inputs and what is derived from them once: the light basis, the fitted camera, the receiver
 //! volume, what the prediction samples) and the draft a method makes of each subdivision; the
 //! atlas packer ([`layout`], Eq. 6); and the fit to the visible pixels ([`samples`]).

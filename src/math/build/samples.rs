@@ -12,7 +12,7 @@
 //! and the piece is the region clipped by four half-planes: convex, and holding every pixel of
 //! the box. The pieces together hold every visible pixel.
 //!
-//! The second plan is built on the pieces ([`super::plan::build_plan_samples`]): near and far
+//! The second plan is built on the pieces ([`crate::math::build_plan_samples`]): near and far
 //! fitted to their view-depth range, and every region a method makes (a single map's receiver
 //! hull, a cascade's slab, an SSM face's wedge and each of its splits) replaced by the convex
 //! hull of its intersection with the pieces (those whose view-depth range meets a slab's, for
@@ -461,7 +461,7 @@ pub fn coverage_fractions(plan: &ShadowPlan, points: &[DVec3], tol_texels: f64) 
 
 /// Whether a plan fitted to an earlier frame's samples may be drawn: a moving camera's plan
 /// must have kept its fallback map (it cannot where the plan has 32 subdivisions or its
-/// rectangles would lose a row, [`super::plan::build_plan_samples`]); else the caller draws the
+/// rectangles would lose a row, [`crate::math::build_plan_samples`]); else the caller draws the
 /// plan fitted to the visible depth instead.
 pub fn drawable(plan: &ShadowPlan, moved: bool) -> bool {
     !moved || plan.fallback.is_some()

@@ -11,7 +11,7 @@ use crate::math::plan::output::{
 use crate::math::plan::settings::{Method, MethodSettings};
 
 /// The adaptive choice carried from one frame to the next, for a renderer that plans every
-/// frame ([`build_plan_visible_next`], [`build_plan_samples_next`]).
+/// frame ([`build_plan_visible_next`](crate::math::build_plan_visible_next), [`build_plan_samples_next`](crate::math::build_plan_samples_next)).
 ///
 /// Without it every plan builds and predicts every alternative (SSM: `k = 1, 2, 3`, each with
 /// and without its sheared faces' warp, and the uniform map) and keeps the best. With it, a

@@ -30,7 +30,7 @@ pub fn build_plan(
 /// and largest view depth of any visible pixel, read from the depth buffer of the previous
 /// frame (as sample distribution shadow maps do, Lauritzen et al. 2011). Scene bounds are
 /// conservative: a camera inside them (a walk through a forest) counts the air between it and
-/// the ground as receivers, down to the near plane. The range is widened by [`VISIBLE_MARGIN`]
+/// the ground as receivers, down to the near plane. The range is widened by [`VISIBLE_MARGIN`](crate::math::VISIBLE_MARGIN)
 /// and ignored when it is not a finite, positive, ordered pair. Every method gets the same fit.
 pub fn build_plan_visible(
     camera: &Camera,
@@ -49,7 +49,7 @@ pub fn build_plan_visible(
     )
 }
 
-/// The plan fitted to the visible pixels `samples` (see [`super::samples`]): near and far to
+/// The plan fitted to the visible pixels `samples` (see [`crate::math::build::samples`]): near and far to
 /// their view-depth range (to the scene bounds with `fallback`), every region a method makes
 /// to the pixels it holds. `samples` for
 /// another light direction are ignored (the plan is [`build_plan`]'s). Stable plans hold their

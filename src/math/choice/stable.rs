@@ -13,7 +13,7 @@
 //! `zc = ((z1^2 + r1^2) - (z0^2 + r0^2)) / (2 (z1 - z0))` (equal distance to the near and far
 //! corners, `r = z sqrt(tan_x^2 + tan_y^2)` their distance from the axis), clamped to the slab;
 //! its radius depends on `z0`, `z1` and the field of view only, so a turning camera does not
-//! resize the map (the maps themselves: [`super::snapped`]). The light basis is fixed in the world ([`LightBasis::world_fixed`]), so it
+//! resize the map (the maps themselves: [`crate::math::methods::snapped`]). The light basis is fixed in the world ([`LightBasis::world_fixed`]), so it
 //! does not turn the grid either; and the square's corner is snapped to a multiple of the texel
 //! size, so a moving camera moves the map by whole texels: the grid stays where it was in the
 //! world. (A square of side `S = 2 R w / (w - 1)` over `w` texels holds the disc whatever the
@@ -42,7 +42,7 @@
 //!   to the bounds and the visible depth, clipped to the bounds) lies inside the held frustum
 //!   (its vertices inside: both are convex), so every receiver is covered by a subdivision that
 //!   holds it; and (b) its maximum error predicted *for the current camera* (the same sampling
-//!   as every plan's, [`super::error`]) is at most [`StableParams::growth`] times that of the
+//!   as every plan's, [`crate::math::error::texel`]) is at most [`StableParams::growth`] times that of the
 //!   plan the frame would have built afresh. Otherwise it is rebuilt.
 //! - A widened plan that already fails (b) is not held: the frame gets the fresh plan.
 //! - Between rebuilds every matrix is the same, so a static point's shadow does not change at
@@ -105,7 +105,7 @@ struct Held {
 }
 
 /// Builds plans frame after frame, holding state between them where `settings.stable` is set
-/// (see the module docs); without it, every plan is [`super::build_plan_visible`]'s.
+/// (see the module docs); without it, every plan is [`crate::math::build_plan_visible`]'s.
 #[derive(Clone, Debug, Default)]
 pub struct Stabilizer {
     /// The margins of held plans.

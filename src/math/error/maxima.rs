@@ -39,7 +39,7 @@
 //! maximum through `m >= m_x, m_y` (a parallelogram's heights are at most its largest
 //! extent), so its value at the edges' maxima is what is reported: on each edge `W^2 /
 //! (|rho| P)` peaks at an end or at a root of a cubic ([`axis_max`]), found exactly. SSM's
-//! per-axis maxima are its closed forms (Eq. 7-9, [`super::ssm`]) and are not searched.
+//! per-axis maxima are its closed forms (Eq. 7-9, [`crate::math::methods::ssm`]) and are not searched.
 
 use glam::{DVec2, DVec3};
 

@@ -5,9 +5,9 @@
 //! view depth is smallest, so the maximum of `m` over a subdivision is the maximum, over the
 //! light-plane points `q` of its region, of the texel size at `q` over the pixel width at the
 //! nearest point of the ray through `q` that lies in the receiver volume (frustum, scene bounds)
-//! and in the subdivision (its selection half-spaces). [`predict`] finds it without sampling:
+//! and in the subdivision (its selection half-spaces). `predict` finds it without sampling:
 //! that set is a convex polytope, the maximum is on the edges of the faces the rays enter it
-//! through, and each edge is searched in closed form ([`super::maxima`] has the derivation):
+//! through, and each edge is searched in closed form (`maxima` has the derivation):
 //! never below the maximum, at most 0.1% above it, for every method and both measures, except
 //! SSM's per-axis maximum, which is the closed form of `super::ssm`. The predicted largest
 //! extent is never below the predicted per-axis maximum. The sampled prediction it replaced
@@ -26,7 +26,7 @@ use crate::math::plan::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_
 use super::texel::{extent_from_gradients, texel_gradients};
 
 /// Points on the frustum faces that hold the narrowest pixel beam of every light ray (the faces
-/// facing `d_view`, see [`super::ssm`]): the maximum of `m` over the frustum is attained there.
+/// facing `d_view`, see [`crate::math::methods::ssm`]): the maximum of `m` over the frustum is attained there.
 /// Depths are log-spaced so that the near plane, where errors peak, is sampled densely.
 pub fn narrowest_beam_samples(
     camera: &Camera,
@@ -373,7 +373,7 @@ pub(crate) fn predict(
     }
 }
 
-/// The predicted maxima of `plan`'s subdivisions by sampling (the reference [`predict`] is
+/// The predicted maxima of `plan`'s subdivisions by sampling (the reference `predict` is
 /// tested against): each region's vertices, edges and a grid, and the points of narrowest
 /// pixel beams of the frame, `density` times as many along each direction as the prediction
 /// once took (1: 48 depths and 17 lateral points on each lit face). `camera` as the plan was

@@ -42,10 +42,10 @@ const BOX_EDGES: [(usize, usize); 12] = [
 /// has no area, and they are left out.
 pub const EDGE_ON: f64 = 1e-9;
 
-/// Which side faces of the view frustum face the light (in [`super::output::Face::ALL`] order,
+/// Which side faces of the view frustum face the light (in [`crate::math::Face::ALL`] order,
 /// the edges of [`Camera::corners_at`]): those whose outward normal `n` has `dot(n, d_view) <
 /// -EDGE_ON`, where `d_view` is the light direction flipped so that view depth grows along it.
-/// These hold the narrowest pixel beam of every light ray (see [`super::ssm`]).
+/// These hold the narrowest pixel beam of every light ray (see [`crate::math::methods::ssm`]).
 pub fn lit_side_faces(camera: &Camera, d_view: DVec3) -> [bool; 4] {
     let e = camera.position;
     let c = camera.corners_at(1.0);

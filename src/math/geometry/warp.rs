@@ -52,7 +52,7 @@ impl LightBasis {
 
     /// A basis that depends on the light alone, not on the camera: `v` is the world's `-z`
     /// projected on the light plane (its `x` where the light runs nearly along `z`). The
-    /// stable maps of [`super::stable`] use it, so that a turning camera does not turn the
+    /// stable maps of [`crate::math::choice::stable`] use it, so that a turning camera does not turn the
     /// texel grid.
     pub fn world_fixed(d: DVec3) -> Self {
         let d = d.normalize();

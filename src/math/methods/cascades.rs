@@ -7,7 +7,7 @@
 //!
 //! **z-partitioning with warping** (`zpw`, the ZP+W of Lloyd et al., EGSR 2006; Filament's
 //! cascades with LiSPSM) is the same slabs, each with LiSPSM's warp for its own slab: the
-//! general `n` of [`super::single`] computed over the slab's hull, with the slab's nearest
+//! general `n` of [`crate::math::methods::single`] computed over the slab's hull, with the slab's nearest
 //! receiver as `z0` (the slab is a frustum of far/near `z_(i+1) / z_i` seen at the light's
 //! angle, where Wimmer's formula applies as to the whole frustum). Where the warp is predicted
 //! worse than the slab's orthographic map, the slab keeps the orthographic one (`super::plan`'s

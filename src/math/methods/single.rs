@@ -18,7 +18,7 @@
 //!   projection surrounds the eye) no warp along one axis helps, and LiSPSM is uniform (Ogre's
 //!   rule: `z0` and `z1` on both sides of the eye). `z0` is never taken nearer than the nearest
 //!   receiver's view depth: the finest texels go no nearer than anything that is drawn.
-//!   Whatever the formula gives, [`super::plan`] keeps the uniform map where it predicts a
+//!   Whatever the formula gives, [`crate::math::choice`] keeps the uniform map where it predicts a
 //!   lower maximum (the practitioners' fallback).
 //! - **tsm** (Martin and Tan 2004): axis = the centre line from the projected near-plane centre
 //!   to the projected far-plane centre; `b` puts the focus point on the 80% line: with the focus
@@ -35,7 +35,7 @@
 //!   before the receivers' near
 //!   side (`v_f <= 0`) or past the 80% line cannot be put on it: TSM is uniform there. When the
 //!   centre line degenerates (light along the view) TSM has no axis and is uniform too; and
-//!   [`super::plan`] keeps the uniform map wherever it predicts less.
+//!   [`crate::math::choice`] keeps the uniform map wherever it predicts less.
 use glam::DVec2;
 
 use crate::math::build::context::{Context, Draft};

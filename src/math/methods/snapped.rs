@@ -1,6 +1,6 @@
-//! The standard stable maps of uniform and cascades ([`super::stable`] has the reasoning):
+//! The standard stable maps of uniform and cascades ([`crate::math::choice::stable`] has the reasoning):
 //! squares around the bounding spheres of the view frustum's slabs, their corners snapped to
-//! whole texels. A method of its own, built from the shared [`Context`] like the others.
+//! whole texels. A method of its own, built from the shared `Context` like the others.
 
 use glam::{DMat3, DVec2, DVec3};
 

@@ -44,7 +44,7 @@
 //! `ab`) to the `z_c` axis. Where the projected face is not symmetric, the median is not
 //! perpendicular to `ab`, the map shears, and so does every texel: iso-`s` lines stay parallel
 //! to `ab` but iso-`t` lines run along the median, at an angle `phi` to them, and the texel's
-//! largest extent exceeds its per-axis widths by up to `1 / sin(phi)` (see [`super::error`]).
+//! largest extent exceeds its per-axis widths by up to `1 / sin(phi)` (see [`crate::math::error::texel`]).
 //! Any affine map with `e -> 0` and `ab -> z_c = alpha` keeps `z_c = z / near`; the freedom is
 //! where `x_c = 0` lies on `ab`. [`CanonicalFrame::Altitude`] (the default) puts it at the foot
 //! `f` of the altitude from `e`, with the same scale along `ab` (`x_b - x_a = 2 alpha`): `a ->
@@ -112,8 +112,8 @@
 //! warp along its depth (`xi = -1`, `b = 0`), `t = x` and the iso-`t` lines are parallel to
 //! the altitude, perpendicular to the iso-`s` lines: rectangles, at the price of the z error of
 //! a uniform warp (`sqrt(alpha_k)` times that of `xi = 0`, Eq. 5). The adaptive plan
-//! ([`super::plan::PlanChoice::unsheared`]) tries that for every face whose predicted largest
-//! extent exceeds [`super::plan::SHEAR_LIMIT`] times its per-axis width, and keeps it where the
+//! ([`crate::math::PlanChoice::unsheared`]) tries that for every face whose predicted largest
+//! extent exceeds [`crate::math::choice::adaptive::SHEAR_LIMIT`] times its per-axis width, and keeps it where the
 //! plan's predicted maximum falls (street box, k = 3: 29.8 -> 4.6 at 30 degrees, 11.2 -> 4.1 at
 //! 45).
 //!

@@ -25,7 +25,7 @@ pub enum Face {
 }
 
 impl Face {
-    /// All four, in the order of [`Camera::corners_at`] edges.
+    /// All four, in the order of [`Camera::corners_at`](crate::math::Camera::corners_at) edges.
     pub const ALL: [Face; 4] = [Face::Bottom, Face::Right, Face::Top, Face::Left];
 
     /// A short label for the atlas view.
@@ -93,7 +93,7 @@ impl Region {
     }
 }
 
-/// Errors predicted for a subdivision, `m = texel size / pixel width` (see [`super::error`] for
+/// Errors predicted for a subdivision, `m = texel size / pixel width` (see [`crate::math::error::texel`] for
 /// the two measures of the texel's size).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct PredictedError {
@@ -106,7 +106,7 @@ pub struct PredictedError {
     /// The paper's per-axis maximum, `max(m_x, m_y)`.
     pub m_max_paper: f64,
     /// The maximum of the texel's largest extent over the pixel width (the headline measure):
-    /// sampled over the subdivision's region (see [`crate::math::error::predict::predict`]), never below
+    /// sampled over the subdivision's region (see `error::predict::predict`), never below
     /// `m_max_paper`.
     pub m_max: f64,
     /// True when the per-axis values were not searched on the receivers' edges: SSM's closed
@@ -189,7 +189,7 @@ pub struct ShadowPlan {
     /// outside that subdivision's rectangle takes the fallback instead ([`ShadowPlan::select`],
     /// and the shaders' `select_subdivision`).
     pub fallback: Option<usize>,
-    /// The errors its packings settled at, for the next frame's ([`super::plan::ChoiceMemory`]).
+    /// The errors its packings settled at, for the next frame's ([`crate::math::ChoiceMemory`]).
     #[serde(skip)]
     pub(crate) pack_scales: Vec<PackScale>,
 }
@@ -230,7 +230,7 @@ pub struct CasterFootprint {
 ///
 /// Every method leaves out what does not pay, by its predicted maximum `m` (the texel's
 /// largest extent): SSM and cascades make a split (`k` up to the `k` asked) only where it lowers
-/// the predicted maximum by at least [`MIN_SPLIT_GAIN`], and every method other than uniform is
+/// the predicted maximum by at least [`MIN_SPLIT_GAIN`](crate::math::MIN_SPLIT_GAIN), and every method other than uniform is
 /// replaced by the uniform map where that predicts a lower maximum (the practitioners' fallback:
 /// robust LiSPSM and TSM turn uniform where their warp cannot help). So in its default setting
 /// no method is predicted worse than the uniform map.
@@ -254,7 +254,7 @@ pub struct PlanChoice {
     /// Why, in one line (empty when everything asked was kept).
     pub why: String,
     /// Which alternative this frame's choice tried beside the one it held (see
-    /// [`super::plan::ChoiceMemory`]): 0 the uniform map, `k` the method with `k` splits;
+    /// [`crate::math::ChoiceMemory`]): 0 the uniform map, `k` the method with `k` splits;
     /// `None` where every alternative was built (no earlier frame to start from).
     pub probed: Option<u32>,
 }

@@ -22,7 +22,7 @@ pub fn parse_name<T: Copy>(
 }
 
 /// What near and far are fitted to, for every method alike (see
-/// [`super::build_plan_visible`]).
+/// [`crate::math::build_plan_visible`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Fit {
@@ -31,7 +31,7 @@ pub enum Fit {
     /// The scene bounds only.
     Bounds,
     /// The pixels drawn: near and far and every region of the plan fitted to the visible
-    /// pixels that select it ([`super::samples`], [`super::build_plan_samples`]).
+    /// pixels that select it ([`crate::math::build::samples`], [`crate::math::build_plan_samples`]).
     Samples,
 }
 
@@ -164,7 +164,7 @@ impl std::str::FromStr for Method {
     }
 }
 
-/// The canonical frame of an SSM face (see [`super::ssm`], "The canonical transform").
+/// The canonical frame of an SSM face (see [`crate::math::methods::ssm`], "The canonical transform").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CanonicalFrame {
@@ -215,7 +215,7 @@ pub struct MethodSettings {
     /// Practical split scheme blend between uniform (0) and logarithmic (1) splits (cascades).
     pub lambda: f64,
     /// TSM focus point's view depth, as a fraction of log depth: `near (far / near)^tsm_focus`
-    /// (see [`super::single`] for the default).
+    /// (see [`crate::math::methods::single`] for the default).
     pub tsm_focus: f64,
     /// Side of the square atlas in texels.
     pub atlas_size: u32,
@@ -223,20 +223,20 @@ pub struct MethodSettings {
     pub gutter: u32,
     /// SSM: pack the subdivisions' rectangles at the smallest common error (turning them where
     /// that fits better), instead of the paper's layout (a column per pair of opposite faces);
-    /// the packing is only used where it beats the paper's. See [`super::layout::pack`].
+    /// the packing is only used where it beats the paper's. See [`crate::math::build::layout::pack`].
     pub packed_layout: bool,
     /// Leave out what does not pay: make a split (SSM, cascades) only where it lowers the
     /// predicted maximum, and use the uniform map where it is predicted better than the
-    /// method (see [`super::plan::PlanChoice`]). Off: exactly the `k` asked, the method as is.
+    /// method (see [`crate::math::PlanChoice`]). Off: exactly the `k` asked, the method as is.
     pub adaptive: bool,
     /// SSM: the canonical frame of each face.
     pub frame: CanonicalFrame,
-    /// Temporally stable plans for a moving camera (see [`super::stable`]): read by
-    /// [`super::stable::Stabilizer`], which holds state from frame to frame; a plan built alone
+    /// Temporally stable plans for a moving camera (see [`crate::math::choice::stable`]): read by
+    /// [`crate::math::Stabilizer`], which holds state from frame to frame; a plan built alone
     /// with `stable` set is the stable plan of a first frame.
     #[serde(default)]
     pub stable: bool,
-    /// Sample each subdivision's predicted maximum error ([`super::error`]): the figures, the
+    /// Sample each subdivision's predicted maximum error ([`crate::math::error::texel`]): the figures, the
     /// adaptive choice, the cascades' packing and the stable planner need it; the renderer
     /// does not. Off (a renderer that only draws): `predicted.m_max` is SSM's closed-form
     /// per-axis maximum (0 for the other methods), and the plan is built as asked (no

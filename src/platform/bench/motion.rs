@@ -1,5 +1,5 @@
 //! `ssm bench --motion`: shimmer along camera paths and a moving light, for every method and
-//! its stable variant ([`crate::math::stable`]), measured on the GPU with a probe set
+//! its stable variant ([`crate::math::choice::stable`]), measured on the GPU with a probe set
 //! ([`crate::render::shimmer`]).
 //!
 //! Paths:
