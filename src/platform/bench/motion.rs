@@ -223,23 +223,7 @@ pub fn run(
             &first,
             atlas,
         )?;
-        let azimuth = scene.light_azimuth_deg.to_radians();
-        let mut paths = Vec::new();
-        for &angle in &sw.angles {
-            let light = Light::from_view_angle(&first, angle.to_radians(), azimuth);
-            let frames = (0..sw.frames).map(|f| (cam_at(f), light, None)).collect();
-            paths.push(("camera", angle, light, frames));
-        }
-        let angle: f64 = 45.0;
-        let light = Light::from_view_angle(&first, angle.to_radians(), azimuth);
-        let light_probes = probes_of(&rc, &first, sw.size, &light, scale);
-        let frames = (0..sw.frames)
-            .map(|f| {
-                let l = turned(&light, f as f64 * LIGHT_DEG_PER_FRAME);
-                (first, l, Some(relit(&rc, &light_probes, &l, scale)))
-            })
-            .collect();
-        paths.push(("light", angle, light, frames));
+        let (paths, light_probes) = paths_of(&sw, &scene, &rc, first, &cam_at, scale);
         for (name, angle, light, frames) in paths {
             let probes = match name {
                 "light" => light_probes.clone(),
@@ -253,40 +237,17 @@ pub fn run(
                 frames,
                 probes: &probes,
             };
-            for method in Method::ALL {
-                for stable in [false, true] {
-                    let mc = MethodConfig::default_of(method);
-                    let settings = MethodSettings {
-                        method,
-                        k: mc.k,
-                        xi: mc.xi,
-                        lambda: mc.lambda,
-                        tsm_focus: mc.tsm_focus,
-                        atlas_size: sw.atlas.min(renderer.max_atlas()),
-                        stable,
-                        ..Default::default()
-                    };
-                    let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
-                        variants()
-                    } else {
-                        vec![("default", StableParams::default())]
-                    };
-                    for (variant, params) in tried {
-                        progress.start(&format!(
-                            "{} {name} path, {angle} deg, {}{}{}",
-                            kind.name(),
-                            method.name(),
-                            if stable { " stable " } else { "" },
-                            if stable { variant } else { "" }
-                        ));
-                        let stab = Stabilizer::new(params);
-                        let mut r = run_path(&gpu, &mut renderer, &target, &run, settings, stab)?;
-                        r.variant = variant;
-                        records.push(r);
-                        progress.finish_one();
-                    }
-                }
-            }
+            run_methods(
+                &gpu,
+                &mut renderer,
+                &target,
+                &run,
+                &sw,
+                quick,
+                kind,
+                &mut progress,
+                &mut records,
+            )?;
         }
     }
     progress.finish();
@@ -307,6 +268,97 @@ pub fn run(
         start.elapsed().as_secs_f64(),
         out.display()
     ))
+}
+
+/// A path of the motion bench: its name, light angle and light, and per frame the camera, the
+/// light and the probes' exact visibility where it changes.
+type PathFrames = (
+    &'static str,
+    f64,
+    Light,
+    Vec<(Camera, Light, Option<Vec<Probe>>)>,
+);
+
+/// The paths of one scene: a camera path per light angle of the sweep, and the light path at
+/// 45 degrees (the camera held at the path's first frame); with the light path's probes.
+fn paths_of(
+    sw: &MotionSweep,
+    scene: &Scene,
+    rc: &Raycaster,
+    first: Camera,
+    cam_at: &dyn Fn(usize) -> Camera,
+    scale: f64,
+) -> (Vec<PathFrames>, Vec<Probe>) {
+    let azimuth = scene.light_azimuth_deg.to_radians();
+    let mut paths = Vec::new();
+    for &angle in &sw.angles {
+        let light = Light::from_view_angle(&first, angle.to_radians(), azimuth);
+        let frames = (0..sw.frames).map(|f| (cam_at(f), light, None)).collect();
+        paths.push(("camera", angle, light, frames));
+    }
+    let angle: f64 = 45.0;
+    let light = Light::from_view_angle(&first, angle.to_radians(), azimuth);
+    let light_probes = probes_of(rc, &first, sw.size, &light, scale);
+    let frames = (0..sw.frames)
+        .map(|f| {
+            let l = turned(&light, f as f64 * LIGHT_DEG_PER_FRAME);
+            (first, l, Some(relit(rc, &light_probes, &l, scale)))
+        })
+        .collect();
+    paths.push(("light", angle, light, frames));
+    (paths, light_probes)
+}
+
+/// Every method, plain and stable (the stable SSM's variants too, on a full run's camera
+/// paths), run along one path; a record each.
+#[allow(clippy::too_many_arguments)]
+fn run_methods(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    run: &PathRun,
+    sw: &MotionSweep,
+    quick: bool,
+    kind: SceneKind,
+    progress: &mut Progress,
+    records: &mut Vec<MotionRecord>,
+) -> Result<(), String> {
+    let (name, angle) = (run.name, run.angle);
+    for method in Method::ALL {
+        for stable in [false, true] {
+            let mc = MethodConfig::default_of(method);
+            let settings = MethodSettings {
+                method,
+                k: mc.k,
+                xi: mc.xi,
+                lambda: mc.lambda,
+                tsm_focus: mc.tsm_focus,
+                atlas_size: sw.atlas.min(renderer.max_atlas()),
+                stable,
+                ..Default::default()
+            };
+            let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
+                variants()
+            } else {
+                vec![("default", StableParams::default())]
+            };
+            for (variant, params) in tried {
+                progress.start(&format!(
+                    "{} {name} path, {angle} deg, {}{}{}",
+                    kind.name(),
+                    method.name(),
+                    if stable { " stable " } else { "" },
+                    if stable { variant } else { "" }
+                ));
+                let stab = Stabilizer::new(params);
+                let mut r = run_path(gpu, renderer, target, run, settings, stab)?;
+                r.variant = variant;
+                records.push(r);
+                progress.finish_one();
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A few untimed frames of a new scene (pipelines, buffers and the driver's caches warm up), at
