@@ -18,6 +18,7 @@ mod gltf;
 mod maxima;
 mod paper;
 mod paper_2d;
+mod rooms;
 mod samples;
 mod scale;
 mod screenshots;
