@@ -2,8 +2,8 @@
 //! warps. Everything above builds on it.
 //!
 //! May use: glam only, nothing else in `math` (a shadow plan, a method or an error figure is
-//! no concern of geometry). Within the room: [`view`] at the bottom; [`polygon`], [`warp`]
-//! and [`frustum`] use [`view`]; `polytope` uses nothing.
+//! no concern of geometry). Within the room: [`warp`] and [`frustum`] use [`view`];
+//! [`polygon`], `polytope` and [`view`] use no other file.
 
 pub mod frustum;
 pub mod polygon;
