@@ -49,7 +49,7 @@ pub struct MethodArgs {
     #[arg(long, default_value = "altitude")]
     pub frame: CanonicalFrame,
     /// Temporally stable plans for a moving camera (texel-snapped, fixed-size maps for uniform
-    /// and cascades; held, widened plans for the others): see `ssm::math::stable`.
+    /// and cascades; held, widened plans for the others): see `ssm::math::choice::stable`.
     #[arg(long)]
     pub stable: bool,
 }

@@ -19,6 +19,7 @@ mod maxima;
 mod paper;
 mod paper_2d;
 mod plan_fixture;
+mod rooms;
 mod samples;
 mod scale;
 mod screenshots;

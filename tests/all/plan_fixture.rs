@@ -16,7 +16,7 @@ use crate::common::Rng;
 use crate::coverage::{Case, case_from_seed, pixels_of};
 
 use glam::DQuat;
-use ssm::math::samples::{Samples, boxes_from_points};
+use ssm::math::build::samples::{Samples, boxes_from_points};
 use ssm::math::{
     ChoiceMemory, PlanError, ShadowPlan, Stabilizer, StableParams, build_plan, build_plan_samples,
     build_plan_visible, build_plan_visible_next,

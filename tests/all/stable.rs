@@ -1,4 +1,4 @@
-//! The stable plans (`ssm::math::stable`): the standard map's grid is fixed in the world, held
+//! The stable plans (`ssm::math::choice::stable`): the standard map's grid is fixed in the world, held
 //! plans cover every receiver of the frames that hold them, and they hold while the camera
 //! moves slowly.
 

@@ -9,7 +9,7 @@
 //! texel gradients `grad x = (W grad X - X grad W) / W^2` (the same for `y`), the 2x2 Jacobian
 //! of the texel coordinates is `J = B / W^2` where `B = W dX - X dW` (rows for `x` and `y`) is
 //! *affine* in the point: its quadratic terms cancel. `det J = det(H) c / W^3` for a constant
-//! `c`, so the texel's largest extent (our measure, [`super::error`]) is
+//! `c`, so the texel's largest extent (our measure, [`super::texel`]) is
 //!
 //! ```text
 //! E = 1 / sigma_min(J) = sigma_max(J) / det J = W sigma_max(B) / (det(H) c) = W b
@@ -39,12 +39,12 @@
 //! maximum through `m >= m_x, m_y` (a parallelogram's heights are at most its largest
 //! extent), so its value at the edges' maxima is what is reported: on each edge `W^2 /
 //! (|rho| P)` peaks at an end or at a root of a cubic ([`axis_max`]), found exactly. SSM's
-//! per-axis maxima are its closed forms (Eq. 7-9, [`super::ssm`]) and are not searched.
+//! per-axis maxima are its closed forms (Eq. 7-9, [`crate::math::methods::ssm`]) and are not searched.
 
 use glam::{DVec2, DVec3};
 
-use super::output::Subdivision;
-use super::types::Camera;
+use crate::math::geometry::view::Camera;
+use crate::math::plan::output::Subdivision;
 
 /// Relative tolerance of the branch and bound.
 pub(crate) const TOLERANCE: f64 = 1e-3;
@@ -109,7 +109,7 @@ impl<'a> Evaluator<'a> {
         let rho_x = (rx.truncate() * w - rw.truncate() * x) * self.half;
         let rho_y = (ry.truncate() * w - rw.truncate() * y) * self.half;
         let w2 = w * w;
-        let e = super::error::extent_from_gradients(rho_x / w2, rho_y / w2);
+        let e = super::texel::extent_from_gradients(rho_x / w2, rho_y / w2);
         e.is_finite().then_some(Point {
             p,
             w,
@@ -394,8 +394,8 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> [Option<f64>; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::layout::AtlasRect;
-    use crate::math::output::{PredictedError, Region, UNUSED_PLANE};
+    use crate::math::plan::atlas::AtlasRect;
+    use crate::math::plan::output::{PredictedError, Region, UNUSED_PLANE};
     use glam::{DMat4, DVec4};
 
     /// Cubics built from their roots (some in the unit interval, some outside, some double):
@@ -476,7 +476,7 @@ mod tests {
         let (a, b) = (DVec3::new(-100.0, 0.0, 0.0), DVec3::new(0.0, 10.0, 0.0));
         let ev = Evaluator::new(&sub, 64, &cam);
         let found = over_edges(&ev, &[(a, b)], true);
-        let m = |s: f64| crate::math::error::m_full_at(&sub, 64, &cam, a + (b - a) * s);
+        let m = |s: f64| crate::math::error::texel::m_full_at(&sub, 64, &cam, a + (b - a) * s);
         let dense = (0..=100_000)
             .map(|i| m(f64::from(i) / 1e5))
             .fold(0.0, f64::max);
@@ -489,7 +489,7 @@ mod tests {
             found.full
         );
         // The per-axis measure, exact on the edge, against the same dense sampling.
-        let axes = |s: f64| crate::math::error::m_at(&sub, 64, &cam, a + (b - a) * s);
+        let axes = |s: f64| crate::math::error::texel::m_at(&sub, 64, &cam, a + (b - a) * s);
         let dense = (0..=100_000)
             .map(|i| axes(f64::from(i) / 1e5))
             .fold(DVec2::ZERO, DVec2::max);

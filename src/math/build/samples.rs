@@ -12,7 +12,7 @@
 //! and the piece is the region clipped by four half-planes: convex, and holding every pixel of
 //! the box. The pieces together hold every visible pixel.
 //!
-//! The second plan is built on the pieces ([`super::plan::build_plan_samples`]): near and far
+//! The second plan is built on the pieces ([`crate::math::build_plan_samples`]): near and far
 //! fitted to their view-depth range, and every region a method makes (a single map's receiver
 //! hull, a cascade's slab, an SSM face's wedge and each of its splits) replaced by the convex
 //! hull of its intersection with the pieces (those whose view-depth range meets a slab's, for
@@ -25,9 +25,9 @@
 
 use glam::{DVec2, DVec3};
 
-use super::geom;
-use super::output::ShadowPlan;
-use super::types::Camera;
+use crate::math::geometry::polygon;
+use crate::math::geometry::view::Camera;
+use crate::math::plan::output::ShadowPlan;
 
 /// The pixels of one subdivision of a drawn plan: what the reduction gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,7 +116,7 @@ pub fn boxes_from_points(
             if c.w.is_nan() || c.w <= 0.0 {
                 continue;
             }
-            let held = super::output::selection_score(s, p) >= -tol;
+            let held = crate::math::plan::output::selection_score(s, p) >= -tol;
             if !(held || plan.fallback == Some(i) && plan.select(p) == Some(i)) {
                 continue;
             }
@@ -219,7 +219,7 @@ impl Samples {
                     polygon: if same {
                         projected
                     } else {
-                        geom::convex_hull(&projected)
+                        polygon::convex_hull(&projected)
                     },
                     view_depth: p.view_depth,
                     light_depth: if same { p.light_depth } else { (lo, hi) },
@@ -257,7 +257,7 @@ impl Samples {
                     })
                     .collect();
                 Piece {
-                    polygon: geom::convex_hull(&grown),
+                    polygon: polygon::convex_hull(&grown),
                     view_depth: (
                         p.view_depth.0 * (1.0 - depth_margin),
                         p.view_depth.1 * (1.0 + depth_margin),
@@ -279,7 +279,7 @@ impl Samples {
 /// enter them), so each side of the box is a half-plane: texel x >= lo is `X - (2 lo / R - 1) W
 /// >= 0`, texel y >= lo (y down) is `(1 - 2 lo / R) W - Y >= 0`.
 pub(crate) fn cut_to_texels(
-    s: &super::output::Subdivision,
+    s: &crate::math::plan::output::Subdivision,
     atlas: u32,
     (u, v): (DVec3, DVec3),
     (lo, hi): (DVec2, DVec2),
@@ -307,7 +307,7 @@ pub(crate) fn cut_to_texels(
     ];
     let mut out = poly.to_vec();
     for (n, o) in halfplanes {
-        out = geom::clip_polygon(&out, n, o);
+        out = polygon::clip_polygon(&out, n, o);
     }
     out
 }
@@ -342,7 +342,7 @@ pub(crate) fn hull_of<'a>(polygons: impl Iterator<Item = &'a [DVec2]> + Clone) -
     if points.len() < 3 {
         return Vec::new();
     }
-    geom::convex_hull_of(points)
+    polygon::convex_hull_of(points)
 }
 
 /// What the convex polygon `region` holds of each piece whose view depths meet `depths` (where
@@ -352,7 +352,7 @@ fn clip_pieces(pieces: &[Piece], region: &[DVec2], depths: Option<(f64, f64)>) -
     if region.len() < 3 {
         return met;
     }
-    let orient = geom::polygon_area(region).signum();
+    let orient = polygon::polygon_area(region).signum();
     // Edges a rounding error long (clipping leaves near-duplicate vertices) have a direction
     // of noise: cutting along them could cut away half a piece. Leaving an edge out of a
     // convex polygon's half-planes only enlarges it, so they are skipped.
@@ -409,7 +409,7 @@ pub(crate) fn clip_if_cut(poly: Vec<DVec2>, n: DVec2, o: f64) -> Vec<DVec2> {
     } else if hi < 0.0 {
         Vec::new()
     } else {
-        geom::clip_polygon(&poly, n, o)
+        polygon::clip_polygon(&poly, n, o)
     }
 }
 
@@ -461,7 +461,7 @@ pub fn coverage_fractions(plan: &ShadowPlan, points: &[DVec3], tol_texels: f64) 
 
 /// Whether a plan fitted to an earlier frame's samples may be drawn: a moving camera's plan
 /// must have kept its fallback map (it cannot where the plan has 32 subdivisions or its
-/// rectangles would lose a row, [`super::plan::build_plan_samples`]); else the caller draws the
+/// rectangles would lose a row, [`crate::math::build_plan_samples`]); else the caller draws the
 /// plan fitted to the visible depth instead.
 pub fn drawable(plan: &ShadowPlan, moved: bool) -> bool {
     !moved || plan.fallback.is_some()

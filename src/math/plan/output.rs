@@ -5,9 +5,10 @@
 use glam::{DMat4, DVec2, DVec3, DVec4};
 use serde::Serialize;
 
-use super::geom;
-use super::layout::AtlasRect;
-use super::types::{Aabb, Method, MethodSettings};
+use super::atlas::{AtlasRect, PackScale};
+use super::settings::{Method, MethodSettings};
+use crate::math::geometry::polygon;
+use crate::math::geometry::view::Aabb;
 
 /// A face of the view frustum's side, as seen from the camera.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -24,7 +25,7 @@ pub enum Face {
 }
 
 impl Face {
-    /// All four, in the order of [`Camera::corners_at`] edges.
+    /// All four, in the order of [`Camera::corners_at`](crate::math::Camera::corners_at) edges.
     pub const ALL: [Face; 4] = [Face::Bottom, Face::Right, Face::Top, Face::Left];
 
     /// A short label for the atlas view.
@@ -92,7 +93,7 @@ impl Region {
     }
 }
 
-/// Errors predicted for a subdivision, `m = texel size / pixel width` (see [`super::error`] for
+/// Errors predicted for a subdivision, `m = texel size / pixel width` (see [`crate::math::error::texel`] for
 /// the two measures of the texel's size).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct PredictedError {
@@ -105,7 +106,7 @@ pub struct PredictedError {
     /// The paper's per-axis maximum, `max(m_x, m_y)`.
     pub m_max_paper: f64,
     /// The maximum of the texel's largest extent over the pixel width (the headline measure):
-    /// sampled over the subdivision's region (see [`super::error::predict`]), never below
+    /// sampled over the subdivision's region (see `error::predict::predict`), never below
     /// `m_max_paper`.
     pub m_max: f64,
     /// True when the per-axis values were not searched on the receivers' edges: SSM's closed
@@ -135,7 +136,7 @@ pub struct Subdivision {
     pub rect: AtlasRect,
     /// Whether the warp lies turned in its rectangle: the warp's `s` axis (across the
     /// iso-depth lines of an SSM face) along the atlas x axis instead of y. The SSM layout turns
-    /// rectangles where that packs the atlas tighter (see [`crate::math::layout::pack`]).
+    /// rectangles where that packs the atlas tighter (see [`crate::math::build::layout::pack`]).
     pub transposed: bool,
     /// Selection half-spaces `(n, d)`: a world point `p` is inside when `dot(n, p) + d >= 0` for
     /// all four. Unused entries are `(0, 0, 0, 1e30)`. Normals are unit length, so the smallest
@@ -188,9 +189,9 @@ pub struct ShadowPlan {
     /// outside that subdivision's rectangle takes the fallback instead ([`ShadowPlan::select`],
     /// and the shaders' `select_subdivision`).
     pub fallback: Option<usize>,
-    /// The errors its packings settled at, for the next frame's ([`super::plan::ChoiceMemory`]).
+    /// The errors its packings settled at, for the next frame's ([`crate::math::ChoiceMemory`]).
     #[serde(skip)]
-    pub(crate) pack_scales: Vec<super::context::PackScale>,
+    pub(crate) pack_scales: Vec<PackScale>,
 }
 
 /// Texels a point may lie outside the rectangle of the subdivision that selects it before it
@@ -229,7 +230,7 @@ pub struct CasterFootprint {
 ///
 /// Every method leaves out what does not pay, by its predicted maximum `m` (the texel's
 /// largest extent): SSM and cascades make a split (`k` up to the `k` asked) only where it lowers
-/// the predicted maximum by at least [`MIN_SPLIT_GAIN`], and every method other than uniform is
+/// the predicted maximum by at least [`MIN_SPLIT_GAIN`](crate::math::MIN_SPLIT_GAIN), and every method other than uniform is
 /// replaced by the uniform map where that predicts a lower maximum (the practitioners' fallback:
 /// robust LiSPSM and TSM turn uniform where their warp cannot help). So in its default setting
 /// no method is predicted worse than the uniform map.
@@ -253,7 +254,7 @@ pub struct PlanChoice {
     /// Why, in one line (empty when everything asked was kept).
     pub why: String,
     /// Which alternative this frame's choice tried beside the one it held (see
-    /// [`super::plan::ChoiceMemory`]): 0 the uniform map, `k` the method with `k` splits;
+    /// [`crate::math::ChoiceMemory`]): 0 the uniform map, `k` the method with `k` splits;
     /// `None` where every alternative was built (no earlier frame to start from).
     pub probed: Option<u32>,
 }
@@ -428,7 +429,7 @@ impl ShadowPlan {
             w_lo = w_lo.min(q.z);
         }
         CasterFootprint {
-            hull: geom::convex_hull(&ls),
+            hull: polygon::convex_hull(&ls),
             w_lo,
         }
     }
@@ -436,6 +437,6 @@ impl ShadowPlan {
     /// [`ShadowPlan::may_cast_into`] for a precomputed footprint.
     pub fn may_cast_footprint_into(&self, i: usize, f: &CasterFootprint) -> bool {
         f.w_lo <= self.ls_depth_range.1
-            && geom::convex_polygons_overlap(&f.hull, &self.subdivisions[i].ls_region)
+            && polygon::convex_polygons_overlap(&f.hull, &self.subdivisions[i].ls_region)
     }
 }

@@ -4,13 +4,15 @@
 
 use glam::{DMat3, DVec2, DVec3, DVec4};
 
-use super::error;
-use super::geom;
 use super::layout;
-use super::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
 use super::samples::{Piece, Samples};
-use super::types::{Aabb, Camera, Light, MethodSettings};
-use super::warp::LightBasis;
+use crate::math::error::predict::PredictionFrame;
+use crate::math::geometry::view::{Aabb, Camera, Light};
+use crate::math::geometry::warp::LightBasis;
+use crate::math::geometry::{frustum, polygon};
+use crate::math::plan::atlas::{AtlasRect, PackScale};
+use crate::math::plan::output::{PlanChoice, PlanError, Region, ShadowPlan, UNUSED_PLANE};
+use crate::math::plan::settings::MethodSettings;
 
 /// What the method builders share: the validated inputs and derived frame. The adaptive choice
 /// ([`choose`]) builds its candidates by changing `settings` and `face_xi` in place; everything
@@ -19,7 +21,7 @@ pub(crate) struct Context {
     pub settings: MethodSettings,
     pub basis: LightBasis,
     /// The light direction flipped, if needed, so that view depth grows along it (`d'` in
-    /// [`super::ssm`]).
+    /// [`crate::math::methods::ssm`]).
     pub d_view: DVec3,
     /// Angle between the light and the view direction, degrees.
     pub angle_deg: f64,
@@ -38,10 +40,10 @@ pub(crate) struct Context {
     /// SSM: a warp parameter per face ([`Face::ALL`] order) that replaces `settings.xi`, where
     /// the plan chose one (see [`PlanChoice::unsheared`]).
     pub face_xi: [Option<f64>; 4],
-    /// What [`error::predict`] samples, the same for every candidate of a frame.
-    pub prediction: error::PredictionFrame,
+    /// What [`predict`](crate::math::error::predict::predict) samples, the same for every candidate of a frame.
+    pub prediction: PredictionFrame,
     /// The visible pixels as light-plane pieces in this basis, for a plan fitted to them
-    /// ([`super::samples`]); `None` otherwise.
+    /// ([`crate::math::build::samples`]); `None` otherwise.
     pub samples: Option<Vec<Piece>>,
     /// The receivers' light-plane hull before it was fitted to the samples (the fallback's).
     pub unfitted_hull: Vec<DVec2>,
@@ -54,28 +56,6 @@ pub(crate) struct Context {
     pub pack_hints: Vec<PackScale>,
     /// This frame's, for the next.
     pub packs: std::cell::RefCell<Vec<PackScale>>,
-}
-
-/// Which rectangles a packing was for (a candidate of the adaptive choice: its method, `k`,
-/// per-face warp and number of rectangles), and the error it packed them at.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct PackScale {
-    key: (super::types::Method, u32, [Option<f64>; 4], usize),
-    m: f64,
-}
-
-/// The most [`PackScale`]s a frame hands the next.
-const PACK_HINTS: usize = 32;
-
-/// This frame's pack scales, then the older ones not packed again (at most [`PACK_HINTS`]).
-pub(crate) fn merged_pack_scales(new: &[PackScale], old: &[PackScale]) -> Vec<PackScale> {
-    let mut out = new.to_vec();
-    for o in old {
-        if out.len() < PACK_HINTS && !out.iter().any(|n| n.key == o.key) {
-            out.push(*o);
-        }
-    }
-    out
 }
 
 /// One entry of [`Context::fitted_regions`].
@@ -121,7 +101,7 @@ impl Context {
     /// [`layout::pack`] for the candidate being built, started from the error the same
     /// candidate packed at in this frame or the last ([`layout::pack_from`]: two tries
     /// instead of about eight where its demands did not change).
-    pub fn pack(&self, demands: &[(f64, f64)]) -> Option<Vec<(layout::AtlasRect, bool)>> {
+    pub fn pack(&self, demands: &[(f64, f64)]) -> Option<Vec<(AtlasRect, bool)>> {
         let s = &self.settings;
         let key = (s.method, s.k, self.face_xi, demands.len());
         let hint = self
@@ -173,17 +153,26 @@ pub(crate) struct Draft {
     pub n: Option<f64>,
     /// The per-axis errors at unit resolution (`m * rect side`) along `t` (the unit square's
     /// `a`) and `s`, where they are known without the edge search: SSM's closed form, or a
-    /// packed cascade's, from its grid cell's ([`super::output::PredictedError::analytic`]).
+    /// packed cascade's, from its grid cell's ([`crate::math::plan::output::PredictedError::analytic`]).
     pub unit_error: Option<(f64, f64)>,
     /// Whether the layout turned the rectangle: `s` along the atlas x axis, `a` along y.
     pub transposed: bool,
 }
 
-/// Relative margin put around a visible depth range (see [`build_plan_visible`]): the range is
+/// Relative margin put around a visible depth range (see [`build_plan_visible`](crate::math::build_plan_visible)): the range is
 /// a frame old, so a moving camera may see a little nearer or farther than it says.
 pub const VISIBLE_MARGIN: f64 = 0.1;
 
-/// What the stable planner ([`super::stable`]) and the sample fit change of a frame's inputs.
+/// What [`ChoiceMemory`](crate::math::ChoiceMemory) gives the next frame's choice.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Previous<'a> {
+    pub choice: &'a PlanChoice,
+    pub max_m: f64,
+    pub turn: u32,
+    pub packs: &'a [PackScale],
+}
+
+/// What the stable planner ([`crate::math::choice::stable`]) and the sample fit change of a frame's inputs.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Overrides<'a> {
     /// The light basis to use instead of the camera's ([`LightBasis::new`]).
@@ -191,7 +180,7 @@ pub(crate) struct Overrides<'a> {
     /// Near and far as given: not fitted to the bounds or the visible depth; the light depth
     /// range is then the scene bounds' (constant for a static scene and light).
     pub range: Option<(f64, f64)>,
-    /// The visible pixels to fit every region to ([`super::samples`]); near and far are then
+    /// The visible pixels to fit every region to ([`crate::math::build::samples`]); near and far are then
     /// fitted to their view-depth range, widened by [`SAMPLES_MARGIN`] only (to the scene
     /// bounds with `fallback`).
     pub samples: Option<&'a Samples>,
@@ -199,10 +188,10 @@ pub(crate) struct Overrides<'a> {
     /// for samples of an earlier frame.
     pub fallback: bool,
     /// The adaptive choice of an earlier frame of the same settings, to start from
-    /// ([`super::plan::ChoiceMemory`]).
-    pub previous: Option<super::plan::Previous<'a>>,
+    /// ([`crate::math::ChoiceMemory`]).
+    pub previous: Option<Previous<'a>>,
     /// Predict by sampling, as the prediction once did (the tests' reference,
-    /// [`super::plan::build_plan_sampled`]).
+    /// [`crate::math::choice::entry::build_plan_sampled`]).
     pub sampled: bool,
 }
 
@@ -277,9 +266,9 @@ pub(crate) fn context(
         _ => (visible_depth, VISIBLE_MARGIN),
     };
     let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range, margin);
-    let receivers = geom::receiver_points(&fitted, fitted.near, fitted.far, bounds);
+    let receivers = frustum::receiver_points(&fitted, fitted.near, fitted.far, bounds);
     let receivers = if receivers.len() >= 3 { receivers } else { all };
-    let receivers_hull = geom::convex_hull(
+    let receivers_hull = polygon::convex_hull(
         &receivers
             .iter()
             .map(|p| basis.project(*p))
@@ -311,14 +300,14 @@ pub(crate) fn context(
         }
     }
     let prediction = if settings.predict {
-        let mut frame = error::PredictionFrame::new(&fitted, bounds);
+        let mut frame = PredictionFrame::new(&fitted, bounds);
         if overrides.sampled {
             frame = frame.sampled(&fitted, d_view, bounds, &receivers);
         }
         frame.within_regions = pieces.is_some();
         frame
     } else {
-        error::PredictionFrame::default()
+        PredictionFrame::default()
     };
     let ctx = Context {
         settings: *settings,
@@ -358,7 +347,7 @@ fn fit_depth(
     range: Option<(f64, f64)>,
     margin: f64,
 ) -> (Camera, Vec<DVec3>) {
-    let all = geom::receiver_points(camera, camera.near, camera.far, bounds);
+    let all = frustum::receiver_points(camera, camera.near, camera.far, bounds);
     let mut fitted = *camera;
     if let Some((near, far)) = range {
         fitted.near = near.max(camera.near).min(camera.far);

@@ -7,7 +7,7 @@
 //!
 //! **z-partitioning with warping** (`zpw`, the ZP+W of Lloyd et al., EGSR 2006; Filament's
 //! cascades with LiSPSM) is the same slabs, each with LiSPSM's warp for its own slab: the
-//! general `n` of [`super::single`] computed over the slab's hull, with the slab's nearest
+//! general `n` of [`crate::math::methods::single`] computed over the slab's hull, with the slab's nearest
 //! receiver as `z0` (the slab is a frustum of far/near `z_(i+1) / z_i` seen at the light's
 //! angle, where Wimmer's formula applies as to the whole frustum). Where the warp is predicted
 //! worse than the slab's orthographic map, the slab keeps the orthographic one (`super::plan`'s
@@ -16,13 +16,14 @@
 
 use glam::DVec2;
 
-use super::context::{Context, Draft, plane_through};
-use super::geom;
-use super::layout::{self, AtlasRect};
-use super::output::{Region, UNUSED_PLANE};
 use super::single;
-use super::types::Method;
-use super::warp;
+use crate::math::build::context::{Context, Draft, plane_through};
+use crate::math::build::layout;
+use crate::math::geometry::warp;
+use crate::math::geometry::{frustum, polygon};
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::{Region, UNUSED_PLANE};
+use crate::math::plan::settings::Method;
 
 /// The practical split depths `z_0 = near, ..., z_k = far`.
 pub fn split_depths(near: f64, far: f64, k: u32, lambda: f64) -> Vec<f64> {
@@ -52,11 +53,11 @@ pub(crate) fn build(ctx: &Context, warped: bool) -> (Vec<Draft>, Vec<AtlasRect>)
     for i in 0..z.len() - 1 {
         let (z0, z1) = (z[i], z[i + 1]);
         let bounds = ctx.bounds.as_ref();
-        let pts = geom::receiver_points(cam, z0, z1, bounds);
+        let pts = frustum::receiver_points(cam, z0, z1, bounds);
         if pts.len() < 3 {
             continue;
         }
-        let hull = geom::convex_hull(
+        let hull = polygon::convex_hull(
             &pts.iter()
                 .map(|p| ctx.basis.project(*p))
                 .collect::<Vec<_>>(),
@@ -192,8 +193,8 @@ mod tests {
                     ..Default::default()
                 };
                 let plan = build_plan(&cam, &light, Some(&bounds), &settings).expect("plan");
-                let overrides = crate::math::context::Overrides::default();
-                let Ok(Ok(ctx)) = crate::math::context::context(
+                let overrides = crate::math::build::context::Overrides::default();
+                let Ok(Ok(ctx)) = crate::math::build::context::context(
                     &cam,
                     &light,
                     Some(&bounds),
@@ -207,14 +208,15 @@ mod tests {
                 for s in &mut searched {
                     s.predicted.analytic = false;
                 }
-                crate::math::error::predict(
+                crate::math::error::predict::predict(
                     &ctx.prediction,
                     &ctx.basis,
                     &ctx.fitted,
                     settings.atlas_size,
                     &mut searched,
                 );
-                let cells = crate::math::layout::grid(settings.atlas_size, settings.gutter, 4);
+                let cells =
+                    crate::math::build::layout::grid(settings.atlas_size, settings.gutter, 4);
                 for (a, b) in plan.subdivisions.iter().zip(&searched) {
                     packed += usize::from(a.predicted.analytic && !cells.contains(&a.rect));
                     for (x, y) in [

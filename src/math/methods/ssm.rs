@@ -44,7 +44,7 @@
 //! `ab`) to the `z_c` axis. Where the projected face is not symmetric, the median is not
 //! perpendicular to `ab`, the map shears, and so does every texel: iso-`s` lines stay parallel
 //! to `ab` but iso-`t` lines run along the median, at an angle `phi` to them, and the texel's
-//! largest extent exceeds its per-axis widths by up to `1 / sin(phi)` (see [`super::error`]).
+//! largest extent exceeds its per-axis widths by up to `1 / sin(phi)` (see [`crate::math::error::texel`]).
 //! Any affine map with `e -> 0` and `ab -> z_c = alpha` keeps `z_c = z / near`; the freedom is
 //! where `x_c = 0` lies on `ab`. [`CanonicalFrame::Altitude`] (the default) puts it at the foot
 //! `f` of the altitude from `e`, with the same scale along `ab` (`x_b - x_a = 2 alpha`): `a ->
@@ -112,8 +112,8 @@
 //! warp along its depth (`xi = -1`, `b = 0`), `t = x` and the iso-`t` lines are parallel to
 //! the altitude, perpendicular to the iso-`s` lines: rectangles, at the price of the z error of
 //! a uniform warp (`sqrt(alpha_k)` times that of `xi = 0`, Eq. 5). The adaptive plan
-//! ([`super::plan::PlanChoice::unsheared`]) tries that for every face whose predicted largest
-//! extent exceeds [`super::plan::SHEAR_LIMIT`] times its per-axis width, and keeps it where the
+//! ([`crate::math::PlanChoice::unsheared`]) tries that for every face whose predicted largest
+//! extent exceeds [`crate::math::choice::adaptive::SHEAR_LIMIT`] times its per-axis width, and keeps it where the
 //! plan's predicted maximum falls (street box, k = 3: 29.8 -> 4.6 at 30 degrees, 11.2 -> 4.1 at
 //! 45).
 //!
@@ -123,16 +123,17 @@
 
 use glam::{DMat2, DMat3, DVec2, DVec3, DVec4};
 
-use super::analysis;
-use super::context::{Context, Draft, plane_through};
-use super::geom;
-use super::layout::{self, AtlasRect};
-use super::output::{Face, Region, UNUSED_PLANE};
-use super::samples;
-use super::types::CanonicalFrame;
-use super::warp::{self, B_MAX};
+use crate::math::build::context::{Context, Draft, plane_through};
+use crate::math::build::layout;
+use crate::math::build::samples;
+use crate::math::error::analysis;
+use crate::math::geometry::warp::{self, B_MAX};
+use crate::math::geometry::{frustum, polygon};
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::{Face, Region, UNUSED_PLANE};
+use crate::math::plan::settings::CanonicalFrame;
 
-pub use super::geom::EDGE_ON;
+pub use crate::math::geometry::frustum::EDGE_ON;
 
 /// Relative margin of the fits to the receivers (far end of a face, lateral range of a
 /// subdivision): rounding in the canonical transform must not push a receiver off its rectangle.
@@ -146,7 +147,7 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>) {
 
     // Drafts for the pair bottom/top (column 0) and left/right (column 1).
     let mut columns: [Vec<Draft>; 2] = [Vec::new(), Vec::new()];
-    let lit = geom::lit_side_faces(cam, ctx.d_view);
+    let lit = frustum::lit_side_faces(cam, ctx.d_view);
     for (j, face) in Face::ALL.into_iter().enumerate() {
         if !lit[j] {
             continue; // back-facing or edge-on
@@ -220,8 +221,8 @@ impl FaceWedge {
 
         // The receivers inside this face's wedge k_a z_c <= x_c <= k_b z_c.
         let hull: Vec<DVec2> = ctx.receivers_hull.iter().map(|p| canon(*p)).collect();
-        let wedge = geom::clip_polygon(
-            &geom::clip_polygon(&hull, DVec2::new(-1.0, k_b), 0.0),
+        let wedge = polygon::clip_polygon(
+            &polygon::clip_polygon(&hull, DVec2::new(-1.0, k_b), 0.0),
             DVec2::new(1.0, -k_a),
             0.0,
         );
@@ -231,7 +232,7 @@ impl FaceWedge {
         // No receivers, or a sliver that is none up to rounding. Relative to what the receivers
         // span, not to the face (alpha^2 would be a whole canonical unit at far/near 1e6).
         let z_far = wedge.iter().map(|q| q.y).fold(0.0, f64::max);
-        let wedge_area = geom::polygon_area(&wedge).abs();
+        let wedge_area = polygon::polygon_area(&wedge).abs();
         if wedge.len() < 3 || wedge_area <= 1e-12 * z_far * z_far {
             return None;
         }
@@ -250,7 +251,7 @@ impl FaceWedge {
             z_lo,
             splits,
             half_far_edge: 0.5 * (b - a).length(),
-            height: geom::cross2(b - a, e - a).abs() / (b - a).length(),
+            height: polygon::cross2(b - a, e - a).abs() / (b - a).length(),
             wedge_planes: [
                 orient_plane(d.cross(fa - eye), eye, fb),
                 orient_plane(d.cross(fb - eye), eye, fa),
@@ -297,13 +298,13 @@ impl FaceWedge {
                 }
                 lower.clear();
                 let part: &[DVec2] = if i > 0 {
-                    geom::clip_polygon_into(part, DVec2::Y, -z0, &mut lower);
+                    polygon::clip_polygon_into(part, DVec2::Y, -z0, &mut lower);
                     &lower
                 } else {
                     part
                 };
                 if i + 1 < k {
-                    geom::clip_polygon_into(part, DVec2::NEG_Y, z1, &mut points);
+                    polygon::clip_polygon_into(part, DVec2::NEG_Y, z1, &mut points);
                 } else {
                     points.extend_from_slice(part);
                 }
@@ -311,7 +312,7 @@ impl FaceWedge {
             if points.len() < 3 {
                 Vec::new()
             } else {
-                geom::convex_hull_of(points)
+                polygon::convex_hull_of(points)
             }
         } else {
             band(self.wedge.clone())
@@ -320,7 +321,7 @@ impl FaceWedge {
         // wedge's is to its own): relative to the whole wedge, a split near the eye of a
         // frustum of far/near 1e5 could hold pixels and still count as none (a random frame
         // of the coverage test lost a pixel on the frustum's edge so).
-        if region.len() < 3 || geom::polygon_area(&region).abs() <= 1e-12 * z1 * z1 {
+        if region.len() < 3 || polygon::polygon_area(&region).abs() <= 1e-12 * z1 * z1 {
             return None;
         }
         let (zeta_lo, z0w, z1w) = self.band(ctx, &region, i, z0, z1);

@@ -1,15 +1,17 @@
-//! The standard stable maps of uniform and cascades ([`super::stable`] has the reasoning):
+//! The standard stable maps of uniform and cascades ([`crate::math::choice::stable`] has the reasoning):
 //! squares around the bounding spheres of the view frustum's slabs, their corners snapped to
-//! whole texels. A method of its own, built from the shared [`Context`] like the others.
+//! whole texels. A method of its own, built from the shared `Context` like the others.
 
 use glam::{DMat3, DVec2, DVec3};
 
 use super::cascades;
-use super::context::{Context, Draft};
-use super::layout::{self, AtlasRect};
-use super::output::Region;
 use super::single;
-use super::types::{Camera, Method};
+use crate::math::build::context::{Context, Draft};
+use crate::math::build::layout;
+use crate::math::geometry::view::Camera;
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::Region;
+use crate::math::plan::settings::Method;
 
 /// The bounding sphere of the view frustum's slab `[z0, z1]`: its centre's view depth and its
 /// radius (see the module docs).

@@ -1,126 +1,32 @@
-//! Perspective aliasing error `m` measured from the matrices of a plan (Sec. 3.1), by two
-//! measures of the shadow texel's size.
-//!
-//! At a world point, the shadow texel beam is the set of light rays through one texel; its cross
-//! section, perpendicular to the light, is a parallelogram. Let `J` be the 2x2 derivative of the
-//! texel coordinates `(x, y)` with respect to the light plane at the point (its rows are the
-//! gradients `grad x`, `grad y`, which lie in the light plane since the map does not depend on
-//! light depth). The parallelogram is spanned by the columns of `J^-1`.
-//!
-//! - **The texel's largest extent** (our measure, the headline figures): the longest one-texel
-//!   step in any direction, `sigma_max(J^-1) = 1 / sigma_min(J)`, computed without cancellation as
-//!   `sqrt(lambda_max(J J^T)) / |grad x cross grad y|`.
-//! - **The paper's per-axis measure** (`*_paper` figures): the widths of the parallelogram across
-//!   the atlas axes, i.e. the distances between adjacent lines of constant texel x (and y),
-//!   `1 / |grad x|` and `1 / |grad y|`, the worse of the two. In the paper's canonical setting
-//!   these are exactly `dz/ds / r_s` and `w_t` of Eq. 8. They are the parallelogram's heights,
-//!   its *smallest* measure: a sheared texel (SSM's canonical transform shears every face that
-//!   is not symmetric about the light) is longer along its slanted edges than either height.
-//!
-//! The two agree where texels are not sheared (`grad x` perpendicular to `grad y`); otherwise
-//! the largest extent is larger, by at most `1 / sin(phi)` with `phi` the angle between the
-//! iso-texel lines. Either is divided by the pixel beam width `z 2 tan(theta_y) / r_p` to give
-//! `m`; both are independent of surface orientation.
-//!
-//! The gradient comes straight from `clip_from_world`: with `(X, Y, Z, W) = M p`,
-//! `grad (X / W) = (grad X - (X / W) grad W) / W`, where the gradients are the first three entries
-//! of M's rows. The GPU measurement uses the same formulas (`wgsl/common.wgsl`).
+//! The predicted maxima of the error `m` over each subdivision ([`super::texel`] measures it).
 //!
 //! # Predicted maxima
 //! A light ray's texel is the same all along it, and the pixel beam is narrowest where the ray's
 //! view depth is smallest, so the maximum of `m` over a subdivision is the maximum, over the
 //! light-plane points `q` of its region, of the texel size at `q` over the pixel width at the
 //! nearest point of the ray through `q` that lies in the receiver volume (frustum, scene bounds)
-//! and in the subdivision (its selection half-spaces). [`predict`] finds it without sampling:
+//! and in the subdivision (its selection half-spaces). `predict` finds it without sampling:
 //! that set is a convex polytope, the maximum is on the edges of the faces the rays enter it
-//! through, and each edge is searched in closed form ([`super::maxima`] has the derivation):
+//! through, and each edge is searched in closed form (`maxima` has the derivation):
 //! never below the maximum, at most 0.1% above it, for every method and both measures, except
 //! SSM's per-axis maximum, which is the closed form of `super::ssm`. The predicted largest
 //! extent is never below the predicted per-axis maximum. The sampled prediction it replaced
 //! ([`sampled_maxima`]: the region's vertices, edges and a grid, and the points of the frustum
 //! faces of narrowest pixel beams, log-spaced in depth) is kept as the tests' reference.
-//!
-//! # The storage factor
-//! `S = m_max^2 R^2 / P` for an atlas of `R x R` texels and `P` pixels that look the map up (the
-//! measure of Lloyd et al., "Warping and Partitioning for Low Error Shadow Maps", EGSR 2006):
-//! the texels per pixel the same plan would need to keep `m <= 1` everywhere. A texel's size
-//! scales with `1 / R` (every warp maps the light plane to the unit square and the atlas scales
-//! it), so at `R' = m_max R` the maximum is 1 and the atlas holds `m_max^2 R^2` texels. To first
-//! order it is independent of `R` and of the image size (`m ~ r_p / R`, so `m^2 R^2 / P` keeps
-//! its value when either changes). The physical limit is about 1: one texel where each pixel
-//! needs it, reached by a map resampled at the pixels themselves (an irregular z-buffer).
-//! [`storage_factor`] gives it for any `m` (the bench reports it from `max m`, from `p99 m`, and
-//! from the paper's per-axis `max m`).
 
 use glam::{DVec2, DVec3};
 
-/// The storage factor `m^2 R^2 / P` (see the module docs): `m` a maximum of the error, `atlas`
-/// the side `R`, `pixels` the pixels that looked the map up. Infinite when no pixel did.
-pub fn storage_factor(m: f64, atlas: u32, pixels: u64) -> f64 {
-    if pixels == 0 {
-        return f64::INFINITY;
-    }
-    m * m * f64::from(atlas).powi(2) / pixels as f64
-}
+use crate::math::geometry::frustum::{self, EDGE_ON};
+use crate::math::geometry::polygon;
+use crate::math::geometry::polytope::Polytope;
+use crate::math::geometry::view::{Aabb, Camera};
+use crate::math::geometry::warp::LightBasis;
+use crate::math::plan::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_PLANE};
 
-use super::geom;
-use super::geom::EDGE_ON;
-use super::output::{PredictedError, ShadowPlan, Subdivision, UNUSED_PLANE};
-use super::polytope::Polytope;
-use super::types::Camera;
-use super::warp::LightBasis;
-
-/// Gradients (world units, in the light plane) of the atlas texel coordinates x and y at `p`.
-pub fn texel_gradients(sub: &Subdivision, atlas_size: u32, p: DVec3) -> (DVec3, DVec3) {
-    let m = sub.clip_from_world;
-    let r = m.transpose(); // columns of r are the rows of m
-    let (rx, ry, rw) = (r.x_axis, r.y_axis, r.w_axis);
-    let w = rw.dot(p.extend(1.0));
-    let ndc_x = rx.dot(p.extend(1.0)) / w;
-    let ndc_y = ry.dot(p.extend(1.0)) / w;
-    let half = 0.5 * f64::from(atlas_size);
-    let gx = (rx.truncate() - ndc_x * rw.truncate()) * (half / w);
-    let gy = (ry.truncate() - ndc_y * rw.truncate()) * (half / w);
-    (gx, gy)
-}
-
-/// Widths of the texel beam at `p` across atlas x and y, in world units (the paper's measure).
-pub fn texel_widths(sub: &Subdivision, atlas_size: u32, p: DVec3) -> DVec2 {
-    let (gx, gy) = texel_gradients(sub, atlas_size, p);
-    DVec2::new(1.0 / gx.length(), 1.0 / gy.length())
-}
-
-/// The largest extent of the texel at `p` (world units): `1 / sigma_min(J)` for `J` with rows
-/// `gx`, `gy`. Infinite where the map is singular.
-pub fn extent_from_gradients(gx: DVec3, gy: DVec3) -> f64 {
-    let (a, b, c) = (gx.length_squared(), gy.length_squared(), gx.dot(gy));
-    let big = 0.5 * (a + b + ((a - b) * (a - b) + 4.0 * c * c).sqrt());
-    let det = gx.cross(gy).length();
-    if det > 0.0 {
-        big.sqrt() / det
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The largest extent of the texel beam at `p`, in world units (our measure).
-pub fn texel_extent(sub: &Subdivision, atlas_size: u32, p: DVec3) -> f64 {
-    let (gx, gy) = texel_gradients(sub, atlas_size, p);
-    extent_from_gradients(gx, gy)
-}
-
-/// `(m_x, m_y)` at a world point for subdivision `sub`: the paper's per-axis measure.
-pub fn m_at(sub: &Subdivision, atlas_size: u32, camera: &Camera, p: DVec3) -> DVec2 {
-    texel_widths(sub, atlas_size, p) / camera.pixel_width_at(p)
-}
-
-/// `m` at a world point by the texel's largest extent (the headline measure).
-pub fn m_full_at(sub: &Subdivision, atlas_size: u32, camera: &Camera, p: DVec3) -> f64 {
-    texel_extent(sub, atlas_size, p) / camera.pixel_width_at(p)
-}
+use super::texel::{extent_from_gradients, texel_gradients};
 
 /// Points on the frustum faces that hold the narrowest pixel beam of every light ray (the faces
-/// facing `d_view`, see [`super::ssm`]): the maximum of `m` over the frustum is attained there.
+/// facing `d_view`, see [`crate::math::methods::ssm`]): the maximum of `m` over the frustum is attained there.
 /// Depths are log-spaced so that the near plane, where errors peak, is sampled densely.
 pub fn narrowest_beam_samples(
     camera: &Camera,
@@ -132,7 +38,7 @@ pub fn narrowest_beam_samples(
     let mut out = Vec::new();
     let lerp_steps = |n: usize| (0..n).map(move |i| i as f64 / (n.max(2) - 1) as f64);
     let nc = camera.corners_at(1.0);
-    let lit = geom::lit_side_faces(camera, d_view);
+    let lit = frustum::lit_side_faces(camera, d_view);
     for j in (0..4).filter(|&j| lit[j]) {
         let (a, b) = (nc[j], nc[(j + 1) % 4]);
         let e = camera.position;
@@ -168,7 +74,7 @@ pub fn region_samples(poly: &[DVec2], per_edge: usize, grid: usize) -> Vec<DVec2
             (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         );
-        let orient = geom::polygon_area(poly).signum();
+        let orient = polygon::polygon_area(poly).signum();
         for i in 0..grid {
             for j in 0..grid {
                 let f = DVec2::new(
@@ -178,7 +84,7 @@ pub fn region_samples(poly: &[DVec2], per_edge: usize, grid: usize) -> Vec<DVec2
                 let q = lo + (hi - lo) * f;
                 let inside = (0..poly.len()).all(|k| {
                     let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-                    orient * geom::cross2(b - a, q - a) >= 0.0
+                    orient * polygon::cross2(b - a, q - a) >= 0.0
                 });
                 if inside {
                     out.push(q);
@@ -263,10 +169,11 @@ struct CutEdges {
 }
 
 impl PredictionFrame {
-    pub(crate) fn new(cam: &Camera, bounds: Option<&super::types::Aabb>) -> Self {
+    pub(crate) fn new(cam: &Camera, bounds: Option<&Aabb>) -> Self {
         let scale = bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
         let tol = 1e-9 * scale;
-        let mut volume: Vec<(DVec3, f64)> = geom::frustum_planes(cam, cam.near, cam.far).to_vec();
+        let mut volume: Vec<(DVec3, f64)> =
+            frustum::frustum_planes(cam, cam.near, cam.far).to_vec();
         let [bl, br, tr, tl] = cam.corners_at(cam.near);
         let [fbl, fbr, ftr, ftl] = cam.corners_at(cam.far);
         let mut polytope = Polytope::hexahedron([bl, br, tl, tr, fbl, fbr, ftl, ftr]);
@@ -296,7 +203,7 @@ impl PredictionFrame {
         self,
         cam: &Camera,
         d_view: DVec3,
-        bounds: Option<&super::types::Aabb>,
+        bounds: Option<&Aabb>,
         receivers: &[DVec3],
     ) -> Self {
         let mut frame = self.with_points(cam, d_view, bounds, receivers, 1);
@@ -309,7 +216,7 @@ impl PredictionFrame {
         mut self,
         cam: &Camera,
         d_view: DVec3,
-        bounds: Option<&super::types::Aabb>,
+        bounds: Option<&Aabb>,
         receivers: &[DVec3],
         density: usize,
     ) -> Self {
@@ -390,7 +297,7 @@ impl PredictionFrame {
         });
         self.cut_by(&mut poly, &s.planes[2..]);
         let region = &s.ls_region;
-        let orient = geom::polygon_area(region).signum();
+        let orient = polygon::polygon_area(region).signum();
         // The region's half-planes `dot(n, q) + o >= -tol`, unit `n`; edges a rounding error
         // long have no direction and are left out (which only widens the region).
         let halfplanes: Vec<(DVec2, f64)> = (0..region.len())
@@ -410,7 +317,7 @@ impl PredictionFrame {
                     if q.iter().all(|x| hn.dot(*x) + ho >= 0.0) {
                         continue;
                     }
-                    q = geom::clip_polygon(&q, hn, ho);
+                    q = polygon::clip_polygon(&q, hn, ho);
                     if q.len() < 3 {
                         break;
                     }
@@ -466,7 +373,7 @@ pub(crate) fn predict(
     }
 }
 
-/// The predicted maxima of `plan`'s subdivisions by sampling (the reference [`predict`] is
+/// The predicted maxima of `plan`'s subdivisions by sampling (the reference `predict` is
 /// tested against): each region's vertices, edges and a grid, and the points of narrowest
 /// pixel beams of the frame, `density` times as many along each direction as the prediction
 /// once took (1: 48 depths and 17 lateral points on each lit face). `camera` as the plan was
@@ -474,14 +381,14 @@ pub(crate) fn predict(
 pub fn sampled_maxima(
     plan: &ShadowPlan,
     camera: &Camera,
-    bounds: Option<&super::types::Aabb>,
+    bounds: Option<&Aabb>,
     density: usize,
 ) -> Vec<PredictedError> {
     let mut cam = *camera;
     (cam.near, cam.far) = (plan.near, plan.far);
     let d = plan.light_dir;
     let d_view = if d.dot(cam.forward) >= 0.0 { d } else { -d };
-    let receivers = geom::receiver_points(&cam, cam.near, cam.far, bounds);
+    let receivers = frustum::receiver_points(&cam, cam.near, cam.far, bounds);
     let mut frame =
         PredictionFrame::new(&cam, bounds).with_points(&cam, d_view, bounds, &receivers, density);
     frame.within_regions = true;
@@ -492,7 +399,7 @@ pub fn sampled_maxima(
         d: r.row(2).truncate(),
     };
     let mut subs = plan.subdivisions.clone();
-    subs.retain(|s| s.region != super::output::Region::Fallback);
+    subs.retain(|s| s.region != crate::math::plan::output::Region::Fallback);
     sampled_dense(&frame, &basis, &cam, plan.atlas_size, &mut subs, density);
     subs.into_iter().map(|s| s.predicted).collect()
 }
@@ -529,9 +436,9 @@ fn sampled_dense(
         })
         .collect();
     for p in &frame.points {
-        if let Some(i) = super::output::select(subs, *p) {
+        if let Some(i) = crate::math::plan::output::select(subs, *p) {
             let q = basis.project(*p);
-            if frame.within_regions && !geom::contains(&subs[i].ls_region, q, frame.tol) {
+            if frame.within_regions && !polygon::contains(&subs[i].ls_region, q, frame.tol) {
                 continue;
             }
             samples[i].push(q);

@@ -18,7 +18,7 @@
 //!   projection surrounds the eye) no warp along one axis helps, and LiSPSM is uniform (Ogre's
 //!   rule: `z0` and `z1` on both sides of the eye). `z0` is never taken nearer than the nearest
 //!   receiver's view depth: the finest texels go no nearer than anything that is drawn.
-//!   Whatever the formula gives, [`super::plan`] keeps the uniform map where it predicts a
+//!   Whatever the formula gives, [`crate::math::choice`] keeps the uniform map where it predicts a
 //!   lower maximum (the practitioners' fallback).
 //! - **tsm** (Martin and Tan 2004): axis = the centre line from the projected near-plane centre
 //!   to the projected far-plane centre; `b` puts the focus point on the 80% line: with the focus
@@ -35,14 +35,14 @@
 //!   before the receivers' near
 //!   side (`v_f <= 0`) or past the 80% line cannot be put on it: TSM is uniform there. When the
 //!   centre line degenerates (light along the view) TSM has no axis and is uniform too; and
-//!   [`super::plan`] keeps the uniform map wherever it predicts less.
+//!   [`crate::math::choice`] keeps the uniform map wherever it predicts less.
 use glam::DVec2;
 
-use super::analysis;
-use super::context::{Context, Draft};
-use super::output::{Region, UNUSED_PLANE};
-use super::types::Method;
-use super::warp::{self, B_MAX};
+use crate::math::build::context::{Context, Draft};
+use crate::math::error::analysis;
+use crate::math::geometry::warp::{self, B_MAX};
+use crate::math::plan::output::{Region, UNUSED_PLANE};
+use crate::math::plan::settings::Method;
 
 /// Builds the one subdivision of a single-map method.
 pub(crate) fn build(ctx: &Context) -> Draft {
@@ -101,7 +101,10 @@ pub(crate) fn build(ctx: &Context) -> Draft {
 }
 
 /// The smallest view depth of `points`, never nearer than the camera's near plane.
-pub(crate) fn nearest_depth(cam: &super::types::Camera, points: &[glam::DVec3]) -> f64 {
+pub(crate) fn nearest_depth(
+    cam: &crate::math::geometry::view::Camera,
+    points: &[glam::DVec3],
+) -> f64 {
     points
         .iter()
         .map(|p| cam.view_depth(*p))

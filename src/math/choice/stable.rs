@@ -13,7 +13,7 @@
 //! `zc = ((z1^2 + r1^2) - (z0^2 + r0^2)) / (2 (z1 - z0))` (equal distance to the near and far
 //! corners, `r = z sqrt(tan_x^2 + tan_y^2)` their distance from the axis), clamped to the slab;
 //! its radius depends on `z0`, `z1` and the field of view only, so a turning camera does not
-//! resize the map (the maps themselves: [`super::snapped`]). The light basis is fixed in the world ([`LightBasis::world_fixed`]), so it
+//! resize the map (the maps themselves: [`crate::math::methods::snapped`]). The light basis is fixed in the world ([`LightBasis::world_fixed`]), so it
 //! does not turn the grid either; and the square's corner is snapped to a multiple of the texel
 //! size, so a moving camera moves the map by whole texels: the grid stays where it was in the
 //! world. (A square of side `S = 2 R w / (w - 1)` over `w` texels holds the disc whatever the
@@ -42,7 +42,7 @@
 //!   to the bounds and the visible depth, clipped to the bounds) lies inside the held frustum
 //!   (its vertices inside: both are convex), so every receiver is covered by a subdivision that
 //!   holds it; and (b) its maximum error predicted *for the current camera* (the same sampling
-//!   as every plan's, [`super::error`]) is at most [`StableParams::growth`] times that of the
+//!   as every plan's, [`crate::math::error::texel`]) is at most [`StableParams::growth`] times that of the
 //!   plan the frame would have built afresh. Otherwise it is rebuilt.
 //! - A widened plan that already fails (b) is not held: the frame gets the fresh plan.
 //! - Between rebuilds every matrix is the same, so a static point's shadow does not change at
@@ -54,13 +54,15 @@
 
 use glam::DVec3;
 
-use super::context::{self, Overrides};
-use super::error;
-use super::geom;
-use super::output::{PlanError, ShadowPlan};
-use super::plan;
-use super::types::{Aabb, Camera, Light, Method, MethodSettings};
-use super::warp::LightBasis;
+use super::adaptive::ChoiceMemory;
+use super::entry;
+use crate::math::build::context::{self, Overrides};
+use crate::math::error::predict;
+use crate::math::geometry::frustum;
+use crate::math::geometry::view::{Aabb, Camera, Light};
+use crate::math::geometry::warp::LightBasis;
+use crate::math::plan::output::{PlanError, ShadowPlan};
+use crate::math::plan::settings::{Method, MethodSettings};
 
 /// Ratio of the geometric grid that stable near and far distances are quantised on.
 pub const RANGE_STEP: f64 = 1.189_207_115_002_721; // 2^(1/4)
@@ -103,7 +105,7 @@ struct Held {
 }
 
 /// Builds plans frame after frame, holding state between them where `settings.stable` is set
-/// (see the module docs); without it, every plan is [`super::build_plan_visible`]'s.
+/// (see the module docs); without it, every plan is [`crate::math::build_plan_visible`]'s.
 #[derive(Clone, Debug, Default)]
 pub struct Stabilizer {
     /// The margins of held plans.
@@ -120,7 +122,7 @@ pub struct Stabilizer {
     pub rebuilds: u64,
     /// The adaptive choice of the plans that are not held, from frame to frame (the demo's
     /// sample-fitted plans use it too).
-    pub choices: plan::ChoiceMemory,
+    pub choices: ChoiceMemory,
 }
 
 impl Stabilizer {
@@ -152,7 +154,7 @@ impl Stabilizer {
             self.range = None;
             self.rebuilds += 1;
             let memory = &mut self.choices;
-            return plan::build_plan_visible_next(
+            return entry::build_plan_visible_next(
                 camera,
                 light,
                 bounds,
@@ -161,7 +163,7 @@ impl Stabilizer {
                 memory,
             );
         }
-        let fresh = plan::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
+        let fresh = entry::build_plan_visible(camera, light, bounds, visible_depth, settings)?;
         match settings.method {
             Method::Uniform | Method::Cascades => self.snapped(camera, light, bounds, &fresh),
             _ => self.held_plan(camera, light, bounds, visible_depth, fresh),
@@ -186,7 +188,7 @@ impl Stabilizer {
             range: Some(range),
             ..Default::default()
         };
-        plan::build_plan_with(camera, light, bounds, None, &fresh.settings, &overrides)
+        entry::build_plan_with(camera, light, bounds, None, &fresh.settings, &overrides)
     }
 
     /// SSM, LiSPSM, TSM: the held plan while it covers the receivers and its error holds, else
@@ -213,7 +215,7 @@ impl Stabilizer {
             return Ok(fresh);
         }
         let key = (fresh.settings, fresh.light_dir, bounds.copied());
-        let receivers = geom::receiver_points(camera, fresh.near, fresh.far, bounds);
+        let receivers = frustum::receiver_points(camera, fresh.near, fresh.far, bounds);
         let limit = self.params.growth * fresh.predicted_max_m;
         if let Some(h) = self.held.as_ref().filter(|h| h.key == key)
             && covers(h, &receivers)
@@ -228,7 +230,7 @@ impl Stabilizer {
             let b = wide.near - camera.near;
             (lo + b, (hi + b) * (1.0 + self.params.depth_margin))
         });
-        let plan = plan::build_plan_visible(&wide, light, bounds, visible, &fresh.settings)?;
+        let plan = entry::build_plan_visible(&wide, light, bounds, visible, &fresh.settings)?;
         let held = Held {
             camera: Camera {
                 near: plan.near,
@@ -304,7 +306,7 @@ fn widen(camera: &Camera, fitted_near: f64, p: &StableParams) -> Camera {
 
 /// Whether every receiver-volume vertex lies in the held plan's frustum.
 fn covers(h: &Held, receivers: &[DVec3]) -> bool {
-    let planes = geom::frustum_planes(&h.camera, h.camera.near, h.camera.far);
+    let planes = frustum::frustum_planes(&h.camera, h.camera.near, h.camera.far);
     let eps = 1e-9 * (h.camera.far + h.camera.position.length());
     !receivers.is_empty()
         && receivers
@@ -335,7 +337,7 @@ fn predict_for(
         s.predicted.analytic = false;
         s.predicted.m_max_paper = 0.0;
     }
-    error::predict(
+    predict::predict(
         &ctx.prediction,
         &ctx.basis,
         &ctx.fitted,
