@@ -78,13 +78,45 @@ fn g_max_of_xi_matches_g_at_n_of_xi() {
     }
 }
 
+/// Eq. 3 typed out again here, so that Eq. 5 and Eq. 7 are checked against the definition and
+/// not against each other (`m_max_z_k` is built on `m_max_z`).
+fn g_eq3(n: f64, alpha: f64, z: f64) -> f64 {
+    if n.is_infinite() {
+        1.0 / z
+    } else {
+        (z - 1.0 + n).powi(2) / (z * n * (n + alpha - 1.0))
+    }
+}
+
 #[test]
-fn eq7_with_k_one_is_eq5() {
+fn eq5_and_eq7_are_k_times_the_scanned_maximum_of_eq3_on_each_subdivision() {
+    // m_z(z) = (r_p / r_s) (alpha - 1) / (2 tan theta) g(z) on one subdivision of far/near
+    // ratio alpha^(1/k); each of the k gets 1/k of the map, so k times its maximum. The scan
+    // includes both ends, where the maximum of the convex g lies, so it is exact up to rounding.
+    let (ratio, two_tan) = (0.7, 1.2);
     for alpha in ALPHAS {
         for xi in [-1.0, -0.5, 0.0, 0.3, 1.0] {
-            let a = m_max_z_k(xi, alpha, 1, 0.7, 1.2);
-            let b = m_max_z(xi, alpha, 0.7, 1.2);
-            assert!(close(a, b, 1e-14));
+            for k in [1_u32, 2, 3, 8] {
+                let alpha_k = alpha.powf(1.0 / f64::from(k));
+                let n = n_of_xi(xi, alpha_k);
+                let scanned = (0..=2000)
+                    .map(|i| alpha_k.powf(f64::from(i) / 2000.0))
+                    .map(|z| g_eq3(n, alpha_k, z))
+                    .fold(0.0, f64::max);
+                let want = f64::from(k) * ratio * (alpha_k - 1.0) / two_tan * scanned;
+                let got = m_max_z_k(xi, alpha, k, ratio, two_tan);
+                assert!(
+                    close(got, want, 1e-9),
+                    "alpha {alpha} xi {xi} k {k}: Eq. 7 {got}, scanned {want}"
+                );
+                if k == 1 {
+                    let eq5 = m_max_z(xi, alpha, ratio, two_tan);
+                    assert!(
+                        close(eq5, want, 1e-9),
+                        "alpha {alpha} xi {xi}: Eq. 5 {eq5}, scanned {want}"
+                    );
+                }
+            }
         }
     }
 }
