@@ -225,14 +225,36 @@ fn negative_values_are_taken_as_users_type_them() {
     let (_, out, _) = ssm(&["plan", "--json", "--bounds", "-1,0,-1,1,3,30"]);
     let other: serde_json::Value = serde_json::from_str(&out).expect("JSON");
     assert_ne!(spaced["predicted_max_m"], other["predicted_max_m"]);
-    for args in [
-        &["plan", "--method", "ssm", "--xi", "-0.5"][..],
-        &["analyze", "--alpha", "100", "--xi", "-0.5"],
-        &["plan", "--light-azimuth-deg", "-30"],
-    ] {
-        let (code, _, err) = ssm(args);
+    // And each negative value was read as typed, not dropped or taken as its magnitude.
+    let json = |args: &[&str]| -> serde_json::Value {
+        let (code, out, err) = ssm(args);
         assert_eq!(code, 0, "{args:?}: {err}");
-    }
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}: {out}"))
+    };
+    let plan = json(&["plan", "--json", "--method", "ssm", "--xi", "-0.5"]);
+    assert_eq!(
+        plan["settings"]["xi"].as_f64(),
+        Some(-0.5),
+        "plan --xi -0.5"
+    );
+    let analysis = json(&["analyze", "--alpha", "100", "--xi", "-0.5"]);
+    assert_eq!(analysis["xi"].as_f64(), Some(-0.5), "analyze --xi -0.5");
+    // The default light is 45 degrees from the view direction, tilted toward the camera's
+    // down (-y, +x to the right); turned by -30 degrees about the view direction it leans to
+    // the left: x = -sin 45 sin 30, y = -sin 45 cos 30.
+    let turned = json(&["plan", "--json", "--light-azimuth-deg", "-30"]);
+    let dir: Vec<f64> = turned["light_dir"]
+        .as_array()
+        .expect("light_dir")
+        .iter()
+        .map(|c| c.as_f64().expect("number"))
+        .collect();
+    let s45 = std::f64::consts::FRAC_1_SQRT_2;
+    let want = [-s45 * 0.5, -s45 * 0.75f64.sqrt()];
+    assert!(
+        (dir[0] - want[0]).abs() < 1e-9 && (dir[1] - want[1]).abs() < 1e-9,
+        "--light-azimuth-deg -30: light_dir {dir:?}, want x, y {want:?}"
+    );
     // A flag where a value is expected is still a one-line error, not a value.
     let (code, _, err) = ssm(&["plan", "--bounds", "--json"]);
     assert_ne!(code, 0);
