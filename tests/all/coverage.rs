@@ -4,7 +4,7 @@
 //! rectangles are disjoint and inside the atlas. Also: the SSM closed-form errors bound the
 //! errors measured from the matrices, in any configuration.
 
-use crate::common::{Rng, check_coverage, check_point, frustum_points};
+use crate::common::{Rng, bounds_points, check_coverage, check_point, frustum_points};
 
 use glam::DVec3;
 use proptest::prelude::*;
@@ -95,18 +95,23 @@ fn run_case(case: &Case, seed: u64) -> Result<(), String> {
     )
     .map_err(|e| format!("plan failed: {e}"))?;
     let mut rng = Rng(seed ^ 0xABCD);
-    check_coverage(&plan, &case.camera, case.bounds.as_ref(), 600, &mut rng)
+    // At least one point is checked: check_coverage refuses to check none.
+    check_coverage(&plan, &case.camera, case.bounds.as_ref(), 600, &mut rng).map(|_| ())
 }
 
 /// The "pixels" of a frame for the sample fit: points of the receiver volume, all of it or,
 /// for most seeds, only those in a random box of it (a frame whose pixels are a few objects,
-/// or one subdivision's worth).
+/// or one subdivision's worth). Never empty: where the frustum's sample points all miss the
+/// bounds, the bounds' points in the frustum (their centre is one, by `case_from_seed`).
 pub fn pixels_of(case: &Case, rng: &mut Rng) -> Vec<DVec3> {
     let cam = &case.camera;
-    let all: Vec<DVec3> = frustum_points(cam, 800, rng)
+    let mut all: Vec<DVec3> = frustum_points(cam, 800, rng)
         .into_iter()
         .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)))
         .collect();
+    if let (true, Some(b)) = (all.is_empty(), &case.bounds) {
+        all = bounds_points(cam, b, 64, rng);
+    }
     if rng.next_u64().is_multiple_of(4) || all.is_empty() {
         return all;
     }
@@ -134,7 +139,7 @@ fn in_culling_region(plan: &ssm::math::ShadowPlan, p: DVec3, scale: f64) -> Resu
 }
 
 /// A plan fitted to the samples of a first plan's frame covers every one of those pixels,
-/// whatever structure it chooses; `None` where there is nothing to check.
+/// whatever structure it chooses. A case with no pixel to check is an error, not a pass.
 fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
     let mut settings = case.settings;
     settings.stable = false;
@@ -142,6 +147,9 @@ fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
         .map_err(|e| format!("plan failed: {e}"))?;
     let mut rng = Rng(seed ^ 0x5A5A);
     let pixels = pixels_of(case, &mut rng);
+    if pixels.is_empty() {
+        return Err("no pixel to check".into());
+    }
     let cam = &case.camera;
     let boxes = boxes_from_points(&first, cam.position, cam.forward, &pixels);
     let samples = Samples::from_boxes(&first, &boxes);
@@ -171,7 +179,7 @@ fn run_samples_case(case: &Case, seed: u64) -> Result<(), String> {
     let scale = case.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
     crate::common::check_finite(&plan)?;
     crate::common::check_rects(&plan)?;
-    if plan.subdivisions.is_empty() && !pixels.is_empty() {
+    if plan.subdivisions.is_empty() {
         return Err(format!("no subdivisions for {} pixels", pixels.len()));
     }
     if plan.fallback.is_some() {
@@ -212,7 +220,8 @@ fn a_pixel_on_the_frustum_edge_beside_the_eye_keeps_its_subdivision() {
 }
 
 /// SSM's closed form (Eq. 7-9) bounds the per-axis m at every receiver on the lit faces of
-/// the case of `seed` (exactly the splits asked for).
+/// the case of `seed` (exactly the splits asked for). A case checks at least one receiver:
+/// where its bounds hold none of the faces' samples, it is checked without them.
 fn closed_form_case(seed: u64) -> Result<(), String> {
     let mut case = case_from_seed(seed);
     case.settings.method = Method::Ssm;
@@ -220,6 +229,28 @@ fn closed_form_case(seed: u64) -> Result<(), String> {
     case.settings.adaptive = false;
     // With bounds the warps are fitted to the receivers: the bound must hold at every
     // receiver on the faces (where the pixel beams along each light ray are narrowest).
+    let d = case.light.direction;
+    let d_view = if d.dot(case.camera.forward) >= 0.0 {
+        d
+    } else {
+        -d
+    };
+    let samples = narrowest_beam_samples(&case.camera, d_view, 40, 9);
+    let in_bounds = |b: &Option<ssm::math::Aabb>| -> Vec<DVec3> {
+        samples
+            .iter()
+            .copied()
+            .filter(|p| b.is_none_or(|b| b.contains(*p, 0.0)))
+            .collect()
+    };
+    let mut receivers = in_bounds(&case.bounds);
+    if receivers.is_empty() {
+        case.bounds = None;
+        receivers = in_bounds(&None);
+    }
+    if receivers.is_empty() {
+        return Err(format!("no receiver to check\n{case:#?}"));
+    }
     let plan = build_plan(
         &case.camera,
         &case.light,
@@ -227,15 +258,6 @@ fn closed_form_case(seed: u64) -> Result<(), String> {
         &case.settings,
     )
     .map_err(|e| e.to_string())?;
-    let d = case.light.direction;
-    let d_view = if d.dot(case.camera.forward) >= 0.0 {
-        d
-    } else {
-        -d
-    };
-    let receivers = narrowest_beam_samples(&case.camera, d_view, 40, 9)
-        .into_iter()
-        .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)));
     for p in receivers {
         let i = plan.select(p).ok_or("not selected")?;
         let s = &plan.subdivisions[i];

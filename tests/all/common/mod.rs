@@ -102,30 +102,63 @@ pub fn check_finite(plan: &ShadowPlan) -> Result<(), String> {
     Ok(())
 }
 
-/// Coverage of the frustum (clipped to `bounds`) by `plan`.
+/// Whether `p` lies in `camera`'s view frustum, within a relative `1e-9` of its planes.
+pub fn in_frustum(camera: &Camera, p: DVec3) -> bool {
+    let z = camera.view_depth(p);
+    let v = p - camera.position;
+    let slack = 1.0 + 1e-9;
+    z >= camera.near / slack
+        && z <= camera.far * slack
+        && v.dot(camera.right()).abs() <= z * camera.tan_half_fov_x() * slack
+        && v.dot(camera.up).abs() <= z * camera.tan_half_fov_y() * slack
+}
+
+/// Points of the box `bounds` that lie in `camera`'s frustum: its centre and `random` points
+/// spread over it, those of them in the frustum. For a box that a frustum's sample points can
+/// all miss (a thin or small one), these are what is left to check.
+pub fn bounds_points(camera: &Camera, bounds: &Aabb, random: usize, rng: &mut Rng) -> Vec<DVec3> {
+    let (lo, hi) = (bounds.min, bounds.max);
+    std::iter::once(0.5 * (lo + hi))
+        .chain((0..random).map(|_| {
+            DVec3::new(
+                rng.range(lo.x, hi.x),
+                rng.range(lo.y, hi.y),
+                rng.range(lo.z, hi.z),
+            )
+        }))
+        .filter(|p| in_frustum(camera, *p))
+        .collect()
+}
+
+/// Coverage of the frustum (clipped to `bounds`) by `plan`: the frustum's sample points in
+/// `bounds` and `bounds`' points in the frustum. Returns how many points it checked; a check
+/// of no point is an error, not a pass (the caller's frustum and bounds must meet).
 pub fn check_coverage(
     plan: &ShadowPlan,
     camera: &Camera,
     bounds: Option<&Aabb>,
     random: usize,
     rng: &mut Rng,
-) -> Result<(), String> {
+) -> Result<usize, String> {
     check_finite(plan)?;
     check_rects(plan)?;
     let scale =
         bounds.map_or(camera.far, |b| b.diagonal().max(camera.far)) + camera.position.length();
-    let pts: Vec<DVec3> = frustum_points(camera, random, rng)
+    let mut pts: Vec<DVec3> = frustum_points(camera, random, rng)
         .into_iter()
         .filter(|p| bounds.is_none_or(|b| b.contains(*p, 0.0)))
         .collect();
-    if plan.subdivisions.is_empty() {
-        return if pts.is_empty() {
-            Ok(())
-        } else {
-            Err(format!("no subdivisions but {} receivers", pts.len()))
-        };
+    if let Some(b) = bounds {
+        pts.extend(bounds_points(camera, b, 64, rng));
     }
-    for p in pts {
+    if pts.is_empty() {
+        return Err("checked no point: the frustum and the bounds do not meet".into());
+    }
+    if plan.subdivisions.is_empty() {
+        return Err(format!("no subdivisions but {} receivers", pts.len()));
+    }
+    for p in &pts {
+        let p = *p;
         check_point(plan, p, scale)?;
         // Exactly once, counted over the regions themselves rather than through `select`
         // (which gives a point in no region the nearest one): some region holds it, within
@@ -139,7 +172,7 @@ pub fn check_coverage(
             return Err(format!("{p} is in no subdivision's region"));
         }
     }
-    Ok(())
+    Ok(pts.len())
 }
 
 /// Whether a missing prerequisite must fail the test instead of skipping it: in CI
