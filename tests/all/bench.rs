@@ -110,8 +110,14 @@ fn quick_bench_writes_json_markdown_and_plots() {
         let predicted = r["predicted_max_m"].as_f64().expect("predicted");
         assert!(max > 0.0 && max.is_finite(), "{r}");
         assert!(p95 <= max * 1.04, "{r}");
-        // The prediction bounds the frustum; the measurement sees only some of it.
-        assert!(max <= predicted * 1.10, "measured above predicted: {r}");
+        // The prediction bounds the frustum ("never below the maximum"); the measurement sees
+        // only some of it. Slack for rounding only: the GPU evaluates m in f32 from the plan's
+        // matrices rounded to f32 (a few ulps, 6e-8 each, grown by the cancellation in
+        // `W dX - X dW`); the quick bench's closest pixel is 2e-5 below its prediction.
+        assert!(
+            max <= predicted * (1.0 + 1e-4),
+            "measured above predicted: {r}"
+        );
         // Against the ray-cast truth: a renderer that drew no shadows would misclassify every
         // shadowed pixel (`shadowed`); each method gets most of them right.
         let mis = r["misclassified"].as_f64().expect("misclassified");
