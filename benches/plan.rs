@@ -24,13 +24,18 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 fn defaults(c: &mut Criterion) {
     let mut group = c.benchmark_group("default");
     for case in plan_bench::cases() {
-        case.fresh().expect("fitted plan");
-        group.bench_function(format!("{} fresh", case.name), |b| b.iter(|| case.fresh()));
+        // A plan that fails is no figure: every timed plan is unwrapped, so a failure stops
+        // the benchmark, naming its case, instead of timing an early return.
+        let failed = |e| panic!("{}: {e}", case.name);
+        case.fresh().unwrap_or_else(failed);
+        group.bench_function(format!("{} fresh", case.name), |b| {
+            b.iter(|| case.fresh().unwrap_or_else(failed))
+        });
         // As the demo plans: each frame from the last one's choice (the held alternative and
         // one other, in turn).
         let mut memory = ChoiceMemory::default();
         group.bench_function(format!("{} held", case.name), |b| {
-            b.iter(|| case.held(&mut memory))
+            b.iter(|| case.held(&mut memory).unwrap_or_else(failed))
         });
     }
     group.finish();
@@ -60,7 +65,10 @@ fn steps(c: &mut Criterion) {
             assert_eq!(plan.subdivisions.len(), 12, "4 faces x 3 splits");
         }
         group.bench_function(name, |b| {
-            b.iter(|| build_plan(&camera, &light, Some(&scene.bounds), &settings))
+            b.iter(|| {
+                build_plan(&camera, &light, Some(&scene.bounds), &settings)
+                    .unwrap_or_else(|e| panic!("{name}: {e}"))
+            })
         });
     }
     group.finish();

@@ -102,29 +102,32 @@ pub struct Row {
 
 /// Each case timed by the clock `now_ms` (milliseconds): `reps` plans from the last frame's
 /// choice after a first one, then `reps` first frames, the mean of each (a clock that counts in
-/// coarse steps, as a browser's does, still gives a fine mean over many plans).
-pub fn run(cases: &[Case], reps: usize, now_ms: &dyn Fn() -> f64) -> Vec<Row> {
+/// coarse steps, as a browser's does, still gives a fine mean over many plans). A plan that
+/// fails is no figure: the first failure is the result, `case: error`, and no row is timed
+/// for it.
+pub fn run(cases: &[Case], reps: usize, now_ms: &dyn Fn() -> f64) -> Result<Vec<Row>, String> {
     let reps = reps.max(1);
     cases
         .iter()
         .map(|c| {
+            let failed = |e: PlanError| format!("{}: {e}", c.name);
             let mut memory = ChoiceMemory::default();
-            let _ = c.held(&mut memory);
+            c.held(&mut memory).map_err(failed)?;
             let t = now_ms();
             for _ in 0..reps {
-                let _ = c.held(&mut memory);
+                c.held(&mut memory).map_err(failed)?;
             }
             let held_us = (now_ms() - t) * 1e3 / reps as f64;
             let t = now_ms();
             for _ in 0..reps {
-                let _ = c.fresh();
+                c.fresh().map_err(failed)?;
             }
             let fresh_us = (now_ms() - t) * 1e3 / reps as f64;
-            Row {
+            Ok(Row {
                 case: c.name.clone(),
                 held_us,
                 fresh_us,
-            }
+            })
         })
         .collect()
 }
@@ -138,12 +141,24 @@ mod tests {
         let cases = super::cases();
         assert_eq!(cases.len(), 2 * 3 * crate::math::Method::ALL.len());
         assert!(cases.iter().all(|c| !c.samples.pieces.is_empty()));
-        let rows = super::run(&cases[..2], 1, &crate::app::now_ms);
+        let rows = super::run(&cases[..2], 1, &crate::app::now_ms).expect("every plan built");
         assert_eq!(rows.len(), 2);
         assert!(
             rows.iter()
                 .all(|r| r.held_us.is_finite() && r.fresh_us.is_finite())
         );
         assert_eq!(rows[0].case, cases[0].name);
+    }
+
+    /// A case whose plan fails gives the benchmark no row, let alone a fast one: the run is the
+    /// failure, naming the case.
+    #[test]
+    fn a_failing_plan_is_an_error_not_a_row() {
+        let mut cases = super::cases();
+        cases.truncate(2);
+        cases[1].settings.atlas_size = 0;
+        let err = super::run(&cases, 1, &crate::app::now_ms).expect_err("a plan failed");
+        assert!(err.starts_with(&format!("{}: ", cases[1].name)), "{err}");
+        assert!(err.contains("atlas size"), "{err}");
     }
 }

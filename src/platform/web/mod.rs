@@ -178,8 +178,11 @@ fn run_plan_bench(reps: usize) {
     // A first pass warms the engine up (wasm starts in a baseline compiler and is optimized
     // as it runs); the second is the one reported.
     let _ = plan_bench::run(&cases, reps, &crate::app::now_ms);
-    let rows = plan_bench::run(&cases, reps, &crate::app::now_ms);
-    let json = serde_json::to_string(&rows).unwrap_or_default();
+    // A failing plan is reported in place of the rows (the browser test wants every row).
+    let json = match plan_bench::run(&cases, reps, &crate::app::now_ms) {
+        Ok(rows) => serde_json::to_string(&rows).unwrap_or_default(),
+        Err(e) => serde_json::json!({ "error": e }).to_string(),
+    };
     status(|el| {
         let _ = el.set_attribute("data-plan-bench", &json);
     });
