@@ -45,19 +45,25 @@ pub fn load(bytes: &[u8], external: BufferSource) -> Result<Scene, String> {
 }
 
 fn load_unguarded(bytes: &[u8], external: &BufferSource) -> Result<Scene, String> {
-    let raw = gltf::Gltf::from_slice_without_validation(bytes)
-        .map_err(|e| format!("not a valid glTF file: {e}"))?;
+    // Our checks of the JSON come before the crate reads a thing: its reading (serde's types)
+    // and its validation would answer a bad index with their own words, or a panic.
+    let root = super::gltf_check::document_json(bytes)?;
     // Required extensions first: a Draco file, say, also fails validation, but this says why.
-    if let Some(ext) = raw
-        .document
-        .extensions_required()
+    if let Some(ext) = root
+        .get("extensionsRequired")
+        .and_then(serde_json::Value::as_array)
+        .into_iter()
+        .flatten()
+        .filter_map(serde_json::Value::as_str)
         .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
     {
         return Err(format!(
             "the file requires the extension {ext}, which this importer does not support"
         ));
     }
-    super::gltf_check::check_indices(&super::gltf_check::document_json(bytes)?)?;
+    super::gltf_check::check_indices(&root)?;
+    let raw = gltf::Gltf::from_slice_without_validation(bytes)
+        .map_err(|e| format!("not a valid glTF file: {e}"))?;
     // The crate's validation refuses required extensions it does not know; the ones read
     // here are checked off first.
     let mut json = raw.document.into_json();

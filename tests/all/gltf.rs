@@ -402,13 +402,19 @@ fn every_index_out_of_range_is_refused_in_one_line() {
                     Err(e) => e,
                 };
                 assert!(!e.contains('\n'), "{path} = {bad}: more than one line: {e}");
-                if bad == json!(99) {
-                    let name = target.rsplit('/').next().unwrap_or(target);
-                    assert!(
-                        e.contains("does not exist") && e.contains(name),
-                        "{path} = {bad}: the message should name {name}: {e}"
-                    );
-                }
+                // Our own line (gltf_check's, which runs before the crate reads the file),
+                // naming the place: not the crate's words for it, nor a panic caught in it.
+                let name = target.rsplit('/').next().unwrap_or(target);
+                let ours = if bad.is_u64() {
+                    e.contains(" does not exist: ") && e.contains(name)
+                } else {
+                    e.contains(" is not an index")
+                };
+                let first = path.split('/').next().unwrap_or(path);
+                assert!(
+                    ours && e.contains(first) && !e.contains("the glTF reader failed"),
+                    "{path} = {bad}: not the check's own message naming {first} and {name}: {e}"
+                );
                 tried += 1;
             }
         }
