@@ -1,12 +1,16 @@
 //! `ssm paper --quick`: writes paper.md, a self-contained paper.html and paper.json, with
 //! every section of the TR present in both, each with the paper's figure, ours and a verdict;
-//! the numbers of the Markdown are the JSON's, and every verdict is the stated rule's on them
-//! (re-computed here). Nothing here asserts that the paper's claims hold.
+//! the numbers of the Markdown are the JSON's, every claim has a measurement (a report whose
+//! measurements broke fails here, not as a column of "not"), the paper's figures are the
+//! paper's (the quoted ones as printed, Eq. 7's factors from their closed form), and every
+//! verdict is the library's rule (`ssm::platform::paper::verdict`, tested at its edges in
+//! `claim.rs`) on the numbers. Nothing here asserts that the paper's claims hold.
 
 use std::path::Path;
 use std::process::Command;
 
 use serde_json::Value;
+use ssm::platform::paper::{Rule, verdict};
 use ssm::platform::serve;
 
 /// The sections, by anchor: one per figure and table of the TR, EGSR 2006, the closing table.
@@ -27,36 +31,58 @@ fn paper(args: &[&str]) -> (bool, String) {
     )
 }
 
-/// The verdict of a claim by the rule the report states, written again here.
+/// The verdict of a claim by the library's rule, from the rule's name in the JSON; the
+/// constants the report states are the library's.
 fn rule(kind: &str, paper: f64, ours: f64, json: &Value) -> &'static str {
     let f = |k: &str| json[k].as_f64().expect(k);
-    let (factor, margin, slack, share) = (
-        f("factor"),
-        f("side_margin"),
-        f("at_most_slack"),
-        f("at_least_share"),
-    );
     assert_eq!(
-        (factor, margin, slack, share),
+        (
+            f("factor"),
+            f("side_margin"),
+            f("at_most_slack"),
+            f("at_least_share")
+        ),
         (2.0, 1.1, 1.25, 0.8),
         "the stated constants"
     );
-    if !ours.is_finite() {
-        return "not";
-    }
-    let (full, part) = match kind {
-        "at_least" => (ours > 1.0 && ours >= paper * share, ours > 1.0),
-        "at_most" => (ours <= paper * slack, ours <= paper * factor),
-        "side" => (ours >= margin, ours > 1.0),
+    let rule = match kind {
+        "at_least" => Rule::AtLeast,
+        "at_most" => Rule::AtMost,
+        "side" => Rule::Side,
         other => panic!("unknown rule {other}"),
     };
-    if full {
-        "reproduced"
-    } else if part {
-        "partly"
-    } else {
-        "not"
+    verdict(rule, paper, ours).name()
+}
+
+/// The paper's figure of a claim from outside the report: the numbers the TR and EGSR 2006
+/// print, and Eq. 7's factor at `xi = 0` in closed form, `k (alpha^(1/2k) - alpha^(-1/2k))`
+/// (the claim's "k = 1 over k = 3"). `None` for a figure the report derives from its own
+/// geometry (Fig. 4's wall, Sec. 5.2's sides).
+fn paper_figure(text: &str) -> Option<f64> {
+    let eq7 = |alpha: f64, k: f64| k * (alpha.powf(0.5 / k) - alpha.powf(-0.5 / k));
+    if let Some(rest) = text.strip_prefix("alpha ")
+        && text.contains("k = 3 lowers max error by Eq. 7's factor")
+    {
+        let alpha: f64 = rest.split(':').next()?.parse().ok()?;
+        return Some(eq7(alpha, 1.0) / eq7(alpha, 3.0));
     }
+    let printed = [
+        ("A frustum in general position needs at most 4", 4.0),
+        (
+            "At alpha = 100 face subdivision lowers max error nearly 5 times",
+            5.0,
+        ),
+        ("Face subdivision raises the statue's overdraw", 1.25 / 1.16),
+        ("Face subdivision raises the plant's overdraw", 2.48 / 1.67),
+        ("The plant's overdraw is above the statue's", 2.48 / 1.25),
+        ("Where overdraw is low the frame costs about twice", 2.0),
+        ("FP+W's frame costs 143/115", 143.0 / 115.0),
+        ("ZP4+W's frame costs 143/107", 143.0 / 107.0),
+    ];
+    printed
+        .iter()
+        .find(|(start, _)| text.starts_with(start))
+        .map(|&(_, v)| v)
 }
 
 /// A number written by the report, parsed back, against the JSON's (to the digits written).
@@ -122,16 +148,27 @@ fn check_numbers_and_verdicts(md: &str, json: &Value) {
     let claims = json["claims"].as_array().expect("claims");
     let rows = closing_rows(md);
     assert_eq!(rows.len(), claims.len(), "one row per claim");
+    let mut checked = 0;
     for (row, c) in rows.iter().zip(claims) {
         let text = c["text"].as_str().expect("text");
         assert_eq!(row[1], text);
-        let (p, m) = (c["paper"].as_f64().expect("paper"), c["measured"].as_f64());
+        let p = c["paper"].as_f64().expect("paper");
+        // A NaN is written as null: a measurement that broke fails the report, it does not
+        // pass as a verdict of "not".
+        let m = c["measured"]
+            .as_f64()
+            .filter(|m| m.is_finite())
+            .unwrap_or_else(|| panic!("{text}: no measurement ({})", c["measured"]));
         same_number(&row[2], p, text);
-        let m = m.unwrap_or(f64::NAN);
-        if m.is_finite() {
-            same_number(&row[3], m, text);
-            same_number(&row[4], c["ratio"].as_f64().expect("ratio"), text);
+        if let Some(want) = paper_figure(text) {
+            assert!(
+                (p - want).abs() <= 1e-9 * want,
+                "{text}: the paper's figure {p}, the paper says {want}"
+            );
+            checked += 1;
         }
+        same_number(&row[3], m, text);
+        same_number(&row[4], c["ratio"].as_f64().expect("ratio"), text);
         let want = rule(c["rule"].as_str().expect("rule"), p, m, json);
         assert_eq!(row[5], want, "{text}: the closing table's verdict");
         assert_eq!(
@@ -140,6 +177,8 @@ fn check_numbers_and_verdicts(md: &str, json: &Value) {
             "{text}: the JSON's verdict"
         );
     }
+    // Each printed figure once, and Eq. 7's factor for every alpha of Fig. 7 (two in --quick).
+    assert!(checked >= 10, "{checked} of the paper's figures checked");
 }
 
 fn check_images(dir: &Path, md: &str, html: &str) {
