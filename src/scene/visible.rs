@@ -93,7 +93,9 @@ mod tests {
 
     /// The same pixels as the BVH ray caster's (obvhs, f32) on the city and the forest from
     /// their cameras: the same hits within a millimetre, but on a few pixels where a ray grazes
-    /// an edge (f32 against f64).
+    /// an edge (f32 against f64). Every pixel casts its ray, and most of them meet the scene
+    /// (its ground fills the lower half of the view), so that a loop casting no ray, or rays that
+    /// miss everything on both sides alike, fails.
     #[test]
     fn the_pixels_are_the_bvh_ray_casters() {
         for kind in [SceneKind::City, SceneKind::Forest] {
@@ -113,6 +115,15 @@ mod tests {
                     _ => false,
                 });
             }
+            assert_eq!(
+                u32::try_from(all),
+                Ok(size.0 * size.1),
+                "{kind:?}: rays cast"
+            );
+            assert!(
+                hits * 2 >= all,
+                "{kind:?}: {hits} of {all} rays hit the scene"
+            );
             assert!(same * 1000 >= all * 995, "{kind:?}: {same} of {all}");
             assert_eq!(visible_points(&scene, &cam, size).len(), hits, "{kind:?}");
         }
