@@ -16,21 +16,40 @@ fn settings(method: Method, k: u32) -> MethodSettings {
     }
 }
 
-/// Every receiver point of `cam` (the frustum fitted as the plan's, in the bounds) selects a
-/// subdivision that maps it inside its rectangle.
-fn covers(plan: &ShadowPlan, cam: &Camera, scene: &Scene) -> Result<(), String> {
+/// Every receiver the renderer draws for `cam`, its frustum from its own near plane to its far
+/// plane in the bounds, selects a subdivision that maps it inside its rectangle. Not from the
+/// plan's near: a held plan's near and far are depths from the widened camera's eye, pushed
+/// back behind the real one, and the slab between the real near plane and that depth is drawn
+/// too. The receiver volume's vertices (the nearest receivers among them) and points mixed
+/// from them are checked besides the frustum's sample points, so the slab nearest the eye has
+/// points of its own wherever the bounds begin. Returns how many points were checked.
+fn covers(plan: &ShadowPlan, cam: &Camera, scene: &Scene) -> Result<usize, String> {
     let mut rng = crate::common::Rng(7);
-    let fitted = Camera {
-        near: cam.near.max(plan.near.min(cam.far)),
-        ..*cam
-    };
-    for p in crate::common::frustum_points(&fitted, 400, &mut rng) {
-        if !scene.bounds.contains(p, 0.0) || cam.view_depth(p) > plan.far.min(cam.far) {
-            continue;
+    let vertices = ssm::math::geom::receiver_points(cam, cam.near, cam.far, Some(&scene.bounds));
+    let mut points: Vec<DVec3> = crate::common::frustum_points(cam, 400, &mut rng)
+        .into_iter()
+        .filter(|p| scene.bounds.contains(*p, 0.0))
+        .collect();
+    points.extend(&vertices);
+    if !vertices.is_empty() {
+        // Each a mix of a vertex with its nearest neighbours by view depth and random others.
+        let mut by_depth = vertices.clone();
+        by_depth.sort_by(|a, b| cam.view_depth(*a).total_cmp(&cam.view_depth(*b)));
+        for i in 0..300 {
+            let a = by_depth[i % by_depth.len().min(4)];
+            let b = vertices[(rng.next_u64() % vertices.len() as u64) as usize];
+            let c = vertices[(rng.next_u64() % vertices.len() as u64) as usize];
+            let (u, v) = (rng.unit(), rng.unit());
+            points.push(a + (b - a) * u * 0.5 + (c - a) * v * 0.5);
         }
-        crate::common::check_point(plan, p, scene.bounds.diagonal())?;
     }
-    Ok(())
+    if points.is_empty() {
+        return Err("no receiver checked".into());
+    }
+    for p in &points {
+        crate::common::check_point(plan, *p, scene.bounds.diagonal())?;
+    }
+    Ok(points.len())
 }
 
 #[test]
@@ -143,6 +162,41 @@ fn held_plans_cover_every_receiver_and_hold_while_the_camera_moves_slowly() {
             );
         }
     }
+}
+
+/// The held plans of the moving camera cover the receivers from the real camera's near plane
+/// with the light at any angle to the view, not only nearly along it: across the view (60 and
+/// 90 degrees) a receiver in front of the plan's near face lies beside the region it would
+/// project into. Coverage only; enough of the frames must be held plans.
+#[test]
+fn held_plans_cover_the_receivers_from_the_real_near_plane_at_any_light_angle() {
+    let mut held_frames = 0;
+    for kind in [SceneKind::Boxes, SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        for angle in [60.0f64, 90.0] {
+            for method in [Method::Ssm, Method::Lispsm, Method::Tsm] {
+                let mut stab = Stabilizer::default();
+                let s = settings(method, 3);
+                let cam0 = scene.path.sample(0.0).camera(4.0 / 3.0, 480.0);
+                let light = Light::from_view_angle(&cam0, angle.to_radians(), 0.5);
+                for f in 0..20 {
+                    let cam = scene
+                        .path
+                        .sample(f64::from(f) / 3600.0)
+                        .camera(4.0 / 3.0, 480.0);
+                    let rebuilds = stab.rebuilds;
+                    let plan = stab
+                        .plan(&cam, &light, Some(&scene.bounds), None, &s)
+                        .expect("plan");
+                    held_frames += usize::from(stab.rebuilds == rebuilds);
+                    covers(&plan, &cam, &scene).unwrap_or_else(|e| {
+                        panic!("{kind:?} {angle} degrees {method:?} frame {f}: {e}")
+                    });
+                }
+            }
+        }
+    }
+    assert!(held_frames >= 100, "{held_frames} of 360 frames held");
 }
 
 #[test]
