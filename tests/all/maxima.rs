@@ -16,17 +16,41 @@ use ssm::math::{
     build_plan_visible_next,
 };
 
-/// How far below a sample the maximum may be: the sampled rays are extended by the rounding
-/// tolerance of their clips (`1e-9` of the scene's scale), so where near is small a sample can
-/// lie a little nearer the eye than any receiver.
+/// How far below a sample of the reference the maximum may be, in the comparison of the two
+/// methods: the sampled rays are extended by the rounding tolerance of their clips (`1e-9` of
+/// the scene's scale), so where near is small a sample can lie a little nearer the eye than
+/// any receiver. Not the "never below" check: that is [`AT_RECEIVERS`]'s, at receivers.
 const BELOW: f64 = 5e-3;
+/// How far below the m measured at a receiver (a frustum point in the bounds, or a pixel the
+/// plan was fitted to) the edges' maximum may be: rounding only, both f64 from the same
+/// matrices by different formulas (the most seen on these frames: 4.4e-11).
+const AT_RECEIVERS: f64 = 1e-9;
 /// How far above the densest samples: sampling misses the peak between its points (and never
 /// finds a value above the true maximum); the edges' maximum is within 0.1% of the true one.
 const ABOVE: f64 = 0.02;
 
+/// The largest excess of the m measured at `points` over the predicted maximum of the
+/// subdivision each selects (relative), and how many points were measured.
+fn excess_at(plan: &ssm::math::ShadowPlan, cam: &Camera, points: &[glam::DVec3]) -> (f64, usize) {
+    let mut worst = f64::NEG_INFINITY;
+    for p in points {
+        let i = plan.select(*p).expect("a subdivision");
+        let s = &plan.subdivisions[i];
+        let m = ssm::math::error::m_full_at(s, plan.atlas_size, cam, *p);
+        worst = worst.max(m / s.predicted.m_max - 1.0);
+    }
+    (worst, points.len())
+}
+
+/// Every frame's edges' maxima are at least the m measured at each of its receivers (every
+/// frame: none is left out for a choice that differs from the reference's), and close to the
+/// densest samples of the same plan (where the reference built the same plan).
 #[test]
-fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() {
+fn the_maximum_on_the_edges_is_at_least_every_receivers_m_and_close_to_the_densest_samples() {
     let (mut below, mut above, mut n) = (0.0f64, 0.0f64, 0);
+    let (mut excess, mut measured, mut planned, mut unmatched) =
+        (f64::NEG_INFINITY, 0usize, 0usize, 0usize);
+    let mut worst_excess = String::new();
     let mut worst = (String::new(), String::new());
     let mut paper = (f64::INFINITY, 0.0f64);
     let mut fitted = 0;
@@ -52,21 +76,55 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
             let bounds = case.bounds.as_ref();
             let fallback = seed % 4 == 1;
             let fit = (&samples, fallback);
-            let (Ok(p), Ok(old)) = (
-                build_plan_samples(cam, &case.light, bounds, &samples, &case.settings, fallback),
-                build_plan_sampled(cam, &case.light, bounds, Some(fit), &case.settings),
-            ) else {
+            let Ok(p) =
+                build_plan_samples(cam, &case.light, bounds, &samples, &case.settings, fallback)
+            else {
+                continue;
+            };
+            // At least the m at every pixel it was fitted to, whatever the reference does.
+            planned += 1;
+            let (e, k) = excess_at(&p, cam, &pixels);
+            measured += k;
+            if e > excess {
+                excess = e;
+                worst_excess = format!("seed {seed} (fitted), {:?}", case.settings.method);
+            }
+            let Ok(old) = build_plan_sampled(cam, &case.light, bounds, Some(fit), &case.settings)
+            else {
+                unmatched += 1;
                 continue;
             };
             // A fitted plan's regions are widened for culling once predicted: the reference
-            // is the sampled prediction of the same plan as it was built.
+            // is the sampled prediction of the same plan as it was built, where the sampled
+            // prediction chose the same plan.
             if p.choice != old.choice || p.subdivisions.len() != old.subdivisions.len() {
+                unmatched += 1;
                 continue;
             }
             plan = p;
             fitted += 1;
             Some(old.subdivisions.iter().map(|s| s.predicted).collect())
         } else {
+            // At least the m at every receiver: the frustum's sample points in the bounds,
+            // and the bounds' points in the frustum.
+            let cam = &case.camera;
+            let mut rng = crate::common::Rng(seed ^ 0xA7);
+            let mut points: Vec<glam::DVec3> = crate::common::frustum_points(cam, 300, &mut rng)
+                .into_iter()
+                .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)))
+                .collect();
+            if let Some(b) = &case.bounds {
+                points.extend(crate::common::bounds_points(cam, b, 64, &mut rng));
+            }
+            if !plan.subdivisions.is_empty() {
+                planned += 1;
+                let (e, k) = excess_at(&plan, cam, &points);
+                measured += k;
+                if e > excess {
+                    excess = e;
+                    worst_excess = format!("seed {seed}, {:?}", case.settings.method);
+                }
+            }
             None
         };
         let reference = match reference {
@@ -104,6 +162,23 @@ fn the_maximum_on_the_edges_is_at_least_every_sample_and_close_to_the_densest() 
     eprintln!(
         "{n} subdivisions ({fitted} plans fitted to pixels); most below {below:.2e} ({}), most above {above:.2e} ({})",
         worst.0, worst.1
+    );
+    eprintln!(
+        "{measured} receivers of {planned} plans: the measured m at most {excess:.2e} above the edges' maximum ({worst_excess}); {unmatched} fitted plans without the reference's same plan"
+    );
+    assert!(
+        planned >= 250 && measured >= 50_000,
+        "{measured} receivers of {planned} plans"
+    );
+    assert!(
+        excess <= AT_RECEIVERS,
+        "a receiver's m {excess:.2e} above the edges' maximum: {worst_excess}"
+    );
+    // The comparison with the reference leaves out only the few fitted plans whose sampled
+    // prediction chose another plan.
+    assert!(
+        unmatched * 10 <= planned,
+        "{unmatched} of {planned} plans unmatched"
     );
     assert!(fitted >= 50, "only {fitted} plans fitted to pixels");
     // The per-axis figure of the maps without its closed form, at the edges' maxima (see
@@ -339,7 +414,7 @@ fn on_the_scenes_paths_the_held_choice_flips_no_more_and_lags_a_frame_at_most() 
 /// On the property tests' random frames, turning 4 degrees a frame, with the method SSM.
 #[test]
 fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
-    let (mut pruned, mut probes) = (0, 0);
+    let (mut pruned, mut probes, mut least) = (0, 0, f64::INFINITY);
     for seed in 0..60u64 {
         let mut case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         case.settings.stable = false;
@@ -378,6 +453,7 @@ fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
             };
             let needed = held.predicted_max_m * (1.0 - HYSTERESIS);
             let p = build_plan(&cam, &case.light, b, &alone).expect("the probe's plan");
+            least = least.min(p.predicted_max_m / needed);
             assert!(
                 p.predicted_max_m >= 0.95 * needed,
                 "seed {seed} frame {f}: k = {k} predicted {} below {needed} ({})",
@@ -386,6 +462,8 @@ fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
             );
         }
     }
-    eprintln!("{pruned} of {probes} SSM probes of another k left unpredicted");
+    eprintln!(
+        "{pruned} of {probes} SSM probes of another k left unpredicted; alone, predicted at least {least:.4} of what they needed"
+    );
     assert!(pruned >= 20, "{pruned} of {probes}");
 }
