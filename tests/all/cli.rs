@@ -182,9 +182,13 @@ fn a_headless_command_without_a_session_prints_no_window_system_error() {
 }
 
 #[test]
-fn plan_json_shows_no_default_above_uniform_at_small_angles_and_extreme_views() {
+fn plan_json_predicts_no_default_above_uniform_at_small_angles_and_extreme_views() {
     // The check, through the command line: light-view angles 0..30 degrees on the
-    // default camera, a 170 degree field of view, and far/near 1.0001.
+    // default camera, a 170 degree field of view, and far/near 1.0001. What it checks is that
+    // the command plans with the defaults' adaptive choice, which swaps in the uniform map
+    // where that is predicted lower: the predictions compared are equal or below by
+    // construction then, so no margin. Whether the plans *measure* no worse than uniform is
+    // fairness.rs's (the m from the plans' matrices).
     let predicted = |method: &str, extra: &[&str]| {
         let mut args = vec!["plan", "--json", "--method", method];
         if method == "ssm" || method == "cascades" {
@@ -206,7 +210,7 @@ fn plan_json_shows_no_default_above_uniform_at_small_angles_and_extreme_views() 
         let u = predicted("uniform", &view);
         for m in ["lispsm", "tsm", "cascades", "zpw", "ssm"] {
             let p = predicted(m, &view);
-            assert!(p <= 1.05 * u, "{view:?}: {m} {p} vs uniform {u}");
+            assert!(p <= u, "{view:?}: {m} {p} vs uniform {u}");
         }
     }
 }

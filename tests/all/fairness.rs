@@ -1,9 +1,10 @@
-//! Every method as its practitioners run it, and none worse than the uniform map by default:
+//! Every method as its practitioners run it, and none worse than the uniform map by default
+//! (the m measured from each plan's matrices against a uniform plan built on its own):
 //! property tests over random cameras (fov 1..170 degrees, far/near 1.0001..1e6), lights and
 //! bounds; the LiSPSM formula against its classic special case; the adaptive split count; and
 //! the two error measures against each other.
 
-use crate::common::Rng;
+use crate::common::{Rng, bounds_points, frustum_points};
 use glam::DVec3;
 use proptest::prelude::*;
 use ssm::math::error::{m_at, m_full_at};
@@ -47,6 +48,42 @@ fn random_case(seed: u64) -> (Camera, Light, Option<Aabb>) {
     (camera, light, bounds)
 }
 
+/// Rounding allowed between m measured at a point (`m_full_at`, from the plan's matrices) and
+/// the predicted maximum (the branch and bound, never below the maximum): both f64, by
+/// different formulas; the gradients of points millions of units from the origin lose digits
+/// to cancellation (coverage.rs saw 1.02e-6 at 1e5 units).
+const ROUNDING: f64 = 1e-5;
+
+/// The largest m measured from `plan`'s matrices at receivers of `camera` in `bounds` (the
+/// frustum's sample points, and the bounds' points in the frustum), with how many there were.
+/// Independent of the plan's predictions and of its adaptive choice.
+fn measured_max_m(
+    plan: &ssm::math::ShadowPlan,
+    camera: &Camera,
+    bounds: Option<&Aabb>,
+    seed: u64,
+) -> (f64, usize) {
+    let mut rng = Rng(seed ^ 0xFA1E);
+    let mut points: Vec<DVec3> = frustum_points(camera, 200, &mut rng)
+        .into_iter()
+        .filter(|p| bounds.is_none_or(|b| b.contains(*p, 0.0)))
+        .collect();
+    if let Some(b) = bounds {
+        points.extend(bounds_points(camera, b, 64, &mut rng));
+    }
+    let mut max = 0.0f64;
+    for p in &points {
+        let i = plan.select(*p).expect("a subdivision for a receiver");
+        max = max.max(m_full_at(
+            &plan.subdivisions[i],
+            plan.atlas_size,
+            camera,
+            *p,
+        ));
+    }
+    (max, points.len())
+}
+
 fn defaults(method: Method, k: u32) -> MethodSettings {
     MethodSettings {
         method,
@@ -59,8 +96,12 @@ fn defaults(method: Method, k: u32) -> MethodSettings {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 160, ..ProptestConfig::default() })]
 
+    /// Measured, not predicted: the adaptive choice swaps in the uniform map where it is
+    /// predicted lower, so a comparison of predictions would hold by construction. Here the m
+    /// measured at the receivers from each method's plan stays under the predicted maximum of
+    /// a uniform plan built on its own (a uniform map's maximum, within 0.1% above it).
     #[test]
-    fn no_method_is_predicted_worse_than_uniform_by_default(seed in any::<u64>()) {
+    fn no_method_measures_worse_than_a_separate_uniform_plan_by_default(seed in any::<u64>()) {
         let (camera, light, bounds) = random_case(seed);
         let uniform = build_plan(&camera, &light, bounds.as_ref(), &defaults(Method::Uniform, 1))
             .expect("uniform plan");
@@ -74,10 +115,12 @@ proptest! {
         ] {
             let plan = build_plan(&camera, &light, bounds.as_ref(), &defaults(method, k))
                 .expect("plan");
+            let (measured, points) = measured_max_m(&plan, &camera, bounds.as_ref(), seed);
+            prop_assert!(points > 0, "no receiver measured");
             prop_assert!(
-                plan.predicted_max_m <= 1.05 * uniform.predicted_max_m + 1e-12,
-                "{method:?} k {k}: predicted max m {} vs uniform {} ({:?})\n{camera:?}\n{light:?}\n{bounds:?}",
-                plan.predicted_max_m, uniform.predicted_max_m, plan.choice
+                measured <= uniform.predicted_max_m * (1.0 + ROUNDING),
+                "{method:?} k {k}: measured max m {measured} ({points} points) vs uniform's predicted {} ({:?})\n{camera:?}\n{light:?}\n{bounds:?}",
+                uniform.predicted_max_m, plan.choice
             );
             prop_assert!(plan.choice.kept_k <= k);
         }
@@ -213,8 +256,10 @@ fn splits_are_kept_only_where_they_lower_the_predicted_maximum() {
 }
 
 #[test]
-fn extreme_views_are_no_worse_than_uniform() {
-    // The cases: fov 170 degrees, and far/near 1.0001 where one map is best.
+fn extreme_views_measure_no_worse_than_a_separate_uniform_plan() {
+    // The cases: fov 170 degrees, and far/near 1.0001 where one map is best. Measured
+    // from each plan's matrices (a comparison of predictions holds by construction: the
+    // adaptive choice swaps in the uniform map where it is predicted lower).
     let mut wide = street();
     wide.fov_y = 170f64.to_radians();
     let mut thin = street();
@@ -232,12 +277,13 @@ fn extreme_views_are_no_worse_than_uniform() {
                 (Method::Ssm, 8),
             ] {
                 let p = build_plan(&cam, &light, None, &defaults(method, k)).expect("plan");
+                let (measured, points) = measured_max_m(&p, &cam, None, 7);
+                assert!(points > 0);
                 assert!(
-                    p.predicted_max_m <= 1.05 * u,
-                    "fov {} far/near {}: {method:?} {} vs uniform {u}",
+                    measured <= u * (1.0 + ROUNDING),
+                    "fov {} far/near {}: {method:?} measured {measured} vs uniform's predicted {u}",
                     cam.fov_y.to_degrees(),
                     cam.far / cam.near,
-                    p.predicted_max_m
                 );
             }
         }
