@@ -36,7 +36,7 @@ fn excess_at(plan: &ssm::math::ShadowPlan, cam: &Camera, points: &[glam::DVec3])
     for p in points {
         let i = plan.select(*p).expect("a subdivision");
         let s = &plan.subdivisions[i];
-        let m = ssm::math::error::m_full_at(s, plan.atlas_size, cam, *p);
+        let m = ssm::math::error::texel::m_full_at(s, plan.atlas_size, cam, *p);
         worst = worst.max(m / s.predicted.m_max - 1.0);
     }
     (worst, points.len())

@@ -25,7 +25,8 @@ fn settings(method: Method, k: u32) -> MethodSettings {
 /// points of its own wherever the bounds begin. Returns how many points were checked.
 fn covers(plan: &ShadowPlan, cam: &Camera, scene: &Scene) -> Result<usize, String> {
     let mut rng = crate::common::Rng(7);
-    let vertices = ssm::math::geom::receiver_points(cam, cam.near, cam.far, Some(&scene.bounds));
+    let vertices =
+        ssm::math::geometry::frustum::receiver_points(cam, cam.near, cam.far, Some(&scene.bounds));
     let mut points: Vec<DVec3> = crate::common::frustum_points(cam, 400, &mut rng)
         .into_iter()
         .filter(|p| scene.bounds.contains(*p, 0.0))
