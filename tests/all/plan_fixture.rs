@@ -12,10 +12,10 @@
 //! Write it anew only on purpose, on the commit before a behaviour-neutral change:
 //! `SSM_WRITE_PLAN_FIXTURE=1 cargo test --test all plan_fixture::` (refused under CI).
 
-use crate::common::Rng;
-use crate::coverage::{Case, case_from_seed, pixels_of};
+use crate::common::{Rng, frustum_points};
+use crate::coverage::{Case, case_from_seed};
 
-use glam::DQuat;
+use glam::{DQuat, DVec3};
 use ssm::math::build::samples::{Samples, boxes_from_points};
 use ssm::math::{
     ChoiceMemory, PlanError, ShadowPlan, Stabilizer, StableParams, build_plan, build_plan_samples,
@@ -55,6 +55,25 @@ fn digest(r: &Result<ShadowPlan, PlanError>) -> (String, String) {
     }
 }
 
+/// The "pixels" of a case for the sample fit: the coverage tests' `pixels_of` as it was when
+/// the fixture was written (kept here, so that a change there does not change these plans'
+/// inputs): points of the receiver volume, all of it or those in a random box of it.
+fn pixels_as_written(case: &Case, rng: &mut Rng) -> Vec<DVec3> {
+    let cam = &case.camera;
+    let all: Vec<DVec3> = frustum_points(cam, 800, rng)
+        .into_iter()
+        .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)))
+        .collect();
+    if rng.next_u64().is_multiple_of(4) || all.is_empty() {
+        return all;
+    }
+    let c = all[(rng.next_u64() % all.len() as u64) as usize];
+    let half = DVec3::splat((c - cam.position).length() * rng.range(0.01, 0.5));
+    all.into_iter()
+        .filter(|p| (*p - c).abs().cmple(half).all())
+        .collect()
+}
+
 /// The camera of `case` moved a little (frame `i` of a short path).
 fn moved(case: &Case, i: u32, rng: &mut Rng) -> ssm::math::Camera {
     let mut cam = case.camera;
@@ -91,7 +110,7 @@ fn plans_of(seed: u64) -> Vec<(String, Result<ShadowPlan, PlanError>)> {
         build_plan_visible(cam, light, bounds, Some(visible), &settings),
     ));
     if let Ok(first) = &first {
-        let pixels = pixels_of(&case, &mut rng);
+        let pixels = pixels_as_written(&case, &mut rng);
         let boxes = boxes_from_points(first, cam.position, cam.forward, &pixels);
         let samples = Samples::from_boxes(first, &boxes);
         out.push((
