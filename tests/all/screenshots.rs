@@ -3,7 +3,8 @@
 //!
 //! - A missing reference fails and prints the command that blesses it.
 //! - A failure writes `NAME.new.png` and `NAME.diff.png` next to the reference.
-//! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test all screenshots::`.
+//! - References are blessed only on purpose: `UPDATE_SNAPSHOTS=1 cargo test --test all screenshots::`,
+//!   and never under CI (`CI=true`), where the request fails the test instead.
 //! - With `CI=true` a missing GPU adapter fails; elsewhere the tests skip loudly.
 
 use crate::common::gpu_or_skip;
@@ -31,6 +32,34 @@ fn snapshot_dir() -> PathBuf {
         .join("snapshots")
 }
 
+/// Whether [`compare`] blesses instead of comparing, from the values of `UPDATE_SNAPSHOTS` and
+/// `CI`: blessing is asked for with `UPDATE_SNAPSHOTS=1`, and refused under CI (`CI=true`),
+/// where it would re-bless every reference and pass whatever the renderer drew.
+pub fn blessing(update_snapshots: Option<&str>, ci: Option<&str>) -> Result<bool, String> {
+    let asked = update_snapshots == Some("1");
+    if asked && ci == Some("true") {
+        return Err(
+            "UPDATE_SNAPSHOTS=1 is refused under CI (CI=true): references are blessed on purpose, \
+             on a developer's machine, never by the gate"
+                .into(),
+        );
+    }
+    Ok(asked)
+}
+
+#[test]
+fn blessing_is_refused_under_ci() {
+    assert_eq!(blessing(None, None), Ok(false));
+    assert_eq!(blessing(Some("0"), Some("true")), Ok(false));
+    assert_eq!(blessing(Some("1"), None), Ok(true));
+    assert_eq!(blessing(Some("1"), Some("false")), Ok(true));
+    let refused = blessing(Some("1"), Some("true"));
+    assert!(
+        refused.as_ref().is_err_and(|e| e.contains("CI=true")),
+        "UPDATE_SNAPSHOTS=1 under CI=true must be refused, got {refused:?}"
+    );
+}
+
 /// Compares with the reference; returns a description of the failure.
 pub fn compare(name: &str, image: &RgbaImage) -> Result<(), String> {
     let dir = snapshot_dir();
@@ -38,7 +67,10 @@ pub fn compare(name: &str, image: &RgbaImage) -> Result<(), String> {
     let new = dir.join(format!("{name}.new.png"));
     let _ = std::fs::create_dir_all(&dir);
     let diff_path = dir.join(format!("{name}.diff.png"));
-    if std::env::var("UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1") {
+    if blessing(
+        std::env::var("UPDATE_SNAPSHOTS").ok().as_deref(),
+        std::env::var("CI").ok().as_deref(),
+    )? {
         std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
         image.save(&reference).map_err(|e| e.to_string())?;
         let _ = std::fs::remove_file(&new);
