@@ -1,7 +1,8 @@
 //! The compare view (`compare=`, `ssm render --compare`): two methods side by side on one
 //! frame's camera and light. Its half is checked against the compared method drawn alone (the
 //! same frame, a separate app), its picture against a blessed reference, and the command line
-//! against its report and bad input.
+//! against its report, each half of its picture against that half's method drawn alone by the
+//! command line, and bad input.
 
 use crate::common::gpu_or_skip;
 use image::RgbaImage;
@@ -166,6 +167,29 @@ fn the_compare_view_turns_off_with_a_message_in_the_observer_view() {
     assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
 }
 
+/// A region of a picture: its columns and rows.
+type Region = (std::ops::Range<u32>, std::ops::Range<u32>);
+
+/// The left and right halves of a compare picture of `size`, without the split line and the
+/// labels' rows at the top (three lines of 8 pixels below 4, at the small scale of a picture
+/// under 480 pixels wide: `label::compare_halves`).
+fn halves((w, h): (u32, u32)) -> (Region, Region) {
+    let (mid, rows) = (w / 2, 32..h);
+    ((0..mid - 1, rows.clone()), (mid + 1..w, rows))
+}
+
+/// Pixels of `region` where `a` and `b` differ by more than the screenshot tests' threshold
+/// in a channel.
+fn differing(a: &RgbaImage, b: &RgbaImage, (xs, ys): &Region) -> usize {
+    ys.clone()
+        .flat_map(|y| xs.clone().map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            (0..3).any(|c| p[c].abs_diff(q[c]) > 24)
+        })
+        .count()
+}
+
 /// `ssm render` with `args` into a PNG; exit status, stdout and stderr.
 fn render(args: &[&str], out: &std::path::Path) -> (bool, String, String) {
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
@@ -190,11 +214,24 @@ fn render_compare_writes_both_halves_and_refuses_bad_input() {
     let dir = std::env::temp_dir().join(format!("ssm-compare-test-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
     let out = dir.join("compare.png");
-    let base = ["--scene", "boxes", "--width", "320", "--height", "160"];
+    // The error view at small atlases (m from 1 to 10, where its colours change; below 1 it
+    // is one green): the two methods' pictures differ in most of the ground, not only in the
+    // edges of shadows.
+    let base = [
+        "--scene", "boxes", "--width", "320", "--height", "160", "--view", "error",
+    ];
     let (ok, stdout, stderr) = render(
         &[
             &base[..],
-            &["--compare", "tsm", "--atlas-b", "4096", "--json"],
+            &[
+                "--atlas",
+                "128",
+                "--compare",
+                "tsm",
+                "--atlas-b",
+                "256",
+                "--json",
+            ],
         ]
         .concat(),
         &out,
@@ -203,13 +240,41 @@ fn render_compare_writes_both_halves_and_refuses_bad_input() {
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("JSON report");
     let c = &v["compare"];
     assert_eq!(c["method"], "tsm");
-    assert_eq!(c["atlas"], 4096);
-    assert_eq!(v["atlas"], 2048, "the settings' own atlas is the default's");
+    assert_eq!(c["atlas"], 256);
+    assert_eq!(v["atlas"], 128, "the settings' own atlas is --atlas");
     assert!(c["error"]["max_m"].as_f64().expect("measured") > 0.0, "{c}");
     // A figure of the report, not a bound: only that it is there and a number.
     assert!(c["frame_ms"].as_f64().is_some_and(f64::is_finite), "{c}");
     let img = image::open(&out).expect("png").to_rgba8();
     assert_eq!(img.dimensions(), (320, 160));
+    // Each half is its own method's frame: the left SSM's (the settings' method) drawn alone,
+    // the right TSM's at its atlas drawn alone, both of the same camera and light.
+    let alone = |extra: &[&str], name: &str| {
+        let path = dir.join(name);
+        let (ok, _, stderr) = render(&[&base[..], extra].concat(), &path);
+        assert!(ok, "{name}: {stderr}");
+        image::open(&path).expect("png").to_rgba8()
+    };
+    let ssm_alone = alone(&["--atlas", "128"], "ssm.png");
+    let tsm_alone = alone(&["--method", "tsm", "--atlas", "256"], "tsm.png");
+    let (left, right) = halves(img.dimensions());
+    let pixels = (left.0.len() * left.1.len()) as f64;
+    // The methods differ where the halves are compared, so a half drawn by the wrong one shows.
+    let apart = differing(&ssm_alone, &tsm_alone, &right);
+    assert!(
+        apart as f64 > 0.2 * pixels,
+        "SSM and TSM alone differ in only {apart} of {pixels} pixels of the right half"
+    );
+    for (half, want, what) in [
+        (&left, &ssm_alone, "left half vs SSM alone"),
+        (&right, &tsm_alone, "right half vs TSM alone"),
+    ] {
+        let off = differing(&img, want, half);
+        assert!(
+            off as f64 <= 0.003 * pixels,
+            "{what}: {off} of {pixels} pixels differ"
+        );
+    }
     // Without --compare there is no compared half in the report.
     let (ok, stdout, stderr) = render(&[&base[..], &["--json"]].concat(), &out);
     assert!(ok, "{stderr}");
@@ -221,7 +286,8 @@ fn render_compare_writes_both_halves_and_refuses_bad_input() {
         (&["--atlas-b", "1024"][..], "--compare"),
         (&["--compare", "tsm", "--view", "curves"][..], "--compare"),
     ] {
-        let (ok, _, stderr) = render(&[&base[..], bad].concat(), &out);
+        // The base without its view: one case names a view of its own.
+        let (ok, _, stderr) = render(&[&base[..6], bad].concat(), &out);
         assert!(!ok, "{bad:?} accepted");
         assert_eq!(stderr.trim().lines().count(), 1, "{bad:?}: {stderr}");
         assert!(stderr.contains(says), "{bad:?}: {stderr}");
