@@ -804,6 +804,46 @@ fn assert_drawn(img: &RgbaImage, what: &str, colours: usize) {
     assert!(v.len() > colours, "{what} has {} colours", v.len());
 }
 
+/// The CPU's subdivision of each pixel of the app's last frame (row by row; `None` where
+/// nothing was drawn): [`ssm::math::ShadowPlan::select`] of the pixel's surface point, rebuilt
+/// from the depth buffer with the frame's camera, with the point and the other subdivisions it
+/// selects within a rounding error of it (a step of 2e-4 of its distance from the eye along
+/// each axis, far below a pixel's footprint of 5e-3 of it, far above the error of the depth
+/// and the GPU's f32).
+#[allow(clippy::type_complexity)]
+fn cpu_selection(
+    gpu: &ssm::platform::headless::Gpu,
+    app: &ssm::app::App,
+    plan: &ssm::math::ShadowPlan,
+) -> Vec<Option<(usize, DVec3, Vec<usize>)>> {
+    use ssm::platform::headless::{depth_points, read_depth_image};
+    let (w, h, depth) = read_depth_image(gpu, &app.renderer).expect("the depth buffer");
+    assert_eq!((w, h), (WIDTH, HEIGHT));
+    let cam = app.camera((w, h));
+    // depth_points rebuilds the drawn pixels' points in row order.
+    let mut points = depth_points(&cam, (w, h), &depth).into_iter();
+    depth
+        .iter()
+        .map(|&d| {
+            if d >= 1.0 {
+                return None;
+            }
+            let p = points.next().expect("a point per drawn pixel");
+            let i = plan.select(p).expect("a subdivision");
+            let r = 2e-4 * (p - cam.position).length();
+            let mut near: Vec<usize> = [DVec3::X, DVec3::Y, DVec3::Z]
+                .into_iter()
+                .flat_map(|e| [p + r * e, p - r * e])
+                .filter_map(|q| plan.select(q))
+                .filter(|&j| j != i)
+                .collect();
+            near.sort_unstable();
+            near.dedup();
+            Some((i, p, near))
+        })
+        .collect()
+}
+
 /// sRGB byte to linear.
 fn linear(c: u8) -> f64 {
     let c = f64::from(c) / 255.0;
@@ -815,9 +855,12 @@ fn linear(c: u8) -> f64 {
 }
 
 /// No subdivision can vanish from the pictures, whatever the pixel budget of the references
-/// lets through: in the subdivisions view every subdivision the GPU selects for at least 30
-/// pixels (the measurement's per-pixel subdivision) shows there in its own tint, and in the
-/// atlas view every rectangle shows depths.
+/// lets through. Each pixel's subdivision is the CPU's ([`ssm::math::ShadowPlan::select`]) of
+/// the pixel's surface point, rebuilt from the depth buffer, not the GPU's own: every pixel the
+/// CPU gives a subdivision must be shaded with it (the measurement's per-pixel subdivision),
+/// but for points within a rounding error of another region, which may go either way; in the
+/// subdivisions view every subdivision the CPU gives at least 30 pixels shows there in its own
+/// tint; and in the atlas view every rectangle shows depths.
 ///
 /// The tint is read without the shader's formulas for the rest of the shading: the view mixes
 /// the albedo with the tint (0.6) before lighting, so with the final picture `F` of the same
@@ -850,7 +893,10 @@ fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
         app.settings.scene = case.kind;
         app.sync_scene(&gpu.device, false);
         app.settings = case_settings(&case, &app.scene);
-        app.settings.render.depth_range = false;
+        // Near and far fitted to the visible depth (which keeps the depth buffer for the CPU's
+        // selection): two frames settle the range, after which the frames of this still
+        // camera are planned alike (the final view's plan is checked to be the same below).
+        app.settings.render.depth_range = true;
         app.settings.render.measure = true;
         app.reset_camera();
         let frame = |app: &mut ssm::app::App, view: ViewMode| {
@@ -860,9 +906,37 @@ fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
                 .expect("a frame");
             (plan, target.read(&gpu).expect("read back"))
         };
+        for _ in 0..2 {
+            frame(&mut app, ViewMode::Subdivisions);
+        }
         let (plan, tinted) = frame(&mut app, ViewMode::Subdivisions);
         let (_, _, px) = ssm::platform::headless::read_measure_image(&gpu, &app.renderer)
             .expect("the measurement");
+        let expected = cpu_selection(&gpu, &app, &plan);
+        let drawn = px.iter().filter(|p| p.drawn).count();
+        let points = expected.iter().flatten().count();
+        assert_eq!(
+            points, drawn,
+            "{angle}: pixels in the depth buffer and the measurement"
+        );
+        assert!(drawn * 2 > px.len(), "{angle}: {drawn} pixels drawn");
+        let mut wrong = Vec::new();
+        for (k, (p, e)) in px.iter().zip(&expected).enumerate() {
+            let Some((i, point, ambiguous)) = e else {
+                continue;
+            };
+            let gpu_i = p.subdivision as usize;
+            if gpu_i != *i && !ambiguous.contains(&gpu_i) {
+                wrong.push((k as u32 % WIDTH, k as u32 / WIDTH, *i, gpu_i, *point));
+            }
+        }
+        assert!(
+            wrong.is_empty(),
+            "{angle}: {} pixels shaded with another subdivision than the CPU selects for their \
+             surface point (x, y, CPU's, GPU's, point), the first: {:?}",
+            wrong.len(),
+            &wrong[..wrong.len().min(4)]
+        );
         let (plan_f, plain) = frame(&mut app, ViewMode::Final);
         let rects =
             |p: &ssm::math::ShadowPlan| p.subdivisions.iter().map(|s| s.rect).collect::<Vec<_>>();
@@ -870,11 +944,10 @@ fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
         let n = plan.subdivisions.len();
         assert!(n >= 2, "{angle}: {n} subdivisions");
         let (mut pixels, mut matched) = (vec![0usize; n], vec![0usize; n]);
-        for (k, p) in px.iter().enumerate() {
-            let i = p.subdivision as usize;
-            if !p.drawn || i >= n {
+        for (k, e) in expected.iter().enumerate() {
+            let Some(&(i, _, _)) = e.as_ref() else {
                 continue;
-            }
+            };
             let (x, y) = (k as u32 % WIDTH, k as u32 / WIDTH);
             let (s, f) = (tinted.get_pixel(x, y), plain.get_pixel(x, y));
             let v = DVec3::new(
