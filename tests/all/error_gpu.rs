@@ -2,7 +2,9 @@
 //! configuration (light perpendicular to the view, from above) the measured maximum must agree
 //! with the plan's prediction (Eq. 5/7/9) within 10%. Receivers: a wall facing the camera just
 //! beyond the near plane (where, for xi <= 0, both the z and the x error peak) or just before
-//! the far plane. Also: the ground truth by ray casting agrees with the shadow map where m is small.
+//! the far plane. The same walls against closed forms that share no code with the prediction:
+//! the orthographic map's, and LiSPSM's and TSM's from their papers' centres of projection.
+//! Also: the ground truth by ray casting agrees with the shadow map where m is small.
 
 use crate::common::gpu_or_skip;
 use glam::DVec3;
@@ -478,6 +480,143 @@ fn measured_m_of_an_orthographic_map_over_a_wall_is_the_closed_form() {
                  {expected:.5} ({:.2}% off)",
                 100.0 * rel
             );
+        }
+    }
+}
+
+/// A perspective shadow map of the paper's 2D setting (camera at the origin looking down -z,
+/// light straight down), written from the methods' own papers and sharing no code with the
+/// plan: the light plane is (x, z); the centre of projection lies on the view axis `apex`
+/// before the near plane; the map's depth axis runs from the near plane (0) to the far plane
+/// (1) by the perspective's normalised depth `s = (1/n' - 1/D) / (1/n' - 1/f')`, with `D` the
+/// distance from the centre along the axis, `n' = apex`, `f' = apex + far - near`; its lateral
+/// axis is the angle `x / D`, fitted to the frustum's projection (the trapezoid of half-widths
+/// `near tan(fov_x/2)` and `far tan(fov_x/2)`), whichever end is wider from the centre.
+struct PaperWarp {
+    cam: Camera,
+    apex: f64,
+    atlas: f64,
+}
+
+impl PaperWarp {
+    /// Atlas texel coordinates of a world point.
+    fn texel(&self, p: DVec3) -> glam::DVec2 {
+        let (near, far) = (self.cam.near, self.cam.far);
+        let tan_x = self.cam.aspect * (0.5 * self.cam.fov_y).tan();
+        let (n1, f1) = (self.apex, self.apex + far - near);
+        let dist = self.apex + (-p.z - near);
+        let half = (tan_x * near / n1).max(tan_x * far / f1);
+        let a = 0.5 * (p.x / dist / half + 1.0);
+        let s = (1.0 / n1 - 1.0 / dist) / (1.0 / n1 - 1.0 / f1);
+        glam::DVec2::new(a, s) * self.atlas
+    }
+
+    /// m at a world point: the texel's largest extent perpendicular to the light (the longest
+    /// world step of one texel, `1 / sigma_min` of the texel coordinates' Jacobian over the
+    /// light plane, by central differences) over the pixel's beam width `z 2 tan(fov_y/2) / H`.
+    fn m(&self, p: DVec3) -> f64 {
+        let h = 1e-4 * p.length();
+        let d = |e: DVec3| (self.texel(p + h * e) - self.texel(p - h * e)) / (2.0 * h);
+        let (jx, jz) = (d(DVec3::X), d(DVec3::Z));
+        // J^T J, symmetric 2x2 over (x, z); its smallest eigenvalue is sigma_min^2.
+        let (a, b, c) = (jx.dot(jx), jz.dot(jz), jx.dot(jz));
+        let lambda_min = 0.5 * (a + b) - (0.25 * (a - b) * (a - b) + c * c).sqrt();
+        let pixel = -p.z * 2.0 * (0.5 * self.cam.fov_y).tan() / self.cam.height_px;
+        1.0 / lambda_min.sqrt() / pixel
+    }
+
+    /// The largest and the mean m over the pixel centres of a wall at view depth `depth` that
+    /// fills the view (m does not change along y: the light runs along it).
+    fn over_wall(&self, depth: f64) -> (f64, f64) {
+        let w = self.cam.height_px * self.cam.aspect;
+        let ms: Vec<f64> = (0..w.round() as u32)
+            .map(|x| {
+                let nx = 2.0 * (f64::from(x) + 0.5) / w - 1.0;
+                self.m(self.cam.point_at(nx, 0.0, depth))
+            })
+            .collect();
+        let max = ms.iter().copied().fold(0.0, f64::max);
+        (max, ms.iter().sum::<f64>() / ms.len() as f64)
+    }
+}
+
+/// The GPU's m of the warped single maps against closed forms that share nothing with the
+/// plan's prediction (which the 2D test above compares with, and which takes its warp from
+/// the same code as the GPU): in the 2D setting (gamma = 90 degrees, near 1, far 100) the
+/// centre of projection of each method from its own paper, the map from [`PaperWarp`].
+/// - LiSPSM (Wimmer et al. 2004, Eq. for gamma = 90): `n_opt = z_n + sqrt(z_n z_f)` = 11.
+/// - TSM (Martin and Tan 2004): with the trapezoid's height `lambda = far - near`, the focus
+///   `delta'` past the near line and the 80% rule `xi = -0.6`, the centre is
+///   `eta = lambda delta' (1 + xi) / (lambda - 2 delta' - lambda xi)` before the near line;
+///   the focus at view depth `near (far/near)^0.7` (the default `tsm_focus`).
+///
+/// Walls at three depths: the measured max and mean m must agree with the closed form to 0.2%
+/// (the closed form is evaluated at the pixel centres, exactly, so only the GPU's f32 is left:
+/// they agree to 5 digits).
+#[test]
+fn measured_m_of_lispsm_and_tsm_over_a_wall_is_their_papers_closed_form() {
+    let Some(gpu) = gpu_or_skip("measured_m_of_lispsm_and_tsm_is_the_closed_form") else {
+        return;
+    };
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, W, H);
+    let cam = camera();
+    let light = Light {
+        direction: DVec3::NEG_Y,
+    };
+    let rs = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    let (near, far) = (cam.near, cam.far);
+    let lambda = far - near;
+    let delta = near * (far / near).powf(0.7) - near;
+    let xi = -0.6;
+    let eta = lambda * delta * (1.0 + xi) / (lambda - 2.0 * delta - lambda * xi);
+    let atlas = 1024u32;
+    for (method, apex) in [
+        (Method::Lispsm, near + (near * far).sqrt()),
+        (Method::Tsm, eta),
+    ] {
+        let warp = PaperWarp {
+            cam,
+            apex,
+            atlas: f64::from(atlas),
+        };
+        if method == Method::Tsm {
+            // The 80% rule, by the fresh map: the focus lands on the 80% line.
+            let s = warp.texel(cam.point_at(0.0, 0.0, near + delta)).y / f64::from(atlas);
+            assert!((s - 0.8).abs() < 1e-9, "the focus at {s}");
+        }
+        let settings = MethodSettings {
+            method,
+            atlas_size: atlas,
+            gutter: 0,
+            adaptive: false,
+            ..Default::default()
+        };
+        let plan = build_plan(&cam, &light, None, &settings).expect("plan");
+        for d in [1.0005, 10.0, 99.0] {
+            let gs = GpuScene::new(&gpu.device, &gpu.queue, &wall(d)).expect("scene fits");
+            let f =
+                render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
+            let e = f.error.expect("error statistics");
+            assert!(e.pixels as f64 > 0.95 * f64::from(W * H), "{}", e.pixels);
+            let (max, mean) = warp.over_wall(d);
+            for (what, m, expected) in [("max", e.max_m, max), ("mean", e.mean_m, mean)] {
+                let rel = (m - expected).abs() / expected;
+                eprintln!("{method:?}, wall at {d}: {what} m {m:.5}, closed form {expected:.5}");
+                assert!(
+                    rel <= 0.002,
+                    "{method:?}, wall at {d}: {what} m {m:.5} against the closed form \
+                     {expected:.5} ({:.2}% off)",
+                    100.0 * rel
+                );
+            }
         }
     }
 }
