@@ -54,6 +54,36 @@ fn quick_bench_writes_json_markdown_and_plots() {
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
     progress_lines(&stderr, "bench", records.len());
     assert!(records.len() >= 30, "{} records", records.len());
+    check_record_fields(&records);
+    for r in &records {
+        check_record_figures(r);
+    }
+    let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
+    assert!(
+        md.contains("## Headline") && md.contains("## Stability") && md.contains("ranked by max m")
+    );
+    check_headline(&md, &records);
+    storage_agrees(&md, &records);
+    rankings_agree(&md, &records);
+    plots_agree(&out, &records);
+    assert!(
+        md.contains(&format!(
+            "Coverage (ground truth): in {0} of {0} configurations",
+            records.len()
+        )),
+        "{md}"
+    );
+    assert!(
+        md.contains("Held in every case"),
+        "a stiff case did not hold:\n{md}"
+    );
+    check_plot_images(&out);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Every record of bench.json has every field, and only the parameters a method may lack are
+/// null.
+fn check_record_fields(records: &[serde_json::Value]) {
     for f in [
         "scene",
         "method",
@@ -99,76 +129,78 @@ fn quick_bench_writes_json_markdown_and_plots() {
         // Null only where a method has no such parameter (checked below for k and xi); every
         // figure is a number on lavapipe (which has timestamps).
         if !["k", "xi", "lambda", "tsm_focus"].contains(&f) {
-            for r in &records {
+            for r in records {
                 assert!(!r[f].is_null(), "{f} is null: {r}");
             }
         }
     }
-    for r in &records {
-        let max = r["max_m"].as_f64().expect("max_m");
-        let p95 = r["p95_m"].as_f64().expect("p95");
-        let predicted = r["predicted_max_m"].as_f64().expect("predicted");
-        assert!(max > 0.0 && max.is_finite(), "{r}");
-        assert!(p95 <= max * 1.04, "{r}");
-        // The prediction bounds the frustum ("never below the maximum"); the measurement sees
-        // only some of it. Slack for rounding only: the GPU evaluates m in f32 from the plan's
-        // matrices rounded to f32 (a few ulps, 6e-8 each, grown by the cancellation in
-        // `W dX - X dW`); the quick bench's closest pixel is 2e-5 below its prediction.
-        assert!(
-            max <= predicted * (1.0 + 1e-4),
-            "measured above predicted: {r}"
-        );
-        // Against the ray-cast truth: a renderer that drew no shadows would misclassify every
-        // shadowed pixel (`shadowed`); each method gets most of them right.
-        let mis = r["misclassified"].as_f64().expect("misclassified");
-        let shadowed = r["shadowed"].as_f64().expect("shadowed");
-        assert!(shadowed > 0.02, "the scenes have shadows: {r}");
-        assert!(
-            mis < 0.3 * shadowed,
-            "misclassified {mis} of {shadowed} in shadow: {r}"
-        );
-        // The storage factor: the pixels that looked the map up are some of the image's
-        // 256 x 192, and S from p99 m is at most S from max m.
-        let pixels = r["pixels"].as_f64().expect("pixels");
-        assert!(pixels > 1000.0 && pixels <= 256.0 * 192.0, "{r}");
-        let atlas = r["atlas"].as_f64().expect("atlas");
-        let s = r["storage"].as_f64().expect("storage");
-        assert!(
-            (s - max * max * atlas * atlas / pixels).abs() <= 1e-9 * s,
-            "{r}"
-        );
-        assert!(
-            r["storage_p99"].as_f64().expect("S p99") <= s * (1.0 + 1e-12),
-            "{r}"
-        );
-        // Its two parts, summed on the CPU over the measurement target's pixels, multiply to
-        // the S of the GPU's maximum and count.
-        let parts = r["storage_unseen"].as_f64().expect("unseen")
-            * r["storage_spread"].as_f64().expect("spread");
-        assert!(
-            (parts - s).abs() <= 0.02 * s,
-            "unseen x spread {parts} against S {s}: {r}"
-        );
-        // Every drawn pixel's ray-cast surface point is one the plan shadows.
-        assert_eq!(r["uncovered"].as_f64(), Some(0.0), "{r}");
-        // The largest extent is never below the per-axis width (same pixels, f32 rounding).
-        let paper = r["max_m_paper"].as_f64().expect("paper");
-        assert!(paper > 0.0 && max >= paper * (1.0 - 1e-5), "{r}");
-        assert!(
-            predicted >= r["predicted_max_m_paper"].as_f64().expect("pp") * (1.0 - 1e-9),
-            "{r}"
-        );
-        // Single-map methods have no k: null, never a made-up number.
-        if r["method"] == "uniform" || r["method"] == "tsm" {
-            assert!(r["k"].is_null() && r["xi"].is_null());
-        }
-    }
-    let md = std::fs::read_to_string(out.join("bench.md")).expect("bench.md");
+}
+
+/// One record's figures: measured against predicted m, the ray-cast truth, the storage
+/// factor and its parts, and the paper's per-axis measure.
+fn check_record_figures(r: &serde_json::Value) {
+    let max = r["max_m"].as_f64().expect("max_m");
+    let p95 = r["p95_m"].as_f64().expect("p95");
+    let predicted = r["predicted_max_m"].as_f64().expect("predicted");
+    assert!(max > 0.0 && max.is_finite(), "{r}");
+    assert!(p95 <= max * 1.04, "{r}");
+    // The prediction bounds the frustum ("never below the maximum"); the measurement sees
+    // only some of it. Slack for rounding only: the GPU evaluates m in f32 from the plan's
+    // matrices rounded to f32 (a few ulps, 6e-8 each, grown by the cancellation in
+    // `W dX - X dW`); the quick bench's closest pixel is 2e-5 below its prediction.
     assert!(
-        md.contains("## Headline") && md.contains("## Stability") && md.contains("ranked by max m")
+        max <= predicted * (1.0 + 1e-4),
+        "measured above predicted: {r}"
     );
-    // The headline agrees with bench.json: per cell, SSM's default against the best of every
-    // other method (uniform and cascades included), and every method has its default.
+    // Against the ray-cast truth: a renderer that drew no shadows would misclassify every
+    // shadowed pixel (`shadowed`); each method gets most of them right.
+    let mis = r["misclassified"].as_f64().expect("misclassified");
+    let shadowed = r["shadowed"].as_f64().expect("shadowed");
+    assert!(shadowed > 0.02, "the scenes have shadows: {r}");
+    assert!(
+        mis < 0.3 * shadowed,
+        "misclassified {mis} of {shadowed} in shadow: {r}"
+    );
+    // The storage factor: the pixels that looked the map up are some of the image's
+    // 256 x 192, and S from p99 m is at most S from max m.
+    let pixels = r["pixels"].as_f64().expect("pixels");
+    assert!(pixels > 1000.0 && pixels <= 256.0 * 192.0, "{r}");
+    let atlas = r["atlas"].as_f64().expect("atlas");
+    let s = r["storage"].as_f64().expect("storage");
+    assert!(
+        (s - max * max * atlas * atlas / pixels).abs() <= 1e-9 * s,
+        "{r}"
+    );
+    assert!(
+        r["storage_p99"].as_f64().expect("S p99") <= s * (1.0 + 1e-12),
+        "{r}"
+    );
+    // Its two parts, summed on the CPU over the measurement target's pixels, multiply to
+    // the S of the GPU's maximum and count.
+    let parts = r["storage_unseen"].as_f64().expect("unseen")
+        * r["storage_spread"].as_f64().expect("spread");
+    assert!(
+        (parts - s).abs() <= 0.02 * s,
+        "unseen x spread {parts} against S {s}: {r}"
+    );
+    // Every drawn pixel's ray-cast surface point is one the plan shadows.
+    assert_eq!(r["uncovered"].as_f64(), Some(0.0), "{r}");
+    // The largest extent is never below the per-axis width (same pixels, f32 rounding).
+    let paper = r["max_m_paper"].as_f64().expect("paper");
+    assert!(paper > 0.0 && max >= paper * (1.0 - 1e-5), "{r}");
+    assert!(
+        predicted >= r["predicted_max_m_paper"].as_f64().expect("pp") * (1.0 - 1e-9),
+        "{r}"
+    );
+    // Single-map methods have no k: null, never a made-up number.
+    if r["method"] == "uniform" || r["method"] == "tsm" {
+        assert!(r["k"].is_null() && r["xi"].is_null());
+    }
+}
+
+/// The headline agrees with bench.json: per cell, SSM's default against the best of every
+/// other method (uniform and cascades included), and every method has its default.
+fn check_headline(md: &str, records: &[serde_json::Value]) {
     let mut cells = 0;
     for angle in [5.0, 45.0, 90.0] {
         for scene in ["city", "forest"] {
@@ -215,20 +247,10 @@ fn quick_bench_writes_json_markdown_and_plots() {
         }
     }
     assert_eq!(cells, 6);
-    storage_agrees(&md, &records);
-    rankings_agree(&md, &records);
-    plots_agree(&out, &records);
-    assert!(
-        md.contains(&format!(
-            "Coverage (ground truth): in {0} of {0} configurations",
-            records.len()
-        )),
-        "{md}"
-    );
-    assert!(
-        md.contains("Held in every case"),
-        "a stiff case did not hold:\n{md}"
-    );
+}
+
+/// The five plots are written, at least 600 pixels wide, each with every method's points.
+fn check_plot_images(out: &std::path::Path) {
     for png in [
         "error_vs_time",
         "storage_vs_time",
@@ -242,7 +264,6 @@ fn quick_bench_writes_json_markdown_and_plots() {
         assert!(img.width() >= 600);
         plot_has_every_method(png, &img);
     }
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// Each method's points are drawn: its colour (the plots' palette, `src/platform/bench/plots.rs`,

@@ -8,9 +8,10 @@
 
 use crate::common::gpu_or_skip;
 use glam::DVec3;
-use ssm::math::{Camera, Light, Method, MethodSettings, build_plan};
+use ssm::math::{Camera, Light, Method, MethodSettings, ShadowPlan, build_plan};
 use ssm::platform::bench::misclassified;
 use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame};
+use ssm::render::error::ErrorStats;
 use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
@@ -44,26 +45,58 @@ fn camera() -> Camera {
     c
 }
 
+/// What every frame of the 2D setting is drawn with: a measuring renderer, its W x H target,
+/// the camera and the render settings.
+struct Rig<'a> {
+    gpu: &'a Gpu,
+    renderer: Renderer,
+    target: Target,
+    cam: Camera,
+    rs: RenderSettings,
+}
+
+impl Rig<'_> {
+    /// The error statistics of `plan` drawn over `scene`.
+    fn stats(&mut self, scene: &Scene, plan: &ShadowPlan, what: &str) -> ErrorStats {
+        let gs = GpuScene::new(&self.gpu.device, &self.gpu.queue, scene).expect("scene fits");
+        let f = render_frame(
+            self.gpu,
+            &mut self.renderer,
+            &self.target,
+            &gs,
+            plan,
+            &self.cam,
+            &self.rs,
+        )
+        .expect("frame");
+        f.error.expect(what)
+    }
+}
+
 #[test]
 fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
     let Some(gpu) = gpu_or_skip("measured_max_m_matches_the_prediction_in_the_2d_setting") else {
         return;
     };
-    let mut renderer = Renderer::new(
+    let renderer = Renderer::new(
         &gpu.device,
         &gpu.queue,
         ssm::platform::headless::COLOR_FORMAT,
     );
     assert!(renderer.can_measure(), "lavapipe has compute shaders");
-    let target = Target::new(&gpu.device, W, H);
-    let cam = camera();
+    let mut rig = Rig {
+        gpu: &gpu,
+        renderer,
+        target: Target::new(&gpu.device, W, H),
+        cam: camera(),
+        rs: RenderSettings {
+            measure: true,
+            ..Default::default()
+        },
+    };
     // Straight down, in the camera's vertical plane: the paper's Fig. 3.
     let light = Light {
         direction: DVec3::NEG_Y,
-    };
-    let rs = RenderSettings {
-        measure: true,
-        ..Default::default()
     };
     for (method, k, xi) in [
         (Method::Ssm, 1, 0.0),
@@ -83,88 +116,95 @@ fn measured_max_m_matches_the_prediction_in_the_2d_setting() {
             ..Default::default()
         };
         // The whole frustum (no bounds): the analysis is for alpha = far / near = 100.
-        let plan = build_plan(&cam, &light, None, &settings).expect("plan");
-        let near_scene = wall(1.0005);
-        let gs = GpuScene::new(&gpu.device, &gpu.queue, &near_scene).expect("scene fits");
-        let f = render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
-        let e = f.error.expect("error statistics");
-        if e.pixels == 0 {
-            let (_, _, px) = read_measure_image(&gpu, &renderer).expect("img");
-            let cov = px.iter().filter(|p| p.drawn).count();
-            let c = px[(H / 2 * W + W / 2) as usize];
-            panic!("coverage {cov}, centre {c:?}, stats {e:?}");
+        let plan = build_plan(&rig.cam, &light, None, &settings).expect("plan");
+        check_near_wall(&mut rig, &plan, &settings);
+        if method != Method::Uniform {
+            check_far_wall(&mut rig, &plan, &settings);
         }
+    }
+}
+
+/// The wall just beyond the near plane: it fills the view, and the frame's and each
+/// subdivision's measured maximum m agree with their predictions.
+fn check_near_wall(rig: &mut Rig, plan: &ShadowPlan, settings: &MethodSettings) {
+    let (method, k, xi) = (settings.method, settings.k, settings.xi);
+    let e = rig.stats(&wall(1.0005), plan, "error statistics");
+    if e.pixels == 0 {
+        let (_, _, px) = read_measure_image(rig.gpu, &rig.renderer).expect("img");
+        let cov = px.iter().filter(|p| p.drawn).count();
+        let c = px[(H / 2 * W + W / 2) as usize];
+        panic!("coverage {cov}, centre {c:?}, stats {e:?}");
+    }
+    assert!(
+        e.pixels as f64 > 0.95 * f64::from(W * H),
+        "the wall fills the view: {}",
+        e.pixels
+    );
+    let predicted = plan.predicted_max_m;
+    let rel = (e.max_m - predicted).abs() / predicted;
+    assert!(
+        rel <= 0.10,
+        "{method:?} k {k} xi {xi}: measured max m {:.4}, predicted {predicted:.4} ({:.1}% off)",
+        e.max_m,
+        100.0 * rel
+    );
+    // Per subdivision: the largest of their maxima is the frame's; each is its
+    // prediction's where the error is even along the depth (xi = 0: at the near wall as
+    // anywhere), and never above it by more than the tolerance.
+    let by_sub = &e.max_m_by_subdivision[..plan.subdivisions.len()];
+    assert_eq!(by_sub.iter().copied().fold(0.0, f64::max), e.max_m);
+    assert!(
+        e.max_m_by_subdivision[plan.subdivisions.len()..]
+            .iter()
+            .all(|&m| m == 0.0)
+    );
+    for (i, (&m, s)) in by_sub.iter().zip(&plan.subdivisions).enumerate() {
+        let p = s.predicted.m_max;
+        if m == 0.0 {
+            continue; // not on the wall
+        }
+        let close = if xi == 0.0 {
+            (m - p).abs() <= 0.10 * p
+        } else {
+            m <= 1.10 * p
+        };
         assert!(
-            e.pixels as f64 > 0.95 * f64::from(W * H),
-            "the wall fills the view: {}",
-            e.pixels
+            close,
+            "{method:?} k {k} xi {xi}, subdivision {i}: measured {m:.4}, predicted {p:.4}"
         );
-        let predicted = plan.predicted_max_m;
-        let rel = (e.max_m - predicted).abs() / predicted;
+    }
+    // Statistics are consistent.
+    assert!(e.mean_m <= e.max_m && e.p95_m <= e.p99_m && e.p99_m <= e.max_m * 1.04);
+    assert!((0.0..=1.0).contains(&e.frac_m_gt_1));
+}
+
+/// The wall just before the far plane: for xi = 0, the paper's per-axis measure there against
+/// the largest predicted m_y.
+fn check_far_wall(rig: &mut Rig, plan: &ShadowPlan, settings: &MethodSettings) {
+    let (method, k, xi) = (settings.method, settings.k, settings.xi);
+    // Near the far plane the z error (Eq. 2 at z = alpha) peaks too for xi = 0.
+    let e = rig.stats(&wall(99.0), plan, "stats");
+    let m_y = plan
+        .subdivisions
+        .iter()
+        // The z error lies along the warp's s axis: atlas y, or x in a turned rect.
+        .map(|s| {
+            if s.transposed {
+                s.predicted.m_x
+            } else {
+                s.predicted.m_y
+            }
+        })
+        .fold(0.0, f64::max);
+    if xi == 0.0 {
+        // m_y is the paper's per-axis measure: compare with its measured twin.
+        let rel = (e.max_m_paper - m_y).abs() / m_y;
         assert!(
             rel <= 0.10,
-            "{method:?} k {k} xi {xi}: measured max m {:.4}, predicted {predicted:.4} ({:.1}% off)",
-            e.max_m,
-            100.0 * rel
+            "{method:?} k {k}: far wall max m (paper's measure) {:.4} vs m_y {m_y:.4}",
+            e.max_m_paper
         );
-        // Per subdivision: the largest of their maxima is the frame's; each is its
-        // prediction's where the error is even along the depth (xi = 0: at the near wall as
-        // anywhere), and never above it by more than the tolerance.
-        let by_sub = &e.max_m_by_subdivision[..plan.subdivisions.len()];
-        assert_eq!(by_sub.iter().copied().fold(0.0, f64::max), e.max_m);
-        assert!(
-            e.max_m_by_subdivision[plan.subdivisions.len()..]
-                .iter()
-                .all(|&m| m == 0.0)
-        );
-        for (i, (&m, s)) in by_sub.iter().zip(&plan.subdivisions).enumerate() {
-            let p = s.predicted.m_max;
-            if m == 0.0 {
-                continue; // not on the wall
-            }
-            let close = if xi == 0.0 {
-                (m - p).abs() <= 0.10 * p
-            } else {
-                m <= 1.10 * p
-            };
-            assert!(
-                close,
-                "{method:?} k {k} xi {xi}, subdivision {i}: measured {m:.4}, predicted {p:.4}"
-            );
-        }
-        // Statistics are consistent.
-        assert!(e.mean_m <= e.max_m && e.p95_m <= e.p99_m && e.p99_m <= e.max_m * 1.04);
-        assert!((0.0..=1.0).contains(&e.frac_m_gt_1));
-        if method != Method::Uniform {
-            // Near the far plane the z error (Eq. 2 at z = alpha) peaks too for xi = 0.
-            let far_scene = wall(99.0);
-            let gs = GpuScene::new(&gpu.device, &gpu.queue, &far_scene).expect("scene fits");
-            let f =
-                render_frame(&gpu, &mut renderer, &target, &gs, &plan, &cam, &rs).expect("frame");
-            let e = f.error.expect("stats");
-            let m_y = plan
-                .subdivisions
-                .iter()
-                // The z error lies along the warp's s axis: atlas y, or x in a turned rect.
-                .map(|s| {
-                    if s.transposed {
-                        s.predicted.m_x
-                    } else {
-                        s.predicted.m_y
-                    }
-                })
-                .fold(0.0, f64::max);
-            if xi == 0.0 {
-                // m_y is the paper's per-axis measure: compare with its measured twin.
-                let rel = (e.max_m_paper - m_y).abs() / m_y;
-                assert!(
-                    rel <= 0.10,
-                    "{method:?} k {k}: far wall max m (paper's measure) {:.4} vs m_y {m_y:.4}",
-                    e.max_m_paper
-                );
-                assert!(e.max_m >= e.max_m_paper * (1.0 - 1e-5));
-            }
-        }
+        assert!(e.max_m >= e.max_m_paper * (1.0 - 1e-5));
     }
 }
 

@@ -358,14 +358,27 @@ fn long_functions(text: &str) -> Vec<(String, usize)> {
 }
 
 #[test]
-fn no_function_in_src_is_over_120_lines() {
+fn no_function_in_src_tests_or_benches_is_over_120_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let excluded = [
+        // split in the browser/app change (issue 32)
+        root.join("tests/all/app.rs"),
+        root.join("tests/all/browser.rs"),
+        // over 120 lines since the tests-cpu / tests-gpu merges, not yet split (issue 32)
+        root.join("tests/all/maxima.rs"),
+        root.join("tests/all/screenshots.rs"),
+    ];
     let mut paths = Vec::new();
-    rust_files(&src(), &mut paths);
-    assert!(
-        !paths.is_empty(),
-        "no sources found under {}",
-        src().display()
-    );
+    for dir in ["src", "tests", "benches"] {
+        let before = paths.len();
+        rust_files(&root.join(dir), &mut paths);
+        assert!(
+            paths.len() > before,
+            "no sources found under {}",
+            root.join(dir).display()
+        );
+    }
+    paths.retain(|p| !excluded.contains(p));
     let long: Vec<String> = paths
         .iter()
         .flat_map(|p| {

@@ -6,7 +6,8 @@ use crate::common::gpu_or_skip;
 use ssm::math::build::samples::{SELECT_TOLERANCE, SampleBox, Samples, boxes_from_points};
 use ssm::math::{Camera, Method, MethodSettings, ShadowPlan, build_plan, build_plan_samples};
 use ssm::platform::bench::misclassified;
-use ssm::platform::headless::{Gpu, Target, depth_points, read_depth_image, render_frame};
+use ssm::platform::headless::{Frame, Gpu, Target, depth_points, read_depth_image, render_frame};
+use ssm::render::sample_bounds::SampleRead;
 use ssm::render::{GpuScene, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
@@ -223,18 +224,11 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
         sample_bounds: true,
         ..Default::default()
     };
-    let read = render_frame(
-        &s.gpu,
-        &mut s.renderer,
-        &s.target,
-        &s.gs,
-        &first,
-        &s.cam,
-        &rs,
-    )
-    .expect("a frame")
-    .samples
-    .expect("samples");
+    let cam = s.cam;
+    let read = draw(&mut s, &first, &cam, &rs)
+        .expect("a frame")
+        .samples
+        .expect("samples");
     // Turn the camera 8 degrees: a strip of the image is new.
     let mut cam = s.cam;
     let turn = glam::DQuat::from_axis_angle(cam.up, 8f64.to_radians());
@@ -259,18 +253,41 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
         sample_bounds: true,
         ..Default::default()
     };
-    let next = render_frame(
-        &s.gpu,
-        &mut s.renderer,
-        &s.target,
-        &s.gs,
-        &plan,
-        &cam,
-        &measured,
-    )
-    .expect("a measured frame")
-    .samples
-    .expect("samples");
+    let next = draw(&mut s, &plan, &cam, &measured)
+        .expect("a measured frame")
+        .samples
+        .expect("samples");
+    let fell_back = check_the_gpu_selects_as_the_cpu(&s, &rc, &cam, &plan, fallback);
+    // The reduction counts the pixels that took the fallback in the fallback's box, so the
+    // camera stopping here (no motion, no fallback) gets a plan that covers them all.
+    let counted = next.boxes[fallback].expect("the fallback's box").pixels as f64;
+    assert!(
+        (counted - fell_back as f64).abs() <= 0.02 * fell_back as f64 + 2.0,
+        "{counted} {fell_back}"
+    );
+    check_the_stopped_camera_covers_every_pixel(&mut s, &rc, &cam, &light, &next, &settings);
+}
+
+/// `plan` drawn over the setup's scene from `cam`.
+fn draw(
+    s: &mut Setup,
+    plan: &ShadowPlan,
+    cam: &Camera,
+    rs: &RenderSettings,
+) -> Result<Frame, String> {
+    render_frame(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, cam, rs)
+}
+
+/// The measured frame's subdivision at each drawn pixel against the CPU's choice at its
+/// ray-cast surface point: they agree, more than 100 pixels take the fallback, and every
+/// point is covered. Returns how many pixels took the fallback.
+fn check_the_gpu_selects_as_the_cpu(
+    s: &Setup,
+    rc: &Raycaster,
+    cam: &Camera,
+    plan: &ShadowPlan,
+    fallback: usize,
+) -> usize {
     let (w, h, px) =
         ssm::platform::headless::read_measure_image(&s.gpu, &s.renderer).expect("measure image");
     let (mut agree, mut total, mut fell_back, mut uncovered) = (0, 0, 0, 0);
@@ -303,42 +320,38 @@ fn pixels_outside_a_moving_cameras_samples_take_the_fallback_on_the_gpu_as_on_th
         "{agree} of {total} agree"
     );
     assert_eq!(uncovered, 0);
-    // The reduction counts the pixels that took the fallback in the fallback's box, so the
-    // camera stopping here (no motion, no fallback) gets a plan that covers them all.
-    let counted = next.boxes[fallback].expect("the fallback's box").pixels as f64;
-    assert!(
-        (counted - fell_back as f64).abs() <= 0.02 * fell_back as f64 + 2.0,
-        "{counted} {fell_back}"
-    );
+    fell_back
+}
+
+/// The camera stopping where `next` was seen from: no motion, so its plan from `next`'s
+/// samples has no fallback, and drawn it shadows every pixel's ray-cast surface point.
+fn check_the_stopped_camera_covers_every_pixel(
+    s: &mut Setup,
+    rc: &Raycaster,
+    cam: &Camera,
+    light: &ssm::math::Light,
+    next: &SampleRead,
+    settings: &MethodSettings,
+) {
+    let scale = s.scene.bounds.diagonal();
     let (still, moved) =
-        ssm::math::build::samples::for_camera(&next.samples, &next.camera, &cam).expect("samples");
+        ssm::math::build::samples::for_camera(&next.samples, &next.camera, cam).expect("samples");
     assert!(!moved);
-    let stopped = build_plan_samples(
-        &cam,
-        &light,
-        Some(&s.scene.bounds),
-        &still,
-        &settings,
-        false,
-    )
-    .expect("the stopped camera's plan");
+    let stopped = build_plan_samples(cam, light, Some(&s.scene.bounds), &still, settings, false)
+        .expect("the stopped camera's plan");
     assert!(stopped.fallback.is_none());
-    render_frame(
-        &s.gpu,
-        &mut s.renderer,
-        &s.target,
-        &s.gs,
-        &stopped,
-        &cam,
-        &measured,
-    )
-    .expect("a frame");
+    let measured = RenderSettings {
+        measure: true,
+        sample_bounds: true,
+        ..Default::default()
+    };
+    draw(s, &stopped, cam, &measured).expect("a frame");
     let truth = misclassified(
         &s.gpu,
         &s.renderer,
-        &rc,
-        &cam,
-        &light,
+        rc,
+        cam,
+        light,
         &stopped,
         scale * 1e-3,
         scale,
