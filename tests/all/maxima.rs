@@ -6,7 +6,7 @@
 //! frames: a second method, not the same formulas. Also the adaptive choice made on each, and
 //! the choice carried between frames (`ChoiceMemory`).
 
-use crate::coverage::case_from_seed;
+use crate::coverage::{Case, case_from_seed};
 use ssm::math::build::samples::{Samples, boxes_from_points};
 use ssm::math::build_plan_samples;
 use ssm::math::choice::entry::build_plan_sampled;
@@ -42,104 +42,142 @@ fn excess_at(plan: &ssm::math::ShadowPlan, cam: &Camera, points: &[glam::DVec3])
     (worst, points.len())
 }
 
-/// Every frame's edges' maxima are at least the m measured at each of its receivers (every
-/// frame: none is left out for a choice that differs from the reference's), and close to the
-/// densest samples of the same plan (where the reference built the same plan).
-#[test]
-fn the_maximum_on_the_edges_is_at_least_every_receivers_m_and_close_to_the_densest_samples() {
-    let (mut below, mut above, mut n) = (0.0f64, 0.0f64, 0);
-    let (mut excess, mut measured, mut planned, mut unmatched) =
-        (f64::NEG_INFINITY, 0usize, 0usize, 0usize);
-    let mut worst_excess = String::new();
-    let mut worst = (String::new(), String::new());
-    let mut paper = (f64::INFINITY, 0.0f64);
-    let mut fitted = 0;
-    for seed in 0..300u64 {
-        let mut case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        case.settings.stable = false;
-        let Ok(mut plan) = build_plan(
-            &case.camera,
-            &case.light,
-            case.bounds.as_ref(),
-            &case.settings,
-        ) else {
-            continue;
+/// What the comparison of the edges' maxima gathered over the frames: the m measured at the
+/// receivers against the edges' maximum, and the edges' maxima against the reference's.
+struct Edges {
+    below: f64,
+    above: f64,
+    /// Subdivisions compared with the reference.
+    n: usize,
+    /// The largest excess of a receiver's m over the edges' maximum (relative).
+    excess: f64,
+    measured: usize,
+    planned: usize,
+    /// Fitted plans without the reference's same plan.
+    unmatched: usize,
+    worst_excess: String,
+    /// The subdivisions most below and most above the reference.
+    worst: (String, String),
+    /// The least and the largest per-axis maximum against the samples'.
+    paper: (f64, f64),
+    fitted: usize,
+}
+
+impl Default for Edges {
+    fn default() -> Self {
+        Edges {
+            below: 0.0,
+            above: 0.0,
+            n: 0,
+            excess: f64::NEG_INFINITY,
+            measured: 0,
+            planned: 0,
+            unmatched: 0,
+            worst_excess: String::new(),
+            worst: (String::new(), String::new()),
+            paper: (f64::INFINITY, 0.0),
+            fitted: 0,
+        }
+    }
+}
+
+impl Edges {
+    /// Counts `plan` planned and measures the m at its receivers `points`; `what` names the
+    /// frame where its excess is the largest yet.
+    fn receivers(
+        &mut self,
+        plan: &ssm::math::ShadowPlan,
+        cam: &Camera,
+        points: &[glam::DVec3],
+        what: impl FnOnce() -> String,
+    ) {
+        self.planned += 1;
+        let (e, k) = excess_at(plan, cam, points);
+        self.measured += k;
+        if e > self.excess {
+            self.excess = e;
+            self.worst_excess = what();
+        }
+    }
+
+    /// A frame fitted to pixels (regions cut to the pieces' hulls, the fallback map for
+    /// some), as the demo's plans are: the plan fitted to the pixels of `case` (sampled in
+    /// `plan`, the frame's plan), at least the m at every pixel it was fitted to, and the
+    /// reference's prediction of the same plan. `None` where no plan was fitted or the
+    /// reference has no same plan.
+    fn fitted(
+        &mut self,
+        seed: u64,
+        case: &Case,
+        plan: &ssm::math::ShadowPlan,
+    ) -> Option<(ssm::math::ShadowPlan, Vec<ssm::math::PredictedError>)> {
+        let mut rng = crate::common::Rng(seed ^ 0x5A5A);
+        let pixels = crate::coverage::pixels_of(case, &mut rng);
+        let cam = &case.camera;
+        let boxes = boxes_from_points(plan, cam.position, cam.forward, &pixels);
+        let samples = Samples::from_boxes(plan, &boxes);
+        let bounds = case.bounds.as_ref();
+        let fallback = seed % 4 == 1;
+        let fit = (&samples, fallback);
+        let p = build_plan_samples(cam, &case.light, bounds, &samples, &case.settings, fallback)
+            .ok()?;
+        // At least the m at every pixel it was fitted to, whatever the reference does.
+        self.receivers(&p, cam, &pixels, || {
+            format!("seed {seed} (fitted), {:?}", case.settings.method)
+        });
+        let Ok(old) = build_plan_sampled(cam, &case.light, bounds, Some(fit), &case.settings)
+        else {
+            self.unmatched += 1;
+            return None;
         };
-        // Half the frames fitted to pixels (regions cut to the pieces' hulls, the fallback
-        // map for some), as the demo's plans are.
-        let reference: Option<Vec<ssm::math::PredictedError>> = if seed % 2 == 1 {
-            let mut rng = crate::common::Rng(seed ^ 0x5A5A);
-            let pixels = crate::coverage::pixels_of(&case, &mut rng);
-            let cam = &case.camera;
-            let boxes = boxes_from_points(&plan, cam.position, cam.forward, &pixels);
-            let samples = Samples::from_boxes(&plan, &boxes);
-            let bounds = case.bounds.as_ref();
-            let fallback = seed % 4 == 1;
-            let fit = (&samples, fallback);
-            let Ok(p) =
-                build_plan_samples(cam, &case.light, bounds, &samples, &case.settings, fallback)
-            else {
-                continue;
-            };
-            // At least the m at every pixel it was fitted to, whatever the reference does.
-            planned += 1;
-            let (e, k) = excess_at(&p, cam, &pixels);
-            measured += k;
-            if e > excess {
-                excess = e;
-                worst_excess = format!("seed {seed} (fitted), {:?}", case.settings.method);
-            }
-            let Ok(old) = build_plan_sampled(cam, &case.light, bounds, Some(fit), &case.settings)
-            else {
-                unmatched += 1;
-                continue;
-            };
-            // A fitted plan's regions are widened for culling once predicted: the reference
-            // is the sampled prediction of the same plan as it was built, where the sampled
-            // prediction chose the same plan.
-            if p.choice != old.choice || p.subdivisions.len() != old.subdivisions.len() {
-                unmatched += 1;
-                continue;
-            }
-            plan = p;
-            fitted += 1;
-            Some(old.subdivisions.iter().map(|s| s.predicted).collect())
-        } else {
-            // At least the m at every receiver: the frustum's sample points in the bounds,
-            // and the bounds' points in the frustum.
-            let cam = &case.camera;
-            let mut rng = crate::common::Rng(seed ^ 0xA7);
-            let mut points: Vec<glam::DVec3> = crate::common::frustum_points(cam, 300, &mut rng)
-                .into_iter()
-                .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)))
-                .collect();
-            if let Some(b) = &case.bounds {
-                points.extend(crate::common::bounds_points(cam, b, 64, &mut rng));
-            }
-            if !plan.subdivisions.is_empty() {
-                planned += 1;
-                let (e, k) = excess_at(&plan, cam, &points);
-                measured += k;
-                if e > excess {
-                    excess = e;
-                    worst_excess = format!("seed {seed}, {:?}", case.settings.method);
-                }
-            }
-            None
-        };
-        let reference = match reference {
-            Some(r) => r,
-            None => sampled_maxima(&plan, &case.camera, case.bounds.as_ref(), 3),
-        };
-        for (s, r) in plan.subdivisions.iter().zip(&reference) {
+        // A fitted plan's regions are widened for culling once predicted: the reference
+        // is the sampled prediction of the same plan as it was built, where the sampled
+        // prediction chose the same plan.
+        if p.choice != old.choice || p.subdivisions.len() != old.subdivisions.len() {
+            self.unmatched += 1;
+            return None;
+        }
+        self.fitted += 1;
+        let reference = old.subdivisions.iter().map(|s| s.predicted).collect();
+        Some((p, reference))
+    }
+
+    /// At least the m at every receiver of `plan`: the frustum's sample points in the
+    /// bounds, and the bounds' points in the frustum.
+    fn unfitted(&mut self, seed: u64, case: &Case, plan: &ssm::math::ShadowPlan) {
+        let cam = &case.camera;
+        let mut rng = crate::common::Rng(seed ^ 0xA7);
+        let mut points: Vec<glam::DVec3> = crate::common::frustum_points(cam, 300, &mut rng)
+            .into_iter()
+            .filter(|p| case.bounds.is_none_or(|b| b.contains(*p, 0.0)))
+            .collect();
+        if let Some(b) = &case.bounds {
+            points.extend(crate::common::bounds_points(cam, b, 64, &mut rng));
+        }
+        if !plan.subdivisions.is_empty() {
+            self.receivers(plan, cam, &points, || {
+                format!("seed {seed}, {:?}", case.settings.method)
+            });
+        }
+    }
+
+    /// The edges' maxima of `plan` against the reference's prediction of each subdivision.
+    fn compare(
+        &mut self,
+        seed: u64,
+        case: &Case,
+        plan: &ssm::math::ShadowPlan,
+        reference: &[ssm::math::PredictedError],
+    ) {
+        for (s, r) in plan.subdivisions.iter().zip(reference) {
             if r.m_max <= 0.0 {
                 continue;
             }
-            n += 1;
+            self.n += 1;
             if !s.predicted.analytic && r.m_max_paper > 0.0 {
                 let q = s.predicted.m_max_paper / r.m_max_paper;
-                paper.0 = paper.0.min(q);
-                paper.1 = paper.1.max(q);
+                self.paper.0 = self.paper.0.min(q);
+                self.paper.1 = self.paper.1.max(q);
             }
             let ratio = s.predicted.m_max / r.m_max;
             let what = format!(
@@ -149,59 +187,109 @@ fn the_maximum_on_the_edges_is_at_least_every_receivers_m_and_close_to_the_dense
                 s.predicted.m_max,
                 r.m_max
             );
-            if 1.0 - ratio > below {
-                below = 1.0 - ratio;
-                worst.0 = what.clone();
+            if 1.0 - ratio > self.below {
+                self.below = 1.0 - ratio;
+                self.worst.0 = what.clone();
             }
-            if ratio - 1.0 > above {
-                above = ratio - 1.0;
-                worst.1 = what;
+            if ratio - 1.0 > self.above {
+                self.above = ratio - 1.0;
+                self.worst.1 = what;
             }
         }
     }
-    eprintln!(
-        "{n} subdivisions ({fitted} plans fitted to pixels); most below {below:.2e} ({}), most above {above:.2e} ({})",
-        worst.0, worst.1
-    );
-    eprintln!(
-        "{measured} receivers of {planned} plans: the measured m at most {excess:.2e} above the edges' maximum ({worst_excess}); {unmatched} fitted plans without the reference's same plan"
-    );
-    assert!(
-        planned >= 250 && measured >= 50_000,
-        "{measured} receivers of {planned} plans"
-    );
-    assert!(
-        excess <= AT_RECEIVERS,
-        "a receiver's m {excess:.2e} above the edges' maximum: {worst_excess}"
-    );
-    // The comparison with the reference leaves out only the few fitted plans whose sampled
-    // prediction chose another plan.
-    assert!(
-        unmatched * 10 <= planned,
-        "{unmatched} of {planned} plans unmatched"
-    );
-    assert!(fitted >= 50, "only {fitted} plans fitted to pixels");
-    // The per-axis figure of the maps without its closed form, at the edges' maxima (see
-    // `src/math/maxima.rs`): not a bound, but as close to the samples.
-    eprintln!(
-        "per-axis against the samples: {:.4} to {:.4}",
-        paper.0, paper.1
-    );
-    assert!(
-        paper.0 >= 1.0 - ABOVE && paper.1 <= 1.0 + ABOVE,
-        "per-axis maxima {paper:?} of the samples'"
-    );
-    assert!(n > 500, "only {n} subdivisions compared");
-    assert!(
-        below <= BELOW,
-        "below the samples by {below:.2e}: {}",
-        worst.0
-    );
-    assert!(
-        above <= ABOVE,
-        "above the densest samples by {above:.2e}: {}",
-        worst.1
-    );
+
+    /// Reports what was gathered and checks it.
+    fn check(&self) {
+        let Edges {
+            below,
+            above,
+            n,
+            excess,
+            measured,
+            planned,
+            unmatched,
+            ref worst_excess,
+            ref worst,
+            paper,
+            fitted,
+        } = *self;
+        eprintln!(
+            "{n} subdivisions ({fitted} plans fitted to pixels); most below {below:.2e} ({}), most above {above:.2e} ({})",
+            worst.0, worst.1
+        );
+        eprintln!(
+            "{measured} receivers of {planned} plans: the measured m at most {excess:.2e} above the edges' maximum ({worst_excess}); {unmatched} fitted plans without the reference's same plan"
+        );
+        assert!(
+            planned >= 250 && measured >= 50_000,
+            "{measured} receivers of {planned} plans"
+        );
+        assert!(
+            excess <= AT_RECEIVERS,
+            "a receiver's m {excess:.2e} above the edges' maximum: {worst_excess}"
+        );
+        // The comparison with the reference leaves out only the few fitted plans whose sampled
+        // prediction chose another plan.
+        assert!(
+            unmatched * 10 <= planned,
+            "{unmatched} of {planned} plans unmatched"
+        );
+        assert!(fitted >= 50, "only {fitted} plans fitted to pixels");
+        // The per-axis figure of the maps without its closed form, at the edges' maxima (see
+        // `src/math/maxima.rs`): not a bound, but as close to the samples.
+        eprintln!(
+            "per-axis against the samples: {:.4} to {:.4}",
+            paper.0, paper.1
+        );
+        assert!(
+            paper.0 >= 1.0 - ABOVE && paper.1 <= 1.0 + ABOVE,
+            "per-axis maxima {paper:?} of the samples'"
+        );
+        assert!(n > 500, "only {n} subdivisions compared");
+        assert!(
+            below <= BELOW,
+            "below the samples by {below:.2e}: {}",
+            worst.0
+        );
+        assert!(
+            above <= ABOVE,
+            "above the densest samples by {above:.2e}: {}",
+            worst.1
+        );
+    }
+}
+
+/// Every frame's edges' maxima are at least the m measured at each of its receivers (every
+/// frame: none is left out for a choice that differs from the reference's), and close to the
+/// densest samples of the same plan (where the reference built the same plan).
+#[test]
+fn the_maximum_on_the_edges_is_at_least_every_receivers_m_and_close_to_the_densest_samples() {
+    let mut edges = Edges::default();
+    for seed in 0..300u64 {
+        let mut case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        case.settings.stable = false;
+        let Ok(plan) = build_plan(
+            &case.camera,
+            &case.light,
+            case.bounds.as_ref(),
+            &case.settings,
+        ) else {
+            continue;
+        };
+        // Half the frames fitted to pixels, as the demo's plans are.
+        let (plan, reference) = if seed % 2 == 1 {
+            let Some(fitted) = edges.fitted(seed, &case, &plan) else {
+                continue;
+            };
+            fitted
+        } else {
+            edges.unfitted(seed, &case, &plan);
+            let reference = sampled_maxima(&plan, &case.camera, case.bounds.as_ref(), 3);
+            (plan, reference)
+        };
+        edges.compare(seed, &case, &plan, &reference);
+    }
+    edges.check();
 }
 
 /// The tests' measure of a plan's true maximum: its subdivisions sampled three times as

@@ -364,9 +364,6 @@ fn no_function_in_src_tests_or_benches_is_over_120_lines() {
         // split in the browser/app change (issue 32)
         root.join("tests/all/app.rs"),
         root.join("tests/all/browser.rs"),
-        // over 120 lines since the tests-cpu / tests-gpu merges, not yet split (issue 32)
-        root.join("tests/all/maxima.rs"),
-        root.join("tests/all/screenshots.rs"),
     ];
     let mut paths = Vec::new();
     for dir in ["src", "tests", "benches"] {

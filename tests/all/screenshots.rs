@@ -854,6 +854,166 @@ fn linear(c: u8) -> f64 {
     }
 }
 
+/// The directions of the palette's first 8 tints in linear colour (the palette repeats darker
+/// after 8).
+fn palette_hues() -> Vec<DVec3> {
+    (0..8)
+        .map(|i| {
+            let c = ssm::render::gpu::palette(i);
+            DVec3::new(c[0].into(), c[1].into(), c[2].into()).normalize()
+        })
+        .collect()
+}
+
+/// One frame of `app` in `view` into `target`: its plan and picture.
+fn frame_in(
+    gpu: &ssm::platform::headless::Gpu,
+    target: &Target,
+    app: &mut ssm::app::App,
+    view: ViewMode,
+) -> (ssm::math::ShadowPlan, RgbaImage) {
+    app.settings.render.view = view;
+    let plan = app
+        .frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
+        .expect("a frame");
+    (plan, target.read(gpu).expect("read back"))
+}
+
+/// Sets `app` to the boxes' SSM subdivisions view at the light's `angle`, measuring.
+fn set_subdivisions_case(gpu: &ssm::platform::headless::Gpu, app: &mut ssm::app::App, angle: f64) {
+    let case = Case {
+        name: format!("boxes_ssm_subdivisions_{angle}"),
+        kind: SceneKind::Boxes,
+        method: Method::Ssm,
+        view: ViewMode::Subdivisions,
+        angle: Some(angle),
+    };
+    app.settings.scene = case.kind;
+    app.sync_scene(&gpu.device, false);
+    app.settings = case_settings(&case, &app.scene);
+    // Near and far fitted to the visible depth (which keeps the depth buffer for the CPU's
+    // selection): two frames settle the range, after which the frames of this still
+    // camera are planned alike (the final view's plan is checked to be the same below).
+    app.settings.render.depth_range = true;
+    app.settings.render.measure = true;
+    app.reset_camera();
+}
+
+/// Every pixel the CPU gives a subdivision (`expected`) is shaded with it in the measurement
+/// `px`, but for points within a rounding error of another region.
+#[allow(clippy::type_complexity)]
+fn check_selection(
+    angle: f64,
+    px: &[ssm::platform::headless::MeasuredPixel],
+    expected: &[Option<(usize, DVec3, Vec<usize>)>],
+) {
+    let drawn = px.iter().filter(|p| p.drawn).count();
+    let points = expected.iter().flatten().count();
+    assert_eq!(
+        points, drawn,
+        "{angle}: pixels in the depth buffer and the measurement"
+    );
+    assert!(drawn * 2 > px.len(), "{angle}: {drawn} pixels drawn");
+    let mut wrong = Vec::new();
+    for (k, (p, e)) in px.iter().zip(expected).enumerate() {
+        let Some((i, point, ambiguous)) = e else {
+            continue;
+        };
+        let gpu_i = p.subdivision as usize;
+        if gpu_i != *i && !ambiguous.contains(&gpu_i) {
+            wrong.push((k as u32 % WIDTH, k as u32 / WIDTH, *i, gpu_i, *point));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{angle}: {} pixels shaded with another subdivision than the CPU selects for their \
+         surface point (x, y, CPU's, GPU's, point), the first: {:?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(4)]
+    );
+}
+
+/// Every subdivision of `n` the CPU gives (`expected`) at least 30 pixels shows there in its
+/// own tint in the subdivisions view (`tinted`, against the final picture `plain`), and at
+/// least two do.
+#[allow(clippy::type_complexity)]
+fn check_tints(
+    angle: f64,
+    n: usize,
+    expected: &[Option<(usize, DVec3, Vec<usize>)>],
+    (tinted, plain): (&RgbaImage, &RgbaImage),
+    hues: &[DVec3],
+) {
+    let (mut pixels, mut matched) = (vec![0usize; n], vec![0usize; n]);
+    for (k, e) in expected.iter().enumerate() {
+        let Some(&(i, _, _)) = e.as_ref() else {
+            continue;
+        };
+        let (x, y) = (k as u32 % WIDTH, k as u32 / WIDTH);
+        let (s, f) = (tinted.get_pixel(x, y), plain.get_pixel(x, y));
+        let v = DVec3::new(
+            linear(s[0]) - 0.4 * linear(f[0]),
+            linear(s[1]) - 0.4 * linear(f[1]),
+            linear(s[2]) - 0.4 * linear(f[2]),
+        );
+        pixels[i] += 1;
+        let Some(v) = v.try_normalize() else {
+            continue;
+        };
+        let nearest = (0..8)
+            .max_by(|&a, &b| v.dot(hues[a]).total_cmp(&v.dot(hues[b])))
+            .unwrap_or(0);
+        matched[i] += usize::from(nearest == i % 8);
+    }
+    for i in 0..n {
+        if pixels[i] < 30 {
+            continue;
+        }
+        let share = matched[i] as f64 / pixels[i] as f64;
+        assert!(
+            share > 0.6,
+            "{angle}: subdivision {i} ({} pixels) shows its tint on {:.0}% of them",
+            pixels[i],
+            100.0 * share
+        );
+    }
+    assert!(
+        pixels.iter().filter(|&&c| c >= 30).count() >= 2,
+        "{angle}: {pixels:?}"
+    );
+}
+
+/// The atlas view: each rectangle of `plan`, letterboxed into the square of side min(W, H),
+/// shows depth greys inside its outline.
+fn check_atlas(angle: f64, plan: &ssm::math::ShadowPlan, atlas: &RgbaImage) {
+    let side = f64::from(WIDTH.min(HEIGHT));
+    let origin = (
+        0.5 * (f64::from(WIDTH) - side),
+        0.5 * (f64::from(HEIGHT) - side),
+    );
+    let size = f64::from(plan.atlas_size);
+    for (i, s) in plan.subdivisions.iter().enumerate() {
+        let r = s.rect;
+        let to = |t: u32, o: f64| o + f64::from(t) / size * side;
+        let (x0, x1) = (to(r.x, origin.0) + 3.0, to(r.x + r.w, origin.0) - 3.0);
+        let (y0, y1) = (to(r.y, origin.1) + 3.0, to(r.y + r.h, origin.1) - 3.0);
+        if x1 - x0 < 2.0 || y1 - y0 < 2.0 {
+            continue; // too thin to look inside at this size
+        }
+        let greys = (y0.ceil() as u32..y1 as u32)
+            .flat_map(|y| (x0.ceil() as u32..x1 as u32).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let p = atlas.get_pixel(x, y);
+                p[0] == p[1] && p[1] == p[2]
+            })
+            .count();
+        assert!(
+            greys > 0,
+            "{angle}: rectangle {i} {r:?} shows no depths in the atlas view"
+        );
+    }
+}
+
 /// No subdivision can vanish from the pictures, whatever the pixel budget of the references
 /// lets through. Each pixel's subdivision is the CPU's ([`ssm::math::ShadowPlan::select`]) of
 /// the pixel's surface point, rebuilt from the depth buffer, not the GPU's own: every pixel the
@@ -876,36 +1036,10 @@ fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
     };
     let target = Target::new(&gpu.device, WIDTH, HEIGHT);
     let mut app = crate::common::app(&gpu, AppSettings::default());
-    let hues: Vec<DVec3> = (0..8)
-        .map(|i| {
-            let c = ssm::render::gpu::palette(i);
-            DVec3::new(c[0].into(), c[1].into(), c[2].into()).normalize()
-        })
-        .collect();
+    let hues = palette_hues();
     for angle in [5.0, 45.0, 90.0] {
-        let case = Case {
-            name: format!("boxes_ssm_subdivisions_{angle}"),
-            kind: SceneKind::Boxes,
-            method: Method::Ssm,
-            view: ViewMode::Subdivisions,
-            angle: Some(angle),
-        };
-        app.settings.scene = case.kind;
-        app.sync_scene(&gpu.device, false);
-        app.settings = case_settings(&case, &app.scene);
-        // Near and far fitted to the visible depth (which keeps the depth buffer for the CPU's
-        // selection): two frames settle the range, after which the frames of this still
-        // camera are planned alike (the final view's plan is checked to be the same below).
-        app.settings.render.depth_range = true;
-        app.settings.render.measure = true;
-        app.reset_camera();
-        let frame = |app: &mut ssm::app::App, view: ViewMode| {
-            app.settings.render.view = view;
-            let plan = app
-                .frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT))
-                .expect("a frame");
-            (plan, target.read(&gpu).expect("read back"))
-        };
+        set_subdivisions_case(&gpu, &mut app, angle);
+        let frame = |app: &mut ssm::app::App, view| frame_in(&gpu, &target, app, view);
         for _ in 0..2 {
             frame(&mut app, ViewMode::Subdivisions);
         }
@@ -913,101 +1047,15 @@ fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
         let (_, _, px) = ssm::platform::headless::read_measure_image(&gpu, &app.renderer)
             .expect("the measurement");
         let expected = cpu_selection(&gpu, &app, &plan);
-        let drawn = px.iter().filter(|p| p.drawn).count();
-        let points = expected.iter().flatten().count();
-        assert_eq!(
-            points, drawn,
-            "{angle}: pixels in the depth buffer and the measurement"
-        );
-        assert!(drawn * 2 > px.len(), "{angle}: {drawn} pixels drawn");
-        let mut wrong = Vec::new();
-        for (k, (p, e)) in px.iter().zip(&expected).enumerate() {
-            let Some((i, point, ambiguous)) = e else {
-                continue;
-            };
-            let gpu_i = p.subdivision as usize;
-            if gpu_i != *i && !ambiguous.contains(&gpu_i) {
-                wrong.push((k as u32 % WIDTH, k as u32 / WIDTH, *i, gpu_i, *point));
-            }
-        }
-        assert!(
-            wrong.is_empty(),
-            "{angle}: {} pixels shaded with another subdivision than the CPU selects for their \
-             surface point (x, y, CPU's, GPU's, point), the first: {:?}",
-            wrong.len(),
-            &wrong[..wrong.len().min(4)]
-        );
+        check_selection(angle, &px, &expected);
         let (plan_f, plain) = frame(&mut app, ViewMode::Final);
         let rects =
             |p: &ssm::math::ShadowPlan| p.subdivisions.iter().map(|s| s.rect).collect::<Vec<_>>();
         assert_eq!(rects(&plan), rects(&plan_f), "{angle}: the same plan");
         let n = plan.subdivisions.len();
         assert!(n >= 2, "{angle}: {n} subdivisions");
-        let (mut pixels, mut matched) = (vec![0usize; n], vec![0usize; n]);
-        for (k, e) in expected.iter().enumerate() {
-            let Some(&(i, _, _)) = e.as_ref() else {
-                continue;
-            };
-            let (x, y) = (k as u32 % WIDTH, k as u32 / WIDTH);
-            let (s, f) = (tinted.get_pixel(x, y), plain.get_pixel(x, y));
-            let v = DVec3::new(
-                linear(s[0]) - 0.4 * linear(f[0]),
-                linear(s[1]) - 0.4 * linear(f[1]),
-                linear(s[2]) - 0.4 * linear(f[2]),
-            );
-            pixels[i] += 1;
-            let Some(v) = v.try_normalize() else {
-                continue;
-            };
-            let nearest = (0..8)
-                .max_by(|&a, &b| v.dot(hues[a]).total_cmp(&v.dot(hues[b])))
-                .unwrap_or(0);
-            matched[i] += usize::from(nearest == i % 8);
-        }
-        for i in 0..n {
-            if pixels[i] < 30 {
-                continue;
-            }
-            let share = matched[i] as f64 / pixels[i] as f64;
-            assert!(
-                share > 0.6,
-                "{angle}: subdivision {i} ({} pixels) shows its tint on {:.0}% of them",
-                pixels[i],
-                100.0 * share
-            );
-        }
-        assert!(
-            pixels.iter().filter(|&&c| c >= 30).count() >= 2,
-            "{angle}: {pixels:?}"
-        );
-        // The atlas view: each rectangle, letterboxed into the square of side min(W, H),
-        // shows depth greys inside its outline.
+        check_tints(angle, n, &expected, (&tinted, &plain), &hues);
         let (_, atlas) = frame(&mut app, ViewMode::Atlas);
-        let side = f64::from(WIDTH.min(HEIGHT));
-        let origin = (
-            0.5 * (f64::from(WIDTH) - side),
-            0.5 * (f64::from(HEIGHT) - side),
-        );
-        let size = f64::from(plan.atlas_size);
-        for (i, s) in plan.subdivisions.iter().enumerate() {
-            let r = s.rect;
-            let to = |t: u32, o: f64| o + f64::from(t) / size * side;
-            let (x0, x1) = (to(r.x, origin.0) + 3.0, to(r.x + r.w, origin.0) - 3.0);
-            let (y0, y1) = (to(r.y, origin.1) + 3.0, to(r.y + r.h, origin.1) - 3.0);
-            if x1 - x0 < 2.0 || y1 - y0 < 2.0 {
-                continue; // too thin to look inside at this size
-            }
-            let greys = (y0.ceil() as u32..y1 as u32)
-                .flat_map(|y| (x0.ceil() as u32..x1 as u32).map(move |x| (x, y)))
-                .filter(|&(x, y)| {
-                    let p = atlas.get_pixel(x, y);
-                    p[0] == p[1] && p[1] == p[2]
-                })
-                .count();
-            assert!(
-                greys > 0,
-                "{angle}: rectangle {i} {r:?} shows no depths in the atlas view"
-            );
-        }
+        check_atlas(angle, &plan, &atlas);
     }
 }
