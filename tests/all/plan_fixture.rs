@@ -115,7 +115,14 @@ fn plans_of(seed: u64) -> Vec<(String, Result<ShadowPlan, PlanError>)> {
         let samples = Samples::from_boxes(first, &boxes);
         out.push((
             format!("{seed} samples"),
-            build_plan_samples(cam, light, bounds, &samples, &settings, seed.is_multiple_of(2)),
+            build_plan_samples(
+                cam,
+                light,
+                bounds,
+                &samples,
+                &settings,
+                seed.is_multiple_of(2),
+            ),
         ));
     }
     let mut memory = ChoiceMemory::default();
