@@ -621,6 +621,8 @@ impl App {
             ("data-subdivisions", f.subdivisions.to_string()),
             ("data-fit", fit.to_string()),
             ("data-left-out", flag(!f.choice.is_empty())),
+            ("data-adaptive", flag(s.method.adaptive)),
+            ("data-k", s.method.k.to_string()),
             ("data-stable", flag(s.method.stable)),
             ("data-flips", or_none(f.shimmer.map(|(r, _)| r))),
             ("data-measured-m", or_none(f.measured_m.map(|(m, _, _)| m))),

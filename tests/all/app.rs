@@ -49,6 +49,14 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     };
     assert_eq!(attr("data-measured-m").parse::<f64>().ok(), Some(max));
     assert_eq!(attr("data-method"), "ssm");
+    // The settings the browser test tells its states apart by.
+    let adaptive = if app.settings.method.adaptive {
+        "1"
+    } else {
+        "0"
+    };
+    assert_eq!(attr("data-adaptive"), adaptive);
+    assert_eq!(attr("data-k"), app.settings.method.k.to_string());
     assert_eq!(
         attr("data-fit"),
         "samples",

@@ -315,10 +315,14 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
     std::fs::write(out.join("broken.glb"), b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
     let drivers = [("webgpu", "WebGPU"), ("webgl", "WebGL2")]
         .map(|(mode, backend)| (mode, backend, start_driver(server.addr, mode, &out)));
-    for (mode, backend, driver) in drivers {
+    // Both reports into the artifacts before either is checked.
+    let reports = drivers.map(|(mode, backend, driver)| {
         let r = finish_driver(driver);
         let report = serde_json::to_string_pretty(&r).unwrap_or_default();
         let _ = std::fs::write(out.join(format!("{mode}.json")), &report);
+        (mode, backend, r, report)
+    });
+    for (mode, backend, r, report) in reports {
         assert_eq!(
             r["state"], "running",
             "{mode}: the app did not start: {report}"
@@ -440,12 +444,13 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         // The adaptive default: what it leaves out is said in the panel, wrapped below the
         // figures so that the panel does not cover the picture (a long line once widened it
         // over the whole canvas); exactly the plan asked for leaves nothing out.
-        let adaptive = status("adaptive");
-        assert!(
-            adaptive["leftOut"] == "0" || adaptive["leftOut"] == "1",
-            "{mode}: adaptive: {adaptive}"
-        );
-        assert_eq!(status("final")["leftOut"], "0", "{mode}: adaptive=0");
+        // The two differ in the status: the setting itself, and what the choice did (on this
+        // view it leaves out splits that do not pay).
+        let (adaptive, exact) = (status("adaptive"), status("final"));
+        assert_eq!(adaptive["adaptive"], "1", "{mode}: adaptive=1: {adaptive}");
+        assert_eq!(exact["adaptive"], "0", "{mode}: adaptive=0: {exact}");
+        assert_eq!(adaptive["leftOut"], "1", "{mode}: adaptive=1: {adaptive}");
+        assert_eq!(exact["leftOut"], "0", "{mode}: adaptive=0: {exact}");
         assert!(
             differing(&file("adaptive"), &lit, 12) > 0.01,
             "{mode}: no visible shadows with the adaptive default"
@@ -475,8 +480,25 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
             assert_eq!(stable["flips"], "none", "{mode}: {stable}");
         }
         compare_view(mode, &file, &status);
-        // A bad URL is ignored with a message, the app keeps running.
-        assert_eq!(status("bad_url")["state"], "running");
+        // A bad URL: each bad entry is ignored with a message of its own (three more than
+        // the same view without them shows), the good ones before it are kept (the base's k
+        // and scene, not the bad ones after them), and the app keeps running.
+        let (bad, good) = (status("bad_url"), status("final"));
+        assert_eq!(bad["state"], "running", "{mode}: {bad}");
+        let messages = |s: &serde_json::Value| {
+            s["messages"]
+                .as_str()
+                .and_then(|m| m.parse::<u32>().ok())
+                .unwrap_or(0)
+        };
+        assert_eq!(
+            messages(&bad),
+            messages(&good) + 3,
+            "{mode}: k=999, xi=NaN and scene=nope, a message each: {bad}"
+        );
+        for key in ["scene", "k", "method", "view", "subdivisions"] {
+            assert_eq!(bad[key], good[key], "{mode}: {key} after a bad URL: {bad}");
+        }
         // A million triangles load and frames keep coming (the driver waited for them, within
         // its minute); the time is a figure of the artifacts, not a bound.
         let million = status("million");
@@ -532,14 +554,8 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         let broken = status("gltf_broken");
         assert_eq!(broken["scene"], "gltf", "{mode}: {broken}");
         assert_eq!(broken["state"], "running", "{mode}: {broken}");
-        let count = |s: &serde_json::Value| {
-            s["messages"]
-                .as_str()
-                .and_then(|m| m.parse::<u32>().ok())
-                .unwrap_or(0)
-        };
         assert!(
-            count(&broken) > count(&status("gltf_no_shadows")),
+            messages(&broken) > messages(&status("gltf_no_shadows")),
             "{mode}: no message for the broken file: {broken}"
         );
     }
