@@ -29,7 +29,10 @@ const url = args.url;
 const out = args.out;
 const mode = args.mode || 'webgpu';
 mkdirSync(out, { recursive: true });
-const LIVENESS_MS = 60000;
+// Four minutes: generous, a liveness bound and no more. On this 2-core machine under load the
+// measured state's first readback on SwiftShader (its pipelines' first compile) was seen to
+// take 71 s before the page drew again; a minute was not enough there.
+const LIVENESS_MS = 240000;
 
 const common = [
   '--headless=new', '--no-sandbox', '--disable-quic', '--no-first-run',
