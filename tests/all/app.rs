@@ -2,8 +2,8 @@
 //! changed, frames rendered, and the panel's figures filled, measured m and shimmer included
 //! (lavapipe in CI).
 
-use ssm::app::RigInput;
-use ssm::platform::headless::Target;
+use ssm::app::{App, RigInput};
+use ssm::platform::headless::{Gpu, Target};
 use ssm::scene::SceneKind;
 use ssm::ui::{AppSettings, CameraMode};
 
@@ -16,6 +16,17 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     };
     let target = Target::new(&gpu.device, SIZE.0, SIZE.1);
     let mut app = crate::common::app(&gpu, AppSettings::default());
+    check_first_frame(&gpu, &target, &mut app);
+    let max = check_measured_frame(&gpu, &target, &mut app);
+    check_status_attributes(&app, max);
+    check_still_shimmer(&gpu, &target, &mut app);
+    check_stable_path(&gpu, &target, &mut app);
+    check_city_scene(&gpu, &target, &mut app);
+    check_bad_setting(&gpu, &target, &mut app);
+}
+
+/// The default frame: the figures filled, nothing measured, no message.
+fn check_first_frame(gpu: &Gpu, target: &Target, app: &mut App) {
     let plan = app
         .frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a frame");
@@ -24,8 +35,10 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     assert!(f.predicted_max_m > 0.0 && f.fit.is_some(), "{f:?}");
     assert!(f.measured_m.is_none(), "measurement is off by default");
     assert!(app.frame_messages.is_empty(), "{:?}", app.frame_messages);
+}
 
-    // Measurement on: the measured m shows (natively in the same frame).
+/// Measurement on: the measured m shows (natively in the same frame); its maximum.
+fn check_measured_frame(gpu: &Gpu, target: &Target, app: &mut App) -> f64 {
     app.settings.render.measure = true;
     app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a measured frame");
@@ -38,7 +51,12 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
         storage >= floor * (1.0 - 1e-9) && storage.is_finite(),
         "{storage} {floor}"
     );
-    // What the page's status element says (the browser test reads it there).
+    max
+}
+
+/// What the page's status element says after the measured frame (the browser test reads it
+/// there), and the capability notes.
+fn check_status_attributes(app: &App, max: f64) {
     let attrs = app.status_attributes();
     let attr = |name: &str| {
         attrs
@@ -75,8 +93,10 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     let (native, webgl) = (app.degraded(false), app.degraded(true));
     assert_eq!(webgl.len(), native.len() + 1, "{webgl:?}");
     assert!(webgl.last().is_some_and(|l| l.contains("WebGL2")));
+}
 
-    // With the live shimmer measure on and the camera still: zero flips, a figure, not none.
+/// With the live shimmer measure on and the camera still: zero flips, a figure, not none.
+fn check_still_shimmer(gpu: &Gpu, target: &Target, app: &mut App) {
     app.settings.render.shimmer = true;
     for _ in 0..3 {
         app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
@@ -95,8 +115,10 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     );
     let (_, seen) = app.figures.shimmer.expect("live shimmer");
     assert!(seen > 1000, "the still frames saw {seen} pixels");
+}
 
-    // A stable plan on a playing path: the live shimmer figure and the rebuild count.
+/// A stable plan on a playing path: the live shimmer figure and the rebuild count.
+fn check_stable_path(gpu: &Gpu, target: &Target, app: &mut App) {
     app.settings.method.stable = true;
     app.settings.camera = CameraMode::Path;
     app.settings.playing = true;
@@ -113,15 +135,19 @@ fn the_app_renders_frames_and_fills_the_panels_figures() {
     assert!((0.0..=1.0).contains(&rate) && seen > 0, "{rate} {seen}");
     let (frames, rebuilds) = app.figures.stable_rebuilds.expect("stable figures");
     assert!(frames >= 4 && rebuilds >= 1 && rebuilds <= frames);
+}
 
-    // Another scene through the settings, as the panel changes it.
+/// Another scene through the settings, as the panel changes it.
+fn check_city_scene(gpu: &Gpu, target: &Target, app: &mut App) {
     app.settings.scene = SceneKind::City;
     app.sync_scene(&gpu.device, false);
     assert_eq!(app.scene.kind, SceneKind::City);
     app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)
         .expect("a city frame");
+}
 
-    // A bad setting: no frame, one message, the app still runs.
+/// A bad setting: no frame, one message, the app still runs.
+fn check_bad_setting(gpu: &Gpu, target: &Target, app: &mut App) {
     app.settings.method.xi = f64::NAN;
     assert!(
         app.frame(&gpu.device, &gpu.queue, target.view(), SIZE)

@@ -360,11 +360,6 @@ fn long_functions(text: &str) -> Vec<(String, usize)> {
 #[test]
 fn no_function_in_src_tests_or_benches_is_over_120_lines() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let excluded = [
-        // split in the browser/app change (issue 32)
-        root.join("tests/all/app.rs"),
-        root.join("tests/all/browser.rs"),
-    ];
     let mut paths = Vec::new();
     for dir in ["src", "tests", "benches"] {
         let before = paths.len();
@@ -375,7 +370,6 @@ fn no_function_in_src_tests_or_benches_is_over_120_lines() {
             root.join(dir).display()
         );
     }
-    paths.retain(|p| !excluded.contains(p));
     let long: Vec<String> = paths
         .iter()
         .flat_map(|p| {
