@@ -116,6 +116,15 @@ try {
       // readbacks, behind the first use of their pipelines): those states wait longer.
       const late = name.startsWith('stable') || name.startsWith('compare') || name === 'measured';
       await waitFrames(start + (late ? 12 : 4), LIVENESS_MS);
+      // With compute (WebGPU) the plans are fitted to an earlier frame's pixels by default, and
+      // their readback arrives some frames late (on SwiftShader under load more than the four
+      // frames waited: the fresh-clone runs of 2026-12-18 read 'visible' at 'final'): the
+      // states whose fit the test checks wait for it, within the liveness bound only.
+      if (mode === 'webgpu' && (name === 'final' || name === 'fit_path')) {
+        await page.waitForFunction(
+          () => document.getElementById('status').dataset.fit === 'samples', null, { timeout: LIVENESS_MS },
+        );
+      }
       const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
       await page.screenshot({ path: file });
