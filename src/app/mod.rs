@@ -606,8 +606,8 @@ impl App {
     }
 
     /// The page's status attributes after a frame (`platform::web` writes them on `#status`
-    /// for the browser test): the method, view, subdivision count, fit (`visible` or
-    /// `bounds`), whether the plan left something out, stable plans, the live flip rate, the
+    /// for the browser test): the method, view, subdivision count, fit (`samples`, `visible`
+    /// or `bounds`), the 3D view's size in pixels (`WxH`), whether the plan left something out, stable plans, the live flip rate, the
     /// measured max m (`none` where not measured), the scene's triangles, the frame time and
     /// the plan's CPU time (microseconds); the compare view's method (`none` where it is off
     /// or was not drawn), its subdivisions and atlas.
@@ -621,6 +621,10 @@ impl App {
             ("data-view", s.render.view.name().to_string()),
             ("data-subdivisions", f.subdivisions.to_string()),
             ("data-fit", fit.to_string()),
+            (
+                "data-size",
+                format!("{}x{}", self.last_size.0, self.last_size.1),
+            ),
             ("data-left-out", flag(!f.choice.is_empty())),
             ("data-adaptive", flag(s.method.adaptive)),
             ("data-k", s.method.k.to_string()),

@@ -319,3 +319,31 @@ fn the_teaching_window_gets_each_subdivisions_measured_m_beside_its_prediction()
     let teach = app.figures.teach.as_ref().expect("teaching data");
     assert!(teach.regions.iter().all(|r| r.measured_m.is_none()));
 }
+
+/// A still camera keeps its plan fitted to the pixels: every frame after the first reads the
+/// samples of the frame before and is fitted to them (the browser test's base view; its
+/// WebGPU run once read `visible` a few frames after `samples`).
+#[test]
+fn a_still_camera_stays_fitted_to_the_samples_frame_after_frame() {
+    let Some(gpu) = crate::common::gpu_or_skip("app_still_fit") else {
+        return;
+    };
+    let size = (320, 200);
+    let target = Target::new(&gpu.device, size.0, size.1);
+    let mut settings = AppSettings::default();
+    let ignored = settings.apply_fragment(
+        "scene=boxes&method=ssm&k=2&view=final&angle=30&azimuth=60&atlaswin=0&camera=orbit&adaptive=0",
+    );
+    assert!(ignored.is_empty(), "{ignored:?}");
+    let mut app = crate::common::app(&gpu, settings);
+    let mut fits = Vec::new();
+    for _ in 0..30 {
+        app.frame(&gpu.device, &gpu.queue, target.view(), size)
+            .expect("a frame");
+        fits.push(app.figures.fit.map(|(_, _, f)| f.name()).unwrap_or("none"));
+    }
+    assert!(
+        fits[1..].iter().all(|f| *f == "samples"),
+        "fit by frame: {fits:?}"
+    );
+}

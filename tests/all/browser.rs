@@ -431,6 +431,15 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
                 "{mode}: GPU errors in state {}: {report}",
                 st["name"]
             );
+            // The 3D view keeps its size whatever the panel shows (a panel that grew with its
+            // figures narrowed it, and each new aspect dropped the samples the plans are
+            // fitted to).
+            assert_eq!(
+                st["status"]["size"],
+                status("final")["size"],
+                "{mode}: the 3D view changed size at state {}",
+                st["name"]
+            );
         }
         // The error view with the GPU measurement on (compute on WebGPU; WebGL2 has none).
         assert!(

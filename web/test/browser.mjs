@@ -103,7 +103,7 @@ try {
       ['fit_visible', `${base}&fit=visible`],
       // The compare view: SSM (this base) beside TSM at its defaults and a 4K atlas, between
       // each drawn alone (its halves are checked against them; the states are adjacent so
-      // that the panel, which keeps the width its widest content gave it, is as wide).
+      // that the two are drawn with the same settings but the compare split).
       ['compare_ssm_alone', base.replace('view=final', 'view=subdivisions')],
       ['compare', `${base.replace('view=final', 'view=subdivisions')}&compare=tsm&atlasb=4096`],
       ['compare_tsm_alone', 'scene=boxes&method=tsm&view=subdivisions&angle=30&azimuth=60&atlaswin=0&camera=orbit&atlas=4096'],

@@ -28,7 +28,8 @@ use super::record::MotionRecord;
 use super::sweep::MethodConfig;
 use crate::math::build::samples;
 use crate::math::{
-    Camera, Fit, Light, Method, MethodSettings, Stabilizer, StableParams, build_plan_samples_next,
+    Camera, Fit, Light, Method, MethodSettings, ShadowPlan, Stabilizer, StableParams,
+    build_plan_samples_next,
 };
 use crate::render::sample_bounds::SampleRead;
 use crate::render::shimmer::Probe;
@@ -418,7 +419,7 @@ fn run_path(
     let mut sample_fitted = 0;
     let (mut flips, mut flips_all, mut pcf, mut seen) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut max_m, mut times) = (Vec::new(), Vec::new());
+    let (mut max_m, mut max_m_fitted, mut times) = (Vec::new(), Vec::new(), Vec::new());
     for (f, (cam, light, exact)) in run.frames.iter().enumerate() {
         if let (Some(p), Some(sh)) = (exact, renderer.probes_mut()) {
             sh.set_exact(&gpu.queue, p);
@@ -458,6 +459,7 @@ fn run_path(
         fell_back.push(back);
         times.push(plan_ms + frame.frame_ms);
         max_m.push(frame.error.map_or(0.0, |e| e.max_m));
+        max_m_fitted.push(frame.error.map_or(0.0, |e| fitted_max_m(&e, &plan)));
         let counts = renderer
             .read_shimmer(&gpu.device)
             .ok_or("the probe counts could not be read")?;
@@ -495,6 +497,7 @@ fn run_path(
         pcf_delta_mean: mean(&pcf),
         max_m_mean: mean(&max_m),
         max_m_worst: max_m.iter().copied().fold(0.0, f64::max),
+        max_m_fitted_mean: mean(&max_m_fitted),
         frame_ms: super::sweep::median(&mut times),
         rebuilds: stab.rebuilds,
         // Samples where any frame's plan was fitted to them (the light path's turning light
@@ -510,6 +513,17 @@ fn run_path(
         fallback_worst: fell_back.iter().copied().fold(0.0, f64::max),
         fallback_frames: fell_back.iter().filter(|u| **u > 0.0).count(),
     })
+}
+
+/// The measured max m of the pixels that `plan`'s fitted subdivisions shade: the largest of
+/// the per-subdivision maxima, the fallback map's left out.
+fn fitted_max_m(e: &crate::render::error::ErrorStats, plan: &ShadowPlan) -> f64 {
+    e.max_m_by_subdivision
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| Some(*i) != plan.fallback)
+        .map(|(_, m)| *m)
+        .fold(0.0, f64::max)
 }
 
 /// The `q` quantile (nearest rank) of `v`; 0 for an empty slice.

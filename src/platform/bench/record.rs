@@ -154,6 +154,10 @@ pub struct MotionRecord {
     pub max_m_mean: f64,
     /// Largest measured max m of any frame.
     pub max_m_worst: f64,
+    /// Mean over frames of the measured max m of the pixels shaded from the plan's fitted
+    /// subdivisions, those that took the fallback map left out (equal to `max_m_mean` where
+    /// no plan had a fallback).
+    pub max_m_fitted_mean: f64,
     /// Median CPU time of plan + frame, ms.
     pub frame_ms: f64,
     /// Frames whose plan was rebuilt (not held from the frame before).

@@ -221,11 +221,17 @@ impl WebApp {
             }
         }
         let app = &mut self.app;
+        // The panel's width is the user's (the resize handle) and never its content's: content
+        // wider than it wraps or scrolls sideways (360 points fit the sliders' labels). An egui
+        // panel otherwise grows to its widest content and keeps that width, so a figure gaining
+        // a digit narrowed the 3D view, whose new aspect dropped the samples the plans are
+        // fitted to for some frames (seen in the browser test: 718 -> 711 -> 617 pixels wide as
+        // the figures arrived).
         let changes = egui::Panel::left("controls")
             .resizable(true)
-            .default_size(300.0)
+            .default_size(360.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical()
+                egui::ScrollArea::both()
                     .show(ui, |ui| ui::panel(ui, &mut app.settings, &app.figures))
                     .inner
             })
