@@ -257,29 +257,41 @@ pub(crate) fn context(
     let pieces = overrides
         .samples
         .map(|s| s.in_basis(basis.u, basis.v, basis.d));
-    // Near and far to the samples' depths; with the fallback to the scene bounds, so that the
-    // fallback map and the light depth range hold the whole receiver volume (a moving
-    // camera's new pixels may lie beyond the samples' depths).
+    // Near and far to the samples' depths (widened by the motion where the camera moved,
+    // [`super::samples::for_camera`]): every method splits that range. With the fallback, the
+    // fallback map and the light depth range hold the whole receiver volume (a moving camera's
+    // new pixels may lie beyond the samples' depths). The fallback once set near and far to
+    // the scene bounds for the whole plan, and the methods split the bounds' range: on the
+    // motion bench's city path the sample-fitted cascades' first split went from 5.4 m to the
+    // camera's 0.5 m and their mean max m from 12 (stable) to 46.
     let (visible_depth, margin) = match overrides.samples.and_then(Samples::view_depth) {
-        Some(_) if overrides.fallback => (None, VISIBLE_MARGIN),
         Some(range) if pieces.is_some() => (Some(range), SAMPLES_MARGIN),
         _ => (visible_depth, VISIBLE_MARGIN),
     };
     let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range, margin);
     let receivers = frustum::receiver_points(&fitted, fitted.near, fitted.far, bounds);
-    let receivers = if receivers.len() >= 3 { receivers } else { all };
-    let receivers_hull = polygon::convex_hull(
-        &receivers
-            .iter()
-            .map(|p| basis.project(*p))
-            .collect::<Vec<_>>(),
-    );
-    let unfitted_hull = receivers_hull.clone();
+    let with_fallback = overrides.fallback && pieces.is_some();
+    let hull_of = |pts: &[DVec3]| {
+        polygon::convex_hull(&pts.iter().map(|p| basis.project(*p)).collect::<Vec<_>>())
+    };
+    let receivers = if receivers.len() >= 3 {
+        receivers
+    } else {
+        all.clone()
+    };
+    // The whole receiver volume (the fallback's), or the fitted one.
+    let whole = if with_fallback && all.len() >= 3 {
+        all
+    } else {
+        receivers.clone()
+    };
+    let receivers_hull = hull_of(&receivers);
+    let unfitted_hull = hull_of(&whole);
     let receivers_hull = match &pieces {
         Some(p) => super::samples::fit_region(p, &receivers_hull, None),
         None => receivers_hull,
     };
-    let reserved = if overrides.fallback && pieces.is_some() {
+    let reserved = if with_fallback {
         (settings.atlas_size / FALLBACK_SHARE).max(16)
     } else {
         0
@@ -290,7 +302,7 @@ pub(crate) fn context(
             (lo.min(w), hi.max(w))
         })
     };
-    let (mut w_min, mut w_max) = depths(&mut receivers.iter().copied());
+    let (mut w_min, mut w_max) = depths(&mut whole.iter().copied());
     if let Some(b) = bounds {
         let (lo, hi) = depths(&mut b.corners().into_iter());
         w_min = w_min.min(lo);

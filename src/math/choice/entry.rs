@@ -50,8 +50,9 @@ pub fn build_plan_visible(
 }
 
 /// The plan fitted to the visible pixels `samples` (see [`crate::math::build::samples`]): near and far to
-/// their view-depth range (to the scene bounds with `fallback`), every region a method makes
-/// to the pixels it holds. `samples` for
+/// their view-depth range (with `fallback` too: only the fallback map and the light depth
+/// range hold the scene bounds' receiver volume), every region a method makes to the pixels it
+/// holds. `samples` for
 /// another light direction are ignored (the plan is [`build_plan`]'s). Stable plans hold their
 /// own ranges and are not fitted.
 ///
