@@ -265,6 +265,40 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         return;
     }
     serve::ensure_bundle(&root(), false).expect("web bundle");
+    let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
+    check_bundle(server.addr);
+    let out = root().join("target/browser-artifacts");
+    let _ = std::fs::create_dir_all(&out);
+    // A model to load in the page (an upright card, its texture's left half opaque red and its
+    // right half clear green, alpha-masked) and a broken one.
+    std::fs::write(
+        out.join("model.glb"),
+        crate::common::gltf_files::card_glb("MASK"),
+    )
+    .expect("model.glb");
+    std::fs::write(out.join("broken.glb"), b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
+    let drivers = [("webgpu", "WebGPU"), ("webgl", "WebGL2")]
+        .map(|(mode, backend)| (mode, backend, start_driver(server.addr, mode, &out)));
+    // Both reports into the artifacts before either is checked.
+    let reports = drivers.map(|(mode, backend, driver)| {
+        let r = finish_driver(driver);
+        let report = serde_json::to_string_pretty(&r).unwrap_or_default();
+        let _ = std::fs::write(out.join(format!("{mode}.json")), &report);
+        (mode, backend, r, report)
+    });
+    for (mode, backend, r, report) in reports {
+        check_report(&out, mode, backend, &r, &report);
+    }
+    server.stop();
+}
+
+/// A state's screenshot by name, and its `#status` as the driver read it.
+type Files<'a> = &'a dyn Fn(&str) -> RgbaImage;
+type Statuses<'a> = &'a dyn Fn(&str) -> serde_json::Value;
+
+/// The bundle's size budget (9 MB raw with the glTF importer, 3 MB gzip -9) and the server
+/// sending it compressed.
+fn check_bundle(addr: std::net::SocketAddr) {
     // The size budget of the browser demo: 9 MB raw (with the glTF importer), 3 MB gzip -9.
     let wasm = root().join("web/pkg/ssm_bg.wasm");
     let raw = std::fs::metadata(&wasm).expect("wasm").len();
@@ -272,10 +306,9 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         raw <= 9_000_000,
         "the wasm module is {raw} bytes (budget 9 MB)"
     );
-    let server = serve::spawn(&root(), "127.0.0.1", 0).expect("server");
     // Sent compressed to a browser that accepts it, within the gzip budget.
     let (code, fields, body) = http_get_with(
-        server.addr,
+        addr,
         "/pkg/ssm_bg.wasm",
         "Accept-Encoding: gzip, deflate, br, zstd\r\n",
     );
@@ -303,256 +336,281 @@ fn demo_renders_in_headless_chromium_with_webgpu_and_webgl2() {
         "the gzipped copy is not the module"
     );
     eprintln!("wasm: {raw} bytes, {} sent gzipped", body.len());
-    let out = root().join("target/browser-artifacts");
-    let _ = std::fs::create_dir_all(&out);
-    // A model to load in the page (an upright card, its texture's left half opaque red and its
-    // right half clear green, alpha-masked) and a broken one.
-    std::fs::write(
-        out.join("model.glb"),
-        crate::common::gltf_files::card_glb("MASK"),
-    )
-    .expect("model.glb");
-    std::fs::write(out.join("broken.glb"), b"glTF\x02\x00\x00\x00 not really").expect("broken.glb");
-    let drivers = [("webgpu", "WebGPU"), ("webgl", "WebGL2")]
-        .map(|(mode, backend)| (mode, backend, start_driver(server.addr, mode, &out)));
-    for (mode, backend, driver) in drivers {
-        let r = finish_driver(driver);
-        let report = serde_json::to_string_pretty(&r).unwrap_or_default();
-        let _ = std::fs::write(out.join(format!("{mode}.json")), &report);
-        assert_eq!(
-            r["state"], "running",
-            "{mode}: the app did not start: {report}"
-        );
-        assert_eq!(r["backend"], backend, "{mode}: wrong backend: {report}");
-        let errors = r["errors"].as_array().cloned().unwrap_or_default();
-        assert!(
-            errors.is_empty(),
-            "{mode}: errors in the console: {errors:#?}"
-        );
-        // A figure for the artifacts ({mode}.json), not a bound: the driver already waited
-        // up to a minute for the first frames (liveness).
-        let first = r["first_frame_ms"].as_f64().unwrap_or(f64::INFINITY);
-        eprintln!("{mode}: first frames after {first:.0} ms");
-        plan_times(&out, mode, &r);
-        plan_bench(&out, mode, &r);
-        let file = |name: &str| {
-            r["states"]
-                .as_array()
-                .and_then(|s| s.iter().find(|x| x["name"] == name))
-                .and_then(|x| x["file"].as_str())
-                .map(load)
-                .unwrap_or_else(|| panic!("{mode}: no state {name}: {report}"))
-        };
-        let status = |name: &str| {
-            r["states"]
-                .as_array()
-                .and_then(|s| s.iter().find(|x| x["name"] == name))
-                .map(|x| x["status"].clone())
-                .unwrap_or_default()
-        };
-        let final_img = file("final");
-        assert!(
-            distinct_colours(&final_img) > 40,
-            "{mode}: the canvas is (nearly) one colour"
-        );
-        // Shadows: turning them off brightens part of the picture.
-        let lit = file("no_shadows");
-        let shadowed_fraction = differing(&final_img, &lit, 12);
-        assert!(
-            shadowed_fraction > 0.01,
-            "{mode}: no visible shadows ({shadowed_fraction})"
-        );
-        // Changing the method and the view through the URL changes the picture.
-        assert!(
-            differing(&final_img, &file("uniform"), 12) > 0.002,
-            "{mode}: method change invisible"
-        );
-        assert_eq!(status("uniform")["method"], "uniform");
-        // Fitting to the pixels needs compute: WebGPU fits every plan to the samples of an
-        // earlier frame (the default), still and along a playing path; WebGL2 to the bounds.
-        let fit = if mode == "webgpu" {
-            "samples"
+}
+
+/// One mode's report: the app ran on the backend asked for, without console errors, and each
+/// state shows what it should.
+fn check_report(out: &Path, mode: &str, backend: &str, r: &serde_json::Value, report: &str) {
+    assert_eq!(
+        r["state"], "running",
+        "{mode}: the app did not start: {report}"
+    );
+    assert_eq!(r["backend"], backend, "{mode}: wrong backend: {report}");
+    let errors = r["errors"].as_array().cloned().unwrap_or_default();
+    assert!(
+        errors.is_empty(),
+        "{mode}: errors in the console: {errors:#?}"
+    );
+    // A figure for the artifacts ({mode}.json), not a bound: the driver already waited
+    // up to a minute for the first frames (liveness).
+    let first = r["first_frame_ms"].as_f64().unwrap_or(f64::INFINITY);
+    eprintln!("{mode}: first frames after {first:.0} ms");
+    plan_times(out, mode, r);
+    plan_bench(out, mode, r);
+    let file = |name: &str| {
+        r["states"]
+            .as_array()
+            .and_then(|s| s.iter().find(|x| x["name"] == name))
+            .and_then(|x| x["file"].as_str())
+            .map(load)
+            .unwrap_or_else(|| panic!("{mode}: no state {name}: {report}"))
+    };
+    let status = |name: &str| {
+        r["states"]
+            .as_array()
+            .and_then(|s| s.iter().find(|x| x["name"] == name))
+            .map(|x| x["status"].clone())
+            .unwrap_or_default()
+    };
+    check_views(mode, r, report, &file, &status);
+    check_figures(mode, &file, &status);
+    compare_view(mode, &file, &status);
+    check_bad_url_and_million(mode, r, &file, &status);
+    check_model(mode, &file, &status);
+}
+
+/// The messages the panel shows in a state.
+fn messages(s: &serde_json::Value) -> u32 {
+    s["messages"]
+        .as_str()
+        .and_then(|m| m.parse::<u32>().ok())
+        .unwrap_or(0)
+}
+
+/// The views: shadows, the method and view from the URL, the fit, the teaching pages, the
+/// atlas, no GPU error and one 3D view size in every state.
+fn check_views(mode: &str, r: &serde_json::Value, report: &str, file: Files, status: Statuses) {
+    let final_img = file("final");
+    assert!(
+        distinct_colours(&final_img) > 40,
+        "{mode}: the canvas is (nearly) one colour"
+    );
+    // Shadows: turning them off brightens part of the picture.
+    let lit = file("no_shadows");
+    let shadowed_fraction = differing(&final_img, &lit, 12);
+    assert!(
+        shadowed_fraction > 0.01,
+        "{mode}: no visible shadows ({shadowed_fraction})"
+    );
+    // Changing the method and the view through the URL changes the picture.
+    assert!(
+        differing(&final_img, &file("uniform"), 12) > 0.002,
+        "{mode}: method change invisible"
+    );
+    assert_eq!(status("uniform")["method"], "uniform");
+    // Fitting to the pixels needs compute: WebGPU fits every plan to the samples of an
+    // earlier frame (the default), still and along a playing path; WebGL2 to the bounds.
+    let fit = if mode == "webgpu" {
+        "samples"
+    } else {
+        "bounds"
+    };
+    assert_eq!(status("final")["fit"], fit, "{mode}: fit");
+    assert_eq!(status("fit_path")["fit"], fit, "{mode}: fit in motion");
+    assert_eq!(
+        status("fit_visible")["fit"],
+        if mode == "webgpu" {
+            "visible"
         } else {
             "bounds"
-        };
-        assert_eq!(status("final")["fit"], fit, "{mode}: fit");
-        assert_eq!(status("fit_path")["fit"], fit, "{mode}: fit in motion");
-        assert_eq!(
-            status("fit_visible")["fit"],
-            if mode == "webgpu" {
-                "visible"
-            } else {
-                "bounds"
-            }
-        );
-        assert!(
-            differing(&final_img, &file("subdivisions"), 12) > 0.05,
-            "{mode}: subdivisions view"
-        );
-        // The teaching window's three pages: each changes the picture, each differently.
-        let pages = ["teach_light", "teach_canonical", "teach_curves"].map(file);
-        for (i, page) in pages.iter().enumerate() {
-            assert!(
-                differing(&final_img, page, 12) > 0.02,
-                "{mode}: teaching page {i} does not show"
-            );
-            assert!(
-                differing(page, &pages[(i + 1) % 3], 12) > 0.005,
-                "{mode}: teaching pages {i} and {} look the same",
-                (i + 1) % 3
-            );
         }
-        let atlas = file("atlas");
+    );
+    assert!(
+        differing(&final_img, &file("subdivisions"), 12) > 0.05,
+        "{mode}: subdivisions view"
+    );
+    // The teaching window's three pages: each changes the picture, each differently.
+    let pages = ["teach_light", "teach_canonical", "teach_curves"].map(file);
+    for (i, page) in pages.iter().enumerate() {
         assert!(
-            differing(&final_img, &atlas, 12) > 0.2,
-            "{mode}: atlas view"
-        );
-        // The depths show as greys (was black on WebGL2): many grey levels in the atlas.
-        assert!(
-            grey_levels(&atlas) > 40,
-            "{mode}: the atlas view shows {} grey levels",
-            grey_levels(&atlas)
-        );
-        assert!(
-            differing(&final_img, &file("atlas_window"), 12) > 0.02,
-            "{mode}: atlas window"
-        );
-        let subs: u32 = status("atlas")["subdivisions"]
-            .as_str()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(0);
-        assert!(
-            subs >= 2,
-            "{mode}: the atlas view should show the subdivisions ({subs})"
-        );
-        for st in r["states"].as_array().cloned().unwrap_or_default() {
-            assert_eq!(
-                st["status"]["errors"], "0",
-                "{mode}: GPU errors in state {}: {report}",
-                st["name"]
-            );
-            // The 3D view keeps its size whatever the panel shows (a panel that grew with its
-            // figures narrowed it, and each new aspect dropped the samples the plans are
-            // fitted to).
-            assert_eq!(
-                st["status"]["size"],
-                status("final")["size"],
-                "{mode}: the 3D view changed size at state {}",
-                st["name"]
-            );
-        }
-        // The error view with the GPU measurement on (compute on WebGPU; WebGL2 has none).
-        assert!(
-            differing(&final_img, &file("measured"), 12) > 0.2,
-            "{mode}: error view"
-        );
-        // The adaptive default: what it leaves out is said in the panel, wrapped below the
-        // figures so that the panel does not cover the picture (a long line once widened it
-        // over the whole canvas); exactly the plan asked for leaves nothing out.
-        let adaptive = status("adaptive");
-        assert!(
-            adaptive["leftOut"] == "0" || adaptive["leftOut"] == "1",
-            "{mode}: adaptive: {adaptive}"
-        );
-        assert_eq!(status("final")["leftOut"], "0", "{mode}: adaptive=0");
-        assert!(
-            differing(&file("adaptive"), &lit, 12) > 0.01,
-            "{mode}: no visible shadows with the adaptive default"
-        );
-        // The measured m shows in the panel where the GPU measures it (compute: WebGPU).
-        let measured: Option<f64> = status("measured")["measuredM"]
-            .as_str()
-            .and_then(|m| m.parse().ok());
-        if mode == "webgpu" {
-            assert!(
-                measured.is_some_and(|m| m > 0.0),
-                "{mode}: no measured m in the panel: {}",
-                status("measured")
-            );
-        }
-        // Stable plans on a playing path, in the shimmer view: the live flip rate (compute:
-        // WebGPU only).
-        let stable = status("stable_path");
-        assert_eq!(stable["stable"], "1", "{mode}: {stable}");
-        let flips: Option<f64> = stable["flips"].as_str().and_then(|m| m.parse().ok());
-        if mode == "webgpu" {
-            assert!(
-                flips.is_some_and(|f| (0.0..=1.0).contains(&f)),
-                "{mode}: no live flip rate: {stable}"
-            );
-        } else {
-            assert_eq!(stable["flips"], "none", "{mode}: {stable}");
-        }
-        compare_view(mode, &file, &status);
-        // A bad URL is ignored with a message, the app keeps running.
-        assert_eq!(status("bad_url")["state"], "running");
-        // A million triangles load and frames keep coming (the driver waited for them, within
-        // its minute); the time is a figure of the artifacts, not a bound.
-        let million = status("million");
-        let triangles: u64 = million["triangles"]
-            .as_str()
-            .and_then(|t| t.parse().ok())
-            .unwrap_or(0);
-        assert!(triangles >= 1_000_000, "{mode}: {million}");
-        assert_eq!(million["state"], "running", "{mode}: {million}");
-        assert!(
-            differing(&final_img, &file("million"), 12) > 0.05,
-            "{mode}: the statue scene did not show"
-        );
-        let ms = r["states"]
-            .as_array()
-            .and_then(|s| s.iter().find(|x| x["name"] == "million"))
-            .and_then(|x| x["ms"].as_f64())
-            .unwrap_or(f64::NAN);
-        eprintln!(
-            "{mode}: {triangles} triangles, 4 frames after {ms:.0} ms, frame {} ms (CPU)",
-            million["frameMs"]
-        );
-        // A model picked with the page's file input: it shows, textured and masked, with its
-        // shadow; a broken file is one more message and the model stays.
-        let model = status("gltf");
-        assert_eq!(
-            model["scene"], "gltf",
-            "{mode}: the model did not load: {model}"
-        );
-        let tris: u64 = model["triangles"]
-            .as_str()
-            .and_then(|t| t.parse().ok())
-            .unwrap_or(0);
-        assert!((4..100).contains(&tris), "{mode}: {model}");
-        let (green, red) = dominant_green_and_red(&file("gltf"));
-        assert!(
-            red > 0.01,
-            "{mode}: the card's texture is not drawn ({red} red)"
+            differing(&final_img, page, 12) > 0.02,
+            "{mode}: teaching page {i} does not show"
         );
         assert!(
-            green < 1e-3,
-            "{mode}: the card's clear half is drawn ({green} green)"
-        );
-        assert!(
-            differing(&final_img, &file("gltf"), 12) > 0.05,
-            "{mode}: the model's view looks like the boxes'"
-        );
-        let shadow = differing(&file("gltf"), &file("gltf_no_shadows"), 12);
-        assert!(
-            shadow > 0.005,
-            "{mode}: the model casts no visible shadow ({shadow})"
-        );
-        let broken = status("gltf_broken");
-        assert_eq!(broken["scene"], "gltf", "{mode}: {broken}");
-        assert_eq!(broken["state"], "running", "{mode}: {broken}");
-        let count = |s: &serde_json::Value| {
-            s["messages"]
-                .as_str()
-                .and_then(|m| m.parse::<u32>().ok())
-                .unwrap_or(0)
-        };
-        assert!(
-            count(&broken) > count(&status("gltf_no_shadows")),
-            "{mode}: no message for the broken file: {broken}"
+            differing(page, &pages[(i + 1) % 3], 12) > 0.005,
+            "{mode}: teaching pages {i} and {} look the same",
+            (i + 1) % 3
         );
     }
-    server.stop();
+    let atlas = file("atlas");
+    assert!(
+        differing(&final_img, &atlas, 12) > 0.2,
+        "{mode}: atlas view"
+    );
+    // The depths show as greys (was black on WebGL2): many grey levels in the atlas.
+    assert!(
+        grey_levels(&atlas) > 40,
+        "{mode}: the atlas view shows {} grey levels",
+        grey_levels(&atlas)
+    );
+    assert!(
+        differing(&final_img, &file("atlas_window"), 12) > 0.02,
+        "{mode}: atlas window"
+    );
+    let subs: u32 = status("atlas")["subdivisions"]
+        .as_str()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    assert!(
+        subs >= 2,
+        "{mode}: the atlas view should show the subdivisions ({subs})"
+    );
+    for st in r["states"].as_array().cloned().unwrap_or_default() {
+        assert_eq!(
+            st["status"]["errors"], "0",
+            "{mode}: GPU errors in state {}: {report}",
+            st["name"]
+        );
+        // The 3D view keeps its size whatever the panel shows (a panel that grew with its
+        // figures narrowed it, and each new aspect dropped the samples the plans are
+        // fitted to).
+        assert_eq!(
+            st["status"]["size"],
+            status("final")["size"],
+            "{mode}: the 3D view changed size at state {}",
+            st["name"]
+        );
+    }
+    // The error view with the GPU measurement on (compute on WebGPU; WebGL2 has none).
+    assert!(
+        differing(&final_img, &file("measured"), 12) > 0.2,
+        "{mode}: error view"
+    );
+}
+
+/// The adaptive choice against the exact plan, the measured m, the stable plans' flips.
+fn check_figures(mode: &str, file: Files, status: Statuses) {
+    let lit = file("no_shadows");
+    // The adaptive default: what it leaves out is said in the panel, wrapped below the
+    // figures so that the panel does not cover the picture (a long line once widened it
+    // over the whole canvas); exactly the plan asked for leaves nothing out.
+    // The two differ in the status: the setting itself, and what the choice did (on this
+    // view it leaves out splits that do not pay).
+    let (adaptive, exact) = (status("adaptive"), status("final"));
+    assert_eq!(adaptive["adaptive"], "1", "{mode}: adaptive=1: {adaptive}");
+    assert_eq!(exact["adaptive"], "0", "{mode}: adaptive=0: {exact}");
+    assert_eq!(adaptive["leftOut"], "1", "{mode}: adaptive=1: {adaptive}");
+    assert_eq!(exact["leftOut"], "0", "{mode}: adaptive=0: {exact}");
+    assert!(
+        differing(&file("adaptive"), &lit, 12) > 0.01,
+        "{mode}: no visible shadows with the adaptive default"
+    );
+    // The measured m shows in the panel where the GPU measures it (compute: WebGPU).
+    let measured: Option<f64> = status("measured")["measuredM"]
+        .as_str()
+        .and_then(|m| m.parse().ok());
+    if mode == "webgpu" {
+        assert!(
+            measured.is_some_and(|m| m > 0.0),
+            "{mode}: no measured m in the panel: {}",
+            status("measured")
+        );
+    }
+    // Stable plans on a playing path, in the shimmer view: the live flip rate (compute:
+    // WebGPU only).
+    let stable = status("stable_path");
+    assert_eq!(stable["stable"], "1", "{mode}: {stable}");
+    let flips: Option<f64> = stable["flips"].as_str().and_then(|m| m.parse().ok());
+    if mode == "webgpu" {
+        assert!(
+            flips.is_some_and(|f| (0.0..=1.0).contains(&f)),
+            "{mode}: no live flip rate: {stable}"
+        );
+    } else {
+        assert_eq!(stable["flips"], "none", "{mode}: {stable}");
+    }
+}
+
+/// A bad URL is ignored entry by entry; a million triangles load and frames keep coming.
+fn check_bad_url_and_million(mode: &str, r: &serde_json::Value, file: Files, status: Statuses) {
+    let final_img = file("final");
+    // A bad URL: each bad entry is ignored with a message of its own (three more than
+    // the same view without them shows), the good ones before it are kept (the base's k
+    // and scene, not the bad ones after them), and the app keeps running.
+    let (bad, good) = (status("bad_url"), status("final"));
+    assert_eq!(bad["state"], "running", "{mode}: {bad}");
+    assert_eq!(
+        messages(&bad),
+        messages(&good) + 3,
+        "{mode}: k=999, xi=NaN and scene=nope, a message each: {bad}"
+    );
+    for key in ["scene", "k", "method", "view", "subdivisions"] {
+        assert_eq!(bad[key], good[key], "{mode}: {key} after a bad URL: {bad}");
+    }
+    // A million triangles load and frames keep coming (the driver waited for them, within
+    // its minute); the time is a figure of the artifacts, not a bound.
+    let million = status("million");
+    let triangles: u64 = million["triangles"]
+        .as_str()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    assert!(triangles >= 1_000_000, "{mode}: {million}");
+    assert_eq!(million["state"], "running", "{mode}: {million}");
+    assert!(
+        differing(&final_img, &file("million"), 12) > 0.05,
+        "{mode}: the statue scene did not show"
+    );
+    let ms = r["states"]
+        .as_array()
+        .and_then(|s| s.iter().find(|x| x["name"] == "million"))
+        .and_then(|x| x["ms"].as_f64())
+        .unwrap_or(f64::NAN);
+    eprintln!(
+        "{mode}: {triangles} triangles, 4 frames after {ms:.0} ms, frame {} ms (CPU)",
+        million["frameMs"]
+    );
+}
+
+/// A model picked with the page's file input, and a broken one.
+fn check_model(mode: &str, file: Files, status: Statuses) {
+    let final_img = file("final");
+    // A model picked with the page's file input: it shows, textured and masked, with its
+    // shadow; a broken file is one more message and the model stays.
+    let model = status("gltf");
+    assert_eq!(
+        model["scene"], "gltf",
+        "{mode}: the model did not load: {model}"
+    );
+    let tris: u64 = model["triangles"]
+        .as_str()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    assert!((4..100).contains(&tris), "{mode}: {model}");
+    let (green, red) = dominant_green_and_red(&file("gltf"));
+    assert!(
+        red > 0.01,
+        "{mode}: the card's texture is not drawn ({red} red)"
+    );
+    assert!(
+        green < 1e-3,
+        "{mode}: the card's clear half is drawn ({green} green)"
+    );
+    assert!(
+        differing(&final_img, &file("gltf"), 12) > 0.05,
+        "{mode}: the model's view looks like the boxes'"
+    );
+    let shadow = differing(&file("gltf"), &file("gltf_no_shadows"), 12);
+    assert!(
+        shadow > 0.005,
+        "{mode}: the model casts no visible shadow ({shadow})"
+    );
+    let broken = status("gltf_broken");
+    assert_eq!(broken["scene"], "gltf", "{mode}: {broken}");
+    assert_eq!(broken["state"], "running", "{mode}: {broken}");
+    assert!(
+        messages(&broken) > messages(&status("gltf_no_shadows")),
+        "{mode}: no message for the broken file: {broken}"
+    );
 }
 
 /// The compare view (state `compare`: SSM of the base beside TSM at 4K, the subdivisions

@@ -360,10 +360,6 @@ fn long_functions(text: &str) -> Vec<(String, usize)> {
 #[test]
 fn no_function_in_src_tests_or_benches_is_over_120_lines() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    // The browser test's main function (286 lines) is left whole this session: its split was
-    // made on a rewrite of the driver's waits that did not pass yet, and was taken back with it
-    // (issue 32).
-    let excluded = [root.join("tests/all/browser.rs")];
     let mut paths = Vec::new();
     for dir in ["src", "tests", "benches"] {
         let before = paths.len();
@@ -374,7 +370,6 @@ fn no_function_in_src_tests_or_benches_is_over_120_lines() {
             root.join(dir).display()
         );
     }
-    paths.retain(|p| !excluded.contains(p));
     let long: Vec<String> = paths
         .iter()
         .flat_map(|p| {

@@ -8,8 +8,13 @@
 // { mode, backend, adapter, first_frame_ms, states: [{ name, fragment, frames, ms, file }],
 //   plan_bench: [{ case, held_us, fresh_us }], errors: [...] }. Exit code 0 unless the browser could not be driven at all.
 //
+// Each state waits until `#status` shows that the page applied the fragment it set
+// (`data-hash`) and has drawn frames with it since (`data-hash-frame`), and, for the figures
+// that arrive a few frames late, until they are there; never a fixed number of frames, which
+// a slow frame outruns. A wait that runs out fails the driver with the status last seen.
+//
 // Times are reported, never bounded tightly: the only bound is liveness, LIVENESS_MS for the
-// first frames and for each state's frames (a loaded 2-core machine with software WebGPU
+// first frames and for each state's wait (a loaded 2-core machine with software WebGPU
 // compiles the first pipelines slowly).
 import { chromium } from 'playwright-core';
 import { mkdirSync } from 'node:fs';
@@ -25,6 +30,10 @@ const out = args.out;
 const mode = args.mode || 'webgpu';
 mkdirSync(out, { recursive: true });
 const LIVENESS_MS = 60000;
+// The bound for figures behind a compute pipeline's first use (the measured m, the live flips,
+// the compared half): SwiftShader compiling it on a loaded 2-core machine took 71 s once
+// (2026-12-18, the WebGPU 'measured' state), past the minute.
+const LATE_MS = 3 * LIVENESS_MS;
 
 const common = [
   '--headless=new', '--no-sandbox', '--disable-quic', '--no-first-run',
@@ -52,23 +61,38 @@ try {
   page.on('pageerror', (e) => errors.push(`page: ${e.message}`));
 
   const frames = () => page.evaluate(() => Number(document.getElementById('status').dataset.frames || 0));
-  const waitFrames = async (n, timeout) => {
-    await page.waitForFunction(
-      (n) => {
-        const s = document.getElementById('status').dataset;
-        return s.state === 'error' || Number(s.frames || 0) >= n;
-      },
-      n,
-      { timeout },
-    );
+  const dataset = () => page.evaluate(() => ({ ...document.getElementById('status').dataset }));
+  // Waits until the status shows an error or meets `c`: `fragment` applied (`data-hash`) and
+  // `n` frames drawn since (`data-hash-frame`); `frames` counted; each of `equal` as given,
+  // none of `differ` as given, each of `above` a number above the one given. After
+  // `timeout` ms (LIVENESS_MS unless given) it fails with `what` and the status last seen.
+  const waitStatus = async (what, c, timeout = LIVENESS_MS) => {
+    try {
+      await page.waitForFunction(
+        (c) => {
+          const s = document.getElementById('status').dataset;
+          const num = (k) => Number(s[k] || 0);
+          if (s.state === 'error') return true;
+          if (c.fragment !== undefined && (s.hash !== c.fragment || num('frames') < num('hashFrame') + c.n)) return false;
+          if (c.frames !== undefined && num('frames') < c.frames) return false;
+          return Object.entries(c.equal || {}).every(([k, v]) => s[k] === v)
+            && Object.entries(c.differ || {}).every(([k, v]) => s[k] !== v)
+            && Object.entries(c.above || {}).every(([k, v]) => num(k) > v);
+        },
+        c,
+        { timeout },
+      );
+    } catch (e) {
+      const last = await dataset().catch(() => ({}));
+      throw new Error(`${what}: not shown within ${timeout} ms (${e.message.split('\n')[0]}); #status last seen: ${JSON.stringify(last)}`);
+    }
   };
-
-  // adaptive=0: exactly the subdivisions asked for (on this view the adaptive default keeps the
-  // uniform map, which predicts less); the state 'adaptive' checks that default.
+  // adaptive=0: exactly the subdivisions asked for (on this view the adaptive default leaves
+  // out splits that do not pay); the state 'adaptive' checks that default.
   const base = 'scene=boxes&method=ssm&k=2&view=final&angle=30&azimuth=60&atlaswin=0&camera=orbit&adaptive=0';
   const t0 = Date.now();
   await page.goto(`${url}#${base}`);
-  await waitFrames(3, LIVENESS_MS);
+  await waitStatus('the first frames', { fragment: base, n: 3 });
   result.first_frame_ms = Date.now() - t0;
   const st = await page.evaluate(() => ({ ...document.getElementById('status').dataset }));
   result.backend = st.backend;
@@ -108,26 +132,30 @@ try {
       ['compare', `${base.replace('view=final', 'view=subdivisions')}&compare=tsm&atlasb=4096`],
       ['compare_tsm_alone', 'scene=boxes&method=tsm&view=subdivisions&angle=30&azimuth=60&atlaswin=0&camera=orbit&atlas=4096'],
     ];
+    // What a state's status must show besides its fragment, where its figures arrive a few
+    // frames late (asynchronous readbacks, behind the first use of their pipelines): the
+    // measured m and the live flips (compute: WebGPU only), the compared half.
+    const compute = mode === 'webgpu';
+    // With compute the plans are fitted to an earlier frame's pixels by default, their
+    // readback a few frames late: the states whose fit the test checks wait for it.
+    const extra = {
+      final: compute ? { equal: { fit: 'samples' } } : {},
+      fit_path: compute ? { equal: { fit: 'samples' } } : {},
+      measured: compute ? { differ: { measuredM: 'none' } } : {},
+      stable_path: compute ? { differ: { flips: 'none' } } : {},
+      compare: { equal: { compare: 'tsm' }, differ: { compareSubdivisions: '0' } },
+    };
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
-      const start = await frames();
       const t = Date.now();
-      // The measured figures and the live flips arrive a few frames late (asynchronous
-      // readbacks, behind the first use of their pipelines): those states wait longer.
+      // Late figures settle over a few more frames (a plan fitted to the pixels, the compare
+      // half's own fit).
       const late = name.startsWith('stable') || name.startsWith('compare') || name === 'measured';
-      await waitFrames(start + (late ? 12 : 4), LIVENESS_MS);
-      // With compute (WebGPU) the plans are fitted to an earlier frame's pixels by default, and
-      // their readback arrives some frames late (on SwiftShader under load more than the four
-      // frames waited: the fresh-clone runs of 2026-12-18 read 'visible' at 'final'): the
-      // states whose fit the test checks wait for it, within the liveness bound only.
-      if (mode === 'webgpu' && (name === 'final' || name === 'fit_path')) {
-        await page.waitForFunction(
-          () => document.getElementById('status').dataset.fit === 'samples', null, { timeout: LIVENESS_MS },
-        );
-      }
+      const n = late ? 12 : 4;
+      await waitStatus(`state ${name} (#${fragment}, ${n} frames)`, { fragment, n, ...extra[name] }, late ? LATE_MS : LIVENESS_MS);
       const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
-      await page.screenshot({ path: file });
+      await page.screenshot({ path: file, timeout: LIVENESS_MS });
       result.states.push({
         name, fragment, frames: await frames(), ms, file,
         status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
@@ -137,30 +165,30 @@ try {
     // shadows (a URL that names no scene keeps the model), then a broken file (--broken).
     if (args.model) {
       const noScene = base.replace('scene=boxes&', '');
-      const shot = async (name, fragment) => {
-        const start = await frames();
+      // Once the status meets `c` (the state shows), 4 more frames.
+      const shot = async (name, fragment, c) => {
         const t = Date.now();
-        await waitFrames(start + 4, LIVENESS_MS);
+        await waitStatus(`state ${name}`, c);
+        await waitStatus(`state ${name} (4 frames)`, { frames: (await frames()) + 4 });
         const file = join(out, `${mode}_${name}.png`);
-        await page.screenshot({ path: file });
+        await page.screenshot({ path: file, timeout: LIVENESS_MS });
         result.states.push({
           name, fragment, frames: await frames(), ms: Date.now() - t, file,
           status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
         });
       };
       await page.evaluate((f) => { window.location.hash = f; }, noScene);
-      await waitFrames((await frames()) + 2, LIVENESS_MS);
+      await waitStatus('before the model', { fragment: noScene, n: 2 });
       await page.setInputFiles('#gltf-file', args.model);
-      await page.waitForFunction(
-        () => document.getElementById('status').dataset.scene === 'gltf', null, { timeout: LIVENESS_MS },
-      );
-      await shot('gltf', noScene);
+      await shot('gltf', noScene, { equal: { scene: 'gltf' } });
       const dark = `${noScene}&shadows=0`;
       await page.evaluate((f) => { window.location.hash = f; }, dark);
-      await shot('gltf_no_shadows', dark);
+      await shot('gltf_no_shadows', dark, { fragment: dark, n: 1 });
       if (args.broken) {
+        // The broken file's message: one more than the panel showed.
+        const before = Number((await dataset()).messages || 0);
         await page.setInputFiles('#gltf-file', args.broken);
-        await shot('gltf_broken', dark);
+        await shot('gltf_broken', dark, { above: { messages: before } });
       }
     }
     // The plan benchmark in wasm (?planbench=N: the criterion benchmark's cases, N plans of

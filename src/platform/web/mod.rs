@@ -7,8 +7,11 @@
 //! `error`), `data-backend`, `data-adapter`, `data-frames`, `data-method`, `data-view`,
 //! `data-subdivisions`, `data-errors`, `data-left-out` (`1` when the plan left out splits or
 //! fell back to the uniform map), `data-adaptive` (`1` with the adaptive choice on), `data-k`,
-//! `data-fit` (`visible` when the plan was fitted to the
-//! visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
+//! `data-hash` (the URL fragment last applied, without its `#`, as the page was given it,
+//! before the app wrote its own form back) and `data-hash-frame` (the frame count when it was
+//! applied: a frame counted later is drawn with it), `data-size` (the 3D view's pixels,
+//! `WxH`), `data-fit` (`samples` when the plan was fitted to an earlier frame's pixels,
+//! `visible` when to the visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
 //! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`),
 //! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us`
 //! (the last frame's plan, microseconds), `data-scene`, `data-compare` (the compare view's
@@ -83,6 +86,9 @@ struct WebApp {
     atlas: Option<Offscreen>,
     last_hash: String,
     last_fragment: String,
+    /// The fragment last applied from the URL and the frame count then (`data-hash`,
+    /// `data-hash-frame`).
+    applied: (String, u64),
     frames: u64,
     problems: crate::render::device_errors::DeviceErrors,
     /// The subdivision of the teaching window's canonical view.
@@ -140,6 +146,7 @@ impl WebApp {
             view: None,
             view_b: None,
             atlas: None,
+            applied: (hash.clone(), 0),
             last_hash: hash,
             last_fragment: String::new(),
             frames: 0,
@@ -202,6 +209,7 @@ impl WebApp {
             {
                 settings.scene = crate::scene::SceneKind::Gltf;
             }
+            self.applied = (hash.clone(), self.frames);
             self.last_hash = hash;
             self.app.reset(&rs.device, settings);
         }
@@ -341,7 +349,10 @@ impl WebApp {
         let frames = self.frames;
         let messages = self.app.figures.messages.len();
         let attributes = self.app.status_attributes();
+        let (hash, hash_frame) = &self.applied;
         status(|el| {
+            let _ = el.set_attribute("data-hash", hash.trim_start_matches('#'));
+            let _ = el.set_attribute("data-hash-frame", &hash_frame.to_string());
             let _ = el.set_attribute("data-state", "running");
             let _ = el.set_attribute("data-frames", &frames.to_string());
             let _ = el.set_attribute("data-errors", &errors.to_string());
