@@ -428,6 +428,41 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
     }
 }
 
+/// Refitted every frame to the frame before's pixels, a method is no coarser than its
+/// stable mode on the same path (issue 31's point 6). A moving camera's plan once split the
+/// scene bounds' depth range instead of the samples' (its fallback map's range): the city
+/// camera path's cascades measured a mean max m of 46 against 12.4 stable, zpw 46 against
+/// 6.7. SSM's refitted run is 0.8% above its stable one there (1.20 against 1.19: the
+/// fallback map's pixels), hence the 10%.
+fn refitted_runs_are_no_coarser_than_stable_ones(records: &[serde_json::Value]) {
+    let num = |r: &serde_json::Value, f: &str| r[f].as_f64().unwrap_or(f64::NAN);
+    for r in records.iter().filter(|r| r["stable"] == false) {
+        let stable = records
+            .iter()
+            .find(|s| {
+                s["stable"] == true
+                    && s["variant"] == "default"
+                    && ["scene", "path", "method", "light_view_angle_deg"]
+                        .iter()
+                        .all(|f| s[*f] == r[*f])
+            })
+            .unwrap_or_else(|| panic!("no stable run beside {r}"));
+        assert!(
+            num(r, "max_m_mean") <= 1.1 * num(stable, "max_m_mean"),
+            "refitted coarser than stable: {} {} {}: {:.3} against {:.3}",
+            r["scene"],
+            r["path"],
+            r["method"],
+            num(r, "max_m_mean"),
+            num(stable, "max_m_mean")
+        );
+        assert!(
+            num(r, "max_m_fitted_mean") <= num(r, "max_m_mean") + 1e-12,
+            "{r}"
+        );
+    }
+}
+
 #[test]
 fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let out = std::env::temp_dir().join(format!("ssm-motion-test-{}", std::process::id()));
@@ -494,37 +529,7 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
             assert!(num(r, "fallback_worst") < 0.05, "{r}");
         }
     }
-    // Refitted every frame to the frame before's pixels, a method is no coarser than its
-    // stable mode on the same path (issue 31's point 6). A moving camera's plan once split the
-    // scene bounds' depth range instead of the samples' (its fallback map's range): the city
-    // camera path's cascades measured a mean max m of 46 against 12.4 stable, zpw 46 against
-    // 6.7. SSM's refitted run is 0.8% above its stable one there (1.20 against 1.19: the
-    // fallback map's pixels), hence the 10%.
-    for r in records.iter().filter(|r| r["stable"] == false) {
-        let stable = records
-            .iter()
-            .find(|s| {
-                s["stable"] == true
-                    && s["variant"] == "default"
-                    && ["scene", "path", "method", "light_view_angle_deg"]
-                        .iter()
-                        .all(|f| s[*f] == r[*f])
-            })
-            .unwrap_or_else(|| panic!("no stable run beside {r}"));
-        assert!(
-            num(r, "max_m_mean") <= 1.1 * num(stable, "max_m_mean"),
-            "refitted coarser than stable: {} {} {}: {:.3} against {:.3}",
-            r["scene"],
-            r["path"],
-            r["method"],
-            num(r, "max_m_mean"),
-            num(stable, "max_m_mean")
-        );
-        assert!(
-            num(r, "max_m_fitted_mean") <= num(r, "max_m_mean") + 1e-12,
-            "{r}"
-        );
-    }
+    refitted_runs_are_no_coarser_than_stable_ones(&records);
     // The standard stable uniform map does not shimmer along a camera path, and holds its
     // range for most frames.
     for r in records

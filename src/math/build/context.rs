@@ -269,21 +269,10 @@ pub(crate) fn context(
         _ => (visible_depth, VISIBLE_MARGIN),
     };
     let (fitted, all) = fit_depth(camera, bounds, visible_depth, overrides.range, margin);
-    let receivers = frustum::receiver_points(&fitted, fitted.near, fitted.far, bounds);
     let with_fallback = overrides.fallback && pieces.is_some();
+    let (receivers, whole) = receiver_volumes(&fitted, bounds, all, with_fallback);
     let hull_of = |pts: &[DVec3]| {
         polygon::convex_hull(&pts.iter().map(|p| basis.project(*p)).collect::<Vec<_>>())
-    };
-    let receivers = if receivers.len() >= 3 {
-        receivers
-    } else {
-        all.clone()
-    };
-    // The whole receiver volume (the fallback's), or the fitted one.
-    let whole = if with_fallback && all.len() >= 3 {
-        all
-    } else {
-        receivers.clone()
     };
     let receivers_hull = hull_of(&receivers);
     let unfitted_hull = hull_of(&whole);
@@ -348,6 +337,29 @@ pub(crate) fn context(
         return Ok(Err(empty_plan(&ctx)));
     }
     Ok(Ok(ctx))
+}
+
+/// The receiver volume's vertices within `fitted`'s depth range (`all`, the whole volume's,
+/// where that range holds fewer than three), and the volume the fallback map and the light
+/// depth range hold: the whole one `with_fallback`, else the same.
+fn receiver_volumes(
+    fitted: &Camera,
+    bounds: Option<&Aabb>,
+    all: Vec<DVec3>,
+    with_fallback: bool,
+) -> (Vec<DVec3>, Vec<DVec3>) {
+    let receivers = frustum::receiver_points(fitted, fitted.near, fitted.far, bounds);
+    let receivers = if receivers.len() >= 3 {
+        receivers
+    } else {
+        all.clone()
+    };
+    let whole = if with_fallback && all.len() >= 3 {
+        all
+    } else {
+        receivers.clone()
+    };
+    (receivers, whole)
 }
 
 /// The camera with near and far fitted to the receivers (a smaller far/near ratio helps every
