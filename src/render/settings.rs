@@ -18,7 +18,7 @@ pub enum ViewMode {
     /// The depth atlas with each subdivision's rectangle outlined.
     Atlas,
     /// The final image with the pixels whose shadow changed since the previous frame marked
-    /// (live probes of [`shimmer`]; needs compute shaders).
+    /// (live probes of [`shimmer`](crate::render::shimmer); needs compute shaders).
     Shimmer,
 }
 
@@ -126,7 +126,7 @@ pub struct RenderSettings {
     /// Whether to reduce the depth buffer to the visible depth range (for
     /// [`crate::math::build_plan_visible`]; off: no compute pass). Needs compute shaders.
     pub depth_range: bool,
-    /// Whether to measure shimmer live ([`shimmer::Shimmer::live`]: this frame's map against
+    /// Whether to measure shimmer live ([`Shimmer::live`](crate::render::shimmer::Shimmer::live): this frame's map against
     /// the previous frame's pixels), as the shimmer view always does. Needs compute shaders.
     #[serde(default)]
     pub shimmer: bool,

@@ -60,7 +60,7 @@ const REFERENCES: &[(&str, &str)] = &[
     ("animations/*/samplers/*/output", "accessors"),
 ];
 
-/// The places the paths of [`REFERENCES`] name (for the tests: every one of them is tried).
+/// The places the paths of `REFERENCES` name (for the tests: every one of them is tried).
 pub fn reference_paths() -> impl Iterator<Item = (&'static str, &'static str)> {
     REFERENCES.iter().copied()
 }

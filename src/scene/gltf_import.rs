@@ -6,7 +6,8 @@
 //! the node's) (negative scale flips the winding, so front faces stay front faces), triangle
 //! primitives (strips and fans are turned into lists; points and lines are left out), positions,
 //! normals (computed per face where a primitive has none) and the base colour (the material's
-//! factor times `COLOR_0`), the base colour texture and alpha mask ([`super::gltf_material`]). Every primitive instance is an [`Object`],
+//! factor times `COLOR_0`), the base colour texture and alpha mask (`gltf_material`). Every primitive instance is an
+//! [`Object`](crate::scene::Object),
 //! split into runs of at most [`MAX_OBJECT_TRIANGLES`] so that culling per subdivision has
 //! something to cull. A ground plane is added under the model (a shadow needs a receiver) and a
 //! camera looks at it from above and in front; the camera path orbits it.

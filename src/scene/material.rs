@@ -1,6 +1,6 @@
 //! Surface materials of imported models: base colour textures and alpha masks.
 //!
-//! Only a scene that needs them has them ([`Scene::materials`] is `None` for the procedural
+//! Only a scene that needs them has them ([`Scene::materials`](crate::scene::Scene::materials) is `None` for the procedural
 //! scenes, and for a glTF model whose materials are plain colours and opaque): then the GPU gets
 //! a second vertex stream, [`Surface`] (texture coordinate and material, 12 bytes a vertex), one
 //! 2D texture array holding every base colour texture as one layer, and a table of materials.

@@ -191,7 +191,7 @@ pub enum SceneKind {
     Statue,
     /// Thin trees on uneven terrain.
     Forest,
-    /// A scene read from a glTF file ([`gltf_import`]); not procedural, so not in
+    /// A scene read from a glTF file ([`gltf_import`](crate::scene::gltf_import)); not procedural, so not in
     /// [`SceneKind::ALL`] and not parsed from a name.
     Gltf,
 }

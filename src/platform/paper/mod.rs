@@ -5,7 +5,7 @@
 //! One section per figure and table of the TR (Fig. 1, 3 and 8, 4, 7, 9, 10, Table 2, the
 //! claims of Sec. 5.2) and one for EGSR 2006's comparison at equal memory, each with the
 //! paper's figure, ours, the ratio and a verdict by the rule of [`claim::verdict`]; a closing
-//! table lists every claim. Measurements are the bench's ([`super::bench::measure_one`]:
+//! table lists every claim. Measurements are the bench's (`bench::measure_one`:
 //! GPU error statistics, ray-cast ground truth, timestamps) and the teaching pages are
 //! `ssm render`'s.
 
