@@ -557,12 +557,12 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
     );
     md.push_str("![Flips per frame against max m, per path and method](motion.png)\n\n");
     md.push_str(
-        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | frame ms | rebuilds | probes seen |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | max m mean without the fallback | frame ms | rebuilds | probes seen |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in records {
         md.push_str(&format!(
-            "| {} | {} | {:.0} | {}{} | {} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {:.1} | {}/{} | {:.0}% |\n",
+            "| {} | {} | {:.0} | {}{} | {} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {:.3} | {:.1} | {}/{} | {:.0}% |\n",
             r.scene,
             r.path,
             r.light_view_angle_deg,
@@ -578,6 +578,7 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             r.pcf_delta_mean,
             r.max_m_mean,
             r.max_m_worst,
+            r.max_m_fitted_mean,
             r.frame_ms,
             r.rebuilds,
             r.frames,
