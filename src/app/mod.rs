@@ -605,12 +605,12 @@ impl App {
         notes
     }
 
-    /// The page's status attributes after a frame (`platform::web` writes them on `#status`
-    /// for the browser test): the method, view, subdivision count, fit (`samples`, `visible`
-    /// or `bounds`), the 3D view's size in pixels (`WxH`), whether the plan left something out, stable plans, the live flip rate, the
-    /// measured max m (`none` where not measured), the scene's triangles, the frame time and
-    /// the plan's CPU time (microseconds); the compare view's method (`none` where it is off
-    /// or was not drawn), its subdivisions and atlas.
+    /// The page's status attributes after a frame (`platform::web` writes them on `#status` for the
+    /// browser test): the method, view, subdivision count, fit (`samples`, `visible` or `bounds`),
+    /// the 3D view's size in pixels (`WxH`), whether the plan left something out, stable plans, the
+    /// live flip rate, the measured max m (`none` where not measured), the scene's triangles, the
+    /// frame time and the plan's CPU time (microseconds); the compare view's method (`none` where
+    /// it is off or was not drawn), its subdivisions and atlas.
     pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();

@@ -126,8 +126,9 @@ pub struct RenderSettings {
     /// Whether to reduce the depth buffer to the visible depth range (for
     /// [`crate::math::build_plan_visible`]; off: no compute pass). Needs compute shaders.
     pub depth_range: bool,
-    /// Whether to measure shimmer live ([`Shimmer::live`](crate::render::shimmer::Shimmer::live): this frame's map against
-    /// the previous frame's pixels), as the shimmer view always does. Needs compute shaders.
+    /// Whether to measure shimmer live
+    /// ([`Shimmer::live`](crate::render::shimmer::Shimmer::live): this frame's map against the
+    /// previous frame's pixels), as the shimmer view always does. Needs compute shaders.
     #[serde(default)]
     pub shimmer: bool,
     /// Whether to reduce the depth buffer to the bounds of the visible pixels per

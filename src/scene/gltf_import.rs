@@ -2,15 +2,15 @@
 //! crate into the same [`Scene`] the procedural generators build.
 //!
 //! What is taken: the default scene (else the first), every node's mesh with the node's world
-//! transform (once per instance of `EXT_mesh_gpu_instancing`, the instance's transform after
-//! the node's) (negative scale flips the winding, so front faces stay front faces), triangle
-//! primitives (strips and fans are turned into lists; points and lines are left out), positions,
-//! normals (computed per face where a primitive has none) and the base colour (the material's
-//! factor times `COLOR_0`), the base colour texture and alpha mask (`gltf_material`). Every primitive instance is an
-//! [`Object`](crate::scene::Object),
-//! split into runs of at most [`MAX_OBJECT_TRIANGLES`] so that culling per subdivision has
-//! something to cull. A ground plane is added under the model (a shadow needs a receiver) and a
-//! camera looks at it from above and in front; the camera path orbits it.
+//! transform (once per instance of `EXT_mesh_gpu_instancing`, the instance's transform after the
+//! node's) (negative scale flips the winding, so front faces stay front faces), triangle primitives
+//! (strips and fans are turned into lists; points and lines are left out), positions, normals
+//! (computed per face where a primitive has none) and the base colour (the material's factor times
+//! `COLOR_0`), the base colour texture and alpha mask (`gltf_material`). Every primitive instance
+//! is an [`Object`](crate::scene::Object), split into runs of at most [`MAX_OBJECT_TRIANGLES`] so
+//! that culling per subdivision has something to cull. A ground plane is added under the model (a
+//! shadow needs a receiver) and a camera looks at it from above and in front; the camera path
+//! orbits it.
 //!
 //! Every way a file can be wrong ends in an `Err` with a message that names the file's part
 //! (not a panic): not glTF at all, failed validation, a buffer missing or shorter than declared,

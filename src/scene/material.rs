@@ -1,9 +1,10 @@
 //! Surface materials of imported models: base colour textures and alpha masks.
 //!
-//! Only a scene that needs them has them ([`Scene::materials`](crate::scene::Scene::materials) is `None` for the procedural
-//! scenes, and for a glTF model whose materials are plain colours and opaque): then the GPU gets
-//! a second vertex stream, [`Surface`] (texture coordinate and material, 12 bytes a vertex), one
-//! 2D texture array holding every base colour texture as one layer, and a table of materials.
+//! Only a scene that needs them has them ([`Scene::materials`](crate::scene::Scene::materials) is
+//! `None` for the procedural scenes, and for a glTF model whose materials are plain colours and
+//! opaque): then the GPU gets a second vertex stream, [`Surface`] (texture coordinate and material,
+//! 12 bytes a vertex), one 2D texture array holding every base colour texture as one layer, and a
+//! table of materials.
 //!
 //! - **One layer size.** Every texture is resampled to one square power-of-two size, so one
 //!   array holds them all and a material is a layer index (WebGL2 has texture arrays but no

@@ -191,8 +191,8 @@ pub enum SceneKind {
     Statue,
     /// Thin trees on uneven terrain.
     Forest,
-    /// A scene read from a glTF file ([`gltf_import`](crate::scene::gltf_import)); not procedural, so not in
-    /// [`SceneKind::ALL`] and not parsed from a name.
+    /// A scene read from a glTF file ([`gltf_import`](crate::scene::gltf_import)); not
+    /// procedural, so not in [`SceneKind::ALL`] and not parsed from a name.
     Gltf,
 }
 

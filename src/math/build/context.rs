@@ -274,8 +274,9 @@ pub(crate) fn context(
     let hull_of = |pts: &[DVec3]| {
         polygon::convex_hull(&pts.iter().map(|p| basis.project(*p)).collect::<Vec<_>>())
     };
+    let whole = whole.as_deref().unwrap_or(&receivers);
     let receivers_hull = hull_of(&receivers);
-    let unfitted_hull = hull_of(&whole);
+    let unfitted_hull = hull_of(whole);
     let receivers_hull = match &pieces {
         Some(p) => super::samples::fit_region(p, &receivers_hull, None),
         None => receivers_hull,
@@ -340,26 +341,21 @@ pub(crate) fn context(
 }
 
 /// The receiver volume's vertices within `fitted`'s depth range (`all`, the whole volume's,
-/// where that range holds fewer than three), and the volume the fallback map and the light
-/// depth range hold: the whole one `with_fallback`, else the same.
+/// where that range holds fewer than three), and, `with_fallback`, the whole volume's, which
+/// the fallback map and the light depth range hold (`None`: the same as the first).
 fn receiver_volumes(
     fitted: &Camera,
     bounds: Option<&Aabb>,
     all: Vec<DVec3>,
     with_fallback: bool,
-) -> (Vec<DVec3>, Vec<DVec3>) {
+) -> (Vec<DVec3>, Option<Vec<DVec3>>) {
     let receivers = frustum::receiver_points(fitted, fitted.near, fitted.far, bounds);
-    let receivers = if receivers.len() >= 3 {
-        receivers
+    if receivers.len() >= 3 {
+        let whole = (with_fallback && all.len() >= 3).then_some(all);
+        (receivers, whole)
     } else {
-        all.clone()
-    };
-    let whole = if with_fallback && all.len() >= 3 {
-        all
-    } else {
-        receivers.clone()
-    };
-    (receivers, whole)
+        (all, None)
+    }
 }
 
 /// The camera with near and far fitted to the receivers (a smaller far/near ratio helps every

@@ -130,7 +130,8 @@ pub struct MotionRecord {
     pub atlas: u32,
     /// The stable variant.
     pub stable: bool,
-    /// The held plans' margins of a stable SSM run ([`variants`](crate::platform::bench::motion::variants)); `default` elsewhere.
+    /// The held plans' margins of a stable SSM run
+    /// ([`variants`](crate::platform::bench::motion::variants)); `default` elsewhere.
     pub variant: &'static str,
     /// `camera` or `light`.
     pub path: &'static str,

@@ -5,20 +5,20 @@
 //!
 //! The page (index.html) reads `#status` for the state of the app: `data-state` (`running`,
 //! `error`), `data-backend`, `data-adapter`, `data-frames`, `data-method`, `data-view`,
-//! `data-subdivisions`, `data-errors`, `data-left-out` (`1` when the plan left out splits or
-//! fell back to the uniform map), `data-adaptive` (`1` with the adaptive choice on), `data-k`,
-//! `data-hash` (the URL fragment last applied, without its `#`, as the page was given it,
-//! before the app wrote its own form back) and `data-hash-frame` (the frame count when it was
-//! applied: a frame counted later is drawn with it), `data-size` (the 3D view's pixels,
-//! `WxH`), `data-fit` (`samples` when the plan was fitted to an earlier frame's pixels,
-//! `visible` when to the visible depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the
-//! live flip rate, or `none`), `data-measured-m` (the measured max m, or `none`),
-//! `data-triangles` (the scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us`
-//! (the last frame's plan, microseconds), `data-scene`, `data-compare` (the compare view's
-//! other method, or `none`), `data-compare-subdivisions`, `data-compare-atlas`,
-//! `data-messages` (how many the panel shows), and `data-plan-bench` (with `?planbench=N` in
-//! the URL: the plan benchmark's rows, [`crate::app::plan_bench`], as JSON, written once after
-//! the second frame). The browser test relies on them.
+//! `data-subdivisions`, `data-errors`, `data-left-out` (`1` when the plan left out splits or fell
+//! back to the uniform map), `data-adaptive` (`1` with the adaptive choice on), `data-k`,
+//! `data-hash` (the URL fragment last applied, without its `#`, as the page was given it, before
+//! the app wrote its own form back) and `data-hash-frame` (the frame count when it was applied: a
+//! frame counted later is drawn with it), `data-size` (the 3D view's pixels, `WxH`), `data-fit`
+//! (`samples` when the plan was fitted to an earlier frame's pixels, `visible` when to the visible
+//! depth range, else `bounds`), `data-stable` (`1` with stable plans), `data-flips` (the live flip
+//! rate, or `none`), `data-measured-m` (the measured max m, or `none`), `data-triangles` (the
+//! scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us` (the last frame's plan,
+//! microseconds), `data-scene`, `data-compare` (the compare view's other method, or `none`),
+//! `data-compare-subdivisions`, `data-compare-atlas`, `data-messages` (how many the panel shows),
+//! and `data-plan-bench` (with `?planbench=N` in the URL: the plan benchmark's rows,
+//! [`crate::app::plan_bench`], as JSON, written once after the second frame). The browser test
+//! relies on them.
 //!
 //! glTF models load from the page's file input (`#gltf-file`, read by `web/main.js`, handed
 //! to [`load_model`]) or by dropping a file on the page; a broken file is a one-line message in
