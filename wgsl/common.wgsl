@@ -24,8 +24,8 @@ struct Frame {
     bias: vec4<f32>,
     // x: atlas side in texels, y: its inverse, z, w: viewport width, height in pixels.
     atlas: vec4<f32>,
-    // x: number of subdivisions; y: the fallback subdivision's index + 1 (0: none); z, w:
-    // unused.
+    // x: number of subdivisions; y: the fallback subdivision's index + 1 (0: none); z: tiles
+    // per side of a paged plan's subdivisions (0: not paged, src/math/pages); w: unused.
     counts: vec4<u32>,
 }
 
@@ -45,6 +45,21 @@ struct Subdivision {
     // x, y: the depth range of the casters drawn into the rectangle (their boxes), which the
     // atlas view stretches to full contrast; z, w: unused.
     depth: vec4<f32>,
+}
+
+// The map a lookup reads: a subdivision's own rectangle, or in a paged plan the page of the
+// point's tile (`page_map` in wgsl/pages.wgsl).
+struct Map {
+    // Atlas clip from eye-relative space.
+    clip_from_rel: mat4x4<f32>,
+    // Atlas rectangle in texels: x, y, width, height.
+    rect: vec4<f32>,
+    // The subdivision whose texels these are (the fallback where a page is missing).
+    sub: u32,
+}
+
+fn subdivision_map(i: u32) -> Map {
+    return Map(subdivisions[i].clip_from_rel, subdivisions[i].rect, i);
 }
 
 // The smallest of subdivision i's four plane values at p (>= 0: inside).

@@ -1,6 +1,6 @@
 // The shadow lookup of a world point, shared by the main pass and the shimmer probes
-// (wgsl/probe.wgsl). Uses the including shader's `frame`, `subdivisions`, `atlas_depth` and
-// `atlas_compare`.
+// (wgsl/probe.wgsl). Uses the including shader's `frame`, `atlas_depth` and `atlas_compare`;
+// reads the map it is given (a subdivision's, or a page's: wgsl/pages.wgsl).
 //
 // Biases, all measured in texels of the local map, so they hold on every method however its
 // texels are scaled or sheared:
@@ -27,7 +27,7 @@ struct Lookup {
     hi: vec2<f32>,
 }
 
-fn lookup_at(i: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGradients) -> Lookup {
+fn lookup_at(map: Map, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGradients) -> Lookup {
     let d = -to_light;
     let det = dot(d, cross(g.gx, g.gy));
     let safe_det = select(det, 1e-30, abs(det) < 1e-30);
@@ -40,10 +40,9 @@ fn lookup_at(i: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGr
     let crossing = max(abs(dot(g.gx, n)), abs(dot(g.gy, n)));
     let along_n = min(frame.bias.z / max(crossing, 1e-30), frame.bias.z * (length(vx) + length(vy)));
     let q = p + to_light * toward + n * along_n;
-    let sub = subdivisions[i];
-    // Never read outside the rectangle: the neighbours hold other warps.
-    let lo = sub.rect.xy + vec2<f32>(0.5);
-    let hi = max(lo, sub.rect.xy + sub.rect.zw - vec2<f32>(0.5));
+    // Never read outside the rectangle: the neighbours hold other warps (or other pages).
+    let lo = map.rect.xy + vec2<f32>(0.5);
+    let hi = max(lo, map.rect.xy + map.rect.zw - vec2<f32>(0.5));
     // Receiver-plane PCF: each tap is the point of the receiver's tangent plane that lies one
     // texel step away in the light plane, so its depth is the plane's depth there, not the
     // centre's. Exact for planar receivers however sheared the texels are.
@@ -61,10 +60,10 @@ struct Tap {
     inside: bool,
 }
 
-fn tap(i: u32, l: Lookup, dx: i32, dy: i32) -> Tap {
+fn tap(map: Map, l: Lookup, dx: i32, dy: i32) -> Tap {
     let step = l.vx * f32(dx) + l.vy * f32(dy);
     let r = l.q + step + l.d * (dot(l.n, step) * l.along_light);
-    let clip = subdivisions[i].clip_from_rel * vec4<f32>(r, 1.0);
+    let clip = map.clip_from_rel * vec4<f32>(r, 1.0);
     let ndc = clip.xy / clip.w;
     let texel_xy = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - 0.5 * ndc.y) * frame.atlas.x;
     let inside = all(texel_xy >= l.lo - vec2<f32>(0.5)) && all(texel_xy <= l.hi + vec2<f32>(0.5));
@@ -74,12 +73,12 @@ fn tap(i: u32, l: Lookup, dx: i32, dy: i32) -> Tap {
 // The PCF value over (2 radius + 1)^2 taps through `atlas_compare`. A tap that leaves the
 // rectangle (a long sheared texel step out of a thin subdivision) would read another warp's
 // texels: it is left out, but the centre is always kept.
-fn pcf(i: u32, l: Lookup, radius: i32) -> f32 {
+fn pcf(map: Map, l: Lookup, radius: i32) -> f32 {
     var sum = 0.0;
     var taps = 0.0;
     for (var dy = -radius; dy <= radius; dy = dy + 1) {
         for (var dx = -radius; dx <= radius; dx = dx + 1) {
-            let t = tap(i, l, dx, dy);
+            let t = tap(map, l, dx, dy);
             if (t.inside || (dx == 0 && dy == 0)) {
                 sum = sum + textureSampleCompareLevel(atlas_depth, atlas_compare, t.texel * frame.atlas.y, t.depth);
                 taps = taps + 1.0;

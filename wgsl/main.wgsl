@@ -17,6 +17,8 @@ override ALPHA_TEST: bool = false;
 @group(0) @binding(1) var<uniform> subdivisions: array<Subdivision, MAX_SUBDIVISIONS>;
 @group(0) @binding(2) var atlas_depth: texture_depth_2d;
 @group(0) @binding(3) var atlas_compare: sampler_comparison;
+// A paged plan's page table (wgsl/pages.wgsl).
+@group(0) @binding(4) var page_table: texture_2d<f32>;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -67,10 +69,10 @@ fn vs_surface(
     return SurfaceOut(v.clip, v.rel, v.normal, v.color, uv, material);
 }
 
-// Fraction of light reaching p (1 lit, 0 shadowed) through subdivision i, whose texel
-// coordinate gradients at p are g: wgsl/lookup.wgsl, with the pipeline's PCF kernel.
-fn visibility(i: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGradients) -> f32 {
-    return pcf(i, lookup_at(i, p, n, to_light, g), PCF_RADIUS);
+// Fraction of light reaching p (1 lit, 0 shadowed) through `map`, whose texel coordinate
+// gradients at p are g: wgsl/lookup.wgsl, with the pipeline's PCF kernel.
+fn visibility(map: Map, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>, g: TexelGradients) -> f32 {
+    return pcf(map, lookup_at(map, p, n, to_light, g), PCF_RADIUS);
 }
 
 fn output(linear: vec3<f32>) -> vec4<f32> {
@@ -103,8 +105,11 @@ fn shade(in: VertexOut, base: vec3<f32>) -> Shaded {
     let diffuse = max(dot(n, to_light), 0.0);
     let count = frame.counts.x;
     // Texel coordinates and their screen derivatives, in uniform control flow.
-    let i = select_subdivision(in.rel, count);
-    let m_sub = subdivisions[i].clip_from_rel;
+    let selected = select_subdivision(in.rel, count);
+    // In a paged plan, the page of the point's tile (the fallback where it has none).
+    let map = page_map(selected, in.rel);
+    let i = map.sub;
+    let m_sub = map.clip_from_rel;
     let c = m_sub * vec4<f32>(in.rel, 1.0);
     let texel_xy = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
     let dx = dpdx(texel_xy);
@@ -117,7 +122,7 @@ fn shade(in: VertexOut, base: vec3<f32>) -> Shaded {
     if (count > 0u) {
         let grads = texel_gradients(m_sub, in.rel, frame.atlas.x);
         if (SHADOWS && diffuse > 0.0) {
-            vis = visibility(i, in.rel, n, to_light, grads);
+            vis = visibility(map, in.rel, n, to_light, grads);
         }
         let depth = dot(in.rel, frame.camera_fwd.xyz);
         let widths = texel_widths(grads);

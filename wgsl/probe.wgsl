@@ -82,11 +82,13 @@ fn classify(world: vec3<f32>, n: vec3<f32>) -> Class {
         return Class(1u, 1.0);
     }
     let i = select_subdivision(p, count);
-    let g = texel_gradients(subdivisions[i].clip_from_rel, p, frame.atlas.x);
-    let l = lookup_at(i, p, n, to_light, g);
-    let t = tap(i, l, 0, 0);
+    // The probes read each subdivision's own map: a paged plan's pages are not probed yet.
+    let map = subdivision_map(i);
+    let g = texel_gradients(map.clip_from_rel, p, frame.atlas.x);
+    let l = lookup_at(map, p, n, to_light, g);
+    let t = tap(map, l, 0, 0);
     let lit = textureSampleCompareLevel(atlas_depth, atlas_nearest, t.texel * frame.atlas.y, t.depth);
-    return Class(select(0u, 1u, lit > 0.5), pcf(i, l, PCF_RADIUS));
+    return Class(select(0u, 1u, lit > 0.5), pcf(map, l, PCF_RADIUS));
 }
 
 @compute @workgroup_size(64)

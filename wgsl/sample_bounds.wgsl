@@ -17,7 +17,8 @@ struct SampleFrame {
     rel_from_clip: mat4x4<f32>,
     // xyz: the eye in eye-relative space (the f32 rounding of its position); w: unused.
     eye: vec4<f32>,
-    // x: near, y: far, z: relative selection tolerance, w: unused.
+    // x: near, y: far, z: relative selection tolerance, w: tiles per side to mark the pages
+    // the pixels need in (0: no marking).
     params: vec4<f32>,
 }
 @group(0) @binding(3) var<uniform> sample_frame: SampleFrame;
@@ -29,6 +30,46 @@ const WORDS: u32 = 10u;
 @group(0) @binding(4) var<storage, read_write> bounds: array<atomic<u32>, 320>;
 
 var<workgroup> local: array<atomic<u32>, 320>;
+
+// The marking pass of pages (src/math/pages): per subdivision and tile, two words, the largest
+// needs n_x, n_y of the pixels selecting it (positive f32 bits order as the floats do),
+// cleared to 0. Tile (a, b) of subdivision i at 2 ((i G + b) G + a). Must match
+// src/render/sample_bounds.rs.
+@group(0) @binding(5) var<storage, read_write> marks: array<atomic<u32>>;
+
+// Marks the tile of subdivision i that holds eye-relative p, of view depth z, with the need of
+// its pixel: the per-axis errors m_x, m_y of i's own rectangle, each times the texel's largest
+// extent over its larger width (so that a page scaled alike on both axes bounds the headline
+// m, src/math/pages/mod.rs).
+fn mark(i: u32, p: vec3<f32>, z: f32, g: u32) {
+    let sub = subdivisions[i];
+    let c = sub.clip_from_rel * vec4<f32>(p, 1.0);
+    if c.w <= 0.0 {
+        return;
+    }
+    let t = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
+    let gf = f32(g);
+    let wh = max(sub.rect.zw, vec2<f32>(1.0));
+    let uv = (t - sub.rect.xy) / wh;
+    let slack = vec2<f32>(FALLBACK_TEXELS) / wh;
+    if any(uv < -slack) || any(uv > vec2<f32>(1.0) + slack) {
+        return;
+    }
+    let tile = vec2<u32>(clamp(floor(uv * gf), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    let grads = texel_gradients(sub.clip_from_rel, p, frame.atlas.x);
+    let widths = texel_widths(grads);
+    let shear = texel_extent(grads) / max(max(widths.x, widths.y), 1e-30);
+    let pixel = max(z * frame.camera_pos.w, 1e-30);
+    let n = widths / pixel * shear;
+    if !(n.x > 0.0 && n.y > 0.0 && n.x < 1e30 && n.y < 1e30) {
+        return;
+    }
+    let at = 2u * ((i * g + tile.y) * g + tile.x);
+    if at + 1u < arrayLength(&marks) {
+        atomicMax(&marks[at], bitcast<u32>(n.x));
+        atomicMax(&marks[at + 1u], bitcast<u32>(n.y));
+    }
+}
 
 // An f32 as a u32 that orders as the floats do (negative ones too).
 fn key(f: f32) -> u32 {
@@ -154,8 +195,14 @@ fn cs_sample_bounds(
         // A pixel that takes the fallback counts in it too (its planes hold nothing): the
         // fallback's piece brings back the pixels no fitted region held.
         let fallback = frame.counts.y;
-        if fallback > 0u && fallback <= count && select_subdivision(p_b, count) + 1u == fallback {
+        let selected = select_subdivision(p_b, count);
+        if fallback > 0u && fallback <= count && selected + 1u == fallback {
             add(&run, fallback - 1u, p_a, z_a, p_b, z_b);
+        }
+        let g = u32(sample_frame.params.w);
+        if g > 0u && selected < count && selected + 1u != fallback {
+            mark(selected, p_a, z_a, g);
+            mark(selected, p_b, z_b, g);
         }
     }
     flush(run);

@@ -15,8 +15,10 @@
 //! ```text
 //!   choice      the plan a frame gets: build_plan and its variants, the adaptive choice
 //!     |         and its memory, the stable planner
+//!   pages       texels only where pixels need them: each subdivision's rectangle a grid of
+//!     |         tiles, a page of the atlas for each tile some pixel selects
 //!   methods     single maps (uniform, LiSPSM, TSM), cascades and zpw, SSM (section 4),
-//!     |         the snapped stable maps
+//!     |         the snapped stable maps, virtual shadow maps' clipmap levels
 //!   build       what every method builds with: the frame's context, the packer (Eq. 6),
 //!     |         the fit to the visible pixels
 //!   error       the error m: section 3's closed forms, m measured from the matrices, its
@@ -44,6 +46,7 @@ pub mod choice;
 pub mod error;
 pub mod geometry;
 pub mod methods;
+pub mod pages;
 pub mod plan;
 
 pub use build::context::FALLBACK_SHARE;

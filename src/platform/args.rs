@@ -52,6 +52,13 @@ pub struct MethodArgs {
     /// and cascades; held, widened plans for the others): see `ssm::math::choice::stable`.
     #[arg(long)]
     pub stable: bool,
+    /// Pages inside the method's subdivisions: texels only where the pixels need them, at the
+    /// resolution they need (`ssm::math::pages`). Virtual shadow maps are always paged.
+    #[arg(long)]
+    pub pages: bool,
+    /// Virtual shadow maps: a page's side in texels.
+    #[arg(long, default_value_t = crate::math::plan::settings::PAGE_TEXELS)]
+    pub page_texels: u32,
 }
 
 /// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
@@ -112,6 +119,9 @@ impl MethodArgs {
             frame: self.frame,
             stable: self.stable,
             predict: true,
+            pages: self.pages,
+            page_texels: self.page_texels,
+            ..MethodSettings::default()
         };
         s.validate()?;
         Ok(s)

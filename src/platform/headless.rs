@@ -245,6 +245,40 @@ pub fn render_frame(
     })
 }
 
+/// `plan` with its pages allocated ([`crate::math::pages`]): drawn once with the marking pass
+/// (the sample reduction, with the marks in the plan's page grid) and paged from what its
+/// pixels need (fixed-size pages for virtual shadow maps, matched ones otherwise). A plan
+/// that is not to be paged ([`ShadowPlan::page_grid`] 0) comes back as it is.
+pub fn with_pages(
+    gpu: &Gpu,
+    renderer: &mut Renderer,
+    target: &Target,
+    scene: &GpuScene,
+    plan: ShadowPlan,
+    camera: &Camera,
+) -> Result<ShadowPlan, String> {
+    let grid = plan.page_grid();
+    if grid == 0 {
+        return Ok(plan);
+    }
+    let unpaged = ShadowPlan {
+        pages: None,
+        ..plan
+    };
+    let rs = RenderSettings {
+        sample_bounds: true,
+        mark_pages: grid,
+        ..Default::default()
+    };
+    let f = render_frame(gpu, renderer, target, scene, &unpaged, camera, &rs)?;
+    let needs = f
+        .samples
+        .and_then(|s| s.needs)
+        .ok_or("the device cannot mark pages (no compute shaders)")?;
+    let fixed = unpaged.settings.method.always_paged();
+    Ok(unpaged.with_pages(&needs, fixed))
+}
+
 /// One pixel of the measurement target (`wgsl/main.wgsl`, `fs_measure`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeasuredPixel {

@@ -44,6 +44,7 @@ impl AtlasView {
             &self.bgl,
             atlas,
             &self.sampler,
+            false,
         );
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &bg, &[]);

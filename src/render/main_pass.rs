@@ -272,6 +272,7 @@ impl MainPass {
                     &self.bgl,
                     atlas,
                     &self.compare_sampler,
+                    true,
                 );
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &main_bg, &[]);

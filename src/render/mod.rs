@@ -61,7 +61,8 @@ use uniforms::{EyeFrame, FrameBuffers};
 /// One frame's inputs to [`Renderer::encode_and_submit`].
 struct Frame<'a> {
     scene: &'a GpuScene,
-    subs: &'a [crate::math::Subdivision],
+    /// What the shadow pass draws: the subdivisions, or a paged plan's pages and fallback map.
+    draws: &'a [crate::math::Subdivision],
     culled: &'a culling::Culled,
     eye: &'a EyeFrame,
     settings: &'a RenderSettings,
@@ -183,9 +184,24 @@ impl Renderer {
         self.ensure_targets(device, atlas_size, size);
         let subs = &plan.subdivisions[..plan.subdivisions.len().min(MAX_SUBDIVISIONS)];
         let eye = EyeFrame::new(camera, size);
-        let culled = culling::Culled::new(plan, subs.len(), &scene.objects, &eye.cam);
-        let depths = uniforms::caster_depths(subs, &culled.casters, &scene.objects);
+        // A paged plan draws its pages (and its fallback map), each culled on its own.
+        let paged = plan.paged().then(|| ShadowPlan {
+            subdivisions: plan.draws(),
+            pages: None,
+            ..plan.clone()
+        });
+        let drawn = paged.as_ref().unwrap_or(plan);
+        let draws = &drawn.subdivisions[..drawn.subdivisions.len().min(shadow_pass::MAX_DRAWS)];
+        let culled = culling::Culled::new(drawn, draws.len(), &scene.objects, &eye.cam);
+        let depths = if paged.is_some() {
+            vec![[0.0, 1.0]; subs.len()]
+        } else {
+            uniforms::caster_depths(subs, &culled.casters, &scene.objects)
+        };
         self.write_uniforms(queue, plan, subs, &depths, &eye, settings, atlas_size);
+        self.shadow
+            .write(queue, &uniforms::draw_uniforms(draws, eye.origin));
+        self.buffers.write_pages(queue, plan, subs.len());
         self.collect_async();
         let wanted = self
             .measurements
@@ -198,7 +214,7 @@ impl Renderer {
                 .is_some_and(|o| o.write(device, queue, eye.origin));
         let frame = Frame {
             scene,
-            subs,
+            draws,
             culled: &culled,
             eye: &eye,
             settings,
@@ -274,7 +290,7 @@ impl Renderer {
             device,
             &mut encoder,
             frame.scene,
-            frame.subs,
+            frame.draws,
             &frame.culled.casters,
             (&atlas.view, frame.atlas_size),
             ts,
@@ -319,6 +335,7 @@ impl Renderer {
             eye: frame.eye,
             view: frame.settings.view,
             plan: frame.plan,
+            mark_grid: frame.settings.mark_pages,
         };
         let copies = self
             .measurements
@@ -398,11 +415,10 @@ impl Renderer {
         let frame = FrameUniform::new(eye, plan, settings, atlas_size, subs.len());
         queue.write_buffer(&self.buffers.frame, 0, bytemuck::bytes_of(&frame));
         self.last_frame = frame;
-        let (mut sub_data, draws) = uniforms::subdivision_uniforms(subs, eye.origin);
+        let (mut sub_data, _) = uniforms::subdivision_uniforms(subs, eye.origin);
         for (u, d) in sub_data.iter_mut().zip(depths) {
             u.depth = [d[0], d[1], 0.0, 0.0];
         }
-        self.shadow.write(queue, &draws);
         queue.write_buffer(&self.buffers.subs, 0, bytemuck::cast_slice(&sub_data));
     }
 

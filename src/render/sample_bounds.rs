@@ -7,6 +7,7 @@ use glam::{DMat4, DVec2, DVec3};
 use super::readback::Readback;
 use super::uniforms::FrameBuffers;
 use crate::math::build::samples::{SELECT_TOLERANCE, SampleBox, Samples};
+use crate::math::pages::PageNeeds;
 use crate::math::{Camera, ShadowPlan};
 
 /// Side of the reduction's workgroup (`cs_sample_bounds`' `@workgroup_size`).
@@ -18,6 +19,11 @@ pub const TILE: u32 = 4;
 pub const WORDS: usize = 10;
 /// The bounds buffer's words: [`WORDS`] for each of the shader's `MAX_SUBDIVISIONS`.
 pub const BOUNDS_WORDS: usize = WORDS * super::gpu::MAX_SUBDIVISIONS;
+/// The marks buffer's words (the pages' marking pass): two for each tile of a
+/// [`crate::math::pages::MAX_GRID`] grid of every subdivision.
+pub const MARK_WORDS: usize = 2
+    * super::gpu::MAX_SUBDIVISIONS
+    * (crate::math::pages::MAX_GRID * crate::math::pages::MAX_GRID) as usize;
 
 /// `SampleFrame` in the shader.
 #[repr(C)]
@@ -99,6 +105,8 @@ pub(crate) struct SampleInputs<'a> {
     pub camera: &'a Camera,
     /// The eye's light depth (`dot(d, origin)`): the shader's light depths are eye-relative.
     pub eye_light_depth: f64,
+    /// Tiles per side to mark the pages the pixels need in (0: no marking).
+    pub mark_grid: u32,
 }
 
 /// What a frame's reduction found: the boxes of its plan's subdivisions, the pieces they
@@ -113,6 +121,9 @@ pub struct SampleRead {
     pub plan: ShadowPlan,
     /// The camera the frame was seen from.
     pub camera: Camera,
+    /// What the pixels need of the pages of `plan`'s subdivisions (the marking pass), where it
+    /// ran.
+    pub needs: Option<PageNeeds>,
 }
 
 /// The frame whose bounds are in the readback.
@@ -122,17 +133,38 @@ struct Copied {
     eye_light_depth: f64,
     /// [`SampleBounds::forget`]'s count when it was copied: older reads are dropped.
     epoch: u64,
+    /// The marking's grid (0: none).
+    grid: u32,
 }
 
 impl Copied {
+    /// The marks' words copied: two per tile of every subdivision.
+    fn mark_words(&self) -> usize {
+        let g = self.grid as usize;
+        2 * self.plan.subdivisions.len() * g * g
+    }
+
     fn read(&self, words: &[u32]) -> SampleRead {
         let count = self.plan.subdivisions.len();
         let boxes = decode(words, count, self.eye_light_depth);
+        let needs = (self.grid > 0).then(|| {
+            let marks = words
+                .get(BOUNDS_WORDS..BOUNDS_WORDS + self.mark_words())
+                .unwrap_or(&[]);
+            PageNeeds {
+                grid: self.grid,
+                need: marks
+                    .chunks_exact(2)
+                    .map(|w| [f32::from_bits(w[0]), f32::from_bits(w[1])])
+                    .collect(),
+            }
+        });
         SampleRead {
             samples: Samples::from_boxes(&self.plan, &boxes),
             boxes,
             plan: self.plan.clone(),
             camera: self.camera,
+            needs,
         }
     }
 }
@@ -143,6 +175,9 @@ pub struct SampleBounds {
     bgl: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
     bounds: wgpu::Buffer,
+    /// The pages' marks (`marks` in the shader).
+    marks: wgpu::Buffer,
+    /// The bounds, then the marks copied.
     readback: Readback,
     copied: Option<Copied>,
     epoch: u64,
@@ -153,7 +188,7 @@ pub struct SampleBounds {
 impl SampleBounds {
     /// Bytes of GPU memory it holds.
     pub fn gpu_bytes(&self) -> u64 {
-        self.uniform.size() + self.bounds.size() + self.readback.buffer.size()
+        self.uniform.size() + self.bounds.size() + self.marks.size() + self.readback.buffer.size()
     }
 
     /// Creates the pipeline and buffers.
@@ -192,6 +227,10 @@ impl SampleBounds {
                     4,
                     buffer(wgpu::BufferBindingType::Storage { read_only: false }),
                 ),
+                entry(
+                    5,
+                    buffer(wgpu::BufferBindingType::Storage { read_only: false }),
+                ),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -224,7 +263,17 @@ impl SampleBounds {
                 bytes,
                 U::STORAGE | U::COPY_SRC | U::COPY_DST,
             ),
-            readback: Readback::new(device, "sample bounds readback", bytes),
+            marks: super::resources::buffer(
+                device,
+                "page marks",
+                (MARK_WORDS * 4) as u64,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            ),
+            readback: Readback::new(
+                device,
+                "sample bounds readback",
+                bytes + (MARK_WORDS * 4) as u64,
+            ),
             copied: None,
             epoch: 0,
             last: None,
@@ -241,6 +290,13 @@ impl SampleBounds {
         inputs: &SampleInputs,
     ) -> bool {
         let m = inputs.rel_from_clip.as_mat4().to_cols_array_2d();
+        let count = inputs
+            .plan
+            .subdivisions
+            .len()
+            .min(super::gpu::MAX_SUBDIVISIONS);
+        let grid = inputs.mark_grid.min(crate::math::pages::MAX_GRID);
+        let mark_bytes = (2 * count * (grid * grid) as usize * 4) as u64;
         let e = inputs.eye_rel.as_vec3();
         let u = SampleFrameUniform {
             rel_from_clip: m,
@@ -249,11 +305,14 @@ impl SampleBounds {
                 inputs.near_far.0 as f32,
                 inputs.near_far.1 as f32,
                 SELECT_TOLERANCE as f32,
-                0.0,
+                grid as f32,
             ],
         };
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&u));
         queue.write_buffer(&self.bounds, 0, bytemuck::cast_slice(&cleared()));
+        if mark_bytes > 0 {
+            encoder.clear_buffer(&self.marks, 0, Some(mark_bytes));
+        }
         let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sample bounds"),
             layout: &self.bgl,
@@ -278,6 +337,10 @@ impl SampleBounds {
                     binding: 4,
                     resource: self.bounds.as_entire_binding(),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: self.marks.as_entire_binding(),
+                },
             ],
         });
         {
@@ -294,7 +357,17 @@ impl SampleBounds {
         if !self.readback.is_idle() {
             return false;
         }
-        encoder.copy_buffer_to_buffer(&self.bounds, 0, &self.readback.buffer, 0, None);
+        let bounds_bytes = (BOUNDS_WORDS * 4) as u64;
+        encoder.copy_buffer_to_buffer(&self.bounds, 0, &self.readback.buffer, 0, bounds_bytes);
+        if mark_bytes > 0 {
+            encoder.copy_buffer_to_buffer(
+                &self.marks,
+                0,
+                &self.readback.buffer,
+                bounds_bytes,
+                mark_bytes,
+            );
+        }
         let mut plan = inputs.plan.clone();
         plan.subdivisions
             .truncate(super::gpu::MAX_SUBDIVISIONS.min(plan.subdivisions.len()));
@@ -303,6 +376,7 @@ impl SampleBounds {
             camera: *inputs.camera,
             eye_light_depth: inputs.eye_light_depth,
             epoch: self.epoch,
+            grid,
         });
         true
     }
@@ -318,7 +392,10 @@ impl SampleBounds {
         let Some(c) = self.copied.as_ref() else {
             return;
         };
-        if let Some(r) = self.readback.take(|bytes| words(bytes).map(|w| c.read(&w))) {
+        if let Some(r) = self
+            .readback
+            .take(|bytes| words(bytes, c.mark_words()).map(|w| c.read(&w)))
+        {
             self.last = r.filter(|_| c.epoch == self.epoch);
         }
     }
@@ -334,13 +411,15 @@ impl SampleBounds {
     pub fn read(&self, device: &wgpu::Device) -> Option<SampleRead> {
         let c = self.copied.as_ref().filter(|c| c.epoch == self.epoch)?;
         self.readback
-            .read_blocking(device, |bytes| words(bytes).map(|w| c.read(&w)))
+            .read_blocking(device, |bytes| {
+                words(bytes, c.mark_words()).map(|w| c.read(&w))
+            })
             .flatten()
     }
 }
 
-fn words(bytes: &[u8]) -> Option<Vec<u32>> {
-    let w: &[u32] = bytemuck::try_cast_slice(bytes.get(..BOUNDS_WORDS * 4)?).ok()?;
+fn words(bytes: &[u8], marks: usize) -> Option<Vec<u32>> {
+    let w: &[u32] = bytemuck::try_cast_slice(bytes.get(..(BOUNDS_WORDS + marks) * 4)?).ok()?;
     Some(w.to_vec())
 }
 

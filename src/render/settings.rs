@@ -136,6 +136,11 @@ pub struct RenderSettings {
     /// compute shaders.
     #[serde(default)]
     pub sample_bounds: bool,
+    /// With `sample_bounds`: also mark, in a grid of this many tiles per side of each
+    /// subdivision's rectangle, what the pixels selecting each tile need (the pages'
+    /// marking pass, [`crate::math::pages`]); 0: no marking.
+    #[serde(default)]
+    pub mark_pages: u32,
 }
 
 impl Default for RenderSettings {
@@ -152,6 +157,7 @@ impl Default for RenderSettings {
             depth_range: false,
             shimmer: false,
             sample_bounds: false,
+            mark_pages: 0,
         }
     }
 }

@@ -6,6 +6,9 @@ pub const COMMON: &str = include_str!("../../wgsl/common.wgsl");
 /// The shadow lookup shared by the main pass and the shimmer probes.
 pub const LOOKUP: &str = include_str!("../../wgsl/lookup.wgsl");
 
+/// A paged plan's page lookup, used by the main pass.
+pub const PAGES: &str = include_str!("../../wgsl/pages.wgsl");
+
 /// The materials of textured scenes, shared by the main and shadow passes.
 pub const MATERIAL: &str = include_str!("../../wgsl/material.wgsl");
 
@@ -14,10 +17,10 @@ pub fn shadow() -> String {
     format!("{MATERIAL}\n{}", include_str!("../../wgsl/shadow.wgsl"))
 }
 
-/// The main pass: common declarations + the lookup + the materials + `main.wgsl`.
+/// The main pass: common declarations + the lookup + the pages + the materials + `main.wgsl`.
 pub fn main_pass() -> String {
     format!(
-        "{COMMON}\n{LOOKUP}\n{MATERIAL}\n{}",
+        "{COMMON}\n{LOOKUP}\n{PAGES}\n{MATERIAL}\n{}",
         include_str!("../../wgsl/main.wgsl")
     )
 }

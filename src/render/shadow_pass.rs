@@ -1,16 +1,20 @@
-//! The shadow pass (`wgsl/shadow.wgsl`): each subdivision's casters into its rectangle of the
-//! one depth atlas, with its own clip matrix (a dynamic offset into one uniform buffer) under a
-//! scissor of its rectangle; runs of adjacent casters are one draw. Alpha-masked casters
+//! The shadow pass (`wgsl/shadow.wgsl`): each subdivision's casters (a paged plan: each page's)
+//! into its rectangle of the one depth atlas, with its own clip matrix (a dynamic offset into
+//! one uniform buffer) under a scissor of its rectangle; runs of adjacent casters are one draw. Alpha-masked casters
 //! (and only they) are drawn with the pipeline that tests their material's alpha.
 
 use super::culling;
-use super::gpu::{MAX_SUBDIVISIONS, ShadowDrawUniform};
+use super::gpu::ShadowDrawUniform;
 use super::gpu_scene::GpuScene;
 use super::timestamps::Timestamps;
 use crate::math::Subdivision;
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
 const DRAW_STRIDE: u64 = 256;
+
+/// Most rectangles one shadow pass draws: every page of a paged plan and its fallback map
+/// ([`crate::math::pages::MAX_PAGES`] + 1).
+pub const MAX_DRAWS: usize = crate::math::pages::MAX_PAGES + 1;
 
 /// The shadow pass's pipeline, layout and per-subdivision uniforms.
 pub(super) struct ShadowPass {
@@ -29,7 +33,7 @@ impl ShadowPass {
         let draw_buf = super::resources::buffer(
             device,
             "shadow draw uniforms",
-            DRAW_STRIDE * MAX_SUBDIVISIONS as u64,
+            DRAW_STRIDE * MAX_DRAWS as u64,
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         Self {
@@ -42,7 +46,7 @@ impl ShadowPass {
 
     /// Writes each subdivision's draw uniform at its stride.
     pub(super) fn write(&self, queue: &wgpu::Queue, draws: &[ShadowDrawUniform]) {
-        for (i, draw) in draws.iter().enumerate() {
+        for (i, draw) in draws.iter().take(MAX_DRAWS).enumerate() {
             queue.write_buffer(
                 &self.draw_buf,
                 i as u64 * DRAW_STRIDE,
@@ -101,7 +105,7 @@ impl ShadowPass {
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
         let mut draws = 0;
-        for (i, (s, list)) in subs.iter().zip(casters).enumerate() {
+        for (i, (s, list)) in subs.iter().zip(casters).take(MAX_DRAWS).enumerate() {
             let r = s.rect;
             let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
             let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));

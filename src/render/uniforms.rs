@@ -5,6 +5,7 @@ use glam::{DMat4, DVec3};
 
 use super::gpu::{self, FrameUniform, MAX_SUBDIVISIONS, ShadowDrawUniform, SubdivisionUniform};
 use super::settings::RenderSettings;
+use crate::math::plan::pages::{MAX_GRID, TABLE_COLUMNS};
 use crate::math::{Camera, ShadowPlan, Subdivision};
 
 /// The frame and subdivision uniform buffers, read by the main pass, the atlas view and the
@@ -12,7 +13,17 @@ use crate::math::{Camera, ShadowPlan, Subdivision};
 pub(crate) struct FrameBuffers {
     pub frame: wgpu::Buffer,
     pub subs: wgpu::Buffer,
+    /// A paged plan's page table (`wgsl/pages.wgsl`): [`PAGE_TABLE_SIZE`], rgba32float.
+    pub page_table: wgpu::Texture,
+    pub page_view: wgpu::TextureView,
 }
+
+/// The page table texture's width and height: [`TABLE_COLUMNS`] blocks of
+/// [`MAX_GRID`] tiles square across, as many rows of blocks as the subdivisions need.
+pub(crate) const PAGE_TABLE_SIZE: (u32, u32) = (
+    MAX_GRID * TABLE_COLUMNS,
+    MAX_GRID * (MAX_SUBDIVISIONS as u32).div_ceil(TABLE_COLUMNS),
+);
 
 impl FrameBuffers {
     pub(crate) fn new(device: &wgpu::Device) -> Self {
@@ -22,10 +33,69 @@ impl FrameBuffers {
         };
         let frame_size = std::mem::size_of::<FrameUniform>() as u64;
         let subs_size = (std::mem::size_of::<SubdivisionUniform>() * MAX_SUBDIVISIONS) as u64;
+        let page_table = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("page table"),
+            size: wgpu::Extent3d {
+                width: PAGE_TABLE_SIZE.0,
+                height: PAGE_TABLE_SIZE.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let page_view = page_table.create_view(&wgpu::TextureViewDescriptor::default());
         Self {
             frame: buffer("frame uniform", frame_size),
             subs: buffer("subdivision uniforms", subs_size),
+            page_table,
+            page_view,
         }
+    }
+
+    /// Writes `plan`'s page table (nothing where it is not paged: the shaders do not read it).
+    pub(crate) fn write_pages(&self, queue: &wgpu::Queue, plan: &ShadowPlan, count: usize) {
+        let Some(pages) = &plan.pages else {
+            return;
+        };
+        let g = pages.grid.min(MAX_GRID) as usize;
+        let n = count.min(MAX_SUBDIVISIONS);
+        let cols = TABLE_COLUMNS as usize;
+        let (width, rows) = (g * cols, g * n.div_ceil(cols));
+        if g == 0 || rows == 0 {
+            return;
+        }
+        let mut texels = vec![[0f32; 4]; width * rows];
+        for (at, &k) in pages.table.iter().enumerate().take(n * g * g) {
+            if let Some(p) = pages.pages.get(k as usize) {
+                let (i, b, a) = (at / (g * g), (at / g) % g, at % g);
+                let (x, y) = (a + (i % cols) * g, b + (i / cols) * g);
+                let r = p.rect;
+                texels[y * width + x] = [r.x as f32, r.y as f32, r.w as f32, r.h as f32];
+            }
+        }
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.page_table,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&texels),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(16 * width as u32),
+                rows_per_image: Some(rows as u32),
+            },
+            wgpu::Extent3d {
+                width: width as u32,
+                height: rows as u32,
+                depth_or_array_layers: 1,
+            },
+        );
     }
 
     /// The bind group the main pass and the atlas view share the shape of: frame uniform,
@@ -37,34 +107,42 @@ impl FrameBuffers {
         layout: &wgpu::BindGroupLayout,
         atlas: &wgpu::TextureView,
         sampler: &wgpu::Sampler,
+        with_pages: bool,
     ) -> wgpu::BindGroup {
+        let pages = wgpu::BindGroupEntry {
+            binding: 4,
+            resource: wgpu::BindingResource::TextureView(&self.page_view),
+        };
+        let entries = [
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: self.frame.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: self.subs.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureView(atlas),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+            pages,
+        ];
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(label),
             layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.frame.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: self.subs.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(atlas),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(sampler),
-                },
-            ],
+            entries: if with_pages { &entries } else { &entries[..4] },
         })
     }
 
     /// Bytes of GPU memory held.
     pub(crate) fn gpu_bytes(&self) -> u64 {
-        self.frame.size() + self.subs.size()
+        let (w, h) = PAGE_TABLE_SIZE;
+        self.frame.size() + self.subs.size() + u64::from(w) * u64::from(h) * 16
     }
 }
 
@@ -133,7 +211,7 @@ impl FrameUniform {
                 plan.fallback
                     .filter(|&f| f < count)
                     .map_or(0, |f| f as u32 + 1),
-                0,
+                plan.pages.as_ref().map_or(0, |p| p.grid),
                 0,
             ],
         }
@@ -177,6 +255,19 @@ pub(crate) fn subdivision_uniforms(
         });
     }
     (data, draws)
+}
+
+/// The shadow pass's per-draw uniforms of `draws` (a plan's [`ShadowPlan::draws`]: its
+/// subdivisions, or a paged plan's pages), eye-relative to `origin`.
+pub(crate) fn draw_uniforms(draws: &[Subdivision], origin: DVec3) -> Vec<ShadowDrawUniform> {
+    let world_from_rel = DMat4::from_translation(origin);
+    draws
+        .iter()
+        .map(|s| ShadowDrawUniform {
+            clip_from_rel: gpu::mat4_f32(&(s.clip_from_world * world_from_rel)),
+            origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
+        })
+        .collect()
 }
 
 /// One past the last subdivision of the run starting at `i` that shares its first two

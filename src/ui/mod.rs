@@ -311,7 +311,20 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
                 Method::Tsm => {
                     ui.add(egui::Slider::new(&mut m.tsm_focus, 0.01..=0.99).text("focus"));
                 }
+                Method::Vsm => {
+                    ui.add(
+                        egui::Slider::new(&mut m.page_texels, 8..=128)
+                            .logarithmic(true)
+                            .text("page side (texels)"),
+                    );
+                }
                 Method::Uniform => {}
+            }
+            if m.method != Method::Vsm {
+                ui.checkbox(&mut m.pages, "pages (texels only where pixels need them)")
+                    .on_hover_text(
+                        "Each rectangle a grid of tiles; only the tiles the pixels select get                          texels, each at the resolution its pixels need. Needs the fit to the                          samples (WebGPU).",
+                    );
             }
             if m.method != Method::Uniform {
                 ui.checkbox(&mut m.adaptive, "leave out what does not pay")

@@ -60,7 +60,9 @@ pub fn case_from_seed(seed: u64) -> Case {
             DVec3::new(rng.unit(), rng.unit(), rng.unit()) * camera.far * rng.range(0.05, 1.0);
         Aabb::new(c - half, c + half)
     });
-    let method = Method::ALL[(rng.next_u64() % Method::ALL.len() as u64) as usize];
+    // The methods of rectangles (virtual shadow maps' levels are virtual until paged: their
+    // coverage is tests/all/pages.rs's, drawn).
+    let method = Method::RECTANGLES[(rng.next_u64() % Method::RECTANGLES.len() as u64) as usize];
     let settings = MethodSettings {
         method,
         xi: rng.range(-1.0, 1.0),
@@ -78,6 +80,7 @@ pub fn case_from_seed(seed: u64) -> Case {
         },
         stable: rng.next_u64().is_multiple_of(3),
         predict: true,
+        ..MethodSettings::default()
     };
     Case {
         camera,

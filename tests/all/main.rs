@@ -16,6 +16,7 @@ mod error_gpu;
 mod fairness;
 mod gltf;
 mod maxima;
+mod pages;
 mod paper;
 mod paper_2d;
 mod plan_fixture;

@@ -10,7 +10,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The rooms of `src/math`, bottom to top: each may use only those before it.
-const ROOMS: [&str; 6] = ["geometry", "plan", "error", "build", "methods", "choice"];
+const ROOMS: [&str; 7] = [
+    "geometry", "plan", "error", "build", "methods", "pages", "choice",
+];
 
 /// The longest function allowed in `src/`, in lines from its `fn` line to its closing brace.
 const MAX_FN_LINES: usize = 120;

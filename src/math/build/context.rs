@@ -221,6 +221,7 @@ pub(crate) fn empty_plan(ctx: &Context) -> ShadowPlan {
         atlas_used: 0.0,
         ls_depth_range: (0.0, 0.0),
         fallback: None,
+        pages: None,
         pack_scales: Vec::new(),
     }
 }

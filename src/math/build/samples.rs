@@ -541,12 +541,13 @@ mod tests {
 
     /// Pixels on one patch of ground far down the street: every method's fitted plan covers
     /// them and predicts a far lower maximum than the plan fitted to the frustum, since its
-    /// texels go only where the patch is.
+    /// texels go only where the patch is. (Not virtual shadow maps: their levels' m is set by
+    /// the pixels' depths alone, and the fit moves only their pages.)
     #[test]
     fn pixels_in_one_patch_get_the_whole_atlas() {
         let (cam, bounds, light) = street();
         let pixels = patch(&cam, (-3.0, 3.0), (-60.0, -40.0));
-        for method in Method::ALL {
+        for method in Method::RECTANGLES {
             let settings = MethodSettings {
                 method,
                 ..Default::default()

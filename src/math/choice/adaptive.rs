@@ -103,7 +103,12 @@ pub(super) fn choose(
     let standard_stable =
         asked.stable && matches!(asked.method, Method::Uniform | Method::Cascades);
     // The adaptive choice compares predicted maxima.
-    if asked.method == Method::Uniform || !asked.adaptive || !asked.predict || standard_stable {
+    // Virtual shadow maps have no alternative to choose: their levels follow the pixels.
+    if matches!(asked.method, Method::Uniform | Method::Vsm)
+        || !asked.adaptive
+        || !asked.predict
+        || standard_stable
+    {
         return (build_method(ctx), choice);
     }
     if let Some(held) = previous.and_then(|p| choose_from(ctx, &p)) {

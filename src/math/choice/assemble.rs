@@ -6,7 +6,7 @@ use glam::{DMat3, DMat4, DVec3, DVec4};
 
 use crate::math::build::context::{Context, Draft};
 use crate::math::error::predict;
-use crate::math::methods::{cascades, single, snapped, ssm};
+use crate::math::methods::{cascades, single, snapped, ssm, vsm};
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::{PredictedError, Subdivision};
 use crate::math::plan::settings::Method;
@@ -81,6 +81,11 @@ pub(super) fn build_method(ctx: &Context) -> Vec<Subdivision> {
             return packed_cascades(ctx, drafts, rects, on_grid);
         }
         Method::Ssm => ssm::build(ctx),
+        // Virtual rectangles: never squeezed, never packed (the pages are).
+        Method::Vsm => {
+            let (drafts, rects, _) = vsm::build(ctx);
+            return assemble_all(ctx, drafts, rects);
+        }
     };
     assemble_all(ctx, drafts, squeezed(ctx, rects))
 }

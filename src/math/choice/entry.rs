@@ -199,8 +199,10 @@ fn with_fallback(ctx: &Context, subs: &mut Vec<Subdivision>) -> Option<usize> {
     if c == 0 || subs.is_empty() || subs.len() > MAX_FALLBACK_AT || ctx.unfitted_hull.len() < 3 {
         return None;
     }
-    // The strip is free unless a squeeze was refused (see `squeezed`).
-    if subs.iter().any(|s| s.rect.y + s.rect.h > r - c) {
+    // The strip is free unless a squeeze was refused (see `squeezed`); a paged method's
+    // rectangles are virtual (its pages are allocated above the strip).
+    let virtual_rects = ctx.settings.method.always_paged();
+    if !virtual_rects && subs.iter().any(|s| s.rect.y + s.rect.h > r - c) {
         return None;
     }
     let gutter = ctx.settings.gutter.min(c / 2);

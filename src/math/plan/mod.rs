@@ -8,4 +8,5 @@
 
 pub mod atlas;
 pub mod output;
+pub mod pages;
 pub mod settings;

@@ -50,6 +50,13 @@ pub enum Region {
         /// Index, 0 nearest.
         index: u32,
     },
+    /// A clipmap level of virtual shadow maps: texels `2^level` world units wide.
+    Level {
+        /// The level: its texel size is `2^level`.
+        level: i32,
+        /// Pages per side of its virtual map (every level of a plan has the same).
+        grid: u32,
+    },
     /// Face subdivision `split` (0 nearest the eye) of the frustum subdivision of `face`.
     Face {
         /// Which side face.
@@ -69,6 +76,7 @@ impl Region {
         match self {
             Region::Whole => "whole".into(),
             Region::Cascade { index } => format!("cascade.{index}"),
+            Region::Level { level, .. } => format!("level.{level}"),
             Region::Face { face, split } => format!("{}.{split}", face.name()),
             Region::Fallback => "fallback".into(),
         }
@@ -80,6 +88,7 @@ impl Region {
             Region::Whole => "W".into(),
             Region::Fallback => "F".into(),
             Region::Cascade { index } => format!("C.{index}"),
+            Region::Level { level, .. } => format!("L.{level}"),
             Region::Face { face, split } => {
                 let initial = face
                     .name()
@@ -189,6 +198,11 @@ pub struct ShadowPlan {
     /// outside that subdivision's rectangle takes the fallback instead ([`ShadowPlan::select`],
     /// and the shaders' `select_subdivision`).
     pub fallback: Option<usize>,
+    /// The pages of a paged plan ([`crate::math::pages`]): `None` where the rectangles hold
+    /// their texels themselves (every method's plan as built; pages are allocated afterwards,
+    /// from the marking pass's needs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pages: Option<super::pages::Pages>,
     /// The errors its packings settled at, for the next frame's ([`crate::math::ChoiceMemory`]).
     #[serde(skip)]
     pub(crate) pack_scales: Vec<PackScale>,
@@ -309,6 +323,60 @@ pub fn select(subdivisions: &[Subdivision], p: DVec3) -> Option<usize> {
 }
 
 impl ShadowPlan {
+    /// The grid to mark this plan's pages in (0: the plan is not to be paged): virtual shadow
+    /// maps' pages per level side, [`super::pages::DEFAULT_GRID`] for the other methods with
+    /// pages on.
+    pub fn page_grid(&self) -> u32 {
+        if let Some(p) = &self.pages {
+            return p.grid;
+        }
+        if self.settings.method.always_paged() {
+            return self
+                .subdivisions
+                .iter()
+                .find_map(|s| match s.region {
+                    Region::Level { grid, .. } => Some(grid),
+                    _ => None,
+                })
+                .unwrap_or(0);
+        }
+        if self.settings.pages {
+            super::pages::DEFAULT_GRID
+        } else {
+            0
+        }
+    }
+
+    /// Whether the plan's subdivisions are paged.
+    pub fn paged(&self) -> bool {
+        self.pages.is_some()
+    }
+
+    /// The page that holds world point `p` of subdivision `i` (not the fallback), `None` where
+    /// its tile has no page (the point takes the fallback map) or the plan is not paged.
+    pub fn page_at(&self, i: usize, p: DVec3) -> Option<&super::pages::Page> {
+        let pages = self.pages.as_ref()?;
+        if self.fallback == Some(i) {
+            return None;
+        }
+        let s = self.subdivisions.get(i)?;
+        let (t, _) = self.atlas_coords(i, p);
+        pages.page_at_texel(i, &s.rect, t)
+    }
+
+    /// The map that shadows `p` when subdivision `i` selects it: `i`'s own, or in a paged plan
+    /// the page of its tile (its `clip_from_world` and rectangle).
+    pub fn map_at(&self, i: usize, p: DVec3) -> (DMat4, AtlasRect) {
+        let s = &self.subdivisions[i];
+        match (self.page_at(i, p), &self.pages) {
+            (Some(page), Some(pages)) => (
+                pages.page_clip(page, &s.rect, s.clip_from_world, self.atlas_size),
+                page.rect,
+            ),
+            _ => (s.clip_from_world, s.rect),
+        }
+    }
+
     /// The subdivision a world point belongs to, by the rule the fragment shader uses: the first
     /// whose smallest selection-plane value is `>= 0`, else the one where it is largest (ties:
     /// the lowest index); both are the argmax, since regions are disjoint. A point inside
@@ -319,6 +387,8 @@ impl ShadowPlan {
         let i = select(&self.subdivisions, p)?;
         match self.fallback {
             Some(f) if f != i && !self.maps_inside(i, p, FALLBACK_TEXELS) => Some(f),
+            // A paged tile without a page: the fallback too (the shaders' `page_map`).
+            Some(f) if f != i && self.paged() && self.page_at(i, p).is_none() => Some(f),
             _ => Some(i),
         }
     }
@@ -359,11 +429,18 @@ impl ShadowPlan {
             ));
         }
         let s = &self.subdivisions[i];
-        let clip = s.clip_from_world * p.extend(1.0);
+        // In a paged plan, the page of the point's tile (`map_at`).
+        let (clip_from_world, rect) = self.map_at(i, p);
+        let clip = clip_from_world * p.extend(1.0);
         if clip.w.is_nan() || clip.w <= 0.0 {
             return Err(format!("{p}: w = {} in {}", clip.w, s.region.label()));
         }
-        let (texel, depth) = self.atlas_coords(i, p);
+        let r_atlas = f64::from(self.atlas_size);
+        let texel = DVec2::new(
+            (clip.x / clip.w + 1.0) * 0.5 * r_atlas,
+            (1.0 - clip.y / clip.w) * 0.5 * r_atlas,
+        );
+        let depth = clip.z;
         // With a fallback a point up to FALLBACK_TEXELS outside keeps its subdivision (its
         // taps clamp to the rectangle's edge texels); beyond, it takes the fallback.
         let tol = if self.fallback.is_some() {
@@ -371,7 +448,7 @@ impl ShadowPlan {
         } else {
             1e-3
         };
-        let r = s.rect;
+        let r = rect;
         let inside = texel.x >= f64::from(r.x) - tol
             && texel.x <= f64::from(r.x + r.w) + tol
             && texel.y >= f64::from(r.y) - tol

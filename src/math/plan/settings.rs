@@ -131,11 +131,28 @@ pub enum Method {
     Zpw,
     /// Subdivided shadow maps (this paper).
     Ssm,
+    /// Virtual shadow maps (UE5; GPU Zen 3; Sakmary's resolution-matched VSM): camera-centred
+    /// clipmap levels of one large virtual map, each twice the texel size of the one before, a
+    /// level chosen per pixel from its footprint, fixed-size pages allocated where pixels
+    /// need them ([`crate::math::methods::vsm`], [`crate::math::pages`]).
+    Vsm,
 }
 
 impl Method {
     /// Every method, in the order used by reports.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
+        Method::Uniform,
+        Method::Lispsm,
+        Method::Tsm,
+        Method::Cascades,
+        Method::Zpw,
+        Method::Ssm,
+        Method::Vsm,
+    ];
+
+    /// The methods whose plans are rectangles at one resolution each (every method but the
+    /// paged virtual shadow maps): what the sweeps of the earlier figures compare.
+    pub const RECTANGLES: [Method; 6] = [
         Method::Uniform,
         Method::Lispsm,
         Method::Tsm,
@@ -143,6 +160,11 @@ impl Method {
         Method::Zpw,
         Method::Ssm,
     ];
+
+    /// Whether the method's plan is always paged (its rectangles are virtual).
+    pub fn always_paged(self) -> bool {
+        self == Method::Vsm
+    }
 
     /// The lower-case name used on the command line and in JSON.
     pub fn name(self) -> &'static str {
@@ -153,6 +175,7 @@ impl Method {
             Method::Cascades => "cascades",
             Method::Zpw => "zpw",
             Method::Ssm => "ssm",
+            Method::Vsm => "vsm",
         }
     }
 }
@@ -243,10 +266,47 @@ pub struct MethodSettings {
     /// adaptive choice, cascades on their grid). What it costs is `cargo bench -p ssm-benches`'s.
     #[serde(default = "yes")]
     pub predict: bool,
+    /// Pages inside the method's subdivisions ([`crate::math::pages`]): each rectangle a grid
+    /// of tiles, a page of the atlas for each tile the pixels select, at the resolution they
+    /// need (needs the pixels: plans fitted to the samples). Virtual shadow maps are always
+    /// paged.
+    #[serde(default, skip_serializing_if = "no")]
+    pub pages: bool,
+    /// Virtual shadow maps: a level's texel size over the pixel footprint where its pixels
+    /// start (the level bias as a scale: pixels get `m` in `(s / 2, s]`); the pool decides it
+    /// ([`crate::math::methods::vsm`]).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub vsm_scale: f64,
+    /// Virtual shadow maps: a page's side in texels.
+    #[serde(default = "page_side", skip_serializing_if = "is_page_side")]
+    pub page_texels: u32,
 }
 
 fn yes() -> bool {
     true
+}
+
+fn no(b: &bool) -> bool {
+    !*b
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
+/// The default page side of virtual shadow maps, texels.
+pub const PAGE_TEXELS: u32 = 32;
+
+fn page_side() -> u32 {
+    PAGE_TEXELS
+}
+
+fn is_page_side(x: &u32) -> bool {
+    *x == PAGE_TEXELS
 }
 
 impl Default for MethodSettings {
@@ -264,6 +324,9 @@ impl Default for MethodSettings {
             frame: CanonicalFrame::Altitude,
             stable: false,
             predict: true,
+            pages: false,
+            vsm_scale: 1.0,
+            page_texels: PAGE_TEXELS,
         }
     }
 }
@@ -313,6 +376,18 @@ impl MethodSettings {
                 Self::MIN_ATLAS,
                 Self::MAX_ATLAS,
                 self.atlas_size
+            ));
+        }
+        if !(self.vsm_scale.is_finite() && (1e-3..=1e3).contains(&self.vsm_scale)) {
+            return Err(format!(
+                "the vsm scale must be in [0.001, 1000] (got {})",
+                self.vsm_scale
+            ));
+        }
+        if !(4..=512).contains(&self.page_texels) {
+            return Err(format!(
+                "the page side must be in 4..=512 texels (got {})",
+                self.page_texels
             ));
         }
         if self.stable && !self.predict {

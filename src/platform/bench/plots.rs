@@ -28,6 +28,7 @@ fn color(method: Method) -> RGBColor {
         Method::Cascades => 3,
         Method::Ssm => 4,
         Method::Zpw => 5,
+        Method::Vsm => 6,
     }]
 }
 

@@ -231,7 +231,7 @@ pub fn method_params(settings: &crate::math::MethodSettings) -> (Option<u32>, Op
         Method::Ssm | Method::Zpw => (Some(settings.k), Some(settings.xi)),
         Method::Cascades => (Some(settings.k), None),
         Method::Lispsm => (None, Some(settings.xi)),
-        Method::Uniform | Method::Tsm => (None, None),
+        Method::Uniform | Method::Tsm | Method::Vsm => (None, None),
     }
 }
 

@@ -114,6 +114,8 @@ fn render_args(ctx: &Ctx, view: &str, file: &str, angle: f64) -> Result<RenderAr
         exact: true,
         frame: crate::math::CanonicalFrame::Altitude,
         stable: false,
+        pages: false,
+        page_texels: crate::math::plan::settings::PAGE_TEXELS,
     };
     let rs = RenderSettings::default();
     Ok(RenderArgs {

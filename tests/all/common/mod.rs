@@ -74,6 +74,25 @@ pub fn check_point(plan: &ShadowPlan, p: DVec3, scale: f64) -> Result<(), String
 /// Rectangles are disjoint and inside the atlas.
 pub fn check_rects(plan: &ShadowPlan) -> Result<(), String> {
     let subs = &plan.subdivisions;
+    if plan.settings.method.always_paged() {
+        // Virtual rectangles (one square per level, its pages allocated later): all of one
+        // size, the fallback map inside the atlas below them.
+        let side = subs.first().map(|s| s.rect);
+        for (i, s) in subs.iter().enumerate() {
+            let r = s.rect;
+            if plan.fallback == Some(i) {
+                if r.x + r.w > plan.atlas_size || r.y + r.h > plan.atlas_size {
+                    return Err(format!(
+                        "fallback {r:?} not inside atlas {}",
+                        plan.atlas_size
+                    ));
+                }
+            } else if Some(r) != side || r.w == 0 {
+                return Err(format!("level rect {r:?} against {side:?}"));
+            }
+        }
+        return Ok(());
+    }
     for (i, a) in subs.iter().enumerate() {
         let r = a.rect;
         if r.w == 0 || r.h == 0 || r.x + r.w > plan.atlas_size || r.y + r.h > plan.atlas_size {

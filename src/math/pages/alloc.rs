@@ -1,0 +1,318 @@
+//! Page allocation: which tiles get a page, and how large.
+//!
+//! - **Matched** (pages inside SSM and the other packed methods): tile `t` of a subdivision
+//!   whose rectangle is `r`, with need `(n_x, n_y)` (see the room's docs), gets
+//!   `w = ceil(n_x r.w / (G T))` by `h = ceil(n_y r.h / (G T))` texels, so that none of its
+//!   pixels gets more than the common error `T`. The pool decides `T`, as Eq. 6 decides the
+//!   rectangles' common error: the smallest `T` whose pages all pack into the pool, found by
+//!   bisection on `log T` (packing is monotone in `T` up to the shelves' rounding; the last
+//!   packing that fitted is kept). Without rounding the pages' area is
+//!   `sum n_x n_y r.w r.h / (G T)^2`, so `T = sqrt(sum n_x n_y r.w r.h / (G^2 pool))` is the
+//!   bound no packing can beat ([`ideal_target`]).
+//! - **Fixed** (virtual shadow maps): every tile a pixel selects gets a page of the tile's own
+//!   size (`r.w / G`, the level's resolution: the level a pixel selects sets its texel size);
+//!   where the pool holds fewer, the tiles whose pixels need the most keep theirs, the rest
+//!   take the fallback map, and [`super::Pages::dropped`] says how many.
+//!
+//! Pages are packed in shelves (sorted by height, then width, placed left to right, a new
+//! shelf where a row is full): for many small rectangles of few distinct heights it wastes
+//! little, and it is deterministic.
+
+use glam::DVec2;
+
+use super::{Page, PageNeeds, Pages};
+use crate::math::plan::atlas::AtlasRect;
+use crate::math::plan::output::ShadowPlan;
+
+/// One tile asking for a page.
+#[derive(Clone, Copy, Debug)]
+struct Ask {
+    sub: u32,
+    tile: [u32; 2],
+    /// Its need, `(n_x, n_y)`.
+    need: DVec2,
+    /// Its subdivision's texels per tile, `r.wh / G`.
+    step: DVec2,
+}
+
+/// The pool's rectangle: the atlas rows above the fallback map's strip (all of it without a
+/// fallback).
+pub fn pool(plan: &ShadowPlan) -> AtlasRect {
+    let r = plan.atlas_size;
+    let h = plan
+        .fallback
+        .and_then(|f| plan.subdivisions.get(f))
+        .map_or(r, |f| f.rect.y.saturating_sub(plan.settings.gutter));
+    AtlasRect {
+        x: 0,
+        y: 0,
+        w: r,
+        h,
+    }
+}
+
+fn asks(plan: &ShadowPlan, needs: &PageNeeds) -> Vec<Ask> {
+    let g = needs.grid;
+    let mut out = Vec::new();
+    for (i, s) in plan.subdivisions.iter().enumerate() {
+        if plan.fallback == Some(i) {
+            continue;
+        }
+        let step = DVec2::new(f64::from(s.rect.w), f64::from(s.rect.h)) / f64::from(g);
+        for b in 0..g {
+            for a in 0..g {
+                if let Some(need) = needs.at(i, a, b) {
+                    out.push(Ask {
+                        sub: i as u32,
+                        tile: [a, b],
+                        need,
+                        step,
+                    });
+                }
+            }
+        }
+    }
+    // The neediest first where more ask than the shadow pass draws.
+    if out.len() > super::MAX_PAGES {
+        out.sort_by(|x, y| y.need.max_element().total_cmp(&x.need.max_element()));
+        out.truncate(super::MAX_PAGES);
+    }
+    out
+}
+
+/// Packs rectangles of the given sides into `pool` in shelves; `None` when they do not all
+/// fit. The rectangles come back in the order given.
+pub fn shelf_pack(sides: &[(u32, u32)], pool: &AtlasRect) -> Option<Vec<AtlasRect>> {
+    let mut order: Vec<usize> = (0..sides.len()).collect();
+    order.sort_by_key(|&k| (std::cmp::Reverse(sides[k].1), std::cmp::Reverse(sides[k].0)));
+    let mut out = vec![
+        AtlasRect {
+            x: 0,
+            y: 0,
+            w: 0,
+            h: 0
+        };
+        sides.len()
+    ];
+    let (mut x, mut y, mut shelf) = (0u32, 0u32, 0u32);
+    for k in order {
+        let (w, h) = sides[k];
+        if w > pool.w || h > pool.h {
+            return None;
+        }
+        if x + w > pool.w {
+            y += shelf;
+            x = 0;
+            shelf = 0;
+        }
+        if shelf == 0 {
+            shelf = h;
+        }
+        if y + h > pool.h {
+            return None;
+        }
+        out[k] = AtlasRect {
+            x: pool.x + x,
+            y: pool.y + y,
+            w,
+            h,
+        };
+        x += w;
+    }
+    Some(out)
+}
+
+/// Sides of every ask's page at common error `t`.
+fn sides_at(asks: &[Ask], t: f64, pool: &AtlasRect) -> Vec<(u32, u32)> {
+    asks.iter()
+        .map(|a| {
+            let s = (a.need * a.step / t).ceil();
+            (
+                (s.x.max(1.0) as u32).min(pool.w.max(1)),
+                (s.y.max(1.0) as u32).min(pool.h.max(1)),
+            )
+        })
+        .collect()
+}
+
+/// The common error below which no packing of `needs` fits `pool` (see the module docs):
+/// pages of exactly the area their pixels need, no rounding, no waste.
+pub fn ideal_target(plan: &ShadowPlan, needs: &PageNeeds) -> f64 {
+    let p = pool(plan);
+    let area: f64 = asks(plan, needs)
+        .iter()
+        .map(|a| a.need.x * a.need.y * a.step.x * a.step.y)
+        .sum();
+    (area / p.area().max(1) as f64).sqrt()
+}
+
+/// Matched pages for `plan` from `needs` (see the module docs).
+pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
+    let p = pool(plan);
+    let asked = needs.marked();
+    let asks = asks(plan, needs);
+    let worst = asks
+        .iter()
+        .map(|a| (a.need * a.step).max_element())
+        .fold(0.0, f64::max);
+    // Largest T: every page one texel. Smallest: the ideal bound.
+    let mut hi = worst.max(1e-12);
+    let mut lo = ideal_target(plan, needs).clamp(1e-12, hi);
+    let mut best = shelf_pack(&sides_at(&asks, hi, &p), &p).map(|r| (hi, r));
+    if best.is_some() {
+        for _ in 0..40 {
+            if hi / lo < 1.0 + 1e-4 {
+                break;
+            }
+            let mid = (lo * hi).sqrt();
+            match shelf_pack(&sides_at(&asks, mid, &p), &p) {
+                Some(r) => {
+                    hi = mid;
+                    best = Some((mid, r));
+                }
+                None => lo = mid,
+            }
+        }
+    }
+    let g = needs.grid;
+    let (target, rects) = best.unwrap_or((f64::INFINITY, Vec::new()));
+    let pages: Vec<Page> = asks
+        .iter()
+        .zip(&rects)
+        .map(|(a, r)| Page {
+            sub: a.sub,
+            tile: a.tile,
+            rect: *r,
+            predicted_m: (a.need.x * a.step.x / f64::from(r.w))
+                .max(a.need.y * a.step.y / f64::from(r.h)),
+        })
+        .collect();
+    finish(plan, g, pages, target, p, asked)
+}
+
+/// Fixed pages for `plan` (virtual shadow maps): each asked tile a page of its own size, the
+/// neediest first where the pool holds fewer (see the module docs).
+pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
+    let p = pool(plan);
+    let asked = needs.marked();
+    let mut asks = asks(plan, needs);
+    asks.sort_by(|x, y| y.need.max_element().total_cmp(&x.need.max_element()));
+    let g = needs.grid;
+    let sides: Vec<(u32, u32)> = asks
+        .iter()
+        .map(|a| {
+            (
+                a.step.x.round().max(1.0) as u32,
+                a.step.y.round().max(1.0) as u32,
+            )
+        })
+        .collect();
+    // The most asks, neediest first, that pack (bisection on the count).
+    let (mut lo, mut hi) = (0, sides.len());
+    if shelf_pack(&sides, &p).is_some() {
+        lo = hi;
+    }
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if shelf_pack(&sides[..mid], &p).is_some() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let kept = &asks[..lo];
+    let sides = &sides[..lo];
+    let mut pages = Vec::new();
+    let rects = shelf_pack(sides, &p).unwrap_or_default();
+    let mut target: f64 = 0.0;
+    for (a, r) in kept.iter().zip(&rects) {
+        let m = (a.need.x * a.step.x / f64::from(r.w)).max(a.need.y * a.step.y / f64::from(r.h));
+        target = target.max(m);
+        pages.push(Page {
+            sub: a.sub,
+            tile: a.tile,
+            rect: *r,
+            predicted_m: m,
+        });
+    }
+    finish(plan, g, pages, target, p, asked)
+}
+
+fn finish(
+    plan: &ShadowPlan,
+    grid: u32,
+    pages: Vec<Page>,
+    target_m: f64,
+    pool: AtlasRect,
+    asked: usize,
+) -> Pages {
+    let g = grid as usize;
+    let mut table = vec![u32::MAX; plan.subdivisions.len() * g * g];
+    for (k, page) in pages.iter().enumerate() {
+        let at = (page.sub as usize * g + page.tile[1] as usize) * g + page.tile[0] as usize;
+        if let Some(slot) = table.get_mut(at) {
+            *slot = k as u32;
+        }
+    }
+    let used_texels = pages.iter().map(|p| p.rect.area()).sum();
+    Pages {
+        grid,
+        dropped: asked.saturating_sub(pages.len()),
+        pages,
+        table,
+        target_m,
+        pool_texels: pool.area(),
+        used_texels,
+        asked,
+    }
+}
+
+impl ShadowPlan {
+    /// This plan with pages allocated from `needs` (matched, or fixed with `fixed`), found by
+    /// the marking pass for this plan's subdivisions.
+    pub fn with_pages(mut self, needs: &PageNeeds, fixed_size: bool) -> ShadowPlan {
+        let pages = if fixed_size {
+            fixed(&self, needs)
+        } else {
+            matched(&self, needs)
+        };
+        self.pages = Some(pages);
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Shelves: every rectangle inside the pool, none overlapping, its sides kept; too much
+    /// area is refused.
+    #[test]
+    fn shelf_packing_keeps_the_rectangles_apart_and_inside() {
+        let pool = AtlasRect {
+            x: 0,
+            y: 0,
+            w: 256,
+            h: 200,
+        };
+        let mut seed = 7u64;
+        let mut next = |n: u32| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            1 + ((seed >> 33) as u32 % n)
+        };
+        let sides: Vec<(u32, u32)> = (0..300).map(|_| (next(20), next(12))).collect();
+        let rects = shelf_pack(&sides, &pool).expect("fits");
+        for (k, r) in rects.iter().enumerate() {
+            assert_eq!((r.w, r.h), sides[k]);
+            assert!(r.x + r.w <= pool.w && r.y + r.h <= pool.h, "{r:?}");
+            for q in &rects[k + 1..] {
+                assert!(!r.overlaps(q), "{r:?} {q:?}");
+            }
+        }
+        let too_many: Vec<(u32, u32)> = (0..1000).map(|_| (16, 16)).collect();
+        assert!(shelf_pack(&too_many, &pool).is_none());
+        assert!(shelf_pack(&[(257, 1)], &pool).is_none());
+    }
+}

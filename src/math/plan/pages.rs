@@ -1,0 +1,257 @@
+//! The pages of a paged plan as the plan holds them ([`crate::math::pages`] allocates them):
+//! which tile of which subdivision has which rectangle of the atlas, how a point finds its
+//! page, and the page transform (the derivation is in [`crate::math::pages`]).
+
+use glam::{DMat4, DVec2, DVec4};
+use serde::Serialize;
+
+use super::atlas::AtlasRect;
+
+/// Most tiles per side of a paged subdivision (UE5's virtual shadow maps have 128 pages per
+/// side of a level).
+pub const MAX_GRID: u32 = 128;
+
+/// The page table texture holds the subdivisions' `G x G` blocks in this many columns (and
+/// `MAX_SUBDIVISIONS / TABLE_COLUMNS` rows of blocks): tile `(a, b)` of subdivision `i` at
+/// texel `(a + (i % 8) G, b + (i / 8) G)` (`page_map` in `wgsl/pages.wgsl`).
+pub const TABLE_COLUMNS: u32 = 8;
+
+/// Most pages a plan allocates (the shadow pass's per-draw uniforms hold this many and the
+/// fallback map).
+pub const MAX_PAGES: usize = 4095;
+
+/// The tiles per side of SSM's and the other packed methods' subdivisions when paged.
+pub const DEFAULT_GRID: u32 = 16;
+
+/// What the marking pass found for a plan: for each subdivision and tile (row-major, tile
+/// `(a, b)` of subdivision `i` at `(i G + b) G + a`), the largest per-axis need `(n_x, n_y)`
+/// of its pixels (see the module docs), `[0, 0]` where no pixel selected it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PageNeeds {
+    /// Tiles per side.
+    pub grid: u32,
+    /// One per tile of every subdivision.
+    pub need: Vec<[f32; 2]>,
+}
+
+impl PageNeeds {
+    /// The need of tile `(a, b)` of subdivision `i`, `None` where no pixel selected it.
+    pub fn at(&self, i: usize, a: u32, b: u32) -> Option<DVec2> {
+        let g = self.grid as usize;
+        let n = *self.need.get((i * g + b as usize) * g + a as usize)?;
+        let v = DVec2::new(f64::from(n[0]), f64::from(n[1]));
+        (v.x > 0.0 && v.y > 0.0 && v.is_finite()).then_some(v)
+    }
+
+    /// The tiles some pixel selected.
+    pub fn marked(&self) -> usize {
+        self.need
+            .iter()
+            .filter(|n| n[0] > 0.0 && n[1] > 0.0)
+            .count()
+    }
+}
+
+/// One page: a tile of a subdivision given its own atlas rectangle.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Page {
+    /// The subdivision.
+    pub sub: u32,
+    /// The tile, `(a, b)`: column and row in the subdivision's grid.
+    pub tile: [u32; 2],
+    /// Its rectangle of the atlas.
+    pub rect: AtlasRect,
+    /// The largest `m` its pixels get, predicted from the need that allocated it.
+    pub predicted_m: f64,
+}
+
+/// The pages of a plan (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Pages {
+    /// Tiles per side of every paged subdivision.
+    pub grid: u32,
+    /// The pages allocated.
+    pub pages: Vec<Page>,
+    /// Per tile of every subdivision (indexed as [`PageNeeds::need`]), its page's index in
+    /// `pages`, `u32::MAX` for none.
+    #[serde(skip)]
+    pub table: Vec<u32>,
+    /// The common error the allocation reached: every page's `predicted_m` is at most this.
+    pub target_m: f64,
+    /// Atlas texels the pages may take (the atlas less the fallback map's strip).
+    pub pool_texels: u64,
+    /// Atlas texels the pages take.
+    pub used_texels: u64,
+    /// Tiles that asked for a page.
+    pub asked: usize,
+    /// Tiles that asked and got none (their pixels take the fallback map).
+    pub dropped: usize,
+}
+
+impl Pages {
+    /// The page of tile `(a, b)` of subdivision `i`.
+    pub fn page(&self, i: usize, a: u32, b: u32) -> Option<&Page> {
+        let g = self.grid as usize;
+        let k = *self.table.get((i * g + b as usize) * g + a as usize)?;
+        self.pages.get(k as usize)
+    }
+
+    /// The share of the pool the pages take.
+    pub fn pool_use(&self) -> f64 {
+        self.used_texels as f64 / self.pool_texels.max(1) as f64
+    }
+
+    /// Bytes of the page table as the GPU holds it (four f32 per tile).
+    pub fn table_bytes(&self) -> usize {
+        self.table.len() * 16
+    }
+}
+
+/// The tile of atlas texel `t` in rectangle `r` of a `grid x grid` subdivision, `None`
+/// outside the rectangle (beyond `tol` texels; points within are clamped to the edge tile).
+pub fn tile_of(r: &AtlasRect, grid: u32, t: DVec2, tol: f64) -> Option<(u32, u32)> {
+    let lo = DVec2::new(f64::from(r.x), f64::from(r.y));
+    let wh = DVec2::new(f64::from(r.w.max(1)), f64::from(r.h.max(1)));
+    let uv = (t - lo) / wh;
+    let slack = DVec2::splat(tol) / wh;
+    if !(uv.cmpge(-slack).all() && uv.cmple(DVec2::ONE + slack).all()) {
+        return None;
+    }
+    let g = f64::from(grid);
+    let a = (uv.x * g).floor().clamp(0.0, g - 1.0) as u32;
+    let b = (uv.y * g).floor().clamp(0.0, g - 1.0) as u32;
+    Some((a, b))
+}
+
+/// The left factor that takes subdivision rectangle `r`'s clip space to page `e`'s, for tile
+/// `(a, b)` of `grid` (see the module docs): `clip_from_world' = factor * clip_from_world`.
+pub fn page_from_virtual(
+    r: &AtlasRect,
+    grid: u32,
+    (a, b): (u32, u32),
+    e: &AtlasRect,
+    atlas: u32,
+) -> DMat4 {
+    let g = f64::from(grid);
+    let rw = DVec2::new(f64::from(r.w.max(1)), f64::from(r.h.max(1)));
+    let ew = DVec2::new(f64::from(e.w), f64::from(e.h));
+    let k = g * ew / rw;
+    let o = DVec2::new(f64::from(e.x), f64::from(e.y))
+        - k * DVec2::new(f64::from(r.x), f64::from(r.y))
+        - DVec2::new(f64::from(a), f64::from(b)) * ew;
+    let big_r = f64::from(atlas);
+    let ax = k.x + 2.0 * o.x / big_r - 1.0;
+    let ay = 1.0 - k.y - 2.0 * o.y / big_r;
+    DMat4::from_cols(
+        DVec4::new(k.x, 0.0, 0.0, 0.0),
+        DVec4::new(0.0, k.y, 0.0, 0.0),
+        DVec4::new(0.0, 0.0, 1.0, 0.0),
+        DVec4::new(ax, ay, 0.0, 1.0),
+    )
+}
+
+impl Pages {
+    /// The page of atlas texel `t` of subdivision `i`, whose rectangle is `rect` (within
+    /// [`crate::math::plan::output::FALLBACK_TEXELS`] of it).
+    pub fn page_at_texel(&self, i: usize, rect: &AtlasRect, t: DVec2) -> Option<&Page> {
+        let (a, b) = tile_of(
+            rect,
+            self.grid,
+            t,
+            crate::math::plan::output::FALLBACK_TEXELS,
+        )?;
+        self.page(i, a, b)
+    }
+
+    /// `page`'s `clip_from_world`, from its subdivision's (whose rectangle is `rect`).
+    pub fn page_clip(
+        &self,
+        page: &Page,
+        rect: &AtlasRect,
+        clip_from_world: DMat4,
+        atlas: u32,
+    ) -> DMat4 {
+        page_from_virtual(
+            rect,
+            self.grid,
+            (page.tile[0], page.tile[1]),
+            &page.rect,
+            atlas,
+        ) * clip_from_world
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The factor takes the tile's corners in the subdivision's rectangle to the page's
+    /// corners: checked on the texel coordinates (x right, y down), not on the formula.
+    #[test]
+    fn the_page_factor_takes_the_tile_onto_the_page() {
+        let atlas = 1024;
+        let r = AtlasRect {
+            x: 100,
+            y: 40,
+            w: 300,
+            h: 180,
+        };
+        let e = AtlasRect {
+            x: 600,
+            y: 700,
+            w: 37,
+            h: 11,
+        };
+        let (g, a, b) = (16, 5u32, 9u32);
+        let f = page_from_virtual(&r, g, (a, b), &e, atlas);
+        let big = f64::from(atlas);
+        // Texel t of the subdivision as a clip point with w = 2 (any w > 0).
+        let clip = |t: DVec2| {
+            let w = 2.0;
+            DVec4::new(
+                (2.0 * t.x / big - 1.0) * w,
+                (1.0 - 2.0 * t.y / big) * w,
+                0.3,
+                w,
+            )
+        };
+        let texel =
+            |c: DVec4| DVec2::new((c.x / c.w + 1.0) * 0.5 * big, (1.0 - c.y / c.w) * 0.5 * big);
+        let step = DVec2::new(f64::from(r.w), f64::from(r.h)) / f64::from(g);
+        let corner = DVec2::new(f64::from(r.x), f64::from(r.y))
+            + DVec2::new(f64::from(a), f64::from(b)) * step;
+        for (du, dv) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.25, 0.75)] {
+            let t = corner + DVec2::new(du, dv) * step;
+            let c = f * clip(t);
+            let want = DVec2::new(
+                f64::from(e.x) + du * f64::from(e.w),
+                f64::from(e.y) + dv * f64::from(e.h),
+            );
+            assert!(
+                (texel(c) - want).length() < 1e-9,
+                "{du} {dv}: {} against {want}",
+                texel(c)
+            );
+            assert_eq!(c.z, 0.3, "depth untouched");
+        }
+    }
+
+    #[test]
+    fn tiles_are_found_by_their_texels_and_nothing_outside() {
+        let r = AtlasRect {
+            x: 10,
+            y: 20,
+            w: 160,
+            h: 80,
+        };
+        assert_eq!(tile_of(&r, 16, DVec2::new(10.0, 20.0), 0.5), Some((0, 0)));
+        assert_eq!(
+            tile_of(&r, 16, DVec2::new(169.99, 99.99), 0.5),
+            Some((15, 15))
+        );
+        assert_eq!(tile_of(&r, 16, DVec2::new(25.0, 30.0), 0.5), Some((1, 2)));
+        assert_eq!(tile_of(&r, 16, DVec2::new(170.4, 50.0), 0.5), Some((15, 6)));
+        assert_eq!(tile_of(&r, 16, DVec2::new(171.0, 50.0), 0.5), None);
+        assert_eq!(tile_of(&r, 16, DVec2::new(50.0, 19.0), 0.5), None);
+    }
+}

@@ -1,0 +1,277 @@
+//! Pages (`ssm::math::pages`), end to end on the GPU: the marking pass, the allocation, the
+//! shadow pass per page and the lookup through the page table, checked against the ray-cast
+//! ground truth (every pixel covered), against closed forms the shaders do not share (a page
+//! `k` times finer per axis divides a pixel's m by `k`; a virtual shadow map level of texel
+//! `2^L` gives a pixel of view depth `z` exactly `m = 2^L / (w z)`), and against the plan it
+//! was paged from.
+
+use crate::common::gpu_or_skip;
+use ssm::math::{
+    Camera, Light, Method, MethodSettings, ShadowPlan, build_plan, build_plan_samples,
+};
+use ssm::platform::bench::misclassified;
+use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame, with_pages};
+use ssm::render::error::ErrorStats;
+use ssm::render::{GpuScene, RenderSettings, Renderer};
+use ssm::scene::raycast::Raycaster;
+use ssm::scene::{Scene, SceneKind};
+
+const W: u32 = 256;
+const H: u32 = 192;
+
+struct Setup {
+    gpu: Gpu,
+    renderer: Renderer,
+    target: Target,
+    scene: Scene,
+    gs: GpuScene,
+    cam: Camera,
+}
+
+fn setup(test: &str) -> Option<Setup> {
+    let gpu = gpu_or_skip(test)?;
+    let renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let target = Target::new(&gpu.device, W, H);
+    let scene = Scene::build(SceneKind::City, 0);
+    let gs = GpuScene::new(&gpu.device, &gpu.queue, &scene).expect("scene");
+    let cam = scene
+        .camera
+        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    Some(Setup {
+        gpu,
+        renderer,
+        target,
+        scene,
+        gs,
+        cam,
+    })
+}
+
+/// The plan of `settings` fitted to the pixels of a first frame, with the fallback map (what a
+/// paged plan's tiles without a page take).
+fn fitted(s: &mut Setup, light: &Light, settings: &MethodSettings) -> ShadowPlan {
+    let bounds = Some(&s.scene.bounds);
+    let first = build_plan(&s.cam, light, bounds, settings).expect("plan");
+    let rs = RenderSettings {
+        sample_bounds: true,
+        ..Default::default()
+    };
+    let f = render_frame(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        &first,
+        &s.cam,
+        &rs,
+    )
+    .expect("frame");
+    let samples = f.samples.expect("the reduction ran").samples;
+    build_plan_samples(&s.cam, light, bounds, &samples, settings, true).expect("fitted plan")
+}
+
+/// The measured frame of `plan`: its error statistics and per-pixel measurements.
+fn measured(
+    s: &mut Setup,
+    plan: &ShadowPlan,
+) -> (ErrorStats, Vec<ssm::platform::headless::MeasuredPixel>) {
+    let rs = RenderSettings {
+        measure: true,
+        ..Default::default()
+    };
+    let f =
+        render_frame(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam, &rs).expect("frame");
+    let (_, _, px) = read_measure_image(&s.gpu, &s.renderer).expect("measure image");
+    (f.error.expect("measured"), px)
+}
+
+/// The ray-cast coverage of `plan`: no pixel's surface point left unshadowed.
+fn assert_covered(s: &Setup, light: &Light, plan: &ShadowPlan, what: &str) {
+    let rc = Raycaster::new(&s.scene);
+    let size = s.scene.bounds.diagonal();
+    let truth = misclassified(
+        &s.gpu,
+        &s.renderer,
+        &rc,
+        &s.cam,
+        light,
+        plan,
+        1e-4 * size,
+        size,
+    )
+    .expect("ground truth");
+    assert_eq!(
+        truth.uncovered, 0.0,
+        "{what}: uncovered pixels ({:?})",
+        truth.first_uncovered
+    );
+}
+
+/// SSM k 3 on the city at 45 degrees, paged: every pixel covered, each pixel's m in its page
+/// the unpaged plan's divided by the page's scale (between its two axes' `k`), no pixel above
+/// the allocation's common error by more than the texels' shear allows, the pages in the
+/// pool, and the largest m at most half the unpaged plan's at the same atlas.
+#[test]
+fn pages_inside_ssm_give_each_pixel_the_texels_it_needs() {
+    let Some(mut s) = setup("pages_inside_ssm") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Ssm,
+        k: 3,
+        atlas_size: 1024,
+        pages: true,
+        ..Default::default()
+    };
+    let plan = fitted(&mut s, &light, &settings);
+    assert!(
+        plan.fallback.is_some(),
+        "a paged plan needs its fallback map"
+    );
+    let paged = with_pages(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        plan.clone(),
+        &s.cam,
+    )
+    .expect("paged");
+    let pages = paged.pages.clone().expect("pages");
+    assert!(pages.pages.len() > 10, "{} pages", pages.pages.len());
+    assert_eq!(pages.dropped, 0, "every tile asked got a page");
+    assert!(pages.used_texels <= pages.pool_texels);
+    for (a, p) in pages.pages.iter().enumerate() {
+        for q in &pages.pages[a + 1..] {
+            assert!(!p.rect.overlaps(&q.rect), "{p:?} overlaps {q:?}");
+        }
+    }
+    let (before, px0) = measured(&mut s, &plan);
+    let (after, px1) = measured(&mut s, &paged);
+    assert_covered(&s, &light, &paged, "paged ssm");
+    let fallback = paged.fallback.expect("fallback") as u32;
+    let (mut checked, mut on_fallback, mut worst, mut outside) = (0usize, 0usize, 0f64, 0usize);
+    let (w, h) = (f64::from(W), f64::from(H));
+    let rc = Raycaster::new(&s.scene);
+    for (k, (a, b)) in px0.iter().zip(&px1).enumerate() {
+        if !(a.drawn && b.drawn) || a.m <= 0.0 || b.m <= 0.0 {
+            continue;
+        }
+        if b.subdivision == fallback {
+            on_fallback += 1;
+            continue;
+        }
+        worst = worst.max(f64::from(b.m));
+        if a.subdivision != b.subdivision {
+            continue;
+        }
+        // The page of the pixel's surface point (ray cast, the plan's f64 tile rule) and its
+        // scale per axis: a page k_x by k_y times finer divides the texel's widths by k_x
+        // and k_y, so the ratio of the two m lies between them.
+        let (x, y) = (f64::from(k as u32 % W), f64::from(k as u32 / W));
+        let ndc = (2.0 * (x + 0.5) / w - 1.0, 1.0 - 2.0 * (y + 0.5) / h);
+        let dir = (s.cam.point_at(ndc.0, ndc.1, 1.0) - s.cam.position).normalize();
+        let Some(hit) = rc.primary(s.cam.position, dir) else {
+            continue;
+        };
+        let i = b.subdivision as usize;
+        let Some(page) = paged.page_at(i, hit.position) else {
+            continue;
+        };
+        let r = paged.subdivisions[i].rect;
+        let g = f64::from(pages.grid);
+        let kx = g * f64::from(page.rect.w) / f64::from(r.w);
+        let ky = g * f64::from(page.rect.h) / f64::from(r.h);
+        let ratio = f64::from(a.m) / f64::from(b.m);
+        if ratio < kx.min(ky) * 0.99 || ratio > kx.max(ky) * 1.01 {
+            outside += 1;
+        }
+        checked += 1;
+    }
+    assert!(checked > 10_000, "{checked} pixels compared");
+    // A pixel on a tile's edge may take the neighbour's page on the GPU (f32) and this one on
+    // the CPU (f64).
+    assert!(
+        outside * 100 < checked,
+        "{outside} of {checked} pixels' m not divided by their page's scale"
+    );
+    assert!(
+        on_fallback * 200 < checked,
+        "{on_fallback} pixels on the fallback map of {checked}"
+    );
+    eprintln!(
+        "ssm k3 paged: max m {:.3} (fitted pages {:.3}), target {:.3}, unpaged {:.3}; {} pages, \
+         pool use {:.2}, fallback pixels {on_fallback}",
+        after.max_m,
+        worst,
+        pages.target_m,
+        before.max_m,
+        pages.pages.len(),
+        pages.pool_use()
+    );
+    assert!(
+        worst <= pages.target_m * 1.25,
+        "max m {worst} in the pages against the common error {}",
+        pages.target_m
+    );
+    assert!(
+        worst <= 0.5 * before.max_m,
+        "paged max m {worst} against {} unpaged",
+        before.max_m
+    );
+}
+
+/// Virtual shadow maps on the city at 45 degrees: every pixel covered, and every pixel off the
+/// fallback map gets the closed form's m: a level of texel `2^L` gives view depth `z`
+/// `m = 2^L / (w z)`, in `(s / 2, s]` for the level its depth selects.
+#[test]
+fn virtual_shadow_map_levels_give_each_pixel_m_between_half_s_and_s() {
+    let Some(mut s) = setup("vsm_levels") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let scale = 1.5;
+    let settings = MethodSettings {
+        method: Method::Vsm,
+        atlas_size: 1024,
+        vsm_scale: scale,
+        ..Default::default()
+    };
+    let plan = fitted(&mut s, &light, &settings);
+    assert!(
+        plan.subdivisions.len() >= 4,
+        "{} levels",
+        plan.subdivisions.len()
+    );
+    let paged = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam).expect("paged");
+    let pages = paged.pages.clone().expect("pages");
+    let (stats, px) = measured(&mut s, &paged);
+    assert_covered(&s, &light, &paged, "vsm");
+    let fallback = paged.fallback.expect("fallback") as u32;
+    let (mut checked, mut lo, mut hi) = (0usize, f64::INFINITY, 0f64);
+    for p in px
+        .iter()
+        .filter(|p| p.drawn && p.m > 0.0 && p.subdivision != fallback)
+    {
+        lo = lo.min(f64::from(p.m));
+        hi = hi.max(f64::from(p.m));
+        checked += 1;
+    }
+    eprintln!(
+        "vsm s {scale}: m in [{lo:.3}, {hi:.3}], max m {:.3}; {} pages of {}, dropped {}, pool \
+         use {:.2}",
+        stats.max_m,
+        pages.pages.len(),
+        pages.asked,
+        pages.dropped,
+        pages.pool_use()
+    );
+    assert!(checked > 10_000, "{checked} pixels");
+    assert!(hi <= scale * 1.01, "max m {hi} above s = {scale}");
+    assert!(lo >= 0.5 * scale * 0.99, "min m {lo} below s / 2");
+}

@@ -1,0 +1,45 @@
+// The page of a paged plan's tile (src/math/pages): shared by the main pass. Uses the
+// including shader's `frame`, `subdivisions` and `page_table`: per subdivision i a block of
+// G x G texels, TABLE_COLUMNS blocks across (TABLE_COLUMNS in src/math/plan/pages.rs), texel
+// (a + (i % 8) G, b + (i / 8) G) the page of tile (a, b) as (x, y, w, h) in atlas texels,
+// w = 0 where the tile has none.
+//
+// A subdivision's texel t lies in tile floor(G (t - r.xy) / r.wh) of its rectangle r, and its
+// page e holds it at t' = k t + o, k = G e.wh / r.wh, o = e.xy - k r.xy - (a, b) e.wh: a left
+// factor on clip rows x and y (src/math/pages/mod.rs has the derivation, the same in f64).
+
+// The map that shadows p when subdivision i selects it: i's own where the plan is not paged
+// (or i is the fallback), else its tile's page, or the fallback map where the tile has none.
+fn page_map(i: u32, p: vec3<f32>) -> Map {
+    let g = frame.counts.z;
+    let fallback = frame.counts.y;
+    if g == 0u || i + 1u == fallback {
+        return subdivision_map(i);
+    }
+    let sub = subdivisions[i];
+    let c = sub.clip_from_rel * vec4<f32>(p, 1.0);
+    let t = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
+    let gf = f32(g);
+    let wh = max(sub.rect.zw, vec2<f32>(1.0));
+    let tile = clamp(floor((t - sub.rect.xy) / wh * gf), vec2<f32>(0.0), vec2<f32>(gf - 1.0));
+    let block = vec2<u32>(i % 8u, i / 8u) * g;
+    let e = textureLoad(page_table, vec2<i32>(block + vec2<u32>(tile)), 0);
+    if e.z <= 0.0 {
+        if fallback > 0u && fallback <= frame.counts.x {
+            return subdivision_map(fallback - 1u);
+        }
+        return subdivision_map(i);
+    }
+    let k = gf * e.zw / wh;
+    let o = e.xy - k * sub.rect.xy - tile * e.zw;
+    let r = frame.atlas.x;
+    let ax = k.x + 2.0 * o.x / r - 1.0;
+    let ay = 1.0 - k.y - 2.0 * o.y / r;
+    var m = sub.clip_from_rel;
+    for (var col = 0; col < 4; col = col + 1) {
+        let cw = m[col].w;
+        m[col].x = k.x * m[col].x + ax * cw;
+        m[col].y = k.y * m[col].y + ay * cw;
+    }
+    return Map(m, e, i);
+}
