@@ -21,9 +21,35 @@ fn page_map(i: u32, p: vec3<f32>) -> Map {
     let t = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
     let gf = f32(g);
     let wh = max(sub.rect.zw, vec2<f32>(1.0));
-    let tile = clamp(floor((t - sub.rect.xy) / wh * gf), vec2<f32>(0.0), vec2<f32>(gf - 1.0));
+    let uv = (t - sub.rect.xy) / wh * gf;
+    var tile = clamp(floor(uv), vec2<f32>(0.0), vec2<f32>(gf - 1.0));
     let block = vec2<u32>(i % 8u, i / 8u) * g;
-    let e = textureLoad(page_table, vec2<i32>(block + vec2<u32>(tile)), 0);
+    var e = textureLoad(page_table, vec2<i32>(block + vec2<u32>(tile)), 0);
+    if e.z <= 0.0 {
+        // A point a rounding away from a marked neighbour (the marking pass rebuilt its
+        // pixel from the depth buffer, this pass interpolates it): the neighbour's page, if
+        // the point lies within FALLBACK_TEXELS of its texels.
+        let f = uv - tile;
+        let step = vec2<f32>(select(1.0, -1.0, f.x < 0.5), select(1.0, -1.0, f.y < 0.5));
+        var tries = array<vec2<f32>, 3>(vec2<f32>(step.x, 0.0), vec2<f32>(0.0, step.y), step);
+        for (var n = 0; n < 3; n = n + 1) {
+            let other = tile + tries[n];
+            if any(other < vec2<f32>(0.0)) || any(other > vec2<f32>(gf - 1.0)) {
+                continue;
+            }
+            let o = textureLoad(page_table, vec2<i32>(block + vec2<u32>(other)), 0);
+            // The point in the neighbour's page texels (t' = k t + offset, see below).
+            let k = gf * o.zw / wh;
+            let tp = k * t + o.xy - k * sub.rect.xy - other * o.zw;
+            let lo = o.xy - vec2<f32>(FALLBACK_TEXELS);
+            let hi = o.xy + o.zw + vec2<f32>(FALLBACK_TEXELS);
+            if o.z > 0.0 && all(tp >= lo) && all(tp <= hi) {
+                tile = other;
+                e = o;
+                break;
+            }
+        }
+    }
     if e.z <= 0.0 {
         if fallback > 0u && fallback <= frame.counts.x {
             return subdivision_map(fallback - 1u);

@@ -18,7 +18,7 @@ struct SampleFrame {
     // xyz: the eye in eye-relative space (the f32 rounding of its position); w: unused.
     eye: vec4<f32>,
     // x: near, y: far, z: relative selection tolerance, w: tiles per side to mark the pages
-    // the pixels need in (0: no marking).
+    // the pixels need in (cs_mark).
     params: vec4<f32>,
 }
 @group(0) @binding(3) var<uniform> sample_frame: SampleFrame;
@@ -31,7 +31,9 @@ const WORDS: u32 = 10u;
 
 var<workgroup> local: array<atomic<u32>, 320>;
 
-// The marking pass of pages (src/math/pages): per subdivision and tile, two words, the largest
+// The marking pass of pages (src/math/pages, `cs_mark`: a dispatch of its own, whose `frame`
+// and `subdivisions` are those of the plan to mark, which may be another than the plan drawn:
+// the demo marks the plan it will draw next). Per subdivision and tile, two words, the largest
 // needs n_x, n_y of the pixels selecting it (positive f32 bits order as the floats do),
 // cleared to 0. Tile (a, b) of subdivision i at 2 ((i G + b) G + a). Must match
 // src/render/sample_bounds.rs.
@@ -195,14 +197,8 @@ fn cs_sample_bounds(
         // A pixel that takes the fallback counts in it too (its planes hold nothing): the
         // fallback's piece brings back the pixels no fitted region held.
         let fallback = frame.counts.y;
-        let selected = select_subdivision(p_b, count);
-        if fallback > 0u && fallback <= count && selected + 1u == fallback {
+        if fallback > 0u && fallback <= count && select_subdivision(p_b, count) + 1u == fallback {
             add(&run, fallback - 1u, p_a, z_a, p_b, z_b);
-        }
-        let g = u32(sample_frame.params.w);
-        if g > 0u && selected < count && selected + 1u != fallback {
-            mark(selected, p_a, z_a, g);
-            mark(selected, p_b, z_b, g);
         }
     }
     flush(run);
@@ -221,5 +217,38 @@ fn cs_sample_bounds(
         } else {
             atomicMax(&bounds[k], v);
         }
+    }
+}
+
+// The marking pass (see `marks`): one thread per pixel, its surface point rebuilt from the
+// depth buffer as `cs_sample_bounds` does (both bracketing points marked).
+@compute @workgroup_size(8, 8)
+fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let size = textureDimensions(depth);
+    let g = u32(sample_frame.params.w);
+    let count = min(frame.counts.x, MAX_SUBDIVISIONS);
+    if gid.x >= size.x || gid.y >= size.y || g == 0u || count == 0u {
+        return;
+    }
+    let d = textureLoad(depth, vec2<i32>(gid.xy), 0);
+    if d >= 1.0 {
+        return;
+    }
+    let ndc = vec2<f32>(
+        (f32(gid.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
+        1.0 - (f32(gid.y) + 0.5) / f32(size.y) * 2.0,
+    );
+    let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+    let eye = sample_frame.eye.xyz;
+    let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
+    let bits = bitcast<u32>(max(d, 0.0));
+    let z_a = view_depth(bitcast<f32>(select(0u, bits - 2u, bits >= 2u)));
+    let z_b = view_depth(min(bitcast<f32>(bits + 2u), 1.0));
+    let p_a = eye + dir * z_a;
+    let p_b = eye + dir * z_b;
+    let selected = select_subdivision(p_b, count);
+    if selected + 1u != frame.counts.y {
+        mark(selected, p_a, z_a, g);
+        mark(selected, p_b, z_b, g);
     }
 }

@@ -206,7 +206,8 @@ impl App {
         let own = self.settings.method.method;
         let atlas = self.settings.method.atlas_size;
         let bounds = Some(&self.scene.bounds);
-        self.figures.best_other = Method::ALL
+        // Predicted: the methods of rectangles (a paged plan's error is the pixels' to say).
+        self.figures.best_other = Method::RECTANGLES
             .into_iter()
             .filter(|&m| m != own)
             .filter_map(|m| {

@@ -7,6 +7,7 @@
 
 mod compare;
 pub mod observer;
+mod paging;
 pub mod plan_bench;
 pub mod rig;
 
@@ -69,6 +70,8 @@ pub struct App {
     last_cameras: Option<(Camera, Camera)>,
     /// Frames since the best other method was last predicted (the tour's last step).
     since_best: u32,
+    /// The pages' state from frame to frame ([`paging`]).
+    paging: paging::Paging,
 }
 
 /// What native frames read back after they are rendered (the browser reads asynchronously).
@@ -130,6 +133,7 @@ impl App {
             compare: None,
             last_cameras: None,
             since_best: 0,
+            paging: paging::Paging::default(),
         })
     }
 
@@ -305,6 +309,7 @@ impl App {
             self.was_stable = method.stable;
         }
         let clamped = clamp_atlas(&mut method, self.renderer.max_atlas(), "atlas");
+        method.vsm_scale = self.paging.vsm_scale;
         self.frame_messages.extend(clamped);
         let (camera, view_camera, visible) = self.cameras(size);
         self.last_cameras = Some((camera, view_camera));
@@ -325,7 +330,7 @@ impl App {
         };
         let plan_us = (now_ms() - t0) * 1e3;
         let plan = match plan {
-            Ok(plan) => plan,
+            Ok(plan) => self.paged_plan(plan, &method, (&camera, &light, visible)),
             Err(e) => {
                 self.frame_messages
                     .push(format!("cannot build the shadow plan: {e}"));
@@ -516,7 +521,9 @@ fn fit_to_samples(
     stabilizer: &mut Stabilizer,
 ) -> Option<Result<ShadowPlan, crate::math::PlanError>> {
     let memory = &mut stabilizer.choices;
-    let plan = build_plan_samples_next(camera, light, Some(bounds), s, method, moved, memory);
+    // A paged plan keeps the fallback map: its tiles without a page take it.
+    let fallback = moved || paging::paged(method);
+    let plan = build_plan_samples_next(camera, light, Some(bounds), s, method, fallback, memory);
     match plan {
         Ok(p) if !samples::drawable(&p, moved) => None,
         p => Some(p),

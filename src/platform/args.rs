@@ -59,6 +59,9 @@ pub struct MethodArgs {
     /// Virtual shadow maps: a page's side in texels.
     #[arg(long, default_value_t = crate::math::plan::settings::PAGE_TEXELS)]
     pub page_texels: u32,
+    /// Pages inside the other methods: tiles per side of each subdivision's rectangle.
+    #[arg(long, default_value_t = crate::math::plan::pages::DEFAULT_GRID)]
+    pub page_grid: u32,
 }
 
 /// Camera and light options of `ssm plan` (a camera at the origin looking down -z).
@@ -121,6 +124,7 @@ impl MethodArgs {
             predict: true,
             pages: self.pages,
             page_texels: self.page_texels,
+            page_grid: self.page_grid,
             ..MethodSettings::default()
         };
         s.validate()?;

@@ -274,6 +274,7 @@ pub fn with_pages(
     let needs = f
         .samples
         .and_then(|s| s.needs)
+        .map(|(_, n)| n)
         .ok_or("the device cannot mark pages (no compute shaders)")?;
     let fixed = unpaged.settings.method.always_paged();
     Ok(unpaged.with_pages(&needs, fixed))

@@ -41,8 +41,8 @@ pub(super) struct ComputeInputs<'a> {
     pub view: ViewMode,
     /// The plan drawn (the sample bounds' boxes are in its warps).
     pub plan: &'a crate::math::ShadowPlan,
-    /// Tiles per side to mark pages in (0: none; [`RenderSettings::mark_pages`]).
-    pub mark_grid: u32,
+    /// The plan to mark the pages of (see [`super::Renderer::mark_next`]).
+    pub mark: Option<&'a crate::math::ShadowPlan>,
 }
 
 /// The measurement passes and their support on the device: decided from its limits, and
@@ -236,7 +236,8 @@ impl Measurements {
                     plan: inputs.plan,
                     camera: cam,
                     eye_light_depth: d.dot(eye.origin),
-                    mark_grid: inputs.mark_grid,
+                    mark: inputs.mark,
+                    eye,
                 };
                 s.encode(device, queue, encoder, &sample_inputs)
             }

@@ -73,6 +73,8 @@ struct Frame<'a> {
     atlas_size: u32,
     /// The plan drawn.
     plan: &'a ShadowPlan,
+    /// The plan whose pages the marking pass marks.
+    mark: Option<&'a ShadowPlan>,
 }
 
 /// A texture the renderer owns, its view and its size.
@@ -98,6 +100,8 @@ pub struct Renderer {
     measurements: Measurements,
     /// The observer view's overlay pass, made on first use.
     overlay: Option<overlay::OverlayPass>,
+    /// The plan the next frame marks the pages of ([`Renderer::mark_next`]).
+    mark_next: Option<ShadowPlan>,
 }
 
 impl Renderer {
@@ -154,6 +158,7 @@ impl Renderer {
             last_frame: FrameUniform::zeroed(),
             measurements: Measurements::new(device),
             overlay: None,
+            mark_next: None,
         }
     }
 
@@ -202,6 +207,13 @@ impl Renderer {
         self.shadow
             .write(queue, &uniforms::draw_uniforms(draws, eye.origin));
         self.buffers.write_pages(queue, plan, subs.len());
+        // The marking pass: the plan asked for, else the plan drawn (its own rectangles).
+        let mark = self.mark_next.take().or_else(|| {
+            (settings.mark_pages > 0).then(|| ShadowPlan {
+                pages: None,
+                ..plan.clone()
+            })
+        });
         self.collect_async();
         let wanted = self
             .measurements
@@ -223,6 +235,7 @@ impl Renderer {
             overlay_on,
             atlas_size,
             plan,
+            mark: mark.as_ref(),
         };
         let draws = self.encode_and_submit(device, queue, target, &frame)?;
         let ran = stats::Ran {
@@ -335,7 +348,7 @@ impl Renderer {
             eye: frame.eye,
             view: frame.settings.view,
             plan: frame.plan,
-            mark_grid: frame.settings.mark_pages,
+            mark: frame.mark,
         };
         let copies = self
             .measurements
@@ -350,6 +363,13 @@ impl Renderer {
         #[cfg(not(target_arch = "wasm32"))]
         let _ = timestamps_copied;
         Ok((shadow_draws, main_draws))
+    }
+
+    /// The plan whose pages the next frame's marking pass marks (with the sample reduction
+    /// on): the demo marks the plan it will draw next, one frame late as the sample fit is.
+    /// Without, a frame with [`RenderSettings::mark_pages`] marks the plan it draws.
+    pub fn mark_next(&mut self, plan: Option<ShadowPlan>) {
+        self.mark_next = plan;
     }
 
     /// Sets the overlay drawn over the scene in every following frame (the observer view:

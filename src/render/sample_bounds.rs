@@ -105,8 +105,11 @@ pub(crate) struct SampleInputs<'a> {
     pub camera: &'a Camera,
     /// The eye's light depth (`dot(d, origin)`): the shader's light depths are eye-relative.
     pub eye_light_depth: f64,
-    /// Tiles per side to mark the pages the pixels need in (0: no marking).
-    pub mark_grid: u32,
+    /// The plan to mark the pages of (`cs_mark`, its grid [`ShadowPlan::page_grid`]): the
+    /// plan drawn, or the one the demo will draw next; `None`: no marking.
+    pub mark: Option<&'a ShadowPlan>,
+    /// The frame as the GPU sees it (the marked plan's uniforms are made from it).
+    pub eye: &'a super::uniforms::EyeFrame,
 }
 
 /// What a frame's reduction found: the boxes of its plan's subdivisions, the pieces they
@@ -121,9 +124,8 @@ pub struct SampleRead {
     pub plan: ShadowPlan,
     /// The camera the frame was seen from.
     pub camera: Camera,
-    /// What the pixels need of the pages of `plan`'s subdivisions (the marking pass), where it
-    /// ran.
-    pub needs: Option<PageNeeds>,
+    /// The plan marked and what its pixels need of its pages (the marking pass), where it ran.
+    pub needs: Option<(ShadowPlan, PageNeeds)>,
 }
 
 /// The frame whose bounds are in the readback.
@@ -133,31 +135,34 @@ struct Copied {
     eye_light_depth: f64,
     /// [`SampleBounds::forget`]'s count when it was copied: older reads are dropped.
     epoch: u64,
-    /// The marking's grid (0: none).
-    grid: u32,
+    /// The plan marked and the marking's grid.
+    marked: Option<(ShadowPlan, u32)>,
 }
 
 impl Copied {
     /// The marks' words copied: two per tile of every subdivision.
     fn mark_words(&self) -> usize {
-        let g = self.grid as usize;
-        2 * self.plan.subdivisions.len() * g * g
+        self.marked.as_ref().map_or(0, |(p, g)| {
+            let g = *g as usize;
+            2 * p.subdivisions.len() * g * g
+        })
     }
 
     fn read(&self, words: &[u32]) -> SampleRead {
         let count = self.plan.subdivisions.len();
         let boxes = decode(words, count, self.eye_light_depth);
-        let needs = (self.grid > 0).then(|| {
+        let needs = self.marked.as_ref().map(|(plan, grid)| {
             let marks = words
                 .get(BOUNDS_WORDS..BOUNDS_WORDS + self.mark_words())
                 .unwrap_or(&[]);
-            PageNeeds {
-                grid: self.grid,
+            let needs = PageNeeds {
+                grid: *grid,
                 need: marks
                     .chunks_exact(2)
                     .map(|w| [f32::from_bits(w[0]), f32::from_bits(w[1])])
                     .collect(),
-            }
+            };
+            (plan.clone(), needs)
         });
         SampleRead {
             samples: Samples::from_boxes(&self.plan, &boxes),
@@ -172,6 +177,10 @@ impl Copied {
 /// The reduction and its readback.
 pub struct SampleBounds {
     pipeline: wgpu::ComputePipeline,
+    /// The marking pass (`cs_mark`).
+    mark_pipeline: wgpu::ComputePipeline,
+    /// The marked plan's frame and subdivision uniforms.
+    mark_buffers: super::uniforms::FrameBuffers,
     bgl: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
     bounds: wgpu::Buffer,
@@ -246,10 +255,20 @@ impl SampleBounds {
             compilation_options: Default::default(),
             cache: None,
         });
+        let mark_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("page marks"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("cs_mark"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         use wgpu::BufferUsages as U;
         let bytes = (BOUNDS_WORDS * 4) as u64;
         Self {
             pipeline,
+            mark_pipeline,
+            mark_buffers: super::uniforms::FrameBuffers::new(device),
             bgl,
             uniform: super::resources::buffer(
                 device,
@@ -290,13 +309,15 @@ impl SampleBounds {
         inputs: &SampleInputs,
     ) -> bool {
         let m = inputs.rel_from_clip.as_mat4().to_cols_array_2d();
-        let count = inputs
-            .plan
-            .subdivisions
-            .len()
-            .min(super::gpu::MAX_SUBDIVISIONS);
-        let grid = inputs.mark_grid.min(crate::math::pages::MAX_GRID);
-        let mark_bytes = (2 * count * (grid * grid) as usize * 4) as u64;
+        let marked = inputs
+            .mark
+            .map(|p| (p, p.page_grid().min(crate::math::pages::MAX_GRID)))
+            .filter(|(_, g)| *g > 0);
+        let mark_count = marked.map_or(0, |(p, _)| {
+            p.subdivisions.len().min(super::gpu::MAX_SUBDIVISIONS)
+        });
+        let grid = marked.map_or(0, |(_, g)| g);
+        let mark_bytes = (2 * mark_count * (grid * grid) as usize * 4) as u64;
         let e = inputs.eye_rel.as_vec3();
         let u = SampleFrameUniform {
             rel_from_clip: m,
@@ -313,36 +334,7 @@ impl SampleBounds {
         if mark_bytes > 0 {
             encoder.clear_buffer(&self.marks, 0, Some(mark_bytes));
         }
-        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sample bounds"),
-            layout: &self.bgl,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: inputs.buffers.frame.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: inputs.buffers.subs.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(inputs.depth),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: self.uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: self.bounds.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: self.marks.as_entire_binding(),
-                },
-            ],
-        });
+        let bg = self.bind_group(device, inputs, inputs.buffers);
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sample bounds pass"),
@@ -353,6 +345,9 @@ impl SampleBounds {
             let (w, h) = inputs.size;
             let side = WORKGROUP * TILE;
             pass.dispatch_workgroups(w.div_ceil(side), h.div_ceil(side), 1);
+        }
+        if let Some((plan, _)) = marked {
+            self.encode_marks(device, queue, encoder, inputs, plan);
         }
         if !self.readback.is_idle() {
             return false;
@@ -376,9 +371,92 @@ impl SampleBounds {
             camera: *inputs.camera,
             eye_light_depth: inputs.eye_light_depth,
             epoch: self.epoch,
-            grid,
+            marked: marked.map(|(p, g)| {
+                let mut p = ShadowPlan {
+                    pages: None,
+                    ..p.clone()
+                };
+                p.subdivisions.truncate(super::gpu::MAX_SUBDIVISIONS);
+                (p, g)
+            }),
         });
         true
+    }
+
+    /// The marking pass of `plan` (`cs_mark`) over the frame's depth buffer, with `plan`'s
+    /// frame and subdivision uniforms.
+    fn encode_marks(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &SampleInputs,
+        plan: &ShadowPlan,
+    ) {
+        let unpaged = ShadowPlan {
+            pages: None,
+            ..plan.clone()
+        };
+        let count = unpaged.subdivisions.len().min(super::gpu::MAX_SUBDIVISIONS);
+        let atlas = unpaged.atlas_size.max(1);
+        let rs = super::RenderSettings::default();
+        let mut frame = super::gpu::FrameUniform::new(inputs.eye, &unpaged, &rs, atlas, count);
+        // The marks are of the plan's own rectangles: not paged.
+        frame.counts[2] = 0;
+        let (subs, _) = super::uniforms::subdivision_uniforms(
+            &unpaged.subdivisions[..count],
+            inputs.eye.origin,
+        );
+        let b = &self.mark_buffers;
+        queue.write_buffer(&b.frame, 0, bytemuck::bytes_of(&frame));
+        queue.write_buffer(&b.subs, 0, bytemuck::cast_slice(&subs));
+        let bg = self.bind_group(device, inputs, b);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("page marks pass"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.mark_pipeline);
+        pass.set_bind_group(0, &bg, &[]);
+        let (w, h) = inputs.size;
+        pass.dispatch_workgroups(w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 1);
+    }
+
+    fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        inputs: &SampleInputs,
+        buffers: &super::uniforms::FrameBuffers,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sample bounds"),
+            layout: &self.bgl,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffers.frame.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: buffers.subs.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(inputs.depth),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: self.uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: self.bounds.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: self.marks.as_entire_binding(),
+                },
+            ],
+        })
     }
 
     /// Browser path: starts mapping the readback after the submit that copied into it.

@@ -82,7 +82,8 @@ pub fn picker(ui: &mut egui::Ui, s: &mut super::AppSettings, best: Option<Method
         .selected_text(name)
         .show_ui(ui, |ui| {
             ui.selectable_value(&mut s.compare, None, "none");
-            for m in Method::ALL {
+            // The compared half is not paged (yet): the methods of rectangles only.
+            for m in Method::RECTANGLES {
                 let text = if Some(m) == best {
                     format!("{} (predicted best other)", m.name())
                 } else {

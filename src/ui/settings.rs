@@ -188,6 +188,11 @@ impl AppSettings {
             }
             "adaptive" => m.adaptive = parse_u32(key, value, 0, 1)? == 1,
             "stable" => m.stable = parse_u32(key, value, 0, 1)? == 1,
+            "pages" => m.pages = parse_u32(key, value, 0, 1)? == 1,
+            "pagetexels" => m.page_texels = parse_u32(key, value, 4, 512)?,
+            "pagegrid" => {
+                m.page_grid = parse_u32(key, value, 1, crate::math::plan::pages::MAX_GRID)?
+            }
             "frame" => {
                 m.frame = value
                     .parse()
@@ -251,7 +256,16 @@ impl AppSettings {
                     "" | "none" => None,
                     v => Some(
                         v.parse::<Method>()
-                            .map_err(|e| format!("ignored compare: {e}"))?,
+                            .map_err(|e| format!("ignored compare: {e}"))
+                            .and_then(|m| {
+                                if m.always_paged() {
+                                    Err(format!(
+                                        "ignored compare={v}: the compared half is not paged"
+                                    ))
+                                } else {
+                                    Ok(m)
+                                }
+                            })?,
                     ),
                 }
             }
@@ -289,6 +303,21 @@ impl AppSettings {
             SceneKind::Gltf => String::new(),
             k => format!("scene={}&", k.name()),
         };
+        // The pages' entries only where they are asked for (older links stay as they were).
+        let pages = format!(
+            "{}{}{}",
+            if m.pages { "&pages=1" } else { "" },
+            if m.page_texels != crate::math::plan::settings::PAGE_TEXELS {
+                format!("&pagetexels={}", m.page_texels)
+            } else {
+                String::new()
+            },
+            if m.page_grid != crate::math::plan::pages::DEFAULT_GRID {
+                format!("&pagegrid={}", m.page_grid)
+            } else {
+                String::new()
+            },
+        );
         // The compare view's entries only where it is on (older links stay as they were).
         let compare = match (self.compare, self.compare_atlas) {
             (None, _) => String::new(),
@@ -296,7 +325,7 @@ impl AppSettings {
             (Some(c), Some(a)) => format!("&compare={}&atlasb={a}", c.name()),
         };
         format!(
-            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&page={}&adaptive={}&frame={}&stable={}&observer={}{compare}",
+            "{scene}detail={}&method={}&xi={}&k={}&lambda={}&focus={}&atlas={}&view={}&pcf={pcf}&bias={}&slope={}&normal={}&angle={}&azimuth={}&camera={}&t={:.3}&play={}&atlaswin={}&shadows={}&light={}&waz={}&wel={}&measure={}&layout={}&fit={}&teach={}&page={}&adaptive={}&frame={}&stable={}&observer={}{pages}{compare}",
             self.detail,
             m.method.name(),
             m.xi,
@@ -360,6 +389,9 @@ mod tests {
         s.observer = true;
         s.compare = Some(Method::Tsm);
         s.compare_atlas = Some(4096);
+        s.method.pages = true;
+        s.method.page_texels = 64;
+        s.method.page_grid = 8;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");

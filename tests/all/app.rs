@@ -347,3 +347,58 @@ fn a_still_camera_stays_fitted_to_the_samples_frame_after_frame() {
         "fit by frame: {fits:?}"
     );
 }
+
+/// The demo pages one frame late: with virtual shadow maps (and with pages inside SSM), the
+/// plans drawn after the first frames carry pages that the frame before marked, every one of
+/// them inside the pool; the level scale follows the pool until no tile is refused; and a
+/// measured frame's largest m is the closed form's bound for VSM (the level scale `s`).
+#[test]
+fn the_demo_draws_pages_marked_the_frame_before() {
+    let Some(gpu) = crate::common::gpu_or_skip("app_pages") else {
+        return;
+    };
+    let size = (320, 200);
+    let target = Target::new(&gpu.device, size.0, size.1);
+    for fragment in ["method=vsm", "method=ssm&k=3&pages=1"] {
+        let mut settings = AppSettings::default();
+        let ignored = settings.apply_fragment(&format!(
+            "scene=city&{fragment}&view=final&angle=45&atlas=1024&atlaswin=0&camera=orbit&measure=1"
+        ));
+        assert!(ignored.is_empty(), "{ignored:?}");
+        let mut app = crate::common::app(&gpu, settings);
+        let mut paged = Vec::new();
+        let mut last = None;
+        for _ in 0..40 {
+            let plan = app
+                .frame(&gpu.device, &gpu.queue, target.view(), size)
+                .expect("a frame");
+            paged.push(plan.pages.is_some());
+            last = Some(plan);
+        }
+        assert!(
+            paged[3..].iter().all(|p| *p),
+            "{fragment}: paged by frame {paged:?}"
+        );
+        let plan = last.expect("a plan");
+        let pages = plan.pages.as_ref().expect("pages");
+        assert_eq!(
+            pages.dropped, 0,
+            "{fragment}: tiles refused in the last frame"
+        );
+        assert!(pages.used_texels <= pages.pool_texels);
+        let stats = app.error_stats().expect("measured");
+        if fragment == "method=vsm" {
+            let s = plan.settings.vsm_scale;
+            // Every level's pixels get at most s (the fallback's are its own).
+            let f = plan.fallback.expect("fallback");
+            for (i, m) in stats.max_m_by_subdivision.iter().enumerate() {
+                if i != f && i < plan.subdivisions.len() {
+                    assert!(
+                        *m <= s * 1.01,
+                        "{fragment}: level {i} max m {m} above s {s}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -42,30 +42,12 @@ pub fn level_start(level: i32, s: f64, w: f64) -> f64 {
     2f64.powi(level) / (s * w)
 }
 
-/// The page side: the setting's, doubled until every level's slab fits a grid of
-/// [`MAX_GRID`] pages (a wide view at a fine scale needs more texels across a level than
-/// `MAX_GRID` pages of the setting's side hold).
-fn page_side(ctx: &Context, s: f64, w: f64) -> u32 {
-    let cam = &ctx.fitted;
-    let mut p = ctx.settings.page_texels.max(1);
-    // A slab [z, 2 z] spans at most its far corners' distance across: 2 z sqrt(1 + tx^2 + ty^2)
-    // on each side of the axis; in level texels (2^L = s w z at the slab's start) that is
-    // 4 sqrt(1 + tx^2 + ty^2) / (s w), plus a page of snapping on each side.
-    let (tx, ty) = (cam.tan_half_fov_x(), cam.tan_half_fov_y());
-    let across = 4.0 * (1.0 + tx * tx + ty * ty).sqrt() / (s * w);
-    while f64::from(p) * f64::from(MAX_GRID - 2) < across && p < 1 << 14 {
-        p *= 2;
-    }
-    p
-}
-
 /// The levels as drafts and their virtual rectangles (`G P` square, `G` the largest grid any
 /// level needs, at most [`MAX_GRID`]), and `G`.
 pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>, u32) {
     let cam = &ctx.fitted;
     let s = ctx.settings.vsm_scale;
     let w = 2.0 * cam.tan_half_fov_y() / cam.height_px;
-    let p = page_side(ctx, s, w);
     let range = levels(cam.near, cam.far, s, w);
     let (first, last) = (*range.start(), *range.end());
     let mut slabs = Vec::new();
@@ -85,10 +67,14 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>, u32) {
                 .collect::<Vec<_>>(),
         );
         let hull = ctx.fit(hull, Some((z0, z1)));
-        if hull.len() < 3 {
-            continue;
+        if hull.len() >= 3 {
+            slabs.push((level, z0, z1, hull));
         }
-        // The grid snapped to whole pages of the light plane.
+    }
+    // Each level's grid snapped to whole pages of the light plane: its corner and span in
+    // pages. The page side is the setting's, doubled where a level would need more than
+    // MAX_GRID pages across (a wide view at a fine scale).
+    let grid_of = |p: u32, level: i32, hull: &[DVec2]| {
         let page = f64::from(p) * 2f64.powi(level);
         let lo = hull
             .iter()
@@ -98,19 +84,25 @@ pub(crate) fn build(ctx: &Context) -> (Vec<Draft>, Vec<AtlasRect>, u32) {
             .fold(DVec2::splat(f64::NEG_INFINITY), |a, q| a.max(*q));
         let origin = (lo / page).floor();
         let span = ((hi / page).ceil() - origin).max_element().max(1.0);
-        slabs.push((level, z0, z1, hull, origin * page, span as u32));
+        (origin * page, span)
+    };
+    let mut p = ctx.settings.page_texels.max(1);
+    let span_at = |p: u32| {
+        slabs
+            .iter()
+            .map(|(l, _, _, h)| grid_of(p, *l, h).1)
+            .fold(1.0, f64::max)
+    };
+    while span_at(p) > f64::from(MAX_GRID) && p < 1 << 14 {
+        p *= 2;
     }
-    let grid = slabs
-        .iter()
-        .map(|s| s.5)
-        .max()
-        .unwrap_or(1)
-        .clamp(1, MAX_GRID);
+    let grid = (span_at(p) as u32).clamp(1, MAX_GRID);
     let side = grid * p;
     let f = cam.forward;
     let mut drafts = Vec::new();
     let mut rects = Vec::new();
-    for (level, z0, z1, hull, corner, _) in slabs {
+    for (level, z0, z1, hull) in slabs {
+        let (corner, _) = grid_of(p, level, &hull);
         let extent = f64::from(side) * 2f64.powi(level);
         let mut planes = [UNUSED_PLANE; 4];
         if level > first {

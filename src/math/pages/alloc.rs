@@ -146,8 +146,18 @@ pub fn ideal_target(plan: &ShadowPlan, needs: &PageNeeds) -> f64 {
     (area / p.area().max(1) as f64).sqrt()
 }
 
-/// Matched pages for `plan` from `needs` (see the module docs).
+/// Matched pages for `plan` from `needs` (see the module docs); where more tiles ask than
+/// [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles one) until they do not.
 pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
+    let mut coarse;
+    let mut needs = needs;
+    while needs.marked() > super::MAX_PAGES {
+        match needs.coarsened() {
+            Some(c) => coarse = c,
+            None => break,
+        }
+        needs = &coarse;
+    }
     let p = pool(plan);
     let asked = needs.marked();
     let asks = asks(plan, needs);

@@ -324,8 +324,8 @@ pub fn select(subdivisions: &[Subdivision], p: DVec3) -> Option<usize> {
 
 impl ShadowPlan {
     /// The grid to mark this plan's pages in (0: the plan is not to be paged): virtual shadow
-    /// maps' pages per level side, [`super::pages::DEFAULT_GRID`] for the other methods with
-    /// pages on.
+    /// maps' pages per level side, the settings' `page_grid` for the other methods with pages
+    /// on.
     pub fn page_grid(&self) -> u32 {
         if let Some(p) = &self.pages {
             return p.grid;
@@ -341,7 +341,7 @@ impl ShadowPlan {
                 .unwrap_or(0);
         }
         if self.settings.pages {
-            super::pages::DEFAULT_GRID
+            self.settings.page_grid
         } else {
             0
         }

@@ -50,6 +50,32 @@ impl PageNeeds {
             .filter(|n| n[0] > 0.0 && n[1] > 0.0)
             .count()
     }
+
+    /// The same needs in a grid half as fine (each tile the largest of the 2 x 2 it covers);
+    /// `None` where the grid is odd.
+    pub fn coarsened(&self) -> Option<PageNeeds> {
+        let g = self.grid as usize;
+        if g < 2 || !g.is_multiple_of(2) {
+            return None;
+        }
+        let h = g / 2;
+        let subs = self.need.len() / (g * g);
+        let mut need = vec![[0f32; 2]; subs * h * h];
+        for i in 0..subs {
+            for b in 0..g {
+                for a in 0..g {
+                    let n = self.need[(i * g + b) * g + a];
+                    let c = &mut need[(i * h + b / 2) * h + a / 2];
+                    c[0] = c[0].max(n[0]);
+                    c[1] = c[1].max(n[1]);
+                }
+            }
+        }
+        Some(PageNeeds {
+            grid: self.grid / 2,
+            need,
+        })
+    }
 }
 
 /// One page: a tile of a subdivision given its own atlas rectangle.

@@ -280,6 +280,9 @@ pub struct MethodSettings {
     /// Virtual shadow maps: a page's side in texels.
     #[serde(default = "page_side", skip_serializing_if = "is_page_side")]
     pub page_texels: u32,
+    /// Pages inside the other methods: tiles per side of each subdivision's rectangle.
+    #[serde(default = "page_grid", skip_serializing_if = "is_page_grid")]
+    pub page_grid: u32,
 }
 
 fn yes() -> bool {
@@ -300,6 +303,14 @@ fn is_one(x: &f64) -> bool {
 
 /// The default page side of virtual shadow maps, texels.
 pub const PAGE_TEXELS: u32 = 32;
+
+fn page_grid() -> u32 {
+    crate::math::plan::pages::DEFAULT_GRID
+}
+
+fn is_page_grid(x: &u32) -> bool {
+    *x == crate::math::plan::pages::DEFAULT_GRID
+}
 
 fn page_side() -> u32 {
     PAGE_TEXELS
@@ -327,6 +338,7 @@ impl Default for MethodSettings {
             pages: false,
             vsm_scale: 1.0,
             page_texels: PAGE_TEXELS,
+            page_grid: crate::math::plan::pages::DEFAULT_GRID,
         }
     }
 }
@@ -388,6 +400,13 @@ impl MethodSettings {
             return Err(format!(
                 "the page side must be in 4..=512 texels (got {})",
                 self.page_texels
+            ));
+        }
+        if !(1..=crate::math::plan::pages::MAX_GRID).contains(&self.page_grid) {
+            return Err(format!(
+                "the page grid must be in 1..={} tiles (got {})",
+                crate::math::plan::pages::MAX_GRID,
+                self.page_grid
             ));
         }
         if self.stable && !self.predict {

@@ -4,15 +4,16 @@
 
 use std::time::Instant;
 
-use super::record::Record;
+use super::record::{PageRecord, Record};
 use super::sweep::{Sweep, median, range};
 use crate::math::build::samples::Samples;
 use crate::math::error::texel::storage_factor;
 use crate::math::{
-    Camera, ChoiceMemory, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples_next,
-    build_plan_visible, build_plan_visible_next,
+    Camera, ChoiceMemory, Fit, Light, Method, MethodSettings, ShadowPlan, build_plan_samples,
+    build_plan_samples_next, build_plan_visible, build_plan_visible_next,
 };
-use crate::platform::headless::{Gpu, Target, read_measure_image, render_frame};
+use crate::platform::headless::{Gpu, Target, read_measure_image, render_frame, with_pages};
+use crate::render::sample_bounds::SampleRead;
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::Scene;
 use crate::scene::raycast::Raycaster;
@@ -41,6 +42,8 @@ pub struct GroundTruth {
     /// Where the largest m is: the subdivision, the pixel's view depth over near and its
     /// distance in texels to the nearest edge of the subdivision's rectangle.
     pub max_at: Option<MaxAt>,
+    /// Fraction of the drawn pixels the fallback map shadowed (0 without one).
+    pub fallback_share: f64,
 }
 
 /// The pixel of the largest m in a measured frame (see [`GroundTruth::max_at`]).
@@ -74,6 +77,8 @@ pub fn misclassified(
     let (mut uncovered, mut hits) = (0usize, 0usize);
     let mut first_uncovered = None;
     let (mut texels_seen, mut seen_pixels, mut m_max) = (0.0, 0usize, 0.0f64);
+    let mut on_fallback = 0usize;
+    let fallback = plan.fallback.map(|f| f as u32);
     let mut max: Option<(f32, u32, glam::DVec3)> = None;
     for y in 0..h {
         for x in 0..w {
@@ -84,6 +89,7 @@ pub fn misclassified(
             if s.m > 0.0 {
                 texels_seen += 1.0 / f64::from(s.m).powi(2);
                 seen_pixels += 1;
+                on_fallback += usize::from(Some(s.subdivision) == fallback);
                 m_max = m_max.max(f64::from(s.m));
             }
             let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
@@ -132,6 +138,7 @@ pub fn misclassified(
         texels_seen,
         spread: m_max * m_max * texels_seen / seen_pixels.max(1) as f64,
         max_at,
+        fallback_share: fraction(on_fallback, seen_pixels),
     })
 }
 
@@ -154,34 +161,52 @@ fn timed_plan(
 ) -> Result<(ShadowPlan, Vec<f64>, Vec<f64>), String> {
     let bounds = Some(&scene.bounds);
     let err = |e: crate::math::PlanError| e.to_string();
-    let first = build_plan_visible(cam, light, bounds, visible, settings).map_err(err)?;
-    let read = if fit == Fit::Samples {
-        let rs = RenderSettings {
-            sample_bounds: true,
-            ..Default::default()
-        };
-        render_frame(gpu, renderer, target, gs, &first, cam, &rs)?.samples
-    } else {
-        None
+    let read = first_read(
+        (gpu, renderer, target, gs),
+        (scene, cam, light, visible),
+        settings,
+        fit,
+    )?;
+    // A paged plan keeps the fallback map: its tiles without a page take it.
+    let fallback = settings.pages || settings.method.always_paged();
+    let settings = &match &read {
+        Some(r) if settings.method.always_paged() => MethodSettings {
+            vsm_scale: vsm_scale(
+                (gpu, renderer, target, gs),
+                (scene, cam, light),
+                settings,
+                r,
+            )?,
+            ..*settings
+        },
+        _ => *settings,
     };
     let mut times = Vec::new();
     let mut fresh = Vec::new();
-    let mut plan = first;
+    let mut plan = None;
     // As the demo plans: each frame starts from the last one's choice (`ChoiceMemory`); the
     // first build starts afresh (a first frame, or changed settings).
     let mut memory = ChoiceMemory::default();
     for f in 0..=frames.max(PLAN_FRAMES) {
         let t = Instant::now();
-        plan = match &read {
+        plan = Some(match &read {
             Some(r) if !r.samples.pieces.is_empty() => {
                 let samples = Samples::from_boxes(&r.plan, &r.boxes);
-                // The same camera's pixels: no fallback map is needed.
-                build_plan_samples_next(cam, light, bounds, &samples, settings, false, &mut memory)
-                    .map_err(err)?
+                // The same camera's pixels: no fallback map is needed (but for the pages).
+                build_plan_samples_next(
+                    cam,
+                    light,
+                    bounds,
+                    &samples,
+                    settings,
+                    fallback,
+                    &mut memory,
+                )
+                .map_err(err)?
             }
             _ => build_plan_visible_next(cam, light, bounds, visible, settings, &mut memory)
                 .map_err(err)?,
-        };
+        });
         let us = t.elapsed().as_secs_f64() * 1e6;
         if f == 0 {
             fresh.push(us);
@@ -189,7 +214,97 @@ fn timed_plan(
             times.push(us);
         }
     }
+    let plan = plan.ok_or("no plan built")?;
     Ok((plan, times, fresh))
+}
+
+/// For `Fit::Samples`: the pixels of a frame drawn with the plan fitted to the visible depth
+/// (what a frame's plan is fitted to in steady state: the frame before's pixels).
+fn first_read(
+    (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
+    (scene, cam, light, visible): (&Scene, &Camera, &Light, Option<(f64, f64)>),
+    settings: &MethodSettings,
+    fit: Fit,
+) -> Result<Option<SampleRead>, String> {
+    if fit != Fit::Samples {
+        return Ok(None);
+    }
+    let first = build_plan_visible(cam, light, Some(&scene.bounds), visible, settings)
+        .map_err(|e| e.to_string())?;
+    let rs = RenderSettings {
+        sample_bounds: true,
+        ..Default::default()
+    };
+    Ok(render_frame(gpu, renderer, target, gs, &first, cam, &rs)?.samples)
+}
+
+/// Virtual shadow maps' level scale as the pool decides it: the smallest (finest) scale whose
+/// pages all fit, bisected on its logarithm over [1/16, 16] (each try a plan fitted to the
+/// samples, drawn once with the marking pass and paged), to 1% of the scale.
+fn vsm_scale(
+    (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
+    (scene, cam, light): (&Scene, &Camera, &Light),
+    settings: &MethodSettings,
+    read: &SampleRead,
+) -> Result<f64, String> {
+    let samples = Samples::from_boxes(&read.plan, &read.boxes);
+    let fits = |renderer: &mut Renderer, s: f64| -> Result<bool, String> {
+        let settings = MethodSettings {
+            vsm_scale: s,
+            ..*settings
+        };
+        let plan = build_plan_samples(cam, light, Some(&scene.bounds), &samples, &settings, true)
+            .map_err(|e| e.to_string())?;
+        let paged = with_pages(gpu, renderer, target, gs, plan, cam)?;
+        Ok(paged.pages.is_some_and(|p| p.dropped == 0))
+    };
+    let (mut lo, mut hi) = (-4.0f64, 4.0f64);
+    if !fits(renderer, hi.exp2())? {
+        return Ok(hi.exp2());
+    }
+    while hi - lo > 0.0144 {
+        let mid = 0.5 * (lo + hi);
+        if fits(renderer, mid.exp2())? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(hi.exp2())
+}
+
+/// A paged configuration's plan with its pages (drawn once with the marking pass), the
+/// allocation's CPU time in µs; others as they are.
+fn paged(
+    (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
+    plan: ShadowPlan,
+    cam: &Camera,
+) -> Result<(ShadowPlan, Option<f64>), String> {
+    if plan.page_grid() == 0 {
+        return Ok((plan, None));
+    }
+    // Marked once; the allocation timed on its own (median of a few).
+    let marked = with_pages(gpu, renderer, target, gs, plan.clone(), cam)?;
+    let rs = RenderSettings {
+        sample_bounds: true,
+        mark_pages: plan.page_grid(),
+        ..Default::default()
+    };
+    let needs = render_frame(gpu, renderer, target, gs, &plan, cam, &rs)?
+        .samples
+        .and_then(|s| s.needs)
+        .map(|(_, n)| n)
+        .ok_or("no marks read")?;
+    let fixed = plan.settings.method.always_paged();
+    let mut times: Vec<f64> = (0..5)
+        .map(|_| {
+            let t = Instant::now();
+            let p = plan.clone().with_pages(&needs, fixed);
+            std::hint::black_box(p);
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    Ok((marked, Some(median(&mut times))))
 }
 
 /// One configuration measured (see the module docs): its plan, timed frames, error statistics
@@ -209,6 +324,7 @@ pub(in crate::platform) fn measure_one(
         fit,
         sw.frames,
     )?;
+    let (plan, alloc_us) = paged((gpu, renderer, target, gpu_scene), plan, cam)?;
     // Each fit's frames run the reduction it reads (its cost is part of the frame).
     let (depth_range, sample_bounds) = match fit {
         Fit::Samples => (false, true),
@@ -217,6 +333,8 @@ pub(in crate::platform) fn measure_one(
     let rs = RenderSettings {
         depth_range,
         sample_bounds,
+        // A paged plan's frames mark the pages for the next (their cost is part of the frame).
+        mark_pages: plan.page_grid(),
         ..Default::default()
     };
     let (mut frame_ms, mut shadow_ms, mut main_ms) = (Vec::new(), Vec::new(), Vec::new());
@@ -305,5 +423,26 @@ pub(in crate::platform) fn measure_one(
         plan_fresh_us: median(&mut plan_fresh_us),
         subdivisions: plan.subdivisions.len(),
         overdraw: stats.overdraw,
+        shadow_draws: stats.draws.0,
+        pages: plan.pages.as_ref().map(|p| PageRecord {
+            grid: p.grid,
+            fixed: settings.method.always_paged(),
+            page_texels: settings
+                .method
+                .always_paged()
+                .then_some(settings.page_texels),
+            vsm_scale: settings
+                .method
+                .always_paged()
+                .then_some(plan.settings.vsm_scale),
+            pages: p.pages.len(),
+            asked: p.asked,
+            dropped: p.dropped,
+            pool_use: p.pool_use(),
+            target_m: p.target_m,
+            table_bytes: p.table_bytes(),
+            alloc_us: alloc_us.unwrap_or(0.0),
+            fallback_share: truth.fallback_share,
+        }),
     })
 }

@@ -110,8 +110,12 @@ pub fn run(args: &BenchArgs) -> Result<String, String> {
     let target = Target::new(&gpu.device, sw.size.0, sw.size.1);
     require_measurement(&gpu, &mut renderer, &target)?;
     let mut records = Vec::new();
-    let total =
-        scenes.len() * sw.angles.len() * sw.atlases.len() * sw.methods.len() * sw.fits.len();
+    let per_cell: usize = sw
+        .methods
+        .iter()
+        .map(|m| if m.paged() { 1 } else { sw.fits.len() })
+        .sum();
+    let total = scenes.len() * sw.angles.len() * sw.atlases.len() * per_cell;
     let mut progress = Progress::new("bench", total as u64, progress_style(args));
     for scene in &scenes {
         records.extend(sweep_scene(
@@ -208,22 +212,19 @@ fn sweep_scene(
         );
         for &atlas in &sw.atlases {
             for mc in &sw.methods {
-                let settings = MethodSettings {
-                    method: mc.method,
-                    k: mc.k,
-                    xi: mc.xi,
-                    lambda: mc.lambda,
-                    tsm_focus: mc.tsm_focus,
-                    atlas_size: atlas.min(renderer.max_atlas()),
-                    ..Default::default()
-                };
+                let settings = mc.settings(atlas.min(renderer.max_atlas()));
                 for (i, &fit) in sw.fits.iter().enumerate() {
+                    // Pages need the pixels: paged plans are fitted to the samples only.
+                    if mc.paged() && fit != Fit::Samples {
+                        continue;
+                    }
                     progress.start(&format!(
-                        "{} {angle} deg, atlas {atlas}, {} k {} xi {}, fit {}",
+                        "{} {angle} deg, atlas {atlas}, {} k {} xi {}{}, fit {}",
                         scene.kind.name(),
                         mc.method.name(),
                         mc.k,
                         mc.xi,
+                        if mc.paged() { ", paged" } else { "" },
                         fit.name()
                     ));
                     let fitted = match fit {

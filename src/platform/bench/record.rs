@@ -113,6 +113,40 @@ pub struct Record {
     pub subdivisions: usize,
     /// Overdraw factor of the shadow pass.
     pub overdraw: f64,
+    /// Shadow-pass draw calls of a frame.
+    pub shadow_draws: u32,
+    /// A paged plan's pages (absent for the plans of rectangles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pages: Option<PageRecord>,
+}
+
+/// What a paged plan's pages were ([`crate::math::pages`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct PageRecord {
+    /// Tiles per side of each subdivision.
+    pub grid: u32,
+    /// Fixed-size pages (virtual shadow maps) or matched ones.
+    pub fixed: bool,
+    /// Virtual shadow maps: the page side asked for, texels (null for matched pages).
+    pub page_texels: Option<u32>,
+    /// Virtual shadow maps: the level scale the pool allowed (null for matched pages).
+    pub vsm_scale: Option<f64>,
+    /// Pages allocated.
+    pub pages: usize,
+    /// Tiles some pixel selected.
+    pub asked: usize,
+    /// Tiles asked that got no page (their pixels take the fallback map).
+    pub dropped: usize,
+    /// Texels the pages take over the pool's (the atlas above the fallback strip).
+    pub pool_use: f64,
+    /// The allocation's common error (matched) or the largest page's predicted m (fixed).
+    pub target_m: f64,
+    /// Bytes of the page table as the GPU holds it (the plan's tiles, 16 bytes each).
+    pub table_bytes: usize,
+    /// CPU time of the allocation, µs (the marking frame not included).
+    pub alloc_us: f64,
+    /// Fraction of the measured pixels the fallback map shadowed.
+    pub fallback_share: f64,
 }
 
 /// One run of the motion bench.

@@ -31,6 +31,12 @@ pub(super) struct MethodConfig {
     pub(super) xi: f64,
     pub(super) lambda: f64,
     pub(super) tsm_focus: f64,
+    /// Pages inside the method's subdivisions (virtual shadow maps are always paged).
+    pub(super) pages: bool,
+    /// Virtual shadow maps' page side, texels.
+    pub(super) page_texels: u32,
+    /// Pages inside the other methods: tiles per side.
+    pub(super) page_grid: u32,
     pub(super) default: bool,
 }
 
@@ -47,7 +53,31 @@ impl MethodConfig {
             xi: 0.0,
             lambda: d.lambda,
             tsm_focus: d.tsm_focus,
+            pages: d.pages,
+            page_texels: d.page_texels,
+            page_grid: d.page_grid,
             default: true,
+        }
+    }
+
+    /// Whether its plans are paged (they need the pixels: fitted to the samples only).
+    pub(super) fn paged(&self) -> bool {
+        self.pages || self.method.always_paged()
+    }
+
+    /// Its settings at `atlas`.
+    pub(super) fn settings(&self, atlas: u32) -> MethodSettings {
+        MethodSettings {
+            method: self.method,
+            k: self.k,
+            xi: self.xi,
+            lambda: self.lambda,
+            tsm_focus: self.tsm_focus,
+            atlas_size: atlas,
+            pages: self.pages,
+            page_texels: self.page_texels,
+            page_grid: self.page_grid,
+            ..Default::default()
         }
     }
 
@@ -66,6 +96,9 @@ impl MethodConfig {
                     && a.xi == c.xi
                     && a.lambda == c.lambda
                     && a.tsm_focus == c.tsm_focus
+                    && a.pages == c.pages
+                    && a.page_texels == c.page_texels
+                    && a.page_grid == c.page_grid
             };
             if !out.iter().any(same) {
                 out.push(c);
@@ -142,7 +175,71 @@ impl MethodConfig {
                 );
             }
         }
+        paged_configs(quick, &mut out, &push);
         out
+    }
+}
+
+/// The paged configurations, tuned with the same effort: virtual shadow maps' page side
+/// (its level scale is the pool's to decide, searched per frame); pages inside SSM at its
+/// settings, and inside cascades and zpw at theirs (the others' single maps gain least).
+fn paged_configs(
+    quick: bool,
+    out: &mut Vec<MethodConfig>,
+    push: &dyn Fn(&mut Vec<MethodConfig>, MethodConfig),
+) {
+    let other = |m: Method| MethodConfig {
+        default: false,
+        ..MethodConfig::default_of(m)
+    };
+    let sides: &[u32] = if quick { &[16] } else { &[8, 16, 64] };
+    for &page_texels in sides {
+        push(
+            out,
+            MethodConfig {
+                page_texels,
+                ..other(Method::Vsm)
+            },
+        );
+    }
+    let ssm: &[(u32, f64, u32)] = if quick {
+        &[(3, 0.0, 8)]
+    } else {
+        &[
+            (1, 0.0, 16),
+            (3, -0.5, 16),
+            (3, 0.0, 8),
+            (3, 0.0, 16),
+            (3, 0.0, 32),
+            (3, 0.5, 16),
+            (8, 0.0, 8),
+        ]
+    };
+    for &(k, xi, page_grid) in ssm {
+        push(
+            out,
+            MethodConfig {
+                k,
+                xi,
+                pages: true,
+                page_grid,
+                ..other(Method::Ssm)
+            },
+        );
+    }
+    let warped: &[Method] = if quick {
+        &[]
+    } else {
+        &[Method::Cascades, Method::Zpw, Method::Tsm]
+    };
+    for &m in warped {
+        push(
+            out,
+            MethodConfig {
+                pages: true,
+                ..other(m)
+            },
+        );
     }
 }
 

@@ -116,6 +116,7 @@ fn render_args(ctx: &Ctx, view: &str, file: &str, angle: f64) -> Result<RenderAr
         stable: false,
         pages: false,
         page_texels: crate::math::plan::settings::PAGE_TEXELS,
+        page_grid: crate::math::plan::pages::DEFAULT_GRID,
     };
     let rs = RenderSettings::default();
     Ok(RenderArgs {
