@@ -38,6 +38,15 @@ fn fs_atlas(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let d = textureSampleLevel(atlas_depth, atlas_nearest, (floor(texel) + 0.5) / size, 0.0).x;
     // Outside every rectangle: unused texels, dark.
     var color = vec3<f32>(0.08, 0.08, 0.1);
+    if (frame.counts.z > 0u) {
+        // A paged plan: the rectangles are virtual and the pages many; the depths at the
+        // atlas's own contrast (the panel's atlas window outlines the pages).
+        color = select(vec3<f32>(0.06 + 0.88 * d), vec3<f32>(0.32, 0.36, 0.44), d >= 1.0);
+        if (ENCODE_SRGB) {
+            return vec4<f32>(srgb_encode(color), 1.0);
+        }
+        return vec4<f32>(color, 1.0);
+    }
     // Inside one: its depths stretched over the range of its casters (near dark, far light),
     // so each rectangle shows its own relief whatever the scene's depth range (one range for
     // the whole atlas left a city's near rectangles black); texels no caster reached (the

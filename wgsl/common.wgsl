@@ -56,10 +56,13 @@ struct Map {
     rect: vec4<f32>,
     // The subdivision whose texels these are (the fallback where a page is missing).
     sub: u32,
+    // 0: the subdivision's own rectangle; 1 or 2: a page, by the parity of its tile (the
+    // subdivisions view tints neighbouring pages apart).
+    page: u32,
 }
 
 fn subdivision_map(i: u32) -> Map {
-    return Map(subdivisions[i].clip_from_rel, subdivisions[i].rect, i);
+    return Map(subdivisions[i].clip_from_rel, subdivisions[i].rect, i, 0u);
 }
 
 // The smallest of subdivision i's four plane values at p (>= 0: inside).

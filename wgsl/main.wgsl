@@ -136,7 +136,9 @@ fn shade(in: VertexOut, base: vec3<f32>) -> Shaded {
         // unbounded footprint.
         m_image = min(1.0 / max(min(gx, gy), 1e-30), 1e4);
         if (VIEW == 1u) {
-            albedo = mix(albedo, subdivisions[i].color.rgb, 0.6);
+            // A page's tint darkened on every other tile, so that the pages read apart.
+            let tint = subdivisions[i].color.rgb * select(1.0, 0.65, map.page == 2u);
+            albedo = mix(albedo, tint, 0.6);
         }
         if (VIEW == 2u) {
             let t = floor(texel_xy);

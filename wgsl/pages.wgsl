@@ -67,5 +67,6 @@ fn page_map(i: u32, p: vec3<f32>) -> Map {
         m[col].x = k.x * m[col].x + ax * cw;
         m[col].y = k.y * m[col].y + ay * cw;
     }
-    return Map(m, e, i);
+    let parity = (u32(tile.x) + u32(tile.y)) % 2u;
+    return Map(m, e, i, 1u + parity);
 }

@@ -36,6 +36,8 @@ struct ProbeFrame {
 // 0: probes seen in both frames, 1: of those, hard flips, 2: hard flips where the exact
 // visibility did not change, 3: exact changes, 4: sum of |PCF change| x 1024, 5: probes seen.
 @group(0) @binding(9) var<storage, read_write> counts: array<atomic<u32>, 8>;
+// A paged plan's page table (wgsl/pages.wgsl).
+@group(0) @binding(10) var page_table: texture_2d<f32>;
 
 fn linear_depth(z_ndc: f32) -> f32 {
     let n = probe.depth.x;
@@ -82,8 +84,8 @@ fn classify(world: vec3<f32>, n: vec3<f32>) -> Class {
         return Class(1u, 1.0);
     }
     let i = select_subdivision(p, count);
-    // The probes read each subdivision's own map: a paged plan's pages are not probed yet.
-    let map = subdivision_map(i);
+    // In a paged plan, the page of the probe's tile, as the main pass reads it.
+    let map = page_map(i, p);
     let g = texel_gradients(map.clip_from_rel, p, frame.atlas.x);
     let l = lookup_at(map, p, n, to_light, g);
     let t = tap(map, l, 0, 0);

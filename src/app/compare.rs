@@ -55,7 +55,7 @@ impl Compare {
         let (visible, read) = (self.readback.visible, self.readback.samples.as_ref());
         #[cfg(target_arch = "wasm32")]
         let (visible, read) = (self.renderer.visible_depth(), self.renderer.last_samples());
-        (visible, super::widened(read, camera))
+        (visible, super::widened(read, camera, false))
     }
 }
 

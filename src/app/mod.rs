@@ -19,6 +19,7 @@ use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
 pub use crate::ui::RigInput;
+pub use paging::next_scale;
 pub use rig::CameraRig;
 
 /// The demo's state from frame to frame.
@@ -431,7 +432,7 @@ impl App {
         let read = self.readback.samples.as_ref();
         #[cfg(target_arch = "wasm32")]
         let read = self.renderer.last_samples();
-        widened(read, camera)
+        widened(read, camera, paging::paged(&self.settings.method))
     }
 
     /// The visible depth range of an earlier frame.
@@ -506,9 +507,15 @@ impl Readback {
 fn widened(
     read: Option<&crate::render::sample_bounds::SampleRead>,
     camera: &Camera,
+    paged: bool,
 ) -> Option<(samples::Samples, bool)> {
     let read = read?;
-    samples::for_camera(&read.samples, &read.camera, camera)
+    // A paged plan is drawn a frame after it is marked: widened for two frames.
+    if paged {
+        samples::for_camera_ahead(&read.samples, &read.camera, camera)
+    } else {
+        samples::for_camera(&read.samples, &read.camera, camera)
+    }
 }
 
 /// The plan of `method` fitted to the samples `s` (of an earlier frame where `moved`), from

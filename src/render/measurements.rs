@@ -251,6 +251,7 @@ impl Measurements {
                     atlas: inputs.atlas,
                     compare: inputs.compare,
                     depth: inputs.depth,
+                    pages: &inputs.buffers.page_view,
                     near_far: (cam.near, cam.far),
                     rel_from_clip: eye.clip_from_rel.inverse(),
                 };

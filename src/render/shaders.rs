@@ -6,7 +6,7 @@ pub const COMMON: &str = include_str!("../../wgsl/common.wgsl");
 /// The shadow lookup shared by the main pass and the shimmer probes.
 pub const LOOKUP: &str = include_str!("../../wgsl/lookup.wgsl");
 
-/// A paged plan's page lookup, used by the main pass.
+/// A paged plan's page lookup, used by the main pass and the shimmer probes.
 pub const PAGES: &str = include_str!("../../wgsl/pages.wgsl");
 
 /// The materials of textured scenes, shared by the main and shadow passes.
@@ -25,10 +25,10 @@ pub fn main_pass() -> String {
     )
 }
 
-/// The shimmer probes (compute): common declarations + the lookup + `probe.wgsl`.
+/// The shimmer probes (compute): common declarations + the lookup + the pages + `probe.wgsl`.
 pub fn probe() -> String {
     format!(
-        "{COMMON}\n{LOOKUP}\n{}",
+        "{COMMON}\n{LOOKUP}\n{PAGES}\n{}",
         include_str!("../../wgsl/probe.wgsl")
     )
 }

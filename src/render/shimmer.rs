@@ -303,6 +303,17 @@ impl Shimmer {
                 storage(7, false),
                 storage(8, false),
                 storage(9, false),
+                // The page table (`wgsl/pages.wgsl`): the probes read a paged plan's pages.
+                wgpu::BindGroupLayoutEntry {
+                    binding: 10,
+                    visibility: c,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -467,6 +478,7 @@ impl Shimmer {
                 entry(7, self.probes.as_entire_binding()),
                 entry(8, self.state.as_entire_binding()),
                 entry(9, self.counts.as_entire_binding()),
+                entry(10, R::TextureView(inputs.pages)),
             ],
         })
     }
@@ -532,6 +544,8 @@ pub(crate) struct ProbeInputs<'a> {
     pub compare: &'a wgpu::Sampler,
     /// The main pass's depth buffer.
     pub depth: &'a wgpu::TextureView,
+    /// The page table.
+    pub pages: &'a wgpu::TextureView,
     /// The camera's near and far.
     pub near_far: (f64, f64),
     /// Eye-relative position from camera clip space.

@@ -29,6 +29,8 @@ pub struct RectInfo {
     pub share: f64,
     /// Its predicted maximum error.
     pub predicted_max_m: f64,
+    /// A page (the atlas window outlines it; its label only where it fits).
+    pub page: bool,
 }
 
 /// Figures the shell measured, shown live in the panel.
@@ -119,16 +121,40 @@ pub struct PanelChanges {
 /// Builds the atlas window's rectangle list from a plan.
 pub fn rect_infos(plan: &crate::math::ShadowPlan) -> Vec<RectInfo> {
     let total = f64::from(plan.atlas_size).powi(2);
-    plan.subdivisions
+    let info = |s: &crate::math::Subdivision| RectInfo {
+        label: s.region.label(),
+        short: s.region.short_label(),
+        rect: s.rect,
+        share: s.rect.area() as f64 / total,
+        predicted_max_m: s.predicted.m_max,
+        page: false,
+    };
+    let Some(pages) = &plan.pages else {
+        return plan.subdivisions.iter().map(info).collect();
+    };
+    // A paged plan: each page (labelled with its subdivision and tile, and the m its pixels
+    // were given), then the fallback map.
+    let mut out: Vec<RectInfo> = pages
+        .pages
         .iter()
-        .map(|s| RectInfo {
-            label: s.region.label(),
-            short: s.region.short_label(),
-            rect: s.rect,
-            share: s.rect.area() as f64 / total,
-            predicted_max_m: s.predicted.m_max,
+        .filter_map(|p| {
+            let s = plan.subdivisions.get(p.sub as usize)?;
+            Some(RectInfo {
+                label: format!("{} {},{}", s.region.short_label(), p.tile[0], p.tile[1]),
+                short: s.region.short_label(),
+                rect: p.rect,
+                share: p.rect.area() as f64 / total,
+                predicted_max_m: p.predicted_m,
+                page: true,
+            })
         })
-        .collect()
+        .collect();
+    out.extend(
+        plan.fallback
+            .and_then(|f| plan.subdivisions.get(f))
+            .map(info),
+    );
+    out
 }
 
 /// What this device cannot do: one line, or (several, as on WebGL2) one line that opens to
@@ -494,6 +520,14 @@ pub fn atlas_window(
             for r in &f.rects {
                 let min = rect.min + egui::vec2(r.rect.x as f32 * k, r.rect.y as f32 * k);
                 let size = egui::vec2(r.rect.w as f32 * k, r.rect.h as f32 * k);
+                if r.page {
+                    ui.painter().rect_stroke(
+                        egui::Rect::from_min_size(min, size),
+                        0.0,
+                        egui::Stroke::new(0.5, egui::Color32::from_rgb(120, 170, 230)),
+                        egui::StrokeKind::Inside,
+                    );
+                }
                 // As much of the label as fits inside the rectangle (rectangles are disjoint,
                 // so labels never overlap): three lines, the name alone, or nothing (the
                 // outline in its colour still marks it).

@@ -1,6 +1,7 @@
 //! The guided tour of the teaching window: five steps from a uniform shadow map to the packed
 //! SSM atlas, one click each, every step setting the method, the view and the teaching page
 //! that show what it adds, with a caption in our words naming the paper's sections; a sixth
+//! pages the rectangles (texels only where pixels need them, beyond the paper); a seventh
 //! opens the compare view, SSM beside the other method predicted best for the view.
 
 use super::settings::AppSettings;
@@ -21,18 +22,21 @@ pub enum Step {
     Faces,
     /// The rectangles packed at the smallest common error.
     Packed,
+    /// Each rectangle a grid of pages, allocated where pixels need them.
+    Pages,
     /// The compare view: SSM at its defaults beside the best other method at its own.
     Compare,
 }
 
 impl Step {
     /// The tour, in order.
-    pub const ALL: [Step; 6] = [
+    pub const ALL: [Step; 7] = [
         Step::Uniform,
         Step::Lispsm,
         Step::Frustum,
         Step::Faces,
         Step::Packed,
+        Step::Pages,
         Step::Compare,
     ];
 
@@ -44,7 +48,8 @@ impl Step {
             Step::Frustum => "3. frustum subdivision",
             Step::Faces => "4. face subdivision",
             Step::Packed => "5. the packed atlas",
-            Step::Compare => "6. SSM beside the best other method",
+            Step::Pages => "6. pages: texels only where pixels are",
+            Step::Compare => "7. SSM beside the best other method",
         }
     }
 
@@ -66,6 +71,9 @@ impl Step {
             Step::Packed => {
                 "The paper lays the rectangles out a column per pair of opposite faces; we pack them at the smallest common error instead (turning them where that fits better), which lowers the maximum a little more at the same atlas size."
             }
+            Step::Pages => {
+                "Beyond the paper: each rectangle becomes a grid of tiles, and only the tiles some pixel selects get texels, each a page of the atlas at the resolution its pixels need (the tints alternate page by page). Texels on ground no pixel sees, and the near split's excess, go to where pixels are. Needs the fit to the samples (WebGPU)."
+            }
             Step::Compare => {
                 "SSM at its defaults (left) beside the other method predicted lowest for this view, at its own defaults and the same atlas (right; pick another under Method, 'compare with'). Each half is labelled with its atlas, max m and frame time; the README's bench tables compare every method over many views."
             }
@@ -79,6 +87,7 @@ impl Step {
             adaptive: false,
             stable: false,
             xi: 0.0,
+            pages: false,
             ..base
         };
         match self {
@@ -110,6 +119,13 @@ impl Step {
                 packed_layout: true,
                 ..exact
             },
+            Step::Pages => MethodSettings {
+                method: Method::Ssm,
+                k: 3,
+                packed_layout: true,
+                pages: true,
+                ..exact
+            },
             Step::Compare => MethodSettings {
                 atlas_size: base.atlas_size,
                 ..MethodSettings::default_for(Method::Ssm)
@@ -124,6 +140,7 @@ impl Step {
             Step::Frustum => (ViewMode::Subdivisions, Page::LightView),
             Step::Faces => (ViewMode::Subdivisions, Page::Warped),
             Step::Packed => (ViewMode::Atlas, Page::LightView),
+            Step::Pages => (ViewMode::Subdivisions, Page::LightView),
             Step::Compare => (ViewMode::Error, Page::Curves),
         }
     }
@@ -224,8 +241,9 @@ mod tests {
         }
         // One map, one warped map, a map per lit face, three per face, the same packed, and
         // SSM at its defaults (what pays of the twelve) beside the best other.
-        assert_eq!(counts[..5], [1, 1, 4, 12, 12]);
-        assert!((1..=12).contains(&counts[5]), "{counts:?}");
+        // (The pages step builds the packed plan; its pages come from the pixels.)
+        assert_eq!(counts[..6], [1, 1, 4, 12, 12, 12]);
+        assert!((1..=12).contains(&counts[6]), "{counts:?}");
         assert_eq!(s.compare, Some(Method::Cascades));
         // Back one step: the compare view is off again.
         Step::Packed.apply(&mut s, None);

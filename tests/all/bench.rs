@@ -66,6 +66,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
     storage_agrees(&md, &records);
     rankings_agree(&md, &records);
     plots_agree(&out, &records);
+    pages_agree(&md, &records);
     assert!(
         md.contains(&format!(
             "Coverage (ground truth): in {0} of {0} configurations",
@@ -79,6 +80,69 @@ fn quick_bench_writes_json_markdown_and_plots() {
     );
     check_plot_images(&out);
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The paged records (virtual shadow maps, SSM with pages): every tile that asked got a page,
+/// the pages fit the pool, few pixels take the fallback map, VSM's max m is at most its level
+/// scale s (the closed form: a level of texel 2^L gives view depth z m = 2^L / (w z), at most s
+/// for the level its depth selects), and bench.md's pages section has a row for each; in
+/// every cell, the best paged plan needs less storage than the best plan of rectangles.
+fn pages_agree(md: &str, records: &[serde_json::Value]) {
+    assert!(
+        md.contains("## Pages: texels only where pixels need them"),
+        "{md}"
+    );
+    let paged: Vec<&serde_json::Value> = records
+        .iter()
+        .filter(|r| r.get("pages").is_some())
+        .collect();
+    assert!(paged.len() >= 12, "{} paged records", paged.len());
+    let num = |v: &serde_json::Value| v.as_f64().expect("a number");
+    for r in &paged {
+        let p = &r["pages"];
+        assert_eq!(p["dropped"].as_u64(), Some(0), "{r}");
+        assert!(
+            num(&p["pool_use"]) <= 1.0 && num(&p["pool_use"]) > 0.2,
+            "{r}"
+        );
+        assert!(num(&p["fallback_share"]) < 0.01, "{r}");
+        assert!(p["pages"].as_u64().expect("pages") > 10, "{r}");
+        if r["method"] == "vsm" {
+            let s = num(&p["vsm_scale"]);
+            assert!(num(&r["max_m"]) <= s * 1.01, "max m above s {s}: {r}");
+        }
+    }
+    let rows = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && (l.contains(" page=") || l.contains(" pages grid=")))
+        .count();
+    // The pages section's rows, and the rankings' (one row per record there too).
+    assert!(
+        rows >= paged.len(),
+        "{rows} rows for {} paged records",
+        paged.len()
+    );
+    for angle in [5.0, 45.0, 90.0] {
+        for scene in ["city", "forest"] {
+            let cell = |paged: bool| {
+                records
+                    .iter()
+                    .filter(|r| {
+                        r["scene"] == scene
+                            && r["light_view_angle_deg"].as_f64() == Some(angle)
+                            && r.get("pages").is_some() == paged
+                    })
+                    .map(|r| num(&r["storage"]))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            assert!(
+                cell(true) < cell(false),
+                "{scene} {angle}: paged {} against {}",
+                cell(true),
+                cell(false)
+            );
+        }
+    }
 }
 
 /// Every record of bench.json has every field, and only the parameters a method may lack are
@@ -210,7 +274,7 @@ fn check_headline(md: &str, records: &[serde_json::Value]) {
                     r["scene"] == scene && r["light_view_angle_deg"].as_f64() == Some(angle)
                 })
                 .collect();
-            for m in ["uniform", "lispsm", "tsm", "cascades", "zpw", "ssm"] {
+            for m in ["uniform", "lispsm", "tsm", "cascades", "zpw", "ssm", "vsm"] {
                 assert_eq!(
                     cell.iter()
                         .filter(|r| r["method"] == m && r["default"] == true)
@@ -277,6 +341,7 @@ fn plot_has_every_method(name: &str, img: &image::RgbaImage) {
         ("cascades", [230, 160, 30]),
         ("ssm", [150, 80, 200]),
         ("zpw", [40, 180, 180]),
+        ("vsm", [230, 90, 170]),
     ];
     for (method, rgb) in palette {
         let n = img.pixels().filter(|p| p.0[..3] == rgb).count();
@@ -372,7 +437,7 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
     let text = std::fs::read_to_string(out.join("plots.json")).expect("plots.json");
     let plots: Vec<serde_json::Value> = serde_json::from_str(&text).expect("an array");
     assert_eq!(plots.len(), 5);
-    let methods = ["uniform", "lispsm", "tsm", "cascades", "zpw", "ssm"];
+    let methods = ["uniform", "lispsm", "tsm", "cascades", "zpw", "ssm", "vsm"];
     let count = |f: &dyn Fn(&serde_json::Value) -> bool| records.iter().filter(|r| f(r)).count();
     let atlases: Vec<u64> = records.iter().filter_map(|r| r["atlas"].as_u64()).collect();
     let max_atlas = atlases.iter().copied().max().expect("an atlas");
@@ -436,7 +501,36 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
 /// fallback map's pixels), hence the 10%.
 fn refitted_runs_are_no_coarser_than_stable_ones(records: &[serde_json::Value]) {
     let num = |r: &serde_json::Value, f: &str| r[f].as_f64().unwrap_or(f64::NAN);
-    for r in records.iter().filter(|r| r["stable"] == false) {
+    // SSM with pages on the camera paths: drawn with pages from the fourth frame on, and its
+    // pages' pixels (the fallback map's left out) finer than stable SSM's. (With the fallback
+    // map's pixels it is not always: a moving camera's pixels that cross into tiles without a
+    // page take the fallback map; bench.md says so.)
+    for r in records
+        .iter()
+        .filter(|r| r["variant"] == "pages" && r["path"] == "camera")
+    {
+        let stable = records
+            .iter()
+            .find(|s| {
+                s["stable"] == true
+                    && s["variant"] == "default"
+                    && ["scene", "path", "method", "light_view_angle_deg"]
+                        .iter()
+                        .all(|f| s[*f] == r[*f])
+            })
+            .unwrap_or_else(|| panic!("no stable run beside {r}"));
+        assert!(num(r, "paged_frames") >= num(r, "frames") - 3.0, "{r}");
+        assert!(
+            num(r, "max_m_fitted_mean") < num(stable, "max_m_mean"),
+            "paged SSM's pages coarser than stable SSM: {r} against {stable}"
+        );
+    }
+    // (Virtual shadow maps have no stable mode of their own: their pages are snapped to the
+    // world. SSM with pages is held to stable SSM below, without its fallback map's pixels.)
+    for r in records
+        .iter()
+        .filter(|r| r["stable"] == false && r["method"] != "vsm" && r["variant"] != "pages")
+    {
         let stable = records
             .iter()
             .find(|s| {
@@ -472,8 +566,14 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let json = std::fs::read_to_string(out.join("motion.json")).expect("motion.json");
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
     progress_lines(&stderr, "bench --motion", records.len());
-    // Two scenes, a camera and a light path, six methods, each stable or not.
-    assert_eq!(records.len(), 2 * 2 * 6 * 2, "{} records", records.len());
+    // Two scenes, a camera and a light path, six methods each stable or not, virtual shadow
+    // maps, and SSM with pages.
+    assert_eq!(
+        records.len(),
+        2 * 2 * (6 * 2 + 2),
+        "{} records",
+        records.len()
+    );
     for f in [
         "scene",
         "method",

@@ -441,6 +441,24 @@ pub fn for_camera(samples: &Samples, before: &Camera, now: &Camera) -> Option<(S
     Some((samples.widened(margin, depth_margin), moved))
 }
 
+/// [`for_camera`] for the frame after `now` as well: a paged plan is drawn a frame after it is
+/// marked (`crate::math::pages`), so its samples are widened for the camera's motion over two
+/// frames, `now`'s continued at the same velocity (position and view direction).
+pub fn for_camera_ahead(
+    samples: &Samples,
+    before: &Camera,
+    now: &Camera,
+) -> Option<(Samples, bool)> {
+    let ahead = Camera {
+        position: now.position * 2.0 - before.position,
+        forward: (now.forward * 2.0 - before.forward)
+            .try_normalize()
+            .unwrap_or(now.forward),
+        ..*now
+    };
+    for_camera(samples, before, &ahead)
+}
+
 /// Of `points` (a frame's pixels' surface points), the fractions that `plan` leaves uncovered
 /// (no subdivision selects it, or the one that does maps it more than `tol_texels` outside its
 /// rectangle, where the lookup would read another subdivision's texels) and that take its

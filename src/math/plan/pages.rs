@@ -51,6 +51,51 @@ impl PageNeeds {
             .count()
     }
 
+    /// The needs with every unmarked tile next to a marked one (of the same subdivision, eight
+    /// neighbours) given the largest need of its marked neighbours: for a camera that moved
+    /// since the marking frame, whose pixels cross into the tiles around the marked ones.
+    pub fn dilated(&self) -> PageNeeds {
+        let g = self.grid as usize;
+        let subs = self.need.len() / (g * g).max(1);
+        let mut need = self.need.clone();
+        let marked = |n: [f32; 2]| n[0] > 0.0 && n[1] > 0.0;
+        for i in 0..subs {
+            for b in 0..g {
+                for a in 0..g {
+                    let at = (i * g + b) * g + a;
+                    if marked(self.need[at]) {
+                        continue;
+                    }
+                    let mut best = [0f32; 2];
+                    for (da, db) in [
+                        (-1i64, -1i64),
+                        (0, -1),
+                        (1, -1),
+                        (-1, 0),
+                        (1, 0),
+                        (-1, 1),
+                        (0, 1),
+                        (1, 1),
+                    ] {
+                        let (x, y) = (a as i64 + da, b as i64 + db);
+                        if x < 0 || y < 0 || x >= g as i64 || y >= g as i64 {
+                            continue;
+                        }
+                        let n = self.need[(i * g + y as usize) * g + x as usize];
+                        if marked(n) {
+                            best = [best[0].max(n[0]), best[1].max(n[1])];
+                        }
+                    }
+                    need[at] = best;
+                }
+            }
+        }
+        PageNeeds {
+            grid: self.grid,
+            need,
+        }
+    }
+
     /// The same needs in a grid half as fine (each tile the largest of the 2 x 2 it covers);
     /// `None` where the grid is odd.
     pub fn coarsened(&self) -> Option<PageNeeds> {

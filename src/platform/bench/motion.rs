@@ -188,7 +188,8 @@ pub fn run(
     super::require_measurement(&gpu, &mut renderer, &target)?;
     // Each path runs every method, plain and stable; the camera paths of a full run try the
     // stable SSM's variants too.
-    let per_scene = (sw.angles.len() + 1) * Method::ALL.len() * 2
+    // Per path: every method plain and stable but VSM (plain only), and SSM with pages.
+    let per_scene = (sw.angles.len() + 1) * (Method::ALL.len() * 2 - 1 + 1)
         + if quick {
             0
         } else {
@@ -325,38 +326,50 @@ fn run_methods(
     records: &mut Vec<MotionRecord>,
 ) -> Result<(), String> {
     let (name, angle) = (run.name, run.angle);
+    // Every method plain and stable; virtual shadow maps plain only (their pages are snapped to
+    // the world already); SSM with pages beside them.
+    let mut configs: Vec<(Method, bool, bool)> = Vec::new();
     for method in Method::ALL {
-        for stable in [false, true] {
-            let mc = MethodConfig::default_of(method);
-            let settings = MethodSettings {
-                method,
-                k: mc.k,
-                xi: mc.xi,
-                lambda: mc.lambda,
-                tsm_focus: mc.tsm_focus,
-                atlas_size: sw.atlas.min(renderer.max_atlas()),
-                stable,
-                ..Default::default()
-            };
-            let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
-                variants()
-            } else {
-                vec![("default", StableParams::default())]
-            };
-            for (variant, params) in tried {
-                progress.start(&format!(
-                    "{} {name} path, {angle} deg, {}{}{}",
-                    kind.name(),
-                    method.name(),
-                    if stable { " stable " } else { "" },
-                    if stable { variant } else { "" }
-                ));
-                let stab = Stabilizer::new(params);
-                let mut r = run_path(gpu, renderer, target, run, settings, stab)?;
-                r.variant = variant;
-                records.push(r);
-                progress.finish_one();
-            }
+        configs.push((method, false, false));
+        if !method.always_paged() {
+            configs.push((method, true, false));
+        }
+    }
+    configs.push((Method::Ssm, false, true));
+    for (method, stable, pages) in configs {
+        let mc = MethodConfig::default_of(method);
+        let settings = MethodSettings {
+            method,
+            k: mc.k,
+            xi: mc.xi,
+            lambda: mc.lambda,
+            tsm_focus: mc.tsm_focus,
+            atlas_size: sw.atlas.min(renderer.max_atlas()),
+            stable,
+            pages,
+            ..Default::default()
+        };
+        let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
+            variants()
+        } else {
+            vec![(
+                if pages { "pages" } else { "default" },
+                StableParams::default(),
+            )]
+        };
+        for (variant, params) in tried {
+            progress.start(&format!(
+                "{} {name} path, {angle} deg, {}{}{}",
+                kind.name(),
+                method.name(),
+                if stable { " stable " } else { "" },
+                if stable || pages { variant } else { "" }
+            ));
+            let stab = Stabilizer::new(params);
+            let mut r = run_path(gpu, renderer, target, run, settings, stab)?;
+            r.variant = variant;
+            records.push(r);
+            progress.finish_one();
         }
     }
     Ok(())
@@ -415,6 +428,9 @@ fn run_path(
     renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
     let mut visible = None;
     let mut read: Option<SampleRead> = None;
+    let mut paging = Paging::new(&settings);
+    let mut paged_frames = 0;
+    let mut settings = settings;
     let (mut uncovered, mut fell_back) = (Vec::new(), Vec::new());
     let mut sample_fitted = 0;
     let (mut flips, mut flips_all, mut pcf, mut seen) =
@@ -426,10 +442,18 @@ fn run_path(
         }
         let t = Instant::now();
         let bounds = Some(&run.scene.bounds);
+        settings.vsm_scale = paging.vsm_scale;
         let fitted = read
             .as_ref()
             .filter(|_| fit_samples)
-            .and_then(|r| samples::for_camera(&r.samples, &r.camera, cam))
+            .and_then(|r| {
+                // A paged plan is drawn a frame after it is marked: widened for two frames.
+                if paging.on {
+                    samples::for_camera_ahead(&r.samples, &r.camera, cam)
+                } else {
+                    samples::for_camera(&r.samples, &r.camera, cam)
+                }
+            })
             .map(|(s, moved)| {
                 // As the demo plans: from the last frame's choice (`Stabilizer::choices`).
                 let memory = &mut stab.choices;
@@ -447,6 +471,14 @@ fn run_path(
             None => stab.plan(cam, light, bounds, visible, &settings),
         }
         .map_err(|e| e.to_string())?;
+        let plan = paging.plan(
+            renderer,
+            plan,
+            read.as_ref(),
+            &settings,
+            (cam, light, visible, bounds),
+        );
+        paged_frames += usize::from(plan.paged());
         let plan_ms = t.elapsed().as_secs_f64() * 1e3;
         let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
         visible = frame.visible_depth;
@@ -512,7 +544,95 @@ fn run_path(
         uncovered_frames: uncovered.iter().filter(|u| **u > 0.0).count(),
         fallback_worst: fell_back.iter().copied().fold(0.0, f64::max),
         fallback_frames: fell_back.iter().filter(|u| **u > 0.0).count(),
+        paged_frames,
     })
+}
+
+/// A paged run's pages along the path, as the demo pages them (`src/app/paging.rs`): each
+/// frame draws the plan marked the frame before with its pages and marks its own; virtual
+/// shadow maps' scale follows the pool; until the first marks, the plan (VSM: the uniform map).
+struct Paging {
+    on: bool,
+    vsm_scale: f64,
+}
+
+impl Paging {
+    fn new(settings: &MethodSettings) -> Self {
+        Self {
+            on: settings.pages || settings.method.always_paged(),
+            vsm_scale: 1.0,
+        }
+    }
+
+    fn plan(
+        &mut self,
+        renderer: &mut Renderer,
+        plan: ShadowPlan,
+        read: Option<&SampleRead>,
+        settings: &MethodSettings,
+        (cam, light, visible, bounds): (
+            &Camera,
+            &Light,
+            Option<(f64, f64)>,
+            Option<&crate::math::Aabb>,
+        ),
+    ) -> ShadowPlan {
+        renderer.mark_next(None);
+        if !self.on || plan.fallback.is_none() {
+            return self.stand_in(plan, settings, (cam, light, visible, bounds));
+        }
+        renderer.mark_next(Some(plan.clone()));
+        let marked = read.and_then(|r| r.needs.as_ref()).filter(|(m, _)| {
+            MethodSettings {
+                vsm_scale: settings.vsm_scale,
+                ..m.settings
+            } == *settings
+        });
+        match marked {
+            Some((m, needs)) => {
+                // The camera moved since the marking frame: its pixels cross into the tiles
+                // around the marked ones.
+                let moved = read.is_some_and(|r| r.camera != *cam);
+                let needs = if moved {
+                    needs.dilated()
+                } else {
+                    needs.clone()
+                };
+                let paged = m.clone().with_pages(&needs, settings.method.always_paged());
+                if let Some(p) = &paged.pages {
+                    self.vsm_scale = crate::app::next_scale(
+                        self.vsm_scale,
+                        p.pool_use(),
+                        p.asked,
+                        p.pages.len(),
+                    );
+                }
+                paged
+            }
+            None => self.stand_in(plan, settings, (cam, light, visible, bounds)),
+        }
+    }
+
+    fn stand_in(
+        &self,
+        plan: ShadowPlan,
+        settings: &MethodSettings,
+        (cam, light, visible, bounds): (
+            &Camera,
+            &Light,
+            Option<(f64, f64)>,
+            Option<&crate::math::Aabb>,
+        ),
+    ) -> ShadowPlan {
+        if !(self.on && settings.method.always_paged()) {
+            return plan;
+        }
+        let uniform = MethodSettings {
+            method: Method::Uniform,
+            ..*settings
+        };
+        crate::math::build_plan_visible(cam, light, bounds, visible, &uniform).unwrap_or(plan)
+    }
 }
 
 /// The measured max m of the pixels that `plan`'s fitted subdivisions shade: the largest of
@@ -569,6 +689,10 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             r.method.name(),
             r.k.map(|k| format!(" k{k}")).unwrap_or_default(),
             match (r.stable, r.variant) {
+                (false, "pages") => format!("no (pages, {} frames)", r.paged_frames),
+                (false, _) if r.method.always_paged() => {
+                    format!("no ({} frames paged)", r.paged_frames)
+                }
                 (false, _) => "no".to_string(),
                 (true, "default") => "yes".to_string(),
                 (true, v) => format!("yes ({v})"),

@@ -212,6 +212,9 @@ pub struct MotionRecord {
     pub fallback_worst: f64,
     /// Frames with any pixel that took the fallback map.
     pub fallback_frames: usize,
+    /// Frames drawn with pages (paged runs; the light path's turned light leaves a paged run
+    /// without marks of its own light: drawn without pages, VSM as the uniform map).
+    pub paged_frames: usize,
 }
 
 /// One method on one scene at one size.

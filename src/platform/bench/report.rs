@@ -25,6 +25,12 @@ fn label(r: &Record) -> String {
     if r.fit != Fit::Samples {
         s += &format!(" fit={}", r.fit.name());
     }
+    if let Some(p) = &r.pages {
+        s += &match p.page_texels {
+            Some(t) => format!(" page={t}"),
+            None => format!(" pages grid={}", p.grid),
+        };
+    }
     if r.default {
         s += " (default)";
     }
@@ -91,6 +97,8 @@ pub(super) fn report(
     md += &storage(records);
     md += "\n## Each method at its default and at its best\n\n";
     md += &defaults_and_best(records);
+    md += "\n## Pages: texels only where pixels need them\n\n";
+    md += &pages(records);
 
     md += "\n## Methods ranked by max m\n";
     let mut keys: Vec<(&str, u64, u32)> = records
@@ -324,6 +332,47 @@ fn storage_parts(records: &[Record]) -> String {
                 r.storage_unseen,
                 r.storage_spread,
                 r.max_m_at
+            );
+        }
+    }
+    md
+}
+
+/// The paged plans against the best plan of rectangles, per cell: S and its parts, the pool's
+/// use, the pages and the shadow pass's draw calls, the page table, the allocation's time, the
+/// fallback map's share and the frame time against uniform's.
+fn pages(records: &[Record]) -> String {
+    let mut md = String::from(
+        "Paged plans (`src/math/pages`): each subdivision's rectangle a grid of tiles, a page of the atlas for each tile some pixel selects, at the resolution its pixels need (matched, inside SSM and the other methods: `pages grid=G`), or of the level's own resolution (virtual shadow maps, `page=P` texels; the level scale s that the pool allows, bisected per configuration, sets every pixel's m in (s/2, s]). Pages are allocated from the marking pass of a frame of the same camera; the pool is the atlas above the fallback map's strip. `pool` = page texels over pool texels; `draws` = shadow-pass draw calls (one per run of casters per page: on a CPU rasterizer they are most of the frame); `table` = page table bytes (16 per tile); `alloc` = the allocation's CPU time; `fallback` = share of the pixels the fallback map shadowed. The best plan of rectangles is the lowest S among the records without pages.\n\n| scene | angle | atlas | record | S | unseen | spread | max m | pool | pages | draws | table KiB | alloc us | fallback | frame ms (x uniform) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for ((scene, angle, atlas), rs) in cells(records) {
+        let uniform = best_by(&rs, &|r| r.method == Method::Uniform && r.default, &|r| {
+            r.frame_ms
+        })
+        .map_or(f64::NAN, |r| r.frame_ms);
+        let mut picks: Vec<&Record> = rs.iter().copied().filter(|r| r.pages.is_some()).collect();
+        picks.sort_by(|a, b| a.storage.total_cmp(&b.storage));
+        if let Some(b) = best_by(&rs, &|r| r.pages.is_none(), &|r| r.storage) {
+            picks.push(b);
+        }
+        for r in picks {
+            let p = r.pages.as_ref();
+            let f = |v: Option<String>| v.unwrap_or_else(|| "-".into());
+            md += &format!(
+                "| {scene} | {angle} | {atlas} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {} | {} | {} | {} | {} | {} | {:.1} ({:.1}x) |\n",
+                label(r),
+                r.storage,
+                r.storage_unseen,
+                r.storage_spread,
+                r.max_m,
+                f(p.map(|p| format!("{:.2}", p.pool_use))),
+                f(p.map(|p| p.pages.to_string())),
+                r.shadow_draws,
+                f(p.map(|p| format!("{:.1}", p.table_bytes as f64 / 1024.0))),
+                f(p.map(|p| format!("{:.0}", p.alloc_us))),
+                f(p.map(|p| format!("{:.3}%", 100.0 * p.fallback_share))),
+                r.frame_ms,
+                r.frame_ms / uniform
             );
         }
     }
