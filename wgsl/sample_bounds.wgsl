@@ -246,9 +246,15 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     let z_b = view_depth(min(bitcast<f32>(bits + 2u), 1.0));
     let p_a = eye + dir * z_a;
     let p_b = eye + dir * z_b;
-    let selected = select_subdivision(p_b, count);
-    if selected + 1u != frame.counts.y {
-        mark(selected, p_a, z_a, g);
-        mark(selected, p_b, z_b, g);
+    // Each end of the pixel's depth interval marks in the subdivision it selects: the main
+    // pass interpolates the point, and where the two ends lie on two sides of a subdivision's
+    // plane (a face's edge, a level's depth) its point may select either.
+    let s_a = select_subdivision(p_a, count);
+    let s_b = select_subdivision(p_b, count);
+    if s_a + 1u != frame.counts.y {
+        mark(s_a, p_a, z_a, g);
+    }
+    if s_b + 1u != frame.counts.y {
+        mark(s_b, p_b, z_b, g);
     }
 }

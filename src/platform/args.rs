@@ -16,7 +16,7 @@ use crate::ui::{AppSettings, CameraMode};
 /// Method options shared by the commands that build a plan.
 #[derive(Args, Debug, Clone)]
 pub struct MethodArgs {
-    /// uniform, lispsm, tsm, cascades or ssm.
+    /// uniform, lispsm, tsm, cascades, zpw, ssm or vsm.
     #[arg(long, default_value = "ssm")]
     pub method: Method,
     /// Warp parameter in [-1, 1] (lispsm, ssm).

@@ -57,6 +57,23 @@ pub struct FrameReport {
     warnings: Vec<String>,
     /// The compare view's other half (`--compare`), where drawn.
     compare: Option<CompareReport>,
+    /// A paged plan's pages (absent where the plan is not paged).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pages: Option<PagesReport>,
+}
+
+/// A paged plan's pages in the JSON report.
+#[derive(Serialize)]
+pub struct PagesReport {
+    grid: u32,
+    pages: usize,
+    asked: usize,
+    dropped: usize,
+    pool_use: f64,
+    target_m: f64,
+    table_bytes: usize,
+    /// Virtual shadow maps: the level scale the pool allowed.
+    vsm_scale: Option<f64>,
 }
 
 /// The compare view's other half in the JSON report.
@@ -136,6 +153,20 @@ impl FrameReport {
                 frame_ms: c.cpu_ms,
                 gpu_ms: c.gpu_ms,
                 error: app.compare_error_stats(),
+            }),
+            pages: plan.pages.as_ref().map(|p| PagesReport {
+                grid: p.grid,
+                pages: p.pages.len(),
+                asked: p.asked,
+                dropped: p.dropped,
+                pool_use: p.pool_use(),
+                target_m: p.target_m,
+                table_bytes: p.table_bytes(),
+                vsm_scale: plan
+                    .settings
+                    .method
+                    .always_paged()
+                    .then_some(plan.settings.vsm_scale),
             }),
         }
     }

@@ -39,8 +39,18 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     // The observer freezes the camera with the depth range measured for it, so it starts after
     // the probe, and shows only the chosen subdivision where one is.
     let observing = std::mem::take(&mut app.settings.observer);
+    // A paged plan is drawn a frame after its pages are marked, from samples a frame older
+    // (and virtual shadow maps' level scale follows the pool for a few frames more): eight
+    // probe frames for it.
+    let probes = if method.pages || method.method.always_paged() {
+        8
+    } else {
+        1
+    };
     if fit != Fit::Bounds {
-        frame_with(&mut app, &gpu, targets, probe)?;
+        for _ in 0..probes {
+            frame_with(&mut app, &gpu, targets, probe)?;
+        }
     }
     app.settings.observer = observing;
     app.observer_only = args.subdivision.filter(|_| observing);

@@ -264,3 +264,76 @@ fn negative_values_are_taken_as_users_type_them() {
     assert_ne!(code, 0);
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
+
+/// `ssm plan --method vsm` prints virtual shadow maps' levels: each a level region with its
+/// grid, every level's texel twice the one before's (the virtual rectangles all of one
+/// size, so the matrices' scale halves level to level); and `ssm render` draws them paged
+/// (its JSON has the pages: none refused, in the pool), as it does SSM with `--pages`.
+#[test]
+fn vsm_plans_print_their_levels_and_render_paged() {
+    let (code, out, err) = ssm(&[
+        "plan",
+        "--method",
+        "vsm",
+        "--light-view-angle-deg",
+        "45",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "stderr: {err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let subs = v["subdivisions"].as_array().expect("subdivisions");
+    let levels: Vec<i64> = subs
+        .iter()
+        .filter_map(|s| s["region"]["level"].as_i64())
+        .collect();
+    assert!(levels.len() >= 3, "{levels:?}");
+    assert!(levels.windows(2).all(|w| w[1] == w[0] + 1), "{levels:?}");
+    // clip x per world unit along the light plane's u (the first column's x... any column
+    // with a u component): compare the matrices' largest |entry| of row x level to level.
+    let scale = |s: &serde_json::Value| {
+        let m: Vec<f64> = s["clip_from_world"]
+            .as_array()
+            .expect("matrix")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        // Column-major: row x is m[0], m[4], m[8].
+        (m[0] * m[0] + m[4] * m[4] + m[8] * m[8]).sqrt()
+    };
+    let level_subs: Vec<&serde_json::Value> = subs
+        .iter()
+        .filter(|s| s["region"]["level"].is_i64())
+        .collect();
+    for w in level_subs.windows(2) {
+        let r = scale(w[0]) / scale(w[1]);
+        assert!((r - 2.0).abs() < 1e-9, "texel ratio {r} between levels");
+    }
+    let Some(_gpu) = crate::common::gpu_or_skip("cli_vsm_render") else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("ssm-cli-vsm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    for method in [
+        &["--method", "vsm"][..],
+        &["--method", "ssm", "--pages"][..],
+    ] {
+        let png = dir.join("frame.png");
+        let png = png.to_str().expect("path");
+        let mut args = vec![
+            "render", "--scene", "city", "--atlas", "1024", "--json", "--out", png,
+        ];
+        args.extend_from_slice(method);
+        let (code, out, err) = ssm(&args);
+        assert_eq!(code, 0, "{method:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+        let p = &v["pages"];
+        assert!(
+            p["pages"].as_u64().expect("pages") > 10,
+            "{method:?}: {out}"
+        );
+        assert_eq!(p["dropped"].as_u64(), Some(0), "{method:?}: {out}");
+        let pool = p["pool_use"].as_f64().expect("pool use");
+        assert!(pool > 0.0 && pool <= 1.0, "{method:?}: {out}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -250,9 +250,15 @@ pub(crate) fn context(
             "scene bounds must be finite with min <= max".into(),
         ));
     }
-    let basis = overrides
-        .basis
-        .unwrap_or_else(|| LightBasis::new(d, camera));
+    // Virtual shadow maps snap their pages to the world: a light-plane basis that does not turn
+    // with the camera (UE5's are aligned to the light alone).
+    let basis = overrides.basis.unwrap_or_else(|| {
+        if settings.method.always_paged() {
+            LightBasis::world_fixed(d)
+        } else {
+            LightBasis::new(d, camera)
+        }
+    });
     let d_view = if d.dot(camera.forward) >= 0.0 { d } else { -d };
     let angle_deg = d.dot(camera.forward).clamp(-1.0, 1.0).acos().to_degrees();
     let pieces = overrides

@@ -214,7 +214,32 @@ fn timed_plan(
             times.push(us);
         }
     }
-    let plan = plan.ok_or("no plan built")?;
+    let mut plan = plan.ok_or("no plan built")?;
+    // A paged plan's pixels outside its rectangles take the fallback map (a plan of rectangles
+    // clamps them to its edge texels): as the demo's from its second frame on, the paged plan
+    // is fitted once more, to the pixels its own subdivisions select (in the first fit, the
+    // visible-depth plan's; one pixel in 38k fell outside in the quick sweep without this).
+    if fallback && read.is_some() {
+        let rs = RenderSettings {
+            sample_bounds: true,
+            ..Default::default()
+        };
+        if let Some(r) = render_frame(gpu, renderer, target, gs, &plan, cam, &rs)?.samples
+            && !r.samples.pieces.is_empty()
+        {
+            let samples = Samples::from_boxes(&r.plan, &r.boxes);
+            plan = build_plan_samples_next(
+                cam,
+                light,
+                bounds,
+                &samples,
+                settings,
+                fallback,
+                &mut memory,
+            )
+            .map_err(err)?;
+        }
+    }
     Ok((plan, times, fresh))
 }
 

@@ -162,18 +162,23 @@ impl MethodConfig {
                 }
             }
         }
-        let ssm_xi: &[f64] = if quick { &[0.0] } else { &[-0.5, 0.0, 0.5] };
-        for &k in ssm_k {
-            for &xi in ssm_xi {
-                push(
-                    &mut out,
-                    Self {
-                        k,
-                        xi,
-                        ..other(Method::Ssm)
-                    },
-                );
-            }
+        // SSM: the quick sweep holds its best candidates of the full one (k 8, xi 0 and
+        // -0.5), so that it shows whether the default loses to them.
+        let ssm_pairs: Vec<(u32, f64)> = if quick {
+            vec![(1, 0.0), (8, 0.0), (8, -0.5)]
+        } else {
+            let xis = [-0.5, 0.0, 0.5];
+            ssm_k.iter().flat_map(|&k| xis.map(|xi| (k, xi))).collect()
+        };
+        for (k, xi) in ssm_pairs {
+            push(
+                &mut out,
+                Self {
+                    k,
+                    xi,
+                    ..other(Method::Ssm)
+                },
+            );
         }
         paged_configs(quick, &mut out, &push);
         out
@@ -192,7 +197,7 @@ fn paged_configs(
         default: false,
         ..MethodConfig::default_of(m)
     };
-    let sides: &[u32] = if quick { &[16] } else { &[8, 16, 64] };
+    let sides: &[u32] = if quick { &[16, 64] } else { &[8, 16, 64] };
     for &page_texels in sides {
         push(
             out,
@@ -202,8 +207,10 @@ fn paged_configs(
             },
         );
     }
+    // SSM's pages: its default k and the k and xi of its best plans of rectangles, at a grid
+    // of 8 (few pages, few draw calls) and 16.
     let ssm: &[(u32, f64, u32)] = if quick {
-        &[(3, 0.0, 8)]
+        &[(3, 0.0, 8), (8, -0.5, 16)]
     } else {
         &[
             (1, 0.0, 16),
@@ -213,6 +220,7 @@ fn paged_configs(
             (3, 0.0, 32),
             (3, 0.5, 16),
             (8, 0.0, 8),
+            (8, -0.5, 16),
         ]
     };
     for &(k, xi, page_grid) in ssm {
