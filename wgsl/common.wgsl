@@ -119,6 +119,11 @@ fn select_by_planes(p: vec3<f32>, count: u32) -> u32 {
 // (FALLBACK_TEXELS in src/math/output.rs).
 const FALLBACK_TEXELS: f32 = 0.5;
 
+// How far (in texels of a subdivision's rectangle) from a tile a point may lie and take that
+// tile's page in a paged plan (pages.wgsl): the marking pass (sample_bounds.wgsl) marks every
+// tile within it of each pixel's point rebuilt from the depth buffer.
+const MARK_TEXELS: f32 = 0.5;
+
 // The subdivision that shadows p: the one its selection planes give, or, in a plan with a
 // fallback (fitted to an earlier frame's pixels), the fallback where that one does not map p
 // into its rectangle. The same rule as ShadowPlan::select.
@@ -128,15 +133,17 @@ fn select_subdivision(p: vec3<f32>, count: u32) -> u32 {
     if fallback == 0u || fallback > count || i + 1u == fallback {
         return i;
     }
+    return select(fallback - 1u, i, maps_inside(i, p));
+}
+
+// Whether subdivision i maps eye-relative p into its rectangle, within FALLBACK_TEXELS.
+fn maps_inside(i: u32, p: vec3<f32>) -> bool {
     let c = subdivisions[i].clip_from_rel * vec4<f32>(p, 1.0);
     let t = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
     let rect = subdivisions[i].rect;
     let lo = rect.xy - vec2<f32>(FALLBACK_TEXELS);
     let hi = rect.xy + rect.zw + vec2<f32>(FALLBACK_TEXELS);
-    if c.w <= 0.0 || any(t < lo) || any(t > hi) {
-        return fallback - 1u;
-    }
-    return i;
+    return c.w > 0.0 && all(t >= lo) && all(t <= hi);
 }
 
 // Gradients (world units) of the atlas texel coordinates x and y at p.

@@ -28,7 +28,7 @@ fn page_map(i: u32, p: vec3<f32>) -> Map {
     if e.z <= 0.0 {
         // A point a rounding away from a marked neighbour (the marking pass rebuilt its
         // pixel from the depth buffer, this pass interpolates it): the neighbour's page, if
-        // the point lies within FALLBACK_TEXELS of its texels.
+        // the point lies within MARK_TEXELS of its tile.
         let f = uv - tile;
         let step = vec2<f32>(select(1.0, -1.0, f.x < 0.5), select(1.0, -1.0, f.y < 0.5));
         var tries = array<vec2<f32>, 3>(vec2<f32>(step.x, 0.0), vec2<f32>(0.0, step.y), step);
@@ -38,12 +38,9 @@ fn page_map(i: u32, p: vec3<f32>) -> Map {
                 continue;
             }
             let o = textureLoad(page_table, vec2<i32>(block + vec2<u32>(other)), 0);
-            // The point in the neighbour's page texels (t' = k t + offset, see below).
-            let k = gf * o.zw / wh;
-            let tp = k * t + o.xy - k * sub.rect.xy - other * o.zw;
-            let lo = o.xy - vec2<f32>(FALLBACK_TEXELS);
-            let hi = o.xy + o.zw + vec2<f32>(FALLBACK_TEXELS);
-            if o.z > 0.0 && all(tp >= lo) && all(tp <= hi) {
+            // The point's distance from the neighbour tile, in the rectangle's texels.
+            let away = max(max(other - uv, uv - (other + 1.0)), vec2<f32>(0.0)) * wh / gf;
+            if o.z > 0.0 && all(away <= vec2<f32>(MARK_TEXELS)) {
                 tile = other;
                 e = o;
                 break;

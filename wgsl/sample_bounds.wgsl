@@ -57,7 +57,12 @@ fn mark(i: u32, p: vec3<f32>, z: f32, g: u32) {
     if any(uv < -slack) || any(uv > vec2<f32>(1.0) + slack) {
         return;
     }
-    let tile = vec2<u32>(clamp(floor(uv * gf), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    // Every tile within MARK_TEXELS (common.wgsl) of the point: the main pass interpolates the
+    // point that this pass rebuilds from the depth buffer, and takes a neighbour's page only
+    // within that distance.
+    let reach = vec2<f32>(MARK_TEXELS) / wh * gf;
+    let lo = vec2<u32>(clamp(floor(uv * gf - reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    let hi = vec2<u32>(clamp(floor(uv * gf + reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
     let grads = texel_gradients(sub.clip_from_rel, p, frame.atlas.x);
     let widths = texel_widths(grads);
     let shear = texel_extent(grads) / max(max(widths.x, widths.y), 1e-30);
@@ -66,10 +71,14 @@ fn mark(i: u32, p: vec3<f32>, z: f32, g: u32) {
     if !(n.x > 0.0 && n.y > 0.0 && n.x < 1e30 && n.y < 1e30) {
         return;
     }
-    let at = 2u * ((i * g + tile.y) * g + tile.x);
-    if at + 1u < arrayLength(&marks) {
-        atomicMax(&marks[at], bitcast<u32>(n.x));
-        atomicMax(&marks[at + 1u], bitcast<u32>(n.y));
+    for (var b = lo.y; b <= hi.y; b = b + 1u) {
+        for (var a = lo.x; a <= hi.x; a = a + 1u) {
+            let at = 2u * ((i * g + b) * g + a);
+            if at + 1u < arrayLength(&marks) {
+                atomicMax(&marks[at], bitcast<u32>(n.x));
+                atomicMax(&marks[at + 1u], bitcast<u32>(n.y));
+            }
+        }
     }
 }
 
@@ -246,15 +255,29 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     let z_b = view_depth(min(bitcast<f32>(bits + 2u), 1.0));
     let p_a = eye + dir * z_a;
     let p_b = eye + dir * z_b;
-    // Each end of the pixel's depth interval marks in the subdivision it selects: the main
-    // pass interpolates the point, and where the two ends lie on two sides of a subdivision's
-    // plane (a face's edge, a level's depth) its point may select either.
+    // The pixel marks in every subdivision the sample reduction counts it in (within
+    // SELECT_TOLERANCE of its planes), each end of its depth interval: the main pass
+    // interpolates the point, and on a seam (where faces, splits or levels meet) it may select
+    // any of them.
+    let fallback = frame.counts.y;
+    let tol = sample_frame.params.z * length(p_b - eye);
+    for (var i = 0u; i < count; i = i + 1u) {
+        if i + 1u == fallback {
+            continue;
+        }
+        let score = max(selection_score(i, p_a), selection_score(i, p_b));
+        if score >= -tol {
+            mark(i, p_a, z_a, g);
+            mark(i, p_b, z_b, g);
+        }
+    }
+    // And where each end selects (a point a rounding outside every region takes the nearest).
     let s_a = select_subdivision(p_a, count);
     let s_b = select_subdivision(p_b, count);
-    if s_a + 1u != frame.counts.y {
+    if s_a + 1u != fallback {
         mark(s_a, p_a, z_a, g);
     }
-    if s_b + 1u != frame.counts.y {
+    if s_b + 1u != fallback {
         mark(s_b, p_b, z_b, g);
     }
 }

@@ -124,10 +124,10 @@ mod tests {
     fn the_level_scale_coarsens_on_refusal_and_refines_with_room() {
         // Four times the tiles the pool held: twice the texel size (a quarter of the area).
         assert!((next_scale(1.0, 1.0, 400, 100) - 2.1).abs() < 1e-12);
-        // A quarter of the pool used: toward 70%, by at most 10% a frame; 55% used: by
-        // sqrt(0.55 / 0.7).
+        // A quarter of the pool used: toward 70%, by at most 10% a frame; 58% used: by
+        // sqrt(0.58 / 0.7) = 0.91 (above the 10% step's 0.9).
         assert!((next_scale(1.0, 0.25, 50, 50) - 0.9).abs() < 1e-12);
-        assert!((next_scale(1.0, 0.55, 50, 50) - (0.55f64 / 0.7).sqrt()).abs() < 1e-12);
+        assert!((next_scale(1.0, 0.58, 50, 50) - (0.58f64 / 0.7).sqrt()).abs() < 1e-12);
         assert_eq!(next_scale(1.0, 0.65, 50, 50), 1.0);
         assert_eq!(next_scale(16.0, 1.0, 500, 5), 16.0);
     }

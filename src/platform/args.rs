@@ -45,6 +45,10 @@ pub struct MethodArgs {
     /// to the uniform map where it is predicted better.
     #[arg(long)]
     pub exact: bool,
+    /// SSM: one xi for every face, as in the paper (otherwise the adaptive choice may give a
+    /// face a weaker warp where that predicts lower).
+    #[arg(long)]
+    pub one_xi: bool,
     /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
     #[arg(long, default_value = "altitude")]
     pub frame: CanonicalFrame,
@@ -123,6 +127,7 @@ impl MethodArgs {
             stable: self.stable,
             predict: true,
             pages: self.pages,
+            one_xi: self.one_xi,
             page_texels: self.page_texels,
             page_grid: self.page_grid,
             ..MethodSettings::default()

@@ -253,69 +253,7 @@ impl Shimmer {
             label: Some("shimmer probes"),
             source: wgpu::ShaderSource::Wgsl(super::shaders::probe().into()),
         });
-        let c = wgpu::ShaderStages::COMPUTE;
-        let uniform = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let depth = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Depth,
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let compare = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-            count: None,
-        };
-        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: c,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shimmer probes"),
-            entries: &[
-                uniform(0),
-                uniform(1),
-                depth(2),
-                compare(3),
-                compare(4),
-                depth(5),
-                uniform(6),
-                storage(7, false),
-                storage(8, false),
-                storage(9, false),
-                // The page table (`wgsl/pages.wgsl`): the probes read a paged plan's pages.
-                wgpu::BindGroupLayoutEntry {
-                    binding: 10,
-                    visibility: c,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-            ],
-        });
+        let bgl = probe_layout(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shimmer probes"),
             bind_group_layouts: &[Some(&bgl)],
@@ -665,6 +603,73 @@ fn live_stride(device: &wgpu::Device, size: (u32, u32)) -> u32 {
             n * 32 <= max
         })
         .unwrap_or(64)
+}
+
+/// The probes' bind group layout (`wgsl/probe.wgsl`'s bindings 0 to 10).
+fn probe_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let c = wgpu::ShaderStages::COMPUTE;
+    let uniform = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: c,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let depth = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: c,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Depth,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    let compare = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: c,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+        count: None,
+    };
+    let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: c,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("shimmer probes"),
+        entries: &[
+            uniform(0),
+            uniform(1),
+            depth(2),
+            compare(3),
+            compare(4),
+            depth(5),
+            uniform(6),
+            storage(7, false),
+            storage(8, false),
+            storage(9, false),
+            // The page table (`wgsl/pages.wgsl`): the probes read a paged plan's pages.
+            wgpu::BindGroupLayoutEntry {
+                binding: 10,
+                visibility: c,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+        ],
+    })
 }
 
 #[cfg(test)]

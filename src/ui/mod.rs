@@ -317,6 +317,12 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
                              where that fits better. Off: the paper's layout, a column per \
                              pair of opposite faces.",
                         );
+                    ui.checkbox(&mut m.one_xi, "one xi for every face (the paper's)")
+                        .on_hover_text(
+                            "Off: the choice gives a face a weaker warp, halfway to none, \
+                             where that is predicted lower. The paper's SSM is k 3 with this \
+                             on (paper=1 in the URL).",
+                        );
                 }
                 Method::Lispsm => {
                     ui.add(egui::Slider::new(&mut m.xi, -1.0..=1.0).text("xi"));
@@ -349,7 +355,9 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
             if m.method != Method::Vsm {
                 ui.checkbox(&mut m.pages, "pages (texels only where pixels need them)")
                     .on_hover_text(
-                        "Each rectangle a grid of tiles; only the tiles the pixels select get                          texels, each at the resolution its pixels need. Needs the fit to the                          samples (WebGPU).",
+                        "Each rectangle a grid of tiles; only the tiles the pixels select get \
+                         texels, each at the resolution its pixels need. Needs the fit to the \
+                         samples (WebGPU).",
                     );
             }
             if m.method != Method::Uniform {

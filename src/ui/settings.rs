@@ -80,10 +80,8 @@ impl Default for AppSettings {
         Self {
             scene: SceneKind::Boxes,
             detail: 0,
-            method: MethodSettings {
-                k: 2,
-                ..Default::default()
-            },
+            // SSM at its default, as `ssm bench` runs it (up to k 8, the warp per face).
+            method: MethodSettings::default_for(crate::math::Method::Ssm),
             // Every plan fitted to the pixels drawn (a frame late; the visible depth range
             // until samples are read, and where the device cannot reduce them).
             render: RenderSettings {
@@ -116,6 +114,55 @@ fn parse_f64(key: &str, value: &str, lo: f64, hi: f64) -> Result<f64, String> {
             "ignored {key}={value}: expected a number in [{lo}, {hi}]"
         )),
     }
+}
+
+/// Applies `key=value` where it is a method setting: whether it was one.
+fn apply_method(m: &mut MethodSettings, key: &str, value: &str) -> Result<bool, String> {
+    match key {
+        "method" => {
+            m.method = value
+                .parse::<Method>()
+                .map_err(|e| format!("ignored method: {e}"))?
+        }
+        "xi" => m.xi = parse_f64(key, value, -1.0, 1.0)?,
+        "k" => m.k = parse_u32(key, value, 1, MethodSettings::MAX_K)?,
+        "lambda" => m.lambda = parse_f64(key, value, 0.0, 1.0)?,
+        "focus" => m.tsm_focus = parse_f64(key, value, 0.01, 0.99)?,
+        "layout" => {
+            m.packed_layout = value
+                .parse::<Layout>()
+                .map_err(|e| format!("ignored layout: {e}"))?
+                == Layout::Packed
+        }
+        "adaptive" => m.adaptive = parse_u32(key, value, 0, 1)? == 1,
+        "stable" => m.stable = parse_u32(key, value, 0, 1)? == 1,
+        "pages" => m.pages = parse_u32(key, value, 0, 1)? == 1,
+        "onexi" => m.one_xi = parse_u32(key, value, 0, 1)? == 1,
+        // The paper's SSM (k up to 3, one xi 0): one entry for a preset.
+        "paper" => {
+            if parse_u32(key, value, 0, 1)? == 1 {
+                let p = MethodSettings::paper_ssm();
+                (m.method, m.k, m.xi, m.one_xi) = (p.method, p.k, p.xi, p.one_xi);
+            }
+        }
+        "pagetexels" => m.page_texels = parse_u32(key, value, 4, 512)?,
+        "pagegrid" => m.page_grid = parse_u32(key, value, 1, crate::math::plan::pages::MAX_GRID)?,
+        "frame" => {
+            m.frame = value
+                .parse()
+                .map_err(|e: String| format!("ignored frame: {e}"))?
+        }
+        "atlas" => {
+            m.atlas_size = parse_u32(
+                key,
+                value,
+                MethodSettings::MIN_ATLAS,
+                MethodSettings::MAX_ATLAS,
+            )?
+        }
+        _ => return Ok(false),
+    }
+    Ok(true)
 }
 
 fn parse_u32(key: &str, value: &str, lo: u32, hi: u32) -> Result<u32, String> {
@@ -162,7 +209,9 @@ impl AppSettings {
     }
 
     fn apply(&mut self, key: &str, value: &str) -> Result<(), String> {
-        let m = &mut self.method;
+        if apply_method(&mut self.method, key, value)? {
+            return Ok(());
+        }
         let r = &mut self.render;
         match key {
             "scene" => {
@@ -171,41 +220,6 @@ impl AppSettings {
                     .map_err(|e: String| format!("ignored scene: {e}"))?
             }
             "detail" => self.detail = parse_u32(key, value, 0, Scene::MAX_DETAIL)?,
-            "method" => {
-                m.method = value
-                    .parse::<Method>()
-                    .map_err(|e| format!("ignored method: {e}"))?
-            }
-            "xi" => m.xi = parse_f64(key, value, -1.0, 1.0)?,
-            "k" => m.k = parse_u32(key, value, 1, MethodSettings::MAX_K)?,
-            "lambda" => m.lambda = parse_f64(key, value, 0.0, 1.0)?,
-            "focus" => m.tsm_focus = parse_f64(key, value, 0.01, 0.99)?,
-            "layout" => {
-                m.packed_layout = value
-                    .parse::<Layout>()
-                    .map_err(|e| format!("ignored layout: {e}"))?
-                    == Layout::Packed
-            }
-            "adaptive" => m.adaptive = parse_u32(key, value, 0, 1)? == 1,
-            "stable" => m.stable = parse_u32(key, value, 0, 1)? == 1,
-            "pages" => m.pages = parse_u32(key, value, 0, 1)? == 1,
-            "pagetexels" => m.page_texels = parse_u32(key, value, 4, 512)?,
-            "pagegrid" => {
-                m.page_grid = parse_u32(key, value, 1, crate::math::plan::pages::MAX_GRID)?
-            }
-            "frame" => {
-                m.frame = value
-                    .parse()
-                    .map_err(|e: String| format!("ignored frame: {e}"))?
-            }
-            "atlas" => {
-                m.atlas_size = parse_u32(
-                    key,
-                    value,
-                    MethodSettings::MIN_ATLAS,
-                    MethodSettings::MAX_ATLAS,
-                )?
-            }
             "view" => {
                 r.view = value
                     .parse::<ViewMode>()
@@ -305,7 +319,8 @@ impl AppSettings {
         };
         // The pages' entries only where they are asked for (older links stay as they were).
         let pages = format!(
-            "{}{}{}",
+            "{}{}{}{}",
+            if m.one_xi { "&onexi=1" } else { "" },
             if m.pages { "&pages=1" } else { "" },
             if m.page_texels != crate::math::plan::settings::PAGE_TEXELS {
                 format!("&pagetexels={}", m.page_texels)

@@ -240,10 +240,11 @@ mod tests {
             }
         }
         // One map, one warped map, a map per lit face, three per face, the same packed, and
-        // SSM at its defaults (what pays of the twelve) beside the best other.
+        // SSM at its defaults (what pays of up to eight per face: more than the paper's three
+        // here) beside the best other.
         // (The pages step builds the packed plan; its pages come from the pixels.)
         assert_eq!(counts[..6], [1, 1, 4, 12, 12, 12]);
-        assert!((1..=12).contains(&counts[6]), "{counts:?}");
+        assert!((13..=32).contains(&counts[6]), "{counts:?}");
         assert_eq!(s.compare, Some(Method::Cascades));
         // Back one step: the compare view is off again.
         Step::Packed.apply(&mut s, None);

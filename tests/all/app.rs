@@ -3,6 +3,7 @@
 //! (lavapipe in CI).
 
 use ssm::app::{App, RigInput};
+use ssm::math::MethodSettings;
 use ssm::platform::headless::{Gpu, Target};
 use ssm::scene::SceneKind;
 use ssm::ui::{AppSettings, CameraMode};
@@ -227,7 +228,17 @@ fn the_observer_view_freezes_the_plan_and_draws_its_frustum_from_outside() {
     };
     let size = (320, 240);
     let target = Target::new(&gpu.device, size.0, size.1);
-    let mut app = crate::common::app(&gpu, AppSettings::default());
+    // SSM up to k 2, one xi: a choice that has tried every alternative by the second frame
+    // (the default's, up to k 8 with the warp per face, goes on trying one a frame).
+    let settings = AppSettings {
+        method: MethodSettings {
+            k: 2,
+            one_xi: true,
+            ..Default::default()
+        },
+        ..AppSettings::default()
+    };
+    let mut app = crate::common::app(&gpu, settings);
     // Two frames: the second is fitted to the pixels the first drew.
     app.frame(&gpu.device, &gpu.queue, target.view(), size)
         .expect("a frame");

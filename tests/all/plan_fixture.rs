@@ -1,5 +1,7 @@
-//! Plans, bit for bit, against a fixture written before `src/math` was split into rooms
-//! (issue 32): a behaviour-neutral move must leave every plan exactly as it was.
+//! Plans, bit for bit, against a fixture: a behaviour-neutral change must leave every plan
+//! exactly as it was. Written before `src/math` was split into rooms (issue 32), which left
+//! every plan as it was; written anew when SSM's adaptive choice began to choose the warp per
+//! face (issue 31, 63 of the 960 plans changed: SSM plans where a weaker warp pays).
 //!
 //! Each case is one of the coverage tests' random frames ([`case_from_seed`]) planned five
 //! ways: from the bounds, fitted to a visible depth range, fitted to samples of its own pixels,
@@ -157,7 +159,7 @@ fn all_digests() -> Vec<(String, String, String)> {
 }
 
 #[test]
-fn every_plan_is_bit_identical_to_the_fixture_written_before_the_math_split() {
+fn every_plan_is_bit_identical_to_the_fixture() {
     let now = all_digests();
     assert!(now.len() >= 600, "only {} plans", now.len());
     let planned = now.iter().filter(|d| !d.2.starts_with("error")).count();

@@ -92,6 +92,16 @@ impl ChoiceMemory {
 /// The smallest relative drop of the predicted maximum that justifies one more split.
 pub const MIN_SPLIT_GAIN: f64 = 0.01;
 
+/// The most subdivisions a plan may have for a fallback to be added (the renderer draws 32).
+pub const MAX_FALLBACK_AT: usize = 31;
+
+/// Whether `subs` leave no room for the fallback map the context keeps a strip for (a plan
+/// fitted to an earlier frame's pixels for a moving camera needs it to be drawn): SSM at k 8
+/// with four lit faces makes 32 subdivisions.
+fn no_room(ctx: &Context, subs: &[Subdivision]) -> bool {
+    ctx.reserved > 0 && subs.len() > MAX_FALLBACK_AT
+}
+
 /// The method with the splits that pay, or the uniform map where it predicts less (see
 /// [`PlanChoice`]). Leaves `ctx` with the settings it was given.
 pub(super) fn choose(
@@ -114,21 +124,28 @@ pub(super) fn choose(
     if let Some(held) = previous.and_then(|p| choose_from(ctx, &p)) {
         return held;
     }
-    let mut best = candidate(ctx, MethodSettings { k: 1, ..asked });
-    choice.kept_k = 1;
-    let mut why = Vec::new();
-    for k in 2..=splits_asked(&asked) {
-        let next = candidate(ctx, MethodSettings { k, ..asked });
-        let (was, now) = (max_m(&best), max_m(&next));
-        if next.is_empty() || now.is_nan() || now >= was * (1.0 - MIN_SPLIT_GAIN) {
-            why.push(format!(
-                "k = {k} would change the predicted max m {was:.4} to {now:.4}"
-            ));
-            break;
-        }
-        best = next;
-        choice.kept_k = k;
+    // The splits that pay, searched twice: with the setting's warp on every face, and with the
+    // faces' warps weakened as they pay on the plan of one split (every face where none does);
+    // each search builds every `k` with its warps, so a split is kept only where it pays with
+    // them (and a plan capped at the `k` kept is the same plan). The lower is kept.
+    let first = candidate(ctx, MethodSettings { k: 1, ..asked }, [None; 4]);
+    let unsheared_first = unwarped_faces(&first);
+    let (first_weak, mut weakened) = weaken(ctx, first.clone(), 1, &unsheared_first);
+    let (mut best, mut kept_k, mut why) = search_k(ctx, first, [None; 4]);
+    if weakens(&asked) && weakened.is_empty() {
+        weakened = lit_faces(&first_weak, &unsheared_first);
     }
+    if !weakened.is_empty() {
+        let warps = face_warps(asked.xi, &[], &weakened);
+        let first_weak = candidate(ctx, MethodSettings { k: 1, ..asked }, warps);
+        let (b, k, w) = search_k(ctx, first_weak, warps);
+        if !b.is_empty() && (best.is_empty() || max_m(&b) < max_m(&best)) {
+            (best, kept_k, why) = (b, k, w);
+        } else {
+            weakened.clear();
+        }
+    }
+    choice.kept_k = kept_k;
     // The fallback is the uniform map as it is refitted every frame: a method's held plan
     // (`super::stable`) holds it like any other, and the snapped map is uniform's own stable
     // mode only.
@@ -139,6 +156,7 @@ pub(super) fn choose(
             stable: false,
             ..asked
         },
+        [None; 4],
     );
     ctx.settings = asked;
     let (m, mu) = (max_m(&best), max_m(&uniform));
@@ -162,8 +180,147 @@ pub(super) fn choose(
             names.join(", ")
         ));
     }
+    if !choice.uniform_fallback {
+        choice.weakened = weakened
+            .into_iter()
+            .filter(|f| !choice.unsheared.contains(f))
+            .collect();
+    }
+    if !choice.weakened.is_empty() {
+        why.push(weakened_why(&asked, &choice.weakened));
+    }
     choice.why = why.join("; ");
     (best, choice)
+}
+
+/// The splits that pay from the plan of one split `first`, each `k` built with the per-face
+/// `warps`: the plan, its `k` and why it stopped.
+fn search_k(
+    ctx: &mut Context,
+    first: Vec<Subdivision>,
+    warps: [Option<f64>; 4],
+) -> (Vec<Subdivision>, u32, Vec<String>) {
+    let asked = ctx.settings;
+    let (mut best, mut kept_k, mut why) = (first, 1, Vec::new());
+    for k in 2..=splits_asked(&asked) {
+        let next = candidate(ctx, MethodSettings { k, ..asked }, warps);
+        if no_room(ctx, &next) {
+            why.push(format!(
+                "k = {k} would leave no room for the fallback map ({} subdivisions)",
+                next.len()
+            ));
+            break;
+        }
+        let (was, now) = (max_m(&best), max_m(&next));
+        if next.is_empty() || now.is_nan() || now >= was * (1.0 - MIN_SPLIT_GAIN) {
+            why.push(format!(
+                "k = {k} would change the predicted max m {was:.4} to {now:.4}"
+            ));
+            break;
+        }
+        best = next;
+        kept_k = k;
+    }
+    (best, kept_k, why)
+}
+
+/// Whether the adaptive choice may weaken `settings`' warp per face ([`weaken`]).
+fn weakens(settings: &MethodSettings) -> bool {
+    settings.method == Method::Ssm && !settings.one_xi && settings.xi > -1.0
+}
+
+/// The SSM faces of `subs`, in plan order, but those `unsheared`.
+fn lit_faces(subs: &[Subdivision], unsheared: &[Face]) -> Vec<Face> {
+    let mut faces: Vec<Face> = Vec::new();
+    for s in subs {
+        if let Region::Face { face, .. } = s.region
+            && !unsheared.contains(&face)
+            && !faces.contains(&face)
+        {
+            faces.push(face);
+        }
+    }
+    faces
+}
+
+/// The warp of a face the choice weakened ([`PlanChoice::weakened`]): halfway from the
+/// setting's `xi` to no warp along the depth (`xi = -1`), `(xi - 1) / 2`: -0.5 for the paper's
+/// 0.
+pub fn weakened_xi(xi: f64) -> f64 {
+    0.5 * (xi - 1.0)
+}
+
+/// The per-face warps (`Context::face_xi`) of faces `unsheared` without a warp and faces
+/// `weakened` at [`weakened_xi`], the others at the setting's.
+fn face_warps(xi: f64, unsheared: &[Face], weakened: &[Face]) -> [Option<f64>; 4] {
+    std::array::from_fn(|j| {
+        let f = Face::ALL[j];
+        if unsheared.contains(&f) {
+            Some(-1.0)
+        } else if weakened.contains(&f) {
+            Some(weakened_xi(xi))
+        } else {
+            None
+        }
+    })
+}
+
+fn weakened_why(asked: &MethodSettings, faces: &[Face]) -> String {
+    let names: Vec<&str> = faces.iter().map(|f| f.name()).collect();
+    format!(
+        "faces {} at xi {} (a weaker warp predicted lower)",
+        names.join(", "),
+        weakened_xi(asked.xi)
+    )
+}
+
+/// SSM's warp chosen per face (the paper's xi is one for all, and its best differs from face to
+/// face and from view to view: the quick sweep's best SSM plans were at xi -0.5 in 5 of 6
+/// cells, at 0 in the sixth): the plan `subs` with `k` splits and the faces `unsheared`
+/// unwarped, rebuilt with every other face at [`weakened_xi`], then each face's warp turned
+/// back (or on) alone, a change kept where it lowers the predicted maximum (1 + faces builds;
+/// a plan already at `xi <= -1`, or not SSM, as it is). Returns the plan and its weakened faces.
+fn weaken(
+    ctx: &mut Context,
+    subs: Vec<Subdivision>,
+    k: u32,
+    unsheared: &[Face],
+) -> (Vec<Subdivision>, Vec<Face>) {
+    let asked = ctx.settings;
+    if !weakens(&asked) || subs.is_empty() || k == 0 {
+        return (subs, Vec::new());
+    }
+    let faces = lit_faces(&subs, unsheared);
+    let (mut best, mut kept) = (subs, Vec::new());
+    let mut tries = vec![faces.clone()];
+    tries.extend(faces.iter().map(|f| vec![*f]));
+    for (n, t) in tries.iter().enumerate() {
+        // The first try weakens every face; each later one turns one face's warp over.
+        let set: Vec<Face> = if n == 0 {
+            t.clone()
+        } else {
+            let f = t[0];
+            let mut set: Vec<Face> = kept.iter().copied().filter(|g| *g != f).collect();
+            if !kept.contains(&f) {
+                set.push(f);
+            }
+            set
+        };
+        if n > 0 && set.is_empty() && kept.is_empty() {
+            continue;
+        }
+        ctx.settings = MethodSettings { k, ..asked };
+        ctx.face_xi = face_warps(asked.xi, unsheared, &set);
+        let other = build_method(ctx);
+        ctx.face_xi = [None; 4];
+        ctx.settings = asked;
+        if !other.is_empty() && max_m(&other) < max_m(&best) {
+            best = other;
+            kept = set;
+        }
+    }
+    kept.sort_by_key(|f| Face::ALL.iter().position(|g| g == f));
+    (best, kept)
 }
 
 /// The choice that starts from an earlier frame's (see [`ChoiceMemory`]): the held
@@ -185,29 +342,35 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
         .chain((0..=top).filter(|a| *a != held_at))
         .collect();
     let probe = order[previous.turn as usize % order.len()];
-    let held = alternative(ctx, held_at, Some(&last.unsheared));
+    let held = alternative(ctx, held_at, Some((&last.unsheared, &last.weakened)));
     let m_held = max_m(&held);
     let jumped = m_held.is_nan() || m_held > previous.max_m * (1.0 + JUMP);
-    if held.is_empty() || jumped {
+    if held.is_empty() || jumped || no_room(ctx, &held) {
         return None;
     }
     let needed = m_held * (1.0 - HYSTERESIS);
+    let mut weakened_tried = Vec::new();
     let (tried, pruned) = if probe == held_at && asked.method == Method::Ssm {
-        (retried(ctx, held_at, &last.unsheared, &held), false)
+        let visit = previous.turn / order.len() as u32;
+        let (subs, w) = retried(ctx, held_at, last, &held, visit);
+        weakened_tried = w;
+        (subs, false)
     } else if probe == held_at {
         // The other methods have nothing to retry: the held alternative built again is itself.
         (held.clone(), false)
     } else if probe > 0 && asked.method == Method::Ssm {
-        probed_ssm(ctx, probe, needed)
+        // Another `k` with the held plan's warps.
+        weakened_tried = last.weakened.clone();
+        probed_ssm(ctx, probe, needed, &last.weakened)
     } else {
         (alternative(ctx, probe, None), false)
     };
     let m_tried = max_m(&tried);
-    let switch = !pruned && !tried.is_empty() && m_tried < needed;
-    let (best, at) = if switch {
-        (tried, probe)
+    let switch = !pruned && !tried.is_empty() && m_tried < needed && !no_room(ctx, &tried);
+    let (best, at, weakened) = if switch {
+        (tried, probe, weakened_tried)
     } else {
-        (held, held_at)
+        (held, held_at, last.weakened.clone())
     };
     let mut choice = PlanChoice::as_asked(&asked);
     choice.kept_k = at;
@@ -218,6 +381,7 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
     } else {
         Vec::new()
     };
+    choice.weakened = if at == 0 { Vec::new() } else { weakened };
     let name = |a: u32| match a {
         0 => "the uniform map".to_string(),
         k => format!("k = {k}"),
@@ -246,10 +410,15 @@ fn choose_from(ctx: &mut Context, previous: &Previous) -> Option<(Vec<Subdivisio
 /// (nor tried with its sheared faces unwarped, which needs the prediction: such a probe's
 /// unwarped faces raise its per-axis error; a fresh choice, after a jump or a settings change,
 /// still tries them). Otherwise it is predicted and unsheared as [`candidate`] does.
-fn probed_ssm(ctx: &mut Context, k: u32, needed: f64) -> (Vec<Subdivision>, bool) {
+fn probed_ssm(
+    ctx: &mut Context,
+    k: u32,
+    needed: f64,
+    weakened: &[Face],
+) -> (Vec<Subdivision>, bool) {
     let asked = ctx.settings;
     ctx.settings = MethodSettings { k, ..asked };
-    ctx.face_xi = [None; 4];
+    ctx.face_xi = face_warps(asked.xi, &[], weakened);
     let (drafts, rects) = ssm::build(ctx);
     let mut subs = assembled(ctx, drafts, squeezed(ctx, rects));
     let bound = max_of(&subs, |p| p.m_max_paper);
@@ -259,22 +428,39 @@ fn probed_ssm(ctx: &mut Context, k: u32, needed: f64) -> (Vec<Subdivision>, bool
         subs = unshear(ctx, subs);
     }
     ctx.settings = asked;
+    ctx.face_xi = [None; 4];
     (subs, pruned)
 }
 
-/// SSM's held `k` with its unwarping tried again, in one build at most: with the faces the
-/// held plan's own predictions find sheared beyond [`SHEAR_LIMIT`] unwarped too, or, where
-/// there are none, with every face warped; the held plan itself where it warps every face and
-/// none is sheared (or the frame is not the altitude frame, where no face is unwarped).
+/// SSM's held `k` with its unwarping or its weakening tried again, in one build at most, and
+/// the weakened faces of what it built. On every other visit of the held alternative's turn
+/// (`visit` odd) the weakening: every face at [`weakened_xi`] where the held plan weakened
+/// none, else none. Otherwise the unwarping: the faces the held plan's own predictions find
+/// sheared beyond [`SHEAR_LIMIT`] unwarped too, or, where there are none, every face warped;
+/// the held plan itself where it warps every face and none is sheared (or the frame is not the
+/// altitude frame, where no face is unwarped).
 fn retried(
     ctx: &mut Context,
     k: u32,
-    unsheared: &[Face],
+    last: &PlanChoice,
     held: &[Subdivision],
-) -> Vec<Subdivision> {
+    visit: u32,
+) -> (Vec<Subdivision>, Vec<Face>) {
     let asked = ctx.settings;
-    if asked.frame != crate::math::plan::settings::CanonicalFrame::Altitude || asked.xi <= -1.0 {
-        return held.to_vec();
+    let (unsheared, weakened) = (&last.unsheared, &last.weakened);
+    if asked.xi <= -1.0 {
+        return (held.to_vec(), weakened.clone());
+    }
+    if visit % 2 == 1 && !asked.one_xi {
+        let set: Vec<Face> = if weakened.is_empty() {
+            lit_faces(held, unsheared)
+        } else {
+            Vec::new()
+        };
+        return (alternative(ctx, k, Some((unsheared, &set))), set);
+    }
+    if asked.frame != crate::math::plan::settings::CanonicalFrame::Altitude {
+        return (held.to_vec(), weakened.clone());
     }
     let mut faces: Vec<Face> = unsheared.to_vec();
     for s in held {
@@ -285,18 +471,24 @@ fn retried(
             faces.push(face);
         }
     }
+    let kept: Vec<Face> = weakened
+        .iter()
+        .copied()
+        .filter(|f| !faces.contains(f))
+        .collect();
     if faces.len() > unsheared.len() {
-        alternative(ctx, k, Some(&faces))
+        (alternative(ctx, k, Some((&faces, &kept))), kept)
     } else if !unsheared.is_empty() {
-        alternative(ctx, k, Some(&[]))
+        (alternative(ctx, k, Some((&[], weakened))), weakened.clone())
     } else {
-        held.to_vec()
+        (held.to_vec(), weakened.clone())
     }
 }
 
 /// Alternative `at` of the adaptive choice (0: the uniform map, else the method with `at`
-/// splits): with the faces `unsheared` unwarped as given, or, with `None`, where that pays.
-fn alternative(ctx: &mut Context, at: u32, unsheared: Option<&[Face]>) -> Vec<Subdivision> {
+/// splits): with the faces `warps.0` unwarped and `warps.1` weakened as given, or, with
+/// `None`, unwarped where that pays.
+fn alternative(ctx: &mut Context, at: u32, warps: Option<(&[Face], &[Face])>) -> Vec<Subdivision> {
     let asked = ctx.settings;
     let settings = match at {
         0 => MethodSettings {
@@ -306,27 +498,36 @@ fn alternative(ctx: &mut Context, at: u32, unsheared: Option<&[Face]>) -> Vec<Su
         },
         k => MethodSettings { k, ..asked },
     };
-    let subs = match unsheared {
-        Some(faces) if settings.method == Method::Ssm => {
+    let subs = match warps {
+        Some((unsheared, weakened)) if settings.method == Method::Ssm => {
             ctx.settings = settings;
-            ctx.face_xi = std::array::from_fn(|j| faces.contains(&Face::ALL[j]).then_some(-1.0));
+            ctx.face_xi = face_warps(asked.xi, unsheared, weakened);
             let subs = build_method(ctx);
             ctx.face_xi = [None; 4];
             subs
         }
-        _ => candidate(ctx, settings),
+        _ => candidate(ctx, settings, [None; 4]),
     };
     ctx.settings = asked;
     subs
 }
 
-/// One candidate of the adaptive choice: `settings` built in `ctx`, its sheared faces unwarped
-/// where that pays.
-fn candidate(ctx: &mut Context, settings: MethodSettings) -> Vec<Subdivision> {
+/// One candidate of the adaptive choice: `settings` built in `ctx` with the per-face `warps`
+/// (`Context::face_xi`), its sheared faces unwarped where that pays. Leaves `ctx.settings` as
+/// it found them and `ctx.face_xi` cleared.
+fn candidate(
+    ctx: &mut Context,
+    settings: MethodSettings,
+    warps: [Option<f64>; 4],
+) -> Vec<Subdivision> {
+    let before = ctx.settings;
     ctx.settings = settings;
-    ctx.face_xi = [None; 4];
+    ctx.face_xi = warps;
     let subs = build_method(ctx);
-    unshear(ctx, subs)
+    let subs = unshear(ctx, subs);
+    ctx.face_xi = [None; 4];
+    ctx.settings = before;
+    subs
 }
 
 /// The SSM faces, in plan order, whose subdivisions have no warp (`n` is `None`).

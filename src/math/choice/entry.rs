@@ -187,8 +187,7 @@ pub(crate) fn build_plan_with(
     Ok(plan)
 }
 
-/// The most subdivisions a plan may have for a fallback to be added (the renderer draws 32).
-pub const MAX_FALLBACK_AT: usize = 31;
+pub use super::adaptive::MAX_FALLBACK_AT;
 
 /// Appends the fallback map where the context reserved its strip: a uniform map of the
 /// receivers before they were fitted, in the strip, never selected by its planes. Returns its

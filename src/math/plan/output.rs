@@ -261,6 +261,11 @@ pub struct PlanChoice {
     /// lines and shear its texels more than the warp gains; without the warp (and in the
     /// altitude frame) the texels are rectangles.
     pub unsheared: Vec<Face>,
+    /// SSM faces given a weaker warp than the setting's ([`crate::math::choice::adaptive::weakened_xi`]:
+    /// halfway to none, `xi = -0.5` for the paper's 0), where that lowered the predicted
+    /// maximum: the adaptive choice picks the warp per face.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub weakened: Vec<Face>,
     /// Subdivisions the method would have made (SSM: its lit side faces times the `k` kept;
     /// cascades: the `k` kept) that hold no receivers and were left out, their texels given
     /// to the others.
@@ -281,6 +286,7 @@ impl PlanChoice {
             kept_k: k,
             uniform_fallback: false,
             unsheared: Vec::new(),
+            weakened: Vec::new(),
             empty: 0,
             why: String::new(),
             probed: None,

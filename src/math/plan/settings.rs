@@ -266,6 +266,11 @@ pub struct MethodSettings {
     /// adaptive choice, cascades on their grid). What it costs is `cargo bench -p ssm-benches`'s.
     #[serde(default = "yes")]
     pub predict: bool,
+    /// SSM: one warp parameter for every face, as in the paper. Off (the default), the adaptive
+    /// choice gives a face a weaker warp where that predicts lower
+    /// ([`crate::math::PlanChoice::weakened`]).
+    #[serde(default, skip_serializing_if = "no")]
+    pub one_xi: bool,
     /// Pages inside the method's subdivisions ([`crate::math::pages`]): each rectangle a grid
     /// of tiles, a page of the atlas for each tile the pixels select, at the resolution they
     /// need (needs the pixels: plans fitted to the samples). Virtual shadow maps are always
@@ -335,6 +340,7 @@ impl Default for MethodSettings {
             frame: CanonicalFrame::Altitude,
             stable: false,
             predict: true,
+            one_xi: false,
             pages: false,
             vsm_scale: 1.0,
             page_texels: PAGE_TEXELS,
@@ -345,15 +351,29 @@ impl Default for MethodSettings {
 
 impl MethodSettings {
     /// `method` at its default, as a user gets it (the panel, `ssm bench`'s defaults): SSM up
-    /// to k 3, cascades and `zpw` up to k 4, the rest of [`Default`].
+    /// to k 8 with its warp chosen per face (the adaptive choice keeps the splits and the
+    /// weaker warps that pay), cascades and `zpw` up to k 4, the rest of [`Default`]. The
+    /// paper's SSM is [`MethodSettings::paper_ssm`].
     pub fn default_for(method: Method) -> Self {
         Self {
             method,
             k: match method {
                 Method::Cascades | Method::Zpw => 4,
-                Method::Ssm => 3,
+                Method::Ssm => Self::MAX_K,
                 _ => 1,
             },
+            ..Default::default()
+        }
+    }
+
+    /// SSM as the paper runs it: `k` up to 3, one `xi` (0) for every face; the rest of
+    /// [`Default`] (the adaptive choice still leaves out splits that do not pay).
+    pub fn paper_ssm() -> Self {
+        Self {
+            method: Method::Ssm,
+            k: 3,
+            xi: 0.0,
+            one_xi: true,
             ..Default::default()
         }
     }

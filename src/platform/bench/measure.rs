@@ -145,7 +145,8 @@ pub fn misclassified(
 /// Builds a plan is timed over, at least: plans cost no GPU time, and a median of a sweep's
 /// few frames would be a median of the first, cold-cache builds after the fresh one (the
 /// demo plans every frame, so the steady state is the figure), and at least two turns of the
-/// adaptive choice's probes ([`crate::math::ChoiceMemory`], `k + 2` turns for SSM's `k <= 3`).
+/// adaptive choice's probes ([`crate::math::ChoiceMemory`], a turn `k + 2` frames: 10 for
+/// SSM's `k <= 8`).
 pub(in crate::platform) const PLAN_FRAMES: usize = 24;
 
 /// The plan of one configuration, timed over `frames` builds (at least [`PLAN_FRAMES`]): fitted to `visible` (the
@@ -403,6 +404,7 @@ pub(in crate::platform) fn measure_one(
             .then_some(settings.lambda),
         tsm_focus: (settings.method == Method::Tsm).then_some(settings.tsm_focus),
         default: false,
+        one_xi: settings.one_xi && settings.method == Method::Ssm,
         atlas: settings.atlas_size,
         light_view_angle_deg: angle,
         fit,

@@ -446,25 +446,7 @@ fn run_path(
         let fitted = read
             .as_ref()
             .filter(|_| fit_samples)
-            .and_then(|r| {
-                // A paged plan is drawn a frame after it is marked: widened for two frames.
-                if paging.on {
-                    samples::for_camera_ahead(&r.samples, &r.camera, cam)
-                } else {
-                    samples::for_camera(&r.samples, &r.camera, cam)
-                }
-            })
-            .map(|(s, moved)| {
-                // As the demo plans: from the last frame's choice (`Stabilizer::choices`).
-                let memory = &mut stab.choices;
-                let plan =
-                    build_plan_samples_next(cam, light, bounds, &s, &settings, moved, memory);
-                (plan, moved)
-            })
-            .and_then(|(p, moved)| match p {
-                Ok(p) if !samples::drawable(&p, moved) => None,
-                p => Some(p),
-            });
+            .and_then(|r| fitted_plan(r, paging.on, (cam, light, bounds), &settings, &mut stab));
         sample_fitted += usize::from(fitted.is_some());
         let plan = match fitted {
             Some(p) => p,
@@ -502,13 +484,6 @@ fn run_path(
             pcf.push(counts.pcf_delta_mean());
         }
     }
-    let mean = |v: &[f64]| {
-        if v.is_empty() {
-            0.0
-        } else {
-            v.iter().sum::<f64>() / v.len() as f64
-        }
-    };
     let (k, xi) = super::record::method_params(&settings);
     Ok(MotionRecord {
         scene: run.scene.kind.name(),
@@ -546,6 +521,38 @@ fn run_path(
         fallback_frames: fell_back.iter().filter(|u| **u > 0.0).count(),
         paged_frames,
     })
+}
+
+/// The mean of `v` (0 where empty).
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// The plan of a frame fitted to the samples `read` of the frame before, widened for the
+/// camera's motion (for two frames where the plan is paged: it is drawn a frame after it is
+/// marked), as the demo plans: from the last frame's choice (`Stabilizer::choices`). `None`
+/// where the samples cannot serve (another lens) or the plan could not be drawn from them.
+fn fitted_plan(
+    read: &SampleRead,
+    paged: bool,
+    (cam, light, bounds): (&Camera, &Light, Option<&crate::math::Aabb>),
+    settings: &MethodSettings,
+    stab: &mut Stabilizer,
+) -> Option<Result<ShadowPlan, crate::math::PlanError>> {
+    let (s, moved) = if paged {
+        samples::for_camera_ahead(&read.samples, &read.camera, cam)
+    } else {
+        samples::for_camera(&read.samples, &read.camera, cam)
+    }?;
+    let plan = build_plan_samples_next(cam, light, bounds, &s, settings, moved, &mut stab.choices);
+    match plan {
+        Ok(p) if !samples::drawable(&p, moved) => None,
+        p => Some(p),
+    }
 }
 
 /// A paged run's pages along the path, as the demo pages them (`src/app/paging.rs`): each

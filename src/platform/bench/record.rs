@@ -22,6 +22,10 @@ pub struct Record {
     pub tsm_focus: Option<f64>,
     /// Whether these are the method's default settings (see `MethodConfig::default_of`).
     pub default: bool,
+    /// SSM: one xi for every face (`MethodSettings::one_xi`: the tuned settings, as the
+    /// paper's); absent where the warp is chosen per face or the method has none.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub one_xi: bool,
     /// Atlas side in texels.
     pub atlas: u32,
     /// Light-view angle, degrees.

@@ -211,7 +211,7 @@ fn best_by<'a>(
 /// its best.
 fn headline(records: &[Record]) -> String {
     let mut md = String::from(
-        "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep) over SSM's, at SSM's default (k <= 3, xi 0) and at its best setting. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure.\n\n",
+        "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep) over SSM's, at SSM's default (k <= 8, the warp chosen per face) and at its best setting. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure.\n\n",
     );
     md += "| scene | angle | atlas | ssm default (subdivisions) | ssm best (setting, subdivisions) | best other (setting, subdivisions) | ratio default | ratio best |\n|---|---|---|---|---|---|---|---|\n";
     let full = |r: &Record| r.max_m;

@@ -37,14 +37,18 @@ pub(super) struct MethodConfig {
     pub(super) page_texels: u32,
     /// Pages inside the other methods: tiles per side.
     pub(super) page_grid: u32,
+    /// SSM: one xi for every face (the tuned configurations, as the paper's), not the
+    /// default's warp chosen per face.
+    pub(super) one_xi: bool,
     pub(super) default: bool,
 }
 
 impl MethodConfig {
     /// The default settings of each method, as a user gets them: LiSPSM xi 0 (Wimmer's
     /// n_opt), TSM focus 0.7 (of log depth), cascades up to k 4 with lambda 0.7, zpw the same
-    /// slabs with xi 0 in each, SSM up to k 3 with xi 0. Every method leaves out splits that do not pay and falls back to the uniform
-    /// map where that is predicted better (`MethodSettings::adaptive`).
+    /// slabs with xi 0 in each, SSM up to k 8 with xi 0 or weaker per face. Every method
+    /// leaves out splits that do not pay and falls back to the uniform map where that is
+    /// predicted better (`MethodSettings::adaptive`).
     pub(super) fn default_of(method: Method) -> Self {
         let d = MethodSettings::default_for(method);
         Self {
@@ -56,6 +60,7 @@ impl MethodConfig {
             pages: d.pages,
             page_texels: d.page_texels,
             page_grid: d.page_grid,
+            one_xi: d.one_xi,
             default: true,
         }
     }
@@ -77,6 +82,7 @@ impl MethodConfig {
             pages: self.pages,
             page_texels: self.page_texels,
             page_grid: self.page_grid,
+            one_xi: self.one_xi,
             ..Default::default()
         }
     }
@@ -85,8 +91,10 @@ impl MethodConfig {
     /// of comparable size (uniform has none). `quick`: the defaults and a few more.
     pub(super) fn tuned(quick: bool) -> Vec<Self> {
         let mut out: Vec<Self> = Method::ALL.iter().map(|&m| Self::default_of(m)).collect();
+        // The tuned settings: SSM with one xi for every face, as the paper's.
         let other = |m: Method| Self {
             default: false,
+            one_xi: m == Method::Ssm,
             ..Self::default_of(m)
         };
         let push = |out: &mut Vec<Self>, c: Self| {
@@ -99,6 +107,7 @@ impl MethodConfig {
                     && a.pages == c.pages
                     && a.page_texels == c.page_texels
                     && a.page_grid == c.page_grid
+                    && a.one_xi == c.one_xi
             };
             if !out.iter().any(same) {
                 out.push(c);
@@ -162,10 +171,10 @@ impl MethodConfig {
                 }
             }
         }
-        // SSM: the quick sweep holds its best candidates of the full one (k 8, xi 0 and
-        // -0.5), so that it shows whether the default loses to them.
+        // SSM: the quick sweep holds the paper's (k 3, xi 0) and the best candidates of the
+        // full one (k 8, xi 0 and -0.5), so that it shows whether the default loses to them.
         let ssm_pairs: Vec<(u32, f64)> = if quick {
-            vec![(1, 0.0), (8, 0.0), (8, -0.5)]
+            vec![(1, 0.0), (3, 0.0), (8, 0.0), (8, -0.5)]
         } else {
             let xis = [-0.5, 0.0, 0.5];
             ssm_k.iter().flat_map(|&k| xis.map(|xi| (k, xi))).collect()
@@ -207,23 +216,25 @@ fn paged_configs(
             },
         );
     }
-    // SSM's pages: its default k and the k and xi of its best plans of rectangles, at a grid
-    // of 8 (few pages, few draw calls) and 16.
-    let ssm: &[(u32, f64, u32)] = if quick {
-        &[(3, 0.0, 8), (8, -0.5, 16)]
+    // SSM's pages: the paper's k at a grid of 8 (few pages, few draw calls), the default
+    // (k 8, the warp per face) at 16, and the k and xi of the best plans of rectangles at 16;
+    // (k, xi, grid, one xi for every face).
+    let ssm: &[(u32, f64, u32, bool)] = if quick {
+        &[(3, 0.0, 8, true), (8, 0.0, 16, false), (8, -0.5, 16, true)]
     } else {
         &[
-            (1, 0.0, 16),
-            (3, -0.5, 16),
-            (3, 0.0, 8),
-            (3, 0.0, 16),
-            (3, 0.0, 32),
-            (3, 0.5, 16),
-            (8, 0.0, 8),
-            (8, -0.5, 16),
+            (1, 0.0, 16, true),
+            (3, -0.5, 16, true),
+            (3, 0.0, 8, true),
+            (3, 0.0, 16, true),
+            (3, 0.0, 32, true),
+            (3, 0.5, 16, true),
+            (8, 0.0, 8, false),
+            (8, 0.0, 16, false),
+            (8, -0.5, 16, true),
         ]
     };
-    for &(k, xi, page_grid) in ssm {
+    for &(k, xi, page_grid, one_xi) in ssm {
         push(
             out,
             MethodConfig {
@@ -231,6 +242,7 @@ fn paged_configs(
                 xi,
                 pages: true,
                 page_grid,
+                one_xi,
                 ..other(Method::Ssm)
             },
         );

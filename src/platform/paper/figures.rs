@@ -114,6 +114,7 @@ fn render_args(ctx: &Ctx, view: &str, file: &str, angle: f64) -> Result<RenderAr
         exact: true,
         frame: crate::math::CanonicalFrame::Altitude,
         stable: false,
+        one_xi: true,
         pages: false,
         page_texels: crate::math::plan::settings::PAGE_TEXELS,
         page_grid: crate::math::plan::pages::DEFAULT_GRID,
