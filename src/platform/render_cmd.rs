@@ -30,10 +30,16 @@ pub fn run(args: &RenderArgs) -> Result<String, String> {
     // Where near/far are fitted to the visible depth, a first frame measures the depth range
     // of the drawn pixels and the second is planned for it, as the demo's frames are a frame
     // later.
+    // The atlas view draws no scene, so no depth buffer to fit to or mark pages from: its probe
+    // frames draw the final view.
     let probe = RenderSettings {
         depth_range,
         sample_bounds,
         measure: false,
+        view: match render.view {
+            ViewMode::Atlas => ViewMode::Final,
+            v => v,
+        },
         ..render
     };
     // The observer freezes the camera with the depth range measured for it, so it starts after

@@ -315,7 +315,8 @@ fn vsm_plans_print_their_levels_and_render_paged() {
     std::fs::create_dir_all(&dir).expect("dir");
     for method in [
         &["--method", "vsm"][..],
-        &["--method", "ssm", "--pages"][..],
+        // The atlas view draws no scene: its probe frames must draw one to be paged.
+        &["--method", "ssm", "--pages", "--view", "atlas"][..],
     ] {
         let png = dir.join("frame.png");
         let png = png.to_str().expect("path");
