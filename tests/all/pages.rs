@@ -275,3 +275,117 @@ fn virtual_shadow_map_levels_give_each_pixel_m_between_half_s_and_s() {
     assert!(hi <= scale * 1.01, "max m {hi} above s = {scale}");
     assert!(lo >= 0.5 * scale * 0.99, "min m {lo} below s / 2");
 }
+
+/// The marking pass (`cs_mark`) against a CPU marking of the same depth buffer: each drawn
+/// pixel's point rebuilt in f64 (`depth_points`), selected by `ShadowPlan::select`, put in its
+/// tile by `tile_of` and given the need `texel_widths / pixel footprint x (largest extent /
+/// larger width)` (`src/math/error/texel.rs`, not the shader's code). Every tile the CPU marks
+/// the GPU marks, with a need no lower (the GPU also marks each pixel's seam neighbours and
+/// the tiles within half a texel, so it may take a neighbour's larger need) and within 2% in
+/// nine tiles of ten; a tile the GPU marks and the CPU does not lies next to one both mark
+/// but for a few (seams).
+#[test]
+fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
+    use ssm::math::error::texel::{texel_extent, texel_widths};
+    use ssm::math::plan::output::FALLBACK_TEXELS;
+    use ssm::math::plan::pages::tile_of;
+    use ssm::platform::headless::{depth_points, read_depth_image};
+    use std::collections::HashMap;
+    let Some(mut s) = setup("marking_against_cpu") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Ssm,
+        k: 3,
+        atlas_size: 1024,
+        pages: true,
+        ..Default::default()
+    };
+    let plan = fitted(&mut s, &light, &settings);
+    let grid = plan.page_grid();
+    assert!(grid > 0);
+    let rs = RenderSettings {
+        sample_bounds: true,
+        mark_pages: grid,
+        ..Default::default()
+    };
+    let f = render_frame(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        &plan,
+        &s.cam,
+        &rs,
+    )
+    .expect("frame");
+    let (_, gpu) = f.samples.and_then(|r| r.needs).expect("marks read");
+    let (w, h, depth) = read_depth_image(&s.gpu, &s.renderer).expect("depth");
+    let footprint = 2.0 * s.cam.tan_half_fov_y() / s.cam.height_px;
+    let mut cpu: HashMap<(usize, u32, u32), glam::DVec2> = HashMap::new();
+    for p in depth_points(&s.cam, (w, h), &depth) {
+        let Some(i) = plan.select(p) else { continue };
+        if plan.fallback == Some(i) {
+            continue;
+        }
+        let sub = &plan.subdivisions[i];
+        let (t, _) = plan.atlas_coords(i, p);
+        let Some((a, b)) = tile_of(&sub.rect, grid, t, FALLBACK_TEXELS) else {
+            continue;
+        };
+        let widths = texel_widths(sub, plan.atlas_size, p);
+        let shear = texel_extent(sub, plan.atlas_size, p) / widths.x.max(widths.y);
+        let need = widths / (s.cam.view_depth(p) * footprint) * shear;
+        let e = cpu.entry((i, a, b)).or_insert(glam::DVec2::ZERO);
+        *e = e.max(need);
+    }
+    assert!(cpu.len() > 50, "{} tiles marked on the CPU", cpu.len());
+    let (mut close, mut extra, mut lonely) = (0usize, 0usize, 0usize);
+    for (&(i, a, b), want) in &cpu {
+        let got = gpu
+            .at(i, a, b)
+            .unwrap_or_else(|| panic!("tile ({a}, {b}) of {i}: CPU need {want}, not marked"));
+        assert!(
+            got.x >= want.x * 0.99 && got.y >= want.y * 0.99,
+            "tile ({a}, {b}) of {i}: GPU need {got} below the CPU's {want}"
+        );
+        if got.x <= want.x * 1.02 && got.y <= want.y * 1.02 {
+            close += 1;
+        }
+    }
+    let subs = gpu.need.len() / (grid * grid) as usize;
+    for i in 0..subs {
+        for b in 0..grid {
+            for a in 0..grid {
+                if gpu.at(i, a, b).is_none() || cpu.contains_key(&(i, a, b)) {
+                    continue;
+                }
+                extra += 1;
+                let near = (-1i64..=1).any(|db| {
+                    (-1i64..=1).any(|da| {
+                        let (x, y) = (i64::from(a) + da, i64::from(b) + db);
+                        x >= 0 && y >= 0 && cpu.contains_key(&(i, x as u32, y as u32))
+                    })
+                });
+                // Else a seam's other side (the pixel's point within the tolerance of
+                // another subdivision's planes): a few only.
+                lonely += usize::from(!near);
+            }
+        }
+    }
+    eprintln!(
+        "marks: {} tiles on the CPU, {close} within 2% on the GPU, {extra} more on the GPU \
+         ({lonely} with no CPU-marked neighbour)",
+        cpu.len()
+    );
+    assert!(
+        close * 10 >= cpu.len() * 9,
+        "{close} of {} tiles within 2%",
+        cpu.len()
+    );
+    assert!(
+        lonely * 50 <= cpu.len(),
+        "{lonely} tiles marked on the GPU far from any the CPU marks"
+    );
+}
