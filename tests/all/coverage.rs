@@ -309,6 +309,55 @@ fn a_point_that_takes_the_fallback_lies_in_its_caster_region() {
     }
 }
 
+/// A paged plan (pages inside any method of rectangles, or virtual shadow maps) fitted to the
+/// samples of a first frame and paged from the CPU's marks of those pixels
+/// ([`crate::common::cpu_marks`]): every pixel selects a subdivision, its tile's page or the
+/// fallback map, and maps into that map's rectangle (`check_point`); and most cases allocate
+/// pages (counted by the caller).
+fn run_paged_case(case: &Case, seed: u64) -> Result<(usize, usize), String> {
+    let mut rng = Rng(seed ^ 0x9E37);
+    let all = ssm::math::Method::ALL;
+    let method = all[(rng.next_u64() % all.len() as u64) as usize];
+    let settings = MethodSettings {
+        method,
+        stable: false,
+        pages: true,
+        page_grid: 1 + (rng.next_u64() % 32) as u32,
+        page_texels: 8 << (rng.next_u64() % 4),
+        vsm_scale: rng.range(0.25, 4.0),
+        ..case.settings
+    };
+    let cam = &case.camera;
+    let first = build_plan(cam, &case.light, case.bounds.as_ref(), &settings)
+        .map_err(|e| format!("plan failed: {e}"))?;
+    let pixels = pixels_of(case, &mut rng);
+    let boxes = boxes_from_points(&first, cam.position, cam.forward, &pixels);
+    let samples = Samples::from_boxes(&first, &boxes);
+    let plan = build_plan_samples(
+        cam,
+        &case.light,
+        case.bounds.as_ref(),
+        &samples,
+        &settings,
+        true,
+    )
+    .map_err(|e| format!("fitted plan failed: {e}"))?;
+    if plan.page_grid() == 0 {
+        return Err(format!(
+            "{method:?}: a paged setting's plan has no page grid"
+        ));
+    }
+    let marks = crate::common::cpu_marks(&plan, cam, &pixels);
+    let paged = plan.with_pages(&marks, method.always_paged());
+    crate::common::check_finite(&paged)?;
+    let pages = paged.pages.as_ref().map_or(0, |p| p.pages.len());
+    let scale = case.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
+    for p in &pixels {
+        check_point(&paged, *p, scale).map_err(|e| format!("{method:?} paged: {e}"))?;
+    }
+    Ok((pages, pixels.len()))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
 
@@ -456,4 +505,32 @@ fn faces_without_receivers_get_no_atlas_space() {
     assert!(clipped.subdivisions[0].rect.area() > all.subdivisions[0].rect.area());
     let mut rng = Rng(7);
     check_coverage(&clipped, &cam, Some(&corner), 4000, &mut rng).expect("coverage");
+}
+
+/// [`run_paged_case`] over 300 random cases: every method, virtual shadow maps too, paged; no
+/// case fails, and pages are allocated in most (a plan whose tiles all took the fallback map
+/// would pass the coverage alone).
+#[test]
+fn every_pixel_of_a_paged_plan_is_covered_by_its_page_or_the_fallback() {
+    let (mut cases, mut with_pages, mut points) = (0usize, 0usize, 0usize);
+    for seed in 0..300u64 {
+        let case = case_from_seed(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        match run_paged_case(&case, seed) {
+            Ok((pages, checked)) => {
+                cases += 1;
+                with_pages += usize::from(pages > 0);
+                points += checked;
+            }
+            Err(e) => panic!("seed {seed}: {e}"),
+        }
+    }
+    eprintln!("{cases} paged cases, {with_pages} with pages, {points} pixels checked");
+    assert!(
+        with_pages * 4 >= cases * 3,
+        "{with_pages} of {cases} cases paged"
+    );
+    assert!(
+        points >= 100 * cases,
+        "{points} pixels checked in {cases} cases"
+    );
 }

@@ -276,19 +276,14 @@ fn virtual_shadow_map_levels_give_each_pixel_m_between_half_s_and_s() {
     assert!(lo >= 0.5 * scale * 0.99, "min m {lo} below s / 2");
 }
 
-/// The marking pass (`cs_mark`) against a CPU marking of the same depth buffer: each drawn
-/// pixel's point rebuilt in f64 (`depth_points`), selected by `ShadowPlan::select`, put in its
-/// tile by `tile_of` and given the need `texel_widths / pixel footprint x (largest extent /
-/// larger width)` (`src/math/error/texel.rs`, not the shader's code). Every tile the CPU marks
+/// The marking pass (`cs_mark`) against a CPU marking of the same depth buffer
+/// ([`crate::common::cpu_marks`] of each drawn pixel's point rebuilt in f64 by `depth_points`). Every tile the CPU marks
 /// the GPU marks, with a need no lower (the GPU also marks each pixel's seam neighbours and
 /// the tiles within half a texel, so it may take a neighbour's larger need) and within 2% in
 /// nine tiles of ten; a tile the GPU marks and the CPU does not lies next to one both mark
 /// but for a few (seams).
 #[test]
 fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
-    use ssm::math::error::texel::{texel_extent, texel_widths};
-    use ssm::math::plan::output::FALLBACK_TEXELS;
-    use ssm::math::plan::pages::tile_of;
     use ssm::platform::headless::{depth_points, read_depth_image};
     use std::collections::HashMap;
     let Some(mut s) = setup("marking_against_cpu") else {
@@ -322,23 +317,16 @@ fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
     .expect("frame");
     let (_, gpu) = f.samples.and_then(|r| r.needs).expect("marks read");
     let (w, h, depth) = read_depth_image(&s.gpu, &s.renderer).expect("depth");
-    let footprint = 2.0 * s.cam.tan_half_fov_y() / s.cam.height_px;
+    let marks = crate::common::cpu_marks(&plan, &s.cam, &depth_points(&s.cam, (w, h), &depth));
     let mut cpu: HashMap<(usize, u32, u32), glam::DVec2> = HashMap::new();
-    for p in depth_points(&s.cam, (w, h), &depth) {
-        let Some(i) = plan.select(p) else { continue };
-        if plan.fallback == Some(i) {
-            continue;
+    for i in 0..plan.subdivisions.len() {
+        for b in 0..grid {
+            for a in 0..grid {
+                if let Some(n) = marks.at(i, a, b) {
+                    cpu.insert((i, a, b), n);
+                }
+            }
         }
-        let sub = &plan.subdivisions[i];
-        let (t, _) = plan.atlas_coords(i, p);
-        let Some((a, b)) = tile_of(&sub.rect, grid, t, FALLBACK_TEXELS) else {
-            continue;
-        };
-        let widths = texel_widths(sub, plan.atlas_size, p);
-        let shear = texel_extent(sub, plan.atlas_size, p) / widths.x.max(widths.y);
-        let need = widths / (s.cam.view_depth(p) * footprint) * shear;
-        let e = cpu.entry((i, a, b)).or_insert(glam::DVec2::ZERO);
-        *e = e.max(need);
     }
     assert!(cpu.len() > 50, "{} tiles marked on the CPU", cpu.len());
     let (mut close, mut extra, mut lonely) = (0usize, 0usize, 0usize);

@@ -251,3 +251,42 @@ pub fn gpu_or_skip(test: &str) -> Option<ssm::platform::headless::Gpu> {
         }
     }
 }
+
+/// The pages' marks of `points` (the pixels' surface points) for `plan`, on the CPU in f64 and
+/// by the error analysis's own formulas (not the shader's): each point in the tile of the
+/// subdivision `ShadowPlan::select` gives it (`tile_of`), with the need `texel_widths / pixel
+/// footprint x (largest extent / larger width)` of `src/math/pages`'s docs; the largest per
+/// tile. Points on the fallback map mark nothing.
+pub fn cpu_marks(
+    plan: &ShadowPlan,
+    cam: &Camera,
+    points: &[DVec3],
+) -> ssm::math::plan::pages::PageNeeds {
+    use ssm::math::error::texel::{texel_extent, texel_widths};
+    use ssm::math::plan::output::FALLBACK_TEXELS;
+    use ssm::math::plan::pages::{PageNeeds, tile_of};
+    let grid = plan.page_grid();
+    let g = grid as usize;
+    let mut need = vec![[0f32; 2]; plan.subdivisions.len() * g * g];
+    let footprint = 2.0 * cam.tan_half_fov_y() / cam.height_px;
+    for &p in points {
+        let Some(i) = plan.select(p) else { continue };
+        if plan.fallback == Some(i) {
+            continue;
+        }
+        let sub = &plan.subdivisions[i];
+        let (t, _) = plan.atlas_coords(i, p);
+        let Some((a, b)) = tile_of(&sub.rect, grid, t, FALLBACK_TEXELS) else {
+            continue;
+        };
+        let widths = texel_widths(sub, plan.atlas_size, p);
+        let shear = texel_extent(sub, plan.atlas_size, p) / widths.x.max(widths.y);
+        let n = widths / (cam.view_depth(p) * footprint) * shear;
+        if !(n.x > 0.0 && n.y > 0.0 && n.is_finite()) {
+            continue;
+        }
+        let e = &mut need[(i * g + b as usize) * g + a as usize];
+        *e = [e[0].max(n.x as f32), e[1].max(n.y as f32)];
+    }
+    PageNeeds { grid, need }
+}
