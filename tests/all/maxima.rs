@@ -509,6 +509,9 @@ fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
         case.settings.adaptive = true;
         case.settings.method = Method::Ssm;
         case.settings.k = 3;
+        // One xi for every face: the probe and the plan built alone then have the same warps
+        // (with the warp per face, a probe takes the held plan's weakened faces).
+        case.settings.one_xi = true;
         let mut memory = ChoiceMemory::default();
         for f in 0..16 {
             // Turning fast, so that other alternatives become better while one is held.

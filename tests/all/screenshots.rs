@@ -1059,3 +1059,44 @@ fn every_subdivision_shows_in_the_subdivisions_and_atlas_views() {
         check_atlas(angle, &plan, &atlas);
     }
 }
+
+/// Paged SSM and virtual shadow maps on the city (light 45 degrees from the view), drawn as
+/// the demo draws them (each frame paged from the marks of the one before), against blessed
+/// references: the shadows cross many page boundaries, so a page table that sends a tile to
+/// another tile's page (or a page transform one page off) moves the shadow edges there.
+#[test]
+fn paged_plans_match_references_across_page_boundaries() {
+    let Some(gpu) = gpu_or_skip("paged_screenshots") else {
+        return;
+    };
+    let target = Target::new(&gpu.device, WIDTH, HEIGHT);
+    let mut failures = Vec::new();
+    for (name, fragment) in [
+        ("city_ssm_pages_final", "method=ssm&k=3&onexi=1&pages=1"),
+        ("city_vsm_final", "method=vsm"),
+    ] {
+        let mut settings = AppSettings::default();
+        let ignored = settings.apply_fragment(&format!(
+            "scene=city&{fragment}&view=final&angle=45&atlas=1024&atlaswin=0&camera=orbit"
+        ));
+        assert!(ignored.is_empty(), "{ignored:?}");
+        let mut app = crate::common::app(&gpu, settings);
+        app.reset_camera();
+        let mut last = None;
+        for _ in 0..8 {
+            last = app.frame(&gpu.device, &gpu.queue, target.view(), (WIDTH, HEIGHT));
+        }
+        let plan = last.unwrap_or_else(|| panic!("{name}: {:?}", app.frame_messages));
+        let pages = plan.pages.as_ref().expect("a paged plan");
+        assert!(
+            pages.pages.len() > 50,
+            "{name}: {} pages",
+            pages.pages.len()
+        );
+        let image = target.read(&gpu).expect("read back");
+        if let Err(e) = compare(name, &image) {
+            failures.push(e);
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
