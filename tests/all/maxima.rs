@@ -498,7 +498,9 @@ fn on_the_scenes_paths_the_held_choice_flips_no_more_and_lags_a_frame_at_most() 
 /// A probe of SSM left unpredicted (its closed-form per-axis maximum already at least what
 /// would replace the held plan, `choice.why` says "at least") could not have replaced it: the
 /// same `k` built and predicted on its own (every face warped, as the probe was) is predicted
-/// at least that high too (to the packings' 5%: the probe's starts from the last frame's).
+/// at least that high too, to the packings' 1% (the probe's starts from the last frame's, the
+/// plan alone's afresh; the least seen is 1.030 of what they needed, over 276 pruned probes:
+/// the bound was 5% until 2026-12-24, room for a wrong pruning to hide in).
 /// On the property tests' random frames, turning 4 degrees a frame, with the method SSM.
 #[test]
 fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
@@ -546,7 +548,7 @@ fn an_ssm_probe_left_unpredicted_could_not_have_replaced_the_held_plan() {
             let p = build_plan(&cam, &case.light, b, &alone).expect("the probe's plan");
             least = least.min(p.predicted_max_m / needed);
             assert!(
-                p.predicted_max_m >= 0.95 * needed,
+                p.predicted_max_m >= 0.99 * needed,
                 "seed {seed} frame {f}: k = {k} predicted {} below {needed} ({})",
                 p.predicted_max_m,
                 held.choice.why
