@@ -124,25 +124,31 @@ pub(super) fn choose(
     if let Some(held) = previous.and_then(|p| choose_from(ctx, &p)) {
         return held;
     }
-    // The splits that pay, searched twice: with the setting's warp on every face, and with the
-    // faces' warps weakened as they pay on the plan of one split (every face where none does);
+    // The splits that pay, searched with the setting's warp on every face, with the faces'
+    // warps weakened as they pay on the plan of one split, and with every lit face's weakened;
     // each search builds every `k` with its warps, so a split is kept only where it pays with
-    // them (and a plan capped at the `k` kept is the same plan). The lower is kept.
+    // them (and a plan capped at the `k` kept is the same plan). The lowest is kept.
     let first = candidate(ctx, MethodSettings { k: 1, ..asked }, [None; 4]);
     let unsheared_first = unwarped_faces(&first);
     let (first_weak, mut weakened) = weaken(ctx, first.clone(), 1, &unsheared_first);
     let (mut best, mut kept_k, mut why) = search_k(ctx, first, [None; 4]);
-    if weakens(&asked) && weakened.is_empty() {
-        weakened = lit_faces(&first_weak, &unsheared_first);
+    // The weakened searches: the faces as they paid at one split, and every lit face (what
+    // pays at one split need not at eight).
+    let all = if weakens(&asked) {
+        lit_faces(&first_weak, &unsheared_first)
+    } else {
+        Vec::new()
+    };
+    let mut sets = vec![std::mem::take(&mut weakened)];
+    if sets[0] != all {
+        sets.push(all);
     }
-    if !weakened.is_empty() {
-        let warps = face_warps(asked.xi, &[], &weakened);
+    for set in sets.into_iter().filter(|s| !s.is_empty()) {
+        let warps = face_warps(asked.xi, &[], &set);
         let first_weak = candidate(ctx, MethodSettings { k: 1, ..asked }, warps);
         let (b, k, w) = search_k(ctx, first_weak, warps);
         if !b.is_empty() && (best.is_empty() || max_m(&b) < max_m(&best)) {
-            (best, kept_k, why) = (b, k, w);
-        } else {
-            weakened.clear();
+            (best, kept_k, why, weakened) = (b, k, w, set);
         }
     }
     choice.kept_k = kept_k;
