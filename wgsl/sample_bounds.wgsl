@@ -98,6 +98,31 @@ fn view_depth(d: f32) -> f32 {
     return n * f / (f * (1.0 - d) + d * n);
 }
 
+// The two ends of pixel px's depth interval (eye-relative points and their view depths): the
+// ray through its centre, at the depth buffer's value d 2 ulps either way ([0, 1] floats order
+// as their bits), within [0, 1].
+struct PixelEnds {
+    p_a: vec3<f32>,
+    z_a: f32,
+    p_b: vec3<f32>,
+    z_b: f32,
+}
+
+fn pixel_ends(px: vec2<u32>, size: vec2<u32>, d: f32) -> PixelEnds {
+    let ndc = vec2<f32>(
+        (f32(px.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
+        1.0 - (f32(px.y) + 0.5) / f32(size.y) * 2.0,
+    );
+    // The ray through the pixel's centre, as the point of view depth 1 on it.
+    let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
+    let eye = sample_frame.eye.xyz;
+    let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
+    let bits = bitcast<u32>(max(d, 0.0));
+    let z_a = view_depth(bitcast<f32>(select(0u, bits - 2u, bits >= 2u)));
+    let z_b = view_depth(min(bitcast<f32>(bits + 2u), 1.0));
+    return PixelEnds(eye + dir * z_a, z_a, eye + dir * z_b, z_b);
+}
+
 // A thread's running bounds of one subdivision over the pixels of its tile: pixels next to
 // each other mostly select the same subdivision, so the workgroup's atomics are taken once per
 // run of pixels, not once per pixel.
@@ -180,23 +205,12 @@ fn cs_sample_bounds(
         if d >= 1.0 {
             continue;
         }
-        // The ray through the pixel's centre, as the point of view depth 1 on it.
-        let ndc = vec2<f32>(
-            (f32(px.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
-            1.0 - (f32(px.y) + 0.5) / f32(size.y) * 2.0,
-        );
-        let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
-        let eye = sample_frame.eye.xyz;
-        let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
-        // [0, 1] floats order as their bits: 2 ulps either way, within [0, 1].
-        let bits = bitcast<u32>(max(d, 0.0));
-        let d_lo = bitcast<f32>(select(0u, bits - 2u, bits >= 2u));
-        let d_hi = min(bitcast<f32>(bits + 2u), 1.0);
-        let z_a = view_depth(d_lo);
-        let z_b = view_depth(d_hi);
-        let p_a = eye + dir * z_a;
-        let p_b = eye + dir * z_b;
-        let tol = sample_frame.params.z * length(p_b - eye);
+        let e = pixel_ends(px, size, d);
+        let p_a = e.p_a;
+        let z_a = e.z_a;
+        let p_b = e.p_b;
+        let z_b = e.z_b;
+        let tol = sample_frame.params.z * length(p_b - sample_frame.eye.xyz);
         for (var i = 0u; i < count; i = i + 1u) {
             let score = max(selection_score(i, p_a), selection_score(i, p_b));
             if score >= -tol {
@@ -243,24 +257,17 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     if d >= 1.0 {
         return;
     }
-    let ndc = vec2<f32>(
-        (f32(gid.x) + 0.5) / f32(size.x) * 2.0 - 1.0,
-        1.0 - (f32(gid.y) + 0.5) / f32(size.y) * 2.0,
-    );
-    let h = sample_frame.rel_from_clip * vec4<f32>(ndc, 0.0, 1.0);
-    let eye = sample_frame.eye.xyz;
-    let dir = (h.xyz / h.w - eye) / sample_frame.params.x;
-    let bits = bitcast<u32>(max(d, 0.0));
-    let z_a = view_depth(bitcast<f32>(select(0u, bits - 2u, bits >= 2u)));
-    let z_b = view_depth(min(bitcast<f32>(bits + 2u), 1.0));
-    let p_a = eye + dir * z_a;
-    let p_b = eye + dir * z_b;
+    let e = pixel_ends(gid.xy, size, d);
+    let p_a = e.p_a;
+    let z_a = e.z_a;
+    let p_b = e.p_b;
+    let z_b = e.z_b;
     // The pixel marks in every subdivision the sample reduction counts it in (within
     // SELECT_TOLERANCE of its planes), each end of its depth interval: the main pass
     // interpolates the point, and on a seam (where faces, splits or levels meet) it may select
     // any of them.
     let fallback = frame.counts.y;
-    let tol = sample_frame.params.z * length(p_b - eye);
+    let tol = sample_frame.params.z * length(p_b - sample_frame.eye.xyz);
     for (var i = 0u; i < count; i = i + 1u) {
         if i + 1u == fallback {
             continue;

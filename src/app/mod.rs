@@ -18,8 +18,8 @@ use crate::render::{FrameStats, GpuScene, RenderSettings, Renderer, ViewMode};
 use crate::scene::{Scene, SceneKind};
 use crate::ui::{self, AppSettings, CameraMode, LiveFigures};
 
+pub use crate::math::pages::next_scale;
 pub use crate::ui::RigInput;
-pub use paging::next_scale;
 pub use rig::CameraRig;
 
 /// The demo's state from frame to frame.

@@ -43,6 +43,7 @@ use crate::math::plan::output::{ShadowPlan, Subdivision};
 pub use crate::math::plan::pages::{
     DEFAULT_GRID, MAX_GRID, MAX_PAGES, Page, PageNeeds, Pages, page_from_virtual, tile_of,
 };
+use crate::math::plan::settings::MethodSettings;
 
 impl ShadowPlan {
     /// What the shadow pass draws: each subdivision's rectangle, or in a paged plan each page
@@ -100,5 +101,74 @@ impl ShadowPlan {
             out.push(f.clone());
         }
         out
+    }
+}
+
+/// The level scale after a frame whose pages took `pool_use` of the pool, `asked` tiles
+/// asking and `allocated` getting one: the pages' area goes as `1 / s^2` (a level's texels
+/// are `s` pixel footprints wide), so where tiles were refused the scale grows by the square
+/// root of asked over allocated (and 5% more), and below 60% of the pool it shrinks toward
+/// 70% use by the square root of the use over 0.7, by at most 10% a frame (room kept for a
+/// moving camera's pages, which grow the frame after, and for the pages a level's edge adds:
+/// a step too far refuses tiles, whose pixels take the fallback map).
+pub fn next_scale(scale: f64, pool_use: f64, asked: usize, allocated: usize) -> f64 {
+    let s = if asked > allocated {
+        scale * (asked as f64 / allocated.max(1) as f64).sqrt() * 1.05
+    } else if pool_use < 0.6 {
+        scale * (pool_use.max(1e-3) / 0.7).sqrt().max(0.9)
+    } else {
+        scale
+    };
+    s.clamp(1.0 / 16.0, 16.0)
+}
+
+/// Whether marks of a plan built with settings `a` serve a plan of settings `b`: the same but
+/// for virtual shadow maps' level scale, which follows the pool ([`next_scale`]).
+pub fn marks_serve(a: &MethodSettings, b: &MethodSettings) -> bool {
+    MethodSettings {
+        vsm_scale: b.vsm_scale,
+        ..*a
+    } == *b
+}
+
+/// `marked` (a plan marked in an earlier frame) paged from its marks `needs`, as a renderer
+/// that plans every frame pages it, and the level scale for the next frame ([`next_scale`]
+/// from `scale`). `moved`: the camera moved since the marking frame, so its pixels cross into
+/// the tiles around the marked ones (the needs dilated, [`PageNeeds::dilated`]).
+pub fn paged_from_marks(
+    marked: &ShadowPlan,
+    needs: &PageNeeds,
+    moved: bool,
+    scale: f64,
+) -> (ShadowPlan, f64) {
+    let dilated;
+    let needs = if moved {
+        dilated = needs.dilated();
+        &dilated
+    } else {
+        needs
+    };
+    let fixed = marked.settings.method.always_paged();
+    let paged = marked.clone().with_pages(needs, fixed);
+    let scale = paged.pages.as_ref().map_or(scale, |p| {
+        next_scale(scale, p.pool_use(), p.asked, p.pages.len())
+    });
+    (paged, scale)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_level_scale_coarsens_on_refusal_and_refines_with_room() {
+        // Four times the tiles the pool held: twice the texel size (a quarter of the area).
+        assert!((next_scale(1.0, 1.0, 400, 100) - 2.1).abs() < 1e-12);
+        // A quarter of the pool used: toward 70%, by at most 10% a frame; 58% used: by
+        // sqrt(0.58 / 0.7) = 0.91 (above the 10% step's 0.9).
+        assert!((next_scale(1.0, 0.25, 50, 50) - 0.9).abs() < 1e-12);
+        assert!((next_scale(1.0, 0.58, 50, 50) - (0.58f64 / 0.7).sqrt()).abs() < 1e-12);
+        assert_eq!(next_scale(1.0, 0.65, 50, 50), 1.0);
+        assert_eq!(next_scale(16.0, 1.0, 500, 5), 16.0);
     }
 }

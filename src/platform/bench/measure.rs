@@ -188,23 +188,17 @@ fn timed_plan(
     // As the demo plans: each frame starts from the last one's choice (`ChoiceMemory`); the
     // first build starts afresh (a first frame, or changed settings).
     let mut memory = ChoiceMemory::default();
+    // The plan fitted to the pixels read: the same camera's, so no fallback map is needed (but
+    // for the pages).
+    let fit_to = |r: &SampleRead, memory: &mut ChoiceMemory| {
+        let samples = Samples::from_boxes(&r.plan, &r.boxes);
+        build_plan_samples_next(cam, light, bounds, &samples, settings, fallback, memory)
+            .map_err(err)
+    };
     for f in 0..=frames.max(PLAN_FRAMES) {
         let t = Instant::now();
         plan = Some(match &read {
-            Some(r) if !r.samples.pieces.is_empty() => {
-                let samples = Samples::from_boxes(&r.plan, &r.boxes);
-                // The same camera's pixels: no fallback map is needed (but for the pages).
-                build_plan_samples_next(
-                    cam,
-                    light,
-                    bounds,
-                    &samples,
-                    settings,
-                    fallback,
-                    &mut memory,
-                )
-                .map_err(err)?
-            }
+            Some(r) if !r.samples.pieces.is_empty() => fit_to(r, &mut memory)?,
             _ => build_plan_visible_next(cam, light, bounds, visible, settings, &mut memory)
                 .map_err(err)?,
         });
@@ -228,17 +222,7 @@ fn timed_plan(
         if let Some(r) = render_frame(gpu, renderer, target, gs, &plan, cam, &rs)?.samples
             && !r.samples.pieces.is_empty()
         {
-            let samples = Samples::from_boxes(&r.plan, &r.boxes);
-            plan = build_plan_samples_next(
-                cam,
-                light,
-                bounds,
-                &samples,
-                settings,
-                fallback,
-                &mut memory,
-            )
-            .map_err(err)?;
+            plan = fit_to(&r, &mut memory)?;
         }
     }
     Ok((plan, times, fresh))

@@ -589,31 +589,15 @@ impl Paging {
             return self.stand_in(plan, settings, (cam, light, visible, bounds));
         }
         renderer.mark_next(Some(plan.clone()));
-        let marked = read.and_then(|r| r.needs.as_ref()).filter(|(m, _)| {
-            MethodSettings {
-                vsm_scale: settings.vsm_scale,
-                ..m.settings
-            } == *settings
-        });
+        let marked = read
+            .and_then(|r| r.needs.as_ref())
+            .filter(|(m, _)| crate::math::pages::marks_serve(&m.settings, settings));
         match marked {
             Some((m, needs)) => {
-                // The camera moved since the marking frame: its pixels cross into the tiles
-                // around the marked ones.
                 let moved = read.is_some_and(|r| r.camera != *cam);
-                let needs = if moved {
-                    needs.dilated()
-                } else {
-                    needs.clone()
-                };
-                let paged = m.clone().with_pages(&needs, settings.method.always_paged());
-                if let Some(p) = &paged.pages {
-                    self.vsm_scale = crate::app::next_scale(
-                        self.vsm_scale,
-                        p.pool_use(),
-                        p.asked,
-                        p.pages.len(),
-                    );
-                }
+                let (paged, scale) =
+                    crate::math::pages::paged_from_marks(m, needs, moved, self.vsm_scale);
+                self.vsm_scale = scale;
                 paged
             }
             None => self.stand_in(plan, settings, (cam, light, visible, bounds)),
