@@ -377,3 +377,221 @@ fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
         "{lonely} tiles marked on the GPU far from any the CPU marks"
     );
 }
+
+/// Virtual shadow maps degenerate to the uniform map: with the view's depths inside one
+/// level's slab and that level's pages as large as the pool holds whole (256 texels, the
+/// level 2 x 2 of them: the world-fixed grid has a page corner at the city's centre, so no
+/// level there is one page), every pixel's visibility and m equal those of a plain
+/// orthographic map over the level's square at its resolution (512 texels). The reference
+/// matrix is built here from the light's basis and the square (not by `vsm` or the page
+/// factor); the square is checked to be whole pages of the world-fixed grid, `2^L` per texel.
+/// A page table one page off, or a page factor one texel off, breaks the equality.
+#[test]
+fn a_virtual_shadow_map_of_one_level_equals_the_uniform_map_of_its_square() {
+    use glam::{DMat4, DVec4};
+    let Some(mut s) = setup("vsm_one_level") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let p = 256u32;
+    // Depths in one octave, and a level scale that starts a level just before the near plane.
+    s.cam.near = 12.0;
+    s.cam.far = 21.0;
+    let (level, plan) = one_level(&mut s, &light, p);
+    let grid = plan.page_grid();
+    assert_eq!(plan.fallback, Some(1), "the level, then the fallback map");
+    let sub = &plan.subdivisions[0];
+    assert!(
+        matches!(sub.region, ssm::math::Region::Level { level: l, grid: g } if l == level && g == grid),
+        "{:?}",
+        sub.region
+    );
+    // The level's square in the light plane: the virtual rectangle's corners taken back.
+    let r = f64::from(plan.atlas_size);
+    let inverse = sub.clip_from_world.inverse();
+    let uv_at = |tx: f64, ty: f64| {
+        let world = inverse * DVec4::new(2.0 * tx / r - 1.0, 1.0 - 2.0 * ty / r, 0.5, 1.0);
+        let l = plan.light_from_world * (world / world.w);
+        glam::DVec2::new(l.x, l.y)
+    };
+    let pf = f64::from(grid * p);
+    let corners = [
+        uv_at(0.0, 0.0),
+        uv_at(pf, 0.0),
+        uv_at(0.0, pf),
+        uv_at(pf, pf),
+    ];
+    let lo = corners.iter().fold(glam::DVec2::INFINITY, |a, c| a.min(*c));
+    let hi = corners
+        .iter()
+        .fold(glam::DVec2::NEG_INFINITY, |a, c| a.max(*c));
+    let texel = 2f64.powi(level);
+    let extent = pf * texel;
+    for d in [hi.x - lo.x, hi.y - lo.y] {
+        assert!(
+            (d / extent - 1.0).abs() < 1e-6,
+            "square {d} against {extent}"
+        );
+    }
+    let page = f64::from(p) * texel;
+    for c in [lo.x / page, lo.y / page] {
+        assert!(
+            (c - c.round()).abs() < 1e-6,
+            "corner {c} pages off the grid"
+        );
+    }
+    // The uniform map over that square: u, v to the page's texels, depth as the level's.
+    let row = |k: usize| plan.light_from_world.row(k);
+    let scale = 2.0 * pf / (extent * r);
+    let x = row(0) * scale + DVec4::new(0.0, 0.0, 0.0, -lo.x * scale - 1.0);
+    let y = -(row(1) * scale) + DVec4::new(0.0, 0.0, 0.0, lo.y * scale + 1.0);
+    let ortho =
+        DMat4::from_cols(x, y, sub.clip_from_world.row(2), sub.clip_from_world.row(3)).transpose();
+    let mut uniform = plan.clone();
+    uniform.subdivisions[0].clip_from_world = ortho;
+    let paged = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam).expect("paged");
+    let pages = paged.pages.clone().expect("pages");
+    assert!(
+        !pages.pages.is_empty() && pages.pages.len() <= (grid * grid) as usize,
+        "{:?}",
+        pages.pages
+    );
+    assert_eq!(pages.dropped, 0);
+    for page in &pages.pages {
+        assert_eq!((page.rect.w, page.rect.h), (p, p), "{page:?}");
+    }
+    let (_, a) = measured(&mut s, &paged);
+    let (_, b) = measured(&mut s, &uniform);
+    let (mut compared, mut differ, mut flipped) = (0usize, 0usize, 0usize);
+    for (a, b) in a.iter().zip(&b) {
+        if !(a.drawn && b.drawn) || a.subdivision != 0 || b.subdivision != 0 {
+            continue;
+        }
+        compared += 1;
+        let m = (a.m - b.m).abs() > 1e-3 * a.m.max(b.m);
+        let v = (a.visibility - b.visibility).abs() > 0.02;
+        differ += usize::from(m || v);
+        flipped += usize::from((a.visibility < 0.5) != (b.visibility < 0.5));
+    }
+    eprintln!(
+        "vsm level {level}, {} pages of {p} texels: {compared} pixels, {differ} differ from the \
+         uniform map, {flipped} change class",
+        pages.pages.len()
+    );
+    assert!(compared > 10_000, "{compared} pixels compared");
+    assert!(
+        differ * 1000 <= compared,
+        "{differ} of {compared} pixels differ"
+    );
+}
+
+/// A virtual shadow map's plan of the setup's camera whose depths all lie in one level of at
+/// most 2 x 2 pages of `p` texels, and that level: the level scale tried at each level
+/// starting just before the near plane.
+fn one_level(s: &mut Setup, light: &Light, p: u32) -> (i32, ShadowPlan) {
+    let w = 2.0 * s.cam.tan_half_fov_y() / s.cam.height_px;
+    let mut found = None;
+    for level in -8..8 {
+        let scale = 2f64.powi(level) / (w * s.cam.near) * 1.001;
+        if !(0.25..=16.0).contains(&scale) {
+            continue;
+        }
+        let settings = MethodSettings {
+            method: Method::Vsm,
+            atlas_size: 1024,
+            vsm_scale: scale,
+            page_texels: p,
+            ..Default::default()
+        };
+        let plan = fitted(s, light, &settings);
+        let levels: Vec<_> = plan
+            .subdivisions
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| plan.fallback != Some(*i))
+            .collect();
+        let grid = plan.page_grid();
+        if levels.len() == 1 && grid <= 2 && levels[0].1.rect.w == grid * p {
+            found = Some((level, plan));
+            break;
+        }
+    }
+    found.expect("a level scale giving one level of at most 2 x 2 pages")
+}
+
+/// Pages allocated from the marks of one camera, drawn from a camera turned 6 degrees (a
+/// plan fitted to the turned camera's own pixels, so that only the pages are a frame late):
+/// the pixels whose tile got no page take the fallback map on the GPU where the CPU's rule
+/// (`ShadowPlan::select`, a paged tile without a page) sends them, every pixel is covered,
+/// and the fallback's pixels are shadowed as the ray cast finds them but at its texels' edges.
+#[test]
+fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_fallback_on_the_gpu_as_on_the_cpu() {
+    let Some(mut s) = setup("pages_fallback") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Ssm,
+        k: 3,
+        atlas_size: 1024,
+        pages: true,
+        ..Default::default()
+    };
+    let before = s.cam;
+    let turn = glam::DQuat::from_axis_angle(s.cam.up, 6f64.to_radians());
+    s.cam.forward = turn * s.cam.forward;
+    let plan = fitted(&mut s, &light, &settings);
+    let after = s.cam;
+    s.cam = before;
+    let paged = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &before)
+        .expect("paged from the camera before the turn");
+    s.cam = after;
+    let fallback = paged.fallback.expect("fallback");
+    let (_, px) = measured(&mut s, &paged);
+    assert_covered(&s, &light, &paged, "pages a frame late");
+    let rc = Raycaster::new(&s.scene);
+    let scale = 1e-4 * s.scene.bounds.diagonal();
+    let (mut total, mut agree, mut no_page, mut lit_facing, mut wrong) = (0, 0, 0, 0, 0);
+    let (w, h) = (f64::from(W), f64::from(H));
+    for (k, p) in px.iter().enumerate() {
+        if !p.drawn {
+            continue;
+        }
+        let (x, y) = (f64::from(k as u32 % W), f64::from(k as u32 / W));
+        let ndc = (2.0 * (x + 0.5) / w - 1.0, 1.0 - 2.0 * (y + 0.5) / h);
+        let dir = (s.cam.point_at(ndc.0, ndc.1, 1.0) - s.cam.position).normalize();
+        let Some(hit) = rc.primary(s.cam.position, dir) else {
+            continue;
+        };
+        total += 1;
+        let cpu = paged.select(hit.position).expect("a subdivision");
+        agree += usize::from(cpu as u32 == p.subdivision);
+        if cpu != fallback || p.subdivision != fallback as u32 {
+            continue;
+        }
+        // Fell back for want of a page: its own subdivision holds it inside its rectangle.
+        let own = ssm::math::plan::output::select(&paged.subdivisions, hit.position)
+            .expect("a subdivision");
+        if own == fallback
+            || !paged.maps_inside(own, hit.position, ssm::math::plan::output::FALLBACK_TEXELS)
+        {
+            continue;
+        }
+        no_page += 1;
+        if hit.normal.dot(-light.direction) > 0.05 {
+            lit_facing += 1;
+            let truth = rc.shadowed(hit.position, hit.normal, light.direction, scale);
+            wrong += usize::from((p.visibility < 0.5) != truth);
+        }
+    }
+    eprintln!(
+        "a frame late: {no_page} of {total} pixels took the fallback for want of a page; \
+         {agree} agree with the CPU; {wrong} of {lit_facing} lit-facing misclassified"
+    );
+    assert!(no_page > 200, "{no_page} pixels without a page");
+    assert!(agree * 1000 >= total * 995, "{agree} of {total} agree");
+    assert!(
+        wrong * 20 <= lit_facing,
+        "{wrong} of {lit_facing} misclassified"
+    );
+}
