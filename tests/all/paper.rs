@@ -13,9 +13,9 @@ use serde_json::Value;
 use ssm::platform::paper::{Rule, verdict};
 use ssm::platform::serve;
 
-/// The sections, by anchor: one per figure and table of the TR, EGSR 2006, the closing table.
-const SECTIONS: [&str; 9] = [
-    "fig1", "steps", "fig4", "fig7", "fig9", "table2", "fig10", "sec52", "egsr",
+/// The sections, by anchor: one per figure and table of the TR, EGSR 2006, pages.
+const SECTIONS: [&str; 10] = [
+    "fig1", "steps", "fig4", "fig7", "fig9", "table2", "fig10", "sec52", "egsr", "pages",
 ];
 
 /// Runs `ssm paper ARGS`; `(success, stderr)`.
@@ -213,13 +213,13 @@ fn quick_paper_writes_the_report_with_computed_verdicts() {
     }
     assert!(ok, "{stderr}");
     assert!(
-        stderr.lines().any(|l| l.starts_with("paper: 0/9 (0%)")),
+        stderr.lines().any(|l| l.starts_with("paper: 0/10 (0%)")),
         "{stderr}"
     );
     assert!(
         stderr
             .lines()
-            .any(|l| l.starts_with("paper: 9/9 (100%)") && l.ends_with(": done")),
+            .any(|l| l.starts_with("paper: 10/10 (100%)") && l.ends_with(": done")),
         "{stderr}"
     );
     let read = |n: &str| std::fs::read_to_string(out.join(n)).expect(n);

@@ -169,14 +169,27 @@ impl Ctx {
     }
 
     /// `settings` on `kind` at light-view angle `angle` degrees (`None`: the scene's own
-    /// light), measured once by the bench's code and its picture read back.
+    /// light), fitted to the visible depth as the paper's plans are, measured once by the
+    /// bench's code and its picture read back.
     pub(super) fn measure(
         &mut self,
         kind: SceneKind,
         angle: Option<f64>,
         settings: MethodSettings,
     ) -> Result<Measured, String> {
-        let key = format!("{kind:?} {angle:?} {settings:?}");
+        self.measure_fit(kind, angle, settings, Fit::Visible)
+    }
+
+    /// [`Ctx::measure`] with the plan fitted by `fit` (pages need [`Fit::Samples`]: their
+    /// plans keep the fallback map of a plan fitted to pixels).
+    pub(super) fn measure_fit(
+        &mut self,
+        kind: SceneKind,
+        angle: Option<f64>,
+        settings: MethodSettings,
+        fit: Fit,
+    ) -> Result<Measured, String> {
+        let key = format!("{kind:?} {angle:?} {settings:?} {fit:?}");
         if let Some(m) = self.cache.get(&key) {
             return Ok(m.clone());
         }
@@ -195,7 +208,7 @@ impl Ctx {
             (&l.scene, &l.gs, &l.rc, scale),
             (&l.cam, &light, l.visible, deg),
             settings,
-            Fit::Visible,
+            fit,
             &self.sw,
         )?;
         // The target holds the measured frame's picture.

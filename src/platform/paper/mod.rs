@@ -3,7 +3,8 @@
 //! `paper.json` (every figure the text quotes, each claim with its verdict) into `--out`.
 //!
 //! One section per figure and table of the TR (Fig. 1, 3 and 8, 4, 7, 9, 10, Table 2, the
-//! claims of Sec. 5.2) and one for EGSR 2006's comparison at equal memory, each with the
+//! claims of Sec. 5.2), one for EGSR 2006's comparison at equal memory and one placing pages
+//! (SSM's and virtual shadow maps') against the paper's SSM, each with the
 //! paper's figure, ours, the ratio and a verdict by the rule of [`claim::verdict`]; a closing
 //! table lists every claim. Measurements are the bench's (`bench::measure_one`:
 //! GPU error statistics, ray-cast ground truth, timestamps) and the teaching pages are
@@ -14,6 +15,7 @@ mod curves;
 mod figures;
 mod measure;
 mod more;
+mod pages;
 mod section;
 mod write;
 
@@ -72,7 +74,7 @@ pub struct PaperArgs {
 type MakeSection = fn(&mut Ctx) -> Result<Section, String>;
 
 /// The sections, in the report's order, each a function of the measuring context.
-const SECTIONS: [(&str, MakeSection); 9] = [
+const SECTIONS: [(&str, MakeSection); 10] = [
     ("Fig. 1", figures::fig1),
     ("Fig. 3 and 8", figures::steps),
     ("Fig. 4", curves::fig4),
@@ -82,6 +84,7 @@ const SECTIONS: [(&str, MakeSection); 9] = [
     ("Fig. 10", more::fig10),
     ("Sec. 5.2", more::sec52),
     ("EGSR 2006", more::egsr),
+    ("Pages", pages::pages),
 ];
 
 /// Runs `ssm paper`. Returns a one-line summary.

@@ -149,7 +149,7 @@ pub(super) fn fig10(ctx: &mut Ctx) -> Result<Section, String> {
 }
 
 /// The scenes the claims of Sec. 5.2 and EGSR are measured on.
-fn claim_scenes(quick: bool) -> Vec<SceneKind> {
+pub(super) fn claim_scenes(quick: bool) -> Vec<SceneKind> {
     if quick {
         vec![SceneKind::City]
     } else {
