@@ -557,6 +557,35 @@ fn refitted_runs_are_no_coarser_than_stable_ones(records: &[serde_json::Value]) 
     }
 }
 
+/// The paged runs along the paths: every frame paged (from the marks of the frame before,
+/// the frames before the path included), the texel changes a share, and a page cache keeps
+/// most of virtual shadow maps' pages along the camera paths (their levels are snapped to
+/// whole pages of a world-fixed grid, so a page's map into its texels stays while the camera
+/// moves; seen failing with the snapping left out: 0% kept).
+fn pages_in_motion(records: &[serde_json::Value]) {
+    let num = |r: &serde_json::Value, f: &str| r[f].as_f64().unwrap_or(f64::NAN);
+    let paged: Vec<_> = records
+        .iter()
+        .filter(|r| r["method"] == "vsm" || r["variant"] == "pages")
+        .collect();
+    assert_eq!(
+        paged.len(),
+        8,
+        "vsm and paged ssm on two paths and two scenes"
+    );
+    for r in records {
+        assert!((0.0..=1.0).contains(&num(r, "texel_change_mean")), "{r}");
+    }
+    for r in paged {
+        assert_eq!(num(r, "paged_frames"), num(r, "frames"), "{r}");
+        let kept = num(r, "pages_kept_mean");
+        assert!((0.0..=1.0).contains(&kept), "{r}");
+        if r["method"] == "vsm" && r["path"] == "camera" {
+            assert!(kept > 0.5, "a cache keeps {kept} of vsm's pages: {r}");
+        }
+    }
+}
+
 #[test]
 fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let out = std::env::temp_dir().join(format!("ssm-motion-test-{}", std::process::id()));
@@ -625,11 +654,19 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
             // Every frame after the first is fitted to the frame before's pixels (on the light
             // path seen from the turned light).
             assert_eq!(r["fit"], "samples", "{r}");
-            assert_eq!(num(r, "sample_fitted"), num(r, "frames") - 1.0, "{r}");
+            // A paged run's path starts after frames at its first camera (whose samples the
+            // path's first frame is fitted to).
+            let first = if num(r, "warmup_frames") > 0.0 {
+                0.0
+            } else {
+                1.0
+            };
+            assert_eq!(num(r, "sample_fitted"), num(r, "frames") - first, "{r}");
             assert!(num(r, "fallback_worst") < 0.05, "{r}");
         }
     }
     refitted_runs_are_no_coarser_than_stable_ones(&records);
+    pages_in_motion(&records);
     // The standard stable uniform map does not shimmer along a camera path, and holds its
     // range for most frames.
     for r in records

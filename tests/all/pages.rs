@@ -595,3 +595,43 @@ fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_fallback_on_the_gpu_as_on
         "{wrong} of {lit_facing} misclassified"
     );
 }
+
+/// The texel width the motion bench follows (`ssm::math::pages::cache::texel_width_at`)
+/// against virtual shadow maps' closed form: a point that selects level `L` lies under a
+/// texel `2^L` world units wide (the level's map is orthographic), on points along the view
+/// through at least three levels.
+#[test]
+fn the_texel_width_at_a_point_is_its_levels_two_to_the_l() {
+    use ssm::math::pages::cache::texel_width_at;
+    let scene = Scene::build(SceneKind::City, 0);
+    let cam = scene
+        .camera
+        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    let light = Light::from_view_angle(&cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Vsm,
+        atlas_size: 1024,
+        ..Default::default()
+    };
+    let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
+    let mut levels = std::collections::BTreeSet::new();
+    let mut z = cam.near * 1.01;
+    while z < cam.far {
+        for (x, y) in [(0.0, 0.0), (0.5, -0.5), (-0.7, 0.3)] {
+            let p = cam.point_at(x, y, z);
+            let Some(i) = plan.select(p) else { continue };
+            let ssm::math::Region::Level { level, .. } = plan.subdivisions[i].region else {
+                continue;
+            };
+            let want = 2f64.powi(level);
+            let got = texel_width_at(&plan, p).expect("a texel");
+            assert!(
+                (got / want - 1.0).abs() < 1e-4,
+                "z {z}: {got} against 2^{level}"
+            );
+            levels.insert(level);
+        }
+        z *= 1.13;
+    }
+    assert!(levels.len() >= 3, "levels {levels:?}");
+}

@@ -36,6 +36,7 @@
 //! region). The choice and the renderer call it.
 
 pub mod alloc;
+pub mod cache;
 
 use glam::DVec2;
 

@@ -15,7 +15,14 @@
 //! classification flipped (beyond the exact visibility's changes); `pcf_delta_mean`, the mean
 //! absolute change of the PCF value; `max_m_mean` and `max_m_worst`, the mean and largest over
 //! frames of the measured max m; `frame_ms`, the median of plan + frame CPU time; `rebuilds`, the
-//! frames whose plan was new.
+//! frames whose plan was new; `texel_change_mean`, the mean share of the probes in the view
+//! whose texel changed by more than [`TEXEL_CHANGE`] times (a level change); and for the paged
+//! runs `pages_mean` and `pages_kept_mean`, the share of a frame's pages that a page cache
+//! would keep from the frame before ([`crate::math::pages::cache`]).
+//!
+//! A paged run draws each frame the plan marked the frame before (the demo's rule): on the
+//! light path that plan is of the light one step back. Its path starts after
+//! [`PAGING_WARMUP`] frames at the first camera, unmeasured.
 
 use crate::platform::progress::{Progress, Style};
 use std::path::Path;
@@ -40,6 +47,15 @@ use crate::scene::{Scene, SceneKind};
 /// Texels a pixel's point may lie outside its subdivision's rectangle before it counts as
 /// uncovered along the paths (its points are rebuilt from the f32 depth buffer).
 pub const UNCOVERED_TOLERANCE: f64 = 0.5;
+
+/// The factor by which a probe's texel width must change between frames to count in
+/// `texel_change_mean`: a jump a viewer sees as a pop (a virtual shadow map's level change is
+/// 2); a warp following the camera, a refit's few percent and the level scale's steps (at
+/// most 10% a frame, [`crate::math::pages::next_scale`]) stay below it.
+pub const TEXEL_CHANGE: f64 = 1.5;
+
+/// Frames a paged run draws at its path's first camera before the path (see `run_path`).
+pub const PAGING_WARMUP: usize = 8;
 
 /// How fast the light turns on the `light` path, degrees per frame.
 pub const LIGHT_DEG_PER_FRAME: f64 = 0.1;
@@ -436,31 +452,53 @@ fn run_path(
     let (mut flips, mut flips_all, mut pcf, mut seen) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut max_m, mut max_m_fitted, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    for (f, (cam, light, exact)) in run.frames.iter().enumerate() {
+    let mut reuse = Reuse::default();
+    // A paged run starts as the demo does when it is left still a moment: its first frames
+    // have no marks (drawn unpaged, VSM as the uniform map) and VSM's level scale steps
+    // toward the pool's (10% a frame), every step moving each level's depth slab. Those
+    // frames run at the path's start, before it and unmeasured, so that the path measures
+    // paging in its steady state.
+    let warmup = if paging.on { PAGING_WARMUP } else { 0 };
+    if warmup > 0 {
+        renderer.set_probes(&gpu.device, None, rs.pcf);
+    }
+    let start = run.frames.first().into_iter().cycle().take(warmup);
+    for (at, (cam, light, exact)) in start.chain(&run.frames).enumerate() {
+        let Some(f) = at.checked_sub(warmup) else {
+            let (plan, _) = frame_plan(
+                run,
+                &mut settings,
+                &mut paging,
+                read.as_ref(),
+                &mut stab,
+                renderer,
+                (cam, light, visible),
+            )?;
+            let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
+            (visible, read) = (frame.visible_depth, frame.samples);
+            reuse.frame(&plan, cam, run.probes);
+            continue;
+        };
+        if f == 0 && warmup > 0 {
+            renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
+            reuse.clear();
+        }
         if let (Some(p), Some(sh)) = (exact, renderer.probes_mut()) {
             sh.set_exact(&gpu.queue, p);
         }
         let t = Instant::now();
-        let bounds = Some(&run.scene.bounds);
-        settings.vsm_scale = paging.vsm_scale;
-        let fitted = read
-            .as_ref()
-            .filter(|_| fit_samples)
-            .and_then(|r| fitted_plan(r, paging.on, (cam, light, bounds), &settings, &mut stab));
-        sample_fitted += usize::from(fitted.is_some());
-        let plan = match fitted {
-            Some(p) => p,
-            None => stab.plan(cam, light, bounds, visible, &settings),
-        }
-        .map_err(|e| e.to_string())?;
-        let plan = paging.plan(
-            renderer,
-            plan,
+        let (plan, fitted) = frame_plan(
+            run,
+            &mut settings,
+            &mut paging,
             read.as_ref(),
-            &settings,
-            (cam, light, visible, bounds),
-        );
+            &mut stab,
+            renderer,
+            (cam, light, visible),
+        )?;
+        sample_fitted += usize::from(fitted);
         paged_frames += usize::from(plan.paged());
+        reuse.frame(&plan, cam, run.probes);
         let plan_ms = t.elapsed().as_secs_f64() * 1e3;
         let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
         visible = frame.visible_depth;
@@ -520,7 +558,103 @@ fn run_path(
         fallback_worst: fell_back.iter().copied().fold(0.0, f64::max),
         fallback_frames: fell_back.iter().filter(|u| **u > 0.0).count(),
         paged_frames,
+        warmup_frames: warmup,
+        texel_change_mean: mean(&reuse.changes),
+        pages_mean: (!reuse.pages.is_empty()).then(|| mean(&reuse.pages)),
+        pages_kept_mean: (!reuse.kept.is_empty()).then(|| mean(&reuse.kept)),
     })
+}
+
+/// Along a path: what a page cache would keep, and where a probe's texel changes size
+/// ([`crate::math::pages::cache`]).
+#[derive(Default)]
+struct Reuse {
+    keys: Option<std::collections::HashSet<crate::math::pages::cache::PageKey>>,
+    widths: Vec<Option<f64>>,
+    kept: Vec<f64>,
+    pages: Vec<f64>,
+    changes: Vec<f64>,
+}
+
+impl Reuse {
+    /// Forgets the figures (the frames before the path), keeping the last frame's pages and
+    /// texels to compare the path's first frame with.
+    fn clear(&mut self) {
+        self.kept.clear();
+        self.pages.clear();
+        self.changes.clear();
+    }
+
+    /// One frame drawn with `plan` from `cam`, the path's `probes`.
+    fn frame(&mut self, plan: &ShadowPlan, cam: &Camera, probes: &[Probe]) {
+        use crate::math::pages::cache;
+        if plan.paged() {
+            let keys = cache::page_keys(plan);
+            if let Some(before) = &self.keys {
+                self.kept
+                    .push(cache::kept(before, &keys) as f64 / keys.len().max(1) as f64);
+            }
+            self.pages.push(keys.len() as f64);
+            self.keys = Some(keys);
+        } else {
+            self.keys = None;
+        }
+        let clip_from_world = cam.clip_from_view() * cam.view_from_world();
+        let widths: Vec<Option<f64>> = probes
+            .iter()
+            .map(|p| {
+                let c = clip_from_world * p.position.extend(1.0);
+                let inside = c.w > 0.0 && c.x.abs() <= c.w && c.y.abs() <= c.w;
+                inside
+                    .then(|| cache::texel_width_at(plan, p.position))
+                    .flatten()
+            })
+            .collect();
+        if !self.widths.is_empty() {
+            let (mut n, mut changed) = (0usize, 0usize);
+            for (a, b) in self.widths.iter().zip(&widths) {
+                if let (Some(a), Some(b)) = (a, b) {
+                    n += 1;
+                    changed += usize::from((a / b).ln().abs() > TEXEL_CHANGE.ln());
+                }
+            }
+            self.changes.push(changed as f64 / n.max(1) as f64);
+        }
+        self.widths = widths;
+    }
+}
+
+/// One frame's plan along a path: fitted to the frame before's samples where they serve (not
+/// for stable runs, which hold their own), else the stabiliser's; then paged from the frame
+/// before's marks. Whether it was fitted to samples.
+fn frame_plan(
+    run: &PathRun,
+    settings: &mut MethodSettings,
+    paging: &mut Paging,
+    read: Option<&SampleRead>,
+    stab: &mut Stabilizer,
+    renderer: &mut Renderer,
+    (cam, light, visible): (&Camera, &Light, Option<(f64, f64)>),
+) -> Result<(ShadowPlan, bool), String> {
+    let bounds = Some(&run.scene.bounds);
+    settings.vsm_scale = paging.vsm_scale;
+    let fitted = read
+        .filter(|_| !settings.stable)
+        .and_then(|r| fitted_plan(r, paging.on, (cam, light, bounds), settings, stab));
+    let was_fitted = fitted.is_some();
+    let plan = match fitted {
+        Some(p) => p,
+        None => stab.plan(cam, light, bounds, visible, settings),
+    }
+    .map_err(|e| e.to_string())?;
+    let plan = paging.plan(
+        renderer,
+        plan,
+        read,
+        settings,
+        (cam, light, visible, bounds),
+    );
+    Ok((plan, was_fitted))
 }
 
 /// The mean of `v` (0 where empty).
@@ -548,7 +682,18 @@ fn fitted_plan(
     } else {
         samples::for_camera(&read.samples, &read.camera, cam)
     }?;
-    let plan = build_plan_samples_next(cam, light, bounds, &s, settings, moved, &mut stab.choices);
+    // A paged plan keeps the fallback map, the camera moved or not: its tiles without a page
+    // take it (the demo's rule, `src/app/mod.rs`, `fit_to_samples`).
+    let fallback = moved || paged;
+    let plan = build_plan_samples_next(
+        cam,
+        light,
+        bounds,
+        &s,
+        settings,
+        fallback,
+        &mut stab.choices,
+    );
     match plan {
         Ok(p) if !samples::drawable(&p, moved) => None,
         p => Some(p),
@@ -668,12 +813,12 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
     );
     md.push_str("![Flips per frame against max m, per path and method](motion.png)\n\n");
     md.push_str(
-        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | max m mean without the fallback | frame ms | rebuilds | probes seen |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | max m mean without the fallback | frame ms | rebuilds | probes seen | texel changes % | pages (kept by a cache) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in records {
         md.push_str(&format!(
-            "| {} | {} | {:.0} | {}{} | {} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {:.3} | {:.1} | {}/{} | {:.0}% |\n",
+            "| {} | {} | {:.0} | {}{} | {} | {:.3} | {:.3} | {:.4} | {:.3} | {:.3} | {:.3} | {:.1} | {}/{} | {:.0}% | {:.2} | {} |\n",
             r.scene,
             r.path,
             r.light_view_angle_deg,
@@ -698,9 +843,15 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             r.rebuilds,
             r.frames,
             100.0 * r.seen_mean,
+            100.0 * r.texel_change_mean,
+            match (r.pages_mean, r.pages_kept_mean) {
+                (Some(p), Some(k)) => format!("{p:.0} ({:.0}%)", 100.0 * k),
+                _ => "-".to_string(),
+            },
         ));
     }
     md.push_str(&coverage(records));
+    md.push_str(&pages_in_motion(records));
     md.push_str(&goal(records));
     md.push_str(&variants_table(records));
     md
@@ -749,6 +900,46 @@ fn coverage(records: &[MotionRecord]) -> String {
         );
     }
     md + ".\n"
+}
+
+/// The paged runs along the camera paths: the pages a cache would keep from frame to frame,
+/// and how often a probe's texel changes size, against the same method unpaged.
+fn pages_in_motion(records: &[MotionRecord]) -> String {
+    let mut md = format!(
+        "\nPages in motion (camera paths): `texel changes %` is the mean share of the probes in \
+         the view whose texel (the world width of the texel that shadows it) changed by more \
+         than {TEXEL_CHANGE}x from the frame before (a level change is 2x); `kept by a cache` is \
+         the mean share of a frame's pages that the frame before drew with the same content \
+         (the same map into its own texels and the same sides, wherever the pool put them: a \
+         cache that kept them would not draw them again; `src/math/pages/cache.rs`)."
+    );
+    for r in records
+        .iter()
+        .filter(|r| r.path == "camera" && r.pages_kept_mean.is_some())
+    {
+        let unpaged = records.iter().find(|o| {
+            o.path == r.path
+                && o.scene == r.scene
+                && o.method == r.method
+                && !o.stable
+                && o.pages_mean.is_none()
+                && o.light_view_angle_deg == r.light_view_angle_deg
+        });
+        md += &format!(
+            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache, texel changes {:.2}%{}.",
+            r.scene,
+            r.method.name(),
+            if r.variant == "pages" { " paged" } else { "" },
+            r.pages_mean.unwrap_or(0.0),
+            100.0 * r.pages_kept_mean.unwrap_or(0.0),
+            100.0 * r.texel_change_mean,
+            unpaged.map_or(String::new(), |u| format!(
+                " (unpaged {:.2}%)",
+                100.0 * u.texel_change_mean
+            ))
+        );
+    }
+    md + "\n"
 }
 
 /// Stable SSM's margins compared (camera paths): geometric means over scenes and angles of

@@ -219,6 +219,20 @@ pub struct MotionRecord {
     /// Frames drawn with pages (paged runs; the light path's turned light leaves a paged run
     /// without marks of its own light: drawn without pages, VSM as the uniform map).
     pub paged_frames: usize,
+    /// Frames drawn at the path's first camera before the path, unmeasured (paged runs: their
+    /// marks and level scale settle, [`super::motion::PAGING_WARMUP`]).
+    pub warmup_frames: usize,
+    /// The mean over frames of the fraction of the probes in the view whose texel (the world
+    /// width of the texel that shadows it, [`crate::math::pages::cache::texel_width_at`])
+    /// changed by more than [`super::motion::TEXEL_CHANGE`] times from the frame before: a
+    /// virtual shadow map's level changes, a paged plan's page resolutions, a warp moving.
+    pub texel_change_mean: f64,
+    /// Paged runs: the mean pages a frame draws.
+    pub pages_mean: Option<f64>,
+    /// Paged runs: the mean over frames of the share of a frame's pages that the frame before
+    /// drew with the same content (the same map into its own texels, the same sides,
+    /// [`crate::math::pages::cache`]): what a page cache would not draw again.
+    pub pages_kept_mean: Option<f64>,
 }
 
 /// One method on one scene at one size.
