@@ -40,7 +40,8 @@ struct Subdivision {
     // Tint for the subdivisions view.
     color: vec4<f32>,
     // x: one past the last subdivision of this one's group, the run that shares its first two
-    // planes (an SSM face's wedge); y, z, w: unused.
+    // planes (an SSM face's wedge); in a paged plan with a coarse page for it, y: its atlas
+    // x | y << 16, z: its width | height << 16, w: 1 (else 0, 0, 0).
     group: vec4<u32>,
     // x, y: the depth range of the casters drawn into the rectangle (their boxes), which the
     // atlas view stretches to full contrast; z, w: unused.

@@ -9,7 +9,8 @@
 // factor on clip rows x and y (src/math/pages/mod.rs has the derivation, the same in f64).
 
 // The map that shadows p when subdivision i selects it: i's own where the plan is not paged
-// (or i is the fallback), else its tile's page, or the fallback map where the tile has none.
+// (or i is the fallback), else its tile's page, or where the tile has none (nor a neighbour
+// within MARK_TEXELS) i's coarse page, or without one the fallback map.
 fn page_map(i: u32, p: vec3<f32>) -> Map {
     let g = frame.counts.z;
     let fallback = frame.counts.y;
@@ -47,13 +48,26 @@ fn page_map(i: u32, p: vec3<f32>) -> Map {
             }
         }
     }
+    var per_side = gf;
+    if e.z <= 0.0 && sub.group.w != 0u {
+        // No page for the tile: the subdivision's coarse page, its whole rectangle at a
+        // fraction of the resolution (a grid of one tile).
+        e = vec4<f32>(
+            f32(sub.group.y & 0xffffu),
+            f32(sub.group.y >> 16u),
+            f32(sub.group.z & 0xffffu),
+            f32(sub.group.z >> 16u),
+        );
+        tile = vec2<f32>(0.0);
+        per_side = 1.0;
+    }
     if e.z <= 0.0 {
         if fallback > 0u && fallback <= frame.counts.x {
             return subdivision_map(fallback - 1u);
         }
         return subdivision_map(i);
     }
-    let k = gf * e.zw / wh;
+    let k = per_side * e.zw / wh;
     let o = e.xy - k * sub.rect.xy - tile * e.zw;
     let r = frame.atlas.x;
     let ax = k.x + 2.0 * o.x / r - 1.0;

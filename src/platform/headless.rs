@@ -353,12 +353,25 @@ pub fn read_depth_image(gpu: &Gpu, renderer: &Renderer) -> Result<(u32, u32, Vec
 
 /// Each drawn pixel's surface point rebuilt in f64 from a `w x h` depth image of `cam` (the
 /// pixel's centre, D3D-style depth `d = f (z - n) / (z (f - n))`), row by row.
-pub fn depth_points(cam: &Camera, (w, h): (u32, u32), depth: &[f32]) -> Vec<glam::DVec3> {
+pub fn depth_points(cam: &Camera, size: (u32, u32), depth: &[f32]) -> Vec<glam::DVec3> {
+    depth_points_at(cam, size, depth)
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect()
+}
+
+/// [`depth_points`] with each point's pixel index (`y w + x`).
+pub fn depth_points_at(
+    cam: &Camera,
+    (w, h): (u32, u32),
+    depth: &[f32],
+) -> Vec<(usize, glam::DVec3)> {
     let (n, f) = (cam.near, cam.far);
     let mut pts = Vec::new();
     for y in 0..h {
         for x in 0..w {
-            let Some(&d) = depth.get((y * w + x) as usize) else {
+            let k = (y * w + x) as usize;
+            let Some(&d) = depth.get(k) else {
                 continue;
             };
             let d = f64::from(d);
@@ -369,7 +382,7 @@ pub fn depth_points(cam: &Camera, (w, h): (u32, u32), depth: &[f32]) -> Vec<glam
             let nx = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
             let ny = 1.0 - 2.0 * (f64::from(y) + 0.5) / f64::from(h);
             let on_near = cam.point_at(nx, ny, n);
-            pts.push(cam.position + (on_near - cam.position) * (z / n));
+            pts.push((k, cam.position + (on_near - cam.position) * (z / n)));
         }
     }
     pts

@@ -40,7 +40,9 @@ pub struct SubdivisionUniform {
     /// Tint for the subdivisions view.
     pub color: [f32; 4],
     /// x: one past the last subdivision of this one's group, the run that shares its first two
-    /// selection planes (an SSM face's wedge); y, z, w: unused.
+    /// selection planes (an SSM face's wedge); in a paged plan with a coarse page for it
+    /// (`math::pages::COARSE`), y: its atlas x | y << 16, z: its width | height << 16, w: 1
+    /// (else 0, 0, 0).
     pub group: [u32; 4],
     /// x, y: the depth range of the casters drawn into the rectangle (their boxes), which the
     /// atlas view stretches to full contrast; z, w: unused.

@@ -439,6 +439,15 @@ impl Renderer {
         for (u, d) in sub_data.iter_mut().zip(depths) {
             u.depth = [d[0], d[1], 0.0, 0.0];
         }
+        if let Some(pages) = &plan.pages {
+            for (i, u) in sub_data.iter_mut().enumerate() {
+                if let Some(c) = pages.coarse_of(i) {
+                    u.group[1] = c.x | (c.y << 16);
+                    u.group[2] = c.w | (c.h << 16);
+                    u.group[3] = 1;
+                }
+            }
+        }
         queue.write_buffer(&self.buffers.subs, 0, bytemuck::cast_slice(&sub_data));
     }
 

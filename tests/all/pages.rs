@@ -521,11 +521,14 @@ fn one_level(s: &mut Setup, light: &Light, p: u32) -> (i32, ShadowPlan) {
 
 /// Pages allocated from the marks of one camera, drawn from a camera turned 6 degrees (a
 /// plan fitted to the turned camera's own pixels, so that only the pages are a frame late):
-/// the pixels whose tile got no page take the fallback map on the GPU where the CPU's rule
-/// (`ShadowPlan::select`, a paged tile without a page) sends them, every pixel is covered,
-/// and the fallback's pixels are shadowed as the ray cast finds them but at its texels' edges.
+/// a pixel whose tile got no page takes its subdivision's coarse page on the GPU where the
+/// CPU's rule (`ShadowPlan::select`, `map_at`) sends it, with the coarse page's closed form
+/// (its m the unpaged plan's over the coarse page's scale `k = e.wh / r.wh`, between its two
+/// axes'); and without coarse pages (the plan's taken away) the same pixels take the fallback
+/// map on both. Every pixel is covered, and the pixels off their pages are shadowed as the
+/// ray cast finds them but at their texels' edges.
 #[test]
-fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_fallback_on_the_gpu_as_on_the_cpu() {
+fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_coarse_page_or_the_fallback() {
     let Some(mut s) = setup("pages_fallback") else {
         return;
     };
@@ -546,12 +549,43 @@ fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_fallback_on_the_gpu_as_on
     let paged = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &before)
         .expect("paged from the camera before the turn");
     s.cam = after;
-    let fallback = paged.fallback.expect("fallback");
+    let scale = paged.pages.as_ref().map_or(0, |p| p.coarse_scale);
+    assert!(scale >= ssm::math::pages::COARSE, "coarse scale {scale}");
+    let mut unpaged = paged.clone();
+    unpaged.pages = None;
+    let (_, px0) = measured(&mut s, &unpaged);
     let (_, px) = measured(&mut s, &paged);
     assert_covered(&s, &light, &paged, "pages a frame late");
+    let late = off_their_pages(&s, &light, &paged, &px, Some(&px0));
+    let mut without = paged.clone();
+    if let Some(p) = without.pages.as_mut() {
+        p.coarse.clear();
+    }
+    let (_, px) = measured(&mut s, &without);
+    assert_covered(&s, &light, &without, "pages a frame late, no coarse pages");
+    let fell_back = off_their_pages(&s, &light, &without, &px, None);
+    assert_eq!(late, fell_back, "the same pixels are off their pages");
+}
+
+/// The pixels of a measured frame of `plan` whose tile has no page (their subdivision holds
+/// them inside its rectangle): each shaded as the CPU selects it (the coarse page, or the
+/// fallback map without one), with `unpaged` the unpaged plan's pixels the coarse page's m;
+/// most pixels agree with the CPU, and the off-page pixels' shadows with the ray cast. Returns
+/// how many there were. (A pixel within half a texel of a tile that has a page takes that page
+/// on the GPU: finer than unpaged, it is counted apart, a few.)
+fn off_their_pages(
+    s: &Setup,
+    light: &Light,
+    plan: &ShadowPlan,
+    px: &[ssm::platform::headless::MeasuredPixel],
+    unpaged: Option<&[ssm::platform::headless::MeasuredPixel]>,
+) -> usize {
+    use ssm::math::plan::output::{FALLBACK_TEXELS, select};
     let rc = Raycaster::new(&s.scene);
+    let fallback = plan.fallback.expect("fallback");
     let scale = 1e-4 * s.scene.bounds.diagonal();
-    let (mut total, mut agree, mut no_page, mut lit_facing, mut wrong) = (0, 0, 0, 0, 0);
+    let (mut total, mut agree, mut off, mut lit_facing, mut wrong) = (0, 0, 0, 0, 0);
+    let (mut outside, mut neighbour) = (0, 0);
     let (w, h) = (f64::from(W), f64::from(H));
     for (k, p) in px.iter().enumerate() {
         if !p.drawn {
@@ -564,20 +598,41 @@ fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_fallback_on_the_gpu_as_on
             continue;
         };
         total += 1;
-        let cpu = paged.select(hit.position).expect("a subdivision");
+        let cpu = plan.select(hit.position).expect("a subdivision");
         agree += usize::from(cpu as u32 == p.subdivision);
-        if cpu != fallback || p.subdivision != fallback as u32 {
-            continue;
-        }
-        // Fell back for want of a page: its own subdivision holds it inside its rectangle.
-        let own = ssm::math::plan::output::select(&paged.subdivisions, hit.position)
-            .expect("a subdivision");
+        let own = select(&plan.subdivisions, hit.position).expect("a subdivision");
         if own == fallback
-            || !paged.maps_inside(own, hit.position, ssm::math::plan::output::FALLBACK_TEXELS)
+            || cpu as u32 != p.subdivision
+            || !plan.maps_inside(own, hit.position, FALLBACK_TEXELS)
+            || plan.page_at(own, hit.position).is_some()
         {
             continue;
         }
-        no_page += 1;
+        match (plan.coarse_page(own), unpaged) {
+            (Some(c), Some(u)) => {
+                assert_eq!(cpu, own, "a pixel with a coarse page keeps its subdivision");
+                let r = plan.subdivisions[own].rect;
+                let (kx, ky) = (
+                    f64::from(c.w) / f64::from(r.w),
+                    f64::from(c.h) / f64::from(r.h),
+                );
+                let ratio = f64::from(u[k].m) / f64::from(p.m);
+                if u[k].subdivision as usize != own
+                    || ratio < kx.min(ky) * 0.99
+                    || ratio > kx.max(ky) * 1.01
+                {
+                    if ratio > 1.0 {
+                        // Finer than unpaged: the GPU took a neighbour's page within half a
+                        // texel of its tile, a rule the CPU does not mirror.
+                        neighbour += 1;
+                        continue;
+                    }
+                    outside += 1;
+                }
+            }
+            _ => assert_eq!(cpu, fallback, "a pixel without a coarse page falls back"),
+        }
+        off += 1;
         if hit.normal.dot(-light.direction) > 0.05 {
             lit_facing += 1;
             let truth = rc.shadowed(hit.position, hit.normal, light.direction, scale);
@@ -585,15 +640,25 @@ fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_fallback_on_the_gpu_as_on
         }
     }
     eprintln!(
-        "a frame late: {no_page} of {total} pixels took the fallback for want of a page; \
-         {agree} agree with the CPU; {wrong} of {lit_facing} lit-facing misclassified"
+        "a frame late: {off} of {total} pixels off their pages ({outside} off the coarse \
+         page's m, {neighbour} on a neighbour's page); {agree} agree with the CPU; {wrong} of \
+         {lit_facing} lit-facing misclassified"
     );
-    assert!(no_page > 200, "{no_page} pixels without a page");
+    assert!(
+        neighbour * 10 <= off,
+        "{neighbour} of {off} on a neighbour's page"
+    );
+    assert!(off > 200, "{off} pixels without a page");
     assert!(agree * 1000 >= total * 995, "{agree} of {total} agree");
+    assert!(
+        outside * 50 <= off,
+        "{outside} of {off} off the coarse page's m"
+    );
     assert!(
         wrong * 20 <= lit_facing,
         "{wrong} of {lit_facing} misclassified"
     );
+    off
 }
 
 /// The texel width the motion bench follows (`ssm::math::pages::cache::texel_width_at`)

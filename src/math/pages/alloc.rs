@@ -14,13 +14,20 @@
 //!   where the pool holds fewer, the tiles whose pixels need the most keep theirs, the rest
 //!   take the fallback map, and [`super::Pages::dropped`] says how many.
 //!
+//! - **Coarse** (matched pages only): every subdivision but the fallback also gets its whole
+//!   rectangle at `1 / COARSE` of its resolution per axis, packed with the pages (their area
+//!   comes off the pool first: at most `1 / COARSE_SHARE` of it, the scale doubling until they
+//!   fit). A pixel whose tile got no page (new on screen since the marking frame) takes it, at
+//!   `COARSE` times the unpaged plan's error, before the fallback map (a map of the whole
+//!   receiver volume in a strip of the atlas, far coarser near the eye).
+//!
 //! Pages are packed in shelves (sorted by height, then width, placed left to right, a new
 //! shelf where a row is full): for many small rectangles of few distinct heights it wastes
 //! little, and it is deterministic.
 
 use glam::DVec2;
 
-use super::{Page, PageNeeds, Pages};
+use super::{COARSE, COARSE_SHARE, Page, PageNeeds, Pages};
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::ShadowPlan;
 
@@ -122,6 +129,32 @@ pub fn shelf_pack(sides: &[(u32, u32)], pool: &AtlasRect) -> Option<Vec<AtlasRec
     Some(out)
 }
 
+/// The coarse pages' sides (see the module docs), by subdivision (`None` for the fallback map
+/// and empty rectangles), and their scale.
+fn coarse_sides(plan: &ShadowPlan, pool: &AtlasRect) -> (Vec<Option<(u32, u32)>>, u32) {
+    let mut scale = COARSE;
+    loop {
+        let sides: Vec<Option<(u32, u32)>> = plan
+            .subdivisions
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                (plan.fallback != Some(i) && s.rect.area() > 0)
+                    .then(|| (s.rect.w.div_ceil(scale), s.rect.h.div_ceil(scale)))
+            })
+            .collect();
+        let area: u64 = sides
+            .iter()
+            .flatten()
+            .map(|(w, h)| u64::from(*w) * u64::from(*h))
+            .sum();
+        if area * COARSE_SHARE <= pool.area() || scale >= 1 << 12 {
+            return (sides, scale);
+        }
+        scale *= 2;
+    }
+}
+
 /// Sides of every ask's page at common error `t`.
 fn sides_at(asks: &[Ask], t: f64, pool: &AtlasRect) -> Vec<(u32, u32)> {
     asks.iter()
@@ -143,7 +176,28 @@ pub fn ideal_target(plan: &ShadowPlan, needs: &PageNeeds) -> f64 {
         .iter()
         .map(|a| a.need.x * a.need.y * a.step.x * a.step.y)
         .sum();
-    (area / p.area().max(1) as f64).sqrt()
+    let coarse: u64 = coarse_sides(plan, &p)
+        .0
+        .iter()
+        .flatten()
+        .map(|(w, h)| u64::from(*w) * u64::from(*h))
+        .sum();
+    (area / p.area().saturating_sub(coarse).max(1) as f64).sqrt()
+}
+
+/// `sides` and the coarse pages' `coarse` packed together into `pool`: the pages' rectangles
+/// and the coarse pages' by subdivision; `None` where they do not fit.
+fn pack_with_coarse(
+    sides: &[(u32, u32)],
+    coarse: &[Option<(u32, u32)>],
+    pool: &AtlasRect,
+) -> Option<(Vec<AtlasRect>, Vec<Option<AtlasRect>>)> {
+    let mut all = sides.to_vec();
+    all.extend(coarse.iter().flatten());
+    let mut rects = shelf_pack(&all, pool)?;
+    let mut tail = rects.split_off(sides.len()).into_iter();
+    let coarse = coarse.iter().map(|c| c.and_then(|_| tail.next())).collect();
+    Some((rects, coarse))
 }
 
 /// Matched pages for `plan` from `needs` (see the module docs); where more tiles ask than
@@ -161,6 +215,7 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
     let p = pool(plan);
     let asked = needs.marked();
     let asks = asks(plan, needs);
+    let (coarse, scale) = coarse_sides(plan, &p);
     let worst = asks
         .iter()
         .map(|a| (a.need * a.step).max_element())
@@ -168,14 +223,15 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
     // Largest T: every page one texel. Smallest: the ideal bound.
     let mut hi = worst.max(1e-12);
     let mut lo = ideal_target(plan, needs).clamp(1e-12, hi);
-    let mut best = shelf_pack(&sides_at(&asks, hi, &p), &p).map(|r| (hi, r));
+    let pack = |t: f64| pack_with_coarse(&sides_at(&asks, t, &p), &coarse, &p);
+    let mut best = pack(hi).map(|r| (hi, r));
     if best.is_some() {
         for _ in 0..40 {
             if hi / lo < 1.0 + 1e-4 {
                 break;
             }
             let mid = (lo * hi).sqrt();
-            match shelf_pack(&sides_at(&asks, mid, &p), &p) {
+            match pack(mid) {
                 Some(r) => {
                     hi = mid;
                     best = Some((mid, r));
@@ -185,7 +241,7 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
         }
     }
     let g = needs.grid;
-    let (target, rects) = best.unwrap_or((f64::INFINITY, Vec::new()));
+    let (target, (rects, coarse)) = best.unwrap_or((f64::INFINITY, (Vec::new(), Vec::new())));
     let pages: Vec<Page> = asks
         .iter()
         .zip(&rects)
@@ -197,7 +253,16 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
                 .max(a.need.y * a.step.y / f64::from(r.h)),
         })
         .collect();
-    finish(plan, g, pages, target, p, asked)
+    let scale = if coarse.iter().any(Option::is_some) {
+        scale
+    } else {
+        0
+    };
+    let mut out = finish(plan, g, pages, target, p, asked);
+    out.used_texels += coarse.iter().flatten().map(AtlasRect::area).sum::<u64>();
+    out.coarse = coarse;
+    out.coarse_scale = scale;
+    out
 }
 
 /// Fixed pages for `plan` (virtual shadow maps): each asked tile a page of its own size, the
@@ -274,6 +339,8 @@ fn finish(
         pool_texels: pool.area(),
         used_texels,
         asked,
+        coarse: Vec::new(),
+        coarse_scale: 0,
     }
 }
 

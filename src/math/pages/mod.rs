@@ -42,14 +42,16 @@ use glam::DVec2;
 
 use crate::math::plan::output::{ShadowPlan, Subdivision};
 pub use crate::math::plan::pages::{
-    DEFAULT_GRID, MAX_GRID, MAX_PAGES, Page, PageNeeds, Pages, page_from_virtual, tile_of,
+    COARSE, COARSE_SHARE, DEFAULT_GRID, MAX_GRID, MAX_PAGES, Page, PageNeeds, Pages,
+    page_from_virtual, tile_of,
 };
 use crate::math::plan::settings::MethodSettings;
 
 impl ShadowPlan {
     /// What the shadow pass draws: each subdivision's rectangle, or in a paged plan each page
-    /// (its tile's part of the subdivision's receiver region, its own matrix and rectangle)
-    /// and every subdivision that is not paged (the fallback map).
+    /// (its tile's part of the subdivision's receiver region, its own matrix and rectangle),
+    /// then each coarse page (the whole region) and every subdivision that is not paged (the
+    /// fallback map).
     pub fn draws(&self) -> Vec<Subdivision> {
         let Some(pages) = &self.pages else {
             return self.subdivisions.clone();
@@ -98,6 +100,17 @@ impl ShadowPlan {
                 })
             })
             .collect();
+        // The coarse pages: each subdivision's whole region into its coarse rectangle.
+        for (i, s) in self.subdivisions.iter().enumerate() {
+            if let Some(c) = pages.coarse_of(i) {
+                let factor = page_from_virtual(&s.rect, 1, (0, 0), c, self.atlas_size);
+                out.push(Subdivision {
+                    clip_from_world: factor * s.clip_from_world,
+                    rect: *c,
+                    ..s.clone()
+                });
+            }
+        }
         if let Some(f) = self.fallback.and_then(|f| self.subdivisions.get(f)) {
             out.push(f.clone());
         }

@@ -370,14 +370,26 @@ impl ShadowPlan {
         pages.page_at_texel(i, &s.rect, t)
     }
 
+    /// Subdivision `i`'s coarse page in a paged plan (see [`super::pages::COARSE`]).
+    pub fn coarse_page(&self, i: usize) -> Option<&AtlasRect> {
+        self.pages.as_ref()?.coarse_of(i)
+    }
+
     /// The map that shadows `p` when subdivision `i` selects it: `i`'s own, or in a paged plan
-    /// the page of its tile (its `clip_from_world` and rectangle).
+    /// the page of its tile (its `clip_from_world` and rectangle), or where its tile has none
+    /// the subdivision's coarse page.
     pub fn map_at(&self, i: usize, p: DVec3) -> (DMat4, AtlasRect) {
         let s = &self.subdivisions[i];
-        match (self.page_at(i, p), &self.pages) {
-            (Some(page), Some(pages)) => (
+        let coarse = self.coarse_page(i).filter(|_| self.fallback != Some(i));
+        match (self.page_at(i, p), &self.pages, coarse) {
+            (Some(page), Some(pages), _) => (
                 pages.page_clip(page, &s.rect, s.clip_from_world, self.atlas_size),
                 page.rect,
+            ),
+            (None, Some(_), Some(c)) => (
+                super::pages::page_from_virtual(&s.rect, 1, (0, 0), c, self.atlas_size)
+                    * s.clip_from_world,
+                *c,
             ),
             _ => (s.clip_from_world, s.rect),
         }
@@ -393,8 +405,16 @@ impl ShadowPlan {
         let i = select(&self.subdivisions, p)?;
         match self.fallback {
             Some(f) if f != i && !self.maps_inside(i, p, FALLBACK_TEXELS) => Some(f),
-            // A paged tile without a page: the fallback too (the shaders' `page_map`).
-            Some(f) if f != i && self.paged() && self.page_at(i, p).is_none() => Some(f),
+            // A paged tile without a page nor a coarse page: the fallback too (the shaders'
+            // `page_map`).
+            Some(f)
+                if f != i
+                    && self.paged()
+                    && self.page_at(i, p).is_none()
+                    && self.coarse_page(i).is_none() =>
+            {
+                Some(f)
+            }
             _ => Some(i),
         }
     }

@@ -23,6 +23,15 @@ pub const MAX_PAGES: usize = 4095;
 /// The tiles per side of SSM's and the other packed methods' subdivisions when paged.
 pub const DEFAULT_GRID: u32 = 16;
 
+/// A matched plan's coarse pages: each subdivision's whole rectangle at `1 / COARSE` of its
+/// resolution per axis (or coarser, [`COARSE_SHARE`]), which the pixels whose tile got no page
+/// take before the fallback map (pixels new on screen since the marking frame).
+pub const COARSE: u32 = 8;
+
+/// The coarse pages take at most `1 / COARSE_SHARE` of the pool (their scale doubles until
+/// they do).
+pub const COARSE_SHARE: u64 = 32;
+
 /// What the marking pass found for a plan: for each subdivision and tile (row-major, tile
 /// `(a, b)` of subdivision `i` at `(i G + b) G + a`), the largest per-axis need `(n_x, n_y)`
 /// of its pixels (see the module docs), `[0, 0]` where no pixel selected it.
@@ -151,12 +160,18 @@ pub struct Pages {
     pub target_m: f64,
     /// Atlas texels the pages may take (the atlas less the fallback map's strip).
     pub pool_texels: u64,
-    /// Atlas texels the pages take.
+    /// Atlas texels the pages take (the coarse pages included).
     pub used_texels: u64,
     /// Tiles that asked for a page.
     pub asked: usize,
-    /// Tiles that asked and got none (their pixels take the fallback map).
+    /// Tiles that asked and got none (their pixels take the coarse page, or the fallback map).
     pub dropped: usize,
+    /// Per subdivision, its coarse page (matched pages; none for the fallback map and for
+    /// fixed-size pages, whose tiles without a page take the fallback map).
+    pub coarse: Vec<Option<AtlasRect>>,
+    /// How many times coarser per axis the coarse pages are than their rectangles
+    /// ([`COARSE`] or a multiple; 0 without coarse pages).
+    pub coarse_scale: u32,
 }
 
 impl Pages {
@@ -167,7 +182,12 @@ impl Pages {
         self.pages.get(k as usize)
     }
 
-    /// The share of the pool the pages take.
+    /// Subdivision `i`'s coarse page.
+    pub fn coarse_of(&self, i: usize) -> Option<&AtlasRect> {
+        self.coarse.get(i)?.as_ref()
+    }
+
+    /// The share of the pool the pages take (the coarse pages included).
     pub fn pool_use(&self) -> f64 {
         self.used_texels as f64 / self.pool_texels.max(1) as f64
     }

@@ -30,7 +30,9 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::super::headless::{Gpu, Target, depth_points, read_depth_image, render_frame};
+use super::super::headless::{
+    Gpu, Target, depth_points_at, read_depth_image, read_measure_image, render_frame,
+};
 use super::record::MotionRecord;
 use super::sweep::MethodConfig;
 use crate::math::build::samples;
@@ -423,6 +425,120 @@ fn warm_up(
     Ok(())
 }
 
+/// A path's figures frame by frame, as `run_path` gathers them.
+#[derive(Default)]
+struct Track {
+    uncovered: Vec<f64>,
+    fell_back: Vec<f64>,
+    off_pages: Vec<f64>,
+    sample_fitted: usize,
+    paged_frames: usize,
+    flips: Vec<f64>,
+    flips_all: Vec<f64>,
+    pcf: Vec<f64>,
+    seen: Vec<f64>,
+    max_m: Vec<f64>,
+    max_m_fitted: Vec<f64>,
+    times: Vec<f64>,
+    reuse: Reuse,
+}
+
+impl Track {
+    /// The run's record.
+    fn record(
+        mut self,
+        run: &PathRun,
+        settings: &MethodSettings,
+        stab: &Stabilizer,
+        warmup: usize,
+    ) -> MotionRecord {
+        let (k, xi) = super::record::method_params(settings);
+        let worst = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let frames_with = |v: &[f64]| v.iter().filter(|u| **u > 0.0).count();
+        MotionRecord {
+            scene: run.scene.kind.name(),
+            method: settings.method,
+            k,
+            xi,
+            atlas: settings.atlas_size,
+            stable: settings.stable,
+            variant: "default",
+            path: run.name,
+            light_view_angle_deg: run.angle,
+            frames: run.frames.len(),
+            probes: run.probes.len(),
+            seen_mean: mean(&self.seen),
+            flip_mean: mean(&self.flips),
+            flip_p99: quantile(&self.flips, 0.99),
+            flip_all_mean: mean(&self.flips_all),
+            pcf_delta_mean: mean(&self.pcf),
+            max_m_mean: mean(&self.max_m),
+            max_m_worst: worst(&self.max_m),
+            max_m_fitted_mean: mean(&self.max_m_fitted),
+            frame_ms: super::sweep::median(&mut self.times),
+            rebuilds: stab.rebuilds,
+            // Samples where any frame's plan was fitted to them (the light path's turning
+            // light leaves every frame's samples for another light: its plans fit the visible
+            // depth).
+            fit: if self.sample_fitted > 0 {
+                Fit::Samples
+            } else {
+                Fit::Visible
+            },
+            sample_fitted: self.sample_fitted,
+            uncovered_worst: worst(&self.uncovered),
+            uncovered_frames: frames_with(&self.uncovered),
+            fallback_worst: worst(&self.fell_back),
+            fallback_frames: frames_with(&self.fell_back),
+            paged_frames: self.paged_frames,
+            warmup_frames: warmup,
+            off_pages_worst: worst(&self.off_pages),
+            texel_change_mean: mean(&self.reuse.changes),
+            pages_mean: (!self.reuse.pages.is_empty()).then(|| mean(&self.reuse.pages)),
+            pages_kept_mean: (!self.reuse.kept.is_empty()).then(|| mean(&self.reuse.kept)),
+        }
+    }
+
+    /// One measured frame `f` of `plan` from `cam`, drawn in `frame_ms` after `plan_ms` of
+    /// planning: its pixels' coverage and fallback (this frame's pixels against the plan fitted
+    /// to the frame before's), its max m with and without the fallback, and its probes' flips.
+    #[allow(clippy::too_many_arguments)]
+    fn frame(
+        &mut self,
+        (gpu, renderer): (&Gpu, &mut Renderer),
+        run: &PathRun,
+        plan: &ShadowPlan,
+        cam: &Camera,
+        f: usize,
+        frame: &super::super::headless::Frame,
+        plan_ms: f64,
+    ) -> Result<(), String> {
+        let (w, h, depth) = read_depth_image(gpu, renderer)?;
+        let at = depth_points_at(cam, (w, h), &depth);
+        let points: Vec<DVec3> = at.iter().map(|(_, p)| *p).collect();
+        let (missed, back) = samples::coverage_fractions(plan, &points, UNCOVERED_TOLERANCE);
+        self.uncovered.push(missed);
+        self.fell_back.push(back);
+        self.times.push(plan_ms + frame.frame_ms);
+        self.max_m.push(frame.error.map_or(0.0, |e| e.max_m));
+        let (_, _, px) = read_measure_image(gpu, renderer)?;
+        let (fitted, off_pages) = fitted_max_m(plan, &at, &px);
+        self.max_m_fitted.push(fitted);
+        self.off_pages.push(off_pages);
+        let counts = renderer
+            .read_shimmer(&gpu.device)
+            .ok_or("the probe counts could not be read")?;
+        self.seen
+            .push(f64::from(counts.seen) / run.probes.len().max(1) as f64);
+        if f > 0 {
+            self.flips.push(counts.flip_rate_beyond_exact());
+            self.flips_all.push(counts.flip_rate());
+            self.pcf.push(counts.pcf_delta_mean());
+        }
+        Ok(())
+    }
+}
+
 /// Renders one path with one method and returns its figures.
 fn run_path(
     gpu: &Gpu,
@@ -434,25 +550,18 @@ fn run_path(
 ) -> Result<MotionRecord, String> {
     // Every method at its default fit: the frame before's pixels (widened by the motion), the
     // visible depth range until they are read; stable plans hold their own ranges.
-    let fit_samples = !settings.stable;
     let rs = RenderSettings {
         measure: true,
         depth_range: true,
-        sample_bounds: fit_samples,
+        sample_bounds: !settings.stable,
         ..Default::default()
     };
     renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
     let mut visible = None;
     let mut read: Option<SampleRead> = None;
     let mut paging = Paging::new(&settings);
-    let mut paged_frames = 0;
     let mut settings = settings;
-    let (mut uncovered, mut fell_back) = (Vec::new(), Vec::new());
-    let mut sample_fitted = 0;
-    let (mut flips, mut flips_all, mut pcf, mut seen) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut max_m, mut max_m_fitted, mut times) = (Vec::new(), Vec::new(), Vec::new());
-    let mut reuse = Reuse::default();
+    let mut track = Track::default();
     // A paged run starts as the demo does when it is left still a moment: its first frames
     // have no marks (drawn unpaged, VSM as the uniform map) and VSM's level scale steps
     // toward the pool's (10% a frame), every step moving each level's depth slab. Those
@@ -464,24 +573,10 @@ fn run_path(
     }
     let start = run.frames.first().into_iter().cycle().take(warmup);
     for (at, (cam, light, exact)) in start.chain(&run.frames).enumerate() {
-        let Some(f) = at.checked_sub(warmup) else {
-            let (plan, _) = frame_plan(
-                run,
-                &mut settings,
-                &mut paging,
-                read.as_ref(),
-                &mut stab,
-                renderer,
-                (cam, light, visible),
-            )?;
-            let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
-            (visible, read) = (frame.visible_depth, frame.samples);
-            reuse.frame(&plan, cam, run.probes);
-            continue;
-        };
-        if f == 0 && warmup > 0 {
+        let f = at.checked_sub(warmup);
+        if f == Some(0) && warmup > 0 {
             renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
-            reuse.clear();
+            track.reuse.clear();
         }
         if let (Some(p), Some(sh)) = (exact, renderer.probes_mut()) {
             sh.set_exact(&gpu.queue, p);
@@ -496,73 +591,20 @@ fn run_path(
             renderer,
             (cam, light, visible),
         )?;
-        sample_fitted += usize::from(fitted);
-        paged_frames += usize::from(plan.paged());
-        reuse.frame(&plan, cam, run.probes);
         let plan_ms = t.elapsed().as_secs_f64() * 1e3;
+        track.reuse.frame(&plan, cam, run.probes);
         let frame = render_frame(gpu, renderer, target, run.gpu_scene, &plan, cam, &rs)?;
         visible = frame.visible_depth;
+        let Some(f) = f else {
+            read = frame.samples;
+            continue;
+        };
+        track.sample_fitted += usize::from(fitted);
+        track.paged_frames += usize::from(plan.paged());
+        track.frame((gpu, renderer), run, &plan, cam, f, &frame, plan_ms)?;
         read = frame.samples;
-        // This frame's pixels against the plan fitted to the frame before's.
-        let (w, h, depth) = read_depth_image(gpu, renderer)?;
-        let points = depth_points(cam, (w, h), &depth);
-        let (missed, back) = samples::coverage_fractions(&plan, &points, UNCOVERED_TOLERANCE);
-        uncovered.push(missed);
-        fell_back.push(back);
-        times.push(plan_ms + frame.frame_ms);
-        max_m.push(frame.error.map_or(0.0, |e| e.max_m));
-        max_m_fitted.push(frame.error.map_or(0.0, |e| fitted_max_m(&e, &plan)));
-        let counts = renderer
-            .read_shimmer(&gpu.device)
-            .ok_or("the probe counts could not be read")?;
-        seen.push(f64::from(counts.seen) / run.probes.len().max(1) as f64);
-        if f > 0 {
-            flips.push(counts.flip_rate_beyond_exact());
-            flips_all.push(counts.flip_rate());
-            pcf.push(counts.pcf_delta_mean());
-        }
     }
-    let (k, xi) = super::record::method_params(&settings);
-    Ok(MotionRecord {
-        scene: run.scene.kind.name(),
-        method: settings.method,
-        k,
-        xi,
-        atlas: settings.atlas_size,
-        stable: settings.stable,
-        variant: "default",
-        path: run.name,
-        light_view_angle_deg: run.angle,
-        frames: run.frames.len(),
-        probes: run.probes.len(),
-        seen_mean: mean(&seen),
-        flip_mean: mean(&flips),
-        flip_p99: quantile(&flips, 0.99),
-        flip_all_mean: mean(&flips_all),
-        pcf_delta_mean: mean(&pcf),
-        max_m_mean: mean(&max_m),
-        max_m_worst: max_m.iter().copied().fold(0.0, f64::max),
-        max_m_fitted_mean: mean(&max_m_fitted),
-        frame_ms: super::sweep::median(&mut times),
-        rebuilds: stab.rebuilds,
-        // Samples where any frame's plan was fitted to them (the light path's turning light
-        // leaves every frame's samples for another light: its plans fit the visible depth).
-        fit: if sample_fitted > 0 {
-            Fit::Samples
-        } else {
-            Fit::Visible
-        },
-        sample_fitted,
-        uncovered_worst: uncovered.iter().copied().fold(0.0, f64::max),
-        uncovered_frames: uncovered.iter().filter(|u| **u > 0.0).count(),
-        fallback_worst: fell_back.iter().copied().fold(0.0, f64::max),
-        fallback_frames: fell_back.iter().filter(|u| **u > 0.0).count(),
-        paged_frames,
-        warmup_frames: warmup,
-        texel_change_mean: mean(&reuse.changes),
-        pages_mean: (!reuse.pages.is_empty()).then(|| mean(&reuse.pages)),
-        pages_kept_mean: (!reuse.kept.is_empty()).then(|| mean(&reuse.kept)),
-    })
+    Ok(track.record(run, &settings, &stab, warmup))
 }
 
 /// Along a path: what a page cache would keep, and where a probe's texel changes size
@@ -771,15 +813,32 @@ impl Paging {
     }
 }
 
-/// The measured max m of the pixels that `plan`'s fitted subdivisions shade: the largest of
-/// the per-subdivision maxima, the fallback map's left out.
-fn fitted_max_m(e: &crate::render::error::ErrorStats, plan: &ShadowPlan) -> f64 {
-    e.max_m_by_subdivision
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| Some(*i) != plan.fallback)
-        .map(|(_, m)| *m)
-        .fold(0.0, f64::max)
+/// The measured max m of the pixels that `plan`'s fitted subdivisions shade, the fallback
+/// map's left out and in a paged plan those whose tile has no page (the coarse page's; the
+/// CPU's rule at each pixel's point, `points` with their pixel indices into `px`), and the
+/// share of the drawn pixels left out for want of a page.
+fn fitted_max_m(
+    plan: &ShadowPlan,
+    points: &[(usize, DVec3)],
+    px: &[super::super::headless::MeasuredPixel],
+) -> (f64, f64) {
+    let (mut max, mut coarse, mut drawn) = (0.0f64, 0usize, 0usize);
+    for (k, p) in points {
+        let Some(s) = px.get(*k).filter(|s| s.drawn && s.m > 0.0) else {
+            continue;
+        };
+        drawn += 1;
+        let i = s.subdivision as usize;
+        if Some(i) == plan.fallback {
+            continue;
+        }
+        if plan.paged() && plan.page_at(i, *p).is_none() {
+            coarse += 1;
+            continue;
+        }
+        max = max.max(f64::from(s.m));
+    }
+    (max, coarse as f64 / drawn.max(1) as f64)
 }
 
 /// The `q` quantile (nearest rank) of `v`; 0 for an empty slice.
@@ -813,7 +872,7 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
     );
     md.push_str("![Flips per frame against max m, per path and method](motion.png)\n\n");
     md.push_str(
-        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | max m mean without the fallback | frame ms | rebuilds | probes seen | texel changes % | pages (kept by a cache) |\n\
+        "| scene | path | angle | method | stable | flips mean % | flips p99 % | PCF change | max m mean | max m worst | max m mean without the fallback and coarse pages | frame ms | rebuilds | probes seen | texel changes % | pages (kept by a cache) |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in records {
@@ -926,7 +985,7 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
                 && o.light_view_angle_deg == r.light_view_angle_deg
         });
         md += &format!(
-            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache, texel changes {:.2}%{}.",
+            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache, texel changes {:.2}%{}, at most {:.3}% of a frame's pixels on no page of their tile.",
             r.scene,
             r.method.name(),
             if r.variant == "pages" { " paged" } else { "" },
@@ -936,7 +995,8 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
             unpaged.map_or(String::new(), |u| format!(
                 " (unpaged {:.2}%)",
                 100.0 * u.texel_change_mean
-            ))
+            )),
+            100.0 * r.off_pages_worst
         );
     }
     md + "\n"

@@ -194,8 +194,9 @@ pub struct MotionRecord {
     /// Largest measured max m of any frame.
     pub max_m_worst: f64,
     /// Mean over frames of the measured max m of the pixels shaded from the plan's fitted
-    /// subdivisions, those that took the fallback map left out (equal to `max_m_mean` where
-    /// no plan had a fallback).
+    /// subdivisions, those that took the fallback map left out, and in a paged plan those
+    /// whose tile had no page (they take its coarse page); equal to `max_m_mean` where no plan
+    /// had a fallback.
     pub max_m_fitted_mean: f64,
     /// Median CPU time of plan + frame, ms.
     pub frame_ms: f64,
@@ -222,6 +223,9 @@ pub struct MotionRecord {
     /// Frames drawn at the path's first camera before the path, unmeasured (paged runs: their
     /// marks and level scale settle, [`super::motion::PAGING_WARMUP`]).
     pub warmup_frames: usize,
+    /// Paged runs: the largest share of a frame's drawn pixels whose tile had no page (they
+    /// take their subdivision's coarse page; 0 for other runs).
+    pub off_pages_worst: f64,
     /// The mean over frames of the fraction of the probes in the view whose texel (the world
     /// width of the texel that shadows it, [`crate::math::pages::cache::texel_width_at`])
     /// changed by more than [`super::motion::TEXEL_CHANGE`] times from the frame before: a
