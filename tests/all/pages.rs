@@ -146,9 +146,22 @@ fn pages_inside_ssm_give_each_pixel_the_texels_it_needs() {
     assert!(pages.pages.len() > 10, "{} pages", pages.pages.len());
     assert_eq!(pages.dropped, 0, "every tile asked got a page");
     assert!(pages.used_texels <= pages.pool_texels);
-    for (a, p) in pages.pages.iter().enumerate() {
-        for q in &pages.pages[a + 1..] {
-            assert!(!p.rect.overlaps(&q.rect), "{p:?} overlaps {q:?}");
+    // The pages and the coarse pages apart, every one inside the pool.
+    let pool = ssm::math::pages::alloc::pool(&plan);
+    let rects: Vec<_> = pages
+        .pages
+        .iter()
+        .map(|p| p.rect)
+        .chain(pages.coarse.iter().flatten().copied())
+        .collect();
+    assert!(rects.len() > pages.pages.len(), "coarse pages packed");
+    for (a, p) in rects.iter().enumerate() {
+        assert!(
+            p.x + p.w <= pool.x + pool.w && p.y + p.h <= pool.y + pool.h,
+            "{p:?}"
+        );
+        for q in &rects[a + 1..] {
+            assert!(!p.overlaps(q), "{p:?} overlaps {q:?}");
         }
     }
     let (before, px0) = measured(&mut s, &plan);

@@ -4,9 +4,9 @@
 //!   whose rectangle is `r`, with need `(n_x, n_y)` (see the room's docs), gets
 //!   `w = ceil(n_x r.w / (G T))` by `h = ceil(n_y r.h / (G T))` texels, so that none of its
 //!   pixels gets more than the common error `T`. The pool decides `T`, as Eq. 6 decides the
-//!   rectangles' common error: the smallest `T` whose pages all pack into the pool, found by
-//!   bisection on `log T` (packing is monotone in `T` up to the shelves' rounding; the last
-//!   packing that fitted is kept). Without rounding the pages' area is
+//!   rectangles' common error: the smallest `T` whose pages all pack into the pool, to 0.1%,
+//!   bracketed upward from the ideal bound below and bisected on `log T` (packing is monotone
+//!   in `T` up to the shelves' rounding; the last packing that fitted is kept). Without rounding the pages' area is
 //!   `sum n_x n_y r.w r.h / (G T)^2`, so `T = sqrt(sum n_x n_y r.w r.h / (G^2 pool))` is the
 //!   bound no packing can beat ([`ideal_target`]).
 //! - **Fixed** (virtual shadow maps): every tile a pixel selects gets a page of the tile's own
@@ -92,6 +92,16 @@ fn asks(plan: &ShadowPlan, needs: &PageNeeds) -> Vec<Ask> {
 pub fn shelf_pack(sides: &[(u32, u32)], pool: &AtlasRect) -> Option<Vec<AtlasRect>> {
     let mut order: Vec<usize> = (0..sides.len()).collect();
     order.sort_by_key(|&k| (std::cmp::Reverse(sides[k].1), std::cmp::Reverse(sides[k].0)));
+    shelf_pack_in(sides, order, pool)
+}
+
+/// [`shelf_pack`] taking the rectangles in `order` (every index once, heights non-increasing
+/// along it), without sorting them.
+fn shelf_pack_in(
+    sides: &[(u32, u32)],
+    order: impl IntoIterator<Item = usize>,
+    pool: &AtlasRect,
+) -> Option<Vec<AtlasRect>> {
     let mut out = vec![
         AtlasRect {
             x: 0,
@@ -186,16 +196,35 @@ pub fn ideal_target(plan: &ShadowPlan, needs: &PageNeeds) -> f64 {
 }
 
 /// `sides` and the coarse pages' `coarse` packed together into `pool`: the pages' rectangles
-/// and the coarse pages' by subdivision; `None` where they do not fit.
+/// and the coarse pages' by subdivision; `None` where they do not fit. `by_height` orders
+/// `sides` by height, tallest first, and `coarse_by_height` the coarse pages (indices into
+/// their flattened list): the shelves take the two merged, without a sort per packing.
 fn pack_with_coarse(
     sides: &[(u32, u32)],
+    by_height: &[usize],
     coarse: &[Option<(u32, u32)>],
+    coarse_by_height: &[usize],
     pool: &AtlasRect,
 ) -> Option<(Vec<AtlasRect>, Vec<Option<AtlasRect>>)> {
     let mut all = sides.to_vec();
     all.extend(coarse.iter().flatten());
-    let mut rects = shelf_pack(&all, pool)?;
-    let mut tail = rects.split_off(sides.len()).into_iter();
+    let n = sides.len();
+    let mut order = Vec::with_capacity(all.len());
+    let (mut a, mut c) = (
+        by_height.iter().peekable(),
+        coarse_by_height.iter().peekable(),
+    );
+    loop {
+        let next = match (a.peek(), c.peek()) {
+            (Some(&&i), Some(&&j)) if all[i].1 >= all[n + j].1 => a.next().copied(),
+            (_, Some(&&j)) => c.next().map(|_| n + j),
+            (Some(_), None) => a.next().copied(),
+            (None, None) => break,
+        };
+        order.extend(next);
+    }
+    let mut rects = shelf_pack_in(&all, order, pool)?;
+    let mut tail = rects.split_off(n).into_iter();
     let coarse = coarse.iter().map(|c| c.and_then(|_| tail.next())).collect();
     Some((rects, coarse))
 }
@@ -221,25 +250,28 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
         .map(|a| (a.need * a.step).max_element())
         .fold(0.0, f64::max);
     // Largest T: every page one texel. Smallest: the ideal bound.
-    let mut hi = worst.max(1e-12);
-    let mut lo = ideal_target(plan, needs).clamp(1e-12, hi);
-    let pack = |t: f64| pack_with_coarse(&sides_at(&asks, t, &p), &coarse, &p);
-    let mut best = pack(hi).map(|r| (hi, r));
-    if best.is_some() {
-        for _ in 0..40 {
-            if hi / lo < 1.0 + 1e-4 {
-                break;
-            }
-            let mid = (lo * hi).sqrt();
-            match pack(mid) {
-                Some(r) => {
-                    hi = mid;
-                    best = Some((mid, r));
-                }
-                None => lo = mid,
-            }
-        }
-    }
+    let hi = worst.max(1e-12);
+    let lo = ideal_target(plan, needs).clamp(1e-12, hi);
+    // A page's height at common error `t` is `ceil(n_y step_y / t)` (clamped): ordered by
+    // `n_y step_y` once, the pages stay ordered by height at every `t`.
+    let mut by_height: Vec<usize> = (0..asks.len()).collect();
+    by_height.sort_by(|&i, &j| {
+        let h = |a: &Ask| a.need.y * a.step.y;
+        h(&asks[j]).total_cmp(&h(&asks[i]))
+    });
+    let flat: Vec<(u32, u32)> = coarse.iter().flatten().copied().collect();
+    let mut coarse_by_height: Vec<usize> = (0..flat.len()).collect();
+    coarse_by_height.sort_by_key(|&j| std::cmp::Reverse(flat[j].1));
+    let pack = |t: f64| {
+        pack_with_coarse(
+            &sides_at(&asks, t, &p),
+            &by_height,
+            &coarse,
+            &coarse_by_height,
+            &p,
+        )
+    };
+    let best = smallest_fitting(lo, hi, pack);
     let g = needs.grid;
     let (target, (rects, coarse)) = best.unwrap_or((f64::INFINITY, (Vec::new(), Vec::new())));
     let pages: Vec<Page> = asks
@@ -263,6 +295,36 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
     out.coarse = coarse;
     out.coarse_scale = scale;
     out
+}
+
+/// The smallest common error in `[lo, hi]` at which `pack` fits, to 0.1%, and its packing:
+/// tried upward from the ideal bound `lo` in steps of 1.25 (shelves waste a little over it,
+/// so a step or two brackets it), then bisected on `log T`; `None` where nothing fits at
+/// `hi`. (Packing is monotone in `T` up to the shelves' rounding; the last packing that
+/// fitted is kept.)
+fn smallest_fitting<R>(lo: f64, hi: f64, pack: impl Fn(f64) -> Option<R>) -> Option<(f64, R)> {
+    let (mut lo, mut up) = (lo, lo);
+    let mut best = None;
+    while best.is_none() {
+        up = (up * 1.25).min(hi);
+        match pack(up) {
+            Some(r) => best = Some((up, r)),
+            None if up >= hi => return None,
+            None => lo = up,
+        }
+    }
+    let mut hi = up;
+    while hi / lo > 1.0 + 1e-3 {
+        let mid = (lo * hi).sqrt();
+        match pack(mid) {
+            Some(r) => {
+                hi = mid;
+                best = Some((mid, r));
+            }
+            None => lo = mid,
+        }
+    }
+    best
 }
 
 /// Fixed pages for `plan` (virtual shadow maps): each asked tile a page of its own size, the
@@ -361,6 +423,24 @@ impl ShadowPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The search for the common error against a packing that fits from a known threshold:
+    /// found to 0.1% (above it, never below), from any bracket around it; `None` where the
+    /// bracket's top does not fit; the top itself where the bracket is one point.
+    #[test]
+    fn the_smallest_fitting_error_is_found_to_a_tenth_of_a_percent() {
+        for threshold in [1.0001, 1.3, 3.7, 42.0, 99.9] {
+            let pack = |t: f64| (t >= threshold).then_some(t);
+            let (t, r) = smallest_fitting(1.0, 100.0, pack).expect("fits below 100");
+            assert_eq!(t, r);
+            assert!(t >= threshold && t <= threshold * 1.001, "{threshold}: {t}");
+        }
+        assert!(smallest_fitting(1.0, 50.0, |t: f64| (t >= 60.0).then_some(())).is_none());
+        assert_eq!(
+            smallest_fitting(5.0, 5.0, |t: f64| (t >= 5.0).then_some(())).map(|r| r.0),
+            Some(5.0)
+        );
+    }
 
     /// Shelves: every rectangle inside the pool, none overlapping, its sides kept; too much
     /// area is refused.
