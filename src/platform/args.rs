@@ -49,6 +49,11 @@ pub struct MethodArgs {
     /// face a weaker warp where that predicts lower).
     #[arg(long)]
     pub one_xi: bool,
+    /// The shadow pass's cost of one more subdivision over its texels' (the atlas's fill),
+    /// which a split's gain must pay for (`MethodSettings::draw_cost`; `ssm bench` measures
+    /// it; the default is lavapipe's), [0, 1].
+    #[arg(long, default_value_t = ssm_draw_cost())]
+    pub draw_cost: f64,
     /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
     #[arg(long, default_value = "altitude")]
     pub frame: CanonicalFrame,
@@ -128,6 +133,7 @@ impl MethodArgs {
             predict: true,
             pages: self.pages,
             one_xi: self.one_xi,
+            draw_cost: self.draw_cost,
             page_texels: self.page_texels,
             page_grid: self.page_grid,
             ..MethodSettings::default()
@@ -386,4 +392,9 @@ impl RenderArgs {
             ..AppSettings::default()
         })
     }
+}
+
+/// [`crate::math::plan::settings::DRAW_COST`], for clap's default.
+fn ssm_draw_cost() -> f64 {
+    crate::math::plan::settings::DRAW_COST
 }

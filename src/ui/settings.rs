@@ -138,6 +138,7 @@ fn apply_method(m: &mut MethodSettings, key: &str, value: &str) -> Result<bool, 
         "stable" => m.stable = parse_u32(key, value, 0, 1)? == 1,
         "pages" => m.pages = parse_u32(key, value, 0, 1)? == 1,
         "onexi" => m.one_xi = parse_u32(key, value, 0, 1)? == 1,
+        "drawcost" => m.draw_cost = parse_f64(key, value, 0.0, 1.0)?,
         // The paper's SSM (k up to 3, one xi 0): one entry for a preset.
         "paper" => {
             if parse_u32(key, value, 0, 1)? == 1 {
@@ -319,8 +320,13 @@ impl AppSettings {
         };
         // The pages' entries only where they are asked for (older links stay as they were).
         let pages = format!(
-            "{}{}{}{}",
+            "{}{}{}{}{}",
             if m.one_xi { "&onexi=1" } else { "" },
+            if m.draw_cost != crate::math::plan::settings::DRAW_COST {
+                format!("&drawcost={}", m.draw_cost)
+            } else {
+                String::new()
+            },
             if m.pages { "&pages=1" } else { "" },
             if m.page_texels != crate::math::plan::settings::PAGE_TEXELS {
                 format!("&pagetexels={}", m.page_texels)
@@ -407,10 +413,28 @@ mod tests {
         s.method.pages = true;
         s.method.page_texels = 64;
         s.method.page_grid = 8;
+        s.method.draw_cost = 0.02;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");
         assert_eq!(t, s);
+    }
+
+    /// The draw cost out of its range or not a number: a one-line message each, the setting
+    /// kept.
+    #[test]
+    fn a_draw_cost_out_of_range_is_ignored_with_a_line() {
+        let mut s = AppSettings::default();
+        let msgs = s.apply_fragment("drawcost=2&drawcost=NaN&drawcost=-0.1");
+        assert_eq!(msgs.len(), 3, "{msgs:?}");
+        assert!(
+            msgs.iter()
+                .all(|m| m.contains("drawcost") && !m.contains('\n')),
+            "{msgs:?}"
+        );
+        assert_eq!(s.method.draw_cost, crate::math::plan::settings::DRAW_COST);
+        assert!(s.apply_fragment("drawcost=0").is_empty());
+        assert_eq!(s.method.draw_cost, 0.0);
     }
 
     #[test]

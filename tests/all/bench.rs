@@ -67,6 +67,7 @@ fn quick_bench_writes_json_markdown_and_plots() {
     rankings_agree(&md, &records);
     plots_agree(&out, &records);
     pages_agree(&md, &records);
+    frame_cost_is_reported(&md, &records);
     assert!(
         md.contains(&format!(
             "Coverage (ground truth): in {0} of {0} configurations",
@@ -87,6 +88,48 @@ fn quick_bench_writes_json_markdown_and_plots() {
 /// scale s (the closed form: a level of texel 2^L gives view depth z m = 2^L / (w z), at most s
 /// for the level its depth selects), and bench.md's pages section has a row for each; in
 /// every cell, the best paged plan needs less storage than the best plan of rectangles.
+/// bench.md's frame cost section: a row per cell of the sweep with a finite fit, and the
+/// median draw cost beside the setting's default.
+fn frame_cost_is_reported(md: &str, records: &[serde_json::Value]) {
+    let at = md
+        .find("## Frame cost of a subdivision")
+        .unwrap_or_else(|| panic!("no frame cost section: {md}"));
+    let section = &md[at..md[at..].find("\n## ").map_or(md.len(), |e| at + e + 1)];
+    let mut cells: Vec<String> = records
+        .iter()
+        .map(|r| {
+            format!(
+                "| {} {} deg, atlas {} |",
+                r["scene"].as_str().unwrap_or(""),
+                r["light_view_angle_deg"],
+                r["atlas"]
+            )
+        })
+        .collect();
+    cells.sort();
+    cells.dedup();
+    for c in &cells {
+        let c = c.replace(".0 deg", " deg");
+        let row = section
+            .lines()
+            .find(|l| l.starts_with(&c))
+            .unwrap_or_else(|| panic!("no row {c}: {section}"));
+        let f: f64 = row
+            .split(" | ")
+            .nth(2)
+            .and_then(|v| v.trim().parse().ok())
+            .expect("F");
+        assert!(f.is_finite() && f > 0.0, "{row}");
+    }
+    let median = section
+        .split("Median c over the cells: ")
+        .nth(1)
+        .and_then(|t| t.split(';').next())
+        .and_then(|t| t.trim().parse::<f64>().ok())
+        .expect("the median");
+    assert!(median.is_finite(), "{section}");
+}
+
 fn pages_agree(md: &str, records: &[serde_json::Value]) {
     assert!(
         md.contains("## Pages: texels only where pixels need them"),

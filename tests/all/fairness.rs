@@ -8,7 +8,7 @@ use crate::common::{Rng, bounds_points, frustum_points};
 use glam::DVec3;
 use proptest::prelude::*;
 use ssm::math::error::texel::{m_at, m_full_at};
-use ssm::math::{Aabb, Camera, Light, MIN_SPLIT_GAIN, Method, MethodSettings, build_plan};
+use ssm::math::{Aabb, Camera, Light, Method, MethodSettings, build_plan, split_pays};
 
 fn random_case(seed: u64) -> (Camera, Light, Option<Aabb>) {
     let mut rng = Rng(seed);
@@ -228,8 +228,10 @@ fn splits_are_kept_only_where_they_lower_the_predicted_maximum() {
                 // Nothing else is chosen for cascades: it is the exact plan of that k.
                 assert_eq!(exact(c.kept_k), plan.predicted_max_m, "{method:?} {angle}");
                 if c.kept_k < 8 {
+                    // The next split (one more cascade) did not pay for its draw.
+                    let cost = MethodSettings::default().draw_cost;
                     assert!(
-                        exact(c.kept_k + 1) >= plan.predicted_max_m * (1.0 - MIN_SPLIT_GAIN),
+                        !split_pays(plan.predicted_max_m, exact(c.kept_k + 1), 1, cost),
                         "{method:?} {angle}: {c:?}"
                     );
                 }

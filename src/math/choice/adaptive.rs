@@ -89,8 +89,21 @@ impl ChoiceMemory {
     }
 }
 
-/// The smallest relative drop of the predicted maximum that justifies one more split.
-pub const MIN_SPLIT_GAIN: f64 = 0.01;
+/// Whether a split that adds `added` subdivisions pays for what it costs to draw, lowering
+/// the predicted maximum from `was` to `now`, at `draw_cost` per subdivision
+/// ([`MethodSettings::draw_cost`]).
+///
+/// Derivation: the storage factor goes as `m^2` times the texels, so the same drop by
+/// resolution alone takes `(was / now)^2` times the atlas's texels, and the shadow pass's
+/// cost that goes with the texels (`F`) grows by `((was / now)^2 - 1) F`. The split costs
+/// `added d` (`d` per subdivision: its casters culled and drawn). It pays where it is the
+/// cheaper: `added d <= ((was / now)^2 - 1) F`, i.e. `now <= was / sqrt(1 + added c)` with
+/// `c = d / F` the draw cost. (At lavapipe's `c = 0.006` a split that adds four subdivisions,
+/// one per lit face, must lower the maximum by 1.2%, one that adds a single subdivision by
+/// 0.3%.)
+pub fn split_pays(was: f64, now: f64, added: usize, draw_cost: f64) -> bool {
+    now.is_finite() && now * (1.0 + added as f64 * draw_cost).sqrt() <= was && now < was
+}
 
 /// The most subdivisions a plan may have for a fallback to be added (the renderer draws 32).
 pub const MAX_FALLBACK_AT: usize = 31;
@@ -218,7 +231,8 @@ fn search_k(
             break;
         }
         let (was, now) = (max_m(&best), max_m(&next));
-        if next.is_empty() || now.is_nan() || now >= was * (1.0 - MIN_SPLIT_GAIN) {
+        let added = next.len().saturating_sub(best.len()).max(1);
+        if next.is_empty() || !split_pays(was, now, added, asked.draw_cost) {
             why.push(format!(
                 "k = {k} would change the predicted max m {was:.4} to {now:.4}"
             ));
@@ -581,5 +595,25 @@ fn unshear(ctx: &mut Context, subs: Vec<Subdivision>) -> Vec<Subdivision> {
         other
     } else {
         subs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A split pays where the same drop by resolution would cost more texels' fill than its
+    /// subdivisions' draws: four subdivisions at 0.006 need the maximum 1 / sqrt(1.024) =
+    /// 0.98821 of before, one needs 1 / sqrt(1.006) = 0.99701; at no cost any drop pays, and
+    /// none where the maximum does not fall.
+    #[test]
+    fn a_split_pays_where_resolution_would_cost_more() {
+        assert!(split_pays(1.0, 0.9882, 4, 0.006));
+        assert!(!split_pays(1.0, 0.9883, 4, 0.006));
+        assert!(split_pays(1.0, 0.9970, 1, 0.006));
+        assert!(!split_pays(1.0, 0.9971, 1, 0.006));
+        assert!(split_pays(1.0, 0.999_999, 4, 0.0));
+        assert!(!split_pays(1.0, 1.0, 4, 0.0));
+        assert!(!split_pays(1.0, f64::NAN, 4, 0.0));
     }
 }

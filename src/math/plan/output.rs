@@ -244,7 +244,8 @@ pub struct CasterFootprint {
 ///
 /// Every method leaves out what does not pay, by its predicted maximum `m` (the texel's
 /// largest extent): SSM and cascades make a split (`k` up to the `k` asked) only where it lowers
-/// the predicted maximum by at least [`MIN_SPLIT_GAIN`](crate::math::MIN_SPLIT_GAIN), and every method other than uniform is
+/// the predicted maximum by more than it costs to draw ([`split_pays`](crate::math::split_pays),
+/// [`MethodSettings::draw_cost`](crate::math::MethodSettings::draw_cost)), and every method other than uniform is
 /// replaced by the uniform map where that predicts a lower maximum (the practitioners' fallback:
 /// robust LiSPSM and TSM turn uniform where their warp cannot help). So in its default setting
 /// no method is predicted worse than the uniform map.

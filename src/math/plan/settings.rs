@@ -288,6 +288,29 @@ pub struct MethodSettings {
     /// Pages inside the other methods: tiles per side of each subdivision's rectangle.
     #[serde(default = "page_grid", skip_serializing_if = "is_page_grid")]
     pub page_grid: u32,
+    /// The shadow pass's cost of one more subdivision, over its cost that does not grow with
+    /// the subdivisions (the atlas's texels: clearing and filling them). The adaptive choice
+    /// keeps a split that adds `n` subdivisions where it lowers the predicted maximum from
+    /// `was` to at most `was / sqrt(1 + n draw_cost)`: where the same gain by resolution
+    /// would cost more ([`crate::math::choice::adaptive::split_pays`]). `ssm bench` measures
+    /// it (bench.md, "Frame cost of a subdivision"); the default is lavapipe's
+    /// ([`DRAW_COST`]). 0: every split that lowers the maximum at all is kept.
+    #[serde(default = "draw_cost", skip_serializing_if = "is_draw_cost")]
+    pub draw_cost: f64,
+}
+
+/// The default [`MethodSettings::draw_cost`]: measured on lavapipe (2 cores, release build)
+/// by `ssm bench --quick --scenes city,forest` at e56cfad, the median of the six cells' fits
+/// of shadow-pass time against subdivisions (0.0008 to 0.019 by cell: lavapipe's timings
+/// vary by tens of percent between runs).
+pub const DRAW_COST: f64 = 0.006;
+
+fn draw_cost() -> f64 {
+    DRAW_COST
+}
+
+fn is_draw_cost(x: &f64) -> bool {
+    *x == DRAW_COST
 }
 
 fn yes() -> bool {
@@ -345,6 +368,7 @@ impl Default for MethodSettings {
             vsm_scale: 1.0,
             page_texels: PAGE_TEXELS,
             page_grid: crate::math::plan::pages::DEFAULT_GRID,
+            draw_cost: DRAW_COST,
         }
     }
 }
@@ -414,6 +438,12 @@ impl MethodSettings {
             return Err(format!(
                 "the vsm scale must be in [0.001, 1000] (got {})",
                 self.vsm_scale
+            ));
+        }
+        if !(self.draw_cost.is_finite() && (0.0..=1.0).contains(&self.draw_cost)) {
+            return Err(format!(
+                "the draw cost must be in [0, 1] (got {})",
+                self.draw_cost
             ));
         }
         if !(4..=512).contains(&self.page_texels) {

@@ -5,6 +5,7 @@
 //! from timestamps, CPU frame time: median, min, max), one measured frame (the GPU error
 //! statistics), and the misclassification rate against exact ray-cast shadows at every pixel.
 
+mod cost;
 mod measure;
 pub mod motion;
 pub mod plots;

@@ -99,6 +99,8 @@ pub(super) fn report(
     md += &defaults_and_best(records);
     md += "\n## Pages: texels only where pixels need them\n\n";
     md += &pages(records);
+    md += "\n## Frame cost of a subdivision\n\n";
+    md += &super::cost::frame_cost(records);
 
     md += "\n## Methods ranked by max m\n";
     let mut keys: Vec<(&str, u64, u32)> = records
