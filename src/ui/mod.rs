@@ -367,6 +367,18 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
                          the uniform map where it is predicted better than the method. Off: \
                          exactly the k and the warp asked for.",
                     );
+                if m.adaptive && m.k > 1 {
+                    ui.add(
+                        egui::Slider::new(&mut m.draw_cost, 0.0..=0.1)
+                            .logarithmic(true)
+                            .text("draw cost"),
+                    )
+                    .on_hover_text(
+                        "A subdivision's shadow-pass cost over the atlas texels': a split is \
+                         kept where it lowers the maximum by more than that buys in \
+                         resolution. ssm bench measures it; 0.006 is lavapipe's.",
+                    );
+                }
             }
             ui.checkbox(&mut m.stable, "stable (hold the maps still)")
                 .on_hover_text(

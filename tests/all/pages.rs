@@ -111,6 +111,28 @@ fn assert_covered(s: &Setup, light: &Light, plan: &ShadowPlan, what: &str) {
     );
 }
 
+/// The pages and the coarse pages of `plan`'s `pages` apart, every one inside the pool, and
+/// the coarse pages there.
+fn assert_apart_in_the_pool(plan: &ShadowPlan, pages: &ssm::math::pages::Pages) {
+    let pool = ssm::math::pages::alloc::pool(plan);
+    let rects: Vec<_> = pages
+        .pages
+        .iter()
+        .map(|p| p.rect)
+        .chain(pages.coarse.iter().flatten().copied())
+        .collect();
+    assert!(rects.len() > pages.pages.len(), "coarse pages packed");
+    for (a, p) in rects.iter().enumerate() {
+        assert!(
+            p.x + p.w <= pool.x + pool.w && p.y + p.h <= pool.y + pool.h,
+            "{p:?}"
+        );
+        for q in &rects[a + 1..] {
+            assert!(!p.overlaps(q), "{p:?} overlaps {q:?}");
+        }
+    }
+}
+
 /// SSM k 3 on the city at 45 degrees, paged: every pixel covered, each pixel's m in its page
 /// the unpaged plan's divided by the page's scale (between its two axes' `k`), no pixel above
 /// the allocation's common error by more than the texels' shear allows, the pages in the
@@ -146,24 +168,7 @@ fn pages_inside_ssm_give_each_pixel_the_texels_it_needs() {
     assert!(pages.pages.len() > 10, "{} pages", pages.pages.len());
     assert_eq!(pages.dropped, 0, "every tile asked got a page");
     assert!(pages.used_texels <= pages.pool_texels);
-    // The pages and the coarse pages apart, every one inside the pool.
-    let pool = ssm::math::pages::alloc::pool(&plan);
-    let rects: Vec<_> = pages
-        .pages
-        .iter()
-        .map(|p| p.rect)
-        .chain(pages.coarse.iter().flatten().copied())
-        .collect();
-    assert!(rects.len() > pages.pages.len(), "coarse pages packed");
-    for (a, p) in rects.iter().enumerate() {
-        assert!(
-            p.x + p.w <= pool.x + pool.w && p.y + p.h <= pool.y + pool.h,
-            "{p:?}"
-        );
-        for q in &rects[a + 1..] {
-            assert!(!p.overlaps(q), "{p:?} overlaps {q:?}");
-        }
-    }
+    assert_apart_in_the_pool(&plan, &pages);
     let (before, px0) = measured(&mut s, &plan);
     let (after, px1) = measured(&mut s, &paged);
     assert_covered(&s, &light, &paged, "paged ssm");
