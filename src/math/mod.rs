@@ -51,7 +51,7 @@ pub mod plan;
 
 pub use build::context::FALLBACK_SHARE;
 pub use build::context::VISIBLE_MARGIN;
-pub use choice::adaptive::{ChoiceMemory, HYSTERESIS, JUMP, split_pays};
+pub use choice::adaptive::{ChoiceMemory, HYSTERESIS, JUMP};
 pub use choice::entry::{
     build_plan, build_plan_samples, build_plan_samples_next, build_plan_visible,
     build_plan_visible_next,
@@ -62,4 +62,5 @@ pub use plan::atlas::AtlasRect;
 pub use plan::output::{
     Face, PlanChoice, PlanError, PredictedError, Region, ShadowPlan, Subdivision,
 };
+pub use plan::settings::split_pays;
 pub use plan::settings::{CanonicalFrame, Fit, Layout, Method, MethodSettings, parse_name};

@@ -54,6 +54,10 @@ pub struct MethodArgs {
     /// it; the default is lavapipe's), [0, 1].
     #[arg(long, default_value_t = ssm_draw_cost())]
     pub draw_cost: f64,
+    /// Pages: a page draw's cost over the atlas texels', which the pages' drop of the maximum
+    /// must pay for to be drawn (`MethodSettings::page_cost`; the default is lavapipe's), [0, 1].
+    #[arg(long, default_value_t = ssm_page_cost())]
+    pub page_cost: f64,
     /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
     #[arg(long, default_value = "altitude")]
     pub frame: CanonicalFrame,
@@ -134,6 +138,7 @@ impl MethodArgs {
             pages: self.pages,
             one_xi: self.one_xi,
             draw_cost: self.draw_cost,
+            page_cost: self.page_cost,
             page_texels: self.page_texels,
             page_grid: self.page_grid,
             ..MethodSettings::default()
@@ -397,4 +402,9 @@ impl RenderArgs {
 /// [`crate::math::plan::settings::DRAW_COST`], for clap's default.
 fn ssm_draw_cost() -> f64 {
     crate::math::plan::settings::DRAW_COST
+}
+
+/// [`crate::math::plan::settings::PAGE_COST`], for clap's default.
+fn ssm_page_cost() -> f64 {
+    crate::math::plan::settings::PAGE_COST
 }

@@ -367,18 +367,7 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
                          the uniform map where it is predicted better than the method. Off: \
                          exactly the k and the warp asked for.",
                     );
-                if m.adaptive && m.k > 1 {
-                    ui.add(
-                        egui::Slider::new(&mut m.draw_cost, 0.0..=0.1)
-                            .logarithmic(true)
-                            .text("draw cost"),
-                    )
-                    .on_hover_text(
-                        "A subdivision's shadow-pass cost over the atlas texels': a split is \
-                         kept where it lowers the maximum by more than that buys in \
-                         resolution. ssm bench measures it; 0.006 is lavapipe's.",
-                    );
-                }
+                cost_sliders(ui, m);
             }
             ui.checkbox(&mut m.stable, "stable (hold the maps still)")
                 .on_hover_text(
@@ -396,6 +385,37 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
                 });
             compare::picker(ui, s, best);
         });
+}
+
+/// The adaptive choice's costs (`MethodSettings::draw_cost`, `page_cost`), where they are used.
+fn cost_sliders(ui: &mut egui::Ui, m: &mut MethodSettings) {
+    if !m.adaptive {
+        return;
+    }
+    if m.k > 1 {
+        ui.add(
+            egui::Slider::new(&mut m.draw_cost, 0.0..=0.1)
+                .logarithmic(true)
+                .text("draw cost"),
+        )
+        .on_hover_text(
+            "A subdivision's shadow-pass cost over the atlas texels': a split is kept where it \
+             lowers the maximum by more than that buys in resolution. ssm bench measures it; \
+             0.006 is lavapipe's.",
+        );
+    }
+    if m.pages {
+        ui.add(
+            egui::Slider::new(&mut m.page_cost, 0.0..=0.1)
+                .logarithmic(true)
+                .text("page cost"),
+        )
+        .on_hover_text(
+            "A page draw's cost over the atlas texels': pages are drawn where they lower the \
+             maximum by more than that buys in resolution, else the rectangles. 0.001 is \
+             lavapipe's.",
+        );
+    }
 }
 
 fn shading_section(ui: &mut egui::Ui, s: &mut AppSettings) {

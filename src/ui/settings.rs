@@ -139,6 +139,7 @@ fn apply_method(m: &mut MethodSettings, key: &str, value: &str) -> Result<bool, 
         "pages" => m.pages = parse_u32(key, value, 0, 1)? == 1,
         "onexi" => m.one_xi = parse_u32(key, value, 0, 1)? == 1,
         "drawcost" => m.draw_cost = parse_f64(key, value, 0.0, 1.0)?,
+        "pagecost" => m.page_cost = parse_f64(key, value, 0.0, 1.0)?,
         // The paper's SSM (k up to 3, one xi 0): one entry for a preset.
         "paper" => {
             if parse_u32(key, value, 0, 1)? == 1 {
@@ -320,8 +321,13 @@ impl AppSettings {
         };
         // The pages' entries only where they are asked for (older links stay as they were).
         let pages = format!(
-            "{}{}{}{}{}",
+            "{}{}{}{}{}{}",
             if m.one_xi { "&onexi=1" } else { "" },
+            if m.page_cost != crate::math::plan::settings::PAGE_COST {
+                format!("&pagecost={}", m.page_cost)
+            } else {
+                String::new()
+            },
             if m.draw_cost != crate::math::plan::settings::DRAW_COST {
                 format!("&drawcost={}", m.draw_cost)
             } else {
@@ -414,6 +420,7 @@ mod tests {
         s.method.page_texels = 64;
         s.method.page_grid = 8;
         s.method.draw_cost = 0.02;
+        s.method.page_cost = 0.5;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");

@@ -359,6 +359,45 @@ fn a_still_camera_stays_fitted_to_the_samples_frame_after_frame() {
     );
 }
 
+/// Pages that do not pay are not drawn: at a page cost of 1 (a page's draw as dear as the
+/// atlas's texels) the demo asked for pages draws SSM's rectangles, and its plan says why; at
+/// a page cost of 0 it draws the pages.
+#[test]
+fn the_demo_draws_the_rectangles_where_pages_do_not_pay() {
+    let Some(gpu) = crate::common::gpu_or_skip("app_pages_pay") else {
+        return;
+    };
+    let size = (320, 200);
+    let target = Target::new(&gpu.device, size.0, size.1);
+    for (cost, paged) in [("1", false), ("0", true)] {
+        let mut settings = AppSettings::default();
+        let ignored = settings.apply_fragment(&format!(
+            "scene=city&method=ssm&k=3&pages=1&pagecost={cost}&view=final&angle=45&atlas=1024&atlaswin=0&camera=orbit"
+        ));
+        assert!(ignored.is_empty(), "{ignored:?}");
+        let mut app = crate::common::app(&gpu, settings);
+        let mut plans = Vec::new();
+        for _ in 0..8 {
+            plans.push(
+                app.frame(&gpu.device, &gpu.queue, target.view(), size)
+                    .expect("a frame"),
+            );
+        }
+        let drawn: Vec<bool> = plans.iter().map(|p| p.pages.is_some()).collect();
+        assert!(
+            drawn[3..].iter().all(|d| *d == paged),
+            "page cost {cost}: paged by frame {drawn:?}"
+        );
+        let last = plans.last().expect("a plan");
+        assert_eq!(
+            last.choice.why.contains("pages do not pay"),
+            !paged,
+            "page cost {cost}: {}",
+            last.choice.why
+        );
+    }
+}
+
 /// The demo pages one frame late: with virtual shadow maps (and with pages inside SSM), the
 /// plans drawn after the first frames carry pages that the frame before marked, every one of
 /// them inside the pool; the level scale follows the pool until no tile is refused; and a

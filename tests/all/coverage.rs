@@ -357,6 +357,18 @@ fn run_paged_case(case: &Case, seed: u64) -> Result<(usize, usize), String> {
         .as_ref()
         .filter(|p| !method.always_paged() && !p.pages.is_empty())
     {
+        // At no page cost, pages pay exactly where their common error is below the
+        // rectangles' predicted maximum.
+        let mut free = paged.clone();
+        free.settings.page_cost = 0.0;
+        if ssm::math::pages::pages_pay(&free) != (p.target_m < paged.predicted_max_m) {
+            return Err(format!(
+                "{method:?}: pages pay at no cost is {}, common error {} against {}",
+                ssm::math::pages::pages_pay(&free),
+                p.target_m,
+                paged.predicted_max_m
+            ));
+        }
         let ideal = ssm::math::pages::alloc::ideal_target(&paged, &marks);
         if p.target_m < ideal * (1.0 - 1e-9) {
             return Err(format!(

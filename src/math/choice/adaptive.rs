@@ -89,22 +89,6 @@ impl ChoiceMemory {
     }
 }
 
-/// Whether a split that adds `added` subdivisions pays for what it costs to draw, lowering
-/// the predicted maximum from `was` to `now`, at `draw_cost` per subdivision
-/// ([`MethodSettings::draw_cost`]).
-///
-/// Derivation: the storage factor goes as `m^2` times the texels, so the same drop by
-/// resolution alone takes `(was / now)^2` times the atlas's texels, and the shadow pass's
-/// cost that goes with the texels (`F`) grows by `((was / now)^2 - 1) F`. The split costs
-/// `added d` (`d` per subdivision: its casters culled and drawn). It pays where it is the
-/// cheaper: `added d <= ((was / now)^2 - 1) F`, i.e. `now <= was / sqrt(1 + added c)` with
-/// `c = d / F` the draw cost. (At lavapipe's `c = 0.006` a split that adds four subdivisions,
-/// one per lit face, must lower the maximum by 1.2%, one that adds a single subdivision by
-/// 0.3%.)
-pub fn split_pays(was: f64, now: f64, added: usize, draw_cost: f64) -> bool {
-    now.is_finite() && now * (1.0 + added as f64 * draw_cost).sqrt() <= was && now < was
-}
-
 /// The most subdivisions a plan may have for a fallback to be added (the renderer draws 32).
 pub const MAX_FALLBACK_AT: usize = 31;
 
@@ -232,7 +216,9 @@ fn search_k(
         }
         let (was, now) = (max_m(&best), max_m(&next));
         let added = next.len().saturating_sub(best.len()).max(1);
-        if next.is_empty() || !split_pays(was, now, added, asked.draw_cost) {
+        if next.is_empty()
+            || !crate::math::plan::settings::split_pays(was, now, added, asked.draw_cost)
+        {
             why.push(format!(
                 "k = {k} would change the predicted max m {was:.4} to {now:.4}"
             ));
@@ -600,7 +586,7 @@ fn unshear(ctx: &mut Context, subs: Vec<Subdivision>) -> Vec<Subdivision> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::math::plan::settings::split_pays;
 
     /// A split pays where the same drop by resolution would cost more texels' fill than its
     /// subdivisions' draws: four subdivisions at 0.006 need the maximum 1 / sqrt(1.024) =

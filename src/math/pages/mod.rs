@@ -145,10 +145,36 @@ pub fn marks_serve(a: &MethodSettings, b: &MethodSettings) -> bool {
     } == *b
 }
 
+/// Whether `paged`'s pages pay for their draws against its rectangles: the rectangles'
+/// predicted maximum `was` (`predicted_max_m`) lowered to the pages' common error `T` by more
+/// than the same drop by resolution would cost (the derivation of
+/// [`split_pays`](crate::math::plan::settings::split_pays), with `n` the draws pages add, pages and coarse pages less the
+/// subdivisions they replace, at [`MethodSettings::page_cost`] each). A plan without pages
+/// has nothing to pay; fixed-size pages (virtual shadow maps, which have no rectangles to
+/// draw instead) always do.
+pub fn pages_pay(paged: &ShadowPlan) -> bool {
+    let Some(pages) = &paged.pages else {
+        return false;
+    };
+    if paged.settings.method.always_paged() {
+        return true;
+    }
+    let draws = pages.pages.len() + pages.coarse.iter().flatten().count();
+    let replaced = paged.subdivisions.len() - usize::from(paged.fallback.is_some());
+    crate::math::plan::settings::split_pays(
+        paged.predicted_max_m,
+        pages.target_m,
+        draws.saturating_sub(replaced),
+        paged.settings.page_cost,
+    )
+}
+
 /// `marked` (a plan marked in an earlier frame) paged from its marks `needs`, as a renderer
 /// that plans every frame pages it, and the level scale for the next frame ([`next_scale`]
 /// from `scale`). `moved`: the camera moved since the marking frame, so its pixels cross into
-/// the tiles around the marked ones (the needs dilated, [`PageNeeds::dilated`]).
+/// the tiles around the marked ones (the needs dilated, [`PageNeeds::dilated`]). With
+/// `adaptive` on, where the pages do not pay ([`pages_pay`]) the rectangles are drawn (the
+/// plan keeps its fallback map, and its choice says why).
 pub fn paged_from_marks(
     marked: &ShadowPlan,
     needs: &PageNeeds,
@@ -167,12 +193,38 @@ pub fn paged_from_marks(
     let scale = paged.pages.as_ref().map_or(scale, |p| {
         next_scale(scale, p.pool_use(), p.asked, p.pages.len())
     });
+    if paged.settings.adaptive && !fixed && paged.pages.is_some() && !pages_pay(&paged) {
+        let mut rects = marked.clone();
+        let t = paged.pages.as_ref().map_or(f64::NAN, |p| p.target_m);
+        let note = format!(
+            "pages do not pay: their common error {t:.4} against the rectangles' {:.4} for {} draws",
+            paged.predicted_max_m,
+            paged.draws().len()
+        );
+        rects.choice.why = if rects.choice.why.is_empty() {
+            note
+        } else {
+            format!("{}; {note}", rects.choice.why)
+        };
+        return (rects, scale);
+    }
     (paged, scale)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A plan without pages has none to pay for.
+    #[test]
+    fn a_plan_without_pages_pays_for_none() {
+        let cam =
+            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
+        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
+        let plan =
+            crate::math::build_plan(&cam, &light, None, &MethodSettings::default()).expect("plan");
+        assert!(!pages_pay(&plan));
+    }
 
     #[test]
     fn the_level_scale_coarsens_on_refusal_and_refines_with_room() {

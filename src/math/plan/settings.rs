@@ -292,11 +292,48 @@ pub struct MethodSettings {
     /// the subdivisions (the atlas's texels: clearing and filling them). The adaptive choice
     /// keeps a split that adds `n` subdivisions where it lowers the predicted maximum from
     /// `was` to at most `was / sqrt(1 + n draw_cost)`: where the same gain by resolution
-    /// would cost more ([`crate::math::choice::adaptive::split_pays`]). `ssm bench` measures
+    /// would cost more ([`split_pays`]). `ssm bench` measures
     /// it (bench.md, "Frame cost of a subdivision"); the default is lavapipe's
     /// ([`DRAW_COST`]). 0: every split that lowers the maximum at all is kept.
     #[serde(default = "draw_cost", skip_serializing_if = "is_draw_cost")]
     pub draw_cost: f64,
+    /// Pages: the shadow pass's cost of one page's draw over the same texels' cost, which a
+    /// paged plan's drop of the maximum must pay for: with `adaptive` on, a plan asked for
+    /// pages draws them where their common error `T` is at most `was / sqrt(1 + n page_cost)`
+    /// of the rectangles' predicted maximum `was`, `n` the draws pages add
+    /// ([`crate::math::pages::pages_pay`]); else the rectangles. Measured by `ssm bench`
+    /// (bench.md, "Frame cost of a subdivision"); the default is lavapipe's ([`PAGE_COST`]).
+    #[serde(default = "page_cost", skip_serializing_if = "is_page_cost")]
+    pub page_cost: f64,
+}
+
+/// The default [`MethodSettings::page_cost`]: measured as [`DRAW_COST`] is, the median of the
+/// six cells' fits of the paged plans' shadow-pass time against their draws, over the cost of
+/// the atlas's texels (0.0006 to 0.0025 by cell).
+pub const PAGE_COST: f64 = 0.001;
+
+fn page_cost() -> f64 {
+    PAGE_COST
+}
+
+fn is_page_cost(x: &f64) -> bool {
+    *x == PAGE_COST
+}
+
+/// Whether a split that adds `added` subdivisions pays for what it costs to draw, lowering
+/// the predicted maximum from `was` to `now`, at `draw_cost` per subdivision
+/// ([`MethodSettings::draw_cost`], [`MethodSettings::page_cost`]).
+///
+/// Derivation: the storage factor goes as `m^2` times the texels, so the same drop by
+/// resolution alone takes `(was / now)^2` times the atlas's texels, and the shadow pass's
+/// cost that goes with the texels (`F`) grows by `((was / now)^2 - 1) F`. The split costs
+/// `added d` (`d` per subdivision: its casters culled and drawn). It pays where it is the
+/// cheaper: `added d <= ((was / now)^2 - 1) F`, i.e. `now <= was / sqrt(1 + added c)` with
+/// `c = d / F` the draw cost. (At lavapipe's `c = 0.006` a split that adds four subdivisions,
+/// one per lit face, must lower the maximum by 1.2%, one that adds a single subdivision by
+/// 0.3%.)
+pub fn split_pays(was: f64, now: f64, added: usize, draw_cost: f64) -> bool {
+    now.is_finite() && now * (1.0 + added as f64 * draw_cost).sqrt() <= was && now < was
 }
 
 /// The default [`MethodSettings::draw_cost`]: measured on lavapipe (2 cores, release build)
@@ -369,6 +406,7 @@ impl Default for MethodSettings {
             page_texels: PAGE_TEXELS,
             page_grid: crate::math::plan::pages::DEFAULT_GRID,
             draw_cost: DRAW_COST,
+            page_cost: PAGE_COST,
         }
     }
 }
@@ -444,6 +482,12 @@ impl MethodSettings {
             return Err(format!(
                 "the draw cost must be in [0, 1] (got {})",
                 self.draw_cost
+            ));
+        }
+        if !(self.page_cost.is_finite() && (0.0..=1.0).contains(&self.page_cost)) {
+            return Err(format!(
+                "the page cost must be in [0, 1] (got {})",
+                self.page_cost
             ));
         }
         if !(4..=512).contains(&self.page_texels) {

@@ -3,10 +3,11 @@
 //! rectangles, `shadow ms = F + d subdivisions`; `F` is the cost that does not grow with the
 //! subdivisions (the atlas's texels cleared and filled), `d` a subdivision's (its casters
 //! culled and drawn), and `c = d / F` is what [`crate::math::MethodSettings::draw_cost`] is.
-//! The paged plans' `shadow ms` against their draws gives a page's cost the same way.
+//! The paged plans' `shadow ms` against their draws gives a page's cost the same way, over the
+//! same `F`: [`crate::math::MethodSettings::page_cost`].
 
 use super::record::Record;
-use crate::math::plan::settings::DRAW_COST;
+use crate::math::plan::settings::{DRAW_COST, PAGE_COST};
 
 /// The least-squares line `y = a + b x` through `points`: `(a, b)`; `None` with fewer than
 /// three points or no spread in `x`.
@@ -47,7 +48,7 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
             keys.push(key);
         }
     }
-    let mut cs = Vec::new();
+    let (mut cs, mut ps) = (Vec::new(), Vec::new());
     for (scene, angle, atlas) in keys {
         let cell: Vec<&Record> = records
             .iter()
@@ -71,6 +72,7 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
         let c = d / f;
         cs.push(c);
         let page = line_fit(&paged).map(|(_, b)| b);
+        ps.extend(page.map(|b| b / f));
         md += &format!(
             "| {scene} {} deg, atlas {atlas} | {} | {f:.2} | {d:.4} | {c:.4} | {} | {} | {} |\n",
             f64::from_bits(angle),
@@ -80,11 +82,16 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
             page.map_or("n/a".into(), |b| format!("{:.5}", b / f)),
         );
     }
-    cs.sort_by(f64::total_cmp);
-    let median = cs.get(cs.len() / 2).copied().unwrap_or(f64::NAN);
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
     md += &format!(
-        "\nMedian c over the cells: {median:.4}; the setting's default (`DRAW_COST`, lavapipe's, \
-         measured this way): {DRAW_COST}.\n"
+        "\nMedian c over the cells: {:.4}; the setting's default (`DRAW_COST`, lavapipe's, \
+         measured this way): {DRAW_COST}. Median page draw over F: {:.5}; the setting's default \
+         (`PAGE_COST`): {PAGE_COST}.\n",
+        median(&mut cs),
+        median(&mut ps)
     );
     md
 }

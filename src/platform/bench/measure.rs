@@ -454,6 +454,7 @@ pub(in crate::platform) fn measure_one(
             table_bytes: p.table_bytes(),
             alloc_us: alloc_us.unwrap_or(0.0),
             fallback_share: truth.fallback_share,
+            pays: crate::math::pages::pages_pay(&plan),
         }),
     })
 }

@@ -151,6 +151,9 @@ pub struct PageRecord {
     pub alloc_us: f64,
     /// Fraction of the measured pixels the fallback map shadowed.
     pub fallback_share: f64,
+    /// Whether the adaptive choice would draw these pages rather than the rectangles at the
+    /// page cost ([`crate::math::pages::pages_pay`]; the sweep draws them either way).
+    pub pays: bool,
 }
 
 /// One run of the motion bench.
