@@ -12,9 +12,10 @@ use crate::math::Subdivision;
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
 const DRAW_STRIDE: u64 = 256;
 
-/// Most rectangles one shadow pass draws: every page of a paged plan and its fallback map
-/// ([`crate::math::pages::MAX_PAGES`] + 1).
-pub const MAX_DRAWS: usize = crate::math::pages::MAX_PAGES + 1;
+/// Most rectangles one shadow pass draws: every page of a paged plan, a coarse page per
+/// subdivision and its fallback map ([`crate::math::pages::MAX_PAGES`] +
+/// [`super::gpu::MAX_SUBDIVISIONS`], the fallback being one of the subdivisions).
+pub const MAX_DRAWS: usize = crate::math::pages::MAX_PAGES + super::gpu::MAX_SUBDIVISIONS;
 
 /// The shadow pass's pipeline, layout and per-subdivision uniforms.
 pub(super) struct ShadowPass {

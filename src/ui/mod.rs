@@ -394,7 +394,7 @@ fn cost_sliders(ui: &mut egui::Ui, m: &mut MethodSettings) {
     }
     if m.k > 1 {
         ui.add(
-            egui::Slider::new(&mut m.draw_cost, 0.0..=0.1)
+            egui::Slider::new(&mut m.draw_cost, 0.0..=1.0)
                 .logarithmic(true)
                 .text("draw cost"),
         )
@@ -406,13 +406,13 @@ fn cost_sliders(ui: &mut egui::Ui, m: &mut MethodSettings) {
     }
     if m.pages {
         ui.add(
-            egui::Slider::new(&mut m.page_cost, 0.0..=0.1)
+            egui::Slider::new(&mut m.page_cost, 0.0..=1.0)
                 .logarithmic(true)
                 .text("page cost"),
         )
         .on_hover_text(
             "A page draw's cost over the atlas texels': pages are drawn where they lower the \
-             maximum by more than that buys in resolution, else the rectangles. 0.001 is \
+             maximum by more than that buys in resolution, else the rectangles. 0.003 is \
              lavapipe's.",
         );
     }

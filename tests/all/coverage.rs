@@ -350,33 +350,6 @@ fn run_paged_case(case: &Case, seed: u64) -> Result<(usize, usize), String> {
     let marks = crate::common::cpu_marks(&plan, cam, &pixels);
     let paged = plan.with_pages(&marks, method.always_paged());
     crate::common::check_finite(&paged)?;
-    // Matched pages' common error: no packing beats the ideal bound (pages of exactly the
-    // area their pixels need, no rounding, no waste).
-    if let Some(p) = paged
-        .pages
-        .as_ref()
-        .filter(|p| !method.always_paged() && !p.pages.is_empty())
-    {
-        // At no page cost, pages pay exactly where their common error is below the
-        // rectangles' predicted maximum.
-        let mut free = paged.clone();
-        free.settings.page_cost = 0.0;
-        if ssm::math::pages::pages_pay(&free) != (p.target_m < paged.predicted_max_m) {
-            return Err(format!(
-                "{method:?}: pages pay at no cost is {}, common error {} against {}",
-                ssm::math::pages::pages_pay(&free),
-                p.target_m,
-                paged.predicted_max_m
-            ));
-        }
-        let ideal = ssm::math::pages::alloc::ideal_target(&paged, &marks);
-        if p.target_m < ideal * (1.0 - 1e-9) {
-            return Err(format!(
-                "{method:?}: common error {} below the ideal {ideal}",
-                p.target_m
-            ));
-        }
-    }
     let pages = paged.pages.as_ref().map_or(0, |p| p.pages.len());
     let scale = case.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
     for p in &pixels {

@@ -16,8 +16,8 @@ pub const MAX_GRID: u32 = 128;
 /// texel `(a + (i % 8) G, b + (i / 8) G)` (`page_map` in `wgsl/pages.wgsl`).
 pub const TABLE_COLUMNS: u32 = 8;
 
-/// Most pages a plan allocates (the shadow pass's per-draw uniforms hold this many and the
-/// fallback map).
+/// Most pages a plan allocates (the shadow pass's per-draw uniforms hold this many, a coarse
+/// page per subdivision and the fallback map).
 pub const MAX_PAGES: usize = 4095;
 
 /// The tiles per side of SSM's and the other packed methods' subdivisions when paged.

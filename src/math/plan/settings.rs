@@ -308,9 +308,10 @@ pub struct MethodSettings {
 }
 
 /// The default [`MethodSettings::page_cost`]: measured as [`DRAW_COST`] is, the median of the
-/// six cells' fits of the paged plans' shadow-pass time against their draws, over the cost of
-/// the atlas's texels (0.0006 to 0.0025 by cell).
-pub const PAGE_COST: f64 = 0.001;
+/// six cells' fits of the paged plans' shadow-pass time against their pages and coarse pages,
+/// over the cost of the atlas's texels (0.0027 and 0.0034 in two runs; 0.0020 to 0.0049 by
+/// cell).
+pub const PAGE_COST: f64 = 0.003;
 
 fn page_cost() -> f64 {
     PAGE_COST
@@ -337,9 +338,10 @@ pub fn split_pays(was: f64, now: f64, added: usize, draw_cost: f64) -> bool {
 }
 
 /// The default [`MethodSettings::draw_cost`]: measured on lavapipe (2 cores, release build)
-/// by `ssm bench --quick --scenes city,forest` at e56cfad, the median of the six cells' fits
-/// of shadow-pass time against subdivisions (0.0008 to 0.019 by cell: lavapipe's timings
-/// vary by tens of percent between runs).
+/// by `ssm bench --quick --scenes city,forest` at e56cfad and after, the median of the six
+/// cells' fits of shadow-pass time against subdivisions (0.0033, 0.0060, 0.0062 and 0.0094 in
+/// four runs; -0.008 to 0.029 by cell: lavapipe's timings vary by tens of percent between
+/// runs).
 pub const DRAW_COST: f64 = 0.006;
 
 fn draw_cost() -> f64 {

@@ -3,8 +3,8 @@
 //! rectangles, `shadow ms = F + d subdivisions`; `F` is the cost that does not grow with the
 //! subdivisions (the atlas's texels cleared and filled), `d` a subdivision's (its casters
 //! culled and drawn), and `c = d / F` is what [`crate::math::MethodSettings::draw_cost`] is.
-//! The paged plans' `shadow ms` against their draws gives a page's cost the same way, over the
-//! same `F`: [`crate::math::MethodSettings::page_cost`].
+//! The paged plans' `shadow ms` against their pages (and coarse pages) gives a page's cost the
+//! same way, over the same `F`: [`crate::math::MethodSettings::page_cost`].
 
 use super::record::Record;
 use crate::math::plan::settings::{DRAW_COST, PAGE_COST};
@@ -36,9 +36,9 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
          (`MethodSettings::draw_cost`: a split adding `n` subdivisions is kept where it lowers \
          the predicted maximum from `was` to at most `was / sqrt(1 + n c)`, what the same drop \
          by resolution would cost in texels). Paged plans: their shadow time against their \
-         draws, a page's cost over the same `F`. Lavapipe's timings vary by tens of percent \
+         pages (and coarse pages), a page's cost over the same `F` (`MethodSettings::page_cost`). Lavapipe's timings vary by tens of percent \
          between runs, and so do these fits.\n\n\
-         | cell | plans | F ms | d ms | c | paged plans | ms per page draw | over F |\n\
+         | cell | plans | F ms | d ms | c | paged plans | ms per page | over F |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
     let mut keys: Vec<(&str, u64, u32)> = Vec::new();
@@ -61,10 +61,14 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
             .filter(|r| r.pages.is_none())
             .filter_map(|r| Some((r.subdivisions as f64, r.shadow_ms?)))
             .collect();
+        // A paged plan's rectangles drawn: its pages and coarse pages (each page one or more
+        // draw calls, a run of casters each), as `pages_pay` counts them.
         let paged: Vec<(f64, f64)> = cell
             .iter()
-            .filter(|r| r.pages.is_some())
-            .filter_map(|r| Some((r.shadow_draws as f64, r.shadow_ms?)))
+            .filter_map(|r| {
+                let p = r.pages.as_ref()?;
+                Some(((p.pages + p.coarse_pages) as f64, r.shadow_ms?))
+            })
             .collect();
         let Some((f, d)) = line_fit(&rects) else {
             continue;
@@ -88,7 +92,7 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
     };
     md += &format!(
         "\nMedian c over the cells: {:.4}; the setting's default (`DRAW_COST`, lavapipe's, \
-         measured this way): {DRAW_COST}. Median page draw over F: {:.5}; the setting's default \
+         measured this way): {DRAW_COST}. Median page over F: {:.5}; the setting's default \
          (`PAGE_COST`): {PAGE_COST}.\n",
         median(&mut cs),
         median(&mut ps)

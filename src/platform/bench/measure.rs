@@ -447,6 +447,7 @@ pub(in crate::platform) fn measure_one(
                 .always_paged()
                 .then_some(plan.settings.vsm_scale),
             pages: p.pages.len(),
+            coarse_pages: p.coarse.iter().flatten().count(),
             asked: p.asked,
             dropped: p.dropped,
             pool_use: p.pool_use(),

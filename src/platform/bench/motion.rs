@@ -365,6 +365,9 @@ fn run_methods(
             atlas_size: sw.atlas.min(renderer.max_atlas()),
             stable,
             pages,
+            // The paged runs measure pages: drawn whether or not the choice would find they
+            // pay (the sweep's `pays` says where it would).
+            page_cost: 0.0,
             ..Default::default()
         };
         let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
@@ -441,6 +444,8 @@ struct Track {
     max_m_fitted: Vec<f64>,
     times: Vec<f64>,
     reuse: Reuse,
+    /// The stabiliser's rebuilds before the path (its warm-up frames'), left out of the record.
+    warm_rebuilds: u64,
 }
 
 impl Track {
@@ -476,7 +481,7 @@ impl Track {
             max_m_worst: worst(&self.max_m),
             max_m_fitted_mean: mean(&self.max_m_fitted),
             frame_ms: super::sweep::median(&mut self.times),
-            rebuilds: stab.rebuilds,
+            rebuilds: stab.rebuilds - self.warm_rebuilds,
             // Samples where any frame's plan was fitted to them (the light path's turning
             // light leaves every frame's samples for another light: its plans fit the visible
             // depth).
@@ -577,6 +582,7 @@ fn run_path(
         if f == Some(0) && warmup > 0 {
             renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
             track.reuse.clear();
+            track.warm_rebuilds = stab.rebuilds;
         }
         if let (Some(p), Some(sh)) = (exact, renderer.probes_mut()) {
             sh.set_exact(&gpu.queue, p);

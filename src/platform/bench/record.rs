@@ -137,6 +137,8 @@ pub struct PageRecord {
     pub vsm_scale: Option<f64>,
     /// Pages allocated.
     pub pages: usize,
+    /// Coarse pages allocated (one per subdivision of a matched plan; none for VSM).
+    pub coarse_pages: usize,
     /// Tiles some pixel selected.
     pub asked: usize,
     /// Tiles asked that got no page (their pixels take the fallback map).
