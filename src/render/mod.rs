@@ -52,6 +52,7 @@ use main_pass::{MainDraw, MainKey, MainPass, MainTargets, Stream};
 use measurements::{ComputeInputs, Measurements};
 pub use resources::texture_2d;
 pub use settings::{Pcf, RenderSettings, ViewMode};
+pub use shadow_pass::MAX_DRAWS;
 use shadow_pass::ShadowPass;
 pub use stats::{FrameStats, LeftOut};
 pub use timestamps::PassTimes;

@@ -350,6 +350,15 @@ fn run_paged_case(case: &Case, seed: u64) -> Result<(usize, usize), String> {
     let marks = crate::common::cpu_marks(&plan, cam, &pixels);
     let paged = plan.with_pages(&marks, method.always_paged());
     crate::common::check_finite(&paged)?;
+    // Every rectangle the plan draws fits the shadow pass: its pages, coarse pages and
+    // fallback map (a pass that held only the pages and one more dropped the fallback map).
+    if paged.draws().len() > ssm::render::MAX_DRAWS {
+        return Err(format!(
+            "{method:?}: {} draws, the shadow pass holds {}",
+            paged.draws().len(),
+            ssm::render::MAX_DRAWS
+        ));
+    }
     let pages = paged.pages.as_ref().map_or(0, |p| p.pages.len());
     let scale = case.bounds.map_or(cam.far, |b| b.diagonal().max(cam.far)) + cam.position.length();
     for p in &pixels {

@@ -718,3 +718,48 @@ fn the_texel_width_at_a_point_is_its_levels_two_to_the_l() {
     }
     assert!(levels.len() >= 3, "levels {levels:?}");
 }
+
+/// A plan whose every tile asks for a page, more than a plan may allocate (SSM k 8, a grid of
+/// 15 that cannot be coarsened): the neediest `MAX_PAGES` get one, and everything the plan
+/// draws (those pages, a coarse page per subdivision, the fallback map) fits the shadow pass.
+/// Seen failing with the pass holding the pages and one more (4119 draws against 4096).
+#[test]
+fn the_shadow_pass_holds_every_page_coarse_page_and_the_fallback() {
+    use ssm::math::pages::{MAX_PAGES, PageNeeds};
+    let scene = Scene::build(SceneKind::City, 0);
+    let cam = scene
+        .camera
+        .camera(f64::from(W) / f64::from(H), f64::from(H));
+    let light = Light::from_view_angle(&cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Ssm,
+        k: 8,
+        adaptive: false,
+        atlas_size: 4096,
+        pages: true,
+        page_grid: 15,
+        ..Default::default()
+    };
+    let plan = build_plan(&cam, &light, Some(&scene.bounds), &settings).expect("plan");
+    let g = 15usize;
+    let needs = PageNeeds {
+        grid: 15,
+        need: (0..plan.subdivisions.len() * g * g)
+            .map(|k| [1.0 + (k % 7) as f32, 1.0 + (k % 5) as f32])
+            .collect(),
+    };
+    assert!(needs.marked() > MAX_PAGES, "{} tiles ask", needs.marked());
+    let paged = plan.with_pages(&needs, false);
+    let pages = paged.pages.as_ref().expect("pages");
+    assert_eq!(pages.pages.len(), MAX_PAGES);
+    let draws = paged.draws().len();
+    assert!(
+        draws > MAX_PAGES + 1,
+        "{draws} draws: the coarse pages beside the pages"
+    );
+    assert!(
+        draws <= ssm::render::MAX_DRAWS,
+        "{draws} draws, the shadow pass holds {}",
+        ssm::render::MAX_DRAWS
+    );
+}
