@@ -319,32 +319,33 @@ impl AppSettings {
             SceneKind::Gltf => String::new(),
             k => format!("scene={}&", k.name()),
         };
-        // The pages' entries only where they are asked for (older links stay as they were).
-        let pages = format!(
-            "{}{}{}{}{}{}",
-            if m.one_xi { "&onexi=1" } else { "" },
-            if m.page_cost != crate::math::plan::settings::PAGE_COST {
-                format!("&pagecost={}", m.page_cost)
-            } else {
+        // The pages' and costs' entries only where they are not the defaults (older links stay
+        // as they were).
+        use crate::math::plan::settings::{DRAW_COST, PAGE_COST, PAGE_TEXELS};
+        let unless = |key: &str, value: String, default: String| {
+            if value == default {
                 String::new()
-            },
-            if m.draw_cost != crate::math::plan::settings::DRAW_COST {
-                format!("&drawcost={}", m.draw_cost)
             } else {
-                String::new()
-            },
-            if m.pages { "&pages=1" } else { "" },
-            if m.page_texels != crate::math::plan::settings::PAGE_TEXELS {
-                format!("&pagetexels={}", m.page_texels)
-            } else {
-                String::new()
-            },
-            if m.page_grid != crate::math::plan::pages::DEFAULT_GRID {
-                format!("&pagegrid={}", m.page_grid)
-            } else {
-                String::new()
-            },
-        );
+                format!("&{key}={value}")
+            }
+        };
+        let pages = [
+            unless("onexi", u8::from(m.one_xi).to_string(), "0".into()),
+            unless("pagecost", m.page_cost.to_string(), PAGE_COST.to_string()),
+            unless("drawcost", m.draw_cost.to_string(), DRAW_COST.to_string()),
+            unless("pages", u8::from(m.pages).to_string(), "0".into()),
+            unless(
+                "pagetexels",
+                m.page_texels.to_string(),
+                PAGE_TEXELS.to_string(),
+            ),
+            unless(
+                "pagegrid",
+                m.page_grid.to_string(),
+                crate::math::plan::pages::DEFAULT_GRID.to_string(),
+            ),
+        ]
+        .concat();
         // The compare view's entries only where it is on (older links stay as they were).
         let compare = match (self.compare, self.compare_atlas) {
             (None, _) => String::new(),

@@ -111,6 +111,17 @@ fn assert_covered(s: &Setup, light: &Light, plan: &ShadowPlan, what: &str) {
     );
 }
 
+/// SSM k 3 at a 1K atlas with pages: the setting the paged SSM tests share.
+fn ssm_k3_paged() -> MethodSettings {
+    MethodSettings {
+        method: Method::Ssm,
+        k: 3,
+        atlas_size: 1024,
+        pages: true,
+        ..Default::default()
+    }
+}
+
 /// The pages and the coarse pages of `plan`'s `pages` apart, every one inside the pool, and
 /// the coarse pages there.
 fn assert_apart_in_the_pool(plan: &ShadowPlan, pages: &ssm::math::pages::Pages) {
@@ -143,13 +154,7 @@ fn pages_inside_ssm_give_each_pixel_the_texels_it_needs() {
         return;
     };
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
-    let settings = MethodSettings {
-        method: Method::Ssm,
-        k: 3,
-        atlas_size: 1024,
-        pages: true,
-        ..Default::default()
-    };
+    let settings = ssm_k3_paged();
     let plan = fitted(&mut s, &light, &settings);
     assert!(
         plan.fallback.is_some(),
@@ -308,13 +313,7 @@ fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
         return;
     };
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
-    let settings = MethodSettings {
-        method: Method::Ssm,
-        k: 3,
-        atlas_size: 1024,
-        pages: true,
-        ..Default::default()
-    };
+    let settings = ssm_k3_paged();
     let plan = fitted(&mut s, &light, &settings);
     let grid = plan.page_grid();
     assert!(grid > 0);
@@ -551,13 +550,7 @@ fn a_pixel_whose_tile_got_no_page_last_frame_takes_the_coarse_page_or_the_fallba
         return;
     };
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
-    let settings = MethodSettings {
-        method: Method::Ssm,
-        k: 3,
-        atlas_size: 1024,
-        pages: true,
-        ..Default::default()
-    };
+    let settings = ssm_k3_paged();
     let before = s.cam;
     let turn = glam::DQuat::from_axis_angle(s.cam.up, 6f64.to_radians());
     s.cam.forward = turn * s.cam.forward;

@@ -63,10 +63,14 @@ pub fn page_keys(plan: &ShadowPlan) -> HashSet<PageKey> {
     let Some(pages) = &plan.pages else {
         return HashSet::new();
     };
-    plan.draws()
+    pages
+        .pages
         .iter()
-        .take(pages.pages.len())
-        .map(|d| page_key(d.clip_from_world, &d.rect, plan.atlas_size))
+        .filter_map(|page| {
+            let s = plan.subdivisions.get(page.sub as usize)?;
+            let m = pages.page_clip(page, &s.rect, s.clip_from_world, plan.atlas_size);
+            Some(page_key(m, &page.rect, plan.atlas_size))
+        })
         .collect()
 }
 

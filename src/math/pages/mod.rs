@@ -195,11 +195,15 @@ pub fn paged_from_marks(
     });
     if paged.settings.adaptive && !fixed && paged.pages.is_some() && !pages_pay(&paged) {
         let mut rects = marked.clone();
-        let t = paged.pages.as_ref().map_or(f64::NAN, |p| p.target_m);
+        let (t, n) = paged.pages.as_ref().map_or((f64::NAN, 0), |p| {
+            (
+                p.target_m,
+                p.pages.len() + p.coarse.iter().flatten().count(),
+            )
+        });
         let note = format!(
-            "pages do not pay: their common error {t:.4} against the rectangles' {:.4} for {} draws",
-            paged.predicted_max_m,
-            paged.draws().len()
+            "pages do not pay: their common error {t:.4} against the rectangles' {:.4} for {n} pages",
+            paged.predicted_max_m
         );
         rects.choice.why = if rects.choice.why.is_empty() {
             note

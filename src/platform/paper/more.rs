@@ -149,6 +149,15 @@ pub(super) fn fig10(ctx: &mut Ctx) -> Result<Section, String> {
 }
 
 /// The scenes the claims of Sec. 5.2 and EGSR are measured on.
+/// The light-view angles of the equal-memory comparisons (EGSR 2006's and the pages').
+pub(super) fn claim_angles(quick: bool) -> &'static [f64] {
+    if quick {
+        &[5.0, 90.0]
+    } else {
+        &[5.0, 45.0, 90.0]
+    }
+}
+
 pub(super) fn claim_scenes(quick: bool) -> Vec<SceneKind> {
     if quick {
         vec![SceneKind::City]
@@ -243,11 +252,7 @@ pub(super) fn egsr(ctx: &mut Ctx) -> Result<Section, String> {
         "paper frame over Std",
     ]);
     let (mut lowest, mut fp, mut zp) = (Vec::new(), Vec::new(), Vec::new());
-    let angles: &[f64] = if ctx.quick {
-        &[5.0, 90.0]
-    } else {
-        &[5.0, 45.0, 90.0]
-    };
+    let angles = claim_angles(ctx.quick);
     for kind in claim_scenes(ctx.quick) {
         for &angle in angles {
             let mut rs = Vec::new();

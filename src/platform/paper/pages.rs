@@ -6,7 +6,7 @@
 
 use super::claim::{Claim, Rule};
 use super::measure::Ctx;
-use super::more::claim_scenes;
+use super::more::{claim_angles, claim_scenes};
 use super::section::{Section, Table, geomean, num};
 use crate::math::{Fit, Method, MethodSettings};
 use crate::platform::bench::Record;
@@ -83,11 +83,7 @@ pub(super) fn pages(ctx: &mut Ctx) -> Result<Section, String> {
     ]);
     let (mut paged, mut vsm, mut cost, mut rects) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let angles: &[f64] = if ctx.quick {
-        &[5.0, 90.0]
-    } else {
-        &[5.0, 45.0, 90.0]
-    };
+    let angles = claim_angles(ctx.quick);
     for kind in claim_scenes(ctx.quick) {
         for &angle in angles {
             let mut rs = Vec::new();
