@@ -310,7 +310,7 @@ impl App {
             self.was_stable = method.stable;
         }
         let clamped = clamp_atlas(&mut method, self.renderer.max_atlas(), "atlas");
-        method.vsm_scale = self.paging.vsm_scale;
+        method.vsm_scale = self.paging.memory.vsm_scale;
         self.frame_messages.extend(clamped);
         let (camera, view_camera, visible) = self.cameras(size);
         self.last_cameras = Some((camera, view_camera));

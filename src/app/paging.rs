@@ -5,20 +5,14 @@
 //! has room.
 
 use super::App;
-use crate::math::pages::{marks_serve, paged_from_marks};
+use crate::math::pages::{PageMemory, marks_serve, paged_from_marks};
 use crate::math::{Camera, Light, Method, MethodSettings, ShadowPlan, build_plan_visible};
 
 /// What the pages keep from frame to frame.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub(super) struct Paging {
-    /// Virtual shadow maps' level scale ([`MethodSettings::vsm_scale`]).
-    pub(super) vsm_scale: f64,
-}
-
-impl Default for Paging {
-    fn default() -> Self {
-        Self { vsm_scale: 1.0 }
-    }
+    /// The level scale and the last common error ([`PageMemory`]).
+    pub(super) memory: PageMemory,
 }
 
 /// Whether `method`'s plans are paged.
@@ -74,9 +68,7 @@ impl App {
             .filter(|((marked, _), _)| marks_serve(&marked.settings, method));
         match marked {
             Some(((marked, needs), moved)) => {
-                let (paged, scale) = paged_from_marks(marked, needs, moved, self.paging.vsm_scale);
-                self.paging.vsm_scale = scale;
-                paged
+                paged_from_marks(marked, needs, moved, &mut self.paging.memory)
             }
             None => stand_in(plan),
         }

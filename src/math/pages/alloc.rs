@@ -178,21 +178,20 @@ fn sides_at(asks: &[Ask], t: f64, pool: &AtlasRect) -> Vec<(u32, u32)> {
         .collect()
 }
 
-/// The common error below which no packing of `needs` fits `pool` (see the module docs):
-/// pages of exactly the area their pixels need, no rounding, no waste.
-pub fn ideal_target(plan: &ShadowPlan, needs: &PageNeeds) -> f64 {
-    let p = pool(plan);
-    let area: f64 = asks(plan, needs)
+/// The common error below which no packing of `asks` and the coarse pages' `coarse` fits
+/// `pool` (see the module docs): pages of exactly the area their pixels need, no rounding, no
+/// waste.
+fn ideal_target(asks: &[Ask], coarse: &[Option<(u32, u32)>], pool: &AtlasRect) -> f64 {
+    let area: f64 = asks
         .iter()
         .map(|a| a.need.x * a.need.y * a.step.x * a.step.y)
         .sum();
-    let coarse: u64 = coarse_sides(plan, &p)
-        .0
+    let coarse: u64 = coarse
         .iter()
         .flatten()
         .map(|(w, h)| u64::from(*w) * u64::from(*h))
         .sum();
-    (area / p.area().saturating_sub(coarse).max(1) as f64).sqrt()
+    (area / pool.area().saturating_sub(coarse).max(1) as f64).sqrt()
 }
 
 /// `sides` and the coarse pages' `coarse` packed together into `pool`: the pages' rectangles
@@ -230,8 +229,9 @@ fn pack_with_coarse(
 }
 
 /// Matched pages for `plan` from `needs` (see the module docs); where more tiles ask than
-/// [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles one) until they do not.
-pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
+/// [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles one) until they do not. `from`:
+/// the common error a frame before reached (the search starts there), or `None`.
+pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages {
     let mut coarse;
     let mut needs = needs;
     while needs.marked() > super::MAX_PAGES {
@@ -251,14 +251,17 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
         .fold(0.0, f64::max);
     // Largest T: every page one texel. Smallest: the ideal bound.
     let hi = worst.max(1e-12);
-    let lo = ideal_target(plan, needs).clamp(1e-12, hi);
+    let lo = ideal_target(&asks, &coarse, &p).clamp(1e-12, hi);
     // A page's height at common error `t` is `ceil(n_y step_y / t)` (clamped): ordered by
-    // `n_y step_y` once, the pages stay ordered by height at every `t`.
-    let mut by_height: Vec<usize> = (0..asks.len()).collect();
-    by_height.sort_by(|&i, &j| {
-        let h = |a: &Ask| a.need.y * a.step.y;
-        h(&asks[j]).total_cmp(&h(&asks[i]))
-    });
+    // `n_y step_y` once, the pages stay ordered by height at every `t`. (Positive floats
+    // order as their bits: one integer sort.)
+    let mut keyed: Vec<(u64, u32)> = asks
+        .iter()
+        .enumerate()
+        .map(|(k, a)| (u64::MAX - (a.need.y * a.step.y).to_bits(), k as u32))
+        .collect();
+    keyed.sort_unstable();
+    let by_height: Vec<usize> = keyed.iter().map(|&(_, k)| k as usize).collect();
     let flat: Vec<(u32, u32)> = coarse.iter().flatten().copied().collect();
     let mut coarse_by_height: Vec<usize> = (0..flat.len()).collect();
     coarse_by_height.sort_by_key(|&j| std::cmp::Reverse(flat[j].1));
@@ -271,7 +274,11 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
             &p,
         )
     };
-    let best = smallest_fitting(lo, hi, pack);
+    let start = match from {
+        Some(t) if t.is_finite() && t > 0.0 => (t, TOL),
+        _ => (lo, 1.25),
+    };
+    let best = smallest_fitting(lo, hi, start, pack);
     let g = needs.grid;
     let (target, (rects, coarse)) = best.unwrap_or((f64::INFINITY, (Vec::new(), Vec::new())));
     let pages: Vec<Page> = asks
@@ -297,24 +304,71 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
     out
 }
 
-/// The smallest common error in `[lo, hi]` at which `pack` fits, to 0.1%, and its packing:
-/// tried upward from the ideal bound `lo` in steps of 1.25 (shelves waste a little over it,
-/// so a step or two brackets it), then bisected on `log T`; `None` where nothing fits at
-/// `hi`. (Packing is monotone in `T` up to the shelves' rounding; the last packing that
-/// fitted is kept.)
-fn smallest_fitting<R>(lo: f64, hi: f64, pack: impl Fn(f64) -> Option<R>) -> Option<(f64, R)> {
-    let (mut lo, mut up) = (lo, lo);
-    let mut best = None;
-    while best.is_none() {
-        up = (up * 1.25).min(hi);
-        match pack(up) {
-            Some(r) => best = Some((up, r)),
-            None if up >= hi => return None,
-            None => lo = up,
+/// The allocation's precision: the common error is found to 0.1%.
+const TOL: f64 = 1.0 + 1e-3;
+
+/// The smallest common error in `[lo, hi]` at which `pack` fits, to 0.1%, and its packing;
+/// `None` where nothing fits at `hi`. Tried from `start` (the ideal bound `lo`, or the error
+/// the last frame packed at) in steps of `step` whose logarithm grows fourfold a try (down
+/// where `start` fits, up where it does not) until the answer is bracketed, then bisected on
+/// `log T`: from the last frame's error at a step of 0.1%, two packings where the pages did
+/// not change; from the ideal bound at 1.25 (shelves waste a little over it). (Packing is monotone in `T` up to the
+/// shelves' rounding; the last packing that fitted is kept.)
+fn smallest_fitting<R>(
+    lo: f64,
+    hi: f64,
+    (start, step): (f64, f64),
+    pack: impl Fn(f64) -> Option<R>,
+) -> Option<(f64, R)> {
+    let start = start.clamp(lo, hi);
+    let (mut lo, mut hi) = (lo, hi);
+    let mut step = step.max(TOL);
+    let mut best;
+    match pack(start) {
+        Some(r) => {
+            best = Some((start, r));
+            hi = start;
+            // Down until one does not fit (or the bound is reached).
+            let mut t = start;
+            while t > lo {
+                let next = (t / step).max(lo);
+                match pack(next) {
+                    Some(r) => {
+                        best = Some((next, r));
+                        hi = next;
+                        t = next;
+                        step = step.powi(4);
+                    }
+                    None => {
+                        lo = next;
+                        break;
+                    }
+                }
+            }
+        }
+        None => {
+            if start >= hi {
+                return None;
+            }
+            lo = start;
+            loop {
+                let next = (lo * step).min(hi);
+                match pack(next) {
+                    Some(r) => {
+                        best = Some((next, r));
+                        hi = next;
+                        break;
+                    }
+                    None if next >= hi => return None,
+                    None => {
+                        lo = next;
+                        step = step.powi(4);
+                    }
+                }
+            }
         }
     }
-    let mut hi = up;
-    while hi / lo > 1.0 + 1e-3 {
+    while hi / lo > TOL {
         let mid = (lo * hi).sqrt();
         match pack(mid) {
             Some(r) => {
@@ -409,11 +463,22 @@ fn finish(
 impl ShadowPlan {
     /// This plan with pages allocated from `needs` (matched, or fixed with `fixed`), found by
     /// the marking pass for this plan's subdivisions.
-    pub fn with_pages(mut self, needs: &PageNeeds, fixed_size: bool) -> ShadowPlan {
+    pub fn with_pages(self, needs: &PageNeeds, fixed_size: bool) -> ShadowPlan {
+        self.with_pages_from(needs, fixed_size, None)
+    }
+
+    /// [`Self::with_pages`], matched pages searched from the common error `from` that a frame
+    /// before reached ([`matched`]).
+    pub fn with_pages_from(
+        mut self,
+        needs: &PageNeeds,
+        fixed_size: bool,
+        from: Option<f64>,
+    ) -> ShadowPlan {
         let pages = if fixed_size {
             fixed(&self, needs)
         } else {
-            matched(&self, needs)
+            matched(&self, needs, from)
         };
         self.pages = Some(pages);
         self
@@ -425,21 +490,87 @@ mod tests {
     use super::*;
 
     /// The search for the common error against a packing that fits from a known threshold:
-    /// found to 0.1% (above it, never below), from any bracket around it; `None` where the
-    /// bracket's top does not fit; the top itself where the bracket is one point.
+    /// found to 0.1% (above it, never below), from any start in the bracket and at either
+    /// step; `None` where the bracket's top does not fit; the top itself where the bracket is
+    /// one point; two packings from a start that is the answer.
     #[test]
     fn the_smallest_fitting_error_is_found_to_a_tenth_of_a_percent() {
         for threshold in [1.0001, 1.3, 3.7, 42.0, 99.9] {
-            let pack = |t: f64| (t >= threshold).then_some(t);
-            let (t, r) = smallest_fitting(1.0, 100.0, pack).expect("fits below 100");
-            assert_eq!(t, r);
-            assert!(t >= threshold && t <= threshold * 1.001, "{threshold}: {t}");
+            for start in [
+                (1.0, 1.25),
+                (1.0, TOL),
+                (threshold, TOL),
+                (60.0, TOL),
+                (100.0, 1.25),
+            ] {
+                let pack = |t: f64| (t >= threshold).then_some(t);
+                let (t, r) = smallest_fitting(1.0, 100.0, start, pack).expect("fits below 100");
+                assert_eq!(t, r);
+                assert!(
+                    t >= threshold && t <= threshold * TOL,
+                    "{threshold} {start:?}: {t}"
+                );
+            }
         }
-        assert!(smallest_fitting(1.0, 50.0, |t: f64| (t >= 60.0).then_some(())).is_none());
+        let none = |t: f64| (t >= 60.0).then_some(());
+        assert!(smallest_fitting(1.0, 50.0, (1.0, 1.25), none).is_none());
+        assert!(smallest_fitting(1.0, 50.0, (50.0, TOL), none).is_none());
         assert_eq!(
-            smallest_fitting(5.0, 5.0, |t: f64| (t >= 5.0).then_some(())).map(|r| r.0),
+            smallest_fitting(5.0, 5.0, (1.0, 1.25), |t: f64| (t >= 5.0).then_some(())).map(|r| r.0),
             Some(5.0)
         );
+        let tries = std::cell::Cell::new(0);
+        let counted = |t: f64| {
+            tries.set(tries.get() + 1);
+            (t >= 3.7).then_some(())
+        };
+        smallest_fitting(1.0, 100.0, (3.7, TOL), counted);
+        assert_eq!(tries.get(), 2);
+    }
+
+    /// A held frame's allocation (searched from the common error the frame before reached,
+    /// or from a stale one) reaches the same common error as one from scratch, to the search's
+    /// 0.1%, and packs within the pool: the start only saves packings.
+    #[test]
+    fn an_allocation_from_the_last_frames_error_matches_one_from_scratch() {
+        let cam =
+            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
+        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
+        let settings = crate::math::MethodSettings::default();
+        let plan = crate::math::build_plan(&cam, &light, None, &settings).expect("plan");
+        let g = 8u32;
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let need: Vec<[f32; 2]> = (0..plan.subdivisions.len() * (g * g) as usize)
+            .map(|_| {
+                let (m, a, b) = (next(), next(), next());
+                if m < 0.4 {
+                    [0.0, 0.0]
+                } else {
+                    [0.5 + 4.0 * a, 0.5 + 4.0 * b]
+                }
+            })
+            .collect();
+        let needs = PageNeeds { grid: g, need };
+        let fresh = matched(&plan, &needs, None);
+        assert!(fresh.target_m.is_finite() && !fresh.pages.is_empty());
+        for from in [
+            fresh.target_m,
+            fresh.target_m * 1.07,
+            fresh.target_m / 3.0,
+            1e9,
+        ] {
+            let held = matched(&plan, &needs, Some(from));
+            let ratio = held.target_m / fresh.target_m;
+            assert!((1.0 / TOL..=TOL).contains(&ratio), "from {from}: {ratio}");
+            assert_eq!(held.pages.len(), fresh.pages.len());
+            assert!(held.used_texels <= held.pool_texels, "from {from}");
+        }
     }
 
     /// Shelves: every rectangle inside the pool, none overlapping, its sides kept; too much

@@ -169,18 +169,39 @@ pub fn pages_pay(paged: &ShadowPlan) -> bool {
     )
 }
 
+/// What paging carries from one frame to the next, as [`crate::math::ChoiceMemory`] carries
+/// the adaptive choice: virtual shadow maps' level scale ([`next_scale`]) and the common error
+/// the last matched pages reached (the next allocation's search starts there: two packings
+/// where the marks did not change, [`alloc::matched`]).
+#[derive(Clone, Debug)]
+pub struct PageMemory {
+    /// The level scale for the next frame ([`MethodSettings::vsm_scale`]).
+    pub vsm_scale: f64,
+    /// The last matched allocation's common error.
+    pub target: Option<f64>,
+}
+
+impl Default for PageMemory {
+    fn default() -> Self {
+        Self {
+            vsm_scale: 1.0,
+            target: None,
+        }
+    }
+}
+
 /// `marked` (a plan marked in an earlier frame) paged from its marks `needs`, as a renderer
-/// that plans every frame pages it, and the level scale for the next frame ([`next_scale`]
-/// from `scale`). `moved`: the camera moved since the marking frame, so its pixels cross into
-/// the tiles around the marked ones (the needs dilated, [`PageNeeds::dilated`]). With
-/// `adaptive` on, where the pages do not pay ([`pages_pay`]) the rectangles are drawn (the
-/// plan keeps its fallback map, and its choice says why).
+/// that plans every frame pages it, `memory` carried from the frame before and updated.
+/// `moved`: the camera moved since the marking frame, so its pixels cross into the tiles
+/// around the marked ones (the needs dilated, [`PageNeeds::dilated`]). With `adaptive` on,
+/// where the pages do not pay ([`pages_pay`]) the rectangles are drawn (the plan keeps its
+/// fallback map, and its choice says why).
 pub fn paged_from_marks(
     marked: &ShadowPlan,
     needs: &PageNeeds,
     moved: bool,
-    scale: f64,
-) -> (ShadowPlan, f64) {
+    memory: &mut PageMemory,
+) -> ShadowPlan {
     let dilated;
     let needs = if moved {
         dilated = needs.dilated();
@@ -189,10 +210,13 @@ pub fn paged_from_marks(
         needs
     };
     let fixed = marked.settings.method.always_paged();
-    let paged = marked.clone().with_pages(needs, fixed);
-    let scale = paged.pages.as_ref().map_or(scale, |p| {
-        next_scale(scale, p.pool_use(), p.asked, p.pages.len())
-    });
+    let paged = marked.clone().with_pages_from(needs, fixed, memory.target);
+    if let Some(p) = &paged.pages {
+        memory.vsm_scale = next_scale(memory.vsm_scale, p.pool_use(), p.asked, p.pages.len());
+        if !fixed {
+            memory.target = Some(p.target_m).filter(|t| t.is_finite());
+        }
+    }
     if paged.settings.adaptive && !fixed && paged.pages.is_some() && !pages_pay(&paged) {
         let mut rects = marked.clone();
         let (t, n) = paged.pages.as_ref().map_or((f64::NAN, 0), |p| {
@@ -210,9 +234,9 @@ pub fn paged_from_marks(
         } else {
             format!("{}; {note}", rects.choice.why)
         };
-        return (rects, scale);
+        return rects;
     }
-    (paged, scale)
+    paged
 }
 
 #[cfg(test)]

@@ -284,12 +284,14 @@ fn vsm_scale(
 }
 
 /// A paged configuration's plan with its pages (drawn once with the marking pass), the
-/// allocation's CPU time in µs; others as they are.
+/// allocation's CPU time in µs, from scratch and held (searched from the common error the
+/// same marks gave a frame before, as the demo's every frame with a still camera); others as
+/// they are.
 fn paged(
     (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
     plan: ShadowPlan,
     cam: &Camera,
-) -> Result<(ShadowPlan, Option<f64>), String> {
+) -> Result<(ShadowPlan, Option<(f64, f64)>), String> {
     if plan.page_grid() == 0 {
         return Ok((plan, None));
     }
@@ -306,15 +308,24 @@ fn paged(
         .map(|(_, n)| n)
         .ok_or("no marks read")?;
     let fixed = plan.settings.method.always_paged();
-    let mut times: Vec<f64> = (0..5)
-        .map(|_| {
-            let t = Instant::now();
-            let p = plan.clone().with_pages(&needs, fixed);
-            std::hint::black_box(p);
-            t.elapsed().as_secs_f64() * 1e6
-        })
-        .collect();
-    Ok((marked, Some(median(&mut times))))
+    let from = plan
+        .clone()
+        .with_pages(&needs, fixed)
+        .pages
+        .map(|p| p.target_m);
+    let time = |from: Option<f64>| {
+        let mut times: Vec<f64> = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                let p = plan.clone().with_pages_from(&needs, fixed, from);
+                std::hint::black_box(p);
+                t.elapsed().as_secs_f64() * 1e6
+            })
+            .collect();
+        median(&mut times)
+    };
+    let times = (time(None), time(from));
+    Ok((marked, Some(times)))
 }
 
 /// One configuration measured (see the module docs): its plan, timed frames, error statistics
@@ -453,7 +464,8 @@ pub(in crate::platform) fn measure_one(
             pool_use: p.pool_use(),
             target_m: p.target_m,
             table_bytes: p.table_bytes(),
-            alloc_us: alloc_us.unwrap_or(0.0),
+            alloc_us: alloc_us.map_or(0.0, |t| t.0),
+            alloc_held_us: alloc_us.map_or(0.0, |t| t.1),
             fallback_share: truth.fallback_share,
             pays: crate::math::pages::pages_pay(&plan),
         }),

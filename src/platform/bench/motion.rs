@@ -685,7 +685,7 @@ fn frame_plan(
     (cam, light, visible): (&Camera, &Light, Option<(f64, f64)>),
 ) -> Result<(ShadowPlan, bool), String> {
     let bounds = Some(&run.scene.bounds);
-    settings.vsm_scale = paging.vsm_scale;
+    settings.vsm_scale = paging.memory.vsm_scale;
     let fitted = read
         .filter(|_| !settings.stable)
         .and_then(|r| fitted_plan(r, paging.on, (cam, light, bounds), settings, stab));
@@ -753,14 +753,14 @@ fn fitted_plan(
 /// shadow maps' scale follows the pool; until the first marks, the plan (VSM: the uniform map).
 struct Paging {
     on: bool,
-    vsm_scale: f64,
+    memory: crate::math::pages::PageMemory,
 }
 
 impl Paging {
     fn new(settings: &MethodSettings) -> Self {
         Self {
             on: settings.pages || settings.method.always_paged(),
-            vsm_scale: 1.0,
+            memory: Default::default(),
         }
     }
 
@@ -788,10 +788,7 @@ impl Paging {
         match marked {
             Some((m, needs)) => {
                 let moved = read.is_some_and(|r| r.camera != *cam);
-                let (paged, scale) =
-                    crate::math::pages::paged_from_marks(m, needs, moved, self.vsm_scale);
-                self.vsm_scale = scale;
-                paged
+                crate::math::pages::paged_from_marks(m, needs, moved, &mut self.memory)
             }
             None => self.stand_in(plan, settings, (cam, light, visible, bounds)),
         }

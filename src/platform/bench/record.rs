@@ -149,8 +149,12 @@ pub struct PageRecord {
     pub target_m: f64,
     /// Bytes of the page table as the GPU holds it (the plan's tiles, 16 bytes each).
     pub table_bytes: usize,
-    /// CPU time of the allocation, µs (the marking frame not included).
+    /// CPU time of the allocation, µs (the marking frame not included), from scratch.
     pub alloc_us: f64,
+    /// CPU time of the allocation held, µs: searched from the common error the same marks
+    /// gave a frame before (the demo's every frame with a still camera).
+    #[serde(default)]
+    pub alloc_held_us: f64,
     /// Fraction of the measured pixels the fallback map shadowed.
     pub fallback_share: f64,
     /// Whether the adaptive choice would draw these pages rather than the rectangles at the
