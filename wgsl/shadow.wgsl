@@ -73,3 +73,16 @@ fn fs_shadow_masked(in: MaskedOut) -> @builtin(frag_depth) f32 {
     }
     return clamp(in.depth, 0.0, 1.0);
 }
+
+// A page drawn again over a kept atlas (cached pages, src/render/page_cache.rs): its rectangle
+// (the scissor) cleared to the far depth first, as the pass's clear would.
+@vertex
+fn vs_clear(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let p = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(p * 4.0 - 1.0, 0.5, 1.0);
+}
+
+@fragment
+fn fs_clear() -> @builtin(frag_depth) f32 {
+    return 1.0;
+}

@@ -16,6 +16,8 @@ pub struct GpuScene {
     pub objects: Vec<Object>,
     /// Textures and materials, where the scene has them.
     pub(super) surface: Option<SurfaceGpu>,
+    /// This upload's number, unique in the process (cached pages are of one scene).
+    pub(super) generation: u64,
 }
 
 /// A scene's surfaces on the GPU: what the textured and masked pipelines read.
@@ -65,11 +67,13 @@ impl GpuScene {
             }
             _ => None,
         };
+        static UPLOADS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Ok(Self {
             vertices,
             indices,
             objects: scene.objects.clone(),
             surface,
+            generation: UPLOADS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
     }
 

@@ -30,6 +30,7 @@ mod gpu_scene;
 mod main_pass;
 mod measurements;
 mod overlay;
+mod page_cache;
 mod pipelines;
 pub mod readback;
 pub mod resources;
@@ -76,6 +77,8 @@ struct Frame<'a> {
     plan: &'a ShadowPlan,
     /// The plan whose pages the marking pass marks.
     mark: Option<&'a ShadowPlan>,
+    /// Which draws are drawn (cached pages kept).
+    redraw: &'a page_cache::Redraw,
 }
 
 /// A texture the renderer owns, its view and its size.
@@ -103,6 +106,10 @@ pub struct Renderer {
     overlay: Option<overlay::OverlayPass>,
     /// The plan the next frame marks the pages of ([`Renderer::mark_next`]).
     mark_next: Option<ShadowPlan>,
+    /// What the atlas holds of earlier frames' pages.
+    page_cache: page_cache::PageCache,
+    /// Atlases made so far (the cache's records are of one).
+    atlases_made: u64,
 }
 
 impl Renderer {
@@ -142,7 +149,11 @@ impl Renderer {
         let fixed = pipelines::Fixed::new(device, &layouts, color_format);
         Self {
             color_format,
-            shadow: ShadowPass::new(device, (fixed.shadow, fixed.shadow_masked), layouts.shadow),
+            shadow: ShadowPass::new(
+                device,
+                (fixed.shadow, fixed.shadow_masked, fixed.shadow_clear),
+                layouts.shadow,
+            ),
             main: MainPass::new(
                 device,
                 fixed.main_module,
@@ -160,6 +171,8 @@ impl Renderer {
             measurements: Measurements::new(device),
             overlay: None,
             mark_next: None,
+            page_cache: Default::default(),
+            atlases_made: 0,
         }
     }
 
@@ -199,6 +212,14 @@ impl Renderer {
         let drawn = paged.as_ref().unwrap_or(plan);
         let draws = &drawn.subdivisions[..drawn.subdivisions.len().min(shadow_pass::MAX_DRAWS)];
         let culled = culling::Culled::new(drawn, draws.len(), &scene.objects, &eye.cam);
+        let pages = plan.pages.as_ref().map_or(0, |p| p.pages.len());
+        let redraw = self.page_cache.frame(
+            draws,
+            pages.min(draws.len()),
+            &culled.casters,
+            (scene.generation, (atlas_size, self.atlases_made)),
+            settings.cache_pages && paged.is_some(),
+        );
         let depths = if paged.is_some() {
             vec![[0.0, 1.0]; subs.len()]
         } else {
@@ -237,6 +258,7 @@ impl Renderer {
             atlas_size,
             plan,
             mark: mark.as_ref(),
+            redraw: &redraw,
         };
         let draws = self.encode_and_submit(device, queue, target, &frame)?;
         let ran = stats::Ran {
@@ -245,9 +267,10 @@ impl Renderer {
             fit_depth: wanted.fit_depth,
             probing: wanted.probing,
         };
-        Ok(FrameStats::new(
-            plan, subs, &culled, scene, settings, ran, atlas_size, draws,
-        ))
+        let mut stats =
+            FrameStats::new(plan, subs, &culled, scene, settings, ran, atlas_size, draws);
+        stats.pages_kept = redraw.kept();
+        Ok(stats)
     }
 
     /// The main pass's pipelines for this frame: the scene's (none in the atlas view) and,
@@ -304,8 +327,7 @@ impl Renderer {
             device,
             &mut encoder,
             frame.scene,
-            frame.draws,
-            &frame.culled.casters,
+            (frame.draws, &frame.culled.casters, frame.redraw),
             (&atlas.view, frame.atlas_size),
             ts,
         );
@@ -406,6 +428,7 @@ impl Renderer {
             }
         };
         if self.atlas.as_ref().is_none_or(|a| a.size != (atlas, atlas)) {
+            self.atlases_made += 1;
             self.atlas = Some(make(
                 "shadow atlas",
                 (atlas, atlas),

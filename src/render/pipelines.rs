@@ -162,6 +162,9 @@ pub(crate) struct Fixed {
     pub shadow: wgpu::RenderPipeline,
     /// The shadow pass for alpha-masked casters (`vs_shadow_masked`, the material group).
     pub shadow_masked: wgpu::RenderPipeline,
+    /// A rectangle of the atlas cleared to the far depth under its scissor (`vs_clear`: cached
+    /// pages keep the rest of the atlas).
+    pub shadow_clear: wgpu::RenderPipeline,
     pub atlas: wgpu::RenderPipeline,
     pub main_module: wgpu::ShaderModule,
     pub main_layout: wgpu::PipelineLayout,
@@ -248,6 +251,7 @@ impl Fixed {
             ("vs_shadow_masked", "fs_shadow_masked"),
             &[Some(position_only), Some(surface)],
         );
+        let shadow_clear = clear_pipeline(device, &shadow_module, &shadow_layout);
         let atlas_pipeline = super::resources::fullscreen_pipeline(
             device,
             "atlas view pipeline",
@@ -261,9 +265,43 @@ impl Fixed {
         Self {
             shadow,
             shadow_masked,
+            shadow_clear,
             atlas: atlas_pipeline,
             main_module,
             main_layout,
         }
     }
+}
+
+/// The shadow pass's clear of one rectangle: a triangle over the whole atlas writing the far
+/// depth whatever is there (the scissor keeps the rectangle).
+fn clear_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shadow clear"),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_clear"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            ..depth_test(ATLAS_FORMAT)
+        }),
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_clear"),
+            compilation_options: Default::default(),
+            targets: &[],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }

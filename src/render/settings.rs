@@ -141,6 +141,11 @@ pub struct RenderSettings {
     /// marking pass, [`crate::math::pages`]); 0: no marking.
     #[serde(default)]
     pub mark_pages: u32,
+    /// Whether a paged plan's pages are drawn only where the atlas does not already hold them
+    /// from an earlier frame ([`super::page_cache`], as virtual shadow maps cache their pages);
+    /// off: every page drawn every frame.
+    #[serde(default)]
+    pub cache_pages: bool,
 }
 
 impl Default for RenderSettings {
@@ -158,6 +163,7 @@ impl Default for RenderSettings {
             shimmer: false,
             sample_bounds: false,
             mark_pages: 0,
+            cache_pages: false,
         }
     }
 }

@@ -6,6 +6,7 @@
 use super::culling;
 use super::gpu::ShadowDrawUniform;
 use super::gpu_scene::GpuScene;
+use super::page_cache::Redraw;
 use super::timestamps::Timestamps;
 use crate::math::Subdivision;
 
@@ -21,6 +22,7 @@ pub const MAX_DRAWS: usize = crate::math::pages::MAX_PAGES + super::gpu::MAX_SUB
 pub(super) struct ShadowPass {
     pipeline: wgpu::RenderPipeline,
     masked: wgpu::RenderPipeline,
+    clear: wgpu::RenderPipeline,
     bgl: wgpu::BindGroupLayout,
     pub(super) draw_buf: wgpu::Buffer,
 }
@@ -28,7 +30,11 @@ pub(super) struct ShadowPass {
 impl ShadowPass {
     pub(super) fn new(
         device: &wgpu::Device,
-        (pipeline, masked): (wgpu::RenderPipeline, wgpu::RenderPipeline),
+        (pipeline, masked, clear): (
+            wgpu::RenderPipeline,
+            wgpu::RenderPipeline,
+            wgpu::RenderPipeline,
+        ),
         bgl: wgpu::BindGroupLayout,
     ) -> Self {
         let draw_buf = super::resources::buffer(
@@ -40,6 +46,7 @@ impl ShadowPass {
         Self {
             pipeline,
             masked,
+            clear,
             bgl,
             draw_buf,
         }
@@ -56,16 +63,16 @@ impl ShadowPass {
         }
     }
 
-    /// Encodes the pass: subdivision `i`'s `casters[i]` into its rectangle of `atlas`. Returns
-    /// the draw calls made.
+    /// Encodes the pass: subdivision `i`'s `casters[i]` into its rectangle of `atlas`, those
+    /// `redraw` draws (the rest kept from an earlier frame: the atlas loaded, each drawn
+    /// rectangle cleared first, [`super::page_cache`]). Returns the draw calls made.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn encode(
         &self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         scene: &GpuScene,
-        subs: &[Subdivision],
-        casters: &[Vec<usize>],
+        (subs, casters, redraw): (&[Subdivision], &[Vec<usize>], &Redraw),
         (atlas, atlas_size): (&wgpu::TextureView, u32),
         timestamps: Option<&Timestamps>,
     ) -> u32 {
@@ -87,7 +94,11 @@ impl ShadowPass {
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: atlas,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: if redraw.keep {
+                        wgpu::LoadOp::Load
+                    } else {
+                        wgpu::LoadOp::Clear(1.0)
+                    },
                     store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,
@@ -105,12 +116,48 @@ impl ShadowPass {
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
+        // The rectangles the last frame drew and this one does not: cleared as the pass's clear
+        // would have.
+        if redraw.keep && !redraw.vacated.is_empty() {
+            pass.set_pipeline(&self.clear);
+            pass.set_bind_group(0, &shadow_bg, &[0]);
+            for r in &redraw.vacated {
+                let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
+                let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
+                if w > 0 && h > 0 {
+                    pass.set_scissor_rect(x, y, w, h);
+                    pass.draw(0..3, 0..1);
+                }
+            }
+            pass.set_pipeline(&self.pipeline);
+            if let Some(surface) = &scene.surface {
+                pass.set_bind_group(1, &surface.bind_group, &[]);
+            }
+        }
         let mut draws = 0;
         for (i, (s, list)) in subs.iter().zip(casters).take(MAX_DRAWS).enumerate() {
             let r = s.rect;
             let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
             let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
-            if list.is_empty() || w == 0 || h == 0 {
+            let drawn = redraw.draw.get(i).copied().unwrap_or(true);
+            if !drawn || w == 0 || h == 0 {
+                continue;
+            }
+            if redraw.keep {
+                pass.set_scissor_rect(x, y, w, h);
+                pass.set_pipeline(&self.clear);
+                pass.set_bind_group(0, &shadow_bg, &[0]);
+                pass.draw(0..3, 0..1);
+                pass.set_pipeline(if masked_bound {
+                    &self.masked
+                } else {
+                    &self.pipeline
+                });
+                if let Some(surface) = &scene.surface {
+                    pass.set_bind_group(1, &surface.bind_group, &[]);
+                }
+            }
+            if list.is_empty() {
                 continue;
             }
             pass.set_scissor_rect(x, y, w, h);

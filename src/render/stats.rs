@@ -30,6 +30,9 @@ pub struct FrameStats {
     pub draws: (u32, u32),
     /// What the frame left out.
     pub left_out: LeftOut,
+    /// Pages not drawn because the atlas already held them (cached pages,
+    /// [`super::RenderSettings::cache_pages`]).
+    pub pages_kept: usize,
 }
 
 /// What a frame left out, and where the work it saved went.
@@ -77,6 +80,7 @@ impl FrameStats {
             shadow_objects: culled.shadow_objects(),
             overdraw: culled.overdraw(),
             main_objects: culled.visible.len() as u32,
+            pages_kept: 0,
             atlas_size,
         }
     }

@@ -459,6 +459,10 @@ fn shading_section(ui: &mut egui::Ui, s: &mut AppSettings) {
                      WebGL2, which fits to the bounds).",
                 );
             (r.depth_range, r.sample_bounds) = fit.reductions();
+            ui.checkbox(&mut r.cache_pages, "cache pages")
+                .on_hover_text(
+                    "Paged plans: a page is drawn only where the atlas does not already hold it                      from an earlier frame (its map into its own texels and its casters                      unchanged), as virtual shadow maps cache their pages; off: every page                      drawn every frame.",
+                );
             ui.checkbox(&mut s.atlas_window, "atlas window");
             ui.checkbox(&mut s.teach_window, "teaching window")
                 .on_hover_text("The light's view of the frustum, a subdivision in canonical space with its warp, the paper's error curves.");

@@ -87,6 +87,7 @@ impl Default for AppSettings {
             render: RenderSettings {
                 depth_range: true,
                 sample_bounds: true,
+                cache_pages: true,
                 ..Default::default()
             },
             light_view_angle_deg: 45.0,
@@ -298,6 +299,7 @@ impl AppSettings {
             // Off by default: the measured pipeline and the compute pass take seconds to compile
             // on software WebGPU, which would delay the first frame.
             "measure" => self.render.measure = value == "1",
+            "cache" => self.render.cache_pages = parse_u32(key, value, 0, 1)? == 1,
             "fit" => {
                 let fit = value
                     .parse::<Fit>()
@@ -334,6 +336,11 @@ impl AppSettings {
             unless("pagecost", m.page_cost.to_string(), PAGE_COST.to_string()),
             unless("drawcost", m.draw_cost.to_string(), DRAW_COST.to_string()),
             unless("pages", u8::from(m.pages).to_string(), "0".into()),
+            unless(
+                "cache",
+                u8::from(self.render.cache_pages).to_string(),
+                "1".into(),
+            ),
             unless(
                 "pagetexels",
                 m.page_texels.to_string(),
@@ -422,6 +429,7 @@ mod tests {
         s.method.page_grid = 8;
         s.method.draw_cost = 0.02;
         s.method.page_cost = 0.5;
+        s.render.cache_pages = false;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
         assert!(msgs.is_empty(), "{msgs:?}");

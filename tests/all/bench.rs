@@ -570,10 +570,11 @@ fn refitted_runs_are_no_coarser_than_stable_ones(records: &[serde_json::Value]) 
     }
     // (Virtual shadow maps have no stable mode of their own: their pages are snapped to the
     // world. SSM with pages is held to stable SSM below, without its fallback map's pixels.)
-    for r in records
-        .iter()
-        .filter(|r| r["stable"] == false && r["method"] != "vsm" && r["variant"] != "pages")
-    {
+    for r in records.iter().filter(|r| {
+        r["stable"] == false
+            && r["method"] != "vsm"
+            && !r["variant"].as_str().unwrap_or("").starts_with("pages")
+    }) {
         let stable = records
             .iter()
             .find(|s| {
@@ -604,18 +605,56 @@ fn refitted_runs_are_no_coarser_than_stable_ones(records: &[serde_json::Value]) 
 /// the frames before the path included), the texel changes a share, and a page cache keeps
 /// most of virtual shadow maps' pages along the camera paths (their levels are snapped to
 /// whole pages of a world-fixed grid, so a page's map into its texels stays while the camera
-/// moves; seen failing with the snapping left out: 0% kept).
+/// moves; seen failing with the snapping left out: 0% kept). Each paged run's twin with the
+/// page cache draws the same pixels (the same max m and flips) and, for virtual shadow maps on
+/// the camera paths, fewer than half the pages.
 fn pages_in_motion(records: &[serde_json::Value]) {
     let num = |r: &serde_json::Value, f: &str| r[f].as_f64().unwrap_or(f64::NAN);
     let paged: Vec<_> = records
         .iter()
-        .filter(|r| r["method"] == "vsm" || r["variant"] == "pages")
+        .filter(|r| {
+            r["method"] == "vsm" || r["variant"].as_str().unwrap_or("").starts_with("pages")
+        })
         .collect();
     assert_eq!(
         paged.len(),
-        8,
-        "vsm and paged ssm on two paths and two scenes"
+        16,
+        "vsm and paged ssm, drawn in full and cached, on two paths and two scenes"
     );
+    for r in paged
+        .iter()
+        .filter(|r| r["variant"] == "cached" || r["variant"] == "pages cached")
+    {
+        let full = paged
+            .iter()
+            .find(|o| {
+                o["variant"] != r["variant"]
+                    && ["scene", "path", "method", "light_view_angle_deg"]
+                        .iter()
+                        .all(|f| o[*f] == r[*f])
+            })
+            .unwrap_or_else(|| panic!("no run drawn in full beside {r}"));
+        let (a, b) = (num(r, "max_m_mean"), num(full, "max_m_mean"));
+        assert!(
+            (a - b).abs() <= 0.01 * b,
+            "cached {a} against in full {b}: {r}"
+        );
+        let (a, b) = (num(r, "flip_mean"), num(full, "flip_mean"));
+        assert!(
+            (a - b).abs() <= 5e-4,
+            "cached flips {a} against in full {b}: {r}"
+        );
+        assert!(
+            num(r, "pages_drawn_mean") <= num(full, "pages_drawn_mean"),
+            "{r}"
+        );
+        if r["method"] == "vsm" && r["path"] == "camera" {
+            assert!(
+                num(r, "pages_drawn_mean") < 0.5 * num(r, "pages_mean"),
+                "the cache drew most of vsm's pages: {r}"
+            );
+        }
+    }
     for r in records {
         assert!((0.0..=1.0).contains(&num(r, "texel_change_mean")), "{r}");
     }
@@ -639,10 +678,10 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
     let records: Vec<serde_json::Value> = serde_json::from_str(&json).expect("an array");
     progress_lines(&stderr, "bench --motion", records.len());
     // Two scenes, a camera and a light path, six methods each stable or not, virtual shadow
-    // maps, and SSM with pages.
+    // maps, and SSM with pages, the paged two each with the page cache too.
     assert_eq!(
         records.len(),
-        2 * 2 * (6 * 2 + 2),
+        2 * 2 * (6 * 2 + 2 + 2),
         "{} records",
         records.len()
     );

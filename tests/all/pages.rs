@@ -756,3 +756,89 @@ fn the_shadow_pass_holds_every_page_coarse_page_and_the_fallback() {
         ssm::render::MAX_DRAWS
     );
 }
+
+/// Cached pages (`RenderSettings::cache_pages`, `src/render/page_cache.rs`): a virtual shadow
+/// map along six frames of a turning camera, each frame paged from its own marks with its
+/// pages kept in their slots (`PageMemory`), drawn by a renderer that draws only the pages its
+/// atlas does not hold, shades every pixel as the same frames drawn in full; and most pages
+/// are kept (the levels are fixed in the world: a turn of 1.5 degrees a frame keeps most of
+/// the pages it needs). Seen failing with a page kept by its place alone (729 pixels differ)
+/// and with a page drawn again over its place's old depths uncleared (48); 0 differ here.
+#[test]
+fn cached_pages_shade_every_pixel_as_pages_drawn_every_frame() {
+    let Some(mut s) = setup("page_cache") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Vsm,
+        atlas_size: 1024,
+        vsm_scale: 1.5,
+        ..Default::default()
+    };
+    let mut cached = Renderer::new(
+        &s.gpu.device,
+        &s.gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let mut memory = ssm::math::pages::PageMemory::default();
+    let turn = glam::DQuat::from_axis_angle(s.cam.up, 1.5f64.to_radians());
+    let (mut kept, mut drawn_pages, mut differ, mut pixels) = (0usize, 0usize, 0usize, 0usize);
+    for f in 0..6 {
+        if f > 0 {
+            s.cam.forward = turn * s.cam.forward;
+        }
+        let plan = fitted(&mut s, &light, &settings);
+        let rs = RenderSettings {
+            sample_bounds: true,
+            mark_pages: plan.page_grid(),
+            ..Default::default()
+        };
+        let marks = render_frame(
+            &s.gpu,
+            &mut s.renderer,
+            &s.target,
+            &s.gs,
+            &plan,
+            &s.cam,
+            &rs,
+        )
+        .expect("marking frame");
+        let needs = marks.samples.and_then(|m| m.needs).expect("marks").1;
+        let paged = plan.with_pages_from(&needs, true, &mut memory);
+        let rs = RenderSettings {
+            measure: true,
+            cache_pages: true,
+            ..Default::default()
+        };
+        let frame = render_frame(&s.gpu, &mut cached, &s.target, &s.gs, &paged, &s.cam, &rs)
+            .expect("cached frame");
+        let (_, _, px_cached) = read_measure_image(&s.gpu, &cached).expect("measure image");
+        let (_, px) = measured(&mut s, &paged);
+        let n = paged.pages.as_ref().map_or(0, |p| p.pages.len());
+        if f > 0 {
+            kept += frame.stats.pages_kept;
+            drawn_pages += n;
+        } else {
+            assert_eq!(frame.stats.pages_kept, 0, "a first frame keeps nothing");
+        }
+        for (a, b) in px.iter().zip(&px_cached).filter(|(a, _)| a.drawn) {
+            pixels += 1;
+            let same_m = (a.m - b.m).abs() <= 1e-3 * a.m.abs().max(1e-3);
+            differ += usize::from(!same_m || (a.visibility - b.visibility).abs() > 0.02);
+        }
+    }
+    eprintln!(
+        "page cache: {kept} of {drawn_pages} pages kept over five frames; {differ} of {pixels} \
+         pixels differ"
+    );
+    assert!(pixels > 100_000, "{pixels} pixels");
+    assert!(
+        differ * 20_000 <= pixels,
+        "{differ} of {pixels} pixels differ from the frames drawn in full"
+    );
+    assert!(
+        kept * 2 >= drawn_pages,
+        "only {kept} of {drawn_pages} pages kept"
+    );
+}

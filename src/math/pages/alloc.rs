@@ -27,7 +27,10 @@
 
 use glam::DVec2;
 
-use super::{COARSE, COARSE_SHARE, Page, PageNeeds, Pages};
+use rustc_hash::FxHashMap as HashMap;
+
+use super::cache::{PageKey, page_key};
+use super::{COARSE, COARSE_SHARE, Page, PageMemory, PageNeeds, Pages, page_from_virtual};
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::ShadowPlan;
 
@@ -382,8 +385,15 @@ fn smallest_fitting<R>(
 }
 
 /// Fixed pages for `plan` (virtual shadow maps): each asked tile a page of its own size, the
-/// neediest first where the pool holds fewer (see the module docs).
-pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
+/// neediest first where the pool holds fewer (see the module docs). Where every page has one
+/// size (a virtual shadow map's levels do) the pool is a grid of slots, and a page whose
+/// content the frame before held (`slots`, by [`page_key`]) keeps its slot, so that a page
+/// cache need not draw it again; `slots` becomes this frame's.
+pub fn fixed(
+    plan: &ShadowPlan,
+    needs: &PageNeeds,
+    slots: &mut HashMap<PageKey, AtlasRect>,
+) -> Pages {
     let p = pool(plan);
     let asked = needs.marked();
     let mut asks = asks(plan, needs);
@@ -398,25 +408,18 @@ pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
             )
         })
         .collect();
-    // The most asks, neediest first, that pack (bisection on the count).
-    let (mut lo, mut hi) = (0, sides.len());
-    if shelf_pack(&sides, &p).is_some() {
-        lo = hi;
-    }
-    while hi - lo > 1 {
-        let mid = (lo + hi) / 2;
-        if shelf_pack(&sides[..mid], &p).is_some() {
-            lo = mid;
-        } else {
-            hi = mid;
+    let rects = match sides.first() {
+        Some(&first) if sides.iter().all(|s| *s == first) => {
+            slotted(plan, (&asks, first), &p, g, slots)
         }
-    }
-    let kept = &asks[..lo];
-    let sides = &sides[..lo];
+        _ => {
+            slots.clear();
+            most_that_pack(&sides, &p)
+        }
+    };
     let mut pages = Vec::new();
-    let rects = shelf_pack(sides, &p).unwrap_or_default();
     let mut target: f64 = 0.0;
-    for (a, r) in kept.iter().zip(&rects) {
+    for (a, r) in asks.iter().zip(&rects) {
         let m = (a.need.x * a.step.x / f64::from(r.w)).max(a.need.y * a.step.y / f64::from(r.h));
         target = target.max(m);
         pages.push(Page {
@@ -427,6 +430,89 @@ pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds) -> Pages {
         });
     }
     finish(plan, g, pages, target, p, asked)
+}
+
+/// The most of `sides`, in order, that pack into `pool` (bisection on the count), packed.
+fn most_that_pack(sides: &[(u32, u32)], pool: &AtlasRect) -> Vec<AtlasRect> {
+    let (mut lo, mut hi) = (0, sides.len());
+    if shelf_pack(sides, pool).is_some() {
+        lo = hi;
+    }
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if shelf_pack(&sides[..mid], pool).is_some() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    shelf_pack(&sides[..lo], pool).unwrap_or_default()
+}
+
+/// `asks` (neediest first), every page of sides `side`, in the pool's grid of slots: as many as
+/// there are slots, each kept in the slot `slots` had for its content where that slot is
+/// free, the rest in the free slots in order; `slots` becomes this frame's.
+fn slotted(
+    plan: &ShadowPlan,
+    (asks, side): (&[Ask], (u32, u32)),
+    pool: &AtlasRect,
+    grid: u32,
+    slots: &mut HashMap<PageKey, AtlasRect>,
+) -> Vec<AtlasRect> {
+    let (cols, rows) = (pool.w / side.0, pool.h / side.1);
+    let n = asks.len().min((cols * rows) as usize);
+    let slot = |k: u32| AtlasRect {
+        x: pool.x + (k % cols) * side.0,
+        y: pool.y + (k / cols) * side.1,
+        w: side.0,
+        h: side.1,
+    };
+    let at = |r: &AtlasRect| {
+        let (dx, dy) = (r.x.checked_sub(pool.x)?, r.y.checked_sub(pool.y)?);
+        let fits = (r.w, r.h) == side && dx % side.0 == 0 && dy % side.1 == 0;
+        (fits && dx / side.0 < cols && dy / side.1 < rows)
+            .then_some((dy / side.1) * cols + dx / side.0)
+    };
+    let home = AtlasRect {
+        x: 0,
+        y: 0,
+        w: side.0,
+        h: side.1,
+    };
+    let keys: Vec<Option<PageKey>> = asks[..n]
+        .iter()
+        .map(|a| {
+            let s = plan.subdivisions.get(a.sub as usize)?;
+            let m = page_from_virtual(
+                &s.rect,
+                grid,
+                (a.tile[0], a.tile[1]),
+                &home,
+                plan.atlas_size,
+            ) * s.clip_from_world;
+            Some(page_key(m, &home, plan.atlas_size))
+        })
+        .collect();
+    let mut taken = vec![false; (cols * rows) as usize];
+    let mut out: Vec<Option<AtlasRect>> = keys
+        .iter()
+        .map(|k| {
+            let r = slots.get(k.as_ref()?)?;
+            let i = at(r)? as usize;
+            (!std::mem::replace(&mut taken[i], true)).then_some(*r)
+        })
+        .collect();
+    let mut free = (0..cols * rows).filter(|&k| !taken[k as usize]);
+    for r in out.iter_mut().filter(|r| r.is_none()) {
+        *r = free.next().map(slot);
+    }
+    let out: Vec<AtlasRect> = out.into_iter().map(|r| r.unwrap_or(home)).collect();
+    *slots = keys
+        .iter()
+        .zip(&out)
+        .filter_map(|(k, r)| Some(((*k)?, *r)))
+        .collect();
+    out
 }
 
 fn finish(
@@ -464,21 +550,24 @@ impl ShadowPlan {
     /// This plan with pages allocated from `needs` (matched, or fixed with `fixed`), found by
     /// the marking pass for this plan's subdivisions.
     pub fn with_pages(self, needs: &PageNeeds, fixed_size: bool) -> ShadowPlan {
-        self.with_pages_from(needs, fixed_size, None)
+        self.with_pages_from(needs, fixed_size, &mut PageMemory::default())
     }
 
-    /// [`Self::with_pages`], matched pages searched from the common error `from` that a frame
-    /// before reached ([`matched`]).
+    /// [`Self::with_pages`] from what the frame before left in `memory` (matched pages searched
+    /// from its common error, [`matched`]; fixed-size pages kept in its slots, [`fixed`]), and
+    /// `memory` updated.
     pub fn with_pages_from(
         mut self,
         needs: &PageNeeds,
         fixed_size: bool,
-        from: Option<f64>,
+        memory: &mut PageMemory,
     ) -> ShadowPlan {
         let pages = if fixed_size {
-            fixed(&self, needs)
+            fixed(&self, needs, &mut memory.slots)
         } else {
-            matched(&self, needs, from)
+            let p = matched(&self, needs, memory.target);
+            memory.target = Some(p.target_m).filter(|t| t.is_finite());
+            p
         };
         self.pages = Some(pages);
         self

@@ -11,11 +11,14 @@
 //! ```
 //!
 //! (rows of `M`; `R` the atlas side). Two pages of a static scene hold the same texels exactly
-//! when these four rows agree up to one common factor (a projective map is defined up to scale)
-//! and their sides agree, wherever the pool placed them: such a page need not be drawn again
-//! if its texels were kept. [`PageKey`] is that map, normalised by its `W` row's largest entry
-//! and rounded to 2^-24 of each row's largest entry (f64 round-off of the same map is far
-//! below that; a map that differs by less is the same page for every purpose here).
+//! when these four rows agree and their sides agree, wherever the pool placed them: such a
+//! page need not be drawn again if its texels were kept. (No common factor may be divided
+//! out: the shadow pass writes `Z` itself as the depth, not `Z / W`.) [`PageKey`] is that map,
+//! each row rounded to 2^-24 of its largest entry, with that entry's scale (its f64 rounded
+//! to 24 significant bits): f64 round-off of the same map is far below that, and a map that
+//! differs by less is the same page for every purpose here. (A key of each row's entries over
+//! its largest alone would not see a row scaled as a whole: a level twice as coarse whose
+//! offset scales with it, which a first version took for the same page.)
 //!
 //! # A point's resolution
 //! The texel width at a world point `p` is that of the map that shadows it (its subdivision's,
@@ -26,12 +29,13 @@
 
 use std::collections::HashSet;
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat4, DVec3};
 
 use crate::math::plan::output::ShadowPlan;
 
-/// A page's content as a map of world points to its own texels (see the module docs).
-pub type PageKey = ([i64; 16], (u32, u32));
+/// A page's content as a map of world points to its own texels (see the module docs): each
+/// row's entries in steps of 2^-24 of its largest, then each row's largest entry's scale.
+pub type PageKey = ([i64; 20], (u32, u32));
 
 /// Quantisation of a [`PageKey`]'s entries: 2^-24 of each row's largest.
 const STEPS: f64 = (1u64 << 24) as f64;
@@ -46,14 +50,15 @@ pub fn page_key(m: DMat4, rect: &crate::math::plan::atlas::AtlasRect, r: u32) ->
         z,
         w,
     ];
-    let norm = w.abs().max_element().max(1e-300);
-    let mut key = [0i64; 16];
+    let mut key = [0i64; 20];
     for (k, row) in rows.iter().enumerate() {
-        let row: DVec4 = *row / norm;
-        let step = row.abs().max_element().max(1e-300) / STEPS;
+        let largest = row.abs().max_element();
+        let step = largest.max(1e-300) / STEPS;
         for (c, v) in row.to_array().iter().enumerate() {
             key[4 * k + c] = (v / step).round() as i64;
         }
+        // 24 of the 53 significant bits, rounded.
+        key[16 + k] = (largest.to_bits() as i64 + (1 << 28)) >> 29;
     }
     (key, (rect.w, rect.h))
 }
@@ -103,14 +108,16 @@ pub fn texel_width_at(plan: &ShadowPlan, p: DVec3) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::math::plan::atlas::AtlasRect;
+    use glam::DVec4;
 
     fn rect(x: u32, y: u32, w: u32, h: u32) -> AtlasRect {
         AtlasRect { x, y, w, h }
     }
 
     /// The same map placed elsewhere in the pool is the same page (moved by the page factor's
-    /// translation, checked on a point's texel), scaled as a whole it is the same, and a map
-    /// one hundredth of a texel over, or a side one texel longer, is another page.
+    /// translation, checked on a point's texel); a map one hundredth of a texel over, a side
+    /// one texel longer, the map scaled as a whole (its depth is written unscaled by `W`) or
+    /// its texel rows scaled with their offsets (a level twice as coarse) is another page.
     #[test]
     fn a_page_is_its_map_to_its_own_texels_wherever_the_pool_puts_it() {
         let r = 1024u32;
@@ -131,7 +138,25 @@ mod tests {
         );
         let b = rect(300, 40, 32, 32);
         assert_eq!(page_key(m, &a, r), page_key(shift * m, &b, r));
-        assert_eq!(page_key(m, &a, r), page_key(m * 3.0, &a, r));
+        assert_ne!(page_key(m, &a, r), page_key(m * 3.0, &a, r));
+        let local = |m: DMat4| {
+            // The map whose texel rows in its own texels are `m`'s local rows times two.
+            let half = f64::from(r) / 2.0;
+            let (x, y, w) = (m.row(0), m.row(1), m.row(3));
+            let lx = ((x + w) * half - w * f64::from(a.x)) * 2.0;
+            let ly = ((w - y) * half - w * f64::from(a.y)) * 2.0;
+            let x2 = (lx + w * f64::from(a.x)) / half - w;
+            let y2 = w - (ly + w * f64::from(a.y)) / half;
+            DMat4::from_cols(x2, y2, m.row(2), w).transpose()
+        };
+        assert_eq!(page_key(local(m), &a, r).1, page_key(m, &a, r).1);
+        assert_ne!(page_key(local(m), &a, r), page_key(m, &a, r));
+        let same_rows = |k: PageKey| k.0[..16].to_vec();
+        assert_eq!(
+            same_rows(page_key(local(m), &a, r)),
+            same_rows(page_key(m, &a, r)),
+            "each row's entries over its largest alone are the same: only its scale tells"
+        );
         let nudge = DMat4::from_cols(
             DVec4::X,
             DVec4::Y,

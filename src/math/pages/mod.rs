@@ -170,15 +170,18 @@ pub fn pages_pay(paged: &ShadowPlan) -> bool {
 }
 
 /// What paging carries from one frame to the next, as [`crate::math::ChoiceMemory`] carries
-/// the adaptive choice: virtual shadow maps' level scale ([`next_scale`]) and the common error
+/// the adaptive choice: virtual shadow maps' level scale ([`next_scale`]), the common error
 /// the last matched pages reached (the next allocation's search starts there: two packings
-/// where the marks did not change, [`alloc::matched`]).
+/// where the marks did not change, [`alloc::matched`]) and where the last fixed-size pages
+/// lay (a page of the same content keeps its slot, [`alloc::fixed`]: what a page cache needs).
 #[derive(Clone, Debug)]
 pub struct PageMemory {
     /// The level scale for the next frame ([`MethodSettings::vsm_scale`]).
     pub vsm_scale: f64,
     /// The last matched allocation's common error.
     pub target: Option<f64>,
+    /// The last fixed-size pages' slots, by content.
+    pub slots: rustc_hash::FxHashMap<cache::PageKey, crate::math::plan::atlas::AtlasRect>,
 }
 
 impl Default for PageMemory {
@@ -186,6 +189,7 @@ impl Default for PageMemory {
         Self {
             vsm_scale: 1.0,
             target: None,
+            slots: Default::default(),
         }
     }
 }
@@ -210,12 +214,9 @@ pub fn paged_from_marks(
         needs
     };
     let fixed = marked.settings.method.always_paged();
-    let paged = marked.clone().with_pages_from(needs, fixed, memory.target);
+    let paged = marked.clone().with_pages_from(needs, fixed, memory);
     if let Some(p) = &paged.pages {
         memory.vsm_scale = next_scale(memory.vsm_scale, p.pool_use(), p.asked, p.pages.len());
-        if !fixed {
-            memory.target = Some(p.target_m).filter(|t| t.is_finite());
-        }
     }
     if paged.settings.adaptive && !fixed && paged.pages.is_some() && !pages_pay(&paged) {
         let mut rects = marked.clone();

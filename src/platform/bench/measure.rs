@@ -308,23 +308,21 @@ fn paged(
         .map(|(_, n)| n)
         .ok_or("no marks read")?;
     let fixed = plan.settings.method.always_paged();
-    let from = plan
-        .clone()
-        .with_pages(&needs, fixed)
-        .pages
-        .map(|p| p.target_m);
-    let time = |from: Option<f64>| {
+    let mut held = crate::math::pages::PageMemory::default();
+    std::hint::black_box(plan.clone().with_pages_from(&needs, fixed, &mut held));
+    let time = |memory: &crate::math::pages::PageMemory| {
         let mut times: Vec<f64> = (0..5)
             .map(|_| {
+                let mut memory = memory.clone();
                 let t = Instant::now();
-                let p = plan.clone().with_pages_from(&needs, fixed, from);
+                let p = plan.clone().with_pages_from(&needs, fixed, &mut memory);
                 std::hint::black_box(p);
                 t.elapsed().as_secs_f64() * 1e6
             })
             .collect();
         median(&mut times)
     };
-    let times = (time(None), time(from));
+    let times = (time(&Default::default()), time(&held));
     Ok((marked, Some(times)))
 }
 

@@ -206,8 +206,9 @@ pub fn run(
     super::require_measurement(&gpu, &mut renderer, &target)?;
     // Each path runs every method, plain and stable; the camera paths of a full run try the
     // stable SSM's variants too.
-    // Per path: every method plain and stable but VSM (plain only), and SSM with pages.
-    let per_scene = (sw.angles.len() + 1) * (Method::ALL.len() * 2 - 1 + 1)
+    // Per path: every method plain and stable but VSM (plain and cached), and SSM with pages
+    // (drawn in full and cached).
+    let per_scene = (sw.angles.len() + 1) * (Method::ALL.len() * 2 + 2)
         + if quick {
             0
         } else {
@@ -346,15 +347,20 @@ fn run_methods(
     let (name, angle) = (run.name, run.angle);
     // Every method plain and stable; virtual shadow maps plain only (their pages are snapped to
     // the world already); SSM with pages beside them.
-    let mut configs: Vec<(Method, bool, bool)> = Vec::new();
+    // The paged runs twice: every page drawn every frame, and with the page cache
+    // (`RenderSettings::cache_pages`: only the pages the atlas does not hold).
+    let mut configs: Vec<(Method, bool, bool, bool)> = Vec::new();
     for method in Method::ALL {
-        configs.push((method, false, false));
-        if !method.always_paged() {
-            configs.push((method, true, false));
+        configs.push((method, false, false, false));
+        if method.always_paged() {
+            configs.push((method, false, false, true));
+        } else {
+            configs.push((method, true, false, false));
         }
     }
-    configs.push((Method::Ssm, false, true));
-    for (method, stable, pages) in configs {
+    configs.push((Method::Ssm, false, true, false));
+    configs.push((Method::Ssm, false, true, true));
+    for (method, stable, pages, cached) in configs {
         let mc = MethodConfig::default_of(method);
         let settings = MethodSettings {
             method,
@@ -373,21 +379,34 @@ fn run_methods(
         let tried = if stable && method == Method::Ssm && name == "camera" && !quick {
             variants()
         } else {
-            vec![(
-                if pages { "pages" } else { "default" },
-                StableParams::default(),
-            )]
+            let variant = match (pages, cached) {
+                (true, true) => "pages cached",
+                (true, false) => "pages",
+                (false, true) => "cached",
+                (false, false) => "default",
+            };
+            vec![(variant, StableParams::default())]
         };
         for (variant, params) in tried {
             progress.start(&format!(
                 "{} {name} path, {angle} deg, {}{}{}",
                 kind.name(),
                 method.name(),
-                if stable { " stable " } else { "" },
-                if stable || pages { variant } else { "" }
+                if stable {
+                    " stable "
+                } else if pages || cached {
+                    " "
+                } else {
+                    ""
+                },
+                if stable || pages || cached {
+                    variant
+                } else {
+                    ""
+                }
             ));
             let stab = Stabilizer::new(params);
-            let mut r = run_path(gpu, renderer, target, run, settings, stab)?;
+            let mut r = run_path(gpu, renderer, target, run, (settings, cached), stab)?;
             r.variant = variant;
             records.push(r);
             progress.finish_one();
@@ -443,6 +462,8 @@ struct Track {
     max_m: Vec<f64>,
     max_m_fitted: Vec<f64>,
     times: Vec<f64>,
+    /// Paged frames: the pages the renderer drew (the rest kept by the page cache).
+    drawn: Vec<f64>,
     reuse: Reuse,
     /// The stabiliser's rebuilds before the path (its warm-up frames'), left out of the record.
     warm_rebuilds: u64,
@@ -501,6 +522,7 @@ impl Track {
             texel_change_mean: mean(&self.reuse.changes),
             pages_mean: (!self.reuse.pages.is_empty()).then(|| mean(&self.reuse.pages)),
             pages_kept_mean: (!self.reuse.kept.is_empty()).then(|| mean(&self.reuse.kept)),
+            pages_drawn_mean: (!self.drawn.is_empty()).then(|| mean(&self.drawn)),
         }
     }
 
@@ -525,6 +547,10 @@ impl Track {
         self.uncovered.push(missed);
         self.fell_back.push(back);
         self.times.push(plan_ms + frame.frame_ms);
+        if let Some(p) = &plan.pages {
+            self.drawn
+                .push(p.pages.len().saturating_sub(frame.stats.pages_kept) as f64);
+        }
         self.max_m.push(frame.error.map_or(0.0, |e| e.max_m));
         let (_, _, px) = read_measure_image(gpu, renderer)?;
         let (fitted, off_pages) = fitted_max_m(plan, &at, &px);
@@ -550,7 +576,7 @@ fn run_path(
     renderer: &mut Renderer,
     target: &Target,
     run: &PathRun,
-    settings: MethodSettings,
+    (settings, cache_pages): (MethodSettings, bool),
     mut stab: Stabilizer,
 ) -> Result<MotionRecord, String> {
     // Every method at its default fit: the frame before's pixels (widened by the motion), the
@@ -559,6 +585,7 @@ fn run_path(
         measure: true,
         depth_range: true,
         sample_bounds: !settings.stable,
+        cache_pages,
         ..Default::default()
     };
     renderer.set_probes(&gpu.device, Some(run.probes), rs.pcf);
@@ -888,6 +915,10 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             r.k.map(|k| format!(" k{k}")).unwrap_or_default(),
             match (r.stable, r.variant) {
                 (false, "pages") => format!("no (pages, {} frames)", r.paged_frames),
+                (false, "pages cached") => {
+                    format!("no (pages cached, {} frames)", r.paged_frames)
+                }
+                (false, "cached") => format!("no ({} frames paged, cached)", r.paged_frames),
                 (false, _) if r.method.always_paged() => {
                     format!("no ({} frames paged)", r.paged_frames)
                 }
@@ -906,8 +937,11 @@ fn report(records: &[MotionRecord], sw: &MotionSweep, adapter: &str, secs: f64) 
             r.frames,
             100.0 * r.seen_mean,
             100.0 * r.texel_change_mean,
-            match (r.pages_mean, r.pages_kept_mean) {
-                (Some(p), Some(k)) => format!("{p:.0} ({:.0}%)", 100.0 * k),
+            match (r.pages_mean, r.pages_kept_mean, r.pages_drawn_mean) {
+                (Some(p), Some(k), Some(d)) => {
+                    format!("{p:.0} ({:.0}%), {d:.0} drawn", 100.0 * k)
+                }
+                (Some(p), Some(k), None) => format!("{p:.0} ({:.0}%)", 100.0 * k),
                 _ => "-".to_string(),
             },
         ));
@@ -973,12 +1007,24 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
          than {TEXEL_CHANGE}x from the frame before (a level change is 2x); `kept by a cache` is \
          the mean share of a frame's pages that the frame before drew with the same content \
          (the same map into its own texels and the same sides, wherever the pool put them: a \
-         cache that kept them would not draw them again; `src/math/pages/cache.rs`)."
+         cache that kept them would not draw them again; `src/math/pages/cache.rs`); the \
+         same runs with the page cache on (`RenderSettings::cache_pages`, \
+         `src/render/page_cache.rs`: a page is drawn only where the atlas does not hold its \
+         content; fixed-size pages keep their slots, `PageMemory`) draw the pages said, in the \
+         frame time said (median plan + frame on the CPU, against every page drawn)."
     );
+    let cached = |r: &MotionRecord| r.variant.ends_with("cached");
     for r in records
         .iter()
-        .filter(|r| r.path == "camera" && r.pages_kept_mean.is_some())
+        .filter(|r| r.path == "camera" && r.pages_kept_mean.is_some() && !cached(r))
     {
+        let twin = records.iter().find(|o| {
+            cached(o)
+                && o.path == r.path
+                && o.scene == r.scene
+                && o.method == r.method
+                && o.light_view_angle_deg == r.light_view_angle_deg
+        });
         let unpaged = records.iter().find(|o| {
             o.path == r.path
                 && o.scene == r.scene
@@ -988,12 +1034,19 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
                 && o.light_view_angle_deg == r.light_view_angle_deg
         });
         md += &format!(
-            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache, texel changes {:.2}%{}, at most {:.3}% of a frame's pixels on no page of their tile.",
+            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache{}, texel changes {:.2}%{}, at most {:.3}% of a frame's pixels on no page of their tile.",
             r.scene,
             r.method.name(),
             if r.variant == "pages" { " paged" } else { "" },
             r.pages_mean.unwrap_or(0.0),
             100.0 * r.pages_kept_mean.unwrap_or(0.0),
+            twin.map_or(String::new(), |t| format!(
+                "; cached: {:.0} pages drawn a frame, frame {:.1} ms against {:.1} ms ({:.2}x)",
+                t.pages_drawn_mean.unwrap_or(0.0),
+                t.frame_ms,
+                r.frame_ms,
+                t.frame_ms / r.frame_ms
+            )),
             100.0 * r.texel_change_mean,
             unpaged.map_or(String::new(), |u| format!(
                 " (unpaged {:.2}%)",

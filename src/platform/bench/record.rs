@@ -246,6 +246,9 @@ pub struct MotionRecord {
     /// drew with the same content (the same map into its own texels, the same sides,
     /// [`crate::math::pages::cache`]): what a page cache would not draw again.
     pub pages_kept_mean: Option<f64>,
+    /// Paged runs: the mean pages a frame's shadow pass drew (with the page cache, variants
+    /// `cached` and `pages cached`, those its atlas did not hold; else every page).
+    pub pages_drawn_mean: Option<f64>,
 }
 
 /// One method on one scene at one size.

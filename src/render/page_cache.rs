@@ -1,0 +1,194 @@
+//! Cached pages: a paged plan's pages drawn only where the atlas does not already hold them,
+//! as virtual shadow maps hold still (a page whose content and place did not change is not
+//! drawn again).
+//!
+//! A page's texels are a function of its map into its own texels
+//! ([`crate::math::pages::cache::page_key`]: its matrix, wherever the pool puts it, and its
+//! sides), the casters drawn into it and the scene. The cache records, for each page of the
+//! last frame, that content at the page's rectangle, and every rectangle the last frame drew.
+//! A page of this frame whose rectangle holds the same content is kept (not drawn); every
+//! other page, coarse page and the fallback map is cleared to the far depth under its scissor
+//! and drawn, and each rectangle the last frame drew that this frame does not is cleared, so
+//! that the atlas is what a frame drawn in full would leave: this frame's draws on the far
+//! depth (a lookup's filter near a page's edge reads its neighbours' texels). Clearing a
+//! vacated rectangle never touches a kept page: both were drawn by the last frame, whose draws
+//! are disjoint (pages, coarse pages and the fallback map are packed apart). A frame drawn
+//! without the cache (or not paged), the first after it and a new atlas clear the whole atlas;
+//! another scene keeps no page.
+
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use std::hash::{Hash, Hasher};
+
+use crate::math::Subdivision;
+use crate::math::pages::cache::{PageKey, page_key};
+use crate::math::plan::atlas::AtlasRect;
+
+/// What one rectangle of the atlas holds: the page's key, its casters' hash, the scene.
+type Content = (PageKey, u64, u64);
+
+/// The cache (see the module docs).
+#[derive(Default)]
+pub(super) struct PageCache {
+    held: HashMap<[u32; 4], Content>,
+    /// Every rectangle the last frame drew (empty: the atlas is to be cleared).
+    last: Vec<AtlasRect>,
+    /// The atlas the records are of (its side and its creation).
+    atlas: (u32, u64),
+}
+
+/// What the shadow pass does this frame.
+pub(super) struct Redraw {
+    /// Whether the pass keeps the atlas (load) instead of clearing it.
+    pub keep: bool,
+    /// Per draw, whether it is drawn (false: kept from an earlier frame).
+    pub draw: Vec<bool>,
+    /// Rectangles the last frame drew and this one does not, cleared first.
+    pub vacated: Vec<AtlasRect>,
+}
+
+impl Redraw {
+    /// Pages kept from an earlier frame.
+    pub fn kept(&self) -> usize {
+        self.draw.iter().filter(|d| !**d).count()
+    }
+}
+
+fn at(r: &AtlasRect) -> [u32; 4] {
+    [r.x, r.y, r.w, r.h]
+}
+
+impl PageCache {
+    /// This frame's redraws for `draws`, the first `pages` of them pages, with `casters` per
+    /// draw, of scene `scene` into atlas `atlas` (side, creation); `on`: the cache is used.
+    pub(super) fn frame(
+        &mut self,
+        draws: &[Subdivision],
+        pages: usize,
+        casters: &[Vec<usize>],
+        (scene, atlas): (u64, (u32, u64)),
+        on: bool,
+    ) -> Redraw {
+        let on = on && pages > 0;
+        if !on || atlas != self.atlas {
+            self.held.clear();
+            self.last.clear();
+        }
+        self.atlas = atlas;
+        let mut redraw = Redraw {
+            keep: false,
+            draw: vec![true; draws.len()],
+            vacated: Vec::new(),
+        };
+        if !on {
+            return redraw;
+        }
+        let contents: Vec<Content> = draws[..pages]
+            .iter()
+            .zip(casters.iter().map(Some).chain(std::iter::repeat(None)))
+            .map(|(d, list)| {
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                list.map_or(&[][..], |c| &c[..]).hash(&mut h);
+                (
+                    page_key(d.clip_from_world, &d.rect, atlas.0),
+                    h.finish(),
+                    scene,
+                )
+            })
+            .collect();
+        let rects: Vec<AtlasRect> = draws.iter().map(|d| d.rect).collect();
+        if !self.last.is_empty() {
+            let now: HashSet<[u32; 4]> = rects.iter().map(at).collect();
+            redraw.keep = true;
+            redraw.vacated = self
+                .last
+                .iter()
+                .filter(|r| !now.contains(&at(r)))
+                .copied()
+                .collect();
+            for (k, content) in contents.iter().enumerate() {
+                redraw.draw[k] = self.held.get(&at(&rects[k])) != Some(content);
+            }
+        }
+        self.held = rects[..pages].iter().map(at).zip(contents).collect();
+        self.last = rects;
+        redraw
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn page(x: u32, shift: f64) -> Subdivision {
+        let cam =
+            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
+        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
+        let settings = crate::math::MethodSettings::default();
+        let plan = crate::math::build_plan(&cam, &light, None, &settings).expect("plan");
+        let mut s = plan.subdivisions[0].clone();
+        s.rect = AtlasRect {
+            x,
+            y: 0,
+            w: 16,
+            h: 16,
+        };
+        s.clip_from_world = glam::DMat4::from_translation(glam::DVec3::new(shift, 0.0, 0.0));
+        s
+    }
+
+    /// A page is kept only where the frame before drew the same content at the same place,
+    /// into the same atlas, of the same scene; without the cache, or after a frame without it,
+    /// everything is drawn.
+    #[test]
+    fn a_page_is_kept_only_where_its_content_is_already_in_place() {
+        let mut c = PageCache::default();
+        let draws = vec![page(0, 0.0), page(16, 0.5), page(32, 0.0)];
+        let casters = vec![vec![1, 2], vec![3], vec![]];
+        let at = (7, (1024, 1));
+        let first = c.frame(&draws, 2, &casters, at, true);
+        assert!(
+            !first.keep && first.draw == [true, true, true],
+            "a first frame clears"
+        );
+        let held = c.frame(&draws, 2, &casters, at, true);
+        assert_eq!(held.draw, [false, false, true], "the third is not a page");
+        // Another map, other casters, another place, another scene, another atlas.
+        let mut moved = draws.clone();
+        moved[0].clip_from_world = glam::DMat4::from_translation(glam::DVec3::new(0.25, 0.0, 0.0));
+        assert_eq!(
+            c.frame(&moved, 2, &casters, at, true).draw,
+            [true, false, true]
+        );
+        let other = vec![vec![1], vec![3], vec![]];
+        assert_eq!(
+            c.frame(&moved, 2, &other, at, true).draw,
+            [true, false, true]
+        );
+        let mut placed = moved.clone();
+        placed[1].rect.x = 48;
+        placed[1].clip_from_world =
+            glam::DMat4::from_translation(glam::DVec3::new(0.5 + 2.0 * 32.0 / 1024.0, 0.0, 0.0));
+        let placed_frame = c.frame(&placed, 2, &other, at, true);
+        assert_eq!(placed_frame.draw, [false, true, true]);
+        assert_eq!(
+            placed_frame.vacated.len(),
+            1,
+            "the page's old place is cleared"
+        );
+        assert_eq!(placed_frame.vacated[0].x, 16);
+        assert_eq!(
+            c.frame(&placed, 2, &other, (8, (1024, 1)), true).draw,
+            [true, true, true]
+        );
+        assert_eq!(
+            c.frame(&placed, 2, &other, (8, (1024, 2)), true).draw,
+            [true, true, true]
+        );
+        let off = c.frame(&placed, 2, &other, (8, (1024, 2)), false);
+        assert!(!off.keep && off.draw == [true, true, true]);
+        assert_eq!(
+            c.frame(&placed, 2, &other, (8, (1024, 2)), true).draw,
+            [true, true, true]
+        );
+    }
+}
