@@ -133,7 +133,8 @@ pub fn rect_infos(plan: &crate::math::ShadowPlan) -> Vec<RectInfo> {
         return plan.subdivisions.iter().map(info).collect();
     };
     // A paged plan: each page (labelled with its subdivision and tile, and the m its pixels
-    // were given), then the fallback map.
+    // were given), each coarse page (its subdivision's whole rectangle at 1 / scale: the m of
+    // the rectangle's prediction times the scale), then the fallback map.
     let mut out: Vec<RectInfo> = pages
         .pages
         .iter()
@@ -149,6 +150,18 @@ pub fn rect_infos(plan: &crate::math::ShadowPlan) -> Vec<RectInfo> {
             })
         })
         .collect();
+    for (i, s) in plan.subdivisions.iter().enumerate() {
+        if let Some(c) = pages.coarse_of(i) {
+            out.push(RectInfo {
+                label: format!("{} coarse 1/{}", s.region.short_label(), pages.coarse_scale),
+                short: s.region.short_label(),
+                rect: *c,
+                share: c.area() as f64 / total,
+                predicted_max_m: s.predicted.m_max * f64::from(pages.coarse_scale),
+                page: true,
+            });
+        }
+    }
     out.extend(
         plan.fallback
             .and_then(|f| plan.subdivisions.get(f))
@@ -691,5 +704,41 @@ mod degraded_tests {
             five < 1.5 * one,
             "five notes take {five} against one's {one}"
         );
+    }
+}
+
+#[cfg(test)]
+mod rect_tests {
+    /// The atlas window of a paged plan outlines every page, every coarse page (labelled with
+    /// its scale) and the fallback map, each at its own rectangle.
+    #[test]
+    fn the_atlas_window_outlines_pages_coarse_pages_and_the_fallback() {
+        use crate::math::plan::pages::PageNeeds;
+        let cam =
+            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
+        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
+        let plan = crate::math::build_plan(&cam, &light, None, &Default::default()).expect("plan");
+        let g = 4u32;
+        let need = vec![[1.0f32, 1.0]; plan.subdivisions.len() * (g * g) as usize];
+        let paged = plan.with_pages(&PageNeeds { grid: g, need }, false);
+        let pages = paged.pages.as_ref().expect("pages");
+        let coarse: Vec<_> = pages.coarse.iter().flatten().collect();
+        assert!(!coarse.is_empty() && !pages.pages.is_empty());
+        let infos = super::rect_infos(&paged);
+        assert_eq!(
+            infos.len(),
+            pages.pages.len() + coarse.len() + usize::from(paged.fallback.is_some())
+        );
+        for c in coarse {
+            let info = infos
+                .iter()
+                .find(|i| i.rect == *c)
+                .expect("a coarse page outlined");
+            assert!(
+                info.page && info.label.contains("coarse 1/"),
+                "{}",
+                info.label
+            );
+        }
     }
 }

@@ -632,8 +632,9 @@ fn off_their_pages(
                     || ratio < kx.min(ky) * 0.99
                     || ratio > kx.max(ky) * 1.01
                 {
-                    if ratio > 1.0 {
-                        // Finer than unpaged: the GPU took a neighbour's page within half a
+                    if ratio >= 0.99 {
+                        // As fine as unpaged or finer (a virtual shadow map's pages are its
+                        // level's resolution): the GPU took a neighbour's page within half a
                         // texel of its tile, a rule the CPU does not mirror.
                         neighbour += 1;
                         continue;
@@ -841,4 +842,64 @@ fn cached_pages_shade_every_pixel_as_pages_drawn_every_frame() {
         kept * 2 >= drawn_pages,
         "only {kept} of {drawn_pages} pages kept"
     );
+}
+
+/// A virtual shadow map's pixel whose tile got no page (pages from the marks of a camera 6
+/// degrees back) takes its level's coarse page, as the practitioners' maps fall back to a
+/// coarser level, not the fallback map: its m is the level's own (the same plan paged from its
+/// own marks) times the coarse page's scale, as the CPU selects it, its shadow as the ray
+/// cast's; next to none takes the fallback map. Seen failing with the coarse pages left out of
+/// fixed-size pages (coarse scale 0, and every such pixel on the fallback map).
+#[test]
+fn a_virtual_shadow_map_pixel_whose_tile_got_no_page_takes_its_levels_coarse_page() {
+    let Some(mut s) = setup("vsm_coarse") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let settings = MethodSettings {
+        method: Method::Vsm,
+        atlas_size: 1024,
+        vsm_scale: 1.5,
+        ..Default::default()
+    };
+    let before = s.cam;
+    let turn = glam::DQuat::from_axis_angle(s.cam.up, 6f64.to_radians());
+    s.cam.forward = turn * s.cam.forward;
+    let plan = fitted(&mut s, &light, &settings);
+    let after = s.cam;
+    s.cam = before;
+    let late = with_pages(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        plan.clone(),
+        &before,
+    )
+    .expect("paged from the camera before the turn");
+    s.cam = after;
+    let full = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &after)
+        .expect("paged from its own marks");
+    let pages = late.pages.as_ref().expect("pages");
+    assert!(
+        pages.coarse_scale >= ssm::math::pages::COARSE,
+        "coarse scale {}",
+        pages.coarse_scale
+    );
+    assert_eq!(
+        full.pages.as_ref().map_or(1, |p| p.dropped),
+        0,
+        "every tile paged"
+    );
+    let (_, px_full) = measured(&mut s, &full);
+    let (_, px) = measured(&mut s, &late);
+    assert_covered(&s, &light, &late, "vsm pages a frame late");
+    let off = off_their_pages(&s, &light, &late, &px, Some(&px_full));
+    let fallback = late.fallback.expect("fallback") as u32;
+    let fell = px
+        .iter()
+        .filter(|p| p.drawn && p.subdivision == fallback)
+        .count();
+    eprintln!("vsm a frame late: {fell} pixels on the fallback map, {off} off their pages");
+    assert!(fell * 100 <= off, "{fell} pixels took the fallback map");
 }

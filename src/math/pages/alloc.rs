@@ -12,14 +12,16 @@
 //! - **Fixed** (virtual shadow maps): every tile a pixel selects gets a page of the tile's own
 //!   size (`r.w / G`, the level's resolution: the level a pixel selects sets its texel size);
 //!   where the pool holds fewer, the tiles whose pixels need the most keep theirs, the rest
-//!   take the fallback map, and [`super::Pages::dropped`] says how many.
+//!   take their level's coarse page, and [`super::Pages::dropped`] says how many.
 //!
-//! - **Coarse** (matched pages only): every subdivision but the fallback also gets its whole
-//!   rectangle at `1 / COARSE` of its resolution per axis, packed with the pages (their area
-//!   comes off the pool first: at most `1 / COARSE_SHARE` of it, the scale doubling until they
-//!   fit). A pixel whose tile got no page (new on screen since the marking frame) takes it, at
-//!   `COARSE` times the unpaged plan's error, before the fallback map (a map of the whole
-//!   receiver volume in a strip of the atlas, far coarser near the eye).
+//! - **Coarse**: every subdivision but the fallback also gets its whole rectangle at
+//!   `1 / COARSE` of its resolution per axis, packed with the pages (their area comes off the
+//!   pool first: at most `1 / COARSE_SHARE` of it, the scale doubling until they fit; fixed-size
+//!   pages' in whole rows at the pool's bottom, [`coarse_strip`]). A pixel whose tile got no
+//!   page (new on screen since the marking frame) takes it, at `COARSE` times the unpaged
+//!   plan's error (a virtual shadow map's level: `COARSE` times its texel), before the fallback
+//!   map (a map of the whole receiver volume in a strip of the atlas, far coarser near the
+//!   eye).
 //!
 //! Pages are packed in shelves (sorted by height, then width, placed left to right, a new
 //! shelf where a row is full): for many small rectangles of few distinct heights it wastes
@@ -408,13 +410,15 @@ pub fn fixed(
             )
         })
         .collect();
-    let rects = match sides.first() {
+    let (rects, coarse, scale) = match sides.first() {
         Some(&first) if sides.iter().all(|s| *s == first) => {
-            slotted(plan, (&asks, first), &p, g, slots)
+            let (coarse, scale, slot_pool) = coarse_strip(plan, &p, first.1);
+            let rects = slotted(plan, (&asks, first), &slot_pool, g, slots);
+            (rects, coarse, scale)
         }
         _ => {
             slots.clear();
-            most_that_pack(&sides, &p)
+            (most_that_pack(&sides, &p), Vec::new(), 0)
         }
     };
     let mut pages = Vec::new();
@@ -429,7 +433,54 @@ pub fn fixed(
             predicted_m: m,
         });
     }
-    finish(plan, g, pages, target, p, asked)
+    let mut out = finish(plan, g, pages, target, p, asked);
+    out.used_texels += coarse.iter().flatten().map(AtlasRect::area).sum::<u64>();
+    out.coarse = coarse;
+    out.coarse_scale = scale;
+    out
+}
+
+/// Fixed-size pages' coarse pages (as matched pages', [`coarse_sides`]: each level's whole
+/// virtual map at `1 / COARSE` of its resolution or coarser) in whole rows of `row` texels at
+/// the bottom of `pool`, so that the slots above keep their places while the coarse pages keep
+/// their sides: their rectangles by subdivision, their scale (0: none), and the pool left to
+/// the slots. A virtual shadow map's tile without a page (new on screen since the marking
+/// frame, or refused by a full pool) takes its level's coarse page, as the practitioners'
+/// maps fall back to a coarser mip or level, before the fallback map.
+fn coarse_strip(
+    plan: &ShadowPlan,
+    pool: &AtlasRect,
+    row: u32,
+) -> (Vec<Option<AtlasRect>>, u32, AtlasRect) {
+    let (sides, scale) = coarse_sides(plan, pool);
+    let flat: Vec<(u32, u32)> = sides.iter().flatten().copied().collect();
+    let none = (vec![None; sides.len()], 0, *pool);
+    if flat.is_empty() || row == 0 {
+        return none;
+    }
+    let mut h = row;
+    while h < pool.h {
+        let strip = AtlasRect {
+            x: pool.x,
+            y: pool.y + pool.h - h,
+            w: pool.w,
+            h,
+        };
+        if let Some(rects) = shelf_pack(&flat, &strip) {
+            let mut placed = rects.into_iter();
+            let coarse = sides
+                .iter()
+                .map(|s| s.and_then(|_| placed.next()))
+                .collect();
+            let left = AtlasRect {
+                h: pool.h - h,
+                ..*pool
+            };
+            return (coarse, scale, left);
+        }
+        h += row;
+    }
+    none
 }
 
 /// The most of `sides`, in order, that pack into `pool` (bisection on the count), packed.

@@ -23,7 +23,7 @@ pub const MAX_PAGES: usize = 4095;
 /// The tiles per side of SSM's and the other packed methods' subdivisions when paged.
 pub const DEFAULT_GRID: u32 = 16;
 
-/// A matched plan's coarse pages: each subdivision's whole rectangle at `1 / COARSE` of its
+/// A paged plan's coarse pages: each subdivision's whole rectangle at `1 / COARSE` of its
 /// resolution per axis (or coarser, [`COARSE_SHARE`]), which the pixels whose tile got no page
 /// take before the fallback map (pixels new on screen since the marking frame).
 pub const COARSE: u32 = 8;
@@ -166,8 +166,8 @@ pub struct Pages {
     pub asked: usize,
     /// Tiles that asked and got none (their pixels take the coarse page, or the fallback map).
     pub dropped: usize,
-    /// Per subdivision, its coarse page (matched pages; none for the fallback map and for
-    /// fixed-size pages, whose tiles without a page take the fallback map).
+    /// Per subdivision, its coarse page (none for the fallback map; fixed-size pages of more
+    /// than one size have none, their tiles without a page take the fallback map).
     pub coarse: Vec<Option<AtlasRect>>,
     /// How many times coarser per axis the coarse pages are than their rectangles
     /// ([`COARSE`] or a multiple; 0 without coarse pages).

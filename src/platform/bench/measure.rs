@@ -250,7 +250,8 @@ fn first_read(
 
 /// Virtual shadow maps' level scale as the pool decides it: the smallest (finest) scale whose
 /// pages all fit, bisected on its logarithm over [1/16, 16] (each try a plan fitted to the
-/// samples, drawn once with the marking pass and paged), to 1% of the scale.
+/// samples and once more to its own, as the measured plan is, drawn once with the marking pass
+/// and paged), to 1% of the scale.
 fn vsm_scale(
     (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
     (scene, cam, light): (&Scene, &Camera, &Light),
@@ -263,8 +264,22 @@ fn vsm_scale(
             vsm_scale: s,
             ..*settings
         };
-        let plan = build_plan_samples(cam, light, Some(&scene.bounds), &samples, &settings, true)
-            .map_err(|e| e.to_string())?;
+        let build = |samples: &Samples| {
+            build_plan_samples(cam, light, Some(&scene.bounds), samples, &settings, true)
+                .map_err(|e| e.to_string())
+        };
+        let mut plan = build(&samples)?;
+        // Fitted once more to its own pixels, as the measured plan is (`timed_plan`): its
+        // levels' extents, and so its grid and its coarse pages, are that plan's.
+        let rs = RenderSettings {
+            sample_bounds: true,
+            ..Default::default()
+        };
+        if let Some(r) = render_frame(gpu, renderer, target, gs, &plan, cam, &rs)?.samples
+            && !r.samples.pieces.is_empty()
+        {
+            plan = build(&Samples::from_boxes(&r.plan, &r.boxes))?;
+        }
         let paged = with_pages(gpu, renderer, target, gs, plan, cam)?;
         Ok(paged.pages.is_some_and(|p| p.dropped == 0))
     };
