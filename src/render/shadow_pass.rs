@@ -52,15 +52,20 @@ impl ShadowPass {
         }
     }
 
-    /// Writes each subdivision's draw uniform at its stride.
+    /// Writes each subdivision's draw uniform at its stride, in one write (a paged plan has
+    /// thousands: one write each was a staging copy each).
     pub(super) fn write(&self, queue: &wgpu::Queue, draws: &[ShadowDrawUniform]) {
-        for (i, draw) in draws.iter().take(MAX_DRAWS).enumerate() {
-            queue.write_buffer(
-                &self.draw_buf,
-                i as u64 * DRAW_STRIDE,
-                bytemuck::bytes_of(draw),
-            );
+        let n = draws.len().min(MAX_DRAWS);
+        if n == 0 {
+            return;
         }
+        let size = std::mem::size_of::<ShadowDrawUniform>();
+        let mut bytes = vec![0u8; (n - 1) * DRAW_STRIDE as usize + size];
+        for (i, draw) in draws.iter().take(n).enumerate() {
+            let at = i * DRAW_STRIDE as usize;
+            bytes[at..at + size].copy_from_slice(bytemuck::bytes_of(draw));
+        }
+        queue.write_buffer(&self.draw_buf, 0, &bytes);
     }
 
     /// Encodes the pass: subdivision `i`'s `casters[i]` into its rectangle of `atlas`, those

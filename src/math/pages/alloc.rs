@@ -31,8 +31,8 @@ use glam::DVec2;
 
 use rustc_hash::FxHashMap as HashMap;
 
-use super::cache::{PageKey, page_key};
-use super::{COARSE, COARSE_SHARE, Page, PageMemory, PageNeeds, Pages, page_from_virtual};
+use super::cache::TileKeys;
+use super::{COARSE, COARSE_SHARE, Page, PageMemory, PageNeeds, Pages};
 use crate::math::plan::atlas::AtlasRect;
 use crate::math::plan::output::ShadowPlan;
 
@@ -86,7 +86,7 @@ fn asks(plan: &ShadowPlan, needs: &PageNeeds) -> Vec<Ask> {
     }
     // The neediest first where more ask than the shadow pass draws.
     if out.len() > super::MAX_PAGES {
-        out.sort_by(|x, y| y.need.max_element().total_cmp(&x.need.max_element()));
+        out.sort_unstable_by_key(|a| std::cmp::Reverse(a.need.max_element().to_bits()));
         out.truncate(super::MAX_PAGES);
     }
     out
@@ -390,16 +390,14 @@ fn smallest_fitting<R>(
 /// neediest first where the pool holds fewer (see the module docs). Where every page has one
 /// size (a virtual shadow map's levels do) the pool is a grid of slots, and a page whose
 /// content the frame before held (`slots`, by [`page_key`]) keeps its slot, so that a page
-/// cache need not draw it again; `slots` becomes this frame's.
-pub fn fixed(
-    plan: &ShadowPlan,
-    needs: &PageNeeds,
-    slots: &mut HashMap<PageKey, AtlasRect>,
-) -> Pages {
+/// cache need not draw it again (by its key's 64-bit hash, [`TileKeys::hash`]); `slots`
+/// becomes this frame's.
+pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds, slots: &mut HashMap<u64, AtlasRect>) -> Pages {
     let p = pool(plan);
     let asked = needs.marked();
     let mut asks = asks(plan, needs);
-    asks.sort_by(|x, y| y.need.max_element().total_cmp(&x.need.max_element()));
+    // Neediest first (positive floats order as their bits: one integer sort).
+    asks.sort_unstable_by_key(|a| std::cmp::Reverse(a.need.max_element().to_bits()));
     let g = needs.grid;
     let sides: Vec<(u32, u32)> = asks
         .iter()
@@ -508,7 +506,7 @@ fn slotted(
     (asks, side): (&[Ask], (u32, u32)),
     pool: &AtlasRect,
     grid: u32,
-    slots: &mut HashMap<PageKey, AtlasRect>,
+    slots: &mut HashMap<u64, AtlasRect>,
 ) -> Vec<AtlasRect> {
     let (cols, rows) = (pool.w / side.0, pool.h / side.1);
     let n = asks.len().min((cols * rows) as usize);
@@ -530,19 +528,14 @@ fn slotted(
         w: side.0,
         h: side.1,
     };
-    let keys: Vec<Option<PageKey>> = asks[..n]
+    let by_sub: Vec<TileKeys> = plan
+        .subdivisions
         .iter()
-        .map(|a| {
-            let s = plan.subdivisions.get(a.sub as usize)?;
-            let m = page_from_virtual(
-                &s.rect,
-                grid,
-                (a.tile[0], a.tile[1]),
-                &home,
-                plan.atlas_size,
-            ) * s.clip_from_world;
-            Some(page_key(m, &home, plan.atlas_size))
-        })
+        .map(|s| TileKeys::new(s.clip_from_world, &s.rect, grid, side, plan.atlas_size))
+        .collect();
+    let keys: Vec<Option<u64>> = asks[..n]
+        .iter()
+        .map(|a| Some(by_sub.get(a.sub as usize)?.hash((a.tile[0], a.tile[1]))))
         .collect();
     let mut taken = vec![false; (cols * rows) as usize];
     let mut out: Vec<Option<AtlasRect>> = keys
@@ -558,11 +551,8 @@ fn slotted(
         *r = free.next().map(slot);
     }
     let out: Vec<AtlasRect> = out.into_iter().map(|r| r.unwrap_or(home)).collect();
-    *slots = keys
-        .iter()
-        .zip(&out)
-        .filter_map(|(k, r)| Some(((*k)?, *r)))
-        .collect();
+    slots.clear();
+    slots.extend(keys.iter().zip(&out).filter_map(|(k, r)| Some(((*k)?, *r))));
     out
 }
 

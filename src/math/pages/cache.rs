@@ -29,7 +29,7 @@
 
 use std::collections::HashSet;
 
-use glam::{DMat4, DVec3};
+use glam::{DMat4, DVec3, DVec4};
 
 use crate::math::plan::output::ShadowPlan;
 
@@ -52,15 +52,93 @@ pub fn page_key(m: DMat4, rect: &crate::math::plan::atlas::AtlasRect, r: u32) ->
     ];
     let mut key = [0i64; 20];
     for (k, row) in rows.iter().enumerate() {
-        let largest = row.abs().max_element();
-        let step = largest.max(1e-300) / STEPS;
-        for (c, v) in row.to_array().iter().enumerate() {
-            key[4 * k + c] = (v / step).round() as i64;
-        }
-        // 24 of the 53 significant bits, rounded.
-        key[16 + k] = (largest.to_bits() as i64 + (1 << 28)) >> 29;
+        quantise(row, k, &mut key);
     }
     (key, (rect.w, rect.h))
+}
+
+/// Row `k` of a key: its entries in steps of 2^-24 of its largest, and that entry's scale
+/// (24 of its 53 significant bits, rounded).
+fn quantise(row: &DVec4, k: usize, key: &mut [i64; 20]) {
+    let largest = row.abs().max_element();
+    let step = largest.max(1e-300) / STEPS;
+    for (c, v) in row.to_array().iter().enumerate() {
+        key[4 * k + c] = (v / step).round() as i64;
+    }
+    key[16 + k] = (largest.to_bits() as i64 + (1 << 28)) >> 29;
+}
+
+/// The keys of one subdivision's tiles' pages, of `side` texels, without a matrix product per
+/// tile. With the page factor of [`crate::math::plan::pages::page_from_virtual`] (page
+/// `e = (0, 0, side)`, `k = G side / r.wh`), tile `(a, b)`'s rows in its own texels are
+///
+/// ```text
+///   X = X0 - a side_x W,   X0 = (R / 2) k_x (x + w) - k_x r.x w
+///   Y = Y0 - b side_y W,   Y0 = (R / 2) k_y (w - y) - k_y r.y w
+/// ```
+///
+/// and `Z`, `W` its subdivision's: those two rows are quantised once.
+pub struct TileKeys {
+    x0: DVec4,
+    y0: DVec4,
+    w: DVec4,
+    side: (u32, u32),
+    zw: [i64; 20],
+}
+
+impl TileKeys {
+    /// The keys of the tiles of a subdivision of map `m` and rectangle `r` in a grid of `grid`
+    /// tiles, pages of `side`, atlas side `atlas`.
+    pub fn new(
+        m: DMat4,
+        r: &crate::math::plan::atlas::AtlasRect,
+        grid: u32,
+        side: (u32, u32),
+        atlas: u32,
+    ) -> Self {
+        let half = f64::from(atlas) / 2.0;
+        let g = f64::from(grid);
+        let kx = g * f64::from(side.0) / f64::from(r.w.max(1));
+        let ky = g * f64::from(side.1) / f64::from(r.h.max(1));
+        let (x, y, z, w) = (m.row(0), m.row(1), m.row(2), m.row(3));
+        let mut zw = [0i64; 20];
+        quantise(&z, 2, &mut zw);
+        quantise(&w, 3, &mut zw);
+        Self {
+            x0: (x + w) * (half * kx) - w * (kx * f64::from(r.x)),
+            y0: (w - y) * (half * ky) - w * (ky * f64::from(r.y)),
+            w,
+            side,
+            zw,
+        }
+    }
+
+    /// A 64-bit hash of tile `(a, b)`'s key (what the allocation keeps slots by: two pages
+    /// whose hashes collide at most share a slot's claim, which the renderer's cache, comparing
+    /// whole keys, redraws).
+    pub fn hash(&self, tile: (u32, u32)) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = rustc_hash::FxHasher::default();
+        self.key(tile).hash(&mut h);
+        h.finish()
+    }
+
+    /// Tile `(a, b)`'s page key (equal to [`page_key`] of its page's map up to the last
+    /// step's rounding).
+    pub fn key(&self, (a, b): (u32, u32)) -> PageKey {
+        let mut key = self.zw;
+        quantise(
+            &(self.x0 - self.w * (f64::from(a) * f64::from(self.side.0))),
+            0,
+            &mut key,
+        );
+        quantise(
+            &(self.y0 - self.w * (f64::from(b) * f64::from(self.side.1))),
+            1,
+            &mut key,
+        );
+        (key, self.side)
+    }
 }
 
 /// The keys of `plan`'s pages (none for a plan without pages; the fallback map is not a page).
@@ -108,7 +186,6 @@ pub fn texel_width_at(plan: &ShadowPlan, p: DVec3) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::math::plan::atlas::AtlasRect;
-    use glam::DVec4;
 
     fn rect(x: u32, y: u32, w: u32, h: u32) -> AtlasRect {
         AtlasRect { x, y, w, h }
@@ -165,5 +242,38 @@ mod tests {
         );
         assert_ne!(page_key(m, &a, r), page_key(nudge * m, &a, r));
         assert_ne!(page_key(m, &a, r), page_key(m, &rect(64, 128, 33, 32), r));
+    }
+
+    /// A tile's key without a matrix product ([`TileKeys`]) is the key of its page's map
+    /// ([`page_key`] of the page factor times the map), each entry within one step of the
+    /// last rounding, the rows' scales equal; another tile's is another key.
+    #[test]
+    fn a_tiles_key_is_its_pages_key() {
+        use crate::math::plan::pages::page_from_virtual;
+        let r = 1024u32;
+        let m = DMat4::from_cols(
+            DVec4::new(0.0021, 0.0003, 0.0005, 0.0),
+            DVec4::new(0.0001, 0.0, 0.0007, 0.0),
+            DVec4::new(-0.0004, 0.0023, 0.0001, 0.0),
+            DVec4::new(-0.31, 0.27, 0.45, 1.0),
+        );
+        let virt = rect(96, 40, 2048, 1024);
+        let side = (32, 32);
+        let home = rect(0, 0, 32, 32);
+        let keys = TileKeys::new(m, &virt, 64, side, r);
+        for (a, b) in [(0, 0), (3, 7), (63, 63), (40, 2)] {
+            let want = page_key(page_from_virtual(&virt, 64, (a, b), &home, r) * m, &home, r);
+            let got = keys.key((a, b));
+            assert_eq!(got.1, want.1);
+            for (g, w) in got.0.iter().zip(&want.0) {
+                assert!(
+                    (g - w).abs() <= 1,
+                    "tile {a},{b}: {:?} against {:?}",
+                    got.0,
+                    want.0
+                );
+            }
+            assert_ne!(keys.key((a, b)), keys.key((a + 1, b)));
+        }
     }
 }

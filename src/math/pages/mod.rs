@@ -180,8 +180,8 @@ pub struct PageMemory {
     pub vsm_scale: f64,
     /// The last matched allocation's common error.
     pub target: Option<f64>,
-    /// The last fixed-size pages' slots, by content.
-    pub slots: rustc_hash::FxHashMap<cache::PageKey, crate::math::plan::atlas::AtlasRect>,
+    /// The last fixed-size pages' slots, by their content's hash ([`cache::TileKeys::hash`]).
+    pub slots: rustc_hash::FxHashMap<u64, crate::math::plan::atlas::AtlasRect>,
 }
 
 impl Default for PageMemory {

@@ -298,6 +298,31 @@ fn vsm_scale(
     Ok(hi.exp2())
 }
 
+/// A paged plan's frame with the page cache on and the camera still: the median of `frames`
+/// frames after one that drew every page, each keeping them all (what a still camera costs a
+/// paged plan that caches its pages, as virtual shadow maps do), ms; `None` without pages.
+fn cached_frame_ms(
+    (gpu, renderer, target, gs): (&Gpu, &mut Renderer, &Target, &GpuScene),
+    plan: &ShadowPlan,
+    cam: &Camera,
+    rs: &RenderSettings,
+    frames: usize,
+) -> Result<Option<f64>, String> {
+    if !plan.paged() {
+        return Ok(None);
+    }
+    let rs = RenderSettings {
+        cache_pages: true,
+        ..*rs
+    };
+    render_frame(gpu, renderer, target, gs, plan, cam, &rs)?;
+    let mut times = Vec::new();
+    for _ in 0..frames.max(1) {
+        times.push(render_frame(gpu, renderer, target, gs, plan, cam, &rs)?.frame_ms);
+    }
+    Ok(Some(median(&mut times)))
+}
+
 /// A paged configuration's plan with its pages (drawn once with the marking pass), the
 /// allocation's CPU time in µs, from scratch and held (searched from the common error the
 /// same marks gave a frame before, as the demo's every frame with a still camera); others as
@@ -384,6 +409,13 @@ pub(in crate::platform) fn measure_one(
         }
         stats = Some(f.stats);
     }
+    let cached_ms = cached_frame_ms(
+        (gpu, renderer, target, gpu_scene),
+        &plan,
+        cam,
+        &rs,
+        sw.frames,
+    )?;
     let measured = RenderSettings {
         measure: true,
         ..rs
@@ -479,6 +511,7 @@ pub(in crate::platform) fn measure_one(
             table_bytes: p.table_bytes(),
             alloc_us: alloc_us.map_or(0.0, |t| t.0),
             alloc_held_us: alloc_us.map_or(0.0, |t| t.1),
+            frame_cached_ms: cached_ms.unwrap_or(f64::NAN),
             fallback_share: truth.fallback_share,
             pays: crate::math::pages::pages_pay(&plan),
         }),

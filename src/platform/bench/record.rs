@@ -155,6 +155,9 @@ pub struct PageRecord {
     /// gave a frame before (the demo's every frame with a still camera).
     #[serde(default)]
     pub alloc_held_us: f64,
+    /// Median CPU frame time with the page cache on and the camera still (every page kept
+    /// from the frame before), ms.
+    pub frame_cached_ms: f64,
     /// Fraction of the measured pixels the fallback map shadowed.
     pub fallback_share: f64,
     /// Whether the adaptive choice would draw these pages rather than the rectangles at the
