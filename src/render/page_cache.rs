@@ -10,7 +10,9 @@
 //! other page, coarse page and the fallback map is cleared to the far depth under its scissor
 //! and drawn, and each rectangle the last frame drew that this frame does not is cleared, so
 //! that the atlas is what a frame drawn in full would leave: this frame's draws on the far
-//! depth (a lookup's filter near a page's edge reads its neighbours' texels). Clearing a
+//! depth (a lookup's filter near a page's edge reads its neighbours' texels), up to f32
+//! round-off (casters are drawn relative to the eye: a kept page holds the eye position of the
+//! frame that drew it). Clearing a
 //! vacated rectangle never touches a kept page: both were drawn by the last frame, whose draws
 //! are disjoint (pages, coarse pages and the fallback map are packed apart). A frame drawn
 //! without the cache (or not paged), the first after it and a new atlas clear the whole atlas;

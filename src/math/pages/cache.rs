@@ -14,11 +14,15 @@
 //! when these four rows agree and their sides agree, wherever the pool placed them: such a
 //! page need not be drawn again if its texels were kept. (No common factor may be divided
 //! out: the shadow pass writes `Z` itself as the depth, not `Z / W`.) [`PageKey`] is that map,
-//! each row rounded to 2^-24 of its largest entry, with that entry's scale (its f64 rounded
-//! to 24 significant bits): f64 round-off of the same map is far below that, and a map that
-//! differs by less is the same page for every purpose here. (A key of each row's entries over
-//! its largest alone would not see a row scaled as a whole: a level twice as coarse whose
-//! offset scales with it, which a first version took for the same page.)
+//! each row's linear part (its x, y, z entries) rounded to 2^-24 of its largest, its offset
+//! (the w entry) to 2^-24 of itself, with both scales (their f64s rounded to 24 significant
+//! bits). A point `p` then moves by at most about `2^-24 (|L| |p| + |o|)` texels between two maps
+//! of one key: 2^-24 of the texel coordinates themselves, 0.01 of a texel where they reach 1.5e5
+//! (1 cm texels at 1.5 km), where rounding the linear part against a large offset would allow
+//! tens of texels (a slowly turning light's pages kept while their content moved: the first
+//! version's step, found by review). f64 round-off of one map is far below either. (A key of
+//! each row over its largest alone would not see a row scaled as a whole: a level twice as
+//! coarse whose offset scales with it, which a first version took for the same page.)
 //!
 //! # A point's resolution
 //! The texel width at a world point `p` is that of the map that shadows it (its subdivision's,
@@ -34,8 +38,9 @@ use glam::{DMat4, DVec3, DVec4};
 use crate::math::plan::output::ShadowPlan;
 
 /// A page's content as a map of world points to its own texels (see the module docs): each
-/// row's entries in steps of 2^-24 of its largest, then each row's largest entry's scale.
-pub type PageKey = ([i64; 20], (u32, u32));
+/// row's linear part in steps of 2^-24 of its largest entry and its offset in steps of 2^-24
+/// of itself, then each row's two scales.
+pub type PageKey = ([i64; 24], (u32, u32));
 
 /// Quantisation of a [`PageKey`]'s entries: 2^-24 of each row's largest.
 const STEPS: f64 = (1u64 << 24) as f64;
@@ -50,22 +55,26 @@ pub fn page_key(m: DMat4, rect: &crate::math::plan::atlas::AtlasRect, r: u32) ->
         z,
         w,
     ];
-    let mut key = [0i64; 20];
+    let mut key = [0i64; 24];
     for (k, row) in rows.iter().enumerate() {
         quantise(row, k, &mut key);
     }
     (key, (rect.w, rect.h))
 }
 
-/// Row `k` of a key: its entries in steps of 2^-24 of its largest, and that entry's scale
-/// (24 of its 53 significant bits, rounded).
-fn quantise(row: &DVec4, k: usize, key: &mut [i64; 20]) {
-    let largest = row.abs().max_element();
-    let step = largest.max(1e-300) / STEPS;
-    for (c, v) in row.to_array().iter().enumerate() {
-        key[4 * k + c] = (v / step).round() as i64;
-    }
-    key[16 + k] = (largest.to_bits() as i64 + (1 << 28)) >> 29;
+/// Row `k` of a key: its linear part in steps of 2^-24 of its largest entry, its offset in
+/// steps of 2^-24 of itself, and those two scales (24 of their 53 significant bits, rounded).
+fn quantise(row: &DVec4, k: usize, key: &mut [i64; 24]) {
+    let linear = row.truncate().abs().max_element();
+    let offset = row.w.abs();
+    let (step, step_w) = (linear.max(1e-300) / STEPS, offset.max(1e-300) / STEPS);
+    key[4 * k] = (row.x / step).round() as i64;
+    key[4 * k + 1] = (row.y / step).round() as i64;
+    key[4 * k + 2] = (row.z / step).round() as i64;
+    key[4 * k + 3] = (row.w / step_w).round() as i64;
+    let bits = |v: f64| (v.to_bits() as i64 + (1 << 28)) >> 29;
+    key[16 + 2 * k] = bits(linear);
+    key[17 + 2 * k] = bits(offset);
 }
 
 /// The keys of one subdivision's tiles' pages, of `side` texels, without a matrix product per
@@ -83,7 +92,7 @@ pub struct TileKeys {
     y0: DVec4,
     w: DVec4,
     side: (u32, u32),
-    zw: [i64; 20],
+    zw: [i64; 24],
 }
 
 impl TileKeys {
@@ -101,7 +110,7 @@ impl TileKeys {
         let kx = g * f64::from(side.0) / f64::from(r.w.max(1));
         let ky = g * f64::from(side.1) / f64::from(r.h.max(1));
         let (x, y, z, w) = (m.row(0), m.row(1), m.row(2), m.row(3));
-        let mut zw = [0i64; 20];
+        let mut zw = [0i64; 24];
         quantise(&z, 2, &mut zw);
         quantise(&w, 3, &mut zw);
         Self {
@@ -275,5 +284,28 @@ mod tests {
             }
             assert_ne!(keys.key((a, b)), keys.key((a + 1, b)));
         }
+    }
+
+    /// Far from the origin (texel coordinates of 1.5e5: 1 cm texels 1.5 km away) a map that
+    /// moves a point there by a tenth of a texel is another page, and one that moves it by a
+    /// thousandth is the same (the first version's step, 2^-24 of a row's largest entry, the
+    /// offset, let maps that moved such a point by about 13 texels share a key).
+    #[test]
+    fn far_from_the_origin_a_tenth_of_a_texel_is_another_page() {
+        let r = 1024u32;
+        let a = rect(0, 0, 32, 32);
+        // Local texel rows X = 100 x - 1.5e5 (a point at x = 1500 lies at texel 0), Y = 100 z.
+        let local = |ax: f64| {
+            let half = f64::from(r) / 2.0;
+            let w = DVec4::new(0.0, 0.0, 0.0, 1.0);
+            let lx = DVec4::new(ax, 0.0, 0.0, -1.5e5);
+            let ly = DVec4::new(0.0, 0.0, 100.0, 0.0);
+            let x = lx / half - w;
+            let y = w - ly / half;
+            DMat4::from_cols(x, y, DVec4::new(0.0, 0.001, 0.0, 0.5), w).transpose()
+        };
+        let base = page_key(local(100.0), &a, r);
+        assert_ne!(base, page_key(local(100.0 + 0.1 / 1500.0), &a, r));
+        assert_eq!(base, page_key(local(100.0 + 0.001 / 1500.0), &a, r));
     }
 }

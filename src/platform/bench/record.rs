@@ -157,6 +157,7 @@ pub struct PageRecord {
     pub alloc_held_us: f64,
     /// Median CPU frame time with the page cache on and the camera still (every page kept
     /// from the frame before), ms.
+    #[serde(default)]
     pub frame_cached_ms: f64,
     /// Fraction of the measured pixels the fallback map shadowed.
     pub fallback_share: f64,
