@@ -369,6 +369,13 @@ impl App {
         f.subdivisions = plan.subdivisions.len();
         f.subdivisions_drawn = stats.subdivisions_drawn;
         f.overdraw = stats.overdraw;
+        f.pages = plan.pages.as_ref().map(|p| {
+            (
+                p.pages.len(),
+                p.coarse.iter().flatten().count(),
+                stats.pages_kept,
+            )
+        });
         f.plan_us = plan_us;
         f.predicted_max_m = plan.predicted_max_m;
         f.predicted_max_m_paper = plan.predicted_max_m_paper;

@@ -3,8 +3,9 @@
 //! drawn again).
 //!
 //! A page's texels are a function of its map into its own texels
-//! ([`crate::math::pages::cache::page_key`]: its matrix, wherever the pool puts it, and its
-//! sides), the casters drawn into it and the scene. The cache records, for each page of the
+//! ([`crate::math::pages::cache::page_rows`]: its matrix, wherever the pool puts it; its sides
+//! are its rectangle's), the casters drawn into it and the scene; two maps within the f32
+//! rounding the pass draws with are the same ([`crate::math::pages::cache::same_rows`]). The cache records, for each page of the
 //! last frame, that content at the page's rectangle, and every rectangle the last frame drew.
 //! A page of this frame whose rectangle holds the same content is kept (not drawn); every
 //! other page, coarse page and the fallback map is cleared to the far depth under its scissor
@@ -22,11 +23,24 @@ use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::hash::{Hash, Hasher};
 
 use crate::math::Subdivision;
-use crate::math::pages::cache::{PageKey, page_key};
+use crate::math::pages::cache::{page_rows, same_rows};
 use crate::math::plan::atlas::AtlasRect;
 
-/// What one rectangle of the atlas holds: the page's key, its casters' hash, the scene.
-type Content = (PageKey, u64, u64);
+/// What one rectangle of the atlas holds: the page's map into its own texels
+/// ([`page_rows`]), its casters' hash, the scene.
+#[derive(Clone, Copy, Debug)]
+struct Content {
+    rows: [glam::DVec4; 4],
+    casters: u64,
+    scene: u64,
+}
+
+impl Content {
+    /// The same texels ([`same_rows`]: within the f32 rounding the pass draws with).
+    fn same(&self, o: &Content) -> bool {
+        self.casters == o.casters && self.scene == o.scene && same_rows(&self.rows, &o.rows)
+    }
+}
 
 /// The cache (see the module docs).
 #[derive(Default)]
@@ -84,17 +98,17 @@ impl PageCache {
         if !on {
             return redraw;
         }
-        let contents: Vec<Content> = draws[..pages]
+        let mut contents: Vec<Content> = draws[..pages]
             .iter()
             .zip(casters.iter().map(Some).chain(std::iter::repeat(None)))
             .map(|(d, list)| {
                 let mut h = std::collections::hash_map::DefaultHasher::new();
                 list.map_or(&[][..], |c| &c[..]).hash(&mut h);
-                (
-                    page_key(d.clip_from_world, &d.rect, atlas.0),
-                    h.finish(),
+                Content {
+                    rows: page_rows(d.clip_from_world, &d.rect, atlas.0),
+                    casters: h.finish(),
                     scene,
-                )
+                }
             })
             .collect();
         let rects: Vec<AtlasRect> = draws.iter().map(|d| d.rect).collect();
@@ -107,8 +121,17 @@ impl PageCache {
                 .filter(|r| !now.contains(&at(r)))
                 .copied()
                 .collect();
-            for (k, content) in contents.iter().enumerate() {
-                redraw.draw[k] = self.held.get(&at(&rects[k])) != Some(content);
+            for (k, content) in contents.iter_mut().enumerate() {
+                match self.held.get(&at(&rects[k])) {
+                    // Kept: the atlas holds what was drawn, so that is what is recorded (a
+                    // map drifting a little each frame is drawn again once it has drifted
+                    // beyond the tolerance from what the atlas holds).
+                    Some(held) if held.same(content) => {
+                        redraw.draw[k] = false;
+                        *content = *held;
+                    }
+                    _ => {}
+                }
             }
         }
         self.held = rects[..pages].iter().map(at).zip(contents).collect();
@@ -192,5 +215,33 @@ mod tests {
             c.frame(&placed, 2, &other, (8, (1024, 2)), true).draw,
             [true, true, true]
         );
+    }
+
+    /// A map that differs from the drawn one in its last digits (a plan refitted to the same
+    /// pixels) is the same page; one drifting that little every frame is drawn again once it
+    /// has drifted beyond the tolerance from what the atlas holds, not never.
+    #[test]
+    fn a_map_drifting_in_its_last_digits_is_kept_until_it_has_drifted() {
+        let mut c = PageCache::default();
+        let at = (7, (1024, 1));
+        let casters = vec![vec![1]];
+        let mut d = vec![page(0, 0.5)];
+        c.frame(&d, 1, &casters, at, true);
+        let mut redrawn = Vec::new();
+        for f in 1..=200 {
+            d[0].clip_from_world = glam::DMat4::from_translation(glam::DVec3::new(
+                0.5 * (1.0 + 2e-7 * f64::from(f)),
+                0.0,
+                0.0,
+            ));
+            if c.frame(&d, 1, &casters, at, true).draw[0] {
+                redrawn.push(f);
+            }
+        }
+        assert!(
+            !redrawn.is_empty() && redrawn[0] > 10,
+            "redrawn at {redrawn:?}"
+        );
+        assert!(redrawn.len() < 20, "redrawn at {redrawn:?}");
     }
 }

@@ -48,6 +48,9 @@ pub struct LiveFigures {
     pub subdivisions_drawn: usize,
     /// The paper's overdraw factor.
     pub overdraw: f64,
+    /// A paged plan's pages, its coarse pages, and the pages the page cache kept from the
+    /// frame before (not drawn again).
+    pub pages: Option<(usize, usize, usize)>,
     /// CPU time of the last frame, ms.
     pub frame_ms: f64,
     /// CPU time of building the plan, µs.
@@ -501,6 +504,12 @@ fn figures(ui: &mut egui::Ui, f: &LiveFigures) {
             format!("{} ({} drawn)", f.subdivisions, f.subdivisions_drawn),
         );
         row("overdraw", format!("{:.2}", f.overdraw));
+        if let Some((pages, coarse, kept)) = f.pages {
+            row(
+                "pages",
+                format!("{pages} (+{coarse} coarse), {kept} kept by the cache"),
+            );
+        }
         row("frame (CPU)", format!("{:.1} ms", f.frame_ms));
         row("plan (CPU)", format!("{:.0} us", f.plan_us));
         match f.pass_ms {

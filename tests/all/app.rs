@@ -436,6 +436,13 @@ fn the_demo_draws_pages_marked_the_frame_before() {
             "{fragment}: tiles refused in the last frame"
         );
         assert!(pages.used_texels <= pages.pool_texels);
+        // The demo caches its pages: the camera still, the last frame kept nearly all of them.
+        let (n, _, kept) = app.figures.pages.expect("the pages' figures");
+        assert_eq!(n, pages.pages.len());
+        assert!(
+            kept * 10 >= n * 9,
+            "{fragment}: the cache kept {kept} of {n} pages of a still camera"
+        );
         let stats = app.error_stats().expect("measured");
         if fragment == "method=vsm" {
             let s = plan.settings.vsm_scale;

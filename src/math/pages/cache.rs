@@ -45,16 +45,45 @@ pub type PageKey = ([i64; 24], (u32, u32));
 /// Quantisation of a [`PageKey`]'s entries: 2^-24 of each row's largest.
 const STEPS: f64 = (1u64 << 24) as f64;
 
-/// The key of a map `m` (clip from world) drawn into rectangle `rect` of an atlas of side `r`.
-pub fn page_key(m: DMat4, rect: &crate::math::plan::atlas::AtlasRect, r: u32) -> PageKey {
+/// The rows of a map `m` (clip from world) drawn into rectangle `rect` of an atlas of side `r`
+/// in the page's own texels: `X, Y, Z, W` (see the module docs).
+pub fn page_rows(m: DMat4, rect: &crate::math::plan::atlas::AtlasRect, r: u32) -> [DVec4; 4] {
     let half = f64::from(r) / 2.0;
     let (x, y, z, w) = (m.row(0), m.row(1), m.row(2), m.row(3));
-    let rows = [
+    [
         (x + w) * half - w * f64::from(rect.x),
         (w - y) * half - w * f64::from(rect.y),
         z,
         w,
-    ];
+    ]
+}
+
+/// Whether two pages' rows ([`page_rows`]) hold the same texels for every purpose here: each
+/// row's linear part within `2^-18` of its largest entry and its offset within `2^-18` of
+/// itself (and of one unit). A point on the page moves by at most about `2^-17` of its texel
+/// coordinates' size (0.04 of a texel where they reach 1e4, as in the scenes here; 0.6 where
+/// they reach 1.5e5, 1 cm texels 1.5 km away, where this tolerance is too loose and should be
+/// taken in texels) and a depth by about `2^-17`. A tolerance, not a key: SSM's plan refitted
+/// every frame to the same pixels of a still camera differs a little from frame to frame (the
+/// GPU's reductions; measured: at `2^-23` the cache kept 426 to 886 of 984 pages a frame, at
+/// `2^-18` 970 to 984).
+pub fn same_rows(a: &[DVec4; 4], b: &[DVec4; 4]) -> bool {
+    const TOL: f64 = 1.0 / (1u64 << 18) as f64;
+    a.iter().zip(b).all(|(a, b)| {
+        let linear = a
+            .truncate()
+            .abs()
+            .max_element()
+            .max(b.truncate().abs().max_element());
+        let offset = a.w.abs().max(b.w.abs());
+        (a.truncate() - b.truncate()).abs().max_element() <= TOL * linear
+            && (a.w - b.w).abs() <= TOL * (offset + 1.0)
+    })
+}
+
+/// The key of a map `m` (clip from world) drawn into rectangle `rect` of an atlas of side `r`.
+pub fn page_key(m: DMat4, rect: &crate::math::plan::atlas::AtlasRect, r: u32) -> PageKey {
+    let rows = page_rows(m, rect, r);
     let mut key = [0i64; 24];
     for (k, row) in rows.iter().enumerate() {
         quantise(row, k, &mut key);
