@@ -102,7 +102,7 @@ impl PageCache {
             .iter()
             .zip(casters.iter().map(Some).chain(std::iter::repeat(None)))
             .map(|(d, list)| {
-                let mut h = std::collections::hash_map::DefaultHasher::new();
+                let mut h = rustc_hash::FxHasher::default();
                 list.map_or(&[][..], |c| &c[..]).hash(&mut h);
                 Content {
                     rows: page_rows(d.clip_from_world, &d.rect, atlas.0),
@@ -145,12 +145,7 @@ mod tests {
     use super::*;
 
     fn page(x: u32, shift: f64) -> Subdivision {
-        let cam =
-            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
-        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
-        let settings = crate::math::MethodSettings::default();
-        let plan = crate::math::build_plan(&cam, &light, None, &settings).expect("plan");
-        let mut s = plan.subdivisions[0].clone();
+        let mut s = crate::math::pages::test_plan().subdivisions[0].clone();
         s.rect = AtlasRect {
             x,
             y: 0,

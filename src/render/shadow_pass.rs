@@ -121,18 +121,30 @@ impl ShadowPass {
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
-        // The rectangles the last frame drew and this one does not: cleared as the pass's clear
-        // would have.
-        if redraw.keep && !redraw.vacated.is_empty() {
+        let in_atlas = |r: &crate::math::plan::atlas::AtlasRect| {
+            let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
+            let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
+            (w > 0 && h > 0).then_some((x, y, w, h))
+        };
+        let drawn: Vec<bool> = (0..subs.len())
+            .map(|i| redraw.draw.get(i).copied().unwrap_or(true))
+            .collect();
+        // Keeping the atlas: the rectangles drawn this frame, and those the last frame drew and
+        // this one does not, cleared first as the pass's clear would have (one frame's
+        // rectangles are disjoint, so the order of clears and draws does not matter).
+        if redraw.keep {
             pass.set_pipeline(&self.clear);
             pass.set_bind_group(0, &shadow_bg, &[0]);
-            for r in &redraw.vacated {
-                let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
-                let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
-                if w > 0 && h > 0 {
-                    pass.set_scissor_rect(x, y, w, h);
-                    pass.draw(0..3, 0..1);
-                }
+            let cleared = subs
+                .iter()
+                .zip(&drawn)
+                .take(MAX_DRAWS)
+                .filter(|(_, d)| **d)
+                .map(|(s, _)| &s.rect)
+                .chain(&redraw.vacated);
+            for (x, y, w, h) in cleared.filter_map(in_atlas) {
+                pass.set_scissor_rect(x, y, w, h);
+                pass.draw(0..3, 0..1);
             }
             pass.set_pipeline(&self.pipeline);
             if let Some(surface) = &scene.surface {
@@ -141,27 +153,9 @@ impl ShadowPass {
         }
         let mut draws = 0;
         for (i, (s, list)) in subs.iter().zip(casters).take(MAX_DRAWS).enumerate() {
-            let r = s.rect;
-            let (x, y) = (r.x.min(atlas_size), r.y.min(atlas_size));
-            let (w, h) = (r.w.min(atlas_size - x), r.h.min(atlas_size - y));
-            let drawn = redraw.draw.get(i).copied().unwrap_or(true);
-            if !drawn || w == 0 || h == 0 {
+            let Some((x, y, w, h)) = in_atlas(&s.rect).filter(|_| drawn[i]) else {
                 continue;
-            }
-            if redraw.keep {
-                pass.set_scissor_rect(x, y, w, h);
-                pass.set_pipeline(&self.clear);
-                pass.set_bind_group(0, &shadow_bg, &[0]);
-                pass.draw(0..3, 0..1);
-                pass.set_pipeline(if masked_bound {
-                    &self.masked
-                } else {
-                    &self.pipeline
-                });
-                if let Some(surface) = &scene.surface {
-                    pass.set_bind_group(1, &surface.bind_group, &[]);
-                }
-            }
+            };
             if list.is_empty() {
                 continue;
             }

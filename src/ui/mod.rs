@@ -723,10 +723,7 @@ mod rect_tests {
     #[test]
     fn the_atlas_window_outlines_pages_coarse_pages_and_the_fallback() {
         use crate::math::plan::pages::PageNeeds;
-        let cam =
-            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
-        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
-        let plan = crate::math::build_plan(&cam, &light, None, &Default::default()).expect("plan");
+        let plan = crate::math::pages::test_plan();
         let g = 4u32;
         let need = vec![[1.0f32, 1.0]; plan.subdivisions.len() * (g * g) as usize];
         let paged = plan.with_pages(&PageNeeds { grid: g, need }, false);

@@ -111,6 +111,16 @@ fn assert_covered(s: &Setup, light: &Light, plan: &ShadowPlan, what: &str) {
     );
 }
 
+/// Virtual shadow maps at a 1K atlas at level scale `s`: the setting the VSM tests share.
+fn vsm_1k(s: f64) -> MethodSettings {
+    MethodSettings {
+        method: Method::Vsm,
+        atlas_size: 1024,
+        vsm_scale: s,
+        ..Default::default()
+    }
+}
+
 /// SSM k 3 at a 1K atlas with pages: the setting the paged SSM tests share.
 fn ssm_k3_paged() -> MethodSettings {
     MethodSettings {
@@ -259,12 +269,7 @@ fn virtual_shadow_map_levels_give_each_pixel_m_between_half_s_and_s() {
     };
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
     let scale = 1.5;
-    let settings = MethodSettings {
-        method: Method::Vsm,
-        atlas_size: 1024,
-        vsm_scale: scale,
-        ..Default::default()
-    };
+    let settings = vsm_1k(scale);
     let plan = fitted(&mut s, &light, &settings);
     assert!(
         plan.subdivisions.len() >= 4,
@@ -514,11 +519,8 @@ fn one_level(s: &mut Setup, light: &Light, p: u32) -> (i32, ShadowPlan) {
             continue;
         }
         let settings = MethodSettings {
-            method: Method::Vsm,
-            atlas_size: 1024,
-            vsm_scale: scale,
             page_texels: p,
-            ..Default::default()
+            ..vsm_1k(scale)
         };
         let plan = fitted(s, light, &settings);
         let levels: Vec<_> = plan
@@ -771,12 +773,7 @@ fn cached_pages_shade_every_pixel_as_pages_drawn_every_frame() {
         return;
     };
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
-    let settings = MethodSettings {
-        method: Method::Vsm,
-        atlas_size: 1024,
-        vsm_scale: 1.5,
-        ..Default::default()
-    };
+    let settings = vsm_1k(1.5);
     let mut cached = Renderer::new(
         &s.gpu.device,
         &s.gpu.queue,
@@ -856,12 +853,7 @@ fn a_virtual_shadow_map_pixel_whose_tile_got_no_page_takes_its_levels_coarse_pag
         return;
     };
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
-    let settings = MethodSettings {
-        method: Method::Vsm,
-        atlas_size: 1024,
-        vsm_scale: 1.5,
-        ..Default::default()
-    };
+    let settings = vsm_1k(1.5);
     let before = s.cam;
     let turn = glam::DQuat::from_axis_angle(s.cam.up, 6f64.to_radians());
     s.cam.forward = turn * s.cam.forward;

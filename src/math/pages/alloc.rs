@@ -158,12 +158,7 @@ fn coarse_sides(plan: &ShadowPlan, pool: &AtlasRect) -> (Vec<Option<(u32, u32)>>
                     .then(|| (s.rect.w.div_ceil(scale), s.rect.h.div_ceil(scale)))
             })
             .collect();
-        let area: u64 = sides
-            .iter()
-            .flatten()
-            .map(|(w, h)| u64::from(*w) * u64::from(*h))
-            .sum();
-        if area * COARSE_SHARE <= pool.area() || scale >= 1 << 12 {
+        if texels(&sides) * COARSE_SHARE <= pool.area() || scale >= 1 << 12 {
             return (sides, scale);
         }
         scale *= 2;
@@ -191,12 +186,16 @@ fn ideal_target(asks: &[Ask], coarse: &[Option<(u32, u32)>], pool: &AtlasRect) -
         .iter()
         .map(|a| a.need.x * a.need.y * a.step.x * a.step.y)
         .sum();
-    let coarse: u64 = coarse
+    (area / pool.area().saturating_sub(texels(coarse)).max(1) as f64).sqrt()
+}
+
+/// The texels of the coarse pages of sides `sides`.
+fn texels(sides: &[Option<(u32, u32)>]) -> u64 {
+    sides
         .iter()
         .flatten()
         .map(|(w, h)| u64::from(*w) * u64::from(*h))
-        .sum();
-    (area / pool.area().saturating_sub(coarse).max(1) as f64).sqrt()
+        .sum()
 }
 
 /// `sides` and the coarse pages' `coarse` packed together into `pool`: the pages' rectangles
@@ -663,11 +662,7 @@ mod tests {
     /// 0.1%, and packs within the pool: the start only saves packings.
     #[test]
     fn an_allocation_from_the_last_frames_error_matches_one_from_scratch() {
-        let cam =
-            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
-        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
-        let settings = crate::math::MethodSettings::default();
-        let plan = crate::math::build_plan(&cam, &light, None, &settings).expect("plan");
+        let plan = super::super::test_plan();
         let g = 8u32;
         let mut seed = 11u64;
         let mut next = || {

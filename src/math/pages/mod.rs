@@ -240,6 +240,15 @@ pub fn paged_from_marks(
     paged
 }
 
+/// The unit tests' plan: the default settings, a camera at the origin looking down -z, the
+/// light 0.7 rad off the view, no scene bounds.
+#[cfg(test)]
+pub(crate) fn test_plan() -> ShadowPlan {
+    let cam = crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
+    let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
+    crate::math::build_plan(&cam, &light, None, &MethodSettings::default()).expect("plan")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -247,12 +256,7 @@ mod tests {
     /// A plan without pages has none to pay for.
     #[test]
     fn a_plan_without_pages_pays_for_none() {
-        let cam =
-            crate::math::Camera::look_at(glam::DVec3::ZERO, glam::DVec3::NEG_Z, glam::DVec3::Y);
-        let light = crate::math::Light::from_view_angle(&cam, 0.7, 0.0);
-        let plan =
-            crate::math::build_plan(&cam, &light, None, &MethodSettings::default()).expect("plan");
-        assert!(!pages_pay(&plan));
+        assert!(!pages_pay(&test_plan()));
     }
 
     #[test]
