@@ -3,9 +3,10 @@
 //! [`ShadowPlan::may_cast_into`]) and which objects the camera sees (their boxes against the
 //! view frustum's planes). Pure: no GPU, so it is tested on its own.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use crate::math::geometry::frustum;
+use crate::math::plan::output::CasterFootprint;
 use crate::math::{Camera, ShadowPlan};
 use crate::scene::Object;
 
@@ -26,20 +27,14 @@ impl Culled {
         objects: &[Object],
         camera: &Camera,
     ) -> Self {
-        // Each caster's footprint is projected once, then tested against every subdivision.
+        // Each caster's footprint is projected once, then tested against the subdivisions
+        // whose regions' boxes its box overlaps.
         let footprints: Vec<_> = objects
             .iter()
             .map(|o| plan.caster_footprint(&o.bounds))
             .collect();
-        let casters = (0..subdivisions)
-            .map(|i| {
-                (0..footprints.len())
-                    .filter(|&j| plan.may_cast_footprint_into(i, &footprints[j]))
-                    .collect()
-            })
-            .collect();
         Self {
-            casters,
+            casters: casters_of(plan, subdivisions, &footprints),
             visible: in_frustum(camera, objects),
         }
     }
@@ -61,6 +56,154 @@ impl Culled {
             renderings as f64 / f64::from(distinct)
         } else {
             0.0
+        }
+    }
+}
+
+/// For each of the first `n` subdivisions of `plan`, the casters whose `footprints` may cast
+/// into it ([`ShadowPlan::may_cast_footprint_into`]), ascending: exactly the pairs that test
+/// passes, but tested only where the footprint's box and the region's box overlap (two convex
+/// polygons whose boxes are apart do not overlap). A paged plan has thousands of small regions
+/// (4k pages x 636 casters on the forest took 35 to 47 ms a frame tested pair by pair): the
+/// casters' boxes are binned in a grid over the regions' boxes (about one cell per region,
+/// at most 64 x 64), and each region takes the casters of the cells its box covers. A box
+/// that is not finite is tested against everything.
+fn casters_of(plan: &ShadowPlan, n: usize, footprints: &[CasterFootprint]) -> Vec<Vec<usize>> {
+    let exact = |i: usize, j: usize| plan.may_cast_footprint_into(i, &footprints[j]);
+    if n * footprints.len() <= 4096 {
+        return (0..n)
+            .map(|i| (0..footprints.len()).filter(|&j| exact(i, j)).collect())
+            .collect();
+    }
+    let regions: Vec<Option<Box2>> = (0..n)
+        .map(|i| Box2::of(&plan.subdivisions[i].ls_region))
+        .collect();
+    let casters: Vec<Option<Box2>> = footprints.iter().map(|f| Box2::of(&f.hull)).collect();
+    let grid = Grid::over(regions.iter().flatten(), n);
+    // Cell lists of casters, and the casters whose box is not finite (in every list).
+    let mut cells = vec![Vec::<u32>::new(); grid.cells()];
+    let mut everywhere = Vec::new();
+    for (j, b) in casters.iter().enumerate() {
+        match b {
+            Some(b) => grid.for_cells(b, |c| cells[c].push(j as u32)),
+            None => everywhere.push(j as u32),
+        }
+    }
+    let mut seen = vec![usize::MAX; footprints.len()];
+    (0..n)
+        .map(|i| {
+            let mut out: Vec<usize> = match &regions[i] {
+                None => (0..footprints.len()).filter(|&j| exact(i, j)).collect(),
+                Some(r) => {
+                    let mut out = Vec::new();
+                    let mut take = |j: u32| {
+                        let j = j as usize;
+                        if seen[j] != i {
+                            seen[j] = i;
+                            if casters[j].is_none_or(|b| b.overlaps(r)) && exact(i, j) {
+                                out.push(j);
+                            }
+                        }
+                    };
+                    grid.for_cells(r, |c| cells[c].iter().for_each(|&j| take(j)));
+                    everywhere.iter().for_each(|&j| take(j));
+                    out
+                }
+            };
+            out.sort_unstable();
+            out
+        })
+        .collect()
+}
+
+/// An axis-aligned box of the light plane.
+#[derive(Clone, Copy, Debug)]
+struct Box2 {
+    lo: DVec2,
+    hi: DVec2,
+}
+
+impl Box2 {
+    /// The box of `points`; `None` where there are none or one is not finite.
+    fn of(points: &[DVec2]) -> Option<Box2> {
+        let first = *points.first()?;
+        let b = points.iter().fold(
+            Box2 {
+                lo: first,
+                hi: first,
+            },
+            |b, p| Box2 {
+                lo: b.lo.min(*p),
+                hi: b.hi.max(*p),
+            },
+        );
+        (b.lo.is_finite() && b.hi.is_finite()).then_some(b)
+    }
+
+    fn overlaps(&self, o: &Box2) -> bool {
+        self.lo.x <= o.hi.x && o.lo.x <= self.hi.x && self.lo.y <= o.hi.y && o.lo.y <= self.hi.y
+    }
+}
+
+/// A uniform grid of cells over a box of the light plane.
+struct Grid {
+    lo: DVec2,
+    /// Cells per unit along each axis.
+    scale: DVec2,
+    side: [usize; 2],
+}
+
+impl Grid {
+    /// About one cell per box (at most 64 per side) over the box of `boxes`.
+    fn over<'a>(boxes: impl Iterator<Item = &'a Box2>, count: usize) -> Grid {
+        let all = boxes.fold(None, |acc: Option<Box2>, b| {
+            Some(acc.map_or(*b, |a| Box2 {
+                lo: a.lo.min(b.lo),
+                hi: a.hi.max(b.hi),
+            }))
+        });
+        let side = ((count as f64).sqrt().ceil() as usize).clamp(1, 64);
+        let (lo, extent) = all.map_or((DVec2::ZERO, DVec2::ZERO), |a| (a.lo, a.hi - a.lo));
+        // A flat extent is one cell along that axis.
+        let scale = DVec2::new(
+            if extent.x > 0.0 {
+                side as f64 / extent.x
+            } else {
+                0.0
+            },
+            if extent.y > 0.0 {
+                side as f64 / extent.y
+            } else {
+                0.0
+            },
+        );
+        Grid {
+            lo,
+            scale,
+            side: [
+                if extent.x > 0.0 { side } else { 1 },
+                if extent.y > 0.0 { side } else { 1 },
+            ],
+        }
+    }
+
+    fn cells(&self) -> usize {
+        self.side[0] * self.side[1]
+    }
+
+    /// Calls `f` with each cell `b` covers (clamped to the grid: the grid holds every region,
+    /// so a caster's part outside it overlaps none).
+    fn for_cells(&self, b: &Box2, mut f: impl FnMut(usize)) {
+        let cell = |v: f64, axis: usize| {
+            let s = (v - self.lo[axis]) * self.scale[axis];
+            (s.floor().max(0.0) as usize).min(self.side[axis] - 1)
+        };
+        let (x0, x1) = (cell(b.lo.x, 0), cell(b.hi.x, 0));
+        let (y0, y1) = (cell(b.lo.y, 1), cell(b.hi.y, 1));
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                f(y * self.side[0] + x);
+            }
         }
     }
 }
@@ -162,6 +305,118 @@ mod tests {
             object(DVec3::new(-1.0, -1.0, -300.0), DVec3::new(1.0, 1.0, -200.0)),
         ];
         assert_eq!(in_frustum(&cam, &objects), vec![0, 3]);
+    }
+
+    /// The binned culling against the pair-by-pair test it stands for: the same casters for
+    /// every region, on a plan of 3000 small regions (pages of a subdivision, some sliver-thin,
+    /// some empty or not finite) and 400 casters of every size, one as large as the scene, and four
+    /// footprints that are not finite.
+    #[test]
+    fn binned_culling_finds_the_casters_testing_every_pair_finds() {
+        let cam = Camera::look_at(
+            DVec3::new(0.0, 5.0, 0.0),
+            DVec3::new(0.0, 0.0, -20.0),
+            DVec3::Y,
+        );
+        let light = Light {
+            direction: DVec3::new(0.3, -1.0, -0.2).normalize(),
+        };
+        let bounds = Aabb::new(DVec3::new(-60.0, 0.0, -120.0), DVec3::new(60.0, 10.0, 10.0));
+        let mut plan =
+            build_plan(&cam, &light, Some(&bounds), &MethodSettings::default()).expect("plan");
+        let mut seed = 11u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // The regions: small quads over the receivers' light-plane box.
+        let ls: Vec<DVec2> = plan
+            .subdivisions
+            .iter()
+            .flat_map(|s| s.ls_region.clone())
+            .collect();
+        let (lo, hi) = ls
+            .iter()
+            .fold((ls[0], ls[0]), |(a, b), p| (a.min(*p), b.max(*p)));
+        let template = plan.subdivisions[0].clone();
+        plan.subdivisions = (0..3000)
+            .map(|k| {
+                let c = lo + (hi - lo) * DVec2::new(rnd(), rnd());
+                let d = (hi - lo) * DVec2::new(rnd(), rnd()) * if k % 7 == 0 { 0.2 } else { 0.02 };
+                let d = if k % 11 == 0 {
+                    DVec2::new(d.x, 1e-9)
+                } else {
+                    d
+                };
+                let region = match k % 97 {
+                    0 => Vec::new(),
+                    1 => vec![DVec2::NAN, c, c + d],
+                    _ => vec![c, c + DVec2::new(d.x, 0.0), c + d, c + DVec2::new(0.0, d.y)],
+                };
+                crate::math::plan::output::Subdivision {
+                    ls_region: region,
+                    ..template.clone()
+                }
+            })
+            .collect();
+        let objects: Vec<Object> = (0..400)
+            .map(|k| {
+                // One as large as the scene, one unbounded (its footprint not finite).
+                let size = if k == 0 {
+                    200.0
+                } else {
+                    0.5 + 8.0 * rnd() * rnd()
+                };
+                let c = DVec3::new(-60.0 + 120.0 * rnd(), 10.0 * rnd(), -120.0 + 130.0 * rnd());
+                let lo = c - DVec3::splat(size / 2.0);
+                object(lo, c + DVec3::splat(size / 2.0))
+            })
+            .collect();
+        let mut footprints: Vec<_> = objects
+            .iter()
+            .map(|o| plan.caster_footprint(&o.bounds))
+            .collect();
+        // Footprints that are not finite, over the middle of the regions' box.
+        let (m, inf) = ((lo + hi) / 2.0, f64::INFINITY);
+        for hull in [
+            vec![DVec2::new(-inf, m.y), DVec2::new(inf, m.y), m + DVec2::Y],
+            vec![m, m + DVec2::X, DVec2::new(m.x, inf)],
+            vec![m, m + DVec2::X, DVec2::splat(inf)],
+            vec![m, m + DVec2::X, DVec2::new(m.x, f64::NAN)],
+        ] {
+            footprints.push(CasterFootprint { hull, w_lo: 0.0 });
+        }
+        let n = plan.subdivisions.len();
+        let binned = casters_of(&plan, n, &footprints);
+        let mut pairs = 0;
+        for (i, got) in binned.iter().enumerate() {
+            let want: Vec<usize> = (0..footprints.len())
+                .filter(|&j| plan.may_cast_footprint_into(i, &footprints[j]))
+                .collect();
+            assert_eq!(
+                got, &want,
+                "region {i}: {:?}",
+                plan.subdivisions[i].ls_region
+            );
+            pairs += want.len();
+        }
+        // The unbounded caster (an edge of its footprint not a number) passes the exact test
+        // somewhere: the binning must not drop it.
+        // Three of the footprints that are not finite pass the exact test somewhere: the
+        // binning must not drop them.
+        let cast = |j: usize| binned.iter().filter(|l| l.contains(&j)).count();
+        assert!(
+            (400..403).all(|j| cast(j) > 0),
+            "{:?}",
+            (400..404).map(cast).collect::<Vec<_>>()
+        );
+        // Enough pairs on both sides for the comparison to mean something.
+        assert!(
+            pairs > 3000 && pairs < n * objects.len() / 4,
+            "{pairs} pairs"
+        );
     }
 
     #[test]
