@@ -23,9 +23,11 @@
 //!   map (a map of the whole receiver volume in a strip of the atlas, far coarser near the
 //!   eye).
 //!
-//! Pages are packed in shelves (sorted by height, then width, placed left to right, a new
-//! shelf where a row is full): for many small rectangles of few distinct heights it wastes
-//! little, and it is deterministic.
+//! Pages are packed in shelves (tallest first, placed left to right, a new shelf where a row
+//! is full): for many small rectangles of few distinct heights it wastes little, and it is
+//! deterministic. Matched pages are ordered by counting them per height at each common error
+//! tried ([`Shelves`]: their heights are integers up to the pool's; equal heights in the
+//! tiles' order), [`shelf_pack`] sorts by height, then width.
 
 use glam::DVec2;
 
@@ -63,24 +65,28 @@ pub fn pool(plan: &ShadowPlan) -> AtlasRect {
     }
 }
 
-fn asks(plan: &ShadowPlan, needs: &PageNeeds) -> Vec<Ask> {
+/// The tiles that ask for a page (`marked` of them, [`PageNeeds::marked`]).
+fn asks(plan: &ShadowPlan, needs: &PageNeeds, marked: usize) -> Vec<Ask> {
     let g = needs.grid;
-    let mut out = Vec::new();
+    let per = (g * g) as usize;
+    let mut out = Vec::with_capacity(marked);
     for (i, s) in plan.subdivisions.iter().enumerate() {
+        let Some(tiles) = needs.need.get(i * per..(i + 1) * per) else {
+            break;
+        };
         if plan.fallback == Some(i) {
             continue;
         }
         let step = DVec2::new(f64::from(s.rect.w), f64::from(s.rect.h)) / f64::from(g);
-        for b in 0..g {
-            for a in 0..g {
-                if let Some(need) = needs.at(i, a, b) {
-                    out.push(Ask {
-                        sub: i as u32,
-                        tile: [a, b],
-                        need,
-                        step,
-                    });
-                }
+        for (t, n) in tiles.iter().enumerate() {
+            // As `PageNeeds::at`: marked, and finite.
+            if n[0] > 0.0 && n[1] > 0.0 && n[0].is_finite() && n[1].is_finite() {
+                out.push(Ask {
+                    sub: i as u32,
+                    tile: [t as u32 % g, t as u32 / g],
+                    need: DVec2::new(f64::from(n[0]), f64::from(n[1])),
+                    step,
+                });
             }
         }
     }
@@ -165,19 +171,6 @@ fn coarse_sides(plan: &ShadowPlan, pool: &AtlasRect) -> (Vec<Option<(u32, u32)>>
     }
 }
 
-/// Sides of every ask's page at common error `t`.
-fn sides_at(asks: &[Ask], t: f64, pool: &AtlasRect) -> Vec<(u32, u32)> {
-    asks.iter()
-        .map(|a| {
-            let s = (a.need * a.step / t).ceil();
-            (
-                (s.x.max(1.0) as u32).min(pool.w.max(1)),
-                (s.y.max(1.0) as u32).min(pool.h.max(1)),
-            )
-        })
-        .collect()
-}
-
 /// The common error below which no packing of `asks` and the coarse pages' `coarse` fits
 /// `pool` (see the module docs): pages of exactly the area their pixels need, no rounding, no
 /// waste.
@@ -198,38 +191,130 @@ fn texels(sides: &[Option<(u32, u32)>]) -> u64 {
         .sum()
 }
 
-/// `sides` and the coarse pages' `coarse` packed together into `pool`: the pages' rectangles
-/// and the coarse pages' by subdivision; `None` where they do not fit. `by_height` orders
-/// `sides` by height, tallest first, and `coarse_by_height` the coarse pages (indices into
-/// their flattened list): the shelves take the two merged, without a sort per packing.
-fn pack_with_coarse(
-    sides: &[(u32, u32)],
-    by_height: &[usize],
-    coarse: &[Option<(u32, u32)>],
-    coarse_by_height: &[usize],
-    pool: &AtlasRect,
-) -> Option<(Vec<AtlasRect>, Vec<Option<AtlasRect>>)> {
-    let mut all = sides.to_vec();
-    all.extend(coarse.iter().flatten());
-    let n = sides.len();
-    let mut order = Vec::with_capacity(all.len());
-    let (mut a, mut c) = (
-        by_height.iter().peekable(),
-        coarse_by_height.iter().peekable(),
-    );
-    loop {
-        let next = match (a.peek(), c.peek()) {
-            (Some(&&i), Some(&&j)) if all[i].1 >= all[n + j].1 => a.next().copied(),
-            (_, Some(&&j)) => c.next().map(|_| n + j),
-            (Some(_), None) => a.next().copied(),
-            (None, None) => break,
-        };
-        order.extend(next);
+/// Matched pages and the coarse pages packed together in shelves at a common error, with the
+/// buffers kept from one try of the search to the next. A page's sides at error `t` are
+/// `ceil(n step / t)` (clamped to the pool), integers of at most the pool's height: each try
+/// orders the rectangles tallest first by counting them per height (no comparison sort; equal
+/// heights in the order given, the coarse pages after the pages) and tests the shelves on the
+/// sides so ordered; only the answer is placed.
+struct Shelves {
+    /// Each page's `n step`, its sides at error 1.
+    size: Vec<DVec2>,
+    /// The coarse pages' sides (flattened, fixed).
+    coarse: Vec<(u32, u32)>,
+    pool: AtlasRect,
+    /// This try's sides: the pages', then the coarse pages'.
+    sides: Vec<(u32, u32)>,
+    /// Per height from the tallest, the first place in `order`.
+    start: Vec<u32>,
+    /// The rectangles tallest first, and their sides in that order.
+    order: Vec<(u32, (u32, u32))>,
+}
+
+impl Shelves {
+    fn new(asks: &[Ask], coarse: &[Option<(u32, u32)>], pool: AtlasRect) -> Shelves {
+        let coarse: Vec<(u32, u32)> = coarse.iter().flatten().copied().collect();
+        let n = asks.len() + coarse.len();
+        Shelves {
+            size: asks.iter().map(|a| a.need * a.step).collect(),
+            coarse,
+            pool,
+            sides: Vec::with_capacity(n),
+            start: Vec::new(),
+            order: vec![(0, (0, 0)); n],
+        }
     }
-    let mut rects = shelf_pack_in(&all, order, pool)?;
-    let mut tail = rects.split_off(n).into_iter();
-    let coarse = coarse.iter().map(|c| c.and_then(|_| tail.next())).collect();
-    Some((rects, coarse))
+
+    /// Sets `sides` and `order` for error `t`; `false` where one rectangle exceeds the pool.
+    fn ordered(&mut self, t: f64) -> bool {
+        let (pw, ph) = (self.pool.w, self.pool.h);
+        let inv = 1.0 / t;
+        // `ceil` clamped to [1, side], without libm's call: `as` saturates (and takes NaN to 0).
+        let side = |v: f64, most: u32| {
+            let i = v as u32;
+            i.saturating_add(u32::from(f64::from(i) < v))
+                .clamp(1, most.max(1))
+        };
+        // Counting sort on `pool.h - h` (tallest first), stable.
+        let top = ph as usize;
+        self.start.clear();
+        self.start.resize(top + 2, 0);
+        self.sides.clear();
+        for s in &self.size {
+            let (w, h) = (side(s.x * inv, pw), side(s.y * inv, ph));
+            self.sides.push((w, h));
+            self.start[top + 1 - h.min(ph) as usize] += 1;
+        }
+        for &(w, h) in &self.coarse {
+            if w > pw || h > ph {
+                return false;
+            }
+            self.sides.push((w, h));
+            self.start[top + 1 - h as usize] += 1;
+        }
+        if pw == 0 || ph == 0 {
+            return false;
+        }
+        for b in 1..self.start.len() {
+            self.start[b] += self.start[b - 1];
+        }
+        for (k, &(w, h)) in self.sides.iter().enumerate() {
+            let at = &mut self.start[top - h as usize];
+            self.order[*at as usize] = (k as u32, (w, h));
+            *at += 1;
+        }
+        true
+    }
+
+    /// Whether everything packs at error `t`.
+    fn fits(&mut self, t: f64) -> bool {
+        self.ordered(t) && self.place(|_, _| ())
+    }
+
+    /// The pages' rectangles and the coarse pages' (flattened) at error `t`, `None` where they
+    /// do not fit.
+    fn packed(&mut self, t: f64) -> Option<(Vec<AtlasRect>, Vec<AtlasRect>)> {
+        if !self.ordered(t) {
+            return None;
+        }
+        let mut rects = vec![AtlasRect::default(); self.sides.len()];
+        if !self.place(|k, r| rects[k] = r) {
+            return None;
+        }
+        let coarse = rects.split_off(self.size.len());
+        Some((rects, coarse))
+    }
+
+    /// Shelves along `order` (as [`shelf_pack_in`]), `put` told each rectangle; `false` where
+    /// they run out of the pool.
+    fn place(&self, mut put: impl FnMut(usize, AtlasRect)) -> bool {
+        let pool = &self.pool;
+        let (mut x, mut y, mut shelf) = (0u32, 0u32, 0u32);
+        for &(k, (w, h)) in &self.order {
+            if x + w > pool.w {
+                y += shelf;
+                x = 0;
+                shelf = 0;
+            }
+            if shelf == 0 {
+                shelf = h;
+            }
+            if y + h > pool.h {
+                return false;
+            }
+            put(
+                k as usize,
+                AtlasRect {
+                    x: pool.x + x,
+                    y: pool.y + y,
+                    w,
+                    h,
+                },
+            );
+            x += w;
+        }
+        true
+    }
 }
 
 /// Matched pages for `plan` from `needs` (see the module docs); where more tiles ask than
@@ -238,16 +323,17 @@ fn pack_with_coarse(
 pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages {
     let mut coarse;
     let mut needs = needs;
-    while needs.marked() > super::MAX_PAGES {
+    let mut asked = needs.marked();
+    while asked > super::MAX_PAGES {
         match needs.coarsened() {
             Some(c) => coarse = c,
             None => break,
         }
         needs = &coarse;
+        asked = needs.marked();
     }
     let p = pool(plan);
-    let asked = needs.marked();
-    let asks = asks(plan, needs);
+    let asks = asks(plan, needs, asked);
     let (coarse, scale) = coarse_sides(plan, &p);
     let worst = asks
         .iter()
@@ -256,35 +342,26 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
     // Largest T: every page one texel. Smallest: the ideal bound.
     let hi = worst.max(1e-12);
     let lo = ideal_target(&asks, &coarse, &p).clamp(1e-12, hi);
-    // A page's height at common error `t` is `ceil(n_y step_y / t)` (clamped): ordered by
-    // `n_y step_y` once, the pages stay ordered by height at every `t`. (Positive floats
-    // order as their bits: one integer sort.)
-    let mut keyed: Vec<(u64, u32)> = asks
-        .iter()
-        .enumerate()
-        .map(|(k, a)| (u64::MAX - (a.need.y * a.step.y).to_bits(), k as u32))
-        .collect();
-    keyed.sort_unstable();
-    let by_height: Vec<usize> = keyed.iter().map(|&(_, k)| k as usize).collect();
-    let flat: Vec<(u32, u32)> = coarse.iter().flatten().copied().collect();
-    let mut coarse_by_height: Vec<usize> = (0..flat.len()).collect();
-    coarse_by_height.sort_by_key(|&j| std::cmp::Reverse(flat[j].1));
-    let pack = |t: f64| {
-        pack_with_coarse(
-            &sides_at(&asks, t, &p),
-            &by_height,
-            &coarse,
-            &coarse_by_height,
-            &p,
-        )
-    };
+    let mut shelves = Shelves::new(&asks, &coarse, p);
     let start = match from {
         Some(t) if t.is_finite() && t > 0.0 => (t, TOL),
         _ => (lo, 1.25),
     };
-    let best = smallest_fitting(lo, hi, start, pack);
+    let best = smallest_fitting(lo, hi, start, |t| shelves.fits(t).then_some(()))
+        .and_then(|(t, ())| Some((t, shelves.packed(t)?)));
+    let (target, rects, placed) = match best {
+        Some((t, (rects, placed))) => (t, rects, Some(placed)),
+        None => (f64::INFINITY, Vec::new(), None),
+    };
+    // The coarse pages' rectangles by subdivision.
+    let coarse: Vec<Option<AtlasRect>> = placed.map_or_else(Vec::new, |placed| {
+        let mut placed = placed.into_iter();
+        coarse
+            .iter()
+            .map(|c| c.and_then(|_| placed.next()))
+            .collect()
+    });
     let g = needs.grid;
-    let (target, (rects, coarse)) = best.unwrap_or((f64::INFINITY, (Vec::new(), Vec::new())));
     let pages: Vec<Page> = asks
         .iter()
         .zip(&rects)
@@ -322,7 +399,7 @@ fn smallest_fitting<R>(
     lo: f64,
     hi: f64,
     (start, step): (f64, f64),
-    pack: impl Fn(f64) -> Option<R>,
+    mut pack: impl FnMut(f64) -> Option<R>,
 ) -> Option<(f64, R)> {
     let start = start.clamp(lo, hi);
     let (mut lo, mut hi) = (lo, hi);
@@ -394,7 +471,7 @@ fn smallest_fitting<R>(
 pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds, slots: &mut HashMap<u64, AtlasRect>) -> Pages {
     let p = pool(plan);
     let asked = needs.marked();
-    let mut asks = asks(plan, needs);
+    let mut asks = asks(plan, needs, asked);
     // Neediest first (positive floats order as their bits: one integer sort).
     asks.sort_unstable_by_key(|a| std::cmp::Reverse(a.need.max_element().to_bits()));
     let g = needs.grid;
@@ -696,6 +773,71 @@ mod tests {
             assert_eq!(held.pages.len(), fresh.pages.len());
             assert!(held.used_texels <= held.pool_texels, "from {from}");
         }
+    }
+
+    /// The matched allocation's shelves (a counting sort by height per try) against the same
+    /// shelves built from a comparison sort: at the common error found, the pages' and the
+    /// coarse pages' rectangles are those of the pages' sides `ceil(n step / t)` and the coarse
+    /// pages' stably sorted tallest first and shelved, all apart and inside the pool; no page
+    /// above the common error.
+    #[test]
+    fn matched_pages_are_shelves_of_their_sides_sorted_by_height() {
+        let plan = super::super::test_plan();
+        let g = 8u32;
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let need: Vec<[f32; 2]> = (0..plan.subdivisions.len() * (g * g) as usize)
+            .map(|_| {
+                let (m, a, b) = (next(), next(), next());
+                if m < 0.3 {
+                    [0.0, 0.0]
+                } else {
+                    [0.2 + 6.0 * a * a, 0.2 + 6.0 * b]
+                }
+            })
+            .collect();
+        let needs = PageNeeds { grid: g, need };
+        let got = matched(&plan, &needs, None);
+        let t = got.target_m;
+        assert!(
+            t.is_finite() && got.pages.len() > 100,
+            "{} pages",
+            got.pages.len()
+        );
+        let p = pool(&plan);
+        let mut sides: Vec<(u32, u32)> = asks(&plan, &needs, needs.marked())
+            .iter()
+            .map(|a| {
+                let s = (a.need * a.step / t).ceil();
+                (
+                    (s.x.max(1.0) as u32).min(p.w),
+                    (s.y.max(1.0) as u32).min(p.h),
+                )
+            })
+            .collect();
+        let n = sides.len();
+        assert_eq!(n, got.pages.len());
+        sides.extend(coarse_sides(&plan, &p).0.iter().flatten());
+        let mut order: Vec<usize> = (0..sides.len()).collect();
+        order.sort_by_key(|&k| std::cmp::Reverse(sides[k].1));
+        let want = shelf_pack_in(&sides, order, &p).expect("fits at the common error");
+        let have: Vec<AtlasRect> = got
+            .pages
+            .iter()
+            .map(|q| q.rect)
+            .chain(got.coarse.iter().flatten().copied())
+            .collect();
+        assert_eq!(have, want);
+        for (k, r) in have.iter().enumerate() {
+            assert!(r.x + r.w <= p.x + p.w && r.y + r.h <= p.y + p.h, "{r:?}");
+            assert!(have[k + 1..].iter().all(|q| !r.overlaps(q)), "{r:?}");
+        }
+        assert!(got.pages.iter().all(|q| q.predicted_m <= t * (1.0 + 1e-12)));
     }
 
     /// Shelves: every rectangle inside the pool, none overlapping, its sides kept; too much

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::settings::Method;
 
 /// A rectangle of the atlas in texels; `y` grows downwards (texture rows).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct AtlasRect {
     /// Left column.
     pub x: u32,

@@ -348,8 +348,14 @@ fn paged(
         .map(|(_, n)| n)
         .ok_or("no marks read")?;
     let fixed = plan.settings.method.always_paged();
+    // Held: as the demo's every frame with a still camera, from what the same marks left a
+    // frame before, two frames in (the first held search may still step below the error a
+    // search from scratch stopped at, by the shelves' rounding: 5 packings instead of 2 on
+    // the city at 5 degrees).
     let mut held = crate::math::pages::PageMemory::default();
-    std::hint::black_box(plan.clone().with_pages_from(&needs, fixed, &mut held));
+    for _ in 0..2 {
+        std::hint::black_box(plan.clone().with_pages_from(&needs, fixed, &mut held));
+    }
     let time = |memory: &crate::math::pages::PageMemory| {
         let mut times: Vec<f64> = (0..5)
             .map(|_| {
