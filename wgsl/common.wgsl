@@ -76,6 +76,17 @@ fn selection_score(i: u32, p: vec3<f32>) -> f32 {
     return score;
 }
 
+// Whether a subdivision of the group that starts at i (see `select_by_planes`) may hold p_a or
+// p_b within tol: the group's shared first two planes bound each member's score from above, so
+// where both points lie farther than tol outside them, no member's score reaches -tol.
+fn group_may_hold(i: u32, p_a: vec3<f32>, p_b: vec3<f32>, tol: f32) -> bool {
+    let p0 = subdivisions[i].planes[0];
+    let p1 = subdivisions[i].planes[1];
+    let a = min(dot(p0.xyz, p_a) + p0.w, dot(p1.xyz, p_a) + p1.w);
+    let b = min(dot(p0.xyz, p_b) + p0.w, dot(p1.xyz, p_b) + p1.w);
+    return max(a, b) >= -tol;
+}
+
 // The subdivision a world point belongs to: the first whose smallest plane value is >= 0 (the
 // point is inside it; regions are disjoint), else the largest smallest-plane value (ties:
 // lowest index). The same rule as ShadowPlan::select in src/math/plan.rs.

@@ -211,11 +211,21 @@ fn cs_sample_bounds(
         let p_b = e.p_b;
         let z_b = e.z_b;
         let tol = sample_frame.params.z * length(p_b - sample_frame.eye.xyz);
-        for (var i = 0u; i < count; i = i + 1u) {
-            let score = max(selection_score(i, p_a), selection_score(i, p_b));
-            if score >= -tol {
-                add(&run, i, p_a, z_a, p_b, z_b);
+        var i = 0u;
+        loop {
+            if i >= count {
+                break;
             }
+            let end = clamp(subdivisions[i].group.x, i + 1u, count);
+            if group_may_hold(i, p_a, p_b, tol) {
+                for (var j = i; j < end; j = j + 1u) {
+                    let score = max(selection_score(j, p_a), selection_score(j, p_b));
+                    if score >= -tol {
+                        add(&run, j, p_a, z_a, p_b, z_b);
+                    }
+                }
+            }
+            i = end;
         }
         // A pixel that takes the fallback counts in it too (its planes hold nothing): the
         // fallback's piece brings back the pixels no fitted region held.
@@ -268,15 +278,22 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     // any of them.
     let fallback = frame.counts.y;
     let tol = sample_frame.params.z * length(p_b - sample_frame.eye.xyz);
-    for (var i = 0u; i < count; i = i + 1u) {
-        if i + 1u == fallback {
-            continue;
+    var i = 0u;
+    loop {
+        if i >= count {
+            break;
         }
-        let score = max(selection_score(i, p_a), selection_score(i, p_b));
-        if score >= -tol {
-            mark(i, p_a, z_a, g);
-            mark(i, p_b, z_b, g);
+        let end = clamp(subdivisions[i].group.x, i + 1u, count);
+        if group_may_hold(i, p_a, p_b, tol) {
+            for (var j = i; j < end; j = j + 1u) {
+                let score = max(selection_score(j, p_a), selection_score(j, p_b));
+                if j + 1u != fallback && score >= -tol {
+                    mark(j, p_a, z_a, g);
+                    mark(j, p_b, z_b, g);
+                }
+            }
         }
+        i = end;
     }
     // And where each end selects (a point a rounding outside every region takes the nearest).
     let s_a = select_subdivision(p_a, count);
