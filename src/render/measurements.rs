@@ -8,7 +8,7 @@ use super::error::{ErrorMeasure, ErrorStats};
 use super::sample_bounds::{SampleBounds, SampleInputs};
 use super::settings::{Pcf, RenderSettings, ViewMode};
 use super::shimmer::{self, Probe, Shimmer, ShimmerCounts};
-use super::timestamps::Timestamps;
+use super::timestamps::{Timed, Timestamps};
 use super::uniforms::{EyeFrame, FrameBuffers};
 
 /// Which of the compute passes a frame runs.
@@ -28,6 +28,8 @@ pub(super) struct Copies {
     pub depth: bool,
     pub samples: bool,
     pub probes: bool,
+    /// Which passes with optional timestamps ran.
+    pub timed: Timed,
 }
 
 /// What a frame's compute passes read.
@@ -223,6 +225,7 @@ impl Measurements {
             ),
             None => false,
         };
+        let mut timed = Timed::default();
         let samples = match self.sample_bounds.as_mut().filter(|_| wanted.fit_samples) {
             Some(s) => {
                 let d = inputs.plan.light_dir;
@@ -239,7 +242,10 @@ impl Measurements {
                     mark: inputs.mark,
                     eye,
                 };
-                s.encode(device, queue, encoder, &sample_inputs)
+                let ran = s.encode(device, queue, encoder, &sample_inputs, timestamps);
+                timed.samples = true;
+                timed.marks = ran.marked;
+                ran.copied
             }
             None => false,
         };
@@ -266,11 +272,13 @@ impl Measurements {
             .as_ref()
             .filter(|_| wanted.measure)
             .is_some_and(|m| m.encode(device, encoder, error_ts));
+        timed.error = measured;
         Copies {
             measured,
             depth,
             samples,
             probes,
+            timed,
         }
     }
 

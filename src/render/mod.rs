@@ -376,7 +376,7 @@ impl Renderer {
         let copies = self
             .measurements
             .encode(device, queue, &mut encoder, &inputs, wanted, ts);
-        let timestamps_copied = ts.is_some_and(|t| t.encode_resolve(&mut encoder, wanted.measure));
+        let timestamps_copied = ts.is_some_and(|t| t.encode_resolve(&mut encoder, copies.timed));
         queue.submit([encoder.finish()]);
         self.measurements.begin_maps(copies);
         #[cfg(target_arch = "wasm32")]

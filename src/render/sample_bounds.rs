@@ -129,6 +129,13 @@ pub struct SampleRead {
 }
 
 /// The frame whose bounds are in the readback.
+/// What [`SampleBounds::encode`] encoded: whether it copied into the readback, and whether the
+/// marking pass ran.
+pub(super) struct Encoded {
+    pub(super) copied: bool,
+    pub(super) marked: bool,
+}
+
 struct Copied {
     plan: ShadowPlan,
     camera: Camera,
@@ -299,15 +306,17 @@ impl SampleBounds {
         }
     }
 
-    /// Encodes the reduction and, when the readback is free, the copy into it. Returns
-    /// whether it copied.
-    pub(crate) fn encode(
+    /// Encodes the reduction (and the marking pass where `inputs.mark` asks for it), with
+    /// their timestamps where the device has them, and, when the readback is free, the copy
+    /// into it.
+    pub(super) fn encode(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         inputs: &SampleInputs,
-    ) -> bool {
+        timestamps: Option<&super::timestamps::Timestamps>,
+    ) -> Encoded {
         let m = inputs.rel_from_clip.as_mat4().to_cols_array_2d();
         let marked = inputs
             .mark
@@ -338,7 +347,8 @@ impl SampleBounds {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("sample bounds pass"),
-                timestamp_writes: None,
+                timestamp_writes: timestamps
+                    .map(|t| t.compute_writes(super::timestamps::Timestamps::SAMPLES)),
             });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &bg, &[]);
@@ -346,11 +356,16 @@ impl SampleBounds {
             let side = WORKGROUP * TILE;
             pass.dispatch_workgroups(w.div_ceil(side), h.div_ceil(side), 1);
         }
+        let marks_ts = timestamps.map(|t| t.compute_writes(super::timestamps::Timestamps::MARKS));
         if let Some((plan, _)) = marked {
-            self.encode_marks(device, queue, encoder, inputs, plan);
+            self.encode_marks(device, queue, encoder, (inputs, plan), marks_ts);
         }
+        let ran = |copied| Encoded {
+            copied,
+            marked: marked.is_some(),
+        };
         if !self.readback.is_idle() {
-            return false;
+            return ran(false);
         }
         let bounds_bytes = (BOUNDS_WORDS * 4) as u64;
         encoder.copy_buffer_to_buffer(&self.bounds, 0, &self.readback.buffer, 0, bounds_bytes);
@@ -380,7 +395,7 @@ impl SampleBounds {
                 (p, g)
             }),
         });
-        true
+        ran(true)
     }
 
     /// The marking pass of `plan` (`cs_mark`) over the frame's depth buffer, with `plan`'s
@@ -390,8 +405,8 @@ impl SampleBounds {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        inputs: &SampleInputs,
-        plan: &ShadowPlan,
+        (inputs, plan): (&SampleInputs, &ShadowPlan),
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let unpaged = ShadowPlan {
             pages: None,
@@ -413,7 +428,7 @@ impl SampleBounds {
         let bg = self.bind_group(device, inputs, b);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("page marks pass"),
-            timestamp_writes: None,
+            timestamp_writes,
         });
         pass.set_pipeline(&self.mark_pipeline);
         pass.set_bind_group(0, &bg, &[]);

@@ -1,5 +1,5 @@
-//! GPU timestamp queries around the shadow, main and error passes, with named query slots,
-//! read back blocking (native) or a few frames late (browser).
+//! GPU timestamp queries around the shadow, main, sample reduction, page marking and error
+//! passes, with named query slots, read back blocking (native) or a few frames late (browser).
 
 use serde::Serialize;
 
@@ -14,6 +14,33 @@ pub struct PassTimes {
     pub main_ms: f64,
     /// Error statistics pass (compute), when the frame was measured.
     pub error_ms: Option<f64>,
+    /// The sample reduction (compute, `cs_sample_bounds`), when the frame ran it.
+    pub samples_ms: Option<f64>,
+    /// The marking pass of pages (compute, `cs_mark`), when the frame ran it.
+    pub marks_ms: Option<f64>,
+}
+
+/// Which of the passes with optional timestamps a frame ran (the shadow and main passes always
+/// run).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Timed {
+    pub(super) samples: bool,
+    pub(super) marks: bool,
+    pub(super) error: bool,
+}
+
+impl Timed {
+    fn bits(self) -> u32 {
+        u32::from(self.samples) | u32::from(self.marks) << 1 | u32::from(self.error) << 2
+    }
+
+    fn from_bits(b: u32) -> Timed {
+        Timed {
+            samples: b & 1 != 0,
+            marks: b & 2 != 0,
+            error: b & 4 != 0,
+        }
+    }
 }
 
 /// The query set, its resolve and readback buffers, and the last times read.
@@ -23,17 +50,23 @@ pub(super) struct Timestamps {
     pub(super) readback: Readback,
     /// The last times read asynchronously.
     last: Option<PassTimes>,
-    /// Whether the copied timestamps include the error pass.
-    measured: std::sync::atomic::AtomicBool,
+    /// Which optional passes the copied timestamps include ([`Timed`]'s bits).
+    timed: std::sync::atomic::AtomicU32,
     period_ns: f32,
 }
 
 impl Timestamps {
-    /// Query slots: shadow pass, main pass, error pass (measured frames only), begin and end.
+    /// Query slots, begin and end: shadow pass, main pass, and where a frame runs them, the
+    /// sample reduction, the marking pass and the error pass (measured frames only).
     pub(super) const SHADOW: (u32, u32) = (0, 1);
     pub(super) const MAIN: (u32, u32) = (2, 3);
-    pub(super) const ERROR: (u32, u32) = (4, 5);
-    const COUNT: u32 = 6;
+    pub(super) const SAMPLES: (u32, u32) = (4, 5);
+    pub(super) const MARKS: (u32, u32) = (6, 7);
+    pub(super) const ERROR: (u32, u32) = (8, 9);
+    const COUNT: u32 = 10;
+    /// Each pass's pair resolves at its own offset (`wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT`), then
+    /// is copied to its slots' place in the readback.
+    const RESOLVE_STEP: u64 = wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
 
     /// The queries, where the device has them.
     pub(super) fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
@@ -49,13 +82,17 @@ impl Timestamps {
                 resolve: super::resources::buffer(
                     device,
                     "timestamp resolve",
-                    48,
+                    u64::from(Timestamps::COUNT / 2) * Timestamps::RESOLVE_STEP,
                     wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 ),
-                readback: Readback::new(device, "timestamp readback", 48),
+                readback: Readback::new(
+                    device,
+                    "timestamp readback",
+                    u64::from(Timestamps::COUNT) * 8,
+                ),
                 period_ns: queue.get_timestamp_period(),
                 last: None,
-                measured: Default::default(),
+                timed: Default::default(),
             })
     }
 
@@ -77,25 +114,35 @@ impl Timestamps {
         }
     }
 
-    /// Resolves the frame's queries into the readback, unless it is still being read; the
-    /// error pass's two exist only in `measured` frames. Returns whether it copied.
-    pub(super) fn encode_resolve(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        measured: bool,
-    ) -> bool {
+    /// Resolves the frame's queries into the readback, unless it is still being read: the
+    /// shadow and main passes' and those of the optional passes the frame ran (`timed`; a
+    /// query no pass wrote is not resolved). Returns whether it copied.
+    pub(super) fn encode_resolve(&self, encoder: &mut wgpu::CommandEncoder, timed: Timed) -> bool {
         if !self.readback.is_idle() {
             return false;
         }
-        let n = if measured {
-            Timestamps::COUNT
-        } else {
-            Timestamps::ERROR.0
-        };
-        encoder.resolve_query_set(&self.set, 0..n, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.readback.buffer, 0, u64::from(n) * 8);
-        self.measured
-            .store(measured, std::sync::atomic::Ordering::Release);
+        let optional = [
+            (timed.samples, Timestamps::SAMPLES),
+            (timed.marks, Timestamps::MARKS),
+            (timed.error, Timestamps::ERROR),
+        ];
+        let written = [Timestamps::SHADOW, Timestamps::MAIN]
+            .into_iter()
+            .chain(optional.into_iter().filter(|o| o.0).map(|o| o.1));
+        for (a, b) in written {
+            let at = u64::from(a / 2) * Timestamps::RESOLVE_STEP;
+            encoder.resolve_query_set(&self.set, a..b + 1, &self.resolve, at);
+            let bytes = u64::from(b + 1 - a) * 8;
+            encoder.copy_buffer_to_buffer(
+                &self.resolve,
+                at,
+                &self.readback.buffer,
+                u64::from(a) * 8,
+                bytes,
+            );
+        }
+        self.timed
+            .store(timed.bits(), std::sync::atomic::Ordering::Release);
         true
     }
 
@@ -125,18 +172,24 @@ impl Timestamps {
         self.resolve.size() + self.readback.buffer.size()
     }
 
-    /// Pass times from the resolved ticks (shadow, main, and the error pass if measured).
+    /// Pass times from the resolved ticks (shadow, main, and the optional passes the frame
+    /// ran).
     fn times(&self, ticks: &[u64]) -> PassTimes {
-        let measured = self.measured.load(std::sync::atomic::Ordering::Acquire);
+        let timed = Timed::from_bits(self.timed.load(std::sync::atomic::Ordering::Acquire));
         let period = f64::from(self.period_ns);
-        let ms = |a: u64, b: u64| b.saturating_sub(a) as f64 * period * 1e-6;
-        match ticks {
-            [a, b, c, d, e, f, ..] => PassTimes {
-                shadow_ms: ms(*a, *b),
-                main_ms: ms(*c, *d),
-                error_ms: measured.then(|| ms(*e, *f)),
-            },
-            _ => PassTimes::default(),
+        let ms = |(a, b): (u32, u32)| match (ticks.get(a as usize), ticks.get(b as usize)) {
+            (Some(a), Some(b)) => b.saturating_sub(*a) as f64 * period * 1e-6,
+            _ => 0.0,
+        };
+        if ticks.len() < Timestamps::COUNT as usize {
+            return PassTimes::default();
+        }
+        PassTimes {
+            shadow_ms: ms(Timestamps::SHADOW),
+            main_ms: ms(Timestamps::MAIN),
+            error_ms: timed.error.then(|| ms(Timestamps::ERROR)),
+            samples_ms: timed.samples.then(|| ms(Timestamps::SAMPLES)),
+            marks_ms: timed.marks.then(|| ms(Timestamps::MARKS)),
         }
     }
 }

@@ -150,10 +150,20 @@ fn pages_agree(md: &str, records: &[serde_json::Value]) {
         );
         assert!(num(&p["fallback_share"]) < 0.01, "{r}");
         assert!(p["pages"].as_u64().expect("pages") > 10, "{r}");
+        // Every paged frame ran the sample reduction and the marking pass, timed apart.
+        assert!(
+            num(&r["samples_ms"]) > 0.0 && num(&r["marks_ms"]) > 0.0,
+            "{r}"
+        );
         if r["method"] == "vsm" {
             let s = num(&p["vsm_scale"]);
             assert!(num(&r["max_m"]) <= s * 1.01, "max m above s {s}: {r}");
         }
+    }
+    // A plan of rectangles marks no pages; fitted to the samples, it reduces them.
+    for r in records.iter().filter(|r| r.get("pages").is_none()) {
+        assert!(r["marks_ms"].is_null(), "{r}");
+        assert_eq!(r["samples_ms"].is_number(), r["fit"] == "samples", "{r}");
     }
     let rows = md
         .lines()

@@ -372,6 +372,15 @@ fn paged(
     Ok((marked, Some(times)))
 }
 
+/// The median of a pass's time over `passes`, where every frame timed it.
+fn median_of(
+    passes: &[crate::render::PassTimes],
+    ms: impl Fn(&crate::render::PassTimes) -> Option<f64>,
+) -> Option<f64> {
+    let mut t: Option<Vec<f64>> = passes.iter().map(ms).collect();
+    t.as_mut().filter(|t| !t.is_empty()).map(|t| median(t))
+}
+
 /// One configuration measured (see the module docs): its plan, timed frames, error statistics
 /// and ray-cast ground truth, as a bench record.
 pub(in crate::platform) fn measure_one(
@@ -403,6 +412,7 @@ pub(in crate::platform) fn measure_one(
         ..Default::default()
     };
     let (mut frame_ms, mut shadow_ms, mut main_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut passes = Vec::new();
     let mut stats = None;
     for i in 0..sw.warmup + sw.frames {
         let f = render_frame(gpu, renderer, target, gpu_scene, &plan, cam, &rs)?;
@@ -411,6 +421,7 @@ pub(in crate::platform) fn measure_one(
             if let Some(t) = f.pass_times {
                 shadow_ms.push(t.shadow_ms);
                 main_ms.push(t.main_ms);
+                passes.push(t);
             }
         }
         stats = Some(f.stats);
@@ -487,6 +498,8 @@ pub(in crate::platform) fn measure_one(
         shadowed: truth.shadowed,
         uncovered: truth.uncovered,
         shadow_ms: (!shadow_ms.is_empty()).then(|| median(&mut shadow_ms.clone())),
+        samples_ms: median_of(&passes, |t| t.samples_ms),
+        marks_ms: median_of(&passes, |t| t.marks_ms),
         main_ms: (!main_ms.is_empty()).then(|| median(&mut main_ms)),
         error_ms,
         frame_ms: median(&mut frame_ms.clone()),

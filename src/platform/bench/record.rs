@@ -102,6 +102,11 @@ pub struct Record {
     pub main_ms: Option<f64>,
     /// GPU error statistics pass (compute) of the measured frame, ms.
     pub error_ms: Option<f64>,
+    /// GPU sample reduction (compute, the fit to the pixels' samples), median ms, where the
+    /// frames ran it.
+    pub samples_ms: Option<f64>,
+    /// GPU marking pass of a paged plan's pages (compute), median ms, where the frames ran it.
+    pub marks_ms: Option<f64>,
     /// CPU frame time (encode, submit, wait), median ms.
     pub frame_ms: f64,
     /// Spread of the frame time: (min, max) ms.

@@ -345,7 +345,7 @@ fn storage_parts(records: &[Record]) -> String {
 /// fallback map's share and the frame time against uniform's.
 fn pages(records: &[Record]) -> String {
     let mut md = String::from(
-        "Paged plans (`src/math/pages`): each subdivision's rectangle a grid of tiles, a page of the atlas for each tile some pixel selects, at the resolution its pixels need (matched, inside SSM and the other methods: `pages grid=G`), or of the level's own resolution (virtual shadow maps, `page=P` texels; the level scale s that the pool allows, bisected per configuration, sets every pixel's m in (s/2, s]). Pages are allocated from the marking pass of a frame of the same camera; the pool is the atlas above the fallback map's strip. `pool` = page texels over pool texels; `draws` = shadow-pass draw calls (one per run of casters per page: on a CPU rasterizer they are most of the frame); `table` = page table bytes (16 per tile); `alloc` = the allocation's CPU time from scratch / held (searched from the common error the same marks gave a frame before, the demo's every frame with a still camera); `plan + alloc` = the held plan's CPU time and the held allocation's, the budget's 100 us; `cached frame` = the frame with the page cache on and the camera still (every page kept from the frame before: `RenderSettings::cache_pages`), against the uniform map's; `fallback` = share of the pixels the fallback map shadowed; `pays` = whether the adaptive choice would draw these pages rather than the rectangles at the page cost (`MethodSettings::page_cost`; the sweep draws them either way). The best plan of rectangles is the lowest S among the records without pages.\n\n| scene | angle | atlas | record | S | unseen | spread | max m | pool | pages | draws | table KiB | alloc us | plan + alloc us | fallback | pays | frame ms (x uniform) | cached frame ms (x uniform) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "Paged plans (`src/math/pages`): each subdivision's rectangle a grid of tiles, a page of the atlas for each tile some pixel selects, at the resolution its pixels need (matched, inside SSM and the other methods: `pages grid=G`), or of the level's own resolution (virtual shadow maps, `page=P` texels; the level scale s that the pool allows, bisected per configuration, sets every pixel's m in (s/2, s]). Pages are allocated from the marking pass of a frame of the same camera; the pool is the atlas above the fallback map's strip. `pool` = page texels over pool texels; `draws` = shadow-pass draw calls (one per run of casters per page: on a CPU rasterizer they are most of the frame); `table` = page table bytes (16 per tile); `alloc` = the allocation's CPU time from scratch / held (searched from the common error the same marks gave a frame before, the demo's every frame with a still camera); `plan + alloc` = the held plan's CPU time and the held allocation's, the budget's 100 us; `cached frame` = the frame with the page cache on and the camera still (every page kept from the frame before: `RenderSettings::cache_pages`), against the uniform map's; `GPU ms` = the median frame's shadow pass, sample reduction and marking pass (compute, over the depth buffer: the sample fit's and the next plan's pages'), by timestamps; `fallback` = share of the pixels the fallback map shadowed; `pays` = whether the adaptive choice would draw these pages rather than the rectangles at the page cost (`MethodSettings::page_cost`; the sweep draws them either way). The best plan of rectangles is the lowest S among the records without pages.\n\n| scene | angle | atlas | record | S | unseen | spread | max m | pool | pages | draws | table KiB | alloc us | plan + alloc us | fallback | pays | frame ms (x uniform) | GPU ms: shadow, samples, marks | cached frame ms (x uniform) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for ((scene, angle, atlas), rs) in cells(records) {
         let uniform = best_by(&rs, &|r| r.method == Method::Uniform && r.default, &|r| {
@@ -361,7 +361,7 @@ fn pages(records: &[Record]) -> String {
             let p = r.pages.as_ref();
             let f = |v: Option<String>| v.unwrap_or_else(|| "-".into());
             md += &format!(
-                "| {scene} | {angle} | {atlas} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} ({:.1}x) | {} |\n",
+                "| {scene} | {angle} | {atlas} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} ({:.1}x) | {} | {} |\n",
                 label(r),
                 r.storage,
                 r.storage_unseen,
@@ -377,6 +377,7 @@ fn pages(records: &[Record]) -> String {
                 f(p.map(|p| if p.pays { "yes" } else { "no" }.to_string())),
                 r.frame_ms,
                 r.frame_ms / uniform,
+                gpu_passes(r),
                 f(p.map(|p| format!(
                     "{:.1} ({:.1}x)",
                     p.frame_cached_ms,
@@ -386,6 +387,17 @@ fn pages(records: &[Record]) -> String {
         }
     }
     md
+}
+
+/// A record's shadow pass, sample reduction and marking pass, ms ("-" for one not timed).
+fn gpu_passes(r: &Record) -> String {
+    let ms = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.1}"));
+    format!(
+        "{}, {}, {}",
+        ms(r.shadow_ms),
+        ms(r.samples_ms),
+        ms(r.marks_ms)
+    )
 }
 
 /// Mean frame time of each method's default against the uniform map's, per scene.
