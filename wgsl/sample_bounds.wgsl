@@ -39,41 +39,64 @@ var<workgroup> local: array<atomic<u32>, 320>;
 // src/render/sample_bounds.rs.
 @group(0) @binding(5) var<storage, read_write> marks: array<atomic<u32>>;
 
-// Marks the tile of subdivision i that holds eye-relative p, of view depth z, with the need of
-// its pixel: the per-axis errors m_x, m_y of i's own rectangle, each times the texel's largest
-// extent over its larger width (so that a page scaled alike on both axes bounds the headline
-// m, src/math/pages/mod.rs).
-fn mark(i: u32, p: vec3<f32>, z: f32, g: u32) {
+// Where eye-relative p, of view depth z, lies in subdivision i's rectangle (uv in [0, 1]^2
+// over it) and the need of its pixel: the per-axis errors m_x, m_y of i's own rectangle, each
+// times the texel's largest extent over its larger width (so that a page scaled alike on both
+// axes bounds the headline m, src/math/pages/mod.rs); n 0 where p is not marked (behind the
+// warp, outside the rectangle beyond its slack, or a need that is not finite).
+struct Need {
+    uv: vec2<f32>,
+    n: vec2<f32>,
+}
+
+fn need_at(i: u32, p: vec3<f32>, z: f32) -> Need {
+    let none = Need(vec2<f32>(0.0), vec2<f32>(0.0));
     let sub = subdivisions[i];
     let c = sub.clip_from_rel * vec4<f32>(p, 1.0);
     if c.w <= 0.0 {
-        return;
+        return none;
     }
     let t = vec2<f32>(c.x / c.w * 0.5 + 0.5, 0.5 - 0.5 * c.y / c.w) * frame.atlas.x;
-    let gf = f32(g);
     let wh = max(sub.rect.zw, vec2<f32>(1.0));
     let uv = (t - sub.rect.xy) / wh;
     let slack = vec2<f32>(FALLBACK_TEXELS) / wh;
     if any(uv < -slack) || any(uv > vec2<f32>(1.0) + slack) {
-        return;
+        return none;
     }
-    // Every tile within MARK_TEXELS (common.wgsl) of the point: the main pass interpolates the
-    // point that this pass rebuilds from the depth buffer, and takes a neighbour's page only
-    // within that distance.
-    let reach = vec2<f32>(MARK_TEXELS) / wh * gf;
-    let lo = vec2<u32>(clamp(floor(uv * gf - reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
-    let hi = vec2<u32>(clamp(floor(uv * gf + reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
     let grads = texel_gradients(sub.clip_from_rel, p, frame.atlas.x);
     let widths = texel_widths(grads);
     let shear = texel_extent(grads) / max(max(widths.x, widths.y), 1e-30);
     let pixel = max(z * frame.camera_pos.w, 1e-30);
     let n = widths / pixel * shear;
     if !(n.x > 0.0 && n.y > 0.0 && n.x < 1e30 && n.y < 1e30) {
+        return none;
+    }
+    return Need(uv, n);
+}
+
+// Marks the tiles of subdivision i that hold the marked ones of `a` and `b` (the two ends of a
+// pixel's depth interval, or one twice) with their larger need: every tile within MARK_TEXELS
+// (common.wgsl) of either point (the main pass interpolates the point that this pass rebuilds
+// from the depth buffer, and takes a neighbour's page only within that distance). One pass of
+// atomics for both ends, which lie a rounding apart: each tile either marks gets the larger
+// of the two needs.
+fn mark(i: u32, a: Need, b: Need, g: u32) {
+    let ok_a = a.n.x > 0.0;
+    let ok_b = b.n.x > 0.0;
+    if !ok_a && !ok_b {
         return;
     }
-    for (var b = lo.y; b <= hi.y; b = b + 1u) {
-        for (var a = lo.x; a <= hi.x; a = a + 1u) {
-            let at = 2u * ((i * g + b) * g + a);
+    let gf = f32(g);
+    let wh = max(subdivisions[i].rect.zw, vec2<f32>(1.0));
+    let reach = vec2<f32>(MARK_TEXELS) / wh * gf;
+    let uv_lo = min(select(b.uv, a.uv, ok_a), select(a.uv, b.uv, ok_b));
+    let uv_hi = max(select(b.uv, a.uv, ok_a), select(a.uv, b.uv, ok_b));
+    let n = max(select(vec2<f32>(0.0), a.n, ok_a), select(vec2<f32>(0.0), b.n, ok_b));
+    let lo = vec2<u32>(clamp(floor(uv_lo * gf - reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    let hi = vec2<u32>(clamp(floor(uv_hi * gf + reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    for (var y = lo.y; y <= hi.y; y = y + 1u) {
+        for (var x = lo.x; x <= hi.x; x = x + 1u) {
+            let at = 2u * ((i * g + y) * g + x);
             if at + 1u < arrayLength(&marks) {
                 atomicMax(&marks[at], bitcast<u32>(n.x));
                 atomicMax(&marks[at + 1u], bitcast<u32>(n.y));
@@ -211,6 +234,7 @@ fn cs_sample_bounds(
         let p_b = e.p_b;
         let z_b = e.z_b;
         let tol = sample_frame.params.z * length(p_b - sample_frame.eye.xyz);
+        // Every subdivision, a group at a time (groups that cannot hold the pixel skipped).
         var i = 0u;
         loop {
             if i >= count {
@@ -278,6 +302,10 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
     // any of them.
     let fallback = frame.counts.y;
     let tol = sample_frame.params.z * length(p_b - sample_frame.eye.xyz);
+    // Whether some region holds each end (its planes' choice is then marked here, or is the
+    // fallback, which is not marked).
+    var held_a = false;
+    var held_b = false;
     var i = 0u;
     loop {
         if i >= count {
@@ -286,22 +314,33 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
         let end = clamp(subdivisions[i].group.x, i + 1u, count);
         if group_may_hold(i, p_a, p_b, tol) {
             for (var j = i; j < end; j = j + 1u) {
-                let score = max(selection_score(j, p_a), selection_score(j, p_b));
-                if j + 1u != fallback && score >= -tol {
-                    mark(j, p_a, z_a, g);
-                    mark(j, p_b, z_b, g);
+                let score_a = selection_score(j, p_a);
+                let score_b = selection_score(j, p_b);
+                held_a = held_a || score_a >= 0.0;
+                held_b = held_b || score_b >= 0.0;
+                if j + 1u != fallback && max(score_a, score_b) >= -tol {
+                    mark(j, need_at(j, p_a, z_a), need_at(j, p_b, z_b), g);
                 }
             }
         }
         i = end;
     }
-    // And where each end selects (a point a rounding outside every region takes the nearest).
-    let s_a = select_subdivision(p_a, count);
-    let s_b = select_subdivision(p_b, count);
-    if s_a + 1u != fallback {
-        mark(s_a, p_a, z_a, g);
+    // And where an end that no region holds selects (a point a rounding outside every region
+    // takes the nearest), unless marked above.
+    if !held_a {
+        let s_a = select_subdivision(p_a, count);
+        let marked = max(selection_score(s_a, p_a), selection_score(s_a, p_b)) >= -tol;
+        if s_a + 1u != fallback && !marked {
+            let a = need_at(s_a, p_a, z_a);
+            mark(s_a, a, a, g);
+        }
     }
-    if s_b + 1u != fallback {
-        mark(s_b, p_b, z_b, g);
+    if !held_b {
+        let s_b = select_subdivision(p_b, count);
+        let marked = max(selection_score(s_b, p_a), selection_score(s_b, p_b)) >= -tol;
+        if s_b + 1u != fallback && !marked {
+            let b = need_at(s_b, p_b, z_b);
+            mark(s_b, b, b, g);
+        }
     }
 }
