@@ -473,6 +473,7 @@ impl App {
         let live = render.shimmer || render.view == ViewMode::Shimmer;
         let f = &mut self.figures;
         f.pass_ms = pass.map(|t| (t.shadow_ms, t.main_ms));
+        f.compute_ms = pass.map_or((None, None), |t| (t.samples_ms, t.marks_ms));
         let atlas = f.atlas_size;
         f.measured_m = measured.filter(|_| render.measure).map(|e| {
             let storage = crate::math::error::texel::storage_factor(e.max_m, atlas, e.pixels);

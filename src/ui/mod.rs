@@ -57,6 +57,8 @@ pub struct LiveFigures {
     pub plan_us: f64,
     /// GPU shadow and main pass times, ms, where timestamps exist.
     pub pass_ms: Option<(f64, f64)>,
+    /// GPU sample reduction and marking pass times (compute), ms, where the frame ran them.
+    pub compute_ms: (Option<f64>, Option<f64>),
     /// The plan's predicted maximum error (the texel's largest extent).
     pub predicted_max_m: f64,
     /// The same by the paper's per-axis measure.
@@ -518,6 +520,18 @@ fn figures(ui: &mut egui::Ui, f: &LiveFigures) {
                 format!("shadow {shadow:.2} ms, main {main:.2} ms"),
             ),
             None => row("GPU passes", "no timestamps here".into()),
+        }
+        let ms = |v: Option<f64>| v.map(|v| format!("{v:.2} ms"));
+        match (ms(f.compute_ms.0), ms(f.compute_ms.1)) {
+            (None, None) => {}
+            (samples, marks) => row(
+                "GPU compute",
+                format!(
+                    "samples {}, page marks {}",
+                    samples.unwrap_or_else(|| "off".into()),
+                    marks.unwrap_or_else(|| "off".into())
+                ),
+            ),
         }
         row(
             "predicted max m",
