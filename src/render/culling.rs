@@ -307,12 +307,8 @@ mod tests {
         assert_eq!(in_frustum(&cam, &objects), vec![0, 3]);
     }
 
-    /// The binned culling against the pair-by-pair test it stands for: the same casters for
-    /// every region, on a plan of 3000 small regions (pages of a subdivision, some sliver-thin,
-    /// some empty or not finite) and 400 casters of every size, one as large as the scene, and four
-    /// footprints that are not finite.
-    #[test]
-    fn binned_culling_finds_the_casters_testing_every_pair_finds() {
+    /// A camera looking down a street of receivers 130 long, and a light from above.
+    fn street() -> (Camera, Light, Aabb) {
         let cam = Camera::look_at(
             DVec3::new(0.0, 5.0, 0.0),
             DVec3::new(0.0, 0.0, -20.0),
@@ -322,6 +318,16 @@ mod tests {
             direction: DVec3::new(0.3, -1.0, -0.2).normalize(),
         };
         let bounds = Aabb::new(DVec3::new(-60.0, 0.0, -120.0), DVec3::new(60.0, 10.0, 10.0));
+        (cam, light, bounds)
+    }
+
+    /// The binned culling against the pair-by-pair test it stands for: the same casters for
+    /// every region, on a plan of 3000 small regions (pages of a subdivision, some sliver-thin,
+    /// some empty or not finite) and 400 casters of every size, one as large as the scene, and four
+    /// footprints that are not finite.
+    #[test]
+    fn binned_culling_finds_the_casters_testing_every_pair_finds() {
+        let (cam, light, bounds) = street();
         let mut plan =
             build_plan(&cam, &light, Some(&bounds), &MethodSettings::default()).expect("plan");
         let mut seed = 11u64;
@@ -421,15 +427,7 @@ mod tests {
 
     #[test]
     fn casters_are_drawn_where_they_can_shadow_and_overdraw_counts_repeats() {
-        let cam = Camera::look_at(
-            DVec3::new(0.0, 5.0, 0.0),
-            DVec3::new(0.0, 0.0, -20.0),
-            DVec3::Y,
-        );
-        let light = Light {
-            direction: DVec3::new(0.3, -1.0, -0.2).normalize(),
-        };
-        let bounds = Aabb::new(DVec3::new(-60.0, 0.0, -120.0), DVec3::new(60.0, 10.0, 10.0));
+        let (cam, light, bounds) = street();
         let settings = MethodSettings {
             method: Method::Cascades,
             k: 3,

@@ -113,20 +113,25 @@ fn shelf_pack_in(
     order: impl IntoIterator<Item = usize>,
     pool: &AtlasRect,
 ) -> Option<Vec<AtlasRect>> {
-    let mut out = vec![
-        AtlasRect {
-            x: 0,
-            y: 0,
-            w: 0,
-            h: 0
-        };
-        sides.len()
-    ];
+    let mut out = vec![AtlasRect::default(); sides.len()];
+    shelve(pool, order.into_iter().map(|k| (k, sides[k])), |k, r| {
+        out[k] = r
+    })
+    .then_some(out)
+}
+
+/// Shelves in `pool` of the rectangles `items` (index and sides, tallest first), placed left to
+/// right, a new shelf where a row is full, `put` told each one's place; `false` where one is
+/// larger than the pool or they run out of it.
+fn shelve(
+    pool: &AtlasRect,
+    items: impl IntoIterator<Item = (usize, (u32, u32))>,
+    mut put: impl FnMut(usize, AtlasRect),
+) -> bool {
     let (mut x, mut y, mut shelf) = (0u32, 0u32, 0u32);
-    for k in order {
-        let (w, h) = sides[k];
+    for (k, (w, h)) in items {
         if w > pool.w || h > pool.h {
-            return None;
+            return false;
         }
         if x + w > pool.w {
             y += shelf;
@@ -137,17 +142,20 @@ fn shelf_pack_in(
             shelf = h;
         }
         if y + h > pool.h {
-            return None;
+            return false;
         }
-        out[k] = AtlasRect {
-            x: pool.x + x,
-            y: pool.y + y,
-            w,
-            h,
-        };
+        put(
+            k,
+            AtlasRect {
+                x: pool.x + x,
+                y: pool.y + y,
+                w,
+                h,
+            },
+        );
         x += w;
     }
-    Some(out)
+    true
 }
 
 /// The coarse pages' sides (see the module docs), by subdivision (`None` for the fallback map
@@ -285,35 +293,11 @@ impl Shelves {
         Some((rects, coarse))
     }
 
-    /// Shelves along `order` (as [`shelf_pack_in`]), `put` told each rectangle; `false` where
-    /// they run out of the pool.
-    fn place(&self, mut put: impl FnMut(usize, AtlasRect)) -> bool {
-        let pool = &self.pool;
-        let (mut x, mut y, mut shelf) = (0u32, 0u32, 0u32);
-        for &(k, (w, h)) in &self.order {
-            if x + w > pool.w {
-                y += shelf;
-                x = 0;
-                shelf = 0;
-            }
-            if shelf == 0 {
-                shelf = h;
-            }
-            if y + h > pool.h {
-                return false;
-            }
-            put(
-                k as usize,
-                AtlasRect {
-                    x: pool.x + x,
-                    y: pool.y + y,
-                    w,
-                    h,
-                },
-            );
-            x += w;
-        }
-        true
+    /// Shelves along `order` ([`shelve`]), `put` told each rectangle; `false` where they run
+    /// out of the pool.
+    fn place(&self, put: impl FnMut(usize, AtlasRect)) -> bool {
+        let items = self.order.iter().map(|&(k, s)| (k as usize, s));
+        shelve(&self.pool, items, put)
     }
 }
 
@@ -695,6 +679,31 @@ impl ShadowPlan {
 mod tests {
     use super::*;
 
+    /// Needs on a grid of 8 for every subdivision of `plan`: a tile unmarked with probability
+    /// `empty`, else `need(a, b)` of two uniform numbers in [0, 1) (a fixed generator from
+    /// `seed`).
+    fn random_needs(
+        plan: &ShadowPlan,
+        mut seed: u64,
+        empty: f32,
+        need: impl Fn(f32, f32) -> [f32; 2],
+    ) -> PageNeeds {
+        let g = 8u32;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let need = (0..plan.subdivisions.len() * (g * g) as usize)
+            .map(|_| {
+                let (m, a, b) = (next(), next(), next());
+                if m < empty { [0.0, 0.0] } else { need(a, b) }
+            })
+            .collect();
+        PageNeeds { grid: g, need }
+    }
+
     /// The search for the common error against a packing that fits from a known threshold:
     /// found to 0.1% (above it, never below), from any start in the bracket and at either
     /// step; `None` where the bracket's top does not fit; the top itself where the bracket is
@@ -740,25 +749,7 @@ mod tests {
     #[test]
     fn an_allocation_from_the_last_frames_error_matches_one_from_scratch() {
         let plan = super::super::test_plan();
-        let g = 8u32;
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let need: Vec<[f32; 2]> = (0..plan.subdivisions.len() * (g * g) as usize)
-            .map(|_| {
-                let (m, a, b) = (next(), next(), next());
-                if m < 0.4 {
-                    [0.0, 0.0]
-                } else {
-                    [0.5 + 4.0 * a, 0.5 + 4.0 * b]
-                }
-            })
-            .collect();
-        let needs = PageNeeds { grid: g, need };
+        let needs = random_needs(&plan, 11, 0.4, |a, b| [0.5 + 4.0 * a, 0.5 + 4.0 * b]);
         let fresh = matched(&plan, &needs, None);
         assert!(fresh.target_m.is_finite() && !fresh.pages.is_empty());
         for from in [
@@ -783,25 +774,7 @@ mod tests {
     #[test]
     fn matched_pages_are_shelves_of_their_sides_sorted_by_height() {
         let plan = super::super::test_plan();
-        let g = 8u32;
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let need: Vec<[f32; 2]> = (0..plan.subdivisions.len() * (g * g) as usize)
-            .map(|_| {
-                let (m, a, b) = (next(), next(), next());
-                if m < 0.3 {
-                    [0.0, 0.0]
-                } else {
-                    [0.2 + 6.0 * a * a, 0.2 + 6.0 * b]
-                }
-            })
-            .collect();
-        let needs = PageNeeds { grid: g, need };
+        let needs = random_needs(&plan, 5, 0.3, |a, b| [0.2 + 6.0 * a * a, 0.2 + 6.0 * b]);
         let got = matched(&plan, &needs, None);
         let t = got.target_m;
         assert!(
