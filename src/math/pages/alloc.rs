@@ -260,7 +260,8 @@ impl Shelves {
             self.sides.push((w, h));
             self.start[top + 1 - h as usize] += 1;
         }
-        if pw == 0 || ph == 0 {
+        // A pool without room fits nothing (pages' sides were clamped to at least 1).
+        if (pw == 0 || ph == 0) && !self.sides.is_empty() {
             return false;
         }
         for b in 1..self.start.len() {
@@ -456,26 +457,33 @@ pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds, slots: &mut HashMap<u64, Atla
     let p = pool(plan);
     let asked = needs.marked();
     let mut asks = asks(plan, needs, asked);
-    // Neediest first (positive floats order as their bits: one integer sort).
-    asks.sort_unstable_by_key(|a| std::cmp::Reverse(a.need.max_element().to_bits()));
+    // Neediest first where not all get a page (positive floats order as their bits: one
+    // integer sort); where all do, the order only decides which free slot a new page takes.
+    let neediest = |asks: &mut Vec<Ask>| {
+        asks.sort_unstable_by_key(|a| std::cmp::Reverse(a.need.max_element().to_bits()));
+    };
     let g = needs.grid;
-    let sides: Vec<(u32, u32)> = asks
-        .iter()
-        .map(|a| {
-            (
-                a.step.x.round().max(1.0) as u32,
-                a.step.y.round().max(1.0) as u32,
-            )
-        })
-        .collect();
-    let (rects, coarse, scale) = match sides.first() {
-        Some(&first) if sides.iter().all(|s| *s == first) => {
+    let side = |a: &Ask| {
+        (
+            a.step.x.round().max(1.0) as u32,
+            a.step.y.round().max(1.0) as u32,
+        )
+    };
+    let first = asks.first().map(side);
+    let (rects, coarse, scale) = match first {
+        Some(first) if asks.iter().all(|a| side(a) == first) => {
             let (coarse, scale, slot_pool) = coarse_strip(plan, &p, first.1);
+            let capacity = (slot_pool.w / first.0) as usize * (slot_pool.h / first.1) as usize;
+            if asks.len() > capacity {
+                neediest(&mut asks);
+            }
             let rects = slotted(plan, (&asks, first), &slot_pool, g, slots);
             (rects, coarse, scale)
         }
         _ => {
             slots.clear();
+            neediest(&mut asks);
+            let sides: Vec<(u32, u32)> = asks.iter().map(side).collect();
             (most_that_pack(&sides, &p), Vec::new(), 0)
         }
     };
@@ -786,7 +794,9 @@ mod tests {
         let mut sides: Vec<(u32, u32)> = asks(&plan, &needs, needs.marked())
             .iter()
             .map(|a| {
-                let s = (a.need * a.step / t).ceil();
+                // As the allocation divides (by the reciprocal: at a `ceil` boundary a quotient
+                // may differ in its last bit).
+                let s = (a.need * a.step * (1.0 / t)).ceil();
                 (
                     (s.x.max(1.0) as u32).min(p.w),
                     (s.y.max(1.0) as u32).min(p.h),

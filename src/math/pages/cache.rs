@@ -97,10 +97,14 @@ fn quantise(row: &DVec4, k: usize, key: &mut [i64; 24]) {
     let linear = row.truncate().abs().max_element();
     let offset = row.w.abs();
     let (step, step_w) = (linear.max(1e-300) / STEPS, offset.max(1e-300) / STEPS);
-    key[4 * k] = (row.x / step).round() as i64;
-    key[4 * k + 1] = (row.y / step).round() as i64;
-    key[4 * k + 2] = (row.z / step).round() as i64;
-    key[4 * k + 3] = (row.w / step_w).round() as i64;
+    // Rounded half away from zero, as `f64::round` but for the last bit where `v + 0.5` rounds
+    // (a key is only compared with keys made the same way), without libm's call (`as`
+    // saturates and takes NaN to 0, as `round() as i64` does).
+    let round = |v: f64| (v + 0.5f64.copysign(v)) as i64;
+    key[4 * k] = round(row.x / step);
+    key[4 * k + 1] = round(row.y / step);
+    key[4 * k + 2] = round(row.z / step);
+    key[4 * k + 3] = round(row.w / step_w);
     let bits = |v: f64| (v.to_bits() as i64 + (1 << 28)) >> 29;
     key[16 + 2 * k] = bits(linear);
     key[17 + 2 * k] = bits(offset);
