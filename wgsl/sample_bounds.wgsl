@@ -78,8 +78,9 @@ fn need_at(i: u32, p: vec3<f32>, z: f32) -> Need {
 // pixel's depth interval, or one twice) with their larger need: every tile within MARK_TEXELS
 // (common.wgsl) of either point (the main pass interpolates the point that this pass rebuilds
 // from the depth buffer, and takes a neighbour's page only within that distance). One pass of
-// atomics for both ends, which lie a rounding apart: each tile either marks gets the larger
-// of the two needs.
+// atomics for both ends, which lie a rounding apart: the box of both ends' tiles, each at the
+// larger of the two needs (where the ends lie tiles apart, far from the eye, the box also
+// takes the tiles at its other corners).
 fn mark(i: u32, a: Need, b: Need, g: u32) {
     let ok_a = a.n.x > 0.0;
     let ok_b = b.n.x > 0.0;

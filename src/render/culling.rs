@@ -61,9 +61,11 @@ impl Culled {
 }
 
 /// For each of the first `n` subdivisions of `plan`, the casters whose `footprints` may cast
-/// into it ([`ShadowPlan::may_cast_footprint_into`]), ascending: exactly the pairs that test
-/// passes, but tested only where the footprint's box and the region's box overlap (two convex
-/// polygons whose boxes are apart do not overlap). A paged plan has thousands of small regions
+/// into it ([`ShadowPlan::may_cast_footprint_into`]), ascending: the pairs that test passes,
+/// but tested only where the footprint's box and the region's box overlap (two convex polygons
+/// whose boxes are apart do not overlap; the exact test, which tries the polygons' edge
+/// normals only, can pass a degenerate pair, a zero-area region beside a point footprint, that
+/// the boxes rightly keep apart). A paged plan has thousands of small regions
 /// (4k pages x 636 casters on the forest took 35 to 47 ms a frame tested pair by pair): the
 /// casters' boxes are binned in a grid over the regions' boxes (about one cell per region,
 /// at most 64 x 64), and each region takes the casters of the cells its box covers. A box
