@@ -66,25 +66,26 @@ fn subdivision_map(i: u32) -> Map {
     return Map(subdivisions[i].clip_from_rel, subdivisions[i].rect, i, 0u);
 }
 
-// The smallest of subdivision i's four plane values at p (>= 0: inside).
-fn selection_score(i: u32, p: vec3<f32>) -> f32 {
-    var score = 3.0e38;
-    for (var j = 0u; j < 4u; j = j + 1u) {
-        let pl = subdivisions[i].planes[j];
-        score = min(score, dot(pl.xyz, p) + pl.w);
-    }
-    return score;
-}
-
-// Whether a subdivision of the group that starts at i (see `select_by_planes`) may hold p_a or
-// p_b within tol: the group's shared first two planes bound each member's score from above, so
-// where both points lie farther than tol outside them, no member's score reaches -tol.
-fn group_may_hold(i: u32, p_a: vec3<f32>, p_b: vec3<f32>, tol: f32) -> bool {
+// The smaller of subdivision i's first two plane values at p: the planes a group shares (see
+// `select_by_planes`; an SSM face's wedge).
+fn shared_score(i: u32, p: vec3<f32>) -> f32 {
     let p0 = subdivisions[i].planes[0];
     let p1 = subdivisions[i].planes[1];
-    let a = min(dot(p0.xyz, p_a) + p0.w, dot(p1.xyz, p_a) + p1.w);
-    let b = min(dot(p0.xyz, p_b) + p0.w, dot(p1.xyz, p_b) + p1.w);
-    return max(a, b) >= -tol;
+    return min(dot(p0.xyz, p) + p0.w, dot(p1.xyz, p) + p1.w);
+}
+
+// The smaller of its last two (an SSM split's near and far planes).
+fn split_score(i: u32, p: vec3<f32>) -> f32 {
+    let p2 = subdivisions[i].planes[2];
+    let p3 = subdivisions[i].planes[3];
+    return min(dot(p2.xyz, p) + p2.w, dot(p3.xyz, p) + p3.w);
+}
+
+// The smallest of subdivision i's four plane values at p (>= 0: inside). In a group, a
+// member's is min(the group's shared score, its split score): the members share the first two
+// planes bit for bit, so the loops over groups below score those once per group.
+fn selection_score(i: u32, p: vec3<f32>) -> f32 {
+    return min(shared_score(i, p), split_score(i, p));
 }
 
 // The subdivision a world point belongs to: the first whose smallest plane value is >= 0 (the
@@ -103,11 +104,10 @@ fn select_by_planes(p: vec3<f32>, count: u32) -> u32 {
             break;
         }
         let end = clamp(subdivisions[i].group.x, i + 1u, count);
-        let p0 = subdivisions[i].planes[0];
-        let p1 = subdivisions[i].planes[1];
-        if (min(dot(p0.xyz, p) + p0.w, dot(p1.xyz, p) + p1.w) >= 0.0) {
+        // Inside the shared planes, a member's score is >= 0 where its split score is.
+        if (shared_score(i, p) >= 0.0) {
             for (var j = i; j < end; j = j + 1u) {
-                if (selection_score(j, p) >= 0.0) {
+                if (split_score(j, p) >= 0.0) {
                     return j;
                 }
             }

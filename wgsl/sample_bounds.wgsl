@@ -242,10 +242,15 @@ fn cs_sample_bounds(
                 break;
             }
             let end = clamp(subdivisions[i].group.x, i + 1u, count);
-            if group_may_hold(i, p_a, p_b, tol) {
+            // The group's shared planes bound each member's score from above: where both ends
+            // lie farther than tol outside them, no member holds the pixel.
+            let shared_a = shared_score(i, p_a);
+            let shared_b = shared_score(i, p_b);
+            if max(shared_a, shared_b) >= -tol {
                 for (var j = i; j < end; j = j + 1u) {
-                    let score = max(selection_score(j, p_a), selection_score(j, p_b));
-                    if score >= -tol {
+                    let score_a = min(shared_a, split_score(j, p_a));
+                    let score_b = min(shared_b, split_score(j, p_b));
+                    if max(score_a, score_b) >= -tol {
                         add(&run, j, p_a, z_a, p_b, z_b);
                     }
                 }
@@ -313,10 +318,12 @@ fn cs_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
             break;
         }
         let end = clamp(subdivisions[i].group.x, i + 1u, count);
-        if group_may_hold(i, p_a, p_b, tol) {
+        let shared_a = shared_score(i, p_a);
+        let shared_b = shared_score(i, p_b);
+        if max(shared_a, shared_b) >= -tol {
             for (var j = i; j < end; j = j + 1u) {
-                let score_a = selection_score(j, p_a);
-                let score_b = selection_score(j, p_b);
+                let score_a = min(shared_a, split_score(j, p_a));
+                let score_b = min(shared_b, split_score(j, p_b));
                 held_a = held_a || score_a >= 0.0;
                 held_b = held_b || score_b >= 0.0;
                 if j + 1u != fallback && max(score_a, score_b) >= -tol {
