@@ -58,6 +58,10 @@ pub struct MethodArgs {
     /// must pay for to be drawn (`MethodSettings::page_cost`; the default is lavapipe's), [0, 1].
     #[arg(long, default_value_t = ssm_page_cost())]
     pub page_cost: f64,
+    /// Pages: the marking pass's cost over the atlas texels', whatever the pages, added to the
+    /// pages' draws (`MethodSettings::paging_cost`; the default is lavapipe's), [0, 100].
+    #[arg(long, default_value_t = ssm_paging_cost())]
+    pub paging_cost: f64,
     /// SSM canonical frame of each face: altitude (no shear) or median (the paper's).
     #[arg(long, default_value = "altitude")]
     pub frame: CanonicalFrame,
@@ -139,6 +143,7 @@ impl MethodArgs {
             one_xi: self.one_xi,
             draw_cost: self.draw_cost,
             page_cost: self.page_cost,
+            paging_cost: self.paging_cost,
             page_texels: self.page_texels,
             page_grid: self.page_grid,
             ..MethodSettings::default()
@@ -407,4 +412,9 @@ fn ssm_draw_cost() -> f64 {
 /// [`crate::math::plan::settings::PAGE_COST`], for clap's default.
 fn ssm_page_cost() -> f64 {
     crate::math::plan::settings::PAGE_COST
+}
+
+/// [`crate::math::plan::settings::PAGING_COST`], for clap's default.
+fn ssm_paging_cost() -> f64 {
+    crate::math::plan::settings::PAGING_COST
 }

@@ -405,7 +405,8 @@ fn method_section(ui: &mut egui::Ui, s: &mut AppSettings, best: Option<Method>) 
         });
 }
 
-/// The adaptive choice's costs (`MethodSettings::draw_cost`, `page_cost`), where they are used.
+/// The adaptive choice's costs (`MethodSettings::draw_cost`, `page_cost`, `paging_cost`), where
+/// they are used.
 fn cost_sliders(ui: &mut egui::Ui, m: &mut MethodSettings) {
     if !m.adaptive {
         return;
@@ -432,6 +433,15 @@ fn cost_sliders(ui: &mut egui::Ui, m: &mut MethodSettings) {
             "A page draw's cost over the atlas texels': pages are drawn where they lower the \
              maximum by more than that buys in resolution, else the rectangles. 0.003 is \
              lavapipe's.",
+        );
+        ui.add(
+            egui::Slider::new(&mut m.paging_cost, 0.0..=100.0)
+                .logarithmic(true)
+                .text("paging cost"),
+        )
+        .on_hover_text(
+            "The marking pass's cost over the atlas texels', whatever the pages: added to the \
+             pages' draws. ssm bench measures it; 1.5 is lavapipe's.",
         );
     }
 }

@@ -141,6 +141,7 @@ fn apply_method(m: &mut MethodSettings, key: &str, value: &str) -> Result<bool, 
         "onexi" => m.one_xi = parse_u32(key, value, 0, 1)? == 1,
         "drawcost" => m.draw_cost = parse_f64(key, value, 0.0, 1.0)?,
         "pagecost" => m.page_cost = parse_f64(key, value, 0.0, 1.0)?,
+        "pagingcost" => m.paging_cost = parse_f64(key, value, 0.0, 100.0)?,
         // The paper's SSM (k up to 3, one xi 0): one entry for a preset.
         "paper" => {
             if parse_u32(key, value, 0, 1)? == 1 {
@@ -323,7 +324,7 @@ impl AppSettings {
         };
         // The pages' and costs' entries only where they are not the defaults (older links stay
         // as they were).
-        use crate::math::plan::settings::{DRAW_COST, PAGE_COST, PAGE_TEXELS};
+        use crate::math::plan::settings::{DRAW_COST, PAGE_COST, PAGE_TEXELS, PAGING_COST};
         let unless = |key: &str, value: String, default: String| {
             if value == default {
                 String::new()
@@ -334,6 +335,11 @@ impl AppSettings {
         let pages = [
             unless("onexi", u8::from(m.one_xi).to_string(), "0".into()),
             unless("pagecost", m.page_cost.to_string(), PAGE_COST.to_string()),
+            unless(
+                "pagingcost",
+                m.paging_cost.to_string(),
+                PAGING_COST.to_string(),
+            ),
             unless("drawcost", m.draw_cost.to_string(), DRAW_COST.to_string()),
             unless("pages", u8::from(m.pages).to_string(), "0".into()),
             unless(
@@ -429,6 +435,7 @@ mod tests {
         s.method.page_grid = 8;
         s.method.draw_cost = 0.02;
         s.method.page_cost = 0.5;
+        s.method.paging_cost = 0.25;
         s.render.cache_pages = false;
         let mut t = AppSettings::default();
         let msgs = t.apply_fragment(&format!("#{}", s.to_fragment()));
@@ -451,6 +458,17 @@ mod tests {
         assert_eq!(s.method.draw_cost, crate::math::plan::settings::DRAW_COST);
         assert!(s.apply_fragment("drawcost=0").is_empty());
         assert_eq!(s.method.draw_cost, 0.0);
+        // The paging cost likewise, in [0, 100].
+        let msgs = s.apply_fragment("pagingcost=101&pagingcost=inf&pagingcost=-1");
+        assert_eq!(msgs.len(), 3, "{msgs:?}");
+        assert!(
+            msgs.iter()
+                .all(|m| m.contains("pagingcost") && !m.contains('\n'))
+        );
+        assert_eq!(
+            s.method.paging_cost,
+            crate::math::plan::settings::PAGING_COST
+        );
     }
 
     #[test]

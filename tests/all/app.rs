@@ -361,7 +361,8 @@ fn a_still_camera_stays_fitted_to_the_samples_frame_after_frame() {
 
 /// Pages that do not pay are not drawn: at a page cost of 1 (a page's draw as dear as the
 /// atlas's texels) the demo asked for pages draws SSM's rectangles, and its plan says why; at
-/// a page cost of 0 it draws the pages.
+/// a page cost of 0 (and no cost for the marking pass) it draws the pages; at a page cost of
+/// 0 and a marking pass as dear as a thousand atlases, the rectangles again.
 #[test]
 fn the_demo_draws_the_rectangles_where_pages_do_not_pay() {
     let Some(gpu) = crate::common::gpu_or_skip("app_pages_pay") else {
@@ -369,10 +370,10 @@ fn the_demo_draws_the_rectangles_where_pages_do_not_pay() {
     };
     let size = (320, 200);
     let target = Target::new(&gpu.device, size.0, size.1);
-    for (cost, paged) in [("1", false), ("0", true)] {
+    for (cost, paging, paged) in [("1", "0", false), ("0", "0", true), ("0", "100", false)] {
         let mut settings = AppSettings::default();
         let ignored = settings.apply_fragment(&format!(
-            "scene=city&method=ssm&k=3&pages=1&pagecost={cost}&view=final&angle=45&atlas=1024&atlaswin=0&camera=orbit"
+            "scene=city&method=ssm&k=3&pages=1&pagecost={cost}&pagingcost={paging}&view=final&angle=45&atlas=1024&atlaswin=0&camera=orbit"
         ));
         assert!(ignored.is_empty(), "{ignored:?}");
         let mut app = crate::common::app(&gpu, settings);
@@ -386,13 +387,13 @@ fn the_demo_draws_the_rectangles_where_pages_do_not_pay() {
         let drawn: Vec<bool> = plans.iter().map(|p| p.pages.is_some()).collect();
         assert!(
             drawn[3..].iter().all(|d| *d == paged),
-            "page cost {cost}: paged by frame {drawn:?}"
+            "page cost {cost}, paging cost {paging}: paged by frame {drawn:?}"
         );
         let last = plans.last().expect("a plan");
         assert_eq!(
             last.choice.why.contains("pages do not pay"),
             !paged,
-            "page cost {cost}: {}",
+            "page cost {cost}, paging cost {paging}: {}",
             last.choice.why
         );
     }

@@ -148,8 +148,9 @@ pub fn marks_serve(a: &MethodSettings, b: &MethodSettings) -> bool {
 /// Whether `paged`'s pages pay for their draws against its rectangles: the rectangles'
 /// predicted maximum `was` (`predicted_max_m`) lowered to the pages' common error `T` by more
 /// than the same drop by resolution would cost (the derivation of
-/// [`split_pays`](crate::math::plan::settings::split_pays), with `n` the draws pages add, pages and coarse pages less the
-/// subdivisions they replace, at [`MethodSettings::page_cost`] each). A plan without pages
+/// [`split_pays`](crate::math::plan::settings::split_pays), with `n` the draws pages add, pages
+/// and coarse pages less the subdivisions they replace, at [`MethodSettings::page_cost`] each,
+/// and the marking pass's fixed [`MethodSettings::paging_cost`]). A plan without pages
 /// has nothing to pay; fixed-size pages (virtual shadow maps, which have no rectangles to
 /// draw instead) always do.
 pub fn pages_pay(paged: &ShadowPlan) -> bool {
@@ -161,11 +162,11 @@ pub fn pages_pay(paged: &ShadowPlan) -> bool {
     }
     let draws = pages.pages.len() + pages.coarse.iter().flatten().count();
     let replaced = paged.subdivisions.len() - usize::from(paged.fallback.is_some());
-    crate::math::plan::settings::split_pays(
+    let s = &paged.settings;
+    crate::math::plan::settings::drop_pays(
         paged.predicted_max_m,
         pages.target_m,
-        draws.saturating_sub(replaced),
-        paged.settings.page_cost,
+        draws.saturating_sub(replaced) as f64 * s.page_cost + s.paging_cost,
     )
 }
 
@@ -257,6 +258,38 @@ mod tests {
     #[test]
     fn a_plan_without_pages_pays_for_none() {
         assert!(!pages_pay(&test_plan()));
+    }
+
+    /// Pages pay where their common error `T` is at most `was / sqrt(1 + n page_cost +
+    /// paging_cost)` of the rectangles' predicted maximum, `n` the draws they add: on either
+    /// side of that bound, by 0.1%, with and without the marking pass's fixed cost.
+    #[test]
+    fn pages_pay_where_their_drop_beats_their_draws_and_the_marking_pass() {
+        let plan = test_plan();
+        let g = 4usize;
+        let need = vec![[1.0f32, 1.0]; plan.subdivisions.len() * g * g];
+        let mut paged = plan.with_pages(&PageNeeds { grid: 4, need }, false);
+        let p = paged.pages.as_ref().expect("pages");
+        let t = p.target_m;
+        // Draws the pages add: pages and coarse pages, less the subdivisions they replace.
+        let n = (p.pages.len() + p.coarse.iter().flatten().count()) as f64
+            - (paged.subdivisions.len() - usize::from(paged.fallback.is_some())) as f64;
+        assert!(t.is_finite() && n > 10.0, "T {t}, n {n}");
+        for (page_cost, paging_cost) in [(0.003, 0.0), (0.003, 1.5), (0.0, 4.0)] {
+            paged.settings.page_cost = page_cost;
+            paged.settings.paging_cost = paging_cost;
+            let bound = t * (1.0 + n * page_cost + paging_cost).sqrt();
+            paged.predicted_max_m = bound * 1.001;
+            assert!(
+                pages_pay(&paged),
+                "{page_cost} {paging_cost}: at 1.001 x the bound"
+            );
+            paged.predicted_max_m = bound * 0.999;
+            assert!(
+                !pages_pay(&paged),
+                "{page_cost} {paging_cost}: at 0.999 x the bound"
+            );
+        }
     }
 
     #[test]

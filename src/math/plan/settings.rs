@@ -305,6 +305,27 @@ pub struct MethodSettings {
     /// (bench.md, "Frame cost of a subdivision"); the default is lavapipe's ([`PAGE_COST`]).
     #[serde(default = "page_cost", skip_serializing_if = "is_page_cost")]
     pub page_cost: f64,
+    /// Pages: what paging a frame costs whatever the pages, over the same texels' cost: the
+    /// marking pass over the depth buffer, which finds the pages the next frame allocates (the
+    /// main pass's page lookup is left out). Added to the pages' draws in
+    /// [`crate::math::pages::pages_pay`]: `T <= was / sqrt(1 + n page_cost + paging_cost)`.
+    /// Measured by `ssm bench` (bench.md, "Frame cost of a subdivision": the marking pass's time
+    /// over the shadow pass's fixed part); the default is lavapipe's ([`PAGING_COST`]).
+    #[serde(default = "paging_cost", skip_serializing_if = "is_paging_cost")]
+    pub paging_cost: f64,
+}
+
+/// The default [`MethodSettings::paging_cost`]: the median over the six cells of `ssm bench
+/// --quick --scenes city,forest` (5d56d4b, lavapipe) of the paged records' median marking pass
+/// time over the cell's `F` (0.91 to 1.94 by cell).
+pub const PAGING_COST: f64 = 1.5;
+
+fn paging_cost() -> f64 {
+    PAGING_COST
+}
+
+fn is_paging_cost(x: &f64) -> bool {
+    *x == PAGING_COST
 }
 
 /// The default [`MethodSettings::page_cost`]: measured as [`DRAW_COST`] is, the median of the
@@ -334,7 +355,13 @@ fn is_page_cost(x: &f64) -> bool {
 /// one per lit face, must lower the maximum by 1.2%, one that adds a single subdivision by
 /// 0.3%.)
 pub fn split_pays(was: f64, now: f64, added: usize, draw_cost: f64) -> bool {
-    now.is_finite() && now * (1.0 + added as f64 * draw_cost).sqrt() <= was && now < was
+    drop_pays(was, now, added as f64 * draw_cost)
+}
+
+/// Whether lowering the predicted maximum from `was` to `now` pays for a cost of `cost` times
+/// the texels' ([`split_pays`]'s derivation): `now <= was / sqrt(1 + cost)`.
+pub fn drop_pays(was: f64, now: f64, cost: f64) -> bool {
+    now.is_finite() && now * (1.0 + cost).sqrt() <= was && now < was
 }
 
 /// The default [`MethodSettings::draw_cost`]: measured on lavapipe (2 cores, release build)
@@ -409,6 +436,7 @@ impl Default for MethodSettings {
             page_grid: crate::math::plan::pages::DEFAULT_GRID,
             draw_cost: DRAW_COST,
             page_cost: PAGE_COST,
+            paging_cost: PAGING_COST,
         }
     }
 }
@@ -490,6 +518,12 @@ impl MethodSettings {
             return Err(format!(
                 "the page cost must be in [0, 1] (got {})",
                 self.page_cost
+            ));
+        }
+        if !(self.paging_cost.is_finite() && (0.0..=100.0).contains(&self.paging_cost)) {
+            return Err(format!(
+                "the paging cost must be in [0, 100] (got {})",
+                self.paging_cost
             ));
         }
         if !(4..=512).contains(&self.page_texels) {

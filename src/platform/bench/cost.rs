@@ -4,10 +4,12 @@
 //! subdivisions (the atlas's texels cleared and filled), `d` a subdivision's (its casters
 //! culled and drawn), and `c = d / F` is what [`crate::math::MethodSettings::draw_cost`] is.
 //! The paged plans' `shadow ms` against their pages (and coarse pages) gives a page's cost the
-//! same way, over the same `F`: [`crate::math::MethodSettings::page_cost`].
+//! same way, over the same `F`: [`crate::math::MethodSettings::page_cost`]; and their marking
+//! pass's median time over `F`, what paging costs whatever the pages:
+//! [`crate::math::MethodSettings::paging_cost`].
 
 use super::record::Record;
-use crate::math::plan::settings::{DRAW_COST, PAGE_COST};
+use crate::math::plan::settings::{DRAW_COST, PAGE_COST, PAGING_COST};
 
 /// The least-squares line `y = a + b x` through `points`: `(a, b)`; `None` with fewer than
 /// three points or no spread in `x`.
@@ -26,6 +28,12 @@ pub fn line_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     })
 }
 
+/// The middle value of `v` (the upper of the two middle ones; NaN for none).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
 /// The section: a row per cell, the median of `c`, and the setting's default beside it.
 pub(super) fn frame_cost(records: &[Record]) -> String {
     let mut md = String::from(
@@ -36,10 +44,12 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
          (`MethodSettings::draw_cost`: a split adding `n` subdivisions is kept where it lowers \
          the predicted maximum from `was` to at most `was / sqrt(1 + n c)`, what the same drop \
          by resolution would cost in texels). Paged plans: their shadow time against their \
-         pages (and coarse pages), a page's cost over the same `F` (`MethodSettings::page_cost`). Lavapipe's timings vary by tens of percent \
-         between runs, and so do these fits.\n\n\
-         | cell | plans | F ms | d ms | c | paged plans | ms per page | over F |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         pages (and coarse pages), a page's cost over the same `F` (`MethodSettings::page_cost`), \
+         and their marking pass's median time over `F` (`MethodSettings::paging_cost`: paging's \
+         cost whatever the pages, added to the pages' in deciding whether they pay). Lavapipe's \
+         timings vary by tens of percent between runs, and so do these fits.\n\n\
+         | cell | plans | F ms | d ms | c | paged plans | ms per page | over F | marks ms | over F |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut keys: Vec<(&str, u64, u32)> = Vec::new();
     for r in records {
@@ -48,7 +58,7 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
             keys.push(key);
         }
     }
-    let (mut cs, mut ps) = (Vec::new(), Vec::new());
+    let (mut cs, mut ps, mut ms) = (Vec::new(), Vec::new(), Vec::new());
     for (scene, angle, atlas) in keys {
         let cell: Vec<&Record> = records
             .iter()
@@ -77,25 +87,28 @@ pub(super) fn frame_cost(records: &[Record]) -> String {
         cs.push(c);
         let page = line_fit(&paged).map(|(_, b)| b);
         ps.extend(page.map(|b| b / f));
+        let mut marks: Vec<f64> = cell.iter().filter_map(|r| r.marks_ms).collect();
+        let marks = (!marks.is_empty()).then(|| median(&mut marks));
+        ms.extend(marks.map(|m| m / f));
         md += &format!(
-            "| {scene} {} deg, atlas {atlas} | {} | {f:.2} | {d:.4} | {c:.4} | {} | {} | {} |\n",
+            "| {scene} {} deg, atlas {atlas} | {} | {f:.2} | {d:.4} | {c:.4} | {} | {} | {} | {} | {} |\n",
             f64::from_bits(angle),
             rects.len(),
             paged.len(),
             page.map_or("n/a".into(), |b| format!("{b:.4}")),
             page.map_or("n/a".into(), |b| format!("{:.5}", b / f)),
+            marks.map_or("n/a".into(), |m| format!("{m:.2}")),
+            marks.map_or("n/a".into(), |m| format!("{:.2}", m / f)),
         );
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-    };
     md += &format!(
         "\nMedian c over the cells: {:.4}; the setting's default (`DRAW_COST`, lavapipe's, \
          measured this way): {DRAW_COST}. Median page over F: {:.5}; the setting's default \
-         (`PAGE_COST`): {PAGE_COST}.\n",
+         (`PAGE_COST`): {PAGE_COST}. Median marking pass over F: {:.2}; the setting's default \
+         (`PAGING_COST`): {PAGING_COST}.\n",
         median(&mut cs),
-        median(&mut ps)
+        median(&mut ps),
+        median(&mut ms)
     );
     md
 }

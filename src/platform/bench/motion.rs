@@ -374,6 +374,7 @@ fn run_methods(
             // The paged runs measure pages: drawn whether or not the choice would find they
             // pay (the sweep's `pays` says where it would).
             page_cost: 0.0,
+            paging_cost: 0.0,
             ..Default::default()
         };
         let tried = if stable && method == Method::Ssm && name == "camera" && !quick {

@@ -167,7 +167,7 @@ pub struct PageRecord {
     /// Fraction of the measured pixels the fallback map shadowed.
     pub fallback_share: f64,
     /// Whether the adaptive choice would draw these pages rather than the rectangles at the
-    /// page cost ([`crate::math::pages::pages_pay`]; the sweep draws them either way).
+    /// page and paging costs ([`crate::math::pages::pages_pay`]; the sweep draws them either way).
     pub pays: bool,
 }
 

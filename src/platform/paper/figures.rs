@@ -117,6 +117,7 @@ fn render_args(ctx: &Ctx, view: &str, file: &str, angle: f64) -> Result<RenderAr
         one_xi: true,
         draw_cost: crate::math::plan::settings::DRAW_COST,
         page_cost: crate::math::plan::settings::PAGE_COST,
+        paging_cost: crate::math::plan::settings::PAGING_COST,
         pages: false,
         page_texels: crate::math::plan::settings::PAGE_TEXELS,
         page_grid: crate::math::plan::pages::DEFAULT_GRID,
