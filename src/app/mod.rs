@@ -198,6 +198,8 @@ impl App {
     fn install(&mut self, scene: Scene, gpu_scene: GpuScene) {
         self.scene = scene;
         self.gpu_scene = gpu_scene;
+        // Marks of another scene's pixels serve no plan of this one.
+        self.paging.held = None;
         self.built = (self.settings.scene, self.settings.detail);
         self.scene_message = None;
         // The frozen camera was the old scene's: the observer freezes the new one's.

@@ -2,10 +2,13 @@
 //! draws the plan marked in an earlier frame with the pages its pixels asked for, and has this
 //! frame's plan marked for a later one ([`crate::render::Renderer::mark_next`]). Virtual shadow
 //! maps' level scale follows the pool: coarser where pages were refused, finer where the pool
-//! has room.
+//! has room. A still view (the camera of the last marks, and a plan they still serve,
+//! [`marks_still_serve`]) pages from the last marks without marking again: the marking pass
+//! would find the same tiles, and it is most of what a still paged frame costs over the
+//! uniform map's.
 
 use super::App;
-use crate::math::pages::{PageMemory, marks_serve, paged_from_marks};
+use crate::math::pages::{PageMemory, PageNeeds, marks_serve, marks_still_serve, paged_from_marks};
 use crate::math::{Camera, Light, Method, MethodSettings, ShadowPlan, build_plan_visible};
 
 /// What the pages keep from frame to frame.
@@ -13,6 +16,9 @@ use crate::math::{Camera, Light, Method, MethodSettings, ShadowPlan, build_plan_
 pub(super) struct Paging {
     /// The level scale and the last common error ([`PageMemory`]).
     pub(super) memory: PageMemory,
+    /// The last marks read: the plan marked, its needs, and the camera of the marking frame
+    /// (cleared with the scene, and on a frame not paged).
+    pub(super) held: Option<(ShadowPlan, PageNeeds, Camera)>,
 }
 
 /// Whether `method`'s plans are paged.
@@ -34,6 +40,7 @@ impl App {
     ) -> ShadowPlan {
         self.renderer.mark_next(None);
         if !paged(method) {
+            self.paging.held = None;
             return plan;
         }
         let can = self.settings.render.sample_bounds
@@ -56,20 +63,29 @@ impl App {
                  without pages"
                     .into(),
             );
+            self.paging.held = None;
             return stand_in(plan);
         }
-        self.renderer.mark_next(Some(plan.clone()));
         #[cfg(not(target_arch = "wasm32"))]
         let read = self.readback.samples.as_ref();
         #[cfg(target_arch = "wasm32")]
         let read = self.renderer.last_samples();
-        let marked = read
-            .and_then(|r| r.needs.as_ref().map(|n| (n, r.camera != *camera)))
-            .filter(|((marked, _), _)| marks_serve(&marked.settings, method));
-        match marked {
-            Some(((marked, needs), moved)) => {
-                paged_from_marks(marked, needs, moved, &mut self.paging.memory)
-            }
+        // Fresh marks replace the held ones.
+        let Paging { memory, held } = &mut self.paging;
+        if let Some(((marked, needs), at)) = read.and_then(|r| Some((r.needs.as_ref()?, r.camera)))
+        {
+            *held = Some((marked.clone(), needs.clone(), at));
+        }
+        let held = held
+            .as_ref()
+            .filter(|(marked, _, _)| marks_serve(&marked.settings, method));
+        // Marks of this camera that still serve this plan: this frame's would be the same.
+        let still =
+            held.is_some_and(|(marked, _, at)| *at == *camera && marks_still_serve(marked, &plan));
+        // A still view keeps its marks; else this frame's plan is marked for a later frame.
+        self.renderer.mark_next((!still).then(|| plan.clone()));
+        match held {
+            Some((marked, needs, at)) => paged_from_marks(marked, needs, *at != *camera, memory),
             None => stand_in(plan),
         }
     }

@@ -402,7 +402,8 @@ fn the_demo_draws_the_rectangles_where_pages_do_not_pay() {
 /// The demo pages one frame late: with virtual shadow maps (and with pages inside SSM), the
 /// plans drawn after the first frames carry pages that the frame before marked, every one of
 /// them inside the pool; the level scale follows the pool until no tile is refused; and a
-/// measured frame's largest m is the closed form's bound for VSM (the level scale `s`).
+/// measured frame's largest m is the closed form's bound for VSM (the level scale `s`); a still
+/// camera keeps its pages and its marks.
 #[test]
 fn the_demo_draws_pages_marked_the_frame_before() {
     let Some(gpu) = crate::common::gpu_or_skip("app_pages") else {
@@ -443,6 +444,16 @@ fn the_demo_draws_pages_marked_the_frame_before() {
         assert!(
             kept * 10 >= n * 9,
             "{fragment}: the cache kept {kept} of {n} pages of a still camera"
+        );
+        // Nor does it mark them again: its marks still serve its plan (the marking pass ran in
+        // the first frames, or nothing would be paged).
+        assert_eq!(
+            app.figures.compute_ms.1, None,
+            "{fragment}: a still camera's last frame marked its pages again"
+        );
+        assert!(
+            app.figures.compute_ms.0.is_some(),
+            "{fragment}: no timestamps"
         );
         let stats = app.error_stats().expect("measured");
         if fragment == "method=vsm" {

@@ -145,6 +145,29 @@ pub fn marks_serve(a: &MethodSettings, b: &MethodSettings) -> bool {
     } == *b
 }
 
+/// Whether marks of `marked` still serve `plan` for the same camera and scene: the same
+/// settings but for the level scale ([`marks_serve`]), light and subdivisions, each
+/// subdivision's rectangle the same and its map within the page cache's tolerance
+/// ([`cache::same_rows`]: SSM's plan refitted every frame to a still camera's pixels differs
+/// in its last digits). Then the marking pass would find the same tiles at the same needs, up
+/// to that drift, and a still view need not run it again.
+pub fn marks_still_serve(marked: &ShadowPlan, plan: &ShadowPlan) -> bool {
+    marks_serve(&marked.settings, &plan.settings)
+        && marked.light_dir == plan.light_dir
+        && marked.atlas_size == plan.atlas_size
+        && marked.fallback == plan.fallback
+        && marked.subdivisions.len() == plan.subdivisions.len()
+        && marked
+            .subdivisions
+            .iter()
+            .zip(&plan.subdivisions)
+            .all(|(a, b)| {
+                let rows =
+                    |s: &Subdivision| cache::page_rows(s.clip_from_world, &s.rect, plan.atlas_size);
+                a.rect == b.rect && cache::same_rows(&rows(a), &rows(b))
+            })
+}
+
 /// Whether `paged`'s pages pay for their draws against its rectangles: the rectangles'
 /// predicted maximum `was` (`predicted_max_m`) lowered to the pages' common error `T` by more
 /// than the same drop by resolution would cost (the derivation of
@@ -253,6 +276,30 @@ pub(crate) fn test_plan() -> ShadowPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Marks still serve the same plan, a plan drifted within the cache's tolerance, not one
+    /// moved by a texel's thousandth (far from the origin: the rows' offsets), another light or
+    /// another rectangle.
+    #[test]
+    fn marks_still_serve_the_same_plan_drifted_in_its_last_digits_only() {
+        let plan = test_plan();
+        assert!(marks_still_serve(&plan, &plan));
+        let shifted = |by: f64| {
+            let mut p = plan.clone();
+            for s in &mut p.subdivisions {
+                s.clip_from_world.w_axis.x += by * s.clip_from_world.w_axis.x.abs().max(1.0);
+            }
+            p
+        };
+        assert!(marks_still_serve(&plan, &shifted(1e-9)));
+        assert!(!marks_still_serve(&plan, &shifted(1e-3)));
+        let mut turned = plan.clone();
+        turned.light_dir = (turned.light_dir + glam::DVec3::new(1e-6, 0.0, 0.0)).normalize();
+        assert!(!marks_still_serve(&plan, &turned));
+        let mut moved = plan.clone();
+        moved.subdivisions[0].rect.x += 1;
+        assert!(!marks_still_serve(&plan, &moved));
+    }
 
     /// A plan without pages has none to pay for.
     #[test]

@@ -311,8 +311,11 @@ fn cached_frame_ms(
     if !plan.paged() {
         return Ok(None);
     }
+    // As the demo's still view: its marks still serve its plan, so it marks none again
+    // (`crate::math::pages::marks_still_serve`).
     let rs = RenderSettings {
         cache_pages: true,
+        mark_pages: 0,
         ..*rs
     };
     render_frame(gpu, renderer, target, gs, plan, cam, &rs)?;
