@@ -66,15 +66,15 @@ impl App {
             self.paging.held = None;
             return stand_in(plan);
         }
+        // Fresh marks replace the held ones (moved out of the read, not copied).
         #[cfg(not(target_arch = "wasm32"))]
-        let read = self.readback.samples.as_ref();
+        let fresh =
+            (self.readback.samples.as_mut()).and_then(|r| Some((r.needs.take()?, r.camera)));
         #[cfg(target_arch = "wasm32")]
-        let read = self.renderer.last_samples();
-        // Fresh marks replace the held ones.
+        let fresh = self.renderer.take_last_marks();
         let Paging { memory, held } = &mut self.paging;
-        if let Some(((marked, needs), at)) = read.and_then(|r| Some((r.needs.as_ref()?, r.camera)))
-        {
-            *held = Some((marked.clone(), needs.clone(), at));
+        if let Some(((marked, needs), at)) = fresh {
+            *held = Some((marked, needs, at));
         }
         let held = held
             .as_ref()

@@ -83,14 +83,28 @@ fn casters_of(plan: &ShadowPlan, n: usize, footprints: &[CasterFootprint]) -> Ve
     let casters: Vec<Option<Box2>> = footprints.iter().map(|f| Box2::of(&f.hull)).collect();
     let grid = Grid::over(regions.iter().flatten(), n);
     // Cell lists of casters, and the casters whose box is not finite (in every list).
-    let mut cells = vec![Vec::<u32>::new(); grid.cells()];
+    // The cells' lists in one buffer (cell c's in `list[start[c]..start[c + 1]]`): counted,
+    // then filled, without a vector per cell each frame.
+    let mut start = vec![0u32; grid.cells() + 1];
+    for b in casters.iter().flatten() {
+        grid.for_cells(b, |c| start[c + 1] += 1);
+    }
+    for c in 1..start.len() {
+        start[c] += start[c - 1];
+    }
+    let mut fill = start.clone();
+    let mut list = vec![0u32; start[grid.cells()] as usize];
     let mut everywhere = Vec::new();
     for (j, b) in casters.iter().enumerate() {
         match b {
-            Some(b) => grid.for_cells(b, |c| cells[c].push(j as u32)),
+            Some(b) => grid.for_cells(b, |c| {
+                list[fill[c] as usize] = j as u32;
+                fill[c] += 1;
+            }),
             None => everywhere.push(j as u32),
         }
     }
+    let cell = |c: usize| &list[start[c] as usize..start[c + 1] as usize];
     let mut seen = vec![usize::MAX; footprints.len()];
     (0..n)
         .map(|i| {
@@ -107,7 +121,7 @@ fn casters_of(plan: &ShadowPlan, n: usize, footprints: &[CasterFootprint]) -> Ve
                             }
                         }
                     };
-                    grid.for_cells(r, |c| cells[c].iter().for_each(|&j| take(j)));
+                    grid.for_cells(r, |c| cell(c).iter().for_each(|&j| take(j)));
                     everywhere.iter().for_each(|&j| take(j));
                     out
                 }

@@ -534,6 +534,15 @@ impl Renderer {
         self.measurements.sample_bounds.as_ref()?.last.as_ref()
     }
 
+    /// The marks of the last samples read and their frame's camera, taken out (a later call
+    /// gets none until another frame's marks are read).
+    pub fn take_last_marks(
+        &mut self,
+    ) -> Option<((ShadowPlan, crate::math::pages::PageNeeds), Camera)> {
+        let last = self.measurements.sample_bounds.as_mut()?.last.as_mut()?;
+        Some((last.needs.take()?, last.camera))
+    }
+
     /// Drops the samples read so far and those being read (the scene changed).
     pub fn forget_samples(&mut self) {
         if let Some(s) = self.measurements.sample_bounds.as_mut() {
