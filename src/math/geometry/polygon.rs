@@ -76,18 +76,23 @@ fn drop_reflex(hull: &mut Vec<DVec2>) {
 /// Drops the points strictly inside the quadrilateral of the extreme points along x and y
 /// (counter-clockwise: leftmost, lowest, rightmost, highest), by a margin of rounding.
 fn thin_interior(pts: &mut Vec<DVec2>) {
-    let pick = |better: fn(DVec2, DVec2) -> bool| {
-        pts.iter()
-            .copied()
-            .reduce(|a, b| if better(b, a) { b } else { a })
-            .unwrap_or(DVec2::ZERO)
-    };
-    let quad = [
-        pick(|b, a| b.x < a.x),
-        pick(|b, a| b.y < a.y),
-        pick(|b, a| b.x > a.x),
-        pick(|b, a| b.y > a.y),
-    ];
+    // The four extremes in one pass, the first of equals kept.
+    let Some(&first) = pts.first() else { return };
+    let mut quad = [first; 4];
+    for &p in &pts[1..] {
+        if p.x < quad[0].x {
+            quad[0] = p;
+        }
+        if p.y < quad[1].y {
+            quad[1] = p;
+        }
+        if p.x > quad[2].x {
+            quad[2] = p;
+        }
+        if p.y > quad[3].y {
+            quad[3] = p;
+        }
+    }
     let scale = (quad[2].x - quad[0].x).max(quad[3].y - quad[1].y);
     if !(scale > 0.0 && scale.is_finite()) {
         return;

@@ -217,6 +217,9 @@ struct Shelves {
     start: Vec<u32>,
     /// The rectangles tallest first, and their sides in that order.
     order: Vec<(u32, (u32, u32))>,
+    /// This try's places (the pages', then the coarse pages'), and the last that fitted's.
+    placed: Vec<AtlasRect>,
+    fitted: Vec<AtlasRect>,
 }
 
 impl Shelves {
@@ -230,6 +233,8 @@ impl Shelves {
             sides: Vec::with_capacity(n),
             start: Vec::new(),
             order: vec![(0, (0, 0)); n],
+            placed: Vec::with_capacity(n),
+            fitted: Vec::with_capacity(n),
         }
     }
 
@@ -275,30 +280,27 @@ impl Shelves {
         true
     }
 
-    /// Whether everything packs at error `t`.
+    /// Whether everything packs at error `t`; where it does, its places are kept as the last
+    /// that fitted (so the answer of a search is not packed again).
     fn fits(&mut self, t: f64) -> bool {
-        self.ordered(t) && self.place(|_, _| ())
-    }
-
-    /// The pages' rectangles and the coarse pages' (flattened) at error `t`, `None` where they
-    /// do not fit.
-    fn packed(&mut self, t: f64) -> Option<(Vec<AtlasRect>, Vec<AtlasRect>)> {
         if !self.ordered(t) {
-            return None;
+            return false;
         }
-        let mut rects = vec![AtlasRect::default(); self.sides.len()];
-        if !self.place(|k, r| rects[k] = r) {
-            return None;
+        let items = self.order.iter().map(|&(k, s)| (k as usize, s));
+        self.placed.resize(self.sides.len(), AtlasRect::default());
+        let placed = &mut self.placed;
+        let fitted = shelve(&self.pool, items, |k, r| placed[k] = r);
+        if fitted {
+            std::mem::swap(&mut self.placed, &mut self.fitted);
         }
-        let coarse = rects.split_off(self.size.len());
-        Some((rects, coarse))
+        fitted
     }
 
-    /// Shelves along `order` ([`shelve`]), `put` told each rectangle; `false` where they run
-    /// out of the pool.
-    fn place(&self, put: impl FnMut(usize, AtlasRect)) -> bool {
-        let items = self.order.iter().map(|&(k, s)| (k as usize, s));
-        shelve(&self.pool, items, put)
+    /// The pages' rectangles and the coarse pages' (flattened) of the last error that fitted.
+    fn last_fitted(&mut self) -> (Vec<AtlasRect>, Vec<AtlasRect>) {
+        let mut rects = std::mem::take(&mut self.fitted);
+        let coarse = rects.split_off(self.size.len().min(rects.len()));
+        (rects, coarse)
     }
 }
 
@@ -332,8 +334,9 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
         Some(t) if t.is_finite() && t > 0.0 => (t, TOL),
         _ => (lo, 1.25),
     };
+    // The last packing that fitted is the answer's (`smallest_fitting` keeps the last fit).
     let best = smallest_fitting(lo, hi, start, |t| shelves.fits(t).then_some(()))
-        .and_then(|(t, ())| Some((t, shelves.packed(t)?)));
+        .map(|(t, ())| (t, shelves.last_fitted()));
     let (target, rects, placed) = match best {
         Some((t, (rects, placed))) => (t, rects, Some(placed)),
         None => (f64::INFINITY, Vec::new(), None),
