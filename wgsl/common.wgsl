@@ -136,6 +136,14 @@ const FALLBACK_TEXELS: f32 = 0.5;
 // tile within it of each pixel's point rebuilt from the depth buffer.
 const MARK_TEXELS: f32 = 0.5;
 
+// Cells per side of a tile (CELLS in src/math/plan/pages.rs): the marking pass records which
+// columns and rows of its tiles' cells the pixels lie in, and a page holds only that span.
+const CELLS: u32 = 32u;
+
+// How far outside its span a point of a tile may lie and take the page, in cells (SPAN_SLACK
+// in src/math/plan/pages.rs): rounding only, the marking's reach is in the span already.
+const SPAN_SLACK: f32 = 1e-3;
+
 // The subdivision that shadows p: the one its selection planes give, or, in a plan with a
 // fallback (fitted to an earlier frame's pixels), the fallback where that one does not map p
 // into its rectangle. The same rule as ShadowPlan::select.

@@ -93,17 +93,37 @@ fn mark(i: u32, a: Need, b: Need, g: u32) {
     let uv_lo = min(select(b.uv, a.uv, ok_a), select(a.uv, b.uv, ok_b));
     let uv_hi = max(select(b.uv, a.uv, ok_a), select(a.uv, b.uv, ok_b));
     let n = max(select(vec2<f32>(0.0), a.n, ok_a), select(vec2<f32>(0.0), b.n, ok_b));
-    let lo = vec2<u32>(clamp(floor(uv_lo * gf - reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
-    let hi = vec2<u32>(clamp(floor(uv_hi * gf + reach), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    // The box in tiles, and each tile's cells it covers.
+    let box_lo = uv_lo * gf - reach;
+    let box_hi = uv_hi * gf + reach;
+    let lo = vec2<u32>(clamp(floor(box_lo), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
+    let hi = vec2<u32>(clamp(floor(box_hi), vec2<f32>(0.0), vec2<f32>(gf - 1.0)));
     for (var y = lo.y; y <= hi.y; y = y + 1u) {
+        let rows = cell_bits(box_lo.y - f32(y), box_hi.y - f32(y));
         for (var x = lo.x; x <= hi.x; x = x + 1u) {
-            let at = 2u * ((i * g + y) * g + x);
-            if at + 1u < arrayLength(&marks) {
+            let at = TILE_WORDS * ((i * g + y) * g + x);
+            if at + 3u < arrayLength(&marks) {
                 atomicMax(&marks[at], bitcast<u32>(n.x));
                 atomicMax(&marks[at + 1u], bitcast<u32>(n.y));
+                atomicOr(&marks[at + 2u], cell_bits(box_lo.x - f32(x), box_hi.x - f32(x)));
+                atomicOr(&marks[at + 3u], rows);
             }
         }
     }
+}
+
+// Words per tile of the marks: the need's two and the cells' columns and rows (TILE_WORDS in
+// src/render/sample_bounds.rs).
+const TILE_WORDS: u32 = 4u;
+
+// The cells of a tile (CELLS of them, common.wgsl) that the range [a, b] (in tiles from the
+// tile's corner) covers, as bits: cells floor(a CELLS) to floor(b CELLS), clamped to the tile.
+fn cell_bits(a: f32, b: f32) -> u32 {
+    let top = f32(CELLS) - 1.0;
+    let lo = u32(clamp(floor(a * f32(CELLS)), 0.0, top));
+    let hi = u32(clamp(floor(b * f32(CELLS)), 0.0, top));
+    // Bits lo..=hi (for hi = 31, 2 << 31 wraps to 0 and 0 - 1 to every bit).
+    return ((2u << hi) - 1u) & ~((1u << lo) - 1u);
 }
 
 // An f32 as a u32 that orders as the floats do (negative ones too).

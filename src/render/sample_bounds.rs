@@ -19,9 +19,12 @@ pub const TILE: u32 = 4;
 pub const WORDS: usize = 10;
 /// The bounds buffer's words: [`WORDS`] for each of the shader's `MAX_SUBDIVISIONS`.
 pub const BOUNDS_WORDS: usize = WORDS * super::gpu::MAX_SUBDIVISIONS;
-/// The marks buffer's words (the pages' marking pass): two for each tile of a
+/// Words per tile in the marks buffer: the need's two (f32 bits) and the cells' two masks
+/// ([`crate::math::plan::pages::PageNeeds::cells`]).
+pub const TILE_WORDS: usize = 4;
+/// The marks buffer's words (the pages' marking pass): [`TILE_WORDS`] for each tile of a
 /// [`crate::math::pages::MAX_GRID`] grid of every subdivision.
-pub const MARK_WORDS: usize = 2
+pub const MARK_WORDS: usize = TILE_WORDS
     * super::gpu::MAX_SUBDIVISIONS
     * (crate::math::pages::MAX_GRID * crate::math::pages::MAX_GRID) as usize;
 
@@ -147,11 +150,11 @@ struct Copied {
 }
 
 impl Copied {
-    /// The marks' words copied: two per tile of every subdivision.
+    /// The marks' words copied: [`TILE_WORDS`] per tile of every subdivision.
     fn mark_words(&self) -> usize {
         self.marked.as_ref().map_or(0, |(p, g)| {
             let g = *g as usize;
-            2 * p.subdivisions.len() * g * g
+            TILE_WORDS * p.subdivisions.len() * g * g
         })
     }
 
@@ -162,12 +165,14 @@ impl Copied {
             let marks = words
                 .get(BOUNDS_WORDS..BOUNDS_WORDS + self.mark_words())
                 .unwrap_or(&[]);
+            let tiles = marks.chunks_exact(TILE_WORDS);
             let needs = PageNeeds {
                 grid: *grid,
-                need: marks
-                    .chunks_exact(2)
+                need: tiles
+                    .clone()
                     .map(|w| [f32::from_bits(w[0]), f32::from_bits(w[1])])
                     .collect(),
+                cells: tiles.map(|w| [w[2], w[3]]).collect(),
             };
             (plan.clone(), needs)
         });
@@ -326,7 +331,7 @@ impl SampleBounds {
             p.subdivisions.len().min(super::gpu::MAX_SUBDIVISIONS)
         });
         let grid = marked.map_or(0, |(_, g)| g);
-        let mark_bytes = (2 * mark_count * (grid * grid) as usize * 4) as u64;
+        let mark_bytes = (TILE_WORDS * mark_count * (grid * grid) as usize * 4) as u64;
         let e = inputs.eye_rel.as_vec3();
         let u = SampleFrameUniform {
             rel_from_clip: m,

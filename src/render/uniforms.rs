@@ -73,8 +73,14 @@ impl FrameBuffers {
             if let Some(p) = pages.pages.get(k as usize) {
                 let (i, b, a) = (at / (g * g), (at / g) % g, at % g);
                 let (x, y) = (a + (i % cols) * g, b + (i / cols) * g);
-                let r = p.rect;
-                texels[y * width + x] = [r.x as f32, r.y as f32, r.w as f32, r.h as f32];
+                // The rectangle (sides below 2^15) and 2^15 times the cells (below 32).
+                let (r, c) = (p.rect, p.span.map(|c| c.min(31) << 15));
+                texels[y * width + x] = [
+                    (r.x | c[0]) as f32,
+                    (r.y | c[1]) as f32,
+                    (r.w | c[2]) as f32,
+                    (r.h | c[3]) as f32,
+                ];
             }
         }
         queue.write_texture(

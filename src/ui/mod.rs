@@ -750,7 +750,14 @@ mod rect_tests {
         let plan = crate::math::pages::test_plan();
         let g = 4u32;
         let need = vec![[1.0f32, 1.0]; plan.subdivisions.len() * (g * g) as usize];
-        let paged = plan.with_pages(&PageNeeds { grid: g, need }, false);
+        let paged = plan.with_pages(
+            &PageNeeds {
+                grid: g,
+                need,
+                cells: Vec::new(),
+            },
+            false,
+        );
         let pages = paged.pages.as_ref().expect("pages");
         let coarse: Vec<_> = pages.coarse.iter().flatten().collect();
         assert!(!coarse.is_empty() && !pages.pages.is_empty());

@@ -216,10 +216,13 @@ fn pages_inside_ssm_give_each_pixel_the_texels_it_needs() {
         let Some(page) = paged.page_at(i, hit.position) else {
             continue;
         };
+        // A page holds its span of the tile's cells (`share` of it per axis).
         let r = paged.subdivisions[i].rect;
         let g = f64::from(pages.grid);
-        let kx = g * f64::from(page.rect.w) / f64::from(r.w);
-        let ky = g * f64::from(page.rect.h) / f64::from(r.h);
+        let c = f64::from(ssm::math::plan::pages::CELLS);
+        let share = |lo: u32, hi: u32| f64::from(hi + 1 - lo) / c;
+        let kx = g * f64::from(page.rect.w) / (f64::from(r.w) * share(page.span[0], page.span[2]));
+        let ky = g * f64::from(page.rect.h) / (f64::from(r.h) * share(page.span[1], page.span[3]));
         let ratio = f64::from(a.m) / f64::from(b.m);
         if ratio < kx.min(ky) * 0.99 || ratio > kx.max(ky) * 1.01 {
             outside += 1;
@@ -364,6 +367,7 @@ fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
             close += 1;
         }
     }
+    assert_cells_hold_the_cpus(&plan, &gpu, &marks, &cpu);
     let subs = gpu.need.len() / (grid * grid) as usize;
     for i in 0..subs {
         for b in 0..grid {
@@ -397,6 +401,72 @@ fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
     assert!(
         lonely * 50 <= cpu.len(),
         "{lonely} tiles marked on the GPU far from any the CPU marks"
+    );
+}
+
+/// The marking pass's cells against the CPU's (see the caller): each tile's span holds the
+/// CPU's (its pixels' cells), and the spans' texels (the allocation's weights) are within 15%
+/// of the CPU's and below the whole tiles' (the GPU's reach of `MARK_TEXELS` and both ends of
+/// a pixel's depth make its spans a little wider: how many tiles are within their reach and
+/// a cell of the CPU's on every side is printed).
+fn assert_cells_hold_the_cpus(
+    plan: &ShadowPlan,
+    gpu: &ssm::math::plan::pages::PageNeeds,
+    marks: &ssm::math::plan::pages::PageNeeds,
+    cpu: &std::collections::HashMap<(usize, u32, u32), glam::DVec2>,
+) {
+    let grid = plan.page_grid();
+    let (mut tight, mut partial, mut areas) = (0usize, 0usize, (0f64, 0f64, 0f64));
+    for (&(i, a, b), want) in cpu {
+        // The cells: the GPU's span holds the CPU's (its pixels' cells), and is at most a
+        // cell wider on a side (its reach of MARK_TEXELS, both ends of a pixel's depth).
+        let at = (i * grid as usize + b as usize) * grid as usize + a as usize;
+        let (g_span, c_span) = (gpu.span(at), marks.span(at));
+        assert!(
+            g_span[0] <= c_span[0]
+                && g_span[1] <= c_span[1]
+                && g_span[2] >= c_span[2]
+                && g_span[3] >= c_span[3],
+            "tile ({a}, {b}) of {i}: GPU cells {g_span:?} miss the CPU's {c_span:?}"
+        );
+        // The reach in cells of this subdivision's rectangle, and a cell for rounding.
+        let r = plan.subdivisions[i].rect;
+        let cells = f64::from(grid * ssm::math::plan::pages::CELLS);
+        let reach = |side: u32| 1 + (0.5 * cells / f64::from(side.max(1))).ceil() as u32;
+        let wider = (0..2).all(|k| {
+            let allowed = reach(if k == 0 { r.w } else { r.h });
+            c_span[k] - g_span[k] <= allowed && g_span[k + 2] - c_span[k + 2] <= allowed
+        });
+        tight += usize::from(wider);
+        partial += usize::from(c_span != ssm::math::plan::pages::WHOLE);
+        // Weighted as the allocation weighs them: the texels the tile's page takes at error
+        // 1, `n step` per axis (the CPU's need for both).
+        let texels = want.x * want.y * f64::from(r.w) * f64::from(r.h) / f64::from(grid * grid);
+        let c2 = f64::from(ssm::math::plan::pages::CELLS.pow(2));
+        let area = |s: [u32; 4]| f64::from((s[2] + 1 - s[0]) * (s[3] + 1 - s[1])) / c2;
+        areas.0 += texels * area(g_span);
+        areas.1 += texels * area(c_span);
+        areas.2 += texels;
+    }
+    eprintln!(
+        "cells: {tight} of {} tiles within their reach of the CPU's, {partial} not whole; \
+         page texels at error 1 over the spans {:.0} on the GPU, {:.0} on the CPU, {:.0} whole",
+        cpu.len(),
+        areas.0,
+        areas.1,
+        areas.2
+    );
+    assert!(
+        areas.0 <= 1.15 * areas.1 && areas.0 <= 0.95 * areas.2,
+        "the GPU's spans hold {:.0} texels, the CPU's {:.0}, the whole tiles {:.0}",
+        areas.0,
+        areas.1,
+        areas.2
+    );
+    assert!(
+        partial * 4 >= cpu.len(),
+        "{partial} of {} tiles' pixels cover less than the tile",
+        cpu.len()
     );
 }
 
@@ -598,7 +668,7 @@ fn off_their_pages(
     let fallback = plan.fallback.expect("fallback");
     let scale = 1e-4 * s.scene.bounds.diagonal();
     let (mut total, mut agree, mut off, mut lit_facing, mut wrong) = (0, 0, 0, 0, 0);
-    let (mut outside, mut neighbour) = (0, 0);
+    let (mut outside, mut neighbour, mut off_cells) = (0, 0, 0);
     let (w, h) = (f64::from(W), f64::from(H));
     for (k, p) in px.iter().enumerate() {
         if !p.drawn {
@@ -621,6 +691,15 @@ fn off_their_pages(
         {
             continue;
         }
+        // Off its page's cells (the tile has a page, holding only the cells its pixels
+        // covered a frame before) or in a tile without one.
+        let pages = plan.pages.as_ref().expect("pages");
+        let (t, _) = plan.atlas_coords(own, hit.position);
+        let r = &plan.subdivisions[own].rect;
+        off_cells += usize::from(
+            ssm::math::plan::pages::tile_of(r, pages.grid, t, FALLBACK_TEXELS)
+                .is_some_and(|(a, b)| pages.page(own, a, b).is_some()),
+        );
         match (plan.coarse_page(own), unpaged) {
             (Some(c), Some(u)) => {
                 assert_eq!(cpu, own, "a pixel with a coarse page keeps its subdivision");
@@ -654,9 +733,15 @@ fn off_their_pages(
         }
     }
     eprintln!(
-        "a frame late: {off} of {total} pixels off their pages ({outside} off the coarse \
-         page's m, {neighbour} on a neighbour's page); {agree} agree with the CPU; {wrong} of \
-         {lit_facing} lit-facing misclassified"
+        "a frame late: {off} of {total} pixels off their pages ({off_cells} in a tile with a \
+         page, off its cells; {outside} off the coarse page's m, {neighbour} on a neighbour's \
+         page); {agree} agree with the CPU; {wrong} of {lit_facing} lit-facing misclassified"
+    );
+    // Matched pages hold their tiles' cells; a virtual shadow map's are whole tiles.
+    let spans = !plan.settings.method.always_paged();
+    assert!(
+        !spans || off_cells > 50,
+        "{off_cells} pixels off their tile's page's cells"
     );
     assert!(
         neighbour * 10 <= off,
@@ -743,6 +828,7 @@ fn the_shadow_pass_holds_every_page_coarse_page_and_the_fallback() {
         need: (0..plan.subdivisions.len() * g * g)
             .map(|k| [1.0 + (k % 7) as f32, 1.0 + (k % 5) as f32])
             .collect(),
+        cells: Vec::new(),
     };
     assert!(needs.marked() > MAX_PAGES, "{} tiles ask", needs.marked());
     let paged = plan.with_pages(&needs, false);

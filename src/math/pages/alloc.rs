@@ -43,9 +43,13 @@ use crate::math::plan::output::ShadowPlan;
 struct Ask {
     sub: u32,
     tile: [u32; 2],
+    /// The cells of the tile its page holds ([`crate::math::plan::pages::WHOLE`] for fixed
+    /// pages).
+    span: [u32; 4],
     /// Its need, `(n_x, n_y)`.
     need: DVec2,
-    /// Its subdivision's texels per tile, `r.wh / G`.
+    /// Its subdivision's texels over the span, `r.wh / G` times the span's share of the tile
+    /// (its page's sides at error 1 are `need step`).
     step: DVec2,
 }
 
@@ -65,8 +69,9 @@ pub fn pool(plan: &ShadowPlan) -> AtlasRect {
     }
 }
 
-/// The tiles that ask for a page (`marked` of them, [`PageNeeds::marked`]).
-fn asks(plan: &ShadowPlan, needs: &PageNeeds, marked: usize) -> Vec<Ask> {
+/// The tiles that ask for a page (`marked` of them, [`PageNeeds::marked`]), each for the span
+/// of cells its pixels cover where `spans` (matched pages), else for the whole tile.
+fn asks(plan: &ShadowPlan, needs: &PageNeeds, marked: usize, spans: bool) -> Vec<Ask> {
     let g = needs.grid;
     let per = (g * g) as usize;
     let mut out = Vec::with_capacity(marked);
@@ -81,11 +86,17 @@ fn asks(plan: &ShadowPlan, needs: &PageNeeds, marked: usize) -> Vec<Ask> {
         for (t, n) in tiles.iter().enumerate() {
             // As `PageNeeds::at`: marked, and finite.
             if n[0] > 0.0 && n[1] > 0.0 && n[0].is_finite() && n[1].is_finite() {
+                let span = if spans {
+                    needs.span(i * per + t)
+                } else {
+                    crate::math::plan::pages::WHOLE
+                };
                 out.push(Ask {
                     sub: i as u32,
                     tile: [t as u32 % g, t as u32 / g],
+                    span,
                     need: DVec2::new(f64::from(n[0]), f64::from(n[1])),
-                    step,
+                    step: step * crate::math::plan::pages::span_box(span).1,
                 });
             }
         }
@@ -320,7 +331,7 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
         asked = needs.marked();
     }
     let p = pool(plan);
-    let asks = asks(plan, needs, asked);
+    let asks = asks(plan, needs, asked, true);
     let (coarse, scale) = coarse_sides(plan, &p);
     let worst = asks
         .iter()
@@ -356,6 +367,7 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
         .map(|(a, r)| Page {
             sub: a.sub,
             tile: a.tile,
+            span: a.span,
             rect: *r,
             predicted_m: (a.need.x * a.step.x / f64::from(r.w))
                 .max(a.need.y * a.step.y / f64::from(r.h)),
@@ -459,7 +471,7 @@ fn smallest_fitting<R>(
 pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds, slots: &mut HashMap<u64, AtlasRect>) -> Pages {
     let p = pool(plan);
     let asked = needs.marked();
-    let mut asks = asks(plan, needs, asked);
+    let mut asks = asks(plan, needs, asked, false);
     // Neediest first where not all get a page (positive floats order as their bits: one
     // integer sort); where all do, the order only decides which free slot a new page takes.
     let neediest = |asks: &mut Vec<Ask>| {
@@ -498,6 +510,7 @@ pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds, slots: &mut HashMap<u64, Atla
         pages.push(Page {
             sub: a.sub,
             tile: a.tile,
+            span: a.span,
             rect: *r,
             predicted_m: m,
         });
@@ -712,7 +725,11 @@ mod tests {
                 if m < empty { [0.0, 0.0] } else { need(a, b) }
             })
             .collect();
-        PageNeeds { grid: g, need }
+        PageNeeds {
+            grid: g,
+            need,
+            cells: Vec::new(),
+        }
     }
 
     /// The search for the common error against a packing that fits from a known threshold:
@@ -752,6 +769,51 @@ mod tests {
         };
         smallest_fitting(1.0, 100.0, (3.7, TOL), counted);
         assert_eq!(tries.get(), 2);
+    }
+
+    /// Pages of a span of cells: with every tile's pixels in a quarter of its cells (half of
+    /// each axis), the pages' texels at the common error are the spans', so the common error
+    /// falls by about 2 (the area a quarter; the shelves' rounding keeps it within 1.8 to
+    /// 2.2), each page's predicted `m` is its need over its texels per span (`n r.wh share /
+    /// (G w)`, computed here from the span), and fixed-size pages ignore the cells.
+    #[test]
+    fn a_page_of_a_span_of_cells_takes_the_spans_texels() {
+        let plan = super::super::test_plan();
+        let whole = random_needs(&plan, 5, 0.3, |a, b| [1.0 + 3.0 * a, 1.0 + 3.0 * b]);
+        // Columns 8..=23 and rows 0..=15: half of each axis.
+        let cells = vec![[0x00ff_ff00, 0x0000_ffff]; whole.need.len()];
+        let half = PageNeeds {
+            cells,
+            ..whole.clone()
+        };
+        let (a, b) = (matched(&plan, &whole, None), matched(&plan, &half, None));
+        let ratio = a.target_m / b.target_m;
+        assert!(
+            (1.8..=2.2).contains(&ratio),
+            "common error {} against {}",
+            a.target_m,
+            b.target_m
+        );
+        let g = f64::from(half.grid);
+        for p in &b.pages {
+            assert_eq!(p.span, [8, 0, 23, 15]);
+            let r = plan.subdivisions[p.sub as usize].rect;
+            let n = half
+                .at(p.sub as usize, p.tile[0], p.tile[1])
+                .expect("marked");
+            let m_x = n.x * f64::from(r.w) * 0.5 / (g * f64::from(p.rect.w));
+            let m_y = n.y * f64::from(r.h) * 0.5 / (g * f64::from(p.rect.h));
+            assert!((p.predicted_m - m_x.max(m_y)).abs() <= 1e-12 * p.predicted_m);
+            assert!(p.predicted_m <= b.target_m * (1.0 + 1e-12));
+        }
+        let mut slots = HashMap::default();
+        let fixed_pages = fixed(&plan, &half, &mut slots);
+        assert!(
+            fixed_pages
+                .pages
+                .iter()
+                .all(|p| p.span == crate::math::plan::pages::WHOLE)
+        );
     }
 
     /// A held frame's allocation (searched from the common error the frame before reached,
@@ -794,7 +856,7 @@ mod tests {
             got.pages.len()
         );
         let p = pool(&plan);
-        let mut sides: Vec<(u32, u32)> = asks(&plan, &needs, needs.marked())
+        let mut sides: Vec<(u32, u32)> = asks(&plan, &needs, needs.marked(), true)
             .iter()
             .map(|a| {
                 // As the allocation divides (by the reciprocal: at a `ceil` boundary a quotient

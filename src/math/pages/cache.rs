@@ -304,7 +304,11 @@ mod tests {
         let home = rect(0, 0, 32, 32);
         let keys = TileKeys::new(m, &virt, 64, side, r);
         for (a, b) in [(0, 0), (3, 7), (63, 63), (40, 2)] {
-            let want = page_key(page_from_virtual(&virt, 64, (a, b), &home, r) * m, &home, r);
+            let want = page_key(
+                page_from_virtual(&virt, 64, (a, b), crate::math::plan::pages::WHOLE, &home, r) * m,
+                &home,
+                r,
+            );
             let got = keys.key((a, b));
             assert_eq!(got.1, want.1);
             for (g, w) in got.0.iter().zip(&want.0) {

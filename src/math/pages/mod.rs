@@ -21,7 +21,22 @@
 //! subdivision's warp at `k` times its resolution per axis, and its error is the
 //! subdivision's divided by `k` (`m` of a texel is inversely proportional to its size along
 //! each axis; equal `k` on both axes divides the texel's largest extent exactly by `k`). The
-//! shaders apply the same factor (`page_map` in `wgsl/lookup.wgsl`).
+//! shaders apply the same factor (`page_map` in `wgsl/pages.wgsl`).
+//!
+//! # Spans of cells
+//! A tile's pixels rarely fill it (receivers between trees and buildings, a silhouette across
+//! it), and texels beside them are texels no pixel sees (bench.md's `unseen`). So each tile is
+//! also cut into `CELLS x CELLS` cells, the marking pass records the columns and rows of cells
+//! its pixels lie in (two bit masks, [`PageNeeds::cells`]), and a matched page holds only the
+//! span of cells they cover: corner `c` (in tiles, from the tile's corner) and share `f` of the
+//! tile per axis. The page `e` then holds texel `t` at `t' = e.xy + (G (t - r.xy) / r.wh -
+//! (a, b) - c) e.wh / f`: the same form, `k = G e.wh / (f r.wh)`, `o = e.xy - k r.xy - ((a, b)
+//! + c) e.wh / f`, and its sides at a common error are `f` times the whole tile's. A point of
+//! the tile outside the span (new on screen since the marking) takes its coarse page, as a
+//! point of a tile without a page does. Fixed-size pages (virtual shadow maps) stay whole: a
+//! level's pages are its resolution's. On the quick sweep the spans hold 47% to 65% of their
+//! tiles' texels (a CPU marking of the same pixels: 16 cells per side 51% to 68%, 32 cells 47%
+//! to 65%), so the common error falls by about the square root of that.
 //!
 //! # What a tile needs
 //! The marking pass (`wgsl/sample_bounds.wgsl`) records for each tile the largest
@@ -42,7 +57,7 @@ use glam::DVec2;
 
 use crate::math::plan::output::{ShadowPlan, Subdivision};
 pub use crate::math::plan::pages::{
-    COARSE, COARSE_SHARE, DEFAULT_GRID, MAX_GRID, MAX_PAGES, Page, PageNeeds, Pages,
+    CELLS, COARSE, COARSE_SHARE, DEFAULT_GRID, MAX_GRID, MAX_PAGES, Page, PageNeeds, Pages, WHOLE,
     page_from_virtual, tile_of,
 };
 use crate::math::plan::settings::MethodSettings;
@@ -66,14 +81,15 @@ impl ShadowPlan {
             .filter_map(|page| {
                 let s = self.subdivisions.get(page.sub as usize)?;
                 let g = f64::from(pages.grid);
-                let (a, b) = (f64::from(page.tile[0]), f64::from(page.tile[1]));
+                let tile = DVec2::new(f64::from(page.tile[0]), f64::from(page.tile[1]));
                 let r = &s.rect;
                 let step = DVec2::new(f64::from(r.w), f64::from(r.h)) / g;
                 let corner = DVec2::new(f64::from(r.x), f64::from(r.y));
-                // One texel of the subdivision around the tile: a caster over a texel the page
-                // holds is drawn.
-                let lo = corner + DVec2::new(a, b) * step - DVec2::ONE;
-                let hi = corner + DVec2::new(a + 1.0, b + 1.0) * step + DVec2::ONE;
+                // One texel of the subdivision around the page's cells: a caster over a texel
+                // the page holds is drawn.
+                let (at, size) = crate::math::plan::pages::span_box(page.span);
+                let lo = corner + (tile + at) * step - DVec2::ONE;
+                let hi = corner + (tile + at + size) * step + DVec2::ONE;
                 let region = crate::math::build::samples::cut_to_texels(
                     s,
                     self.atlas_size,
@@ -85,6 +101,7 @@ impl ShadowPlan {
                     r,
                     pages.grid,
                     (page.tile[0], page.tile[1]),
+                    page.span,
                     &page.rect,
                     self.atlas_size,
                 );
@@ -103,7 +120,14 @@ impl ShadowPlan {
         // The coarse pages: each subdivision's whole region into its coarse rectangle.
         for (i, s) in self.subdivisions.iter().enumerate() {
             if let Some(c) = pages.coarse_of(i) {
-                let factor = page_from_virtual(&s.rect, 1, (0, 0), c, self.atlas_size);
+                let factor = page_from_virtual(
+                    &s.rect,
+                    1,
+                    (0, 0),
+                    crate::math::plan::pages::WHOLE,
+                    c,
+                    self.atlas_size,
+                );
                 out.push(Subdivision {
                     clip_from_world: factor * s.clip_from_world,
                     rect: *c,
@@ -315,7 +339,14 @@ mod tests {
         let plan = test_plan();
         let g = 4usize;
         let need = vec![[1.0f32, 1.0]; plan.subdivisions.len() * g * g];
-        let mut paged = plan.with_pages(&PageNeeds { grid: 4, need }, false);
+        let mut paged = plan.with_pages(
+            &PageNeeds {
+                grid: 4,
+                need,
+                cells: Vec::new(),
+            },
+            false,
+        );
         let p = paged.pages.as_ref().expect("pages");
         let t = p.target_m;
         // Draws the pages add: pages and coarse pages, less the subdivisions they replace.

@@ -388,8 +388,14 @@ impl ShadowPlan {
                 page.rect,
             ),
             (None, Some(_), Some(c)) => (
-                super::pages::page_from_virtual(&s.rect, 1, (0, 0), c, self.atlas_size)
-                    * s.clip_from_world,
+                super::pages::page_from_virtual(
+                    &s.rect,
+                    1,
+                    (0, 0),
+                    super::pages::WHOLE,
+                    c,
+                    self.atlas_size,
+                ) * s.clip_from_world,
                 *c,
             ),
             _ => (s.clip_from_world, s.rect),

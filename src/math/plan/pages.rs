@@ -32,15 +32,29 @@ pub const COARSE: u32 = 8;
 /// they do).
 pub const COARSE_SHARE: u64 = 32;
 
+/// Cells per side of a tile: the marking pass records which columns and rows of a tile's
+/// `CELLS x CELLS` cells its pixels lie in, and a matched page holds only the span of cells
+/// they cover ([`Page::span`]), not the whole tile.
+pub const CELLS: u32 = 32;
+
+/// The span of a whole tile: cells `0..=CELLS - 1` along both axes.
+pub const WHOLE: [u32; 4] = [0, 0, CELLS - 1, CELLS - 1];
+
 /// What the marking pass found for a plan: for each subdivision and tile (row-major, tile
 /// `(a, b)` of subdivision `i` at `(i G + b) G + a`), the largest per-axis need `(n_x, n_y)`
-/// of its pixels (see the module docs), `[0, 0]` where no pixel selected it.
+/// of its pixels (see the module docs), `[0, 0]` where no pixel selected it, and the cells
+/// its pixels lie in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PageNeeds {
     /// Tiles per side.
     pub grid: u32,
     /// One per tile of every subdivision.
     pub need: Vec<[f32; 2]>,
+    /// Per tile (indexed as `need`), the cells its pixels lie in (within `MARK_TEXELS` of
+    /// the shaders, as the tiles they mark): bit `c` of the first word set where some pixel
+    /// lies in column `c` of the tile's [`CELLS`], bit `r` of the second in row `r`. Empty:
+    /// every tile whole (marks without cells, dilated or coarsened ones).
+    pub cells: Vec<[u32; 2]>,
 }
 
 impl PageNeeds {
@@ -50,6 +64,19 @@ impl PageNeeds {
         let n = *self.need.get((i * g + b as usize) * g + a as usize)?;
         let v = DVec2::new(f64::from(n[0]), f64::from(n[1]));
         (v.x > 0.0 && v.y > 0.0 && v.is_finite()).then_some(v)
+    }
+
+    /// The span of cells (`[x_lo, y_lo, x_hi, y_hi]`, inclusive) that tile `at` (indexed as
+    /// `need`) covers: the smallest holding every column and row its pixels lie in, the
+    /// whole tile where no cells were recorded.
+    pub fn span(&self, at: usize) -> [u32; 4] {
+        let [cols, rows] = self.cells.get(at).copied().unwrap_or([0, 0]);
+        if cols == 0 || rows == 0 {
+            return WHOLE;
+        }
+        let lo = |m: u32| m.trailing_zeros();
+        let hi = |m: u32| 31 - m.leading_zeros();
+        [lo(cols), lo(rows), hi(cols), hi(rows)]
     }
 
     /// The tiles some pixel selected.
@@ -99,9 +126,11 @@ impl PageNeeds {
                 }
             }
         }
+        // A moving camera's pixels cross the marked cells: every tile whole.
         PageNeeds {
             grid: self.grid,
             need,
+            cells: Vec::new(),
         }
     }
 
@@ -128,6 +157,7 @@ impl PageNeeds {
         Some(PageNeeds {
             grid: self.grid / 2,
             need,
+            cells: Vec::new(),
         })
     }
 }
@@ -139,6 +169,9 @@ pub struct Page {
     pub sub: u32,
     /// The tile, `(a, b)`: column and row in the subdivision's grid.
     pub tile: [u32; 2],
+    /// The part of the tile the page holds: its cells `[x_lo, y_lo, x_hi, y_hi]` (inclusive,
+    /// of [`CELLS`] per side; [`WHOLE`] for the whole tile), the span its pixels cover.
+    pub span: [u32; 4],
     /// Its rectangle of the atlas.
     pub rect: AtlasRect,
     /// The largest `m` its pixels get, predicted from the need that allocated it.
@@ -214,22 +247,36 @@ pub fn tile_of(r: &AtlasRect, grid: u32, t: DVec2, tol: f64) -> Option<(u32, u32
     Some((a, b))
 }
 
-/// The left factor that takes subdivision rectangle `r`'s clip space to page `e`'s, for tile
-/// `(a, b)` of `grid` (see the module docs): `clip_from_world' = factor * clip_from_world`.
+/// The cells `span` of a tile as its corner (in tiles, from the tile's own) and its size (a
+/// fraction of the tile per axis).
+pub fn span_box(span: [u32; 4]) -> (DVec2, DVec2) {
+    let c = f64::from(CELLS);
+    let lo = DVec2::new(f64::from(span[0]), f64::from(span[1]));
+    let hi = DVec2::new(f64::from(span[2]), f64::from(span[3])) + 1.0;
+    (lo / c, (hi - lo).max(DVec2::ONE) / c)
+}
+
+/// The left factor that takes subdivision rectangle `r`'s clip space to page `e`'s, for the
+/// cells `span` of tile `(a, b)` of `grid` (see the module docs): `clip_from_world' = factor *
+/// clip_from_world`.
 pub fn page_from_virtual(
     r: &AtlasRect,
     grid: u32,
     (a, b): (u32, u32),
+    span: [u32; 4],
     e: &AtlasRect,
     atlas: u32,
 ) -> DMat4 {
     let g = f64::from(grid);
     let rw = DVec2::new(f64::from(r.w.max(1)), f64::from(r.h.max(1)));
     let ew = DVec2::new(f64::from(e.w), f64::from(e.h));
-    let k = g * ew / rw;
+    let (corner, size) = span_box(span);
+    // The span's texels `r.xy + (a, b, + corner) r.wh / G`, `size r.wh / G` of them, onto
+    // the page's.
+    let k = g * ew / (rw * size);
     let o = DVec2::new(f64::from(e.x), f64::from(e.y))
         - k * DVec2::new(f64::from(r.x), f64::from(r.y))
-        - DVec2::new(f64::from(a), f64::from(b)) * ew;
+        - (DVec2::new(f64::from(a), f64::from(b)) + corner) * ew / size;
     let big_r = f64::from(atlas);
     let ax = k.x + 2.0 * o.x / big_r - 1.0;
     let ay = 1.0 - k.y - 2.0 * o.y / big_r;
@@ -244,6 +291,8 @@ pub fn page_from_virtual(
 impl Pages {
     /// The page of atlas texel `t` of subdivision `i`, whose rectangle is `rect` (within
     /// [`crate::math::plan::output::FALLBACK_TEXELS`] of it).
+    /// A point of the tile outside the page's span takes none (as the main pass, which then
+    /// tries the neighbours' and the coarse page, `page_map` in `wgsl/pages.wgsl`).
     pub fn page_at_texel(&self, i: usize, rect: &AtlasRect, t: DVec2) -> Option<&Page> {
         let (a, b) = tile_of(
             rect,
@@ -251,7 +300,11 @@ impl Pages {
             t,
             crate::math::plan::output::FALLBACK_TEXELS,
         )?;
-        self.page(i, a, b)
+        let page = self.page(i, a, b)?;
+        let wh = DVec2::new(f64::from(rect.w.max(1)), f64::from(rect.h.max(1)));
+        let uv = (t - DVec2::new(f64::from(rect.x), f64::from(rect.y))) / wh * f64::from(self.grid)
+            - DVec2::new(f64::from(a), f64::from(b));
+        in_span(page.span, uv).then_some(page)
     }
 
     /// `page`'s `clip_from_world`, from its subdivision's (whose rectangle is `rect`).
@@ -266,10 +319,25 @@ impl Pages {
             rect,
             self.grid,
             (page.tile[0], page.tile[1]),
+            page.span,
             &page.rect,
             atlas,
         ) * clip_from_world
     }
+}
+
+/// How far outside its span's cells a point of the tile may lie and still be the page's, in
+/// cells (`SPAN_SLACK` in `wgsl/pages.wgsl`): rounding only, the marking's reach of
+/// `MARK_TEXELS` is in the span already.
+pub const SPAN_SLACK: f64 = 1e-3;
+
+/// Whether tile-local point `uv` (in tiles from the tile's corner, clamped to the tile) lies
+/// in the cells `span`, within [`SPAN_SLACK`].
+pub fn in_span(span: [u32; 4], uv: DVec2) -> bool {
+    let c = uv.clamp(DVec2::ZERO, DVec2::ONE) * f64::from(CELLS);
+    let lo = DVec2::new(f64::from(span[0]), f64::from(span[1]));
+    let hi = DVec2::new(f64::from(span[2]), f64::from(span[3])) + 1.0;
+    c.cmpge(lo - SPAN_SLACK).all() && c.cmple(hi + SPAN_SLACK).all()
 }
 
 #[cfg(test)]
@@ -294,7 +362,7 @@ mod tests {
             h: 11,
         };
         let (g, a, b) = (16, 5u32, 9u32);
-        let f = page_from_virtual(&r, g, (a, b), &e, atlas);
+        let f = page_from_virtual(&r, g, (a, b), WHOLE, &e, atlas);
         let big = f64::from(atlas);
         // Texel t of the subdivision as a clip point with w = 2 (any w > 0).
         let clip = |t: DVec2| {
@@ -325,6 +393,79 @@ mod tests {
             );
             assert_eq!(c.z, 0.3, "depth untouched");
         }
+    }
+
+    /// With a span, the factor takes the span's corners (cells of the tile) onto the page's
+    /// corners: checked on texel coordinates, as above; and a point of the tile is the page's
+    /// only within its span.
+    #[test]
+    fn the_page_factor_takes_the_span_of_cells_onto_the_page() {
+        let atlas = 2048;
+        let r = AtlasRect {
+            x: 64,
+            y: 500,
+            w: 512,
+            h: 256,
+        };
+        let e = AtlasRect {
+            x: 1000,
+            y: 20,
+            w: 9,
+            h: 23,
+        };
+        let (g, a, b) = (8, 3u32, 6u32);
+        let span = [2, 5, 9, 15];
+        let f = page_from_virtual(&r, g, (a, b), span, &e, atlas);
+        let big = f64::from(atlas);
+        let clip = |t: DVec2| DVec4::new(2.0 * t.x / big - 1.0, 1.0 - 2.0 * t.y / big, 0.5, 1.0);
+        let texel =
+            |c: DVec4| DVec2::new((c.x / c.w + 1.0) * 0.5 * big, (1.0 - c.y / c.w) * 0.5 * big);
+        // The tile is 64 x 32 texels, a cell 2 x 1: the span's cells 2..=9 by 5..=15 are the
+        // texels 4..20 by 5..16 of the tile.
+        let tile = DVec2::new(64.0 + 3.0 * 64.0, 500.0 + 6.0 * 32.0);
+        let (lo, hi) = (tile + DVec2::new(4.0, 5.0), tile + DVec2::new(20.0, 16.0));
+        let corners = [
+            (lo, 0.0, 0.0),
+            (DVec2::new(hi.x, lo.y), 1.0, 0.0),
+            (hi, 1.0, 1.0),
+        ];
+        for (t, du, dv) in corners {
+            let want = DVec2::new(
+                f64::from(e.x) + du * f64::from(e.w),
+                f64::from(e.y) + dv * f64::from(e.h),
+            );
+            let got = texel(f * clip(t));
+            assert!((got - want).length() < 1e-9, "{t}: {got} against {want}");
+        }
+        let c = f64::from(CELLS);
+        assert!(in_span(span, DVec2::new(2.0, 5.0) / c));
+        assert!(in_span(span, DVec2::new(10.0, 16.0) / c));
+        assert!(!in_span(span, DVec2::new(1.9, 8.0) / c));
+        assert!(!in_span(span, DVec2::new(5.0, 4.9) / c));
+        assert!(!in_span(span, DVec2::new(10.1, 8.0) / c));
+        assert!(in_span(WHOLE, DVec2::new(-0.2, 1.3)), "clamped to the tile");
+    }
+
+    #[test]
+    fn a_tiles_span_is_the_box_of_its_marked_columns_and_rows() {
+        let needs = PageNeeds {
+            grid: 1,
+            need: vec![[1.0, 1.0]; 3],
+            cells: vec![[(1 << 3) | (1 << 7), 1 << 31], [0, 4], [u32::MAX, u32::MAX]],
+        };
+        assert_eq!(needs.span(0), [3, 31, 7, 31]);
+        assert_eq!(needs.span(1), WHOLE, "no cells recorded: the whole tile");
+        assert_eq!(needs.span(2), WHOLE);
+        assert_eq!(needs.span(3), WHOLE, "beyond the cells");
+        let whole = PageNeeds {
+            cells: Vec::new(),
+            ..needs.clone()
+        };
+        assert_eq!(whole.span(0), WHOLE);
+        assert!(
+            needs.dilated().cells.is_empty(),
+            "a moving camera's marks: whole tiles"
+        );
     }
 
     #[test]
