@@ -44,8 +44,8 @@ struct Ask {
     sub: u32,
     tile: [u32; 2],
     /// The cells of the tile its page holds ([`crate::math::plan::pages::WHOLE`] for fixed
-    /// pages).
-    span: [u32; 4],
+    /// pages), as `u8`s (cells are fewer than 256) to keep the asks small.
+    span: [u8; 4],
     /// Its need, `(n_x, n_y)`.
     need: DVec2,
     /// Its subdivision's texels over the span, `r.wh / G` times the span's share of the tile
@@ -86,17 +86,18 @@ fn asks(plan: &ShadowPlan, needs: &PageNeeds, marked: usize, spans: bool) -> Vec
         for (t, n) in tiles.iter().enumerate() {
             // As `PageNeeds::at`: marked, and finite.
             if n[0] > 0.0 && n[1] > 0.0 && n[0].is_finite() && n[1].is_finite() {
-                let span = if spans {
-                    needs.span(i * per + t)
+                let (span, step) = if spans && !needs.cells.is_empty() {
+                    let span = needs.span(i * per + t);
+                    (span, step * crate::math::plan::pages::span_box(span).1)
                 } else {
-                    crate::math::plan::pages::WHOLE
+                    (crate::math::plan::pages::WHOLE, step)
                 };
                 out.push(Ask {
                     sub: i as u32,
                     tile: [t as u32 % g, t as u32 / g],
-                    span,
+                    span: span.map(|c| c as u8),
                     need: DVec2::new(f64::from(n[0]), f64::from(n[1])),
-                    step: step * crate::math::plan::pages::span_box(span).1,
+                    step,
                 });
             }
         }
@@ -367,7 +368,7 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
         .map(|(a, r)| Page {
             sub: a.sub,
             tile: a.tile,
-            span: a.span,
+            span: a.span.map(u32::from),
             rect: *r,
             predicted_m: (a.need.x * a.step.x / f64::from(r.w))
                 .max(a.need.y * a.step.y / f64::from(r.h)),
@@ -510,7 +511,7 @@ pub fn fixed(plan: &ShadowPlan, needs: &PageNeeds, slots: &mut HashMap<u64, Atla
         pages.push(Page {
             sub: a.sub,
             tile: a.tile,
-            span: a.span,
+            span: a.span.map(u32::from),
             rect: *r,
             predicted_m: m,
         });

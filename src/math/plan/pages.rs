@@ -36,6 +36,8 @@ pub const COARSE_SHARE: u64 = 32;
 /// `CELLS x CELLS` cells its pixels lie in, and a matched page holds only the span of cells
 /// they cover ([`Page::span`]), not the whole tile.
 pub const CELLS: u32 = 32;
+// The cells' masks are `u32`s, and the allocation keeps a span's cells as `u8`s.
+const _: () = assert!(CELLS <= 32);
 
 /// The span of a whole tile: cells `0..=CELLS - 1` along both axes.
 pub const WHOLE: [u32; 4] = [0, 0, CELLS - 1, CELLS - 1];
