@@ -29,9 +29,14 @@
 //! also cut into `CELLS x CELLS` cells, the marking pass records the columns and rows of cells
 //! its pixels lie in (two bit masks, [`PageNeeds::cells`]), and a matched page holds only the
 //! span of cells they cover: corner `c` (in tiles, from the tile's corner) and share `f` of the
-//! tile per axis. The page `e` then holds texel `t` at `t' = e.xy + (G (t - r.xy) / r.wh -
-//! (a, b) - c) e.wh / f`: the same form, `k = G e.wh / (f r.wh)`, `o = e.xy - k r.xy - ((a, b)
-//! + c) e.wh / f`, and its sides at a common error are `f` times the whole tile's. A point of
+//! tile per axis. The page `e` then holds texel `t` at
+//!
+//! ```text
+//!   t' = e.xy + (G (t - r.xy) / r.wh - (a, b) - c) e.wh / f
+//! ```
+//!
+//! the same form, `k = G e.wh / (f r.wh)`, `o = e.xy - k r.xy - ((a, b) + c) e.wh / f`, and its
+//! sides at a common error are `f` times the whole tile's. A point of
 //! the tile outside the span (new on screen since the marking) takes its coarse page, as a
 //! point of a tile without a page does. Fixed-size pages (virtual shadow maps) stay whole: a
 //! level's pages are its resolution's. On the quick sweep the spans hold 47% to 65% of their
