@@ -33,9 +33,10 @@ var<workgroup> local: array<atomic<u32>, 320>;
 
 // The marking pass of pages (src/math/pages, `cs_mark`: a dispatch of its own, whose `frame`
 // and `subdivisions` are those of the plan to mark, which may be another than the plan drawn:
-// the demo marks the plan it will draw next). Per subdivision and tile, two words, the largest
-// needs n_x, n_y of the pixels selecting it (positive f32 bits order as the floats do),
-// cleared to 0. Tile (a, b) of subdivision i at 2 ((i G + b) G + a). Must match
+// the demo marks the plan it will draw next). Per subdivision and tile, TILE_WORDS (4) words:
+// the largest needs n_x, n_y of the pixels selecting it (positive f32 bits order as the floats
+// do), then the masks of the columns and of the rows of its CELLS x CELLS cells they lie in;
+// cleared to 0. Tile (a, b) of subdivision i at TILE_WORDS ((i G + b) G + a). Must match
 // src/render/sample_bounds.rs.
 @group(0) @binding(5) var<storage, read_write> marks: array<atomic<u32>>;
 

@@ -49,8 +49,9 @@
 //! subdivision's own rectangle (texel width over pixel width along atlas x and y), each scaled
 //! by the texel's largest extent over the larger width (1 for rectangular texels, more for
 //! sheared ones), so that scaling both sides by the same factor bounds the headline `m`. A
-//! page of `(w, h)` texels then gives the tile's pixels at most
-//! `max(n_x r.w / (G w), n_y r.h / (G h))`. [`alloc`] chooses the sides.
+//! page of `(w, h)` texels holding the share `f` of its tile then gives the tile's pixels at
+//! most `max(n_x f_x r.w / (G w), n_y f_y r.h / (G h))` (`f = 1` for a whole tile). [`alloc`]
+//! chooses the sides.
 //!
 //! May use the rooms below: geometry, the plan's types, the build base (the texel cut of a
 //! region). The choice and the renderer call it.

@@ -360,7 +360,9 @@ impl ShadowPlan {
     }
 
     /// The page that holds world point `p` of subdivision `i` (not the fallback), `None` where
-    /// its tile has no page (the point takes the fallback map) or the plan is not paged.
+    /// its tile has no page or the point lies outside the page's cells (the point takes the
+    /// coarse page, or without one the fallback map; the main pass first tries a neighbour's
+    /// page within `MARK_TEXELS`, a rule not mirrored here) or the plan is not paged.
     pub fn page_at(&self, i: usize, p: DVec3) -> Option<&super::pages::Page> {
         let pages = self.pages.as_ref()?;
         if self.fallback == Some(i) {
