@@ -72,7 +72,7 @@ impl Step {
                 "The paper lays the rectangles out a column per pair of opposite faces; we pack them at the smallest common error instead (turning them where that fits better), which lowers the maximum a little more at the same atlas size."
             }
             Step::Pages => {
-                "Beyond the paper: each rectangle becomes a grid of tiles, and only the tiles some pixel selects get texels, each a page of the atlas at the resolution its pixels need (the tints alternate page by page). Texels on ground no pixel sees, and the near split's excess, go to where pixels are. Needs the fit to the samples (WebGPU)."
+                "Beyond the paper: each rectangle becomes a grid of tiles, and only the tiles some pixel selects get texels, each a page of the atlas holding just the part of its tile its pixels cover, at the resolution they need (the tints alternate page by page). Texels on ground no pixel sees, and the near split's excess, go to where pixels are. Needs the fit to the samples (WebGPU)."
             }
             Step::Compare => {
                 "SSM at its defaults (left) beside the other method predicted lowest for this view, at its own defaults and the same atlas (right; pick another under Method, 'compare with'). Each half is labelled with its atlas, max m and frame time; the README's bench tables compare every method over many views."
