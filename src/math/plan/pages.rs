@@ -346,23 +346,21 @@ pub fn in_span(span: [u32; 4], uv: DVec2) -> bool {
 mod tests {
     use super::*;
 
+    fn rect(x: u32, y: u32, w: u32, h: u32) -> AtlasRect {
+        AtlasRect { x, y, w, h }
+    }
+
+    /// The atlas texel (x right, y down) of clip point `c` in an atlas of side `big`.
+    fn texel(c: DVec4, big: f64) -> DVec2 {
+        DVec2::new((c.x / c.w + 1.0) * 0.5 * big, (1.0 - c.y / c.w) * 0.5 * big)
+    }
+
     /// The factor takes the tile's corners in the subdivision's rectangle to the page's
     /// corners: checked on the texel coordinates (x right, y down), not on the formula.
     #[test]
     fn the_page_factor_takes_the_tile_onto_the_page() {
         let atlas = 1024;
-        let r = AtlasRect {
-            x: 100,
-            y: 40,
-            w: 300,
-            h: 180,
-        };
-        let e = AtlasRect {
-            x: 600,
-            y: 700,
-            w: 37,
-            h: 11,
-        };
+        let (r, e) = (rect(100, 40, 300, 180), rect(600, 700, 37, 11));
         let (g, a, b) = (16, 5u32, 9u32);
         let f = page_from_virtual(&r, g, (a, b), WHOLE, &e, atlas);
         let big = f64::from(atlas);
@@ -376,8 +374,7 @@ mod tests {
                 w,
             )
         };
-        let texel =
-            |c: DVec4| DVec2::new((c.x / c.w + 1.0) * 0.5 * big, (1.0 - c.y / c.w) * 0.5 * big);
+        let texel = |c: DVec4| texel(c, big);
         let step = DVec2::new(f64::from(r.w), f64::from(r.h)) / f64::from(g);
         let corner = DVec2::new(f64::from(r.x), f64::from(r.y))
             + DVec2::new(f64::from(a), f64::from(b)) * step;
@@ -403,25 +400,12 @@ mod tests {
     #[test]
     fn the_page_factor_takes_the_span_of_cells_onto_the_page() {
         let atlas = 2048;
-        let r = AtlasRect {
-            x: 64,
-            y: 500,
-            w: 512,
-            h: 256,
-        };
-        let e = AtlasRect {
-            x: 1000,
-            y: 20,
-            w: 9,
-            h: 23,
-        };
+        let (r, e) = (rect(64, 500, 512, 256), rect(1000, 20, 9, 23));
         let (g, a, b) = (8, 3u32, 6u32);
         let span = [2, 5, 9, 15];
         let f = page_from_virtual(&r, g, (a, b), span, &e, atlas);
         let big = f64::from(atlas);
         let clip = |t: DVec2| DVec4::new(2.0 * t.x / big - 1.0, 1.0 - 2.0 * t.y / big, 0.5, 1.0);
-        let texel =
-            |c: DVec4| DVec2::new((c.x / c.w + 1.0) * 0.5 * big, (1.0 - c.y / c.w) * 0.5 * big);
         // The tile is 64 x 32 texels, a cell 2 x 1: the span's cells 2..=9 by 5..=15 are the
         // texels 4..20 by 5..16 of the tile.
         let tile = DVec2::new(64.0 + 3.0 * 64.0, 500.0 + 6.0 * 32.0);
@@ -436,7 +420,7 @@ mod tests {
                 f64::from(e.x) + du * f64::from(e.w),
                 f64::from(e.y) + dv * f64::from(e.h),
             );
-            let got = texel(f * clip(t));
+            let got = texel(f * clip(t), big);
             assert!((got - want).length() < 1e-9, "{t}: {got} against {want}");
         }
         let c = f64::from(CELLS);
