@@ -6,6 +6,10 @@
 //! the browser times the same, `?planbench=N`): `held` as the demo plans every frame (from the
 //! last frame's choice, `ChoiceMemory`), `fresh` for a first frame (every alternative built).
 //!
+//! `paged/ssm paged/<scene> <angle> held`: SSM's paged default (`ssm::app::plan_bench`'s
+//! paged cases, marked on the CPU at 256 x 192): a held frame's plan and page allocation, as
+//! the demo makes them with a still camera (issue 31's budget: 100 us).
+//!
 //! `ssm k3 *`: from the paper's plan to ours on city at 5 degrees (four faces x 3 splits):
 //! - `paper`: subdivisions, warps and the paper's layout (no prediction: `predict` off);
 //! - `packed`: with our packing of the rectangles;
@@ -14,6 +18,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ssm::app::plan_bench;
+use ssm::math::pages::PageMemory;
 use ssm::math::{ChoiceMemory, Light, Method, MethodSettings, build_plan};
 use ssm::scene::{Scene, SceneKind};
 
@@ -36,6 +41,35 @@ fn defaults(c: &mut Criterion) {
         let mut memory = ChoiceMemory::default();
         group.bench_function(format!("{} held", case.name), |b| {
             b.iter(|| case.held(&mut memory).unwrap_or_else(failed))
+        });
+    }
+    group.finish();
+}
+
+fn paged(c: &mut Criterion) {
+    let mut group = c.benchmark_group("paged");
+    for case in plan_bench::paged_cases() {
+        let failed = |e| panic!("{}: {e}", case.name);
+        let mut memory = ChoiceMemory::default();
+        let mut pages = PageMemory::default();
+        // Two frames in, as `ssm bench` times a held allocation.
+        for _ in 0..2 {
+            case.held(&mut memory, &mut pages).unwrap_or_else(failed);
+        }
+        group.bench_function(format!("{} held", case.name), |b| {
+            b.iter(|| case.held(&mut memory, &mut pages).unwrap_or_else(failed))
+        });
+        // Its two parts on their own.
+        group.bench_function(format!("{} plan held", case.name), |b| {
+            b.iter(|| case.plan(&mut memory).unwrap_or_else(failed))
+        });
+        let plan = case.plan(&mut memory).unwrap_or_else(failed);
+        group.bench_function(format!("{} pages held", case.name), |b| {
+            b.iter_batched(
+                || plan.clone(),
+                |p| case.allocate(p, &mut pages),
+                criterion::BatchSize::PerIteration,
+            )
         });
     }
     group.finish();
@@ -74,5 +108,5 @@ fn steps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, defaults, steps);
+criterion_group!(benches, defaults, paged, steps);
 criterion_main!(benches);

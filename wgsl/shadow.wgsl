@@ -12,6 +12,8 @@ struct ShadowDraw {
     clip_from_rel: mat4x4<f32>,
     // xyz: the eye position subtracted from vertex positions.
     origin: vec4<f32>,
+    // The draw's rectangle in atlas NDC: left, right, bottom, top (wgsl/shadow_pages.wgsl).
+    rect: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> draw: ShadowDraw;

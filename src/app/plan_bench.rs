@@ -89,6 +89,106 @@ pub fn cases() -> Vec<Case> {
     out
 }
 
+/// A paged case: SSM's paged default (`pages` on; pages matched to the marks) on a scene and a
+/// light, with the marks of its own plan's pixels made on the CPU
+/// ([`crate::math::pages::marks::cpu_marks`], the marking pass's mirror), at the quick sweep's
+/// 256 x 192 pixels. A held frame plans from the last frame's choice and allocates from the
+/// last frame's common error, as the demo does with a still camera (issue 31's budget: the
+/// two together within 100 us).
+pub struct PagedCase {
+    /// `ssm paged/scene angle`.
+    pub name: String,
+    /// The plan case (its samples the pixels' boxes).
+    pub case: Case,
+    /// The marks of the held plan's pixels.
+    pub marks: crate::math::plan::pages::PageNeeds,
+}
+
+impl PagedCase {
+    /// One held frame: [`Self::plan`], then [`Self::allocate`].
+    pub fn held(
+        &self,
+        memory: &mut ChoiceMemory,
+        pages: &mut crate::math::pages::PageMemory,
+    ) -> Result<ShadowPlan, PlanError> {
+        Ok(self.allocate(self.plan(memory)?, pages))
+    }
+
+    /// A held frame's plan, from `memory`'s choice; it keeps its fallback map, as a paged plan
+    /// does.
+    pub fn plan(&self, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
+        let c = &self.case;
+        build_plan_samples_next(
+            &c.camera,
+            &c.light,
+            Some(&c.bounds),
+            &c.samples,
+            &c.settings,
+            true,
+            memory,
+        )
+    }
+
+    /// `plan`'s pages from the marks, searched from `pages`' common error.
+    pub fn allocate(
+        &self,
+        plan: ShadowPlan,
+        pages: &mut crate::math::pages::PageMemory,
+    ) -> ShadowPlan {
+        plan.with_pages_from(&self.marks, false, pages)
+    }
+}
+
+/// SSM's paged default on city and forest, the light 5, 45 and 90 degrees off the view (see
+/// [`PagedCase`]).
+pub fn paged_cases() -> Vec<PagedCase> {
+    let mut out = Vec::new();
+    let size = (256, 192);
+    for kind in [SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        let camera = scene.camera.camera(4.0 / 3.0, f64::from(size.1));
+        let points = crate::scene::visible::visible_points(&scene, &camera, size);
+        let settings = MethodSettings {
+            pages: true,
+            ..MethodSettings::default_for(Method::Ssm)
+        };
+        for angle in [5.0f64, 45.0, 90.0] {
+            let azimuth = scene.light_azimuth_deg.to_radians();
+            let light = Light::from_view_angle(&camera, angle.to_radians(), azimuth);
+            let Ok(first) = build_plan(&camera, &light, Some(&scene.bounds), &settings) else {
+                continue;
+            };
+            let boxes = boxes_from_points(&first, camera.position, camera.forward, &points);
+            let case = Case {
+                name: format!("ssm paged/{} {angle}", kind.name()),
+                camera,
+                light,
+                bounds: scene.bounds,
+                samples: Samples::from_boxes(&first, &boxes),
+                settings,
+            };
+            let mut memory = ChoiceMemory::default();
+            let Ok(plan) = build_plan_samples_next(
+                &camera,
+                &light,
+                Some(&scene.bounds),
+                &case.samples,
+                &settings,
+                true,
+                &mut memory,
+            ) else {
+                continue;
+            };
+            out.push(PagedCase {
+                name: case.name.clone(),
+                marks: crate::math::pages::marks::cpu_marks(&plan, &camera, &points),
+                case,
+            });
+        }
+    }
+    out
+}
+
 /// One case's figures: the mean plan time from the last frame's choice, and of a first frame.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Row {

@@ -57,6 +57,9 @@ pub struct ShadowDrawUniform {
     pub clip_from_rel: [[f32; 4]; 4],
     /// xyz: the eye position subtracted from vertex positions.
     pub origin: [f32; 4],
+    /// The draw's rectangle in the atlas's normalised device coordinates: left, right, bottom,
+    /// top (the batched page draws clip to it, `wgsl/shadow_pages.wgsl`).
+    pub rect: [f32; 4],
 }
 
 /// Converts an f64 matrix at the GPU boundary.

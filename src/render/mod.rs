@@ -120,7 +120,8 @@ impl Renderer {
 
     /// The device features the renderer uses when the adapter has them.
     pub fn wanted_features() -> wgpu::Features {
-        wgpu::Features::TIMESTAMP_QUERY
+        // Clip distances: a paged plan's shadow pass batched (`wgsl/shadow_pages.wgsl`).
+        wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::CLIP_DISTANCES
     }
 
     /// The limits to ask of `adapter`: the defaults of its kind (WebGL2's downlevel ones on
@@ -153,6 +154,7 @@ impl Renderer {
                 device,
                 (fixed.shadow, fixed.shadow_masked, fixed.shadow_clear),
                 layouts.shadow,
+                fixed.shadow_pages,
             ),
             main: MainPass::new(
                 device,
@@ -226,8 +228,22 @@ impl Renderer {
             uniforms::caster_depths(subs, &culled.casters, &scene.objects)
         };
         self.write_uniforms(queue, plan, subs, &depths, &eye, settings, atlas_size);
-        self.shadow
-            .write(queue, &uniforms::draw_uniforms(draws, eye.origin));
+        let draw_uniforms = uniforms::draw_uniforms(draws, eye.origin, atlas_size);
+        self.shadow.write(queue, &draw_uniforms);
+        let rects: Vec<[f32; 4]> = draw_uniforms.iter().map(|d| d.rect).collect();
+        let vacated: Vec<[f32; 4]> = redraw
+            .vacated
+            .iter()
+            .map(|r| uniforms::ndc_rect(r, atlas_size))
+            .collect();
+        self.shadow.prepare(
+            device,
+            queue,
+            paged.is_some(),
+            (&scene.objects, &culled.casters, &redraw),
+            &rects,
+            &vacated,
+        );
         self.buffers.write_pages(queue, plan, subs.len());
         // The marking pass: the plan asked for, else the plan drawn (its own rectangles).
         let mark = self.mark_next.take().or_else(|| {
@@ -429,11 +445,12 @@ impl Renderer {
         };
         if self.atlas.as_ref().is_none_or(|a| a.size != (atlas, atlas)) {
             self.atlases_made += 1;
+            // Copied out by the test of the batched shadow pass.
             self.atlas = Some(make(
                 "shadow atlas",
                 (atlas, atlas),
                 Self::ATLAS_FORMAT,
-                usage,
+                usage | wgpu::TextureUsages::COPY_SRC,
             ));
         }
         if self.depth.as_ref().is_none_or(|d| d.size != size) {
@@ -459,7 +476,7 @@ impl Renderer {
         let frame = FrameUniform::new(eye, plan, settings, atlas_size, subs.len());
         queue.write_buffer(&self.buffers.frame, 0, bytemuck::bytes_of(&frame));
         self.last_frame = frame;
-        let (mut sub_data, _) = uniforms::subdivision_uniforms(subs, eye.origin);
+        let mut sub_data = uniforms::subdivision_uniforms(subs, eye.origin);
         for (u, d) in sub_data.iter_mut().zip(depths) {
             u.depth = [d[0], d[1], 0.0, 0.0];
         }
@@ -604,6 +621,23 @@ impl Renderer {
     /// Whether the device has timestamp queries.
     pub fn has_timestamps(&self) -> bool {
         self.timestamps.is_some()
+    }
+
+    /// The shadow atlas of the last frame (`Depth32Float`).
+    pub fn atlas_texture(&self) -> Option<&wgpu::Texture> {
+        self.atlas.as_ref().map(|a| &a.texture)
+    }
+
+    /// Whether a paged plan's shadow pass can be drawn batched on this device (it has clip
+    /// distances; see `shadow_pass`).
+    pub fn batches_pages(&self) -> bool {
+        self.shadow.can_batch()
+    }
+
+    /// Draws a paged plan's shadow pass batched where it can be (`true`, the default) or with a
+    /// scissored draw per page and run of casters (`false`): the same atlas (a test compares).
+    pub fn set_page_batching(&mut self, on: bool) {
+        self.shadow.batching = on;
     }
 
     /// The main pass's depth buffer of the last frame (`Depth32Float`, `[0, 1]`, cleared to 1).

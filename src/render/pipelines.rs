@@ -165,6 +165,8 @@ pub(crate) struct Fixed {
     /// A rectangle of the atlas cleared to the far depth under its scissor (`vs_clear`: cached
     /// pages keep the rest of the atlas).
     pub shadow_clear: wgpu::RenderPipeline,
+    /// A paged plan's batched shadow pass, where the device has clip distances.
+    pub shadow_pages: Option<PagedShadow>,
     pub atlas: wgpu::RenderPipeline,
     pub main_module: wgpu::ShaderModule,
     pub main_layout: wgpu::PipelineLayout,
@@ -251,7 +253,15 @@ impl Fixed {
             ("vs_shadow_masked", "fs_shadow_masked"),
             &[Some(position_only), Some(surface)],
         );
-        let shadow_clear = clear_pipeline(device, &shadow_module, &shadow_layout);
+        let shadow_clear = clear_pipeline(
+            device,
+            (&shadow_module, "vs_clear", "fs_clear"),
+            &shadow_layout,
+        );
+        let shadow_pages = device
+            .features()
+            .contains(wgpu::Features::CLIP_DISTANCES)
+            .then(|| PagedShadow::new(device, &material_bgl));
         let atlas_pipeline = super::resources::fullscreen_pipeline(
             device,
             "atlas view pipeline",
@@ -266,6 +276,7 @@ impl Fixed {
             shadow,
             shadow_masked,
             shadow_clear,
+            shadow_pages,
             atlas: atlas_pipeline,
             main_module,
             main_layout,
@@ -273,19 +284,20 @@ impl Fixed {
     }
 }
 
-/// The shadow pass's clear of one rectangle: a triangle over the whole atlas writing the far
-/// depth whatever is there (the scissor keeps the rectangle).
+/// The shadow pass's clear of rectangles (entry points `vs`, `fs` of `module`): the far depth
+/// written whatever is there, under a scissor (`vs_clear`: a triangle over the whole atlas) or
+/// over each instance's rectangle (`vs_clear_paged`).
 fn clear_pipeline(
     device: &wgpu::Device,
-    module: &wgpu::ShaderModule,
+    (module, vs, fs): (&wgpu::ShaderModule, &str, &str),
     layout: &wgpu::PipelineLayout,
 ) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("shadow clear"),
+        label: Some(vs),
         layout: Some(layout),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_clear"),
+            entry_point: Some(vs),
             compilation_options: Default::default(),
             buffers: &[],
         },
@@ -297,11 +309,112 @@ fn clear_pipeline(
         multisample: wgpu::MultisampleState::default(),
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_clear"),
+            entry_point: Some(fs),
             compilation_options: Default::default(),
             targets: &[],
         }),
         multiview_mask: None,
         cache: None,
     })
+}
+
+/// A paged plan's shadow pass batched (`wgsl/shadow_pages.wgsl`): an instanced draw per run of
+/// casters, each instance a page, clipped to it by clip distances; the clears instanced too.
+pub(crate) struct PagedShadow {
+    pub pipeline: wgpu::RenderPipeline,
+    pub masked: wgpu::RenderPipeline,
+    pub clear: wgpu::RenderPipeline,
+    /// The draws (the shadow uniforms' buffer as storage), each instance's draw and the
+    /// clears' rectangles.
+    pub bgl: wgpu::BindGroupLayout,
+}
+
+impl PagedShadow {
+    fn new(device: &wgpu::Device, material_bgl: &wgpu::BindGroupLayout) -> Self {
+        let storage = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("batched shadow bind group layout"),
+            entries: &[storage(1), storage(2), storage(3)],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("batched shadow shader"),
+            source: wgpu::ShaderSource::Wgsl(shaders::shadow_pages().into()),
+        });
+        let layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: groups,
+                immediate_size: 0,
+            })
+        };
+        let plain = layout("batched shadow pipeline layout", &[Some(&bgl)]);
+        let masked_layout = layout(
+            "batched masked shadow pipeline layout",
+            &[Some(&bgl), Some(material_bgl)],
+        );
+        let position_only = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+        };
+        let surface = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Surface>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![1 => Float32x2, 2 => Uint32],
+        };
+        let pipeline =
+            |layout, (vs, fs): (&str, &str), buffers: &[Option<wgpu::VertexBufferLayout>]| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(vs),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vs),
+                        compilation_options: Default::default(),
+                        buffers,
+                    },
+                    primitive: wgpu::PrimitiveState {
+                        cull_mode: None,
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(depth_test(ATLAS_FORMAT)),
+                    multisample: wgpu::MultisampleState::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fs),
+                        compilation_options: Default::default(),
+                        targets: &[],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        Self {
+            pipeline: pipeline(
+                &plain,
+                ("vs_shadow_paged", "fs_shadow_paged"),
+                &[Some(position_only.clone())],
+            ),
+            masked: pipeline(
+                &masked_layout,
+                ("vs_shadow_masked_paged", "fs_shadow_masked_paged"),
+                &[Some(position_only), Some(surface)],
+            ),
+            clear: clear_pipeline(
+                device,
+                (&module, "vs_clear_paged", "fs_clear_paged"),
+                &plain,
+            ),
+            bgl,
+        }
+    }
 }

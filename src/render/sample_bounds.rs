@@ -423,7 +423,7 @@ impl SampleBounds {
         let mut frame = super::gpu::FrameUniform::new(inputs.eye, &unpaged, &rs, atlas, count);
         // The marks are of the plan's own rectangles: not paged.
         frame.counts[2] = 0;
-        let (subs, _) = super::uniforms::subdivision_uniforms(
+        let subs = super::uniforms::subdivision_uniforms(
             &unpaged.subdivisions[..count],
             inputs.eye.origin,
         );

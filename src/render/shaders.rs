@@ -17,6 +17,16 @@ pub fn shadow() -> String {
     format!("{MATERIAL}\n{}", include_str!("../../wgsl/shadow.wgsl"))
 }
 
+/// The shadow pass of a paged plan, batched: [`shadow`] + `shadow_pages.wgsl`, with the clip
+/// distances it needs enabled first (only on a device with `CLIP_DISTANCES`).
+pub fn shadow_pages() -> String {
+    format!(
+        "enable clip_distances;\n{}\n{}",
+        shadow(),
+        include_str!("../../wgsl/shadow_pages.wgsl")
+    )
+}
+
 /// The main pass: common declarations + the lookup + the pages + the materials + `main.wgsl`.
 pub fn main_pass() -> String {
     format!(
@@ -71,6 +81,7 @@ pub fn sample_bounds() -> String {
 pub fn all() -> Vec<(&'static str, String)> {
     vec![
         ("shadow", shadow()),
+        ("shadow_pages", shadow_pages()),
         ("main", main_pass()),
         ("atlas", atlas_view()),
         ("error", error_stats()),

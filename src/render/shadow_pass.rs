@@ -2,13 +2,22 @@
 //! into its rectangle of the one depth atlas, with its own clip matrix (a dynamic offset into
 //! one uniform buffer) under a scissor of its rectangle; runs of adjacent casters are one draw. Alpha-masked casters
 //! (and only they) are drawn with the pipeline that tests their material's alpha.
+//!
+//! A paged plan's thousands of pages are drawn batched where the device has clip distances
+//! (`wgsl/shadow_pages.wgsl`, [`batch`]): each run of adjacent casters culled to the same pages
+//! is one instanced draw, an instance per page, each clipped to its page's rectangle; the
+//! clears of a kept atlas one instanced draw. The same texels at the same depths (a test draws
+//! both ways) in as many draw calls as runs of casters, not pages times runs (lavapipe spends
+//! about 10 us a draw call).
 
 use super::culling;
 use super::gpu::ShadowDrawUniform;
 use super::gpu_scene::GpuScene;
 use super::page_cache::Redraw;
+use super::pipelines::PagedShadow;
 use super::timestamps::Timestamps;
 use crate::math::Subdivision;
+use crate::scene::Object;
 
 /// Stride of the per-subdivision shadow uniforms (the minimum dynamic offset alignment).
 const DRAW_STRIDE: u64 = 256;
@@ -25,6 +34,82 @@ pub(super) struct ShadowPass {
     clear: wgpu::RenderPipeline,
     bgl: wgpu::BindGroupLayout,
     pub(super) draw_buf: wgpu::Buffer,
+    /// The batched pass, where the device has clip distances.
+    paged: Option<PagedShadow>,
+    /// Whether a paged plan is drawn batched where it can be (on; a test turns it off).
+    pub(super) batching: bool,
+    /// Each instance's draw, and the clears' rectangles (grown as needed).
+    instances: Option<wgpu::Buffer>,
+    clears: Option<wgpu::Buffer>,
+    /// This frame's batch, made by [`Self::write`] (`None`: the scissored draws).
+    batch: Option<Batch>,
+}
+
+/// A paged frame's shadow pass batched (see the module docs).
+#[derive(Debug, Default, PartialEq)]
+pub struct Batch {
+    /// Each instance's draw (index into the frame's draws), run by run.
+    pub instances: Vec<u32>,
+    /// Each run: its index range, whether it is alpha-masked, its instances.
+    pub runs: Vec<(std::ops::Range<u32>, bool, std::ops::Range<u32>)>,
+    /// The rectangles cleared first (atlas NDC, [`super::uniforms::ndc_rect`]).
+    pub clears: Vec<[f32; 4]>,
+}
+
+/// The batch of draws `drawn[i]` with casters `casters[i]` (indices into `objects`): every
+/// object's draws, in draw order; runs of objects adjacent in the index buffer with the same
+/// draws and masking are one run.
+pub fn batch(objects: &[Object], casters: &[Vec<usize>], drawn: &[bool]) -> Batch {
+    // Per object the draws it is culled to, by counting (objects x draws can be large).
+    let mut start = vec![0u32; objects.len() + 1];
+    let lists = || {
+        casters
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| drawn.get(*i).copied().unwrap_or(false))
+    };
+    for (_, list) in lists() {
+        for &j in list.iter().filter(|&&j| j < objects.len()) {
+            start[j + 1] += 1;
+        }
+    }
+    for j in 1..start.len() {
+        start[j] += start[j - 1];
+    }
+    let mut at = start.clone();
+    let mut per_object = vec![0u32; start[objects.len()] as usize];
+    for (i, list) in lists() {
+        for &j in list.iter().filter(|&&j| j < objects.len()) {
+            per_object[at[j] as usize] = i as u32;
+            at[j] += 1;
+        }
+    }
+    let mut out = Batch::default();
+    let mut last: Option<usize> = None;
+    for (j, o) in objects.iter().enumerate() {
+        let draws = &per_object[start[j] as usize..start[j + 1] as usize];
+        if draws.is_empty() {
+            continue;
+        }
+        let (first, end) = (o.first_index, o.first_index + o.index_count);
+        let joins = last.is_some_and(|l| {
+            let (range, masked, _) = &out.runs[out.runs.len() - 1];
+            range.end == first
+                && *masked == o.masked
+                && per_object[start[l] as usize..start[l + 1] as usize] == *draws
+        });
+        if joins {
+            let run = out.runs.len() - 1;
+            out.runs[run].0.end = end;
+        } else {
+            let n = out.instances.len() as u32;
+            out.instances.extend_from_slice(draws);
+            out.runs
+                .push((first..end, o.masked, n..n + draws.len() as u32));
+        }
+        last = Some(j);
+    }
+    out
 }
 
 impl ShadowPass {
@@ -36,12 +121,15 @@ impl ShadowPass {
             wgpu::RenderPipeline,
         ),
         bgl: wgpu::BindGroupLayout,
+        paged: Option<PagedShadow>,
     ) -> Self {
         let draw_buf = super::resources::buffer(
             device,
             "shadow draw uniforms",
             DRAW_STRIDE * MAX_DRAWS as u64,
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            wgpu::BufferUsages::UNIFORM
+                | wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST,
         );
         Self {
             pipeline,
@@ -49,7 +137,74 @@ impl ShadowPass {
             clear,
             bgl,
             draw_buf,
+            paged,
+            batching: true,
+            instances: None,
+            clears: None,
+            batch: None,
         }
+    }
+
+    /// Whether the device can draw a batch (clip distances).
+    pub(super) fn can_batch(&self) -> bool {
+        self.paged.is_some()
+    }
+
+    /// Makes this frame's batch where it is drawn batched (a paged frame, see the module
+    /// docs), and writes its instances and clears; else none. `rects`: the draws' rectangles
+    /// in atlas NDC.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        paged: bool,
+        (objects, casters, redraw): (&[Object], &[Vec<usize>], &Redraw),
+        rects: &[[f32; 4]],
+        vacated: &[[f32; 4]],
+    ) {
+        self.batch = None;
+        if !(paged && self.batching && self.paged.is_some()) {
+            return;
+        }
+        let n = casters.len().min(MAX_DRAWS).min(rects.len());
+        let drawn: Vec<bool> = (0..n)
+            .map(|i| redraw.draw.get(i).copied().unwrap_or(true) && !casters[i].is_empty())
+            .collect();
+        let mut b = batch(objects, &casters[..n], &drawn);
+        if redraw.keep {
+            b.clears = (0..n)
+                .filter(|&i| redraw.draw.get(i).copied().unwrap_or(true))
+                .map(|i| rects[i])
+                .chain(vacated.iter().copied())
+                .collect();
+        }
+        let write = |buf: &mut Option<wgpu::Buffer>, label: &str, bytes: &[u8]| {
+            // At least 16 bytes: a binding is never empty.
+            let need = (bytes.len() as u64).max(16).next_power_of_two();
+            if buf.as_ref().is_none_or(|b| b.size() < need) {
+                *buf = Some(super::resources::buffer(
+                    device,
+                    label,
+                    need,
+                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                ));
+            }
+            if let Some(b) = buf.as_ref().filter(|_| !bytes.is_empty()) {
+                queue.write_buffer(b, 0, bytes);
+            }
+        };
+        write(
+            &mut self.instances,
+            "batched shadow instances",
+            bytemuck::cast_slice(&b.instances),
+        );
+        write(
+            &mut self.clears,
+            "batched shadow clears",
+            bytemuck::cast_slice(&b.clears),
+        );
+        self.batch = Some(b);
     }
 
     /// Writes each subdivision's draw uniform at its stride, in one write (a paged plan has
@@ -81,6 +236,18 @@ impl ShadowPass {
         (atlas, atlas_size): (&wgpu::TextureView, u32),
         timestamps: Option<&Timestamps>,
     ) -> u32 {
+        if let (Some(b), Some(p), Some(inst), Some(clears)) =
+            (&self.batch, &self.paged, &self.instances, &self.clears)
+        {
+            return self.encode_batched(
+                device,
+                encoder,
+                scene,
+                (b, p, inst, clears),
+                (atlas, atlas_size, redraw.keep),
+                timestamps,
+            );
+        }
         let shadow_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow bind group"),
             layout: &self.bgl,
@@ -173,5 +340,138 @@ impl ShadowPass {
             }
         }
         draws
+    }
+}
+
+impl ShadowPass {
+    /// [`ShadowPass::encode`] of this frame's batch (see the module docs).
+    #[allow(clippy::too_many_arguments)]
+    fn encode_batched(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &GpuScene,
+        (b, p, instances, clears): (&Batch, &PagedShadow, &wgpu::Buffer, &wgpu::Buffer),
+        (atlas, atlas_size, keep): (&wgpu::TextureView, u32, bool),
+        timestamps: Option<&Timestamps>,
+    ) -> u32 {
+        let whole = |buffer| {
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer,
+                offset: 0,
+                size: None,
+            })
+        };
+        let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("batched shadow bind group"),
+            layout: &p.bgl,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: whole(&self.draw_buf),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: whole(instances),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: whole(clears),
+                },
+            ],
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow pass (batched)"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: atlas,
+                depth_ops: Some(wgpu::Operations {
+                    load: if keep {
+                        wgpu::LoadOp::Load
+                    } else {
+                        wgpu::LoadOp::Clear(1.0)
+                    },
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps.map(|t| t.render_writes(Timestamps::SHADOW)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
+        pass.set_bind_group(0, &bg, &[]);
+        if keep && !b.clears.is_empty() {
+            pass.set_pipeline(&p.clear);
+            pass.draw(0..6, 0..b.clears.len() as u32);
+        }
+        pass.set_pipeline(&p.pipeline);
+        if let Some(surface) = &scene.surface {
+            pass.set_vertex_buffer(1, surface.buffer.slice(..));
+            pass.set_bind_group(1, &surface.bind_group, &[]);
+        }
+        pass.set_vertex_buffer(0, scene.vertices.slice(..));
+        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+        let mut masked_bound = false;
+        let mut draws = 0;
+        for (range, masked, instances) in &b.runs {
+            let masked = *masked && scene.surface.is_some();
+            if masked != masked_bound {
+                pass.set_pipeline(if masked { &p.masked } else { &p.pipeline });
+                masked_bound = masked;
+            }
+            pass.draw_indexed(range.clone(), 0, instances.clone());
+            draws += 1;
+        }
+        draws
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::batch;
+    use crate::math::Aabb;
+    use crate::scene::Object;
+
+    fn object(first_index: u32, index_count: u32, masked: bool) -> Object {
+        Object {
+            first_index,
+            index_count,
+            bounds: Aabb {
+                min: glam::DVec3::ZERO,
+                max: glam::DVec3::ONE,
+            },
+            masked,
+        }
+    }
+
+    /// Each object drawn once with an instance per draw it is culled to, in draw order;
+    /// neighbours in the index buffer with the same draws and masking one run; a draw kept
+    /// from an earlier frame (not drawn) and an object no draw holds left out.
+    #[test]
+    fn a_batch_draws_each_object_once_into_the_draws_that_hold_it() {
+        let objects = [
+            object(0, 3, false),
+            object(3, 6, false),
+            object(9, 3, false),
+            object(12, 3, true),
+            object(15, 3, false),
+            object(18, 3, false),
+        ];
+        // Draws 0 and 2 hold objects 0, 1 (same draws: one run); 2 also holds 2 and 3 (3 is
+        // masked: a run of its own); draw 1 is kept (not drawn); nothing holds 4; 5 is in 3.
+        let casters = vec![vec![0, 1], vec![0, 1, 2, 4], vec![0, 1, 2, 3], vec![5]];
+        let b = batch(&objects, &casters, &[true, false, true, true]);
+        assert_eq!(
+            b.runs,
+            vec![
+                (0..9, false, 0..2),
+                (9..12, false, 2..3),
+                (12..15, true, 3..4),
+                (18..21, false, 4..5),
+            ]
+        );
+        assert_eq!(b.instances, vec![0, 2, 2, 2, 3]);
+        assert!(b.clears.is_empty());
     }
 }

@@ -224,16 +224,12 @@ impl FrameUniform {
     }
 }
 
-/// The subdivision uniforms (all [`MAX_SUBDIVISIONS`], unused ones zero) and the shadow pass's
-/// per-draw uniforms of `subs`, eye-relative to `origin`.
-pub(crate) fn subdivision_uniforms(
-    subs: &[Subdivision],
-    origin: DVec3,
-) -> (Vec<SubdivisionUniform>, Vec<ShadowDrawUniform>) {
+/// The subdivision uniforms (all [`MAX_SUBDIVISIONS`], unused ones zero) of `subs`,
+/// eye-relative to `origin`.
+pub(crate) fn subdivision_uniforms(subs: &[Subdivision], origin: DVec3) -> Vec<SubdivisionUniform> {
     use bytemuck::Zeroable;
     let world_from_rel = DMat4::from_translation(origin);
     let mut data = vec![SubdivisionUniform::zeroed(); MAX_SUBDIVISIONS];
-    let mut draws = Vec::with_capacity(subs.len());
     for (i, s) in subs.iter().take(MAX_SUBDIVISIONS).enumerate() {
         // n . (p_rel + eye) + d = n . p_rel + (d + n . eye); the unused planes' 1e30 is
         // clamped so that f32 sums stay finite.
@@ -255,25 +251,38 @@ pub(crate) fn subdivision_uniforms(
             group: [group_end(subs, i) as u32, 0, 0, 0],
             depth: [0.0, 1.0, 0.0, 0.0],
         };
-        draws.push(ShadowDrawUniform {
-            clip_from_rel,
-            origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
-        });
     }
-    (data, draws)
+    data
 }
 
 /// The shadow pass's per-draw uniforms of `draws` (a plan's [`ShadowPlan::draws`]: its
 /// subdivisions, or a paged plan's pages), eye-relative to `origin`.
-pub(crate) fn draw_uniforms(draws: &[Subdivision], origin: DVec3) -> Vec<ShadowDrawUniform> {
+pub(crate) fn draw_uniforms(
+    draws: &[Subdivision],
+    origin: DVec3,
+    atlas_size: u32,
+) -> Vec<ShadowDrawUniform> {
     let world_from_rel = DMat4::from_translation(origin);
     draws
         .iter()
         .map(|s| ShadowDrawUniform {
             clip_from_rel: gpu::mat4_f32(&(s.clip_from_world * world_from_rel)),
             origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
+            rect: ndc_rect(&s.rect, atlas_size),
         })
         .collect()
+}
+
+/// Rectangle `r` of an atlas of side `atlas_size` in its normalised device coordinates: left,
+/// right, bottom, top (texel `t` is at `x = 2 t_x / R - 1`, `y = 1 - 2 t_y / R`).
+pub(crate) fn ndc_rect(r: &crate::math::plan::atlas::AtlasRect, atlas_size: u32) -> [f32; 4] {
+    let n = |t: u32| 2.0 * f64::from(t) / f64::from(atlas_size.max(1));
+    [
+        (n(r.x) - 1.0) as f32,
+        (n(r.x + r.w) - 1.0) as f32,
+        (1.0 - n(r.y + r.h)) as f32,
+        (1.0 - n(r.y)) as f32,
+    ]
 }
 
 /// One past the last subdivision of the run starting at `i` that shares its first two

@@ -981,3 +981,116 @@ fn a_virtual_shadow_map_pixel_whose_tile_got_no_page_takes_its_levels_coarse_pag
     eprintln!("vsm a frame late: {fell} pixels on the fallback map, {off} off their pages");
     assert!(fell * 100 <= off, "{fell} pixels took the fallback map");
 }
+
+/// The atlas `renderer` draws for `plan` (`cache`: over what it kept from its last frame, the
+/// page cache on), and the shadow pass's draw calls.
+fn atlas_of(s: &Setup, renderer: &mut Renderer, plan: &ShadowPlan, cache: bool) -> (Vec<f32>, u32) {
+    let rs = RenderSettings {
+        cache_pages: cache,
+        ..Default::default()
+    };
+    let f = render_frame(&s.gpu, renderer, &s.target, &s.gs, plan, &s.cam, &rs).expect("frame");
+    let (_, _, atlas) = ssm::platform::headless::read_atlas_image(&s.gpu, renderer).expect("atlas");
+    (atlas, f.stats.draws.0)
+}
+
+/// Texels of `a` and `b` whose depths differ by more than `tol`.
+fn texels_apart(a: &[f32], b: &[f32], tol: f32) -> usize {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| (*x - *y).abs() > tol)
+        .count()
+}
+
+/// `a` and `b` are the same atlas up to the rasteriser's rounding at triangle edges (a
+/// clipped triangle's edges are its own to a rounding error, so a texel centre on an edge
+/// shared by two triangles may take the other one): at most one drawn texel in 500 apart by
+/// more than 1e-6 and one in 100,000 by more than 1e-5 (on a silhouette).
+fn assert_same_atlas(a: &[f32], b: &[f32], what: &str) {
+    let drawn = a.iter().filter(|d| **d < 1.0).count();
+    let (near, far) = (texels_apart(a, b, 1e-6), texels_apart(a, b, 1e-5));
+    eprintln!("{what}: {near} texels apart by more than 1e-6, {far} by 1e-5, of {drawn} drawn");
+    assert!(drawn > a.len() / 20, "{what}: {drawn} texels drawn");
+    assert!(near * 500 <= drawn, "{what}: {near} texels apart by 1e-6");
+    assert!(far * 100_000 <= drawn, "{what}: {far} texels apart by 1e-5");
+}
+
+/// The batched shadow pass of a paged plan (`src/render/shadow_pass.rs`: an instanced draw per
+/// run of casters, each instance a page clipped to its rectangle by clip distances) draws the
+/// atlas the scissored pass draws (a draw per page and run), texel for texel, in a few times
+/// fewer draw calls: SSM's paged default drawn in full, and a virtual shadow map cached along
+/// three frames of a turning camera (the clears of redrawn and vacated pages batched too).
+/// Seen failing with a page's left clip distance one texel in (61k texels apart) and with
+/// the batched clears left out (45k in the second frame).
+#[test]
+fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
+    let Some(mut s) = setup("batched_shadow_pass") else {
+        return;
+    };
+    if !s.renderer.batches_pages() {
+        crate::common::skip("batched_shadow_pass", "the device has no clip distances");
+        return;
+    }
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let mut scissored = Renderer::new(
+        &s.gpu.device,
+        &s.gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    scissored.set_page_batching(false);
+    let ssm_paged = MethodSettings {
+        pages: true,
+        ..MethodSettings::default_for(Method::Ssm)
+    };
+    let plan = fitted(&mut s, &light, &ssm_paged);
+    let plan = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam).expect("pages");
+    let pages = plan.pages.as_ref().map_or(0, |p| p.pages.len());
+    assert!(pages > 500, "{pages} pages");
+    let mut batched = Renderer::new(
+        &s.gpu.device,
+        &s.gpu.queue,
+        ssm::platform::headless::COLOR_FORMAT,
+    );
+    let (a, draws_batched) = atlas_of(&s, &mut batched, &plan, false);
+    let (b, draws_scissored) = atlas_of(&s, &mut scissored, &plan, false);
+    eprintln!(
+        "batched shadow pass, SSM paged ({pages} pages): {draws_batched} draw calls against \
+         {draws_scissored}"
+    );
+    assert_same_atlas(&a, &b, "SSM paged");
+    assert!(
+        draws_batched * 3 < draws_scissored,
+        "{draws_batched} batched draw calls against {draws_scissored}"
+    );
+    // Cached: each frame draws only the pages the atlas does not hold, and clears first.
+    let settings = vsm_1k(1.5);
+    let turn = glam::DQuat::from_axis_angle(s.cam.up, 1.5f64.to_radians());
+    let mut memory = ssm::math::pages::PageMemory::default();
+    for f in 0..3 {
+        if f > 0 {
+            s.cam.forward = turn * s.cam.forward;
+        }
+        let plan = fitted(&mut s, &light, &settings);
+        let rs = RenderSettings {
+            sample_bounds: true,
+            mark_pages: plan.page_grid(),
+            ..Default::default()
+        };
+        let marks = render_frame(
+            &s.gpu,
+            &mut s.renderer,
+            &s.target,
+            &s.gs,
+            &plan,
+            &s.cam,
+            &rs,
+        )
+        .expect("marking frame");
+        let needs = marks.samples.and_then(|m| m.needs).expect("marks").1;
+        let paged = plan.with_pages_from(&needs, true, &mut memory);
+        let (a, _) = atlas_of(&s, &mut batched, &paged, true);
+        let (b, _) = atlas_of(&s, &mut scissored, &paged, true);
+        assert_same_atlas(&a, &b, &format!("VSM cached, frame {f}"));
+    }
+}

@@ -11,7 +11,13 @@ fn parse(name: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
+        // The batched page draws' clip distances (asked of the device where it has them); every
+        // other shader validates without.
+        if name == "shadow_pages" {
+            naga::valid::Capabilities::default() | naga::valid::Capabilities::CLIP_DISTANCES
+        } else {
+            naga::valid::Capabilities::default()
+        },
     )
     .validate(&module)
     .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
@@ -132,6 +138,22 @@ fn frame_and_subdivision_structs_match_rust() {
         size_of::<ShadowDrawUniform>(),
         "ShadowDraw size"
     );
+    // The batched page draws read the same buffer as storage, a draw every 256 bytes.
+    let src = shaders::shadow_pages();
+    let (module, _) = parse("shadow_pages", &src);
+    let (size, members) = layout(&module, "PageDraw");
+    assert_eq!(size, 256, "PageDraw: the uniform buffer's stride");
+    let rust = [
+        (
+            "clip_from_rel",
+            offset_of!(ShadowDrawUniform, clip_from_rel),
+        ),
+        ("origin", offset_of!(ShadowDrawUniform, origin)),
+        ("rect", offset_of!(ShadowDrawUniform, rect)),
+    ];
+    for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (rn, ro), "PageDraw member");
+    }
 }
 
 #[test]

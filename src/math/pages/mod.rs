@@ -58,6 +58,7 @@
 
 pub mod alloc;
 pub mod cache;
+pub mod marks;
 
 use glam::DVec2;
 
