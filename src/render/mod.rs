@@ -634,9 +634,11 @@ impl Renderer {
         self.shadow.can_batch()
     }
 
-    /// Draws a paged plan's shadow pass batched where it can be (`true`, the default) or with a
-    /// scissored draw per page and run of casters (`false`): the same atlas (a test compares).
-    pub fn set_page_batching(&mut self, on: bool) {
+    /// Draws a paged plan's shadow pass batched where the device can (`Some(true)`), with a
+    /// scissored draw per page and run of casters (`Some(false)`), or batched where that pays
+    /// (`None`, the default: from `shadow_pass::BATCH_FROM` scissored draws). The same atlas
+    /// either way (a test compares).
+    pub fn set_page_batching(&mut self, on: Option<bool>) {
         self.shadow.batching = on;
     }
 

@@ -36,14 +36,22 @@ pub(super) struct ShadowPass {
     pub(super) draw_buf: wgpu::Buffer,
     /// The batched pass, where the device has clip distances.
     paged: Option<PagedShadow>,
-    /// Whether a paged plan is drawn batched where it can be (on; a test turns it off).
-    pub(super) batching: bool,
+    /// Whether a paged plan is drawn batched where the device can: `None` where it pays
+    /// ([`BATCH_FROM`]), else always or never (the tests compare the two).
+    pub(super) batching: Option<bool>,
     /// Each instance's draw, and the clears' rectangles (grown as needed).
     instances: Option<wgpu::Buffer>,
     clears: Option<wgpu::Buffer>,
     /// This frame's batch, made by [`Self::write`] (`None`: the scissored draws).
     batch: Option<Batch>,
 }
+
+/// The scissored draws from which a paged frame is drawn batched where the device can (unless
+/// told, [`ShadowPass::batching`]). On lavapipe the batched pass's clipped instances cost more a
+/// triangle than scissored draws and less a draw call: on the quick sweep (2026-12-24) it
+/// drew SSM's paged default (4.6k to 12k scissored draws) 3% to 30% faster, and a virtual
+/// shadow map's pages of 64 (0.9k to 2k) up to 1.8x slower, about even near 3k to 4k.
+pub const BATCH_FROM: usize = 4000;
 
 /// A paged frame's shadow pass batched (see the module docs).
 #[derive(Debug, Default, PartialEq)]
@@ -138,7 +146,7 @@ impl ShadowPass {
             bgl,
             draw_buf,
             paged,
-            batching: true,
+            batching: None,
             instances: None,
             clears: None,
             batch: None,
@@ -164,13 +172,22 @@ impl ShadowPass {
         vacated: &[[f32; 4]],
     ) {
         self.batch = None;
-        if !(paged && self.batching && self.paged.is_some()) {
+        if !(paged && self.batching != Some(false) && self.paged.is_some()) {
             return;
         }
         let n = casters.len().min(MAX_DRAWS).min(rects.len());
         let drawn: Vec<bool> = (0..n)
             .map(|i| redraw.draw.get(i).copied().unwrap_or(true) && !casters[i].is_empty())
             .collect();
+        if self.batching.is_none() {
+            let scissored: usize = (0..n)
+                .filter(|&i| drawn[i])
+                .map(|i| culling::draw_runs(objects, &casters[i]).len())
+                .sum();
+            if scissored < BATCH_FROM {
+                return;
+            }
+        }
         let mut b = batch(objects, &casters[..n], &drawn);
         if redraw.keep {
             b.clears = (0..n)

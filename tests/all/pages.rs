@@ -1038,7 +1038,7 @@ fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
         &s.gpu.queue,
         ssm::platform::headless::COLOR_FORMAT,
     );
-    scissored.set_page_batching(false);
+    scissored.set_page_batching(Some(false));
     let ssm_paged = MethodSettings {
         pages: true,
         ..MethodSettings::default_for(Method::Ssm)
@@ -1052,6 +1052,7 @@ fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
         &s.gpu.queue,
         ssm::platform::headless::COLOR_FORMAT,
     );
+    batched.set_page_batching(Some(true));
     let (a, draws_batched) = atlas_of(&s, &mut batched, &plan, false);
     let (b, draws_scissored) = atlas_of(&s, &mut scissored, &plan, false);
     eprintln!(
