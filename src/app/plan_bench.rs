@@ -2,12 +2,15 @@
 //! native) and the browser (`?planbench=N` in the page's URL, wasm; the browser test writes the
 //! figures to its artifacts): the same plans timed on both.
 //!
-//! Every method at its default (adaptive, SSM up to k 3, cascades and zpw up to k 4, a 2048
+//! Every method at its default (adaptive, SSM up to k 8, cascades and zpw up to k 4, a 2048
 //! atlas, fitted to the visible pixels) on city and forest, the light 5, 45 and 90 degrees off
 //! the view. The pixels are the scene's own, ray cast on the CPU at 160 x 120 from the scene's
 //! camera ([`crate::scene::visible`]; the GPU's reduction gives the same boxes,
 //! `tests/all/samples.rs`), reduced to boxes against the plan fitted to the bounds, as the
 //! demo's previous frame is.
+//!
+//! The paged cases ([`paged_cases`], native only in the criterion benchmark): SSM's paged
+//! default, a held frame's plan and its page allocation from a CPU marking of the pixels.
 
 use crate::math::build::samples::{Samples, boxes_from_points};
 use crate::math::{

@@ -53,8 +53,8 @@
 //! most `max(n_x f_x r.w / (G w), n_y f_y r.h / (G h))` (`f = 1` for a whole tile). [`alloc`]
 //! chooses the sides.
 //!
-//! May use the rooms below: geometry, the plan's types, the build base (the texel cut of a
-//! region). The choice and the renderer call it.
+//! May use the rooms below: geometry, the plan's types, the error analysis (the CPU marking,
+//! [`marks`]), the build base (the texel cut of a region). The choice and the renderer call it.
 
 pub mod alloc;
 pub mod cache;
