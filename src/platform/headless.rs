@@ -337,23 +337,18 @@ pub fn read_measure_image(
 
 /// Reads the shadow atlas of the last frame, row by row (`[0, 1]`).
 pub fn read_atlas_image(gpu: &Gpu, renderer: &Renderer) -> Result<(u32, u32, Vec<f32>), String> {
-    let tex = renderer.atlas_texture().ok_or("no frame rendered yet")?;
-    let (w, h) = (tex.width(), tex.height());
-    let row = (w * 4).div_ceil(256) * 256;
-    let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("atlas readback"),
-        size: u64::from(row) * u64::from(h),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let bytes = read_texture(gpu, tex, &buf, row, 4)?;
-    Ok((w, h, bytemuck::pod_collect_to_vec(&bytes)))
+    read_depth32(gpu, renderer.atlas_texture())
 }
 
 /// Reads the main pass's depth buffer of the last frame, row by row (`[0, 1]`, 1 where
 /// nothing was drawn).
 pub fn read_depth_image(gpu: &Gpu, renderer: &Renderer) -> Result<(u32, u32, Vec<f32>), String> {
-    let tex = renderer.depth_texture().ok_or("no frame rendered yet")?;
+    read_depth32(gpu, renderer.depth_texture())
+}
+
+/// A `Depth32Float` texture of the last frame, row by row.
+fn read_depth32(gpu: &Gpu, tex: Option<&wgpu::Texture>) -> Result<(u32, u32, Vec<f32>), String> {
+    let tex = tex.ok_or("no frame rendered yet")?;
     let (w, h) = (tex.width(), tex.height());
     let row = (w * 4).div_ceil(256) * 256;
     let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {

@@ -200,58 +200,20 @@ impl Fixed {
         let main_layout = layout("main pipeline layout", main_bgl);
         let atlas_layout = layout("atlas view pipeline layout", atlas_bgl);
 
-        let position_only = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-        };
-        let surface = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Surface>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![1 => Float32x2, 2 => Uint32],
-        };
         let material_bgl = material_layout(device);
         let masked_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("masked shadow pipeline layout"),
             bind_group_layouts: &[Some(shadow_bgl), Some(&material_bgl)],
             immediate_size: 0,
         });
-        let shadow_pipeline =
-            |layout, entry: (&str, &str), buffers: &[Option<wgpu::VertexBufferLayout>]| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(entry.0),
-                    layout: Some(layout),
-                    vertex: wgpu::VertexState {
-                        module: &shadow_module,
-                        entry_point: Some(entry.0),
-                        compilation_options: Default::default(),
-                        buffers,
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(depth_test(ATLAS_FORMAT)),
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &shadow_module,
-                        entry_point: Some(entry.1),
-                        compilation_options: Default::default(),
-                        targets: &[],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-        let shadow = shadow_pipeline(
-            &shadow_layout,
-            ("vs_shadow", "fs_shadow"),
-            &[Some(position_only.clone())],
-        );
-        let shadow_masked = shadow_pipeline(
-            &masked_layout,
-            ("vs_shadow_masked", "fs_shadow_masked"),
-            &[Some(position_only), Some(surface)],
+        let (shadow, shadow_masked) = caster_pipelines(
+            device,
+            &shadow_module,
+            (&shadow_layout, &masked_layout),
+            [
+                ("vs_shadow", "fs_shadow"),
+                ("vs_shadow_masked", "fs_shadow_masked"),
+            ],
         );
         let shadow_clear = clear_pipeline(
             device,
@@ -361,54 +323,18 @@ impl PagedShadow {
             "batched masked shadow pipeline layout",
             &[Some(&bgl), Some(material_bgl)],
         );
-        let position_only = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-        };
-        let surface = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Surface>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![1 => Float32x2, 2 => Uint32],
-        };
-        let pipeline =
-            |layout, (vs, fs): (&str, &str), buffers: &[Option<wgpu::VertexBufferLayout>]| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(vs),
-                    layout: Some(layout),
-                    vertex: wgpu::VertexState {
-                        module: &module,
-                        entry_point: Some(vs),
-                        compilation_options: Default::default(),
-                        buffers,
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    depth_stencil: Some(depth_test(ATLAS_FORMAT)),
-                    multisample: wgpu::MultisampleState::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &module,
-                        entry_point: Some(fs),
-                        compilation_options: Default::default(),
-                        targets: &[],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-        Self {
-            pipeline: pipeline(
-                &plain,
+        let (pipeline, masked) = caster_pipelines(
+            device,
+            &module,
+            (&plain, &masked_layout),
+            [
                 ("vs_shadow_paged", "fs_shadow_paged"),
-                &[Some(position_only.clone())],
-            ),
-            masked: pipeline(
-                &masked_layout,
                 ("vs_shadow_masked_paged", "fs_shadow_masked_paged"),
-                &[Some(position_only), Some(surface)],
-            ),
+            ],
+        );
+        Self {
+            pipeline,
+            masked,
             clear: clear_pipeline(
                 device,
                 (&module, "vs_clear_paged", "fs_clear_paged"),
@@ -417,4 +343,56 @@ impl PagedShadow {
             bgl,
         }
     }
+}
+
+/// The shadow pass's caster pipelines of `module`: the plain one (positions only, `entries[0]`,
+/// `layouts.0`) and the alpha-masked one (with the surface stream, `entries[1]`, `layouts.1`):
+/// depth written and tested, no culling (a caster's back faces cast too).
+fn caster_pipelines(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layouts: (&wgpu::PipelineLayout, &wgpu::PipelineLayout),
+    entries: [(&str, &str); 2],
+) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+    let position_only = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+    };
+    let surface = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Surface>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![1 => Float32x2, 2 => Uint32],
+    };
+    let pipeline =
+        |layout, (vs, fs): (&str, &str), buffers: &[Option<wgpu::VertexBufferLayout>]| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(vs),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth_test(ATLAS_FORMAT)),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+    (
+        pipeline(layouts.0, entries[0], &[Some(position_only.clone())]),
+        pipeline(layouts.1, entries[1], &[Some(position_only), Some(surface)]),
+    )
 }

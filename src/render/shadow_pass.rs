@@ -277,25 +277,7 @@ impl ShadowPass {
                 }),
             }],
         });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow pass"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: atlas,
-                depth_ops: Some(wgpu::Operations {
-                    load: if redraw.keep {
-                        wgpu::LoadOp::Load
-                    } else {
-                        wgpu::LoadOp::Clear(1.0)
-                    },
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps.map(|t| t.render_writes(Timestamps::SHADOW)),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin(encoder, "shadow pass", atlas, redraw.keep, timestamps);
         pass.set_pipeline(&self.pipeline);
         let mut masked_bound = false;
         if let Some(surface) = &scene.surface {
@@ -360,6 +342,35 @@ impl ShadowPass {
     }
 }
 
+/// The shadow pass over `atlas`, kept (`keep`: loaded) or cleared to the far depth.
+fn begin<'a>(
+    encoder: &'a mut wgpu::CommandEncoder,
+    label: &str,
+    atlas: &wgpu::TextureView,
+    keep: bool,
+    timestamps: Option<&Timestamps>,
+) -> wgpu::RenderPass<'a> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: atlas,
+            depth_ops: Some(wgpu::Operations {
+                load: if keep {
+                    wgpu::LoadOp::Load
+                } else {
+                    wgpu::LoadOp::Clear(1.0)
+                },
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: timestamps.map(|t| t.render_writes(Timestamps::SHADOW)),
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 impl ShadowPass {
     /// [`ShadowPass::encode`] of this frame's batch (see the module docs).
     #[allow(clippy::too_many_arguments)]
@@ -397,25 +408,7 @@ impl ShadowPass {
                 },
             ],
         });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow pass (batched)"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: atlas,
-                depth_ops: Some(wgpu::Operations {
-                    load: if keep {
-                        wgpu::LoadOp::Load
-                    } else {
-                        wgpu::LoadOp::Clear(1.0)
-                    },
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: timestamps.map(|t| t.render_writes(Timestamps::SHADOW)),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = begin(encoder, "shadow pass (batched)", atlas, keep, timestamps);
         pass.set_viewport(0.0, 0.0, atlas_size as f32, atlas_size as f32, 0.0, 1.0);
         pass.set_bind_group(0, &bg, &[]);
         if keep && !b.clears.is_empty() {

@@ -846,6 +846,34 @@ fn the_shadow_pass_holds_every_page_coarse_page_and_the_fallback() {
     );
 }
 
+/// The plan of fixed-size pages `settings` fitted to a first frame's pixels, paged from its own
+/// marks with `memory` carried from the frame before (pages kept in their slots).
+fn paged_by_its_marks(
+    s: &mut Setup,
+    light: &Light,
+    settings: &MethodSettings,
+    memory: &mut ssm::math::pages::PageMemory,
+) -> ShadowPlan {
+    let plan = fitted(s, light, settings);
+    let rs = RenderSettings {
+        sample_bounds: true,
+        mark_pages: plan.page_grid(),
+        ..Default::default()
+    };
+    let marks = render_frame(
+        &s.gpu,
+        &mut s.renderer,
+        &s.target,
+        &s.gs,
+        &plan,
+        &s.cam,
+        &rs,
+    )
+    .expect("marking frame");
+    let needs = marks.samples.and_then(|m| m.needs).expect("marks").1;
+    plan.with_pages_from(&needs, true, memory)
+}
+
 /// Cached pages (`RenderSettings::cache_pages`, `src/render/page_cache.rs`): a virtual shadow
 /// map along six frames of a turning camera, each frame paged from its own marks with its
 /// pages kept in their slots (`PageMemory`), drawn by a renderer that draws only the pages its
@@ -872,24 +900,7 @@ fn cached_pages_shade_every_pixel_as_pages_drawn_every_frame() {
         if f > 0 {
             s.cam.forward = turn * s.cam.forward;
         }
-        let plan = fitted(&mut s, &light, &settings);
-        let rs = RenderSettings {
-            sample_bounds: true,
-            mark_pages: plan.page_grid(),
-            ..Default::default()
-        };
-        let marks = render_frame(
-            &s.gpu,
-            &mut s.renderer,
-            &s.target,
-            &s.gs,
-            &plan,
-            &s.cam,
-            &rs,
-        )
-        .expect("marking frame");
-        let needs = marks.samples.and_then(|m| m.needs).expect("marks").1;
-        let paged = plan.with_pages_from(&needs, true, &mut memory);
+        let paged = paged_by_its_marks(&mut s, &light, &settings, &mut memory);
         let rs = RenderSettings {
             measure: true,
             cache_pages: true,
@@ -1072,24 +1083,7 @@ fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
         if f > 0 {
             s.cam.forward = turn * s.cam.forward;
         }
-        let plan = fitted(&mut s, &light, &settings);
-        let rs = RenderSettings {
-            sample_bounds: true,
-            mark_pages: plan.page_grid(),
-            ..Default::default()
-        };
-        let marks = render_frame(
-            &s.gpu,
-            &mut s.renderer,
-            &s.target,
-            &s.gs,
-            &plan,
-            &s.cam,
-            &rs,
-        )
-        .expect("marking frame");
-        let needs = marks.samples.and_then(|m| m.needs).expect("marks").1;
-        let paged = plan.with_pages_from(&needs, true, &mut memory);
+        let paged = paged_by_its_marks(&mut s, &light, &settings, &mut memory);
         let (a, _) = atlas_of(&s, &mut batched, &paged, true);
         let (b, _) = atlas_of(&s, &mut scissored, &paged, true);
         assert_same_atlas(&a, &b, &format!("VSM cached, frame {f}"));

@@ -5,8 +5,8 @@
 
 use glam::{DVec2, DVec3};
 
-use crate::math::Camera;
 use crate::math::error::texel::{texel_extent, texel_widths};
+use crate::math::geometry::view::Camera;
 use crate::math::plan::output::{FALLBACK_TEXELS, ShadowPlan};
 use crate::math::plan::pages::{CELLS, PageNeeds, tile_of};
 
