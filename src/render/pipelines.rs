@@ -254,6 +254,24 @@ fn clear_pipeline(
     (module, vs, fs): (&wgpu::ShaderModule, &str, &str),
     layout: &wgpu::PipelineLayout,
 ) -> wgpu::RenderPipeline {
+    depth_only(
+        device,
+        (module, layout),
+        (vs, fs),
+        &[],
+        wgpu::CompareFunction::Always,
+    )
+}
+
+/// A pipeline of `module`'s entry points `vs`, `fs` that only writes depth into the atlas,
+/// tested by `compare`, no face culled (a caster's back faces cast too).
+fn depth_only(
+    device: &wgpu::Device,
+    (module, layout): (&wgpu::ShaderModule, &wgpu::PipelineLayout),
+    (vs, fs): (&str, &str),
+    buffers: &[Option<wgpu::VertexBufferLayout>],
+    compare: wgpu::CompareFunction,
+) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(vs),
         layout: Some(layout),
@@ -261,11 +279,14 @@ fn clear_pipeline(
             module,
             entry_point: Some(vs),
             compilation_options: Default::default(),
-            buffers: &[],
+            buffers,
         },
-        primitive: wgpu::PrimitiveState::default(),
+        primitive: wgpu::PrimitiveState {
+            cull_mode: None,
+            ..Default::default()
+        },
         depth_stencil: Some(wgpu::DepthStencilState {
-            depth_compare: Some(wgpu::CompareFunction::Always),
+            depth_compare: Some(compare),
             ..depth_test(ATLAS_FORMAT)
         }),
         multisample: wgpu::MultisampleState::default(),
@@ -347,7 +368,7 @@ impl PagedShadow {
 
 /// The shadow pass's caster pipelines of `module`: the plain one (positions only, `entries[0]`,
 /// `layouts.0`) and the alpha-masked one (with the surface stream, `entries[1]`, `layouts.1`):
-/// depth written and tested, no culling (a caster's back faces cast too).
+/// depth written and tested (nearer passes).
 fn caster_pipelines(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
@@ -364,33 +385,15 @@ fn caster_pipelines(
         step_mode: wgpu::VertexStepMode::Vertex,
         attributes: &wgpu::vertex_attr_array![1 => Float32x2, 2 => Uint32],
     };
-    let pipeline =
-        |layout, (vs, fs): (&str, &str), buffers: &[Option<wgpu::VertexBufferLayout>]| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(vs),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(depth_test(ATLAS_FORMAT)),
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
+    let pipeline = |layout, entry, buffers: &[Option<wgpu::VertexBufferLayout>]| {
+        depth_only(
+            device,
+            (module, layout),
+            entry,
+            buffers,
+            wgpu::CompareFunction::Less,
+        )
+    };
     (
         pipeline(layouts.0, entries[0], &[Some(position_only.clone())]),
         pipeline(layouts.1, entries[1], &[Some(position_only), Some(surface)]),
