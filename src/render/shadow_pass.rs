@@ -50,7 +50,7 @@ pub(super) struct ShadowPass {
 /// told, [`ShadowPass::batching`]). On lavapipe the batched pass's clipped instances cost more a
 /// triangle than scissored draws and less a draw call: on the quick sweep (2026-12-24) it
 /// drew SSM's paged default (4.6k to 12k scissored draws) 3% to 30% faster, and a virtual
-/// shadow map's pages of 64 (0.9k to 2k) up to 1.8x slower, about even near 3k to 4k.
+/// shadow map's pages of 64 (0.9k to 2k) up to 1.9x slower, about even near 3k to 4k.
 pub const BATCH_FROM: usize = 4000;
 
 /// A paged frame's shadow pass batched (see the module docs).
