@@ -62,6 +62,30 @@ impl Case {
     }
 }
 
+impl Case {
+    /// `settings` on `scene` seen by `camera`, lit by `light`, its pixels' surface points
+    /// `points` reduced to boxes against the plan fitted to the bounds; `None` where that plan
+    /// fails.
+    fn of_pixels(
+        name: String,
+        scene: &Scene,
+        (camera, light): (Camera, Light),
+        points: &[glam::DVec3],
+        settings: MethodSettings,
+    ) -> Option<Case> {
+        let first = build_plan(&camera, &light, Some(&scene.bounds), &settings).ok()?;
+        let boxes = boxes_from_points(&first, camera.position, camera.forward, points);
+        Some(Case {
+            name,
+            camera,
+            light,
+            bounds: scene.bounds,
+            samples: Samples::from_boxes(&first, &boxes),
+            settings,
+        })
+    }
+}
+
 /// Every case (see the module docs), scene by scene, light by light, method by method.
 pub fn cases() -> Vec<Case> {
     let mut out = Vec::new();
@@ -73,19 +97,15 @@ pub fn cases() -> Vec<Case> {
             let azimuth = scene.light_azimuth_deg.to_radians();
             let light = Light::from_view_angle(&camera, angle.to_radians(), azimuth);
             for method in Method::ALL {
+                let name = format!("{}/{} {angle}", method.name(), kind.name());
                 let settings = MethodSettings::default_for(method);
-                let Ok(first) = build_plan(&camera, &light, Some(&scene.bounds), &settings) else {
-                    continue;
-                };
-                let boxes = boxes_from_points(&first, camera.position, camera.forward, &points);
-                out.push(Case {
-                    name: format!("{}/{} {angle}", method.name(), kind.name()),
-                    camera,
-                    light,
-                    bounds: scene.bounds,
-                    samples: Samples::from_boxes(&first, &boxes),
+                out.extend(Case::of_pixels(
+                    name,
+                    &scene,
+                    (camera, light),
+                    &points,
                     settings,
-                });
+                ));
             }
         }
     }
@@ -158,35 +178,26 @@ pub fn paged_cases() -> Vec<PagedCase> {
         for angle in [5.0f64, 45.0, 90.0] {
             let azimuth = scene.light_azimuth_deg.to_radians();
             let light = Light::from_view_angle(&camera, angle.to_radians(), azimuth);
-            let Ok(first) = build_plan(&camera, &light, Some(&scene.bounds), &settings) else {
+            let name = format!("ssm paged/{} {angle}", kind.name());
+            let Some(case) = Case::of_pixels(name, &scene, (camera, light), &points, settings)
+            else {
                 continue;
             };
-            let boxes = boxes_from_points(&first, camera.position, camera.forward, &points);
-            let case = Case {
-                name: format!("ssm paged/{} {angle}", kind.name()),
-                camera,
-                light,
-                bounds: scene.bounds,
-                samples: Samples::from_boxes(&first, &boxes),
-                settings,
-            };
-            let mut memory = ChoiceMemory::default();
-            let Ok(plan) = build_plan_samples_next(
-                &camera,
-                &light,
-                Some(&scene.bounds),
-                &case.samples,
-                &settings,
-                true,
-                &mut memory,
-            ) else {
-                continue;
-            };
-            out.push(PagedCase {
+            // Marked for the plan its held frames build (the marks are its pixels').
+            let mut paged = PagedCase {
                 name: case.name.clone(),
-                marks: crate::math::pages::marks::cpu_marks(&plan, &camera, &points),
                 case,
-            });
+                marks: crate::math::plan::pages::PageNeeds {
+                    grid: 0,
+                    need: Vec::new(),
+                    cells: Vec::new(),
+                },
+            };
+            let Ok(plan) = paged.plan(&mut ChoiceMemory::default()) else {
+                continue;
+            };
+            paged.marks = crate::math::pages::marks::cpu_marks(&plan, &camera, &points);
+            out.push(paged);
         }
     }
     out

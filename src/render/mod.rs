@@ -230,19 +230,12 @@ impl Renderer {
         self.write_uniforms(queue, plan, subs, &depths, &eye, settings, atlas_size);
         let draw_uniforms = uniforms::draw_uniforms(draws, eye.origin, atlas_size);
         self.shadow.write(queue, &draw_uniforms);
-        let rects: Vec<[f32; 4]> = draw_uniforms.iter().map(|d| d.rect).collect();
-        let vacated: Vec<[f32; 4]> = redraw
-            .vacated
-            .iter()
-            .map(|r| uniforms::ndc_rect(r, atlas_size))
-            .collect();
         self.shadow.prepare(
             device,
             queue,
             paged.is_some(),
             (&scene.objects, &culled.casters, &redraw),
-            &rects,
-            &vacated,
+            (&draw_uniforms, atlas_size),
         );
         self.buffers.write_pages(queue, plan, subs.len());
         // The marking pass: the plan asked for, else the plan drawn (its own rectangles).

@@ -6,9 +6,9 @@
 //! A paged plan's thousands of pages are drawn batched where the device has clip distances
 //! (`wgsl/shadow_pages.wgsl`, [`batch`]): each run of adjacent casters culled to the same pages
 //! is one instanced draw, an instance per page, each clipped to its page's rectangle; the
-//! clears of a kept atlas one instanced draw. The same texels at the same depths (a test draws
-//! both ways) in as many draw calls as runs of casters, not pages times runs (lavapipe spends
-//! about 10 us a draw call).
+//! clears of a kept atlas one instanced draw. The same texels at the same depths up to the
+//! rasteriser's rounding at triangle edges (a test draws both ways), in as many draw calls as
+//! runs of casters, not pages times runs; batched only from [`BATCH_FROM`] scissored draws.
 
 use super::culling;
 use super::gpu::ShadowDrawUniform;
@@ -42,7 +42,7 @@ pub(super) struct ShadowPass {
     /// Each instance's draw, and the clears' rectangles (grown as needed).
     instances: Option<wgpu::Buffer>,
     clears: Option<wgpu::Buffer>,
-    /// This frame's batch, made by [`Self::write`] (`None`: the scissored draws).
+    /// This frame's batch, made by [`Self::prepare`] (`None`: the scissored draws).
     batch: Option<Batch>,
 }
 
@@ -159,30 +159,28 @@ impl ShadowPass {
     }
 
     /// Makes this frame's batch where it is drawn batched (a paged frame, see the module
-    /// docs), and writes its instances and clears; else none. `rects`: the draws' rectangles
-    /// in atlas NDC.
-    #[allow(clippy::too_many_arguments)]
+    /// docs), and writes its instances and clears; else none. `draws`: the frame's draw
+    /// uniforms (their rectangles), into an atlas of side `atlas_size`.
     pub(super) fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         paged: bool,
         (objects, casters, redraw): (&[Object], &[Vec<usize>], &Redraw),
-        rects: &[[f32; 4]],
-        vacated: &[[f32; 4]],
+        (draws, atlas_size): (&[ShadowDrawUniform], u32),
     ) {
         self.batch = None;
         if !(paged && self.batching != Some(false) && self.paged.is_some()) {
             return;
         }
-        let n = casters.len().min(MAX_DRAWS).min(rects.len());
+        let n = casters.len().min(MAX_DRAWS).min(draws.len());
         let drawn: Vec<bool> = (0..n)
             .map(|i| redraw.draw.get(i).copied().unwrap_or(true) && !casters[i].is_empty())
             .collect();
         if self.batching.is_none() {
             let scissored: usize = (0..n)
                 .filter(|&i| drawn[i])
-                .map(|i| culling::draw_runs(objects, &casters[i]).len())
+                .map(|i| culling::run_count(objects, &casters[i]))
                 .sum();
             if scissored < BATCH_FROM {
                 return;
@@ -192,8 +190,13 @@ impl ShadowPass {
         if redraw.keep {
             b.clears = (0..n)
                 .filter(|&i| redraw.draw.get(i).copied().unwrap_or(true))
-                .map(|i| rects[i])
-                .chain(vacated.iter().copied())
+                .map(|i| draws[i].rect)
+                .chain(
+                    redraw
+                        .vacated
+                        .iter()
+                        .map(|r| super::uniforms::ndc_rect(r, atlas_size)),
+                )
                 .collect();
         }
         let write = |buf: &mut Option<wgpu::Buffer>, label: &str, bytes: &[u8]| {
