@@ -156,6 +156,10 @@ try {
       const ms = Date.now() - t;
       const file = join(out, `${mode}_${name}.png`);
       await page.screenshot({ path: file, timeout: LIVENESS_MS });
+      // The status recorded is of a frame that shows the state: a frame between the wait and
+      // the screenshot may not (a plan fitted to the pixels falls back to the visible depth
+      // for the frame its samples are not yet read; seen once on a loaded machine).
+      await waitStatus(`state ${name} again`, { fragment, n, ...extra[name] }, late ? LATE_MS : LIVENESS_MS);
       result.states.push({
         name, fragment, frames: await frames(), ms, file,
         status: await page.evaluate(() => ({ ...document.getElementById('status').dataset })),
