@@ -27,9 +27,21 @@ impl Culled {
         objects: &[Object],
         camera: &Camera,
     ) -> Self {
+        Self::with_casters(plan, subdivisions, (objects, objects), camera)
+    }
+
+    /// [`Self::new`] with the casters culled from `casters` (the scene's clusters, for a paged
+    /// frame that pulls them, [`crate::scene::clusters`]) and the visible objects from
+    /// `objects`.
+    pub fn with_casters(
+        plan: &ShadowPlan,
+        subdivisions: usize,
+        (casters, objects): (&[Object], &[Object]),
+        camera: &Camera,
+    ) -> Self {
         // Each caster's footprint is projected once, then tested against the subdivisions
         // whose regions' boxes its box overlaps.
-        let footprints: Vec<_> = objects
+        let footprints: Vec<_> = casters
             .iter()
             .map(|o| plan.caster_footprint(&o.bounds))
             .collect();

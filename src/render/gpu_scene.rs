@@ -14,6 +14,9 @@ pub struct GpuScene {
     pub(super) indices: wgpu::Buffer,
     /// The scene's objects (index ranges and bounds), for culling.
     pub objects: Vec<Object>,
+    /// The objects cut into clusters of a few triangles ([`crate::scene::clusters`]): the
+    /// casters a paged frame drawn batched culls to its pages.
+    pub clusters: Vec<Object>,
     /// Textures and materials, where the scene has them.
     pub(super) surface: Option<SurfaceGpu>,
     /// This upload's number, unique in the process (cached pages are of one scene).
@@ -72,6 +75,7 @@ impl GpuScene {
             vertices,
             indices,
             objects: scene.objects.clone(),
+            clusters: crate::scene::clusters::shadow_clusters(scene),
             surface,
             generation: UPLOADS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })

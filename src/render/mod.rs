@@ -53,8 +53,8 @@ use main_pass::{MainDraw, MainKey, MainPass, MainTargets, Stream};
 use measurements::{ComputeInputs, Measurements};
 pub use resources::texture_2d;
 pub use settings::{Pcf, RenderSettings, ViewMode};
-pub use shadow_pass::MAX_DRAWS;
 use shadow_pass::ShadowPass;
+pub use shadow_pass::{MAX_DRAWS, PageDraws};
 pub use stats::{FrameStats, LeftOut};
 pub use timestamps::PassTimes;
 use timestamps::Timestamps;
@@ -213,13 +213,25 @@ impl Renderer {
         });
         let drawn = paged.as_ref().unwrap_or(plan);
         let draws = &drawn.subdivisions[..drawn.subdivisions.len().min(shadow_pass::MAX_DRAWS)];
-        let culled = culling::Culled::new(drawn, draws.len(), &scene.objects, &eye.cam);
+        // A batched paged frame culls the scene's clusters to its pages (see `shadow_pass`).
         let pages = plan.pages.as_ref().map_or(0, |p| p.pages.len());
+        let batched = paged.is_some() && self.shadow.batches(pages);
+        let casters = if batched {
+            &scene.clusters[..]
+        } else {
+            &scene.objects[..]
+        };
+        let culled =
+            culling::Culled::with_casters(drawn, draws.len(), (casters, &scene.objects), &eye.cam);
+        // The cache's scene: the upload, and whether the casters' indices are of clusters.
         let redraw = self.page_cache.frame(
             draws,
             pages.min(draws.len()),
             &culled.casters,
-            (scene.generation, (atlas_size, self.atlases_made)),
+            (
+                scene.generation << 1 | u64::from(batched),
+                (atlas_size, self.atlases_made),
+            ),
             settings.cache_pages && paged.is_some(),
         );
         let depths = if paged.is_some() {
@@ -233,8 +245,8 @@ impl Renderer {
         self.shadow.prepare(
             device,
             queue,
-            paged.is_some(),
-            (&scene.objects, &culled.casters, &redraw),
+            batched,
+            (casters, &culled.casters, &redraw),
             (&draw_uniforms, atlas_size),
         );
         self.buffers.write_pages(queue, plan, subs.len());
@@ -276,8 +288,16 @@ impl Renderer {
             fit_depth: wanted.fit_depth,
             probing: wanted.probing,
         };
-        let mut stats =
-            FrameStats::new(plan, subs, &culled, scene, settings, ran, atlas_size, draws);
+        let mut stats = FrameStats::new(
+            plan,
+            subs,
+            &culled,
+            (scene, casters.len()),
+            settings,
+            ran,
+            atlas_size,
+            draws,
+        );
         stats.pages_kept = redraw.kept();
         Ok(stats)
     }
@@ -627,12 +647,11 @@ impl Renderer {
         self.shadow.can_batch()
     }
 
-    /// Draws a paged plan's shadow pass batched where the device can (`Some(true)`), with a
-    /// scissored draw per page and run of casters (`Some(false)`), or batched where that pays
-    /// (`None`, the default: from `shadow_pass::BATCH_FROM` scissored draws). The same atlas
-    /// either way (a test compares).
-    pub fn set_page_batching(&mut self, on: Option<bool>) {
-        self.shadow.batching = on;
+    /// How a paged plan's shadow pass draws its pages ([`PageDraws`]: by default batched, its
+    /// clusters culled to the pages, from `shadow_pass::BATCH_PAGES` pages where the device
+    /// can, else scissored). The same atlas either way (a test compares).
+    pub fn set_page_draws(&mut self, how: PageDraws) {
+        self.shadow.page_draws = how;
     }
 
     /// The main pass's depth buffer of the last frame (`Depth32Float`, `[0, 1]`, cleared to 1).

@@ -4,11 +4,13 @@
 //! (and only they) are drawn with the pipeline that tests their material's alpha.
 //!
 //! A paged plan's thousands of pages are drawn batched where the device has clip distances
-//! (`wgsl/shadow_pages.wgsl`, [`batch`]): each run of adjacent casters culled to the same pages
-//! is one instanced draw, an instance per page, each clipped to its page's rectangle; the
-//! clears of a kept atlas one instanced draw. The same texels at the same depths up to the
-//! rasteriser's rounding at triangle edges (a test draws both ways), in as many draw calls as
-//! runs of casters, not pages times runs; batched only from [`BATCH_FROM`] scissored draws.
+//! (`wgsl/shadow_pages.wgsl`, [`batch`]): the scene's clusters ([`crate::scene::clusters`],
+//! runs of at most 16 triangles with their own bounds) are culled to the pages instead of its
+//! objects, and each run of adjacent clusters culled to the same pages is one instanced draw,
+//! an instance per page, each clipped to its page's rectangle; the clears of a kept atlas one
+//! instanced draw. The same texels at the same depths up to the rasteriser's rounding at
+//! triangle edges (a test draws both ways), in as many draw calls as runs of clusters, not
+//! pages times runs; batched from [`BATCH_PAGES`] pages.
 
 use super::culling;
 use super::gpu::ShadowDrawUniform;
@@ -36,9 +38,8 @@ pub(super) struct ShadowPass {
     pub(super) draw_buf: wgpu::Buffer,
     /// The batched pass, where the device has clip distances.
     paged: Option<PagedShadow>,
-    /// Whether a paged plan is drawn batched where the device can: `None` where it pays
-    /// ([`BATCH_FROM`]), else always or never (the tests compare the two).
-    pub(super) batching: Option<bool>,
+    /// How a paged plan's pages are drawn ([`PageDraws`]; the tests compare the ways).
+    pub(super) page_draws: PageDraws,
     /// Each instance's draw, and the clears' rectangles (grown as needed).
     instances: Option<wgpu::Buffer>,
     clears: Option<wgpu::Buffer>,
@@ -46,12 +47,27 @@ pub(super) struct ShadowPass {
     batch: Option<Batch>,
 }
 
-/// The scissored draws from which a paged frame is drawn batched where the device can (unless
-/// told, [`ShadowPass::batching`]). On lavapipe the batched pass's clipped instances cost more a
-/// triangle than scissored draws and less a draw call: on the quick sweep (2026-12-24) it
-/// drew SSM's paged default (4.6k to 12k scissored draws) 3% to 30% faster, and a virtual
-/// shadow map's pages of 64 (0.9k to 2k) up to 1.9x slower, about even near 3k to 4k.
-pub const BATCH_FROM: usize = 4000;
+/// The pages from which a paged frame is drawn batched where the device can (unless told,
+/// [`PageDraws`]). On lavapipe the batched pass's clipped instances cost more a triangle than
+/// scissored draws and less a draw call: on the quick sweep (2026-12-24, culling objects) it
+/// drew SSM's paged default (1.9k to 4k pages, 4.6k to 12k scissored draws) 3% to 30% faster,
+/// and a virtual shadow map's pages of 64 (0.9k to 2k draws, a few hundred pages) up to 1.9x
+/// slower; its pages of 32 (about 800 to 1000 pages) are drawn scissored. Decided before the
+/// culling, which culls clusters for a batched frame and objects for a scissored one.
+pub const BATCH_PAGES: usize = 1500;
+
+/// How a paged plan's shadow pass draws its pages (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PageDraws {
+    /// Batched from [`BATCH_PAGES`] pages where the device can, else scissored.
+    #[default]
+    Auto,
+    /// A draw per page and run of the objects culled to it, under the page's scissor.
+    Scissored,
+    /// The scene's clusters culled to the pages, an instanced draw per run of them, an
+    /// instance per page (clip distances); scissored where the device has no clip distances.
+    Instanced,
+}
 
 /// A paged frame's shadow pass batched (see the module docs).
 #[derive(Debug, Default, PartialEq)]
@@ -146,7 +162,7 @@ impl ShadowPass {
             bgl,
             draw_buf,
             paged,
-            batching: None,
+            page_draws: PageDraws::Auto,
             instances: None,
             clears: None,
             batch: None,
@@ -158,6 +174,17 @@ impl ShadowPass {
         self.paged.is_some()
     }
 
+    /// Whether a paged frame of `pages` pages is drawn batched: its casters are then the
+    /// scene's clusters ([`crate::scene::clusters`]).
+    pub(super) fn batches(&self, pages: usize) -> bool {
+        self.can_batch()
+            && match self.page_draws {
+                PageDraws::Auto => pages >= BATCH_PAGES,
+                PageDraws::Scissored => false,
+                PageDraws::Instanced => true,
+            }
+    }
+
     /// Makes this frame's batch where it is drawn batched (a paged frame, see the module
     /// docs), and writes its instances and clears; else none. `draws`: the frame's draw
     /// uniforms (their rectangles), into an atlas of side `atlas_size`.
@@ -165,27 +192,18 @@ impl ShadowPass {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        paged: bool,
+        batched: bool,
         (objects, casters, redraw): (&[Object], &[Vec<usize>], &Redraw),
         (draws, atlas_size): (&[ShadowDrawUniform], u32),
     ) {
         self.batch = None;
-        if !(paged && self.batching != Some(false) && self.paged.is_some()) {
+        if !(batched && self.paged.is_some()) {
             return;
         }
         let n = casters.len().min(MAX_DRAWS).min(draws.len());
         let drawn: Vec<bool> = (0..n)
             .map(|i| redraw.draw.get(i).copied().unwrap_or(true) && !casters[i].is_empty())
             .collect();
-        if self.batching.is_none() {
-            let scissored: usize = (0..n)
-                .filter(|&i| drawn[i])
-                .map(|i| culling::run_count(objects, &casters[i]))
-                .sum();
-            if scissored < BATCH_FROM {
-                return;
-            }
-        }
         let mut b = batch(objects, &casters[..n], &drawn);
         if redraw.keep {
             b.clears = (0..n)

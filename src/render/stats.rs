@@ -65,7 +65,7 @@ impl FrameStats {
         plan: &ShadowPlan,
         subs: &[crate::math::Subdivision],
         culled: &Culled,
-        scene: &GpuScene,
+        (scene, casters): (&GpuScene, usize),
         settings: &RenderSettings,
         ran: Ran,
         atlas_size: u32,
@@ -73,7 +73,7 @@ impl FrameStats {
     ) -> Self {
         Self {
             draws,
-            left_out: left_out(plan, culled, scene.objects.len(), settings, ran),
+            left_out: left_out(plan, culled, (casters, scene.objects.len()), settings, ran),
             subdivisions_drawn: culled.casters.iter().filter(|l| !l.is_empty()).count(),
             rects: subs.iter().map(|s| s.rect).collect(),
             objects_per_subdivision: culled.casters.iter().map(|l| l.len() as u32).collect(),
@@ -103,7 +103,7 @@ pub(super) struct Ran {
 fn left_out(
     plan: &ShadowPlan,
     culled: &Culled,
-    objects: usize,
+    (casters, objects): (usize, usize),
     settings: &RenderSettings,
     ran: Ran,
 ) -> LeftOut {
@@ -112,7 +112,7 @@ fn left_out(
     let casters_culled: Vec<u32> = culled
         .casters
         .iter()
-        .map(|l| (objects - l.len()) as u32)
+        .map(|l| casters.saturating_sub(l.len()) as u32)
         .collect();
     let mut features_off = Vec::new();
     let main = ran.main;

@@ -15,6 +15,7 @@
 
 mod boxes;
 mod city;
+pub mod clusters;
 mod forest;
 pub mod gltf_check;
 pub mod gltf_import;

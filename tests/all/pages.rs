@@ -12,7 +12,7 @@ use ssm::math::{
 use ssm::platform::bench::misclassified;
 use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame, with_pages};
 use ssm::render::error::ErrorStats;
-use ssm::render::{GpuScene, RenderSettings, Renderer};
+use ssm::render::{GpuScene, PageDraws, RenderSettings, Renderer};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
@@ -1017,23 +1017,46 @@ fn texels_apart(a: &[f32], b: &[f32], tol: f32) -> usize {
 /// `a` and `b` are the same atlas up to the rasteriser's rounding at triangle edges (a
 /// clipped triangle's edges are its own to a rounding error, so a texel centre on an edge
 /// shared by two triangles may take the other one): at most one drawn texel in 500 apart by
-/// more than 1e-6 and one in 100,000 by more than 1e-5 (on a silhouette).
+/// more than 1e-6, and those apart by more than 1e-5 on a silhouette (a step in `b` within 4
+/// texels at least half as deep) and at most one in 20,000 (measured: 10 instanced, 43 pulled,
+/// of 3.8M).
 fn assert_same_atlas(a: &[f32], b: &[f32], what: &str) {
     let drawn = a.iter().filter(|d| **d < 1.0).count();
     let (near, far) = (texels_apart(a, b, 1e-6), texels_apart(a, b, 1e-5));
     eprintln!("{what}: {near} texels apart by more than 1e-6, {far} by 1e-5, of {drawn} drawn");
     assert!(drawn > a.len() / 20, "{what}: {drawn} texels drawn");
     assert!(near * 500 <= drawn, "{what}: {near} texels apart by 1e-6");
-    assert!(far * 100_000 <= drawn, "{what}: {far} texels apart by 1e-5");
+    assert!(far * 20_000 <= drawn, "{what}: {far} texels apart by 1e-5");
+    let side = (b.len() as f64).sqrt() as usize;
+    assert_eq!(side * side, b.len());
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        let d = (x - y).abs();
+        if d <= 1e-5 {
+            continue;
+        }
+        let (r, c) = ((k / side) as i64, (k % side) as i64);
+        let step = (-4..=4i64).any(|dr| {
+            (-4..=4i64).any(|dc| {
+                let (rr, cc) = (r + dr, c + dc);
+                (0..side as i64).contains(&rr)
+                    && (0..side as i64).contains(&cc)
+                    && (b[rr as usize * side + cc as usize] - y).abs() >= 0.5 * d
+            })
+        });
+        assert!(step, "{what}: texel {k} apart by {d} off any silhouette");
+    }
 }
 
-/// The batched shadow pass of a paged plan (`src/render/shadow_pass.rs`: an instanced draw per
-/// run of casters, each instance a page clipped to its rectangle by clip distances) draws the
-/// atlas the scissored pass draws (a draw per page and run), texel for texel, in a few times
-/// fewer draw calls: SSM's paged default drawn in full, and a virtual shadow map cached along
-/// three frames of a turning camera (the clears of redrawn and vacated pages batched too).
-/// Seen failing with a page's left clip distance one texel in (61k texels apart) and with
-/// the batched clears left out (45k in the second frame).
+/// The batched shadow pass of a paged plan (`src/render/shadow_pass.rs`: the scene's clusters
+/// culled to the pages, an instanced draw per run of them, each instance a page clipped to its
+/// rectangle by clip distances) draws the atlas the scissored pass draws (a draw per page and
+/// run of whole objects), texel for texel, in a few times fewer draw calls: SSM's paged
+/// default drawn in full, and a virtual shadow map cached along three frames of a turning
+/// camera (the clears of redrawn and vacated pages batched too). Seen failing with a page's
+/// left clip distance one texel in (61k texels apart), with the batched clears left out (45k in
+/// the second frame), and with the pages' culling regions cut to their subdivision's region
+/// (VSM: 225 texels apart, up to 0.85 in depth: clusters over a page's texels outside a fitted
+/// region were culled, which whole objects' larger boxes had hidden).
 #[test]
 fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
     let Some(mut s) = setup("batched_shadow_pass") else {
@@ -1044,12 +1067,17 @@ fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
         return;
     }
     let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
-    let mut scissored = Renderer::new(
-        &s.gpu.device,
-        &s.gpu.queue,
-        ssm::platform::headless::COLOR_FORMAT,
-    );
-    scissored.set_page_batching(Some(false));
+    let renderer = |how| {
+        let mut r = Renderer::new(
+            &s.gpu.device,
+            &s.gpu.queue,
+            ssm::platform::headless::COLOR_FORMAT,
+        );
+        r.set_page_draws(how);
+        r
+    };
+    let mut scissored = renderer(PageDraws::Scissored);
+    let mut batched = renderer(PageDraws::Instanced);
     let ssm_paged = MethodSettings {
         pages: true,
         ..MethodSettings::default_for(Method::Ssm)
@@ -1058,12 +1086,6 @@ fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
     let plan = with_pages(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam).expect("pages");
     let pages = plan.pages.as_ref().map_or(0, |p| p.pages.len());
     assert!(pages > 500, "{pages} pages");
-    let mut batched = Renderer::new(
-        &s.gpu.device,
-        &s.gpu.queue,
-        ssm::platform::headless::COLOR_FORMAT,
-    );
-    batched.set_page_batching(Some(true));
     let (a, draws_batched) = atlas_of(&s, &mut batched, &plan, false);
     let (b, draws_scissored) = atlas_of(&s, &mut scissored, &plan, false);
     eprintln!(

@@ -93,7 +93,11 @@ impl ShadowPlan {
                 let step = DVec2::new(f64::from(r.w), f64::from(r.h)) / g;
                 let corner = DVec2::new(f64::from(r.x), f64::from(r.y));
                 // One texel of the subdivision around the page's cells: a caster over a texel
-                // the page holds is drawn.
+                // the page holds is drawn, also where the texel lies outside the subdivision's
+                // region (a fitted region's edge, which the lookup's offsets and PCF reach past):
+                // the light-plane preimage of the texel box, cut from a box three times the
+                // region's (the box's sides are half-planes of the light plane, see
+                // `cut_to_texels`).
                 let (at, size) = crate::math::plan::pages::span_box(page.span);
                 let lo = corner + (tile + at) * step - DVec2::ONE;
                 let hi = corner + (tile + at + size) * step + DVec2::ONE;
@@ -102,7 +106,7 @@ impl ShadowPlan {
                     self.atlas_size,
                     uv,
                     (lo, hi),
-                    &s.ls_region,
+                    &around(&s.ls_region),
                 );
                 let factor = page_from_virtual(
                     r,
@@ -293,6 +297,22 @@ pub fn paged_from_marks(
         return rects;
     }
     paged
+}
+
+/// The box around `region`'s box three times its size (the region where it has no extent).
+fn around(region: &[DVec2]) -> Vec<DVec2> {
+    let Some(first) = region.first() else {
+        return Vec::new();
+    };
+    let (lo, hi) = region
+        .iter()
+        .fold((*first, *first), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+    let e = hi - lo;
+    if !(e.x > 0.0 && e.y > 0.0 && e.is_finite()) {
+        return region.to_vec();
+    }
+    let (lo, hi) = (lo - e, hi + e);
+    vec![lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]
 }
 
 /// The unit tests' plan: the default settings, a camera at the origin looking down -z, the
