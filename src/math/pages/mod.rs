@@ -328,6 +328,72 @@ pub(crate) fn test_plan() -> ShadowPlan {
 mod tests {
     use super::*;
 
+    /// Every texel a page holds is inside the light-plane region its casters are culled to,
+    /// also where it lies outside its subdivision's region (a border tile's texels beyond the
+    /// region, which the lookup's offsets and PCF reach): each texel centre of the page (a grid
+    /// of them) is taken back to the light plane by solving the page's projective map for it
+    /// (two linear equations, not the culling's half-planes). Seen failing with the regions cut
+    /// to the subdivision's region, as they were (the first page's corner texel outside it).
+    #[test]
+    fn a_pages_culling_region_holds_every_texel_it_holds() {
+        let plan = test_plan();
+        let g = 8u32;
+        let per = (g * g) as usize;
+        let needs = PageNeeds {
+            grid: g,
+            need: vec![[0.5, 0.5]; plan.subdivisions.len() * per],
+            cells: Vec::new(),
+        };
+        let paged = plan.with_pages(&needs, false);
+        let pages = paged.pages.as_ref().expect("pages");
+        assert!(pages.pages.len() > 20, "{} pages", pages.pages.len());
+        let (u, v) = (
+            paged.light_from_world.row(0).truncate(),
+            paged.light_from_world.row(1).truncate(),
+        );
+        let r = f64::from(paged.atlas_size);
+        let draws = paged.draws();
+        let mut outside_own = 0;
+        for (page, d) in pages.pages.iter().zip(&draws) {
+            let own = &paged.subdivisions[page.sub as usize].ls_region;
+            let m = d.clip_from_world;
+            // Clip row k at light-plane point q (light depth does not enter x, y, w).
+            let row = |k: usize| {
+                let w = m.row(k);
+                (DVec2::new(w.truncate().dot(u), w.truncate().dot(v)), w.w)
+            };
+            let ((ax, ox), (ay, oy), (aw, ow)) = (row(0), row(1), row(3));
+            let e = &page.rect;
+            for i in 0..=4 {
+                for j in 0..=4 {
+                    let t = DVec2::new(
+                        f64::from(e.x) + 0.5 + f64::from(e.w - 1) * f64::from(i) / 4.0,
+                        f64::from(e.y) + 0.5 + f64::from(e.h - 1) * f64::from(j) / 4.0,
+                    );
+                    let (nx, ny) = (2.0 * t.x / r - 1.0, 1.0 - 2.0 * t.y / r);
+                    // (ax - nx aw) . q = nx ow - ox, (ay - ny aw) . q = ny ow - oy.
+                    let (a, b) = (ax - nx * aw, ay - ny * aw);
+                    let (ca, cb) = (nx * ow - ox, ny * ow - oy);
+                    let det = a.x * b.y - a.y * b.x;
+                    assert!(det.abs() > 1e-12, "singular at {t}");
+                    let q = DVec2::new(ca * b.y - cb * a.y, a.x * cb - b.x * ca) / det;
+                    let scale = d.ls_region.iter().map(|p| p.length()).fold(1.0, f64::max);
+                    assert!(
+                        crate::math::geometry::polygon::contains(&d.ls_region, q, 1e-9 * scale),
+                        "page {page:?}: texel {t} at {q} outside its culling region"
+                    );
+                    if !crate::math::geometry::polygon::contains(own, q, 1e-9 * scale) {
+                        outside_own += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            outside_own > 0,
+            "some texels lie outside their subdivision's region"
+        );
+    }
+
     /// Marks still serve the same plan, a plan drifted within the cache's tolerance, not one
     /// moved by a texel's thousandth (far from the origin: the rows' offsets), another light or
     /// another rectangle.
