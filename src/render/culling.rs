@@ -258,20 +258,6 @@ pub fn draw_runs(objects: &[Object], list: &[usize]) -> Vec<(std::ops::Range<u32
     runs
 }
 
-/// The number of [`draw_runs`] of `list`, counted without making them (every frame, for every
-/// page: whether a paged frame is drawn batched).
-pub fn run_count(objects: &[Object], list: &[usize]) -> usize {
-    let mut runs = 0;
-    let mut end: Option<(u32, bool)> = None;
-    for o in list.iter().filter_map(|&j| objects.get(j)) {
-        if end != Some((o.first_index, o.masked)) {
-            runs += 1;
-        }
-        end = Some((o.first_index + o.index_count, o.masked));
-    }
-    runs
-}
-
 /// The objects whose boxes are not entirely outside one of the camera frustum's planes.
 pub fn in_frustum(camera: &Camera, objects: &[Object]) -> Vec<usize> {
     let planes = frustum::frustum_planes(camera, camera.near, camera.far);
@@ -322,21 +308,6 @@ mod tests {
             draw_runs(&objects, &[0, 1, 2]),
             vec![(0..6, false), (6..9, true), (9..21, false)]
         );
-        // Counted without making them: as many.
-        for list in [
-            &[0, 1, 2, 3, 4][..],
-            &[0, 2, 4],
-            &[],
-            &[3, 9],
-            &[0, 1, 2],
-            &[4, 3, 0],
-        ] {
-            assert_eq!(
-                run_count(&objects, list),
-                draw_runs(&objects, list).len(),
-                "{list:?}"
-            );
-        }
     }
 
     fn object(min: DVec3, max: DVec3) -> Object {

@@ -325,22 +325,7 @@ fn the_marking_pass_marks_the_tiles_a_cpu_marking_of_its_depth_buffer_finds() {
     let plan = fitted(&mut s, &light, &settings);
     let grid = plan.page_grid();
     assert!(grid > 0);
-    let rs = RenderSettings {
-        sample_bounds: true,
-        mark_pages: grid,
-        ..Default::default()
-    };
-    let f = render_frame(
-        &s.gpu,
-        &mut s.renderer,
-        &s.target,
-        &s.gs,
-        &plan,
-        &s.cam,
-        &rs,
-    )
-    .expect("frame");
-    let (_, gpu) = f.samples.and_then(|r| r.needs).expect("marks read");
+    let gpu = marks_of(&mut s, &plan);
     let (w, h, depth) = read_depth_image(&s.gpu, &s.renderer).expect("depth");
     let marks = crate::common::cpu_marks(&plan, &s.cam, &depth_points(&s.cam, (w, h), &depth));
     let mut cpu: HashMap<(usize, u32, u32), glam::DVec2> = HashMap::new();
@@ -855,23 +840,21 @@ fn paged_by_its_marks(
     memory: &mut ssm::math::pages::PageMemory,
 ) -> ShadowPlan {
     let plan = fitted(s, light, settings);
+    let needs = marks_of(s, &plan);
+    plan.with_pages_from(&needs, true, memory)
+}
+
+/// The marking pass's marks of `plan`, read from one frame that draws it (the depth buffer of
+/// that frame stays in `s.renderer`).
+fn marks_of(s: &mut Setup, plan: &ShadowPlan) -> ssm::math::plan::pages::PageNeeds {
     let rs = RenderSettings {
         sample_bounds: true,
         mark_pages: plan.page_grid(),
         ..Default::default()
     };
-    let marks = render_frame(
-        &s.gpu,
-        &mut s.renderer,
-        &s.target,
-        &s.gs,
-        &plan,
-        &s.cam,
-        &rs,
-    )
-    .expect("marking frame");
-    let needs = marks.samples.and_then(|m| m.needs).expect("marks").1;
-    plan.with_pages_from(&needs, true, memory)
+    let f = render_frame(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam, &rs)
+        .expect("marking frame");
+    f.samples.and_then(|m| m.needs).expect("marks read").1
 }
 
 /// Cached pages (`RenderSettings::cache_pages`, `src/render/page_cache.rs`): a virtual shadow
