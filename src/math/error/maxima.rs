@@ -81,6 +81,9 @@ pub(crate) struct Evaluator<'a> {
     rows: [glam::DVec4; 3],
     half: f64,
     camera: &'a Camera,
+    /// The camera's `tan` of half its vertical field of view, taken once (libm's `tan` was 2%
+    /// of a plan's time when each point took it).
+    tan_half_fov_y: f64,
     /// `W` constant: an affine map, whose texel is the same everywhere.
     orthographic: bool,
 }
@@ -92,6 +95,7 @@ impl<'a> Evaluator<'a> {
             rows: [r.x_axis, r.y_axis, r.w_axis],
             half: 0.5 * f64::from(atlas),
             camera,
+            tan_half_fov_y: camera.tan_half_fov_y(),
             orthographic: r.w_axis.truncate() == DVec3::ZERO,
         }
     }
@@ -101,7 +105,8 @@ impl<'a> Evaluator<'a> {
         let h = p.extend(1.0);
         let [rx, ry, rw] = self.rows;
         let (x, y, w) = (rx.dot(h), ry.dot(h), rw.dot(h));
-        let pixel = self.camera.pixel_width_at(p);
+        // `Camera::pixel_width_at`, the same operations in the same order.
+        let pixel = self.camera.view_depth(p) * 2.0 * self.tan_half_fov_y / self.camera.height_px;
         if !(w > 0.0 && pixel > 0.0) {
             return None;
         }

@@ -310,14 +310,19 @@ impl PredictionFrame {
             })
             .collect();
         let mut out = Vec::new();
+        // Each face's projection and its clip, in two buffers for all faces.
+        let (mut q, mut clipped) = (Vec::with_capacity(16), Vec::with_capacity(16));
         for (n, face) in poly.entry_faces(d_view, 1e-9) {
-            let mut q: Vec<DVec2> = face.iter().map(|p| basis.project(*p)).collect();
+            q.clear();
+            q.extend(face.iter().map(|p| basis.project(*p)));
             if region.len() >= 3 {
                 for &(hn, ho) in &halfplanes {
                     if q.iter().all(|x| hn.dot(*x) + ho >= 0.0) {
                         continue;
                     }
-                    q = polygon::clip_polygon(&q, hn, ho);
+                    clipped.clear();
+                    polygon::clip_polygon_into(&q, hn, ho, &mut clipped);
+                    std::mem::swap(&mut q, &mut clipped);
                     if q.len() < 3 {
                         break;
                     }
@@ -332,10 +337,14 @@ impl PredictionFrame {
                 let base = basis.unproject_dir(x);
                 base + basis.d * (-(n.dot(base) + o) / rate)
             };
-            let lifted: Vec<DVec3> = q.iter().map(|x| lift(*x)).collect();
-            for (i, &a) in lifted.iter().enumerate() {
-                out.push((a, lifted[(i + 1) % lifted.len()]));
+            let first = lift(q[0]);
+            let mut a = first;
+            for x in &q[1..] {
+                let b = lift(*x);
+                out.push((a, b));
+                a = b;
             }
+            out.push((a, first));
         }
         out
     }

@@ -99,46 +99,57 @@ impl Polytope {
         if self.verts.iter().all(|p| value(*p) >= -eps) {
             return;
         }
-        let mut cap: Vec<DVec3> = Vec::with_capacity(8);
-        let mut verts = Vec::with_capacity(self.verts.len() + 8);
-        let mut faces = Vec::with_capacity(self.faces.len() + 1);
-        let mut normals = Vec::with_capacity(self.faces.len() + 1);
-        for (&run, &normal) in self.faces.iter().zip(&self.normals) {
-            let face = self.face(run);
-            let start = verts.len();
-            for (i, &a) in face.iter().enumerate() {
-                let b = face[(i + 1) % face.len()];
-                let (da, db) = (value(a), value(b));
-                if da >= -eps {
-                    verts.push(a);
-                    if da <= eps {
-                        cap.push(a);
+        // The new faces are built in buffers kept from cut to cut (a plan makes hundreds of
+        // cuts; allocating each one's lists was a tenth of their time), then swapped in.
+        SCRATCH.with_borrow_mut(|scratch| {
+            let Scratch {
+                verts,
+                faces,
+                normals,
+                cap,
+                keyed,
+            } = scratch;
+            verts.clear();
+            faces.clear();
+            normals.clear();
+            cap.clear();
+            for (&run, &normal) in self.faces.iter().zip(&self.normals) {
+                let face = self.face(run);
+                let start = verts.len();
+                for (i, &a) in face.iter().enumerate() {
+                    let b = face[(i + 1) % face.len()];
+                    let (da, db) = (value(a), value(b));
+                    if da >= -eps {
+                        verts.push(a);
+                        if da <= eps {
+                            cap.push(a);
+                        }
+                    }
+                    // A crossing where the edge runs from strictly inside to strictly outside
+                    // (a vertex within `eps` of the plane is its own crossing).
+                    if (da > eps && db < -eps) || (da < -eps && db > eps) {
+                        let p = crossing(a, b, da, db);
+                        verts.push(p);
+                        cap.push(p);
                     }
                 }
-                // A crossing where the edge runs from strictly inside to strictly outside (a
-                // vertex within `eps` of the plane is its own crossing).
-                if (da > eps && db < -eps) || (da < -eps && db > eps) {
-                    let p = crossing(a, b, da, db);
-                    verts.push(p);
-                    cap.push(p);
+                let len = verts.len() - start;
+                if len >= 3 {
+                    faces.push((start as u32, len as u32));
+                    normals.push(normal);
+                } else {
+                    verts.truncate(start);
                 }
             }
-            let len = verts.len() - start;
-            if len >= 3 {
-                faces.push((start as u32, len as u32));
-                normals.push(normal);
-            } else {
-                verts.truncate(start);
+            let first = verts.len();
+            if cap_face(cap, keyed, -n, verts) {
+                faces.push((first as u32, (verts.len() - first) as u32));
+                normals.push(-n);
             }
-        }
-        if let Some(cap) = cap_face(cap, -n) {
-            faces.push((verts.len() as u32, cap.len() as u32));
-            normals.push(-n);
-            verts.extend(cap);
-        }
-        self.verts = verts;
-        self.faces = faces;
-        self.normals = normals;
+            std::mem::swap(&mut self.verts, verts);
+            std::mem::swap(&mut self.faces, faces);
+            std::mem::swap(&mut self.normals, normals);
+        });
     }
 
     /// The vertices, each once.
@@ -222,31 +233,57 @@ fn pseudo_angle(x: f64, y: f64) -> f64 {
     }
 }
 
+/// The buffers [`Polytope::cut`] builds a cut's faces in (its own lists, swapped out, become
+/// the next cut's buffers).
+#[derive(Default)]
+struct Scratch {
+    verts: Vec<DVec3>,
+    faces: Vec<(u32, u32)>,
+    normals: Vec<DVec3>,
+    cap: Vec<DVec3>,
+    keyed: Vec<(f64, DVec3)>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::default();
+}
+
 /// The cap of a cut: `points` (on the plane, with repeats) sorted counter-clockwise seen along
-/// `outward`; `None` where fewer than three distinct points are left (the plane only touched).
-fn cap_face(points: Vec<DVec3>, outward: DVec3) -> Option<Vec<DVec3>> {
-    let mut unique: Vec<DVec3> = Vec::with_capacity(points.len());
-    for p in points {
-        if !unique.contains(&p) {
-            unique.push(p);
+/// `outward`, appended to `out`; `false` (nothing appended) where fewer than three distinct
+/// points are left (the plane only touched). `points` is left deduplicated, `keyed` a buffer.
+fn cap_face(
+    points: &mut Vec<DVec3>,
+    keyed: &mut Vec<(f64, DVec3)>,
+    outward: DVec3,
+    out: &mut Vec<DVec3>,
+) -> bool {
+    // Each point's first occurrence, in order.
+    let mut kept = 0;
+    for i in 0..points.len() {
+        let p = points[i];
+        if !points[..kept].contains(&p) {
+            points[kept] = p;
+            kept += 1;
         }
     }
-    if unique.len() < 3 {
-        return None;
+    points.truncate(kept);
+    if points.len() < 3 {
+        return false;
     }
-    let centre = unique.iter().copied().sum::<DVec3>() / unique.len() as f64;
-    let axis = outward.try_normalize()?;
+    let centre = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+    let Some(axis) = outward.try_normalize() else {
+        return false;
+    };
     let e1 = axis.any_orthonormal_vector();
     let e2 = axis.cross(e1);
-    let mut keyed: Vec<(f64, DVec3)> = unique
-        .into_iter()
-        .map(|p| {
-            let r = p - centre;
-            (pseudo_angle(r.dot(e1), r.dot(e2)), p)
-        })
-        .collect();
+    keyed.clear();
+    keyed.extend(points.iter().map(|&p| {
+        let r = p - centre;
+        (pseudo_angle(r.dot(e1), r.dot(e2)), p)
+    }));
     keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Some(keyed.into_iter().map(|(_, p)| p).collect())
+    out.extend(keyed.iter().map(|(_, p)| *p));
+    true
 }
 
 #[cfg(test)]
