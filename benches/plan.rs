@@ -10,6 +10,11 @@
 //! paged cases, marked on the CPU at 256 x 192): a held frame's plan and page allocation, as
 //! the demo makes them with a still camera (issue 31's budget: 100 us).
 //!
+//! `moving/ssm paged/<scene> <angle> frame|plan|pages`: the same along the scene's camera path
+//! (`ssm::app::plan_bench::moving_cases`, 12 frames replayed forward and back): a frame's plan
+//! from the frame before's pixels widened for the motion, and the frame before's plan paged
+//! from its marks (dilated, whole tiles), as the demo plans while the camera moves.
+//!
 //! `ssm k3 *`: from the paper's plan to ours on city at 5 degrees (four faces x 3 splits):
 //! - `paper`: subdivisions, warps and the paper's layout (no prediction: `predict` off);
 //! - `packed`: with our packing of the rectangles;
@@ -108,5 +113,47 @@ fn steps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, defaults, paged, steps);
+fn moving(c: &mut Criterion) {
+    let mut group = c.benchmark_group("moving");
+    for case in plan_bench::moving_cases(MOVING_FRAMES) {
+        let name = case.name.clone();
+        let failed =
+            move |e: ssm::math::PlanError| -> ssm::math::ShadowPlan { panic!("{name}: {e}") };
+        let mut memory = ChoiceMemory::default();
+        let mut pages = PageMemory::default();
+        // Once along the replay, so that the memories hold what a moving camera's do.
+        let mut at = 0;
+        for _ in 0..case.cycle() {
+            case.frame(at, &mut memory, &mut pages)
+                .unwrap_or_else(|e| panic!("{}: {e}", case.name));
+            at += 1;
+        }
+        group.bench_function(format!("{} frame", case.name), |b| {
+            b.iter(|| {
+                at += 1;
+                case.frame(at, &mut memory, &mut pages)
+                    .unwrap_or_else(|e| panic!("{}: {e}", case.name))
+            })
+        });
+        // Its two parts on their own, each along the replay.
+        group.bench_function(format!("{} plan", case.name), |b| {
+            b.iter(|| {
+                at += 1;
+                case.plan_at(at, &mut memory).unwrap_or_else(&failed)
+            })
+        });
+        group.bench_function(format!("{} pages", case.name), |b| {
+            b.iter(|| {
+                at += 1;
+                case.pages_at(at, &mut pages)
+            })
+        });
+    }
+    group.finish();
+}
+
+/// The frames of the moving cases' camera path (a fifth of a second at 60 frames a second).
+const MOVING_FRAMES: usize = 12;
+
+criterion_group!(benches, defaults, paged, moving, steps);
 criterion_main!(benches);

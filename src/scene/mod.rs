@@ -36,7 +36,8 @@ pub mod wall;
 pub use material::{Material, Materials, Surface};
 pub use mesh::{Caps, MeshBuilder};
 pub use types::{
-    CameraPath, CameraPose, Object, Scene, SceneKind, Vertex, vertex_bounds, vertex_bounds_of,
+    CameraPath, CameraPose, Object, PATH_T_PER_FRAME, Scene, SceneKind, Vertex, vertex_bounds,
+    vertex_bounds_of,
 };
 
 /// The sizes the scale benchmark measures (`ssm bench --scale`), in triangles.

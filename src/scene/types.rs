@@ -123,6 +123,10 @@ impl CameraPose {
     }
 }
 
+/// Path parameter per frame along a [`CameraPath`] as the demo plays it: the loop in 60 s at 60
+/// frames a second (the motion bench's paths and the plan benchmark's moving cases step so).
+pub const PATH_T_PER_FRAME: f64 = 1.0 / 3600.0;
+
 /// A closed loop of camera poses, sampled smoothly.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CameraPath {

@@ -711,6 +711,8 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         "max_m_worst",
         "max_m_fitted_mean",
         "frame_ms",
+        "plan_us",
+        "plan_us_p90",
         "fit",
         "uncovered_worst",
         "uncovered_frames",
@@ -729,6 +731,12 @@ fn quick_motion_bench_writes_motion_json_its_section_and_plot() {
         assert!((0.0..=1.0).contains(&mean) && p99 >= mean - 1e-12, "{r}");
         assert!(num(r, "max_m_worst") >= num(r, "max_m_mean") - 1e-12, "{r}");
         assert!(num(r, "max_m_mean") > 0.0, "{r}");
+        // Every frame planned and timed (a figure, not a bound).
+        let (plan, p90) = (num(r, "plan_us"), num(r, "plan_us_p90"));
+        assert!(
+            plan > 0.0 && p90 >= plan,
+            "plan {plan} us, p90 {p90} us: {r}"
+        );
         assert!(
             num(r, "seen_mean") > 0.3,
             "most first-frame probes stay seen: {r}"

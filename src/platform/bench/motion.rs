@@ -44,7 +44,7 @@ use crate::render::sample_bounds::SampleRead;
 use crate::render::shimmer::Probe;
 use crate::render::{GpuScene, RenderSettings, Renderer};
 use crate::scene::raycast::Raycaster;
-use crate::scene::{Scene, SceneKind};
+use crate::scene::{PATH_T_PER_FRAME, Scene, SceneKind};
 
 /// Texels a pixel's point may lie outside its subdivision's rectangle before it counts as
 /// uncovered along the paths (its points are rebuilt from the f32 depth buffer).
@@ -97,9 +97,6 @@ pub fn variants() -> Vec<(&'static str, StableParams)> {
         ),
     ]
 }
-
-/// Path parameter per frame: the demo plays a loop in 60 s, at 60 frames a second.
-const PATH_T_PER_FRAME: f64 = 1.0 / 3600.0;
 
 /// What the motion bench runs.
 struct MotionSweep {
@@ -463,6 +460,8 @@ struct Track {
     max_m: Vec<f64>,
     max_m_fitted: Vec<f64>,
     times: Vec<f64>,
+    /// The plan's time of each measured frame, us.
+    plans: Vec<f64>,
     /// Paged frames: the pages the renderer drew (the rest kept by the page cache).
     drawn: Vec<f64>,
     reuse: Reuse,
@@ -503,6 +502,8 @@ impl Track {
             max_m_worst: worst(&self.max_m),
             max_m_fitted_mean: mean(&self.max_m_fitted),
             frame_ms: super::sweep::median(&mut self.times),
+            plan_us: super::sweep::median(&mut self.plans),
+            plan_us_p90: quantile(&self.plans, 0.9),
             rebuilds: stab.rebuilds - self.warm_rebuilds,
             // Samples where any frame's plan was fitted to them (the light path's turning
             // light leaves every frame's samples for another light: its plans fit the visible
@@ -548,6 +549,7 @@ impl Track {
         self.uncovered.push(missed);
         self.fell_back.push(back);
         self.times.push(plan_ms + frame.frame_ms);
+        self.plans.push(plan_ms * 1e3);
         if let Some(p) = &plan.pages {
             self.drawn
                 .push(p.pages.len().saturating_sub(frame.stats.pages_kept) as f64);
@@ -1012,7 +1014,10 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
          same runs with the page cache on (`RenderSettings::cache_pages`, \
          `src/render/page_cache.rs`: a page is drawn only where the atlas does not hold its \
          content; fixed-size pages keep their slots, `PageMemory`) draw the pages said, in the \
-         frame time said (median plan + frame on the CPU, against every page drawn)."
+         frame time said (median plan + frame on the CPU, against every page drawn); the plan's \
+         time is the demo's in motion (the frame before's samples widened, the plan from the \
+         last frame's choice, the pages from the frame before's marks; issue 31's budget is \
+         100 us), the median over the path's frames."
     );
     let cached = |r: &MotionRecord| r.variant.ends_with("cached");
     for r in records
@@ -1035,7 +1040,7 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
                 && o.light_view_angle_deg == r.light_view_angle_deg
         });
         md += &format!(
-            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache{}, texel changes {:.2}%{}, at most {:.3}% of a frame's pixels on no page of their tile.",
+            " {} {}{}: {:.0} pages a frame, {:.0}% kept by a cache{}, texel changes {:.2}%{}, at most {:.3}% of a frame's pixels on no page of their tile; the plan with its pages {:.0} us a frame (90th percentile {:.0}){}.",
             r.scene,
             r.method.name(),
             if r.variant == "pages" { " paged" } else { "" },
@@ -1053,7 +1058,13 @@ fn pages_in_motion(records: &[MotionRecord]) -> String {
                 " (unpaged {:.2}%)",
                 100.0 * u.texel_change_mean
             )),
-            100.0 * r.off_pages_worst
+            100.0 * r.off_pages_worst,
+            r.plan_us,
+            r.plan_us_p90,
+            unpaged.map_or(String::new(), |u| format!(
+                " against {:.0} us unpaged",
+                u.plan_us
+            )),
         );
     }
     md + "\n"

@@ -218,6 +218,12 @@ pub struct MotionRecord {
     pub max_m_fitted_mean: f64,
     /// Median CPU time of plan + frame, ms.
     pub frame_ms: f64,
+    /// A frame's plan on the CPU, as the demo makes it in motion (the frame before's samples
+    /// widened for the motion, the plan from the last frame's choice, and for a paged run the
+    /// pages allocated from the frame before's marks), median over the measured frames, us.
+    pub plan_us: f64,
+    /// The same, the 90th percentile (nearest rank), us.
+    pub plan_us_p90: f64,
     /// Frames whose plan was rebuilt (not held from the frame before).
     pub rebuilds: u64,
     /// What the plans were fitted to: `samples` where any frame's plan was fitted to the frame

@@ -19,6 +19,9 @@ use crate::math::{
 };
 use crate::scene::{Scene, SceneKind};
 
+mod moving;
+pub use moving::{MovingCase, moving_cases};
+
 /// One benchmark case: a method at its default, a scene and a light.
 pub struct Case {
     /// `method/scene angle`, as the criterion benchmark names it.

@@ -1,0 +1,234 @@
+//! The paged cases in motion: SSM's paged default along the scene's camera path, a frame's CPU
+//! work as the demo does it while the camera moves (`src/app/paging.rs`), replayed from inputs
+//! made once on the CPU.
+//!
+//! Frame `f` of the demo plans from the pixels of frame `f - 1` (their pieces, widened for the
+//! motion) and draws the plan frame `f - 1` made, paged from that frame's marks (dilated: the
+//! camera moved since). So a replayed frame takes the frame before's samples, widens them
+//! ([`crate::math::build::samples::for_camera_ahead`]), plans from the last frame's choice, and
+//! pages the frame before's plan from its marks ([`crate::math::pages::paged_from_marks`]).
+//! The inputs are made by running the path once from its first frame: each frame's pixels are
+//! ray cast at the quick sweep's 256 x 192, reduced to boxes against the plan of their own frame
+//! and marked for it on the CPU ([`crate::math::pages::marks::cpu_marks`]), as the GPU's
+//! reduction and marking pass do. A replay runs the frames forward and back again, so that
+//! each frame follows a neighbour (no jump back to the path's start for the choice to see).
+
+use crate::math::build::samples::{Samples, boxes_from_points, for_camera_ahead};
+use crate::math::pages::PageMemory;
+use crate::math::plan::pages::PageNeeds;
+use crate::math::{
+    Aabb, Camera, ChoiceMemory, Light, Method, MethodSettings, PlanError, ShadowPlan,
+    build_plan_samples_next,
+};
+use crate::scene::{PATH_T_PER_FRAME, Scene, SceneKind};
+
+/// One frame's inputs (see the module docs).
+struct Frame {
+    camera: Camera,
+    /// The frame before's camera and the pieces of its pixels (against its own plan).
+    before: Camera,
+    samples: Samples,
+    /// The frame before's plan and its marks: what this frame pages and draws.
+    marked: ShadowPlan,
+    marks: PageNeeds,
+}
+
+/// SSM's paged default along a scene's camera path, with the light at an angle to the view.
+pub struct MovingCase {
+    /// `ssm paged/scene angle`.
+    pub name: String,
+    light: Light,
+    bounds: Aabb,
+    settings: MethodSettings,
+    frames: Vec<Frame>,
+}
+
+impl MovingCase {
+    /// How many frames a replay visits before it repeats (forward, then back).
+    pub fn cycle(&self) -> usize {
+        cycle_of(self.frames.len())
+    }
+
+    /// Replayed frame `at` (any number: the replay's frames forward, then back, repeated): the
+    /// plan it makes ([`Self::plan_at`]) and the frame before's plan paged ([`Self::pages_at`]).
+    pub fn frame(
+        &self,
+        at: usize,
+        memory: &mut ChoiceMemory,
+        pages: &mut PageMemory,
+    ) -> Result<(ShadowPlan, ShadowPlan), PlanError> {
+        Ok((self.plan_at(at, memory)?, self.pages_at(at, pages)))
+    }
+
+    /// Replayed frame `at`'s plan, from `memory`'s choice (updated).
+    pub fn plan_at(&self, at: usize, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
+        self.plan(self.replayed(at), memory)
+    }
+
+    /// Replayed frame `at`'s drawn plan: the frame before's, paged from its marks, searched from
+    /// `pages`' common error (updated).
+    pub fn pages_at(&self, at: usize, pages: &mut PageMemory) -> ShadowPlan {
+        let f = self.replayed(at);
+        crate::math::pages::paged_from_marks(&f.marked, &f.marks, true, pages)
+    }
+
+    fn replayed(&self, at: usize) -> &Frame {
+        &self.frames[replay_index(at, self.frames.len())]
+    }
+
+    /// A frame's plan from the frame before's samples, widened for the motion.
+    fn plan(&self, f: &Frame, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
+        let widened = for_camera_ahead(&f.samples, &f.before, &f.camera)
+            .map_or_else(|| f.samples.clone(), |(s, _)| s);
+        build_plan_samples_next(
+            &f.camera,
+            &self.light,
+            Some(&self.bounds),
+            &widened,
+            &self.settings,
+            true,
+            memory,
+        )
+    }
+}
+
+/// The frames a replay of `n` frames visits before it repeats: `0..n` forward, then back to 1.
+fn cycle_of(n: usize) -> usize {
+    (2 * n).saturating_sub(2).max(1)
+}
+
+/// The frame a replay of `n` frames visits at step `at`.
+fn replay_index(at: usize, n: usize) -> usize {
+    let i = at % cycle_of(n);
+    if i < n { i } else { 2 * n - 2 - i }
+}
+
+/// SSM's paged default on city and forest, the light 5, 45 and 90 degrees off the view, along
+/// `frames + 1` frames of each scene's camera path (the first only makes the second's inputs).
+pub fn moving_cases(frames: usize) -> Vec<MovingCase> {
+    let size = (256, 192);
+    let settings = MethodSettings {
+        pages: true,
+        ..MethodSettings::default_for(Method::Ssm)
+    };
+    let mut out = Vec::new();
+    for kind in [SceneKind::City, SceneKind::Forest] {
+        let scene = Scene::build(kind, 0);
+        let cameras: Vec<Camera> = (0..=frames)
+            .map(|f| {
+                let pose = scene.path.sample(f as f64 * PATH_T_PER_FRAME);
+                pose.camera(4.0 / 3.0, f64::from(size.1))
+            })
+            .collect();
+        let points: Vec<Vec<glam::DVec3>> = cameras
+            .iter()
+            .map(|c| crate::scene::visible::visible_points(&scene, c, size))
+            .collect();
+        for angle in [5.0f64, 45.0, 90.0] {
+            let azimuth = scene.light_azimuth_deg.to_radians();
+            let light = Light::from_view_angle(&cameras[0], angle.to_radians(), azimuth);
+            let name = format!("ssm paged/{} {angle}", kind.name());
+            let case = MovingCase {
+                name,
+                light,
+                bounds: scene.bounds,
+                settings,
+                frames: Vec::new(),
+            };
+            out.extend(case.made(&scene, &cameras, &points));
+        }
+    }
+    out
+}
+
+impl MovingCase {
+    /// This case with its frames made along `cameras` of `scene` from their pixels' surface
+    /// points (see the module docs); `None` where a plan fails.
+    fn made(
+        mut self,
+        scene: &Scene,
+        cameras: &[Camera],
+        points: &[Vec<glam::DVec3>],
+    ) -> Option<MovingCase> {
+        // The first frame's plan fitted to its own pixels, as `PagedCase` plans.
+        let first = super::Case::of_pixels(
+            self.name.clone(),
+            scene,
+            (cameras[0], self.light),
+            &points[0],
+            self.settings,
+        )?;
+        let mut memory = ChoiceMemory::default();
+        let mut plan = build_plan_samples_next(
+            &cameras[0],
+            &self.light,
+            Some(&self.bounds),
+            &first.samples,
+            &self.settings,
+            true,
+            &mut memory,
+        )
+        .ok()?;
+        for f in 1..cameras.len() {
+            let (before, cam) = (cameras[f - 1], cameras[f]);
+            let boxes = boxes_from_points(&plan, before.position, before.forward, &points[f - 1]);
+            let frame = Frame {
+                camera: cam,
+                before,
+                samples: Samples::from_boxes(&plan, &boxes),
+                marks: crate::math::pages::marks::cpu_marks(&plan, &before, &points[f - 1]),
+                marked: plan,
+            };
+            plan = self.plan(&frame, &mut memory).ok()?;
+            self.frames.push(frame);
+        }
+        (!self.frames.is_empty()).then_some(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A replay steps to a neighbouring frame every time (forward to the last, back to the
+    /// first, and so on), visiting every frame: no jump back to the start that the choice would
+    /// take for a new scene.
+    #[test]
+    fn a_replay_steps_between_neighbours() {
+        for n in [1usize, 2, 3, 12] {
+            let seen: Vec<usize> = (0..3 * cycle_of(n)).map(|at| replay_index(at, n)).collect();
+            assert!(seen.iter().all(|&i| i < n), "{n}: {seen:?}");
+            for w in seen.windows(2) {
+                assert!(w[0].abs_diff(w[1]) == usize::from(n > 1), "{n}: {seen:?}");
+            }
+            for i in 0..n {
+                assert!(seen.contains(&i), "{n}: frame {i} never visited: {seen:?}");
+            }
+        }
+    }
+
+    /// Every case is made (the plans of both scenes at every angle), each frame pages the plan
+    /// its marks were made for (a need per tile of each of its subdivisions), and a replayed
+    /// frame plans and pages.
+    #[test]
+    fn the_moving_cases_page_the_plans_they_marked() {
+        let cases = moving_cases(2);
+        assert_eq!(cases.len(), 2 * 3);
+        for case in &cases {
+            assert_eq!(case.frames.len(), 2, "{}", case.name);
+            for f in &case.frames {
+                let g = f.marks.grid as usize;
+                assert_eq!(
+                    f.marks.need.len(),
+                    f.marked.subdivisions.len() * g * g,
+                    "{}",
+                    case.name
+                );
+                assert!(f.marks.marked() > 0, "{}", case.name);
+            }
+            let (mut memory, mut pages) = (ChoiceMemory::default(), PageMemory::default());
+            let (plan, paged) = case.frame(1, &mut memory, &mut pages).expect("a frame");
+            assert!(!plan.subdivisions.is_empty() && !paged.subdivisions.is_empty());
+        }
+    }
+}
