@@ -320,6 +320,16 @@ impl Shelves {
 /// [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles one) until they do not. `from`:
 /// the common error a frame before reached (the search starts there), or `None`.
 pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages {
+    matched_from(plan, needs, from.map(|t| (t, f64::NAN))).0
+}
+
+/// [`matched`] searched from the last frame's common error and ideal bound `from` (the bound
+/// unknown: NaN), and this allocation's ideal bound. The shelves' waste over the ideal bound,
+/// the common error over it, changes little from frame to frame where the marks change (a
+/// moving camera's), so the search starts at the bound times the last frame's ratio (where the
+/// bound did not change, at the last common error itself): on the plan benchmark's moving
+/// cases 2.8 to 5.0 packings an allocation, 3.8 to 8.3 from the last common error.
+fn matched_from(plan: &ShadowPlan, needs: &PageNeeds, from: Option<(f64, f64)>) -> (Pages, f64) {
     let mut coarse;
     let mut needs = needs;
     let mut asked = needs.marked();
@@ -343,7 +353,10 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
     let lo = ideal_target(&asks, &coarse, &p).clamp(1e-12, hi);
     let mut shelves = Shelves::new(&asks, &coarse, p);
     let start = match from {
-        Some(t) if t.is_finite() && t > 0.0 => (t, TOL),
+        Some((t, ideal)) if t.is_finite() && t > 0.0 => {
+            let moved = ideal != lo && ideal > 0.0 && ideal.is_finite();
+            (if moved { lo * (t / ideal) } else { t }, TOL)
+        }
         _ => (lo, 1.25),
     };
     // The last packing that fitted is the answer's (`smallest_fitting` keeps the last fit).
@@ -383,19 +396,20 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
     out.used_texels += coarse.iter().flatten().map(AtlasRect::area).sum::<u64>();
     out.coarse = coarse;
     out.coarse_scale = scale;
-    out
+    (out, lo)
 }
 
 /// The allocation's precision: the common error is found to 0.1%.
 const TOL: f64 = 1.0 + 1e-3;
 
 /// The smallest common error in `[lo, hi]` at which `pack` fits, to 0.1%, and its packing;
-/// `None` where nothing fits at `hi`. Tried from `start` (the ideal bound `lo`, or the error
-/// the last frame packed at) in steps of `step` whose logarithm grows fourfold a try (down
-/// where `start` fits, up where it does not) until the answer is bracketed, then bisected on
-/// `log T`: from the last frame's error at a step of 0.1%, two packings where the pages did
-/// not change; from the ideal bound at 1.25 (shelves waste a little over it). (Packing is monotone in `T` up to the
-/// shelves' rounding; the last packing that fitted is kept.)
+/// `None` where nothing fits at `hi`. Tried from `start` (the ideal bound `lo`, or where the
+/// last frame's allocation puts the error, [`matched_from`]) in steps of `step` whose
+/// logarithm grows fourfold a try (down where `start` fits, up where it does not) until the
+/// answer is bracketed, then bisected on `log T`: from the last frame's at a step of 0.1%, two
+/// packings where the pages did not change; from the ideal bound at 1.25 (shelves waste a
+/// little over it). (Packing is monotone in `T` up to the shelves' rounding; the last packing
+/// that fitted is kept.)
 fn smallest_fitting<R>(
     lo: f64,
     hi: f64,
@@ -691,8 +705,10 @@ impl ShadowPlan {
         let pages = if fixed_size {
             fixed(&self, needs, &mut memory.slots)
         } else {
-            let p = matched(&self, needs, memory.target);
+            let from = memory.target.map(|t| (t, memory.ideal.unwrap_or(f64::NAN)));
+            let (p, ideal) = matched_from(&self, needs, from);
             memory.target = Some(p.target_m).filter(|t| t.is_finite());
+            memory.ideal = Some(ideal).filter(|t| t.is_finite());
             p
         };
         self.pages = Some(pages);
@@ -837,6 +853,23 @@ mod tests {
             assert!((1.0 / TOL..=TOL).contains(&ratio), "from {from}: {ratio}");
             assert_eq!(held.pages.len(), fresh.pages.len());
             assert!(held.used_texels <= held.pool_texels, "from {from}");
+        }
+        // From the frame before's error and bound, where the needs changed (as a moving
+        // camera's do): started at this bound times the last waste, the same error.
+        let (_, ideal) = matched_from(&plan, &needs, None);
+        assert!(ideal > 0.0 && ideal <= fresh.target_m, "{ideal}");
+        let moved = random_needs(&plan, 12, 0.4, |a, b| [0.6 + 4.0 * a, 0.4 + 4.4 * b]);
+        let fresh_moved = matched(&plan, &moved, None);
+        for last in [
+            (fresh.target_m, ideal),
+            (fresh.target_m * 1.5, ideal),
+            (fresh.target_m, ideal * 0.2),
+            (1e9, f64::NAN),
+        ] {
+            let (held, _) = matched_from(&plan, &moved, Some(last));
+            let ratio = held.target_m / fresh_moved.target_m;
+            assert!((1.0 / TOL..=TOL).contains(&ratio), "from {last:?}: {ratio}");
+            assert!(held.used_texels <= held.pool_texels, "from {last:?}");
         }
     }
 

@@ -239,6 +239,9 @@ pub struct PageMemory {
     pub vsm_scale: f64,
     /// The last matched allocation's common error.
     pub target: Option<f64>,
+    /// The last matched allocation's ideal bound (see [`alloc::matched`]): the next starts
+    /// where its common error over this puts the next bound.
+    pub ideal: Option<f64>,
     /// The last fixed-size pages' slots, by their content's hash ([`cache::TileKeys::hash`]).
     pub slots: rustc_hash::FxHashMap<u64, crate::math::plan::atlas::AtlasRect>,
 }
@@ -248,6 +251,7 @@ impl Default for PageMemory {
         Self {
             vsm_scale: 1.0,
             target: None,
+            ideal: None,
             slots: Default::default(),
         }
     }

@@ -94,38 +94,41 @@ impl PageNeeds {
     /// since the marking frame, whose pixels cross into the tiles around the marked ones.
     pub fn dilated(&self) -> PageNeeds {
         let g = self.grid as usize;
-        let subs = self.need.len() / (g * g).max(1);
+        let per = g * g;
+        let subs = self.need.len() / per.max(1);
         let mut need = self.need.clone();
         let marked = |n: [f32; 2]| n[0] > 0.0 && n[1] > 0.0;
+        // The largest of the 3 x 3 tiles around each, unmarked tiles counting as none: a row's
+        // three first, then three rows' (separable, as a 3 x 3 maximum is), which an unmarked
+        // tile takes (its own counts as none).
+        let of = |n: [f32; 2]| if marked(n) { n } else { [0.0; 2] };
+        let max = |a: [f32; 2], b: [f32; 2]| [a[0].max(b[0]), a[1].max(b[1])];
+        let mut rows = vec![[0f32; 2]; per];
         for i in 0..subs {
-            for b in 0..g {
-                for a in 0..g {
-                    let at = (i * g + b) * g + a;
-                    if marked(self.need[at]) {
-                        continue;
-                    }
-                    let mut best = [0f32; 2];
-                    for (da, db) in [
-                        (-1i64, -1i64),
-                        (0, -1),
-                        (1, -1),
-                        (-1, 0),
-                        (1, 0),
-                        (-1, 1),
-                        (0, 1),
-                        (1, 1),
-                    ] {
-                        let (x, y) = (a as i64 + da, b as i64 + db);
-                        if x < 0 || y < 0 || x >= g as i64 || y >= g as i64 {
-                            continue;
-                        }
-                        let n = self.need[(i * g + y as usize) * g + x as usize];
-                        if marked(n) {
-                            best = [best[0].max(n[0]), best[1].max(n[1])];
-                        }
-                    }
-                    need[at] = best;
+            let tiles = &self.need[i * per..(i + 1) * per];
+            for (at, row) in rows.iter_mut().enumerate() {
+                let a = at % g;
+                let mut v = of(tiles[at]);
+                if a > 0 {
+                    v = max(v, of(tiles[at - 1]));
                 }
+                if a + 1 < g {
+                    v = max(v, of(tiles[at + 1]));
+                }
+                *row = v;
+            }
+            for (at, out) in need[i * per..(i + 1) * per].iter_mut().enumerate() {
+                if marked(tiles[at]) {
+                    continue;
+                }
+                let mut v = rows[at];
+                if at >= g {
+                    v = max(v, rows[at - g]);
+                }
+                if at + g < per {
+                    v = max(v, rows[at + g]);
+                }
+                *out = v;
             }
         }
         // A moving camera's pixels cross the marked cells: every tile whole.
@@ -430,6 +433,71 @@ mod tests {
         assert!(!in_span(span, DVec2::new(5.0, 4.9) / c));
         assert!(!in_span(span, DVec2::new(10.1, 8.0) / c));
         assert!(in_span(WHOLE, DVec2::new(-0.2, 1.3)), "clamped to the tile");
+    }
+
+    /// The dilation's reference: each unmarked tile the largest need of its marked neighbours
+    /// (of the same subdivision, eight around it), tile by tile.
+    fn dilated_by_neighbours(needs: &PageNeeds) -> Vec<[f32; 2]> {
+        let g = needs.grid as i64;
+        let subs = needs.need.len() as i64 / (g * g).max(1);
+        let marked = |n: [f32; 2]| n[0] > 0.0 && n[1] > 0.0;
+        let mut out = needs.need.clone();
+        for i in 0..subs {
+            for b in 0..g {
+                for a in 0..g {
+                    let at = ((i * g + b) * g + a) as usize;
+                    if marked(needs.need[at]) {
+                        continue;
+                    }
+                    let mut best = [0f32; 2];
+                    for (x, y) in (-1..=1).flat_map(|y| (-1..=1).map(move |x| (a + x, b + y))) {
+                        if (x, y) == (a, b) || x < 0 || y < 0 || x >= g || y >= g {
+                            continue;
+                        }
+                        let n = needs.need[((i * g + y) * g + x) as usize];
+                        if marked(n) {
+                            best = [best[0].max(n[0]), best[1].max(n[1])];
+                        }
+                    }
+                    out[at] = best;
+                }
+            }
+        }
+        out
+    }
+
+    /// The dilation (a separable 3 x 3 maximum) gives what each tile's eight neighbours give
+    /// it one by one, on random needs with tiles half marked (one need zero, which counts as
+    /// unmarked) and several subdivisions, at grids from 1 to 16.
+    #[test]
+    fn dilated_needs_are_the_largest_of_the_marked_neighbours() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for grid in [1u32, 2, 3, 5, 16] {
+            let n = 3 * (grid * grid) as usize;
+            let need = (0..n)
+                .map(|_| match (next() * 4.0) as u32 {
+                    0 => [next() + 0.01, next() + 0.01],
+                    1 => [next() + 0.01, 0.0],
+                    _ => [0.0, 0.0],
+                })
+                .collect();
+            let needs = PageNeeds {
+                grid,
+                need,
+                cells: Vec::new(),
+            };
+            assert_eq!(
+                needs.dilated().need,
+                dilated_by_neighbours(&needs),
+                "grid {grid}"
+            );
+        }
     }
 
     #[test]
