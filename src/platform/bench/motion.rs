@@ -14,11 +14,12 @@
 //! 99th percentile over frames of the fraction of probes seen in both frames whose hard
 //! classification flipped (beyond the exact visibility's changes); `pcf_delta_mean`, the mean
 //! absolute change of the PCF value; `max_m_mean` and `max_m_worst`, the mean and largest over
-//! frames of the measured max m; `frame_ms`, the median of plan + frame CPU time; `rebuilds`, the
-//! frames whose plan was new; `texel_change_mean`, the mean share of the probes in the view
-//! whose texel changed by more than [`TEXEL_CHANGE`] times (a level change); and for the paged
-//! runs `pages_mean` and `pages_kept_mean`, the share of a frame's pages that a page cache
-//! would keep from the frame before ([`crate::math::pages::cache`]).
+//! frames of the measured max m; `frame_ms`, the median of plan + frame CPU time; `plan_us` and
+//! `plan_us_p90`, the median and 90th percentile of the plan's (with a paged run's pages);
+//! `rebuilds`, the frames whose plan was new; `texel_change_mean`, the mean share of the probes
+//! in the view whose texel changed by more than [`TEXEL_CHANGE`] times (a level change); and for
+//! the paged runs `pages_mean` and `pages_kept_mean`, the share of a frame's pages that a page
+//! cache would keep from the frame before ([`crate::math::pages::cache`]).
 //!
 //! A paged run draws each frame the plan marked the frame before (the demo's rule): on the
 //! light path that plan is of the light one step back. Its path starts after
