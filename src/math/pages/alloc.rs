@@ -320,7 +320,11 @@ impl Shelves {
 /// [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles one) until they do not. `from`:
 /// the common error a frame before reached (the search starts there), or `None`.
 pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages {
-    matched_from(plan, needs, from.map(|t| (t, f64::NAN))).0
+    let from = from.map(|t| (t, f64::NAN));
+    match matched_from(plan, needs, from, |_, _| false) {
+        Ok((pages, _)) => pages,
+        Err(_) => unreachable!("nothing is hopeless"),
+    }
 }
 
 /// [`matched`] searched from the last frame's common error and ideal bound `from` (the bound
@@ -329,7 +333,17 @@ pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages
 /// moving camera's), so the search starts at the bound times the last frame's ratio (where the
 /// bound did not change, at the last common error itself): on the plan benchmark's moving
 /// cases 2.8 to 5.0 packings an allocation, 3.8 to 8.3 from the last common error.
-fn matched_from(plan: &ShadowPlan, needs: &PageNeeds, from: Option<(f64, f64)>) -> (Pages, f64) {
+///
+/// Unless `hopeless` says, of the ideal bound and the draws the pages would take (the pages and
+/// the coarse pages), that they cannot pay: then `Err` of those two, nothing packed. The bound
+/// is below every common error a packing can reach, so a test of the error that is monotone
+/// (as [`super::pages_pay`]'s) and fails at the bound fails at the packing's error too.
+fn matched_from(
+    plan: &ShadowPlan,
+    needs: &PageNeeds,
+    from: Option<(f64, f64)>,
+    hopeless: impl Fn(f64, usize) -> bool,
+) -> Result<(Pages, f64), (f64, usize)> {
     let mut coarse;
     let mut needs = needs;
     let mut asked = needs.marked();
@@ -351,6 +365,10 @@ fn matched_from(plan: &ShadowPlan, needs: &PageNeeds, from: Option<(f64, f64)>) 
     // Largest T: every page one texel. Smallest: the ideal bound.
     let hi = worst.max(1e-12);
     let lo = ideal_target(&asks, &coarse, &p).clamp(1e-12, hi);
+    let draws = asks.len() + coarse.iter().flatten().count();
+    if hopeless(lo, draws) {
+        return Err((lo, draws));
+    }
     let mut shelves = Shelves::new(&asks, &coarse, p);
     let start = match from {
         Some((t, ideal)) if t.is_finite() && t > 0.0 => {
@@ -396,7 +414,7 @@ fn matched_from(plan: &ShadowPlan, needs: &PageNeeds, from: Option<(f64, f64)>) 
     out.used_texels += coarse.iter().flatten().map(AtlasRect::area).sum::<u64>();
     out.coarse = coarse;
     out.coarse_scale = scale;
-    (out, lo)
+    Ok((out, lo))
 }
 
 /// The allocation's precision: the common error is found to 0.1%.
@@ -705,14 +723,30 @@ impl ShadowPlan {
         let pages = if fixed_size {
             fixed(&self, needs, &mut memory.slots)
         } else {
-            let from = memory.target.map(|t| (t, memory.ideal.unwrap_or(f64::NAN)));
-            let (p, ideal) = matched_from(&self, needs, from);
-            memory.target = Some(p.target_m).filter(|t| t.is_finite());
-            memory.ideal = Some(ideal).filter(|t| t.is_finite());
-            p
+            match self.matched_unless(needs, memory, |_, _| false) {
+                Ok(p) => p,
+                Err(_) => unreachable!("nothing is hopeless"),
+            }
         };
         self.pages = Some(pages);
         self
+    }
+
+    /// Matched pages for this plan from `needs`, searched from what the frame before left in
+    /// `memory` (updated), as [`Self::with_pages_from`] allocates them; unless `hopeless` says
+    /// of their ideal bound and draws that they cannot pay: then those two and `memory` as it
+    /// was ([`matched_from`]).
+    pub(super) fn matched_unless(
+        &self,
+        needs: &PageNeeds,
+        memory: &mut PageMemory,
+        hopeless: impl Fn(f64, usize) -> bool,
+    ) -> Result<Pages, (f64, usize)> {
+        let from = memory.target.map(|t| (t, memory.ideal.unwrap_or(f64::NAN)));
+        let (p, ideal) = matched_from(self, needs, from, hopeless)?;
+        memory.target = Some(p.target_m).filter(|t| t.is_finite());
+        memory.ideal = Some(ideal).filter(|t| t.is_finite());
+        Ok(p)
     }
 }
 
@@ -856,7 +890,7 @@ mod tests {
         }
         // From the frame before's error and bound, where the needs changed (as a moving
         // camera's do): started at this bound times the last waste, the same error.
-        let (_, ideal) = matched_from(&plan, &needs, None);
+        let (_, ideal) = matched_from(&plan, &needs, None, |_, _| false).expect("packed");
         assert!(ideal > 0.0 && ideal <= fresh.target_m, "{ideal}");
         let moved = random_needs(&plan, 12, 0.4, |a, b| [0.6 + 4.0 * a, 0.4 + 4.4 * b]);
         let fresh_moved = matched(&plan, &moved, None);
@@ -866,7 +900,7 @@ mod tests {
             (fresh.target_m, ideal * 0.2),
             (1e9, f64::NAN),
         ] {
-            let (held, _) = matched_from(&plan, &moved, Some(last));
+            let (held, _) = matched_from(&plan, &moved, Some(last), |_, _| false).expect("packed");
             let ratio = held.target_m / fresh_moved.target_m;
             assert!((1.0 / TOL..=TOL).contains(&ratio), "from {last:?}: {ratio}");
             assert!(held.used_texels <= held.pool_texels, "from {last:?}");

@@ -219,11 +219,17 @@ pub fn pages_pay(paged: &ShadowPlan) -> bool {
         return true;
     }
     let draws = pages.pages.len() + pages.coarse.iter().flatten().count();
-    let replaced = paged.subdivisions.len() - usize::from(paged.fallback.is_some());
-    let s = &paged.settings;
+    pays_at(paged, pages.target_m, draws)
+}
+
+/// Whether pages of common error `target` taking `draws` draws (pages and coarse pages) pay
+/// for themselves against `plan`'s rectangles ([`pages_pay`]); monotone in `target`.
+fn pays_at(plan: &ShadowPlan, target: f64, draws: usize) -> bool {
+    let replaced = plan.subdivisions.len() - usize::from(plan.fallback.is_some());
+    let s = &plan.settings;
     crate::math::plan::settings::drop_pays(
-        paged.predicted_max_m,
-        pages.target_m,
+        plan.predicted_max_m,
+        target,
         draws.saturating_sub(replaced) as f64 * s.page_cost + s.paging_cost,
     )
 }
@@ -277,30 +283,53 @@ pub fn paged_from_marks(
         needs
     };
     let fixed = marked.settings.method.always_paged();
-    let paged = marked.clone().with_pages_from(needs, fixed, memory);
+    let paged = if marked.settings.adaptive && !fixed {
+        // Pages that cannot pay at the pool's ideal bound, below any common error a packing
+        // reaches, are not packed (a moving camera's whole tiles mostly do not pay; their
+        // packings were 60% of its frame's allocation).
+        let cannot = |lo: f64, draws: usize| !pays_at(marked, lo, draws);
+        match marked.matched_unless(needs, memory, cannot) {
+            Ok(pages) => {
+                let mut paged = marked.clone();
+                paged.pages = Some(pages);
+                paged
+            }
+            Err((lo, n)) => {
+                return rectangles(marked, &format!("at least {lo:.4} (the pool's bound)"), n);
+            }
+        }
+    } else {
+        marked.clone().with_pages_from(needs, fixed, memory)
+    };
     if let Some(p) = &paged.pages {
         memory.vsm_scale = next_scale(memory.vsm_scale, p.pool_use(), p.asked, p.pages.len());
     }
     if paged.settings.adaptive && !fixed && paged.pages.is_some() && !pages_pay(&paged) {
-        let mut rects = marked.clone();
         let (t, n) = paged.pages.as_ref().map_or((f64::NAN, 0), |p| {
             (
                 p.target_m,
                 p.pages.len() + p.coarse.iter().flatten().count(),
             )
         });
-        let note = format!(
-            "pages do not pay: their common error {t:.4} against the rectangles' {:.4} for {n} pages",
-            paged.predicted_max_m
-        );
-        rects.choice.why = if rects.choice.why.is_empty() {
-            note
-        } else {
-            format!("{}; {note}", rects.choice.why)
-        };
-        return rects;
+        return rectangles(marked, &format!("{t:.4}"), n);
     }
     paged
+}
+
+/// `marked` drawn with its rectangles where its pages, of common error `t` (as said) in `n`
+/// pages, do not pay: its choice says why.
+fn rectangles(marked: &ShadowPlan, t: &str, n: usize) -> ShadowPlan {
+    let mut rects = marked.clone();
+    let note = format!(
+        "pages do not pay: their common error {t} against the rectangles' {:.4} for {n} pages",
+        marked.predicted_max_m
+    );
+    rects.choice.why = if rects.choice.why.is_empty() {
+        note
+    } else {
+        format!("{}; {note}", rects.choice.why)
+    };
+    rects
 }
 
 /// The box around `region`'s box three times its size (the region where it has no extent).
@@ -465,6 +494,60 @@ mod tests {
                 "{page_cost} {paging_cost}: at 0.999 x the bound"
             );
         }
+    }
+
+    /// Pages that cannot pay at the pool's ideal bound are not packed, and what is drawn is
+    /// what the full allocation would decide: over rectangles' maxima from below the bound to
+    /// above the pages' common error, a plan is drawn with pages exactly where its fully
+    /// packed pages pay; below the bound without packing (its choice says the bound), between
+    /// the bound and the common error after packing.
+    #[test]
+    fn pages_left_unpacked_are_those_that_would_not_pay() {
+        let mut plan = test_plan();
+        plan.settings.adaptive = true;
+        plan.settings.page_cost = 0.003;
+        plan.settings.paging_cost = 1.5;
+        let g = 4usize;
+        let needs = PageNeeds {
+            grid: 4,
+            need: (0..plan.subdivisions.len() * g * g)
+                .map(|i| [0.5 + (i % 7) as f32, 0.5 + (i % 5) as f32])
+                .collect(),
+            cells: Vec::new(),
+        };
+        let full = plan.clone().with_pages(&needs, false);
+        let t = full.pages.as_ref().expect("pages").target_m;
+        let (mut early, mut late, mut paid) = (0, 0, 0);
+        for step in 0..120 {
+            // The rectangles' maximum from 0.8 to 2.6 times the pages' common error.
+            let was = t * 0.8 * 1.01f64.powi(step);
+            let (mut p, mut f) = (plan.clone(), full.clone());
+            (p.predicted_max_m, f.predicted_max_m) = (was, was);
+            let pays = pages_pay(&f);
+            let got = paged_from_marks(&p, &needs, false, &mut PageMemory::default());
+            assert_eq!(
+                got.pages.is_some(),
+                pays,
+                "was {was}, T {t}: {}",
+                got.choice.why
+            );
+            match (pays, got.choice.why.contains("the pool's bound")) {
+                (true, _) => paid += 1,
+                (false, true) => early += 1,
+                (false, false) => {
+                    assert!(
+                        got.choice.why.contains("pages do not pay"),
+                        "{}",
+                        got.choice.why
+                    );
+                    late += 1
+                }
+            }
+        }
+        assert!(
+            paid > 0 && early > 0 && late > 0,
+            "{paid} paid, {early} early, {late} late"
+        );
     }
 
     #[test]
