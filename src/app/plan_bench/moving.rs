@@ -80,11 +80,22 @@ impl MovingCase {
     fn plan(&self, f: &Frame, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
         let widened = for_camera_ahead(&f.samples, &f.before, &f.camera)
             .map_or_else(|| f.samples.clone(), |(s, _)| s);
+        self.planned(&f.camera, &widened, memory)
+    }
+
+    /// The plan from `camera` fitted to `samples`, from `memory`'s choice, keeping its fallback
+    /// map as a paged plan does.
+    fn planned(
+        &self,
+        camera: &Camera,
+        samples: &Samples,
+        memory: &mut ChoiceMemory,
+    ) -> Result<ShadowPlan, PlanError> {
         build_plan_samples_next(
-            &f.camera,
+            camera,
             &self.light,
             Some(&self.bounds),
-            &widened,
+            samples,
             &self.settings,
             true,
             memory,
@@ -159,16 +170,9 @@ impl MovingCase {
             self.settings,
         )?;
         let mut memory = ChoiceMemory::default();
-        let mut plan = build_plan_samples_next(
-            &cameras[0],
-            &self.light,
-            Some(&self.bounds),
-            &first.samples,
-            &self.settings,
-            true,
-            &mut memory,
-        )
-        .ok()?;
+        let mut plan = self
+            .planned(&cameras[0], &first.samples, &mut memory)
+            .ok()?;
         for f in 1..cameras.len() {
             let (before, cam) = (cameras[f - 1], cameras[f]);
             let boxes = boxes_from_points(&plan, before.position, before.forward, &points[f - 1]);

@@ -742,10 +742,8 @@ impl ShadowPlan {
         memory: &mut PageMemory,
         hopeless: impl Fn(f64, usize) -> bool,
     ) -> Result<Pages, (f64, usize)> {
-        let from = memory.target.map(|t| (t, memory.ideal.unwrap_or(f64::NAN)));
-        let (p, ideal) = matched_from(self, needs, from, hopeless)?;
-        memory.target = Some(p.target_m).filter(|t| t.is_finite());
-        memory.ideal = Some(ideal).filter(|t| t.is_finite());
+        let (p, ideal) = matched_from(self, needs, memory.matched, hopeless)?;
+        memory.matched = Some((p.target_m, ideal)).filter(|(t, _)| t.is_finite());
         Ok(p)
     }
 }

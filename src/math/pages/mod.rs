@@ -243,11 +243,9 @@ fn pays_at(plan: &ShadowPlan, target: f64, draws: usize) -> bool {
 pub struct PageMemory {
     /// The level scale for the next frame ([`MethodSettings::vsm_scale`]).
     pub vsm_scale: f64,
-    /// The last matched allocation's common error.
-    pub target: Option<f64>,
-    /// The last matched allocation's ideal bound (see [`alloc::matched`]): the next starts
-    /// where its common error over this puts the next bound.
-    pub ideal: Option<f64>,
+    /// The last matched allocation's common error and ideal bound (the next starts where
+    /// the one over the other puts its own bound, [`alloc::matched`]).
+    pub matched: Option<(f64, f64)>,
     /// The last fixed-size pages' slots, by their content's hash ([`cache::TileKeys::hash`]).
     pub slots: rustc_hash::FxHashMap<u64, crate::math::plan::atlas::AtlasRect>,
 }
@@ -256,8 +254,7 @@ impl Default for PageMemory {
     fn default() -> Self {
         Self {
             vsm_scale: 1.0,
-            target: None,
-            ideal: None,
+            matched: None,
             slots: Default::default(),
         }
     }
