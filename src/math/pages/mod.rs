@@ -292,7 +292,8 @@ pub fn paged_from_marks(
                 paged
             }
             Err((lo, n)) => {
-                return rectangles(marked, &format!("at least {lo:.4} (the pool's bound)"), n);
+                let bound = format!("at least {lo:.4} (the pool's bound)");
+                return rectangles(marked.clone(), &bound, n);
             }
         }
     } else {
@@ -308,18 +309,20 @@ pub fn paged_from_marks(
                 p.pages.len() + p.coarse.iter().flatten().count(),
             )
         });
-        return rectangles(marked, &format!("{t:.4}"), n);
+        // The marked plan as it was: only its pages were set.
+        let mut rects = paged;
+        rects.pages.clone_from(&marked.pages);
+        return rectangles(rects, &format!("{t:.4}"), n);
     }
     paged
 }
 
-/// `marked` drawn with its rectangles where its pages, of common error `t` (as said) in `n`
-/// pages, do not pay: its choice says why.
-fn rectangles(marked: &ShadowPlan, t: &str, n: usize) -> ShadowPlan {
-    let mut rects = marked.clone();
+/// The marked plan `rects` drawn with its rectangles where its pages, of common error `t` (as
+/// said) in `n` pages, do not pay: its choice says why.
+fn rectangles(mut rects: ShadowPlan, t: &str, n: usize) -> ShadowPlan {
     let note = format!(
         "pages do not pay: their common error {t} against the rectangles' {:.4} for {n} pages",
-        marked.predicted_max_m
+        rects.predicted_max_m
     );
     rects.choice.why = if rects.choice.why.is_empty() {
         note
