@@ -131,10 +131,13 @@ pub enum Method {
     Zpw,
     /// Subdivided shadow maps (this paper).
     Ssm,
-    /// Virtual shadow maps (UE5; GPU Zen 3; Sakmary's resolution-matched VSM): camera-centred
-    /// clipmap levels of one large virtual map, each twice the texel size of the one before, a
-    /// level chosen per pixel from its footprint, fixed-size pages allocated where pixels
-    /// need them ([`crate::math::methods::vsm`], [`crate::math::pages`]).
+    /// Virtual shadow maps (UE5; GPU Zen 3; Sakmary's resolution-matched VSM): clipmap levels,
+    /// each twice the texel size of the one before, a level chosen per pixel from its
+    /// footprint, fixed-size pages allocated where pixels need them
+    /// ([`crate::math::methods::vsm`], [`crate::math::pages`]). Each level's map covers its
+    /// depth slab's receivers, snapped to whole pages of a world-fixed grid, where UE5's
+    /// clipmaps are squares centred on the camera, each large enough for the pixels that
+    /// select it: only pages a pixel selects get texels either way.
     Vsm,
 }
 

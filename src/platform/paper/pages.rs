@@ -2,7 +2,8 @@
 //! shadow maps aside ("a hierarchy of small shadow maps to allocate resolution where it is
 //! required [...] but performance can be slow"); this section places their descendants at the
 //! TR's memory: pages inside SSM's own subdivisions (matched to the pixels' need) and virtual
-//! shadow maps (camera-centred clipmap levels of fixed pages), against the paper's SSM.
+//! shadow maps (clipmap levels of fixed pages, each over its depth slab's receivers), against
+//! the paper's SSM.
 
 use super::claim::{Claim, Rule};
 use super::measure::Ctx;
