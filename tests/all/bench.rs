@@ -347,11 +347,47 @@ fn check_headline(md: &str, records: &[serde_json::Value]) {
                 .filter(|r| r["method"] != "ssm")
                 .map(max)
                 .fold(f64::INFINITY, f64::min);
-            let row = format!("| {scene} | {angle} | 1024 | {ssm_default:.3} ");
+            // SSM's default against its own best of the same kind: its rectangles (a paged
+            // record counted as "ssm best" made the default look 2x to 3x off its best).
+            let ssm_best = cell
+                .iter()
+                .filter(|r| r["method"] == "ssm" && !r["pages"].is_object())
+                .map(max)
+                .fold(f64::INFINITY, f64::min);
+            let row = format!(
+                "| {scene} | {angle} | 1024 | {ssm_default:.3} ({}) | {ssm_best:.3} (",
+                cell.iter()
+                    .find(|r| r["method"] == "ssm" && r["default"] == true)
+                    .and_then(|r| r["subdivisions"].as_u64())
+                    .expect("subdivisions")
+            );
             let line = md
                 .lines()
                 .find(|l| l.starts_with(&row))
                 .unwrap_or_else(|| panic!("no headline row {row}\n{md}"));
+            assert!(
+                line.contains(&format!("| {:.3} |", ssm_default / ssm_best)),
+                "default / best {:.3} not in {line}",
+                ssm_default / ssm_best
+            );
+            // The paged default, one per cell: the defaults with pages switched on.
+            let paged_default: Vec<f64> = cell
+                .iter()
+                .filter(|r| r["method"] == "ssm" && r["default_paged"] == true)
+                .map(max)
+                .collect();
+            assert_eq!(paged_default.len(), 1, "{scene} {angle}: one paged default");
+            assert!(
+                cell.iter()
+                    .filter(|r| r["default_paged"] == true)
+                    .all(|r| r["pages"].is_object() && r["k"] == 8 && r["default"] == false),
+                "{scene} {angle}: the paged default is SSM's default with pages"
+            );
+            assert!(
+                line.contains(&format!("| {:.3} | ", paged_default[0])),
+                "paged default {:.3} not in {line}",
+                paged_default[0]
+            );
             assert!(
                 line.contains(&format!("| {best_other:.3} (")),
                 "best other {best_other:.3} not in {line}"
@@ -524,12 +560,28 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
             })
             .collect();
         let names: Vec<&str> = series.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, methods, "{file}: one series per method");
+        let timed = file == "error_vs_time.png" || file == "storage_vs_time.png";
+        if timed {
+            // SSM's pages a series of their own beside its rectangles (the quick sweep has them).
+            let mut kinds = methods.to_vec();
+            kinds.insert(6, "ssm, pages");
+            assert_eq!(
+                names, kinds,
+                "{file}: one series per method and SSM's pages"
+            );
+        } else {
+            assert_eq!(names, methods, "{file}: one series per method");
+        }
         for (m, points) in &series {
             let expected = match file {
-                "error_vs_time.png" | "storage_vs_time.png" => {
-                    count(&|r| r["method"] == *m && r["atlas"] == plot_atlas)
-                }
+                "error_vs_time.png" | "storage_vs_time.png" => count(&|r| {
+                    let paged = r["pages"].is_object() && r["method"] != "vsm";
+                    let (method, of_pages) = match m.strip_suffix(", pages") {
+                        Some(method) => (method, true),
+                        None => (m.as_str(), false),
+                    };
+                    r["method"] == method && paged == of_pages && r["atlas"] == plot_atlas
+                }),
                 "max_m_vs_angle.png" => distinct(
                     &|r| r["method"] == *m && r["atlas"] == max_atlas,
                     "light_view_angle_deg",
@@ -538,7 +590,7 @@ fn plots_agree(out: &std::path::Path, records: &[serde_json::Value]) {
             };
             assert_eq!(*points as usize, expected, "{file}: {m}");
         }
-        if file == "error_vs_time.png" || file == "storage_vs_time.png" {
+        if timed {
             let at = |r: &serde_json::Value| r["atlas"] == plot_atlas;
             let panels = distinct(&at, "scene") * distinct(&at, "light_view_angle_deg");
             assert_eq!(plot["panels"].as_u64(), Some(panels as u64), "{file}");

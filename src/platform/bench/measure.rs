@@ -464,6 +464,7 @@ pub(in crate::platform) fn measure_one(
             .then_some(settings.lambda),
         tsm_focus: (settings.method == Method::Tsm).then_some(settings.tsm_focus),
         default: false,
+        default_paged: false,
         one_xi: settings.one_xi && settings.method == Method::Ssm,
         atlas: settings.atlas_size,
         light_view_angle_deg: angle,

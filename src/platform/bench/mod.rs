@@ -241,6 +241,7 @@ fn sweep_scene(
                         sw,
                     )?;
                     record.default = mc.default && i == 0;
+                    record.default_paged = mc.default_paged() && i == 0;
                     records.push(record);
                     progress.finish_one();
                 }

@@ -22,6 +22,11 @@ pub struct Record {
     pub tsm_focus: Option<f64>,
     /// Whether these are the method's default settings (see `MethodConfig::default_of`).
     pub default: bool,
+    /// Whether these are the method's default settings with pages switched on (`pages=1` on
+    /// its defaults: SSM's paged default), for a method of rectangles; the tables take it as
+    /// the default of the method's pages, a kind of its own beside its rectangles.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub default_paged: bool,
     /// SSM: one xi for every face (`MethodSettings::one_xi`: the tuned settings, as the
     /// paper's); absent where the warp is chosen per face or the method has none.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]

@@ -207,37 +207,118 @@ fn best_by<'a>(
         .min_by(|a, b| measure(a).total_cmp(&measure(b)))
 }
 
+/// Whether `r` holds its texels in matched pages inside a method of rectangles (SSM, cascades,
+/// `zpw` with `pages` on): a kind of its own in the tables, beside the method's rectangles, so
+/// that a method's default is compared with its best of the same kind (virtual shadow maps,
+/// always paged, are a method of their own).
+fn paged(r: &Record) -> bool {
+    r.pages.is_some() && !r.method.always_paged()
+}
+
+/// A method's records of one kind: its rectangles, or its pages ([`paged`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Kind {
+    method: Method,
+    paged: bool,
+}
+
+impl Kind {
+    /// Whether `r` is of this kind.
+    fn holds(&self, r: &Record) -> bool {
+        r.method == self.method && paged(r) == self.paged
+    }
+
+    /// Whether `r` is this kind's default: the method's default settings, with pages switched
+    /// on for its pages.
+    fn is_default(&self, r: &Record) -> bool {
+        self.holds(r)
+            && if self.paged {
+                r.default_paged
+            } else {
+                r.default
+            }
+    }
+
+    fn name(&self) -> String {
+        if self.paged {
+            format!("{}, pages", self.method.name())
+        } else {
+            self.method.name().to_string()
+        }
+    }
+}
+
+/// The kinds `records` hold: each method's rectangles, then its pages where any were swept.
+fn kinds(records: &[Record]) -> Vec<Kind> {
+    let mut out = Vec::new();
+    for method in Method::ALL {
+        for paged in [false, true] {
+            let kind = Kind { method, paged };
+            if records.iter().any(|r| kind.holds(r)) {
+                out.push(kind);
+            }
+        }
+    }
+    out
+}
+
 /// The headline: SSM at its default and at its best against the best of *all* other methods at
-/// their best (uniform and cascades included), at equal atlas texels, by the texel's largest
-/// extent and, beside it, by the paper's per-axis measure; then every method at its default and
-/// its best.
+/// their best (uniform, cascades and virtual shadow maps included), at equal atlas texels, by
+/// the texel's largest extent and, beside it, by the paper's per-axis measure; SSM's default
+/// against its own best of the same kind (rectangles; pages at the default's settings against
+/// the best paged); then every method's default frame time.
 fn headline(records: &[Record]) -> String {
     let mut md = String::from(
-        "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep) over SSM's, at SSM's default (k <= 8, the warp chosen per face) and at its best setting. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure.\n\n",
+        "Per scene, light-view angle and atlas: the ratio is the best max m of all other methods (each at its best setting of the sweep, virtual shadow maps included) over SSM's, at SSM's default (k <= 8, the warp chosen per face; pages off, as a user gets it) and at its best setting of rectangles. Above 1 SSM wins; below 1 it loses. In parentheses the same by the paper's per-axis measure. `default / best`: SSM's default's max m over its best setting's of the same kind (1 where the default is its best). The last columns are SSM with pages switched on at the default's settings (`pages=1`), against the same best other and against SSM's best paged setting.\n\n",
     );
-    md += "| scene | angle | atlas | ssm default (subdivisions) | ssm best (setting, subdivisions) | best other (setting, subdivisions) | ratio default | ratio best |\n|---|---|---|---|---|---|---|---|\n";
+    md += "| scene | angle | atlas | ssm default (subdivisions) | ssm best (setting, subdivisions) | best other (setting, subdivisions) | ratio default | ratio best | default / best | ssm paged default | ssm best paged (setting) | ratio paged default | paged default / best |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let full = |r: &Record| r.max_m;
     let paper = |r: &Record| r.max_m_paper;
+    let rects = Kind {
+        method: Method::Ssm,
+        paged: false,
+    };
+    let pages = Kind {
+        paged: true,
+        ..rects
+    };
     let mut ratios = Vec::new();
     for ((scene, angle, atlas), rs) in cells(records) {
-        let is_ssm = |r: &Record| r.method == Method::Ssm;
-        let ssm_default = |r: &Record| r.method == Method::Ssm && r.default;
         let other = |r: &Record| r.method != Method::Ssm;
         let (Some(sd), Some(sb), Some(ob)) = (
-            best_by(&rs, &ssm_default, &full),
-            best_by(&rs, &is_ssm, &full),
+            best_by(&rs, &|r| rects.is_default(r), &full),
+            best_by(&rs, &|r| rects.holds(r), &full),
             best_by(&rs, &other, &full),
         ) else {
             continue;
         };
         let (sdp, sbp, obp) = (
-            best_by(&rs, &ssm_default, &paper).map_or(f64::NAN, paper),
-            best_by(&rs, &is_ssm, &paper).map_or(f64::NAN, paper),
+            best_by(&rs, &|r| rects.is_default(r), &paper).map_or(f64::NAN, paper),
+            best_by(&rs, &|r| rects.holds(r), &paper).map_or(f64::NAN, paper),
             best_by(&rs, &other, &paper).map_or(f64::NAN, paper),
         );
-        ratios.push((scene, angle, ob.max_m / sd.max_m, ob.max_m / sb.max_m));
+        let pd = best_by(&rs, &|r| pages.is_default(r), &full);
+        let pb = best_by(&rs, &|r| pages.holds(r), &full);
+        let paged_cols = match (pd, pb) {
+            (Some(pd), Some(pb)) => format!(
+                "{:.3} | {:.3} ({}) | {:.2}x | {:.3}",
+                pd.max_m,
+                pb.max_m,
+                label(pb),
+                ob.max_m / pd.max_m,
+                pd.max_m / pb.max_m
+            ),
+            _ => "- | - | - | -".to_string(),
+        };
+        ratios.push(Ratios {
+            cell: format!("{scene} at {angle} deg"),
+            default: ob.max_m / sd.max_m,
+            own_best: sd.max_m / sb.max_m,
+            paged: pd.map(|pd| ob.max_m / pd.max_m),
+            paged_own_best: pd.zip(pb).map(|(pd, pb)| pd.max_m / pb.max_m),
+        });
         md += &format!(
-            "| {scene} | {angle} | {atlas} | {:.3} ({}) | {:.3} ({}, {}) | {:.3} ({}, {}) | {:.2}x ({:.2}x) | {:.2}x ({:.2}x) |\n",
+            "| {scene} | {angle} | {atlas} | {:.3} ({}) | {:.3} ({}, {}) | {:.3} ({}, {}) | {:.2}x ({:.2}x) | {:.2}x ({:.2}x) | {:.3} | {paged_cols} |\n",
             sd.max_m,
             sd.subdivisions,
             sb.max_m,
@@ -250,24 +331,71 @@ fn headline(records: &[Record]) -> String {
             obp / sdp,
             ob.max_m / sb.max_m,
             obp / sbp,
+            sd.max_m / sb.max_m,
         );
     }
-    let losses: Vec<String> = ratios
-        .iter()
-        .filter(|r| r.2 < 1.0)
-        .map(|(s, a, d, _)| format!("{s} at {a} deg ({d:.2}x)"))
-        .collect();
-    md += &format!(
-        "\nSSM at its default loses to the best other method in {} of {} cells{}.\n",
-        losses.len(),
-        ratios.len(),
-        if losses.is_empty() {
-            String::new()
-        } else {
-            format!(": {}", losses.join(", "))
-        }
-    );
+    md += &headline_summary(&ratios);
     md += &frame_ratios(records);
+    md
+}
+
+/// One cell's ratios in the headline.
+struct Ratios {
+    cell: String,
+    /// The best other method's max m over SSM's default's.
+    default: f64,
+    /// SSM's default's max m over its best setting of rectangles'.
+    own_best: f64,
+    /// The best other's over SSM's paged default's, where pages were swept.
+    paged: Option<f64>,
+    /// SSM's paged default's over its best paged setting's.
+    paged_own_best: Option<f64>,
+}
+
+/// The headline's sentences: where SSM's default loses, and how far it is from its own best.
+fn headline_summary(ratios: &[Ratios]) -> String {
+    let losses = |of: &dyn Fn(&Ratios) -> Option<f64>| -> (usize, Vec<String>) {
+        let cells: Vec<(&Ratios, f64)> = ratios.iter().filter_map(|r| Some((r, of(r)?))).collect();
+        let lost = cells
+            .iter()
+            .filter(|(_, x)| *x < 1.0)
+            .map(|(r, x)| format!("{} ({x:.2}x)", r.cell))
+            .collect();
+        (cells.len(), lost)
+    };
+    let said = |(n, lost): (usize, Vec<String>)| {
+        format!(
+            "{} of {n} cells{}",
+            lost.len(),
+            if lost.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", lost.join(", "))
+            }
+        )
+    };
+    let worst = |of: &dyn Fn(&Ratios) -> Option<f64>| {
+        ratios
+            .iter()
+            .filter_map(|r| Some((r, of(r)?)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or("-".to_string(), |(r, x)| format!("{x:.3}x ({})", r.cell))
+    };
+    let mut md = format!(
+        "\nSSM at its default loses to the best other method in {}.\n",
+        said(losses(&|r| Some(r.default)))
+    );
+    md += &format!(
+        "SSM's default against its own best setting of rectangles: at most {} in max m.\n",
+        worst(&|r| Some(r.own_best))
+    );
+    if ratios.iter().any(|r| r.paged.is_some()) {
+        md += &format!(
+            "With pages at the default's settings SSM loses to the best other method in {}; against its own best paged setting at most {} in max m.\n",
+            said(losses(&|r| r.paged)),
+            worst(&|r| r.paged_own_best)
+        );
+    }
     md
 }
 
@@ -275,18 +403,19 @@ fn headline(records: &[Record]) -> String {
 /// cell, against its limit of 1, with frame times; then the lowest S of each cell.
 fn storage(records: &[Record]) -> String {
     let mut md = String::from(
-        "S = max m^2 x atlas texels / pixels that looked the map up (counted on the GPU): the texels per pixel the plan would need to keep max m <= 1 (Lloyd et al., EGSR 2006; `src/math/error.rs`). The limit is about 1 (one texel where each pixel needs it), so S is also how many times the limit a plan needs. S p99 is the same from p99 m (99% of the pixels at m <= 1). Within one cell the atlas and the pixels are the same for every method, so S ratios are the squares of the max m ratios.\n\n",
+        "S = max m^2 x atlas texels / pixels that looked the map up (counted on the GPU): the texels per pixel the plan would need to keep max m <= 1 (Lloyd et al., EGSR 2006; `src/math/error.rs`). The limit is about 1 (one texel where each pixel needs it), so S is also how many times the limit a plan needs. S p99 is the same from p99 m (99% of the pixels at m <= 1). Within one cell the atlas and the pixels are the same for every method, so S ratios are the squares of the max m ratios. A method with pages inside it has a row of its own (`ssm, pages`: its default is the method's defaults with pages switched on), so a default is set against its best of the same kind.\n\n",
     );
     md += "| scene | angle | atlas | method | S default | S p99 default | frame ms default | S best | best setting | frame ms best |\n|---|---|---|---|---|---|---|---|---|---|\n";
     let mut lowest = Vec::new();
+    let kinds = kinds(records);
     for ((scene, angle, atlas), rs) in cells(records) {
-        for m in Method::ALL {
-            let d = best_by(&rs, &|r| r.method == m && r.default, &|r| r.storage);
-            let b = best_by(&rs, &|r| r.method == m, &|r| r.storage);
+        for kind in &kinds {
+            let d = best_by(&rs, &|r| kind.is_default(r), &|r| r.storage);
+            let b = best_by(&rs, &|r| kind.holds(r), &|r| r.storage);
             if let (Some(d), Some(b)) = (d, b) {
                 md += &format!(
                     "| {scene} | {angle} | {atlas} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.2} |\n",
-                    m.name(),
+                    kind.name(),
                     d.storage,
                     d.storage_p99,
                     d.frame_ms,
@@ -432,13 +561,14 @@ fn frame_ratios(records: &[Record]) -> String {
 /// Each method at its default and at its best setting, per cell.
 fn defaults_and_best(records: &[Record]) -> String {
     let mut md = String::from(
-        "| scene | angle | atlas | method | default max m | default frame ms | best max m | best setting | best frame ms |\n|---|---|---|---|---|---|---|---|---|\n",
+        "A method with pages inside it has a row of its own (`ssm, pages`: its default is the method's defaults with pages switched on), beside its rectangles.\n\n| scene | angle | atlas | method | default max m | default frame ms | best max m | best setting | best frame ms |\n|---|---|---|---|---|---|---|---|---|\n",
     );
+    let kinds = kinds(records);
     for ((scene, angle, atlas), rs) in cells(records) {
-        for m in Method::ALL {
-            let name = m.name();
-            let d = best_by(&rs, &|r| r.method == m && r.default, &|r| r.max_m);
-            let b = best_by(&rs, &|r| r.method == m, &|r| r.max_m);
+        for kind in &kinds {
+            let name = kind.name();
+            let d = best_by(&rs, &|r| kind.is_default(r), &|r| r.max_m);
+            let b = best_by(&rs, &|r| kind.holds(r), &|r| r.max_m);
             if let (Some(d), Some(b)) = (d, b) {
                 md += &format!(
                     "| {scene} | {angle} | {atlas} | {name} | {:.3} | {:.2} | {:.3} | {} | {:.2} |\n",

@@ -65,6 +65,22 @@ impl MethodConfig {
         }
     }
 
+    /// Whether these are its method's default settings with pages switched on (the paged
+    /// default of a method of rectangles: SSM's with `pages=1`).
+    pub(super) fn default_paged(&self) -> bool {
+        let d = Self::default_of(self.method);
+        self.pages
+            && !d.pages
+            && !self.method.always_paged()
+            && self.k == d.k
+            && self.xi == d.xi
+            && self.lambda == d.lambda
+            && self.tsm_focus == d.tsm_focus
+            && self.page_texels == d.page_texels
+            && self.page_grid == d.page_grid
+            && self.one_xi == d.one_xi
+    }
+
     /// Whether its plans are paged (they need the pixels: fitted to the samples only).
     pub(super) fn paged(&self) -> bool {
         self.pages || self.method.always_paged()
