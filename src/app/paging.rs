@@ -21,6 +21,19 @@ pub(super) struct Paging {
     pub(super) held: Option<(ShadowPlan, PageNeeds, Camera)>,
 }
 
+/// The one line a frame that cannot page says (no compute shaders, as on WebGL2, or the fit to
+/// the samples off): the plan drawn without pages, or for virtual shadow maps, which are pages,
+/// the uniform map of the same atlas.
+pub(super) fn pages_off(method: Method) -> &'static str {
+    if method.always_paged() {
+        "virtual shadow maps need pages, and pages the fit to the samples (compute shaders, the \
+         samples fit on): drawn as the uniform map of the same atlas"
+    } else {
+        "pages need the fit to the samples (compute shaders, the samples fit on): drawn \
+         without pages"
+    }
+}
+
 /// Whether `method`'s plans are paged.
 pub(super) fn paged(method: &MethodSettings) -> bool {
     method.pages || method.method.always_paged()
@@ -58,11 +71,7 @@ impl App {
                 .unwrap_or(plan)
         };
         if !can {
-            self.frame_messages.push(
-                "pages need the fit to the samples (compute shaders, the samples fit on): drawn \
-                 without pages"
-                    .into(),
-            );
+            self.frame_messages.push(pages_off(method.method).into());
             self.paging.held = None;
             return stand_in(plan);
         }

@@ -469,5 +469,43 @@ fn the_demo_draws_pages_marked_the_frame_before() {
                 }
             }
         }
+        // The page's status says the pages drawn, and nothing of pages being off.
+        assert_eq!(status(&app, "data-pages"), n.to_string(), "{fragment}");
+        assert_eq!(status(&app, "data-pages-off"), "0", "{fragment}");
+        // Without the fit to the samples (as without compute shaders, on WebGL2) nothing is
+        // paged, and one line says so: the plan drawn without pages, virtual shadow maps as
+        // the uniform map of the same atlas.
+        app.settings.render.sample_bounds = false;
+        let plan = app
+            .frame(&gpu.device, &gpu.queue, target.view(), size)
+            .expect("a frame");
+        assert!(plan.pages.is_none(), "{fragment}: paged without the fit");
+        assert_eq!(status(&app, "data-pages"), "0", "{fragment}");
+        assert_eq!(status(&app, "data-pages-off"), "1", "{fragment}");
+        let said: Vec<&String> = app
+            .frame_messages
+            .iter()
+            .filter(|m| m.contains("pages"))
+            .collect();
+        assert_eq!(said.len(), 1, "{fragment}: {said:?}");
+        if fragment == "method=vsm" {
+            assert_eq!(
+                plan.settings.method,
+                ssm::math::Method::Uniform,
+                "{fragment}"
+            );
+            assert!(said[0].contains("uniform map"), "{said:?}");
+        } else {
+            assert_eq!(plan.settings.method, ssm::math::Method::Ssm, "{fragment}");
+        }
     }
+}
+
+/// The value of the status attribute `name` after the app's last frame.
+fn status(app: &App, name: &str) -> String {
+    app.status_attributes()
+        .into_iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, v)| v)
+        .unwrap_or_else(|| panic!("no status attribute {name}"))
 }

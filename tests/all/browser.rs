@@ -377,6 +377,43 @@ fn check_report(out: &Path, mode: &str, backend: &str, r: &serde_json::Value, re
     compare_view(mode, &file, &status);
     check_bad_url_and_million(mode, r, &file, &status);
     check_model(mode, &file, &status);
+    check_pages(mode, &file, &status);
+}
+
+/// Pages inside SSM and virtual shadow maps (issue 31's point 7): drawn paged on WebGPU (the
+/// marking pass is compute), and on WebGL2 drawn without pages with the one line saying so.
+fn check_pages(mode: &str, file: Files, status: Statuses) {
+    let lit = file("no_shadows");
+    for (name, method) in [("pages", "ssm"), ("vsm", "vsm")] {
+        let s = status(name);
+        assert_eq!(s["method"], method, "{mode}: {name}: {s}");
+        let pages: u32 = s["pages"]
+            .as_str()
+            .and_then(|p| p.parse().ok())
+            .unwrap_or(0);
+        if mode == "webgpu" {
+            assert!(pages > 0, "{mode}: {name} drew no page: {s}");
+            assert_eq!(s["pagesOff"], "0", "{mode}: {name}: {s}");
+        } else {
+            assert_eq!(pages, 0, "{mode}: {name} drew pages without compute: {s}");
+            assert_eq!(
+                s["pagesOff"], "1",
+                "{mode}: {name} did not say pages are off: {s}"
+            );
+        }
+        assert!(
+            differing(&file(name), &lit, 12) > 0.01,
+            "{mode}: {name}: no visible shadows"
+        );
+    }
+    // The plan of rectangles says nothing of pages.
+    assert_eq!(
+        status("final")["pagesOff"],
+        "0",
+        "{mode}: {}",
+        status("final")
+    );
+    assert_eq!(status("final")["pages"], "0", "{mode}: {}", status("final"));
 }
 
 /// The messages the panel shows in a state.

@@ -131,6 +131,11 @@ try {
       ['compare_ssm_alone', base.replace('view=final', 'view=subdivisions')],
       ['compare', `${base.replace('view=final', 'view=subdivisions')}&compare=tsm&atlasb=4096`],
       ['compare_tsm_alone', 'scene=boxes&method=tsm&view=subdivisions&angle=30&azimuth=60&atlaswin=0&camera=orbit&atlas=4096'],
+      // Pages inside SSM and virtual shadow maps: paged from the marks of an earlier frame
+      // where the device has compute (WebGPU), else drawn without pages with one line saying
+      // so (WebGL2).
+      ['pages', `${base}&pages=1`],
+      ['vsm', base.replace('method=ssm', 'method=vsm')],
     ];
     // What a state's status must show besides its fragment, where its figures arrive a few
     // frames late (asynchronous readbacks, behind the first use of their pipelines): the
@@ -144,13 +149,16 @@ try {
       measured: compute ? { differ: { measuredM: 'none' } } : {},
       stable_path: compute ? { differ: { flips: 'none' } } : {},
       compare: { equal: { compare: 'tsm' }, differ: { compareSubdivisions: '0' } },
+      pages: compute ? { above: { pages: 0 }, equal: { pagesOff: '0' } } : { equal: { pagesOff: '1', pages: '0' } },
+      vsm: compute ? { above: { pages: 0 }, equal: { pagesOff: '0' } } : { equal: { pagesOff: '1', pages: '0' } },
     };
     for (const [name, fragment] of states) {
       await page.evaluate((f) => { window.location.hash = f; }, fragment);
       const t = Date.now();
       // Late figures settle over a few more frames (a plan fitted to the pixels, the compare
       // half's own fit).
-      const late = name.startsWith('stable') || name.startsWith('compare') || name === 'measured';
+      const late = name.startsWith('stable') || name.startsWith('compare') || name === 'measured'
+        || name === 'pages' || name === 'vsm';
       const n = late ? 12 : 4;
       await waitStatus(`state ${name} (#${fragment}, ${n} frames)`, { fragment, n, ...extra[name] }, late ? LATE_MS : LIVENESS_MS);
       const ms = Date.now() - t;
