@@ -443,6 +443,29 @@ mod tests {
         assert_eq!(t, s);
     }
 
+    /// `paper=1` sets the paper's SSM (k up to 3, one xi 0 on every face) over whatever
+    /// method was asked, leaving the other settings; a later entry overrides it; `paper=0`
+    /// changes nothing and `paper=2` is refused with a line.
+    #[test]
+    fn the_paper_preset_sets_the_papers_ssm() {
+        let mut s = AppSettings::default();
+        let msgs = s.apply_fragment("method=cascades&k=6&xi=0.5&atlas=2048&pages=1&paper=1");
+        assert!(msgs.is_empty(), "{msgs:?}");
+        let m = &s.method;
+        assert_eq!((m.method, m.k, m.xi, m.one_xi), (Method::Ssm, 3, 0.0, true));
+        assert_eq!((m.atlas_size, m.pages), (2048, true), "the rest kept");
+        let mut later = AppSettings::default();
+        assert!(later.apply_fragment("paper=1&k=5").is_empty());
+        assert_eq!((later.method.k, later.method.one_xi), (5, true));
+        let mut off = AppSettings::default();
+        assert!(off.apply_fragment("method=tsm&paper=0").is_empty());
+        assert_eq!(off.method.method, Method::Tsm);
+        let mut bad = AppSettings::default();
+        let msgs = bad.apply_fragment("paper=2");
+        assert_eq!(msgs.len(), 1, "{msgs:?}");
+        assert_eq!(bad, AppSettings::default());
+    }
+
     /// The draw cost out of its range or not a number: a one-line message each, the setting
     /// kept.
     #[test]
