@@ -12,7 +12,7 @@ use ssm::math::{
 use ssm::platform::bench::misclassified;
 use ssm::platform::headless::{Gpu, Target, read_measure_image, render_frame, with_pages};
 use ssm::render::error::ErrorStats;
-use ssm::render::{GpuScene, PageDraws, RenderSettings, Renderer};
+use ssm::render::{GpuScene, PageDraws, RenderSettings, Renderer, ViewMode};
 use ssm::scene::raycast::Raycaster;
 use ssm::scene::{Scene, SceneKind};
 
@@ -1093,4 +1093,53 @@ fn the_batched_shadow_pass_draws_the_atlas_the_scissored_pass_draws() {
         let (b, _) = atlas_of(&s, &mut scissored, &paged, true);
         assert_same_atlas(&a, &b, &format!("VSM cached, frame {f}"));
     }
+}
+
+/// The subdivisions view tints a paged plan's pages, every other tile darker so that the
+/// pages read apart (`wgsl/main.wgsl`, `VIEW == 1`): the same plan drawn with its pages and
+/// without them (the same subdivisions and tints) differs on the pixels of every other tile
+/// in that view, and hardly at all in the final view (where only the shadows' texels differ).
+/// Seen failing with the darkening left out (the two views then differ alike).
+#[test]
+fn the_subdivisions_view_tints_every_other_page_darker() {
+    let Some(mut s) = setup("page_tints") else {
+        return;
+    };
+    let light = Light::from_view_angle(&s.cam, 45f64.to_radians(), 0.5);
+    let plan = fitted(&mut s, &light, &ssm_k3_paged());
+    let needs = marks_of(&mut s, &plan);
+    let paged =
+        plan.clone()
+            .with_pages_from(&needs, false, &mut ssm::math::pages::PageMemory::default());
+    assert!(paged.pages.as_ref().is_some_and(|p| p.pages.len() > 20));
+    assert!(plan.pages.is_none());
+    let mut image = |plan: &ShadowPlan, view: ViewMode| {
+        let rs = RenderSettings {
+            view,
+            ..Default::default()
+        };
+        render_frame(&s.gpu, &mut s.renderer, &s.target, &s.gs, plan, &s.cam, &rs)
+            .expect("frame")
+            .image
+    };
+    let apart = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        let n = a
+            .pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 8))
+            .count();
+        n as f64 / f64::from(W * H)
+    };
+    let tinted = apart(
+        &image(&paged, ViewMode::Subdivisions),
+        &image(&plan, ViewMode::Subdivisions),
+    );
+    let shaded = apart(
+        &image(&paged, ViewMode::Final),
+        &image(&plan, ViewMode::Final),
+    );
+    assert!(
+        tinted > 0.1 && tinted > 4.0 * shaded,
+        "pixels apart: {tinted} in the subdivisions view, {shaded} in the final view"
+    );
 }
