@@ -72,13 +72,21 @@ impl MethodConfig {
         self.pages
             && !d.pages
             && !self.method.always_paged()
-            && self.k == d.k
-            && self.xi == d.xi
-            && self.lambda == d.lambda
-            && self.tsm_focus == d.tsm_focus
-            && self.page_texels == d.page_texels
-            && self.page_grid == d.page_grid
-            && self.one_xi == d.one_xi
+            && self.same_settings(&Self { pages: true, ..d })
+    }
+
+    /// Whether `self` and `other` ask for the same settings (whether either is a default
+    /// aside).
+    fn same_settings(&self, other: &Self) -> bool {
+        self.method == other.method
+            && self.k == other.k
+            && self.xi == other.xi
+            && self.lambda == other.lambda
+            && self.tsm_focus == other.tsm_focus
+            && self.pages == other.pages
+            && self.page_texels == other.page_texels
+            && self.page_grid == other.page_grid
+            && self.one_xi == other.one_xi
     }
 
     /// Whether its plans are paged (they need the pixels: fitted to the samples only).
@@ -114,18 +122,7 @@ impl MethodConfig {
             ..Self::default_of(m)
         };
         let push = |out: &mut Vec<Self>, c: Self| {
-            let same = |a: &Self| {
-                a.method == c.method
-                    && a.k == c.k
-                    && a.xi == c.xi
-                    && a.lambda == c.lambda
-                    && a.tsm_focus == c.tsm_focus
-                    && a.pages == c.pages
-                    && a.page_texels == c.page_texels
-                    && a.page_grid == c.page_grid
-                    && a.one_xi == c.one_xi
-            };
-            if !out.iter().any(same) {
+            if !out.iter().any(|a| a.same_settings(&c)) {
                 out.push(c);
             }
         };
@@ -344,5 +341,40 @@ pub(super) fn sweep(quick: bool) -> Sweep {
         warmup: 2,
         frames: 5,
         fits: vec![Fit::Samples, Fit::Visible],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paged default of each method of rectangles swept with pages: one each, its
+    /// defaults with pages switched on (SSM's in the quick sweep; the full one pages cascades,
+    /// zpw and TSM too), never a default of rectangles nor virtual shadow maps.
+    #[test]
+    fn each_paged_method_has_one_paged_default() {
+        for (quick, methods) in [
+            (true, vec![Method::Ssm]),
+            (
+                false,
+                vec![Method::Tsm, Method::Cascades, Method::Zpw, Method::Ssm],
+            ),
+        ] {
+            let configs = MethodConfig::tuned(quick);
+            let mut paged: Vec<Method> = configs
+                .iter()
+                .filter(|c| c.default_paged())
+                .map(|c| c.method)
+                .collect();
+            paged.sort_by_key(|m| Method::ALL.iter().position(|x| x == m));
+            let mut want = methods.clone();
+            want.sort_by_key(|m| Method::ALL.iter().position(|x| x == m));
+            assert_eq!(paged, want, "quick {quick}");
+            for c in configs.iter().filter(|c| c.default_paged()) {
+                let d = MethodConfig::default_of(c.method);
+                assert!(c.pages && !c.default && c.page_grid == d.page_grid && c.k == d.k);
+                assert!(c.same_settings(&MethodConfig { pages: true, ..d }));
+            }
+        }
     }
 }
