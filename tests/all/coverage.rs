@@ -392,6 +392,18 @@ proptest! {
             prop_assert!(false, "{e}");
         }
     }
+
+    /// [`run_paged_case`] on new random cases every run (every method, virtual shadow maps
+    /// too, paged), beside the fixed sweep of
+    /// [`every_pixel_of_a_paged_plan_is_covered_by_its_page_or_the_fallback`], which also
+    /// checks that most cases are paged.
+    #[test]
+    fn every_pixel_of_a_random_paged_plan_is_covered(seed in any::<u64>()) {
+        let case = case_from_seed(seed);
+        if let Err(e) = run_paged_case(&case, seed) {
+            prop_assert!(false, "{e}\n{case:#?}");
+        }
+    }
 }
 
 #[test]
