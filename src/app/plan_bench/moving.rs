@@ -31,6 +31,10 @@ struct Frame {
     /// The frame before's plan and its marks: what this frame pages and draws.
     marked: ShadowPlan,
     marks: PageNeeds,
+    /// This frame's pixels marked against the frame before's plan: what they need of the plan
+    /// drawn (which the marks of the frame before must hold for them to get their pages).
+    #[cfg(test)]
+    now: PageNeeds,
 }
 
 /// SSM's paged default along a scene's camera path, with the light at an angle to the view.
@@ -181,6 +185,8 @@ impl MovingCase {
                 before,
                 samples: Samples::from_boxes(&plan, &boxes),
                 marks: crate::math::pages::marks::cpu_marks(&plan, &before, &points[f - 1]),
+                #[cfg(test)]
+                now: crate::math::pages::marks::cpu_marks(&plan, &cam, &points[f]),
                 marked: plan,
             };
             plan = self.plan(&frame, &mut memory).ok()?;
@@ -193,6 +199,40 @@ impl MovingCase {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The share of the cells that the pixels marked `now` lie in that the marks `held` give no
+    /// page holding them (their tile unmarked in `held`, or outside its span): those pixels take a
+    /// neighbouring tile's page within half a texel, else the coarse page. Counted on the spans (a
+    /// tile's cells between the lowest and highest marked column and row), each tile's by its
+    /// cells.
+    fn missed(held: &PageNeeds, now: &PageNeeds) -> f64 {
+        let (mut out, mut all) = (0u64, 0u64);
+        for at in 0..now.need.len() {
+            let n = now.need[at];
+            if !(n[0] > 0.0 && n[1] > 0.0) {
+                continue;
+            }
+            let s = now.span(at);
+            let cells = u64::from(s[2] - s[0] + 1) * u64::from(s[3] - s[1] + 1);
+            all += cells;
+            let h = held.need.get(at).copied().unwrap_or([0.0; 2]);
+            if !(h[0] > 0.0 && h[1] > 0.0) {
+                out += cells;
+                continue;
+            }
+            let k = held.span(at);
+            let inside = |lo: u32, hi: u32, klo: u32, khi: u32| {
+                u64::from(hi.min(khi).saturating_sub(lo.max(klo)) + 1)
+                    * u64::from(hi.min(khi) >= lo.max(klo))
+            };
+            out += cells - inside(s[0], s[2], k[0], k[2]) * inside(s[1], s[3], k[1], k[3]);
+        }
+        if all == 0 {
+            0.0
+        } else {
+            out as f64 / all as f64
+        }
+    }
 
     /// A replay steps to a neighbouring frame every time (forward to the last, back to the
     /// first, and so on), visiting every frame: no jump back to the start that the choice would
@@ -233,6 +273,32 @@ mod tests {
             let (mut memory, mut pages) = (ChoiceMemory::default(), PageMemory::default());
             let (plan, paged) = case.frame(1, &mut memory, &mut pages).expect("a frame");
             assert!(!plan.subdivisions.is_empty() && !paged.subdivisions.is_empty());
+        }
+    }
+
+    /// A moving camera's marks dilated as [`crate::math::pages::paged_from_marks`] pages them
+    /// (the tiles around the marked ones, every tile whole) hold the cells that the next
+    /// frame's pixels lie in of the plan drawn (those pixels ray cast and marked against it, an
+    /// independent construction): on the replay at most 1% of them missed a frame, 0.5% on
+    /// average (0% to 0.15% here); the marks as they were miss 14% to 27%. Seen failing with the
+    /// dilation keeping the marked tiles' spans (27% of a frame's cells missed, city 5).
+    #[test]
+    fn a_moving_cameras_dilated_marks_hold_the_next_frames_pixels() {
+        for case in &moving_cases(6) {
+            let n = case.frames.len() as f64;
+            let (mut dilated, mut raw) = (0.0, 0.0);
+            for f in &case.frames {
+                let d = missed(&f.marks.dilated(), &f.now);
+                assert!(d <= 0.01, "{}: {d} of the cells missed", case.name);
+                dilated += d / n;
+                raw += missed(&f.marks, &f.now) / n;
+            }
+            assert!(dilated <= 0.005, "{}: {dilated} missed", case.name);
+            assert!(
+                raw >= 0.05,
+                "{}: the marks alone miss only {raw}",
+                case.name
+            );
         }
     }
 }
