@@ -634,9 +634,9 @@ impl App {
     /// the 3D view's size in pixels (`WxH`), whether the plan left something out, stable plans, the
     /// live flip rate, the measured max m (`none` where not measured), the scene's triangles, the
     /// frame time and the plan's CPU time (microseconds); the compare view's method (`none` where
-    /// it is off or was not drawn), its subdivisions and atlas; the pages drawn (0 for a plan
-    /// without pages) and whether the frame said it cannot page (`data-pages-off`, the one line
-    /// of [`paging::pages_off`]).
+    /// it is off or was not drawn), its subdivisions and atlas; the plan's pages (drawn or kept
+    /// by the page cache; 0 for a plan without pages) and whether the frame asked for pages and
+    /// could not page (`data-pages-off`: it said so in the one line of [`paging::pages_off`]).
     pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();
@@ -674,14 +674,7 @@ impl App {
                 f.compare.as_ref().map_or(0, |c| c.atlas).to_string(),
             ),
             ("data-pages", f.pages.map_or(0, |p| p.0).to_string()),
-            (
-                "data-pages-off",
-                flag(
-                    self.frame_messages
-                        .iter()
-                        .any(|m| m == paging::pages_off(s.method.method)),
-                ),
-            ),
+            ("data-pages-off", flag(f.pages_off)),
         ]
     }
 }

@@ -52,6 +52,7 @@ impl App {
         (camera, light, visible): (&Camera, &Light, Option<(f64, f64)>),
     ) -> ShadowPlan {
         self.renderer.mark_next(None);
+        self.figures.pages_off = false;
         if !paged(method) {
             self.paging.held = None;
             return plan;
@@ -72,6 +73,7 @@ impl App {
         };
         if !can {
             self.frame_messages.push(pages_off(method.method).into());
+            self.figures.pages_off = true;
             self.paging.held = None;
             return stand_in(plan);
         }

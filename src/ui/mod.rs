@@ -51,6 +51,9 @@ pub struct LiveFigures {
     /// A paged plan's pages, its coarse pages, and the pages the page cache kept from the
     /// frame before (not drawn again).
     pub pages: Option<(usize, usize, usize)>,
+    /// Whether the last frame asked for pages and could not page (no compute shaders, or the
+    /// fit to the samples off): drawn without them, with one line saying so.
+    pub pages_off: bool,
     /// CPU time of the last frame, ms.
     pub frame_ms: f64,
     /// CPU time of building the plan, µs.

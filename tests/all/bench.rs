@@ -316,7 +316,9 @@ fn check_record_figures(r: &serde_json::Value) {
 }
 
 /// The headline agrees with bench.json: per cell, SSM's default against the best of every
-/// other method (uniform and cascades included), and every method has its default.
+/// other method (uniform and cascades included) and against its own best of rectangles, SSM
+/// with pages at the default's settings against the same best other and its best paged
+/// setting, and every method has its default.
 fn check_headline(md: &str, records: &[serde_json::Value]) {
     let mut cells = 0;
     for angle in [5.0, 45.0, 90.0] {
@@ -365,11 +367,12 @@ fn check_headline(md: &str, records: &[serde_json::Value]) {
                 .lines()
                 .find(|l| l.starts_with(&row))
                 .unwrap_or_else(|| panic!("no headline row {row}\n{md}"));
-            assert!(
-                line.contains(&format!("| {:.3} |", ssm_default / ssm_best)),
-                "default / best {:.3} not in {line}",
-                ssm_default / ssm_best
-            );
+            // The row's columns: scene, angle, atlas, SSM's default, its best, the best other,
+            // the two ratios, default / best, then the paged default, the best paged, the paged
+            // default's ratio and paged default / best.
+            let cols: Vec<&str> = line.split('|').map(str::trim).collect();
+            assert_eq!(cols.len(), 15, "{line}");
+            assert_eq!(cols[9], format!("{:.3}", ssm_default / ssm_best), "{line}");
             // The paged default, one per cell: the defaults with pages switched on.
             let paged_default: Vec<f64> = cell
                 .iter()
@@ -383,10 +386,25 @@ fn check_headline(md: &str, records: &[serde_json::Value]) {
                     .all(|r| r["pages"].is_object() && r["k"] == 8 && r["default"] == false),
                 "{scene} {angle}: the paged default is SSM's default with pages"
             );
+            let paged_best = cell
+                .iter()
+                .filter(|r| r["method"] == "ssm" && r["pages"].is_object())
+                .map(max)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(cols[10], format!("{:.3}", paged_default[0]), "{line}");
             assert!(
-                line.contains(&format!("| {:.3} | ", paged_default[0])),
-                "paged default {:.3} not in {line}",
-                paged_default[0]
+                cols[11].starts_with(&format!("{paged_best:.3} (")),
+                "{line}"
+            );
+            assert_eq!(
+                cols[12],
+                format!("{:.2}x", best_other / paged_default[0]),
+                "{line}"
+            );
+            assert_eq!(
+                cols[13],
+                format!("{:.3}", paged_default[0] / paged_best),
+                "{line}"
             );
             assert!(
                 line.contains(&format!("| {best_other:.3} (")),

@@ -280,11 +280,15 @@ mod tests {
     /// (the tiles around the marked ones, every tile whole) hold the cells that the next
     /// frame's pixels lie in of the plan drawn (those pixels ray cast and marked against it, an
     /// independent construction): on the replay at most 1% of them missed a frame, 0.5% on
-    /// average (0% to 0.15% here); the marks as they were miss 14% to 27%. Seen failing with the
+    /// average (0% to 0.15% over the README's 12 frames a case); the marks as they were miss 14%
+    /// to 27%. Seen failing with the
     /// dilation keeping the marked tiles' spans (27% of a frame's cells missed, city 5).
     #[test]
     fn a_moving_cameras_dilated_marks_hold_the_next_frames_pixels() {
-        for case in &moving_cases(6) {
+        let cases = moving_cases(6);
+        assert_eq!(cases.len(), 2 * 3);
+        for case in &cases {
+            assert_eq!(case.frames.len(), 6, "{}", case.name);
             let n = case.frames.len() as f64;
             let (mut dilated, mut raw) = (0.0, 0.0);
             for f in &case.frames {

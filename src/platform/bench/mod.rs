@@ -240,8 +240,15 @@ fn sweep_scene(
                         fit,
                         sw,
                     )?;
-                    record.default = mc.default && i == 0;
-                    record.default_paged = mc.default_paged() && i == 0;
+                    // A default is its configuration at the first fit it is measured with
+                    // (a paged one's only fit, the samples, wherever `--fit` puts them).
+                    let first = if mc.paged() {
+                        fit == Fit::Samples
+                    } else {
+                        i == 0
+                    };
+                    record.default = mc.default && first;
+                    record.default_paged = mc.default_paged() && first;
                     records.push(record);
                     progress.finish_one();
                 }

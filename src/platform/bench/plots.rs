@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use super::record::{MotionRecord, Record};
+use super::record::{Kind, MotionRecord, Record};
 use crate::math::Method;
 
 const COLORS: [RGBColor; 8] = [
@@ -32,42 +32,10 @@ fn color(method: Method) -> RGBColor {
     }]
 }
 
-/// Whether `r` holds its texels in pages inside a method of rectangles (SSM with `pages` on):
-/// a series of its own in the plots against time, beside the method's rectangles (virtual
-/// shadow maps, always paged, are a method of their own).
-fn is_paged(r: &Record) -> bool {
-    r.pages.is_some() && !r.method.always_paged()
-}
-
-/// The series of the plots against time: each method's rectangles, then its pages where
-/// `records` hold any.
-fn kinds(records: &[&Record]) -> Vec<(Method, bool)> {
-    let mut out = Vec::new();
-    for m in Method::ALL {
-        for paged in [false, true] {
-            if records
-                .iter()
-                .any(|r| r.method == m && is_paged(r) == paged)
-            {
-                out.push((m, paged));
-            }
-        }
-    }
-    out
-}
-
-fn kind_name(m: Method, paged: bool) -> String {
-    if paged {
-        format!("{}, pages", m.name())
-    } else {
-        m.name().to_string()
-    }
-}
-
 /// A series' colour: the method's, half as bright for its pages (drawn as triangles).
-fn kind_color(m: Method, paged: bool) -> RGBColor {
-    let RGBColor(r, g, b) = color(m);
-    if paged {
+fn kind_color(kind: Kind) -> RGBColor {
+    let RGBColor(r, g, b) = color(kind.method);
+    if kind.paged {
         RGBColor(r / 2, g / 2, b / 2)
     } else {
         RGBColor(r, g, b)
@@ -201,7 +169,7 @@ fn error_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynError
         records,
         &TimePlot {
             file: "error_vs_time.png",
-            title: "Max m against CPU frame time: a point per setting (triangles: pages inside SSM), lines: each series' Pareto front",
+            title: "Max m against CPU frame time: a point per setting (triangles: pages inside a method of rectangles), lines: each series' Pareto front",
             y_desc: "max m",
             measure: |r| r.max_m,
             limit: None,
@@ -218,7 +186,7 @@ fn storage_vs_time(dir: &Path, records: &[Record]) -> Result<PlotSummary, DynErr
         records,
         &TimePlot {
             file: "storage_vs_time.png",
-            title: "Storage factor S = max m^2 texels / pixels against frame time (limit 1, dashed; triangles: pages inside SSM; black: Pareto front of all)",
+            title: "Storage factor S = max m^2 texels / pixels against frame time (limit 1, dashed; triangles: pages inside a method of rectangles; black: Pareto front of all)",
             y_desc: "S",
             measure: |r| r.storage,
             limit: Some(1.0),
@@ -288,11 +256,11 @@ fn measure_vs_time(
                         ))?;
                     }
                     let mut all = Vec::new();
-                    for (m, paged) in kinds(&rs) {
-                        let c = kind_color(m, paged);
+                    for kind in Kind::all(rs.iter().copied()) {
+                        let (c, paged) = (kind_color(kind), kind.paged);
                         let pts: Vec<(f64, f64)> = cell
                             .iter()
-                            .filter(|r| r.method == m && is_paged(r) == paged)
+                            .filter(|r| kind.holds(r))
                             .map(|r| (r.frame_ms, measure(r)))
                             .filter(|p| p.1.is_finite() && p.1 > 0.0)
                             .collect();
@@ -300,7 +268,7 @@ fn measure_vs_time(
                             continue;
                         }
                         all.extend_from_slice(&pts);
-                        let name = kind_name(m, paged);
+                        let name = kind.name();
                         summary.add(&name, pts.len());
                         let series = if paged {
                             chart.draw_series(

@@ -134,6 +134,68 @@ pub struct Record {
     pub pages: Option<PageRecord>,
 }
 
+impl Record {
+    /// Whether it holds its texels in matched pages inside a method of rectangles (SSM, TSM,
+    /// cascades, `zpw` with `pages` on): a kind of its own in the tables and plots ([`Kind`]),
+    /// beside the method's rectangles (virtual shadow maps, always paged, are a method of their
+    /// own).
+    pub fn in_pages(&self) -> bool {
+        self.pages.is_some() && !self.method.always_paged()
+    }
+}
+
+/// A method's records of one kind in the tables and plots: its rectangles, or its pages
+/// ([`Record::in_pages`]), so that a default is set against its best of the same kind.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kind {
+    /// The method.
+    pub method: Method,
+    /// Its pages, not its rectangles.
+    pub paged: bool,
+}
+
+impl Kind {
+    /// The kinds `records` hold, in the methods' order: each method's rectangles, then its
+    /// pages where any were swept.
+    pub fn all<'a>(records: impl IntoIterator<Item = &'a Record> + Clone) -> Vec<Kind> {
+        let mut out = Vec::new();
+        for method in Method::ALL {
+            for paged in [false, true] {
+                let kind = Kind { method, paged };
+                if records.clone().into_iter().any(|r| kind.holds(r)) {
+                    out.push(kind);
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether `r` is of this kind.
+    pub fn holds(&self, r: &Record) -> bool {
+        r.method == self.method && r.in_pages() == self.paged
+    }
+
+    /// Whether `r` is this kind's default: the method's default settings, with pages switched
+    /// on for its pages.
+    pub fn is_default(&self, r: &Record) -> bool {
+        self.holds(r)
+            && if self.paged {
+                r.default_paged
+            } else {
+                r.default
+            }
+    }
+
+    /// Its name: the method's, `method, pages` for its pages.
+    pub fn name(&self) -> String {
+        if self.paged {
+            format!("{}, pages", self.method.name())
+        } else {
+            self.method.name().to_string()
+        }
+    }
+}
+
 /// What a paged plan's pages were ([`crate::math::pages`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct PageRecord {

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::record::Record;
+use super::record::{Kind, Record};
 use super::stability::StabilityCase;
 use super::sweep::Sweep;
 use crate::math::{Fit, Method};
@@ -207,61 +207,6 @@ fn best_by<'a>(
         .min_by(|a, b| measure(a).total_cmp(&measure(b)))
 }
 
-/// Whether `r` holds its texels in matched pages inside a method of rectangles (SSM, cascades,
-/// `zpw` with `pages` on): a kind of its own in the tables, beside the method's rectangles, so
-/// that a method's default is compared with its best of the same kind (virtual shadow maps,
-/// always paged, are a method of their own).
-fn paged(r: &Record) -> bool {
-    r.pages.is_some() && !r.method.always_paged()
-}
-
-/// A method's records of one kind: its rectangles, or its pages ([`paged`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Kind {
-    method: Method,
-    paged: bool,
-}
-
-impl Kind {
-    /// Whether `r` is of this kind.
-    fn holds(&self, r: &Record) -> bool {
-        r.method == self.method && paged(r) == self.paged
-    }
-
-    /// Whether `r` is this kind's default: the method's default settings, with pages switched
-    /// on for its pages.
-    fn is_default(&self, r: &Record) -> bool {
-        self.holds(r)
-            && if self.paged {
-                r.default_paged
-            } else {
-                r.default
-            }
-    }
-
-    fn name(&self) -> String {
-        if self.paged {
-            format!("{}, pages", self.method.name())
-        } else {
-            self.method.name().to_string()
-        }
-    }
-}
-
-/// The kinds `records` hold: each method's rectangles, then its pages where any were swept.
-fn kinds(records: &[Record]) -> Vec<Kind> {
-    let mut out = Vec::new();
-    for method in Method::ALL {
-        for paged in [false, true] {
-            let kind = Kind { method, paged };
-            if records.iter().any(|r| kind.holds(r)) {
-                out.push(kind);
-            }
-        }
-    }
-    out
-}
-
 /// The headline: SSM at its default and at its best against the best of *all* other methods at
 /// their best (uniform, cascades and virtual shadow maps included), at equal atlas texels, by
 /// the texel's largest extent and, beside it, by the paper's per-axis measure; SSM's default
@@ -311,7 +256,7 @@ fn headline(records: &[Record]) -> String {
             _ => "- | - | - | -".to_string(),
         };
         ratios.push(Ratios {
-            cell: format!("{scene} at {angle} deg"),
+            cell: format!("{scene} at {angle} deg, atlas {atlas}"),
             default: ob.max_m / sd.max_m,
             own_best: sd.max_m / sb.max_m,
             paged: pd.map(|pd| ob.max_m / pd.max_m),
@@ -407,7 +352,7 @@ fn storage(records: &[Record]) -> String {
     );
     md += "| scene | angle | atlas | method | S default | S p99 default | frame ms default | S best | best setting | frame ms best |\n|---|---|---|---|---|---|---|---|---|---|\n";
     let mut lowest = Vec::new();
-    let kinds = kinds(records);
+    let kinds = Kind::all(records);
     for ((scene, angle, atlas), rs) in cells(records) {
         for kind in &kinds {
             let d = best_by(&rs, &|r| kind.is_default(r), &|r| r.storage);
@@ -563,7 +508,7 @@ fn defaults_and_best(records: &[Record]) -> String {
     let mut md = String::from(
         "A method with pages inside it has a row of its own (`ssm, pages`: its default is the method's defaults with pages switched on), beside its rectangles.\n\n| scene | angle | atlas | method | default max m | default frame ms | best max m | best setting | best frame ms |\n|---|---|---|---|---|---|---|---|---|\n",
     );
-    let kinds = kinds(records);
+    let kinds = Kind::all(records);
     for ((scene, angle, atlas), rs) in cells(records) {
         for kind in &kinds {
             let name = kind.name();

@@ -15,9 +15,9 @@
 //! rate, or `none`), `data-measured-m` (the measured max m, or `none`), `data-triangles` (the
 //! scene's), `data-frame-ms` (the last frame's CPU time), `data-plan-us` (the last frame's plan,
 //! microseconds), `data-scene`, `data-compare` (the compare view's other method, or `none`),
-//! `data-compare-subdivisions`, `data-compare-atlas`, `data-pages` (the pages drawn, 0 for a plan
-//! without pages), `data-pages-off` (`1` where the frame said it cannot page: no compute
-//! shaders), `data-messages` (how many the panel shows),
+//! `data-compare-subdivisions`, `data-compare-atlas`, `data-pages` (the plan's pages, drawn or kept
+//! by the page cache; 0 for a plan without pages), `data-pages-off` (`1` where the frame asked
+//! for pages and could not page: no compute shaders, or the fit to the samples off), `data-messages` (how many the panel shows),
 //! and `data-plan-bench` (with `?planbench=N` in the URL: the plan benchmark's rows,
 //! [`crate::app::plan_bench`], as JSON, written once after the second frame). The browser test
 //! relies on them.
