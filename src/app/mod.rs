@@ -636,7 +636,7 @@ impl App {
     /// frame time and the plan's CPU time (microseconds); the compare view's method (`none` where
     /// it is off or was not drawn), its subdivisions and atlas; the plan's pages (drawn or kept
     /// by the page cache; 0 for a plan without pages) and whether the frame asked for pages and
-    /// could not page (`data-pages-off`: it said so in the one line of [`paging::pages_off`]).
+    /// could not page (`data-pages-off`: it said so in the one line `paging::pages_off` gives).
     pub fn status_attributes(&self) -> Vec<(&'static str, String)> {
         let (s, f) = (&self.settings, &self.figures);
         let flag = |b: bool| if b { "1" } else { "0" }.to_string();

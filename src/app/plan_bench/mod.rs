@@ -53,13 +53,19 @@ impl Case {
 
     /// A plan from the last frame's choice, as the demo plans every frame.
     pub fn held(&self, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
+        self.next(false, memory)
+    }
+
+    /// A plan from `memory`'s choice, keeping its fallback map where `fallback` (as a paged plan
+    /// does).
+    fn next(&self, fallback: bool, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
         build_plan_samples_next(
             &self.camera,
             &self.light,
             Some(&self.bounds),
             &self.samples,
             &self.settings,
-            false,
+            fallback,
             memory,
         )
     }
@@ -143,16 +149,7 @@ impl PagedCase {
     /// A held frame's plan, from `memory`'s choice; it keeps its fallback map, as a paged plan
     /// does.
     pub fn plan(&self, memory: &mut ChoiceMemory) -> Result<ShadowPlan, PlanError> {
-        let c = &self.case;
-        build_plan_samples_next(
-            &c.camera,
-            &c.light,
-            Some(&c.bounds),
-            &c.samples,
-            &c.settings,
-            true,
-            memory,
-        )
+        self.case.next(true, memory)
     }
 
     /// `plan`'s pages from the marks, searched from `pages`' common error.

@@ -316,19 +316,10 @@ impl Shelves {
     }
 }
 
-/// Matched pages for `plan` from `needs` (see the module docs); where more tiles ask than
-/// [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles one) until they do not. `from`:
-/// the common error a frame before reached (the search starts there), or `None`.
-pub fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages {
-    let from = from.map(|t| (t, f64::NAN));
-    match matched_from(plan, needs, from, |_, _| false) {
-        Ok((pages, _)) => pages,
-        Err(_) => unreachable!("nothing is hopeless"),
-    }
-}
-
-/// [`matched`] searched from the last frame's common error and ideal bound `from` (the bound
-/// unknown: NaN), and this allocation's ideal bound. The shelves' waste over the ideal bound,
+/// Matched pages for `plan` from `needs` (see the module docs), and this allocation's ideal
+/// bound; where more tiles ask than [`super::MAX_PAGES`], the grid is coarsened (2 x 2 tiles
+/// one) until they do not. Searched from the last frame's common error and ideal bound `from`
+/// (the bound unknown: NaN; `None`: from this bound). The shelves' waste over the ideal bound,
 /// the common error over it, changes little from frame to frame where the marks change (a
 /// moving camera's), so the search starts at the bound times the last frame's ratio (where the
 /// bound did not change, at the last common error itself): on the plan benchmark's moving
@@ -712,7 +703,7 @@ impl ShadowPlan {
     }
 
     /// [`Self::with_pages`] from what the frame before left in `memory` (matched pages searched
-    /// from its common error, [`matched`]; fixed-size pages kept in its slots, [`fixed`]), and
+    /// from its common error, `matched_from`; fixed-size pages kept in its slots, [`fixed`]), and
     /// `memory` updated.
     pub fn with_pages_from(
         mut self,
@@ -751,6 +742,16 @@ impl ShadowPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Matched pages for `plan` from `needs`, searched from the common error `from` a frame
+    /// before reached (its bound unknown), or from the ideal bound.
+    fn matched(plan: &ShadowPlan, needs: &PageNeeds, from: Option<f64>) -> Pages {
+        let from = from.map(|t| (t, f64::NAN));
+        match matched_from(plan, needs, from, |_, _| false) {
+            Ok((pages, _)) => pages,
+            Err(_) => unreachable!("nothing is hopeless"),
+        }
+    }
 
     /// Needs on a grid of 8 for every subdivision of `plan`: a tile unmarked with probability
     /// `empty`, else `need(a, b)` of two uniform numbers in [0, 1) (a fixed generator from

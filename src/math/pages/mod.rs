@@ -237,14 +237,14 @@ fn pays_at(plan: &ShadowPlan, target: f64, draws: usize) -> bool {
 /// What paging carries from one frame to the next, as [`crate::math::ChoiceMemory`] carries
 /// the adaptive choice: virtual shadow maps' level scale ([`next_scale`]), the common error
 /// the last matched pages reached (the next allocation's search starts there: two packings
-/// where the marks did not change, [`alloc::matched`]) and where the last fixed-size pages
+/// where the marks did not change, [`ShadowPlan::with_pages_from`]) and where the last fixed-size pages
 /// lay (a page of the same content keeps its slot, [`alloc::fixed`]: what a page cache needs).
 #[derive(Clone, Debug)]
 pub struct PageMemory {
     /// The level scale for the next frame ([`MethodSettings::vsm_scale`]).
     pub vsm_scale: f64,
     /// The last matched allocation's common error and ideal bound (the next starts where
-    /// the one over the other puts its own bound, [`alloc::matched`]).
+    /// the one over the other puts its own bound, [`ShadowPlan::with_pages_from`]).
     pub matched: Option<(f64, f64)>,
     /// The last fixed-size pages' slots, by their content's hash ([`cache::TileKeys::hash`]).
     pub slots: rustc_hash::FxHashMap<u64, crate::math::plan::atlas::AtlasRect>,
